@@ -19,7 +19,7 @@ $(STAMP): requirements.txt pyproject.toml msgs/package.xml $(foreach p,$(ROS_PKG
 	touch $(STAMP)
 
 run: setup
-	$(VENV)/bin/uav-mpc launch ../shared/scenarios/thesis-7.1.yaml --mode minmax --record runs/thesis-7.1-minmax
+	$(VENV)/bin/uav-mpc launch scenarios/thesis-7.1.yaml --mode minmax --record runs/thesis-7.1-minmax
 
 test: setup
 	$(VENV)/bin/python -m pytest -q
