@@ -1,0 +1,37 @@
+# Outcome of one MPC planning step. SI units unless noted; frame "map" (ENU).
+
+# header.stamp: time of the solve; header.frame_id: "map".
+std_msgs/Header header
+
+# Planner formulation: "nominal" | "closed_loop" | "minmax".
+string mode
+
+# Solver outcome: "optimal" | "relaxed" | "fallback" | other solver-specific strings.
+string solver_status
+
+# Wall-clock solve time of this step [ms].
+float64 solve_time_ms
+
+# Objective value of the accepted solution [dimensionless]; NaN if none.
+float64 cost
+
+# True if constraints were softened (slack) to obtain this step's solution.
+bool relaxed
+
+# True if the problem was infeasible at this step (before relaxation/fallback).
+bool infeasible
+
+# True if the fallback controller produced the command at this step.
+bool fallback
+
+# Planning step counter, starting at 0.
+uint32 step
+
+# Cumulative number of relaxed steps since the mission started.
+uint32 relaxed_steps
+
+# Cumulative number of fallback steps since the mission started.
+uint32 fallback_steps
+
+# First control input applied: [ax, ay] acceleration in map [m/s^2].
+float64[] first_input
