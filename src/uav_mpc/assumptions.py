@@ -1,0 +1,51 @@
+"""Every number the thesis does not fix, in one place.
+
+Values stated in the thesis (ranges, speeds, horizons, Q:R, dt) come from the scenario files.
+What follows are our choices where the thesis is silent; each says why.
+"""
+
+#: Speed floor of the unicycle plant (m/s). The dynamic-extension map (4.3) divides by the
+#: forward speed v; when |v| is below this floor the heading rate divides by the floor instead,
+#: so the plant never divides by zero and only near-zero-speed lateral commands are weakened.
+SPEED_FLOOR = 1.0
+
+#: Integration sub-steps of the unicycle plant per sample period (RK4 each).
+PLANT_SUBSTEPS = 20
+
+#: Sides of the polygon inscribed in the speed circle |v| <= speed_max (5.9). 16 sides lose
+#: under 2 % of the speed limit (cos(pi/16) = 0.981).
+SPEED_POLYGON_SIDES = 16
+
+#: Exact L1 penalty on enemy-constraint slack (cost per metre of violation, per step). Exact
+#: penalty theory: any weight above the largest constraint multiplier gives the hard solution
+#: when it exists; multipliers here are below 1e4 for the thesis missions (position errors of
+#: kilometres, unit weights), so 1e6 leaves two orders of margin.
+SLACK_PENALTY = 1.0e6
+
+#: Kalman filter noise floors. The thesis gives no filter tuning (Appendix A). With zero noise
+#: in a scenario the filter still runs with these floors: position measurement variance (m^2)
+#: and acceleration process variance ((m/s^2)^2).
+MEASUREMENT_VAR_FLOOR = 1.0e-4
+PROCESS_VAR_FLOOR = 1.0e-4
+
+#: Initial estimate covariance: position (m^2), velocity ((m/s)^2), previous input ((m/s^2)^2).
+INITIAL_COV = (1.0, 4.0, 1.0)
+
+#: Default pursuit gain K_e (1/s) of mobile platforms when the scenario omits it (scenario README).
+DEFAULT_PURSUIT_GAIN = 0.1
+
+#: Terminal-cost weight on the extended state is the DARE solution of (A_bar, B_bar, C^T Q C, R);
+#: this regularises the state weight (the position-only weight is only semidefinite).
+DARE_STATE_REGULARISATION = 1.0e-6
+
+#: Deflection side: chosen once per platform when first triggered, +1 = counter-clockwise
+#: rotation of the tangent point about the platform (5.17). The side is the one the UAV is
+#: already drifting to (sign of the cross product of heading and bearing); exactly head-on
+#: picks counter-clockwise.
+DEFLECTION_DEFAULT_SIDE = 1
+
+#: A sample counts as a violation when it lies deeper than this inside a true range (m). With no
+#: buffer a correct planner rides a static platform's boundary exactly, and the unicycle plant
+#: differs from the planner's linear model by integration error, so "never enters a range" is
+#: judged with this tolerance (issue 2); min_clearance_m reports the exact value.
+VIOLATION_TOLERANCE_M = 0.5

@@ -1,0 +1,36 @@
+"""``uav-mpc simulate SCENARIO.yaml [--mode M] [--horizon N] [--seed S] --out DIR``: one headless mission."""
+
+from __future__ import annotations
+
+import json
+
+from ..mission import write_outputs
+from ..planners.qp import QP_SOLVERS
+from ..scenario import load_scenario
+from ..simulation import simulate
+
+
+def register(sub) -> None:
+    from ..cli import mode_name, positive_int
+
+    p = sub.add_parser("simulate", help="fly one mission headless and write its files",
+                       description="Fly one mission headless; write trajectory.csv, enemies.csv, summary.json "
+                                   "and mission.png into --out.")
+    p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
+    p.add_argument("--mode", type=mode_name, help="planner (default: the scenario's planner.mode)")
+    p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
+    p.add_argument("--seed", type=int, help="noise seed (default: the scenario's)")
+    p.add_argument("--solver", choices=QP_SOLVERS, default="daqp", help="QP solver of nominal/closed_loop")
+    p.add_argument("--out", required=True, help="output directory (created)")
+    p.add_argument("--no-plot", action="store_true", help="skip mission.png")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    scenario = load_scenario(args.scenario)
+    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver)
+    summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
+    print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
+                                              "min_clearance_m", "violation_steps", "infeasible_steps")}))
+    print(f"wrote {args.out}/trajectory.csv, enemies.csv, summary.json" + ("" if args.no_plot else ", mission.png"))
+    return 0

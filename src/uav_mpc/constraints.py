@@ -1,0 +1,101 @@
+"""Linear constraints of the planners: enemy half-planes (5.11-5.17), speed polygon, acceleration box.
+
+Every constraint is a half-plane on one part of the extended state, ``a . s <= b`` with ``a``
+a unit vector (no slopes, so any geometry, vertical lines included, is well defined).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .assumptions import DEFLECTION_DEFAULT_SIDE, SPEED_POLYGON_SIDES
+
+
+@dataclass(frozen=True)
+class HalfPlane:
+    """The set {p : normal . p <= offset} with ``normal`` (2,) a unit vector."""
+
+    normal: np.ndarray
+    offset: float
+
+    def contains(self, p: np.ndarray, tol: float = 0.0) -> bool:
+        return float(self.normal @ p) <= self.offset + tol
+
+
+def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def tangent_halfplane(uav: np.ndarray, centre: np.ndarray, radius: float, deflection: float = 0.0) -> HalfPlane:
+    """Half-plane tangent to the circle (centre, radius) at the point nearest the UAV (5.12-5.14).
+
+    The outward unit normal n = (uav - centre) / |uav - centre| replaces the slope m_e' of
+    (5.11); the tangent point is p = centre + radius n (5.13) and the UAV must stay on the far
+    side: n . s >= n . p, written as (-n) . s <= -(n . centre + radius). A non-zero
+    ``deflection`` (rad) rotates the tangent point about the centre (5.17). If the UAV sits on
+    the centre the normal is taken along +x (any unit vector is as good).
+    """
+    d = uav - centre
+    dist = float(np.hypot(*d))
+    n = d / dist if dist > 0 else np.array([1.0, 0.0])
+    if deflection:
+        n = _rotate(n, deflection)
+    return HalfPlane(-n, -(float(n @ centre) + radius))
+
+
+@dataclass
+class EnemyConstraintBuilder:
+    """Builds the enemy half-planes each step, with head-on deflection and sticky sides.
+
+    Parameters
+    ----------
+    deflection : float
+        theta_d (rad); 0 disables deflection.
+    trigger : float
+        Deflect when the heading and the bearing to the platform differ by less than this (rad).
+    sides : dict
+        Platform id -> +1 (counter-clockwise) or -1, chosen the first time a platform triggers
+        and kept for the mission so the plan does not chatter between the two sides.
+    """
+
+    deflection: float = 0.0
+    trigger: float = np.deg2rad(22.5)
+    sides: dict[str, int] = field(default_factory=dict)
+
+    def build(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray,
+              radius: float) -> HalfPlane:
+        """The half-plane for one platform of planning radius r'_e = range + buffer (m)."""
+        plain = tangent_halfplane(uav, centre, radius)
+        speed = float(np.hypot(*velocity))
+        bearing = centre - uav
+        if self.deflection <= 0 or speed <= 0 or not np.any(bearing):
+            return plain
+        cosang = float(velocity @ bearing) / (speed * float(np.hypot(*bearing)))
+        if np.arccos(np.clip(cosang, -1.0, 1.0)) >= self.trigger:
+            return plain
+        if enemy_id not in self.sides:
+            cross = velocity[0] * bearing[1] - velocity[1] * bearing[0]
+            self.sides[enemy_id] = int(np.sign(cross)) or DEFLECTION_DEFAULT_SIDE
+        deflected = tangent_halfplane(uav, centre, radius, self.sides[enemy_id] * self.deflection)
+        # Never deflect so far that the UAV's own position becomes infeasible.
+        return deflected if deflected.contains(uav) else plain
+
+
+def speed_polygon(speed_max: float, sides: int = SPEED_POLYGON_SIDES) -> tuple[np.ndarray, np.ndarray]:
+    """Polygon inscribed in the speed circle |v| <= speed_max: rows a_i . v <= b_i.
+
+    Returns normals (sides, 2) and offsets (sides,); vertices lie on the circle, so every
+    feasible velocity respects the limit (edges at speed_max cos(pi/sides)).
+    """
+    ang = 2 * np.pi * (np.arange(sides) + 0.5) / sides
+    normals = np.column_stack([np.cos(ang), np.sin(ang)])
+    return normals, np.full(sides, speed_max * np.cos(np.pi / sides))
+
+
+def accel_box(accel_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis acceleration limit |u_x|, |u_y| <= accel_max as four rows a_i . u <= b_i."""
+    normals = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    return normals, np.full(4, accel_max)

@@ -1,0 +1,75 @@
+"""Enemy defence system (4.2-4.3): static platforms and mobile pursuers in activation layers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scenario import EnemyConfig
+
+
+@dataclass
+class Platform:
+    """One air-defence platform's true state. Positions (2,) m, velocity (2,) m/s."""
+
+    config: EnemyConfig
+    position: np.ndarray
+    velocity: np.ndarray
+    active: bool = False
+
+    @property
+    def id(self) -> str:
+        return self.config.id
+
+    @property
+    def range(self) -> float:
+        """True firing range r_e (m)."""
+        return self.config.range
+
+    @property
+    def planning_radius(self) -> float:
+        """r'_e = r_e + buffer (m), the radius the planner avoids."""
+        return self.config.range + self.config.buffer
+
+    @property
+    def mobile(self) -> bool:
+        return self.config.speed_max > 0
+
+    @property
+    def reach_speed(self) -> float:
+        """Speed (m/s) at which it can close in now: speed_max while pursuing, else 0."""
+        return self.config.speed_max if self.active else 0.0
+
+
+class DefenceSystem:
+    """Layered defences around the target.
+
+    A layer activates (and stays active) once the UAV is inside its radius around the target;
+    from then on its mobile platforms pursue with the saturated proportional law
+    v_e = sat_{speed_max}(K_e (p_uav - p_e)) (4.2), integrated with the sample time.
+    """
+
+    def __init__(self, enemies: tuple[EnemyConfig, ...], layers: tuple[float, ...], target: np.ndarray):
+        self.layers = layers
+        self.target = np.asarray(target, float)
+        self.platforms = [Platform(e, e.position.copy(), np.zeros(2)) for e in enemies]
+
+    def step(self, uav: np.ndarray, dt: float) -> None:
+        """Advance every platform by dt (s) given the UAV position (2,) at the start of the step."""
+        dist = float(np.linalg.norm(uav - self.target))
+        for p in self.platforms:
+            p.active = p.active or dist <= self.layers[p.config.layer - 1]
+            if not (p.active and p.mobile):
+                p.velocity = np.zeros(2)
+                continue
+            v = p.config.pursuit_gain * (uav - p.position)
+            speed = float(np.hypot(*v))
+            if speed > p.config.speed_max:
+                v *= p.config.speed_max / speed
+            p.velocity = v
+            p.position = p.position + v * dt
+
+    def clearances(self, uav: np.ndarray) -> np.ndarray:
+        """Distance (m) from the UAV to each platform minus its true range; negative = inside."""
+        return np.array([np.linalg.norm(uav - p.position) - p.range for p in self.platforms])

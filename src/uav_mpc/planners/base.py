@@ -1,0 +1,225 @@
+"""What the three planners share: set-up, constraint assembly, relaxation and fallback.
+
+A planner is built once per structure (horizon, weights, limits); each :meth:`MpcPlanner.plan`
+call rebuilds only the enemy half-planes and the data that depend on the current estimate.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
+from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
+from ..scenario import Scenario
+from .qp import QP_SOLVERS, QpResult, solve_qp
+
+
+@dataclass(frozen=True)
+class PlannerSetup:
+    """Everything a planner needs that does not change during a mission.
+
+    Units: dt s, speed m/s, accel and disturbance bound m/s^2 per axis, angles degrees,
+    target (2,) m ENU.
+    """
+
+    dt: float
+    horizon: int
+    q: float
+    r: float
+    speed_max: float
+    accel_max: float
+    target: np.ndarray
+    deflection_deg: float = 0.0
+    deflection_trigger_deg: float = 22.5
+    disturbance_bound: float = 0.0
+    solver: str = "daqp"
+    minmax_method: str = "sdp"  # how minmax solves its relaxation; see MINMAX_METHODS in minmax.py
+    propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
+
+    def __post_init__(self):
+        if self.horizon < 1:
+            raise ValueError(f"horizon: expected an integer >= 1, got {self.horizon}")
+        if self.solver not in QP_SOLVERS:
+            raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
+        if self.minmax_method not in ("sdp",):
+            raise ValueError(f"minmax_method: expected sdp, got {self.minmax_method!r}")
+        if self.propagation not in ("closed_loop", "open_loop"):
+            raise ValueError(f"propagation: expected closed_loop or open_loop, got {self.propagation!r}")
+        for name in ("dt", "q", "r", "speed_max", "accel_max"):
+            v = getattr(self, name)
+            if not np.isfinite(v) or v <= 0:
+                raise ValueError(f"{name}: expected a finite number > 0, got {v!r}")
+        if not np.isfinite(self.disturbance_bound) or self.disturbance_bound < 0:
+            raise ValueError(f"disturbance_bound: expected a finite number >= 0, got {self.disturbance_bound!r}")
+
+    @classmethod
+    def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
+        p = s.planner
+        fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
+                      accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
+                      deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg,
+                      disturbance_bound=s.disturbance_bound)
+        fields.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**fields)
+
+
+@dataclass(frozen=True)
+class EnemyObservation:
+    """A platform as the planner sees it.
+
+    Attributes
+    ----------
+    id : unique name (the deflection side is remembered per id).
+    position : (2,) m, ENU.
+    radius : planning radius r'_e = range + buffer (m).
+    reach_speed : how fast it can close in (m/s): its speed limit while it pursues, else 0.
+        The planner avoids the disc it can reach by prediction step k, radius + reach_speed k dt.
+    """
+
+    id: str
+    position: np.ndarray
+    radius: float
+    reach_speed: float = 0.0
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One planning step's result.
+
+    Attributes
+    ----------
+    u : (2,) acceleration command to apply from now (m/s^2, ENU).
+    du : (2,) its increment over the previous input.
+    path : (N, 2) predicted positions p_1..p_N (m).
+    cost : the optimal objective (for minmax the worst-case bound t), NaN on fallback.
+    status : optimal | relaxed (slack on enemy constraints) | fallback (clamped K_cl feedback).
+    solve_ms : wall time of the whole step: constraint build, solve, extraction (ms).
+    slack : largest enemy-constraint slack used (m), 0 unless relaxed.
+    v : (2N,) the decision vector (dU for nominal, G for closed_loop and minmax).
+    """
+
+    u: np.ndarray
+    du: np.ndarray
+    path: np.ndarray
+    cost: float
+    status: str
+    solve_ms: float
+    slack: float = 0.0
+    v: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class MpcPlanner:
+    """Base class: subclasses choose the predictions and may replace :meth:`_optimise`."""
+
+    name = "base"
+
+    def __init__(self, setup: PlannerSetup):
+        self.setup = setup
+        N = setup.horizon
+        self.model: ExtendedModel = extended_model(setup.dt, setup.disturbance_bound)
+        self.K, self.P = riccati(self.model, setup.q, setup.r)
+        self.pred: Predictions = self._predictions()
+        self.x_ref = np.concatenate([setup.target, np.zeros(NX - 2)])
+        self.enemies = EnemyConstraintBuilder(np.deg2rad(setup.deflection_deg),
+                                              np.deg2rad(setup.deflection_trigger_deg))
+        pr = self.pred
+        # Cost output z = Z0 e0 + Zv v + Zw W with J = |z|^2 (5.7/6.8 with terminal cost on e_N).
+        L = np.linalg.cholesky(self.P)
+        last = slice((N - 1) * NX, N * NX)
+
+        def stack(M_e: np.ndarray, M_u: np.ndarray) -> np.ndarray:
+            pos = pr.position_rows(M_e).reshape(2 * N, -1)
+            return np.vstack([np.sqrt(setup.q) * pos, np.sqrt(setup.r) * M_u, L.T @ M_e[last]])
+
+        self.Z0, self.Zv, self.Zw = stack(pr.Te, pr.Tu), stack(pr.Se, pr.Su), stack(pr.We, pr.Wu)
+        self.H = 2 * self.Zv.T @ self.Zv
+        # Static state constraints over the horizon (speed polygon on v_k, accel box on u_{k-1}).
+        self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
+        sp_a, sp_b = speed_polygon(setup.speed_max)
+        ac_a, ac_b = accel_box(setup.accel_max)
+        rows, offs = [], []
+        for k in range(N):
+            for a_blk, b_blk, part in ((sp_a, sp_b, VEL), (ac_a, ac_b, UPREV)):
+                M = np.zeros((len(b_blk), N * NX))
+                M[:, k * NX + part.start:k * NX + part.stop] = a_blk
+                rows.append(M)
+                offs.append(b_blk)
+        Ms = np.vstack(rows)
+        self.static_v, self.static_e0 = Ms @ pr.Se, Ms @ pr.Te
+        self.static_b = np.concatenate(offs) - self.tightening_rows(Ms @ pr.We)
+
+    # --- hooks --------------------------------------------------------------------------
+
+    def _predictions(self) -> Predictions:
+        raise NotImplementedError
+
+    def tightening_rows(self, MW: np.ndarray) -> np.ndarray:
+        """Constraint tightening zeta = |M Omega| 1 (7.28); zero for the non-robust planners."""
+        return np.zeros(MW.shape[0])
+
+    def _optimise(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
+        """Minimise the nominal cost |Z0 e0 + Zv v|^2 subject to A v <= b. Returns (result, cost)."""
+        z0 = self.Z0 @ e0
+        res = solve_qp(self.H, 2 * self.Zv.T @ z0, A, b, self.setup.solver, soft)
+        cost = float(np.sum((z0 + self.Zv @ res.x) ** 2)) if res.x is not None else np.nan
+        return res, cost
+
+    # --- the step -----------------------------------------------------------------------
+
+    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
+        """Enemy half-planes (5.14-5.16) held over the horizon, as rows in v: (nE N, 2N), (nE N,)."""
+        N = self.setup.horizon
+        if not enemies:
+            return np.zeros((0, NU * N)), np.zeros(0)
+        planes = [self.enemies.build(x[POS], x[VEL], e.id, np.asarray(e.position, float), e.radius)
+                  for e in enemies]
+        normals = np.array([h.normal for h in planes])  # (nE, 2)
+        offsets = np.array([h.offset for h in planes]) - normals @ self.setup.target  # error coords
+        # A pursuer closes in by up to reach_speed per second; the UAV needs at most
+        # (speed_max + reach_speed) / accel_max to turn its own closing speed around, so the
+        # half-plane at step k is shifted out by reach_speed min(k dt, that time) (5.15).
+        vr = np.array([e.reach_speed for e in enemies])[:, None]
+        t_turn = (self.setup.speed_max + vr) / self.setup.accel_max
+        reach = vr * np.minimum(self.setup.dt * np.arange(1, N + 1), t_turn)  # (nE, N) m
+        offsets = offsets[:, None] - reach  # (nE, N)
+        e0 = x - self.x_ref
+        A = np.einsum("jd,kdv->jkv", normals, self.Se_pos).reshape(-1, NU * N)
+        free = np.einsum("jd,kdv,v->jk", normals, self.Te_pos, e0)
+        zeta = self.tightening_rows(np.einsum("jd,kdw->jkw", normals, self.We_pos).reshape(len(planes) * N, -1))
+        return A, (offsets - free).ravel() - zeta
+
+    def plan(self, x: np.ndarray, enemies: list[EnemyObservation]) -> Plan:
+        """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms."""
+        t0 = time.perf_counter()
+        x = np.asarray(x, float)
+        e0 = x - self.x_ref
+        if not np.all(np.isfinite(x)) or any(not np.all(np.isfinite(e.position)) for e in enemies):
+            return self._fallback(x, e0, t0)
+        Ae, be = self.enemy_rows(x, enemies)
+        A = np.vstack([self.static_v, Ae])
+        b = np.concatenate([self.static_b - self.static_e0 @ e0, be])
+        res, cost = self._optimise(e0, A, b, None)
+        status = "optimal"
+        if res.x is None:
+            soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(len(be), bool)])
+            res, cost = self._optimise(e0, A, b, soft)
+            status = "relaxed"
+        if res.x is None:
+            return self._fallback(x, e0, t0)
+        v = res.x
+        dU = self.pred.Tu @ e0 + self.pred.Su @ v
+        E = self.pred.Te @ e0 + self.pred.Se @ v
+        path = E.reshape(-1, NX)[:, POS] + self.setup.target
+        a = self.setup.accel_max  # the solver's tolerance may overshoot the limit by ~1e-7
+        u = np.clip(x[UPREV] + dU[:NU], -a, a)
+        return Plan(u, u - x[UPREV], path, cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v)
+
+    def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
+        """The stabilising feedback du = -K_cl e0, clamped to the acceleration limit (zero if x is not finite)."""
+        a = self.setup.accel_max
+        u = np.clip(x[UPREV] - self.K @ e0, -a, a) if np.all(np.isfinite(x)) else np.zeros(NU)
+        path = np.tile(x[POS], (self.setup.horizon, 1))
+        return Plan(u, u - x[UPREV], path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0))

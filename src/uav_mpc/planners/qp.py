@@ -1,0 +1,83 @@
+"""Dense QP assembly pieces and one solve function over interchangeable solvers.
+
+Problem form: minimise 1/2 v'Hv + f'v subject to A v <= b, optionally with slack s >= 0 on a
+subset of the rows (the enemy constraints) under an exact L1 penalty rho 1's (+ a tiny
+quadratic eps/2 s's that keeps the Hessian definite and does not affect exactness).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clarabel
+import daqp
+import numpy as np
+import scipy.sparse as sp
+
+from ..assumptions import SLACK_PENALTY
+
+QP_SOLVERS = ("daqp", "clarabel")
+SLACK_QUADRATIC = 1.0e-6  # eps on s's, relative to the L1 weight: negligible
+
+
+@dataclass(frozen=True)
+class QpResult:
+    """Solution ``x`` (n,) or None, ``status`` in optimal|infeasible|failed, and the max slack (m)."""
+
+    x: np.ndarray | None
+    status: str
+    slack: float = 0.0
+
+
+def _solve_daqp(H, f, A, b) -> tuple[np.ndarray | None, str]:
+    if A.shape[0] == 0:
+        A = np.zeros((1, H.shape[0]))
+        b = np.ones(1)
+    blower = np.full_like(b, -1e30)
+    x, _, flag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(f), np.ascontiguousarray(A),
+                               np.ascontiguousarray(b), blower, np.zeros(len(b), dtype=np.int32))
+    if flag in (1, 2):
+        return np.asarray(x), "optimal"
+    return None, "infeasible" if flag == -1 else "failed"
+
+
+def _solve_clarabel(H, f, A, b) -> tuple[np.ndarray | None, str]:
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+    if A.shape[0] == 0:
+        A = np.zeros((1, H.shape[0]))
+        b = np.ones(1)
+    P = sp.triu(sp.csc_matrix(H), format="csc")
+    solver = clarabel.DefaultSolver(P, f, sp.csc_matrix(A), b, [clarabel.NonnegativeConeT(len(b))], settings)
+    sol = solver.solve()
+    status = str(sol.status)
+    if status in ("Solved", "AlmostSolved"):
+        return np.asarray(sol.x), "optimal"
+    return None, "infeasible" if "Infeasible" in status else "failed"
+
+
+def solve_qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, solver: str = "daqp",
+             soft_rows: np.ndarray | None = None, penalty: float = SLACK_PENALTY) -> QpResult:
+    """Solve the QP; with ``soft_rows`` (boolean mask over rows of A) add L1-penalised slack.
+
+    Parameters
+    ----------
+    H : (n, n) positive definite;  f : (n,);  A : (m, n);  b : (m,)
+    solver : one of ``QP_SOLVERS``.
+    """
+    run = _solve_daqp if solver == "daqp" else _solve_clarabel
+    if soft_rows is None or not np.any(soft_rows):
+        x, status = run(H, f, A, b)
+        return QpResult(x, status)
+    n, k = H.shape[0], int(np.count_nonzero(soft_rows))
+    S = np.zeros((A.shape[0], k))
+    S[np.flatnonzero(soft_rows), np.arange(k)] = -1.0
+    Hs = np.block([[H, np.zeros((n, k))], [np.zeros((k, n)), SLACK_QUADRATIC * penalty * np.eye(k)]])
+    fs = np.concatenate([f, np.full(k, penalty)])
+    As = np.block([[A, S], [np.zeros((k, n)), -np.eye(k)]])
+    bs = np.concatenate([b, np.zeros(k)])
+    x, status = run(Hs, fs, As, bs)
+    if x is None:
+        return QpResult(None, status)
+    return QpResult(x[:n], status, float(np.max(x[n:], initial=0.0)))

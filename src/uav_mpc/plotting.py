@@ -1,0 +1,68 @@
+"""Figures: the mission plot written with every run, and helpers shared by the thesis figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .mission import MissionLog  # noqa: E402
+
+
+def column(log: MissionLog, name: str) -> np.ndarray:
+    return np.array([r[name] for r in log.trajectory], float)
+
+
+def draw_track(ax, log: MissionLog, scenario=None, label: str | None = None, ranges: bool = True) -> None:
+    """UAV track, final platform ranges (dashed: initial), target; equal axes, metres ENU."""
+    ax.plot(column(log, "x"), column(log, "y"), lw=1.5, label=label or log.mode)
+    if ranges:
+        first = {}
+        last = {}
+        for r in log.enemies:
+            first.setdefault(r["id"], r)
+            last[r["id"]] = r
+        for eid, r in last.items():
+            f = first[eid]
+            ax.add_patch(plt.Circle((r["x"], r["y"]), r["range"], color="tab:red", alpha=0.15))
+            if (f["x"], f["y"]) != (r["x"], r["y"]):
+                ax.add_patch(plt.Circle((f["x"], f["y"]), f["range"], fill=False, ls="--", color="tab:red", lw=0.6))
+            ax.annotate(eid, (r["x"], r["y"]), fontsize=6, ha="center")
+    if scenario is not None:
+        tx, ty = scenario.target.position
+        ax.plot(tx, ty, marker="*", ms=12, color="gold", mec="k", ls="none", label="target")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+
+
+def plot_mission(log: MissionLog, path: Path, scenario=None) -> None:
+    """Three panels: track with ranges and target, clearance over time, inputs."""
+    fig = plt.figure(figsize=(12, 5.5), constrained_layout=True)
+    gs = fig.add_gridspec(2, 2, width_ratios=[1.1, 1])
+    ax = fig.add_subplot(gs[:, 0])
+    draw_track(ax, log, scenario)
+    ax.set_title(f"{log.scenario} - {log.mode} (seed {log.seed})")
+    ax.legend(loc="lower right", fontsize=8)
+    t, c = log.clearances()
+    ax = fig.add_subplot(gs[0, 1])
+    for j, eid in enumerate(log.enemy_ids()):
+        ax.plot(t, c[:, j], lw=0.9, label=eid)
+    ax.axhline(0, color="k", lw=0.8)
+    if c.size:
+        ax.set_ylim(min(-5.0, float(np.nanmin(c)) - 5), max(200.0, min(float(np.nanmax(c[np.isfinite(c)])), 1500.0)))
+    ax.set_ylabel("clearance (m)")
+    ax.set_title("distance to each platform minus its true range")
+    ax.legend(fontsize=6, ncol=4)
+    ax = fig.add_subplot(gs[1, 1], sharex=ax)
+    ax.step(t, column(log, "ux"), where="post", label="u_x")
+    ax.step(t, column(log, "uy"), where="post", label="u_y")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("acceleration (m/s$^2$)")
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
