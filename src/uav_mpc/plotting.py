@@ -18,20 +18,26 @@ def column(log: MissionLog, name: str) -> np.ndarray:
 
 
 def draw_track(ax, log: MissionLog, scenario=None, label: str | None = None, ranges: bool = True) -> None:
-    """UAV track, final platform ranges (dashed: initial), target; equal axes, metres ENU."""
-    ax.plot(column(log, "x"), column(log, "y"), lw=1.5, label=label or log.mode)
+    """UAV track, target and each platform's range where the UAV passed it closest.
+
+    Mobile platforms also get their track (thin line) and their starting range (dashed).
+    """
+    x, y = column(log, "x"), column(log, "y")
+    ax.plot(x, y, lw=1.5, label=label or log.mode)
     if ranges:
-        first = {}
-        last = {}
-        for r in log.enemies:
-            first.setdefault(r["id"], r)
-            last[r["id"]] = r
-        for eid, r in last.items():
-            f = first[eid]
-            ax.add_patch(plt.Circle((r["x"], r["y"]), r["range"], color="tab:red", alpha=0.15))
-            if (f["x"], f["y"]) != (r["x"], r["y"]):
-                ax.add_patch(plt.Circle((f["x"], f["y"]), f["range"], fill=False, ls="--", color="tab:red", lw=0.6))
-            ax.annotate(eid, (r["x"], r["y"]), fontsize=6, ha="center")
+        t, c = log.clearances()
+        times = {round(tt, 9): i for i, tt in enumerate(t)}
+        for j, eid in enumerate(log.enemy_ids()):
+            rows = [r for r in log.enemies if r["id"] == eid and round(r["t"], 9) in times]
+            if not rows:
+                continue
+            closest = min(rows, key=lambda r: c[times[round(r["t"], 9)], j])
+            ax.add_patch(plt.Circle((closest["x"], closest["y"]), closest["range"], color="tab:red", alpha=0.18))
+            ex, ey = [r["x"] for r in rows], [r["y"] for r in rows]
+            if np.ptp(ex) + np.ptp(ey) > 0:
+                ax.plot(ex, ey, color="tab:red", lw=0.7)
+                ax.add_patch(plt.Circle((ex[0], ey[0]), rows[0]["range"], fill=False, ls="--", color="tab:red", lw=0.6))
+            ax.annotate(eid, (closest["x"], closest["y"]), fontsize=6, ha="center")
     if scenario is not None:
         tx, ty = scenario.target.position
         ax.plot(tx, ty, marker="*", ms=12, color="gold", mec="k", ls="none", label="target")
