@@ -3,7 +3,8 @@
 The format is documented in ``scenarios/README.md``. Loading is strict: an unknown key, a value
 of the wrong type or out of range, a duplicate enemy id, a layer index out of range, or a start
 or target inside a firing range each produce one line naming the file, the key and what was
-expected; all problems of a file are reported together in one :class:`ScenarioError`.
+expected; all problems of a file are reported together in one :class:`ScenarioError`, and no
+input (unreadable, not UTF-8, not YAML, any YAML document) raises anything else.
 """
 
 from __future__ import annotations
@@ -22,12 +23,18 @@ MODES = ("nominal", "closed_loop", "minmax")
 
 
 class ScenarioError(ValueError):
-    """A scenario file is malformed; ``problems`` lists one message per bad field."""
+    """A scenario file is malformed.
+
+    ``source`` is the file, ``problems`` lists one ``key: expected ..., got ...`` message per bad
+    field; the text of the error repeats the file on every line, ``FILE: key: expected ...``.
+    """
 
     def __init__(self, source: str, problems: list[str]):
         self.source = source
         self.problems = problems
-        super().__init__(f"{source}: invalid scenario\n" + "\n".join(f"  - {p}" for p in problems))
+        n = len(problems)
+        super().__init__(f"{source}: invalid scenario ({n} problem{'s' * (n != 1)})\n"
+                         + "\n".join(f"  {source}: {p}" for p in problems))
 
 
 @dataclass(frozen=True)
@@ -104,62 +111,97 @@ class Scenario:
 # --- validation helpers ------------------------------------------------------------------
 
 
+def _finite_number(v: Any) -> bool:
+    """A YAML int or float (not a bool) representable as a finite float."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:  # an integer beyond the float range
+        return False
+
+
+_NAN_POINT = np.full(2, np.nan)
+
+
 class _Checker:
+    """Collects one message per bad field: ``key: expected ..., got ...``.
+
+    A value that fails its check is replaced by NaN (or a neutral default), so later checks
+    that depend on it (the speed limit, the geometry) stay silent instead of repeating it.
+    """
+
     def __init__(self, source: str):
         self.source = source
         self.problems: list[str] = []
 
     def fail(self, key: str, expected: str, got: Any) -> None:
-        self.problems.append(f"{key}: expected {expected}, got {got!r}")
+        text = repr(got)
+        self.problems.append(f"{key}: expected {expected}, got {text if len(text) <= 80 else text[:77] + '...'}")
 
     def mapping(self, data: Any, key: str, required: set[str], optional: set[str]) -> dict:
         if not isinstance(data, dict):
             self.fail(key or "<top level>", "a mapping", data)
             return {}
+        prefix = key + "." if key else ""
+        allowed = ", ".join(sorted(required | optional))
         for k in data:
             if k not in required | optional:
-                allowed = ", ".join(sorted(required | optional))
-                self.problems.append(f"{key + '.' if key else ''}{k}: unknown key (allowed: {allowed})")
+                self.problems.append(f"{prefix}{k}: unknown key (allowed: {allowed})")
         for k in sorted(required - set(data)):
-            self.problems.append(f"{key + '.' if key else ''}{k}: missing required key")
+            self.problems.append(f"{prefix}{k}: missing required key")
         return data
+
+    def section(self, parent: dict, key: str, required: set[str], optional: set[str]) -> dict:
+        """A nested mapping; a missing one was reported by its parent, so its keys are not."""
+        return self.mapping(parent[key], key, required, optional) if key in parent else {}
 
     def number(self, data: dict, key: str, path: str, check: Callable[[float], bool] = lambda v: True,
                expected: str = "a finite number", default: float | None = None) -> float:
         if key not in data:
             return math.nan if default is None else default
         v = data[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not check(v):
+        if not _finite_number(v) or not check(float(v)):
             self.fail(path, expected, v)
             return math.nan
         return float(v)
 
     def integer(self, data: dict, key: str, path: str, minimum: int) -> int:
-        v = data.get(key)
-        if key in data and (isinstance(v, bool) or not isinstance(v, int) or v < minimum):
+        v = data.get(key, minimum)
+        if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
             self.fail(path, f"an integer >= {minimum}", v)
             return minimum
-        return v if isinstance(v, int) else minimum
+        return v
 
     def string(self, data: dict, key: str, path: str, choices: tuple[str, ...] | None = None) -> str:
-        v = data.get(key)
         if key not in data:
             return ""
+        v = data[key]
         if not isinstance(v, str) or not v or (choices and v not in choices):
             self.fail(path, f"one of {', '.join(choices)}" if choices else "a non-empty string", v)
-            return choices[0] if choices else ""
+            return ""
         return v
 
     def point(self, data: dict, key: str, path: str) -> np.ndarray:
-        v = data.get(key)
         if key not in data:
-            return np.zeros(2)
-        ok = (isinstance(v, (list, tuple)) and len(v) == 2
-              and all(not isinstance(c, bool) and isinstance(c, (int, float)) and math.isfinite(c) for c in v))
-        if not ok:
+            return _NAN_POINT.copy()
+        v = data[key]
+        if not (isinstance(v, list) and len(v) == 2 and all(_finite_number(c) for c in v)):
             self.fail(path, "a list of two finite numbers [x, y] in metres", v)
-            return np.zeros(2)
+            return _NAN_POINT.copy()
         return np.array(v, dtype=float)
+
+    def radii(self, data: dict, key: str) -> tuple[float, ...]:
+        if key not in data:
+            return ()
+        v = data[key]
+        if not isinstance(v, list) or not v or not all(_finite_number(r) and r > 0 for r in v):
+            self.fail(key, "a non-empty list of positive radii in metres, outermost first", v)
+            return ()
+        if any(a <= b for a, b in zip(v, v[1:])):
+            self.fail(key, "strictly decreasing radii (outermost first)", v)
+            return ()
+        return tuple(float(r) for r in v)
 
 
 _POSITIVE = dict(check=lambda v: v > 0, expected="a finite number > 0")
@@ -172,13 +214,12 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     Raises
     ------
     ScenarioError
-        Listing every problem found, each naming the key and what was expected.
+        Listing every problem found, one per bad field, each naming the key and what was expected.
     """
     c = _Checker(source)
     top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies", "noise", "max_time"},
                     {"source", "seed"})
-    p = c.mapping(top.get("planner", {}), "planner",
-                  {"mode", "horizon", "dt", "q", "r"},
+    p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
                   {"deflection_deg", "deflection_trigger_deg", "disturbance_bound"})
     planner = PlannerConfig(
         mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
@@ -193,28 +234,17 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
                            if "disturbance_bound" in p else None),
     )
-    u = c.mapping(top.get("uav", {}), "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
+    u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),
                     c.number(u, "speed_max", "uav.speed_max", **_POSITIVE),
                     c.number(u, "accel_max", "uav.accel_max", **_POSITIVE))
-    if math.isfinite(uav.speed_max) and np.hypot(*uav.velocity) > uav.speed_max + 1e-9:
+    if np.hypot(*uav.velocity) > uav.speed_max + 1e-9:  # False when either is NaN (already reported)
         c.fail("uav.velocity", f"a speed <= uav.speed_max ({uav.speed_max} m/s)", u.get("velocity"))
-    t = c.mapping(top.get("target", {}), "target", {"position", "radius"}, set())
+    t = c.section(top, "target", {"position", "radius"}, set())
     target = Target(c.point(t, "position", "target.position"), c.number(t, "radius", "target.radius", **_POSITIVE))
-
-    layers_raw = top.get("defence_layers", [])
-    layers: tuple[float, ...] = ()
-    if (not isinstance(layers_raw, list) or not layers_raw
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0
-                   for v in layers_raw)):
-        c.fail("defence_layers", "a non-empty list of positive radii in metres, outermost first", layers_raw)
-    else:
-        layers = tuple(float(v) for v in layers_raw)
-        if any(a <= b for a, b in zip(layers, layers[1:])):
-            c.fail("defence_layers", "strictly decreasing radii (outermost first)", layers_raw)
-
-    enemies = _parse_enemies(c, top.get("enemies", []), len(layers))
-    n = c.mapping(top.get("noise", {}), "noise", {"process_std", "process_bound", "measurement_std"}, set())
+    layers = c.radii(top, "defence_layers")
+    enemies = _parse_enemies(c, top.get("enemies", []), len(layers) if "defence_layers" in top else None)
+    n = c.section(top, "noise", {"process_std", "process_bound", "measurement_std"}, set())
     noise = Noise(c.number(n, "process_std", "noise.process_std", **_NONNEG),
                   c.number(n, "process_bound", "noise.process_bound", **_NONNEG),
                   c.number(n, "measurement_std", "noise.measurement_std", **_NONNEG))
@@ -222,20 +252,22 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
             and noise.process_std > 0:
         c.fail("noise.process_bound", "a bound > 0 when planner.mode is minmax and the noise is unbounded"
                " (or set planner.disturbance_bound)", 0.0)
-    name = c.string(top, "name", "name")
+    if "source" in top and not isinstance(top["source"], str):
+        c.fail("source", "a string", top["source"])
     scenario = Scenario(
-        name=name, source=str(top.get("source", "")), planner=planner, uav=uav, target=target,
-        defence_layers=layers, enemies=enemies, noise=noise,
+        name=c.string(top, "name", "name"), source=str(top.get("source", "")), planner=planner, uav=uav,
+        target=target, defence_layers=layers, enemies=enemies, noise=noise,
         seed=c.integer(top, "seed", "seed", 0),
         max_time=c.number(top, "max_time", "max_time", **_POSITIVE), path=source)
-    if not c.problems:
-        _check_geometry(c, scenario)
+    _check_geometry(c, scenario)
     if c.problems:
         raise ScenarioError(source, c.problems)
     return scenario
 
 
-def _parse_enemies(c: _Checker, raw: Any, n_layers: int) -> tuple[EnemyConfig, ...]:
+def _parse_enemies(c: _Checker, raw: Any, n_layers: int | None) -> tuple[EnemyConfig, ...]:
+    """The platforms; ``n_layers`` is None when defence_layers is missing or 0 when it is invalid,
+    and then layer indices are only type-checked (their range cannot be judged)."""
     if raw is None:
         return ()
     if not isinstance(raw, list):
@@ -248,15 +280,19 @@ def _parse_enemies(c: _Checker, raw: Any, n_layers: int) -> tuple[EnemyConfig, .
         eid = c.string(d, "id", f"{key}.id")
         if eid in seen:
             c.problems.append(f"{key}.id: duplicate id {eid!r} (ids must be unique)")
-        seen.add(eid)
-        layer = d.get("layer")
-        if "layer" in d and (isinstance(layer, bool) or not isinstance(layer, int) or not 1 <= layer <= max(n_layers, 1)):
+        if eid:
+            seen.add(eid)
+        layer = d.get("layer", 1)
+        if isinstance(layer, bool) or not isinstance(layer, int) or layer < 1:
+            c.fail(f"{key}.layer", "an integer index into defence_layers, from 1", layer)
+            layer = 1
+        elif n_layers and layer > n_layers:
             c.fail(f"{key}.layer", f"an integer index into defence_layers, 1..{n_layers}", layer)
             layer = 1
         out.append(EnemyConfig(
             id=eid, position=c.point(d, "position", f"{key}.position"),
             range=c.number(d, "range", f"{key}.range", **_POSITIVE),
-            layer=layer if isinstance(layer, int) else 1,
+            layer=layer,
             speed_max=c.number(d, "speed_max", f"{key}.speed_max", **_NONNEG),
             buffer=c.number(d, "buffer", f"{key}.buffer", **_NONNEG, default=0.0),
             pursuit_gain=c.number(d, "pursuit_gain", f"{key}.pursuit_gain", **_POSITIVE,
@@ -265,12 +301,15 @@ def _parse_enemies(c: _Checker, raw: Any, n_layers: int) -> tuple[EnemyConfig, .
 
 
 def _check_geometry(c: _Checker, s: Scenario) -> None:
+    """Start and target against the ranges; NaN fields (already reported) compare False."""
     for i, e in enumerate(s.enemies):
-        if np.linalg.norm(s.uav.position - e.position) <= e.range + e.buffer:
-            c.problems.append(f"uav.position: starts inside the range (+buffer) of enemies[{i}] {e.id!r}")
-        if e.speed_max == 0 and np.linalg.norm(s.target.position - e.position) <= e.range:
-            c.problems.append(f"target.position: lies inside the range of static enemies[{i}] {e.id!r}"
-                              " (the mission cannot be completed)")
+        radius = e.range + e.buffer
+        if np.linalg.norm(s.uav.position - e.position) <= radius:
+            c.problems.append(f"uav.position: starts inside the range (+buffer) of enemies[{i}] {e.id!r}"
+                              f" ({radius:g} m around {e.position.tolist()})")
+        if e.speed_max == 0 and np.linalg.norm(s.target.position - e.position) <= radius:
+            c.problems.append(f"target.position: lies inside the range (+buffer) of static enemies[{i}] {e.id!r}"
+                              f" ({radius:g} m around {e.position.tolist()}; the mission cannot be completed)")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -283,9 +322,13 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ScenarioError(str(path), [f"cannot read file: {exc.strerror or exc}"]) from exc
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), [f"not UTF-8 text: {exc.reason} at byte {exc.start}"]) from exc
     except yaml.YAMLError as exc:
         raise ScenarioError(str(path), [f"not valid YAML: {exc}"]) from exc
+    except RecursionError:
+        raise ScenarioError(str(path), ["not a scenario: YAML nested too deeply"]) from None
     return parse_scenario(data, str(path))
