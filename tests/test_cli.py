@@ -73,3 +73,15 @@ def test_bad_arguments_exit_non_zero_with_a_reason(tmp_path):
     assert r.returncode != 0 and "bogus" in r.stderr
     r = run("simulate", tmp_path / "missing.yaml", "--out", tmp_path / "o")
     assert r.returncode == 2 and "missing.yaml" in r.stderr
+
+
+EXPECTED_FIGURES = {f"fig{n}.png" for n in
+                    ["5.2", "5.3", "5.4", "5.5", "5.6", "5.7"] + [f"6.{k}" for k in range(1, 13)]
+                    + [f"7.{k}" for k in range(1, 6)]}
+
+
+@pytest.mark.slow
+def test_figures_writes_one_png_per_thesis_figure_named_by_number(tmp_path):
+    r = run("figures", "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert {p.name for p in tmp_path.iterdir()} == EXPECTED_FIGURES

@@ -1,0 +1,28 @@
+"""``uav-mpc figures --out DIR``: our versions of the thesis's figures of chapters 5-7."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+DEFAULT_SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("figures", help="regenerate the thesis's figures (chapters 5-7) as PNGs",
+                       description="Fly the thesis missions and write fig5.2.png ... fig7.5.png into --out "
+                                   "(Figs 7.6-7.7 come from `uav-mpc bench --plot`).")
+    p.add_argument("--out", required=True, help="output directory (created)")
+    p.add_argument("--scenarios", default=str(DEFAULT_SCENARIOS),
+                   help="folder with thesis-5.1/6.1/6.2/7.1 and head-on-0/30/45 .yaml (default: %(default)s)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..figures import make_figures
+
+    folder = Path(args.scenarios)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"--scenarios: no such folder {folder}")
+    for path in make_figures(folder, Path(args.out)):
+        print(path)
+    return 0
