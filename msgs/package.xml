@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>Messages of the robust MPC UAV mission planner: enemy states, planner and mission status.</description>
   <maintainer email="maintainers@users.noreply.uavmpc.example">uav-mpc maintainers</maintainer>
-  <license>TODO</license>
+  <license>MIT</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
