@@ -3,6 +3,9 @@
 Problem form: minimise 1/2 v'Hv + f'v subject to A v <= b, optionally with slack s >= 0 on a
 subset of the rows (the enemy constraints) under an exact L1 penalty rho 1's (+ a tiny
 quadratic eps/2 s's that keeps the Hessian definite and does not affect exactness).
+
+:func:`solve_qp` solves one problem from scratch; :class:`QpWorkspace` solves a sequence of
+problems of one size, warm-started from the previous active set (DAQP) — the planners' path.
 """
 
 from __future__ import annotations
@@ -81,3 +84,43 @@ def solve_qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, solver:
     if x is None:
         return QpResult(None, status)
     return QpResult(x[:n], status, float(np.max(x[n:], initial=0.0)))
+
+
+class QpWorkspace:
+    """Repeated hard-constrained QPs of one solver, warm-started where the solver allows it.
+
+    With DAQP one workspace (``daqp.Model``) is kept per row count; each solve updates its data
+    and starts from the active set of the previous solve, which along a mission is usually the
+    optimal one (1-2 active-set iterations instead of tens). The Hessian is compared by
+    identity: pass the same array for an unchanged H (its factorisation is reused) and never
+    modify it in place. A warm solve that does not report optimal is repeated from scratch by
+    :func:`solve_qp`, whose verdict (infeasible or failed) stands. Clarabel, an interior-point
+    method without warm starts, and problems with soft rows are solved by :func:`solve_qp`.
+    """
+
+    def __init__(self, solver: str = "daqp"):
+        if solver not in QP_SOLVERS:
+            raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {solver!r}")
+        self.solver = solver
+        self._models: dict[int, tuple[daqp.Model, np.ndarray]] = {}  # rows -> (model, its H)
+
+    def solve(self, H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray,
+              soft_rows: np.ndarray | None = None, penalty: float = SLACK_PENALTY) -> QpResult:
+        """Same problem and result as :func:`solve_qp` (shapes there)."""
+        if self.solver != "daqp" or A.shape[0] == 0 or (soft_rows is not None and np.any(soft_rows)):
+            return solve_qp(H, f, A, b, self.solver, soft_rows, penalty)
+        A = np.ascontiguousarray(A)
+        m = A.shape[0]
+        if m not in self._models:
+            model = daqp.Model()
+            ok = model.setup(H, f, A, b, np.full(m, -1e30))[0] >= 0
+        else:
+            model, H_prev = self._models[m]
+            ok = model.update(H=None if H is H_prev else H, f=f, A=A, bupper=b) >= 0
+        self._models[m] = (model, H)
+        if ok:
+            x, _, flag, _ = model.solve()
+            if flag in (1, 2):
+                return QpResult(np.array(x), "optimal")
+        del self._models[m]  # the next solve of this size starts afresh
+        return solve_qp(H, f, A, b, self.solver)
