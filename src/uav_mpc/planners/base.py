@@ -14,7 +14,7 @@ import numpy as np
 from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
 from ..scenario import Scenario
-from .qp import QP_SOLVERS, QpResult, solve_qp
+from .qp import QP_SOLVERS, QpResult, QpWorkspace
 
 
 @dataclass(frozen=True)
@@ -136,6 +136,7 @@ class MpcPlanner:
 
         self.Z0, self.Zv, self.Zw = stack(pr.Te, pr.Tu), stack(pr.Se, pr.Su), stack(pr.We, pr.Wu)
         self.H = 2 * self.Zv.T @ self.Zv
+        self._qp = QpWorkspace(setup.solver)  # warm-started from the previous step's active set
         # Static state constraints over the horizon (speed polygon on v_k, accel box on u_{k-1}).
         self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
         sp_a, sp_b = speed_polygon(setup.speed_max)
@@ -163,7 +164,7 @@ class MpcPlanner:
     def _optimise(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
         """Minimise the nominal cost |Z0 e0 + Zv v|^2 subject to A v <= b. Returns (result, cost)."""
         z0 = self.Z0 @ e0
-        res = solve_qp(self.H, 2 * self.Zv.T @ z0, A, b, self.setup.solver, soft)
+        res = self._qp.solve(self.H, 2 * self.Zv.T @ z0, A, b, soft)
         cost = float(np.sum((z0 + self.Zv @ res.x) ** 2)) if res.x is not None else np.nan
         return res, cost
 
