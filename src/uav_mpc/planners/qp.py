@@ -1,8 +1,11 @@
 """Dense QP assembly pieces and one solve function over interchangeable solvers.
 
 Problem form: minimise 1/2 v'Hv + f'v subject to A v <= b, optionally with slack s >= 0 on a
-subset of the rows (the enemy constraints) under an exact L1 penalty rho 1's (+ a tiny
-quadratic eps/2 s's that keeps the Hessian definite and does not affect exactness).
+subset of the rows (the enemy constraints) under an exact L1 penalty rho 1's, plus a quadratic
+eps rho/2 s's. The quadratic keeps the Hessian definite and, where some violation is
+unavoidable, spreads it over the platforms instead of letting the L1 term (indifferent to how
+a fixed total is split) put it all into one range; it does not affect exactness: s = 0 whenever
+the hard problem is feasible and rho exceeds its multipliers.
 
 :func:`solve_qp` solves one problem from scratch; :class:`QpWorkspace` solves a sequence of
 problems of one size, warm-started from the previous active set (DAQP) — the planners' path.
@@ -20,7 +23,7 @@ import scipy.sparse as sp
 from ..assumptions import SLACK_PENALTY
 
 QP_SOLVERS = ("daqp", "clarabel")
-SLACK_QUADRATIC = 1.0e-6  # eps on s's, relative to the L1 weight: negligible
+SLACK_QUADRATIC = 1.0e-2  # relative to the L1 weight: spreads an unavoidable violation evenly
 
 
 @dataclass(frozen=True)
