@@ -24,3 +24,7 @@ bool active
 
 # True if the enemy can move at all (false = fixed site).
 bool mobile
+
+# Speed at which it can close in on the UAV now [m/s]: its top speed while pursuing, else 0.
+# The planner keeps out of the disc of radius range + buffer + reach_speed * t.
+float64 reach_speed

@@ -35,3 +35,10 @@ uint32 fallback_steps
 
 # First control input applied: [ax, ay] acceleration in map [m/s^2].
 float64[] first_input
+
+# Largest slack on the enemy constraints [m]; 0 unless relaxed.
+float64 slack
+
+# First entry of the decision vector [m/s^2]: du_0 (nominal) or the perturbation g_0
+# (closed_loop, minmax) on top of the feedback du = -K e + g.
+float64[] first_decision
