@@ -1,0 +1,72 @@
+"""``uav-mpc campaign SCENARIO [--modes M,..] [--seeds K] [--jobs J] --out DIR``: a Monte-Carlo campaign."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from ..campaign import CsvAppender, campaign_seeds, run_campaign, write_campaign
+from ..planners.minmax import MINMAX_METHODS
+from ..planners.qp import QP_SOLVERS
+from ..scenario import MODES, load_scenario
+
+
+def register(sub) -> None:
+    from ..cli import mode_name, positive_int
+
+    def modes(text: str) -> list[str]:
+        names = [m.strip() for m in text.split(",") if m.strip()]
+        if not names:
+            raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(MODES)}, got {text!r}")
+        return list(dict.fromkeys(mode_name(m) for m in names))
+
+    p = sub.add_parser("campaign", help="fly many noise seeds per planner in parallel; campaign.csv and campaign.png",
+                       description="Fly K noise seeds per mode (seeds FIRST..FIRST+K-1, the same for every mode) "
+                                   "in J worker processes; write campaign.csv (one row per run) and campaign.png "
+                                   "(clearance distribution and violation rate per mode) into --out.")
+    p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
+    p.add_argument("--modes", type=modes, default=list(MODES),
+                   help=f"comma-separated planners (default: {','.join(MODES)})")
+    p.add_argument("--seeds", type=positive_int, default=20, help="noise seeds per mode, K (default: 20)")
+    p.add_argument("--first-seed", type=int, default=0, help="first noise seed (default: 0)")
+    p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
+                   help="worker processes (default: the number of CPUs)")
+    p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
+    p.add_argument("--solver", choices=QP_SOLVERS, help="QP solver of nominal/closed_loop (default: daqp)")
+    p.add_argument("--minmax-method", choices=MINMAX_METHODS, help="how minmax solves its problem (default: sdp)")
+    p.add_argument("--out", required=True, help="output directory (created)")
+    p.add_argument("--no-plot", action="store_true", help="skip campaign.png")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    scenario = load_scenario(args.scenario)
+    seeds = campaign_seeds(args.seeds, args.first_seed)
+    overrides = {k: v for k, v in dict(horizon=args.horizon, solver=args.solver,
+                                       minmax_method=args.minmax_method).items() if v is not None}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    partial = CsvAppender(out / "campaign.csv")  # rows as they finish; rewritten sorted below
+    try:
+        rows = run_campaign(scenario, args.modes, seeds, args.jobs, progress=not args.quiet, on_row=partial,
+                            **overrides)
+    finally:
+        partial.close()
+    summary = write_campaign(rows, out, scenario.name, plot=not args.no_plot)
+    print(f"{'mode':<12} {'runs':>5} {'reached':>8} {'violating':>9} {'viol.steps':>10} {'min clr m':>10} "
+          f"{'median clr m':>12} {'relaxed':>8} {'fallback':>8} {'solve ms':>9}")
+    for mode, s in summary.items():
+        print(f"{mode:<12} {s['runs']:>5} {s['reached_target']:>8} {s['runs_with_violation']:>9} "
+              f"{s['violation_steps']:>10} {_num(s['min_clearance_m']):>10} {_num(s['median_min_clearance_m']):>12} "
+              f"{s['relaxed_steps']:>8} {s['fallback_steps']:>8} {_num(s['solve_ms_median'], 3):>9}")
+    print(f"wrote {out}/campaign.csv" + ("" if args.no_plot else ", campaign.png"))
+    failed = [f"{r['mode']} seed {r['seed']}: {r['error']}" for r in rows if r["error"]]
+    for line in failed:
+        print(f"run failed: {line}")
+    return 1 if failed else 0
+
+
+def _num(v: float | None, digits: int = 2) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
