@@ -44,8 +44,8 @@ class PlannerSetup:
             raise ValueError(f"horizon: expected an integer >= 1, got {self.horizon}")
         if self.solver not in QP_SOLVERS:
             raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
-        if self.minmax_method not in ("sdp",):
-            raise ValueError(f"minmax_method: expected sdp, got {self.minmax_method!r}")
+        if self.minmax_method not in ("sdp", "tau_qp"):
+            raise ValueError(f"minmax_method: expected sdp or tau_qp, got {self.minmax_method!r}")
         if self.propagation not in ("closed_loop", "open_loop"):
             raise ValueError(f"propagation: expected closed_loop or open_loop, got {self.propagation!r}")
         for name in ("dt", "q", "r", "speed_max", "accel_max"):
