@@ -17,6 +17,15 @@ Scaling (t is ~1e7 kilometres from the target): with s = max(1, |Z0 e0|), G = s 
 tau = s tau~ and the congruence diag(1/s, I, 1/sqrt(s)), the LMI reads
 [[t~ - sum(tau~)/s, z~', 0], [z~, I, Zw/sqrt(s)], [0, ., T~]] with z~ = Z0 e0 / s + Zv g.
 The problem is compiled once per structure (cvxpy parameters, DPP) and solved by Clarabel.
+
+Two ways of solving the relaxation (``PlannerSetup.minmax_method``):
+
+* ``sdp``: the LMI above as a semidefinite program (cvxpy + Clarabel), the exact reference;
+* ``tau_qp``: for fixed multipliers tau the relaxed worst case is a convex quadratic in G, so
+  the step is a short sequence of warm-started dense QPs in G (DAQP): joint Newton steps in
+  (G, tau) on a log-det barrier with tau eliminated in closed form (derivation in
+  :mod:`.tau_qp`), tau warm-started from the previous step. Every iterate is feasible for the
+  LMI, so the cost it reports is a valid worst-case bound.
 """
 
 from __future__ import annotations
@@ -28,8 +37,9 @@ from ..assumptions import SLACK_PENALTY
 from ..model import Predictions, closed_loop_predictions
 from .base import MpcPlanner
 from .qp import QpResult
+from .tau_qp import TauQp
 
-MINMAX_METHODS = ("sdp",)
+MINMAX_METHODS = ("sdp", "tau_qp")
 
 
 class _Sdp:
@@ -86,6 +96,7 @@ class MinMaxPlanner(MpcPlanner):
     def __init__(self, setup):
         self._sdps: dict[tuple[int, bool], _Sdp] = {}
         super().__init__(setup)
+        self._tau_qp = TauQp(self.Zv, self.Zw, setup.solver) if setup.minmax_method == "tau_qp" else None
 
     def _predictions(self) -> Predictions:
         return closed_loop_predictions(self.model, self.K, self.setup.horizon,
@@ -96,6 +107,8 @@ class MinMaxPlanner(MpcPlanner):
         return np.abs(MW).sum(axis=1)
 
     def _optimise(self, e0, A, b, soft):
+        if self._tau_qp is not None:
+            return self._tau_qp.solve(self.Z0 @ e0, A, b, soft)
         key = (A.shape[0], soft is not None)
         if key not in self._sdps:
             self._sdps[key] = _Sdp(self.Zv, self.Zw.shape[1], A.shape[0], soft)

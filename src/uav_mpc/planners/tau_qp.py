@@ -1,0 +1,202 @@
+"""The min-max relaxation solved as a sequence of QPs in G with S-procedure multipliers tau.
+
+Bound for fixed multipliers. For the LMI of :mod:`.minmax` (cost output z = Z0 e0 + Zv G,
+disturbance map Zw, Q = Zw'Zw, T = diag(tau)) take the Schur complement with respect to its
+lower right block [[I, Zw], [Zw', T]], positive definite iff S = T - Q > 0:
+
+    t >= sum(tau) + z' (I - Zw T^-1 Zw')^-1 z = sum(tau) + |z|^2 + y' S^-1 y,   y = Zw' z,   (*)
+
+the second form by the Woodbury identity. So for any tau with S > 0, F(G, tau), the right-hand
+side of (*), bounds the worst case of |z + Zw W|^2 over |W| <= 1, and the SDP optimum is the
+minimum of F over G (feasible) and tau (S > 0). F is jointly convex (the partial minimisation
+over t of the SDP); for fixed tau it is the convex quadratic |z|^2 + |C z|^2 in G with
+C = L^-1 Zw', S = L L': a QP with Hessian 2 (Zv'Zv + (C Zv)'(C Zv)).
+
+Why not alternate. Alternating that QP with a minimisation over tau converges slowly (zig-zag)
+where the two blocks are coupled, and at the SDP optimum S is often singular, where plain
+Newton in tau stalls. We therefore take Newton steps in (G, tau) jointly on the barrier function
+
+    F_mu(G, tau) = F(G, tau) - mu log det S,
+
+with the gradient and Hessian (u = S^-1 y, P = Zw'Zv, all blocks exact):
+
+    g_G  = 2 Zv' z + 2 P' u                     H_GG = 2 Zv'Zv + 2 P' S^-1 P
+    g_t  = 1 - u*u - mu diag(S^-1)              H_Gt = -2 P' S^-1 diag(u)
+                                                H_tt = 2 (u u') o S^-1 + mu S^-1 o S^-1
+
+(o: elementwise). tau carries no constraint but S > 0, so the Newton step's tau part is
+eliminated in closed form, dtau = -H_tt^-1 (g_t + H_tG dG), and the step in G solves the
+QP with the reduced Hessian H_GG - H_Gt H_tt^-1 H_tG under the planner's constraints A G <= b
+(warm-started DAQP). A backtracking line search on F_mu (plus the exact L1 penalty of the soft
+rows, when relaxed) keeps S > 0 and G feasible (a convex combination of feasible points).
+
+Accuracy. The barrier log det S has parameter 2N, so a centred point is within 2N mu of the
+optimum of F; mu is decreased geometrically to ``BOUND_TOL`` F / 2N. The reported cost is F at
+the final iterate, a valid worst-case bound whatever the number of iterations, because every
+iterate has S > 0 and G feasible. tau is warm-started from the previous step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from ..assumptions import SLACK_PENALTY
+from .qp import QpResult, QpWorkspace
+
+#: Relative accuracy aimed for: the last barrier weight is BOUND_TOL F / 2N (gap BOUND_TOL F).
+BOUND_TOL = 1.0e-4
+#: First barrier weight of a step, relative to F / 2N, and the factor between centrings.
+MU_START = 1.0e-2
+MU_SHRINK = 0.1
+#: Most Newton steps (each one QP) per planning step.
+MAX_NEWTON = 40
+
+
+class TauQp:
+    """Solve min over (G, tau) of F (*) subject to A G <= b for one structure (Zv, Zw).
+
+    Parameters
+    ----------
+    Zv : (nz, nv) cost output per decision variable.
+    Zw : (nz, nw) cost output per unit-box disturbance.
+    solver : QP solver of the Newton steps (``QP_SOLVERS``).
+    """
+
+    def __init__(self, Zv: np.ndarray, Zw: np.ndarray, solver: str = "daqp"):
+        self.Zv, self.Zw = Zv, Zw
+        self.ZvZv, self.P, self.Q = Zv.T @ Zv, Zw.T @ Zv, Zw.T @ Zw
+        self.nw = Zw.shape[1]
+        self.qp = QpWorkspace(solver)
+        self.tau = self.initial()  # warm start of the next step; S > 0 always
+
+    def initial(self, y: np.ndarray | None = None) -> np.ndarray:
+        """The diagonally dominant multipliers tau = rowsum|Q| + |y| (+ a margin), (nw,).
+
+        diag(tau) - Q >= diag(|y|) + margin > 0, so y' S^-1 y <= sum y_i^2 / |y_i| and
+        F <= |z|^2 + 2 |y|_1 + sum_ij |Q_ij|: the best bound of this diagonal form (the minimum
+        over s of sum(s) + sum y_i^2 / s_i is at s = |y|), a good start far from the target.
+        """
+        rows = np.abs(self.Q).sum(axis=1)
+        margin = 1e-3 * max(1.0, float(rows.max(initial=0.0)))
+        return rows + margin + (0.0 if y is None else np.abs(y))
+
+    def bound(self, z: np.ndarray, tau: np.ndarray) -> float:
+        """F (*) at cost output z (nz,) and multipliers tau (nw,); +inf unless S > 0."""
+        L = self._chol(tau)
+        if L is None:
+            return np.inf
+        c = scipy.linalg.solve_triangular(L, self.Zw.T @ z, lower=True)
+        return float(tau.sum() + z @ z + c @ c)
+
+    def _chol(self, tau: np.ndarray) -> np.ndarray | None:
+        try:
+            return np.linalg.cholesky(np.diag(tau) - self.Q)
+        except np.linalg.LinAlgError:
+            return None
+
+    def _merit(self, z0, G, tau, mu, penalty) -> float:
+        """F_mu plus the L1 penalty (a function of G) of the soft rows; +inf unless S > 0."""
+        z = z0 + self.Zv @ G
+        L = self._chol(tau)
+        if L is None:
+            return np.inf
+        c = scipy.linalg.solve_triangular(L, self.Zw.T @ z, lower=True)
+        return float(tau.sum() + z @ z + c @ c - 2.0 * mu * np.log(np.diag(L)).sum() + penalty(G))
+
+    def solve(self, z0: np.ndarray, A: np.ndarray, b: np.ndarray,
+              soft: np.ndarray | None = None) -> tuple[QpResult, float]:
+        """Minimise the bound from z0 = Z0 e0 (nz,) subject to A G <= b (soft rows: L1 penalty).
+
+        Returns the result (G (nv,), status, largest slack) and the bound F; (failed, NaN) if
+        even the first QP has no solution (``status`` says why).
+        """
+        if soft is not None and np.any(soft):
+            As, bs = A[soft], b[soft]
+
+            def penalty(G):
+                return SLACK_PENALTY * float(np.maximum(As @ G - bs, 0.0).sum())
+        else:
+            def penalty(G):
+                return 0.0
+        tau = self.tau
+        diagonal = self.initial(self.Zw.T @ z0)
+        if self.bound(z0, diagonal) < self.bound(z0, tau):
+            tau = diagonal
+        first = self._g_step(z0, tau, A, b, soft)
+        if first.x is None:
+            return first, np.nan
+        G = first.x
+        if not np.any(self.Q):  # no disturbance: the nominal problem, F = |z|^2 as tau -> 0
+            z = z0 + self.Zv @ G
+            return first, float(z @ z)
+        F = self.bound(z0 + self.Zv @ G, tau)
+        mu = MU_START * F / self.nw
+        for _ in range(MAX_NEWTON):
+            mu = min(mu, MU_START * F / self.nw)
+            mu_end = BOUND_TOL * F / self.nw
+            step = self._newton(z0, G, tau, mu, A, b, soft, penalty)
+            if step is None:  # the QP failed: keep the last (valid) iterate
+                break
+            dG, dtau, decrease = step
+            if decrease <= mu:  # centred for this mu
+                if mu <= mu_end:
+                    break
+                mu = max(MU_SHRINK * mu, mu_end)
+                continue
+            a = self._max_step(tau, dtau)
+            m0 = self._merit(z0, G, tau, mu, penalty)
+            while a > 1e-10 and self._merit(z0, G + a * dG, tau + a * dtau, mu, penalty) > m0 - 0.25 * a * decrease:
+                a *= 0.5
+            if a <= 1e-10:
+                break
+            G, tau = G + a * dG, tau + a * dtau
+            F = self.bound(z0 + self.Zv @ G, tau)
+        self.tau = tau
+        slack = 0.0 if soft is None else float(np.max(np.maximum(A[soft] @ G - b[soft], 0.0), initial=0.0))
+        return QpResult(G, "optimal", slack), F
+
+    def _g_step(self, z0, tau, A, b, soft) -> QpResult:
+        """The QP in G for fixed tau: min |z|^2 + |C z|^2 (exact minimiser of F for this tau)."""
+        L = self._chol(tau)
+        CP = scipy.linalg.solve_triangular(L, self.P, lower=True)
+        Cz0 = scipy.linalg.solve_triangular(L, self.Zw.T @ z0, lower=True)
+        H = 2.0 * (self.ZvZv + CP.T @ CP)
+        f = 2.0 * (self.Zv.T @ z0 + CP.T @ Cz0)
+        return self.qp.solve(H, f, A, b, soft)
+
+    def _newton(self, z0, G, tau, mu, A, b, soft, penalty):
+        """Joint Newton step (dG, dtau) on F_mu under A (G + dG) <= b, and its predicted decrease."""
+        z = z0 + self.Zv @ G
+        y = self.Zw.T @ z
+        Lc = (self._chol(tau), True)
+        Si = scipy.linalg.cho_solve(Lc, np.eye(self.nw))
+        u = Si @ y
+        SiP = Si @ self.P  # (nw, nv)
+        g_G = 2.0 * (self.Zv.T @ z + self.P.T @ u)
+        g_t = 1.0 - u * u - mu * np.diag(Si)
+        H_GG = 2.0 * (self.ZvZv + self.P.T @ SiP)
+        H_tG = -2.0 * u[:, None] * SiP  # (nw, nv)
+        H_tt = 2.0 * np.outer(u, u) * Si + mu * Si * Si
+        try:
+            K = scipy.linalg.cho_factor(H_tt)
+        except np.linalg.LinAlgError:
+            return None
+        X = scipy.linalg.cho_solve(K, np.column_stack([H_tG, g_t]))
+        H_red = H_GG - H_tG.T @ X[:, :-1]
+        H_red = 0.5 * (H_red + H_red.T)
+        g_red = g_G - H_tG.T @ X[:, -1]
+        res = self.qp.solve(H_red, g_red - H_red @ G, A, b, soft)  # in G_new = G + dG
+        if res.x is None:
+            return None
+        dG = res.x - G
+        dtau = -(X[:, -1] + X[:, :-1] @ dG)
+        decrease = -float(g_G @ dG + g_t @ dtau) - (penalty(res.x) - penalty(G))
+        return dG, dtau, decrease
+
+    def _max_step(self, tau: np.ndarray, dtau: np.ndarray) -> float:
+        """min(1, 0.95 x the longest step a with diag(tau + a dtau) - Q > 0)."""
+        L = self._chol(tau)
+        M = scipy.linalg.solve_triangular(L, scipy.linalg.solve_triangular(L, np.diag(dtau), lower=True).T, lower=True)
+        lam = float(np.linalg.eigvalsh(-M)[-1])
+        return 1.0 if lam <= 0 else min(1.0, 0.95 / lam)
