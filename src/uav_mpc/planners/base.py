@@ -170,27 +170,42 @@ class MpcPlanner:
 
     # --- the step -----------------------------------------------------------------------
 
-    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes (5.14-5.16) held over the horizon, as rows in v: (nE N, 2N), (nE N,)."""
+    def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
+        """Enemy half-planes n_j . p_k <= c_jk on p_1..p_N (5.14-5.16): normals (nE, 2), offsets (nE, N) m."""
         N = self.setup.horizon
-        if not enemies:
-            return np.zeros((0, NU * N)), np.zeros(0)
         planes = [self.enemies.build(x[POS], x[VEL], e.id, np.asarray(e.position, float), e.radius)
                   for e in enemies]
-        normals = np.array([h.normal for h in planes])  # (nE, 2)
-        offsets = np.array([h.offset for h in planes]) - normals @ self.setup.target  # error coords
+        normals = np.array([h.normal for h in planes]).reshape(-1, 2)  # (nE, 2)
         # A pursuer closes in by up to reach_speed per second; the UAV needs at most
         # (speed_max + reach_speed) / accel_max to turn its own closing speed around, so the
         # half-plane at step k is shifted out by reach_speed min(k dt, that time) (5.15).
         vr = np.array([e.reach_speed for e in enemies])[:, None]
         t_turn = (self.setup.speed_max + vr) / self.setup.accel_max
         reach = vr * np.minimum(self.setup.dt * np.arange(1, N + 1), t_turn)  # (nE, N) m
-        offsets = offsets[:, None] - reach  # (nE, N)
+        return normals, np.array([h.offset for h in planes]).reshape(-1, 1) - reach
+
+    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
+        """Enemy half-planes (5.14-5.16) held over the horizon, as rows in v: (nE N, 2N), (nE N,)."""
+        N = self.setup.horizon
+        if not enemies:
+            return np.zeros((0, NU * N)), np.zeros(0)
+        normals, offsets = self.enemy_halfplanes(x, enemies)
+        offsets = offsets - (normals @ self.setup.target)[:, None]  # error coords
         e0 = x - self.x_ref
         A = np.einsum("jd,kdv->jkv", normals, self.Se_pos).reshape(-1, NU * N)
         free = np.einsum("jd,kdv,v->jk", normals, self.Te_pos, e0)
-        zeta = self.tightening_rows(np.einsum("jd,kdw->jkw", normals, self.We_pos).reshape(len(planes) * N, -1))
+        zeta = self.tightening_rows(np.einsum("jd,kdw->jkw", normals, self.We_pos).reshape(len(enemies) * N, -1))
         return A, (offsets - free).ravel() - zeta
+
+    def constraints(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray, int]:
+        """All rows A v <= b at the estimate x (6,): static rows first, then the enemy rows.
+
+        Returns A (m, 2N), b (m,) and the number of enemy rows (the last ones, softened on relaxation).
+        """
+        Ae, be = self.enemy_rows(x, enemies)
+        A = np.vstack([self.static_v, Ae])
+        b = np.concatenate([self.static_b - self.static_e0 @ (x - self.x_ref), be])
+        return A, b, len(be)
 
     def plan(self, x: np.ndarray, enemies: list[EnemyObservation]) -> Plan:
         """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms."""
@@ -199,13 +214,11 @@ class MpcPlanner:
         e0 = x - self.x_ref
         if not np.all(np.isfinite(x)) or any(not np.all(np.isfinite(e.position)) for e in enemies):
             return self._fallback(x, e0, t0)
-        Ae, be = self.enemy_rows(x, enemies)
-        A = np.vstack([self.static_v, Ae])
-        b = np.concatenate([self.static_b - self.static_e0 @ e0, be])
+        A, b, n_enemy = self.constraints(x, enemies)
         res, cost = self._optimise(e0, A, b, None)
         status = "optimal"
         if res.x is None:
-            soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(len(be), bool)])
+            soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
             res, cost = self._optimise(e0, A, b, soft)
             status = "relaxed"
         if res.x is None:
