@@ -1,0 +1,1 @@
+"""enemy_pkg: see the package description in package.xml."""

@@ -1,0 +1,23 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypenamespace="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>enemy_pkg</name>
+  <version>0.1.0</version>
+  <description>Enemy air-defence node: static and mobile platforms in activation layers pursuing the UAV (uav_mpc.enemies); publishes the enemy array and range markers.</description>
+  <maintainer email="maintainers@users.noreply.uavmpc.example">uav-mpc maintainers</maintainer>
+  <license>MIT</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sim_pkg</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>uav_mpc_msgs</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <!-- Python: the uav_mpc core library (pip install the repository root); not a rosdep key. -->
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

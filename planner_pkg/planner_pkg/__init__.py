@@ -1,0 +1,1 @@
+"""planner_pkg: see the package description in package.xml."""

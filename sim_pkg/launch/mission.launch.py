@@ -1,0 +1,34 @@
+"""The whole stack on a ROS 2 Jazzy install: /sim, /enemy, /estimator and /planner.
+
+    ros2 launch sim_pkg mission.launch.py [scenario:=FILE.yaml] [mode:=minmax] [realtime:=true]
+
+Lockstep on the simulator's /clock unless realtime:=true. Record with ``ros2 bag record -a -s mcap``
+(transient-local topics: see the QoS in sim_pkg/interfaces.py). ``uav-mpc launch`` does the same
+with its own recorder and writes the mission files.
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackageShare
+
+
+def generate_launch_description():
+    share = FindPackageShare("sim_pkg")
+    scenario, mode, realtime = (LaunchConfiguration(n) for n in ("scenario", "mode", "realtime"))
+    lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
+    config = PathJoinSubstitution([share, "config", "mission.yaml"])
+    on_clock = {"scenario": scenario, "use_sim_time": lockstep}
+    return LaunchDescription([
+        DeclareLaunchArgument("scenario", default_value=PathJoinSubstitution([share, "scenarios", "thesis-7.1.yaml"]),
+                              description="mission scenario YAML file"),
+        DeclareLaunchArgument("mode", default_value="nominal", description="planner: nominal | closed_loop | minmax"),
+        DeclareLaunchArgument("realtime", default_value="false", description="wall clock instead of lockstep"),
+        Node(package="sim_pkg", executable="sim_node", name="sim",
+             parameters=[config, {"scenario": scenario, "realtime": realtime}]),
+        Node(package="enemy_pkg", executable="enemy_node", name="enemy", parameters=[config, on_clock]),
+        Node(package="planner_pkg", executable="estimator_node", name="estimator", parameters=[config, on_clock]),
+        Node(package="planner_pkg", executable="planner_node", name="planner",
+             parameters=[config, {**on_clock, "mode": mode}]),
+    ])

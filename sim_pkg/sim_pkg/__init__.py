@@ -1,0 +1,1 @@
+"""sim_pkg: see the package description in package.xml."""

@@ -1,0 +1,264 @@
+"""What every node of the stack agrees on: topics, QoS, time stamps, parameters, the default scenario.
+
+enemy_pkg and planner_pkg import this module (they exec_depend on sim_pkg), so a topic name or
+a QoS setting is written once. Frame ``map``, ENU, SI units throughout.
+
+Every message of one sample step k carries the same header stamp t_k (integer nanoseconds):
+the simulator stamps the state it publishes, and each node stamps its outputs with the stamp of
+the inputs they were computed from. Nodes pair messages by stamp, never by arrival order.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+FRAME = "map"
+BODY_FRAME = "base_link"
+
+CLOCK = "/clock"
+ODOM = "/uav/odom"
+POSITION = "/uav/position"
+COMMAND = "/uav/accel_cmd"
+APPLIED = "/uav/accel_applied"
+DISTURBANCE = "/sim/disturbance"
+ESTIMATE = "/uav/estimate"
+ENEMIES = "/enemies"
+ENEMY_MARKERS = "/enemies/markers"
+PLANNER_STATUS = "/planner/status"
+PATH = "/planner/path"
+PLANNER_MARKERS = "/planner/markers"
+MISSION = "/mission/status"
+DIAGNOSTICS = "/diagnostics"
+
+#: Topic -> message type of the stack (what the recorder subscribes to before the nodes start).
+TOPICS: dict[str, str] = {
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    ODOM: "nav_msgs/msg/Odometry",
+    POSITION: "geometry_msgs/msg/PointStamped",
+    COMMAND: "geometry_msgs/msg/AccelStamped",
+    APPLIED: "geometry_msgs/msg/AccelStamped",
+    DISTURBANCE: "geometry_msgs/msg/AccelStamped",
+    ESTIMATE: "nav_msgs/msg/Odometry",
+    ENEMIES: "uav_mpc_msgs/msg/EnemyArray",
+    ENEMY_MARKERS: "visualization_msgs/msg/MarkerArray",
+    PLANNER_STATUS: "uav_mpc_msgs/msg/PlannerStatus",
+    PATH: "nav_msgs/msg/Path",
+    PLANNER_MARKERS: "visualization_msgs/msg/MarkerArray",
+    MISSION: "uav_mpc_msgs/msg/MissionStatus",
+    DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+}
+
+#: Every stack topic but /clock: reliable, and transient-local so that a node (or the recorder)
+#: matched late still receives the samples it missed; the depth covers a late match at start-up.
+#: Volatile subscribers (RViz, Foxglove, ``ros2 topic echo``) are compatible with it; a
+#: hand-made publisher into the stack needs ``--qos-durability transient_local``.
+STACK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: /clock: reliable, volatile (what rclpy's time source and ros2 bag expect).
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+
+
+def qos_of(topic: str) -> QoSProfile:
+    return CLOCK_QOS if topic == CLOCK else STACK_QOS
+
+
+# --- time ----------------------------------------------------------------------------------
+
+
+def stamp_ns(stamp) -> int:
+    """A builtin_interfaces/Time as integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def to_stamp(ns: int):
+    """Integer nanoseconds as a builtin_interfaces/Time."""
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def step_ns(k: int, dt: float) -> int:
+    """Mission time of sample step k (dt in s) in nanoseconds."""
+    return round(k * dt * 1e9)
+
+
+def header(ns: int):
+    from std_msgs.msg import Header
+
+    return Header(stamp=to_stamp(ns), frame_id=FRAME)
+
+
+def yaw_quaternion(yaw: float):
+    """A rotation by ``yaw`` (rad) about +z as a geometry_msgs/Quaternion."""
+    from geometry_msgs.msg import Quaternion
+
+    return Quaternion(z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+
+
+def quaternion_yaw(q) -> float:
+    """Yaw (rad, in [-pi, pi)) of a rotation about +z."""
+    return (2 * math.atan2(q.z, q.w) + math.pi) % (2 * math.pi) - math.pi
+
+
+# --- where things are installed -------------------------------------------------------------
+
+
+def package_prefix(package: str) -> Path:
+    """Install prefix of a package: the ament index if AMENT_PREFIX_PATH is set, else this venv."""
+    if os.environ.get("AMENT_PREFIX_PATH"):
+        from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+        try:
+            return Path(get_package_prefix(package))
+        except PackageNotFoundError:
+            pass
+    return Path(sys.prefix)
+
+
+def package_share(package: str) -> Path:
+    return package_prefix(package) / "share" / package
+
+
+def default_scenario() -> str:
+    """The scenario a node flies when given none: thesis-7.1, installed with sim_pkg."""
+    return str(package_share("sim_pkg") / "scenarios" / "thesis-7.1.yaml")
+
+
+# --- parameters -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Param:
+    """A node parameter: default, description, optional numeric range, and a check.
+
+    ``check(value)`` returns a reason (str) when the value is invalid, else None. The range is
+    advertised in the descriptor (and enforced by rclpy); the check says why in words.
+    """
+
+    name: str
+    default: Any
+    description: str
+    check: Callable[[Any], str | None] = lambda v: None
+    range: tuple[float, float] | None = None
+    read_only: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
+        if self.range is not None:
+            lo, hi = self.range
+            if isinstance(self.default, bool) or not isinstance(self.default, (int, float)):
+                raise TypeError(f"{self.name}: a range needs a numeric default")
+            if isinstance(self.default, int):
+                d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+            else:
+                d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+        return d
+
+
+class Parameters:
+    """A node's declared parameters behind one on-set-parameters callback.
+
+    The callback rejects a change with the reason given by the parameter's check, or by
+    ``extra_check(values)``, which sees every declared value as it would be after the change
+    (and must accept a dict that lacks parameters not declared yet). It also runs on
+    declaration, so a bad ``-p name:=value`` at start-up raises InvalidParameterValueException.
+    """
+
+    def __init__(self, node, extra_check: Callable[[dict], str | None] | None = None):
+        self.node = node
+        self.params: dict[str, Param] = {}
+        self.extra_check = extra_check
+        node.add_on_set_parameters_callback(self.on_set)
+
+    def declare(self, *params: Param) -> None:
+        for p in params:
+            self.params[p.name] = p
+            self.node.declare_parameter(p.name, p.default, p.descriptor())
+
+    def values(self) -> dict:
+        return {n: self.node.get_parameter(n).value for n in self.params if self.node.has_parameter(n)}
+
+    def on_set(self, changes) -> SetParametersResult:
+        values = self.values()
+        for c in changes:
+            p = self.params.get(c.name)
+            if p is None:
+                continue
+            reason = p.check(c.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=f"{c.name}: {reason}")
+            values[c.name] = c.value
+        reason = self.extra_check(values) if self.extra_check else None
+        return SetParametersResult(successful=not reason, reason=reason or "")
+
+
+def check_scenario(path: str) -> str | None:
+    from uav_mpc.scenario import ScenarioError, load_scenario
+
+    try:
+        load_scenario(path)
+    except ScenarioError as exc:
+        return str(exc)
+    return None
+
+
+def scenario_param(read_only: bool) -> Param:
+    return Param("scenario", default_scenario(), "mission scenario YAML file (format: scenarios/README.md)",
+                 check_scenario, read_only=read_only)
+
+
+def positive(v: float) -> str | None:
+    return None if math.isfinite(v) and v > 0 else f"expected a finite number > 0, got {v!r}"
+
+
+# --- running a node -------------------------------------------------------------------------
+
+#: Set by the launcher in its children's environment: the launcher's pid. A node started with it
+#: asks the kernel for SIGTERM when its parent dies, so a killed launcher leaves no node behind.
+LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
+
+
+def _die_with_launcher() -> None:
+    pid = os.environ.get(LAUNCHER_PID_ENV)
+    if not pid or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != int(pid):  # the launcher died before prctl took effect
+        sys.exit(1)
+
+
+def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
+    """Init rclpy, build the node and spin until SIGINT/SIGTERM; exit status 0, or 2 on a bad parameter."""
+    import rclpy
+    from rclpy.exceptions import InvalidParameterValueException
+    from rclpy.executors import ExternalShutdownException
+
+    _die_with_launcher()
+    rclpy.init(args=sys.argv if argv is None else argv)
+    node = None
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except InvalidParameterValueException as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,256 @@
+"""Fly one mission through the ROS 2 stack: node processes, recording, outputs, clean shutdown.
+
+``uav-mpc launch`` (uav_mpc.commands.launch) calls :func:`run_mission`. It starts the four nodes
+as separate processes through their installed ``lib/<package>/<node>`` executables, each in its
+own session with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, one ``ROS_DOMAIN_ID`` and
+``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process; starts the
+mission (``/sim/start``) once the recorder hears every stack topic; waits for the end on
+``/mission/status``; stops every node (SIGINT, then SIGTERM, then SIGKILL to its process group);
+and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording. A
+node that dies, or SIGINT/SIGTERM to the launcher, ends the mission early the same way, with
+what was recorded so far.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from uav_mpc.mission import write_outputs
+from uav_mpc.scenario import Scenario
+
+from . import interfaces as ifc
+
+#: (package, executable, node name) of the stack, in start order.
+NODES = (("sim_pkg", "sim_node", "sim"), ("enemy_pkg", "enemy_node", "enemy"),
+         ("planner_pkg", "estimator_node", "estimator"), ("planner_pkg", "planner_node", "planner"))
+STARTUP_TIMEOUT_S = 120.0  # nodes up and heard by the recorder
+FINAL_GRACE_S = 5.0  # after the end status: wait this long at most for the last step's messages
+STOP_GRACE_S = (5.0, 3.0)  # after SIGINT, then after SIGTERM, before the next signal
+PROGRESS_PERIOD_S = 5.0
+EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+def executable(package: str, name: str) -> Path:
+    path = ifc.package_prefix(package) / "lib" / package / name
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f"{path}: executable of {package} not installed (run `make setup`)")
+    return path
+
+
+def ros_environment(log_dir: Path) -> dict[str, str]:
+    """The environment of this process and its nodes: loopback discovery, one domain, logs in log_dir."""
+    env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "PYTHONUNBUFFERED": "1",
+           "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
+           "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(log_dir / "ros"),
+           ifc.LAUNCHER_PID_ENV: str(os.getpid())}
+    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes if sys.prefix in prefixes else [sys.prefix, *prefixes])
+    return env
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    popen: subprocess.Popen
+    log: Path
+
+    def tail(self, lines: int = 15) -> str:
+        text = self.log.read_text(errors="replace").splitlines() if self.log.exists() else []
+        return "\n".join("    " + line for line in text[-lines:])
+
+
+def start_node(package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict) -> NodeProcess:
+    """Start one node in its own session, output into log_dir/<name>.log."""
+    args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}"]
+    config = ifc.package_share("sim_pkg") / "config" / "mission.yaml"
+    args += ["--params-file", str(config)]
+    for key, value in params.items():
+        args += ["-p", f"{key}:={json.dumps(value) if isinstance(value, bool) else value}"]
+    log = log_dir / f"{name}.log"
+    with open(log, "wb") as out:
+        popen = subprocess.Popen(args, env={**os.environ, **env}, stdin=subprocess.DEVNULL, stdout=out,
+                                 stderr=subprocess.STDOUT, start_new_session=True)
+    return NodeProcess(name, popen, log)
+
+
+def stop_nodes(nodes: list[NodeProcess]) -> None:
+    """SIGINT each node's process group, then SIGTERM, then SIGKILL, waiting in between; reap them all."""
+    for sig, grace in ((signal.SIGINT, STOP_GRACE_S[0]), (signal.SIGTERM, STOP_GRACE_S[1]), (signal.SIGKILL, 5.0)):
+        alive = [n for n in nodes if n.popen.poll() is None]
+        for n in alive:
+            try:
+                os.killpg(n.popen.pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + grace
+        for n in alive:
+            try:
+                n.popen.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+    for n in nodes:  # a node's own children, if it left any in its group
+        try:
+            os.killpg(n.popen.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+
+@dataclass
+class MissionWatch:
+    """What the launcher follows of the mission: the latest status, the end, the last stamps heard."""
+
+    status: object = None
+    end_stamp: int | None = None
+    latest: dict[str, int] = field(default_factory=dict)
+
+    def listeners(self) -> dict:
+        from rclpy.serialization import deserialize_message
+
+        from .recorder import message_class
+
+        def follow(topic):
+            cls = message_class(ifc.TOPICS[topic])
+
+            def on_message(data: bytes) -> None:
+                msg = deserialize_message(data, cls)
+                stamp = ifc.stamp_ns(msg.header.stamp)
+                self.latest[topic] = max(stamp, self.latest.get(topic, stamp))
+                if topic == ifc.MISSION:
+                    self.status = msg
+                    if msg.state != msg.RUNNING:
+                        self.end_stamp = stamp
+            return on_message
+
+        return {t: follow(t) for t in (ifc.MISSION, ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES)}
+
+    def complete(self) -> bool:
+        """The end was announced and the last step's state, estimate and platforms were recorded."""
+        return self.end_stamp is not None and all(
+            self.latest.get(t, -1) >= self.end_stamp for t in (ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES))
+
+
+class Interrupted:
+    """SIGINT/SIGTERM handlers that only note the signal, restored on exit."""
+
+    def __init__(self):
+        self.signal: int | None = None
+        self.previous = {}
+
+    def __enter__(self):
+        for sig in EXIT_INTERRUPTED:
+            self.previous[sig] = signal.signal(sig, self.note)
+        return self
+
+    def note(self, sig, frame) -> None:
+        self.signal = sig
+
+    def __exit__(self, *exc):
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+
+
+def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False) -> int:
+    """Fly ``scenario`` through the stack with planner ``mode``; write the recording and outputs into ``out``.
+
+    Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
+    node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
+    """
+    out = Path(out)
+    log_dir = out / "logs"
+    log_dir.mkdir(parents=True, exist_ok=True)
+    env = ros_environment(log_dir)
+    os.environ.update(env)
+    bag = out / "recording.mcap"
+    print(f"uav-mpc launch: {scenario.name}, mode {mode}, {'real time' if realtime else 'lockstep on /clock'}, "
+          f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
+    with Interrupted() as interrupted:
+        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted)
+    from .recording import mission_log
+
+    log = mission_log(bag, end_reason=reason)
+    if not log.trajectory:
+        print(f"no mission step was recorded ({reason}); recording: {bag}", file=sys.stderr)
+        return code or 1
+    summary = write_outputs(log, out, scenario)
+    print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
+                                              "min_clearance_m", "violation_steps", "infeasible_steps",
+                                              "end_reason")}))
+    print(f"recording: {bag}\nsummary:   {out / 'summary.json'}\nplot:      {out / 'mission.png'}\n"
+          f"logs:      {log_dir}", flush=True)
+    return code
+
+
+def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
+         interrupted: Interrupted) -> tuple[str | None, int]:
+    """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status)."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    from std_srvs.srv import Trigger
+
+    from .recorder import Recorder
+    from .recording import METADATA
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("recorder")
+    watch = MissionWatch()
+    meta = {"scenario": scenario.name, "scenario_path": str(Path(scenario.path).resolve()),
+            "scenario_yaml": Path(scenario.path).read_text(), "mode": mode, "seed": str(scenario.seed),
+            "dt": repr(scenario.planner.dt), "realtime": str(realtime).lower()}
+    recorder = Recorder(node, bag, METADATA, meta, watch.listeners())
+    nodes: list[NodeProcess] = []
+    reason, code = None, 0
+    try:
+        common = {"scenario": meta["scenario_path"]}
+        sim_time = {"use_sim_time": not realtime}
+        params = {"sim": {**common, "realtime": realtime, "autostart": False}, "enemy": {**common, **sim_time},
+                  "estimator": {**common, **sim_time}, "planner": {**common, **sim_time, "mode": mode}}
+        for package, exe, name in NODES:
+            nodes.append(start_node(package, exe, name, params[name], log_dir, env))
+            print(f"  /{name:<10} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
+        start = node.create_client(Trigger, "/sim/start")
+        started_at = time.monotonic()
+        start_call = None
+        next_progress = time.monotonic() + PROGRESS_PERIOD_S
+        final_deadline = None
+        while True:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if interrupted.signal is not None:
+                name = signal.Signals(interrupted.signal).name
+                reason, code = f"interrupted ({name})", EXIT_INTERRUPTED[interrupted.signal]
+                break
+            dead = [n for n in nodes if n.popen.poll() is not None]
+            if dead and not watch.complete():
+                n = dead[0]
+                reason, code = f"aborted: /{n.name} exited with code {n.popen.returncode}", 1
+                print(f"{reason}; last lines of {n.log}:\n{n.tail()}", file=sys.stderr, flush=True)
+                break
+            if start_call is None:
+                if recorder.connected(ifc.TOPICS) and start.service_is_ready():
+                    start_call = start.call_async(Trigger.Request())
+                elif time.monotonic() - started_at > STARTUP_TIMEOUT_S:
+                    reason, code = f"aborted: the nodes did not come up within {STARTUP_TIMEOUT_S:.0f} s", 1
+                    print(reason, file=sys.stderr, flush=True)
+                    break
+                continue
+            if watch.end_stamp is not None:
+                final_deadline = final_deadline or time.monotonic() + FINAL_GRACE_S
+                if watch.complete() or time.monotonic() > final_deadline:
+                    st = watch.status
+                    print(f"mission ended at t = {st.time_s:g} s (step {st.step}): {st.message}", flush=True)
+                    break
+            elif time.monotonic() > next_progress and watch.status is not None:
+                next_progress += PROGRESS_PERIOD_S
+                print(f"  t = {watch.status.time_s:g} s (step {watch.status.step})", flush=True)
+    finally:
+        stop_nodes(nodes)
+        recorder.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return reason, code

@@ -1,0 +1,133 @@
+"""An MCAP recorder inside an rclpy node: every topic of the graph, each message written as it arrives.
+
+The file uses the ``ros2`` profile: ``cdr`` message bytes exactly as received (raw
+subscriptions, no re-serialisation) and ``ros2msg`` schemas with ``MSG: pkg/Type`` separators
+(rosbags' generate_msgdef), which rosbags, mcap-ros2-support and Foxglove read back. The
+stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any other topic that
+appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
+with its publishers. The open chunk is closed and written to the file at least every
+``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much; everything
+before is readable (sim_pkg.recording reads files without a summary section).
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from pathlib import Path
+from typing import Callable
+
+from mcap.writer import CompressionType, Writer
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+from . import interfaces as ifc
+
+FLUSH_PERIOD_S = 0.5
+DISCOVERY_PERIOD_S = 1.0
+CHUNK_BYTES = 256 * 1024
+OWN_PACKAGES = ("uav_mpc_msgs",)  # interface packages not in rosbags' Jazzy type store
+
+
+def message_class(typename: str):
+    """The Python class of a ``pkg/msg/Type`` name."""
+    pkg, kind, name = typename.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def typestore():
+    """rosbags' Jazzy type store plus this project's messages (from their installed .msg files)."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for pkg in OWN_PACKAGES:
+        for f in sorted((ifc.package_share(pkg) / "msg").glob("*.msg")):
+            store.register(get_types_from_msg(f.read_text(), f"{pkg}/msg/{f.stem}"))
+    return store
+
+
+class Recorder:
+    """Records into ``path``; ``metadata`` (str -> str) goes into an MCAP metadata record ``name``.
+
+    ``listeners`` maps a topic to a function called with each raw message after it is written
+    (the launcher watches the mission this way).
+    """
+
+    def __init__(self, node, path: Path, name: str, metadata: dict[str, str],
+                 listeners: dict[str, Callable[[bytes], None]] | None = None):
+        self.node = node
+        self.listeners = listeners or {}
+        self.store = typestore()
+        self.file = open(path, "wb")
+        self.writer = Writer(self.file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+        self.writer.start(profile="ros2", library="uav_mpc recorder")
+        self.writer.add_metadata(name, metadata)
+        self.schemas: dict[str, int] = {}
+        self.subscriptions: dict[str, object] = {}
+        self.counts: dict[str, int] = {}
+        self.unrecordable: set[str] = set()
+        self.dirty = False
+        for topic, typename in ifc.TOPICS.items():
+            qos = ifc.qos_of(topic)
+            self.subscribe(topic, typename, QoSProfile(depth=1000, reliability=qos.reliability,
+                                                       durability=qos.durability))
+        node.create_timer(DISCOVERY_PERIOD_S, self.discover)
+        node.create_timer(FLUSH_PERIOD_S, self.flush)
+
+    def connected(self, topics) -> bool:
+        """Whether every one of ``topics`` has a publisher matched to our subscription."""
+        return all(self.subscriptions[t].get_publisher_count() > 0 for t in topics)
+
+    def subscribe(self, topic: str, typename: str, qos: QoSProfile) -> None:
+        try:
+            cls = message_class(typename)
+            if typename not in self.schemas:
+                text, _ = self.store.generate_msgdef(typename, ros_version=2)
+                self.schemas[typename] = self.writer.register_schema(typename, "ros2msg", text.encode())
+        except Exception as exc:  # an interface this process cannot import or describe
+            if topic not in self.unrecordable:
+                self.node.get_logger().warning(f"not recording {topic} ({typename}): {exc}")
+            self.unrecordable.add(topic)
+            return
+        channel = self.writer.register_channel(topic, "cdr", self.schemas[typename])
+        self.counts[topic] = 0
+        listener = self.listeners.get(topic)
+
+        def write(data: bytes) -> None:
+            now = time.time_ns()
+            self.writer.add_message(channel, log_time=now, data=data, publish_time=now)
+            self.counts[topic] += 1
+            self.dirty = True
+            if listener is not None:
+                listener(data)
+
+        self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos, raw=True)
+
+    def discover(self) -> None:
+        """Subscribe to topics that appeared since, with a QoS every publisher of theirs can serve."""
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self.subscriptions or topic in self.unrecordable:
+                continue
+            pubs = self.node.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue
+            best_effort = any(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in pubs)
+            latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
+            self.subscribe(topic, types[0], QoSProfile(
+                depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE))
+
+    def flush(self) -> None:
+        if self.dirty:
+            self.writer.flush()
+            self.dirty = False
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+    def close(self) -> None:
+        """Stop receiving, write the summary and close the file."""
+        for sub in self.subscriptions.values():
+            self.node.destroy_subscription(sub)
+        self.subscriptions.clear()
+        self.writer.finish()
+        self.file.close()

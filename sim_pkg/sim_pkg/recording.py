@@ -1,0 +1,140 @@
+"""Reading a stack recording (MCAP) back: raw messages, and the mission as a uav_mpc MissionLog.
+
+A recording whose writer was killed has no summary section; it is read sequentially up to the
+last complete record, so everything flushed before the kill is available.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+from mcap.exceptions import InvalidMagic, McapError
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from rclpy.serialization import deserialize_message
+from uav_mpc.mission import FINAL_STATUS, MissionLog
+
+from . import interfaces as ifc
+from .recorder import message_class
+
+#: Name of the MCAP metadata record the launcher writes (keys: see METADATA_KEYS).
+METADATA = "uav_mpc"
+METADATA_KEYS = ("scenario", "scenario_path", "scenario_yaml", "mode", "seed", "dt", "realtime")
+
+#: Status of a step the simulator flew on a held command because no command came in time.
+HELD_STATUS = "held"
+
+
+def _records(path: Path) -> Iterator[object]:
+    with open(path, "rb") as fh:
+        try:
+            yield from StreamReader(fh, skip_magic=False).records
+        except InvalidMagic as exc:
+            raise ValueError(f"{path}: not an MCAP file") from exc
+        except (McapError, EOFError, ValueError):
+            return  # a truncated tail (the writer was killed): everything before it is complete
+
+
+def read(path: str | Path) -> tuple[dict[str, str], list[tuple[str, str, int, bytes]]]:
+    """The launcher's metadata and every message as (topic, type, log_time ns, cdr bytes), in file order."""
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, str]] = {}
+    meta: dict[str, str] = {}
+    messages = []
+    for r in _records(Path(path)):
+        if isinstance(r, Schema):
+            schemas[r.id] = r.name
+        elif isinstance(r, Channel):
+            channels[r.id] = (r.topic, schemas.get(r.schema_id, ""))
+        elif isinstance(r, Metadata) and r.name == METADATA:
+            meta = dict(r.metadata)
+        elif isinstance(r, Message) and r.channel_id in channels:
+            topic, typename = channels[r.channel_id]
+            messages.append((topic, typename, r.log_time, r.data))
+    return meta, messages
+
+
+def decode(messages, topic: str) -> list:
+    """The messages of ``topic`` deserialised, in arrival order."""
+    cls = message_class(ifc.TOPICS[topic])
+    return [deserialize_message(data, cls) for t, _, _, data in messages if t == topic]
+
+
+def by_stamp(msgs) -> dict[int, object]:
+    """Messages keyed by header stamp (ns); the first of equal stamps wins."""
+    out: dict[int, object] = {}
+    for m in msgs:
+        out.setdefault(ifc.stamp_ns(m.header.stamp), m)
+    return out
+
+
+def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
+    """The mission in a recording as the MissionLog ``uav-mpc simulate`` would have produced.
+
+    One trajectory row per step the simulator announced on /mission/status: the true state at
+    t_k, the command applied from t_k with its disturbance, the estimate at t_k, and the planner's
+    status for t_k (``held`` if the simulator had to hold the previous command). The last row is
+    the state where the mission ended (status ``done``, no command). ``end_reason`` overrides
+    the simulator's (the launcher passes why it stopped a mission early).
+    """
+    meta, messages = read(path)
+    missing = [k for k in ("scenario", "mode", "seed", "dt") if k not in meta]
+    if missing:
+        raise ValueError(f"{path}: not a uav-mpc recording (metadata {METADATA!r} lacks {', '.join(missing)})")
+    log = MissionLog(meta["scenario"], meta["mode"], int(meta["seed"]), float(meta["dt"]))
+    steps = sorted(by_stamp(decode(messages, ifc.MISSION)).items(), key=lambda kv: kv[1].step)
+    odom, applied, dist, est, status, enemies = (
+        by_stamp(decode(messages, t)) for t in
+        (ifc.ODOM, ifc.APPLIED, ifc.DISTURBANCE, ifc.ESTIMATE, ifc.PLANNER_STATUS, ifc.ENEMIES))
+    mode = log.mode
+    for stamp, st in steps:
+        if stamp not in odom:
+            break
+        t = round(st.time_s, 9)
+        if stamp in enemies:
+            log.enemies.extend(_enemy_rows(t, enemies[stamp]))
+        final = st.state != st.RUNNING or stamp not in applied
+        row = _state_row(t, odom[stamp], est.get(stamp))
+        if final:
+            row.update(ux=0.0, uy=0.0, wx=0.0, wy=0.0, mode=mode, status=FINAL_STATUS, solve_ms=0.0, cost=np.nan,
+                       slack=0.0, g_x=0.0, g_y=0.0)
+            log.trajectory.append(row)
+            log.reached_target = st.state == st.REACHED_TARGET
+            log.end_reason = st.message if st.state != st.RUNNING else "aborted"
+            break
+        u, w = applied[stamp].accel.linear, dist[stamp].accel.linear if stamp in dist else None
+        row.update(ux=u.x, uy=u.y, wx=w.x if w else 0.0, wy=w.y if w else 0.0)
+        ps = status.get(stamp)
+        if ps is not None and np.allclose([u.x, u.y], list(ps.first_input), rtol=0, atol=1e-12):
+            mode = ps.mode
+            g = list(ps.first_decision) or [0.0, 0.0]
+            row.update(mode=mode, status=ps.solver_status, solve_ms=ps.solve_time_ms, cost=ps.cost, slack=ps.slack,
+                       g_x=g[0], g_y=g[1])
+        else:
+            row.update(mode=mode, status=HELD_STATUS, solve_ms=0.0, cost=np.nan, slack=0.0, g_x=0.0, g_y=0.0)
+        log.trajectory.append(row)
+    if end_reason:
+        log.end_reason = end_reason
+    log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
+    return log
+
+
+def _state_row(t: float, odom, est) -> dict:
+    heading = ifc.quaternion_yaw(odom.pose.pose.orientation)
+    speed = odom.twist.twist.linear.x
+    p = odom.pose.pose.position
+    row = dict(t=t, x=p.x, y=p.y, vx=speed * np.cos(heading), vy=speed * np.sin(heading), heading=heading,
+               speed=speed)
+    if est is None:
+        row.update(est_x=np.nan, est_y=np.nan, est_vx=np.nan, est_vy=np.nan)
+    else:
+        q, v = est.pose.pose.position, est.twist.twist.linear
+        row.update(est_x=q.x, est_y=q.y, est_vx=v.x, est_vy=v.y)
+    return row
+
+
+def _enemy_rows(t: float, msg) -> list[dict]:
+    return [dict(t=t, id=e.id, x=e.position.x, y=e.position.y, range=e.range, buffer=e.buffer, vx=e.velocity.x,
+                 vy=e.velocity.y, active=int(e.active)) for e in msg.enemies]

@@ -1,0 +1,224 @@
+"""The simulator node ``/sim``: the true UAV (uav_mpc.plant) and the noise, stepped one sample at a time.
+
+Each sample step k (mission time t_k = k dt, stamp t_k on every message of the step) it
+publishes ``/clock`` (lockstep mode), the true state on ``/uav/odom``, the noisy position fix
+on ``/uav/position`` (from k = 1: the fix taken after the step, as in uav_mpc.simulation) and
+``/mission/status`` (RUNNING, or REACHED_TARGET / TIMEOUT when the mission ends at t_k). Then it
+waits for the acceleration command stamped t_k on ``/uav/accel_cmd`` and advances:
+it publishes the applied command on ``/uav/accel_applied`` and the drawn disturbance on
+``/sim/disturbance``, flies command + disturbance for dt, draws the next fix and publishes step
+k + 1. This is the loop order of uav_mpc.simulation.simulate with the planner, estimator and
+defences in other processes.
+
+Time modes (parameter ``realtime``):
+- lockstep (default): the sim advances as soon as the command for the current step arrives,
+  faster than real time and deterministic; the other nodes run on ``/clock`` (use_sim_time).
+  If no command comes within ``step_timeout`` seconds of wall time it holds the last applied
+  command (zero before the first), advances, and reports it on ``/diagnostics``.
+- real time: it advances every dt of wall time with the command for the current step, or holds
+  the last one (and reports it) if that command is late.
+In both modes step 0 waits for the first command, however long the nodes take to start.
+
+The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
+is called: the launcher does that once its recorder is connected.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, PointStamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import Trigger
+from uav_mpc.plant import UnicyclePlant
+from uav_mpc.scenario import load_scenario
+from uav_mpc.simulation import NoiseSource, initial_heading
+from uav_mpc_msgs.msg import MissionStatus
+
+from . import interfaces as ifc
+
+WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
+
+
+def _seed_check(v: int) -> str | None:
+    return None if v >= -1 else f"expected -1 (the scenario's seed) or a seed >= 0, got {v}"
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__("sim")
+        ifc.Parameters(self).declare(
+            ifc.scenario_param(read_only=True),
+            ifc.Param("seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True),
+            ifc.Param("realtime", False, "advance on the wall clock at the scenario's sample rate instead of "
+                      "in lockstep with the planner (and publish no /clock)", read_only=True),
+            ifc.Param("step_timeout", 10.0, "lockstep: seconds of wall time to wait for a step's command before "
+                      "holding the last one", ifc.positive, (0.001, 3600.0), True),
+            ifc.Param("autostart", True, "start the mission at once; false: wait for a call to /sim/start",
+                      read_only=True),
+        )
+        value = lambda name: self.get_parameter(name).value  # noqa: E731
+        s = load_scenario(value("scenario"))
+        self.scenario = s
+        self.dt = s.planner.dt
+        self.steps = int(math.floor(s.max_time / self.dt + 1e-9))
+        self.plant = UnicyclePlant(s.uav.position, s.uav.velocity, initial_heading(s))
+        seed = value("seed")
+        self.noise = NoiseSource(s, s.seed if seed < 0 else seed)
+        self.realtime = value("realtime")
+        self.step_timeout = value("step_timeout")
+        self.k = 0
+        self.t0_ns = 0
+        self.started = self.ended = False
+        self.held = np.zeros(2)  # the last applied command
+        self.pending: np.ndarray | None = None  # real time: the command for the current step
+        self.waiting_since = math.inf
+        self.late = False
+        pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
+        self.pub_clock = pub(ClockMsg, ifc.CLOCK)
+        self.pub_odom = pub(Odometry, ifc.ODOM)
+        self.pub_fix = pub(PointStamped, ifc.POSITION)
+        self.pub_applied = pub(AccelStamped, ifc.APPLIED)
+        self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
+        self.pub_mission = pub(MissionStatus, ifc.MISSION)
+        self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
+        self.create_subscription(AccelStamped, ifc.COMMAND, self.on_command, ifc.STACK_QOS)
+        self.create_service(Trigger, "~/start", self.on_start)
+        self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.ticker = None if not self.realtime else self.create_timer(self.dt, self.on_tick, clock=steady,
+                                                                       autostart=False)
+        self.watchdog = None if self.realtime else self.create_timer(WATCHDOG_PERIOD_S, self.on_watchdog,
+                                                                     clock=steady)
+        self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
+                               f"{'real time' if self.realtime else 'lockstep'}")
+        if value("autostart"):
+            self.start()
+
+    # --- events ---------------------------------------------------------------------------
+
+    def on_start(self, request, response):
+        response.success = not self.started
+        response.message = "mission started" if response.success else "the mission has already started"
+        self.start()
+        return response
+
+    def start(self) -> None:
+        if self.started:
+            return
+        self.started = True
+        self.t0_ns = self.wall.now().nanoseconds if self.realtime else 0
+        self.publish_step(None)
+
+    def on_command(self, msg: AccelStamped) -> None:
+        if not self.started or self.ended or ifc.stamp_ns(msg.header.stamp) != self.stamp():
+            return  # not for the current step (late, repeated, or before the start)
+        u = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        if not np.all(np.isfinite(u)):
+            self.get_logger().warning(f"ignoring a non-finite command for step {self.k}: {u}")
+            return
+        if not self.realtime:
+            self.advance(u, late=False)
+        else:
+            self.pending = u
+            if self.ticker.is_canceled():
+                self.ticker.reset()  # the mission clock starts with the first command
+
+    def on_tick(self) -> None:
+        if self.ended:
+            self.ticker.cancel()
+            return
+        u, self.pending = self.pending, None
+        self.advance(self.held if u is None else u, late=u is None)
+
+    def on_watchdog(self) -> None:
+        if self.started and not self.ended and self.k > 0 and time.monotonic() - self.waiting_since > self.step_timeout:
+            self.advance(self.held, late=True)
+
+    # --- the step -------------------------------------------------------------------------
+
+    def stamp(self, k: int | None = None) -> int:
+        return self.t0_ns + ifc.step_ns(self.k if k is None else k, self.dt)
+
+    def advance(self, u: np.ndarray, late: bool) -> None:
+        """Fly the step k -> k + 1 with command u (2,) m/s^2 plus the disturbance, and publish step k + 1."""
+        stamp = self.stamp()
+        w = self.noise.disturbance() * (self.scenario.noise.process_std > 0)
+        self.pub_applied.publish(_accel(stamp, u))
+        self.pub_disturbance.publish(_accel(stamp, w))
+        if late or self.late:
+            self.report(late)
+        self.held = u
+        self.plant.step(u + w, self.dt)
+        self.k += 1
+        self.publish_step(self.plant.position + self.noise.measurement())
+
+    def publish_step(self, fix: np.ndarray | None) -> None:
+        s = self.scenario
+        stamp = self.stamp()
+        t = round(self.k * self.dt, 9)
+        if not self.realtime:
+            self.pub_clock.publish(ClockMsg(clock=ifc.to_stamp(stamp)))
+        self.pub_odom.publish(self.odometry(stamp))
+        if fix is not None:
+            self.pub_fix.publish(PointStamped(header=ifc.header(stamp), point=_point(fix)))
+        state, text = MissionStatus.RUNNING, ""
+        if np.linalg.norm(self.plant.position - s.target.position) <= s.target.radius:
+            state, text = MissionStatus.REACHED_TARGET, "reached_target"
+        elif self.k >= self.steps:
+            state, text = MissionStatus.TIMEOUT, "max_time"
+        self.pub_mission.publish(MissionStatus(header=ifc.header(stamp), state=state, time_s=t, step=self.k,
+                                               message=text))
+        if state != MissionStatus.RUNNING:
+            self.ended = True
+            self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
+        self.waiting_since = time.monotonic()
+
+    def odometry(self, stamp: int) -> Odometry:
+        """True state: pose in map, twist in base_link (linear.x = signed forward speed)."""
+        x, y, heading, speed = self.plant.s
+        msg = Odometry(header=ifc.header(stamp), child_frame_id=ifc.BODY_FRAME)
+        msg.pose.pose.position = _point((x, y))
+        msg.pose.pose.orientation = ifc.yaw_quaternion(float(heading))
+        msg.twist.twist.linear.x = float(speed)
+        return msg
+
+    def report(self, late: bool) -> None:
+        """Diagnostics for every step flown on a held command, and when commands arrive in time again."""
+        self.late = late
+        if late:
+            text = (f"no command for step {self.k} (t = {round(self.k * self.dt, 9)} s) in time: holding the last "
+                    f"applied command ({self.held[0]:.3f}, {self.held[1]:.3f}) m/s^2")
+            self.get_logger().warning(text)
+        else:
+            text = f"commands arriving in time again from step {self.k}"
+        status = DiagnosticStatus(level=DiagnosticStatus.WARN if late else DiagnosticStatus.OK, name="sim: commands",
+                                  message=text, hardware_id="sim",
+                                  values=[KeyValue(key="step", value=str(self.k))])
+        self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
+
+
+def _point(p):
+    from geometry_msgs.msg import Point
+
+    return Point(x=float(p[0]), y=float(p[1]), z=0.0)
+
+
+def _accel(stamp: int, a: np.ndarray) -> AccelStamped:
+    msg = AccelStamped(header=ifc.header(stamp))
+    msg.accel.linear.x, msg.accel.linear.y = float(a[0]), float(a[1])
+    return msg
+
+
+def main() -> None:
+    raise SystemExit(ifc.run_node(SimNode))
+
+
+if __name__ == "__main__":
+    main()
