@@ -30,10 +30,15 @@ QP with the reduced Hessian H_GG - H_Gt H_tt^-1 H_tG under the planner's constra
 (warm-started DAQP). A backtracking line search on F_mu (plus the exact L1 penalty of the soft
 rows, when relaxed) keeps S > 0 and G feasible (a convex combination of feasible points).
 
-Accuracy. The barrier log det S has parameter 2N, so a centred point is within 2N mu of the
-optimum of F; mu is decreased geometrically to ``BOUND_TOL`` F / 2N. The reported cost is F at
-the final iterate, a valid worst-case bound whatever the number of iterations, because every
-iterate has S > 0 and G feasible. tau is warm-started from the previous step.
+Start and path. A step starts from the better (lower F) of the previous step's tau and the
+diagonal closed form of :meth:`TauQp.initial`, at the z of a first QP, with the barrier weight
+fitted to that point (:meth:`TauQp._fitted_mu`): along a mission one Newton step then usually
+suffices. A start far from centred for its fitted weight (Newton decrement > 2N mu) restarts
+the path from mu = MU_START F / 2N. Once centred (decrement <= mu), mu shrinks by MU_SHRINK
+down to BOUND_TOL F / 2N; the barrier log det S has parameter 2N, so a centred point is within
+2N mu, i.e. BOUND_TOL F, of the SDP optimum. The reported cost is F at the final iterate, a
+valid worst-case bound whatever the number of iterations (at most MAX_NEWTON), because every
+iterate has S > 0 and G feasible.
 """
 
 from __future__ import annotations
@@ -49,6 +54,8 @@ BOUND_TOL = 1.0e-4
 #: First barrier weight of a step, relative to F / 2N, and the factor between centrings.
 MU_START = 1.0e-2
 MU_SHRINK = 0.1
+#: Fraction of the distance to the boundary S > 0 that one Newton step may go.
+FRACTION = 0.5
 #: Most Newton steps (each one QP) per planning step.
 MAX_NEWTON = 40
 
@@ -119,26 +126,27 @@ class TauQp:
         else:
             def penalty(G):
                 return 0.0
-        tau = self.tau
-        diagonal = self.initial(self.Zw.T @ z0)
-        if self.bound(z0, diagonal) < self.bound(z0, tau):
-            tau = diagonal
-        first = self._g_step(z0, tau, A, b, soft)
+        first = self._g_step(z0, self.tau, A, b, soft)
         if first.x is None:
             return first, np.nan
         G = first.x
+        z = z0 + self.Zv @ G
         if not np.any(self.Q):  # no disturbance: the nominal problem, F = |z|^2 as tau -> 0
-            z = z0 + self.Zv @ G
             return first, float(z @ z)
-        F = self.bound(z0 + self.Zv @ G, tau)
-        mu = MU_START * F / self.nw
-        for _ in range(MAX_NEWTON):
-            mu = min(mu, MU_START * F / self.nw)
-            mu_end = BOUND_TOL * F / self.nw
+        # Start from the warm start or the diagonal closed form at this z, whichever bounds lower.
+        tau = min((self.tau, self.initial(self.Zw.T @ z)), key=lambda t: self.bound(z, t))
+        F = self.bound(z, tau)
+        mu = self._fitted_mu(z, tau, F)
+        for k in range(MAX_NEWTON):
+            mu_start, mu_end = MU_START * F / self.nw, BOUND_TOL * F / self.nw
+            mu = min(mu, mu_start)
             step = self._newton(z0, G, tau, mu, A, b, soft, penalty)
             if step is None:  # the QP failed: keep the last (valid) iterate
                 break
             dG, dtau, decrease = step
+            if k == 0 and mu < mu_start and decrease > self.nw * mu:
+                mu = mu_start  # far from centred for the fitted mu: centre from the largest instead
+                continue
             if decrease <= mu:  # centred for this mu
                 if mu <= mu_end:
                     break
@@ -155,6 +163,18 @@ class TauQp:
         self.tau = tau
         slack = 0.0 if soft is None else float(np.max(np.maximum(A[soft] @ G - b[soft], 0.0), initial=0.0))
         return QpResult(G, "optimal", slack), F
+
+    def _fitted_mu(self, z: np.ndarray, tau: np.ndarray, F: float) -> float:
+        """The barrier weight for which tau is most nearly centred, within [mu_end, mu_start].
+
+        At a centred tau, g_t = 1 - u*u - mu diag(S^-1) = 0; the least-squares mu of that
+        equation is d'(1 - u*u) / d'd with d = diag(S^-1). A warm start close to the optimum
+        fits a small mu and needs no long path from a large one.
+        """
+        Si = np.linalg.inv(np.diag(tau) - self.Q)
+        u, d = Si @ (self.Zw.T @ z), np.diag(Si)
+        fit = float(d @ (1.0 - u * u)) / float(d @ d)
+        return min(max(fit, BOUND_TOL * F / self.nw), MU_START * F / self.nw)
 
     def _g_step(self, z0, tau, A, b, soft) -> QpResult:
         """The QP in G for fixed tau: min |z|^2 + |C z|^2 (exact minimiser of F for this tau)."""
@@ -199,4 +219,4 @@ class TauQp:
         L = self._chol(tau)
         M = scipy.linalg.solve_triangular(L, scipy.linalg.solve_triangular(L, np.diag(dtau), lower=True).T, lower=True)
         lam = float(np.linalg.eigvalsh(-M)[-1])
-        return 1.0 if lam <= 0 else min(1.0, 0.95 / lam)
+        return 1.0 if lam <= 0 else min(1.0, FRACTION / lam)
