@@ -1,0 +1,1 @@
+"""ROS 2 tests: real nodes in separate processes over DDS (marker ``ros``)."""

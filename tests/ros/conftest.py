@@ -1,0 +1,182 @@
+"""Fixtures of the ROS tests: real nodes in separate processes over real DDS.
+
+Each test (or module, for a shared mission) gets its own ROS_DOMAIN_ID, loopback-only discovery
+and a ROS_LOG_DIR under pytest's tmp_path, so runs in parallel do not hear each other.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIOS = REPO / "scenarios"
+DATA = Path(__file__).resolve().parent / "data"
+UAV_MPC = Path(sys.prefix) / "bin" / "uav-mpc"
+LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
+_ids = itertools.count()
+
+
+def pytest_collection_modifyitems(items):
+    here = Path(__file__).resolve().parent
+    for item in items:
+        if here in Path(item.fspath).resolve().parents:
+            item.add_marker(pytest.mark.ros)
+
+
+def _ros_env(tmp: Path) -> dict[str, str]:
+    return {"ROS_DOMAIN_ID": str(1 + (os.getpid() * 7 + next(_ids)) % 100),
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_LOG_DIR": str(tmp / "ros_log")}
+
+
+@pytest.fixture
+def ros_env(tmp_path, monkeypatch):
+    """A fresh ROS domain for one test, set in this process's environment (children inherit it)."""
+    env = _ros_env(tmp_path)
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    return env
+
+
+@pytest.fixture(scope="module")
+def module_ros_env(tmp_path_factory):
+    """The same for a module whose tests share one running stack."""
+    env = _ros_env(tmp_path_factory.mktemp("ros"))
+    with pytest.MonkeyPatch.context() as mp:
+        for k, v in env.items():
+            mp.setenv(k, v)
+        yield env
+
+
+def short_scenario(tmp: Path, base: str, max_time: float) -> Path:
+    """A shipped scenario with a shorter ``max_time`` (s), written into ``tmp``."""
+    data = yaml.safe_load((SCENARIOS / f"{base}.yaml").read_text())
+    data["max_time"] = max_time
+    data["name"] = f"{base}-{max_time:g}s"
+    path = tmp / f"{data['name']}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+# --- processes ------------------------------------------------------------------------------
+
+
+def descendants(launcher_pid: int) -> list[int]:
+    """Live processes started by the launcher ``launcher_pid`` (they carry its pid in their environment)."""
+    marker = f"{LAUNCHER_PID_ENV}={launcher_pid}".encode()
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            environ = (proc / "environ").read_bytes().split(b"\0")
+            state = (proc / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if marker in environ and state != "Z":
+            found.append(int(proc.name))
+    return found
+
+
+class Launch:
+    """``uav-mpc launch`` as a child process in its own session, its output collected line by line."""
+
+    def __init__(self, *args: str):
+        self.popen = subprocess.Popen([str(UAV_MPC), "launch", *args], stdout=subprocess.PIPE,
+                                      stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.lines: list[str] = []
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
+
+    def _read(self) -> None:
+        for line in self.popen.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    @property
+    def output(self) -> str:
+        return "\n".join(self.lines)
+
+    def node_pids(self, timeout: float = 60.0) -> dict[str, int]:
+        """Pids of the four nodes, as the launcher prints them."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            pids = {line.split()[0].lstrip("/"): int(line.split()[2]) for line in self.lines
+                    if line.startswith("  /") and " pid " in line}
+            if len(pids) == 4:
+                return pids
+            time.sleep(0.1)
+        raise AssertionError(f"the launcher did not start its nodes:\n{self.output}")
+
+    def wait(self, timeout: float = 120.0) -> int:
+        try:
+            rc = self.popen.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise AssertionError(f"uav-mpc launch still running after {timeout} s:\n{self.output}") from None
+        self.reader.join(timeout=5)
+        return rc
+
+    def kill(self) -> None:
+        """Last resort after a failed test: the launcher and everything it started."""
+        for pid in [self.popen.pid, *descendants(self.popen.pid)]:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        self.popen.wait()
+
+
+def launch(*args: str, timeout: float = 120.0) -> tuple[int, str]:
+    """Run ``uav-mpc launch ARGS`` to its end; (exit status, output)."""
+    run = Launch(*args)
+    rc = run.wait(timeout)
+    assert not descendants(run.popen.pid), f"processes left behind:\n{run.output}"
+    return rc, run.output
+
+
+# --- an rclpy node in the test process ------------------------------------------------------
+
+
+class Probe:
+    """An rclpy node of the test's own, in its own context on the test's domain."""
+
+    def __init__(self, domain_id: int):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(f"probe_{os.getpid()}", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, done, timeout: float, what: str):
+        """Spin until ``done()`` is truthy; return its value, or fail naming ``what``."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            value = done()
+            if value:
+                return value
+            self.executor.spin_once(timeout_sec=0.05)
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def probe(ros_env):
+    p = Probe(int(ros_env["ROS_DOMAIN_ID"]))
+    yield p
+    p.close()

@@ -1,0 +1,91 @@
+"""A full mission through the stack (``uav-mpc launch``, lockstep on /clock) flies like ``uav-mpc simulate``.
+
+head-on-30 with the nominal planner: noiseless, so the stack and the headless loop see the
+same numbers; 106 steps, a few seconds.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sim_pkg import interfaces as ifc
+from sim_pkg.recording import decode, mission_log, read
+
+from uav_mpc.mission import read_csv
+from uav_mpc.scenario import load_scenario
+from uav_mpc.simulation import simulate
+
+from .conftest import SCENARIOS, launch
+
+SCENARIO = SCENARIOS / "head-on-30.yaml"
+PATH_TOLERANCE_M = 3.0  # "within a few metres"
+
+
+@pytest.fixture(scope="module")
+def run(module_ros_env, tmp_path_factory):
+    out = tmp_path_factory.mktemp("head-on-30")
+    rc, output = launch(str(SCENARIO), "--mode", "nominal", "--record", str(out))
+    assert rc == 0, output
+    return out, output
+
+
+@pytest.fixture(scope="module")
+def headless():
+    return simulate(load_scenario(SCENARIO), mode="nominal")
+
+
+def test_mission_reaches_the_target_without_violation(run):
+    out, output = run
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached_target"] and summary["end_reason"] == "reached_target"
+    assert summary["violation_steps"] == 0 and summary["infeasible_steps"] == 0
+    for name in ("trajectory.csv", "enemies.csv", "mission.png", "recording.mcap"):
+        assert (out / name).stat().st_size > 0
+    assert f"recording: {out / 'recording.mcap'}" in output and f"plot:      {out / 'mission.png'}" in output
+
+
+def test_summary_and_path_agree_with_uav_mpc_simulate(run, headless):
+    out, _ = run
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["steps"] == len(headless.trajectory)
+    assert summary["time_s"] == headless.time_s
+    assert summary["mode"] == headless.mode and summary["reached_target"] == headless.reached_target
+    stack = np.array([[r["x"], r["y"]] for r in read_csv(out / "trajectory.csv")])
+    alone = np.array([[r["x"], r["y"]] for r in headless.trajectory])
+    assert np.max(np.linalg.norm(stack - alone, axis=1)) < PATH_TOLERANCE_M
+    _, c = headless.clearances()
+    assert summary["min_clearance_m"] == pytest.approx(float(c.min()), abs=0.5)
+
+
+def test_commands_arrive_once_per_sample_period_stamped_with_no_gaps(run):
+    out, _ = run
+    _, messages = read(out / "recording.mcap")
+    dt = load_scenario(SCENARIO).planner.dt
+    final = decode(messages, ifc.MISSION)[-1]
+    commands = decode(messages, ifc.COMMAND)
+    stamps = [ifc.stamp_ns(c.header.stamp) for c in commands]
+    assert stamps == [ifc.step_ns(k, dt) for k in range(final.step)]  # t_0 .. t_{K-1}, each once, in order
+    assert {c.header.frame_id for c in commands} == {ifc.FRAME}
+    clock = {ifc.stamp_ns(c.clock) for c in decode(messages, ifc.CLOCK)}
+    assert set(stamps) <= clock  # each command is stamped with a ROS time the simulator published
+
+
+def test_recording_is_read_back_by_rosbags_and_mcap_ros2(run):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    path = run[0] / "recording.mcap"
+    with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        topics = {c.topic for c in reader.connections}
+        enemies = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                   if c.topic == ifc.ENEMIES]
+    assert set(ifc.TOPICS) <= topics
+    assert enemies[-1].enemies[0].id == "blocker"
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        decoded = {channel.topic for _, channel, _, _ in reader.iter_decoded_messages()}
+    assert set(ifc.TOPICS) <= decoded  # every stack topic has messages
+    assert len(mission_log(path).trajectory) == json.loads((run[0] / "summary.json").read_text())["steps"]
