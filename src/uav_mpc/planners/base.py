@@ -6,6 +6,7 @@ call rebuilds only the enemy half-planes and the data that depend on the current
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -15,6 +16,8 @@ from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
 from ..scenario import Scenario
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -83,6 +86,13 @@ class EnemyObservation:
     position: np.ndarray
     radius: float
     reach_speed: float = 0.0
+
+    @property
+    def usable(self) -> bool:
+        """Finite (2,) position, finite radius and reach speed >= 0: else the picture is corrupt."""
+        p = np.asarray(self.position, float)
+        return (p.shape == (2,) and bool(np.all(np.isfinite(p))) and np.isfinite(self.radius) and self.radius >= 0
+                and np.isfinite(self.reach_speed) and self.reach_speed >= 0)
 
 
 @dataclass(frozen=True)
@@ -208,18 +218,26 @@ class MpcPlanner:
         return A, b, len(be)
 
     def plan(self, x: np.ndarray, enemies: list[EnemyObservation]) -> Plan:
-        """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms."""
+        """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms.
+
+        Never raises on bad numbers and never returns a non-finite or out-of-limit command: a
+        non-finite estimate, an unusable platform (:attr:`EnemyObservation.usable`), problem data
+        that overflow, a solver that fails, raises or returns non-finite values all give the
+        clamped K_cl fallback.
+        """
         t0 = time.perf_counter()
         x = np.asarray(x, float)
         e0 = x - self.x_ref
-        if not np.all(np.isfinite(x)) or any(not np.all(np.isfinite(e.position)) for e in enemies):
+        if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies):
             return self._fallback(x, e0, t0)
         A, b, n_enemy = self.constraints(x, enemies)
-        res, cost = self._optimise(e0, A, b, None)
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
+            return self._fallback(x, e0, t0)
+        res, cost = self._solve(e0, A, b, None)
         status = "optimal"
         if res.x is None:
             soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
-            res, cost = self._optimise(e0, A, b, soft)
+            res, cost = self._solve(e0, A, b, soft)
             status = "relaxed"
         if res.x is None:
             return self._fallback(x, e0, t0)
@@ -229,11 +247,42 @@ class MpcPlanner:
         path = E.reshape(-1, NX)[:, POS] + self.setup.target
         a = self.setup.accel_max  # the solver's tolerance may overshoot the limit by ~1e-7
         u = np.clip(x[UPREV] + dU[:NU], -a, a)
+        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(path))):
+            return self._fallback(x, e0, t0)
         return Plan(u, u - x[UPREV], path, cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v)
 
+    def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
+        """:meth:`_optimise`; a solver that raises or returns a non-finite point counts as failed."""
+        try:
+            res, cost = self._optimise(e0, A, b, soft)
+        except (KeyboardInterrupt, SystemExit):
+            raise
+        except BaseException as exc:  # Clarabel's Rust panics arrive as pyo3 PanicException(BaseException)
+            log.warning("%s planner: the solver raised %s: %s", self.name, type(exc).__name__, exc)
+            return QpResult(None, "failed"), np.nan
+        if res.x is not None and not np.all(np.isfinite(res.x)):
+            return QpResult(None, "failed"), np.nan
+        return res, cost
+
     def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
-        """The stabilising feedback du = -K_cl e0, clamped to the acceleration limit (zero if x is not finite)."""
-        a = self.setup.accel_max
-        u = np.clip(x[UPREV] - self.K @ e0, -a, a) if np.all(np.isfinite(x)) else np.zeros(NU)
+        """The stabilising feedback du = -K_cl e0, clamped to the limits.
+
+        First to the per-axis acceleration limit; then, if that would take the next velocity
+        v + dt u past speed_max, to the acceleration that brings it back onto the speed circle
+        (clipped again): the saturated feedback alone accelerates towards the target without
+        bound, and a speed beyond the planner's reach leaves every later step infeasible.
+        Zero acceleration if the estimate is not finite or the feedback overflows.
+        """
+        a, dt, vmax = self.setup.accel_max, self.setup.dt, self.setup.speed_max
+        u = np.zeros(NU)
+        if np.all(np.isfinite(x)):
+            u = np.clip(x[UPREV] - self.K @ e0, -a, a)
+            v_next = x[VEL] + dt * u
+            speed = float(np.hypot(*v_next))
+            if speed > vmax:
+                u = np.clip((v_next * (vmax / speed) - x[VEL]) / dt, -a, a)
+            if not np.all(np.isfinite(u)):  # the feedback overflowed
+                u = np.zeros(NU)
+        prev = x[UPREV] if np.all(np.isfinite(x[UPREV])) else np.zeros(NU)
         path = np.tile(x[POS], (self.setup.horizon, 1))
-        return Plan(u, u - x[UPREV], path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0))
+        return Plan(u, u - prev, path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0))
