@@ -18,6 +18,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +35,7 @@ STARTUP_TIMEOUT_S = 120.0  # nodes up and heard by the recorder
 FINAL_GRACE_S = 5.0  # after the end status: wait this long at most for the last step's messages
 STOP_GRACE_S = (5.0, 3.0)  # after SIGINT, then after SIGTERM, before the next signal
 PROGRESS_PERIOD_S = 5.0
+WATCH_PERIOD_S = 0.05
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
@@ -189,8 +191,14 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
 
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
          interrupted: Interrupted) -> tuple[str | None, int]:
-    """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status)."""
+    """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status).
+
+    The recorder's node spins in a thread of its own; this thread watches the processes, the
+    signals and the mission, and in the end stops the nodes, lets the recorder take what is still
+    queued and closes the file.
+    """
     import rclpy
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from std_srvs.srv import Trigger
 
@@ -204,8 +212,12 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
             "scenario_yaml": Path(scenario.path).read_text(), "mode": mode, "seed": str(scenario.seed),
             "dt": repr(scenario.planner.dt), "realtime": str(realtime).lower()}
     recorder = Recorder(node, bag, METADATA, meta, watch.listeners())
+    start = node.create_client(Trigger, "/sim/start")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, name="recorder", daemon=True)
+    spinner.start()
     nodes: list[NodeProcess] = []
-    reason, code = None, 0
     try:
         common = {"scenario": meta["scenario_path"]}
         sim_time = {"use_sim_time": not realtime}
@@ -214,43 +226,51 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         for package, exe, name in NODES:
             nodes.append(start_node(package, exe, name, params[name], log_dir, env))
             print(f"  /{name:<10} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
-        start = node.create_client(Trigger, "/sim/start")
-        started_at = time.monotonic()
-        start_call = None
-        next_progress = time.monotonic() + PROGRESS_PERIOD_S
-        final_deadline = None
-        while True:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if interrupted.signal is not None:
-                name = signal.Signals(interrupted.signal).name
-                reason, code = f"interrupted ({name})", EXIT_INTERRUPTED[interrupted.signal]
-                break
-            dead = [n for n in nodes if n.popen.poll() is not None]
-            if dead and not watch.complete():
-                n = dead[0]
-                reason, code = f"aborted: /{n.name} exited with code {n.popen.returncode}", 1
-                print(f"{reason}; last lines of {n.log}:\n{n.tail()}", file=sys.stderr, flush=True)
-                break
-            if start_call is None:
-                if recorder.connected(ifc.TOPICS) and start.service_is_ready():
-                    start_call = start.call_async(Trigger.Request())
-                elif time.monotonic() - started_at > STARTUP_TIMEOUT_S:
-                    reason, code = f"aborted: the nodes did not come up within {STARTUP_TIMEOUT_S:.0f} s", 1
-                    print(reason, file=sys.stderr, flush=True)
-                    break
-                continue
-            if watch.end_stamp is not None:
-                final_deadline = final_deadline or time.monotonic() + FINAL_GRACE_S
-                if watch.complete() or time.monotonic() > final_deadline:
-                    st = watch.status
-                    print(f"mission ended at t = {st.time_s:g} s (step {st.step}): {st.message}", flush=True)
-                    break
-            elif time.monotonic() > next_progress and watch.status is not None:
-                next_progress += PROGRESS_PERIOD_S
-                print(f"  t = {watch.status.time_s:g} s (step {watch.status.step})", flush=True)
+        return _watch(nodes, recorder, start, watch, interrupted)
     finally:
         stop_nodes(nodes)
+        recorder.drain()
+        executor.shutdown()
+        spinner.join()
         recorder.close()
         node.destroy_node()
         rclpy.try_shutdown()
-    return reason, code
+
+
+def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
+           interrupted: Interrupted) -> tuple[str | None, int]:
+    """Start the mission once the recorder hears every topic; wait for its end, a dead node or a signal."""
+    from std_srvs.srv import Trigger
+
+    started_at = time.monotonic()
+    start_call = None
+    next_progress = started_at + PROGRESS_PERIOD_S
+    final_deadline = None
+    while True:
+        time.sleep(WATCH_PERIOD_S)
+        if interrupted.signal is not None:
+            name = signal.Signals(interrupted.signal).name
+            return f"interrupted ({name})", EXIT_INTERRUPTED[interrupted.signal]
+        dead = [n for n in nodes if n.popen.poll() is not None]
+        if dead and not watch.complete():
+            n = dead[0]
+            reason = f"aborted: /{n.name} exited with code {n.popen.returncode}"
+            print(f"{reason}; last lines of {n.log}:\n{n.tail()}", file=sys.stderr, flush=True)
+            return reason, 1
+        if start_call is None:
+            if recorder.connected(ifc.TOPICS) and start.service_is_ready():
+                start_call = start.call_async(Trigger.Request())
+            elif time.monotonic() - started_at > STARTUP_TIMEOUT_S:
+                reason = f"aborted: the nodes did not come up within {STARTUP_TIMEOUT_S:.0f} s"
+                print(reason, file=sys.stderr, flush=True)
+                return reason, 1
+            continue
+        if watch.end_stamp is not None:
+            final_deadline = final_deadline or time.monotonic() + FINAL_GRACE_S
+            if watch.complete() or time.monotonic() > final_deadline:
+                st = watch.status
+                print(f"mission ended at t = {st.time_s:g} s (step {st.step}): {st.message}", flush=True)
+                return None, 0
+        elif time.monotonic() > next_progress and watch.status is not None:
+            next_progress += PROGRESS_PERIOD_S
+            print(f"  t = {watch.status.time_s:g} s (step {watch.status.step})", flush=True)

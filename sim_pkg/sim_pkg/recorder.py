@@ -23,9 +23,10 @@ from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from . import interfaces as ifc
 
-FLUSH_PERIOD_S = 0.5
+FLUSH_PERIOD_S = 0.25
 DISCOVERY_PERIOD_S = 1.0
 CHUNK_BYTES = 256 * 1024
+DRAIN_QUIET_S = 0.3  # at the end: nothing received for this long means nothing is queued
 OWN_PACKAGES = ("uav_mpc_msgs",)  # interface packages not in rosbags' Jazzy type store
 
 
@@ -65,6 +66,7 @@ class Recorder:
         self.counts: dict[str, int] = {}
         self.unrecordable: set[str] = set()
         self.dirty = False
+        self.last_write = time.monotonic()
         for topic, typename in ifc.TOPICS.items():
             qos = ifc.qos_of(topic)
             self.subscribe(topic, typename, QoSProfile(depth=1000, reliability=qos.reliability,
@@ -96,6 +98,7 @@ class Recorder:
             self.writer.add_message(channel, log_time=now, data=data, publish_time=now)
             self.counts[topic] += 1
             self.dirty = True
+            self.last_write = time.monotonic()
             if listener is not None:
                 listener(data)
 
@@ -120,9 +123,11 @@ class Recorder:
             self.writer.flush()
             self.dirty = False
 
-    @property
-    def total(self) -> int:
-        return sum(self.counts.values())
+    def drain(self, quiet_s: float = DRAIN_QUIET_S, limit_s: float = 5.0) -> None:
+        """Wait (while another thread spins the node) until nothing has arrived for ``quiet_s``."""
+        deadline = time.monotonic() + limit_s
+        while time.monotonic() - self.last_write < quiet_s and time.monotonic() < deadline:
+            time.sleep(0.02)
 
     def close(self) -> None:
         """Stop receiving, write the summary and close the file."""
