@@ -24,6 +24,10 @@ from ..assumptions import SLACK_PENALTY
 
 QP_SOLVERS = ("daqp", "clarabel")
 SLACK_QUADRATIC = 1.0e-2  # relative to the L1 weight: spreads an unavoidable violation evenly
+#: Clarabel's gap and feasibility tolerances. They are relative and the objective is ~1e8 when
+#: kilometres from the target: at 1e-10 first inputs were up to 3e-4 m/s^2 off the exact (DAQP,
+#: sparse-form cvxpy) solution on thesis-7.1 states; at 1e-14 they agree within 2e-8.
+CLARABEL_TOL = 1.0e-14
 
 
 @dataclass(frozen=True)
@@ -50,7 +54,7 @@ def _solve_daqp(H, f, A, b) -> tuple[np.ndarray | None, str]:
 def _solve_clarabel(H, f, A, b) -> tuple[np.ndarray | None, str]:
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CLARABEL_TOL
     if A.shape[0] == 0:
         A = np.zeros((1, H.shape[0]))
         b = np.ones(1)
