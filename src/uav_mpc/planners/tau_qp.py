@@ -27,8 +27,8 @@ with the gradient and Hessian (u = S^-1 y, P = Zw'Zv, all blocks exact):
 (o: elementwise). tau carries no constraint but S > 0, so the Newton step's tau part is
 eliminated in closed form, dtau = -H_tt^-1 (g_t + H_tG dG), and the step in G solves the
 QP with the reduced Hessian H_GG - H_Gt H_tt^-1 H_tG under the planner's constraints A G <= b
-(warm-started DAQP). A backtracking line search on F_mu (plus the exact L1 penalty of the soft
-rows, when relaxed) keeps S > 0 and G feasible (a convex combination of feasible points).
+(warm-started DAQP). A backtracking line search on F_mu (plus the slack cost of the soft rows,
+when relaxed) keeps S > 0 and G feasible (a convex combination of feasible points).
 
 Start and path. A step starts from the better (lower F) of the previous step's tau and the
 diagonal closed form of :meth:`TauQp.initial`, at the z of a first QP, with the barrier weight
@@ -47,7 +47,7 @@ import numpy as np
 import scipy.linalg
 
 from ..assumptions import SLACK_PENALTY
-from .qp import QpResult, QpWorkspace
+from .qp import SLACK_QUADRATIC, QpResult, QpWorkspace
 
 #: Relative accuracy aimed for: the last barrier weight is BOUND_TOL F / 2N (gap BOUND_TOL F).
 BOUND_TOL = 1.0e-4
@@ -121,8 +121,9 @@ class TauQp:
         if soft is not None and np.any(soft):
             As, bs = A[soft], b[soft]
 
-            def penalty(G):
-                return SLACK_PENALTY * float(np.maximum(As @ G - bs, 0.0).sum())
+            def penalty(G):  # the soft QP's slack cost at its optimal slack s = max(0, A G - b)
+                s = np.maximum(As @ G - bs, 0.0)
+                return SLACK_PENALTY * float(s.sum() + 0.5 * SLACK_QUADRATIC * s @ s)
         else:
             def penalty(G):
                 return 0.0
