@@ -12,14 +12,16 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uav_mpc.constraints import EnemyConstraintBuilder, tangent_halfplane
 from uav_mpc.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
-from conftest import SCENARIOS
+from test_scenario_validation import BASE, edited, parent
+
+#: No timing assertions in tests: hypothesis would fail an example that is slow on a busy machine.
+NO_DEADLINE = settings(deadline=None)
 
 # --- the constraint builder ------------------------------------------------------------------
 
@@ -48,6 +50,7 @@ def assert_excludes_circle(h, centre, r):
     assert np.all(rim @ h.normal >= h.offset - tol(centre, r))
 
 
+@NO_DEADLINE
 @given(centre=point, r=radius, direction=st.floats(-np.pi, np.pi), gap=st.floats(0.0, 1e4),
        deflection=st.floats(-np.pi / 2, np.pi / 2))
 def test_a_tangent_halfplane_excludes_its_circle_for_any_geometry_and_rotation(centre, r, direction, gap, deflection):
@@ -58,6 +61,7 @@ def test_a_tangent_halfplane_excludes_its_circle_for_any_geometry_and_rotation(c
         assert h.contains(uav, tol(uav, centre, r))
 
 
+@NO_DEADLINE
 @given(centre=point, r=radius, uav=point)
 def test_the_undeflected_halfplane_keeps_any_uav_outside_the_circle_feasible(centre, r, uav):
     h = tangent_halfplane(uav, centre, r)
@@ -66,6 +70,7 @@ def test_the_undeflected_halfplane_keeps_any_uav_outside_the_circle_feasible(cen
         assert h.contains(uav, tol(uav, centre, r))
 
 
+@NO_DEADLINE
 @given(centre=point, r=radius, steps=st.lists(st.tuples(st.floats(-np.pi, np.pi), st.floats(0.0, 3e3), velocity),
                                                min_size=1, max_size=6),
        deflection=angle, trigger=st.floats(1.0, 180.0).map(np.deg2rad))
@@ -78,6 +83,7 @@ def test_the_builder_keeps_both_properties_with_deflection_and_sticky_sides(cent
         assert h.contains(uav, tol(uav, centre, r))
 
 
+@NO_DEADLINE
 @given(centre=point, r=radius, direction=st.floats(-np.pi, np.pi), gap=st.floats(0.0, 3e3),
        off_axis=st.floats(-20.0, 20.0).map(np.deg2rad), speed=st.floats(1.0, 80.0),
        deflection=st.floats(1.0, 60.0).map(np.deg2rad))
@@ -101,8 +107,6 @@ def test_head_on_approaches_are_deflected_and_stay_feasible(centre, r, direction
 
 
 # --- the scenario loader ---------------------------------------------------------------------
-
-BASE = yaml.safe_load((SCENARIOS / "thesis-7.1.yaml").read_text())
 
 yaml_scalars = (st.none() | st.booleans() | st.integers() | st.integers(-10**400, 10**400)
                 | st.floats() | st.text(max_size=12))
@@ -130,10 +134,7 @@ def dotted(path) -> str:
 
 def field_of(path):
     """The field a path lies in: a coordinate or a layer radius belongs to its list."""
-    node = BASE
-    for k in path[:-1]:
-        node = node[k]
-    return path[:-1] if isinstance(path[-1], int) and not isinstance(node[path[-1]], dict) else path
+    return path[:-1] if isinstance(path[-1], int) and not isinstance(parent(BASE, path)[path[-1]], dict) else path
 
 
 def names_the_field(problem: str, path) -> bool:
@@ -150,32 +151,25 @@ def parses_or_rejects(doc, source="<memory>"):
         return err
 
 
-@settings(max_examples=300)
+@settings(NO_DEADLINE, max_examples=300)
 @given(doc=yaml_values)
 def test_no_document_crashes_the_loader(doc):
     assert isinstance(parses_or_rejects(doc), (Scenario, ScenarioError))
 
 
-@settings(max_examples=400)
+@settings(NO_DEADLINE, max_examples=400)
 @given(path=st.sampled_from(PATHS), value=yaml_values)
 def test_replacing_one_field_is_accepted_or_rejected_naming_that_field(path, value):
-    doc = copy.deepcopy(BASE)
-    node = doc
-    for k in path[:-1]:
-        node = node[k]
-    node[path[-1]] = value
-    result = parses_or_rejects(doc)
+    result = parses_or_rejects(edited(path, value))
     if isinstance(result, ScenarioError):
         assert all(names_the_field(p, path) for p in result.problems), (dotted(path), result.problems)
 
 
-@settings(max_examples=200)
+@settings(NO_DEADLINE, max_examples=200)
 @given(path=st.sampled_from([p for p in PATHS if isinstance(p[-1], str)]), new_key=st.text(min_size=1, max_size=8))
 def test_a_renamed_key_is_rejected_naming_it_unless_the_new_name_is_also_allowed(path, new_key):
     doc = copy.deepcopy(BASE)
-    node = doc
-    for k in path[:-1]:
-        node = node[k]
+    node = parent(doc, path)
     if new_key in node:
         return
     node[new_key] = node.pop(path[-1])
@@ -189,7 +183,7 @@ def test_a_renamed_key_is_rejected_naming_it_unless_the_new_name_is_also_allowed
                            "buffer", "pursuit_gain"}
 
 
-@settings(max_examples=200)
+@settings(NO_DEADLINE, max_examples=200)
 @given(content=st.binary(max_size=200) | st.text(max_size=200).map(str.encode))
 def test_no_file_content_crashes_the_loader(content):
     with tempfile.TemporaryDirectory() as d:

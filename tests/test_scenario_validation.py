@@ -15,12 +15,17 @@ from conftest import SCENARIOS
 BASE = yaml.safe_load((SCENARIOS / "thesis-7.1.yaml").read_text())
 
 
-def edited(path, value):
-    """thesis-7.1 with the field at ``path`` (tuple of keys/indices) set to ``value``, or deleted."""
-    doc = copy.deepcopy(BASE)
-    node = doc
+def parent(doc, path):
+    """The mapping or list holding the field at ``path`` (a tuple of keys and indices)."""
     for k in path[:-1]:
-        node = node[k]
+        doc = doc[k]
+    return doc
+
+
+def edited(path, value):
+    """thesis-7.1 with the field at ``path`` set to ``value``, or deleted (``DELETE``)."""
+    doc = copy.deepcopy(BASE)
+    node = parent(doc, path)
     if value is DELETE:
         del node[path[-1]]
     else:
