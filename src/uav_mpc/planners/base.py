@@ -39,7 +39,7 @@ class PlannerSetup:
     deflection_trigger_deg: float = 22.5
     disturbance_bound: float = 0.0
     solver: str = "daqp"
-    minmax_method: str = "sdp"  # how minmax solves its relaxation; see MINMAX_METHODS in minmax.py
+    minmax_method: str = "tau_qp"  # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
     propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
 
     def __post_init__(self):
