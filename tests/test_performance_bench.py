@@ -1,0 +1,63 @@
+"""``uav-mpc bench``: the interface of issue 4 (no timing assertions: numbers are printed)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from uav_mpc.bench import ModeRun, bound_ratios, growth_exponent, speed_ratio
+from uav_mpc.cli import main
+
+KEYS = ["mode", "horizon", "median_ms", "p95_ms", "setup_ms", "feasible_fraction", "worst_case_bound_ratio"]
+
+
+def test_bench_writes_the_issue_json_the_tables_and_the_plot(tmp_path, capsys):
+    out, png = tmp_path / "bench.json", tmp_path / "bench.png"
+    modes = "nominal,closed_loop,minmax,reference_sdp,baseline_cvxpy_fresh,baseline_cvxpy_loops"
+    assert main(["bench", "--modes", modes, "--horizons", "2,5", "--states", "4",
+                 "--json", str(out), "--plot", str(png)]) == 0
+    doc = json.loads(out.read_text())
+    rows = doc["results"]
+    assert {(r["mode"], r["horizon"]) for r in rows} == {(m, N) for m in modes.split(",") for N in (2, 5)}
+    for r in rows:
+        assert list(r) == KEYS
+        assert 0 < r["median_ms"] <= r["p95_ms"] and r["setup_ms"] > 0 and 0 <= r["feasible_fraction"] <= 1
+        assert (r["worst_case_bound_ratio"] is None) == (r["mode"] != "minmax")
+    assert all(1 - 1e-5 <= r["worst_case_bound_ratio"] <= 1.05 for r in rows if r["mode"] == "minmax")
+    assert set(doc["growth_exponents"]) == set(modes.split(","))
+    assert png.stat().st_size > 10_000
+    text = capsys.readouterr().out
+    assert "growth exponent" in text and "speed ratio" in text and "reference_sdp" in text
+
+
+def test_bench_rejects_an_unknown_mode_and_a_bad_horizon(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["bench", "--modes", "nominal,fastest"])
+    assert e.value.code == 2 and "baseline_cvxpy_loops" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        main(["bench", "--horizons", "5,0"])
+    assert e.value.code == 2 and "positive integers" in capsys.readouterr().err
+
+
+def run(mode, times, horizon=10, costs=None, statuses=None):
+    r = ModeRun(mode, horizon, 1.0)
+    r.states = list(range(len(times)))
+    r.times_ms = list(times)
+    r.costs = list(costs if costs is not None else np.ones(len(times)))
+    r.statuses = list(statuses or ["optimal"] * len(times))
+    return r
+
+
+def test_growth_exponent_recovers_a_power_law_from_n_5_on():
+    runs = [run("m", [0.3] * 3, horizon=N) for N in (1, 2)]  # overhead-dominated, ignored
+    runs += [run("m", [2e-3 * N**3] * 3, horizon=N) for N in (5, 10, 20, 30)]
+    assert growth_exponent(runs) == pytest.approx(3.0)
+
+
+def test_ratios_use_only_the_states_both_modes_solved():
+    ours = run("minmax", [1.0, 1.0, 1.0, 1.0], costs=[10.0, 12.0, 30.0, 40.0],
+               statuses=["optimal", "optimal", "relaxed", "optimal"])
+    ref = run("reference_sdp", [50.0, 70.0], costs=[10.0, 10.0])
+    ref.states = [0, 1]  # a slow mode replays a subset
+    assert list(bound_ratios(ours, ref)) == [1.0, 1.2]
+    assert speed_ratio(ours, ref) == pytest.approx(60.0)

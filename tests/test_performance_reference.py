@@ -1,0 +1,81 @@
+"""The fast planners solve the same problems as the cvxpy reference formulations (issue 4).
+
+The states are the planner inputs of a thesis-7.1 flight, as the benchmark replays them.
+"""
+
+import numpy as np
+import pytest
+
+from uav_mpc.baselines import ACCURATE, CvxpyFresh, CvxpyLoops
+from uav_mpc.bench import record_states
+from uav_mpc.planners import PlannerSetup, make_planner
+from uav_mpc.planners.qp import QpWorkspace, solve_qp
+
+TOL = 1e-5  # m/s^2 on the first input
+
+
+@pytest.fixture(scope="module")
+def mission(scenario):
+    s = scenario("thesis-7.1")
+    return s, record_states(s, 30)
+
+
+def planner(s, mode, N, **kw):
+    return make_planner(mode, PlannerSetup.from_scenario(s, horizon=N, **kw))
+
+
+def unsaturated(s, us):
+    """How many first inputs lie inside the acceleration box (where a wrong solver would show)."""
+    return sum(np.all(np.abs(u) < s.uav.accel_max - 1.0) for u in us)
+
+
+@pytest.mark.parametrize("N", [5, 10])
+@pytest.mark.parametrize("mode", ["nominal", "closed_loop"])
+def test_planners_give_the_first_input_of_the_per_step_loop_formulation(mission, mode, N):
+    s, states = mission
+    fast, ref = planner(s, mode, N), CvxpyLoops(planner(s, "nominal", N), **ACCURATE)
+    ours = [fast.plan(*st) for st in states]
+    theirs = [ref.plan(*st) for st in states]
+    assert all(p.status == "optimal" for p in ours) and all(r.status == "optimal" for r in theirs)
+    assert unsaturated(s, [p.u for p in ours]) >= len(states) // 2
+    err = max(np.max(np.abs(p.u - r.u)) for p, r in zip(ours, theirs))
+    assert err <= TOL
+
+
+@pytest.mark.parametrize("mode", ["nominal", "closed_loop"])
+def test_planners_give_the_first_input_of_their_condensed_problem_in_cvxpy(mission, mode):
+    s, states = mission
+    fast, ref = planner(s, mode, 10), CvxpyFresh(planner(s, mode, 10), **ACCURATE)
+    err = max(np.max(np.abs(fast.plan(*st).u - ref.plan(*st).u)) for st in states)
+    assert err <= TOL
+
+
+def test_reference_formulations_report_an_infeasible_step(mission):
+    s, states = mission
+    x, enemies = states[5]
+    trapped = [type(enemies[0])("cover", x[:2] + 1.0, 50.0, 0.0)]  # the UAV inside a planning radius
+    for ref in (CvxpyLoops(planner(s, "nominal", 5)), CvxpyFresh(planner(s, "nominal", 5))):
+        step = ref.plan(x, trapped)
+        assert step.status == "infeasible" and np.all(np.isnan(step.u))
+
+
+def test_warm_started_workspace_solves_each_step_like_a_cold_solve(mission):
+    s, states = mission
+    p = planner(s, "closed_loop", 10)
+    ws = QpWorkspace("daqp")
+    for x, enemies in states:
+        A, b, _ = p.constraints(x, enemies)
+        f = 2 * p.Zv.T @ (p.Z0 @ (x - p.x_ref))
+        warm, cold = ws.solve(p.H, f, A, b), solve_qp(p.H, f, A, b)
+        assert warm.status == cold.status == "optimal"
+        assert np.max(np.abs(warm.x - cold.x)) <= 1e-8 * max(1.0, np.max(np.abs(cold.x)))
+
+
+def test_workspace_reports_infeasible_like_a_cold_solve():
+    ws = QpWorkspace("daqp")
+    H, f = np.eye(2), np.zeros(2)
+    A = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    assert ws.solve(H, f, A, np.array([1.0, 1.0])).status == "optimal"
+    assert ws.solve(H, f, A, np.array([1.0, -2.0])).status == "infeasible"  # x1 <= 1 and x1 >= 2
+    again = ws.solve(H, f, A, np.array([1.0, 1.0]))
+    assert again.status == "optimal" and np.allclose(again.x, 0.0)
