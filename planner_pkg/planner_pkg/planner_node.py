@@ -5,8 +5,10 @@ same stamp t_k, it plans from the estimate, with the previous input being the la
 sent (zero before the first), and publishes, all stamped t_k: the acceleration command on
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
 predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target), and
-``/diagnostics`` when the solver status or the mode changes. It stops planning once
-``/mission/status`` says the mission has ended.
+``/diagnostics`` when the solver status or the mode changes. Once it hears ``/mission/status``
+(a simulator is running the mission) it also waits for that status for t_k and plans only while
+it says RUNNING, so the last step of a mission is never planned; without it (a replay, a real
+vehicle) estimate and platforms suffice.
 
 Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg``, ``disturbance_bound`` and
 ``scenario`` can be set at any time; an invalid value is rejected with the reason. An accepted
@@ -95,7 +97,7 @@ class PlannerNode(Node):
         self.rebuild = True  # build the planner at the next control step
         self.u_prev = np.zeros(NU)
         self.last_stamp = -1
-        self.end_stamp: int | None = None
+        self.running: set[int] | None = None  # stamps /mission/status said RUNNING (None: no status heard)
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.estimates: dict[int, np.ndarray] = {}  # stamp -> [x, y, vx, vy]
@@ -129,15 +131,17 @@ class PlannerNode(Node):
         self.step()
 
     def on_mission(self, msg: MissionStatus) -> None:
-        if msg.state != MissionStatus.RUNNING:
-            stamp = ifc.stamp_ns(msg.header.stamp)
-            self.end_stamp = stamp if self.end_stamp is None else min(self.end_stamp, stamp)
+        self.running = self.running or set()
+        if msg.state == MissionStatus.RUNNING:
+            self.running.add(ifc.stamp_ns(msg.header.stamp))
+            self.step()
 
     # --- the control step -----------------------------------------------------------------
 
     def step(self) -> None:
-        """Plan for the newest stamp that has both an estimate and the platforms; drop older inputs."""
-        ready = [t for t in self.estimates if t in self.enemies and t > self.last_stamp]
+        """Plan for the newest stamp that has an estimate, the platforms (and a RUNNING status); drop older inputs."""
+        ready = [t for t in self.estimates if t in self.enemies and t > self.last_stamp
+                 and (self.running is None or t in self.running)]
         if not ready:
             return
         stamp = max(ready)
@@ -145,9 +149,9 @@ class PlannerNode(Node):
         enemies = self.enemies[stamp]
         self.estimates = {t: v for t, v in self.estimates.items() if t > stamp}
         self.enemies = {t: v for t, v in self.enemies.items() if t > stamp}
+        if self.running is not None:
+            self.running = {t for t in self.running if t > stamp}
         self.last_stamp = stamp
-        if self.end_stamp is not None and stamp >= self.end_stamp:
-            return
         if self.rebuild:
             self.build()
         plan = self.planner.plan(x, enemies)

@@ -194,8 +194,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status).
 
     The recorder's node spins in a thread of its own; this thread watches the processes, the
-    signals and the mission, and in the end stops the nodes, lets the recorder take what is still
-    queued and closes the file.
+    signals and the mission, and in the end stops the nodes and closes the file once the
+    recorder has taken everything queued.
     """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -228,6 +228,9 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
             print(f"  /{name:<10} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
         return _watch(nodes, recorder, start, watch, interrupted)
     finally:
+        # Let the recorder take what the nodes sent before they go (a sample in a dead writer's
+        # shared memory is lost), stop them, and take what came during the shutdown.
+        recorder.drain(limit_s=1.0)
         stop_nodes(nodes)
         recorder.drain()
         executor.shutdown()

@@ -49,23 +49,23 @@ def recorded_steps(out):
 
 
 def test_a_killed_node_ends_the_mission_cleanly(flying):
-    run, out, _, _ = flying
+    run, out, _, steps = flying
     os.kill(run.node_pids()["planner"], signal.SIGKILL)
     assert run.wait(60) == 1
     assert not wait_until_gone(run.popen.pid, 0.0), run.output
     assert "/planner exited with code -9" in run.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["end_reason"].startswith("aborted: /planner exited") and not summary["reached_target"]
-    assert summary["steps"] > STRIKE_AT_STEP
+    assert summary["steps"] > max(step for _, step in steps)  # every step announced before the kill is there
 
 
 def test_sigint_stops_every_node_and_writes_the_outputs(flying):
-    run, out, _, _ = flying
+    run, out, _, steps = flying
     run.popen.send_signal(signal.SIGINT)
     assert run.wait(60) == 130
     assert not wait_until_gone(run.popen.pid, 0.0), run.output
     assert json.loads((out / "summary.json").read_text())["end_reason"] == "interrupted (SIGINT)"
-    assert recorded_steps(out) > STRIKE_AT_STEP
+    assert recorded_steps(out) > max(step for _, step in steps)
 
 
 def test_a_killed_launcher_takes_its_nodes_along_and_leaves_a_readable_recording(flying):
