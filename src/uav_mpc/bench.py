@@ -40,7 +40,7 @@ PLANNER_MODES = ("nominal", "closed_loop", "minmax")
 BASELINE_MODES = ("baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 SLOW_MODES = ("reference_sdp", "baseline_cvxpy_loops")
 #: Seconds of replay a slow mode may spend per horizon, and its fewest states.
-SLOW_BUDGET_S = 15.0
+SLOW_BUDGET_S = 30.0
 SLOW_MIN_STATES = 8
 #: Horizons from which the growth exponent is fitted (below, fixed overheads dominate).
 FIT_FROM_HORIZON = 5
@@ -198,7 +198,8 @@ def report(runs: dict[tuple[str, int], ModeRun], scenario: Scenario, n_states: i
         ratio = "" if row["worst_case_bound_ratio"] is None else f"{row['worst_case_bound_ratio']:.6f}"
         lines.append(f"{row['mode']:21s} {row['horizon']:3d} {len(run.states):6d} {row['median_ms']:10.3f} "
                      f"{row['p95_ms']:10.3f} {row['setup_ms']:10.1f} {row['feasible_fraction']:8.2f} {ratio:>10s}")
-    lines += ["", f"growth exponent k (median ~ N^k, fitted over N >= {FIT_FROM_HORIZON}):"]
+    lines += ["", f"growth exponent k (median ~ N^k, least squares over N >= {FIT_FROM_HORIZON}, "
+                  "all N if fewer than two):"]
     lines += [f"  {m:21s} {k:5.2f}" for m, k in exponents(runs).items()]
     horizons = sorted({N for _, N in runs})
     pairs = [(o, b) for o in ("nominal", "closed_loop") for b in BASELINE_MODES] + [("minmax", "reference_sdp")]
@@ -242,6 +243,7 @@ def plot(runs: dict[tuple[str, int], ModeRun], path: str | Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    labels = {"minmax": "minmax (tau_qp)", "reference_sdp": "reference SDP (Clarabel)"}
     style = {"nominal": ("C0", "-o"), "closed_loop": ("C1", "-s"), "minmax": ("C2", "-^"),
              "reference_sdp": ("C3", "--v"), "baseline_cvxpy_fresh": ("C7", ":x"), "baseline_cvxpy_loops": ("C5", ":+")}
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
@@ -256,7 +258,7 @@ def plot(runs: dict[tuple[str, int], ModeRun], path: str | Path) -> None:
             lo = med - np.array([np.percentile(r.times_ms, 5) for r in rr])
             hi = np.array([r.p95_ms for r in rr]) - med
             c, fmt = style[m]
-            ax.errorbar(N, med, yerr=[lo, hi], fmt=fmt, color=c, capsize=3, label=m)
+            ax.errorbar(N, med, yerr=[lo, hi], fmt=fmt, color=c, capsize=3, label=labels.get(m, m))
         ax.set_xlabel("prediction horizon N")
         ax.set_ylabel("step time (ms): median, bars p5-p95")
         ax.set_title(title)

@@ -21,11 +21,11 @@ The problem is compiled once per structure (cvxpy parameters, DPP) and solved by
 Two ways of solving the relaxation (``PlannerSetup.minmax_method``):
 
 * ``sdp``: the LMI above as a semidefinite program (cvxpy + Clarabel), the exact reference;
-* ``tau_qp``: for fixed multipliers tau the relaxed worst case is a convex quadratic in G, so
-  the step is a short sequence of warm-started dense QPs in G (DAQP): joint Newton steps in
-  (G, tau) on a log-det barrier with tau eliminated in closed form (derivation in
-  :mod:`.tau_qp`), tau warm-started from the previous step. Every iterate is feasible for the
-  LMI, so the cost it reports is a valid worst-case bound.
+* ``tau_qp`` (the default): for fixed multipliers tau the relaxed worst case is a convex
+  quadratic in G, so the step is a short sequence of warm-started dense QPs in G (DAQP):
+  Newton steps in (G, tau) on a log-det barrier with tau eliminated in closed form
+  (derivation in :mod:`.tau_qp`), tau warm-started from the previous step. Every iterate is
+  feasible for the LMI, so the cost it reports is a valid worst-case bound.
 """
 
 from __future__ import annotations
