@@ -19,9 +19,9 @@ from uav_mpc.mission import FINAL_STATUS, MissionLog
 from . import interfaces as ifc
 from .recorder import message_class
 
-#: Name of the MCAP metadata record the launcher writes (keys: see METADATA_KEYS).
+#: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),
+#: scenario_path, scenario_yaml (the file's text), mode, seed, dt (s) and realtime (true|false).
 METADATA = "uav_mpc"
-METADATA_KEYS = ("scenario", "scenario_path", "scenario_yaml", "mode", "seed", "dt", "realtime")
 
 #: Status of a step the simulator flew on a held command because no command came in time.
 HELD_STATUS = "held"
