@@ -23,8 +23,9 @@ from .constraints import accel_box, speed_polygon
 from .model import NU, NX, POS, UPREV, VEL
 from .planners import EnemyObservation, MpcPlanner
 
-#: Clarabel settings for reference solutions (tests): tight enough for first inputs to 1e-7.
-ACCURATE = dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+#: Clarabel settings for reference solutions (tests). Its tolerances are relative and the cost is
+#: ~1e8 kilometres from the target: at 1e-10 first inputs were 5e-4 m/s^2 off, at 1e-14 within 1e-6.
+ACCURATE = dict(tol_gap_abs=1e-14, tol_gap_rel=1e-14, tol_feas=1e-14, max_iter=400)
 
 
 @dataclass(frozen=True)
