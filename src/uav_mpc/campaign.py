@@ -22,6 +22,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from .assumptions import VIOLATION_TOLERANCE_M
@@ -40,6 +41,11 @@ def campaign_seeds(count: int, first: int = 0) -> list[int]:
     if count < 1 or first < 0:
         raise ValueError(f"seeds: expected count >= 1 and first >= 0, got count={count}, first={first}")
     return list(range(first, first + count))
+
+
+def _single_threaded_blas() -> None:
+    """Worker initialiser: J workers with multi-threaded BLAS each would oversubscribe the cores."""
+    threadpool_limits(1)
 
 
 def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
@@ -87,11 +93,13 @@ def run_campaign(scenario: Scenario, modes: Iterable[str], seeds: Iterable[int],
 
     try:
         if jobs <= 1:
-            for m, s in tasks:
-                done(fly(scenario, m, s, overrides))
+            with threadpool_limits(1):  # as in the workers: the same arithmetic whatever the job count
+                for m, s in tasks:
+                    done(fly(scenario, m, s, overrides))
         else:
             # spawn: fresh workers, no copies of this process's threads or solver state
-            with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
+                                     initializer=_single_threaded_blas) as pool:
                 futures = {pool.submit(fly, scenario, m, s, overrides): (m, s) for m, s in tasks}
                 for f in as_completed(futures):
                     m, s = futures[f]

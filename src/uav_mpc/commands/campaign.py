@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 from ..campaign import CsvAppender, campaign_seeds, run_campaign, write_campaign
+from ..planners import PlannerSetup
 from ..planners.minmax import MINMAX_METHODS
 from ..planners.qp import QP_SOLVERS
 from ..scenario import MODES, load_scenario
@@ -34,7 +35,8 @@ def register(sub) -> None:
                    help="worker processes (default: the number of CPUs)")
     p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
     p.add_argument("--solver", choices=QP_SOLVERS, help="QP solver of nominal/closed_loop (default: daqp)")
-    p.add_argument("--minmax-method", choices=MINMAX_METHODS, help="how minmax solves its problem (default: sdp)")
+    p.add_argument("--minmax-method", choices=MINMAX_METHODS,
+                   help=f"how minmax solves its problem (default: {PlannerSetup.minmax_method})")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip campaign.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
