@@ -18,9 +18,10 @@ SPEED_POLYGON_SIDES = 16
 
 #: Exact L1 penalty on enemy-constraint slack (cost per metre of violation, per step). Exact
 #: penalty theory: any weight above the largest constraint multiplier gives the hard solution
-#: when it exists; multipliers here are below 1e4 for the thesis missions (position errors of
-#: kilometres, unit weights), so 1e6 leaves two orders of margin.
-SLACK_PENALTY = 1.0e6
+#: when it exists. Multipliers on thesis-like states (kilometres from the target, unit weights)
+#: reached 1.6e6 on states feasible by under 0.1 m (tests/test_reliability.py), so 1e8 leaves
+#: two orders of margin; DAQP, Clarabel and tau_qp solve the relaxed problems accurately at it.
+SLACK_PENALTY = 1.0e8
 
 #: Kalman filter noise floors. The thesis gives no filter tuning (Appendix A). With zero noise
 #: in a scenario the filter still runs with these floors: position measurement variance (m^2)

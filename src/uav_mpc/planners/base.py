@@ -276,11 +276,13 @@ class MpcPlanner:
         a, dt, vmax = self.setup.accel_max, self.setup.dt, self.setup.speed_max
         u = np.zeros(NU)
         if np.all(np.isfinite(x)):
-            u = np.clip(x[UPREV] - self.K @ e0, -a, a)
+            with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught below
+                u = np.clip(x[UPREV] - self.K @ e0, -a, a)
             v_next = x[VEL] + dt * u
             speed = float(np.hypot(*v_next))
             if speed > vmax:
-                u = np.clip((v_next * (vmax / speed) - x[VEL]) / dt, -a, a)
+                with np.errstate(over="ignore", invalid="ignore"):
+                    u = np.clip((v_next * (vmax / speed) - x[VEL]) / dt, -a, a)
             if not np.all(np.isfinite(u)):  # the feedback overflowed
                 u = np.zeros(NU)
         prev = x[UPREV] if np.all(np.isfinite(x[UPREV])) else np.zeros(NU)
