@@ -8,19 +8,24 @@ is interrupted at the end and must leave no process behind.
 import signal
 
 import pytest
+from rcl_interfaces.msg import ParameterEvent
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import qos_profile_parameter_events
 from sim_pkg import interfaces as ifc
 from uav_mpc_msgs.msg import PlannerStatus
 
+from uav_mpc.scenario import load_scenario
+
 from .conftest import SCENARIOS, Launch, Probe, descendants
 
+SCENARIO = SCENARIOS / "thesis-7.1.yaml"
 TIMEOUT_S = 60.0
 
 
 @pytest.fixture(scope="module")
 def stack(module_ros_env, tmp_path_factory):
-    run = Launch(str(SCENARIOS / "thesis-7.1.yaml"), "--mode", "nominal",
+    run = Launch(str(SCENARIO), "--mode", "nominal",
                  "--record", str(tmp_path_factory.mktemp("switch")))
     probe = Probe(int(module_ros_env["ROS_DOMAIN_ID"]))
     statuses: list[PlannerStatus] = []
@@ -53,17 +58,25 @@ def get_parameter(probe, client, name):
 
 
 def test_minmax_is_accepted_and_the_next_status_shows_it(stack):
+    """The planner's parameter event is stamped with its ROS time t_set (the /clock of the step it
+    is at). Steps before t_set were planned before the change, nominal; every step after it, from
+    the next one on (one step of slack for /clock arriving after that step's inputs), is minmax."""
     run, probe, client, statuses = stack
+    events = []
+    probe.node.create_subscription(ParameterEvent, "/parameter_events",
+                                   lambda e: events.append(e) if e.node == "/planner" else None,
+                                   qos_profile_parameter_events)
     assert statuses[-1].mode == "nominal"
     result = set_parameter(probe, client, "mode", "minmax")
     assert result.successful, result.reason
-    seen = len(statuses)
-    probe.spin_until(lambda: any(s.mode == "minmax" for s in statuses[seen:]), TIMEOUT_S, "a minmax status")
-    after = [s.mode for s in statuses[seen:]]
-    # At most one status planned before the change was still on its way when the answer arrived.
-    assert after.index("minmax") <= 1
-    probe.spin_until(lambda: len(statuses) >= seen + 4, TIMEOUT_S, "three more statuses")
-    assert all(m == "minmax" for m in [s.mode for s in statuses[seen:]][after.index("minmax"):])
+    event = probe.spin_until(lambda: next((e for e in events if any(p.name == "mode" for p in e.changed_parameters)),
+                                          None), TIMEOUT_S, "the parameter event of the change")
+    t_set, dt = ifc.stamp_ns(event.stamp), ifc.step_ns(1, load_scenario(SCENARIO).planner.dt)
+    probe.spin_until(lambda: any(ifc.stamp_ns(s.header.stamp) > t_set + 3 * dt for s in statuses), TIMEOUT_S,
+                     "statuses after the change")
+    modes = {ifc.stamp_ns(s.header.stamp): s.mode for s in statuses}
+    assert {m for t, m in modes.items() if t < t_set} == {"nominal"}
+    assert {m for t, m in modes.items() if t > t_set + dt} == {"minmax"}
 
 
 @pytest.mark.parametrize("name, value, words", [
