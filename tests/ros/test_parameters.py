@@ -66,6 +66,7 @@ def test_minmax_is_accepted_and_the_next_status_shows_it(stack):
     probe.node.create_subscription(ParameterEvent, "/parameter_events",
                                    lambda e: events.append(e) if e.node == "/planner" else None,
                                    qos_profile_parameter_events)
+    probe.spin_until(lambda: statuses[-1].step >= 5, TIMEOUT_S, "a few nominal steps")
     assert statuses[-1].mode == "nominal"
     result = set_parameter(probe, client, "mode", "minmax")
     assert result.successful, result.reason
