@@ -30,7 +30,8 @@ MEASUREMENT_VAR_FLOOR = 1.0e-4
 PROCESS_VAR_FLOOR = 1.0e-4
 
 #: Initial estimate covariance: position (m^2), velocity ((m/s)^2), previous input ((m/s^2)^2).
-INITIAL_COV = (1.0, 4.0, 1.0)
+#: The previous input is the planner's own last command, known exactly: zero variance.
+INITIAL_COV = (1.0, 4.0, 0.0)
 
 #: Default pursuit gain K_e (1/s) of mobile platforms when the scenario omits it (scenario README).
 DEFAULT_PURSUIT_GAIN = 0.1
