@@ -13,7 +13,13 @@ import sys
 from .scenario import MODES, ScenarioError
 
 #: Sub-command modules, each exposing ``register(subparsers)`` that sets ``func`` on its parser.
-COMMANDS = ("uav_mpc.commands.simulate", "uav_mpc.commands.figures", "uav_mpc.commands.campaign", "uav_mpc.commands.launch", "uav_mpc.commands.bench",)
+COMMANDS = (
+    "uav_mpc.commands.simulate",
+    "uav_mpc.commands.launch",
+    "uav_mpc.commands.campaign",
+    "uav_mpc.commands.bench",
+    "uav_mpc.commands.figures",
+)
 
 
 def positive_int(text: str) -> int:
