@@ -39,7 +39,8 @@ def mode_name(text: str) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uav-mpc", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="uav-mpc", description="Robust model-predictive mission planning for UAVs "
+                                     "(Jardine, RMC 2015): headless missions, the ROS 2 stack, campaigns, benchmarks.")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
         importlib.import_module(name).register(sub)
