@@ -251,6 +251,11 @@ class MpcPlanner:
             return self._fallback(x, e0, t0)
         return Plan(u, u - x[UPREV], path, cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v)
 
+    def fallback(self, x: np.ndarray) -> Plan:
+        """The clamped K_cl fallback of :meth:`plan` at the state x (6,), without solving (e.g. stale inputs)."""
+        x = np.asarray(x, float)
+        return self._fallback(x, x - self.x_ref, time.perf_counter())
+
     def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
         """:meth:`_optimise`; a solver that raises or returns a non-finite point counts as failed."""
         try:
