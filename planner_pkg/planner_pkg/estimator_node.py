@@ -8,6 +8,23 @@ and publishes the estimate at t_{k+1} on ``/uav/estimate``: nav_msgs/Odometry wi
 both in ``map`` (``child_frame_id`` map: the filter's states are map-frame position and velocity,
 it has no heading) and their covariance blocks. Messages are paired by stamp, so the two inputs
 may arrive in either order. The order is that of uav_mpc.simulation.simulate.
+
+Bad fixes: a fix with NaN/inf coordinates is skipped by StateEstimator.update with a warning,
+and the estimate published for its stamp is the prediction alone (its covariance grows). A fix
+off the mission's sample grid t_0 + k dt, or a second fix for a stamp, is dropped with a warning
+(the first fix of a stamp counts). A fix stamped ahead waits for the fixes before it; if some
+never come, it is fused after one prediction per command applied in between.
+
+Joining a mission in progress (a restarted estimator): the topics are transient-local, so the
+simulator's latched history arrives first, oldest first. If it still holds the status of step 0
+(the mission is younger than the history depth) the filter starts from the prior at t_0 and
+replays every fix since, which gives exactly the estimates it would have had. Otherwise it
+starts from the two oldest consecutive fixes y_a, y_b (stamps t_a, t_b = t_a + dt) and the
+command u_a applied between them: position y_b, velocity (y_b - y_a)/dt + u_a dt/2 (exact for
+the double integrator without disturbance), previous input u_a, the prior covariance of
+uav_mpc.assumptions.INITIAL_COV, and replays the later fixes of the history up to the current
+step. (The dead estimator's own latched estimates die with it, so there is no last estimate to
+resume from.)
 """
 
 from __future__ import annotations
@@ -31,7 +48,10 @@ class EstimatorNode(Node):
         super().__init__("estimator")
         ifc.Parameters(self).declare(ifc.scenario_param(read_only=True))
         self.scenario = load_scenario(self.get_parameter("scenario").value)
+        self.dt = self.scenario.planner.dt
         self.filter: StateEstimator | None = None
+        self.t0: int | None = None  # stamp (ns) of the mission's step 0
+        self.joined = False  # the first status heard was of a later step: start from the fixes
         self.stamp = 0  # stamp (ns) of the current estimate
         self.u = np.zeros(NU)  # the command applied before self.stamp
         self.fixes: dict[int, np.ndarray] = {}  # stamp -> position fix (2,) m, not yet fused
@@ -42,37 +62,84 @@ class EstimatorNode(Node):
         self.create_subscription(AccelStamped, ifc.APPLIED, self.on_applied, ifc.STACK_QOS)
 
     def on_mission(self, msg: MissionStatus) -> None:
-        if msg.step != 0 or msg.state != MissionStatus.RUNNING:
-            return
-        s = self.scenario
-        self.filter = StateEstimator(s.planner.dt, initial_state(s), s.noise.process_std, s.noise.measurement_std)
-        self.stamp, self.u = ifc.stamp_ns(msg.header.stamp), np.zeros(NU)
-        self.fixes = {k: v for k, v in self.fixes.items() if k > self.stamp}
-        self.applied = {k: v for k, v in self.applied.items() if k >= self.stamp}
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        if msg.step == 0 and msg.state == MissionStatus.RUNNING:
+            s = self.scenario
+            self.filter = StateEstimator(self.dt, initial_state(s), s.noise.process_std, s.noise.measurement_std)
+            self.t0, self.joined = stamp, False
+            self.start(stamp, np.zeros(NU))
+        elif self.t0 is None:
+            self.t0, self.joined = stamp - ifc.step_ns(msg.step, self.dt), True
+            self.get_logger().info(f"joined the mission at step {msg.step}: starting from the latched fixes")
+            self.fuse()
+
+    def start(self, stamp: int, u: np.ndarray) -> None:
+        """The filter's first estimate is at stamp, with u the command applied before it: publish it, fuse on."""
+        self.stamp, self.u = stamp, u
+        self.fixes = {k: v for k, v in self.fixes.items() if k > stamp}
+        self.applied = {k: v for k, v in self.applied.items() if k >= stamp}
         self.publish()
         self.fuse()
 
     def on_fix(self, msg: PointStamped) -> None:
-        self.fixes[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.point.x, msg.point.y])
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        if stamp in self.fixes or (self.filter is not None and stamp == self.stamp):
+            self.get_logger().warning(f"a second fix for t = {stamp * 1e-9:.9g} s: dropped (the first one counts)")
+            return
+        self.fixes[stamp] = np.array([msg.point.x, msg.point.y])
         self.fuse()
 
     def on_applied(self, msg: AccelStamped) -> None:
         self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
         self.fuse()
 
+    def step_of(self, stamp: int) -> int | None:
+        """k if stamp is the sample instant t_0 + k dt of the mission (k >= 0), else None."""
+        k = round((stamp - self.t0) * 1e-9 / self.dt)
+        return k if k >= 0 and stamp == self.t0 + ifc.step_ns(k, self.dt) else None
+
+    def start_from_fixes(self) -> None:
+        """Two-point start from the oldest consecutive finite fixes and the command between them (module docstring)."""
+        stamps = sorted(t for t in self.fixes if self.step_of(t) is not None and np.all(np.isfinite(self.fixes[t])))
+        for ta, tb in zip(stamps, stamps[1:]):
+            if self.step_of(tb) == self.step_of(ta) + 1:
+                if ta not in self.applied:
+                    return  # wait for the command flown from t_a
+                ya, yb, ua = self.fixes[ta], self.fixes[tb], self.applied[ta]
+                s = self.scenario
+                x0 = np.concatenate([yb, (yb - ya) / self.dt + ua * self.dt / 2, ua])
+                self.filter = StateEstimator(self.dt, x0, s.noise.process_std, s.noise.measurement_std)
+                self.get_logger().info(f"started from the fixes at t = {ta * 1e-9:.9g} and {tb * 1e-9:.9g} s")
+                self.start(tb, ua)
+                return
+
     def fuse(self) -> None:
-        """Fuse every fix whose preceding applied command is known, oldest first (A.1-A.5)."""
+        """Fuse the fixes in stamp order, each once the commands applied up to it are known (A.1-A.5).
+
+        A fix some steps ahead of the estimate (the ones in between missing) is fused after as
+        many predictions, one per applied command.
+        """
+        if self.filter is None and self.joined:
+            self.start_from_fixes()
         while self.filter is not None and self.fixes:
             stamp = min(self.fixes)
-            if stamp <= self.stamp:
+            k = self.step_of(stamp)
+            if stamp <= self.stamp or k is None:
+                if stamp > self.stamp:
+                    self.get_logger().warning(f"a fix stamped t = {stamp * 1e-9:.9g} s, off the sample grid: dropped")
                 del self.fixes[stamp]
                 continue
-            if self.stamp not in self.applied:
-                return  # wait for the command flown from self.stamp
-            u = self.applied.pop(self.stamp)
-            self.filter.predict(u - self.u)
-            self.filter.update(self.fixes.pop(stamp), stamp * 1e-9)
-            self.stamp, self.u = stamp, u
+            between = [self.t0 + ifc.step_ns(j, self.dt) for j in range(self.step_of(self.stamp), k)]
+            if any(t not in self.applied for t in between):
+                return  # wait for the commands flown until the fix
+            for t in between:
+                u = self.applied.pop(t)
+                self.filter.predict(u - self.u)
+                self.u = u
+            if not self.filter.update(self.fixes.pop(stamp), stamp * 1e-9):
+                self.get_logger().warning(f"the fix for t = {stamp * 1e-9:.9g} s is not finite: skipped, "
+                                          "the estimate is the prediction")
+            self.stamp = stamp
             self.publish()
 
     def publish(self) -> None:

@@ -1,34 +1,59 @@
 """The planner node ``/planner``: one uav_mpc planner step per sample period.
 
 When it holds the state estimate (``/uav/estimate``) and the platforms (``/enemies``) of the
-same stamp t_k, it plans from the estimate, with the previous input being the last command it
-sent (zero before the first), and publishes, all stamped t_k: the acceleration command on
+same stamp t_k, it plans from the estimate, with the previous input being the command the
+simulator applied from t_{k-1} (``/uav/accel_applied``; without a simulator, its own last
+command; zero at the start), and publishes, all stamped t_k: the acceleration command on
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
 predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target), and
 ``/diagnostics`` when the solver status or the mode changes. Once it hears ``/mission/status``
-(a simulator is running the mission) it also waits for that status for t_k and plans only while
-it says RUNNING, so the last step of a mission is never planned; without it (a replay, a real
-vehicle) estimate and platforms suffice.
+(a simulator is running the mission) it also waits for that status for t_k, and for the
+command applied before t_k, and plans only while the status says RUNNING, so the last step of a
+mission is never planned; without it (a replay, a real vehicle) estimate and platforms suffice.
+
+Stale inputs: time here is the stamps' ROS time, and "now" is the newest step the simulator
+announced (the newest estimate or platforms without a simulator). When the newest estimate or
+enemy picture is more than two sample periods older than now, the planner publishes for now
+the library's fallback (MpcPlanner.fallback: the clamped K_cl feedback) from the newest
+estimate predicted to now with the commands applied since (A.1), status ``fallback``, and a
+diagnostics ERROR naming what is stale; with no estimate at all it publishes only the error
+(the simulator flies the step on its safe command). In lockstep ROS time stands still while
+the simulator waits for a command, so a missing estimate first costs two steps flown on the
+simulator's safe command (each after its step_timeout); the stale check then runs on a wall
+timer of one sample period, so a stack on the fallback runs at the real-time rate, not faster,
+until the inputs are fresh again. Steps announced before this process started (the latched
+history a restarted planner receives) never count as now: a restarted planner first plans the
+current step from the history, or waits two live periods before it falls back.
+
+Counters: ``step``, ``relaxed_steps`` and ``fallback_steps`` of PlannerStatus count what this
+process planned; the recording's summary.json counts the whole mission across restarts.
 
 Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg``, ``disturbance_bound`` and
 ``scenario`` can be set at any time; an invalid value is rejected with the reason. An accepted
 change takes effect at the start of the next control step, never during a solve: the planner is
 rebuilt then (its deflection sides start afresh). The numeric parameters default to the
-scenario's values at start-up; ``mode`` defaults to nominal.
+scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
+these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
+
+BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
+OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, Point, PoseStamped
 from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
-from uav_mpc.model import NU
+from threadpoolctl import threadpool_info, threadpool_limits
+from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.scenario import MODES, Scenario, ScenarioError, load_scenario
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
@@ -37,6 +62,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 MAX_HORIZON = 200  # steps; a longer horizon is rejected (the QP grows as N^2)
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
+STALE_PERIODS = 2  # an input older than this many sample periods is stale (issue 5)
 
 
 def _mode_check(v: str) -> str | None:
@@ -95,13 +121,18 @@ class PlannerNode(Node):
         self.planner: MpcPlanner | None = None
         self.scenario = s
         self.rebuild = True  # build the planner at the next control step
-        self.u_prev = np.zeros(NU)
+        self.started_ns = time.time_ns()  # messages published before this (wall time) are the mission's past
         self.last_stamp = -1
-        self.running: set[int] | None = None  # stamps /mission/status said RUNNING (None: no status heard)
+        self.running: dict[int, int] | None = None  # stamp -> step said RUNNING (None: no simulator heard)
+        self.now = -1  # newest step stamp heard live (module docstring)
+        self.first_live: int | None = None
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
+        self.stale: list[str] = []  # what was stale at the last step
+        # Inputs by stamp: those not planned yet, and the newest of the planned ones.
         self.estimates: dict[int, np.ndarray] = {}  # stamp -> [x, y, vx, vy]
         self.enemies: dict[int, list[EnemyObservation]] = {}
+        self.applied: dict[int, np.ndarray] = {}  # stamp -> command applied from it (the sim's, else ours)
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.STACK_QOS)  # noqa: E731
         self.pub_cmd = pub(AccelStamped, ifc.COMMAND)
         self.pub_status = pub(PlannerStatus, ifc.PLANNER_STATUS)
@@ -111,6 +142,10 @@ class PlannerNode(Node):
         self.create_subscription(Odometry, ifc.ESTIMATE, self.on_estimate, ifc.STACK_QOS)
         self.create_subscription(EnemyArray, ifc.ENEMIES, self.on_enemies, ifc.STACK_QOS)
         self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
+        self.create_subscription(AccelStamped, ifc.APPLIED, self.on_applied, ifc.STACK_QOS)
+        self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        blas = ", ".join(f"{i['internal_api']} {i['num_threads']}" for i in threadpool_info() if i["user_api"] == "blas")
+        self.get_logger().info(f"BLAS threads: {blas or 'none'}")
 
     def on_parameters_set(self, params) -> None:
         self.rebuild = True
@@ -119,44 +154,121 @@ class PlannerNode(Node):
 
     # --- inputs ---------------------------------------------------------------------------
 
-    def on_estimate(self, msg: Odometry) -> None:
+    def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
-        self.estimates[ifc.stamp_ns(msg.header.stamp)] = np.array([p.x, p.y, v.x, v.y])
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        self.estimates[stamp] = np.array([p.x, p.y, v.x, v.y])
+        self.heard(stamp, info, announces=self.running is None)
         self.step()
 
-    def on_enemies(self, msg: EnemyArray) -> None:
-        self.enemies[ifc.stamp_ns(msg.header.stamp)] = [
+    def on_enemies(self, msg: EnemyArray, info) -> None:
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        self.enemies[stamp] = [
             EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed)
             for e in msg.enemies]
+        self.heard(stamp, info, announces=self.running is None)
         self.step()
 
-    def on_mission(self, msg: MissionStatus) -> None:
-        self.running = self.running or set()
+    def on_mission(self, msg: MissionStatus, info) -> None:
+        self.running = self.running or {}
         if msg.state == MissionStatus.RUNNING:
-            self.running.add(ifc.stamp_ns(msg.header.stamp))
+            stamp = ifc.stamp_ns(msg.header.stamp)
+            self.running[stamp] = msg.step
+            self.heard(stamp, info, announces=True)
             self.step()
+
+    def on_applied(self, msg: AccelStamped) -> None:
+        self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        self.step()
+
+    def heard(self, stamp: int, info, announces: bool) -> None:
+        """Advance "now" to a step stamp published while this process listens (not the latched past)."""
+        if announces and info["source_timestamp"] >= self.started_ns:
+            self.now = max(self.now, stamp)
+            self.first_live = stamp if self.first_live is None else min(self.first_live, stamp)
 
     # --- the control step -----------------------------------------------------------------
 
+    def dt_ns(self) -> int:
+        return ifc.step_ns(1, self.scenario.planner.dt)
+
+    def applied_before(self, t: int) -> np.ndarray | None:
+        """The command applied from the step before stamp t (m/s^2), if known."""
+        before = [s for s in self.applied if s < t]
+        if not before or t - max(before) > 1.5 * self.dt_ns():
+            return None
+        return self.applied[max(before)]
+
+    def may_plan(self, t: int) -> bool:
+        """With a simulator: step t was announced RUNNING, and the command applied before it is known."""
+        if self.running is None:
+            return True
+        return t in self.running and (self.running[t] == 0 or self.applied_before(t) is not None)
+
     def step(self) -> None:
         """Plan for the newest stamp that has an estimate, the platforms (and a RUNNING status); drop older inputs."""
-        ready = [t for t in self.estimates if t in self.enemies and t > self.last_stamp
-                 and (self.running is None or t in self.running)]
+        ready = [t for t in self.estimates if t in self.enemies and t > self.last_stamp and self.may_plan(t)]
         if not ready:
             return
         stamp = max(ready)
-        x = np.concatenate([self.estimates[stamp], self.u_prev])
+        prev = self.applied_before(stamp)
+        x = np.concatenate([self.estimates[stamp], np.zeros(NU) if prev is None else prev])
         enemies = self.enemies[stamp]
-        self.estimates = {t: v for t, v in self.estimates.items() if t > stamp}
-        self.enemies = {t: v for t, v in self.enemies.items() if t > stamp}
-        if self.running is not None:
-            self.running = {t for t in self.running if t > stamp}
+        self.take(stamp)
+        if self.stale:
+            self.get_logger().info(f"estimate and platforms fresh again at t = {stamp * 1e-9:.9g} s: planning")
+            self.stale, self.reported = [], None
+        self.publish(stamp, self.planner.plan(x, enemies))
+
+    def check_stale(self) -> None:
+        """Wall tick: the fallback for "now" if its estimate or enemy picture is more than two periods old."""
+        t = self.now
+        if t <= self.last_stamp or self.first_live is None:
+            return
+        limit = t - STALE_PERIODS * self.dt_ns()
+        newest = {"estimate": _newest(self.estimates, t), "enemy picture": _newest(self.enemies, t)}
+        stale = [name for name, te in newest.items() if max(te, self.first_live) < limit]
+        if not stale:
+            return
+        self.take(t)
+        x = self.predicted(t)
+        what = " and ".join(f"{name} (newest " + (f"t = {newest[name] * 1e-9:.9g} s)" if newest[name] >= 0
+                                                  else "none)") for name in stale)
+        text = (f"no fresh {what} at t = {t * 1e-9:.9g} s: "
+                + ("fallback (clamped K_cl feedback)" if x is not None else "no estimate to fall back from"))
+        if stale != self.stale:
+            self.get_logger().error(text)
+        self.stale = stale
+        if x is not None:
+            self.publish(t, self.planner.fallback(x), stale=True)
+        status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name="planner", hardware_id="planner", message=text,
+                                  values=[KeyValue(key="stale", value=", ".join(stale))])
+        self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))
+
+    def predicted(self, t: int) -> np.ndarray | None:
+        """The newest estimate predicted to stamp t with the commands applied since (A.1): x (6,), or None."""
+        te = _newest(self.estimates, t)
+        if te < 0:
+            return None
+        prev = self.applied_before(te)
+        x = np.concatenate([self.estimates[te], np.zeros(NU) if prev is None else prev])
+        applied = [self.applied[s] for s in sorted(self.applied) if te <= s < t]
+        m = self.planner.model
+        for i in range(round((t - te) / self.dt_ns())):
+            u = applied[i] if i < len(applied) else x[UPREV]
+            x = m.A @ x + m.B @ (u - x[UPREV])
+        return x
+
+    def take(self, stamp: int) -> None:
+        """Make stamp the step being planned: forget older inputs but the newest, rebuild the planner if due."""
         self.last_stamp = stamp
+        self.estimates, self.enemies = _since_newest(self.estimates, stamp), _since_newest(self.enemies, stamp)
+        if self.running is not None:
+            self.running = {t: k for t, k in self.running.items() if t > stamp}
+        keep = min(stamp, _newest(self.estimates, stamp)) - 2 * self.dt_ns()
+        self.applied = {t: u for t, u in self.applied.items() if t >= keep}
         if self.rebuild:
             self.build()
-        plan = self.planner.plan(x, enemies)
-        self.u_prev = plan.u
-        self.publish(stamp, plan)
 
     def build(self) -> None:
         """Rebuild the planner from the current parameters (keeping the old one if that fails)."""
@@ -173,18 +285,23 @@ class PlannerNode(Node):
         self.get_logger().info(f"planner {values['mode']}: N = {setup.horizon}, q = {setup.q}, r = {setup.r}, "
                                f"deflection {setup.deflection_deg} deg, disturbance bound {setup.disturbance_bound}")
 
-    def publish(self, stamp: int, plan: Plan) -> None:
+    def publish(self, stamp: int, plan: Plan, stale: bool = False) -> None:
+        """Command, status, path and markers of a plan for stamp; diagnostics when the status changes.
+
+        ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
+        """
         h = ifc.header(stamp)
         cmd = AccelStamped(header=h)
         cmd.accel.linear.x, cmd.accel.linear.y = float(plan.u[0]), float(plan.u[1])
         self.pub_cmd.publish(cmd)
+        self.applied.setdefault(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
         self.relaxed_steps += plan.status == "relaxed"
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
         g = plan.v[:NU] if plan.v.size else np.zeros(NU)
         self.pub_status.publish(PlannerStatus(
             header=h, mode=mode, solver_status=plan.status, solve_time_ms=float(plan.solve_ms), cost=float(plan.cost),
-            relaxed=plan.status == "relaxed", infeasible=plan.status in ("relaxed", "fallback"),
+            relaxed=plan.status == "relaxed", infeasible=plan.status in ("relaxed", "fallback") and not stale,
             fallback=plan.status == "fallback", step=self.steps, relaxed_steps=self.relaxed_steps,
             fallback_steps=self.fallback_steps, first_input=[float(u) for u in plan.u], slack=float(plan.slack),
             first_decision=[float(v) for v in g]))
@@ -194,7 +311,7 @@ class PlannerNode(Node):
                  for i, p in enumerate(plan.path)]
         self.pub_path.publish(PathMsg(header=h, poses=poses))
         self.pub_markers.publish(MarkerArray(markers=self.markers(stamp, plan)))
-        if (mode, plan.status) != self.reported:
+        if (mode, plan.status) != self.reported and not stale:
             self.reported = (mode, plan.status)
             level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
             status = DiagnosticStatus(level=level, name="planner", hardware_id="planner",
@@ -217,6 +334,17 @@ class PlannerNode(Node):
         return [line, target]
 
 
+def _newest(by_stamp: dict, t: int) -> int:
+    """The newest stamp at or before t, or -1."""
+    return max((s for s in by_stamp if s <= t), default=-1)
+
+
+def _since_newest(by_stamp: dict, t: int) -> dict:
+    """The entries after t and the newest at or before it."""
+    newest = _newest(by_stamp, t)
+    return {s: v for s, v in by_stamp.items() if s > t or s == newest}
+
+
 def _pose(p):
     from geometry_msgs.msg import Pose
 
@@ -227,6 +355,7 @@ def _pose(p):
 
 
 def main() -> None:
+    threadpool_limits(limits=1, user_api="blas")  # module docstring
     raise SystemExit(ifc.run_node(PlannerNode))
 
 

@@ -6,9 +6,16 @@ own session with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, one ``ROS_DOMAIN_I
 ``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process; starts the
 mission (``/sim/start``) once the recorder hears every stack topic; waits for the end on
 ``/mission/status``; stops every node (SIGINT, then SIGTERM, then SIGKILL to its process group);
-and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording. A
-node that dies, or SIGINT/SIGTERM to the launcher, ends the mission early the same way, with
-what was recorded so far.
+and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording.
+
+Faults: an estimator or planner that dies mid-mission is started again (a fresh process of the
+same executable with the same arguments, as ``ros2 run`` would; log ``<name>.<n>.log``), at
+most MAX_RESTARTS times each: both rebuild their state from the latched topics (planner_pkg),
+and the simulator flies the steps without a command on its safe command meanwhile (sim_pkg.sim_node).
+A parameter set at run time (``ros2 param set``) is not carried over to the new process. A
+simulator or enemy node that dies ends the mission (the true state, the noise streams and the
+platforms cannot be rebuilt from the topics), as does SIGINT or SIGTERM to the launcher: the
+nodes are stopped and the outputs written from what was recorded so far.
 """
 
 from __future__ import annotations
@@ -37,6 +44,8 @@ STOP_GRACE_S = (5.0, 3.0)  # after SIGINT, then after SIGTERM, before the next s
 PROGRESS_PERIOD_S = 5.0
 WATCH_PERIOD_S = 0.05
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
+RESTARTABLE = ("estimator", "planner")  # module docstring
+MAX_RESTARTS = 3
 
 
 def executable(package: str, name: str) -> Path:
@@ -62,10 +71,25 @@ class NodeProcess:
     name: str
     popen: subprocess.Popen
     log: Path
+    command: list[str]
+    env: dict[str, str]
+    restarts: int = 0
 
     def tail(self, lines: int = 15) -> str:
         text = self.log.read_text(errors="replace").splitlines() if self.log.exists() else []
         return "\n".join("    " + line for line in text[-lines:])
+
+    def restarted(self) -> "NodeProcess":
+        """The same node in a fresh process, logging into <name>.<restarts>.log."""
+        n = self.restarts + 1
+        log = self.log.with_name(f"{self.name}.{n}.log")
+        return NodeProcess(self.name, _spawn(self.command, self.env, log), log, self.command, self.env, n)
+
+
+def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
+    with open(log, "wb") as out:
+        return subprocess.Popen(command, env={**os.environ, **env}, stdin=subprocess.DEVNULL, stdout=out,
+                                stderr=subprocess.STDOUT, start_new_session=True)
 
 
 def start_node(package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict) -> NodeProcess:
@@ -76,10 +100,7 @@ def start_node(package: str, exe: str, name: str, params: dict, log_dir: Path, e
     for key, value in params.items():
         args += ["-p", f"{key}:={json.dumps(value) if isinstance(value, bool) else value}"]
     log = log_dir / f"{name}.log"
-    with open(log, "wb") as out:
-        popen = subprocess.Popen(args, env={**os.environ, **env}, stdin=subprocess.DEVNULL, stdout=out,
-                                 stderr=subprocess.STDOUT, start_new_session=True)
-    return NodeProcess(name, popen, log)
+    return NodeProcess(name, _spawn(args, env, log), log, args, env)
 
 
 def stop_nodes(nodes: list[NodeProcess]) -> None:
@@ -254,12 +275,17 @@ def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
         if interrupted.signal is not None:
             name = signal.Signals(interrupted.signal).name
             return f"interrupted ({name})", EXIT_INTERRUPTED[interrupted.signal]
-        dead = [n for n in nodes if n.popen.poll() is not None]
-        if dead and not watch.complete():
-            n = dead[0]
-            reason = f"aborted: /{n.name} exited with code {n.popen.returncode}"
-            print(f"{reason}; last lines of {n.log}:\n{n.tail()}", file=sys.stderr, flush=True)
-            return reason, 1
+        for i, n in enumerate(nodes):
+            if n.popen.poll() is None or watch.complete():
+                continue
+            reason = f"/{n.name} exited with code {n.popen.returncode}"
+            if start_call is None or n.name not in RESTARTABLE or n.restarts >= MAX_RESTARTS:
+                print(f"aborted: {reason}; last lines of {n.log}:\n{n.tail()}", file=sys.stderr, flush=True)
+                return f"aborted: {reason}", 1
+            nodes[i] = n.restarted()
+            print(f"{reason}: restarted it ({nodes[i].restarts} of at most {MAX_RESTARTS}), pid "
+                  f"{nodes[i].popen.pid}, log {nodes[i].log}; the simulator flies on its safe command meanwhile",
+                  file=sys.stderr, flush=True)
         if start_call is None:
             if recorder.connected(ifc.TOPICS) and start.service_is_ready():
                 start_call = start.call_async(Trigger.Request())

@@ -12,12 +12,24 @@ defences in other processes.
 
 Time modes (parameter ``realtime``):
 - lockstep (default): the sim advances as soon as the command for the current step arrives,
-  faster than real time and deterministic; the other nodes run on ``/clock`` (use_sim_time).
-  If no command comes within ``step_timeout`` seconds of wall time it holds the last applied
-  command (zero before the first), advances, and reports it on ``/diagnostics``.
-- real time: it advances every dt of wall time with the command for the current step, or holds
-  the last one (and reports it) if that command is late.
+  faster than real time and deterministic as long as every command comes within
+  ``step_timeout`` (default 1 s of wall time, some 100 times the slowest planner step measured,
+  11 ms for minmax); the other nodes run on ``/clock`` (use_sim_time). Without a command by
+  then it flies the step on the safe command.
+- real time: it advances every dt of wall time with the command for the current step, or on the
+  safe command if that command is late.
 In both modes step 0 waits for the first command, however long the nodes take to start.
+
+Safe command: zero acceleration, i.e. the UAV keeps the velocity the planner last gave it. It
+respects every limit by construction (no acceleration; the speed stays what the planner chose
+within speed_max), needs no estimate, model or solver, and flies a straight line the operator
+can predict. The alternatives are worse: holding the last command keeps accelerating (up to
+accel_max per second, past speed_max within seconds) and keeps turning; the clamped K_cl
+feedback steers straight at the target, through the defences the planner was steering around.
+None of them knows about the threats, so a long outage is not safe: the sim reports every
+step flown on the safe command, as a warning on ``/diagnostics`` and in its log, and as an
+error from the third in a row (the planner has been silent for more than two sample periods).
+While the planner or estimator restarts (2-3 s of wall time), lockstep flies a few such steps.
 
 The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
 is called: the launcher does that once its recorder is connected.
@@ -44,6 +56,8 @@ from uav_mpc_msgs.msg import MissionStatus
 from . import interfaces as ifc
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
+SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
+SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
 
 
 def _seed_check(v: int) -> str | None:
@@ -58,8 +72,8 @@ class SimNode(Node):
             ifc.Param("seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True),
             ifc.Param("realtime", False, "advance on the wall clock at the scenario's sample rate instead of "
                       "in lockstep with the planner (and publish no /clock)", read_only=True),
-            ifc.Param("step_timeout", 10.0, "lockstep: seconds of wall time to wait for a step's command before "
-                      "holding the last one", ifc.positive, (0.001, 3600.0), True),
+            ifc.Param("step_timeout", 1.0, "lockstep: seconds of wall time to wait for a step's command before "
+                      "flying the step on the safe command (zero acceleration)", ifc.positive, (0.001, 3600.0), True),
             ifc.Param("autostart", True, "start the mission at once; false: wait for a call to /sim/start",
                       read_only=True),
         )
@@ -76,10 +90,9 @@ class SimNode(Node):
         self.k = 0
         self.t0_ns = 0
         self.started = self.ended = False
-        self.held = np.zeros(2)  # the last applied command
         self.pending: np.ndarray | None = None  # real time: the command for the current step
         self.waiting_since = math.inf
-        self.late = False
+        self.silent = 0  # consecutive steps flown on the safe command
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
         self.pub_clock = pub(ClockMsg, ifc.CLOCK)
         self.pub_odom = pub(Odometry, ifc.ODOM)
@@ -135,11 +148,11 @@ class SimNode(Node):
             self.ticker.cancel()
             return
         u, self.pending = self.pending, None
-        self.advance(self.held if u is None else u, late=u is None)
+        self.advance(SAFE_COMMAND if u is None else u, late=u is None)
 
     def on_watchdog(self) -> None:
         if self.started and not self.ended and self.k > 0 and time.monotonic() - self.waiting_since > self.step_timeout:
-            self.advance(self.held, late=True)
+            self.advance(SAFE_COMMAND, late=True)
 
     # --- the step -------------------------------------------------------------------------
 
@@ -152,9 +165,8 @@ class SimNode(Node):
         w = self.noise.disturbance() * (self.scenario.noise.process_std > 0)
         self.pub_applied.publish(_accel(stamp, u))
         self.pub_disturbance.publish(_accel(stamp, w))
-        if late or self.late:
+        if late or self.silent:
             self.report(late)
-        self.held = u
         self.plant.step(u + w, self.dt)
         self.k += 1
         self.publish_step(self.plant.position + self.noise.measurement())
@@ -190,16 +202,22 @@ class SimNode(Node):
         return msg
 
     def report(self, late: bool) -> None:
-        """Diagnostics for every step flown on a held command, and when commands arrive in time again."""
-        self.late = late
+        """Log and diagnose every step flown on the safe command, and the first one in time again."""
         if late:
-            text = (f"no command for step {self.k} (t = {round(self.k * self.dt, 9)} s) in time: holding the last "
-                    f"applied command ({self.held[0]:.3f}, {self.held[1]:.3f}) m/s^2")
-            self.get_logger().warning(text)
+            self.silent += 1
+            text = (f"no command for step {self.k} (t = {round(self.k * self.dt, 9)} s) in time: flying it on the safe "
+                    f"command, zero acceleration ({self.silent} step{'s' * (self.silent > 1)} in a row)")
+            if self.silent < SILENT_STEPS_ERROR:  # one logging call site per severity (rclpy requires it)
+                level = DiagnosticStatus.WARN
+                self.get_logger().warning(text)
+            else:
+                level = DiagnosticStatus.ERROR
+                self.get_logger().error(text)
         else:
-            text = f"commands arriving in time again from step {self.k}"
-        status = DiagnosticStatus(level=DiagnosticStatus.WARN if late else DiagnosticStatus.OK, name="sim: commands",
-                                  message=text, hardware_id="sim",
+            level, text = DiagnosticStatus.OK, f"commands arriving in time again from step {self.k}"
+            self.get_logger().info(f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command")
+            self.silent = 0
+        status = DiagnosticStatus(level=level, name="sim: commands", message=text, hardware_id="sim",
                                   values=[KeyValue(key="step", value=str(self.k))])
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 import os
+from contextlib import contextmanager
 import signal
 import subprocess
 import sys
@@ -169,6 +170,12 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
+    def spin_for(self, seconds: float) -> None:
+        """Spin for a while: to give a node the chance to do what it must not."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
@@ -180,3 +187,25 @@ def probe(ros_env):
     p = Probe(int(ros_env["ROS_DOMAIN_ID"]))
     yield p
     p.close()
+
+
+@contextmanager
+def flying(probe: Probe, scenario: Path, out: Path, step: int, mode: str = "nominal"):
+    """``uav-mpc launch`` of ``scenario`` whose mission has reached ``step`` as the probe hears it.
+
+    Yields the Launch and the (time.monotonic(), step) pairs heard on /mission/status so far
+    (the list grows while the probe spins); kills whatever is left if the test fails.
+    """
+    from sim_pkg import interfaces as ifc
+    from uav_mpc_msgs.msg import MissionStatus
+
+    run = Launch(str(scenario), "--mode", mode, "--record", str(out))
+    steps: list[tuple[float, int]] = []
+    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: steps.append((time.monotonic(), m.step)),
+                                   ifc.STACK_QOS)
+    try:
+        probe.spin_until(lambda: steps and steps[-1][1] >= step, 90, f"step {step}\n{run.output}")
+        yield run, steps
+    finally:
+        if run.popen.poll() is None or descendants(run.popen.pid):
+            run.kill()

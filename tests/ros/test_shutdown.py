@@ -1,8 +1,9 @@
-"""The launcher leaves no process behind and keeps the recording: a node killed, SIGINT, even SIGKILL.
+"""The launcher leaves no process behind and keeps the recording: a node killed, SIGINT, SIGTERM, even SIGKILL.
 
 Each test flies thesis-7.1 (nominal, lockstep: a few hundred steps) and strikes once the probe
 has seen the mission at step 10. "No process behind" means no live process carries the
-launcher's pid in its environment (the launcher marks every child so).
+launcher's pid in its environment (the launcher marks every child so). Killing the planner or
+the estimator does not end the mission (test_faults.py).
 """
 
 import json
@@ -11,12 +12,10 @@ import signal
 import time
 
 import pytest
-from sim_pkg import interfaces as ifc
 from sim_pkg.recorder import FLUSH_PERIOD_S
 from sim_pkg.recording import mission_log
-from uav_mpc_msgs.msg import MissionStatus
 
-from .conftest import SCENARIOS, Launch, descendants
+from .conftest import SCENARIOS, Launch, descendants, flying as launched
 
 STRIKE_AT_STEP = 10
 
@@ -25,16 +24,8 @@ STRIKE_AT_STEP = 10
 def flying(probe, tmp_path):
     """A launcher whose mission has reached STRIKE_AT_STEP; it is killed with everything left if a test fails."""
     out = tmp_path / "run"
-    run = Launch(str(SCENARIOS / "thesis-7.1.yaml"), "--mode", "nominal", "--record", str(out))
-    steps = []  # (time.monotonic(), step) as the probe hears /mission/status
-    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: steps.append((time.monotonic(), m.step)),
-                                   ifc.STACK_QOS)
-    try:
-        probe.spin_until(lambda: steps and steps[-1][1] >= STRIKE_AT_STEP, 90, f"step {STRIKE_AT_STEP}\n{run.output}")
+    with launched(probe, SCENARIOS / "thesis-7.1.yaml", out, STRIKE_AT_STEP) as (run, steps):
         yield run, out, probe, steps
-    finally:
-        if run.popen.poll() is None or descendants(run.popen.pid):
-            run.kill()
 
 
 def wait_until_gone(launcher_pid, timeout=15.0):
@@ -48,23 +39,30 @@ def recorded_steps(out):
     return len(mission_log(out / "recording.mcap").trajectory)
 
 
-def test_a_killed_node_ends_the_mission_cleanly(flying):
+@pytest.mark.parametrize("node", ["sim", "enemy"])
+def test_a_killed_sim_or_enemy_node_ends_the_mission_cleanly_with_a_readable_recording(flying, node):
+    from rosbags.highlevel import AnyReader
+
     run, out, _, steps = flying
-    os.kill(run.node_pids()["planner"], signal.SIGKILL)
+    os.kill(run.node_pids()[node], signal.SIGKILL)
     assert run.wait(60) == 1
     assert not wait_until_gone(run.popen.pid, 0.0), run.output
-    assert "/planner exited with code -9" in run.output
+    assert f"/{node} exited with code -9" in run.output
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["end_reason"].startswith("aborted: /planner exited") and not summary["reached_target"]
+    assert summary["end_reason"].startswith(f"aborted: /{node} exited") and not summary["reached_target"]
     assert summary["steps"] > max(step for _, step in steps)  # every step announced before the kill is there
+    with AnyReader([out / "recording.mcap"]) as reader:  # a complete file (summary section), not just readable
+        assert reader.message_count > 0 and reader.duration > 0
 
 
-def test_sigint_stops_every_node_and_writes_the_outputs(flying):
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_every_node_and_writes_the_outputs(flying, sig, code):
     run, out, _, steps = flying
-    run.popen.send_signal(signal.SIGINT)
-    assert run.wait(60) == 130
+    run.popen.send_signal(sig)
+    assert run.wait(60) == code
     assert not wait_until_gone(run.popen.pid, 0.0), run.output
-    assert json.loads((out / "summary.json").read_text())["end_reason"] == "interrupted (SIGINT)"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_reason"] == f"interrupted ({signal.Signals(sig).name})"
     assert recorded_steps(out) > max(step for _, step in steps)
 
 

@@ -1,0 +1,217 @@
+"""Faults in the running stack (issue 5), with real nodes in separate processes over DDS.
+
+- A planner whose estimate or enemy picture goes stale publishes the library's fallback and a
+  diagnostics error naming what is stale (a planner node fed step by step by the test).
+- A NaN position fix published into a running stack is skipped by the estimator: predict only.
+- The planner or the estimator killed mid-mission is started again by the launcher; the
+  simulator flies on its safe command meanwhile and says so, and the mission reaches the target.
+"""
+
+import json
+import math
+import os
+import signal
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import AccelStamped, Point, PointStamped
+from nav_msgs.msg import Odometry
+from sim_pkg import interfaces as ifc
+from sim_pkg.launcher import MAX_RESTARTS, start_node, stop_nodes
+from sim_pkg.recording import HELD_STATUS, by_stamp, decode, mission_log, read
+from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus, PlannerStatus
+
+from uav_mpc.model import NU, UPREV
+from uav_mpc.planners import PlannerSetup, make_planner
+from uav_mpc.scenario import load_scenario
+from uav_mpc.simulation import initial_state
+
+from .conftest import SCENARIOS, descendants, flying
+
+THESIS = SCENARIOS / "thesis-7.1.yaml"
+FIRST_COMMAND_TIMEOUT_S = 60.0  # a planner process starts (imports, discovery) before answering
+HISTORY_DEPTH = ifc.STACK_QOS.depth  # steps of latched history a restarted node receives
+
+
+# --- stale inputs: one planner node, the test plays simulator, estimator and enemy node ---------
+
+
+class FeedsThePlanner:
+    """Publishes what the planner hears for step k, as the simulator, estimator and enemy node would."""
+
+    def __init__(self, probe, scenario):
+        self.probe, self.s, self.dt = probe, scenario, scenario.planner.dt
+        n = probe.node
+        self.pub = {t: n.create_publisher(c, t, ifc.STACK_QOS) for t, c in (
+            (ifc.MISSION, MissionStatus), (ifc.ESTIMATE, Odometry), (ifc.ENEMIES, EnemyArray),
+            (ifc.APPLIED, AccelStamped))}
+        self.commands: dict[int, np.ndarray] = {}
+        self.statuses: dict[int, PlannerStatus] = {}
+        self.errors: list[DiagnosticStatus] = []
+        self.applied: dict[int, np.ndarray] = {}
+        self.sent: dict[int, np.ndarray] = {}  # estimates published: stamp -> [x, y, vx, vy]
+        n.create_subscription(AccelStamped, ifc.COMMAND, lambda m: self.commands.setdefault(
+            ifc.stamp_ns(m.header.stamp), np.array([m.accel.linear.x, m.accel.linear.y])), ifc.STACK_QOS)
+        n.create_subscription(PlannerStatus, ifc.PLANNER_STATUS,
+                              lambda m: self.statuses.setdefault(ifc.stamp_ns(m.header.stamp), m), ifc.STACK_QOS)
+        n.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: self.errors.extend(
+            d for d in m.status if d.level == DiagnosticStatus.ERROR), ifc.STACK_QOS)
+
+    def t(self, k: int) -> int:
+        return ifc.step_ns(k, self.dt)
+
+    def announce(self, k: int, estimate: bool = True, enemies: bool = True) -> None:
+        """Step k: the command applied from k-1 (the planner's, else the safe zero), status, estimate, platforms."""
+        t, h = self.t(k), ifc.header(self.t(k))
+        if k > 0:
+            u = self.commands.get(self.t(k - 1), np.zeros(NU))
+            self.applied[self.t(k - 1)] = u
+            a = AccelStamped(header=ifc.header(self.t(k - 1)))
+            a.accel.linear.x, a.accel.linear.y = float(u[0]), float(u[1])
+            self.pub[ifc.APPLIED].publish(a)
+        self.pub[ifc.MISSION].publish(MissionStatus(header=h, state=MissionStatus.RUNNING, time_s=k * self.dt,
+                                                    step=k))
+        if enemies:
+            self.pub[ifc.ENEMIES].publish(EnemyArray(header=h, enemies=[
+                EnemyState(id=e.id, position=Point(x=e.position[0], y=e.position[1]), range=e.range, buffer=e.buffer,
+                           layer=e.layer) for e in self.s.enemies]))
+        if estimate:
+            x0 = initial_state(self.s)
+            pv = np.concatenate([x0[:2] + k * self.dt * x0[2:4], x0[2:4]])  # flying straight on
+            self.sent[t] = pv
+            msg = Odometry(header=h, child_frame_id=ifc.FRAME)
+            msg.pose.pose.position.x, msg.pose.pose.position.y = float(pv[0]), float(pv[1])
+            msg.twist.twist.linear.x, msg.twist.twist.linear.y = float(pv[2]), float(pv[3])
+            self.pub[ifc.ESTIMATE].publish(msg)
+
+    def command(self, k: int, timeout: float = 10.0) -> np.ndarray:
+        self.probe.spin_until(lambda: self.t(k) in self.commands, timeout, f"the command for step {k}")
+        return self.commands[self.t(k)]
+
+    def predicted(self, k_estimate: int, k: int, planner) -> np.ndarray:
+        """The estimate of step k_estimate predicted to step k with the applied commands (A.1), x (6,)."""
+        x = np.concatenate([self.sent[self.t(k_estimate)], self.applied.get(self.t(k_estimate - 1), np.zeros(NU))])
+        for j in range(k_estimate, k):
+            u = self.applied[self.t(j)]
+            x = planner.model.A @ x + planner.model.B @ (u - x[UPREV])
+        return x
+
+
+def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe, tmp_path):
+    """Stale = more than two sample periods older than the newest step announced (ROS time):
+    steps 2 and 3 without an estimate get no command (the simulator flies them on its safe
+    command), step 4 gets the clamped K_cl fallback from the step-1 estimate predicted to t_4;
+    fresh inputs at step 5 give an optimal plan again; then the enemy picture goes stale."""
+    s = load_scenario(THESIS)
+    planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(THESIS)}, tmp_path, {})
+    feed = FeedsThePlanner(probe, s)
+    library = make_planner("nominal", PlannerSetup.from_scenario(s))  # the node's defaults
+    try:
+        feed.announce(0)
+        feed.command(0, FIRST_COMMAND_TIMEOUT_S)
+        feed.announce(1)
+        feed.command(1)
+        for k in (2, 3):
+            feed.announce(k, estimate=False)
+            probe.spin_for(3 * feed.dt)  # three stale-check ticks of the planner
+        feed.announce(4, estimate=False)
+        u4 = feed.command(4)
+        feed.announce(5)
+        feed.command(5)
+        for k in (6, 7):
+            feed.announce(k, enemies=False)
+            probe.spin_for(3 * feed.dt)
+        feed.announce(8, enemies=False)
+        u8 = feed.command(8)
+        probe.spin_until(lambda: len(feed.errors) >= 2 and feed.t(8) in feed.statuses, 10, "the errors")
+    finally:
+        stop_nodes([planner])
+    assert sorted(feed.commands) == [feed.t(k) for k in (0, 1, 4, 5, 8)]
+    np.testing.assert_allclose(u4, library.fallback(feed.predicted(1, 4, library)).u, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(u8, library.fallback(feed.predicted(8, 8, library)).u, rtol=0, atol=1e-9)
+    assert np.all(np.abs(np.array([u4, u8])) <= s.uav.accel_max)
+    st = {k: feed.statuses[feed.t(k)] for k in (0, 1, 4, 5, 8)}
+    assert [st[k].solver_status for k in st] == ["optimal", "optimal", "fallback", "optimal", "fallback"]
+    assert [st[k].fallback for k in st] == [False, False, True, False, True]
+    assert not any(st[k].relaxed or st[k].infeasible for k in st)  # stale is neither relaxed nor infeasible
+    assert [(st[k].fallback_steps, st[k].relaxed_steps) for k in st] == [(0, 0), (0, 0), (1, 0), (1, 0), (2, 0)]
+    assert [e.message for e in feed.errors] == [
+        "no fresh estimate (newest t = 0.2 s) at t = 0.8 s: fallback (clamped K_cl feedback)",
+        "no fresh enemy picture (newest t = 1 s) at t = 1.6 s: fallback (clamped K_cl feedback)"]
+    log = planner.log.read_text()
+    assert "[ERROR]" in log and "fresh again at t = 1 s" in log
+
+
+# --- a NaN fix into a running stack ----------------------------------------------------------
+
+NAN_STEP = 60  # of head-on-30's 106: the fix for t = 30 s
+
+
+def test_a_nan_fix_in_a_running_stack_is_skipped_with_a_warning_and_the_estimate_only_predicts(probe, tmp_path):
+    """The NaN fix, published (latched) before the mission gets there, is the first for its stamp:
+    the estimator skips it, its estimate for that step is the prediction (position variance
+    grows instead of shrinking), the planner plans on, and the mission reaches the target."""
+    scenario = SCENARIOS / "head-on-30.yaml"
+    dt = load_scenario(scenario).planner.dt
+    t_nan = ifc.step_ns(NAN_STEP, dt)
+    fix = probe.node.create_publisher(PointStamped, ifc.POSITION, ifc.STACK_QOS)
+    fix.publish(PointStamped(header=ifc.header(t_nan), point=Point(x=math.nan, y=math.nan)))
+    out = tmp_path / "run"
+    with flying(probe, scenario, out, 1) as (run, _):
+        assert run.wait(120) == 0, run.output
+    assert not descendants(run.popen.pid)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached_target"] and summary["violation_steps"] == 0 and summary["fallback_steps"] == 0
+    _, messages = read(out / "recording.mcap")
+    fixes = [f for f in decode(messages, ifc.POSITION) if ifc.stamp_ns(f.header.stamp) == t_nan]
+    assert len(fixes) == 2 and math.isnan(fixes[0].point.x)  # ours first, then the simulator's
+    estimates = by_stamp(decode(messages, ifc.ESTIMATE))
+    var = {k: estimates[ifc.step_ns(k, dt)].pose.covariance[0] for k in (NAN_STEP - 1, NAN_STEP, NAN_STEP + 1)}
+    assert var[NAN_STEP] > var[NAN_STEP - 1] and var[NAN_STEP] > var[NAN_STEP + 1]  # predicted, then fused again
+    assert all(math.isfinite(v) for e in estimates.values() for v in (e.pose.pose.position.x, e.twist.twist.linear.y))
+    assert by_stamp(decode(messages, ifc.PLANNER_STATUS))[t_nan].solver_status == "optimal"
+    log = (out / "logs" / "estimator.log").read_text()
+    assert f"the fix for t = {NAN_STEP * dt:g} s is not finite: skipped, the estimate is the prediction" in log
+    assert f"a second fix for t = {NAN_STEP * dt:g} s: dropped" in log
+
+
+# --- killed and restarted mid-mission --------------------------------------------------------
+
+KILL_AT_STEP = HISTORY_DEPTH + 20  # past the latched history: the estimator cannot replay from t_0
+
+
+@pytest.mark.parametrize("node", ["planner", "estimator"])
+def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_target(probe, tmp_path, node):
+    """thesis-7.1, nominal. Every step flown without a planner command is flown on the safe
+    command (zero acceleration), reported by the simulator, and shows as held in the recording;
+    the restarted node picks up (the estimator from the latched fixes) and the planner plans
+    every later step."""
+    out = tmp_path / "run"
+    reports = []
+    probe.node.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: reports.extend(
+        d for d in m.status if d.name == "sim: commands" and d.level != DiagnosticStatus.OK), ifc.STACK_QOS)
+    with flying(probe, THESIS, out, KILL_AT_STEP) as (run, steps):
+        os.kill(run.node_pids()[node], signal.SIGKILL)
+        killed_at = steps[-1][1]
+        probe.spin_until(lambda: run.popen.poll() is not None, 120, f"the end of the mission\n{run.output}")
+        assert run.wait() == 0, run.output
+    assert not descendants(run.popen.pid)
+    assert f"/{node} exited with code -9: restarted it (1 of at most {MAX_RESTARTS})" in run.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached_target"] and summary["end_reason"] == "reached_target", summary
+    log = mission_log(out / "recording.mcap")
+    dt = load_scenario(THESIS).planner.dt
+    rows = log.trajectory[:-1]  # every step but the final state has the command it flew
+    assert [round(r["t"] / dt) for r in rows] == list(range(len(rows)))  # no step missing
+    held = [round(r["t"] / dt) for r in rows if r["status"] == HELD_STATUS]
+    assert all(r["ux"] == r["uy"] == 0.0 for r in rows if r["status"] == HELD_STATUS)  # the safe command
+    assert all(k >= killed_at for k in held)
+    assert sorted(int(d.values[0].value) for d in reports) == held  # the simulator said so for each of them
+    after = [r["status"] for r in rows if round(r["t"] / dt) > max(held, default=killed_at)]
+    assert after and set(after) <= {"optimal", "relaxed", "fallback"} and "optimal" in after
+    restarted = (out / "logs" / f"{node}.1.log").read_text()
+    if node == "estimator":
+        assert "joined the mission at step" in restarted and "started from the fixes" in restarted
+    print(f"{node} killed at step {killed_at}: {len(held)} steps held, {summary['fallback_steps']} fallback, "
+          f"min clearance {summary['min_clearance_m']:.1f} m, {summary['violation_steps']} violation steps")
