@@ -16,6 +16,7 @@
   <exec_depend>uav_mpc_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>python3-threadpoolctl</exec_depend>
   <!-- Python: the uav_mpc core library (pip install the repository root); not a rosdep key. -->
 
   <export>

@@ -4,7 +4,8 @@
 
 Lockstep on the simulator's /clock unless realtime:=true. Record with ``ros2 bag record -a -s mcap``
 (transient-local topics: see the QoS in sim_pkg/interfaces.py). ``uav-mpc launch`` does the same
-with its own recorder and writes the mission files.
+with its own recorder and writes the mission files. As there, a dead estimator or planner is
+started again (at most 3 times; sim_pkg.launcher); the simulator flies on its safe command meanwhile.
 """
 
 from launch import LaunchDescription
@@ -28,7 +29,8 @@ def generate_launch_description():
         Node(package="sim_pkg", executable="sim_node", name="sim",
              parameters=[config, {"scenario": scenario, "realtime": realtime}]),
         Node(package="enemy_pkg", executable="enemy_node", name="enemy", parameters=[config, on_clock]),
-        Node(package="planner_pkg", executable="estimator_node", name="estimator", parameters=[config, on_clock]),
+        Node(package="planner_pkg", executable="estimator_node", name="estimator", parameters=[config, on_clock],
+             respawn=True, respawn_max_retries=3),
         Node(package="planner_pkg", executable="planner_node", name="planner",
-             parameters=[config, {**on_clock, "mode": mode}]),
+             parameters=[config, {**on_clock, "mode": mode}], respawn=True, respawn_max_retries=3),
     ])

@@ -89,3 +89,11 @@ def test_recording_is_read_back_by_rosbags_and_mcap_ros2(run):
         decoded = {channel.topic for _, channel, _, _ in reader.iter_decoded_messages()}
     assert set(ifc.TOPICS) <= decoded  # every stack topic has messages
     assert len(mission_log(path).trajectory) == json.loads((run[0] / "summary.json").read_text())["steps"]
+
+
+def test_the_planner_runs_blas_on_one_thread(run):
+    """Multi-threaded OpenBLAS took minmax's p95 from 7.6 to 176 ms on 2 cores: the node pins it to 1."""
+    log = (run[0] / "logs" / "planner.log").read_text()
+    line = next(line for line in log.splitlines() if "BLAS threads: " in line)
+    threads = [int(part.split()[-1]) for part in line.split("BLAS threads: ")[1].split(", ")]
+    assert threads and set(threads) == {1}, line
