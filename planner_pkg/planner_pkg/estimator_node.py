@@ -84,7 +84,7 @@ class EstimatorNode(Node):
     def on_fix(self, msg: PointStamped) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
         if stamp in self.fixes or (self.filter is not None and stamp == self.stamp):
-            self.get_logger().warning(f"a second fix for t = {stamp * 1e-9:.9g} s: dropped (the first one counts)")
+            self.get_logger().warning(f"a second fix for t = {self.time(stamp)} s: dropped (the first one counts)")
             return
         self.fixes[stamp] = np.array([msg.point.x, msg.point.y])
         self.fuse()
@@ -92,6 +92,10 @@ class EstimatorNode(Node):
     def on_applied(self, msg: AccelStamped) -> None:
         self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
         self.fuse()
+
+    def time(self, stamp: int) -> str:
+        """Mission time of a stamp (s) once step 0 is known, for messages."""
+        return f"{(stamp - (self.t0 or 0)) * 1e-9:.9g}"
 
     def step_of(self, stamp: int) -> int | None:
         """k if stamp is the sample instant t_0 + k dt of the mission (k >= 0), else None."""
@@ -109,7 +113,7 @@ class EstimatorNode(Node):
                 s = self.scenario
                 x0 = np.concatenate([yb, (yb - ya) / self.dt + ua * self.dt / 2, ua])
                 self.filter = StateEstimator(self.dt, x0, s.noise.process_std, s.noise.measurement_std)
-                self.get_logger().info(f"started from the fixes at t = {ta * 1e-9:.9g} and {tb * 1e-9:.9g} s")
+                self.get_logger().info(f"started from the fixes at t = {self.time(ta)} and {self.time(tb)} s")
                 self.start(tb, ua)
                 return
 
@@ -126,7 +130,7 @@ class EstimatorNode(Node):
             k = self.step_of(stamp)
             if stamp <= self.stamp or k is None:
                 if stamp > self.stamp:
-                    self.get_logger().warning(f"a fix stamped t = {stamp * 1e-9:.9g} s, off the sample grid: dropped")
+                    self.get_logger().warning(f"a fix stamped t = {self.time(stamp)} s, off the sample grid: dropped")
                 del self.fixes[stamp]
                 continue
             between = [self.t0 + ifc.step_ns(j, self.dt) for j in range(self.step_of(self.stamp), k)]
@@ -137,7 +141,7 @@ class EstimatorNode(Node):
                 self.filter.predict(u - self.u)
                 self.u = u
             if not self.filter.update(self.fixes.pop(stamp), stamp * 1e-9):
-                self.get_logger().warning(f"the fix for t = {stamp * 1e-9:.9g} s is not finite: skipped, "
+                self.get_logger().warning(f"the fix for t = {self.time(stamp)} s is not finite: skipped, "
                                           "the estimate is the prediction")
             self.stamp = stamp
             self.publish()

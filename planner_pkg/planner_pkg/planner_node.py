@@ -22,8 +22,11 @@ the simulator waits for a command, so a missing estimate first costs two steps f
 simulator's safe command (each after its step_timeout); the stale check then runs on a wall
 timer of one sample period, so a stack on the fallback runs at the real-time rate, not faster,
 until the inputs are fresh again. Steps announced before this process started (the latched
-history a restarted planner receives) never count as now: a restarted planner first plans the
-current step from the history, or waits two live periods before it falls back.
+history a restarted planner receives) are never planned (but step 0, which the simulator
+waits for) and never count as now: a restarted planner plans from the next step the simulator
+announces, and waits two live periods before it falls back. In real time,
+steps keep coming while DDS discovery completes (about a second after a start): an input whose
+publisher is not matched by then counts as stale for those steps and is reported so.
 
 Counters: ``step``, ``relaxed_steps`` and ``fallback_steps`` of PlannerStatus count what this
 process planned; the recording's summary.json counts the whole mission across restarts.
@@ -124,8 +127,10 @@ class PlannerNode(Node):
         self.started_ns = time.time_ns()  # messages published before this (wall time) are the mission's past
         self.last_stamp = -1
         self.running: dict[int, int] | None = None  # stamp -> step said RUNNING (None: no simulator heard)
+        self.live: set[int] = set()  # stamps of the RUNNING statuses published while this process listens
         self.now = -1  # newest step stamp heard live (module docstring)
         self.first_live: int | None = None
+        self.t0 = 0  # stamp of the mission's step 0 (from /mission/status), for mission times in messages
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.stale: list[str] = []  # what was stale at the last step
@@ -174,20 +179,29 @@ class PlannerNode(Node):
         if msg.state == MissionStatus.RUNNING:
             stamp = ifc.stamp_ns(msg.header.stamp)
             self.running[stamp] = msg.step
-            self.heard(stamp, info, announces=True)
+            self.t0 = stamp - ifc.step_ns(msg.step, self.scenario.planner.dt)
+            if self.heard(stamp, info, announces=True):
+                self.live.add(stamp)
             self.step()
 
     def on_applied(self, msg: AccelStamped) -> None:
         self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
         self.step()
 
-    def heard(self, stamp: int, info, announces: bool) -> None:
-        """Advance "now" to a step stamp published while this process listens (not the latched past)."""
-        if announces and info["source_timestamp"] >= self.started_ns:
+    def heard(self, stamp: int, info, announces: bool) -> bool:
+        """Whether a message was published while this process listens (not the latched past); if it
+        announces a step, advance "now" to it."""
+        live = info["source_timestamp"] >= self.started_ns
+        if announces and live:
             self.now = max(self.now, stamp)
             self.first_live = stamp if self.first_live is None else min(self.first_live, stamp)
+        return live
 
     # --- the control step -----------------------------------------------------------------
+
+    def time(self, stamp: int) -> str:
+        """Mission time of a stamp (s), for messages."""
+        return f"{(stamp - self.t0) * 1e-9:.9g}"
 
     def dt_ns(self) -> int:
         return ifc.step_ns(1, self.scenario.planner.dt)
@@ -200,10 +214,17 @@ class PlannerNode(Node):
         return self.applied[max(before)]
 
     def may_plan(self, t: int) -> bool:
-        """With a simulator: step t was announced RUNNING, and the command applied before it is known."""
+        """With a simulator: step t was announced RUNNING while this process listens (or is step 0,
+        which the simulator waits for however long), and the command applied before it is known.
+
+        A restarted planner so never plans the latched past: its first step is the next one the
+        simulator announces (the current one, already waited for, is flown on the safe command).
+        """
         if self.running is None:
             return True
-        return t in self.running and (self.running[t] == 0 or self.applied_before(t) is not None)
+        if t not in self.running:
+            return False
+        return self.running[t] == 0 or (t in self.live and self.applied_before(t) is not None)
 
     def step(self) -> None:
         """Plan for the newest stamp that has an estimate, the platforms (and a RUNNING status); drop older inputs."""
@@ -216,7 +237,7 @@ class PlannerNode(Node):
         enemies = self.enemies[stamp]
         self.take(stamp)
         if self.stale:
-            self.get_logger().info(f"estimate and platforms fresh again at t = {stamp * 1e-9:.9g} s: planning")
+            self.get_logger().info(f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning")
             self.stale, self.reported = [], None
         self.publish(stamp, self.planner.plan(x, enemies))
 
@@ -232,9 +253,9 @@ class PlannerNode(Node):
             return
         self.take(t)
         x = self.predicted(t)
-        what = " and ".join(f"{name} (newest " + (f"t = {newest[name] * 1e-9:.9g} s)" if newest[name] >= 0
+        what = " and ".join(f"{name} (newest " + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0
                                                   else "none)") for name in stale)
-        text = (f"no fresh {what} at t = {t * 1e-9:.9g} s: "
+        text = (f"no fresh {what} at t = {self.time(t)} s: "
                 + ("fallback (clamped K_cl feedback)" if x is not None else "no estimate to fall back from"))
         if stale != self.stale:
             self.get_logger().error(text)
@@ -265,6 +286,7 @@ class PlannerNode(Node):
         self.estimates, self.enemies = _since_newest(self.estimates, stamp), _since_newest(self.enemies, stamp)
         if self.running is not None:
             self.running = {t: k for t, k in self.running.items() if t > stamp}
+            self.live = {t for t in self.live if t > stamp}
         keep = min(stamp, _newest(self.estimates, stamp)) - 2 * self.dt_ns()
         self.applied = {t: u for t, u in self.applied.items() if t >= keep}
         if self.rebuild:

@@ -12,7 +12,13 @@ Faults: an estimator or planner that dies mid-mission is started again (a fresh 
 same executable with the same arguments, as ``ros2 run`` would; log ``<name>.<n>.log``), at
 most MAX_RESTARTS times each: both rebuild their state from the latched topics (planner_pkg),
 and the simulator flies the steps without a command on its safe command meanwhile (sim_pkg.sim_node).
-A parameter set at run time (``ros2 param set``) is not carried over to the new process. A
+A parameter set at run time (``ros2 param set``) is not carried over to the new process. The
+new process talks over loopback UDP only, with a Fast DDS participant id of its own (an XML
+profile in FASTRTPS_DEFAULT_PROFILES_FILE, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT so that
+rmw_fastrtps keeps the profile's transports): Fast DDS 2.14's shared-memory transport does not
+recover from a SIGKILLed peer (eProsima/Fast-DDS#5053, #5469): with it, a restarted planner was
+discovered but received nothing, or its data never reached the recorder, 3 times in about 30
+restarts here. A restart by hand or by a launch file's ``respawn`` is exposed to that bug. A
 simulator or enemy node that dies ends the mission (the true state, the noise streams and the
 platforms cannot be rebuilt from the topics), as does SIGINT or SIGTERM to the launcher: the
 nodes are stopped and the outputs written from what was recorded so far.
@@ -46,6 +52,37 @@ WATCH_PERIOD_S = 0.05
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 RESTARTABLE = ("estimator", "planner")  # module docstring
 MAX_RESTARTS = 3
+#: Participant id of the first restarted node, counting down: the top of the range 0-31 that
+#: rmw_fastrtps announces to on localhost, clear of the ids taken in start order from 0.
+#: FASTDDS_PROFILE: that id, and UDP on 127.0.0.1 only (no shared memory, no multicast).
+RESTART_PARTICIPANT_ID = 31
+FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>loopback_udp</transport_id>
+      <type>UDPv4</type>
+      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+      <maxInitialPeersRange>32</maxInitialPeersRange>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="uav_mpc_restarted" is_default_profile="true">
+    <rtps>
+      <participantID>{}</participantID>
+      <useBuiltinTransports>false</useBuiltinTransports>
+      <userTransports><transport_id>loopback_udp</transport_id></userTransports>
+      <builtin>
+        <metatrafficUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </metatrafficUnicastLocatorList>
+        <initialPeersList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </initialPeersList>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>
+"""
 
 
 def executable(package: str, name: str) -> Path:
@@ -79,11 +116,15 @@ class NodeProcess:
         text = self.log.read_text(errors="replace").splitlines() if self.log.exists() else []
         return "\n".join("    " + line for line in text[-lines:])
 
-    def restarted(self) -> "NodeProcess":
-        """The same node in a fresh process, logging into <name>.<restarts>.log."""
+    def restarted(self, participant_id: int) -> "NodeProcess":
+        """The same node in a fresh process with a Fast DDS participant id, logging into <name>.<restarts>.log."""
         n = self.restarts + 1
         log = self.log.with_name(f"{self.name}.{n}.log")
-        return NodeProcess(self.name, _spawn(self.command, self.env, log), log, self.command, self.env, n)
+        profile = log.with_suffix(".fastdds.xml")
+        profile.write_text(FASTDDS_PROFILE.format(participant_id))
+        env = {**self.env, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
+               "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT"}  # the profile's loopback UDP, no SHM
+        return NodeProcess(self.name, _spawn(self.command, env, log), log, self.command, self.env, n)
 
 
 def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
@@ -282,7 +323,7 @@ def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
             if start_call is None or n.name not in RESTARTABLE or n.restarts >= MAX_RESTARTS:
                 print(f"aborted: {reason}; last lines of {n.log}:\n{n.tail()}", file=sys.stderr, flush=True)
                 return f"aborted: {reason}", 1
-            nodes[i] = n.restarted()
+            nodes[i] = n.restarted(RESTART_PARTICIPANT_ID - sum(m.restarts for m in nodes))
             print(f"{reason}: restarted it ({nodes[i].restarts} of at most {MAX_RESTARTS}), pid "
                   f"{nodes[i].popen.pid}, log {nodes[i].log}; the simulator flies on its safe command meanwhile",
                   file=sys.stderr, flush=True)

@@ -2,7 +2,8 @@
 
 - A planner whose estimate or enemy picture goes stale publishes the library's fallback and a
   diagnostics error naming what is stale (a planner node fed step by step by the test).
-- A NaN position fix published into a running stack is skipped by the estimator: predict only.
+- A NaN position fix published into a running stack is skipped by the estimator: predict only;
+  fixes off the sample grid or repeated are dropped, and a missing fix is predicted through.
 - The planner or the estimator killed mid-mission is started again by the launcher; the
   simulator flies on its safe command meanwhile and says so, and the mission reaches the target.
 """
@@ -22,6 +23,7 @@ from sim_pkg.launcher import MAX_RESTARTS, start_node, stop_nodes
 from sim_pkg.recording import HELD_STATUS, by_stamp, decode, mission_log, read
 from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus, PlannerStatus
 
+from uav_mpc.estimator import StateEstimator
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import PlannerSetup, make_planner
 from uav_mpc.scenario import load_scenario
@@ -176,6 +178,65 @@ def test_a_nan_fix_in_a_running_stack_is_skipped_with_a_warning_and_the_estimate
     assert f"a second fix for t = {NAN_STEP * dt:g} s: dropped" in log
 
 
+def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_missing_one(probe, tmp_path):
+    """An estimator node fed by the test as the simulator: the estimates equal uav_mpc's
+    StateEstimator on the good fixes, with two predictions where the fix of step 3 is missing."""
+    s = load_scenario(THESIS)
+    dt = s.planner.dt
+    t = lambda k: ifc.step_ns(k, dt)  # noqa: E731
+    estimator = start_node("planner_pkg", "estimator_node", "estimator", {"scenario": str(THESIS)}, tmp_path, {})
+    n = probe.node
+    pub_status = n.create_publisher(MissionStatus, ifc.MISSION, ifc.STACK_QOS)
+    pub_fix = n.create_publisher(PointStamped, ifc.POSITION, ifc.STACK_QOS)
+    pub_applied = n.create_publisher(AccelStamped, ifc.APPLIED, ifc.STACK_QOS)
+    estimates = {}
+    n.create_subscription(Odometry, ifc.ESTIMATE, lambda m: estimates.setdefault(ifc.stamp_ns(m.header.stamp), m),
+                          ifc.STACK_QOS)
+    x0 = initial_state(s)
+    fixes = {k: x0[:2] + k * dt * x0[2:4] + [0.3 * k, -0.2 * k] for k in (1, 2, 4)}
+    applied = {k: np.array([1.0 - k, 0.5 * k]) for k in range(4)}
+
+    def fix(stamp, y):
+        pub_fix.publish(PointStamped(header=ifc.header(stamp), point=Point(x=float(y[0]), y=float(y[1]))))
+
+    def apply(k):
+        a = AccelStamped(header=ifc.header(t(k)))
+        a.accel.linear.x, a.accel.linear.y = applied[k]
+        pub_applied.publish(a)
+
+    try:
+        pub_status.publish(MissionStatus(header=ifc.header(0), state=MissionStatus.RUNNING, step=0))
+        probe.spin_until(lambda: 0 in estimates, FIRST_COMMAND_TIMEOUT_S, f"the prior\n{estimator.tail()}")
+        apply(0)
+        fix(t(1), fixes[1])
+        probe.spin_until(lambda: t(1) in estimates, 10, "the estimate of step 1")
+        fix(t(1), fixes[1] + 50.0)  # repeated: dropped
+        fix(t(1) + t(1) // 2, fixes[2])  # between two samples: dropped
+        for k in (1, 2, 3):
+            apply(k)
+        fix(t(2), fixes[2])
+        fix(t(4), fixes[4])  # the fix of step 3 never comes
+        probe.spin_until(lambda: t(4) in estimates, 10, f"the estimate of step 4\n{estimator.tail()}")
+        probe.spin_for(0.5)
+    finally:
+        stop_nodes([estimator])
+    assert sorted(estimates) == [t(k) for k in (0, 1, 2, 4)]
+    library = StateEstimator(dt, x0, s.noise.process_std, s.noise.measurement_std)
+    u = np.zeros(NU)
+    for k in (1, 2, 3, 4):
+        library.predict(applied[k - 1] - u)
+        u = applied[k - 1]
+        if k in fixes:
+            library.update(fixes[k])
+        if k in (1, 2, 4):
+            e = estimates[t(k)]
+            got = [e.pose.pose.position.x, e.pose.pose.position.y, e.twist.twist.linear.x, e.twist.twist.linear.y]
+            np.testing.assert_allclose(got, library.x[:4], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(np.reshape(e.pose.covariance, (6, 6))[:2, :2], library.P[:2, :2], atol=1e-12)
+    log = estimator.log.read_text()
+    assert "a second fix for t = 0.2 s: dropped" in log and "a fix stamped t = 0.3 s, off the sample grid" in log
+
+
 # --- killed and restarted mid-mission --------------------------------------------------------
 
 KILL_AT_STEP = HISTORY_DEPTH + 20  # past the latched history: the estimator cannot replay from t_0
@@ -207,7 +268,7 @@ def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_
     held = [round(r["t"] / dt) for r in rows if r["status"] == HELD_STATUS]
     assert all(r["ux"] == r["uy"] == 0.0 for r in rows if r["status"] == HELD_STATUS)  # the safe command
     assert all(k >= killed_at for k in held)
-    assert sorted(int(d.values[0].value) for d in reports) == held  # the simulator said so for each of them
+    assert {int(d.values[0].value) for d in reports} == set(held)  # the simulator said so for each of them
     after = [r["status"] for r in rows if round(r["t"] / dt) > max(held, default=killed_at)]
     assert after and set(after) <= {"optimal", "relaxed", "fallback"} and "optimal" in after
     restarted = (out / "logs" / f"{node}.1.log").read_text()

@@ -63,9 +63,16 @@ def test_minmax_is_accepted_and_the_next_status_shows_it(stack):
     the next one on (one step of slack for /clock arriving after that step's inputs), is minmax."""
     run, probe, client, statuses = stack
     events = []
-    probe.node.create_subscription(ParameterEvent, "/parameter_events",
-                                   lambda e: events.append(e) if e.node == "/planner" else None,
-                                   qos_profile_parameter_events)
+    sub = probe.node.create_subscription(ParameterEvent, "/parameter_events",
+                                         lambda e: events.append(e) if e.node == "/planner" else None,
+                                         qos_profile_parameter_events)
+
+    def matched_with_planner() -> bool:  # the event topic is volatile: an unmatched event is lost
+        others = [i for i in probe.node.get_publishers_info_by_topic("/parameter_events")
+                  if i.node_name != probe.node.get_name()]
+        return any(i.node_name == "planner" for i in others) and sub.get_publisher_count() >= len(others)
+
+    probe.spin_until(matched_with_planner, TIMEOUT_S, "/parameter_events matched with /planner's publisher")
     probe.spin_until(lambda: statuses[-1].step >= 5, TIMEOUT_S, "a few nominal steps")
     assert statuses[-1].mode == "nominal"
     result = set_parameter(probe, client, "mode", "minmax")
