@@ -244,10 +244,12 @@ KILL_AT_STEP = HISTORY_DEPTH + 20  # past the latched history: the estimator can
 
 @pytest.mark.parametrize("node", ["planner", "estimator"])
 def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_target(probe, tmp_path, node):
-    """thesis-7.1, nominal. Every step flown without a planner command is flown on the safe
-    command (zero acceleration), reported by the simulator, and shows as held in the recording;
+    """thesis-7.1, nominal. The steps the simulator reports flying on the safe command are
+    exactly those the recording shows flown on zero acceleration, all after the kill (and there
+    is at least one with the planner gone: its restart never plans the step already waited for);
     the restarted node picks up (the estimator from the latched fixes) and the planner plans
-    every later step."""
+    every later step. (A dead writer's last samples can be lost, so the recording may show a
+    step before the restart as held that the planner did command.)"""
     out = tmp_path / "run"
     reports = []
     probe.node.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: reports.extend(
@@ -265,14 +267,14 @@ def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_
     dt = load_scenario(THESIS).planner.dt
     rows = log.trajectory[:-1]  # every step but the final state has the command it flew
     assert [round(r["t"] / dt) for r in rows] == list(range(len(rows)))  # no step missing
-    held = [round(r["t"] / dt) for r in rows if r["status"] == HELD_STATUS]
-    assert all(r["ux"] == r["uy"] == 0.0 for r in rows if r["status"] == HELD_STATUS)  # the safe command
-    assert all(k >= killed_at for k in held)
-    assert {int(d.values[0].value) for d in reports} == set(held)  # the simulator said so for each of them
+    safe = {round(r["t"] / dt) for r in rows if r["ux"] == r["uy"] == 0.0}  # flown on the safe command
+    held = {round(r["t"] / dt) for r in rows if r["status"] == HELD_STATUS}
+    assert {int(d.values[0].value) for d in reports} == safe  # the simulator said so for each of them
+    assert safe <= held and all(k >= killed_at for k in safe) and (safe or node == "estimator")
     after = [r["status"] for r in rows if round(r["t"] / dt) > max(held, default=killed_at)]
     assert after and set(after) <= {"optimal", "relaxed", "fallback"} and "optimal" in after
     restarted = (out / "logs" / f"{node}.1.log").read_text()
     if node == "estimator":
         assert "joined the mission at step" in restarted and "started from the fixes" in restarted
-    print(f"{node} killed at step {killed_at}: {len(held)} steps held, {summary['fallback_steps']} fallback, "
-          f"min clearance {summary['min_clearance_m']:.1f} m, {summary['violation_steps']} violation steps")
+    print(f"{node} killed at step {killed_at}: {len(safe)} steps on the safe command, {summary['fallback_steps']} "
+          f"fallback, min clearance {summary['min_clearance_m']:.1f} m, {summary['violation_steps']} violation steps")
