@@ -50,7 +50,9 @@ def test_a_killed_sim_or_enemy_node_ends_the_mission_cleanly_with_a_readable_rec
     assert f"/{node} exited with code -9" in run.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["end_reason"].startswith(f"aborted: /{node} exited") and not summary["reached_target"]
-    assert summary["steps"] > max(step for _, step in steps)  # every step announced before the kill is there
+    # Every step announced before the kill is there, but that a killed simulator may have sent
+    # its last step to the probe and not yet to the recorder (a writer delivers reader by reader).
+    assert summary["steps"] >= max(step for _, step in steps) + (node != "sim")
     with AnyReader([out / "recording.mcap"]) as reader:  # a complete file (summary section), not just readable
         assert reader.message_count > 0 and reader.duration > 0
 
