@@ -56,6 +56,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
 from threadpoolctl import threadpool_info, threadpool_limits
+from uav_mpc.assumptions import MAX_HORIZON
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.scenario import MODES, Scenario, ScenarioError, load_scenario
@@ -63,7 +64,6 @@ from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
-MAX_HORIZON = 200  # steps; a longer horizon is rejected (the QP grows as N^2)
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
 STALE_PERIODS = 2  # an input older than this many sample periods is stale (issue 5)
 
