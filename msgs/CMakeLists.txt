@@ -50,14 +50,16 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
-# Generate C, C++ and Python code plus type support for the messages.
+# Generate C, C++ and Python code plus type support for the messages and the action.
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EnemyState.msg"
   "msg/EnemyArray.msg"
   "msg/PlannerStatus.msg"
   "msg/MissionStatus.msg"
-  DEPENDENCIES std_msgs geometry_msgs
+  "action/FlyMission.action"
+  DEPENDENCIES std_msgs geometry_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,7 +3,7 @@
 <package format="3">
   <name>uav_mpc_msgs</name>
   <version>0.1.0</version>
-  <description>Messages of the robust MPC UAV mission planner: enemy states, planner and mission status.</description>
+  <description>Messages of the robust MPC UAV mission planner: enemy states, planner and mission status; the FlyMission action.</description>
   <maintainer email="maintainers@users.noreply.uavmpc.example">uav-mpc maintainers</maintainer>
   <license>MIT</license>
 
@@ -12,6 +12,7 @@
 
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 
