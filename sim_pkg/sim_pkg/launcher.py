@@ -3,7 +3,8 @@
 ``uav-mpc launch`` (uav_mpc.commands.launch) calls :func:`run_mission`. It starts the four nodes
 as separate processes through their installed ``lib/<package>/<node>`` executables, each in its
 own session with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, one ``ROS_DOMAIN_ID`` and
-``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process; starts the
+``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process, with a rosbag2
+``metadata.yaml`` beside it (sim_pkg.bag) once the recording is closed; starts the
 mission (``/sim/start``) once the recorder hears every stack topic; waits for the end on
 ``/mission/status``; stops every node (SIGINT, then SIGTERM, then SIGKILL to its process group);
 and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording.
@@ -264,6 +265,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     from rclpy.signals import SignalHandlerOptions
     from std_srvs.srv import Trigger
 
+    from .bag import write_metadata
     from .recorder import Recorder
     from .recording import METADATA
 
@@ -298,6 +300,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         executor.shutdown()
         spinner.join()
         recorder.close()
+        write_metadata(bag, {k: v for k, v in meta.items() if k != "scenario_yaml"})
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -22,6 +22,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from . import interfaces as ifc
+from .bag import channel_metadata
 
 FLUSH_PERIOD_S = 0.25
 DISCOVERY_PERIOD_S = 1.0
@@ -70,7 +71,7 @@ class Recorder:
         for topic, typename in ifc.TOPICS.items():
             qos = ifc.qos_of(topic)
             self.subscribe(topic, typename, QoSProfile(depth=1000, reliability=qos.reliability,
-                                                       durability=qos.durability))
+                                                       durability=qos.durability), [qos])
         node.create_timer(DISCOVERY_PERIOD_S, self.discover)
         node.create_timer(FLUSH_PERIOD_S, self.flush)
 
@@ -78,18 +79,21 @@ class Recorder:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
         return all(self.subscriptions[t].get_publisher_count() > 0 for t in topics)
 
-    def subscribe(self, topic: str, typename: str, qos: QoSProfile) -> None:
+    def subscribe(self, topic: str, typename: str, qos: QoSProfile, offered: list[QoSProfile]) -> None:
+        """Record ``topic``; ``offered``: its publishers' QoS, kept in the channel as rosbag2 does."""
         try:
             cls = message_class(typename)
             if typename not in self.schemas:
                 text, _ = self.store.generate_msgdef(typename, ros_version=2)
                 self.schemas[typename] = self.writer.register_schema(typename, "ros2msg", text.encode())
+            type_hash = self.store.hash_rihs01(typename)
         except Exception as exc:  # an interface this process cannot import or describe
             if topic not in self.unrecordable:
                 self.node.get_logger().warning(f"not recording {topic} ({typename}): {exc}")
             self.unrecordable.add(topic)
             return
-        channel = self.writer.register_channel(topic, "cdr", self.schemas[typename])
+        channel = self.writer.register_channel(
+            topic, "cdr", self.schemas[typename], channel_metadata(offered, type_hash))
         self.counts[topic] = 0
         listener = self.listeners.get(topic)
 
@@ -116,7 +120,8 @@ class Recorder:
             latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
             self.subscribe(topic, types[0], QoSProfile(
                 depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE))
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE),
+                [p.qos_profile for p in pubs])
 
     def flush(self) -> None:
         if self.dirty:

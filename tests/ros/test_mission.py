@@ -97,3 +97,32 @@ def test_the_planner_runs_blas_on_one_thread(run):
     line = next(line for line in log.splitlines() if "BLAS threads: " in line)
     threads = [int(part.split()[-1]) for part in line.split("BLAS threads: ")[1].split(", ")]
     assert threads and set(threads) == {1}, line
+
+
+def test_the_record_directory_is_a_rosbag2_bag_that_rosbags_and_mcap_open(run):
+    """metadata.yaml beside recording.mcap, as ros2 bag writes them: rosbags' rosbag2 Reader opens
+    the directory and agrees with an mcap reader of the file, topic by topic."""
+    from collections import Counter
+
+    import yaml
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    out = run[0]
+    info = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap"
+    assert info["relative_file_paths"] == ["recording.mcap"] and info["custom_data"]["mode"] == "nominal"
+    with open(out / "recording.mcap", "rb") as fh:
+        in_file = Counter(channel.topic for _, channel, _ in make_reader(fh).iter_messages())
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(out) as bag:
+        counts = {c.topic: c.msgcount for c in bag.connections if c.msgcount}  # a topic may stay empty
+        read_back = Counter(c.topic for c, _, _ in bag.messages())
+        odom = next(c for c in bag.connections if c.topic == ifc.ODOM)
+        first = store.deserialize_cdr(next(raw for c, _, raw in bag.messages([odom])), odom.msgtype)
+        assert bag.message_count == sum(in_file.values())
+    assert counts == dict(in_file) == dict(read_back) and set(ifc.TOPICS) <= set(counts)
+    assert first.header.frame_id == ifc.FRAME
+    assert odom.ext.offered_qos_profiles[0].durability.name == "TRANSIENT_LOCAL"
+    assert odom.digest.startswith("RIHS01_")
