@@ -16,6 +16,7 @@ from .scenario import MODES, ScenarioError
 COMMANDS = (
     "uav_mpc.commands.simulate",
     "uav_mpc.commands.launch",
+    "uav_mpc.commands.replay",
     "uav_mpc.commands.campaign",
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
@@ -29,6 +30,16 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if v < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not 0 < v < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
     return v
 
 

@@ -1,0 +1,45 @@
+"""``uav-mpc replay DIR``: a recording published again onto a running graph reaches its subscribers.
+
+The committed 4 s thesis-7.1 run (data/replay.mcap) is made a rosbag2 directory (sim_pkg.bag)
+and replayed at 10x to a subscriber that joins like RViz does (volatile, reliable).
+"""
+
+import shutil
+import subprocess
+
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sim_pkg import interfaces as ifc
+from sim_pkg.bag import write_metadata
+from sim_pkg.recording import decode, read
+from uav_mpc_msgs.msg import EnemyArray
+
+from .conftest import DATA, UAV_MPC
+
+TOPICS = {ifc.ODOM: Odometry, ifc.ENEMIES: EnemyArray, ifc.COMMAND: AccelStamped}
+
+
+def test_a_replayed_recording_reaches_a_subscriber_in_recorded_order(probe, tmp_path):
+    bag = tmp_path / "run"
+    bag.mkdir()
+    shutil.copy(DATA / "replay.mcap", bag / "recording.mcap")
+    write_metadata(bag / "recording.mcap")
+    _, messages = read(bag / "recording.mcap")
+    recorded = {t: [ifc.stamp_ns(m.header.stamp) for m in decode(messages, t)] for t in TOPICS}
+    heard = {t: [] for t in TOPICS}
+    like_rviz = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    for topic, cls in TOPICS.items():
+        probe.node.create_subscription(cls, topic, lambda m, t=topic: heard[t].append(ifc.stamp_ns(m.header.stamp)),
+                                       like_rviz)
+    run = subprocess.Popen([str(UAV_MPC), "replay", str(bag), "--rate", "10"], stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        probe.spin_until(lambda: run.poll() is not None and heard == recorded, 60,
+                         f"the replayed messages: heard {({t: len(v) for t, v in heard.items()})}")
+    finally:
+        run.kill()
+        output = run.communicate()[0]
+    assert run.returncode == 0, output
+    assert "uav-mpc replay:" in output and "at 10x" in output
+    assert all(len(v) >= 20 for v in heard.values())
