@@ -17,6 +17,7 @@ setup(
         (f"share/{PKG}", ["package.xml"]),
         (f"share/{PKG}/launch", glob("launch/*.launch.py")),
         (f"share/{PKG}/config", glob("config/*.yaml")),
+        (f"share/{PKG}/views", glob("views/*")),  # RViz2 config and Foxglove layout
         (f"share/{PKG}/scenarios", glob("scenarios/*.yaml")),  # scenarios/ links to the repository's
         (f"lib/{PKG}", ["scripts/sim_node"]),
     ],

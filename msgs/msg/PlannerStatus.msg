@@ -42,3 +42,7 @@ float64 slack
 # First entry of the decision vector [m/s^2]: du_0 (nominal) or the perturbation g_0
 # (closed_loop, minmax) on top of the feedback du = -K e + g.
 float64[] first_decision
+
+# Smallest distance from the planned-from estimate to a platform's true firing range
+# (distance - range) [m], over all platforms; +inf without platforms. Negative: inside a range.
+float64 clearance
