@@ -36,6 +36,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from uav_mpc.mission import write_outputs
 from uav_mpc.scenario import Scenario
@@ -221,8 +222,12 @@ class Interrupted:
             signal.signal(sig, handler)
 
 
-def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False) -> int:
+def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
+                foxglove_port: int | None = None) -> int:
     """Fly ``scenario`` through the stack with planner ``mode``; write the recording and outputs into ``out``.
+
+    ``foxglove_port``: also serve the stack's topics live to Foxglove on that port
+    (sim_pkg.foxglove_bridge; 0: any free port, printed).
 
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
@@ -236,7 +241,7 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     print(f"uav-mpc launch: {scenario.name}, mode {mode}, {'real time' if realtime else 'lockstep on /clock'}, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
     with Interrupted() as interrupted:
-        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted)
+        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted, foxglove_port)
     from .recording import mission_log
 
     log = mission_log(bag, end_reason=reason)
@@ -252,8 +257,20 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     return code
 
 
+def _chained(*listeners: dict) -> dict:
+    """Topic -> one function calling every given listener of that topic, in order."""
+    def calling(fns: list[Callable[[bytes], None]]) -> Callable[[bytes], None]:
+        def call(data: bytes) -> None:
+            for f in fns:
+                f(data)
+        return call
+
+    topics = dict.fromkeys(t for ls in listeners for t in ls)
+    return {t: calling([ls[t] for ls in listeners if t in ls]) for t in topics}
+
+
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
-         interrupted: Interrupted) -> tuple[str | None, int]:
+         interrupted: Interrupted, foxglove_port: int | None) -> tuple[str | None, int]:
     """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status).
 
     The recorder's node spins in a thread of its own; this thread watches the processes, the
@@ -266,7 +283,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     from std_srvs.srv import Trigger
 
     from .bag import write_metadata
-    from .recorder import Recorder
+    from .recorder import Recorder, typestore
     from .recording import METADATA
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
@@ -275,7 +292,14 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     meta = {"scenario": scenario.name, "scenario_path": str(Path(scenario.path).resolve()),
             "scenario_yaml": Path(scenario.path).read_text(), "mode": mode, "seed": str(scenario.seed),
             "dt": repr(scenario.planner.dt), "realtime": str(realtime).lower()}
-    recorder = Recorder(node, bag, METADATA, meta, watch.listeners())
+    bridge = None
+    if foxglove_port is not None:
+        from .foxglove_bridge import FoxgloveBridge
+
+        bridge = FoxgloveBridge(node, typestore(), port=foxglove_port)
+        print(f"  Foxglove live view: {bridge.url} (Open connection -> Foxglove WebSocket)", flush=True)
+    listeners = _chained(watch.listeners(), bridge.listeners() if bridge else {})
+    recorder = Recorder(node, bag, METADATA, meta, listeners)
     start = node.create_client(Trigger, "/sim/start")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -301,6 +325,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         spinner.join()
         recorder.close()
         write_metadata(bag, {k: v for k, v in meta.items() if k != "scenario_yaml"})
+        if bridge is not None:
+            bridge.stop()
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -1,4 +1,4 @@
-"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime]``: one mission through the ROS 2 stack.
+"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]``: one mission through the ROS 2 stack.
 
 The nodes, the recorder and the shutdown live in the ROS package sim_pkg (sim_pkg.launcher);
 this module only parses the command line, so ``uav-mpc`` itself never needs rclpy.
@@ -23,6 +23,10 @@ def register(sub) -> None:
     p.add_argument("--record", metavar="DIR", help="output directory (default: runs/<scenario>-<mode>[-realtime])")
     p.add_argument("--realtime", action="store_true",
                    help="run on the wall clock at the scenario's sample rate (default: lockstep on /clock)")
+    p.add_argument("--foxglove", action="store_true",
+                   help="serve the topics live to Foxglove (WebSocket, foxglove-sdk) while the mission flies")
+    p.add_argument("--foxglove-port", type=int, default=8765, metavar="PORT",
+                   help="port of that WebSocket server (default: 8765, Foxglove's; 0: any free port)")
     p.set_defaults(func=run)
 
 
@@ -34,4 +38,5 @@ def run(args) -> int:
         raise FileNotFoundError(f"the ROS 2 packages are not installed ({exc}); run `make setup`") from exc
     mode = args.mode or scenario.planner.mode
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{'-realtime' if args.realtime else ''}"
-    return run_mission(scenario, mode, Path(out), realtime=args.realtime)
+    return run_mission(scenario, mode, Path(out), realtime=args.realtime,
+                       foxglove_port=args.foxglove_port if args.foxglove else None)

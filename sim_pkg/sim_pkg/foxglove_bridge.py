@@ -1,0 +1,77 @@
+"""A live Foxglove view of the stack: the foxglove-sdk WebSocket server fed by the launcher's recorder.
+
+``uav-mpc launch --foxglove`` starts :class:`FoxgloveBridge` in the launcher's process. It
+advertises one channel per stack topic (interfaces.TOPICS), with the ROS 2 schema Foxglove
+decodes (encoding ``ros2msg``, the same text the recording carries) and ``cdr`` messages, and
+forwards the bytes the recorder receives (no second subscription, no re-serialisation). Open it
+in Foxglove with "Open connection" -> "Foxglove WebSocket" -> ``ws://HOST:PORT``, and the shipped
+layout (share/sim_pkg/views/foxglove-layout.json). A client may publish
+geometry_msgs/msg/PoseStamped (CDR) on ``/goal_pose`` (the 3D panel's pose tool): it is
+published onto the ROS graph as is; any other client topic is refused with a log line.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from . import interfaces as ifc
+
+DEFAULT_PORT = 8765  # Foxglove's default WebSocket port
+GOAL_TOPIC = "/goal_pose"
+GOAL_TYPE = "geometry_msgs/msg/PoseStamped"
+
+
+class _ClientGoals:
+    """foxglove ServerListener: /goal_pose from clients onto the ROS graph, nothing else."""
+
+    def __init__(self, node):
+        from geometry_msgs.msg import PoseStamped
+
+        self.node = node
+        self.publisher = node.create_publisher(PoseStamped, GOAL_TOPIC, 10)
+        self.accepted: set[tuple[int, int]] = set()  # (client id, client channel id)
+
+    def on_client_advertise(self, client, channel) -> None:
+        if channel.topic == GOAL_TOPIC and channel.encoding == "cdr" and channel.schema_name == GOAL_TYPE:
+            self.accepted.add((client.id, channel.id))
+        else:
+            self.node.get_logger().warning(
+                f"foxglove client {client.id}: not publishing {channel.topic} ({channel.schema_name}, "
+                f"{channel.encoding}); clients may publish only {GOAL_TYPE} in cdr on {GOAL_TOPIC}")
+
+    def on_client_unadvertise(self, client, client_channel_id: int) -> None:
+        self.accepted.discard((client.id, client_channel_id))
+
+    def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
+        if (client.id, client_channel_id) in self.accepted:
+            self.publisher.publish(bytes(data))
+
+
+class FoxgloveBridge:
+    """The WebSocket server on ``host:port`` (port 0: any free one) with a channel per stack topic.
+
+    ``store``: a rosbags type store that knows every stack message (sim_pkg.recorder.typestore).
+    """
+
+    def __init__(self, node, store, host: str = "127.0.0.1", port: int = DEFAULT_PORT):
+        import foxglove
+
+        self.server = foxglove.start_server(name="uav-mpc", host=host, port=port, supported_encodings=["cdr"],
+                                            capabilities=[foxglove.Capability.ClientPublish],
+                                            server_listener=_ClientGoals(node))
+        self.url = f"ws://{host}:{self.server.port}"
+        self.channels = {
+            topic: foxglove.Channel(topic, message_encoding="cdr", schema=foxglove.Schema(
+                name=typename, encoding="ros2msg", data=store.generate_msgdef(typename, ros_version=2)[0].encode()))
+            for topic, typename in ifc.TOPICS.items()}
+
+    def listeners(self) -> dict[str, Callable[[bytes], None]]:
+        """Topic -> function forwarding a received CDR message to its channel."""
+        return {topic: (lambda data, ch=ch: ch.log(bytes(data), log_time=time.time_ns()))
+                for topic, ch in self.channels.items()}
+
+    def stop(self) -> None:
+        for ch in self.channels.values():
+            ch.close()
+        self.server.stop()
