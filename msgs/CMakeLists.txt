@@ -58,6 +58,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EnemyArray.msg"
   "msg/PlannerStatus.msg"
   "msg/MissionStatus.msg"
+  "msg/MissionScenario.msg"
   "action/FlyMission.action"
   DEPENDENCIES std_msgs geometry_msgs action_msgs
 )

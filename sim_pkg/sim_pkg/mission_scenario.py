@@ -1,0 +1,93 @@
+"""One scenario per stack, owned by the simulator: ``sim/scenario`` (uav_mpc_msgs/MissionScenario).
+
+The simulator publishes the scenario it flies (name, path, the file's text, dt, seed) once on
+its latched ``~/scenario`` topic. Every other node takes its scenario from there
+(:class:`ScenarioSource`): started without a ``scenario`` parameter it waits for that message;
+started with one (to run without a simulator, e.g. a planner on a replay) it flies that file and,
+if a simulator appears whose scenario differs, refuses with an error naming both
+(:class:`ScenarioConflict`: ``run_node`` exits 2). So ``ros2 run`` of the four nodes with the
+scenario given to ``/sim`` alone flies the mission, and a mismatch (other dt, other platforms)
+is caught instead of every fix being dropped as off the sample grid.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import yaml
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+#: Relative to the simulator's node name (``~/scenario``); the others subscribe to ``sim/scenario``.
+TOPIC = "sim/scenario"
+QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+WAIT_LOG_PERIOD_S = 10.0  # while waiting for the simulator's scenario, say so this often
+
+
+class ScenarioConflict(RuntimeError):
+    """A node was given a scenario other than the one the simulator flies."""
+
+
+def message(path: str, seed: int):
+    """The MissionScenario of the file at ``path`` (read and validated) flown with noise ``seed``."""
+    from uav_mpc.scenario import load_scenario
+    from uav_mpc_msgs.msg import MissionScenario
+
+    s = load_scenario(path)
+    return MissionScenario(name=s.name, path=str(Path(path).resolve()), text=Path(path).read_text(),
+                           dt=float(s.planner.dt), seed=int(seed))
+
+
+def same(text_a: str, text_b: str) -> bool:
+    """Whether two scenario files describe the same mission (same YAML data; comments, layout aside)."""
+    return yaml.safe_load(text_a) == yaml.safe_load(text_b)
+
+
+class ScenarioSource:
+    """The scenario of a node other than the simulator: ``given`` (a file path, or "" for /sim's).
+
+    :meth:`scenario` returns it, waiting (spinning ``node``) for the simulator's when none was
+    given; afterwards a simulator's scenario that differs from it raises ScenarioConflict out
+    of the node's spin.
+    """
+
+    def __init__(self, node, given: str):
+        from uav_mpc_msgs.msg import MissionScenario
+
+        self.node = node
+        self.given = given
+        self.flown: tuple[str, str] | None = None  # (where it came from, text) once chosen
+        self.received = None
+        node.create_subscription(MissionScenario, TOPIC, self.on_scenario, QOS)
+
+    def on_scenario(self, msg) -> None:
+        self.received = msg
+        if self.flown is not None and not same(self.flown[1], msg.text):
+            raise ScenarioConflict(
+                f"{self.node.get_fully_qualified_name()} was given the scenario {self.flown[0]}, but the "
+                f"simulator flies {msg.name} ({msg.path}); give the scenario to the simulator alone "
+                f"(the other nodes take it from {self.node.resolve_topic_name(TOPIC)})")
+
+    def scenario(self):
+        """The Scenario to fly (uav_mpc.scenario), and where it came from (for logs)."""
+        import rclpy
+        from uav_mpc.scenario import load_scenario, parse_scenario
+
+        if self.given:
+            s = load_scenario(self.given)
+            self.flown = (f"{s.name} ({self.given})", Path(self.given).read_text())
+            if self.received is not None:
+                self.on_scenario(self.received)
+            return s, self.given
+        topic = self.node.resolve_topic_name(TOPIC)
+        next_log = time.monotonic()
+        while self.received is None:
+            if time.monotonic() >= next_log:
+                self.node.get_logger().info(f"waiting for the simulator's scenario on {topic} "
+                                            "(or give -p scenario:=FILE to run without a simulator)")
+                next_log += WAIT_LOG_PERIOD_S
+            rclpy.spin_once(self.node, timeout_sec=0.1)
+        msg = self.received
+        self.flown = (f"{msg.name} ({msg.path})", msg.text)
+        return parse_scenario(yaml.safe_load(msg.text), f"{msg.path} (from {topic})"), f"{msg.path} (from {topic})"

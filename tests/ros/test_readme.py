@@ -1,0 +1,222 @@
+"""Every command of the README's ROS section, run the way a user types it.
+
+The real ``ros2`` command line is not on the package index, so each ``ros2`` verb is carried out
+by what it runs: ``ros2 run PKG EXE ARGS`` starts the installed executable ``lib/PKG/EXE`` with
+the same arguments (what ros2run does); ``ros2 param set NODE NAME VALUE`` is the same request
+through rclpy's parameter client, VALUE read as YAML (as ros2param does); ``ros2 topic pub``
+publishes the YAML message; ``ros2 launch PKG FILE ARGS`` checks FILE in share/PKG/launch
+declares every ARG and starts only installed executables (launch itself is not installable
+here); ``rviz2 -d FILE`` checks FILE is installed. ``.venv/bin/uav-mpc`` lines run as written, in
+order, in a folder where ``scenarios/`` and ``.venv`` are this checkout's. A command of any
+other kind fails the coverage test: the README may show only what is tested here.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from .conftest import REPO, Probe, descendants
+
+README = REPO / "README.md"
+SECTION = "## The ROS 2 stack"
+KINDS = ("ros2 run", "ros2 param set", "ros2 topic pub", "ros2 launch", "rviz2 -d", ".venv/bin/uav-mpc")
+MISSION_TIMEOUT_S = 240.0
+
+
+def section_commands() -> list[list[str]]:
+    """The README's ROS section: each ```sh block as its commands, comments dropped, $PWD expanded."""
+    text = README.read_text()
+    body = text[text.index(SECTION):]
+    body = body[:body.index("\n## ", len(SECTION))]
+    return [[re.sub(r"\s+#(\s.*)?$", "", line).strip().replace("$PWD", str(REPO))
+             for line in block.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+            for block in re.findall(r"```sh\n(.*?)```", body, re.S)]
+
+
+def kind(command: str) -> str | None:
+    return next((k for k in KINDS if command.startswith(k + " ")), None)
+
+
+ALL = [c for block in section_commands() for c in block]
+
+
+def test_the_ros_section_shows_only_commands_this_file_runs():
+    assert ALL, "no commands found in the README's ROS section"
+    assert [c for c in ALL if kind(c) is None] == []
+
+
+# --- ros2 run / ros2 param set / ros2 topic pub: one stack per block --------------------------
+
+
+def installed(package: str, exe: str) -> Path:
+    from sim_pkg import interfaces as ifc
+
+    path = ifc.package_prefix(package) / "lib" / package / exe
+    assert os.access(path, os.X_OK), f"{path} is not installed"
+    return path
+
+
+def _fill(msg, values: dict):
+    """Set a message's fields from a YAML mapping (what ros2 topic pub does with its argument)."""
+    for key, value in values.items():
+        if isinstance(value, dict):
+            _fill(getattr(msg, key), value)
+        else:
+            setattr(msg, key, type(getattr(msg, key))(value))
+    return msg
+
+
+def _param_set(probe: Probe, node: str, name: str, value: str):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    client = AsyncParameterClient(probe.node, node.lstrip("/"))
+    probe.spin_until(lambda: client.wait_for_services(timeout_sec=0.1), 60, f"{node}'s parameter services")
+    future = client.set_parameters([Parameter(name, value=yaml.safe_load(value))])
+    result = probe.spin_until(lambda: future.done() and future.result(), 60, f"{node}: {name} = {value}")
+    return result.results[0]
+
+
+def _topic_pub(probe: Probe, topic: str, typename: str, text: str) -> None:
+    from sim_pkg.recorder import message_class
+
+    cls = message_class(typename)
+    pub = probe.node.create_publisher(cls, topic, 10)
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, 60, f"a subscriber of {topic}")
+    pub.publish(_fill(cls(), yaml.safe_load(text)))
+    probe.spin_for(0.5)
+
+
+RUN_BLOCKS = [b for b in section_commands() if any(kind(c) == "ros2 run" for c in b)]
+
+
+@pytest.mark.parametrize("block", RUN_BLOCKS, ids=[f"block{i}" for i in range(len(RUN_BLOCKS))])
+def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(block, ros_env, tmp_path):
+    from sim_pkg import interfaces as ifc
+    from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
+
+    probe = Probe(int(ros_env["ROS_DOMAIN_ID"]))
+    ended, statuses = [], []
+    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: m.state != m.RUNNING and ended.append(m),
+                                   ifc.STACK_QOS)
+    probe.node.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS)
+    nodes: list[tuple[str, subprocess.Popen, Path]] = []
+    try:
+        for i, command in enumerate(block):
+            words = shlex.split(command)
+            if kind(command) == "ros2 run":
+                log = tmp_path / f"{i}-{words[3]}.log"
+                with open(log, "wb") as out:
+                    nodes.append((command, subprocess.Popen(
+                        [str(installed(words[2], words[3])), *words[4:]], stdout=out, stderr=subprocess.STDOUT,
+                        stdin=subprocess.DEVNULL, start_new_session=True), log))
+                continue
+            probe.spin_until(lambda: statuses, 120, f"the planner's first status before `{command}`")
+            if kind(command) == "ros2 param set":
+                result = _param_set(probe, *words[3:6])
+                assert result.successful, f"{command}: {result.reason}"
+            elif kind(command) == "ros2 topic pub":
+                _topic_pub(probe, *[w for w in words[3:] if not w.startswith("--")])
+        probe.spin_until(lambda: ended, MISSION_TIMEOUT_S, "the end of the mission\n" + _tails(nodes))
+        assert ended[0].state == MissionStatus.REACHED_TARGET, _tails(nodes)
+    finally:
+        for _, popen, _ in nodes:
+            if popen.poll() is None:
+                os.killpg(popen.pid, signal.SIGINT)
+        codes = [_wait(popen) for _, popen, _ in nodes]
+        probe.close()
+    assert codes == [0] * len(nodes), _tails(nodes)
+    assert not any("Traceback" in log.read_text() for _, _, log in nodes), _tails(nodes)
+    for command in block:
+        if kind(command) == "ros2 param set":
+            name, value = shlex.split(command)[4:6]
+            if name == "mode":
+                assert statuses[-1].mode == value
+
+
+def _wait(popen: subprocess.Popen) -> int:
+    try:
+        return popen.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(popen.pid, signal.SIGKILL)
+        return popen.wait()
+
+
+def _tails(nodes) -> str:
+    return "\n".join(f"--- {c}\n" + "\n".join(log.read_text(errors="replace").splitlines()[-10:])
+                     for c, _, log in nodes if log.exists())
+
+
+# --- ros2 launch / rviz2 ------------------------------------------------------------------------
+
+
+def launch_arguments(path: Path) -> tuple[set[str], list[tuple[str, str]]]:
+    """The arguments a launch file declares and the (package, executable) of its Node actions."""
+    tree = ast.parse(path.read_text())
+    declared, nodes = set(), []
+    for call in (n for n in ast.walk(tree) if isinstance(n, ast.Call)):
+        name = getattr(call.func, "id", getattr(call.func, "attr", ""))
+        if name == "DeclareLaunchArgument":
+            declared.add(ast.literal_eval(call.args[0]))
+        elif name == "Node":
+            kw = {k.arg: k.value for k in call.keywords}
+            nodes.append((ast.literal_eval(kw["package"]), ast.literal_eval(kw["executable"])))
+    return declared, nodes
+
+
+LAUNCHES = [c for c in ALL if kind(c) == "ros2 launch"]
+
+
+@pytest.mark.parametrize("command", LAUNCHES)
+def test_ros2_launch_lines_name_an_installed_file_and_its_declared_arguments(command):
+    from sim_pkg import interfaces as ifc
+
+    words = shlex.split(command)
+    path = ifc.package_share(words[2]) / "launch" / words[3]
+    declared, nodes = launch_arguments(path)
+    given = dict(w.split(":=", 1) for w in words[4:])
+    assert set(given) <= declared, f"{path} does not declare {set(given) - declared}"
+    assert nodes and all(installed(p, e) for p, e in nodes)
+
+
+@pytest.mark.parametrize("command", [c for c in ALL if kind(c) == "rviz2 -d"])
+def test_rviz2_lines_open_an_installed_config(command):
+    from sim_pkg import interfaces as ifc
+
+    path = shlex.split(command)[2]
+    path = re.sub(r"\$\(ros2 pkg prefix (\w+)\)", lambda m: str(ifc.package_prefix(m.group(1))), path)
+    assert Path(path).is_file(), path
+
+
+# --- .venv/bin/uav-mpc -------------------------------------------------------------------------
+
+
+UAV_MPC_BLOCKS = [[c for c in b if kind(c) == ".venv/bin/uav-mpc"] for b in section_commands()]
+
+
+@pytest.mark.parametrize("block", [b for b in UAV_MPC_BLOCKS if b], ids=lambda b: b[0].split()[1])
+def test_uav_mpc_lines_run_as_written(block, ros_env, tmp_path):
+    (tmp_path / "scenarios").symlink_to(REPO / "scenarios")
+    (tmp_path / ".venv").symlink_to(sys.prefix)
+    for command in block:
+        run = subprocess.Popen(shlex.split(command), cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, start_new_session=True)
+        try:
+            output = run.communicate(timeout=MISSION_TIMEOUT_S)[0]
+        finally:
+            if run.poll() is None:
+                os.killpg(run.pid, signal.SIGKILL)
+        assert run.returncode == 0, f"{command}\n{output}"
+        assert not descendants(run.pid), f"{command} left processes behind"
+        time.sleep(0.1)
