@@ -59,6 +59,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlannerStatus.msg"
   "msg/MissionStatus.msg"
   "msg/MissionScenario.msg"
+  "msg/MissionTarget.msg"
   "action/FlyMission.action"
   DEPENDENCIES std_msgs geometry_msgs action_msgs
 )
