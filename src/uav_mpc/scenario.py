@@ -332,3 +332,32 @@ def load_scenario(path: str | Path) -> Scenario:
     except RecursionError:
         raise ScenarioError(str(path), ["not a scenario: YAML nested too deeply"]) from None
     return parse_scenario(data, str(path))
+
+
+def scenario_dict(s: Scenario) -> dict:
+    """The YAML document of a scenario: ``parse_scenario(scenario_dict(s))`` rebuilds ``s``."""
+    p = s.planner
+    planner = dict(mode=p.mode, horizon=p.horizon, dt=p.dt, q=p.q, r=p.r, deflection_deg=p.deflection_deg,
+                   deflection_trigger_deg=p.deflection_trigger_deg)
+    if p.disturbance_bound is not None:
+        planner["disturbance_bound"] = p.disturbance_bound
+    return dict(
+        name=s.name, source=s.source, planner=planner,
+        uav=dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),
+                 speed_max=s.uav.speed_max, accel_max=s.uav.accel_max),
+        target=dict(position=s.target.position.tolist(), radius=s.target.radius),
+        defence_layers=list(s.defence_layers),
+        enemies=[dict(id=e.id, position=e.position.tolist(), range=e.range, layer=e.layer,
+                      speed_max=e.speed_max, buffer=e.buffer, pursuit_gain=e.pursuit_gain)
+                 for e in s.enemies],
+        noise=dict(process_std=s.noise.process_std, process_bound=s.noise.process_bound,
+                   measurement_std=s.noise.measurement_std),
+        seed=s.seed, max_time=s.max_time)
+
+
+def write_scenario(s: Scenario, path: str | Path) -> Path:
+    """Write ``s`` as a scenario YAML file that :func:`load_scenario` reads back unchanged."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(scenario_dict(s), sort_keys=False), encoding="utf-8")
+    return path

@@ -1,0 +1,147 @@
+"""Random, solvable mission layouts that nobody tuned the planners for (issue 9).
+
+A layout is a full :class:`~uav_mpc.scenario.Scenario`. Each one draws, as issue 9 asks:
+
+- a target and a start 2.5-3.5 km apart (the UAV at 20 m/s towards the target, 60 m/s top speed);
+- three defence layers around the target (outer, middle, inner radius as fractions of that
+  distance, the proportions of thesis-7.1) with 4-9 platforms between start and target, of which
+  2-6 pursue at 10 m/s up to the kind's limit, each of range 150-400 m plus a 0 or 25 m buffer;
+- dt 0.2 or 0.5 s, N 8-20, deflection 0 or 30 degrees, process noise 0-2 m/s^2 per axis within
+  a 3 m/s^2 bound, GPS noise 0-3 m, and its own noise seed.
+
+Solvable by construction: every pair of ranges (plus buffers) is separated by at least the kind's
+corridor, and the start and the target lie at least one corridor outside every range (plus
+buffer), so the discs are disjoint and an open path of that width joins start and target.
+Kinds: ``moderate`` (corridors >= 250 m, pursuers <= 25 m/s), ``dense`` (corridors >= 120 m,
+pursuers <= 35 m/s, platforms packed against each other) and ``mixed`` (each layout one of the
+two, drawn). :func:`draw_layouts` is deterministic per seed, and layout i does not depend on how
+many are drawn.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario, parse_scenario, write_scenario
+
+
+@dataclass(frozen=True)
+class LayoutKind:
+    """How crowded a layout is. Distances m, speeds m/s."""
+
+    corridor: float  # least open gap between two ranges+buffers, and around start and target
+    pursuer_speed_max: float  # fastest pursuer
+    packed: float  # probability that a platform is placed next to one already drawn
+    packed_gap: float  # that platform's gap is drawn in [corridor, corridor + packed_gap]
+
+
+#: The two kinds of issue 9 (corridor and pursuer speed limits as the issue states them).
+KINDS = {
+    "moderate": LayoutKind(corridor=250.0, pursuer_speed_max=25.0, packed=0.3, packed_gap=250.0),
+    "dense": LayoutKind(corridor=120.0, pursuer_speed_max=35.0, packed=0.7, packed_gap=120.0),
+}
+LAYOUT_KINDS = (*KINDS, "mixed")
+
+UAV_SPEED_MAX = 60.0  # m/s (issue 9: pursuers at 10-35 m/s against the UAV's 60 m/s)
+UAV_START_SPEED = 20.0  # m/s towards the target, as thesis-7.1
+UAV_ACCEL_MAX = 20.0  # m/s^2 per axis, as thesis-7.1
+START_DISTANCE = (2500.0, 3500.0)  # m, start to target
+LAYER_FRACTIONS = ((0.75, 0.9), (0.45, 0.6), (0.15, 0.3))  # layer radius / start distance
+RANGES = (150.0, 400.0)  # m
+BUFFERS = (0.0, 25.0)  # m
+PLATFORMS = (4, 9)  # inclusive
+PURSUERS = (2, 6)  # inclusive
+PURSUER_SPEED_MIN = 10.0  # m/s
+SECTOR_DEG = 75.0  # platforms within this angle of the target-to-start bearing
+DTS = (0.2, 0.5)  # s
+HORIZONS = (8, 20)  # inclusive
+DEFLECTIONS_DEG = (0.0, 30.0)
+PROCESS_STD_MAX, PROCESS_BOUND, GPS_STD_MAX = 2.0, 3.0, 3.0  # m/s^2, m/s^2, m
+MAX_TIME = 300.0  # s: about five times the straight flight at full speed
+PLACEMENT_TRIES = 10_000
+
+
+def draw_layout(rng: np.random.Generator, kind: str = "moderate", name: str = "layout") -> Scenario:
+    """One random solvable layout of ``kind`` (moderate | dense | mixed), drawn from ``rng``.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is not one of :data:`LAYOUT_KINDS`.
+    """
+    if kind not in LAYOUT_KINDS:
+        raise ValueError(f"kind: expected one of {', '.join(LAYOUT_KINDS)}, got {kind!r}")
+    drawn = str(rng.choice(list(KINDS))) if kind == "mixed" else kind
+    k = KINDS[drawn]
+    target = np.round(rng.uniform(2000.0, 4000.0, 2), 1)
+    distance = rng.uniform(*START_DISTANCE)
+    bearing = rng.uniform(-np.pi, np.pi)  # from the target to the start
+    start = np.round(target + distance * np.array([np.cos(bearing), np.sin(bearing)]), 1)
+    heading = (target - start) / np.linalg.norm(target - start)
+    layers = [round(float(rng.uniform(*f)) * distance, 1) for f in LAYER_FRACTIONS]
+    n = int(rng.integers(PLATFORMS[0], PLATFORMS[1] + 1))
+    pursuers = int(rng.integers(PURSUERS[0], min(PURSUERS[1], n) + 1))
+    discs = _place_platforms(rng, k, n, target, start, bearing, distance)
+    enemies = []
+    for j, (position, radius, buffer) in enumerate(discs):
+        rho = float(np.linalg.norm(position - target))
+        layer = int(rng.integers(1, 1 + sum(r >= rho for r in layers))) if rho <= layers[0] else 1
+        speed = round(float(rng.uniform(PURSUER_SPEED_MIN, k.pursuer_speed_max)), 1) if j < pursuers else 0.0
+        enemies.append(dict(id=f"{'pursuer' if speed else 'static'}-{j}", position=position.tolist(),
+                            range=radius, layer=layer, speed_max=speed, buffer=buffer))
+    data = dict(
+        name=name, source=f"uav_mpc.layouts, kind {drawn}",
+        planner=dict(mode="minmax", horizon=int(rng.integers(HORIZONS[0], HORIZONS[1] + 1)),
+                     dt=float(rng.choice(DTS)), q=1.0, r=10.0,
+                     deflection_deg=float(rng.choice(DEFLECTIONS_DEG)), deflection_trigger_deg=22.5),
+        uav=dict(position=start.tolist(), velocity=np.round(UAV_START_SPEED * heading, 3).tolist(),
+                 speed_max=UAV_SPEED_MAX, accel_max=UAV_ACCEL_MAX),
+        target=dict(position=target.tolist(), radius=25.0),
+        defence_layers=layers, enemies=enemies,
+        noise=dict(process_std=round(float(rng.uniform(0.0, PROCESS_STD_MAX)), 2), process_bound=PROCESS_BOUND,
+                   measurement_std=round(float(rng.uniform(0.0, GPS_STD_MAX)), 2)),
+        seed=int(rng.integers(0, 2**31)), max_time=MAX_TIME)
+    return parse_scenario(data, name)
+
+
+def _place_platforms(rng: np.random.Generator, k: LayoutKind, n: int, target: np.ndarray, start: np.ndarray,
+                     bearing: float, distance: float) -> list[tuple[np.ndarray, float, float]]:
+    """``n`` discs (centre (2,) m, range m, buffer m) with a corridor between every two and
+    around start and target. Rejection sampling; a packed disc is drawn next to a placed one."""
+    discs: list[tuple[np.ndarray, float, float]] = []
+    for _ in range(PLACEMENT_TRIES):
+        if len(discs) == n:
+            return discs
+        radius, buffer = round(float(rng.uniform(*RANGES))), float(rng.choice(BUFFERS))
+        outer = radius + buffer
+        if discs and rng.uniform() < k.packed:
+            c, r, b = discs[int(rng.integers(len(discs)))]
+            gap = rng.uniform(k.corridor, k.corridor + k.packed_gap)
+            a = rng.uniform(-np.pi, np.pi)
+            centre = c + (r + b + gap + outer) * np.array([np.cos(a), np.sin(a)])
+        else:
+            rho = rng.uniform(0.1, 0.85) * distance
+            a = bearing + np.radians(rng.uniform(-SECTOR_DEG, SECTOR_DEG))
+            centre = target + rho * np.array([np.cos(a), np.sin(a)])
+        centre = np.round(centre, 1)
+        clear = min(np.linalg.norm(centre - target), np.linalg.norm(centre - start)) - outer
+        gaps = [np.linalg.norm(centre - c) - outer - r - b for c, r, b in discs]
+        if clear >= k.corridor and min(gaps, default=np.inf) >= k.corridor:
+            discs.append((centre, float(radius), buffer))
+    raise RuntimeError(f"could not place {n} platforms with {k.corridor} m corridors in {PLACEMENT_TRIES} tries")
+
+
+def draw_layouts(count: int, seed: int, kind: str = "moderate") -> list[Scenario]:
+    """``count`` layouts named ``<kind>-s<seed>-<i>``; layout i depends only on (seed, kind, i)."""
+    if count < 0:
+        raise ValueError(f"count: expected an integer >= 0, got {count}")
+    children = np.random.SeedSequence(seed).spawn(count)
+    return [draw_layout(np.random.default_rng(c), kind, f"{kind}-s{seed}-{i:03d}") for i, c in enumerate(children)]
+
+
+def write_layouts(layouts: list[Scenario], folder: str | Path) -> list[Path]:
+    """Each layout as ``folder/<name>.yaml``, a scenario file `uav-mpc simulate` flies."""
+    return [write_scenario(s, Path(folder) / f"{s.name}.yaml") for s in layouts]
