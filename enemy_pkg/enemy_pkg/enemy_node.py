@@ -15,8 +15,8 @@ from geometry_msgs.msg import Point, Vector3
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
+from sim_pkg.mission_scenario import ScenarioSource
 from uav_mpc.enemies import DefenceSystem, Platform
-from uav_mpc.scenario import load_scenario
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -28,8 +28,9 @@ IDLE_RGBA = (0.9, 0.6, 0.1, 0.25)
 class EnemyNode(Node):
     def __init__(self):
         super().__init__("enemy")
-        ifc.Parameters(self).declare(ifc.scenario_param(read_only=True))
-        s = load_scenario(self.get_parameter("scenario").value)
+        ifc.Parameters(self).declare(ifc.scenario_param(owner=False))
+        self.source = ScenarioSource(self, self.get_parameter("scenario").value)
+        s, _ = self.source.scenario()
         self.dt = s.planner.dt
         self.defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
         self.last: tuple[int, np.ndarray] | None = None  # stamp (ns) and UAV position (2,) of the last state

@@ -36,9 +36,9 @@ from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
+from sim_pkg.mission_scenario import ScenarioSource
 from uav_mpc.estimator import StateEstimator
 from uav_mpc.model import NU
-from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import initial_state
 from uav_mpc_msgs.msg import MissionStatus
 
@@ -46,8 +46,9 @@ from uav_mpc_msgs.msg import MissionStatus
 class EstimatorNode(Node):
     def __init__(self):
         super().__init__("estimator")
-        ifc.Parameters(self).declare(ifc.scenario_param(read_only=True))
-        self.scenario = load_scenario(self.get_parameter("scenario").value)
+        ifc.Parameters(self).declare(ifc.scenario_param(owner=False))
+        self.source = ScenarioSource(self, self.get_parameter("scenario").value)
+        self.scenario, _ = self.source.scenario()
         self.dt = self.scenario.planner.dt
         self.filter: StateEstimator | None = None
         self.t0: int | None = None  # stamp (ns) of the mission's step 0

@@ -31,8 +31,14 @@ publisher is not matched by then counts as stale for those steps and is reported
 Counters: ``step``, ``relaxed_steps`` and ``fallback_steps`` of PlannerStatus count what this
 process planned; the recording's summary.json counts the whole mission across restarts.
 
-Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg``, ``disturbance_bound`` and
-``scenario`` can be set at any time; an invalid value is rejected with the reason. An accepted
+Scenario: the simulator's (sim_pkg.mission_scenario), or the read-only ``scenario`` parameter's
+(to plan without a simulator, e.g. on a replay; refused if a simulator flies another).
+Runtime goals (``/goal_pose``, the ``fly_mission`` action) move the target: planner_pkg.goals;
+the target is latched on ``/planner/target`` for the simulator, and PlannerStatus.clearance is
+the distance from the estimate to the nearest true range.
+
+Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg`` and ``disturbance_bound``
+can be set at any time; an invalid value is rejected with the reason. An accepted
 change takes effect at the start of the next control step, never during a solve: the planner is
 rebuilt then (its deflection sides start afresh). The numeric parameters default to the
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
@@ -46,6 +52,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -55,13 +62,18 @@ from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
+from sim_pkg import mission_scenario
+from sim_pkg.mission_scenario import ScenarioSource
 from threadpoolctl import threadpool_info, threadpool_limits
 from uav_mpc.assumptions import MAX_HORIZON
+from uav_mpc.goals import clearance, goal_rejection
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
-from uav_mpc.scenario import MODES, Scenario, ScenarioError, load_scenario
-from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
+from uav_mpc.scenario import MODES, Scenario
+from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
+
+from .goals import GoalServer
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
@@ -84,31 +96,21 @@ def _horizon_check(v: int) -> str | None:
     return None if 1 <= v <= MAX_HORIZON else f"expected an integer in [1, {MAX_HORIZON}], got {v!r}"
 
 
-def planner_setup(values: dict) -> tuple[Scenario, PlannerSetup]:
-    """The scenario and planner set-up that the parameter ``values`` describe (raises ValueError)."""
-    s = load_scenario(values["scenario"])
-    setup = PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
-                                       deflection_deg=values["deflection_deg"],
-                                       disturbance_bound=values["disturbance_bound"])
-    return s, setup
-
-
-def _setup_check(values: dict) -> str | None:
-    if len(values) < len(PARAMETERS):
-        return None  # still declaring
-    try:
-        planner_setup(values)
-    except (ScenarioError, ValueError) as exc:
-        return str(exc)
-    return None
+def planner_setup(s: Scenario, values: dict) -> PlannerSetup:
+    """The planner set-up of scenario ``s`` with the parameter ``values`` (raises ValueError)."""
+    return PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
+                                      deflection_deg=values["deflection_deg"],
+                                      disturbance_bound=values["disturbance_bound"])
 
 
 class PlannerNode(Node):
     def __init__(self):
         super().__init__("planner")
-        self.params = ifc.Parameters(self, extra_check=_setup_check)
-        self.params.declare(ifc.scenario_param(read_only=False))
-        s = load_scenario(self.get_parameter("scenario").value)
+        self.params = ifc.Parameters(self, extra_check=self.setup_check)
+        self.params.declare(ifc.scenario_param(owner=False))
+        self.source = ScenarioSource(self, self.get_parameter("scenario").value)
+        s, _ = self.source.scenario()
+        self.scenario = s  # the mission's; a runtime goal moves the target of the planner's set-up
         p = s.planner
         self.params.declare(
             ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", _mode_check),
@@ -122,7 +124,8 @@ class PlannerNode(Node):
         )
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None
-        self.scenario = s
+        self.goal: np.ndarray | None = None  # target (2,) m of the last accepted runtime goal
+        self.goal_radius = s.target.radius
         self.rebuild = True  # build the planner at the next control step
         self.started_ns = time.time_ns()  # messages published before this (wall time) are the mission's past
         self.last_stamp = -1
@@ -137,6 +140,7 @@ class PlannerNode(Node):
         # Inputs by stamp: those not planned yet, and the newest of the planned ones.
         self.estimates: dict[int, np.ndarray] = {}  # stamp -> [x, y, vx, vy]
         self.enemies: dict[int, list[EnemyObservation]] = {}
+        self.ranges: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # stamp -> centres (n, 2), true ranges (n,)
         self.applied: dict[int, np.ndarray] = {}  # stamp -> command applied from it (the sim's, else ours)
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.STACK_QOS)  # noqa: E731
         self.pub_cmd = pub(AccelStamped, ifc.COMMAND)
@@ -144,6 +148,8 @@ class PlannerNode(Node):
         self.pub_path = pub(PathMsg, ifc.PATH)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
+        self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
+        self.goals = GoalServer(self, self.goal_check, self.set_goal, s.target.radius)
         self.create_subscription(Odometry, ifc.ESTIMATE, self.on_estimate, ifc.STACK_QOS)
         self.create_subscription(EnemyArray, ifc.ENEMIES, self.on_enemies, ifc.STACK_QOS)
         self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
@@ -151,6 +157,28 @@ class PlannerNode(Node):
         self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
         blas = ", ".join(f"{i['internal_api']} {i['num_threads']}" for i in threadpool_info() if i["user_api"] == "blas")
         self.get_logger().info(f"BLAS threads: {blas or 'none'}")
+
+    def setup_check(self, values: dict) -> str | None:
+        if len(values) < len(PARAMETERS):
+            return None  # still declaring
+        try:
+            planner_setup(self.scenario, values)
+        except ValueError as exc:
+            return str(exc)
+        return None
+
+    def goal_check(self, target: np.ndarray, radius: float) -> str | None:
+        """Why a runtime goal is refused (uav_mpc.goals), against the newest platforms heard."""
+        newest = max(self.enemies, default=None)
+        return goal_rejection(target, radius, self.enemies[newest] if newest is not None else [])
+
+    def set_goal(self, target: np.ndarray, radius: float) -> None:
+        """Fly to ``target`` from the next control step; the simulator ends the mission within ``radius``."""
+        self.goal, self.goal_radius = target, radius
+        self.rebuild = True
+        self.pub_target.publish(MissionTarget(header=ifc.header(max(self.now, 0)),
+                                              position=Point(x=float(target[0]), y=float(target[1])),
+                                              radius=float(radius)))
 
     def on_parameters_set(self, params) -> None:
         self.rebuild = True
@@ -171,11 +199,15 @@ class PlannerNode(Node):
         self.enemies[stamp] = [
             EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed)
             for e in msg.enemies]
+        self.ranges[stamp] = (np.array([[e.position.x, e.position.y] for e in msg.enemies]).reshape(-1, 2),
+                              np.array([e.range for e in msg.enemies]))
         self.heard(stamp, info, announces=self.running is None)
         self.step()
 
     def on_mission(self, msg: MissionStatus, info) -> None:
         self.running = self.running or {}
+        if msg.state != MissionStatus.RUNNING:
+            self.goals.end(msg.message, reached=msg.state == MissionStatus.REACHED_TARGET)
         if msg.state == MissionStatus.RUNNING:
             stamp = ifc.stamp_ns(msg.header.stamp)
             self.running[stamp] = msg.step
@@ -239,7 +271,7 @@ class PlannerNode(Node):
         if self.stale:
             self.get_logger().info(f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning")
             self.stale, self.reported = [], None
-        self.publish(stamp, self.planner.plan(x, enemies))
+        self.publish(stamp, self.planner.plan(x, enemies), x[:2])
 
     def check_stale(self) -> None:
         """Wall tick: the fallback for "now" if its estimate or enemy picture is more than two periods old."""
@@ -261,7 +293,7 @@ class PlannerNode(Node):
             self.get_logger().error(text)
         self.stale = stale
         if x is not None:
-            self.publish(t, self.planner.fallback(x), stale=True)
+            self.publish(t, self.planner.fallback(x), x[:2], stale=True)
         status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name="planner", hardware_id="planner", message=text,
                                   values=[KeyValue(key="stale", value=", ".join(stale))])
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))
@@ -284,6 +316,7 @@ class PlannerNode(Node):
         """Make stamp the step being planned: forget older inputs but the newest, rebuild the planner if due."""
         self.last_stamp = stamp
         self.estimates, self.enemies = _since_newest(self.estimates, stamp), _since_newest(self.enemies, stamp)
+        self.ranges = {t: v for t, v in self.ranges.items() if t in self.enemies}
         if self.running is not None:
             self.running = {t: k for t, k in self.running.items() if t > stamp}
             self.live = {t for t in self.live if t > stamp}
@@ -297,9 +330,11 @@ class PlannerNode(Node):
         self.rebuild = False
         values = self.params.values()
         try:
-            self.scenario, setup = planner_setup(values)
+            setup = planner_setup(self.scenario, values)
+            if self.goal is not None:
+                setup = replace(setup, target=self.goal)
             self.planner = make_planner(values["mode"], setup)
-        except (ScenarioError, ValueError) as exc:
+        except ValueError as exc:
             if self.planner is None:
                 raise
             self.get_logger().error(f"cannot rebuild the planner ({exc}); keeping {self.planner.name}")
@@ -307,8 +342,9 @@ class PlannerNode(Node):
         self.get_logger().info(f"planner {values['mode']}: N = {setup.horizon}, q = {setup.q}, r = {setup.r}, "
                                f"deflection {setup.deflection_deg} deg, disturbance bound {setup.disturbance_bound}")
 
-    def publish(self, stamp: int, plan: Plan, stale: bool = False) -> None:
-        """Command, status, path and markers of a plan for stamp; diagnostics when the status changes.
+    def publish(self, stamp: int, plan: Plan, position: np.ndarray, stale: bool = False) -> None:
+        """Command, status, path and markers of a plan for stamp, made from the estimated
+        ``position`` (2,) m; diagnostics when the status changes; the action's feedback.
 
         ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
         """
@@ -321,12 +357,15 @@ class PlannerNode(Node):
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
         g = plan.v[:NU] if plan.v.size else np.zeros(NU)
+        newest = _newest(self.ranges, stamp)
+        clear = clearance(position, *self.ranges[newest]) if newest >= 0 else float("inf")
         self.pub_status.publish(PlannerStatus(
             header=h, mode=mode, solver_status=plan.status, solve_time_ms=float(plan.solve_ms), cost=float(plan.cost),
             relaxed=plan.status == "relaxed", infeasible=plan.status in ("relaxed", "fallback") and not stale,
             fallback=plan.status == "fallback", step=self.steps, relaxed_steps=self.relaxed_steps,
             fallback_steps=self.fallback_steps, first_input=[float(u) for u in plan.u], slack=float(plan.slack),
-            first_decision=[float(v) for v in g]))
+            first_decision=[float(v) for v in g], clearance=clear))
+        self.goals.feedback(float(np.linalg.norm(position - self.planner.setup.target)), clear, mode, plan.status)
         self.steps += 1
         dt = self.planner.setup.dt
         poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, dt)), pose=_pose(p))
@@ -347,10 +386,9 @@ class PlannerNode(Node):
         line.pose.orientation.w = 1.0
         line.scale.x = 8.0
         line.color.g = line.color.a = 1.0
-        t = self.scenario.target
         target = Marker(header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD)
-        target.pose = _pose(t.position)
-        target.scale.x = target.scale.y = 2 * t.radius
+        target.pose = _pose(self.planner.setup.target)
+        target.scale.x = target.scale.y = 2 * self.goal_radius
         target.scale.z = 1.0
         target.color.b = target.color.a = 1.0
         return [line, target]

@@ -20,7 +20,7 @@ def generate_launch_description():
     scenario, mode, realtime = (LaunchConfiguration(n) for n in ("scenario", "mode", "realtime"))
     lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
     config = PathJoinSubstitution([share, "config", "mission.yaml"])
-    on_clock = {"scenario": scenario, "use_sim_time": lockstep}
+    on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone: the others take it from sim/scenario
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value=PathJoinSubstitution([share, "scenarios", "thesis-7.1.yaml"]),
                               description="mission scenario YAML file"),

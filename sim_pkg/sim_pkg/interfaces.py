@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 FRAME = "map"
@@ -37,6 +37,8 @@ PATH = "/planner/path"
 PLANNER_MARKERS = "/planner/markers"
 MISSION = "/mission/status"
 DIAGNOSTICS = "/diagnostics"
+#: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget): planner_pkg.goals.
+TARGET = "/planner/target"
 
 #: Topic -> message type of the stack (what the recorder subscribes to before the nodes start).
 TOPICS: dict[str, str] = {
@@ -141,7 +143,9 @@ class Param:
     """A node parameter: default, description, optional numeric range, and a check.
 
     ``check(value)`` returns a reason (str) when the value is invalid, else None. The range is
-    advertised in the descriptor (and enforced by rclpy); the check says why in words.
+    written into the description (``ros2 param describe`` shows it) but not into the
+    descriptor's integer/floating-point range: rclpy checks those before the node's callback,
+    and answers with its own range text instead of the check's reason.
     """
 
     name: str
@@ -152,16 +156,16 @@ class Param:
     read_only: bool = False
 
     def descriptor(self) -> ParameterDescriptor:
-        d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
+        text = self.description
         if self.range is not None:
-            lo, hi = self.range
             if isinstance(self.default, bool) or not isinstance(self.default, (int, float)):
                 raise TypeError(f"{self.name}: a range needs a numeric default")
-            if isinstance(self.default, int):
-                d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-            else:
-                d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-        return d
+            text += f" (range {self.range[0]:g} ... {self.range[1]:g})"
+        return ParameterDescriptor(name=self.name, description=text, read_only=self.read_only)
+
+
+class StartupError(RuntimeError):
+    """A node cannot start: a bad parameter (with the project's reason) or a conflicting scenario."""
 
 
 class Parameters:
@@ -170,40 +174,55 @@ class Parameters:
     The callback rejects a change with the reason given by the parameter's check, or by
     ``extra_check(values)``, which sees every declared value as it would be after the change
     (and must accept a dict that lacks parameters not declared yet). It also runs on
-    declaration, so a bad ``-p name:=value`` at start-up raises InvalidParameterValueException.
+    declaration, so a bad ``-p name:=value`` at start-up raises StartupError naming the node,
+    the parameter, the value and the reason.
     """
 
     def __init__(self, node, extra_check: Callable[[dict], str | None] | None = None):
         self.node = node
         self.params: dict[str, Param] = {}
         self.extra_check = extra_check
+        self.rejected = ""  # the reason of the last rejection
         node.add_on_set_parameters_callback(self.on_set)
 
     def declare(self, *params: Param) -> None:
+        from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
         for p in params:
             self.params[p.name] = p
-            self.node.declare_parameter(p.name, p.default, p.descriptor())
+            where = f"{self.node.get_fully_qualified_name()}: parameter {p.name}"
+            try:
+                self.node.declare_parameter(p.name, p.default, p.descriptor())
+            except InvalidParameterValueException:
+                raise StartupError(f"{where}: {self.rejected}") from None
+            except InvalidParameterTypeException as exc:
+                raise StartupError(f"{where}: expected a {type(p.default).__name__} ({exc})") from None
 
     def values(self) -> dict:
         return {n: self.node.get_parameter(n).value for n in self.params if self.node.has_parameter(n)}
 
     def on_set(self, changes) -> SetParametersResult:
         values = self.values()
+        reason = ""
         for c in changes:
             p = self.params.get(c.name)
             if p is None:
                 continue
-            reason = p.check(c.value)
-            if reason:
-                return SetParametersResult(successful=False, reason=f"{c.name}: {reason}")
+            why = p.check(c.value)
+            if why:
+                reason = f"{c.name}: {why}"
+                break
             values[c.name] = c.value
-        reason = self.extra_check(values) if self.extra_check else None
-        return SetParametersResult(successful=not reason, reason=reason or "")
+        reason = reason or (self.extra_check(values) if self.extra_check else None) or ""
+        self.rejected = reason
+        return SetParametersResult(successful=not reason, reason=reason)
 
 
 def check_scenario(path: str) -> str | None:
     from uav_mpc.scenario import ScenarioError, load_scenario
 
+    if path == "":
+        return None  # the simulator's (mission_scenario)
     try:
         load_scenario(path)
     except ScenarioError as exc:
@@ -211,9 +230,14 @@ def check_scenario(path: str) -> str | None:
     return None
 
 
-def scenario_param(read_only: bool) -> Param:
-    return Param("scenario", default_scenario(), "mission scenario YAML file (format: scenarios/README.md)",
-                 check_scenario, read_only=read_only)
+def scenario_param(owner: bool) -> Param:
+    """``scenario``: the simulator's (``owner``) defaults to the packaged thesis-7.1; the other
+    nodes' to "", the scenario the simulator publishes (sim_pkg.mission_scenario). Read-only."""
+    if owner:
+        return Param("scenario", default_scenario(), "mission scenario YAML file (format: scenarios/README.md)",
+                     check_scenario, read_only=True)
+    return Param("scenario", "", "mission scenario YAML file; empty: the one the simulator flies "
+                 "(published on sim/scenario); a different one is refused", check_scenario, read_only=True)
 
 
 def positive(v: float) -> str | None:
@@ -241,24 +265,36 @@ def _die_with_launcher() -> None:
 
 
 def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
-    """Init rclpy, build the node and spin until SIGINT/SIGTERM; exit status 0, or 2 on a bad parameter."""
+    """Init rclpy, build the node and spin until SIGINT/SIGTERM; exit status 0, or 2 when it cannot start.
+
+    A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
+    prints ``error: <reason>`` and exits 2, at start-up or later. Once stopping, further
+    SIGINT/SIGTERM (``ros2 launch`` and the terminal both send one) are ignored, so cleanup
+    never ends in a traceback.
+    """
+    import signal
+
     import rclpy
-    from rclpy.exceptions import InvalidParameterValueException
     from rclpy.executors import ExternalShutdownException
+
+    from .mission_scenario import ScenarioConflict
 
     _die_with_launcher()
     rclpy.init(args=sys.argv if argv is None else argv)
     node = None
+    code = 0
     try:
         node = factory()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except InvalidParameterValueException as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    except (StartupError, ScenarioConflict) as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 2
     finally:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code

@@ -307,10 +307,9 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     spinner.start()
     nodes: list[NodeProcess] = []
     try:
-        common = {"scenario": meta["scenario_path"]}
-        sim_time = {"use_sim_time": not realtime}
-        params = {"sim": {**common, "realtime": realtime, "autostart": False}, "enemy": {**common, **sim_time},
-                  "estimator": {**common, **sim_time}, "planner": {**common, **sim_time, "mode": mode}}
+        sim_time = {"use_sim_time": not realtime}  # the scenario goes to /sim alone (mission_scenario)
+        params = {"sim": {"scenario": meta["scenario_path"], "realtime": realtime, "autostart": False},
+                  "enemy": sim_time, "estimator": sim_time, "planner": {**sim_time, "mode": mode}}
         for package, exe, name in NODES:
             nodes.append(start_node(package, exe, name, params[name], log_dir, env))
             print(f"  /{name:<10} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)

@@ -31,6 +31,11 @@ step flown on the safe command, as a warning on ``/diagnostics`` and in its log,
 error from the third in a row (the planner has been silent for more than two sample periods).
 While the planner or estimator restarts (2-3 s of wall time), lockstep flies a few such steps.
 
+The scenario is this node's (parameter ``scenario``): it publishes it once on its latched
+``~/scenario`` (uav_mpc_msgs/MissionScenario), where the other nodes take it from
+(sim_pkg.mission_scenario). A runtime goal the planner accepts arrives on ``planner/target``
+(uav_mpc_msgs/MissionTarget): from then on the mission ends within that target's radius.
+
 The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
 is called: the launcher does that once its recorder is connected.
 """
@@ -51,9 +56,10 @@ from std_srvs.srv import Trigger
 from uav_mpc.plant import UnicyclePlant
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import NoiseSource, initial_heading
-from uav_mpc_msgs.msg import MissionStatus
+from uav_mpc_msgs.msg import MissionScenario, MissionStatus, MissionTarget
 
 from . import interfaces as ifc
+from . import mission_scenario
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
@@ -68,7 +74,7 @@ class SimNode(Node):
     def __init__(self):
         super().__init__("sim")
         ifc.Parameters(self).declare(
-            ifc.scenario_param(read_only=True),
+            ifc.scenario_param(owner=True),
             ifc.Param("seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True),
             ifc.Param("realtime", False, "advance on the wall clock at the scenario's sample rate instead of "
                       "in lockstep with the planner (and publish no /clock)", read_only=True),
@@ -80,11 +86,12 @@ class SimNode(Node):
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
         self.scenario = s
+        self.target, self.target_radius = s.target.position, s.target.radius  # a runtime goal may move it
         self.dt = s.planner.dt
         self.steps = int(math.floor(s.max_time / self.dt + 1e-9))
         self.plant = UnicyclePlant(s.uav.position, s.uav.velocity, initial_heading(s))
-        seed = value("seed")
-        self.noise = NoiseSource(s, s.seed if seed < 0 else seed)
+        seed = s.seed if value("seed") < 0 else value("seed")
+        self.noise = NoiseSource(s, seed)
         self.realtime = value("realtime")
         self.step_timeout = value("step_timeout")
         self.k = 0
@@ -101,7 +108,10 @@ class SimNode(Node):
         self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
         self.pub_mission = pub(MissionStatus, ifc.MISSION)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
+        self.pub_scenario = self.create_publisher(MissionScenario, "~/scenario", mission_scenario.QOS)
+        self.pub_scenario.publish(mission_scenario.message(value("scenario"), seed))
         self.create_subscription(AccelStamped, ifc.COMMAND, self.on_command, ifc.STACK_QOS)
+        self.create_subscription(MissionTarget, ifc.TARGET, self.on_target, mission_scenario.QOS)
         self.create_service(Trigger, "~/start", self.on_start)
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -121,6 +131,12 @@ class SimNode(Node):
         response.message = "mission started" if response.success else "the mission has already started"
         self.start()
         return response
+
+    def on_target(self, msg: MissionTarget) -> None:
+        """A runtime goal the planner accepted: the mission now ends within its radius."""
+        self.target, self.target_radius = np.array([msg.position.x, msg.position.y]), msg.radius
+        self.get_logger().info(f"target moved to ({msg.position.x:.1f}, {msg.position.y:.1f}) m, "
+                               f"radius {msg.radius:g} m")
 
     def start(self) -> None:
         if self.started:
@@ -181,7 +197,7 @@ class SimNode(Node):
         if fix is not None:
             self.pub_fix.publish(PointStamped(header=ifc.header(stamp), point=_point(fix)))
         state, text = MissionStatus.RUNNING, ""
-        if np.linalg.norm(self.plant.position - s.target.position) <= s.target.radius:
+        if np.linalg.norm(self.plant.position - self.target) <= self.target_radius:
             state, text = MissionStatus.REACHED_TARGET, "reached_target"
         elif self.k >= self.steps:
             state, text = MissionStatus.TIMEOUT, "max_time"
