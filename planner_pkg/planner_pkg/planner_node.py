@@ -107,13 +107,13 @@ class PlannerNode(Node):
     def __init__(self):
         super().__init__("planner")
         self.params = ifc.Parameters(self, extra_check=self.setup_check)
-        self.params.declare(ifc.scenario_param(owner=False))
-        self.source = ScenarioSource(self, self.get_parameter("scenario").value)
+        self.params.declare(ifc.scenario_param(owner=False),
+                            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", _mode_check))
+        self.source = ScenarioSource(self, self.get_parameter("scenario").value)  # may wait for /sim
         s, _ = self.source.scenario()
         self.scenario = s  # the mission's; a runtime goal moves the target of the planner's set-up
         p = s.planner
         self.params.declare(
-            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", _mode_check),
             ifc.Param("horizon", p.horizon, "prediction horizon N (steps)", _horizon_check, (1, MAX_HORIZON)),
             ifc.Param("q", p.q, "weight on the position error (> 0)", ifc.positive, (1e-9, 1e9)),
             ifc.Param("r", p.r, "weight on the input increments (> 0)", ifc.positive, (1e-9, 1e9)),

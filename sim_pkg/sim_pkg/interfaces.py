@@ -164,6 +164,10 @@ class Param:
         return ParameterDescriptor(name=self.name, description=text, read_only=self.read_only)
 
 
+class Finished(Exception):
+    """Raised from a node's callback to end it normally (run_node exits 0): e.g. the mission ended."""
+
+
 class StartupError(RuntimeError):
     """A node cannot start: a bad parameter (with the project's reason) or a conflicting scenario."""
 
@@ -190,13 +194,13 @@ class Parameters:
 
         for p in params:
             self.params[p.name] = p
-            where = f"{self.node.get_fully_qualified_name()}: parameter {p.name}"
+            node = self.node.get_fully_qualified_name()
             try:
                 self.node.declare_parameter(p.name, p.default, p.descriptor())
             except InvalidParameterValueException:
-                raise StartupError(f"{where}: {self.rejected}") from None
+                raise StartupError(f"{node}: parameter {self.rejected}") from None  # "name: reason"
             except InvalidParameterTypeException as exc:
-                raise StartupError(f"{where}: expected a {type(p.default).__name__} ({exc})") from None
+                raise StartupError(f"{node}: parameter {p.name}: expected a {type(p.default).__name__} ({exc})") from None
 
     def values(self) -> dict:
         return {n: self.node.get_parameter(n).value for n in self.params if self.node.has_parameter(n)}
@@ -288,6 +292,8 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Finished as done:
+        print(done, flush=True)
     except (StartupError, ScenarioConflict) as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = 2

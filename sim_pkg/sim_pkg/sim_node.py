@@ -36,6 +36,9 @@ The scenario is this node's (parameter ``scenario``): it publishes it once on it
 (sim_pkg.mission_scenario). A runtime goal the planner accepts arrives on ``planner/target``
 (uav_mpc_msgs/MissionTarget): from then on the mission ends within that target's radius.
 
+With ``exit_at_end`` (the mission launch file sets it) the node exits with status 0 two seconds
+after the mission ends, and the launch file shuts the stack down.
+
 The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
 is called: the launcher does that once its recorder is connected.
 """
@@ -63,6 +66,7 @@ from . import mission_scenario
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
+EXIT_GRACE_S = 2.0  # exit_at_end: time for the other nodes and a recorder to take the last step
 SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
 
 
@@ -82,6 +86,8 @@ class SimNode(Node):
                       "flying the step on the safe command (zero acceleration)", ifc.positive, (0.001, 3600.0), True),
             ifc.Param("autostart", True, "start the mission at once; false: wait for a call to /sim/start",
                       read_only=True),
+            ifc.Param("exit_at_end", False, f"exit (status 0) {EXIT_GRACE_S:g} s of wall time after the mission "
+                      "ends (a launch file then shuts the stack down)", read_only=True),
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
@@ -121,6 +127,7 @@ class SimNode(Node):
                                                                      clock=steady)
         self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
                                f"{'real time' if self.realtime else 'lockstep'}")
+        self.exit_at_end = value("exit_at_end")
         if value("autostart"):
             self.start()
 
@@ -206,7 +213,12 @@ class SimNode(Node):
         if state != MissionStatus.RUNNING:
             self.ended = True
             self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
+            if self.exit_at_end:
+                self.create_timer(EXIT_GRACE_S, self.finish, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.waiting_since = time.monotonic()
+
+    def finish(self) -> None:
+        raise ifc.Finished(f"mission ended: {self.scenario.name}")
 
     def odometry(self, stamp: int) -> Odometry:
         """True state: pose in map, twist in base_link (linear.x = signed forward speed)."""

@@ -46,8 +46,10 @@ def test_without_commands_the_sim_flies_on_the_safe_command_says_so_and_ends_the
 
 
 @pytest.mark.parametrize("package, exe, arg, words", [
-    ("sim_pkg", "sim_node", "step_timeout:=-1.0", ("step_timeout", "out of range")),
-    ("planner_pkg", "planner_node", "mode:=bogus", ("mode: expected one of nominal, closed_loop, minmax",)),
+    ("sim_pkg", "sim_node", "step_timeout:=-1.0",
+     ("error: /sim: parameter step_timeout: expected a finite number > 0, got -1.0",)),
+    ("planner_pkg", "planner_node", "mode:=bogus",
+     ("error: /planner: parameter mode: expected one of nominal, closed_loop, minmax, got 'bogus'",)),
     ("enemy_pkg", "enemy_node", "scenario:=/no/such.yaml", ("/no/such.yaml", "cannot read file")),
 ])
 def test_a_bad_parameter_at_start_up_exits_with_the_reason(ros_env, package, exe, arg, words):

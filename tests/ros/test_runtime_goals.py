@@ -1,0 +1,82 @@
+"""Runtime goals on a running stack: the FlyMission action and /goal_pose move the target.
+
+head-on-30 in real time (dt 0.5 s, so the mission lasts long enough to be redirected): a goal
+inside the blocker's range is refused with the reason; a goal beside the start is flown to, with
+feedback every step, and the mission ends there (the simulator takes the planner's target).
+"""
+
+import json
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.action import ActionClient
+from sim_pkg import interfaces as ifc
+from uav_mpc_msgs.action import FlyMission
+from uav_mpc_msgs.msg import MissionStatus
+
+from .conftest import SCENARIOS, Launch, descendants
+
+SCENARIO = SCENARIOS / "head-on-30.yaml"
+NEAR_GOAL = (3150.0, 300.0)  # m: 335 m from the start, clear of the blocker at (3000, 1500)
+WAIT_S = 90.0
+
+
+def fly(tmp_path):
+    return Launch(str(SCENARIO), "--mode", "nominal", "--realtime", "--record", str(tmp_path / "run"))
+
+
+def send(probe, client, target, feedback=None):
+    goal = FlyMission.Goal()
+    goal.target.x, goal.target.y = target
+    sent = client.send_goal_async(goal, feedback_callback=feedback)
+    handle = probe.spin_until(lambda: sent.done() and sent.result(), WAIT_S, "the goal's answer")
+    assert handle.accepted
+    result = handle.get_result_async()
+    return probe.spin_until(lambda: result.done() and result.result(), WAIT_S, "the goal's result").result
+
+
+def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe, tmp_path):
+    run = fly(tmp_path)
+    try:
+        client = ActionClient(probe.node, FlyMission, "fly_mission")
+        probe.spin_until(client.server_is_ready, WAIT_S, f"the fly_mission action server\n{run.output}")
+        refused = send(probe, client, (3000.0, 1450.0))
+        assert not refused.reached
+        assert refused.end_reason.startswith(
+            "rejected: target (3000.0, 1450.0) m is inside the range of platform blocker"), refused.end_reason
+        feedback = []
+        result = send(probe, client, NEAR_GOAL, lambda m: feedback.append(m.feedback))
+        assert result.reached and result.end_reason == "reached_target", (result, run.output)
+        assert run.wait(WAIT_S) == 0, run.output
+    finally:
+        if run.popen.poll() is None or descendants(run.popen.pid):
+            run.kill()
+    assert len(feedback) >= 3 and {f.mode for f in feedback} == {"nominal"}
+    assert feedback[-1].distance < feedback[0].distance and all(f.clearance > 0 for f in feedback)
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["reached_target"] and summary["time_s"] < 60
+
+
+def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path):
+    run = fly(tmp_path)
+    ends, odom = [], []
+    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: m.state != m.RUNNING and ends.append(m),
+                                   ifc.STACK_QOS)
+    probe.node.create_subscription(Odometry, ifc.ODOM, odom.append, ifc.STACK_QOS)
+    pub = probe.node.create_publisher(PoseStamped, "/goal_pose", 10)
+    goal = PoseStamped()
+    goal.header.frame_id = ifc.FRAME
+    goal.pose.position.x, goal.pose.position.y = NEAR_GOAL
+    try:
+        probe.spin_until(lambda: pub.get_subscription_count() > 0 and odom, WAIT_S,
+                         f"/planner on /goal_pose\n{run.output}")
+        pub.publish(goal)
+        probe.spin_until(lambda: ends, WAIT_S, f"the end of the mission\n{run.output}")
+        assert run.wait(WAIT_S) == 0, run.output
+    finally:
+        if run.popen.poll() is None or descendants(run.popen.pid):
+            run.kill()
+    assert ends[0].state == MissionStatus.REACHED_TARGET
+    p = odom[-1].pose.pose.position
+    assert ((p.x - NEAR_GOAL[0]) ** 2 + (p.y - NEAR_GOAL[1]) ** 2) ** 0.5 <= 25.0
+    assert "new target from /goal_pose: (3150.0, 300.0) m" in (tmp_path / "run" / "logs" / "planner.log").read_text()
