@@ -169,8 +169,10 @@ class PlannerNode(Node):
 
     def goal_check(self, target: np.ndarray, radius: float) -> str | None:
         """Why a runtime goal is refused (uav_mpc.goals), against the newest platforms heard."""
-        newest = max(self.enemies, default=None)
-        return goal_rejection(target, radius, self.enemies[newest] if newest is not None else [])
+        if not self.enemies:
+            return "no platforms heard yet, so the target cannot be checked against their ranges: " \
+                   "send it once the mission runs"
+        return goal_rejection(target, radius, self.enemies[max(self.enemies)])
 
     def set_goal(self, target: np.ndarray, radius: float) -> None:
         """Fly to ``target`` from the next control step; the simulator ends the mission within ``radius``."""

@@ -194,7 +194,7 @@ def test_ros2_launch_lines_name_an_installed_file_and_its_declared_arguments(com
 def test_rviz2_lines_open_an_installed_config(command):
     from sim_pkg import interfaces as ifc
 
-    path = shlex.split(command)[2]
+    path = command[len("rviz2 -d "):]
     path = re.sub(r"\$\(ros2 pkg prefix (\w+)\)", lambda m: str(ifc.package_prefix(m.group(1))), path)
     assert Path(path).is_file(), path
 

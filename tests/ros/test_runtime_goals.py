@@ -12,7 +12,7 @@ from nav_msgs.msg import Odometry
 from rclpy.action import ActionClient
 from sim_pkg import interfaces as ifc
 from uav_mpc_msgs.action import FlyMission
-from uav_mpc_msgs.msg import MissionStatus
+from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
 
 from .conftest import SCENARIOS, Launch, descendants
 
@@ -37,9 +37,12 @@ def send(probe, client, target, feedback=None):
 
 def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe, tmp_path):
     run = fly(tmp_path)
+    statuses = []
     try:
         client = ActionClient(probe.node, FlyMission, "fly_mission")
-        probe.spin_until(client.server_is_ready, WAIT_S, f"the fly_mission action server\n{run.output}")
+        probe.node.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS)
+        probe.spin_until(lambda: client.server_is_ready() and statuses, WAIT_S,
+                         f"the fly_mission action server and a running mission\n{run.output}")
         refused = send(probe, client, (3000.0, 1450.0))
         assert not refused.reached
         assert refused.end_reason.startswith(
@@ -59,7 +62,8 @@ def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe
 
 def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path):
     run = fly(tmp_path)
-    ends, odom = [], []
+    ends, odom, statuses = [], [], []
+    probe.node.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS)
     probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: m.state != m.RUNNING and ends.append(m),
                                    ifc.STACK_QOS)
     probe.node.create_subscription(Odometry, ifc.ODOM, odom.append, ifc.STACK_QOS)
@@ -68,15 +72,16 @@ def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path
     goal.header.frame_id = ifc.FRAME
     goal.pose.position.x, goal.pose.position.y = NEAR_GOAL
     try:
-        probe.spin_until(lambda: pub.get_subscription_count() > 0 and odom, WAIT_S,
-                         f"/planner on /goal_pose\n{run.output}")
+        probe.spin_until(lambda: pub.get_subscription_count() > 0 and statuses, WAIT_S,
+                         f"/planner on /goal_pose and a running mission\n{run.output}")
         pub.publish(goal)
-        probe.spin_until(lambda: ends, WAIT_S, f"the end of the mission\n{run.output}")
+        final = lambda: ends and [o for o in odom if o.header.stamp == ends[0].header.stamp]  # noqa: E731
+        probe.spin_until(final, WAIT_S, f"the end of the mission\n{run.output}")
         assert run.wait(WAIT_S) == 0, run.output
     finally:
         if run.popen.poll() is None or descendants(run.popen.pid):
             run.kill()
     assert ends[0].state == MissionStatus.REACHED_TARGET
-    p = odom[-1].pose.pose.position
+    p = final()[0].pose.pose.position
     assert ((p.x - NEAR_GOAL[0]) ** 2 + (p.y - NEAR_GOAL[1]) ** 2) ** 0.5 <= 25.0
     assert "new target from /goal_pose: (3150.0, 300.0) m" in (tmp_path / "run" / "logs" / "planner.log").read_text()

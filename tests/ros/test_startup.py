@@ -101,7 +101,7 @@ def test_the_simulator_exits_0_after_the_mission_with_exit_at_end(ros_env, tmp_p
     finally:
         for n in others:
             n.stop()
-    assert "mission ended at t = 2 s" in sim.output and "mission ended: head-on-30-2s" in sim.output
+    assert "mission ended at t = 2.0 s" in sim.output and "mission ended: head-on-30-2s" in sim.output
     assert [n.wait() for n in others] == [0, 0, 0], [n.output for n in others]
 
 
