@@ -33,8 +33,9 @@ def on_exit(name: str):
         code = event.returncode
         if context.is_shutdown:
             return None
-        if name == "sim" and code == 0:
-            return [LogInfo(msg="the mission ended: shutting down"), Shutdown(reason="the mission ended")]
+        if code == 0:  # the simulator at the mission's end; any node on a SIGINT or SIGTERM of its own
+            why = "the mission ended" if name == "sim" else f"/{name} was stopped"
+            return [LogInfo(msg=f"{why}: shutting down"), Shutdown(reason=why)]
         if code == STARTUP_FAILURE:
             # An exception here ends `ros2 launch` with status 1 and stops every node.
             raise RuntimeError(f"/{name} could not start (exit code 2, its error is above): shutting down")

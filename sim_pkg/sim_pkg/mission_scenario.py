@@ -22,7 +22,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 TOPIC = "sim/scenario"
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
-WAIT_LOG_PERIOD_S = 10.0  # while waiting for the simulator's scenario, say so this often
+WAIT_QUIET_S = 2.0  # waiting for the simulator's scenario: say so after this long (a start-up race)
+WAIT_LOG_PERIOD_S = 10.0  # and then this often
 
 
 class ScenarioConflict(RuntimeError):
@@ -81,7 +82,7 @@ class ScenarioSource:
                 self.on_scenario(self.received)
             return s, self.given
         topic = self.node.resolve_topic_name(TOPIC)
-        next_log = time.monotonic()
+        next_log = time.monotonic() + WAIT_QUIET_S
         while self.received is None:
             if time.monotonic() >= next_log:
                 self.node.get_logger().info(f"waiting for the simulator's scenario on {topic} "
