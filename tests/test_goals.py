@@ -14,7 +14,11 @@ def test_a_target_outside_every_range_is_accepted():
 
 def test_a_target_inside_a_range_is_refused_naming_the_platform_and_distances():
     reason = goal_rejection(np.array([2600.0, 3000.0]), 25.0, [SITE])
-    assert "inside the range of platform inner-1" in reason and "300.0 m" in reason and "100.0 m" in reason
+    assert (
+        "inside the range of platform inner-1" in reason
+        and "300.0 m" in reason
+        and "100.0 m" in reason
+    )
 
 
 def test_non_finite_targets_and_bad_radii_are_refused():

@@ -32,8 +32,13 @@ CANCEL_CHECK_PERIOD_S = 0.1
 
 
 class GoalServer:
-    def __init__(self, node, check: Callable[[np.ndarray, float], str | None],
-                 apply: Callable[[np.ndarray, float], None], default_radius: float):
+    def __init__(
+        self,
+        node,
+        check: Callable[[np.ndarray, float], str | None],
+        apply: Callable[[np.ndarray, float], None],
+        default_radius: float,
+    ):
         from geometry_msgs.msg import PoseStamped
         from uav_mpc_msgs.action import FlyMission
 
@@ -42,9 +47,14 @@ class GoalServer:
         self.Feedback = FlyMission.Feedback
         self.active = None  # (goal handle, Future of its result) of the running action goal
         node.create_subscription(PoseStamped, GOAL_TOPIC, self.on_pose, 10)
-        self.server = ActionServer(node, FlyMission, ACTION, execute_callback=self.execute,
-                                   goal_callback=lambda request: GoalResponse.ACCEPT,
-                                   cancel_callback=lambda handle: CancelResponse.ACCEPT)
+        self.server = ActionServer(
+            node,
+            FlyMission,
+            ACTION,
+            execute_callback=self.execute,
+            goal_callback=lambda request: GoalResponse.ACCEPT,
+            cancel_callback=lambda handle: CancelResponse.ACCEPT,
+        )
         node.create_timer(CANCEL_CHECK_PERIOD_S, self.check_cancel)
 
     # --- goals in -------------------------------------------------------------------------
@@ -77,8 +87,10 @@ class GoalServer:
         return await done
 
     def accept(self, target: np.ndarray, radius: float, source: str) -> None:
-        self.node.get_logger().info(f"new target from {source}: ({target[0]:.1f}, {target[1]:.1f}) m, "
-                                    f"radius {radius:g} m")
+        self.node.get_logger().info(
+            f"new target from {source}: ({target[0]:.1f}, {target[1]:.1f}) m, "
+            f"radius {radius:g} m"
+        )
         self.apply(target, radius)
 
     # --- the running action goal ----------------------------------------------------------
@@ -86,8 +98,11 @@ class GoalServer:
     def feedback(self, distance: float, clearance: float, mode: str, status: str) -> None:
         """Progress of the running action goal, once per control step."""
         if self.active is not None:
-            self.active[0].publish_feedback(self.Feedback(distance=float(distance), clearance=float(clearance),
-                                                          mode=mode, status=status))
+            self.active[0].publish_feedback(
+                self.Feedback(
+                    distance=float(distance), clearance=float(clearance), mode=mode, status=status
+                )
+            )
 
     def end(self, reason: str, reached: bool) -> None:
         """End the running action goal (the mission ended, or a new goal replaced it)."""

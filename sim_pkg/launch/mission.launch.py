@@ -27,18 +27,22 @@ ESSENTIAL = ("sim", "enemy")  # their state cannot be rebuilt from the topics
 
 
 def on_exit(name: str):
-    """What launch does when /name exits: shut down at the mission's end, fail on a start-up error."""
+    """What launch does when /name exits: shut down at the end, fail on a start-up error."""
 
     def handle(event, context):
         code = event.returncode
         if context.is_shutdown:
             return None
-        if code == 0:  # the simulator at the mission's end; any node on a SIGINT or SIGTERM of its own
+        if (
+            code == 0
+        ):  # the simulator at the mission's end; any node on a SIGINT or SIGTERM of its own
             why = "the mission ended" if name == "sim" else f"/{name} was stopped"
             return [LogInfo(msg=f"{why}: shutting down"), Shutdown(reason=why)]
         if code == STARTUP_FAILURE:
             # An exception here ends `ros2 launch` with status 1 and stops every node.
-            raise RuntimeError(f"/{name} could not start (exit code 2, its error is above): shutting down")
+            raise RuntimeError(
+                f"/{name} could not start (exit code 2, its error is above): shutting down"
+            )
         if name in ESSENTIAL:
             raise RuntimeError(f"/{name} exited with code {code}: the mission cannot go on")
         return None  # the estimator and planner are respawned
@@ -48,30 +52,69 @@ def on_exit(name: str):
 
 def generate_launch_description():
     share = FindPackageShare("sim_pkg")
-    scenario, mode, realtime, exit_at_end = (LaunchConfiguration(n) for n in
-                                             ("scenario", "mode", "realtime", "exit_at_end"))
+    scenario, mode, realtime, exit_at_end = (
+        LaunchConfiguration(n) for n in ("scenario", "mode", "realtime", "exit_at_end")
+    )
     lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
     config = PathJoinSubstitution([share, "config", "mission.yaml"])
     on_clock = {"use_sim_time": lockstep}
     restart = {"respawn": True, "respawn_max_retries": 3, "respawn_delay": 1.0}
     nodes = [
-        Node(package="sim_pkg", executable="sim_node", name="sim",
-             parameters=[config, {"scenario": scenario, "realtime": realtime, "exit_at_end": exit_at_end}]),
-        Node(package="enemy_pkg", executable="enemy_node", name="enemy", parameters=[config, on_clock]),
-        Node(package="planner_pkg", executable="estimator_node", name="estimator", parameters=[config, on_clock],
-             **restart),
-        Node(package="planner_pkg", executable="planner_node", name="planner",
-             parameters=[config, {**on_clock, "mode": mode}], **restart),
+        Node(
+            package="sim_pkg",
+            executable="sim_node",
+            name="sim",
+            parameters=[
+                config,
+                {"scenario": scenario, "realtime": realtime, "exit_at_end": exit_at_end},
+            ],
+        ),
+        Node(
+            package="enemy_pkg",
+            executable="enemy_node",
+            name="enemy",
+            parameters=[config, on_clock],
+        ),
+        Node(
+            package="planner_pkg",
+            executable="estimator_node",
+            name="estimator",
+            parameters=[config, on_clock],
+            **restart,
+        ),
+        Node(
+            package="planner_pkg",
+            executable="planner_node",
+            name="planner",
+            parameters=[config, {**on_clock, "mode": mode}],
+            **restart,
+        ),
     ]
     names = ("sim", "enemy", "estimator", "planner")
-    return LaunchDescription([
-        DeclareLaunchArgument("scenario", default_value=PathJoinSubstitution([share, "scenarios", "thesis-7.1.yaml"]),
-                              description="mission scenario YAML file"),
-        DeclareLaunchArgument("mode", default_value="nominal", description="planner: nominal | closed_loop | minmax"),
-        DeclareLaunchArgument("realtime", default_value="false", description="wall clock instead of lockstep"),
-        DeclareLaunchArgument("exit_at_end", default_value="true",
-                              description="shut the launch down when the mission ends"),
-        *nodes,
-        *(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))
-          for node, name in zip(nodes, names)),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(
+                "scenario",
+                default_value=PathJoinSubstitution([share, "scenarios", "thesis-7.1.yaml"]),
+                description="mission scenario YAML file",
+            ),
+            DeclareLaunchArgument(
+                "mode",
+                default_value="nominal",
+                description="planner: nominal | closed_loop | minmax",
+            ),
+            DeclareLaunchArgument(
+                "realtime", default_value="false", description="wall clock instead of lockstep"
+            ),
+            DeclareLaunchArgument(
+                "exit_at_end",
+                default_value="true",
+                description="shut the launch down when the mission ends",
+            ),
+            *nodes,
+            *(
+                RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))
+                for node, name in zip(nodes, names)
+            ),
+        ]
+    )

@@ -1,4 +1,4 @@
-"""A recording as a rosbag2 directory: ``metadata.yaml`` beside the ``.mcap``, as rosbag2 writes them.
+"""A recording as a rosbag2 directory: ``metadata.yaml`` beside the ``.mcap``, as rosbag2 does.
 
 ros2 bag (Jazzy, metadata version 9) keeps, for each topic, the QoS its publishers offered and
 the type's RIHS01 hash twice: in the MCAP channel's metadata (keys ``offered_qos_profiles``, a
@@ -32,22 +32,27 @@ def _duration(d) -> dict[str, int]:
 
 def qos_dict(qos) -> dict:
     """One rclpy QoSProfile as a rosbag2 v9 ``offered_qos_profiles`` entry."""
-    return {"history": qos.history.name.lower(), "depth": int(qos.depth),
-            "reliability": qos.reliability.name.lower(), "durability": qos.durability.name.lower(),
-            "deadline": _duration(qos.deadline), "lifespan": _duration(qos.lifespan),
-            "liveliness": qos.liveliness.name.lower(),
-            "liveliness_lease_duration": _duration(qos.liveliness_lease_duration),
-            "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions)}
+    return {
+        "history": qos.history.name.lower(),
+        "depth": int(qos.depth),
+        "reliability": qos.reliability.name.lower(),
+        "durability": qos.durability.name.lower(),
+        "deadline": _duration(qos.deadline),
+        "lifespan": _duration(qos.lifespan),
+        "liveliness": qos.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration(qos.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions),
+    }
 
 
 def channel_metadata(offered: Iterable, type_hash: str) -> dict[str, str]:
-    """The MCAP channel metadata rosbag2 writes: the offered QoS profiles (YAML) and the type hash."""
+    """The MCAP channel metadata rosbag2 writes: offered QoS profiles (YAML), type hash."""
     text = yaml.safe_dump([qos_dict(q) for q in offered], sort_keys=False).strip()
     return {"offered_qos_profiles": text, "topic_type_hash": type_hash}
 
 
 def _scan(mcap: Path) -> tuple[dict[int, Channel], dict[int, str], dict[int, int], list[int]]:
-    """Channels, their type names, message counts and [first, last] log time (ns) of an MCAP file."""
+    """Channels, type names, message counts and [first, last] log time (ns) of an MCAP file."""
     from mcap.records import Schema
 
     from .recording import _records
@@ -66,7 +71,9 @@ def _scan(mcap: Path) -> tuple[dict[int, Channel], dict[int, str], dict[int, int
             counts.setdefault(r.id, 0)
         elif isinstance(r, Message) and r.channel_id in channels:
             counts[r.channel_id] += 1
-            span = [min(span[0], r.log_time), max(span[1], r.log_time)] if span else [r.log_time] * 2
+            span = (
+                [min(span[0], r.log_time), max(span[1], r.log_time)] if span else [r.log_time] * 2
+            )
     return channels, types, counts, span
 
 
@@ -82,18 +89,39 @@ def write_metadata(mcap: Path, custom: dict[str, str] | None = None) -> Path:
     topics = []
     for cid, ch in channels.items():
         offered = yaml.safe_load(ch.metadata.get("offered_qos_profiles", "")) or []
-        topics.append({"topic_metadata": {"name": ch.topic, "type": types[cid],
-                                          "serialization_format": ch.message_encoding,
-                                          "offered_qos_profiles": offered,
-                                          "type_description_hash": ch.metadata.get("topic_type_hash", "")},
-                       "message_count": counts[cid]})
-    info = {"version": VERSION, "storage_identifier": "mcap", "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start}, "message_count": total,
-            "topics_with_message_count": topics, "compression_format": "", "compression_mode": "",
-            "relative_file_paths": [mcap.name],
-            "files": [{"path": mcap.name, "starting_time": {"nanoseconds_since_epoch": start},
-                       "duration": {"nanoseconds": duration}, "message_count": total}],
-            "custom_data": dict(custom or {}), "ros_distro": ROS_DISTRO}
+        topics.append(
+            {
+                "topic_metadata": {
+                    "name": ch.topic,
+                    "type": types[cid],
+                    "serialization_format": ch.message_encoding,
+                    "offered_qos_profiles": offered,
+                    "type_description_hash": ch.metadata.get("topic_type_hash", ""),
+                },
+                "message_count": counts[cid],
+            }
+        )
+    info = {
+        "version": VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": total,
+        "topics_with_message_count": topics,
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [mcap.name],
+        "files": [
+            {
+                "path": mcap.name,
+                "starting_time": {"nanoseconds_since_epoch": start},
+                "duration": {"nanoseconds": duration},
+                "message_count": total,
+            }
+        ],
+        "custom_data": dict(custom or {}),
+        "ros_distro": ROS_DISTRO,
+    }
     out = mcap.parent / METADATA_FILE
     text = io.StringIO()
     yaml.safe_dump({"rosbag2_bagfile_information": info}, text, sort_keys=False)

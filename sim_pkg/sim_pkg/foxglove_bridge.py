@@ -1,4 +1,4 @@
-"""A live Foxglove view of the stack: the foxglove-sdk WebSocket server fed by the launcher's recorder.
+"""A live Foxglove view: the foxglove-sdk WebSocket server fed by the launcher's recorder.
 
 ``uav-mpc launch --foxglove`` starts :class:`FoxgloveBridge` in the launcher's process. It
 advertises one channel per stack topic (interfaces.TOPICS), with the ROS 2 schema Foxglove
@@ -33,12 +33,18 @@ class _ClientGoals:
         self.accepted: set[tuple[int, int]] = set()  # (client id, client channel id)
 
     def on_client_advertise(self, client, channel) -> None:
-        if channel.topic == GOAL_TOPIC and channel.encoding == "cdr" and channel.schema_name == GOAL_TYPE:
+        if (
+            channel.topic == GOAL_TOPIC
+            and channel.encoding == "cdr"
+            and channel.schema_name == GOAL_TYPE
+        ):
             self.accepted.add((client.id, channel.id))
         else:
             self.node.get_logger().warning(
-                f"foxglove client {client.id}: not publishing {channel.topic} ({channel.schema_name}, "
-                f"{channel.encoding}); clients may publish only {GOAL_TYPE} in cdr on {GOAL_TOPIC}")
+                f"foxglove client {client.id}: not publishing {channel.topic} "
+                f"({channel.schema_name}, "
+                f"{channel.encoding}); clients may publish only {GOAL_TYPE} in cdr on {GOAL_TOPIC}"
+            )
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
         self.accepted.discard((client.id, client_channel_id))
@@ -57,19 +63,34 @@ class FoxgloveBridge:
     def __init__(self, node, store, host: str = "127.0.0.1", port: int = DEFAULT_PORT):
         import foxglove
 
-        self.server = foxglove.start_server(name="uav-mpc", host=host, port=port, supported_encodings=["cdr"],
-                                            capabilities=[foxglove.Capability.ClientPublish],
-                                            server_listener=_ClientGoals(node))
+        self.server = foxglove.start_server(
+            name="uav-mpc",
+            host=host,
+            port=port,
+            supported_encodings=["cdr"],
+            capabilities=[foxglove.Capability.ClientPublish],
+            server_listener=_ClientGoals(node),
+        )
         self.url = f"ws://{host}:{self.server.port}"
         self.channels = {
-            topic: foxglove.Channel(topic, message_encoding="cdr", schema=foxglove.Schema(
-                name=typename, encoding="ros2msg", data=store.generate_msgdef(typename, ros_version=2)[0].encode()))
-            for topic, typename in ifc.TOPICS.items()}
+            topic: foxglove.Channel(
+                topic,
+                message_encoding="cdr",
+                schema=foxglove.Schema(
+                    name=typename,
+                    encoding="ros2msg",
+                    data=store.generate_msgdef(typename, ros_version=2)[0].encode(),
+                ),
+            )
+            for topic, typename in ifc.TOPICS.items()
+        }
 
     def listeners(self) -> dict[str, Callable[[bytes], None]]:
         """Topic -> function forwarding a received CDR message to its channel."""
-        return {topic: (lambda data, ch=ch: ch.log(bytes(data), log_time=time.time_ns()))
-                for topic, ch in self.channels.items()}
+        return {
+            topic: (lambda data, ch=ch: ch.log(bytes(data), log_time=time.time_ns()))
+            for topic, ch in self.channels.items()
+        }
 
     def stop(self) -> None:
         for ch in self.channels.values():

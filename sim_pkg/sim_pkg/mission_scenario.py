@@ -18,11 +18,17 @@ from pathlib import Path
 import yaml
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-#: Relative to the simulator's node name (``~/scenario``); the others subscribe to ``sim/scenario``.
+#: The simulator publishes ``~/scenario``; the others subscribe to ``sim/scenario``.
 TOPIC = "sim/scenario"
-QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-WAIT_QUIET_S = 2.0  # waiting for the simulator's scenario: say so after this long (a start-up race)
+QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+WAIT_QUIET_S = (
+    2.0  # waiting for the simulator's scenario: say so after this long (a start-up race)
+)
 WAIT_LOG_PERIOD_S = 10.0  # and then this often
 
 
@@ -31,17 +37,22 @@ class ScenarioConflict(RuntimeError):
 
 
 def message(path: str, seed: int):
-    """The MissionScenario of the file at ``path`` (read and validated) flown with noise ``seed``."""
+    """The MissionScenario of the file at ``path`` (validated) flown with noise ``seed``."""
     from uav_mpc.scenario import load_scenario
     from uav_mpc_msgs.msg import MissionScenario
 
     s = load_scenario(path)
-    return MissionScenario(name=s.name, path=str(Path(path).resolve()), text=Path(path).read_text(),
-                           dt=float(s.planner.dt), seed=int(seed))
+    return MissionScenario(
+        name=s.name,
+        path=str(Path(path).resolve()),
+        text=Path(path).read_text(),
+        dt=float(s.planner.dt),
+        seed=int(seed),
+    )
 
 
 def same(text_a: str, text_b: str) -> bool:
-    """Whether two scenario files describe the same mission (same YAML data; comments, layout aside)."""
+    """Whether two scenario files describe the same mission (same YAML data)."""
     return yaml.safe_load(text_a) == yaml.safe_load(text_b)
 
 
@@ -66,9 +77,11 @@ class ScenarioSource:
         self.received = msg
         if self.flown is not None and not same(self.flown[1], msg.text):
             raise ScenarioConflict(
-                f"{self.node.get_fully_qualified_name()} was given the scenario {self.flown[0]}, but the "
-                f"simulator flies {msg.name} ({msg.path}); give the scenario to the simulator alone "
-                f"(the other nodes take it from {self.node.resolve_topic_name(TOPIC)})")
+                f"{self.node.get_fully_qualified_name()} was given the scenario {self.flown[0]}, "
+                f"but the simulator flies {msg.name} ({msg.path}); give the scenario to the "
+                "simulator alone "
+                f"(the other nodes take it from {self.node.resolve_topic_name(TOPIC)})"
+            )
 
     def scenario(self):
         """The Scenario to fly (uav_mpc.scenario), and where it came from (for logs)."""
@@ -85,10 +98,15 @@ class ScenarioSource:
         next_log = time.monotonic() + WAIT_QUIET_S
         while self.received is None:
             if time.monotonic() >= next_log:
-                self.node.get_logger().info(f"waiting for the simulator's scenario on {topic} "
-                                            "(or give -p scenario:=FILE to run without a simulator)")
+                self.node.get_logger().info(
+                    f"waiting for the simulator's scenario on {topic} "
+                    "(or give -p scenario:=FILE to run without a simulator)"
+                )
                 next_log += WAIT_LOG_PERIOD_S
             rclpy.spin_once(self.node, timeout_sec=0.1)
         msg = self.received
         self.flown = (f"{msg.name} ({msg.path})", msg.text)
-        return parse_scenario(yaml.safe_load(msg.text), f"{msg.path} (from {topic})"), f"{msg.path} (from {topic})"
+        return (
+            parse_scenario(yaml.safe_load(msg.text), f"{msg.path} (from {topic})"),
+            f"{msg.path} (from {topic})",
+        )

@@ -24,16 +24,19 @@ ACK_TIMEOUT_S = 5.0  # at the end: wait this long at most for reliable subscribe
 
 
 def _qos(connection):
-    """The QoS to publish a recorded connection with: its first offered profile, else the stack's."""
+    """The QoS to publish a recorded connection with: its first offered one, else the stack's."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     offered = connection.ext.offered_qos_profiles
     if not offered:
         return ifc.qos_of(connection.topic)
     q = offered[0]
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, q.depth),
-                      reliability=ReliabilityPolicy[q.reliability.name],
-                      durability=DurabilityPolicy[q.durability.name])
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max(1, q.depth),
+        reliability=ReliabilityPolicy[q.reliability.name],
+        durability=DurabilityPolicy[q.durability.name],
+    )
 
 
 class Stopped(Exception):
@@ -69,12 +72,17 @@ def replay(directory: Path, rate: float = 1.0) -> int:
     try:
         with Reader(directory) as bag:
             connections = [c for c in bag.connections if c.topic not in SKIPPED and c.msgcount]
-            publishers = {c.id: node.create_publisher(message_class(c.msgtype), c.topic, _qos(c))
-                          for c in connections}
+            publishers = {
+                c.id: node.create_publisher(message_class(c.msgtype), c.topic, _qos(c))
+                for c in connections
+            }
             total = sum(c.msgcount for c in connections)
             span = bag.duration * 1e-9
-            print(f"uav-mpc replay: {total} messages on {len(connections)} topics from {directory}, "
-                  f"{span:.3g} s recorded, at {rate:g}x", flush=True)
+            print(
+                f"uav-mpc replay: {total} messages on {len(connections)} topics from {directory}, "
+                f"{span:.3g} s recorded, at {rate:g}x",
+                flush=True,
+            )
             time.sleep(DISCOVERY_S)
             wall0, first = time.monotonic(), None
             for connection, t, raw in bag.messages(connections):

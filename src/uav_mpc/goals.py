@@ -1,4 +1,4 @@
-"""Runtime goals: whether a new target can be flown to, and how far the UAV is from it and the ranges.
+"""Runtime goals: whether a new target can be flown to; the clearance to the ranges.
 
 ROS-free: the planner node serves ``/goal_pose`` and the FlyMission action with these. A target
 is refused when it is not finite or lies inside a platform's planning disc (range + buffer):
@@ -14,7 +14,9 @@ import numpy as np
 from .planners.base import EnemyObservation
 
 
-def goal_rejection(target: np.ndarray, radius: float, enemies: Sequence[EnemyObservation]) -> str | None:
+def goal_rejection(
+    target: np.ndarray, radius: float, enemies: Sequence[EnemyObservation]
+) -> str | None:
     """Why a target (2,) m with region ``radius`` m cannot be flown to, or None if it can."""
     target = np.asarray(target, float)
     if target.shape != (2,) or not np.all(np.isfinite(target)):
@@ -24,9 +26,12 @@ def goal_rejection(target: np.ndarray, radius: float, enemies: Sequence[EnemyObs
     for e in enemies:
         d = float(np.linalg.norm(target - e.position))
         if d <= e.radius:
-            return (f"target ({target[0]:.1f}, {target[1]:.1f}) m is inside the range of platform {e.id} "
-                    f"({e.radius:.1f} m with its buffer, {d:.1f} m from it at ({e.position[0]:.1f}, "
-                    f"{e.position[1]:.1f}) m): choose a target outside every range")
+            return (
+                f"target ({target[0]:.1f}, {target[1]:.1f}) m is inside the range of platform "
+                f"{e.id} "
+                f"({e.radius:.1f} m with its buffer, {d:.1f} m from it at ({e.position[0]:.1f}, "
+                f"{e.position[1]:.1f}) m): choose a target outside every range"
+            )
     return None
 
 
@@ -38,4 +43,6 @@ def clearance(position: np.ndarray, centres: np.ndarray, ranges: np.ndarray) -> 
     """
     if len(ranges) == 0:
         return float("inf")
-    return float(np.min(np.linalg.norm(np.asarray(centres) - position, axis=1) - np.asarray(ranges)))
+    return float(
+        np.min(np.linalg.norm(np.asarray(centres) - position, axis=1) - np.asarray(ranges))
+    )

@@ -1,4 +1,4 @@
-"""``uav-mpc launch --foxglove``: a WebSocket client (as Foxglove is) gets the stack's channels live.
+"""``uav-mpc launch --foxglove``: a WebSocket client (as Foxglove is) gets the channels live.
 
 The client speaks the Foxglove WebSocket protocol (subprotocol foxglove.sdk.v1): it reads the
 advertised channels, subscribes to two, decodes the CDR bytes it receives, and publishes a goal
@@ -55,8 +55,16 @@ def next_json(ws, op: str) -> dict:
 def live(ros_env, tmp_path):
     port = free_port()
     scenario = short_scenario(tmp_path, "thesis-7.1", 30.0)
-    run = Launch(str(scenario), "--mode", "nominal", "--record", str(tmp_path / "run"), "--foxglove",
-                 "--foxglove-port", str(port))
+    run = Launch(
+        str(scenario),
+        "--mode",
+        "nominal",
+        "--record",
+        str(tmp_path / "run"),
+        "--foxglove",
+        "--foxglove-port",
+        str(port),
+    )
     try:
         yield run, f"ws://127.0.0.1:{port}"
         if run.popen.poll() is None:
@@ -74,10 +82,21 @@ def test_a_websocket_client_receives_every_stack_channel_live(live):
         assert "cdr" in next_json(ws, "serverInfo")["supportedEncodings"]
         channels = {c["topic"]: c for c in next_json(ws, "advertise")["channels"]}
         assert {t: c["schemaName"] for t, c in channels.items()} == ifc.TOPICS
-        assert all(c["encoding"] == "cdr" and c["schemaEncoding"] == "ros2msg" for c in channels.values())
+        assert all(
+            c["encoding"] == "cdr" and c["schemaEncoding"] == "ros2msg" for c in channels.values()
+        )
         wanted = {1: (ifc.ODOM, Odometry), 2: (ifc.PLANNER_STATUS, PlannerStatus)}
-        ws.send(json.dumps({"op": "subscribe", "subscriptions": [
-            {"id": sid, "channelId": channels[topic]["id"]} for sid, (topic, _) in wanted.items()]}))
+        ws.send(
+            json.dumps(
+                {
+                    "op": "subscribe",
+                    "subscriptions": [
+                        {"id": sid, "channelId": channels[topic]["id"]}
+                        for sid, (topic, _) in wanted.items()
+                    ],
+                }
+            )
+        )
         received: dict[int, list] = {1: [], 2: []}
         while not all(len(v) >= 5 for v in received.values()):
             msg = ws.recv(timeout=60)
@@ -98,8 +117,21 @@ def test_a_goal_published_by_the_client_reaches_the_ros_graph(live, probe):
     goal.header.frame_id = ifc.FRAME
     goal.pose.position.x, goal.pose.position.y = 2500.0, 2000.0
     with connect_when_up(url, run) as ws:
-        ws.send(json.dumps({"op": "advertise", "channels": [
-            {"id": 7, "topic": "/goal_pose", "encoding": "cdr", "schemaName": "geometry_msgs/msg/PoseStamped"}]}))
+        ws.send(
+            json.dumps(
+                {
+                    "op": "advertise",
+                    "channels": [
+                        {
+                            "id": 7,
+                            "topic": "/goal_pose",
+                            "encoding": "cdr",
+                            "schemaName": "geometry_msgs/msg/PoseStamped",
+                        }
+                    ],
+                }
+            )
+        )
 
         def sent_and_heard():
             ws.send(struct.pack("<BI", CLIENT_MESSAGE_DATA, 7) + serialize_message(goal))

@@ -30,18 +30,30 @@ from .conftest import REPO, Probe, descendants
 
 README = REPO / "README.md"
 SECTION = "## The ROS 2 stack"
-KINDS = ("ros2 run", "ros2 param set", "ros2 topic pub", "ros2 launch", "rviz2 -d", ".venv/bin/uav-mpc")
+KINDS = (
+    "ros2 run",
+    "ros2 param set",
+    "ros2 topic pub",
+    "ros2 launch",
+    "rviz2 -d",
+    ".venv/bin/uav-mpc",
+)
 MISSION_TIMEOUT_S = 240.0
 
 
 def section_commands() -> list[list[str]]:
-    """The README's ROS section: each ```sh block as its commands, comments dropped, $PWD expanded."""
+    """The README's ROS section: each ```sh block's commands, comments dropped, $PWD expanded."""
     text = README.read_text()
-    body = text[text.index(SECTION):]
-    body = body[:body.index("\n## ", len(SECTION))]
-    return [[re.sub(r"\s+#(\s.*)?$", "", line).strip().replace("$PWD", str(REPO))
-             for line in block.splitlines() if line.strip() and not line.lstrip().startswith("#")]
-            for block in re.findall(r"```sh\n(.*?)```", body, re.S)]
+    body = text[text.index(SECTION) :]
+    body = body[: body.index("\n## ", len(SECTION))]
+    return [
+        [
+            re.sub(r"\s+#(\s.*)?$", "", line).strip().replace("$PWD", str(REPO))
+            for line in block.splitlines()
+            if line.strip() and not line.lstrip().startswith("#")
+        ]
+        for block in re.findall(r"```sh\n(.*?)```", body, re.S)
+    ]
 
 
 def kind(command: str) -> str | None:
@@ -82,9 +94,13 @@ def _param_set(probe: Probe, node: str, name: str, value: str):
     from rclpy.parameter_client import AsyncParameterClient
 
     client = AsyncParameterClient(probe.node, node.lstrip("/"))
-    probe.spin_until(lambda: client.wait_for_services(timeout_sec=0.1), 60, f"{node}'s parameter services")
+    probe.spin_until(
+        lambda: client.wait_for_services(timeout_sec=0.1), 60, f"{node}'s parameter services"
+    )
     future = client.set_parameters([Parameter(name, value=yaml.safe_load(value))])
-    result = probe.spin_until(lambda: future.done() and future.result(), 60, f"{node}: {name} = {value}")
+    result = probe.spin_until(
+        lambda: future.done() and future.result(), 60, f"{node}: {name} = {value}"
+    )
     return result.results[0]
 
 
@@ -102,15 +118,23 @@ RUN_BLOCKS = [b for b in section_commands() if any(kind(c) == "ros2 run" for c i
 
 
 @pytest.mark.parametrize("block", RUN_BLOCKS, ids=[f"block{i}" for i in range(len(RUN_BLOCKS))])
-def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(block, ros_env, tmp_path):
+def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
+    block, ros_env, tmp_path
+):
     from sim_pkg import interfaces as ifc
     from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
 
     probe = Probe(int(ros_env["ROS_DOMAIN_ID"]))
     ended, statuses = [], []
-    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: m.state != m.RUNNING and ended.append(m),
-                                   ifc.STACK_QOS)
-    probe.node.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS)
+    probe.node.create_subscription(
+        MissionStatus,
+        ifc.MISSION,
+        lambda m: m.state != m.RUNNING and ended.append(m),
+        ifc.STACK_QOS,
+    )
+    probe.node.create_subscription(
+        PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS
+    )
     nodes: list[tuple[str, subprocess.Popen, Path]] = []
     try:
         for i, command in enumerate(block):
@@ -118,17 +142,31 @@ def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(blo
             if kind(command) == "ros2 run":
                 log = tmp_path / f"{i}-{words[3]}.log"
                 with open(log, "wb") as out:
-                    nodes.append((command, subprocess.Popen(
-                        [str(installed(words[2], words[3])), *words[4:]], stdout=out, stderr=subprocess.STDOUT,
-                        stdin=subprocess.DEVNULL, start_new_session=True), log))
+                    nodes.append(
+                        (
+                            command,
+                            subprocess.Popen(
+                                [str(installed(words[2], words[3])), *words[4:]],
+                                stdout=out,
+                                stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL,
+                                start_new_session=True,
+                            ),
+                            log,
+                        )
+                    )
                 continue
-            probe.spin_until(lambda: statuses, 120, f"the planner's first status before `{command}`")
+            probe.spin_until(
+                lambda: statuses, 120, f"the planner's first status before `{command}`"
+            )
             if kind(command) == "ros2 param set":
                 result = _param_set(probe, *words[3:6])
                 assert result.successful, f"{command}: {result.reason}"
             elif kind(command) == "ros2 topic pub":
                 _topic_pub(probe, *[w for w in words[3:] if not w.startswith("--")])
-        probe.spin_until(lambda: ended, MISSION_TIMEOUT_S, "the end of the mission\n" + _tails(nodes))
+        probe.spin_until(
+            lambda: ended, MISSION_TIMEOUT_S, "the end of the mission\n" + _tails(nodes)
+        )
         assert ended[0].state == MissionStatus.REACHED_TARGET, _tails(nodes)
     finally:
         for _, popen, _ in nodes:
@@ -154,8 +192,11 @@ def _wait(popen: subprocess.Popen) -> int:
 
 
 def _tails(nodes) -> str:
-    return "\n".join(f"--- {c}\n" + "\n".join(log.read_text(errors="replace").splitlines()[-10:])
-                     for c, _, log in nodes if log.exists())
+    return "\n".join(
+        f"--- {c}\n" + "\n".join(log.read_text(errors="replace").splitlines()[-10:])
+        for c, _, log in nodes
+        if log.exists()
+    )
 
 
 # --- ros2 launch / rviz2 ------------------------------------------------------------------------
@@ -194,8 +235,10 @@ def test_ros2_launch_lines_name_an_installed_file_and_its_declared_arguments(com
 def test_rviz2_lines_open_an_installed_config(command):
     from sim_pkg import interfaces as ifc
 
-    path = command[len("rviz2 -d "):]
-    path = re.sub(r"\$\(ros2 pkg prefix (\w+)\)", lambda m: str(ifc.package_prefix(m.group(1))), path)
+    path = command[len("rviz2 -d ") :]
+    path = re.sub(
+        r"\$\(ros2 pkg prefix (\w+)\)", lambda m: str(ifc.package_prefix(m.group(1))), path
+    )
     assert Path(path).is_file(), path
 
 
@@ -210,8 +253,14 @@ def test_uav_mpc_lines_run_as_written(block, ros_env, tmp_path):
     (tmp_path / "scenarios").symlink_to(REPO / "scenarios")
     (tmp_path / ".venv").symlink_to(sys.prefix)
     for command in block:
-        run = subprocess.Popen(shlex.split(command), cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                               text=True, start_new_session=True)
+        run = subprocess.Popen(
+            shlex.split(command),
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
         try:
             output = run.communicate(timeout=MISSION_TIMEOUT_S)[0]
         finally:

@@ -1,4 +1,4 @@
-"""``uav-mpc replay DIR``: a recording published again onto a running graph reaches its subscribers.
+"""``uav-mpc replay DIR``: a recording published again onto a running graph reaches subscribers.
 
 The committed 4 s thesis-7.1 run (data/replay.mcap) is made a rosbag2 directory (sim_pkg.bag)
 and replayed at 10x to a subscriber that joins like RViz does (volatile, reliable).
@@ -30,13 +30,22 @@ def test_a_replayed_recording_reaches_a_subscriber_in_recorded_order(probe, tmp_
     heard = {t: [] for t in TOPICS}
     like_rviz = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     for topic, cls in TOPICS.items():
-        probe.node.create_subscription(cls, topic, lambda m, t=topic: heard[t].append(ifc.stamp_ns(m.header.stamp)),
-                                       like_rviz)
-    run = subprocess.Popen([str(UAV_MPC), "replay", str(bag), "--rate", "10"], stdout=subprocess.PIPE,
-                           stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        probe.node.create_subscription(
+            cls, topic, lambda m, t=topic: heard[t].append(ifc.stamp_ns(m.header.stamp)), like_rviz
+        )
+    run = subprocess.Popen(
+        [str(UAV_MPC), "replay", str(bag), "--rate", "10"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
-        probe.spin_until(lambda: run.poll() is not None and heard == recorded, 60,
-                         f"the replayed messages: heard {({t: len(v) for t, v in heard.items()})}")
+        probe.spin_until(
+            lambda: run.poll() is not None and heard == recorded,
+            60,
+            f"the replayed messages: heard {({t: len(v) for t, v in heard.items()})}",
+        )
     finally:
         run.kill()
         output = run.communicate()[0]

@@ -22,7 +22,9 @@ WAIT_S = 90.0
 
 
 def fly(tmp_path):
-    return Launch(str(SCENARIO), "--mode", "nominal", "--realtime", "--record", str(tmp_path / "run"))
+    return Launch(
+        str(SCENARIO), "--mode", "nominal", "--realtime", "--record", str(tmp_path / "run")
+    )
 
 
 def send(probe, client, target, feedback=None):
@@ -32,7 +34,9 @@ def send(probe, client, target, feedback=None):
     handle = probe.spin_until(lambda: sent.done() and sent.result(), WAIT_S, "the goal's answer")
     assert handle.accepted
     result = handle.get_result_async()
-    return probe.spin_until(lambda: result.done() and result.result(), WAIT_S, "the goal's result").result
+    return probe.spin_until(
+        lambda: result.done() and result.result(), WAIT_S, "the goal's result"
+    ).result
 
 
 def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe, tmp_path):
@@ -40,13 +44,19 @@ def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe
     statuses = []
     try:
         client = ActionClient(probe.node, FlyMission, "fly_mission")
-        probe.node.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS)
-        probe.spin_until(lambda: client.server_is_ready() and statuses, WAIT_S,
-                         f"the fly_mission action server and a running mission\n{run.output}")
+        probe.node.create_subscription(
+            PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS
+        )
+        probe.spin_until(
+            lambda: client.server_is_ready() and statuses,
+            WAIT_S,
+            f"the fly_mission action server and a running mission\n{run.output}",
+        )
         refused = send(probe, client, (3000.0, 1450.0))
         assert not refused.reached
         assert refused.end_reason.startswith(
-            "rejected: target (3000.0, 1450.0) m is inside the range of platform blocker"), refused.end_reason
+            "rejected: target (3000.0, 1450.0) m is inside the range of platform blocker"
+        ), refused.end_reason
         feedback = []
         result = send(probe, client, NEAR_GOAL, lambda m: feedback.append(m.feedback))
         assert result.reached and result.end_reason == "reached_target", (result, run.output)
@@ -63,19 +73,30 @@ def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe
 def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path):
     run = fly(tmp_path)
     ends, odom, statuses = [], [], []
-    probe.node.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS)
-    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: m.state != m.RUNNING and ends.append(m),
-                                   ifc.STACK_QOS)
+    probe.node.create_subscription(
+        PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS
+    )
+    probe.node.create_subscription(
+        MissionStatus,
+        ifc.MISSION,
+        lambda m: m.state != m.RUNNING and ends.append(m),
+        ifc.STACK_QOS,
+    )
     probe.node.create_subscription(Odometry, ifc.ODOM, odom.append, ifc.STACK_QOS)
     pub = probe.node.create_publisher(PoseStamped, "/goal_pose", 10)
     goal = PoseStamped()
     goal.header.frame_id = ifc.FRAME
     goal.pose.position.x, goal.pose.position.y = NEAR_GOAL
     try:
-        probe.spin_until(lambda: pub.get_subscription_count() > 0 and statuses, WAIT_S,
-                         f"/planner on /goal_pose and a running mission\n{run.output}")
+        probe.spin_until(
+            lambda: pub.get_subscription_count() > 0 and statuses,
+            WAIT_S,
+            f"/planner on /goal_pose and a running mission\n{run.output}",
+        )
         pub.publish(goal)
-        final = lambda: ends and [o for o in odom if o.header.stamp == ends[0].header.stamp]  # noqa: E731
+        final = lambda: ends and [
+            o for o in odom if o.header.stamp == ends[0].header.stamp
+        ]  # noqa: E731
         probe.spin_until(final, WAIT_S, f"the end of the mission\n{run.output}")
         assert run.wait(WAIT_S) == 0, run.output
     finally:
@@ -84,4 +105,7 @@ def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path
     assert ends[0].state == MissionStatus.REACHED_TARGET
     p = final()[0].pose.pose.position
     assert ((p.x - NEAR_GOAL[0]) ** 2 + (p.y - NEAR_GOAL[1]) ** 2) ** 0.5 <= 25.0
-    assert "new target from /goal_pose: (3150.0, 300.0) m" in (tmp_path / "run" / "logs" / "planner.log").read_text()
+    assert (
+        "new target from /goal_pose: (3150.0, 300.0) m"
+        in (tmp_path / "run" / "logs" / "planner.log").read_text()
+    )

@@ -1,4 +1,4 @@
-"""The nodes as ``ros2 run`` starts them (installed executables): one scenario, clean starts and ends.
+"""The nodes as ``ros2 run`` starts them (installed executables): one scenario, clean ends.
 
 - The scenario is given to /sim alone; a node given another refuses, naming both (exit 2).
 - A bad parameter at start-up: exit 2 with the project's reason, no traceback.
@@ -28,8 +28,13 @@ class Node:
         self.log = tmp / f"{exe}-{len(list(tmp.glob('*.log')))}.log"
         path = ifc.package_prefix(package) / "lib" / package / exe
         with open(self.log, "wb") as out:
-            self.popen = subprocess.Popen([str(path), "--ros-args", *ros_args], stdout=out, stderr=subprocess.STDOUT,
-                                          stdin=subprocess.DEVNULL, start_new_session=True)
+            self.popen = subprocess.Popen(
+                [str(path), "--ros-args", *ros_args],
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                start_new_session=True,
+            )
 
     @property
     def output(self) -> str:
@@ -50,25 +55,43 @@ class Node:
 def wait_for_line(node: Node, text: str, timeout: float = WAIT_S) -> None:
     deadline = time.monotonic() + timeout
     while text not in node.output:
-        assert time.monotonic() < deadline and node.popen.poll() is None, f"no {text!r} in:\n{node.output}"
+        assert (
+            time.monotonic() < deadline and node.popen.poll() is None
+        ), f"no {text!r} in:\n{node.output}"
         time.sleep(0.1)
 
 
 def test_a_node_given_another_scenario_than_the_simulator_refuses_naming_both(ros_env, tmp_path):
     sim = Node(tmp_path, "sim_pkg", "sim_node", "-p", f"scenario:={SCENARIOS / 'thesis-5.1.yaml'}")
-    other = Node(tmp_path, "planner_pkg", "estimator_node", "-p", f"scenario:={SCENARIOS / 'thesis-7.1.yaml'}")
+    other = Node(
+        tmp_path,
+        "planner_pkg",
+        "estimator_node",
+        "-p",
+        f"scenario:={SCENARIOS / 'thesis-7.1.yaml'}",
+    )
     try:
         assert other.wait() == 2, other.output
     finally:
         sim.stop()
         sim.wait()
-    assert "was given the scenario thesis-7.1" in other.output and "the simulator flies thesis-5.1" in other.output
+    assert (
+        "was given the scenario thesis-7.1" in other.output
+        and "the simulator flies thesis-5.1" in other.output
+    )
     assert "Traceback" not in other.output
 
 
 def test_nodes_without_a_scenario_take_the_simulators(ros_env, tmp_path):
-    sim = Node(tmp_path, "sim_pkg", "sim_node", "-p", f"scenario:={SCENARIOS / 'thesis-5.1.yaml'}",
-               "-p", "autostart:=false")
+    sim = Node(
+        tmp_path,
+        "sim_pkg",
+        "sim_node",
+        "-p",
+        f"scenario:={SCENARIOS / 'thesis-5.1.yaml'}",
+        "-p",
+        "autostart:=false",
+    )
     enemy = Node(tmp_path, "enemy_pkg", "enemy_node")
     try:
         wait_for_line(enemy, "scenario thesis-5.1:")
@@ -79,12 +102,26 @@ def test_nodes_without_a_scenario_take_the_simulators(ros_env, tmp_path):
 
 
 def test_bad_start_up_parameters_exit_2_with_the_projects_reason(ros_env, tmp_path):
-    cases = {("mode:=bogus",): "/planner: parameter mode: expected one of nominal, closed_loop, minmax, got 'bogus'",
-             ("horizon:=0",): "/planner: parameter horizon: expected an integer in [1, ",
-             ("deflection_deg:=95.0",): "/planner: parameter deflection_deg: expected degrees in [0, 90), got 95.0"}
+    cases = {
+        (
+            "mode:=bogus",
+        ): "/planner: parameter mode: expected one of nominal, closed_loop, minmax, got 'bogus'",
+        ("horizon:=0",): "/planner: parameter horizon: expected an integer in [1, ",
+        (
+            "deflection_deg:=95.0",
+        ): "/planner: parameter deflection_deg: expected degrees in [0, 90), got 95.0",
+    }
     scenario = ["-p", f"scenario:={SCENARIOS / 'thesis-7.1.yaml'}"]
-    nodes = {args: Node(tmp_path, "planner_pkg", "planner_node", *scenario, *(a for p in args for a in ("-p", p)))
-             for args in cases}
+    nodes = {
+        args: Node(
+            tmp_path,
+            "planner_pkg",
+            "planner_node",
+            *scenario,
+            *(a for p in args for a in ("-p", p)),
+        )
+        for args in cases
+    }
     for args, reason in cases.items():
         node = nodes[args]
         assert node.wait() == 2, node.output
@@ -93,22 +130,32 @@ def test_bad_start_up_parameters_exit_2_with_the_projects_reason(ros_env, tmp_pa
 
 def test_the_simulator_exits_0_after_the_mission_with_exit_at_end(ros_env, tmp_path):
     scenario = short_scenario(tmp_path, "head-on-30", 2.0)
-    sim = Node(tmp_path, "sim_pkg", "sim_node", "-p", f"scenario:={scenario}", "-p", "exit_at_end:=true")
-    others = [Node(tmp_path, "enemy_pkg", "enemy_node"), Node(tmp_path, "planner_pkg", "estimator_node"),
-              Node(tmp_path, "planner_pkg", "planner_node")]
+    sim = Node(
+        tmp_path, "sim_pkg", "sim_node", "-p", f"scenario:={scenario}", "-p", "exit_at_end:=true"
+    )
+    others = [
+        Node(tmp_path, "enemy_pkg", "enemy_node"),
+        Node(tmp_path, "planner_pkg", "estimator_node"),
+        Node(tmp_path, "planner_pkg", "planner_node"),
+    ]
     try:
         assert sim.wait(120) == 0, sim.output
     finally:
         for n in others:
             n.stop()
-    assert "mission ended at t = 2.0 s" in sim.output and "mission ended: head-on-30-2s" in sim.output
+    assert (
+        "mission ended at t = 2.0 s" in sim.output and "mission ended: head-on-30-2s" in sim.output
+    )
     assert [n.wait() for n in others] == [0, 0, 0], [n.output for n in others]
 
 
 def test_two_sigints_end_every_node_cleanly(ros_env, tmp_path):
     sim = Node(tmp_path, "sim_pkg", "sim_node", "-p", "autostart:=false")
-    others = [Node(tmp_path, "enemy_pkg", "enemy_node"), Node(tmp_path, "planner_pkg", "estimator_node"),
-              Node(tmp_path, "planner_pkg", "planner_node")]
+    others = [
+        Node(tmp_path, "enemy_pkg", "enemy_node"),
+        Node(tmp_path, "planner_pkg", "estimator_node"),
+        Node(tmp_path, "planner_pkg", "planner_node"),
+    ]
     nodes = [sim, *others]
     wait_for_line(others[-1], "BLAS threads")
     for _ in range(2):

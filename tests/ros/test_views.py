@@ -15,9 +15,11 @@ from sim_pkg.recorder import typestore
 VIEWS = ifc.package_share("sim_pkg") / "views"
 GOAL_POSE = "/goal_pose"
 #: RViz display class -> the message type it shows.
-RVIZ_DISPLAYS = {"rviz_default_plugins/MarkerArray": "visualization_msgs/msg/MarkerArray",
-                 "rviz_default_plugins/Odometry": "nav_msgs/msg/Odometry",
-                 "rviz_default_plugins/Path": "nav_msgs/msg/Path"}
+RVIZ_DISPLAYS = {
+    "rviz_default_plugins/MarkerArray": "visualization_msgs/msg/MarkerArray",
+    "rviz_default_plugins/Odometry": "nav_msgs/msg/Odometry",
+    "rviz_default_plugins/Path": "nav_msgs/msg/Path",
+}
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +40,10 @@ def test_rviz_shows_ranges_track_and_path_in_map_with_the_stack_qos(rviz):
             continue
         topic = d["Topic"]["Value"]
         assert ifc.TOPICS[topic] == RVIZ_DISPLAYS[d["Class"]], d["Name"]
-        assert d["Topic"]["Durability Policy"] == "Transient Local" and d["Topic"]["Reliability Policy"] == "Reliable"
+        assert (
+            d["Topic"]["Durability Policy"] == "Transient Local"
+            and d["Topic"]["Reliability Policy"] == "Reliable"
+        )
         shown[topic] = d["Enabled"]
     assert all(shown[t] for t in (ifc.ENEMY_MARKERS, ifc.ODOM, ifc.PATH))
 
@@ -81,11 +86,17 @@ def test_foxglove_plots_name_real_numeric_fields_of_stack_topics(foxglove):
     for pid, config in foxglove["configById"].items():
         if not pid.startswith("Plot!"):
             continue
-        paths = [p["value"] for p in config["paths"]] + ([config["xAxisPath"]["value"]] if "xAxisPath" in config else [])
+        paths = [p["value"] for p in config["paths"]] + (
+            [config["xAxisPath"]["value"]] if "xAxisPath" in config else []
+        )
         for value in paths:
             topic, *fields = value.split(".")
             assert _resolve(store, ifc.TOPICS[topic], fields) == "float64", value
             plotted[value] = pid
     assert plotted["/planner/status.clearance"] == "Plot!clearance"
     assert plotted["/planner/status.solve_time_ms"] == "Plot!solve"
-    assert plotted["/uav/odom.pose.pose.position.x"] == plotted["/uav/odom.pose.pose.position.y"] == "Plot!track"
+    assert (
+        plotted["/uav/odom.pose.pose.position.x"]
+        == plotted["/uav/odom.pose.pose.position.y"]
+        == "Plot!track"
+    )
