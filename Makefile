@@ -9,7 +9,8 @@ ROS_PKGS := sim_pkg enemy_pkg planner_pkg
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt pyproject.toml msgs/package.xml $(foreach p,$(ROS_PKGS),$(p)/setup.py)
+$(STAMP): requirements.txt pyproject.toml msgs/package.xml msgs/CMakeLists.txt \
+          $(wildcard msgs/msg/*.msg msgs/action/*.action) $(foreach p,$(ROS_PKGS),$(p)/setup.py)
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q -r requirements.txt
