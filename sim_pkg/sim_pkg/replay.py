@@ -19,7 +19,7 @@ from .bag import METADATA_FILE
 
 #: Topics every node publishes for itself: replaying them would mix two graphs' logs and events.
 SKIPPED = ("/rosout", "/parameter_events")
-DISCOVERY_S = 1.0  # wait this long after creating the publishers so that subscribers match them
+DELAY_S = 1.0  # default wait after creating the publishers, for subscribers to match (discovery)
 ACK_TIMEOUT_S = 5.0  # at the end: wait this long at most for reliable subscribers to acknowledge
 
 
@@ -47,7 +47,7 @@ def _stop(sig, frame) -> None:
     raise Stopped(sig)
 
 
-def replay(directory: Path, rate: float = 1.0) -> int:
+def replay(directory: Path, rate: float = 1.0, delay: float = DELAY_S) -> int:
     """Publish the recording in ``directory`` at ``rate`` times its recorded speed; exit status.
 
     0 when everything was published, 130/143 when interrupted by SIGINT/SIGTERM.
@@ -83,7 +83,7 @@ def replay(directory: Path, rate: float = 1.0) -> int:
                 f"{span:.3g} s recorded, at {rate:g}x",
                 flush=True,
             )
-            time.sleep(DISCOVERY_S)
+            time.sleep(delay)
             wall0, first = time.monotonic(), None
             for connection, t, raw in bag.messages(connections):
                 first = t if first is None else first

@@ -1,7 +1,8 @@
 """``uav-mpc replay DIR``: a recording published again onto a running graph reaches subscribers.
 
 The committed 4 s thesis-7.1 run (data/replay.mcap) is made a rosbag2 directory (sim_pkg.bag)
-and replayed at 10x to a subscriber that joins like RViz does (volatile, reliable).
+and replayed at 10x, after a 5 s delay for discovery, to a subscriber with the QoS of the
+shipped RViz config (reliable, transient-local: one that matches late still gets the history).
 """
 
 import shutil
@@ -9,7 +10,7 @@ import subprocess
 
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sim_pkg import interfaces as ifc
 from sim_pkg.bag import write_metadata
 from sim_pkg.recording import decode, read
@@ -28,13 +29,14 @@ def test_a_replayed_recording_reaches_a_subscriber_in_recorded_order(probe, tmp_
     _, messages = read(bag / "recording.mcap")
     recorded = {t: [ifc.stamp_ns(m.header.stamp) for m in decode(messages, t)] for t in TOPICS}
     heard = {t: [] for t in TOPICS}
-    like_rviz = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    like_rviz = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
     for topic, cls in TOPICS.items():
         probe.node.create_subscription(
             cls, topic, lambda m, t=topic: heard[t].append(ifc.stamp_ns(m.header.stamp)), like_rviz
         )
     run = subprocess.Popen(
-        [str(UAV_MPC), "replay", str(bag), "--rate", "10"],
+        [str(UAV_MPC), "replay", str(bag), "--rate", "10", "--delay", "5"],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,

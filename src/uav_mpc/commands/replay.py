@@ -1,4 +1,4 @@
-"""``uav-mpc replay DIR [--rate R]``: publish a recording onto a running ROS 2 graph again.
+"""``uav-mpc replay DIR [--rate R] [--delay S]``: publish a recording onto a running ROS 2 graph again.
 
 The ROS part lives in sim_pkg.replay; this module only parses the command line.
 """
@@ -25,6 +25,13 @@ def register(sub) -> None:
         default=1.0,
         help="speed-up over the recorded timing (default 1: as recorded)",
     )
+    p.add_argument(
+        "--delay",
+        type=positive_float,
+        default=1.0,
+        metavar="S",
+        help="seconds to wait before the first message, for subscribers to match (default 1)",
+    )
     p.set_defaults(func=run)
 
 
@@ -35,4 +42,4 @@ def run(args) -> int:
         raise FileNotFoundError(
             f"the ROS 2 packages are not installed ({exc}); run `make setup`"
         ) from exc
-    return replay(Path(args.directory), args.rate)
+    return replay(Path(args.directory), args.rate, args.delay)
