@@ -3,7 +3,8 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.setup-done
-ROS_PKGS := sim_pkg enemy_pkg planner_pkg
+# ROS packages in dependency order: contract, nodes, bring-up (which starts the nodes).
+ROS_PKGS := uav_mpc_ros sim_pkg enemy_pkg planner_pkg uav_mpc_bringup
 
 .PHONY: setup run test bench campaign figures clean
 

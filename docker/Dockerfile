@@ -1,6 +1,6 @@
 # The ROS 2 stack on the official ROS 2 Jazzy image (Ubuntu 24.04, Python 3.12): colcon builds the
-# interface package and the three node packages, pip installs the core library, and the
-# container flies thesis-7.1 with the minmax planner through `uav-mpc launch` (what `make run` does).
+# interface package, the contract, the three node packages and the bring-up, pip installs the
+# core library, and the container flies thesis-7.1 with the minmax planner through `uav-mpc launch` (what `make run` does).
 #
 #   docker build -f docker/Dockerfile -t uav-mpc .          # from the repository root
 #   docker run --rm -v "$PWD/runs:/ws/src/uav_mpc/runs" uav-mpc
@@ -27,10 +27,12 @@ RUN echo "numpy<2" > /tmp/constraints.txt \
          cvxpy clarabel daqp osqp filterpy tqdm threadpoolctl mcap mcap-ros2-support rosbags \
     && pip3 install --break-system-packages --no-cache-dir --no-deps .
 
-# uav_mpc_msgs (ament_cmake) and sim_pkg, enemy_pkg, planner_pkg (ament_python).
+# uav_mpc_msgs (ament_cmake), the contract uav_mpc_ros, sim_pkg, enemy_pkg, planner_pkg and the
+# bring-up uav_mpc_bringup (ament_python; its entry point registers `uav-mpc launch`).
 WORKDIR /ws
 RUN source /opt/ros/jazzy/setup.bash \
-    && colcon build --base-paths src/uav_mpc/msgs src/uav_mpc/sim_pkg src/uav_mpc/enemy_pkg src/uav_mpc/planner_pkg
+    && colcon build --base-paths src/uav_mpc/msgs src/uav_mpc/uav_mpc_ros src/uav_mpc/sim_pkg \
+         src/uav_mpc/enemy_pkg src/uav_mpc/planner_pkg src/uav_mpc/uav_mpc_bringup
 
 WORKDIR /ws/src/uav_mpc
 ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST

@@ -14,7 +14,7 @@ import numpy as np
 from geometry_msgs.msg import Point, Vector3
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from sim_pkg import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 from uav_mpc.enemies import DefenceSystem, Platform
 from uav_mpc.scenario import load_scenario
 from uav_mpc_msgs.msg import EnemyArray, EnemyState

@@ -2,13 +2,13 @@
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from launch_ros.substitutions import FindPackageShare
+from uav_mpc.scenarios import scenario_file
 
 
 def generate_launch_description():
-    scenario = PathJoinSubstitution([FindPackageShare("sim_pkg"), "scenarios", "thesis-7.1.yaml"])
+    scenario = str(scenario_file())
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value=scenario, description="mission scenario YAML file"),
         DeclareLaunchArgument("use_sim_time", default_value="true", description="run on /clock"),

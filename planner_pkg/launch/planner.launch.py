@@ -9,10 +9,11 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
+from uav_mpc.scenarios import scenario_file
 
 
 def generate_launch_description():
-    scenario = PathJoinSubstitution([FindPackageShare("sim_pkg"), "scenarios", "thesis-7.1.yaml"])
+    scenario = str(scenario_file())
     params = PathJoinSubstitution([FindPackageShare("planner_pkg"), "config", "planner.yaml"])
     common = {"scenario": LaunchConfiguration("scenario"), "use_sim_time": LaunchConfiguration("use_sim_time")}
     return LaunchDescription([

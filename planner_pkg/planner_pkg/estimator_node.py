@@ -35,7 +35,7 @@ import numpy as np
 from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from sim_pkg import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 from uav_mpc.estimator import StateEstimator
 from uav_mpc.model import NU
 from uav_mpc.scenario import load_scenario

@@ -54,7 +54,7 @@ from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sim_pkg import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 from threadpoolctl import threadpool_info, threadpool_limits
 from uav_mpc.assumptions import MAX_HORIZON
 from uav_mpc.model import NU, UPREV

@@ -53,7 +53,7 @@ from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import NoiseSource, initial_heading
 from uav_mpc_msgs.msg import MissionStatus
 
-from . import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)

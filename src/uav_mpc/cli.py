@@ -1,5 +1,9 @@
 """The ``uav-mpc`` command line. Each sub-command lives in its own module with ``register(sub)``.
 
+Sub-commands of other distributions register through the entry point group
+``uav_mpc.commands`` (name: the sub-command, value: its ``register`` function): the ROS 2
+bring-up package registers ``launch`` that way, so this library never imports ROS code.
+
 Exit status: 0 for a completed run whatever its outcome, 2 for bad input (with a message
 naming what was wrong), 1 for an unexpected internal error.
 """
@@ -9,20 +13,27 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from importlib.metadata import entry_points
 
 from .scenario import MODES, ScenarioError
 
-#: Sub-command modules, each exposing ``register(subparsers)`` that sets ``func`` on its parser.
+#: Sub-commands in help order: modules exposing ``register(subparsers)``, which sets ``func`` on
+#: its parser, or names of plugin sub-commands (:data:`PLUGINS`).
 COMMANDS = (
     "uav_mpc.commands.simulate",
-    "uav_mpc.commands.launch",
+    "launch",
     "uav_mpc.commands.campaign",
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
 )
+#: Entry point group of sub-commands registered by other packages.
+PLUGIN_GROUP = "uav_mpc.commands"
+#: Plugin sub-commands ``uav-mpc`` always lists -> the package that provides them.
+PLUGINS = {"launch": "uav_mpc_bringup (the ROS 2 side)"}
 
 
 def positive_int(text: str) -> int:
+    """Argparse type: ``text`` as an integer >= 1."""
     try:
         v = int(text)
     except ValueError:
@@ -33,21 +44,43 @@ def positive_int(text: str) -> int:
 
 
 def mode_name(text: str) -> str:
+    """Argparse type: ``text`` if it names a planner mode."""
     if text not in MODES:
         raise argparse.ArgumentTypeError(f"expected one of {', '.join(MODES)}, got {text!r}")
     return text
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uav-mpc", description="Robust model-predictive mission planning for UAVs "
-                                     "(Jardine, RMC 2015): headless missions, the ROS 2 stack, campaigns, benchmarks.")
+    """The ``uav-mpc`` argument parser with every installed sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="uav-mpc", description="Robust model-predictive mission planning for UAVs "
+        "(Jardine, RMC 2015): headless missions, the ROS 2 stack, campaigns, benchmarks.")
     sub = parser.add_subparsers(dest="command", required=True)
-    for name in COMMANDS:
-        importlib.import_module(name).register(sub)
+    found = {ep.name: ep for ep in entry_points(group=PLUGIN_GROUP)}
+    for name in COMMANDS + tuple(sorted(set(found) - set(COMMANDS))):
+        if name in found:
+            found[name].load()(sub)
+        elif name in PLUGINS:
+            _missing(sub, name, PLUGINS[name])
+        else:
+            importlib.import_module(name).register(sub)
     return parser
 
 
+def _missing(sub, name: str, provider: str) -> None:
+    """A sub-command whose package is not installed: it fails with a message saying so."""
+
+    def run(args) -> int:
+        raise FileNotFoundError(f"`uav-mpc {name}` needs {provider}, which is not installed "
+                                "(run `make setup`)")
+
+    p = sub.add_parser(name, help=f"(not installed: needs {provider})", add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p.set_defaults(func=run)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run ``uav-mpc`` with ``argv`` (default: sys.argv); the exit status."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

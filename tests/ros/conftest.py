@@ -196,7 +196,7 @@ def flying(probe: Probe, scenario: Path, out: Path, step: int, mode: str = "nomi
     Yields the Launch and the (time.monotonic(), step) pairs heard on /mission/status so far
     (the list grows while the probe spins); kills whatever is left if the test fails.
     """
-    from sim_pkg import interfaces as ifc
+    from uav_mpc_ros import interfaces as ifc
     from uav_mpc_msgs.msg import MissionStatus
 
     run = Launch(str(scenario), "--mode", mode, "--record", str(out))

@@ -6,8 +6,8 @@ two runs through the stack record identical commands, and the mission ends at ma
 
 import json
 
-from sim_pkg import interfaces as ifc
-from sim_pkg.recording import decode, read
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.recording import decode, read
 
 from .conftest import launch, short_scenario
 

@@ -18,9 +18,9 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, Point, PointStamped
 from nav_msgs.msg import Odometry
-from sim_pkg import interfaces as ifc
-from sim_pkg.launcher import MAX_RESTARTS, start_node, stop_nodes
-from sim_pkg.recording import HELD_STATUS, by_stamp, decode, mission_log, read
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.launcher import MAX_RESTARTS, start_node, stop_nodes
+from uav_mpc_bringup.recording import HELD_STATUS, by_stamp, decode, mission_log, read
 from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus, PlannerStatus
 
 from uav_mpc.estimator import StateEstimator

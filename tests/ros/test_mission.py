@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from sim_pkg import interfaces as ifc
-from sim_pkg.recording import decode, mission_log, read
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.recording import decode, mission_log, read
 
 from uav_mpc.mission import read_csv
 from uav_mpc.scenario import load_scenario

@@ -5,8 +5,8 @@ import subprocess
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped
-from sim_pkg import interfaces as ifc
-from sim_pkg.launcher import executable, start_node, stop_nodes
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.launcher import executable, start_node, stop_nodes
 from uav_mpc_msgs.msg import MissionStatus
 
 from .conftest import short_scenario

@@ -12,7 +12,7 @@ from rcl_interfaces.msg import ParameterEvent
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import qos_profile_parameter_events
-from sim_pkg import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 from uav_mpc_msgs.msg import PlannerStatus
 
 from uav_mpc.scenario import load_scenario

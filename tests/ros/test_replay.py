@@ -9,9 +9,9 @@ commands it sends with the recorded ones.
 import numpy as np
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-from sim_pkg import interfaces as ifc
-from sim_pkg.launcher import start_node, stop_nodes
-from sim_pkg.recording import decode, read
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.launcher import start_node, stop_nodes
+from uav_mpc_bringup.recording import decode, read
 from uav_mpc_msgs.msg import EnemyArray
 
 from .conftest import DATA

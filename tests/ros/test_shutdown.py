@@ -12,8 +12,8 @@ import signal
 import time
 
 import pytest
-from sim_pkg.recorder import FLUSH_PERIOD_S
-from sim_pkg.recording import mission_log
+from uav_mpc_bringup.recorder import FLUSH_PERIOD_S
+from uav_mpc_bringup.recording import mission_log
 
 from .conftest import SCENARIOS, Launch, descendants, flying as launched
 

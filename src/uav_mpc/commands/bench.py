@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..bench import HORIZONS, MODES, plot, record_states, report, run_bench, write_json
 from ..scenario import load_scenario
+from ..scenarios import scenario_file
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[3] / "scenarios" / "thesis-7.1.yaml"
+DEFAULT_SCENARIO = scenario_file()
 
 
 def register(sub) -> None:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-DEFAULT_SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
+from ..scenarios import scenario_dir
+
+DEFAULT_SCENARIOS = scenario_dir()
 
 
 def register(sub) -> None:

@@ -16,7 +16,7 @@ from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
 from uav_mpc.mission import FINAL_STATUS, MissionLog
 
-from . import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 from .recorder import message_class
 
 #: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),

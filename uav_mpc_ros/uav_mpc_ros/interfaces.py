@@ -1,7 +1,8 @@
-"""What every node of the stack agrees on: topics, QoS, time stamps, parameters, the default scenario.
+"""The stack's contract: topics, QoS, time stamps, parameters, the default scenario, run_node.
 
-enemy_pkg and planner_pkg import this module (they exec_depend on sim_pkg), so a topic name or
-a QoS setting is written once. Frame ``map``, ENU, SI units throughout.
+Every node package (sim_pkg, enemy_pkg, planner_pkg) and the bring-up (uav_mpc_bringup) import
+this module, so a topic name or a QoS setting is written once. Frame ``map``, ENU, SI units
+throughout.
 
 Every message of one sample step k carries the same header stamp t_k (integer nanoseconds):
 the simulator stamps the state it publishes, and each node stamps its outputs with the stamp of
@@ -129,8 +130,10 @@ def package_share(package: str) -> Path:
 
 
 def default_scenario() -> str:
-    """The scenario a node flies when given none: thesis-7.1, installed with sim_pkg."""
-    return str(package_share("sim_pkg") / "scenarios" / "thesis-7.1.yaml")
+    """The scenario a node flies when given none: thesis-7.1, shipped with the uav_mpc core."""
+    from uav_mpc.scenarios import scenario_file
+
+    return str(scenario_file())
 
 
 # --- parameters -----------------------------------------------------------------------------

@@ -7,7 +7,7 @@ stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any ot
 appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
 with its publishers. The open chunk is closed and written to the file at least every
 ``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much; everything
-before is readable (sim_pkg.recording reads files without a summary section).
+before is readable (uav_mpc_bringup.recording reads files without a summary section).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from mcap.writer import CompressionType, Writer
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
-from . import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 
 FLUSH_PERIOD_S = 0.25
 DISCOVERY_PERIOD_S = 1.0

@@ -1,6 +1,6 @@
 """Fly one mission through the ROS 2 stack: node processes, recording, outputs, clean shutdown.
 
-``uav-mpc launch`` (uav_mpc.commands.launch) calls :func:`run_mission`. It starts the four nodes
+``uav-mpc launch`` (uav_mpc_bringup.command) calls :func:`run_mission`. It starts the four nodes
 as separate processes through their installed ``lib/<package>/<node>`` executables, each in its
 own session with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, one ``ROS_DOMAIN_ID`` and
 ``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process; starts the
@@ -39,7 +39,7 @@ from pathlib import Path
 from uav_mpc.mission import write_outputs
 from uav_mpc.scenario import Scenario
 
-from . import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 
 #: (package, executable, node name) of the stack, in start order.
 NODES = (("sim_pkg", "sim_node", "sim"), ("enemy_pkg", "enemy_node", "enemy"),
@@ -136,7 +136,7 @@ def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
 def start_node(package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict) -> NodeProcess:
     """Start one node in its own session, output into log_dir/<name>.log."""
     args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}"]
-    config = ifc.package_share("sim_pkg") / "config" / "mission.yaml"
+    config = ifc.package_share("uav_mpc_bringup") / "config" / "mission.yaml"
     args += ["--params-file", str(config)]
     for key, value in params.items():
         args += ["-p", f"{key}:={json.dumps(value) if isinstance(value, bool) else value}"]

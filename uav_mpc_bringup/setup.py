@@ -1,0 +1,23 @@
+"""uav_mpc_bringup: launcher, recorder, recording reader, mission launch file and its config.
+
+``pip install ./uav_mpc_bringup`` (or colcon) installs the ament layout ``ros2 launch`` uses
+(share/uav_mpc_bringup/{package.xml, launch, config}) and registers ``uav-mpc launch`` with the
+core's command line (entry point group ``uav_mpc.commands``).
+"""
+
+from glob import glob
+
+from setuptools import setup
+
+PKG = "uav_mpc_bringup"
+setup(
+    name=PKG, version="0.1.0", license="MIT", packages=[PKG],
+    description="Bring-up of the uav-mpc stack: mission launcher and launch file, MCAP recorder and reader",
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PKG}"]),
+        (f"share/{PKG}", ["package.xml"]),
+        (f"share/{PKG}/launch", glob("launch/*.launch.py")),
+        (f"share/{PKG}/config", glob("config/*.yaml")),
+    ],
+    entry_points={"uav_mpc.commands": [f"launch = {PKG}.command:register"]},
+)

@@ -1,0 +1,1 @@
+"""uav_mpc_bringup: the whole stack started, recorded and read back (see package.xml)."""

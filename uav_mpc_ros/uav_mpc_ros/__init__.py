@@ -1,0 +1,1 @@
+"""uav_mpc_ros: the contract every node of the stack shares (see package.xml)."""
