@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from uav_mpc.estimator import StateEstimator
-from uav_mpc.mission import read_csv, write_outputs
+from uav_mpc.outputs import read_csv, write_outputs
 from uav_mpc.model import UPREV
 from uav_mpc.planners import ClosedLoopPlanner, EnemyObservation, PlannerSetup, make_planner
 from uav_mpc.planners.minmax import MINMAX_METHODS

@@ -39,7 +39,7 @@ from uav_mpc_ros import interfaces as ifc
 from uav_mpc.estimator import StateEstimator
 from uav_mpc.model import NU
 from uav_mpc.scenario import load_scenario
-from uav_mpc.simulation import initial_state
+from uav_mpc.initial import initial_state
 from uav_mpc_msgs.msg import MissionStatus
 
 

@@ -7,8 +7,8 @@ on ``/uav/position`` (from k = 1: the fix taken after the step, as in uav_mpc.si
 waits for the acceleration command stamped t_k on ``/uav/accel_cmd`` and advances:
 it publishes the applied command on ``/uav/accel_applied`` and the drawn disturbance on
 ``/sim/disturbance``, flies command + disturbance for dt, draws the next fix and publishes step
-k + 1. This is the loop order of uav_mpc.simulation.simulate with the planner, estimator and
-defences in other processes.
+k + 1. The step rules (t_k, the end of the mission, the disturbance gate) are the core's
+uav_mpc.clock.MissionClock, the same the headless uav_mpc.simulation.simulate uses.
 
 Time modes (parameter ``realtime``):
 - lockstep (default): the sim advances as soon as the command for the current step arrives,
@@ -48,9 +48,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
+from uav_mpc.clock import MAX_TIME, REACHED_TARGET, MissionClock
+from uav_mpc.initial import initial_heading
+from uav_mpc.noise import NoiseSource
 from uav_mpc.plant import UnicyclePlant
 from uav_mpc.scenario import load_scenario
-from uav_mpc.simulation import NoiseSource, initial_heading
 from uav_mpc_msgs.msg import MissionStatus
 
 from uav_mpc_ros import interfaces as ifc
@@ -58,6 +60,9 @@ from uav_mpc_ros import interfaces as ifc
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
 SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
+#: /mission/status state for the core's end reason ("" while the mission goes on).
+END_STATES = {"": MissionStatus.RUNNING, REACHED_TARGET: MissionStatus.REACHED_TARGET,
+              MAX_TIME: MissionStatus.TIMEOUT}
 
 
 def _seed_check(v: int) -> str | None:
@@ -79,9 +84,8 @@ class SimNode(Node):
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
-        self.scenario = s
-        self.dt = s.planner.dt
-        self.steps = int(math.floor(s.max_time / self.dt + 1e-9))
+        self.clock = MissionClock.of(s)
+        self.dt = self.clock.dt
         self.plant = UnicyclePlant(s.uav.position, s.uav.velocity, initial_heading(s))
         seed = value("seed")
         self.noise = NoiseSource(s, s.seed if seed < 0 else seed)
@@ -162,7 +166,7 @@ class SimNode(Node):
     def advance(self, u: np.ndarray, late: bool) -> None:
         """Fly the step k -> k + 1 with command u (2,) m/s^2 plus the disturbance, and publish step k + 1."""
         stamp = self.stamp()
-        w = self.noise.disturbance() * (self.scenario.noise.process_std > 0)
+        w = self.clock.gate(self.noise.disturbance())
         self.pub_applied.publish(_accel(stamp, u))
         self.pub_disturbance.publish(_accel(stamp, w))
         if late or self.silent:
@@ -172,19 +176,15 @@ class SimNode(Node):
         self.publish_step(self.plant.position + self.noise.measurement())
 
     def publish_step(self, fix: np.ndarray | None) -> None:
-        s = self.scenario
         stamp = self.stamp()
-        t = round(self.k * self.dt, 9)
+        t = self.clock.time(self.k)
         if not self.realtime:
             self.pub_clock.publish(ClockMsg(clock=ifc.to_stamp(stamp)))
         self.pub_odom.publish(self.odometry(stamp))
         if fix is not None:
             self.pub_fix.publish(PointStamped(header=ifc.header(stamp), point=_point(fix)))
-        state, text = MissionStatus.RUNNING, ""
-        if np.linalg.norm(self.plant.position - s.target.position) <= s.target.radius:
-            state, text = MissionStatus.REACHED_TARGET, "reached_target"
-        elif self.k >= self.steps:
-            state, text = MissionStatus.TIMEOUT, "max_time"
+        text = self.clock.end(self.k, self.plant.position) or ""
+        state = END_STATES[text]
         self.pub_mission.publish(MissionStatus(header=ifc.header(stamp), state=state, time_s=t, step=self.k,
                                                message=text))
         if state != MissionStatus.RUNNING:
@@ -205,7 +205,7 @@ class SimNode(Node):
         """Log and diagnose every step flown on the safe command, and the first one in time again."""
         if late:
             self.silent += 1
-            text = (f"no command for step {self.k} (t = {round(self.k * self.dt, 9)} s) in time: flying it on the safe "
+            text = (f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: flying it on the safe "
                     f"command, zero acceleration ({self.silent} step{'s' * (self.silent > 1)} in a row)")
             if self.silent < SILENT_STEPS_ERROR:  # one logging call site per severity (rclpy requires it)
                 level = DiagnosticStatus.WARN

@@ -1,36 +1,70 @@
-"""A flown mission as data: per-step rows, the summary, and the files users rely on.
+"""A flown mission as data: one typed row per sample step, the platforms' rows, the summary.
 
-Both the headless simulator and the ROS launcher (from its recording) produce a
-:class:`MissionLog` and write it with :func:`write_outputs`:
-
-- ``trajectory.csv``: one row per sample step, true plant state at ``t`` and the acceleration
-  applied from ``t`` (``TRAJECTORY_COLUMNS``);
-- ``enemies.csv``: one row per step per platform, true position and true range (``ENEMY_COLUMNS``);
-- ``summary.json``: the keys of :func:`summarise`;
-- ``mission.png``: track with ranges and target, clearance over time, inputs.
+Both the headless simulator and the ROS launcher (from its recording) build
+:class:`TrajectoryRow` rows into a :class:`MissionLog`; :mod:`uav_mpc.outputs` writes it as
+the files users rely on.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-from dataclasses import dataclass, field
-from pathlib import Path
+import math
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from .assumptions import VIOLATION_TOLERANCE_M
 
-TRAJECTORY_COLUMNS = ("t", "x", "y", "vx", "vy", "ux", "uy", "mode", "status", "solve_ms",
-                      "heading", "speed", "wx", "wy", "est_x", "est_y", "est_vx", "est_vy", "cost",
-                      "slack", "g_x", "g_y")
 FINAL_STATUS = "done"  # status of the last row: the state at the end, no command planned
 ENEMY_COLUMNS = ("t", "id", "x", "y", "range", "buffer", "vx", "vy", "active")
 
 
+@dataclass(frozen=True, kw_only=True)
+class TrajectoryRow:
+    """One sample step of a mission; its fields are the columns of ``trajectory.csv``, in order.
+
+    The true state at ``t``, the acceleration applied from ``t`` with its disturbance, the
+    planner's report for the step and the estimate at ``t``. The command fields default to the
+    last row's: no command (status ``done``, zero input, no cost).
+    """
+
+    t: float  # s, mission time t_k
+    x: float  # m, true position
+    y: float
+    vx: float  # m/s, true velocity
+    vy: float
+    ux: float = 0.0  # m/s^2, command applied from t
+    uy: float = 0.0
+    mode: str  # planner mode
+    status: str = FINAL_STATUS  # the planner's solver status for the step
+    solve_ms: float = 0.0  # ms, planner step time
+    heading: float  # rad, ENU from +x
+    speed: float  # m/s, signed forward speed
+    wx: float = 0.0  # m/s^2, disturbance flown with the command
+    wy: float = 0.0
+    est_x: float  # m, Kalman estimate of the position (nan: none)
+    est_y: float
+    est_vx: float  # m/s, Kalman estimate of the velocity
+    est_vy: float
+    cost: float = math.nan  # the planner's cost
+    slack: float = 0.0  # the planner's constraint slack
+    g_x: float = 0.0  # m/s^2, first decision of the plan (its v_0)
+    g_y: float = 0.0
+
+    def as_dict(self) -> dict:
+        """The row keyed by column name (what :attr:`MissionLog.trajectory` holds)."""
+        return {name: getattr(self, name) for name in TRAJECTORY_COLUMNS}
+
+
+#: Columns of trajectory.csv: the fields of TrajectoryRow.
+TRAJECTORY_COLUMNS = tuple(f.name for f in fields(TrajectoryRow))
+
+
 @dataclass
 class MissionLog:
-    """Rows of a mission. ``trajectory`` and ``enemies`` hold dicts keyed by the column names."""
+    """Rows of a mission. ``trajectory`` and ``enemies`` hold dicts keyed by the column names.
+
+    ``trajectory`` rows are :meth:`TrajectoryRow.as_dict`; ``enemies`` rows have ENEMY_COLUMNS.
+    """
 
     scenario: str
     mode: str
@@ -41,9 +75,9 @@ class MissionLog:
     reached_target: bool = False
     time_s: float = 0.0
     end_reason: str = ""
-    notes: list[str] = field(default_factory=list)
 
     def enemy_ids(self) -> list[str]:
+        """Platform ids in order of first appearance."""
         return list(dict.fromkeys(r["id"] for r in self.enemies))
 
     def clearances(self) -> tuple[np.ndarray, np.ndarray]:
@@ -96,40 +130,3 @@ def summarise(log: MissionLog) -> dict:
         "end_reason": log.end_reason,
         "violation_tolerance_m": VIOLATION_TOLERANCE_M,
     }
-
-
-def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict]) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
-
-
-def read_csv(path: Path) -> list[dict]:
-    """Read a trajectory/enemies CSV back, numbers as floats."""
-    out = []
-    with Path(path).open() as fh:
-        for r in csv.DictReader(fh):
-            row = {}
-            for k, v in r.items():
-                try:
-                    row[k] = float(v)
-                except (TypeError, ValueError):
-                    row[k] = v
-            out.append(row)
-    return out
-
-
-def write_outputs(log: MissionLog, out: str | Path, scenario=None, plot: bool = True) -> dict:
-    """Write trajectory.csv, enemies.csv, summary.json and (optionally) mission.png into ``out``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    _write_csv(out / "trajectory.csv", TRAJECTORY_COLUMNS, log.trajectory)
-    _write_csv(out / "enemies.csv", ENEMY_COLUMNS, log.enemies)
-    summary = summarise(log)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    if plot:
-        from .plotting import plot_mission
-        plot_mission(log, out / "mission.png", scenario)
-    return summary

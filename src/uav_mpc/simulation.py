@@ -13,45 +13,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from .clock import REACHED_TARGET, MissionClock
 from .enemies import DefenceSystem
 from .estimator import StateEstimator
-from .mission import FINAL_STATUS, MissionLog
-from .model import NU, NX
+from .initial import initial_heading, initial_state
+from .mission import MissionLog, TrajectoryRow
+from .model import NU
+from .noise import NoiseSource
 from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .plant import UnicyclePlant
 from .scenario import Scenario
-
-
-class NoiseSource:
-    """Process disturbance (m/s^2, clipped to +/- bound unless bound = 0) and measurement noise (m).
-
-    Two independent streams spawned from ``seed`` so that changing one noise level leaves the
-    other realisation unchanged.
-    """
-
-    def __init__(self, scenario: Scenario, seed: int):
-        self.noise = scenario.noise
-        proc, meas = np.random.SeedSequence(seed).spawn(2)
-        self._proc, self._meas = np.random.default_rng(proc), np.random.default_rng(meas)
-
-    def disturbance(self) -> np.ndarray:
-        w = self._proc.standard_normal(NU) * self.noise.process_std
-        b = self.noise.process_bound
-        return np.clip(w, -b, b) if b > 0 else w
-
-    def measurement(self) -> np.ndarray:
-        return self._meas.standard_normal(2) * self.noise.measurement_std
-
-
-def initial_state(scenario: Scenario) -> np.ndarray:
-    """The extended state (6,) at t = 0: position, velocity, zero previous input."""
-    return np.concatenate([scenario.uav.position, scenario.uav.velocity, np.zeros(NX - 4)])
-
-
-def initial_heading(scenario: Scenario) -> float:
-    """Heading (rad) of a UAV that starts at rest: towards the target."""
-    d = scenario.target.position - scenario.uav.position
-    return float(np.arctan2(d[1], d[0]))
 
 
 def observe(defences: DefenceSystem) -> list[EnemyObservation]:
@@ -60,6 +31,7 @@ def observe(defences: DefenceSystem) -> list[EnemyObservation]:
 
 
 def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:
+    """The platforms' rows of enemies.csv at time t (s)."""
     return [dict(t=t, id=p.id, x=float(p.position[0]), y=float(p.position[1]), range=p.range,
                  buffer=p.config.buffer, vx=float(p.velocity[0]), vy=float(p.velocity[1]), active=int(p.active))
             for p in defences.platforms]
@@ -81,32 +53,31 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     if planner is None:
         planner = make_planner(mode, PlannerSetup.from_scenario(scenario, horizon=horizon, **setup_overrides))
     mode = planner.name
-    dt = scenario.planner.dt
+    clock = MissionClock.of(scenario)
+    dt = clock.dt
     plant = UnicyclePlant(scenario.uav.position, scenario.uav.velocity, initial_heading(scenario))
     defences = DefenceSystem(scenario.enemies, scenario.defence_layers, scenario.target.position)
     x0 = initial_state(scenario)
     estimator = StateEstimator(dt, x0, scenario.noise.process_std, scenario.noise.measurement_std)
     noise = NoiseSource(scenario, seed)
     log = MissionLog(scenario.name, mode, seed, dt)
-    steps = int(np.floor(scenario.max_time / dt + 1e-9))
-    for k in range(steps + 1):
-        t = round(k * dt, 9)
+    for k in range(clock.steps + 1):
+        t = clock.time(k)
         p = plant.position
         log.enemies.extend(enemy_rows(t, defences))
-        if np.linalg.norm(p - scenario.target.position) <= scenario.target.radius:
-            log.reached_target, log.end_reason = True, "reached_target"
-            log.trajectory.append(_row(t, plant, np.zeros(2), np.zeros(2), estimator, mode, FINAL_STATUS, 0.0, np.nan, 0.0,
-                                       np.zeros(2)))
-            break
-        if k == steps:
-            log.end_reason = "max_time"
-            log.trajectory.append(_row(t, plant, np.zeros(2), np.zeros(2), estimator, mode, FINAL_STATUS, 0.0, np.nan, 0.0,
-                                       np.zeros(2)))
+        end = clock.end(k, p)
+        if end:
+            log.reached_target, log.end_reason = end == REACHED_TARGET, end
+            log.trajectory.append(TrajectoryRow(**_state(t, plant, estimator), mode=mode).as_dict())
             break
         plan = planner.plan(estimator.x, observe(defences))
-        w = noise.disturbance() * (scenario.noise.process_std > 0)
-        log.trajectory.append(_row(t, plant, plan.u, w, estimator, mode, plan.status, plan.solve_ms, plan.cost,
-                                   plan.slack, plan.v[:NU] if plan.v.size else np.zeros(2)))
+        w = clock.gate(noise.disturbance())
+        g = plan.v[:NU] if plan.v.size else np.zeros(2)
+        log.trajectory.append(TrajectoryRow(
+            **_state(t, plant, estimator), mode=mode, ux=float(plan.u[0]), uy=float(plan.u[1]),
+            wx=float(w[0]), wy=float(w[1]), status=plan.status, solve_ms=float(plan.solve_ms),
+            cost=float(plan.cost), slack=float(plan.slack), g_x=float(g[0]), g_y=float(g[1]),
+        ).as_dict())
         defences.step(p, dt)
         plant.step(plan.u + w, dt)
         estimator.predict(plan.du)
@@ -115,11 +86,10 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     return log
 
 
-def _row(t, plant, u, w, estimator, mode, status, solve_ms, cost, slack, g) -> dict:
+def _state(t: float, plant: UnicyclePlant, estimator: StateEstimator) -> dict:
+    """The state fields of a TrajectoryRow: true state and estimate at t."""
     xh = estimator.x
     v = plant.velocity
     return dict(t=t, x=float(plant.s[0]), y=float(plant.s[1]), vx=float(v[0]), vy=float(v[1]),
-                ux=float(u[0]), uy=float(u[1]), mode=mode, status=status, solve_ms=float(solve_ms),
-                heading=float(plant.s[2]), speed=float(plant.s[3]), wx=float(w[0]), wy=float(w[1]),
-                est_x=float(xh[0]), est_y=float(xh[1]), est_vx=float(xh[2]), est_vy=float(xh[3]),
-                cost=float(cost), slack=float(slack), g_x=float(g[0]), g_y=float(g[1]))
+                heading=float(plant.s[2]), speed=float(plant.s[3]), est_x=float(xh[0]),
+                est_y=float(xh[1]), est_vx=float(xh[2]), est_vy=float(xh[3]))

@@ -27,7 +27,7 @@ from uav_mpc.estimator import StateEstimator
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import PlannerSetup, make_planner
 from uav_mpc.scenario import load_scenario
-from uav_mpc.simulation import initial_state
+from uav_mpc.initial import initial_state
 
 from .conftest import SCENARIOS, descendants, flying
 

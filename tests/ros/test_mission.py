@@ -12,7 +12,7 @@ import pytest
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_bringup.recording import decode, mission_log, read
 
-from uav_mpc.mission import read_csv
+from uav_mpc.outputs import read_csv
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import simulate
 

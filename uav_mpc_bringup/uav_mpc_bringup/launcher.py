@@ -36,7 +36,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from uav_mpc.mission import write_outputs
+from uav_mpc.outputs import write_outputs
 from uav_mpc.scenario import Scenario
 
 from uav_mpc_ros import interfaces as ifc

@@ -14,7 +14,7 @@ from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
-from uav_mpc.mission import FINAL_STATUS, MissionLog
+from uav_mpc.mission import MissionLog, TrajectoryRow
 
 from uav_mpc_ros import interfaces as ifc
 from .recorder import message_class
@@ -23,7 +23,8 @@ from .recorder import message_class
 #: scenario_path, scenario_yaml (the file's text), mode, seed, dt (s) and realtime (true|false).
 METADATA = "uav_mpc"
 
-#: Status of a step the simulator flew on a held command because no command came in time.
+#: Status of a step the simulator flew on its safe command (zero acceleration, sim_pkg.sim_node)
+#: because no command came in time. The value is a trajectory.csv interface, kept as it was.
 HELD_STATUS = "held"
 
 
@@ -75,7 +76,7 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
 
     One trajectory row per step the simulator announced on /mission/status: the true state at
     t_k, the command applied from t_k with its disturbance, the estimate at t_k, and the planner's
-    status for t_k (``held`` if the simulator had to hold the previous command). The last row is
+    status for t_k (``held`` if the simulator flew the step on its safe command). The last row is
     the state where the mission ended (status ``done``, no command). ``end_reason`` overrides
     the simulator's (the launcher passes why it stopped a mission early).
     """
@@ -96,32 +97,31 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
         if stamp in enemies:
             log.enemies.extend(_enemy_rows(t, enemies[stamp]))
         final = st.state != st.RUNNING or stamp not in applied
-        row = _state_row(t, odom[stamp], est.get(stamp))
+        state = _state(t, odom[stamp], est.get(stamp))
         if final:
-            row.update(ux=0.0, uy=0.0, wx=0.0, wy=0.0, mode=mode, status=FINAL_STATUS, solve_ms=0.0, cost=np.nan,
-                       slack=0.0, g_x=0.0, g_y=0.0)
-            log.trajectory.append(row)
+            log.trajectory.append(TrajectoryRow(**state, mode=mode).as_dict())
             log.reached_target = st.state == st.REACHED_TARGET
             log.end_reason = st.message if st.state != st.RUNNING else "aborted"
             break
         u, w = applied[stamp].accel.linear, dist[stamp].accel.linear if stamp in dist else None
-        row.update(ux=u.x, uy=u.y, wx=w.x if w else 0.0, wy=w.y if w else 0.0)
+        command = dict(ux=u.x, uy=u.y, wx=w.x if w else 0.0, wy=w.y if w else 0.0)
         ps = status.get(stamp)
         if ps is not None and np.allclose([u.x, u.y], list(ps.first_input), rtol=0, atol=1e-12):
             mode = ps.mode
             g = list(ps.first_decision) or [0.0, 0.0]
-            row.update(mode=mode, status=ps.solver_status, solve_ms=ps.solve_time_ms, cost=ps.cost, slack=ps.slack,
-                       g_x=g[0], g_y=g[1])
+            command.update(status=ps.solver_status, solve_ms=ps.solve_time_ms, cost=ps.cost,
+                           slack=ps.slack, g_x=g[0], g_y=g[1])
         else:
-            row.update(mode=mode, status=HELD_STATUS, solve_ms=0.0, cost=np.nan, slack=0.0, g_x=0.0, g_y=0.0)
-        log.trajectory.append(row)
+            command.update(status=HELD_STATUS)
+        log.trajectory.append(TrajectoryRow(**state, **command, mode=mode).as_dict())
     if end_reason:
         log.end_reason = end_reason
     log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
     return log
 
 
-def _state_row(t: float, odom, est) -> dict:
+def _state(t: float, odom, est) -> dict:
+    """The state fields of a TrajectoryRow: true state (odometry) and estimate (or nan) at t."""
     heading = ifc.quaternion_yaw(odom.pose.pose.orientation)
     speed = odom.twist.twist.linear.x
     p = odom.pose.pose.position

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ..mission import write_outputs
+from ..outputs import write_outputs
 from ..planners.qp import QP_SOLVERS
 from ..scenario import load_scenario
 from ..simulation import simulate
