@@ -59,7 +59,8 @@ from threadpoolctl import threadpool_info, threadpool_limits
 from uav_mpc.assumptions import MAX_HORIZON
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
-from uav_mpc.scenario import MODES, Scenario, ScenarioError, load_scenario
+from uav_mpc.rules import MODE, MODES
+from uav_mpc.scenario import Scenario, ScenarioError, load_scenario
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -68,20 +69,9 @@ LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # an
 STALE_PERIODS = 2  # an input older than this many sample periods is stale (issue 5)
 
 
-def _mode_check(v: str) -> str | None:
-    return None if v in MODES else f"expected one of {', '.join(MODES)}, got {v!r}"
-
-
-def _deflection_check(v: float) -> str | None:
-    return None if math.isfinite(v) and 0 <= v < 90 else f"expected degrees in [0, 90), got {v!r}"
-
-
-def _bound_check(v: float) -> str | None:
-    return None if math.isfinite(v) and v >= 0 else f"expected a finite number >= 0 (m/s^2), got {v!r}"
-
-
-def _horizon_check(v: int) -> str | None:
-    return None if 1 <= v <= MAX_HORIZON else f"expected an integer in [1, {MAX_HORIZON}], got {v!r}"
+def _field_check(name: str):
+    """The check of a parameter that is the PlannerSetup field ``name``: the set-up's own rule."""
+    return lambda v: PlannerSetup.problem(name, v)
 
 
 def planner_setup(values: dict) -> tuple[Scenario, PlannerSetup]:
@@ -111,14 +101,18 @@ class PlannerNode(Node):
         s = load_scenario(self.get_parameter("scenario").value)
         p = s.planner
         self.params.declare(
-            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", _mode_check),
-            ifc.Param("horizon", p.horizon, "prediction horizon N (steps)", _horizon_check, (1, MAX_HORIZON)),
-            ifc.Param("q", p.q, "weight on the position error (> 0)", ifc.positive, (1e-9, 1e9)),
-            ifc.Param("r", p.r, "weight on the input increments (> 0)", ifc.positive, (1e-9, 1e9)),
+            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", MODE.reason),
+            ifc.Param("horizon", p.horizon, "prediction horizon N (steps)", _field_check("horizon"),
+                      (1, MAX_HORIZON)),
+            ifc.Param("q", p.q, "weight on the position error (> 0)", _field_check("q"),
+                      (1e-9, 1e9)),
+            ifc.Param("r", p.r, "weight on the input increments (> 0)", _field_check("r"),
+                      (1e-9, 1e9)),
             ifc.Param("deflection_deg", p.deflection_deg, "head-on deflection angle (deg, 0 = off)",
-                      _deflection_check, (0.0, 90.0)),
-            ifc.Param("disturbance_bound", s.disturbance_bound, "per-axis disturbance bound minmax assumes (m/s^2)",
-                      _bound_check, (0.0, 1e3)),
+                      _field_check("deflection_deg"), (0.0, 90.0)),
+            ifc.Param("disturbance_bound", s.disturbance_bound,
+                      "per-axis disturbance bound minmax assumes (m/s^2)",
+                      _field_check("disturbance_bound"), (0.0, 1e3)),
         )
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None

@@ -30,13 +30,13 @@ from threadpoolctl import threadpool_limits
 
 from .baselines import CvxpyFresh, CvxpyLoops
 from .planners import EnemyObservation, PlannerSetup, make_planner
+from .rules import MODES as _PLANNERS
 from .scenario import Scenario
 from .simulation import simulate
 
-MODES = ("nominal", "closed_loop", "minmax", "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
+#: The three planners of the thesis's Figs 7.6/7.7, the exact reference and the cvxpy baselines.
+MODES = (*_PLANNERS, "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 HORIZONS = (1, 2, 5, 10, 15, 20, 25, 30)
-#: The three planners of the thesis's Figs 7.6/7.7, the reference and the baselines.
-PLANNER_MODES = ("nominal", "closed_loop", "minmax")
 BASELINE_MODES = ("baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 SLOW_MODES = ("reference_sdp", "baseline_cvxpy_loops")
 #: Seconds of replay a slow mode may spend per horizon, and its fewest states.

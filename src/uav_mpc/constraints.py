@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assumptions import DEFLECTION_DEFAULT_SIDE, SPEED_POLYGON_SIDES
+from .rules import DEFLECTION_TRIGGER_DEG
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class EnemyConstraintBuilder:
     """
 
     deflection: float = 0.0
-    trigger: float = np.deg2rad(22.5)
+    trigger: float = np.deg2rad(DEFLECTION_TRIGGER_DEG)
     sides: dict[str, int] = field(default_factory=dict)
 
     def build(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray,

@@ -69,7 +69,3 @@ class DefenceSystem:
                 v *= p.config.speed_max / speed
             p.velocity = v
             p.position = p.position + v * dt
-
-    def clearances(self, uav: np.ndarray) -> np.ndarray:
-        """Distance (m) from the UAV to each platform minus its true range; negative = inside."""
-        return np.array([np.linalg.norm(uav - p.position) - p.range for p in self.platforms])

@@ -10,7 +10,7 @@ input (unreadable, not UTF-8, not YAML, any YAML document) raises anything else.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -18,8 +18,7 @@ import numpy as np
 import yaml
 
 from .assumptions import DEFAULT_PURSUIT_GAIN
-
-MODES = ("nominal", "closed_loop", "minmax")
+from .rules import DEFLECTION, DEFLECTION_TRIGGER_DEG, MODES, NONNEGATIVE, POSITIVE, TRIGGER
 
 
 class ScenarioError(ValueError):
@@ -103,9 +102,6 @@ class Scenario:
         b = self.planner.disturbance_bound
         return self.noise.process_bound if b is None else b
 
-    def with_planner(self, **changes: Any) -> "Scenario":
-        """A copy with planner fields replaced (e.g. ``mode``, ``horizon``)."""
-        return replace(self, planner=replace(self.planner, **changes))
 
 
 # --- validation helpers ------------------------------------------------------------------
@@ -204,8 +200,8 @@ class _Checker:
         return tuple(float(r) for r in v)
 
 
-_POSITIVE = dict(check=lambda v: v > 0, expected="a finite number > 0")
-_NONNEG = dict(check=lambda v: v >= 0, expected="a finite number >= 0")
+_POSITIVE = dict(check=POSITIVE.holds, expected=POSITIVE.expected)
+_NONNEG = dict(check=NONNEGATIVE.holds, expected=NONNEGATIVE.expected)
 
 
 def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
@@ -228,9 +224,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         q=c.number(p, "q", "planner.q", **_POSITIVE),
         r=c.number(p, "r", "planner.r", **_POSITIVE),
         deflection_deg=c.number(p, "deflection_deg", "planner.deflection_deg",
-                                lambda v: 0 <= v < 90, "degrees in [0, 90)", 0.0),
+                                DEFLECTION.holds, DEFLECTION.expected, 0.0),
         deflection_trigger_deg=c.number(p, "deflection_trigger_deg", "planner.deflection_trigger_deg",
-                                        lambda v: 0 <= v <= 180, "degrees in [0, 180]", 22.5),
+                                        TRIGGER.holds, TRIGGER.expected, DEFLECTION_TRIGGER_DEG),
         disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
                            if "disturbance_bound" in p else None),
     )

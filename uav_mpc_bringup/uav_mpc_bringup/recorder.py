@@ -63,7 +63,6 @@ class Recorder:
         self.writer.add_metadata(name, metadata)
         self.schemas: dict[str, int] = {}
         self.subscriptions: dict[str, object] = {}
-        self.counts: dict[str, int] = {}
         self.unrecordable: set[str] = set()
         self.dirty = False
         self.last_write = time.monotonic()
@@ -90,13 +89,11 @@ class Recorder:
             self.unrecordable.add(topic)
             return
         channel = self.writer.register_channel(topic, "cdr", self.schemas[typename])
-        self.counts[topic] = 0
         listener = self.listeners.get(topic)
 
         def write(data: bytes) -> None:
             now = time.time_ns()
             self.writer.add_message(channel, log_time=now, data=data, publish_time=now)
-            self.counts[topic] += 1
             self.dirty = True
             self.last_write = time.monotonic()
             if listener is not None:

@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from uav_mpc.rules import POSITIVE
 
 FRAME = "map"
 BODY_FRAME = "base_link"
@@ -220,7 +221,8 @@ def scenario_param(read_only: bool) -> Param:
 
 
 def positive(v: float) -> str | None:
-    return None if math.isfinite(v) and v > 0 else f"expected a finite number > 0, got {v!r}"
+    """Parameter check: None if ``v`` is a finite number > 0, else the reason (uav_mpc.rules)."""
+    return POSITIVE.reason(v)
 
 
 # --- running a node -------------------------------------------------------------------------

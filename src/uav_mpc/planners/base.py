@@ -14,10 +14,16 @@ import numpy as np
 
 from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
+from ..rules import (DEFLECTION, DEFLECTION_TRIGGER_DEG, HORIZON, MINMAX_METHODS, NONNEGATIVE,
+                     POSITIVE, PROPAGATIONS, TRIGGER, Rule, one_of)
 from ..scenario import Scenario
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
 
 log = logging.getLogger(__name__)
+
+
+def _point(v) -> bool:
+    return np.shape(v) == (2,) and bool(np.all(np.isfinite(v)))
 
 
 @dataclass(frozen=True)
@@ -36,30 +42,27 @@ class PlannerSetup:
     accel_max: float
     target: np.ndarray
     deflection_deg: float = 0.0
-    deflection_trigger_deg: float = 22.5
+    deflection_trigger_deg: float = DEFLECTION_TRIGGER_DEG
     disturbance_bound: float = 0.0
     solver: str = "daqp"
     minmax_method: str = "tau_qp"  # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
     propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
 
     def __post_init__(self):
-        if self.horizon < 1:
-            raise ValueError(f"horizon: expected an integer >= 1, got {self.horizon}")
-        if self.solver not in QP_SOLVERS:
-            raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
-        if self.minmax_method not in ("sdp", "tau_qp"):
-            raise ValueError(f"minmax_method: expected sdp or tau_qp, got {self.minmax_method!r}")
-        if self.propagation not in ("closed_loop", "open_loop"):
-            raise ValueError(f"propagation: expected closed_loop or open_loop, got {self.propagation!r}")
-        for name in ("dt", "q", "r", "speed_max", "accel_max"):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
-                raise ValueError(f"{name}: expected a finite number > 0, got {v!r}")
-        if not np.isfinite(self.disturbance_bound) or self.disturbance_bound < 0:
-            raise ValueError(f"disturbance_bound: expected a finite number >= 0, got {self.disturbance_bound!r}")
+        """Check every field against its rule (:data:`FIELD_RULES`); raise ValueError naming it."""
+        for name in FIELD_RULES:
+            reason = self.problem(name, getattr(self, name))
+            if reason:
+                raise ValueError(f"{name}: {reason}")
+
+    @staticmethod
+    def problem(name: str, value) -> str | None:
+        """Why ``value`` is not valid for the field ``name`` (``expected ..., got ...``), or None."""
+        return FIELD_RULES[name].reason(value)
 
     @classmethod
     def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
+        """The set-up of scenario ``s``, with ``overrides`` (None values ignored) replacing fields."""
         p = s.planner
         fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
                       accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
@@ -67,6 +70,16 @@ class PlannerSetup:
                       disturbance_bound=s.disturbance_bound)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
+
+
+#: The rule of each PlannerSetup field.
+FIELD_RULES: dict[str, Rule] = {
+    "dt": POSITIVE, "horizon": HORIZON, "q": POSITIVE, "r": POSITIVE, "speed_max": POSITIVE,
+    "accel_max": POSITIVE, "target": Rule("two finite numbers (m)", _point),
+    "deflection_deg": DEFLECTION, "deflection_trigger_deg": TRIGGER,
+    "disturbance_bound": NONNEGATIVE, "solver": one_of(QP_SOLVERS),
+    "minmax_method": one_of(MINMAX_METHODS), "propagation": one_of(PROPAGATIONS),
+}
 
 
 @dataclass(frozen=True)

@@ -35,11 +35,10 @@ import numpy as np
 
 from ..assumptions import SLACK_PENALTY
 from ..model import Predictions, closed_loop_predictions
+from ..rules import MINMAX_METHODS  # noqa: F401  (the methods this module implements)
 from .base import MpcPlanner
 from .qp import QpResult
 from .tau_qp import TauQp
-
-MINMAX_METHODS = ("sdp", "tau_qp")
 
 
 class _Sdp:

@@ -1,0 +1,59 @@
+"""The rules a planner's settings obey, each written once.
+
+The scenario parser (:mod:`uav_mpc.scenario`), :class:`uav_mpc.planners.PlannerSetup` and the
+planner node's parameter checks all use these; none of them restates a range.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from .assumptions import MAX_HORIZON
+
+#: Planner modes, in the order the thesis introduces them (chapters 5, 6, 7).
+MODES = ("nominal", "closed_loop", "minmax")
+#: How minmax solves its relaxation: the exact SDP reference or the fast tau-QP (planners/minmax.py).
+MINMAX_METHODS = ("sdp", "tau_qp")
+#: Disturbance propagation of minmax over the horizon.
+PROPAGATIONS = ("closed_loop", "open_loop")
+#: Head-on deflection is applied when the UAV heading is within this angle of the direction to
+#: the platform (thesis sec. 5.3: 22.5 deg, "obtained through trial and error").
+DEFLECTION_TRIGGER_DEG = 22.5
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A check on one value: ``holds(value)``, and ``expected``, what a valid value is, in words."""
+
+    expected: str
+    holds: Callable[[Any], bool]
+
+    def reason(self, value: Any) -> str | None:
+        """None if ``value`` obeys the rule, else ``expected ..., got ...``."""
+        try:
+            ok = bool(self.holds(value))
+        except (TypeError, ValueError):
+            ok = False
+        return None if ok else f"expected {self.expected}, got {value!r}"
+
+
+def one_of(names: tuple[str, ...]) -> Rule:
+    """The rule "one of ``names``"."""
+    return Rule(f"one of {', '.join(names)}", lambda v: v in names)
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+
+
+POSITIVE = Rule("a finite number > 0", lambda v: _number(v) and v > 0)
+NONNEGATIVE = Rule("a finite number >= 0", lambda v: _number(v) and v >= 0)
+#: Head-on deflection angle (deg, 0 = off).
+DEFLECTION = Rule("degrees in [0, 90)", lambda v: _number(v) and 0 <= v < 90)
+TRIGGER = Rule("degrees in [0, 180]", lambda v: _number(v) and 0 <= v <= 180)
+HORIZON = Rule(f"an integer in [1, {MAX_HORIZON}]",
+               lambda v: _number(v) and int(v) == v and 1 <= v <= MAX_HORIZON)
+MODE = one_of(MODES)
