@@ -5,9 +5,10 @@ from pathlib import Path
 import pytest
 
 from uav_mpc.scenario import load_scenario
+from uav_mpc.scenarios import scenario_dir
 
 REPO = Path(__file__).resolve().parents[1]
-SCENARIOS = REPO / "scenarios"
+SCENARIOS = scenario_dir()
 
 
 @pytest.fixture(scope="session")

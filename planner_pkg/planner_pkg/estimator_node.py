@@ -7,7 +7,7 @@ the command the simulator applied from t_k (``/uav/accel_applied``, stamped t_k)
 and publishes the estimate at t_{k+1} on ``/uav/estimate``: nav_msgs/Odometry with pose and twist
 both in ``map`` (``child_frame_id`` map: the filter's states are map-frame position and velocity,
 it has no heading) and their covariance blocks. Messages are paired by stamp, so the two inputs
-may arrive in either order. The order is that of uav_mpc.simulation.simulate.
+may arrive in either order, as in uav_mpc.simulation.simulate (predict, then fuse).
 
 Bad fixes: a fix with NaN/inf coordinates is skipped by StateEstimator.update with a warning,
 and the estimate published for its stamp is the prediction alone (its covariance grows). A fix
@@ -20,8 +20,8 @@ simulator's latched history arrives first, oldest first. If it still holds the s
 (the mission is younger than the history depth) the filter starts from the prior at t_0 and
 replays every fix since, which gives exactly the estimates it would have had. Otherwise it
 starts from the two oldest consecutive fixes y_a, y_b (stamps t_a, t_b = t_a + dt) and the
-command u_a applied between them: position y_b, velocity (y_b - y_a)/dt + u_a dt/2 (exact for
-the double integrator without disturbance), previous input u_a, the prior covariance of
+command u_a applied between them (uav_mpc.estimator.two_fix_start: position y_b, velocity
+(y_b - y_a)/dt + u_a dt/2, previous input u_a), the prior covariance of
 uav_mpc.assumptions.INITIAL_COV, and replays the later fixes of the history up to the current
 step. (The dead estimator's own latched estimates die with it, so there is no last estimate to
 resume from.)
@@ -36,7 +36,7 @@ from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc.estimator import StateEstimator
+from uav_mpc.estimator import StateEstimator, two_fix_start
 from uav_mpc.model import NU
 from uav_mpc.scenario import load_scenario
 from uav_mpc.initial import initial_state
@@ -103,19 +103,17 @@ class EstimatorNode(Node):
         return k if k >= 0 and stamp == self.t0 + ifc.step_ns(k, self.dt) else None
 
     def start_from_fixes(self) -> None:
-        """Two-point start from the oldest consecutive finite fixes and the command between them (module docstring)."""
-        stamps = sorted(t for t in self.fixes if self.step_of(t) is not None and np.all(np.isfinite(self.fixes[t])))
-        for ta, tb in zip(stamps, stamps[1:]):
-            if self.step_of(tb) == self.step_of(ta) + 1:
-                if ta not in self.applied:
-                    return  # wait for the command flown from t_a
-                ya, yb, ua = self.fixes[ta], self.fixes[tb], self.applied[ta]
-                s = self.scenario
-                x0 = np.concatenate([yb, (yb - ya) / self.dt + ua * self.dt / 2, ua])
-                self.filter = StateEstimator(self.dt, x0, s.noise.process_std, s.noise.measurement_std)
-                self.get_logger().info(f"started from the fixes at t = {self.time(ta)} and {self.time(tb)} s")
-                self.start(tb, ua)
-                return
+        """Two-point start (uav_mpc.estimator.two_fix_start) from the latched fixes and commands."""
+        on_grid = lambda d: {self.step_of(t): v for t, v in d.items() if self.step_of(t) is not None}  # noqa: E731
+        start = two_fix_start(on_grid(self.fixes), on_grid(self.applied), self.dt)
+        if start is None:
+            return  # no two consecutive fixes yet, or the command flown between them not yet
+        ka, kb, x0 = start
+        ta, tb = (self.t0 + ifc.step_ns(k, self.dt) for k in (ka, kb))
+        s = self.scenario
+        self.filter = StateEstimator(self.dt, x0, s.noise.process_std, s.noise.measurement_std)
+        self.get_logger().info(f"started from the fixes at t = {self.time(ta)} and {self.time(tb)} s")
+        self.start(tb, self.applied[ta])
 
     def fuse(self) -> None:
         """Fuse the fixes in stamp order, each once the commands applied up to it are known (A.1-A.5).

@@ -11,6 +11,9 @@ predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with 
 command applied before t_k, and plans only while the status says RUNNING, so the last step of a
 mission is never planned; without it (a replay, a real vehicle) estimate and platforms suffice.
 
+Which step to plan, restart gating and staleness are the core's uav_mpc.scheduler.InputScheduler
+(unit-tested without DDS); this node feeds it its messages and publishes what it plans.
+
 Stale inputs: time here is the stamps' ROS time, and "now" is the newest step the simulator
 announced (the newest estimate or platforms without a simulator). When the newest estimate or
 enemy picture is more than two sample periods older than now, the planner publishes for now
@@ -44,7 +47,6 @@ OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -57,16 +59,16 @@ from rclpy.node import Node
 from uav_mpc_ros import interfaces as ifc
 from threadpoolctl import threadpool_info, threadpool_limits
 from uav_mpc.assumptions import MAX_HORIZON
-from uav_mpc.model import NU, UPREV
+from uav_mpc.model import NU
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.rules import MODE, MODES
+from uav_mpc.scheduler import InputScheduler
 from uav_mpc.scenario import Scenario, ScenarioError, load_scenario
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
-STALE_PERIODS = 2  # an input older than this many sample periods is stale (issue 5)
 
 
 def _field_check(name: str):
@@ -119,19 +121,10 @@ class PlannerNode(Node):
         self.scenario = s
         self.rebuild = True  # build the planner at the next control step
         self.started_ns = time.time_ns()  # messages published before this (wall time) are the mission's past
-        self.last_stamp = -1
-        self.running: dict[int, int] | None = None  # stamp -> step said RUNNING (None: no simulator heard)
-        self.live: set[int] = set()  # stamps of the RUNNING statuses published while this process listens
-        self.now = -1  # newest step stamp heard live (module docstring)
-        self.first_live: int | None = None
-        self.t0 = 0  # stamp of the mission's step 0 (from /mission/status), for mission times in messages
+        self.inputs = InputScheduler(p.dt)
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.stale: list[str] = []  # what was stale at the last step
-        # Inputs by stamp: those not planned yet, and the newest of the planned ones.
-        self.estimates: dict[int, np.ndarray] = {}  # stamp -> [x, y, vx, vy]
-        self.enemies: dict[int, list[EnemyObservation]] = {}
-        self.applied: dict[int, np.ndarray] = {}  # stamp -> command applied from it (the sim's, else ours)
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.STACK_QOS)  # noqa: E731
         self.pub_cmd = pub(AccelStamped, ifc.COMMAND)
         self.pub_status = pub(PlannerStatus, ifc.PLANNER_STATUS)
@@ -151,138 +144,77 @@ class PlannerNode(Node):
         self.get_logger().info("accepted " + ", ".join(f"{p.name} = {p.value}" for p in params)
                                + ": applied at the next control step")
 
-    # --- inputs ---------------------------------------------------------------------------
+    # --- inputs: into the scheduler -------------------------------------------------------
+
+    def live(self, info) -> bool:
+        """Whether a message was published while this process listens (not the latched past)."""
+        return info["source_timestamp"] >= self.started_ns
 
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
-        stamp = ifc.stamp_ns(msg.header.stamp)
-        self.estimates[stamp] = np.array([p.x, p.y, v.x, v.y])
-        self.heard(stamp, info, announces=self.running is None)
+        self.inputs.estimate(ifc.stamp_ns(msg.header.stamp), [p.x, p.y, v.x, v.y], self.live(info))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
-        stamp = ifc.stamp_ns(msg.header.stamp)
-        self.enemies[stamp] = [
-            EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed)
-            for e in msg.enemies]
-        self.heard(stamp, info, announces=self.running is None)
+        enemies = [EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer,
+                                    e.reach_speed) for e in msg.enemies]
+        self.inputs.platforms(ifc.stamp_ns(msg.header.stamp), enemies, self.live(info))
         self.step()
 
     def on_mission(self, msg: MissionStatus, info) -> None:
-        self.running = self.running or {}
-        if msg.state == MissionStatus.RUNNING:
-            stamp = ifc.stamp_ns(msg.header.stamp)
-            self.running[stamp] = msg.step
-            self.t0 = stamp - ifc.step_ns(msg.step, self.scenario.planner.dt)
-            if self.heard(stamp, info, announces=True):
-                self.live.add(stamp)
+        running = msg.state == MissionStatus.RUNNING
+        self.inputs.status(ifc.stamp_ns(msg.header.stamp), msg.step, running, self.live(info))
+        if running:
             self.step()
 
     def on_applied(self, msg: AccelStamped) -> None:
-        self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        u = [msg.accel.linear.x, msg.accel.linear.y]
+        self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp), u)
         self.step()
-
-    def heard(self, stamp: int, info, announces: bool) -> bool:
-        """Whether a message was published while this process listens (not the latched past); if it
-        announces a step, advance "now" to it."""
-        live = info["source_timestamp"] >= self.started_ns
-        if announces and live:
-            self.now = max(self.now, stamp)
-            self.first_live = stamp if self.first_live is None else min(self.first_live, stamp)
-        return live
 
     # --- the control step -----------------------------------------------------------------
 
     def time(self, stamp: int) -> str:
         """Mission time of a stamp (s), for messages."""
-        return f"{(stamp - self.t0) * 1e-9:.9g}"
-
-    def dt_ns(self) -> int:
-        return ifc.step_ns(1, self.scenario.planner.dt)
-
-    def applied_before(self, t: int) -> np.ndarray | None:
-        """The command applied from the step before stamp t (m/s^2), if known."""
-        before = [s for s in self.applied if s < t]
-        if not before or t - max(before) > 1.5 * self.dt_ns():
-            return None
-        return self.applied[max(before)]
-
-    def may_plan(self, t: int) -> bool:
-        """With a simulator: step t was announced RUNNING while this process listens (or is step 0,
-        which the simulator waits for however long), and the command applied before it is known.
-
-        A restarted planner so never plans the latched past: its first step is the next one the
-        simulator announces (the current one, already waited for, is flown on the safe command).
-        """
-        if self.running is None:
-            return True
-        if t not in self.running:
-            return False
-        return self.running[t] == 0 or (t in self.live and self.applied_before(t) is not None)
+        return f"{self.inputs.mission_time(stamp):.9g}"
 
     def step(self) -> None:
-        """Plan for the newest stamp that has an estimate, the platforms (and a RUNNING status); drop older inputs."""
-        ready = [t for t in self.estimates if t in self.enemies and t > self.last_stamp and self.may_plan(t)]
-        if not ready:
+        """Plan the scheduler's next step, if any."""
+        step = self.inputs.next_step()
+        if step is None:
             return
-        stamp = max(ready)
-        prev = self.applied_before(stamp)
-        x = np.concatenate([self.estimates[stamp], np.zeros(NU) if prev is None else prev])
-        enemies = self.enemies[stamp]
+        stamp, x, enemies = step
         self.take(stamp)
         if self.stale:
-            self.get_logger().info(f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning")
+            self.get_logger().info(f"estimate and platforms fresh again at t = {self.time(stamp)} s: "
+                                   "planning")
             self.stale, self.reported = [], None
         self.publish(stamp, self.planner.plan(x, enemies))
 
     def check_stale(self) -> None:
-        """Wall tick: the fallback for "now" if its estimate or enemy picture is more than two periods old."""
-        t = self.now
-        if t <= self.last_stamp or self.first_live is None:
+        """Wall tick: the fallback for "now" if an input is stale (module docstring)."""
+        stale = self.inputs.stale()
+        if stale is None:
             return
-        limit = t - STALE_PERIODS * self.dt_ns()
-        newest = {"estimate": _newest(self.estimates, t), "enemy picture": _newest(self.enemies, t)}
-        stale = [name for name, te in newest.items() if max(te, self.first_live) < limit]
-        if not stale:
-            return
+        t, newest = stale.t, stale.newest
         self.take(t)
-        x = self.predicted(t)
+        x = self.inputs.predicted(t, self.planner.model)
         what = " and ".join(f"{name} (newest " + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0
-                                                  else "none)") for name in stale)
+                                                  else "none)") for name in stale.names)
         text = (f"no fresh {what} at t = {self.time(t)} s: "
                 + ("fallback (clamped K_cl feedback)" if x is not None else "no estimate to fall back from"))
-        if stale != self.stale:
+        if stale.names != self.stale:
             self.get_logger().error(text)
-        self.stale = stale
+        self.stale = stale.names
         if x is not None:
             self.publish(t, self.planner.fallback(x), stale=True)
         status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name="planner", hardware_id="planner", message=text,
-                                  values=[KeyValue(key="stale", value=", ".join(stale))])
+                                  values=[KeyValue(key="stale", value=", ".join(stale.names))])
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))
 
-    def predicted(self, t: int) -> np.ndarray | None:
-        """The newest estimate predicted to stamp t with the commands applied since (A.1): x (6,), or None."""
-        te = _newest(self.estimates, t)
-        if te < 0:
-            return None
-        prev = self.applied_before(te)
-        x = np.concatenate([self.estimates[te], np.zeros(NU) if prev is None else prev])
-        applied = [self.applied[s] for s in sorted(self.applied) if te <= s < t]
-        m = self.planner.model
-        for i in range(round((t - te) / self.dt_ns())):
-            u = applied[i] if i < len(applied) else x[UPREV]
-            x = m.A @ x + m.B @ (u - x[UPREV])
-        return x
-
     def take(self, stamp: int) -> None:
-        """Make stamp the step being planned: forget older inputs but the newest, rebuild the planner if due."""
-        self.last_stamp = stamp
-        self.estimates, self.enemies = _since_newest(self.estimates, stamp), _since_newest(self.enemies, stamp)
-        if self.running is not None:
-            self.running = {t: k for t, k in self.running.items() if t > stamp}
-            self.live = {t for t in self.live if t > stamp}
-        keep = min(stamp, _newest(self.estimates, stamp)) - 2 * self.dt_ns()
-        self.applied = {t: u for t, u in self.applied.items() if t >= keep}
+        """Make stamp the step being planned (the scheduler forgets older inputs); rebuild if due."""
+        self.inputs.take(stamp)
         if self.rebuild:
             self.build()
 
@@ -293,6 +225,7 @@ class PlannerNode(Node):
         try:
             self.scenario, setup = planner_setup(values)
             self.planner = make_planner(values["mode"], setup)
+            self.inputs.dt = setup.dt
         except (ScenarioError, ValueError) as exc:
             if self.planner is None:
                 raise
@@ -310,7 +243,7 @@ class PlannerNode(Node):
         cmd = AccelStamped(header=h)
         cmd.accel.linear.x, cmd.accel.linear.y = float(plan.u[0]), float(plan.u[1])
         self.pub_cmd.publish(cmd)
-        self.applied.setdefault(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
+        self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
         self.relaxed_steps += plan.status == "relaxed"
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
@@ -348,17 +281,6 @@ class PlannerNode(Node):
         target.scale.z = 1.0
         target.color.b = target.color.a = 1.0
         return [line, target]
-
-
-def _newest(by_stamp: dict, t: int) -> int:
-    """The newest stamp at or before t, or -1."""
-    return max((s for s in by_stamp if s <= t), default=-1)
-
-
-def _since_newest(by_stamp: dict, t: int) -> dict:
-    """The entries after t and the newest at or before it."""
-    newest = _newest(by_stamp, t)
-    return {s: v for s, v in by_stamp.items() if s > t or s == newest}
 
 
 def _pose(p):

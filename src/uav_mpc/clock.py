@@ -19,6 +19,11 @@ REACHED_TARGET = "reached_target"  # end reason: the UAV is within target.radius
 MAX_TIME = "max_time"  # end reason: t_k reached max_time
 
 
+def step_ns(k: int, dt: float) -> int:
+    """Mission time of sample step k (dt in s) in integer nanoseconds (the stamp of its messages)."""
+    return round(k * dt * 1e9)
+
+
 @dataclass(frozen=True)
 class MissionClock:
     """Steps, times and the end of one mission (SI units)."""

@@ -87,3 +87,31 @@ class StateEstimator:
             self.last_stamp = stamp
         self.kf.update(y.reshape(2, 1))
         return True
+
+
+def two_fix_state(ya: np.ndarray, yb: np.ndarray, ua: np.ndarray, dt: float) -> np.ndarray:
+    """The extended state (6,) at t_b from consecutive fixes y_a, y_b (2,) m, dt s apart.
+
+    ``ua`` (2,) m/s^2 is the command applied from t_a. Position y_b, velocity
+    (y_b - y_a) / dt + u_a dt / 2 (exact for the double integrator without disturbance and
+    noise), previous input u_a.
+    """
+    return np.concatenate([yb, (yb - ya) / dt + ua * dt / 2, ua])
+
+
+def two_fix_start(fixes: dict[int, np.ndarray], applied: dict[int, np.ndarray],
+                  dt: float) -> tuple[int, int, np.ndarray] | None:
+    """A filter start from the oldest two consecutive finite fixes: (k_a, k_b, x at t_b), or None.
+
+    ``fixes`` and ``applied`` (commands applied from each step) are keyed by sample step k.
+    None: no two consecutive finite fixes yet, or the command applied between the oldest pair
+    is not known yet (wait for it rather than start from a later pair).
+    """
+    steps = sorted(k for k, y in fixes.items() if np.all(np.isfinite(y)))
+    for ka, kb in zip(steps, steps[1:]):
+        if kb == ka + 1:
+            if ka not in applied:
+                return None
+            return ka, kb, two_fix_state(fixes[ka], fixes[kb], applied[ka], dt)
+    return None
+

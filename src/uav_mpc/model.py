@@ -54,6 +54,13 @@ class ExtendedModel:
     D: np.ndarray
     C: np.ndarray
 
+    def propagate(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The state (6,) one step after x (6,) under the command u (2,) m/s^2, no disturbance.
+
+        (A.1): x+ = A_bar x + B_bar du with the increment du = u - u_prev (u_prev = x[4:6]).
+        """
+        return self.A @ x + self.B @ (u - x[UPREV])
+
 
 def double_integrator(dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact ZOH discretisation of (4.4): returns A (4, 4) and B (4, 2) = [dt^2/2 I; dt I]."""

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 import yaml
+from uav_mpc.scenarios import scenario_dir
 
-REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = REPO / "scenarios"
+SCENARIOS = scenario_dir()
 DATA = Path(__file__).resolve().parent / "data"
 UAV_MPC = Path(sys.prefix) / "bin" / "uav-mpc"
 LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"

@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from uav_mpc.clock import step_ns  # noqa: F401  (part of the contract: the stamp of step k)
 from uav_mpc.rules import POSITIVE
 
 FRAME = "map"
@@ -86,11 +87,6 @@ def to_stamp(ns: int):
     from builtin_interfaces.msg import Time
 
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def step_ns(k: int, dt: float) -> int:
-    """Mission time of sample step k (dt in s) in nanoseconds."""
-    return round(k * dt * 1e9)
 
 
 def header(ns: int):

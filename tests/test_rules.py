@@ -1,0 +1,51 @@
+"""Every planner setting is checked by one rule, the same for a scenario file, a PlannerSetup
+and a planner-node parameter."""
+
+import dataclasses
+
+import pytest
+import yaml
+
+from uav_mpc.assumptions import MAX_HORIZON
+from uav_mpc.planners import PLANNERS, PlannerSetup
+from uav_mpc.planners.base import FIELD_RULES
+from uav_mpc.rules import MODES
+from uav_mpc.scenario import ScenarioError, parse_scenario
+from uav_mpc.scenarios import scenario_file
+
+BAD = [
+    ("dt", 0.0), ("horizon", 0), ("horizon", MAX_HORIZON + 1), ("horizon", 2.5), ("q", -1.0),
+    ("r", float("nan")), ("speed_max", float("inf")), ("accel_max", 0), ("target", [1.0]),
+    ("target", [0.0, float("nan")]), ("deflection_deg", 90.0), ("deflection_deg", -1.0),
+    ("deflection_trigger_deg", 181.0), ("disturbance_bound", -0.1), ("solver", "cplex"),
+    ("minmax_method", "lmi"), ("propagation", "sideways"),
+]
+
+
+@pytest.fixture
+def setup(scenario):
+    return PlannerSetup.from_scenario(scenario("thesis-7.1"))
+
+
+def test_every_field_of_the_planner_setup_has_a_rule():
+    assert set(FIELD_RULES) == {f.name for f in dataclasses.fields(PlannerSetup)}
+
+
+@pytest.mark.parametrize("name, value", BAD, ids=[f"{n}={v}" for n, v in BAD])
+def test_a_bad_planner_setting_is_refused_naming_the_field_and_what_was_expected(setup, name, value):
+    with pytest.raises(ValueError, match=rf"^{name}: expected .*, got "):
+        dataclasses.replace(setup, **{name: value})
+    assert PlannerSetup.problem(name, value).startswith("expected ")
+
+
+def test_the_scenario_file_and_the_planner_setup_share_the_deflection_range():
+    raw = yaml.safe_load(scenario_file("thesis-7.1").read_text())
+    raw["planner"]["deflection_deg"] = 90
+    with pytest.raises(ScenarioError, match=r"planner\.deflection_deg: expected degrees in \[0, 90\)"):
+        parse_scenario(raw)
+    assert PlannerSetup.problem("deflection_deg", 90) == "expected degrees in [0, 90), got 90"
+
+
+def test_the_planner_registry_implements_exactly_the_modes():
+    assert tuple(PLANNERS) == MODES
+    assert all(PLANNERS[m].name == m for m in MODES)
