@@ -1,4 +1,4 @@
-"""``uav-mpc bench``: the interface of issue 4 (no timing assertions: numbers are printed)."""
+"""``uav-mpc bench``: its output interface (no timing assertions: numbers are printed)."""
 
 import json
 

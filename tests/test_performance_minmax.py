@@ -1,4 +1,4 @@
-"""minmax's fast method 'tau_qp' against the exact SDP of the same relaxation (issue 4).
+"""minmax's fast method 'tau_qp' against the exact SDP of the same relaxation.
 
 Claims: its worst-case cost bound is a valid bound (no disturbance vertex does worse), within
 5% of the SDP's optimum and never below it; it is feasible exactly where the SDP is; it relaxes

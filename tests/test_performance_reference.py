@@ -1,4 +1,4 @@
-"""The fast planners solve the same problems as the cvxpy reference formulations (issue 4).
+"""The fast planners solve the same problems as the cvxpy reference formulations.
 
 The states are the planner inputs of a thesis-7.1 flight, as the benchmark replays them.
 """

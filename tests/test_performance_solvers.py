@@ -1,4 +1,4 @@
-"""The QP solver is a planner-level switch that does not change the plan (issue 4)."""
+"""The QP solver is a planner-level switch that does not change the plan."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Reliability of the library (issue 5): infeasible steps are relaxed, failures fall back to the
+"""Reliability of the library: infeasible steps are relaxed, failures fall back to the
 clamped K_cl feedback, no bad number ever becomes a command, bad measurements are skipped, and
 missions count what happened in summary.json.
 

@@ -49,7 +49,7 @@ DEFLECTION_DEFAULT_SIDE = 1
 #: A sample counts as a violation when it lies deeper than this inside a true range (m). With no
 #: buffer a correct planner rides a static platform's boundary exactly, and the unicycle plant
 #: differs from the planner's linear model by integration error, so "never enters a range" is
-#: judged with this tolerance (issue 2); min_clearance_m reports the exact value.
+#: judged with this tolerance; min_clearance_m reports the exact value.
 VIOLATION_TOLERANCE_M = 0.5
 
 #: Longest prediction horizon the planner node accepts as a parameter (steps). The thesis went to

@@ -1,4 +1,4 @@
-"""The two cvxpy formulations the planners are measured against (issue 4), built afresh each step.
+"""The two cvxpy formulations the planners are measured against, built afresh each step.
 
 * :class:`CvxpyLoops` writes the nominal MPC (5.8-5.16) the way CVX is used in the thesis:
   states and input increments as variables, one dynamics equality, speed polygon, acceleration

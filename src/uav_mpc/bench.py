@@ -1,4 +1,4 @@
-"""Step-time benchmark of the planners against the thesis's way of solving them (issue 4).
+"""Step-time benchmark of the planners against the thesis's way of solving them.
 
 States: one flight of a thesis mission (thesis-7.1 by default) in its own mode and horizon;
 every (estimate, observed platforms) pair the planner was given is recorded and ``count`` of
@@ -169,7 +169,7 @@ def run_bench(scenario: Scenario, modes: list[str], horizons: list[int], states:
 
 
 def results(runs: dict[tuple[str, int], ModeRun]) -> list[dict]:
-    """The ``results`` rows of the JSON (issue 4's keys, in its order)."""
+    """The ``results`` rows of the JSON (the keys users rely on, in their documented order)."""
     rows = []
     for (mode, N), run in runs.items():
         ratio = None

@@ -30,7 +30,7 @@ from .mission import summarise
 from .scenario import Scenario
 from .simulation import simulate
 
-#: Columns of campaign.csv; the first eight are fixed by issue 5. ``error`` is empty unless the
+#: Columns of campaign.csv; the first eight are an interface (README). ``error`` is empty unless the
 #: run raised (then the numeric columns are empty and the campaign goes on).
 CAMPAIGN_COLUMNS = ("mode", "seed", "reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
                     "fallback_steps", "solve_ms_median", "time_s", "steps", "end_reason", "error")

@@ -1,4 +1,4 @@
-"""Faults in the running stack (issue 5), with real nodes in separate processes over DDS.
+"""Faults in the running stack, with real nodes in separate processes over DDS.
 
 - A planner whose estimate or enemy picture goes stale publishes the library's fallback and a
   diagnostics error naming what is stale (a planner node fed step by step by the test).

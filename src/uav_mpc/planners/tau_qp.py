@@ -216,7 +216,7 @@ class TauQp:
         return dG, dtau, decrease
 
     def _max_step(self, tau: np.ndarray, dtau: np.ndarray) -> float:
-        """min(1, 0.95 x the longest step a with diag(tau + a dtau) - Q > 0)."""
+        """min(1, FRACTION x the longest step a with diag(tau + a dtau) - Q > 0)."""
         L = self._chol(tau)
         M = scipy.linalg.solve_triangular(L, scipy.linalg.solve_triangular(L, np.diag(dtau), lower=True).T, lower=True)
         lam = float(np.linalg.eigvalsh(-M)[-1])
