@@ -1,4 +1,7 @@
-"""enemy_pkg: the enemy defence node. ``pip install ./enemy_pkg`` (or colcon) gives the ament layout."""
+"""enemy_pkg: the enemy defence node.
+
+``pip install ./enemy_pkg`` (or colcon) gives the ament layout.
+"""
 
 from glob import glob
 

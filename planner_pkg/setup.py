@@ -1,4 +1,7 @@
-"""planner_pkg: the Kalman estimator and MPC planner nodes. ``pip install ./planner_pkg`` (or colcon)."""
+"""planner_pkg: the Kalman estimator and MPC planner nodes.
+
+``pip install ./planner_pkg`` (or colcon).
+"""
 
 from glob import glob
 
@@ -6,8 +9,12 @@ from setuptools import setup
 
 PKG = "planner_pkg"
 setup(
-    name=PKG, version="0.1.0", license="MIT", packages=[PKG],
-    description="Kalman state estimator and robust MPC planner nodes (nominal, closed_loop, minmax)",
+    name=PKG,
+    version="0.1.0",
+    license="MIT",
+    packages=[PKG],
+    description="Kalman state estimator and robust MPC planner nodes "
+                "(nominal, closed_loop, minmax)",
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PKG}"]),
         (f"share/{PKG}", ["package.xml"]),

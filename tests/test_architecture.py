@@ -57,7 +57,9 @@ def test_the_core_imports_nothing_but_the_standard_library_and_its_declared_depe
 
 
 @pytest.mark.parametrize("package", NODE_PACKAGES)
-def test_a_node_package_depends_on_the_contract_and_the_core_not_on_another_node_or_the_bringup(package):
+def test_a_node_package_depends_on_the_contract_and_the_core_not_on_another_node_or_the_bringup(
+    package,
+):
     ours = top_level(REPO / package, package)
     assert "uav_mpc_ros" in ours and "uav_mpc" in ours
     assert not ours & ({*NODE_PACKAGES, "uav_mpc_bringup"} - {package})

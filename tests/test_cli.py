@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import SCENARIOS
 
 UAV_MPC = str(Path(sys.executable).with_name("uav-mpc"))
@@ -32,21 +31,48 @@ def without_timing(table):
 def head_on_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("sim")
     for name in ("a", "b"):
-        r = run("simulate", SCENARIOS / "head-on-30.yaml", "--mode", "closed_loop", "--seed", 4, "--out", out / name)
+        r = run(
+            "simulate",
+            SCENARIOS / "head-on-30.yaml",
+            "--mode",
+            "closed_loop",
+            "--seed",
+            4,
+            "--out",
+            out / name,
+        )
         assert r.returncode == 0, r.stderr
     return out
 
 
 def test_simulate_writes_the_four_files_with_the_documented_columns(head_on_runs):
     d = head_on_runs / "a"
-    assert {p.name for p in d.iterdir()} >= {"trajectory.csv", "enemies.csv", "summary.json", "mission.png"}
+    assert {p.name for p in d.iterdir()} >= {
+        "trajectory.csv",
+        "enemies.csv",
+        "summary.json",
+        "mission.png",
+    }
     traj, enemies = rows(d / "trajectory.csv"), rows(d / "enemies.csv")
-    assert list(traj[0])[:10] == ["t", "x", "y", "vx", "vy", "ux", "uy", "mode", "status", "solve_ms"]
+    assert list(traj[0])[:10] == [
+        "t",
+        "x",
+        "y",
+        "vx",
+        "vy",
+        "ux",
+        "uy",
+        "mode",
+        "status",
+        "solve_ms",
+    ]
     assert list(enemies[0])[:5] == ["t", "id", "x", "y", "range"]
     assert {r["t"] for r in enemies} == {r["t"] for r in traj}
     summary = json.loads((d / "summary.json").read_text())
     assert SUMMARY_KEYS <= set(summary) and set(summary["solve_ms"]) >= {"median", "p95", "max"}
-    assert summary["mode"] == "closed_loop" and summary["seed"] == 4 and summary["steps"] == len(traj)
+    assert (
+        summary["mode"] == "closed_loop" and summary["seed"] == 4 and summary["steps"] == len(traj)
+    )
     assert (d / "mission.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -61,7 +87,9 @@ def test_same_file_seed_and_mode_give_the_same_files(head_on_runs):
 
 def test_bad_scenario_exits_non_zero_naming_file_and_key(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text((SCENARIOS / "thesis-5.1.yaml").read_text().replace("horizon: 10", "horizon: ten"))
+    bad.write_text(
+        (SCENARIOS / "thesis-5.1.yaml").read_text().replace("horizon: 10", "horizon: ten")
+    )
     r = run("simulate", bad, "--out", tmp_path / "o")
     assert r.returncode == 2
     assert "bad.yaml" in r.stderr and "planner.horizon" in r.stderr and "integer" in r.stderr

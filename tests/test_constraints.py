@@ -76,8 +76,12 @@ def test_speed_polygon_is_inscribed_in_the_speed_circle():
     a, b = speed_polygon(60.0, 16)
     ang = np.linspace(0, 2 * np.pi, 721)
     on_circle = 60.0 * np.column_stack([np.cos(ang), np.sin(ang)])
-    vertices = np.array([np.linalg.solve(np.vstack([a[i], a[(i + 1) % 16]]), [b[i], b[(i + 1) % 16]])
-                         for i in range(16)])
+    vertices = np.array(
+        [
+            np.linalg.solve(np.vstack([a[i], a[(i + 1) % 16]]), [b[i], b[(i + 1) % 16]])
+            for i in range(16)
+        ]
+    )
     np.testing.assert_allclose(np.hypot(*vertices.T), 60.0)  # every vertex on the circle
     assert np.all((on_circle @ a.T).max(axis=1) >= b.min() - 1e-9)  # the circle is not inside
     assert np.all(np.hypot(*a.T) == pytest.approx(1.0))

@@ -28,18 +28,24 @@ def test_thesis_6_1_closed_loop_and_nominal_fly_the_same_path(scenario):
     cl, nom = simulate(s, mode="closed_loop"), simulate(s, mode="nominal")
     assert cl.reached_target and nom.reached_target
     assert len(cl.trajectory) == len(nom.trajectory)
-    gap = max(np.hypot(a["x"] - b["x"], a["y"] - b["y"]) for a, b in zip(cl.trajectory, nom.trajectory))
+    gap = max(
+        np.hypot(a["x"] - b["x"], a["y"] - b["y"]) for a, b in zip(cl.trajectory, nom.trajectory)
+    )
     assert gap < 1.0
     assert deepest_entry(cl) <= VIOLATION_TOLERANCE_M
 
 
-def test_thesis_6_2_closed_loop_under_process_noise_reaches_the_target_outside_the_ranges(scenario):
+def test_thesis_6_2_closed_loop_under_process_noise_reaches_the_target_outside_the_ranges(
+    scenario,
+):
     log = simulate(scenario("thesis-6.2"))
     assert log.mode == "closed_loop" and log.reached_target
     assert deepest_entry(log) <= VIOLATION_TOLERANCE_M
 
 
-def test_thesis_7_1_minmax_stays_out_under_bounded_noise_with_more_margin_than_closed_loop(scenario):
+def test_thesis_7_1_minmax_stays_out_under_bounded_noise_with_more_margin_than_closed_loop(
+    scenario,
+):
     s = scenario("thesis-7.1")
     seeds = (0, 1, 2)
     robust = [simulate(s, mode="minmax", seed=k) for k in seeds]
@@ -56,7 +62,7 @@ def test_thesis_7_1_minmax_stays_out_under_bounded_noise_with_more_margin_than_c
 
 
 def proximity(log, within: float = 200.0) -> float:
-    """Integral over time of how far inside a band of ``within`` metres around the range the UAV was."""
+    """Integral over time of how deep the UAV was in a band of ``within`` m around the range."""
     _, c = log.clearances()
     return float(np.sum(np.clip(within - c.min(axis=1), 0, None)) * log.dt)
 

@@ -1,10 +1,17 @@
-"""The extended double integrator and its stacked predictions agree with step-by-step simulation."""
+"""The extended double integrator and its stacked predictions agree with step-by-step runs."""
 
 import numpy as np
 import scipy.linalg
 
-from uav_mpc.model import (NU, NX, closed_loop_predictions, double_integrator, extended_model,
-                           open_loop_predictions, riccati)
+from uav_mpc.model import (
+    NU,
+    NX,
+    closed_loop_predictions,
+    double_integrator,
+    extended_model,
+    open_loop_predictions,
+    riccati,
+)
 
 rng = np.random.default_rng(3)
 
@@ -18,7 +25,9 @@ def test_discretisation_is_exact_zero_order_hold():
     Bc[2, 0] = Bc[3, 1] = 1
     M = scipy.linalg.expm(np.block([[Ac, Bc], [np.zeros((2, 6))]]) * dt)
     np.testing.assert_allclose(A, M[:4, :4], atol=1e-12)
-    np.testing.assert_allclose(B, M[:4, 4:], atol=1e-12)  # [dt^2/2; dt], not the thesis's garbled B
+    np.testing.assert_allclose(
+        B, M[:4, 4:], atol=1e-12
+    )  # [dt^2/2; dt], not the thesis's garbled B
 
 
 def simulate_steps(model, x0, dus, ws, K=None, gs=None):
@@ -64,5 +73,7 @@ def test_riccati_gain_stabilises_and_solves_the_dare():
     assert np.max(np.abs(np.linalg.eigvals(model.A - model.B @ K))) < 1
     A, B = model.A, model.B
     Q = model.C.T @ model.C
-    residual = A.T @ P @ A - A.T @ P @ B @ np.linalg.solve(np.eye(2) + B.T @ P @ B, B.T @ P @ A) + Q - P
+    residual = (
+        A.T @ P @ A - A.T @ P @ B @ np.linalg.solve(np.eye(2) + B.T @ P @ B, B.T @ P @ A) + Q - P
+    )
     assert np.max(np.abs(residual)) < 1e-5 * np.max(np.abs(P))

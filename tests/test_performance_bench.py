@@ -8,7 +8,15 @@ import pytest
 from uav_mpc.bench import ModeRun, bound_ratios, growth_exponent, speed_ratio
 from uav_mpc.cli import main
 
-KEYS = ["mode", "horizon", "median_ms", "p95_ms", "setup_ms", "feasible_fraction", "worst_case_bound_ratio"]
+KEYS = [
+    "mode",
+    "horizon",
+    "median_ms",
+    "p95_ms",
+    "setup_ms",
+    "feasible_fraction",
+    "worst_case_bound_ratio",
+]
 
 
 def test_bench_writes_the_issue_json_the_tables_and_the_plot(tmp_path, capsys):
@@ -18,12 +26,20 @@ def test_bench_writes_the_issue_json_the_tables_and_the_plot(tmp_path, capsys):
                  "--json", str(out), "--plot", str(png)]) == 0
     doc = json.loads(out.read_text())
     rows = doc["results"]
-    assert {(r["mode"], r["horizon"]) for r in rows} == {(m, N) for m in modes.split(",") for N in (2, 5)}
+    assert {(r["mode"], r["horizon"]) for r in rows} == {
+        (m, N) for m in modes.split(",") for N in (2, 5)
+    }
     for r in rows:
         assert list(r) == KEYS
-        assert 0 < r["median_ms"] <= r["p95_ms"] and r["setup_ms"] > 0 and 0 <= r["feasible_fraction"] <= 1
+        assert (
+            0 < r["median_ms"] <= r["p95_ms"]
+            and r["setup_ms"] > 0
+            and 0 <= r["feasible_fraction"] <= 1
+        )
         assert (r["worst_case_bound_ratio"] is None) == (r["mode"] != "minmax")
-    assert all(1 - 1e-5 <= r["worst_case_bound_ratio"] <= 1.05 for r in rows if r["mode"] == "minmax")
+    assert all(
+        1 - 1e-5 <= r["worst_case_bound_ratio"] <= 1.05 for r in rows if r["mode"] == "minmax"
+    )
     assert set(doc["growth_exponents"]) == set(modes.split(","))
     assert png.stat().st_size > 10_000
     text = capsys.readouterr().out

@@ -21,17 +21,26 @@ def mission(scenario):
 
 
 def minmax(s, method, N, **kw):
-    return make_planner("minmax", PlannerSetup.from_scenario(s, horizon=N, minmax_method=method, **kw))
+    return make_planner(
+        "minmax", PlannerSetup.from_scenario(s, horizon=N, minmax_method=method, **kw)
+    )
 
 
-@pytest.mark.parametrize("N,propagation", [(5, "closed_loop"), (10, "closed_loop"), (5, "open_loop")])
+@pytest.mark.parametrize(
+    "N,propagation", [(5, "closed_loop"), (10, "closed_loop"), (5, "open_loop")]
+)
 def test_tau_qp_bound_is_within_5_percent_of_the_sdp_and_not_below_it(mission, N, propagation):
     s, states = mission
-    fast, exact = minmax(s, "tau_qp", N, propagation=propagation), minmax(s, "sdp", N, propagation=propagation)
+    fast, exact = (
+        minmax(s, "tau_qp", N, propagation=propagation),
+        minmax(s, "sdp", N, propagation=propagation),
+    )
     ratios = []
     for st in states:
         a, b = fast.plan(*st), exact.plan(*st)
-        assert a.status == b.status  # the constraints are the same: feasible exactly where the SDP is
+        assert (
+            a.status == b.status
+        )  # the constraints are the same: feasible exactly where the SDP is
         if b.status == "optimal":
             ratios.append(a.cost / b.cost)
     assert len(ratios) >= len(states) // 2
@@ -82,7 +91,9 @@ def test_tau_qp_relaxes_like_the_sdp_when_a_platform_covers_the_uav(scenario):
 
 def test_without_disturbance_minmax_is_the_closed_loop_planner(mission):
     s, states = mission
-    robust = make_planner("minmax", PlannerSetup.from_scenario(s, horizon=10, disturbance_bound=0.0))
+    robust = make_planner(
+        "minmax", PlannerSetup.from_scenario(s, horizon=10, disturbance_bound=0.0)
+    )
     plain = make_planner("closed_loop", PlannerSetup.from_scenario(s, horizon=10))
     for st in states:
         assert np.max(np.abs(robust.plan(*st).u - plain.plan(*st).u)) <= 1e-6
@@ -91,6 +102,9 @@ def test_without_disturbance_minmax_is_the_closed_loop_planner(mission):
 def test_tau_qp_is_the_default_and_sdp_stays_selectable(scenario):
     s = scenario("thesis-7.1")
     assert PlannerSetup.from_scenario(s).minmax_method == "tau_qp"
-    assert PlannerSetup.from_scenario(s, minmax_method="sdp", propagation="open_loop").minmax_method == "sdp"
+    assert (
+        PlannerSetup.from_scenario(s, minmax_method="sdp", propagation="open_loop").minmax_method
+        == "sdp"
+    )
     with pytest.raises(ValueError, match="sdp or tau_qp"):
         PlannerSetup.from_scenario(s, minmax_method="lmi")

@@ -53,7 +53,9 @@ def test_planners_give_the_first_input_of_their_condensed_problem_in_cvxpy(missi
 def test_reference_formulations_report_an_infeasible_step(mission):
     s, states = mission
     x, enemies = states[5]
-    trapped = [type(enemies[0])("cover", x[:2] + 1.0, 50.0, 0.0)]  # the UAV inside a planning radius
+    trapped = [
+        type(enemies[0])("cover", x[:2] + 1.0, 50.0, 0.0)
+    ]  # the UAV inside a planning radius
     for ref in (CvxpyLoops(planner(s, "nominal", 5)), CvxpyFresh(planner(s, "nominal", 5))):
         step = ref.plan(x, trapped)
         assert step.status == "infeasible" and np.all(np.isnan(step.u))

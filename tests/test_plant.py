@@ -1,4 +1,4 @@
-"""The true unicycle (4.1) driven through the dynamic-extension map (4.3) flies the double integrator."""
+"""The true unicycle (4.1) through the dynamic-extension map (4.3) flies the double integrator."""
 
 import numpy as np
 

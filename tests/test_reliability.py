@@ -13,13 +13,15 @@ import numpy as np
 import pytest
 
 from uav_mpc.estimator import StateEstimator
-from uav_mpc.outputs import read_csv, write_outputs
 from uav_mpc.model import UPREV
+from uav_mpc.outputs import read_csv, write_outputs
 from uav_mpc.planners import ClosedLoopPlanner, EnemyObservation, PlannerSetup, make_planner
 from uav_mpc.planners.minmax import MINMAX_METHODS
 from uav_mpc.simulation import simulate
 
-PLANNERS = [("nominal", {}), ("closed_loop", {})] + [("minmax", {"minmax_method": m}) for m in MINMAX_METHODS]
+PLANNERS = [("nominal", {}), ("closed_loop", {})] + [
+    ("minmax", {"minmax_method": m}) for m in MINMAX_METHODS
+]
 PLANNER_IDS = ["nominal", "closed_loop"] + [f"minmax-{m}" for m in MINMAX_METHODS]
 
 
@@ -31,7 +33,10 @@ def planner(request, scenario):
 
 def observations(s, active=False):
     """What the planner sees of the scenario's platforms; ``active``: pursuers closing in."""
-    return [EnemyObservation(e.id, e.position, e.range + e.buffer, e.speed_max if active else 0.0) for e in s.enemies]
+    return [
+        EnemyObservation(e.id, e.position, e.range + e.buffer, e.speed_max if active else 0.0)
+        for e in s.enemies
+    ]
 
 
 def assert_safe_command(plan, accel_max):
@@ -52,19 +57,30 @@ INNER_1 = np.array([2500.0, 3000.0])  # a static platform of thesis-7.1, range 2
 
 SITUATIONS = {
     # noise pushed the UAV 20 m inside a static range, still flying inwards
-    "pushed inside a range": (np.array([INNER_1[0] - 230.0, INNER_1[1] - 20.0, 20.0, 0.0, 0.0, 0.0]), None),
+    "pushed inside a range": (
+        np.array([INNER_1[0] - 230.0, INNER_1[1] - 20.0, 20.0, 0.0, 0.0, 0.0]),
+        None,
+    ),
     # 5 m outside a pursuer (closing at 20 m/s) and flying at it at 40 m/s
-    "pursuer closing": (np.array([1500.0, 1000.0, 40.0, 0.0, 0.0, 0.0]),
-                        [EnemyObservation("p", np.array([1905.0, 1000.0]), 400.0, 20.0)]),
+    "pursuer closing": (
+        np.array([1500.0, 1000.0, 40.0, 0.0, 0.0, 0.0]),
+        [EnemyObservation("p", np.array([1905.0, 1000.0]), 400.0, 20.0)],
+    ),
     # inside the lens of two overlapping ranges: no position satisfies both half-planes
-    "overlapping defences": (np.array([2000.0, 2000.0, 30.0, 30.0, 0.0, 0.0]),
-                             [EnemyObservation("a", np.array([1800.0, 2000.0]), 250.0),
-                              EnemyObservation("b", np.array([2200.0, 2000.0]), 250.0)]),
+    "overlapping defences": (
+        np.array([2000.0, 2000.0, 30.0, 30.0, 0.0, 0.0]),
+        [
+            EnemyObservation("a", np.array([1800.0, 2000.0]), 250.0),
+            EnemyObservation("b", np.array([2200.0, 2000.0]), 250.0),
+        ],
+    ),
 }
 
 
 @pytest.mark.parametrize("situation", SITUATIONS)
-def test_an_infeasible_step_is_relaxed_with_a_finite_in_limit_command(planner, scenario, situation):
+def test_an_infeasible_step_is_relaxed_with_a_finite_in_limit_command(
+    planner, scenario, situation
+):
     s = scenario("thesis-7.1")
     x, enemies = SITUATIONS[situation]
     enemies = enemies or observations(s)
@@ -116,7 +132,11 @@ def test_the_relaxed_solution_equals_the_hard_one_whenever_the_hard_one_exists(p
     # minmax solves its relaxation to ~1e-4 of the worst-case bound (tau_qp's BOUND_TOL, the
     # SDP's interior point); the bound is flat enough in G that this pins the first input only
     # to ~1 % of a_max. The QPs are solved to machine precision.
-    u_tol, cost_tol = (1e-2 * s.uav.accel_max, 1e-4) if planner.name == "minmax" else (1e-6 * s.uav.accel_max, 1e-9)
+    u_tol, cost_tol = (
+        (1e-2 * s.uav.accel_max, 1e-4)
+        if planner.name == "minmax"
+        else (1e-6 * s.uav.accel_max, 1e-9)
+    )
     compared = 0
     for x, enemies in states(s, count, rng, False) + states(s, count, rng, True):
         e0 = x - planner.x_ref
@@ -128,13 +148,15 @@ def test_the_relaxed_solution_equals_the_hard_one_whenever_the_hard_one_exists(p
         soft, soft_cost = planner._optimise(e0, A, b, enemy_rows)
         compared += 1
         assert soft.slack <= 1e-6, (x, soft.slack)
-        u_hard, u_soft = (planner.pred.Tu[:2] @ e0 + planner.pred.Su[:2] @ v for v in (hard.x, soft.x))
+        u_hard, u_soft = (
+            planner.pred.Tu[:2] @ e0 + planner.pred.Su[:2] @ v for v in (hard.x, soft.x)
+        )
         np.testing.assert_allclose(u_soft, u_hard, atol=u_tol)
         assert soft_cost == pytest.approx(hard_cost, rel=cost_tol)
     assert compared >= 1.5 * count  # most states are feasible: the comparison is not vacuous
 
 
-# --- solver failures and bad numbers fall back ----------------------------------------------------
+# --- solver failures and bad numbers fall back ----------------------------------------------
 
 
 def test_a_solver_failure_falls_back_to_the_clamped_feedback(planner, scenario):
@@ -188,7 +210,9 @@ CORRUPTIONS = {
 
 
 @pytest.mark.parametrize("corruption", CORRUPTIONS)
-def test_non_finite_or_impossible_inputs_fall_back_and_never_give_a_bad_command(planner, scenario, corruption):
+def test_non_finite_or_impossible_inputs_fall_back_and_never_give_a_bad_command(
+    planner, scenario, corruption
+):
     s = scenario("thesis-7.1")
     state_change, enemy_change = CORRUPTIONS[corruption]
     x, enemies = GOOD_X.copy(), observations(s, active=True)
@@ -200,10 +224,14 @@ def test_non_finite_or_impossible_inputs_fall_back_and_never_give_a_bad_command(
     assert plan.status == "fallback"
     assert_safe_command(plan, s.uav.accel_max)
     if not np.all(np.isfinite(x)):
-        np.testing.assert_array_equal(plan.u, np.zeros(2))  # nothing to feed back: zero acceleration
+        np.testing.assert_array_equal(
+            plan.u, np.zeros(2)
+        )  # nothing to feed back: zero acceleration
     elif np.all(np.isfinite(clamped_feedback(planner, x))):
         np.testing.assert_array_equal(plan.u, clamped_feedback(planner, x))
-    assert planner.plan(GOOD_X, observations(s)).status == "optimal"  # and the next good step plans again
+    assert (
+        planner.plan(GOOD_X, observations(s)).status == "optimal"
+    )  # and the next good step plans again
 
 
 # --- the estimator skips bad measurements -----------------------------------------------------
@@ -215,7 +243,9 @@ def test_non_finite_or_impossible_inputs_fall_back_and_never_give_a_bad_command(
     (np.array([1.0, 2.0, 3.0]), 0.2, "non-finite"),
     (np.array([1002.0, 3.0]), 0.05, "out-of-order"),
 ])
-def test_the_estimator_skips_a_bad_measurement_with_a_warning_and_only_predicts(caplog, y, stamp, why):
+def test_the_estimator_skips_a_bad_measurement_with_a_warning_and_only_predicts(
+    caplog, y, stamp, why
+):
     x0 = np.array([1000.0, 0.0, 10.0, 15.0, 0.0, 0.0])
     est, twin = (StateEstimator(0.2, x0, 1.0, 0.5) for _ in range(2))
     for e in (est, twin):
@@ -259,7 +289,9 @@ class LossyPicture(ClosedLoopPlanner):
         return super().plan(x, enemies)
 
 
-def test_a_mission_with_a_corrupted_enemy_picture_falls_back_and_still_completes(scenario, tmp_path):
+def test_a_mission_with_a_corrupted_enemy_picture_falls_back_and_still_completes(
+    scenario, tmp_path
+):
     """Each corrupted step flies the clamped K_cl feedback, blind to the ranges (so riding a range
     boundary it can cost some metres of clearance); the others plan normally."""
     s = scenario("thesis-7.1")
@@ -268,6 +300,9 @@ def test_a_mission_with_a_corrupted_enemy_picture_falls_back_and_still_completes
     rows = read_csv(tmp_path / "trajectory.csv")
     assert summary["fallback_steps"] == planner.steps // 10 > 10
     assert [r["status"] for r in rows].count("fallback") == summary["fallback_steps"]
-    assert all(np.isfinite([r["ux"], r["uy"]]).all() and max(abs(r["ux"]), abs(r["uy"])) <= s.uav.accel_max
-               for r in rows)
+    assert all(
+        np.isfinite([r["ux"], r["uy"]]).all()
+        and max(abs(r["ux"]), abs(r["uy"])) <= s.uav.accel_max
+        for r in rows
+    )
     assert summary["reached_target"] and summary["end_reason"] == "reached_target"

@@ -32,7 +32,9 @@ def test_every_field_of_the_planner_setup_has_a_rule():
 
 
 @pytest.mark.parametrize("name, value", BAD, ids=[f"{n}={v}" for n, v in BAD])
-def test_a_bad_planner_setting_is_refused_naming_the_field_and_what_was_expected(setup, name, value):
+def test_a_bad_planner_setting_is_refused_naming_the_field_and_what_was_expected(
+    setup, name, value
+):
     with pytest.raises(ValueError, match=rf"^{name}: expected .*, got "):
         dataclasses.replace(setup, **{name: value})
     assert PlannerSetup.problem(name, value).startswith("expected ")
@@ -41,7 +43,9 @@ def test_a_bad_planner_setting_is_refused_naming_the_field_and_what_was_expected
 def test_the_scenario_file_and_the_planner_setup_share_the_deflection_range():
     raw = yaml.safe_load(scenario_file("thesis-7.1").read_text())
     raw["planner"]["deflection_deg"] = 90
-    with pytest.raises(ScenarioError, match=r"planner\.deflection_deg: expected degrees in \[0, 90\)"):
+    with pytest.raises(
+        ScenarioError, match=r"planner\.deflection_deg: expected degrees in \[0, 90\)"
+    ):
         parse_scenario(raw)
     assert PlannerSetup.problem("deflection_deg", 90) == "expected degrees in [0, 90), got 90"
 

@@ -1,6 +1,9 @@
-"""Stress the planners on random mission layouts (not the thesis's): how often do they enter a range?
+"""Stress the planners on random mission layouts (not the thesis's).
 
-    .venv/bin/python tools/random_layouts.py --mode closed_loop --layouts 30 --seed 7 [--measurement-noise]
+How often do they enter a range?
+
+    .venv/bin/python tools/random_layouts.py --mode closed_loop --layouts 30 --seed 7 \
+        [--measurement-noise]
 
 Each layout takes thesis-7.1 and redraws the target, the start (2.5-3.5 km away), dt, N, the
 deflection, and 3-8 platforms (layer, range 150-400 m, static or pursuing at 15-20 m/s,
@@ -27,18 +30,31 @@ BASE = Path(__file__).resolve().parents[1] / "scenarios" / "thesis-7.1.yaml"
 def random_layout(rng: np.random.Generator, mode: str, measurement_noise: bool) -> dict:
     d = yaml.safe_load(BASE.read_text())
     d["name"] = "random-layout"
-    d["planner"].update(mode=mode, dt=float(rng.choice([0.2, 0.5])), horizon=int(rng.choice([8, 10, 15])),
-                        deflection_deg=float(rng.choice([0.0, 30.0])))
+    d["planner"].update(
+        mode=mode,
+        dt=float(rng.choice([0.2, 0.5])),
+        horizon=int(rng.choice([8, 10, 15])),
+        deflection_deg=float(rng.choice([0.0, 30.0])),
+    )
     target = rng.uniform(2000, 4000, 2)
     d["target"]["position"] = target.tolist()
-    d["uav"]["position"] = (target + rng.uniform(-3500, -2500, 2) * rng.choice([-1, 1], 2)).tolist()
+    d["uav"]["position"] = (
+        target + rng.uniform(-3500, -2500, 2) * rng.choice([-1, 1], 2)
+    ).tolist()
     radii = d["defence_layers"]
     d["enemies"] = []
     for j in range(int(rng.integers(3, 9))):
         layer = int(rng.integers(1, len(radii) + 1))
-        d["enemies"].append(dict(id=f"e{j}", position=(target + rng.uniform(-1, 1, 2) * radii[layer - 1]).tolist(),
-                                 range=float(rng.uniform(150, 400)), layer=layer,
-                                 speed_max=float(rng.choice([0, 15, 20])), buffer=float(rng.choice([0, 25]))))
+        d["enemies"].append(
+            dict(
+                id=f"e{j}",
+                position=(target + rng.uniform(-1, 1, 2) * radii[layer - 1]).tolist(),
+                range=float(rng.uniform(150, 400)),
+                layer=layer,
+                speed_max=float(rng.choice([0, 15, 20])),
+                buffer=float(rng.choice([0, 25])),
+            )
+        )
     d["noise"] = dict(process_std=float(rng.choice([0, 1])), process_bound=3.0,
                       measurement_std=float(rng.choice([0, 2])) if measurement_noise else 0.0)
     d["max_time"] = 300.0
@@ -68,10 +84,17 @@ def main() -> None:
         flown += 1
         reached += sm["reached_target"]
         violating += sm["violation_steps"] > 0
-        print(f"layout {i:3d}: dt {s.planner.dt} N {s.planner.horizon:2d} platforms {len(s.enemies)}  "
-              f"reached {sm['reached_target']!s:5}  min clearance {sm['min_clearance_m']:8.1f} m  "
-              f"violation steps {sm['violation_steps']:3d}  relaxed {sm['relaxed_steps']:3d}", flush=True)
-    print(f"{args.mode}: {flown} layouts flown, {reached} reached the target, {violating} entered a range")
+        print(
+            f"layout {i:3d}: dt {s.planner.dt} N {s.planner.horizon:2d} "
+            f"platforms {len(s.enemies)}  "
+            f"reached {sm['reached_target']!s:5}  min clearance {sm['min_clearance_m']:8.1f} m  "
+            f"violation steps {sm['violation_steps']:3d}  relaxed {sm['relaxed_steps']:3d}",
+            flush=True,
+        )
+    print(
+        f"{args.mode}: {flown} layouts flown, {reached} reached the target, "
+        f"{violating} entered a range"
+    )
 
 
 if __name__ == "__main__":

@@ -11,8 +11,12 @@ from setuptools import setup
 
 PKG = "uav_mpc_bringup"
 setup(
-    name=PKG, version="0.1.0", license="MIT", packages=[PKG],
-    description="Bring-up of the uav-mpc stack: mission launcher and launch file, MCAP recorder and reader",
+    name=PKG,
+    version="0.1.0",
+    license="MIT",
+    packages=[PKG],
+    description="Bring-up of the uav-mpc stack: mission launcher and launch file, "
+                "MCAP recorder and reader",
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PKG}"]),
         (f"share/{PKG}", ["package.xml"]),

@@ -1,4 +1,6 @@
-"""uav_mpc_ros: the stack's contract (topics, QoS, parameters, run_node). ``pip install ./uav_mpc_ros``.
+"""uav_mpc_ros: the stack's contract (topics, QoS, parameters, run_node).
+
+``pip install ./uav_mpc_ros`` (or colcon).
 
 Installs the ament index marker and share/uav_mpc_ros/package.xml, so ``ros2 pkg`` and colcon
 see it; it has no executables.
@@ -8,8 +10,12 @@ from setuptools import setup
 
 PKG = "uav_mpc_ros"
 setup(
-    name=PKG, version="0.1.0", license="MIT", packages=[PKG],
-    description="The uav-mpc stack's contract: topic names, QoS, time stamps, parameters, run_node",
+    name=PKG,
+    version="0.1.0",
+    license="MIT",
+    packages=[PKG],
+    description="The uav-mpc stack's contract: topic names, QoS, time stamps, parameters, "
+                "run_node",
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PKG}"]),
         (f"share/{PKG}", ["package.xml"]),

@@ -1,4 +1,6 @@
-"""The enemy defence node ``/enemy``: uav_mpc.enemies.DefenceSystem driven by the true UAV position.
+"""The enemy defence node ``/enemy``: uav_mpc.enemies.DefenceSystem driven by the true UAV.
+
+The platforms react to the true UAV position.
 
 On each true state on ``/uav/odom`` (stamp t_k) it first advances the platforms from the
 previous state's stamp to t_k, pursuing the UAV position of that previous state (layer
@@ -14,11 +16,12 @@ import numpy as np
 from geometry_msgs.msg import Point, Vector3
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from uav_mpc_ros import interfaces as ifc
-from uav_mpc.enemies import DefenceSystem, Platform
-from uav_mpc.scenario import load_scenario
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
 from visualization_msgs.msg import Marker, MarkerArray
+
+from uav_mpc.enemies import DefenceSystem, Platform
+from uav_mpc.scenario import load_scenario
+from uav_mpc_ros import interfaces as ifc
 
 #: Marker colours (r, g, b, a): a platform pursuing the UAV, and one not (yet) active.
 ACTIVE_RGBA = (0.9, 0.1, 0.1, 0.35)
@@ -32,11 +35,15 @@ class EnemyNode(Node):
         s = load_scenario(self.get_parameter("scenario").value)
         self.dt = s.planner.dt
         self.defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
-        self.last: tuple[int, np.ndarray] | None = None  # stamp (ns) and UAV position (2,) of the last state
+        self.last: tuple[int, np.ndarray] | None = (
+            None  # stamp (ns) and UAV position (2,) of the last state
+        )
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
         self.create_subscription(Odometry, ifc.ODOM, self.on_odom, ifc.STACK_QOS)
-        self.get_logger().info(f"scenario {s.name}: {len(s.enemies)} platforms in {len(s.defence_layers)} layers")
+        self.get_logger().info(
+            f"scenario {s.name}: {len(s.enemies)} platforms in {len(s.defence_layers)} layers"
+        )
 
     def on_odom(self, msg: Odometry) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
@@ -49,28 +56,47 @@ class EnemyNode(Node):
             # Stamps are whole nanoseconds: a gap of one sample period is exactly dt.
             self.defences.step(last_p, self.dt if abs(dt - self.dt) < 1e-6 else dt)
         self.last = (stamp, p)
-        self.pub.publish(EnemyArray(header=ifc.header(stamp), enemies=[_state(e) for e in self.defences.platforms]))
+        self.pub.publish(
+            EnemyArray(
+                header=ifc.header(stamp), enemies=[_state(e) for e in self.defences.platforms]
+            )
+        )
         self.pub_markers.publish(MarkerArray(markers=_markers(stamp, self.defences.platforms)))
 
 
 def _state(p: Platform) -> EnemyState:
-    return EnemyState(id=p.id, position=Point(x=float(p.position[0]), y=float(p.position[1])),
-                      velocity=Vector3(x=float(p.velocity[0]), y=float(p.velocity[1])), range=p.range,
-                      buffer=p.config.buffer, layer=p.config.layer, active=bool(p.active), mobile=p.mobile,
-                      reach_speed=float(p.reach_speed))
+    return EnemyState(
+        id=p.id,
+        position=Point(x=float(p.position[0]), y=float(p.position[1])),
+        velocity=Vector3(x=float(p.velocity[0]), y=float(p.velocity[1])),
+        range=p.range,
+        buffer=p.config.buffer,
+        layer=p.config.layer,
+        active=bool(p.active),
+        mobile=p.mobile,
+        reach_speed=float(p.reach_speed),
+    )
 
 
 def _markers(stamp: int, platforms: list[Platform]) -> list[Marker]:
     out = []
     for i, p in enumerate(platforms):
         r, g, b, a = ACTIVE_RGBA if p.active else IDLE_RGBA
-        disc = Marker(header=ifc.header(stamp), ns="range", id=i, type=Marker.CYLINDER, action=Marker.ADD)
+        disc = Marker(
+            header=ifc.header(stamp), ns="range", id=i, type=Marker.CYLINDER, action=Marker.ADD
+        )
         disc.pose.position = Point(x=float(p.position[0]), y=float(p.position[1]))
         disc.pose.orientation.w = 1.0
         disc.scale = Vector3(x=2 * p.range, y=2 * p.range, z=1.0)
         disc.color.r, disc.color.g, disc.color.b, disc.color.a = r, g, b, a
-        label = Marker(header=ifc.header(stamp), ns="id", id=i, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
-                       text=p.id)
+        label = Marker(
+            header=ifc.header(stamp),
+            ns="id",
+            id=i,
+            type=Marker.TEXT_VIEW_FACING,
+            action=Marker.ADD,
+            text=p.id,
+        )
         label.pose.position = Point(x=float(p.position[0]), y=float(p.position[1]), z=20.0)
         label.pose.orientation.w = 1.0
         label.scale.z = 60.0

@@ -1,4 +1,6 @@
-"""The Kalman estimator node ``/estimator``: uav_mpc.estimator.StateEstimator between the fixes and the planner.
+"""The Kalman estimator node ``/estimator``: uav_mpc.estimator.StateEstimator.
+
+It sits between the simulator's position fixes and the planner.
 
 When the mission starts (``/mission/status`` with step 0 RUNNING, stamp t_0) it resets the
 filter to the scenario's initial state and publishes that prior as the estimate at t_0. Then,
@@ -35,12 +37,13 @@ import numpy as np
 from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from uav_mpc_ros import interfaces as ifc
+from uav_mpc_msgs.msg import MissionStatus
+
 from uav_mpc.estimator import StateEstimator, two_fix_start
+from uav_mpc.initial import initial_state
 from uav_mpc.model import NU
 from uav_mpc.scenario import load_scenario
-from uav_mpc.initial import initial_state
-from uav_mpc_msgs.msg import MissionStatus
+from uav_mpc_ros import interfaces as ifc
 
 
 class EstimatorNode(Node):
@@ -55,7 +58,9 @@ class EstimatorNode(Node):
         self.stamp = 0  # stamp (ns) of the current estimate
         self.u = np.zeros(NU)  # the command applied before self.stamp
         self.fixes: dict[int, np.ndarray] = {}  # stamp -> position fix (2,) m, not yet fused
-        self.applied: dict[int, np.ndarray] = {}  # stamp -> command (2,) m/s^2 applied from that stamp
+        self.applied: dict[
+            int, np.ndarray
+        ] = {}  # stamp -> command (2,) m/s^2 applied from that stamp
         self.pub = self.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
         self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
         self.create_subscription(PointStamped, ifc.POSITION, self.on_fix, ifc.STACK_QOS)
@@ -65,16 +70,20 @@ class EstimatorNode(Node):
         stamp = ifc.stamp_ns(msg.header.stamp)
         if msg.step == 0 and msg.state == MissionStatus.RUNNING:
             s = self.scenario
-            self.filter = StateEstimator(self.dt, initial_state(s), s.noise.process_std, s.noise.measurement_std)
+            self.filter = StateEstimator(
+                self.dt, initial_state(s), s.noise.process_std, s.noise.measurement_std
+            )
             self.t0, self.joined = stamp, False
             self.start(stamp, np.zeros(NU))
         elif self.t0 is None:
             self.t0, self.joined = stamp - ifc.step_ns(msg.step, self.dt), True
-            self.get_logger().info(f"joined the mission at step {msg.step}: starting from the latched fixes")
+            self.get_logger().info(
+                f"joined the mission at step {msg.step}: starting from the latched fixes"
+            )
             self.fuse()
 
     def start(self, stamp: int, u: np.ndarray) -> None:
-        """The filter's first estimate is at stamp, with u the command applied before it: publish it, fuse on."""
+        """Start at stamp (u: the command applied before it): publish that estimate, fuse on."""
         self.stamp, self.u = stamp, u
         self.fixes = {k: v for k, v in self.fixes.items() if k > stamp}
         self.applied = {k: v for k, v in self.applied.items() if k >= stamp}
@@ -84,13 +93,17 @@ class EstimatorNode(Node):
     def on_fix(self, msg: PointStamped) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
         if stamp in self.fixes or (self.filter is not None and stamp == self.stamp):
-            self.get_logger().warning(f"a second fix for t = {self.time(stamp)} s: dropped (the first one counts)")
+            self.get_logger().warning(
+                f"a second fix for t = {self.time(stamp)} s: dropped (the first one counts)"
+            )
             return
         self.fixes[stamp] = np.array([msg.point.x, msg.point.y])
         self.fuse()
 
     def on_applied(self, msg: AccelStamped) -> None:
-        self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array(
+            [msg.accel.linear.x, msg.accel.linear.y]
+        )
         self.fuse()
 
     def time(self, stamp: int) -> str:
@@ -102,21 +115,26 @@ class EstimatorNode(Node):
         k = round((stamp - self.t0) * 1e-9 / self.dt)
         return k if k >= 0 and stamp == self.t0 + ifc.step_ns(k, self.dt) else None
 
+    def on_grid(self, by_stamp: dict) -> dict:
+        """The entries of ``by_stamp`` on the sample grid, keyed by step k."""
+        return {self.step_of(t): v for t, v in by_stamp.items() if self.step_of(t) is not None}
+
     def start_from_fixes(self) -> None:
-        """Two-point start (uav_mpc.estimator.two_fix_start) from the latched fixes and commands."""
-        on_grid = lambda d: {self.step_of(t): v for t, v in d.items() if self.step_of(t) is not None}  # noqa: E731
-        start = two_fix_start(on_grid(self.fixes), on_grid(self.applied), self.dt)
+        """Two-point start (uav_mpc.estimator.two_fix_start) from the latched fixes."""
+        start = two_fix_start(self.on_grid(self.fixes), self.on_grid(self.applied), self.dt)
         if start is None:
             return  # no two consecutive fixes yet, or the command flown between them not yet
         ka, kb, x0 = start
         ta, tb = (self.t0 + ifc.step_ns(k, self.dt) for k in (ka, kb))
         s = self.scenario
         self.filter = StateEstimator(self.dt, x0, s.noise.process_std, s.noise.measurement_std)
-        self.get_logger().info(f"started from the fixes at t = {self.time(ta)} and {self.time(tb)} s")
+        self.get_logger().info(
+            f"started from the fixes at t = {self.time(ta)} and {self.time(tb)} s"
+        )
         self.start(tb, self.applied[ta])
 
     def fuse(self) -> None:
-        """Fuse the fixes in stamp order, each once the commands applied up to it are known (A.1-A.5).
+        """Fuse the fixes in stamp order, each once the commands up to it are known (A.1-A.5).
 
         A fix some steps ahead of the estimate (the ones in between missing) is fused after as
         many predictions, one per applied command.
@@ -128,10 +146,14 @@ class EstimatorNode(Node):
             k = self.step_of(stamp)
             if stamp <= self.stamp or k is None:
                 if stamp > self.stamp:
-                    self.get_logger().warning(f"a fix stamped t = {self.time(stamp)} s, off the sample grid: dropped")
+                    self.get_logger().warning(
+                        f"a fix stamped t = {self.time(stamp)} s, off the sample grid: dropped"
+                    )
                 del self.fixes[stamp]
                 continue
-            between = [self.t0 + ifc.step_ns(j, self.dt) for j in range(self.step_of(self.stamp), k)]
+            between = [
+                self.t0 + ifc.step_ns(j, self.dt) for j in range(self.step_of(self.stamp), k)
+            ]
             if any(t not in self.applied for t in between):
                 return  # wait for the commands flown until the fix
             for t in between:
@@ -139,8 +161,10 @@ class EstimatorNode(Node):
                 self.filter.predict(u - self.u)
                 self.u = u
             if not self.filter.update(self.fixes.pop(stamp), stamp * 1e-9):
-                self.get_logger().warning(f"the fix for t = {self.time(stamp)} s is not finite: skipped, "
-                                          "the estimate is the prediction")
+                self.get_logger().warning(
+                    f"the fix for t = {self.time(stamp)} s is not finite: skipped, "
+                    "the estimate is the prediction"
+                )
             self.stamp = stamp
             self.publish()
 

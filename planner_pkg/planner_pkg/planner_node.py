@@ -56,16 +56,17 @@ from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from uav_mpc_ros import interfaces as ifc
 from threadpoolctl import threadpool_info, threadpool_limits
+from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
+from visualization_msgs.msg import Marker, MarkerArray
+
 from uav_mpc.assumptions import MAX_HORIZON
 from uav_mpc.model import NU
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.rules import MODE, MODES
-from uav_mpc.scheduler import InputScheduler
 from uav_mpc.scenario import Scenario, ScenarioError, load_scenario
-from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
-from visualization_msgs.msg import Marker, MarkerArray
+from uav_mpc.scheduler import InputScheduler
+from uav_mpc_ros import interfaces as ifc
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
@@ -77,7 +78,7 @@ def _field_check(name: str):
 
 
 def planner_setup(values: dict) -> tuple[Scenario, PlannerSetup]:
-    """The scenario and planner set-up that the parameter ``values`` describe (raises ValueError)."""
+    """The scenario and planner set-up the parameter ``values`` describe (raises ValueError)."""
     s = load_scenario(values["scenario"])
     setup = PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
                                        deflection_deg=values["deflection_deg"],
@@ -104,23 +105,41 @@ class PlannerNode(Node):
         p = s.planner
         self.params.declare(
             ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", MODE.reason),
-            ifc.Param("horizon", p.horizon, "prediction horizon N (steps)", _field_check("horizon"),
-                      (1, MAX_HORIZON)),
-            ifc.Param("q", p.q, "weight on the position error (> 0)", _field_check("q"),
-                      (1e-9, 1e9)),
-            ifc.Param("r", p.r, "weight on the input increments (> 0)", _field_check("r"),
-                      (1e-9, 1e9)),
-            ifc.Param("deflection_deg", p.deflection_deg, "head-on deflection angle (deg, 0 = off)",
-                      _field_check("deflection_deg"), (0.0, 90.0)),
-            ifc.Param("disturbance_bound", s.disturbance_bound,
-                      "per-axis disturbance bound minmax assumes (m/s^2)",
-                      _field_check("disturbance_bound"), (0.0, 1e3)),
+            ifc.Param(
+                "horizon",
+                p.horizon,
+                "prediction horizon N (steps)",
+                _field_check("horizon"),
+                (1, MAX_HORIZON),
+            ),
+            ifc.Param(
+                "q", p.q, "weight on the position error (> 0)", _field_check("q"), (1e-9, 1e9)
+            ),
+            ifc.Param(
+                "r", p.r, "weight on the input increments (> 0)", _field_check("r"), (1e-9, 1e9)
+            ),
+            ifc.Param(
+                "deflection_deg",
+                p.deflection_deg,
+                "head-on deflection angle (deg, 0 = off)",
+                _field_check("deflection_deg"),
+                (0.0, 90.0),
+            ),
+            ifc.Param(
+                "disturbance_bound",
+                s.disturbance_bound,
+                "per-axis disturbance bound minmax assumes (m/s^2)",
+                _field_check("disturbance_bound"),
+                (0.0, 1e3),
+            ),
         )
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None
         self.scenario = s
         self.rebuild = True  # build the planner at the next control step
-        self.started_ns = time.time_ns()  # messages published before this (wall time) are the mission's past
+        self.started_ns = (
+            time.time_ns()
+        )  # messages published before this (wall time) are the mission's past
         self.inputs = InputScheduler(p.dt)
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
@@ -136,7 +155,11 @@ class PlannerNode(Node):
         self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
         self.create_subscription(AccelStamped, ifc.APPLIED, self.on_applied, ifc.STACK_QOS)
         self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        blas = ", ".join(f"{i['internal_api']} {i['num_threads']}" for i in threadpool_info() if i["user_api"] == "blas")
+        blas = ", ".join(
+            f"{i['internal_api']} {i['num_threads']}"
+            for i in threadpool_info()
+            if i["user_api"] == "blas"
+        )
         self.get_logger().info(f"BLAS threads: {blas or 'none'}")
 
     def on_parameters_set(self, params) -> None:
@@ -156,8 +179,12 @@ class PlannerNode(Node):
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
-        enemies = [EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer,
-                                    e.reach_speed) for e in msg.enemies]
+        enemies = [
+            EnemyObservation(
+                e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
+            )
+            for e in msg.enemies
+        ]
         self.inputs.platforms(ifc.stamp_ns(msg.header.stamp), enemies, self.live(info))
         self.step()
 
@@ -186,8 +213,9 @@ class PlannerNode(Node):
         stamp, x, enemies = step
         self.take(stamp)
         if self.stale:
-            self.get_logger().info(f"estimate and platforms fresh again at t = {self.time(stamp)} s: "
-                                   "planning")
+            self.get_logger().info(
+                f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning"
+            )
             self.stale, self.reported = [], None
         self.publish(stamp, self.planner.plan(x, enemies))
 
@@ -199,21 +227,32 @@ class PlannerNode(Node):
         t, newest = stale.t, stale.newest
         self.take(t)
         x = self.inputs.predicted(t, self.planner.model)
-        what = " and ".join(f"{name} (newest " + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0
-                                                  else "none)") for name in stale.names)
-        text = (f"no fresh {what} at t = {self.time(t)} s: "
-                + ("fallback (clamped K_cl feedback)" if x is not None else "no estimate to fall back from"))
+        what = " and ".join(
+            f"{name} (newest "
+            + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0 else "none)")
+            for name in stale.names
+        )
+        text = f"no fresh {what} at t = {self.time(t)} s: " + (
+            "fallback (clamped K_cl feedback)"
+            if x is not None
+            else "no estimate to fall back from"
+        )
         if stale.names != self.stale:
             self.get_logger().error(text)
         self.stale = stale.names
         if x is not None:
             self.publish(t, self.planner.fallback(x), stale=True)
-        status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name="planner", hardware_id="planner", message=text,
-                                  values=[KeyValue(key="stale", value=", ".join(stale.names))])
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR,
+            name="planner",
+            hardware_id="planner",
+            message=text,
+            values=[KeyValue(key="stale", value=", ".join(stale.names))],
+        )
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))
 
     def take(self, stamp: int) -> None:
-        """Make stamp the step being planned (the scheduler forgets older inputs); rebuild if due."""
+        """Make stamp the step being planned (older inputs are dropped); rebuild if due."""
         self.inputs.take(stamp)
         if self.rebuild:
             self.build()
@@ -229,13 +268,17 @@ class PlannerNode(Node):
         except (ScenarioError, ValueError) as exc:
             if self.planner is None:
                 raise
-            self.get_logger().error(f"cannot rebuild the planner ({exc}); keeping {self.planner.name}")
+            self.get_logger().error(
+                f"cannot rebuild the planner ({exc}); keeping {self.planner.name}"
+            )
             return
-        self.get_logger().info(f"planner {values['mode']}: N = {setup.horizon}, q = {setup.q}, r = {setup.r}, "
-                               f"deflection {setup.deflection_deg} deg, disturbance bound {setup.disturbance_bound}")
+        self.get_logger().info(
+            f"planner {values['mode']}: N = {setup.horizon}, q = {setup.q}, r = {setup.r}, "
+            f"deflection {setup.deflection_deg} deg, disturbance bound {setup.disturbance_bound}"
+        )
 
     def publish(self, stamp: int, plan: Plan, stale: bool = False) -> None:
-        """Command, status, path and markers of a plan for stamp; diagnostics when the status changes.
+        """Command, status, path and markers of a plan for stamp; diagnostics on a status change.
 
         ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
         """
@@ -248,12 +291,24 @@ class PlannerNode(Node):
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
         g = plan.v[:NU] if plan.v.size else np.zeros(NU)
-        self.pub_status.publish(PlannerStatus(
-            header=h, mode=mode, solver_status=plan.status, solve_time_ms=float(plan.solve_ms), cost=float(plan.cost),
-            relaxed=plan.status == "relaxed", infeasible=plan.status in ("relaxed", "fallback") and not stale,
-            fallback=plan.status == "fallback", step=self.steps, relaxed_steps=self.relaxed_steps,
-            fallback_steps=self.fallback_steps, first_input=[float(u) for u in plan.u], slack=float(plan.slack),
-            first_decision=[float(v) for v in g]))
+        self.pub_status.publish(
+            PlannerStatus(
+                header=h,
+                mode=mode,
+                solver_status=plan.status,
+                solve_time_ms=float(plan.solve_ms),
+                cost=float(plan.cost),
+                relaxed=plan.status == "relaxed",
+                infeasible=plan.status in ("relaxed", "fallback") and not stale,
+                fallback=plan.status == "fallback",
+                step=self.steps,
+                relaxed_steps=self.relaxed_steps,
+                fallback_steps=self.fallback_steps,
+                first_input=[float(u) for u in plan.u],
+                slack=float(plan.slack),
+                first_decision=[float(v) for v in g],
+            )
+        )
         self.steps += 1
         dt = self.planner.setup.dt
         poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, dt)), pose=_pose(p))
@@ -263,19 +318,31 @@ class PlannerNode(Node):
         if (mode, plan.status) != self.reported and not stale:
             self.reported = (mode, plan.status)
             level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
-            status = DiagnosticStatus(level=level, name="planner", hardware_id="planner",
-                                      message=f"{mode}: {plan.status} from step {self.steps - 1}",
-                                      values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}")])
+            status = DiagnosticStatus(
+                level=level,
+                name="planner",
+                hardware_id="planner",
+                message=f"{mode}: {plan.status} from step {self.steps - 1}",
+                values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}")],
+            )
             self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
 
     def markers(self, stamp: int, plan: Plan) -> list[Marker]:
-        line = Marker(header=ifc.header(stamp), ns="path", id=0, type=Marker.LINE_STRIP, action=Marker.ADD,
-                      points=[Point(x=float(p[0]), y=float(p[1])) for p in plan.path])
+        line = Marker(
+            header=ifc.header(stamp),
+            ns="path",
+            id=0,
+            type=Marker.LINE_STRIP,
+            action=Marker.ADD,
+            points=[Point(x=float(p[0]), y=float(p[1])) for p in plan.path],
+        )
         line.pose.orientation.w = 1.0
         line.scale.x = 8.0
         line.color.g = line.color.a = 1.0
         t = self.scenario.target
-        target = Marker(header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD)
+        target = Marker(
+            header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD
+        )
         target.pose = _pose(t.position)
         target.scale.x = target.scale.y = 2 * t.radius
         target.scale.z = 1.0

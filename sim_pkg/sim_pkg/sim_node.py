@@ -1,4 +1,4 @@
-"""The simulator node ``/sim``: the true UAV (uav_mpc.plant) and the noise, stepped one sample at a time.
+"""The simulator node ``/sim``: the true UAV (uav_mpc.plant) and the noise, sample by sample.
 
 Each sample step k (mission time t_k = k dt, stamp t_k on every message of the step) it
 publishes ``/clock`` (lockstep mode), the true state on ``/uav/odom``, the noisy position fix
@@ -48,13 +48,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
+from uav_mpc_msgs.msg import MissionStatus
+
 from uav_mpc.clock import MAX_TIME, REACHED_TARGET, MissionClock
 from uav_mpc.initial import initial_heading
 from uav_mpc.noise import NoiseSource
 from uav_mpc.plant import UnicyclePlant
 from uav_mpc.scenario import load_scenario
-from uav_mpc_msgs.msg import MissionStatus
-
 from uav_mpc_ros import interfaces as ifc
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
@@ -74,13 +74,31 @@ class SimNode(Node):
         super().__init__("sim")
         ifc.Parameters(self).declare(
             ifc.scenario_param(read_only=True),
-            ifc.Param("seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True),
-            ifc.Param("realtime", False, "advance on the wall clock at the scenario's sample rate instead of "
-                      "in lockstep with the planner (and publish no /clock)", read_only=True),
-            ifc.Param("step_timeout", 1.0, "lockstep: seconds of wall time to wait for a step's command before "
-                      "flying the step on the safe command (zero acceleration)", ifc.positive, (0.001, 3600.0), True),
-            ifc.Param("autostart", True, "start the mission at once; false: wait for a call to /sim/start",
-                      read_only=True),
+            ifc.Param(
+                "seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True
+            ),
+            ifc.Param(
+                "realtime",
+                False,
+                "advance on the wall clock at the scenario's sample rate instead of "
+                "in lockstep with the planner (and publish no /clock)",
+                read_only=True,
+            ),
+            ifc.Param(
+                "step_timeout",
+                1.0,
+                "lockstep: seconds of wall time to wait for a step's command before "
+                "flying the step on the safe command (zero acceleration)",
+                ifc.positive,
+                (0.001, 3600.0),
+                True,
+            ),
+            ifc.Param(
+                "autostart",
+                True,
+                "start the mission at once; false: wait for a call to /sim/start",
+                read_only=True,
+            ),
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
@@ -109,10 +127,16 @@ class SimNode(Node):
         self.create_service(Trigger, "~/start", self.on_start)
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.ticker = None if not self.realtime else self.create_timer(self.dt, self.on_tick, clock=steady,
-                                                                       autostart=False)
-        self.watchdog = None if self.realtime else self.create_timer(WATCHDOG_PERIOD_S, self.on_watchdog,
-                                                                     clock=steady)
+        self.ticker = (
+            None
+            if not self.realtime
+            else self.create_timer(self.dt, self.on_tick, clock=steady, autostart=False)
+        )
+        self.watchdog = (
+            None
+            if self.realtime
+            else self.create_timer(WATCHDOG_PERIOD_S, self.on_watchdog, clock=steady)
+        )
         self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
                                f"{'real time' if self.realtime else 'lockstep'}")
         if value("autostart"):
@@ -122,7 +146,9 @@ class SimNode(Node):
 
     def on_start(self, request, response):
         response.success = not self.started
-        response.message = "mission started" if response.success else "the mission has already started"
+        response.message = (
+            "mission started" if response.success else "the mission has already started"
+        )
         self.start()
         return response
 
@@ -155,7 +181,12 @@ class SimNode(Node):
         self.advance(SAFE_COMMAND if u is None else u, late=u is None)
 
     def on_watchdog(self) -> None:
-        if self.started and not self.ended and self.k > 0 and time.monotonic() - self.waiting_since > self.step_timeout:
+        if (
+            self.started
+            and not self.ended
+            and self.k > 0
+            and time.monotonic() - self.waiting_since > self.step_timeout
+        ):
             self.advance(SAFE_COMMAND, late=True)
 
     # --- the step -------------------------------------------------------------------------
@@ -164,7 +195,7 @@ class SimNode(Node):
         return self.t0_ns + ifc.step_ns(self.k if k is None else k, self.dt)
 
     def advance(self, u: np.ndarray, late: bool) -> None:
-        """Fly the step k -> k + 1 with command u (2,) m/s^2 plus the disturbance, and publish step k + 1."""
+        """Fly step k -> k + 1 with command u (2,) m/s^2 plus the disturbance; publish k + 1."""
         stamp = self.stamp()
         w = self.clock.gate(self.noise.disturbance())
         self.pub_applied.publish(_accel(stamp, u))
@@ -185,8 +216,11 @@ class SimNode(Node):
             self.pub_fix.publish(PointStamped(header=ifc.header(stamp), point=_point(fix)))
         text = self.clock.end(self.k, self.plant.position) or ""
         state = END_STATES[text]
-        self.pub_mission.publish(MissionStatus(header=ifc.header(stamp), state=state, time_s=t, step=self.k,
-                                               message=text))
+        self.pub_mission.publish(
+            MissionStatus(
+                header=ifc.header(stamp), state=state, time_s=t, step=self.k, message=text
+            )
+        )
         if state != MissionStatus.RUNNING:
             self.ended = True
             self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
@@ -202,23 +236,37 @@ class SimNode(Node):
         return msg
 
     def report(self, late: bool) -> None:
-        """Log and diagnose every step flown on the safe command, and the first one in time again."""
+        """Log and diagnose each step flown on the safe command, and the first in time again."""
         if late:
             self.silent += 1
-            text = (f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: flying it on the safe "
-                    f"command, zero acceleration ({self.silent} step{'s' * (self.silent > 1)} in a row)")
-            if self.silent < SILENT_STEPS_ERROR:  # one logging call site per severity (rclpy requires it)
+            text = (
+                f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: "
+                "flying it on the safe command, zero acceleration "
+                f"({self.silent} step{'s' * (self.silent > 1)} in a row)"
+            )
+            # one logging call site per severity (rclpy requires it)
+            if self.silent < SILENT_STEPS_ERROR:
                 level = DiagnosticStatus.WARN
                 self.get_logger().warning(text)
             else:
                 level = DiagnosticStatus.ERROR
                 self.get_logger().error(text)
         else:
-            level, text = DiagnosticStatus.OK, f"commands arriving in time again from step {self.k}"
-            self.get_logger().info(f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command")
+            level, text = (
+                DiagnosticStatus.OK,
+                f"commands arriving in time again from step {self.k}",
+            )
+            self.get_logger().info(
+                f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command"
+            )
             self.silent = 0
-        status = DiagnosticStatus(level=level, name="sim: commands", message=text, hardware_id="sim",
-                                  values=[KeyValue(key="step", value=str(self.k))])
+        status = DiagnosticStatus(
+            level=level,
+            name="sim: commands",
+            message=text,
+            hardware_id="sim",
+            values=[KeyValue(key="step", value=str(self.k))],
+        )
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 
 

@@ -53,5 +53,6 @@ DEFLECTION_DEFAULT_SIDE = 1
 VIOLATION_TOLERANCE_M = 0.5
 
 #: Longest prediction horizon the planner node accepts as a parameter (steps). The thesis went to
-#: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects typos.
+#: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects
+#: typos.
 MAX_HORIZON = 200

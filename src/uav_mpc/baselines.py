@@ -24,13 +24,14 @@ from .model import NU, NX, POS, UPREV, VEL
 from .planners import EnemyObservation, MpcPlanner
 
 #: Clarabel settings for reference solutions (tests). Its tolerances are relative and the cost is
-#: ~1e8 kilometres from the target: at 1e-10 first inputs were 5e-4 m/s^2 off, at 1e-14 within 1e-6.
+#: ~1e8 kilometres from the target: at 1e-10 first inputs were 5e-4 m/s^2 off, at 1e-14
+#: within 1e-6.
 ACCURATE = dict(tol_gap_abs=1e-14, tol_gap_rel=1e-14, tol_feas=1e-14, max_iter=400)
 
 
 @dataclass(frozen=True)
 class BaselineStep:
-    """A baseline's step: ``u`` (2,) m/s^2 (NaN if infeasible), ``cost``, ``status``, ``solve_ms``."""
+    """A baseline's step: ``u`` (2,) m/s^2 (NaN if infeasible), cost, status, solve_ms."""
 
     u: np.ndarray
     cost: float
@@ -49,7 +50,7 @@ class _Baseline:
         self.solver_options = solver_options
 
     def plan(self, x: np.ndarray, enemies: list[EnemyObservation]) -> BaselineStep:
-        """Build the problem for estimate x (6,), solve it, return the first input (clipped like the planners)."""
+        """Build the problem for estimate x (6,), solve it, return the (clipped) first input."""
         t0 = time.perf_counter()
         x = np.asarray(x, float)
         problem, du0 = self._build(x, enemies)
@@ -60,17 +61,24 @@ class _Baseline:
             status = "failed"
         ms = 1e3 * (time.perf_counter() - t0)
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            return BaselineStep(np.full(NU, np.nan), np.nan, "infeasible" if "infeasible" in status else "failed", ms)
+            return BaselineStep(
+                np.full(NU, np.nan),
+                np.nan,
+                "infeasible" if "infeasible" in status else "failed",
+                ms,
+            )
         a = self.setup.accel_max
         u = np.clip(x[UPREV] + du0.value, -a, a)
         return BaselineStep(u, float(problem.value), "optimal", ms)
 
-    def _build(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[cp.Problem, cp.Expression]:
+    def _build(
+        self, x: np.ndarray, enemies: list[EnemyObservation]
+    ) -> tuple[cp.Problem, cp.Expression]:
         raise NotImplementedError
 
 
 class CvxpyLoops(_Baseline):
-    """The nominal problem with per-step variables and constraint loops (sparse, as in the thesis)."""
+    """The nominal problem with per-step variables and constraint loops, as in the thesis."""
 
     name = "baseline_cvxpy_loops"
 
@@ -90,7 +98,9 @@ class CvxpyLoops(_Baseline):
             cons.append(ac_a @ X[k + 1, UPREV] <= ac_b)  # (5.10)
             for j in range(len(normals)):
                 cons.append(normals[j] @ X[k + 1, POS] <= offsets[j, k])  # (5.14-5.16)
-            cost += s.q * cp.sum_squares(X[k + 1, POS] - s.target) + s.r * cp.sum_squares(dU[k])  # (5.7)
+            cost += s.q * cp.sum_squares(X[k + 1, POS] - s.target) + s.r * cp.sum_squares(
+                dU[k]
+            )  # (5.7)
         cost += cp.quad_form(X[N] - p.x_ref, p.P)  # terminal e_N' P e_N
         return cp.Problem(cp.Minimize(cost), cons), dU[0]
 

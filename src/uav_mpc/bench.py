@@ -62,17 +62,21 @@ class ModeRun:
 
     @property
     def median_ms(self) -> float:
+        """Median step time (ms)."""
         return float(np.median(self.times_ms))
 
     @property
     def p95_ms(self) -> float:
+        """95th percentile of the step time (ms)."""
         return float(np.percentile(self.times_ms, 95))
 
     @property
     def feasible_fraction(self) -> float:
+        """Fraction of the states solved ``optimal``."""
         return float(np.mean([s == "optimal" for s in self.statuses]))
 
     def by_state(self) -> dict[int, tuple[str, float, float]]:
+        """State index -> (status, cost, step time ms)."""
         return dict(zip(self.states, zip(self.statuses, self.costs, self.times_ms)))
 
 
@@ -146,7 +150,7 @@ def speed_ratio(ours: ModeRun, base: ModeRun) -> float:
 
 
 def growth_exponent(runs: list[ModeRun]) -> float:
-    """k of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON (all if < 2)."""
+    """K of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON (all if < 2)."""
     pts = [(r.horizon, r.median_ms) for r in runs if r.horizon >= FIT_FROM_HORIZON]
     if len(pts) < 2:
         pts = [(r.horizon, r.median_ms) for r in runs]
@@ -182,6 +186,7 @@ def results(runs: dict[tuple[str, int], ModeRun]) -> list[dict]:
 
 
 def exponents(runs: dict[tuple[str, int], ModeRun]) -> dict[str, float]:
+    """Per mode: the growth exponent of its step time over the horizons (growth_exponent)."""
     modes = dict.fromkeys(m for m, _ in runs)
     return {m: growth_exponent([r for (mm, _), r in runs.items() if mm == m]) for m in modes}
 
@@ -230,6 +235,7 @@ def report(runs: dict[tuple[str, int], ModeRun], scenario: Scenario, n_states: i
 
 
 def write_json(runs: dict[tuple[str, int], ModeRun], path: str | Path, scenario: Scenario, n_states: int) -> None:
+    """Write the benchmark's JSON (results, growth exponents, scenario, states) to ``path``."""
     doc = {"results": results(runs), "growth_exponents": exponents(runs),
            "scenario": scenario.name, "states": n_states,
            "states_per_run": {f"{m}/{N}": len(r.states) for (m, N), r in runs.items()}}

@@ -122,10 +122,12 @@ class CsvAppender:
         self.writer.writeheader()
 
     def __call__(self, row: dict) -> None:
+        """Write one run's row and flush it to disk."""
         self.writer.writerow(_formatted(row))
         self.fh.flush()
 
     def close(self) -> None:
+        """Close the file."""
         self.fh.close()
 
 
@@ -158,8 +160,11 @@ def read_campaign(path: str | Path) -> list[dict]:
 
 
 def mode_summary(rows: list[dict]) -> dict[str, dict]:
-    """Per mode: runs, failed runs, target reach rate, runs with a violation and their steps,
-    clearance statistics (m), relaxed and fallback steps, median solve time (ms)."""
+    """Per mode: the campaign's statistics.
+
+    Runs, failed runs, target reach rate, runs with a violation and their steps, clearance
+    statistics (m), relaxed and fallback steps, median solve time (ms).
+    """
     out = {}
     for mode in dict.fromkeys(r["mode"] for r in rows):
         mine = [r for r in rows if r["mode"] == mode]

@@ -20,7 +20,7 @@ MAX_TIME = "max_time"  # end reason: t_k reached max_time
 
 
 def step_ns(k: int, dt: float) -> int:
-    """Mission time of sample step k (dt in s) in integer nanoseconds (the stamp of its messages)."""
+    """Mission time of sample step k (dt in s) in integer ns: the stamp of its messages."""
     return round(k * dt * 1e9)
 
 

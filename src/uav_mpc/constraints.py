@@ -22,6 +22,7 @@ class HalfPlane:
     offset: float
 
     def contains(self, p: np.ndarray, tol: float = 0.0) -> bool:
+        """Whether the point p (2,) m is in the half-plane, up to ``tol`` (m)."""
         return float(self.normal @ p) <= self.offset + tol
 
 

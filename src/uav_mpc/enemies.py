@@ -20,6 +20,7 @@ class Platform:
 
     @property
     def id(self) -> str:
+        """The platform's unique name."""
         return self.config.id
 
     @property
@@ -34,6 +35,7 @@ class Platform:
 
     @property
     def mobile(self) -> bool:
+        """Whether the platform can move (speed_max > 0)."""
         return self.config.speed_max > 0
 
     @property

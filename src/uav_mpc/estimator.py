@@ -23,7 +23,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from .assumptions import INITIAL_COV, MEASUREMENT_VAR_FLOOR, PROCESS_VAR_FLOOR
-from .model import ExtendedModel, NU, NX, extended_model
+from .model import NU, NX, ExtendedModel, extended_model
 
 log = logging.getLogger(__name__)
 

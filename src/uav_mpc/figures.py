@@ -95,14 +95,22 @@ def _head_on(out, scenarios: dict[int, Scenario]) -> list[Path]:
     logs = {deg: simulate(s) for deg, s in scenarios.items()}
     fig, ax = plt.subplots(figsize=(6, 6.5), constrained_layout=True)
     for i, (deg, log) in enumerate(logs.items()):
-        draw_track(ax, log, scenarios[deg] if i == 0 else None, label=f"theta_d = {deg} deg", ranges=i == 0)
+        draw_track(
+            ax,
+            log,
+            scenarios[deg] if i == 0 else None,
+            label=f"theta_d = {deg} deg",
+            ranges=i == 0,
+        )
     ax.set_xlim(2400, 3600)
     ax.legend(fontsize=8)
     paths = [_save(fig, out, "5.6", "head-on tracks for three deflection angles")]
     fig, ax = plt.subplots(figsize=(8, 4), constrained_layout=True)
     for deg, log in logs.items():
         t, c = log.clearances()
-        ax.plot(t, c[:, 0], label=f"theta_d = {deg} deg" + ("" if log.reached_target else " (stalls)"))
+        ax.plot(
+            t, c[:, 0], label=f"theta_d = {deg} deg" + ("" if log.reached_target else " (stalls)")
+        )
     ax.set_ylim(-10, 400)
     ax.set_xlim(0, 80)
     ax.set_xlabel("t (s)")
@@ -121,7 +129,9 @@ def _closed_loop_chapter(out, s: Scenario, first: int) -> list[Path]:
         _inputs(out, n(2), f"{s.name}: applied inputs in x", [cl, nom], ("ux",)),
         _inputs(out, n(3), f"{s.name}: applied inputs in y", [cl, nom], ("uy",)),
         _cost(out, n(4), f"{s.name}: objective cost, closed loop vs nominal", [cl, nom]),
-        _perturbations(out, n(5), f"{s.name}: perturbations on the stabilising law converge to zero", cl),
+        _perturbations(
+            out, n(5), f"{s.name}: perturbations on the stabilising law converge to zero", cl
+        ),
     ]
 
 
@@ -132,12 +142,20 @@ def _robust_chapter(out, s: Scenario) -> list[Path]:
     eid = plain.enemy_ids()[j]
     t_min = float(t[np.argmin(c[:, j])])
     return [
-        _track(out, "7.1", f"{s.name}: robust (minmax) and closed-loop tracks", s, [robust, plain]),
+        _track(
+            out, "7.1", f"{s.name}: robust (minmax) and closed-loop tracks", s, [robust, plain]
+        ),
         _inputs(out, "7.2", f"{s.name}: applied inputs in x", [robust, plain], ("ux",)),
         _inputs(out, "7.3", f"{s.name}: applied inputs in y", [robust, plain], ("uy",)),
         _clearance(out, "7.4", f"{s.name}: clearance from {eid}", [robust, plain], [eid]),
-        _clearance(out, "7.5", f"{s.name}: clearance from {eid} near the closest pass", [robust, plain], [eid],
-                   (t_min - 5, t_min + 5)),
+        _clearance(
+            out,
+            "7.5",
+            f"{s.name}: clearance from {eid} near the closest pass",
+            [robust, plain],
+            [eid],
+            (t_min - 5, t_min + 5),
+        ),
     ]
 
 

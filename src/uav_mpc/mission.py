@@ -81,7 +81,7 @@ class MissionLog:
         return list(dict.fromkeys(r["id"] for r in self.enemies))
 
     def clearances(self) -> tuple[np.ndarray, np.ndarray]:
-        """Times (T,) and clearance (T, nE) = distance to each platform minus its true range (m)."""
+        """Times (T,) and clearance (T, nE): distance to each platform minus its range (m)."""
         t = np.array([r["t"] for r in self.trajectory], float)
         ids = self.enemy_ids()
         if not ids or not len(t):
@@ -117,7 +117,9 @@ def summarise(log: MissionLog) -> dict:
         "reached_target": bool(log.reached_target),
         "time_s": round(float(log.time_s), 6),
         "steps": len(log.trajectory),
-        "min_clearance_m": float(per_step.min()) if per_step.size and np.isfinite(per_step.min()) else None,
+        "min_clearance_m": float(per_step.min())
+        if per_step.size and np.isfinite(per_step.min())
+        else None,
         "violation_steps": int(np.count_nonzero(per_step < -VIOLATION_TOLERANCE_M)),
         "infeasible_steps": relaxed + fallback,
         "relaxed_steps": relaxed,

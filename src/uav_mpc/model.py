@@ -71,7 +71,7 @@ def double_integrator(dt: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def extended_model(dt: float, disturbance_bound: float = 0.0) -> ExtendedModel:
-    """The extended model (5.1-5.3) and its disturbance matrix D (7.2) for a per-axis bound (m/s^2)."""
+    """The extended model (5.1-5.3), disturbance matrix D (7.2) for a per-axis bound (m/s^2)."""
     A, B = double_integrator(dt)
     Abar = np.block([[A, B], [np.zeros((2, 4)), np.eye(2)]])
     Bbar = np.vstack([B, np.eye(2)])
@@ -156,7 +156,9 @@ def open_loop_predictions(model: ExtendedModel, N: int) -> Predictions:
     return Predictions(N, Te, Se, We, zeros_u, np.eye(N * NU), np.zeros((N * NU, N * NU)))
 
 
-def closed_loop_predictions(model: ExtendedModel, K: np.ndarray, N: int, feedback: bool = True) -> Predictions:
+def closed_loop_predictions(
+    model: ExtendedModel, K: np.ndarray, N: int, feedback: bool = True
+) -> Predictions:
     """Predictions in the perturbations G on du = -K e + g (6.5-6.7).
 
     Phi = A_bar - B_bar K. With ``feedback`` the disturbance is propagated through Phi and the
@@ -167,7 +169,9 @@ def closed_loop_predictions(model: ExtendedModel, K: np.ndarray, N: int, feedbac
     Te, Se = lift(Phi, model.B, N)
     # du_k = -K e_k + g_k with e_0 given and e_k (k >= 1) from the rows above (6.7).
     Kblk = np.kron(np.eye(N), K)
-    shift = np.vstack([np.zeros((NX, N * NX)), np.eye(N * NX)[:-NX]])  # [e_0..e_{N-1}] from [e_1..e_N]
+    shift = np.vstack(
+        [np.zeros((NX, N * NX)), np.eye(N * NX)[:-NX]]
+    )  # [e_0..e_{N-1}] from [e_1..e_N]
     e0_rows = np.vstack([np.eye(NX), np.zeros(((N - 1) * NX, NX))])
     Tu = -Kblk @ (e0_rows + shift @ Te)
     Su = np.eye(N * NU) - Kblk @ shift @ Se

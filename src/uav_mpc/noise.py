@@ -9,7 +9,7 @@ from .scenario import Scenario
 
 
 class NoiseSource:
-    """Process disturbance (m/s^2, clipped to +/- bound unless bound = 0) and measurement noise (m).
+    """Process disturbance (m/s^2, clipped to +/- bound unless 0) and measurement noise (m).
 
     Two independent streams spawned from ``seed`` so that changing one noise level leaves the
     other realisation unchanged.

@@ -34,10 +34,12 @@ class UnicyclePlant:
 
     @property
     def position(self) -> np.ndarray:
+        """Position (2,) m."""
         return self.s[:2].copy()
 
     @property
     def velocity(self) -> np.ndarray:
+        """Cartesian velocity (2,) m/s."""
         return self.s[3] * np.array([np.cos(self.s[2]), np.sin(self.s[2])])
 
     def step(self, accel: np.ndarray, dt: float, substeps: int = PLANT_SUBSTEPS) -> None:

@@ -14,10 +14,13 @@ from .mission import MissionLog  # noqa: E402
 
 
 def column(log: MissionLog, name: str) -> np.ndarray:
+    """One trajectory column of ``log`` as floats (T,)."""
     return np.array([r[name] for r in log.trajectory], float)
 
 
-def draw_track(ax, log: MissionLog, scenario=None, label: str | None = None, ranges: bool = True) -> None:
+def draw_track(
+    ax, log: MissionLog, scenario=None, label: str | None = None, ranges: bool = True
+) -> None:
     """UAV track, target and each platform's range where the UAV passed it closest.
 
     Mobile platforms also get their track (thin line) and their starting range (dashed).
@@ -32,11 +35,24 @@ def draw_track(ax, log: MissionLog, scenario=None, label: str | None = None, ran
             if not rows:
                 continue
             closest = min(rows, key=lambda r: c[times[round(r["t"], 9)], j])
-            ax.add_patch(plt.Circle((closest["x"], closest["y"]), closest["range"], color="tab:red", alpha=0.18))
+            ax.add_patch(
+                plt.Circle(
+                    (closest["x"], closest["y"]), closest["range"], color="tab:red", alpha=0.18
+                )
+            )
             ex, ey = [r["x"] for r in rows], [r["y"] for r in rows]
             if np.ptp(ex) + np.ptp(ey) > 0:
                 ax.plot(ex, ey, color="tab:red", lw=0.7)
-                ax.add_patch(plt.Circle((ex[0], ey[0]), rows[0]["range"], fill=False, ls="--", color="tab:red", lw=0.6))
+                ax.add_patch(
+                    plt.Circle(
+                        (ex[0], ey[0]),
+                        rows[0]["range"],
+                        fill=False,
+                        ls="--",
+                        color="tab:red",
+                        lw=0.6,
+                    )
+                )
             ax.annotate(eid, (closest["x"], closest["y"]), fontsize=6, ha="center")
     if scenario is not None:
         tx, ty = scenario.target.position
@@ -60,7 +76,10 @@ def plot_mission(log: MissionLog, path: Path, scenario=None) -> None:
         ax.plot(t, c[:, j], lw=0.9, label=eid)
     ax.axhline(0, color="k", lw=0.8)
     if c.size:
-        ax.set_ylim(min(-5.0, float(np.nanmin(c)) - 5), max(200.0, min(float(np.nanmax(c[np.isfinite(c)])), 1500.0)))
+        ax.set_ylim(
+            min(-5.0, float(np.nanmin(c)) - 5),
+            max(200.0, min(float(np.nanmax(c[np.isfinite(c)])), 1500.0)),
+        )
     ax.set_ylabel("clearance (m)")
     ax.set_title("distance to each platform minus its true range")
     ax.legend(fontsize=6, ncol=4)

@@ -15,7 +15,7 @@ from .assumptions import MAX_HORIZON
 
 #: Planner modes, in the order the thesis introduces them (chapters 5, 6, 7).
 MODES = ("nominal", "closed_loop", "minmax")
-#: How minmax solves its relaxation: the exact SDP reference or the fast tau-QP (planners/minmax.py).
+#: How minmax solves its relaxation: the exact SDP reference or the fast tau-QP (minmax.py).
 MINMAX_METHODS = ("sdp", "tau_qp")
 #: Disturbance propagation of minmax over the horizon.
 PROPAGATIONS = ("closed_loop", "open_loop")
@@ -26,7 +26,7 @@ DEFLECTION_TRIGGER_DEG = 22.5
 
 @dataclass(frozen=True)
 class Rule:
-    """A check on one value: ``holds(value)``, and ``expected``, what a valid value is, in words."""
+    """A check on one value: ``holds(value)``, and ``expected``, a valid value in words."""
 
     expected: str
     holds: Callable[[Any], bool]

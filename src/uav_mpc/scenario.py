@@ -52,6 +52,8 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class UavConfig:
+    """The UAV at t = 0 and its limits."""
+
     position: np.ndarray  # (2,) m
     velocity: np.ndarray  # (2,) m/s
     speed_max: float  # m/s
@@ -60,12 +62,16 @@ class UavConfig:
 
 @dataclass(frozen=True)
 class Target:
+    """The target disc."""
+
     position: np.ndarray  # (2,) m
     radius: float  # m
 
 
 @dataclass(frozen=True)
 class EnemyConfig:
+    """One defence platform as the scenario file gives it."""
+
     id: str
     position: np.ndarray  # (2,) m
     range: float  # effective firing range r_e, m
@@ -77,6 +83,8 @@ class EnemyConfig:
 
 @dataclass(frozen=True)
 class Noise:
+    """Process disturbance and measurement noise levels."""
+
     process_std: float  # m/s^2 per axis
     process_bound: float  # clip bound, 0 = unbounded
     measurement_std: float  # m
@@ -84,6 +92,8 @@ class Noise:
 
 @dataclass(frozen=True)
 class Scenario:
+    """A whole mission: planner settings, UAV, target, defences, noise, seed, time limit (s)."""
+
     name: str
     source: str
     planner: PlannerConfig
@@ -262,8 +272,11 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
 
 
 def _parse_enemies(c: _Checker, raw: Any, n_layers: int | None) -> tuple[EnemyConfig, ...]:
-    """The platforms; ``n_layers`` is None when defence_layers is missing or 0 when it is invalid,
-    and then layer indices are only type-checked (their range cannot be judged)."""
+    """The platforms of the scenario.
+
+    ``n_layers`` is None when defence_layers is missing or 0 when it is invalid, and then layer
+    indices are only type-checked (their range cannot be judged).
+    """
     if raw is None:
         return ()
     if not isinstance(raw, list):

@@ -67,7 +67,9 @@ class InputScheduler:
     t0: int = 0  # stamp of the mission's step 0 (from the statuses)
     estimates: dict[int, np.ndarray] = field(default_factory=dict)  # stamp -> [x, y, vx, vy]
     enemies: dict[int, list[EnemyObservation]] = field(default_factory=dict)
-    applied: dict[int, np.ndarray] = field(default_factory=dict)  # stamp -> command applied from it
+    applied: dict[int, np.ndarray] = field(
+        default_factory=dict
+    )  # stamp -> command applied from it
 
     @property
     def dt_ns(self) -> int:
@@ -123,7 +125,7 @@ class InputScheduler:
         return self.applied[max(before)]
 
     def may_plan(self, t: int) -> bool:
-        """Whether step t may be planned as far as the simulator is concerned (module docstring)."""
+        """Whether the simulator lets step t be planned (module docstring)."""
         if self.running is None:
             return True
         if t not in self.running:
@@ -131,7 +133,7 @@ class InputScheduler:
         return self.running[t] == 0 or (t in self.live and self.applied_before(t) is not None)
 
     def next_step(self) -> tuple[int, np.ndarray, list[EnemyObservation]] | None:
-        """The newest plannable step: (stamp, x (6,) with the previous input, platforms), or None."""
+        """The newest plannable step: (stamp, x (6,) with previous input, platforms), or None."""
         ready = [t for t in self.estimates
                  if t in self.enemies and t > self.last_stamp and self.may_plan(t)]
         if not ready:
@@ -149,12 +151,15 @@ class InputScheduler:
         if t <= self.last_stamp or self.first_live is None:
             return None
         limit = t - STALE_PERIODS * self.dt_ns
-        newest = {"estimate": _newest(self.estimates, t), "enemy picture": _newest(self.enemies, t)}
+        newest = {
+            "estimate": _newest(self.estimates, t),
+            "enemy picture": _newest(self.enemies, t),
+        }
         names = [name for name, te in newest.items() if max(te, self.first_live) < limit]
         return Stale(t, names, newest) if names else None
 
     def predicted(self, t: int, model: ExtendedModel) -> np.ndarray | None:
-        """The newest estimate predicted to stamp t with the commands applied since (A.1), or None."""
+        """The newest estimate predicted to stamp t with the commands since (A.1), or None."""
         te = _newest(self.estimates, t)
         if te < 0:
             return None

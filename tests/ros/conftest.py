@@ -8,16 +8,17 @@ from __future__ import annotations
 
 import itertools
 import os
-from contextlib import contextmanager
 import signal
 import subprocess
 import sys
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 import yaml
+
 from uav_mpc.scenarios import scenario_dir
 
 SCENARIOS = scenario_dir()
@@ -72,7 +73,7 @@ def short_scenario(tmp: Path, base: str, max_time: float) -> Path:
 
 
 def descendants(launcher_pid: int) -> list[int]:
-    """Live processes started by the launcher ``launcher_pid`` (they carry its pid in their environment)."""
+    """Live processes started by the launcher ``launcher_pid`` (its pid is in their env)."""
     marker = f"{LAUNCHER_PID_ENV}={launcher_pid}".encode()
     found = []
     for proc in Path("/proc").iterdir():
@@ -89,7 +90,7 @@ def descendants(launcher_pid: int) -> list[int]:
 
 
 class Launch:
-    """``uav-mpc launch`` as a child process in its own session, its output collected line by line."""
+    """``uav-mpc launch`` as a child in its own session, its output collected line by line."""
 
     def __init__(self, *args: str):
         self.popen = subprocess.Popen([str(UAV_MPC), "launch", *args], stdout=subprocess.PIPE,
@@ -122,7 +123,9 @@ class Launch:
             rc = self.popen.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             self.kill()
-            raise AssertionError(f"uav-mpc launch still running after {timeout} s:\n{self.output}") from None
+            raise AssertionError(
+                f"uav-mpc launch still running after {timeout} s:\n{self.output}"
+            ) from None
         self.reader.join(timeout=5)
         return rc
 
@@ -196,13 +199,18 @@ def flying(probe: Probe, scenario: Path, out: Path, step: int, mode: str = "nomi
     Yields the Launch and the (time.monotonic(), step) pairs heard on /mission/status so far
     (the list grows while the probe spins); kills whatever is left if the test fails.
     """
-    from uav_mpc_ros import interfaces as ifc
     from uav_mpc_msgs.msg import MissionStatus
+
+    from uav_mpc_ros import interfaces as ifc
 
     run = Launch(str(scenario), "--mode", mode, "--record", str(out))
     steps: list[tuple[float, int]] = []
-    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: steps.append((time.monotonic(), m.step)),
-                                   ifc.STACK_QOS)
+    probe.node.create_subscription(
+        MissionStatus,
+        ifc.MISSION,
+        lambda m: steps.append((time.monotonic(), m.step)),
+        ifc.STACK_QOS,
+    )
     try:
         probe.spin_until(lambda: steps and steps[-1][1] >= step, 90, f"step {step}\n{run.output}")
         yield run, steps

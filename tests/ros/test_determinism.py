@@ -6,15 +6,18 @@ two runs through the stack record identical commands, and the mission ends at ma
 
 import json
 
-from uav_mpc_ros import interfaces as ifc
 from uav_mpc_bringup.recording import decode, read
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import launch, short_scenario
 
 
 def commands(path):
     _, messages = read(path)
-    return [(ifc.stamp_ns(c.header.stamp), c.accel.linear.x, c.accel.linear.y) for c in decode(messages, ifc.COMMAND)]
+    return [
+        (ifc.stamp_ns(c.header.stamp), c.accel.linear.x, c.accel.linear.y)
+        for c in decode(messages, ifc.COMMAND)
+    ]
 
 
 def test_two_runs_record_the_same_commands(ros_env, tmp_path):

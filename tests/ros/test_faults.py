@@ -18,16 +18,16 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, Point, PointStamped
 from nav_msgs.msg import Odometry
-from uav_mpc_ros import interfaces as ifc
-from uav_mpc_bringup.launcher import MAX_RESTARTS, start_node, stop_nodes
-from uav_mpc_bringup.recording import HELD_STATUS, by_stamp, decode, mission_log, read
 from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus, PlannerStatus
 
 from uav_mpc.estimator import StateEstimator
+from uav_mpc.initial import initial_state
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import PlannerSetup, make_planner
 from uav_mpc.scenario import load_scenario
-from uav_mpc.initial import initial_state
+from uav_mpc_bringup.launcher import MAX_RESTARTS, start_node, stop_nodes
+from uav_mpc_bringup.recording import HELD_STATUS, by_stamp, decode, mission_log, read
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, descendants, flying
 
@@ -40,7 +40,7 @@ HISTORY_DEPTH = ifc.STACK_QOS.depth  # steps of latched history a restarted node
 
 
 class FeedsThePlanner:
-    """Publishes what the planner hears for step k, as the simulator, estimator and enemy node would."""
+    """Publishes what the planner hears for step k, as the simulator, estimator and enemy would."""
 
     def __init__(self, probe, scenario):
         self.probe, self.s, self.dt = probe, scenario, scenario.planner.dt
@@ -53,10 +53,20 @@ class FeedsThePlanner:
         self.errors: list[DiagnosticStatus] = []
         self.applied: dict[int, np.ndarray] = {}
         self.sent: dict[int, np.ndarray] = {}  # estimates published: stamp -> [x, y, vx, vy]
-        n.create_subscription(AccelStamped, ifc.COMMAND, lambda m: self.commands.setdefault(
-            ifc.stamp_ns(m.header.stamp), np.array([m.accel.linear.x, m.accel.linear.y])), ifc.STACK_QOS)
-        n.create_subscription(PlannerStatus, ifc.PLANNER_STATUS,
-                              lambda m: self.statuses.setdefault(ifc.stamp_ns(m.header.stamp), m), ifc.STACK_QOS)
+        n.create_subscription(
+            AccelStamped,
+            ifc.COMMAND,
+            lambda m: self.commands.setdefault(
+                ifc.stamp_ns(m.header.stamp), np.array([m.accel.linear.x, m.accel.linear.y])
+            ),
+            ifc.STACK_QOS,
+        )
+        n.create_subscription(
+            PlannerStatus,
+            ifc.PLANNER_STATUS,
+            lambda m: self.statuses.setdefault(ifc.stamp_ns(m.header.stamp), m),
+            ifc.STACK_QOS,
+        )
         n.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: self.errors.extend(
             d for d in m.status if d.level == DiagnosticStatus.ERROR), ifc.STACK_QOS)
 
@@ -64,7 +74,7 @@ class FeedsThePlanner:
         return ifc.step_ns(k, self.dt)
 
     def announce(self, k: int, estimate: bool = True, enemies: bool = True) -> None:
-        """Step k: the command applied from k-1 (the planner's, else the safe zero), status, estimate, platforms."""
+        """Step k: command applied from k-1 (planner's, else zero), status, estimate, platforms."""
         t, h = self.t(k), ifc.header(self.t(k))
         if k > 0:
             u = self.commands.get(self.t(k - 1), np.zeros(NU))
@@ -72,12 +82,25 @@ class FeedsThePlanner:
             a = AccelStamped(header=ifc.header(self.t(k - 1)))
             a.accel.linear.x, a.accel.linear.y = float(u[0]), float(u[1])
             self.pub[ifc.APPLIED].publish(a)
-        self.pub[ifc.MISSION].publish(MissionStatus(header=h, state=MissionStatus.RUNNING, time_s=k * self.dt,
-                                                    step=k))
+        self.pub[ifc.MISSION].publish(
+            MissionStatus(header=h, state=MissionStatus.RUNNING, time_s=k * self.dt, step=k)
+        )
         if enemies:
-            self.pub[ifc.ENEMIES].publish(EnemyArray(header=h, enemies=[
-                EnemyState(id=e.id, position=Point(x=e.position[0], y=e.position[1]), range=e.range, buffer=e.buffer,
-                           layer=e.layer) for e in self.s.enemies]))
+            self.pub[ifc.ENEMIES].publish(
+                EnemyArray(
+                    header=h,
+                    enemies=[
+                        EnemyState(
+                            id=e.id,
+                            position=Point(x=e.position[0], y=e.position[1]),
+                            range=e.range,
+                            buffer=e.buffer,
+                            layer=e.layer,
+                        )
+                        for e in self.s.enemies
+                    ],
+                )
+            )
         if estimate:
             x0 = initial_state(self.s)
             pv = np.concatenate([x0[:2] + k * self.dt * x0[2:4], x0[2:4]])  # flying straight on
@@ -88,12 +111,16 @@ class FeedsThePlanner:
             self.pub[ifc.ESTIMATE].publish(msg)
 
     def command(self, k: int, timeout: float = 10.0) -> np.ndarray:
-        self.probe.spin_until(lambda: self.t(k) in self.commands, timeout, f"the command for step {k}")
+        self.probe.spin_until(
+            lambda: self.t(k) in self.commands, timeout, f"the command for step {k}"
+        )
         return self.commands[self.t(k)]
 
     def predicted(self, k_estimate: int, k: int, planner) -> np.ndarray:
-        """The estimate of step k_estimate predicted to step k with the applied commands (A.1), x (6,)."""
-        x = np.concatenate([self.sent[self.t(k_estimate)], self.applied.get(self.t(k_estimate - 1), np.zeros(NU))])
+        """The estimate of step k_estimate predicted to step k with the applied commands (A.1)."""
+        x = np.concatenate(
+            [self.sent[self.t(k_estimate)], self.applied.get(self.t(k_estimate - 1), np.zeros(NU))]
+        )
         for j in range(k_estimate, k):
             u = self.applied[self.t(j)]
             x = planner.model.A @ x + planner.model.B @ (u - x[UPREV])
@@ -106,7 +133,9 @@ def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe,
     command), step 4 gets the clamped K_cl fallback from the step-1 estimate predicted to t_4;
     fresh inputs at step 5 give an optimal plan again; then the enemy picture goes stale."""
     s = load_scenario(THESIS)
-    planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(THESIS)}, tmp_path, {})
+    planner = start_node(
+        "planner_pkg", "planner_node", "planner", {"scenario": str(THESIS)}, tmp_path, {}
+    )
     feed = FeedsThePlanner(probe, s)
     library = make_planner("nominal", PlannerSetup.from_scenario(s))  # the node's defaults
     try:
@@ -126,18 +155,38 @@ def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe,
             probe.spin_for(3 * feed.dt)
         feed.announce(8, enemies=False)
         u8 = feed.command(8)
-        probe.spin_until(lambda: len(feed.errors) >= 2 and feed.t(8) in feed.statuses, 10, "the errors")
+        probe.spin_until(
+            lambda: len(feed.errors) >= 2 and feed.t(8) in feed.statuses, 10, "the errors"
+        )
     finally:
         stop_nodes([planner])
     assert sorted(feed.commands) == [feed.t(k) for k in (0, 1, 4, 5, 8)]
-    np.testing.assert_allclose(u4, library.fallback(feed.predicted(1, 4, library)).u, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(u8, library.fallback(feed.predicted(8, 8, library)).u, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        u4, library.fallback(feed.predicted(1, 4, library)).u, rtol=0, atol=1e-9
+    )
+    np.testing.assert_allclose(
+        u8, library.fallback(feed.predicted(8, 8, library)).u, rtol=0, atol=1e-9
+    )
     assert np.all(np.abs(np.array([u4, u8])) <= s.uav.accel_max)
     st = {k: feed.statuses[feed.t(k)] for k in (0, 1, 4, 5, 8)}
-    assert [st[k].solver_status for k in st] == ["optimal", "optimal", "fallback", "optimal", "fallback"]
+    assert [st[k].solver_status for k in st] == [
+        "optimal",
+        "optimal",
+        "fallback",
+        "optimal",
+        "fallback",
+    ]
     assert [st[k].fallback for k in st] == [False, False, True, False, True]
-    assert not any(st[k].relaxed or st[k].infeasible for k in st)  # stale is neither relaxed nor infeasible
-    assert [(st[k].fallback_steps, st[k].relaxed_steps) for k in st] == [(0, 0), (0, 0), (1, 0), (1, 0), (2, 0)]
+    assert not any(
+        st[k].relaxed or st[k].infeasible for k in st
+    )  # stale is neither relaxed nor infeasible
+    assert [(st[k].fallback_steps, st[k].relaxed_steps) for k in st] == [
+        (0, 0),
+        (0, 0),
+        (1, 0),
+        (1, 0),
+        (2, 0),
+    ]
     assert [e.message for e in feed.errors] == [
         "no fresh estimate (newest t = 0.2 s) at t = 0.8 s: fallback (clamped K_cl feedback)",
         "no fresh enemy picture (newest t = 1 s) at t = 1.6 s: fallback (clamped K_cl feedback)"]
@@ -150,7 +199,9 @@ def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe,
 NAN_STEP = 60  # of head-on-30's 106: the fix for t = 30 s
 
 
-def test_a_nan_fix_in_a_running_stack_is_skipped_with_a_warning_and_the_estimate_only_predicts(probe, tmp_path):
+def test_a_nan_fix_in_a_running_stack_is_skipped_with_a_warning_and_the_estimate_only_predicts(
+    probe, tmp_path
+):
     """The NaN fix, published (latched) before the mission gets there, is the first for its stamp:
     the estimator skips it, its estimate for that step is the prediction (position variance
     grows instead of shrinking), the planner plans on, and the mission reaches the target."""
@@ -164,40 +215,67 @@ def test_a_nan_fix_in_a_running_stack_is_skipped_with_a_warning_and_the_estimate
         assert run.wait(120) == 0, run.output
     assert not descendants(run.popen.pid)
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["reached_target"] and summary["violation_steps"] == 0 and summary["fallback_steps"] == 0
+    assert (
+        summary["reached_target"]
+        and summary["violation_steps"] == 0
+        and summary["fallback_steps"] == 0
+    )
     _, messages = read(out / "recording.mcap")
     fixes = [f for f in decode(messages, ifc.POSITION) if ifc.stamp_ns(f.header.stamp) == t_nan]
     assert len(fixes) == 2 and math.isnan(fixes[0].point.x)  # ours first, then the simulator's
     estimates = by_stamp(decode(messages, ifc.ESTIMATE))
-    var = {k: estimates[ifc.step_ns(k, dt)].pose.covariance[0] for k in (NAN_STEP - 1, NAN_STEP, NAN_STEP + 1)}
-    assert var[NAN_STEP] > var[NAN_STEP - 1] and var[NAN_STEP] > var[NAN_STEP + 1]  # predicted, then fused again
-    assert all(math.isfinite(v) for e in estimates.values() for v in (e.pose.pose.position.x, e.twist.twist.linear.y))
+    var = {
+        k: estimates[ifc.step_ns(k, dt)].pose.covariance[0]
+        for k in (NAN_STEP - 1, NAN_STEP, NAN_STEP + 1)
+    }
+    assert (
+        var[NAN_STEP] > var[NAN_STEP - 1] and var[NAN_STEP] > var[NAN_STEP + 1]
+    )  # predicted, then fused again
+    assert all(
+        math.isfinite(v)
+        for e in estimates.values()
+        for v in (e.pose.pose.position.x, e.twist.twist.linear.y)
+    )
     assert by_stamp(decode(messages, ifc.PLANNER_STATUS))[t_nan].solver_status == "optimal"
     log = (out / "logs" / "estimator.log").read_text()
-    assert f"the fix for t = {NAN_STEP * dt:g} s is not finite: skipped, the estimate is the prediction" in log
+    assert (
+        f"the fix for t = {NAN_STEP * dt:g} s is not finite: skipped, "
+        "the estimate is the prediction"
+        in log
+    )
     assert f"a second fix for t = {NAN_STEP * dt:g} s: dropped" in log
 
 
-def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_missing_one(probe, tmp_path):
+def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_missing_one(
+    probe, tmp_path
+):
     """An estimator node fed by the test as the simulator: the estimates equal uav_mpc's
     StateEstimator on the good fixes, with two predictions where the fix of step 3 is missing."""
     s = load_scenario(THESIS)
     dt = s.planner.dt
     t = lambda k: ifc.step_ns(k, dt)  # noqa: E731
-    estimator = start_node("planner_pkg", "estimator_node", "estimator", {"scenario": str(THESIS)}, tmp_path, {})
+    estimator = start_node(
+        "planner_pkg", "estimator_node", "estimator", {"scenario": str(THESIS)}, tmp_path, {}
+    )
     n = probe.node
     pub_status = n.create_publisher(MissionStatus, ifc.MISSION, ifc.STACK_QOS)
     pub_fix = n.create_publisher(PointStamped, ifc.POSITION, ifc.STACK_QOS)
     pub_applied = n.create_publisher(AccelStamped, ifc.APPLIED, ifc.STACK_QOS)
     estimates = {}
-    n.create_subscription(Odometry, ifc.ESTIMATE, lambda m: estimates.setdefault(ifc.stamp_ns(m.header.stamp), m),
-                          ifc.STACK_QOS)
+    n.create_subscription(
+        Odometry,
+        ifc.ESTIMATE,
+        lambda m: estimates.setdefault(ifc.stamp_ns(m.header.stamp), m),
+        ifc.STACK_QOS,
+    )
     x0 = initial_state(s)
     fixes = {k: x0[:2] + k * dt * x0[2:4] + [0.3 * k, -0.2 * k] for k in (1, 2, 4)}
     applied = {k: np.array([1.0 - k, 0.5 * k]) for k in range(4)}
 
     def fix(stamp, y):
-        pub_fix.publish(PointStamped(header=ifc.header(stamp), point=Point(x=float(y[0]), y=float(y[1]))))
+        pub_fix.publish(
+            PointStamped(header=ifc.header(stamp), point=Point(x=float(y[0]), y=float(y[1])))
+        )
 
     def apply(k):
         a = AccelStamped(header=ifc.header(t(k)))
@@ -205,8 +283,12 @@ def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_
         pub_applied.publish(a)
 
     try:
-        pub_status.publish(MissionStatus(header=ifc.header(0), state=MissionStatus.RUNNING, step=0))
-        probe.spin_until(lambda: 0 in estimates, FIRST_COMMAND_TIMEOUT_S, f"the prior\n{estimator.tail()}")
+        pub_status.publish(
+            MissionStatus(header=ifc.header(0), state=MissionStatus.RUNNING, step=0)
+        )
+        probe.spin_until(
+            lambda: 0 in estimates, FIRST_COMMAND_TIMEOUT_S, f"the prior\n{estimator.tail()}"
+        )
         apply(0)
         fix(t(1), fixes[1])
         probe.spin_until(lambda: t(1) in estimates, 10, "the estimate of step 1")
@@ -216,7 +298,9 @@ def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_
             apply(k)
         fix(t(2), fixes[2])
         fix(t(4), fixes[4])  # the fix of step 3 never comes
-        probe.spin_until(lambda: t(4) in estimates, 10, f"the estimate of step 4\n{estimator.tail()}")
+        probe.spin_until(
+            lambda: t(4) in estimates, 10, f"the estimate of step 4\n{estimator.tail()}"
+        )
         probe.spin_for(0.5)
     finally:
         stop_nodes([estimator])
@@ -230,11 +314,21 @@ def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_
             library.update(fixes[k])
         if k in (1, 2, 4):
             e = estimates[t(k)]
-            got = [e.pose.pose.position.x, e.pose.pose.position.y, e.twist.twist.linear.x, e.twist.twist.linear.y]
+            got = [
+                e.pose.pose.position.x,
+                e.pose.pose.position.y,
+                e.twist.twist.linear.x,
+                e.twist.twist.linear.y,
+            ]
             np.testing.assert_allclose(got, library.x[:4], rtol=0, atol=1e-9)
-            np.testing.assert_allclose(np.reshape(e.pose.covariance, (6, 6))[:2, :2], library.P[:2, :2], atol=1e-12)
+            np.testing.assert_allclose(
+                np.reshape(e.pose.covariance, (6, 6))[:2, :2], library.P[:2, :2], atol=1e-12
+            )
     log = estimator.log.read_text()
-    assert "a second fix for t = 0.2 s: dropped" in log and "a fix stamped t = 0.3 s, off the sample grid" in log
+    assert (
+        "a second fix for t = 0.2 s: dropped" in log
+        and "a fix stamped t = 0.3 s, off the sample grid" in log
+    )
 
 
 # --- killed and restarted mid-mission --------------------------------------------------------
@@ -243,7 +337,9 @@ KILL_AT_STEP = HISTORY_DEPTH + 20  # past the latched history: the estimator can
 
 
 @pytest.mark.parametrize("node", ["planner", "estimator"])
-def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_target(probe, tmp_path, node):
+def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_target(
+    probe, tmp_path, node
+):
     """thesis-7.1, nominal. The steps the simulator reports flying on the safe command are
     exactly those the recording shows flown on zero acceleration, all after the kill (and there
     is at least one with the planner gone: its restart never plans the step already waited for);
@@ -252,12 +348,20 @@ def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_
     step before the restart as held that the planner did command.)"""
     out = tmp_path / "run"
     reports = []
-    probe.node.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: reports.extend(
-        d for d in m.status if d.name == "sim: commands" and d.level != DiagnosticStatus.OK), ifc.STACK_QOS)
+    probe.node.create_subscription(
+        DiagnosticArray,
+        ifc.DIAGNOSTICS,
+        lambda m: reports.extend(
+            d for d in m.status if d.name == "sim: commands" and d.level != DiagnosticStatus.OK
+        ),
+        ifc.STACK_QOS,
+    )
     with flying(probe, THESIS, out, KILL_AT_STEP) as (run, steps):
         os.kill(run.node_pids()[node], signal.SIGKILL)
         killed_at = steps[-1][1]
-        probe.spin_until(lambda: run.popen.poll() is not None, 120, f"the end of the mission\n{run.output}")
+        probe.spin_until(
+            lambda: run.popen.poll() is not None, 120, f"the end of the mission\n{run.output}"
+        )
         assert run.wait() == 0, run.output
     assert not descendants(run.popen.pid)
     assert f"/{node} exited with code -9: restarted it (1 of at most {MAX_RESTARTS})" in run.output
@@ -267,14 +371,21 @@ def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_
     dt = load_scenario(THESIS).planner.dt
     rows = log.trajectory[:-1]  # every step but the final state has the command it flew
     assert [round(r["t"] / dt) for r in rows] == list(range(len(rows)))  # no step missing
-    safe = {round(r["t"] / dt) for r in rows if r["ux"] == r["uy"] == 0.0}  # flown on the safe command
+    safe = {
+        round(r["t"] / dt) for r in rows if r["ux"] == r["uy"] == 0.0
+    }  # flown on the safe command
     held = {round(r["t"] / dt) for r in rows if r["status"] == HELD_STATUS}
-    assert {int(d.values[0].value) for d in reports} == safe  # the simulator said so for each of them
+    assert {
+        int(d.values[0].value) for d in reports
+    } == safe  # the simulator said so for each of them
     assert safe <= held and all(k >= killed_at for k in safe) and (safe or node == "estimator")
     after = [r["status"] for r in rows if round(r["t"] / dt) > max(held, default=killed_at)]
     assert after and set(after) <= {"optimal", "relaxed", "fallback"} and "optimal" in after
     restarted = (out / "logs" / f"{node}.1.log").read_text()
     if node == "estimator":
         assert "joined the mission at step" in restarted and "started from the fixes" in restarted
-    print(f"{node} killed at step {killed_at}: {len(safe)} steps on the safe command, {summary['fallback_steps']} "
-          f"fallback, min clearance {summary['min_clearance_m']:.1f} m, {summary['violation_steps']} violation steps")
+    print(
+        f"{node} killed at step {killed_at}: {len(safe)} steps on the safe command, "
+        f"{summary['fallback_steps']} fallback, min clearance {summary['min_clearance_m']:.1f} m, "
+        f"{summary['violation_steps']} violation steps"
+    )

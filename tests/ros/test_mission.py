@@ -1,4 +1,6 @@
-"""A full mission through the stack (``uav-mpc launch``, lockstep on /clock) flies like ``uav-mpc simulate``.
+"""A full mission through the stack (``uav-mpc launch``) flies like ``uav-mpc simulate``.
+
+The stack runs in lockstep on /clock.
 
 head-on-30 with the nominal planner: noiseless, so the stack and the headless loop see the
 same numbers; 106 steps, a few seconds.
@@ -9,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from uav_mpc_ros import interfaces as ifc
-from uav_mpc_bringup.recording import decode, mission_log, read
 
 from uav_mpc.outputs import read_csv
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import simulate
+from uav_mpc_bringup.recording import decode, mission_log, read
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, launch
 
@@ -42,7 +44,10 @@ def test_mission_reaches_the_target_without_violation(run):
     assert summary["violation_steps"] == 0 and summary["infeasible_steps"] == 0
     for name in ("trajectory.csv", "enemies.csv", "mission.png", "recording.mcap"):
         assert (out / name).stat().st_size > 0
-    assert f"recording: {out / 'recording.mcap'}" in output and f"plot:      {out / 'mission.png'}" in output
+    assert (
+        f"recording: {out / 'recording.mcap'}" in output
+        and f"plot:      {out / 'mission.png'}" in output
+    )
 
 
 def test_summary_and_path_agree_with_uav_mpc_simulate(run, headless):
@@ -50,7 +55,9 @@ def test_summary_and_path_agree_with_uav_mpc_simulate(run, headless):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] == len(headless.trajectory)
     assert summary["time_s"] == headless.time_s
-    assert summary["mode"] == headless.mode and summary["reached_target"] == headless.reached_target
+    assert (
+        summary["mode"] == headless.mode and summary["reached_target"] == headless.reached_target
+    )
     stack = np.array([[r["x"], r["y"]] for r in read_csv(out / "trajectory.csv")])
     alone = np.array([[r["x"], r["y"]] for r in headless.trajectory])
     assert np.max(np.linalg.norm(stack - alone, axis=1)) < PATH_TOLERANCE_M
@@ -65,7 +72,9 @@ def test_commands_arrive_once_per_sample_period_stamped_with_no_gaps(run):
     final = decode(messages, ifc.MISSION)[-1]
     commands = decode(messages, ifc.COMMAND)
     stamps = [ifc.stamp_ns(c.header.stamp) for c in commands]
-    assert stamps == [ifc.step_ns(k, dt) for k in range(final.step)]  # t_0 .. t_{K-1}, each once, in order
+    assert stamps == [
+        ifc.step_ns(k, dt) for k in range(final.step)
+    ]  # t_0 .. t_{K-1}, each once, in order
     assert {c.header.frame_id for c in commands} == {ifc.FRAME}
     clock = {ifc.stamp_ns(c.clock) for c in decode(messages, ifc.CLOCK)}
     assert set(stamps) <= clock  # each command is stamped with a ROS time the simulator published
@@ -88,11 +97,14 @@ def test_recording_is_read_back_by_rosbags_and_mcap_ros2(run):
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
         decoded = {channel.topic for _, channel, _, _ in reader.iter_decoded_messages()}
     assert set(ifc.TOPICS) <= decoded  # every stack topic has messages
-    assert len(mission_log(path).trajectory) == json.loads((run[0] / "summary.json").read_text())["steps"]
+    assert (
+        len(mission_log(path).trajectory)
+        == json.loads((run[0] / "summary.json").read_text())["steps"]
+    )
 
 
 def test_the_planner_runs_blas_on_one_thread(run):
-    """Multi-threaded OpenBLAS took minmax's p95 from 7.6 to 176 ms on 2 cores: the node pins it to 1."""
+    """Multi-threaded OpenBLAS took minmax's p95 from 7.6 to 176 ms on 2 cores: pinned to 1."""
     log = (run[0] / "logs" / "planner.log").read_text()
     line = next(line for line in log.splitlines() if "BLAS threads: " in line)
     threads = [int(part.split()[-1]) for part in line.split("BLAS threads: ")[1].split(", ")]

@@ -12,10 +12,10 @@ from rcl_interfaces.msg import ParameterEvent
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import qos_profile_parameter_events
-from uav_mpc_ros import interfaces as ifc
 from uav_mpc_msgs.msg import PlannerStatus
 
 from uav_mpc.scenario import load_scenario
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, Probe, descendants
 
@@ -29,10 +29,16 @@ def stack(module_ros_env, tmp_path_factory):
                  "--record", str(tmp_path_factory.mktemp("switch")))
     probe = Probe(int(module_ros_env["ROS_DOMAIN_ID"]))
     statuses: list[PlannerStatus] = []
-    probe.node.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS)
+    probe.node.create_subscription(
+        PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS
+    )
     client = AsyncParameterClient(probe.node, "planner")
     try:
-        probe.spin_until(lambda: client.wait_for_services(timeout_sec=0.1), TIMEOUT_S, "/planner's parameter services")
+        probe.spin_until(
+            lambda: client.wait_for_services(timeout_sec=0.1),
+            TIMEOUT_S,
+            "/planner's parameter services",
+        )
         probe.spin_until(lambda: statuses, TIMEOUT_S, f"the first planner status\n{run.output}")
         yield run, probe, client, statuses
     finally:
@@ -63,25 +69,40 @@ def test_minmax_is_accepted_and_the_next_status_shows_it(stack):
     the next one on (one step of slack for /clock arriving after that step's inputs), is minmax."""
     run, probe, client, statuses = stack
     events = []
-    sub = probe.node.create_subscription(ParameterEvent, "/parameter_events",
-                                         lambda e: events.append(e) if e.node == "/planner" else None,
-                                         qos_profile_parameter_events)
+    sub = probe.node.create_subscription(
+        ParameterEvent,
+        "/parameter_events",
+        lambda e: events.append(e) if e.node == "/planner" else None,
+        qos_profile_parameter_events,
+    )
 
     def matched_with_planner() -> bool:  # the event topic is volatile: an unmatched event is lost
         others = [i for i in probe.node.get_publishers_info_by_topic("/parameter_events")
                   if i.node_name != probe.node.get_name()]
-        return any(i.node_name == "planner" for i in others) and sub.get_publisher_count() >= len(others)
+        return any(i.node_name == "planner" for i in others) and sub.get_publisher_count() >= len(
+            others
+        )
 
-    probe.spin_until(matched_with_planner, TIMEOUT_S, "/parameter_events matched with /planner's publisher")
+    probe.spin_until(
+        matched_with_planner, TIMEOUT_S, "/parameter_events matched with /planner's publisher"
+    )
     probe.spin_until(lambda: statuses[-1].step >= 5, TIMEOUT_S, "a few nominal steps")
     assert statuses[-1].mode == "nominal"
     result = set_parameter(probe, client, "mode", "minmax")
     assert result.successful, result.reason
-    event = probe.spin_until(lambda: next((e for e in events if any(p.name == "mode" for p in e.changed_parameters)),
-                                          None), TIMEOUT_S, "the parameter event of the change")
+    event = probe.spin_until(
+        lambda: next(
+            (e for e in events if any(p.name == "mode" for p in e.changed_parameters)), None
+        ),
+        TIMEOUT_S,
+        "the parameter event of the change",
+    )
     t_set, dt = ifc.stamp_ns(event.stamp), ifc.step_ns(1, load_scenario(SCENARIO).planner.dt)
-    probe.spin_until(lambda: any(ifc.stamp_ns(s.header.stamp) > t_set + 3 * dt for s in statuses), TIMEOUT_S,
-                     "statuses after the change")
+    probe.spin_until(
+        lambda: any(ifc.stamp_ns(s.header.stamp) > t_set + 3 * dt for s in statuses),
+        TIMEOUT_S,
+        "statuses after the change",
+    )
     modes = {ifc.stamp_ns(s.header.stamp): s.mode for s in statuses}
     assert {m for t, m in modes.items() if t < t_set} == {"nominal"}
     assert {m for t, m in modes.items() if t > t_set + dt} == {"minmax"}

@@ -1,4 +1,6 @@
-"""Replay regression: a recorded run's estimates and platforms, fed to a fresh planner node, give its commands back.
+"""Replay regression: a recorded run's inputs, fed to a fresh planner node, give its commands back.
+
+The inputs are the recorded estimates and platforms.
 
 data/replay.mcap is a 4 s run (20 steps) of thesis-7.1 with its noise and the nominal planner
 through the whole stack (data/README.md says how it was made). The test publishes the recorded
@@ -9,10 +11,11 @@ commands it sends with the recorded ones.
 import numpy as np
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-from uav_mpc_ros import interfaces as ifc
+from uav_mpc_msgs.msg import EnemyArray
+
 from uav_mpc_bringup.launcher import start_node, stop_nodes
 from uav_mpc_bringup.recording import decode, read
-from uav_mpc_msgs.msg import EnemyArray
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import DATA
 
@@ -35,23 +38,38 @@ def test_replayed_estimates_and_enemies_give_the_recorded_commands_back(probe, t
     assert len(recorded) == 20
     scenario = tmp_path / "scenario.yaml"
     scenario.write_text(meta["scenario_yaml"])
-    planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(scenario), "mode": meta["mode"]},
-                         tmp_path, {})
+    planner = start_node(
+        "planner_pkg",
+        "planner_node",
+        "planner",
+        {"scenario": str(scenario), "mode": meta["mode"]},
+        tmp_path,
+        {},
+    )
     try:
         pub_estimate = probe.node.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
         pub_enemies = probe.node.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         replayed = {}
         probe.node.create_subscription(
-            AccelStamped, ifc.COMMAND,
-            lambda m: replayed.setdefault(ifc.stamp_ns(m.header.stamp), (m.accel.linear.x, m.accel.linear.y)),
-            ifc.STACK_QOS)
+            AccelStamped,
+            ifc.COMMAND,
+            lambda m: replayed.setdefault(
+                ifc.stamp_ns(m.header.stamp), (m.accel.linear.x, m.accel.linear.y)
+            ),
+            ifc.STACK_QOS,
+        )
         for i, stamp in enumerate(sorted(recorded)):
             pub_estimate.publish(estimates[stamp])
             pub_enemies.publish(enemies[stamp])
-            probe.spin_until(lambda: stamp in replayed, FIRST_COMMAND_TIMEOUT_S if i == 0 else 10.0,
-                             f"the command for step {i}\n{planner.tail()}")
+            probe.spin_until(
+                lambda: stamp in replayed,
+                FIRST_COMMAND_TIMEOUT_S if i == 0 else 10.0,
+                f"the command for step {i}\n{planner.tail()}",
+            )
     finally:
         stop_nodes([planner])
     assert planner.popen.returncode == 0, planner.tail()
     stamps = sorted(recorded)
-    np.testing.assert_allclose([replayed[s] for s in stamps], [recorded[s] for s in stamps], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        [replayed[s] for s in stamps], [recorded[s] for s in stamps], rtol=0, atol=1e-9
+    )

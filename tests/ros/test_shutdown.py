@@ -1,4 +1,6 @@
-"""The launcher leaves no process behind and keeps the recording: a node killed, SIGINT, SIGTERM, even SIGKILL.
+"""The launcher leaves no process behind and keeps the recording.
+
+Cases: a node killed, SIGINT, SIGTERM, even SIGKILL.
 
 Each test flies thesis-7.1 (nominal, lockstep: a few hundred steps) and strikes once the probe
 has seen the mission at step 10. "No process behind" means no live process carries the
@@ -12,17 +14,19 @@ import signal
 import time
 
 import pytest
+
 from uav_mpc_bringup.recorder import FLUSH_PERIOD_S
 from uav_mpc_bringup.recording import mission_log
 
-from .conftest import SCENARIOS, Launch, descendants, flying as launched
+from .conftest import SCENARIOS, Launch, descendants
+from .conftest import flying as launched
 
 STRIKE_AT_STEP = 10
 
 
 @pytest.fixture
 def flying(probe, tmp_path):
-    """A launcher whose mission has reached STRIKE_AT_STEP; it is killed with everything left if a test fails."""
+    """A launcher whose mission reached STRIKE_AT_STEP; killed with all it left if a test fails."""
     out = tmp_path / "run"
     with launched(probe, SCENARIOS / "thesis-7.1.yaml", out, STRIKE_AT_STEP) as (run, steps):
         yield run, out, probe, steps
@@ -40,7 +44,9 @@ def recorded_steps(out):
 
 
 @pytest.mark.parametrize("node", ["sim", "enemy"])
-def test_a_killed_sim_or_enemy_node_ends_the_mission_cleanly_with_a_readable_recording(flying, node):
+def test_a_killed_sim_or_enemy_node_ends_the_mission_cleanly_with_a_readable_recording(
+    flying, node
+):
     from rosbags.highlevel import AnyReader
 
     run, out, _, steps = flying
@@ -49,15 +55,22 @@ def test_a_killed_sim_or_enemy_node_ends_the_mission_cleanly_with_a_readable_rec
     assert not wait_until_gone(run.popen.pid, 0.0), run.output
     assert f"/{node} exited with code -9" in run.output
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["end_reason"].startswith(f"aborted: /{node} exited") and not summary["reached_target"]
+    assert (
+        summary["end_reason"].startswith(f"aborted: /{node} exited")
+        and not summary["reached_target"]
+    )
     # Every step announced before the kill is there, but that a killed simulator may have sent
     # its last step to the probe and not yet to the recorder (a writer delivers reader by reader).
     assert summary["steps"] >= max(step for _, step in steps) + (node != "sim")
-    with AnyReader([out / "recording.mcap"]) as reader:  # a complete file (summary section), not just readable
+    with AnyReader(
+        [out / "recording.mcap"]
+    ) as reader:  # a complete file (summary section), not just readable
         assert reader.message_count > 0 and reader.duration > 0
 
 
-@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize(
+    "sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"]
+)
 def test_a_signal_stops_every_node_and_writes_the_outputs(flying, sig, code):
     run, out, _, steps = flying
     run.popen.send_signal(sig)
@@ -70,7 +83,9 @@ def test_a_signal_stops_every_node_and_writes_the_outputs(flying, sig, code):
 
 def test_a_killed_launcher_takes_its_nodes_along_and_leaves_a_readable_recording(flying):
     run, out, probe, steps = flying
-    probe.spin_until(lambda: time.monotonic() - steps[0][0] > 2 * FLUSH_PERIOD_S, 10, "the mission to fly on")
+    probe.spin_until(
+        lambda: time.monotonic() - steps[0][0] > 2 * FLUSH_PERIOD_S, 10, "the mission to fly on"
+    )
     killed = time.monotonic()
     run.popen.send_signal(signal.SIGKILL)
     run.wait(10)

@@ -1,12 +1,13 @@
 """The whole stack on a ROS 2 Jazzy install: /sim, /enemy, /estimator and /planner.
 
-    ros2 launch uav_mpc_bringup mission.launch.py [scenario:=FILE.yaml] [mode:=minmax] [realtime:=true]
+    ros2 launch uav_mpc_bringup mission.launch.py [scenario:=FILE.yaml] [mode:=minmax] \
+        [realtime:=true]
 
-Lockstep on the simulator's /clock unless realtime:=true. Record with ``ros2 bag record -a -s mcap``
-(transient-local topics: see the QoS in uav_mpc_ros/interfaces.py). ``uav-mpc launch`` does the
-same with its own recorder and writes the mission files. As there, a dead estimator or planner
-is started again (at most 3 times; uav_mpc_bringup.launcher); the simulator flies on its safe
-command meanwhile.
+Lockstep on the simulator's /clock unless realtime:=true. Record with
+``ros2 bag record -a -s mcap`` (transient-local topics: see the QoS in
+uav_mpc_ros/interfaces.py). ``uav-mpc launch`` does the same with its own recorder and writes
+the mission files. As there, a dead estimator or planner is started again (at most 3 times;
+uav_mpc_bringup.launcher); the simulator flies on its safe command meanwhile.
 """
 
 from launch import LaunchDescription
@@ -14,6 +15,7 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
+
 from uav_mpc.scenarios import scenario_file
 
 

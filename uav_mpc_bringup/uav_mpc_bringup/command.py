@@ -1,4 +1,6 @@
-"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime]``: one mission through the ROS 2 stack.
+"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime]``.
+
+One mission through the ROS 2 stack.
 
 Registered with the ``uav-mpc`` command line through the entry point ``launch`` of the group
 ``uav_mpc.commands`` (setup.py), so the core never imports ROS code; the nodes, the recorder
@@ -14,11 +16,14 @@ def register(sub) -> None:
     """Add the ``launch`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from uav_mpc.cli import mode_name
 
-    p = sub.add_parser("launch", help="fly one mission through the ROS 2 nodes, recorded to MCAP",
-                       description="Start the sim, enemy, estimator and planner nodes as separate "
-                                   "processes, record every topic to DIR/recording.mcap, and write "
-                                   "trajectory.csv, enemies.csv, summary.json and mission.png into "
-                                   "DIR from the recording.")
+    p = sub.add_parser(
+        "launch",
+        help="fly one mission through the ROS 2 nodes, recorded to MCAP",
+        description="Start the sim, enemy, estimator and planner nodes as separate "
+        "processes, record every topic to DIR/recording.mcap, and write "
+        "trajectory.csv, enemies.csv, summary.json and mission.png into "
+        "DIR from the recording.",
+    )
     p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
     p.add_argument("--mode", type=mode_name, help="planner (default: the scenario's planner.mode)")
     p.add_argument("--record", metavar="DIR",

@@ -11,7 +11,8 @@ and writes trajectory.csv, enemies.csv, summary.json and mission.png from the re
 Faults: an estimator or planner that dies mid-mission is started again (a fresh process of the
 same executable with the same arguments, as ``ros2 run`` would; log ``<name>.<n>.log``), at
 most MAX_RESTARTS times each: both rebuild their state from the latched topics (planner_pkg),
-and the simulator flies the steps without a command on its safe command meanwhile (sim_pkg.sim_node).
+and the simulator flies the steps without a command on its safe command meanwhile
+(sim_pkg.sim_node).
 A parameter set at run time (``ros2 param set``) is not carried over to the new process. The
 new process talks over loopback UDP only, with a Fast DDS participant id of its own (an XML
 profile in FASTRTPS_DEFAULT_PROFILES_FILE, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT so that
@@ -38,12 +39,15 @@ from pathlib import Path
 
 from uav_mpc.outputs import write_outputs
 from uav_mpc.scenario import Scenario
-
 from uav_mpc_ros import interfaces as ifc
 
 #: (package, executable, node name) of the stack, in start order.
-NODES = (("sim_pkg", "sim_node", "sim"), ("enemy_pkg", "enemy_node", "enemy"),
-         ("planner_pkg", "estimator_node", "estimator"), ("planner_pkg", "planner_node", "planner"))
+NODES = (
+    ("sim_pkg", "sim_node", "sim"),
+    ("enemy_pkg", "enemy_node", "enemy"),
+    ("planner_pkg", "estimator_node", "estimator"),
+    ("planner_pkg", "planner_node", "planner"),
+)
 STARTUP_TIMEOUT_S = 120.0  # nodes up and heard by the recorder
 FINAL_GRACE_S = 5.0  # after the end status: wait this long at most for the last step's messages
 STOP_GRACE_S = (5.0, 3.0)  # after SIGINT, then after SIGTERM, before the next signal
@@ -88,18 +92,22 @@ FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 def executable(package: str, name: str) -> Path:
     path = ifc.package_prefix(package) / "lib" / package / name
     if not os.access(path, os.X_OK):
-        raise FileNotFoundError(f"{path}: executable of {package} not installed (run `make setup`)")
+        raise FileNotFoundError(
+            f"{path}: executable of {package} not installed (run `make setup`)"
+        )
     return path
 
 
 def ros_environment(log_dir: Path) -> dict[str, str]:
-    """The environment of this process and its nodes: loopback discovery, one domain, logs in log_dir."""
+    """The environment of this process and its nodes: loopback, one domain, logs in log_dir."""
     env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "PYTHONUNBUFFERED": "1",
            "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
            "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(log_dir / "ros"),
            ifc.LAUNCHER_PID_ENV: str(os.getpid())}
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes if sys.prefix in prefixes else [sys.prefix, *prefixes])
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join(
+        prefixes if sys.prefix in prefixes else [sys.prefix, *prefixes]
+    )
     return env
 
 
@@ -117,23 +125,39 @@ class NodeProcess:
         return "\n".join("    " + line for line in text[-lines:])
 
     def restarted(self, participant_id: int) -> "NodeProcess":
-        """The same node in a fresh process with a Fast DDS participant id, logging into <name>.<restarts>.log."""
+        """The same node in a fresh process with its own Fast DDS participant id.
+
+        It logs into <name>.<restarts>.log.
+        """
         n = self.restarts + 1
         log = self.log.with_name(f"{self.name}.{n}.log")
         profile = log.with_suffix(".fastdds.xml")
         profile.write_text(FASTDDS_PROFILE.format(participant_id))
-        env = {**self.env, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
-               "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT"}  # the profile's loopback UDP, no SHM
-        return NodeProcess(self.name, _spawn(self.command, env, log), log, self.command, self.env, n)
+        env = {
+            **self.env,
+            "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT",
+        }  # the profile's loopback UDP, no SHM
+        return NodeProcess(
+            self.name, _spawn(self.command, env, log), log, self.command, self.env, n
+        )
 
 
 def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
     with open(log, "wb") as out:
-        return subprocess.Popen(command, env={**os.environ, **env}, stdin=subprocess.DEVNULL, stdout=out,
-                                stderr=subprocess.STDOUT, start_new_session=True)
+        return subprocess.Popen(
+            command,
+            env={**os.environ, **env},
+            stdin=subprocess.DEVNULL,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
 
 
-def start_node(package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict) -> NodeProcess:
+def start_node(
+    package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict
+) -> NodeProcess:
     """Start one node in its own session, output into log_dir/<name>.log."""
     args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}"]
     config = ifc.package_share("uav_mpc_bringup") / "config" / "mission.yaml"
@@ -145,8 +169,12 @@ def start_node(package: str, exe: str, name: str, params: dict, log_dir: Path, e
 
 
 def stop_nodes(nodes: list[NodeProcess]) -> None:
-    """SIGINT each node's process group, then SIGTERM, then SIGKILL, waiting in between; reap them all."""
-    for sig, grace in ((signal.SIGINT, STOP_GRACE_S[0]), (signal.SIGTERM, STOP_GRACE_S[1]), (signal.SIGKILL, 5.0)):
+    """SIGINT each node's process group, then SIGTERM, then SIGKILL, waiting between; reap all."""
+    for sig, grace in (
+        (signal.SIGINT, STOP_GRACE_S[0]),
+        (signal.SIGTERM, STOP_GRACE_S[1]),
+        (signal.SIGKILL, 5.0),
+    ):
         alive = [n for n in nodes if n.popen.poll() is None]
         for n in alive:
             try:
@@ -168,7 +196,7 @@ def stop_nodes(nodes: list[NodeProcess]) -> None:
 
 @dataclass
 class MissionWatch:
-    """What the launcher follows of the mission: the latest status, the end, the last stamps heard."""
+    """What the launcher follows of the mission: latest status, the end, last stamps heard."""
 
     status: object = None
     end_stamp: int | None = None
@@ -195,9 +223,10 @@ class MissionWatch:
         return {t: follow(t) for t in (ifc.MISSION, ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES)}
 
     def complete(self) -> bool:
-        """The end was announced and the last step's state, estimate and platforms were recorded."""
+        """The end was announced and the last step's state, estimate and platforms recorded."""
         return self.end_stamp is not None and all(
-            self.latest.get(t, -1) >= self.end_stamp for t in (ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES))
+            self.latest.get(t, -1) >= self.end_stamp for t in (ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES)
+        )
 
 
 class Interrupted:
@@ -221,7 +250,7 @@ class Interrupted:
 
 
 def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False) -> int:
-    """Fly ``scenario`` through the stack with planner ``mode``; write the recording and outputs into ``out``.
+    """Fly ``scenario`` through the stack with planner ``mode``; recording and outputs in ``out``.
 
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
@@ -232,8 +261,12 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     env = ros_environment(log_dir)
     os.environ.update(env)
     bag = out / "recording.mcap"
-    print(f"uav-mpc launch: {scenario.name}, mode {mode}, {'real time' if realtime else 'lockstep on /clock'}, "
-          f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
+    print(
+        f"uav-mpc launch: {scenario.name}, mode {mode}, "
+        f"{'real time' if realtime else 'lockstep on /clock'}, "
+        f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
+        flush=True,
+    )
     with Interrupted() as interrupted:
         reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted)
     from .recording import mission_log
@@ -243,17 +276,37 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
         print(f"no mission step was recorded ({reason}); recording: {bag}", file=sys.stderr)
         return code or 1
     summary = write_outputs(log, out, scenario)
-    print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
-                                              "min_clearance_m", "violation_steps", "infeasible_steps",
-                                              "end_reason")}))
-    print(f"recording: {bag}\nsummary:   {out / 'summary.json'}\nplot:      {out / 'mission.png'}\n"
-          f"logs:      {log_dir}", flush=True)
+    print(
+        json.dumps(
+            {
+                k: summary[k]
+                for k in (
+                    "scenario",
+                    "mode",
+                    "seed",
+                    "reached_target",
+                    "time_s",
+                    "min_clearance_m",
+                    "violation_steps",
+                    "infeasible_steps",
+                    "end_reason",
+                )
+            }
+        )
+    )
+    print(
+        f"recording: {bag}\nsummary:   {out / 'summary.json'}\nplot:      {out / 'mission.png'}\n"
+        f"logs:      {log_dir}",
+        flush=True,
+    )
     return code
 
 
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
          interrupted: Interrupted) -> tuple[str | None, int]:
-    """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status).
+    """Run the nodes and the recorder until the mission ends.
+
+    Returns (the early end reason or None, the exit status).
 
     The recorder's node spins in a thread of its own; this thread watches the processes, the
     signals and the mission, and in the end stops the nodes and closes the file once the
@@ -270,9 +323,15 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")
     watch = MissionWatch()
-    meta = {"scenario": scenario.name, "scenario_path": str(Path(scenario.path).resolve()),
-            "scenario_yaml": Path(scenario.path).read_text(), "mode": mode, "seed": str(scenario.seed),
-            "dt": repr(scenario.planner.dt), "realtime": str(realtime).lower()}
+    meta = {
+        "scenario": scenario.name,
+        "scenario_path": str(Path(scenario.path).resolve()),
+        "scenario_yaml": Path(scenario.path).read_text(),
+        "mode": mode,
+        "seed": str(scenario.seed),
+        "dt": repr(scenario.planner.dt),
+        "realtime": str(realtime).lower(),
+    }
     recorder = Recorder(node, bag, METADATA, meta, watch.listeners())
     start = node.create_client(Trigger, "/sim/start")
     executor = SingleThreadedExecutor()
@@ -283,8 +342,12 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     try:
         common = {"scenario": meta["scenario_path"]}
         sim_time = {"use_sim_time": not realtime}
-        params = {"sim": {**common, "realtime": realtime, "autostart": False}, "enemy": {**common, **sim_time},
-                  "estimator": {**common, **sim_time}, "planner": {**common, **sim_time, "mode": mode}}
+        params = {
+            "sim": {**common, "realtime": realtime, "autostart": False},
+            "enemy": {**common, **sim_time},
+            "estimator": {**common, **sim_time},
+            "planner": {**common, **sim_time, "mode": mode},
+        }
         for package, exe, name in NODES:
             nodes.append(start_node(package, exe, name, params[name], log_dir, env))
             print(f"  /{name:<10} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
@@ -304,7 +367,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
 
 def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
            interrupted: Interrupted) -> tuple[str | None, int]:
-    """Start the mission once the recorder hears every topic; wait for its end, a dead node or a signal."""
+    """Start the mission once the recorder hears every topic; wait for end, dead node or signal."""
     from std_srvs.srv import Trigger
 
     started_at = time.monotonic()
@@ -321,12 +384,20 @@ def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
                 continue
             reason = f"/{n.name} exited with code {n.popen.returncode}"
             if start_call is None or n.name not in RESTARTABLE or n.restarts >= MAX_RESTARTS:
-                print(f"aborted: {reason}; last lines of {n.log}:\n{n.tail()}", file=sys.stderr, flush=True)
+                print(
+                    f"aborted: {reason}; last lines of {n.log}:\n{n.tail()}",
+                    file=sys.stderr,
+                    flush=True,
+                )
                 return f"aborted: {reason}", 1
             nodes[i] = n.restarted(RESTART_PARTICIPANT_ID - sum(m.restarts for m in nodes))
-            print(f"{reason}: restarted it ({nodes[i].restarts} of at most {MAX_RESTARTS}), pid "
-                  f"{nodes[i].popen.pid}, log {nodes[i].log}; the simulator flies on its safe command meanwhile",
-                  file=sys.stderr, flush=True)
+            print(
+                f"{reason}: restarted it ({nodes[i].restarts} of at most {MAX_RESTARTS}), pid "
+                f"{nodes[i].popen.pid}, log {nodes[i].log}; "
+                "the simulator flies on its safe command meanwhile",
+                file=sys.stderr,
+                flush=True,
+            )
         if start_call is None:
             if recorder.connected(ifc.TOPICS) and start.service_is_ready():
                 start_call = start.call_async(Trigger.Request())
@@ -339,7 +410,10 @@ def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
             final_deadline = final_deadline or time.monotonic() + FINAL_GRACE_S
             if watch.complete() or time.monotonic() > final_deadline:
                 st = watch.status
-                print(f"mission ended at t = {st.time_s:g} s (step {st.step}): {st.message}", flush=True)
+                print(
+                    f"mission ended at t = {st.time_s:g} s (step {st.step}): {st.message}",
+                    flush=True,
+                )
                 return None, 0
         elif time.monotonic() > next_progress and watch.status is not None:
             next_progress += PROGRESS_PERIOD_S

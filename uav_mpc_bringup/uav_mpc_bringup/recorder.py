@@ -1,4 +1,4 @@
-"""An MCAP recorder inside an rclpy node: every topic of the graph, each message written as it arrives.
+"""An MCAP recorder inside an rclpy node: every topic, each message written as it arrives.
 
 The file uses the ``ros2`` profile: ``cdr`` message bytes exactly as received (raw
 subscriptions, no re-serialisation) and ``ros2msg`` schemas with ``MSG: pkg/Type`` separators
@@ -19,7 +19,7 @@ from typing import Callable
 
 from mcap.writer import CompressionType, Writer
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_mpc_ros import interfaces as ifc
 
@@ -82,7 +82,9 @@ class Recorder:
             cls = message_class(typename)
             if typename not in self.schemas:
                 text, _ = self.store.generate_msgdef(typename, ros_version=2)
-                self.schemas[typename] = self.writer.register_schema(typename, "ros2msg", text.encode())
+                self.schemas[typename] = self.writer.register_schema(
+                    typename, "ros2msg", text.encode()
+                )
         except Exception as exc:  # an interface this process cannot import or describe
             if topic not in self.unrecordable:
                 self.node.get_logger().warning(f"not recording {topic} ({typename}): {exc}")
@@ -102,18 +104,32 @@ class Recorder:
         self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos, raw=True)
 
     def discover(self) -> None:
-        """Subscribe to topics that appeared since, with a QoS every publisher of theirs can serve."""
+        """Subscribe to topics that appeared since, with a QoS each of their publishers serves."""
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subscriptions or topic in self.unrecordable:
                 continue
             pubs = self.node.get_publishers_info_by_topic(topic)
             if not pubs:
                 continue
-            best_effort = any(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in pubs)
-            latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
-            self.subscribe(topic, types[0], QoSProfile(
-                depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE))
+            best_effort = any(
+                p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in pubs
+            )
+            latched = all(
+                p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs
+            )
+            self.subscribe(
+                topic,
+                types[0],
+                QoSProfile(
+                    depth=1000,
+                    reliability=ReliabilityPolicy.BEST_EFFORT
+                    if best_effort
+                    else ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL
+                    if latched
+                    else DurabilityPolicy.VOLATILE,
+                ),
+            )
 
     def flush(self) -> None:
         if self.dirty:

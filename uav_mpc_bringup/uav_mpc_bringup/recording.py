@@ -14,9 +14,10 @@ from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
-from uav_mpc.mission import MissionLog, TrajectoryRow
 
+from uav_mpc.mission import MissionLog, TrajectoryRow
 from uav_mpc_ros import interfaces as ifc
+
 from .recorder import message_class
 
 #: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),
@@ -39,7 +40,7 @@ def _records(path: Path) -> Iterator[object]:
 
 
 def read(path: str | Path) -> tuple[dict[str, str], list[tuple[str, str, int, bytes]]]:
-    """The launcher's metadata and every message as (topic, type, log_time ns, cdr bytes), in file order."""
+    """The launcher's metadata and every message as (topic, type, log_time ns, cdr), in order."""
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, str]] = {}
     meta: dict[str, str] = {}
@@ -83,7 +84,9 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     meta, messages = read(path)
     missing = [k for k in ("scenario", "mode", "seed", "dt") if k not in meta]
     if missing:
-        raise ValueError(f"{path}: not a uav-mpc recording (metadata {METADATA!r} lacks {', '.join(missing)})")
+        raise ValueError(
+            f"{path}: not a uav-mpc recording (metadata {METADATA!r} lacks {', '.join(missing)})"
+        )
     log = MissionLog(meta["scenario"], meta["mode"], int(meta["seed"]), float(meta["dt"]))
     steps = sorted(by_stamp(decode(messages, ifc.MISSION)).items(), key=lambda kv: kv[1].step)
     odom, applied, dist, est, status, enemies = (
@@ -125,8 +128,15 @@ def _state(t: float, odom, est) -> dict:
     heading = ifc.quaternion_yaw(odom.pose.pose.orientation)
     speed = odom.twist.twist.linear.x
     p = odom.pose.pose.position
-    row = dict(t=t, x=p.x, y=p.y, vx=speed * np.cos(heading), vy=speed * np.sin(heading), heading=heading,
-               speed=speed)
+    row = dict(
+        t=t,
+        x=p.x,
+        y=p.y,
+        vx=speed * np.cos(heading),
+        vy=speed * np.sin(heading),
+        heading=heading,
+        speed=speed,
+    )
     if est is None:
         row.update(est_x=np.nan, est_y=np.nan, est_vx=np.nan, est_vy=np.nan)
     else:
@@ -136,5 +146,17 @@ def _state(t: float, odom, est) -> dict:
 
 
 def _enemy_rows(t: float, msg) -> list[dict]:
-    return [dict(t=t, id=e.id, x=e.position.x, y=e.position.y, range=e.range, buffer=e.buffer, vx=e.velocity.x,
-                 vy=e.velocity.y, active=int(e.active)) for e in msg.enemies]
+    return [
+        dict(
+            t=t,
+            id=e.id,
+            x=e.position.x,
+            y=e.position.y,
+            range=e.range,
+            buffer=e.buffer,
+            vx=e.velocity.x,
+            vy=e.velocity.y,
+            active=int(e.active),
+        )
+        for e in msg.enemies
+    ]

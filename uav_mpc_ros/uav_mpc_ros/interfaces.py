@@ -18,8 +18,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
 from uav_mpc.clock import step_ns  # noqa: F401  (part of the contract: the stamp of step k)
 from uav_mpc.rules import POSITIVE
 
@@ -63,11 +69,19 @@ TOPICS: dict[str, str] = {
 #: matched late still receives the samples it missed; the depth covers a late match at start-up.
 #: Volatile subscribers (RViz, Foxglove, ``ros2 topic echo``) are compatible with it; a
 #: hand-made publisher into the stack needs ``--qos-durability transient_local``.
-STACK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STACK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 #: /clock: reliable, volatile (what rclpy's time source and ros2 bag expect).
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 
 
 def qos_of(topic: str) -> QoSProfile:
@@ -152,7 +166,9 @@ class Param:
     read_only: bool = False
 
     def descriptor(self) -> ParameterDescriptor:
-        d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
+        d = ParameterDescriptor(
+            name=self.name, description=self.description, read_only=self.read_only
+        )
         if self.range is not None:
             lo, hi = self.range
             if isinstance(self.default, bool) or not isinstance(self.default, (int, float)):
@@ -160,7 +176,9 @@ class Param:
             if isinstance(self.default, int):
                 d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
             else:
-                d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+                d.floating_point_range = [
+                    FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
+                ]
         return d
 
 
@@ -185,7 +203,9 @@ class Parameters:
             self.node.declare_parameter(p.name, p.default, p.descriptor())
 
     def values(self) -> dict:
-        return {n: self.node.get_parameter(n).value for n in self.params if self.node.has_parameter(n)}
+        return {
+            n: self.node.get_parameter(n).value for n in self.params if self.node.has_parameter(n)
+        }
 
     def on_set(self, changes) -> SetParametersResult:
         values = self.values()
@@ -212,8 +232,13 @@ def check_scenario(path: str) -> str | None:
 
 
 def scenario_param(read_only: bool) -> Param:
-    return Param("scenario", default_scenario(), "mission scenario YAML file (format: scenarios/README.md)",
-                 check_scenario, read_only=read_only)
+    return Param(
+        "scenario",
+        default_scenario(),
+        "mission scenario YAML file (format: scenarios/README.md)",
+        check_scenario,
+        read_only=read_only,
+    )
 
 
 def positive(v: float) -> str | None:
@@ -242,7 +267,7 @@ def _die_with_launcher() -> None:
 
 
 def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
-    """Init rclpy, build the node and spin until SIGINT/SIGTERM; exit status 0, or 2 on a bad parameter."""
+    """Init rclpy, build the node, spin until SIGINT/SIGTERM; exit 0, or 2 on a bad parameter."""
     import rclpy
     from rclpy.exceptions import InvalidParameterValueException
     from rclpy.executors import ExternalShutdownException

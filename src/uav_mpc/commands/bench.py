@@ -13,6 +13,7 @@ DEFAULT_SCENARIO = scenario_file()
 
 
 def register(sub) -> None:
+    """Add the ``bench`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from ..cli import positive_int
 
     def modes(text: str) -> list[str]:
@@ -47,6 +48,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run ``uav-mpc bench`` with the parsed ``args``; the exit status."""
     scenario = load_scenario(args.scenario)
     print(f"recording {args.states} states from a {scenario.name} flight ...", flush=True)
     states = record_states(scenario, args.states)

@@ -14,6 +14,7 @@ from ..scenario import MODES, load_scenario
 
 
 def register(sub) -> None:
+    """Add the ``campaign`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from ..cli import mode_name, positive_int
 
     def modes(text: str) -> list[str]:
@@ -44,6 +45,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run ``uav-mpc campaign`` with the parsed ``args``; the exit status."""
     scenario = load_scenario(args.scenario)
     seeds = campaign_seeds(args.seeds, args.first_seed)
     overrides = {k: v for k, v in dict(horizon=args.horizon, solver=args.solver,

@@ -10,6 +10,7 @@ DEFAULT_SCENARIOS = scenario_dir()
 
 
 def register(sub) -> None:
+    """Add the ``figures`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     p = sub.add_parser("figures", help="regenerate the thesis's figures (chapters 5-7) as PNGs",
                        description="Fly the thesis missions and write fig5.2.png ... fig7.5.png into --out "
                                    "(Figs 7.6-7.7 come from `uav-mpc bench --plot`).")
@@ -20,6 +21,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run ``uav-mpc figures`` with the parsed ``args``; the exit status."""
     from ..figures import make_figures
 
     folder = Path(args.scenarios)

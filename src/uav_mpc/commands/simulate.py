@@ -11,6 +11,7 @@ from ..simulation import simulate
 
 
 def register(sub) -> None:
+    """Add the ``simulate`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from ..cli import mode_name, positive_int
 
     p = sub.add_parser("simulate", help="fly one mission headless and write its files",
@@ -27,6 +28,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run ``uav-mpc simulate`` with the parsed ``args``; the exit status."""
     scenario = load_scenario(args.scenario)
     log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)

@@ -14,8 +14,18 @@ import numpy as np
 
 from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
-from ..rules import (DEFLECTION, DEFLECTION_TRIGGER_DEG, HORIZON, MINMAX_METHODS, NONNEGATIVE,
-                     POSITIVE, PROPAGATIONS, TRIGGER, Rule, one_of)
+from ..rules import (
+    DEFLECTION,
+    DEFLECTION_TRIGGER_DEG,
+    HORIZON,
+    MINMAX_METHODS,
+    NONNEGATIVE,
+    POSITIVE,
+    PROPAGATIONS,
+    TRIGGER,
+    Rule,
+    one_of,
+)
 from ..scenario import Scenario
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
 

@@ -9,6 +9,8 @@ from .base import MpcPlanner
 
 
 class ClosedLoopPlanner(MpcPlanner):
+    """Closed-loop MPC (6.3-6.10): the decisions G perturb the K_cl feedback du = -K_cl e + g."""
+
     name = "closed_loop"
 
     def _predictions(self) -> Predictions:

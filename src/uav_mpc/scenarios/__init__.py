@@ -1,4 +1,6 @@
-"""The scenarios shipped with uav_mpc (package data), found one way by the CLI, nodes and launch files.
+"""The scenarios shipped with uav_mpc (package data).
+
+The CLI, the nodes and the launch files find them one way: :func:`scenario_file`.
 
 The YAML files live in this folder (``src/uav_mpc/scenarios/``); the repository's top-level
 ``scenarios`` is a link to it, so ``scenarios/thesis-7.1.yaml`` works from a checkout.

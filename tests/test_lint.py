@@ -1,0 +1,18 @@
+"""The lint gate, as ros2's own packages run flake8 and pep257 from their tests.
+
+ruff checks the whole repository with the configuration in pyproject.toml: pycodestyle (lines
+<= 99), pyflakes, warnings, import order, and numpy-convention docstrings for every public
+class and function of the core library.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_ruff_finds_nothing():
+    run = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", str(REPO)],
+                         capture_output=True, text=True, cwd=REPO)
+    assert run.returncode == 0, run.stdout + run.stderr
