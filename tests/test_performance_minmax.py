@@ -106,5 +106,5 @@ def test_tau_qp_is_the_default_and_sdp_stays_selectable(scenario):
         PlannerSetup.from_scenario(s, minmax_method="sdp", propagation="open_loop").minmax_method
         == "sdp"
     )
-    with pytest.raises(ValueError, match="sdp or tau_qp"):
+    with pytest.raises(ValueError, match="one of sdp, tau_qp"):
         PlannerSetup.from_scenario(s, minmax_method="lmi")
