@@ -20,7 +20,7 @@ MINMAX_METHODS = ("sdp", "tau_qp")
 #: Disturbance propagation of minmax over the horizon.
 PROPAGATIONS = ("closed_loop", "open_loop")
 #: Head-on deflection is applied when the UAV heading is within this angle of the direction to
-#: the platform (thesis sec. 5.3: 22.5 deg, "obtained through trial and error").
+#: the platform (thesis sec. 5.2: 22.5 deg, "obtained through trial and error").
 DEFLECTION_TRIGGER_DEG = 22.5
 
 
