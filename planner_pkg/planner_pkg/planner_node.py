@@ -137,9 +137,8 @@ class PlannerNode(Node):
         self.planner: MpcPlanner | None = None
         self.scenario = s
         self.rebuild = True  # build the planner at the next control step
-        self.started_ns = (
-            time.time_ns()
-        )  # messages published before this (wall time) are the mission's past
+        # messages published before this (wall time) are the mission's past
+        self.started_ns = time.time_ns()
         self.inputs = InputScheduler(p.dt)
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
