@@ -62,9 +62,8 @@ def test_a_killed_sim_or_enemy_node_ends_the_mission_cleanly_with_a_readable_rec
     # Every step announced before the kill is there, but that a killed simulator may have sent
     # its last step to the probe and not yet to the recorder (a writer delivers reader by reader).
     assert summary["steps"] >= max(step for _, step in steps) + (node != "sim")
-    with AnyReader(
-        [out / "recording.mcap"]
-    ) as reader:  # a complete file (summary section), not just readable
+    # a complete file (summary section), not just readable
+    with AnyReader([out / "recording.mcap"]) as reader:
         assert reader.message_count > 0 and reader.duration > 0
 
 
