@@ -20,6 +20,7 @@ class Platform:
 
     @property
     def id(self) -> str:
+        """The platform's unique name."""
         return self.config.id
 
     @property
@@ -34,6 +35,7 @@ class Platform:
 
     @property
     def mobile(self) -> bool:
+        """Whether the platform can move (speed_max > 0)."""
         return self.config.speed_max > 0
 
     @property
@@ -69,7 +71,3 @@ class DefenceSystem:
                 v *= p.config.speed_max / speed
             p.velocity = v
             p.position = p.position + v * dt
-
-    def clearances(self, uav: np.ndarray) -> np.ndarray:
-        """Distance (m) from the UAV to each platform minus its true range; negative = inside."""
-        return np.array([np.linalg.norm(uav - p.position) - p.range for p in self.platforms])

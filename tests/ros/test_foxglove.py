@@ -16,7 +16,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
-from sim_pkg import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 from uav_mpc_msgs.msg import PlannerStatus
 from websockets.sync.client import connect
 

@@ -72,7 +72,7 @@ def test_the_ros_section_shows_only_commands_this_file_runs():
 
 
 def installed(package: str, exe: str) -> Path:
-    from sim_pkg import interfaces as ifc
+    from uav_mpc_ros import interfaces as ifc
 
     path = ifc.package_prefix(package) / "lib" / package / exe
     assert os.access(path, os.X_OK), f"{path} is not installed"
@@ -105,7 +105,7 @@ def _param_set(probe: Probe, node: str, name: str, value: str):
 
 
 def _topic_pub(probe: Probe, topic: str, typename: str, text: str) -> None:
-    from sim_pkg.recorder import message_class
+    from uav_mpc_bringup.recorder import message_class
 
     cls = message_class(typename)
     pub = probe.node.create_publisher(cls, topic, 10)
@@ -121,7 +121,7 @@ RUN_BLOCKS = [b for b in section_commands() if any(kind(c) == "ros2 run" for c i
 def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
     block, ros_env, tmp_path
 ):
-    from sim_pkg import interfaces as ifc
+    from uav_mpc_ros import interfaces as ifc
     from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
 
     probe = Probe(int(ros_env["ROS_DOMAIN_ID"]))
@@ -221,7 +221,7 @@ LAUNCHES = [c for c in ALL if kind(c) == "ros2 launch"]
 
 @pytest.mark.parametrize("command", LAUNCHES)
 def test_ros2_launch_lines_name_an_installed_file_and_its_declared_arguments(command):
-    from sim_pkg import interfaces as ifc
+    from uav_mpc_ros import interfaces as ifc
 
     words = shlex.split(command)
     path = ifc.package_share(words[2]) / "launch" / words[3]
@@ -233,7 +233,7 @@ def test_ros2_launch_lines_name_an_installed_file_and_its_declared_arguments(com
 
 @pytest.mark.parametrize("command", [c for c in ALL if kind(c) == "rviz2 -d"])
 def test_rviz2_lines_open_an_installed_config(command):
-    from sim_pkg import interfaces as ifc
+    from uav_mpc_ros import interfaces as ifc
 
     path = command[len("rviz2 -d ") :]
     path = re.sub(

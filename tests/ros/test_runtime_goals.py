@@ -10,7 +10,7 @@ import json
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.action import ActionClient
-from sim_pkg import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 from uav_mpc_msgs.action import FlyMission
 from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
 

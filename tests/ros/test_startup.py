@@ -14,7 +14,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from sim_pkg import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, short_scenario
 

@@ -1,4 +1,4 @@
-"""The shipped views (share/sim_pkg/views): an RViz2 config and a Foxglove layout of the stack.
+"""The shipped views (share/uav_mpc_bringup/views): an RViz2 config and a Foxglove layout of the stack.
 
 Both are parsed as their tools read them (YAML, JSON) and checked against the stack's contract:
 every topic they show is one the stack publishes, with a display for its message type, every
@@ -9,10 +9,10 @@ import json
 
 import pytest
 import yaml
-from sim_pkg import interfaces as ifc
-from sim_pkg.recorder import typestore
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.recorder import typestore
 
-VIEWS = ifc.package_share("sim_pkg") / "views"
+VIEWS = ifc.package_share("uav_mpc_bringup") / "views"
 GOAL_POSE = "/goal_pose"
 #: RViz display class -> the message type it shows.
 RVIZ_DISPLAYS = {

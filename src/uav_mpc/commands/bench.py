@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..bench import HORIZONS, MODES, plot, record_states, report, run_bench, write_json
 from ..scenario import load_scenario
+from ..scenarios import scenario_file
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[3] / "scenarios" / "thesis-7.1.yaml"
+DEFAULT_SCENARIO = scenario_file()
 
 
 def register(sub) -> None:
+    """Add the ``bench`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from ..cli import positive_int
 
     def modes(text: str) -> list[str]:
@@ -47,6 +48,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run ``uav-mpc bench`` with the parsed ``args``; the exit status."""
     scenario = load_scenario(args.scenario)
     print(f"recording {args.states} states from a {scenario.name} flight ...", flush=True)
     states = record_states(scenario, args.states)

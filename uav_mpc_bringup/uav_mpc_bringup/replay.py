@@ -1,8 +1,8 @@
 """Replay a recording onto a running ROS 2 graph: the rosbag-free ``ros2 bag play``.
 
-``uav-mpc replay DIR [--rate R]`` (uav_mpc.commands.replay) calls :func:`replay`. DIR is a
+``uav-mpc replay DIR [--rate R] [--delay S]`` (uav_mpc_bringup.command) calls :func:`replay`. DIR is a
 rosbag2 directory (``metadata.yaml`` beside the ``.mcap``, what ``uav-mpc launch --record DIR``
-writes, sim_pkg.bag). Every recorded topic but the nodes' own ``/rosout`` and
+writes, uav_mpc_bringup.bag). Every recorded topic but the nodes' own ``/rosout`` and
 ``/parameter_events`` is published again, each with the QoS its publishers offered when it was
 recorded (a transient-local topic stays latched for late joiners such as RViz), the recorded
 CDR bytes unchanged, spaced as they were received by the recorder, divided by ``rate``.
@@ -14,7 +14,8 @@ import signal
 import time
 from pathlib import Path
 
-from . import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
+
 from .bag import METADATA_FILE
 
 #: Topics every node publishes for itself: replaying them would mix two graphs' logs and events.

@@ -1,7 +1,8 @@
-"""What every node of the stack agrees on: topics, QoS, time stamps, parameters, the default scenario.
+"""The stack's contract: topics, QoS, time stamps, parameters, the default scenario, run_node.
 
-enemy_pkg and planner_pkg import this module (they exec_depend on sim_pkg), so a topic name or
-a QoS setting is written once. Frame ``map``, ENU, SI units throughout.
+Every node package (sim_pkg, enemy_pkg, planner_pkg) and the bring-up (uav_mpc_bringup) import
+this module, so a topic name or a QoS setting is written once. Frame ``map``, ENU, SI units
+throughout.
 
 Every message of one sample step k carries the same header stamp t_k (integer nanoseconds):
 the simulator stamps the state it publishes, and each node stamps its outputs with the stamp of
@@ -19,6 +20,9 @@ from typing import Any, Callable
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from uav_mpc.clock import step_ns  # noqa: F401  (part of the contract: the stamp of step k)
+from uav_mpc.rules import POSITIVE
 
 FRAME = "map"
 BODY_FRAME = "base_link"
@@ -62,11 +66,19 @@ TOPICS: dict[str, str] = {
 #: matched late still receives the samples it missed; the depth covers a late match at start-up.
 #: Volatile subscribers (RViz, Foxglove, ``ros2 topic echo``) are compatible with it; a
 #: hand-made publisher into the stack needs ``--qos-durability transient_local``.
-STACK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STACK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 #: /clock: reliable, volatile (what rclpy's time source and ros2 bag expect).
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 
 
 def qos_of(topic: str) -> QoSProfile:
@@ -86,11 +98,6 @@ def to_stamp(ns: int):
     from builtin_interfaces.msg import Time
 
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def step_ns(k: int, dt: float) -> int:
-    """Mission time of sample step k (dt in s) in nanoseconds."""
-    return round(k * dt * 1e9)
 
 
 def header(ns: int):
@@ -131,8 +138,10 @@ def package_share(package: str) -> Path:
 
 
 def default_scenario() -> str:
-    """The scenario a node flies when given none: thesis-7.1, installed with sim_pkg."""
-    return str(package_share("sim_pkg") / "scenarios" / "thesis-7.1.yaml")
+    """The scenario a node flies when given none: thesis-7.1, shipped with the uav_mpc core."""
+    from uav_mpc.scenarios import scenario_file
+
+    return str(scenario_file())
 
 
 # --- parameters -----------------------------------------------------------------------------
@@ -203,7 +212,9 @@ class Parameters:
                 raise StartupError(f"{node}: parameter {p.name}: expected a {type(p.default).__name__} ({exc})") from None
 
     def values(self) -> dict:
-        return {n: self.node.get_parameter(n).value for n in self.params if self.node.has_parameter(n)}
+        return {
+            n: self.node.get_parameter(n).value for n in self.params if self.node.has_parameter(n)
+        }
 
     def on_set(self, changes) -> SetParametersResult:
         values = self.values()
@@ -236,7 +247,7 @@ def check_scenario(path: str) -> str | None:
 
 def scenario_param(owner: bool) -> Param:
     """``scenario``: the simulator's (``owner``) defaults to the packaged thesis-7.1; the other
-    nodes' to "", the scenario the simulator publishes (sim_pkg.mission_scenario). Read-only."""
+    nodes' to "", the scenario the simulator publishes (uav_mpc_ros.mission_scenario). Read-only."""
     if owner:
         return Param("scenario", default_scenario(), "mission scenario YAML file (format: scenarios/README.md)",
                      check_scenario, read_only=True)
@@ -245,7 +256,8 @@ def scenario_param(owner: bool) -> Param:
 
 
 def positive(v: float) -> str | None:
-    return None if math.isfinite(v) and v > 0 else f"expected a finite number > 0, got {v!r}"
+    """Parameter check: None if ``v`` is a finite number > 0, else the reason (uav_mpc.rules)."""
+    return POSITIVE.reason(v)
 
 
 # --- running a node -------------------------------------------------------------------------

@@ -5,7 +5,7 @@ advertises one channel per stack topic (interfaces.TOPICS), with the ROS 2 schem
 decodes (encoding ``ros2msg``, the same text the recording carries) and ``cdr`` messages, and
 forwards the bytes the recorder receives (no second subscription, no re-serialisation). Open it
 in Foxglove with "Open connection" -> "Foxglove WebSocket" -> ``ws://HOST:PORT``, and the shipped
-layout (share/sim_pkg/views/foxglove-layout.json). A client may publish
+layout (share/uav_mpc_bringup/views/foxglove-layout.json). A client may publish
 geometry_msgs/msg/PoseStamped (CDR) on ``/goal_pose`` (the 3D panel's pose tool): it is
 published onto the ROS graph as is; any other client topic is refused with a log line.
 """
@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import time
 from typing import Callable
-
-from . import interfaces as ifc
 
 DEFAULT_PORT = 8765  # Foxglove's default WebSocket port
 GOAL_TOPIC = "/goal_pose"
@@ -57,11 +55,13 @@ class _ClientGoals:
 class FoxgloveBridge:
     """The WebSocket server on ``host:port`` (port 0: any free one) with a channel per stack topic.
 
-    ``store``: a rosbags type store that knows every stack message (sim_pkg.recorder.typestore).
+    ``store``: a rosbags type store that knows every stack message (uav_mpc_bringup.recorder.typestore).
     """
 
     def __init__(self, node, store, host: str = "127.0.0.1", port: int = DEFAULT_PORT):
         import foxglove
+
+        from uav_mpc_ros import interfaces as ifc
 
         self.server = foxglove.start_server(
             name="uav-mpc",

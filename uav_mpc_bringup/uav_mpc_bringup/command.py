@@ -1,0 +1,84 @@
+"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]`` and
+``uav-mpc replay DIR [--rate R] [--delay S]``.
+
+One mission through the ROS 2 stack; a recording published again onto a running graph.
+
+Registered with the ``uav-mpc`` command line through the entry points ``launch`` and ``replay``
+of the group ``uav_mpc.commands`` (setup.py), so the core never imports ROS code; the nodes, the
+recorder and the shutdown are in :mod:`uav_mpc_bringup.launcher`, the replay in
+:mod:`uav_mpc_bringup.replay`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .foxglove_bridge import DEFAULT_PORT
+
+
+def register(sub) -> None:
+    """Add the ``launch`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
+    from uav_mpc.cli import mode_name
+
+    p = sub.add_parser(
+        "launch",
+        help="fly one mission through the ROS 2 nodes, recorded to MCAP",
+        description="Start the sim, enemy, estimator and planner nodes as separate "
+        "processes, record every topic to DIR/recording.mcap, and write "
+        "trajectory.csv, enemies.csv, summary.json and mission.png into "
+        "DIR from the recording.",
+    )
+    p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
+    p.add_argument("--mode", type=mode_name, help="planner (default: the scenario's planner.mode)")
+    p.add_argument("--record", metavar="DIR",
+                   help="output directory (default: runs/<scenario>-<mode>[-realtime])")
+    p.add_argument("--realtime", action="store_true",
+                   help="run on the wall clock at the scenario's sample rate "
+                        "(default: lockstep on /clock)")
+    p.add_argument("--foxglove", action="store_true",
+                   help="serve the topics live to Foxglove (foxglove-sdk WebSocket server) "
+                        "while the mission flies")
+    p.add_argument("--foxglove-port", type=int, default=DEFAULT_PORT, metavar="PORT",
+                   help=f"port of that server (default: {DEFAULT_PORT}, Foxglove's; 0: any free)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Fly the mission of ``args`` through the stack; the launcher's exit status."""
+    from uav_mpc.scenario import load_scenario
+
+    from .launcher import run_mission
+
+    scenario = load_scenario(args.scenario)
+    mode = args.mode or scenario.planner.mode
+    suffix = "-realtime" if args.realtime else ""
+    out = args.record or Path("runs") / f"{scenario.name}-{mode}{suffix}"
+    return run_mission(scenario, mode, Path(out), realtime=args.realtime,
+                       foxglove_port=args.foxglove_port if args.foxglove else None)
+
+
+def register_replay(sub) -> None:
+    """Add the ``replay`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
+    from uav_mpc.cli import positive_float
+
+    p = sub.add_parser(
+        "replay",
+        help="republish a recording (rosbag2 directory) onto the running graph",
+        description="Publish every topic recorded in DIR (a rosbag2 directory, as "
+        "`uav-mpc launch --record DIR` writes it) again, with its recorded QoS, "
+        "spaced as recorded divided by --rate; for RViz, Foxglove or other nodes.",
+    )
+    p.add_argument("directory", metavar="DIR", help="rosbag2 directory (metadata.yaml + .mcap)")
+    p.add_argument("--rate", type=positive_float, default=1.0,
+                   help="speed-up over the recorded timing (default 1: as recorded)")
+    p.add_argument("--delay", type=positive_float, default=1.0, metavar="S",
+                   help="seconds to wait before the first message, for subscribers to match "
+                        "(default 1)")
+    p.set_defaults(func=run_replay)
+
+
+def run_replay(args) -> int:
+    """Replay the recording of ``args``; the replay's exit status."""
+    from .replay import replay
+
+    return replay(Path(args.directory), args.rate, args.delay)
