@@ -24,6 +24,7 @@ from typing import Callable
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
+
 from uav_mpc_ros import interfaces as ifc
 
 GOAL_TOPIC = "/goal_pose"  # RViz's and Foxglove's default, global as they publish it

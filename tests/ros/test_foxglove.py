@@ -16,9 +16,10 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
-from uav_mpc_ros import interfaces as ifc
 from uav_mpc_msgs.msg import PlannerStatus
 from websockets.sync.client import connect
+
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import Launch, descendants, short_scenario
 

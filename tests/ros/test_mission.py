@@ -89,8 +89,11 @@ def test_recording_is_read_back_by_rosbags_and_mcap_ros2(run):
     path = run[0] / "recording.mcap"
     with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         topics = {c.topic for c in reader.connections}
-        enemies = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
-                   if c.topic == ifc.ENEMIES]
+        enemies = [
+            reader.deserialize(raw, c.msgtype)
+            for c, _, raw in reader.messages()
+            if c.topic == ifc.ENEMIES
+        ]
     assert set(ifc.TOPICS) <= topics
     assert enemies[-1].enemies[0].id == "blocker"
     with open(path, "rb") as fh:
@@ -124,15 +127,22 @@ def test_the_record_directory_is_a_rosbag2_bag_that_rosbags_and_mcap_open(run):
     out = run[0]
     info = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert info["version"] == 9 and info["storage_identifier"] == "mcap"
-    assert info["relative_file_paths"] == ["recording.mcap"] and info["custom_data"]["mode"] == "nominal"
+    assert (
+        info["relative_file_paths"] == ["recording.mcap"]
+        and info["custom_data"]["mode"] == "nominal"
+    )
     with open(out / "recording.mcap", "rb") as fh:
         in_file = Counter(channel.topic for _, channel, _ in make_reader(fh).iter_messages())
     store = get_typestore(Stores.ROS2_JAZZY)
     with Reader(out) as bag:
-        counts = {c.topic: c.msgcount for c in bag.connections if c.msgcount}  # a topic may stay empty
+        counts = {
+            c.topic: c.msgcount for c in bag.connections if c.msgcount
+        }  # a topic may stay empty
         read_back = Counter(c.topic for c, _, _ in bag.messages())
         odom = next(c for c in bag.connections if c.topic == ifc.ODOM)
-        first = store.deserialize_cdr(next(raw for c, _, raw in bag.messages([odom])), odom.msgtype)
+        first = store.deserialize_cdr(
+            next(raw for c, _, raw in bag.messages([odom])), odom.msgtype
+        )
         assert bag.message_count == sum(in_file.values())
     assert counts == dict(in_file) == dict(read_back) and set(ifc.TOPICS) <= set(counts)
     assert first.header.frame_id == ifc.FRAME

@@ -7,11 +7,10 @@ own clock (``/uavN/clock``), so neither waits for the other's steps.
 
 import json
 
-from uav_mpc_ros import interfaces as ifc
-from uav_mpc_bringup.recording import read
-
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import simulate
+from uav_mpc_bringup.recording import read
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, descendants
 

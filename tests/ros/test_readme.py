@@ -121,8 +121,9 @@ RUN_BLOCKS = [b for b in section_commands() if any(kind(c) == "ros2 run" for c i
 def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
     block, ros_env, tmp_path
 ):
-    from uav_mpc_ros import interfaces as ifc
     from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
+
+    from uav_mpc_ros import interfaces as ifc
 
     probe = Probe(int(ros_env["ROS_DOMAIN_ID"]))
     ended, statuses = [], []

@@ -1,6 +1,7 @@
 """``uav-mpc replay DIR``: a recording published again onto a running graph reaches subscribers.
 
-The committed 4 s thesis-7.1 run (data/replay.mcap) is made a rosbag2 directory (uav_mpc_bringup.bag)
+The committed 4 s thesis-7.1 run (data/replay.mcap) is made a rosbag2 directory
+(uav_mpc_bringup.bag)
 and replayed at 10x, after a 5 s delay for discovery, to a subscriber with the QoS of the
 shipped RViz config (reliable, transient-local: one that matches late still gets the history).
 """
@@ -11,10 +12,11 @@ import subprocess
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from uav_mpc_ros import interfaces as ifc
+from uav_mpc_msgs.msg import EnemyArray
+
 from uav_mpc_bringup.bag import write_metadata
 from uav_mpc_bringup.recording import decode, read
-from uav_mpc_msgs.msg import EnemyArray
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import DATA, UAV_MPC
 

@@ -10,9 +10,10 @@ import json
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.action import ActionClient
-from uav_mpc_ros import interfaces as ifc
 from uav_mpc_msgs.action import FlyMission
 from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
+
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, descendants
 
@@ -94,9 +95,10 @@ def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path
             f"/planner on /goal_pose and a running mission\n{run.output}",
         )
         pub.publish(goal)
-        final = lambda: ends and [
-            o for o in odom if o.header.stamp == ends[0].header.stamp
-        ]  # noqa: E731
+
+        def final():
+            return ends and [o for o in odom if o.header.stamp == ends[0].header.stamp]
+
         probe.spin_until(final, WAIT_S, f"the end of the mission\n{run.output}")
         assert run.wait(WAIT_S) == 0, run.output
     finally:

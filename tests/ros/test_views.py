@@ -1,4 +1,4 @@
-"""The shipped views (share/uav_mpc_bringup/views): an RViz2 config and a Foxglove layout of the stack.
+"""The shipped views (share/uav_mpc_bringup/views): an RViz2 config and a Foxglove layout.
 
 Both are parsed as their tools read them (YAML, JSON) and checked against the stack's contract:
 every topic they show is one the stack publishes, with a display for its message type, every
@@ -9,8 +9,9 @@ import json
 
 import pytest
 import yaml
-from uav_mpc_ros import interfaces as ifc
+
 from uav_mpc_bringup.recorder import typestore
+from uav_mpc_ros import interfaces as ifc
 
 VIEWS = ifc.package_share("uav_mpc_bringup") / "views"
 GOAL_POSE = "/goal_pose"

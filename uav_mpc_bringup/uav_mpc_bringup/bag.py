@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Iterator
 
 import yaml
+from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
 
 METADATA_FILE = "metadata.yaml"
 VERSION = 9  # rosbag2 metadata version of Jazzy (QoS enums as lower-case names)
@@ -51,18 +53,31 @@ def channel_metadata(offered: Iterable, type_hash: str) -> dict[str, str]:
     return {"offered_qos_profiles": text, "topic_type_hash": type_hash}
 
 
+def records(path: Path) -> Iterator[object]:
+    """The records of an MCAP file in order, up to the last complete one.
+
+    A file whose writer was killed has no summary and may end in a truncated record: everything
+    before it is complete and returned.
+    """
+    with open(path, "rb") as fh:
+        try:
+            yield from StreamReader(fh, skip_magic=False).records
+        except InvalidMagic as exc:
+            raise ValueError(f"{path}: not an MCAP file") from exc
+        except (McapError, EOFError, ValueError):
+            return  # a truncated tail (the writer was killed)
+
+
 def _scan(mcap: Path) -> tuple[dict[int, Channel], dict[int, str], dict[int, int], list[int]]:
     """Channels, type names, message counts and [first, last] log time (ns) of an MCAP file."""
     from mcap.records import Schema
-
-    from .recording import _records
 
     channels: dict[int, Channel] = {}
     types: dict[int, str] = {}
     schemas: dict[int, str] = {}
     counts: dict[int, int] = {}
     span: list[int] = []
-    for r in _records(mcap):
+    for r in records(mcap):
         if isinstance(r, Schema):
             schemas[r.id] = r.name
         elif isinstance(r, Channel):

@@ -55,7 +55,8 @@ class _ClientGoals:
 class FoxgloveBridge:
     """The WebSocket server on ``host:port`` (port 0: any free one) with a channel per stack topic.
 
-    ``store``: a rosbags type store that knows every stack message (uav_mpc_bringup.recorder.typestore).
+    ``store``: a rosbags type store that knows every stack message
+    (uav_mpc_bringup.recorder.typestore).
     """
 
     def __init__(self, node, store, host: str = "127.0.0.1", port: int = DEFAULT_PORT):

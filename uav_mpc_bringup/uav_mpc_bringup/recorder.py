@@ -54,8 +54,14 @@ class Recorder:
     (the launcher watches the mission this way).
     """
 
-    def __init__(self, node, path: Path, name: str, metadata: dict[str, str],
-                 listeners: dict[str, Callable[[bytes], None]] | None = None):
+    def __init__(
+        self,
+        node,
+        path: Path,
+        name: str,
+        metadata: dict[str, str],
+        listeners: dict[str, Callable[[bytes], None]] | None = None,
+    ):
         self.node = node
         self.listeners = listeners or {}
         self.store = typestore()
@@ -70,8 +76,12 @@ class Recorder:
         self.last_write = time.monotonic()
         for topic, typename in ifc.TOPICS.items():
             qos = ifc.qos_of(topic)
-            self.subscribe(topic, typename, QoSProfile(depth=1000, reliability=qos.reliability,
-                                                       durability=qos.durability), [qos])
+            self.subscribe(
+                topic,
+                typename,
+                QoSProfile(depth=1000, reliability=qos.reliability, durability=qos.durability),
+                [qos],
+            )
         node.create_timer(DISCOVERY_PERIOD_S, self.discover)
         node.create_timer(FLUSH_PERIOD_S, self.flush)
 
@@ -79,8 +89,10 @@ class Recorder:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
         return all(self.subscriptions[t].get_publisher_count() > 0 for t in topics)
 
-    def subscribe(self, topic: str, typename: str, qos: QoSProfile, offered: list[QoSProfile]) -> None:
-        """Record ``topic``; ``offered``: its publishers' QoS, kept in the channel as rosbag2 does."""
+    def subscribe(
+        self, topic: str, typename: str, qos: QoSProfile, offered: list[QoSProfile]
+    ) -> None:
+        """Record ``topic``; ``offered``: its publishers' QoS, kept in the channel (rosbag2)."""
         try:
             cls = message_class(typename)
             if typename not in self.schemas:
@@ -128,12 +140,14 @@ class Recorder:
                 types[0],
                 QoSProfile(
                     depth=1000,
-                    reliability=ReliabilityPolicy.BEST_EFFORT
-                    if best_effort
-                    else ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL
-                    if latched
-                    else DurabilityPolicy.VOLATILE,
+                    reliability=(
+                        ReliabilityPolicy.BEST_EFFORT
+                        if best_effort
+                        else ReliabilityPolicy.RELIABLE
+                    ),
+                    durability=(
+                        DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE
+                    ),
                 ),
                 [p.qos_profile for p in pubs],
             )

@@ -7,17 +7,15 @@ last complete record, so everything flushed before the kill is available.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
-from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
 
 from uav_mpc.mission import MissionLog, TrajectoryRow
 from uav_mpc_ros import interfaces as ifc
 
+from .bag import records
 from .recorder import message_class
 
 #: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),
@@ -29,23 +27,13 @@ METADATA = "uav_mpc"
 HELD_STATUS = "held"
 
 
-def _records(path: Path) -> Iterator[object]:
-    with open(path, "rb") as fh:
-        try:
-            yield from StreamReader(fh, skip_magic=False).records
-        except InvalidMagic as exc:
-            raise ValueError(f"{path}: not an MCAP file") from exc
-        except (McapError, EOFError, ValueError):
-            return  # a truncated tail (the writer was killed): everything before it is complete
-
-
 def read(path: str | Path) -> tuple[dict[str, str], list[tuple[str, str, int, bytes]]]:
     """The launcher's metadata and every message as (topic, type, log_time ns, cdr), in order."""
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, str]] = {}
     meta: dict[str, str] = {}
     messages = []
-    for r in _records(Path(path)):
+    for r in records(Path(path)):
         if isinstance(r, Schema):
             schemas[r.id] = r.name
         elif isinstance(r, Channel):

@@ -1,6 +1,7 @@
 """Replay a recording onto a running ROS 2 graph: the rosbag-free ``ros2 bag play``.
 
-``uav-mpc replay DIR [--rate R] [--delay S]`` (uav_mpc_bringup.command) calls :func:`replay`. DIR is a
+``uav-mpc replay DIR [--rate R] [--delay S]`` (uav_mpc_bringup.command) calls :func:`replay`.
+DIR is a
 rosbag2 directory (``metadata.yaml`` beside the ``.mcap``, what ``uav-mpc launch --record DIR``
 writes, uav_mpc_bringup.bag). Every recorded topic but the nodes' own ``/rosout`` and
 ``/parameter_events`` is published again, each with the QoS its publishers offered when it was

@@ -41,7 +41,8 @@ PATH = "/planner/path"
 PLANNER_MARKERS = "/planner/markers"
 MISSION = "/mission/status"
 DIAGNOSTICS = "/diagnostics"
-#: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget): planner_pkg.goals.
+#: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget;
+#: planner_pkg.goals).
 TARGET = "/planner/target"
 
 #: Topic -> message type of the stack (what the recorder subscribes to before the nodes start).
@@ -174,11 +175,11 @@ class Param:
 
 
 class Finished(Exception):
-    """Raised from a node's callback to end it normally (run_node exits 0): e.g. the mission ended."""
+    """Raised from a node's callback to end it normally (run_node exits 0)."""
 
 
 class StartupError(RuntimeError):
-    """A node cannot start: a bad parameter (with the project's reason) or a conflicting scenario."""
+    """A node cannot start: a bad parameter (with the reason) or a conflicting scenario."""
 
 
 class Parameters:
@@ -207,9 +208,13 @@ class Parameters:
             try:
                 self.node.declare_parameter(p.name, p.default, p.descriptor())
             except InvalidParameterValueException:
-                raise StartupError(f"{node}: parameter {self.rejected}") from None  # "name: reason"
+                raise StartupError(
+                    f"{node}: parameter {self.rejected}"
+                ) from None  # "name: reason"
             except InvalidParameterTypeException as exc:
-                raise StartupError(f"{node}: parameter {p.name}: expected a {type(p.default).__name__} ({exc})") from None
+                raise StartupError(
+                    f"{node}: parameter {p.name}: expected a {type(p.default).__name__} ({exc})"
+                ) from None
 
     def values(self) -> dict:
         return {
@@ -247,12 +252,24 @@ def check_scenario(path: str) -> str | None:
 
 def scenario_param(owner: bool) -> Param:
     """``scenario``: the simulator's (``owner``) defaults to the packaged thesis-7.1; the other
-    nodes' to "", the scenario the simulator publishes (uav_mpc_ros.mission_scenario). Read-only."""
+    nodes' to "", the scenario the simulator publishes (uav_mpc_ros.mission_scenario). Read-only.
+    """
     if owner:
-        return Param("scenario", default_scenario(), "mission scenario YAML file (format: scenarios/README.md)",
-                     check_scenario, read_only=True)
-    return Param("scenario", "", "mission scenario YAML file; empty: the one the simulator flies "
-                 "(published on sim/scenario); a different one is refused", check_scenario, read_only=True)
+        return Param(
+            "scenario",
+            default_scenario(),
+            "mission scenario YAML file (format: scenarios/README.md)",
+            check_scenario,
+            read_only=True,
+        )
+    return Param(
+        "scenario",
+        "",
+        "mission scenario YAML file; empty: the one the simulator flies "
+        "(published on sim/scenario); a different one is refused",
+        check_scenario,
+        read_only=True,
+    )
 
 
 def positive(v: float) -> str | None:
@@ -281,7 +298,7 @@ def _die_with_launcher() -> None:
 
 
 def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
-    """Init rclpy, build the node and spin until SIGINT/SIGTERM; exit status 0, or 2 when it cannot start.
+    """Init rclpy, build the node, spin until SIGINT/SIGTERM; exit 0, or 2 if it cannot start.
 
     A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
     prints ``error: <reason>`` and exits 2, at start-up or later. Once stopping, further

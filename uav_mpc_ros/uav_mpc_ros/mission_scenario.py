@@ -38,8 +38,9 @@ class ScenarioConflict(RuntimeError):
 
 def message(path: str, seed: int):
     """The MissionScenario of the file at ``path`` (validated) flown with noise ``seed``."""
-    from uav_mpc.scenario import load_scenario
     from uav_mpc_msgs.msg import MissionScenario
+
+    from uav_mpc.scenario import load_scenario
 
     s = load_scenario(path)
     return MissionScenario(
@@ -86,6 +87,7 @@ class ScenarioSource:
     def scenario(self):
         """The Scenario to fly (uav_mpc.scenario), and where it came from (for logs)."""
         import rclpy
+
         from uav_mpc.scenario import load_scenario, parse_scenario
 
         if self.given:
