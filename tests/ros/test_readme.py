@@ -26,8 +26,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from .conftest import REPO, Probe, descendants
+from .conftest import Probe, descendants
 
+REPO = Path(__file__).resolve().parents[2]
 README = REPO / "README.md"
 SECTION = "## The ROS 2 stack"
 KINDS = (
