@@ -1,4 +1,5 @@
-"""Monte-Carlo campaign: one scenario, several planners, many noise realisations, in parallel.
+"""Monte-Carlo campaign: one scenario, several planners, many noise realisations, in parallel
+on Dask (:mod:`uav_mpc.batch`).
 
 Seeds: with ``first_seed`` s0 and K seeds, the runs of every mode use the noise seeds
 s0, s0 + 1, ..., s0 + K - 1 (:func:`campaign_seeds`). Every mode therefore flies the same K
@@ -16,19 +17,14 @@ the violation rate per mode.
 from __future__ import annotations
 
 import csv
-import multiprocessing
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
-from tqdm import tqdm
 
 from .assumptions import VIOLATION_TOLERANCE_M
-from .mission import summarise
+from .batch import run_batch, write_rows
 from .scenario import Scenario
-from .simulation import simulate
 
 #: Columns of campaign.csv; the first eight are fixed by issue 5. ``error`` is empty unless the
 #: run raised (then the numeric columns are empty and the campaign goes on).
@@ -43,102 +39,30 @@ def campaign_seeds(count: int, first: int = 0) -> list[int]:
     return list(range(first, first + count))
 
 
-def _single_threaded_blas() -> None:
-    """Worker initialiser: J workers with multi-threaded BLAS each would oversubscribe the cores."""
-    threadpool_limits(1)
-
-
-def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
-    """One mission, reduced to its campaign row. An exception becomes the row's ``error``."""
-    row = dict.fromkeys(CAMPAIGN_COLUMNS, "")
-    row.update(mode=mode, seed=seed)
-    try:
-        s = summarise(simulate(scenario, mode=mode, seed=seed, **overrides))
-    except Exception as exc:  # one bad run must not end the campaign; it is reported in the row
-        row.update(reached_target=False, error=f"{type(exc).__name__}: {exc}")
-        return row
-    row.update({k: s[k] for k in ("reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
-                                  "fallback_steps", "time_s", "steps", "end_reason")},
-               solve_ms_median=s["solve_ms"]["median"])
-    return row
-
-
 def run_campaign(scenario: Scenario, modes: Iterable[str], seeds: Iterable[int], jobs: int = 1,
-                 progress: bool = True, on_row: Callable[[dict], None] | None = None, **overrides) -> list[dict]:
-    """Fly every (mode, seed) pair; return the rows sorted by mode (in the given order) and seed.
+                 progress: bool = True, on_row: Callable[[dict], None] | None = None,
+                 scheduler: str | None = None, **overrides) -> list[dict]:
+    """Fly every (mode, seed) pair; return the rows (``CAMPAIGN_COLUMNS``) sorted by mode (in the
+    given order) and seed.
 
     Parameters
     ----------
     scenario : the mission; its ``seed`` is ignored (each run gets its own).
     modes, seeds : planners (nominal | closed_loop | minmax) and noise seeds.
-    jobs : worker processes (1: in this process).
+    jobs : Dask worker processes of the embedded cluster (1: in this process); see :mod:`.batch`.
     progress : show a tqdm progress bar on stderr.
     on_row : called with each row as soon as its run finishes (in completion order).
+    scheduler : address of an existing Dask scheduler to run on instead.
     overrides : :class:`PlannerSetup` fields for every run (horizon, solver, minmax_method, ...).
     """
-    modes, seeds = list(modes), list(seeds)
-    tasks = [(m, s) for m in modes for s in seeds]
-    rows = []
-    bar = tqdm(total=len(tasks), desc=f"campaign {scenario.name}", unit="run", disable=not progress)
-    violating = 0
+    runs = [(scenario, m, s) for m in modes for s in seeds]
 
-    def done(row: dict) -> None:
-        nonlocal violating
-        rows.append(row)
-        violating += bool(row["error"]) or bool(row["violation_steps"])
-        if on_row:
-            on_row(row)
-        bar.set_postfix(violating_or_failed=violating, refresh=False)
-        bar.update()
+    def campaign_row(row: dict) -> dict:
+        return {k: row[k] for k in CAMPAIGN_COLUMNS}
 
-    try:
-        if jobs <= 1:
-            with threadpool_limits(1):  # as in the workers: the same arithmetic whatever the job count
-                for m, s in tasks:
-                    done(fly(scenario, m, s, overrides))
-        else:
-            # spawn: fresh workers, no copies of this process's threads or solver state
-            with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
-                                     initializer=_single_threaded_blas) as pool:
-                futures = {pool.submit(fly, scenario, m, s, overrides): (m, s) for m, s in tasks}
-                for f in as_completed(futures):
-                    m, s = futures[f]
-                    try:
-                        done(f.result())
-                    except Exception as exc:  # the worker process died (BrokenProcessPool)
-                        done({**dict.fromkeys(CAMPAIGN_COLUMNS, ""), "mode": m, "seed": s, "reached_target": False,
-                              "error": f"{type(exc).__name__}: {exc}"})
-    finally:
-        bar.close()
-    return sorted(rows, key=lambda r: (modes.index(r["mode"]), r["seed"]))
-
-
-class CsvAppender:
-    """Appends campaign rows to ``path`` as they come (header first), flushed after each row."""
-
-    def __init__(self, path: Path):
-        self.fh = Path(path).open("w", newline="")
-        self.writer = csv.DictWriter(self.fh, fieldnames=CAMPAIGN_COLUMNS)
-        self.writer.writeheader()
-
-    def __call__(self, row: dict) -> None:
-        self.writer.writerow(_formatted(row))
-        self.fh.flush()
-
-    def close(self) -> None:
-        self.fh.close()
-
-
-def _formatted(row: dict) -> dict:
-    return {k: (f"{v:.9g}" if isinstance(v, float) else "" if v is None else v) for k, v in row.items()}
-
-
-def write_rows(rows: list[dict], path: Path) -> None:
-    """campaign.csv with ``CAMPAIGN_COLUMNS``."""
-    out = CsvAppender(path)
-    for r in rows:
-        out(r)
-    out.close()
+    rows = run_batch(runs, jobs, scheduler, progress, f"campaign {scenario.name}",
+                     on_row and (lambda row: on_row(campaign_row(row))), overrides)
+    return [campaign_row(r) for r in rows]
 
 
 def read_campaign(path: str | Path) -> list[dict]:
@@ -157,12 +81,13 @@ def read_campaign(path: str | Path) -> list[dict]:
     return rows
 
 
-def mode_summary(rows: list[dict]) -> dict[str, dict]:
-    """Per mode: runs, failed runs, target reach rate, runs with a violation and their steps,
-    clearance statistics (m), relaxed and fallback steps, median solve time (ms)."""
+def mode_summary(rows: list[dict], group: Callable[[dict], str] = lambda r: r["mode"]) -> dict[str, dict]:
+    """Per mode (or per ``group`` of a row): runs, failed runs, target reach rate, runs with a
+    violation and their steps, clearance statistics (m), relaxed and fallback steps, median
+    solve time (ms)."""
     out = {}
-    for mode in dict.fromkeys(r["mode"] for r in rows):
-        mine = [r for r in rows if r["mode"] == mode]
+    for mode in dict.fromkeys(group(r) for r in rows):
+        mine = [r for r in rows if group(r) == mode]
         ok = [r for r in mine if not r["error"]]
         clear = np.array([r["min_clearance_m"] for r in ok if r["min_clearance_m"] is not None], float)
         out[mode] = {
@@ -180,15 +105,17 @@ def mode_summary(rows: list[dict]) -> dict[str, dict]:
     return out
 
 
-def plot_campaign(rows: list[dict], path: Path, title: str) -> None:
-    """Left: minimum clearance of every run per mode (box and points); right: violation rate."""
+def plot_campaign(rows: list[dict], path: Path, title: str,
+                  group: Callable[[dict], str] = lambda r: r["mode"]) -> None:
+    """Left: minimum clearance of every run per mode or ``group`` (box and points); right:
+    violation rate."""
     from .plotting import plt
 
-    summary = mode_summary(rows)
+    summary = mode_summary(rows, group)
     modes = list(summary)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True,
                                  gridspec_kw=dict(width_ratios=[1.6, 1]))
-    data = [np.array([r["min_clearance_m"] for r in rows if r["mode"] == m and r["min_clearance_m"] is not None],
+    data = [np.array([r["min_clearance_m"] for r in rows if group(r) == m and r["min_clearance_m"] is not None],
                      float) for m in modes]
     ax.boxplot(data, showfliers=False)
     ax.set_xticks(range(1, len(modes) + 1), modes)
@@ -217,7 +144,7 @@ def write_campaign(rows: list[dict], out: str | Path, title: str, plot: bool = T
     """Write campaign.csv (sorted rows) and campaign.png into ``out``; return :func:`mode_summary`."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    write_rows(rows, out / "campaign.csv")
+    write_rows(rows, out / "campaign.csv", CAMPAIGN_COLUMNS)
     if plot:
         plot_campaign(rows, out / "campaign.png", title)
     return mode_summary(rows)

@@ -17,6 +17,7 @@ COMMANDS = (
     "uav_mpc.commands.simulate",
     "uav_mpc.commands.launch",
     "uav_mpc.commands.campaign",
+    "uav_mpc.commands.stress",
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
 )
@@ -36,6 +37,14 @@ def mode_name(text: str) -> str:
     if text not in MODES:
         raise argparse.ArgumentTypeError(f"expected one of {', '.join(MODES)}, got {text!r}")
     return text
+
+
+def mode_list(text: str) -> list[str]:
+    """A comma-separated list of modes, duplicates dropped, order kept."""
+    names = [m.strip() for m in text.split(",") if m.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(MODES)}, got {text!r}")
+    return list(dict.fromkeys(mode_name(m) for m in names))
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -145,3 +145,9 @@ def draw_layouts(count: int, seed: int, kind: str = "moderate") -> list[Scenario
 def write_layouts(layouts: list[Scenario], folder: str | Path) -> list[Path]:
     """Each layout as ``folder/<name>.yaml``, a scenario file `uav-mpc simulate` flies."""
     return [write_scenario(s, Path(folder) / f"{s.name}.yaml") for s in layouts]
+
+
+def layout_kind(s: Scenario) -> str:
+    """The kind (moderate | dense) a drawn layout was drawn as; "" for another scenario."""
+    prefix = "uav_mpc.layouts, kind "
+    return s.source[len(prefix):] if s.source.startswith(prefix) else ""

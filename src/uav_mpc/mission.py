@@ -91,6 +91,7 @@ def summarise(log: MissionLog) -> dict:
         "solve_ms": {
             "median": float(np.median(ms)) if ms.size else None,
             "p95": float(np.percentile(ms, 95)) if ms.size else None,
+            "p99": float(np.percentile(ms, 99)) if ms.size else None,
             "max": float(ms.max()) if ms.size else None,
         },
         "end_reason": log.end_reason,

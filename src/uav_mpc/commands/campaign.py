@@ -6,7 +6,8 @@ import argparse
 import os
 from pathlib import Path
 
-from ..campaign import CsvAppender, campaign_seeds, run_campaign, write_campaign
+from ..batch import CsvAppender
+from ..campaign import CAMPAIGN_COLUMNS, campaign_seeds, run_campaign, write_campaign
 from ..planners import PlannerSetup
 from ..planners.minmax import MINMAX_METHODS
 from ..planners.qp import QP_SOLVERS
@@ -14,25 +15,18 @@ from ..scenario import MODES, load_scenario
 
 
 def register(sub) -> None:
-    from ..cli import mode_name, positive_int
-
-    def modes(text: str) -> list[str]:
-        names = [m.strip() for m in text.split(",") if m.strip()]
-        if not names:
-            raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(MODES)}, got {text!r}")
-        return list(dict.fromkeys(mode_name(m) for m in names))
+    from ..cli import mode_list, positive_int
 
     p = sub.add_parser("campaign", help="fly many noise seeds per planner in parallel; campaign.csv and campaign.png",
                        description="Fly K noise seeds per mode (seeds FIRST..FIRST+K-1, the same for every mode) "
-                                   "in J worker processes; write campaign.csv (one row per run) and campaign.png "
+                                   "on Dask (J local worker processes, or --scheduler); write campaign.csv (one row per run) and campaign.png "
                                    "(clearance distribution and violation rate per mode) into --out.")
     p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
-    p.add_argument("--modes", type=modes, default=list(MODES),
+    p.add_argument("--modes", type=mode_list, default=list(MODES),
                    help=f"comma-separated planners (default: {','.join(MODES)})")
     p.add_argument("--seeds", type=positive_int, default=20, help="noise seeds per mode, K (default: 20)")
     p.add_argument("--first-seed", type=int, default=0, help="first noise seed (default: 0)")
-    p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
-                   help="worker processes (default: the number of CPUs)")
+    add_engine_arguments(p)
     p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
     p.add_argument("--solver", choices=QP_SOLVERS, help="QP solver of nominal/closed_loop (default: daqp)")
     p.add_argument("--minmax-method", choices=MINMAX_METHODS,
@@ -50,24 +44,40 @@ def run(args) -> int:
                                        minmax_method=args.minmax_method).items() if v is not None}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    partial = CsvAppender(out / "campaign.csv")  # rows as they finish; rewritten sorted below
+    partial = CsvAppender(out / "campaign.csv", CAMPAIGN_COLUMNS)  # rows as they finish; rewritten sorted
     try:
         rows = run_campaign(scenario, args.modes, seeds, args.jobs, progress=not args.quiet, on_row=partial,
-                            **overrides)
+                            scheduler=args.scheduler, **overrides)
     finally:
         partial.close()
     summary = write_campaign(rows, out, scenario.name, plot=not args.no_plot)
-    print(f"{'mode':<12} {'runs':>5} {'reached':>8} {'violating':>9} {'viol.steps':>10} {'min clr m':>10} "
-          f"{'median clr m':>12} {'relaxed':>8} {'fallback':>8} {'solve ms':>9}")
-    for mode, s in summary.items():
-        print(f"{mode:<12} {s['runs']:>5} {s['reached_target']:>8} {s['runs_with_violation']:>9} "
-              f"{s['violation_steps']:>10} {_num(s['min_clearance_m']):>10} {_num(s['median_min_clearance_m']):>12} "
-              f"{s['relaxed_steps']:>8} {s['fallback_steps']:>8} {_num(s['solve_ms_median'], 3):>9}")
+    print_summary(summary)
     print(f"wrote {out}/campaign.csv" + ("" if args.no_plot else ", campaign.png"))
     failed = [f"{r['mode']} seed {r['seed']}: {r['error']}" for r in rows if r["error"]]
     for line in failed:
         print(f"run failed: {line}")
     return 1 if failed else 0
+
+
+def add_engine_arguments(p: argparse.ArgumentParser) -> None:
+    """--jobs and --scheduler: where the runs go (uav_mpc.batch)."""
+    from ..cli import positive_int
+
+    p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
+                   help="Dask worker processes of the embedded local cluster, one thread each; "
+                        "1: in this process (default: the number of CPUs)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on the existing Dask cluster at ADDRESS (e.g. tcp://host:8786) instead")
+
+
+def print_summary(summary: dict[str, dict], label: str = "mode", width: int = 12) -> None:
+    """One line per mode (or group) of :func:`uav_mpc.campaign.mode_summary`."""
+    print(f"{label:<{width}} {'runs':>5} {'reached':>8} {'violating':>9} {'viol.steps':>10} {'min clr m':>10} "
+          f"{'median clr m':>12} {'relaxed':>8} {'fallback':>8} {'solve ms':>9}")
+    for mode, s in summary.items():
+        print(f"{mode:<{width}} {s['runs']:>5} {s['reached_target']:>8} {s['runs_with_violation']:>9} "
+              f"{s['violation_steps']:>10} {_num(s['min_clearance_m']):>10} {_num(s['median_min_clearance_m']):>12} "
+              f"{s['relaxed_steps']:>8} {s['fallback_steps']:>8} {_num(s['solve_ms_median'], 3):>9}")
 
 
 def _num(v: float | None, digits: int = 2) -> str:

@@ -1,0 +1,161 @@
+"""Many missions at once, on Dask distributed: the engine of ``uav-mpc campaign`` and ``stress``.
+
+A batch is a list of runs (scenario, mode, noise seed). Each run is one :func:`fly`, reduced
+to a row of summary numbers; a run depends only on its own inputs, never on where or in which
+order it is flown, and always on single-threaded BLAS (so the same arithmetic everywhere).
+
+Where the runs go (:func:`run_batch`):
+
+- ``jobs == 1`` and no scheduler: in this process, one after the other;
+- otherwise on Dask distributed: an embedded ``LocalCluster`` of ``jobs`` worker processes with
+  one thread each (the default), or the existing cluster at ``scheduler`` (``tcp://host:8786``).
+  A worker that dies takes its running tasks with it; the scheduler re-runs them on another
+  worker (up to ``distributed.scheduler.allowed-failures`` deaths per task, then the run's row
+  reports ``KilledWorker`` in ``error`` and the batch goes on).
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+from tqdm import tqdm
+
+from .mission import summarise
+from .scenario import Scenario
+from .simulation import simulate
+
+#: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
+ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
+            "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s", "steps", "end_reason", "error")
+
+Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
+
+
+def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
+    """One mission on single-threaded BLAS, reduced to a row with :data:`ROW_KEYS`.
+
+    An exception becomes the row's ``error`` (numbers empty, reached_target False).
+    """
+    row = dict.fromkeys(ROW_KEYS, "")
+    row.update(scenario=scenario.name, mode=mode, seed=seed)
+    try:
+        with threadpool_limits(1):  # J workers with multi-threaded BLAS each would oversubscribe the cores
+            s = summarise(simulate(scenario, mode=mode, seed=seed, **overrides))
+    except Exception as exc:  # one bad run must not end the batch; it is reported in the row
+        row.update(reached_target=False, error=f"{type(exc).__name__}: {exc}")
+        return row
+    row.update({k: s[k] for k in ("reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
+                                  "fallback_steps", "time_s", "steps", "end_reason")},
+               solve_ms_median=s["solve_ms"]["median"], solve_ms_p99=s["solve_ms"]["p99"])
+    return row
+
+
+def failed_row(scenario: Scenario, mode: str, seed: int, exc: BaseException) -> dict:
+    """The row of a run whose worker could not deliver it (e.g. ``KilledWorker``)."""
+    return {**dict.fromkeys(ROW_KEYS, ""), "scenario": scenario.name, "mode": mode, "seed": seed,
+            "reached_target": False, "error": f"{type(exc).__name__}: {exc}"}
+
+
+@contextmanager
+def dask_client(jobs: int, scheduler: str | None = None) -> Iterator:
+    """A ``distributed.Client``: of the cluster at ``scheduler``, or of an embedded LocalCluster
+    with ``jobs`` worker processes, one thread each (closed on exit)."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler) as client:
+            yield client
+        return
+    with LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        yield client
+
+
+def run_batch(runs: Sequence[Run], jobs: int = 1, scheduler: str | None = None, progress: bool = True,
+              desc: str = "batch", on_row: Callable[[dict], None] | None = None,
+              overrides: dict | None = None) -> list[dict]:
+    """Fly every run; return the rows in the order of ``runs``.
+
+    Parameters
+    ----------
+    runs : (scenario, mode, seed) triples.
+    jobs : worker processes of the embedded cluster (1 and no scheduler: in this process).
+    scheduler : address of an existing Dask scheduler; ``jobs`` is then ignored.
+    progress : a tqdm bar on stderr, with the count of runs that violated or failed.
+    on_row : called with each row as soon as its run finishes (in completion order).
+    overrides : :class:`~uav_mpc.planners.PlannerSetup` fields for every run.
+    """
+    overrides = overrides or {}
+    rows: list[dict | None] = [None] * len(runs)
+    bar = tqdm(total=len(runs), desc=desc, unit="run", disable=not progress)
+    violating = 0
+
+    def done(i: int, row: dict) -> None:
+        nonlocal violating
+        rows[i] = row
+        violating += bool(row["error"]) or bool(row["violation_steps"])
+        if on_row:
+            on_row(row)
+        bar.set_postfix(violating_or_failed=violating, refresh=False)
+        bar.update()
+
+    try:
+        if jobs <= 1 and not scheduler:
+            for i, (s, m, seed) in enumerate(runs):
+                done(i, fly(s, m, seed, overrides))
+        else:
+            _run_on_dask(runs, jobs, scheduler, overrides, done)
+    finally:
+        bar.close()
+    return rows
+
+
+def _run_on_dask(runs: Sequence[Run], jobs: int, scheduler: str | None, overrides: dict,
+                 done: Callable[[int, dict], None]) -> None:
+    from distributed import as_completed
+
+    with dask_client(jobs, scheduler) as client:
+        # pure=False: every run is its own task, even when two runs share their inputs
+        futures = {client.submit(fly, s, m, seed, overrides, pure=False): i for i, (s, m, seed) in enumerate(runs)}
+        for f in as_completed(futures):
+            i = futures[f]
+            try:
+                done(i, f.result())
+            except Exception as exc:  # the task's workers kept dying (KilledWorker) or it was lost
+                done(i, failed_row(*runs[i], exc))
+
+
+class CsvAppender:
+    """Appends rows to ``path`` as they come (header ``columns`` first), flushed after each row;
+    keys of a row that are not columns are left out."""
+
+    def __init__(self, path: Path, columns: Sequence[str]):
+        self.fh = Path(path).open("w", newline="")
+        self.writer = csv.DictWriter(self.fh, fieldnames=list(columns), extrasaction="ignore")
+        self.writer.writeheader()
+
+    def __call__(self, row: dict) -> None:
+        self.writer.writerow(_formatted(row))
+        self.fh.flush()
+
+    def close(self) -> None:
+        self.fh.close()
+
+
+def _formatted(row: dict) -> dict:
+    return {k: (f"{v:.9g}" if isinstance(v, (float, np.floating)) else "" if v is None else v)
+            for k, v in row.items()}
+
+
+def write_rows(rows: list[dict], path: Path, columns: Sequence[str]) -> None:
+    """A CSV file of ``rows`` with ``columns``."""
+    out = CsvAppender(path, columns)
+    for r in rows:
+        out(r)
+    out.close()

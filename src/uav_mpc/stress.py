@@ -1,0 +1,71 @@
+"""Stress runs (issue 9): every planner on random solvable layouts nobody tuned it for.
+
+``run_stress`` flies each layout of :mod:`uav_mpc.layouts` with each mode on its own noise seed
+(the layout's ``seed``, so every mode meets the same noise), through the batch engine of
+:mod:`uav_mpc.batch`. ``write_stress`` writes into DIR:
+
+- ``stress.csv``: one row per (layout, mode) with ``STRESS_COLUMNS``, sorted by layout and mode;
+- ``stress.png``: clearance per run and violation rate per kind and mode;
+- ``layouts/<layout>.yaml`` (written first, by the command): every layout as a scenario file, so that
+  ``uav-mpc simulate DIR/layouts/<layout>.yaml --mode M --seed SEED`` re-flies a row.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import replace
+from pathlib import Path
+
+from .batch import run_batch, write_rows
+from .campaign import mode_summary, plot_campaign
+from .layouts import draw_layouts, layout_kind
+from .scenario import Scenario
+
+#: Columns of stress.csv; the first nine are fixed by issue 9.
+STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
+                  "fallback_steps", "end_reason", "solve_ms_p99", "kind", "seed", "time_s", "steps",
+                  "solve_ms_median", "platforms", "pursuers", "dt", "horizon", "process_std", "measurement_std",
+                  "error")
+
+
+def stress_layouts(count: int, seed: int, kind: str, max_time: float | None = None) -> list[Scenario]:
+    """:func:`~uav_mpc.layouts.draw_layouts`, with every mission cut at ``max_time`` s if given."""
+    layouts = draw_layouts(count, seed, kind)
+    return [replace(s, max_time=max_time) for s in layouts] if max_time else layouts
+
+
+def stress_row(layout: Scenario, row: dict) -> dict:
+    """A batch row of ``layout`` with the layout's columns of stress.csv."""
+    return {**row, "layout": layout.name, "kind": layout_kind(layout), "platforms": len(layout.enemies),
+            "pursuers": sum(e.speed_max > 0 for e in layout.enemies), "dt": layout.planner.dt,
+            "horizon": layout.planner.horizon, "process_std": layout.noise.process_std,
+            "measurement_std": layout.noise.measurement_std}
+
+
+def run_stress(layouts: Sequence[Scenario], modes: Iterable[str], jobs: int = 1, scheduler: str | None = None,
+               progress: bool = True, on_row: Callable[[dict], None] | None = None) -> list[dict]:
+    """Fly every layout with every mode on the layout's seed; rows sorted by layout, then mode."""
+    by_name = {s.name: s for s in layouts}
+    if len(by_name) != len(layouts):
+        raise ValueError("layouts: expected unique names (they name the scenario files)")
+    runs = [(s, m, s.seed) for s in layouts for m in modes]
+    rows = run_batch(runs, jobs, scheduler, progress, f"stress {len(layouts)} layouts",
+                     on_row and (lambda row: on_row(stress_row(by_name[row["scenario"]], row))))
+    return [stress_row(s, r) for (s, _, _), r in zip(runs, rows)]
+
+
+def group(row: dict) -> str:
+    """Rows are summarised and plotted per kind and mode."""
+    return f"{row['kind']}\n{row['mode']}"
+
+
+def write_stress(rows: list[dict], out: str | Path, title: str, plot: bool = True) -> dict[str, dict]:
+    """Write stress.csv (sorted rows) and stress.png into ``out``; return the summary per kind
+    and mode (:func:`~uav_mpc.campaign.mode_summary`). The layouts are written before the runs,
+    with :func:`~uav_mpc.layouts.write_layouts` into ``out/layouts``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_rows(rows, out / "stress.csv", STRESS_COLUMNS)
+    if plot:
+        plot_campaign(rows, out / "stress.png", title, group)
+    return mode_summary(rows, group)
