@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from ..batch import CsvAppender
@@ -20,8 +21,13 @@ def register(sub) -> None:
         except ValueError:
             v = -1.0
         if not v > 0 or v == float("inf"):
-            raise ValueError(f"--max-time: expected a finite number of seconds > 0, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected a finite number of seconds > 0, got {text!r}")
         return v
+
+    def seed(text: str) -> int:
+        if not text.isdigit():
+            raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+        return int(text)
 
     p = sub.add_parser("stress", help="fly every planner on random solvable layouts; stress.csv and stress.png",
                        description="Draw K random solvable layouts (uav_mpc.layouts: corridors between the "
@@ -31,7 +37,7 @@ def register(sub) -> None:
                                    "DIR/stress.png. Any row re-flies with `uav-mpc simulate "
                                    "DIR/layouts/<layout>.yaml --mode M --seed SEED`.")
     p.add_argument("--layouts", type=positive_int, required=True, help="number of layouts, K")
-    p.add_argument("--seed", type=int, default=0, help="seed of the layout generator (default: 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the layout generator (default: 0)")
     p.add_argument("--kind", choices=LAYOUT_KINDS, default="mixed",
                    help="moderate (corridors >= 250 m, pursuers <= 25 m/s), dense (>= 120 m, <= 35 m/s), "
                         "or mixed: each layout one of the two (default: mixed)")
@@ -47,8 +53,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    if args.seed < 0:
-        raise ValueError(f"--seed: expected an integer >= 0, got {args.seed}")
     layouts = stress_layouts(args.layouts, args.seed, args.kind, args.max_time)
     out = Path(args.out)
     write_layouts(layouts, out / "layouts")
