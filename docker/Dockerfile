@@ -24,7 +24,8 @@ COPY . .
 # The core library and the recorder's readers/writers from the package index, keeping apt's numpy.
 RUN echo "numpy<2" > /tmp/constraints.txt \
     && pip3 install --break-system-packages --no-cache-dir -c /tmp/constraints.txt \
-         cvxpy clarabel daqp osqp filterpy tqdm threadpoolctl mcap mcap-ros2-support rosbags \
+         cvxpy clarabel daqp osqp filterpy tqdm threadpoolctl dask distributed mcap mcap-ros2-support \
+         rosbags \
     && pip3 install --break-system-packages --no-cache-dir --no-deps .
 
 # uav_mpc_msgs (ament_cmake) and sim_pkg, enemy_pkg, planner_pkg (ament_python).

@@ -20,7 +20,9 @@ def without_timing(rows):
 
 @pytest.fixture(scope="module")
 def cluster():
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as c:
         yield c
 
 
@@ -29,13 +31,19 @@ def serial(scenario):
     return run_campaign(scenario("thesis-6.2"), MODES, SEEDS, jobs=1, progress=False)
 
 
-def test_a_campaign_on_an_existing_cluster_gives_the_rows_of_the_serial_run(scenario, cluster, serial):
-    rows = run_campaign(scenario("thesis-6.2"), MODES, SEEDS, progress=False, scheduler=cluster.scheduler_address)
+def test_a_campaign_on_an_existing_cluster_gives_the_rows_of_the_serial_run(
+    scenario, cluster, serial
+):
+    rows = run_campaign(
+        scenario("thesis-6.2"), MODES, SEEDS, progress=False, scheduler=cluster.scheduler_address
+    )
     assert without_timing(rows) == without_timing(serial)
     assert all(r["error"] == "" and r["solve_ms_median"] > 0 for r in rows)
 
 
-def test_a_worker_killed_mid_campaign_has_its_tasks_rerun_and_the_campaign_completes(scenario, cluster, serial):
+def test_a_worker_killed_mid_campaign_has_its_tasks_rerun_and_the_campaign_completes(
+    scenario, cluster, serial
+):
     with Client(cluster.scheduler_address) as client:
         before = client.run(os.getpid)  # worker address -> pid
         in_flight = []
@@ -46,17 +54,34 @@ def test_a_worker_killed_mid_campaign_has_its_tasks_rerun_and_the_campaign_compl
                 for pid in before.values():
                     os.kill(pid, signal.SIGKILL)
 
-        rows = run_campaign(scenario("thesis-6.2"), MODES, SEEDS, progress=False,
-                            scheduler=cluster.scheduler_address, on_row=kill_every_worker_after_the_first_row)
+        rows = run_campaign(
+            scenario("thesis-6.2"),
+            MODES,
+            SEEDS,
+            progress=False,
+            scheduler=cluster.scheduler_address,
+            on_row=kill_every_worker_after_the_first_row,
+        )
         client.wait_for_workers(2, timeout=60)
         after = client.run(os.getpid)
-    assert in_flight and not set(before.values()) & set(after.values())  # runs lost; new worker processes
-    assert without_timing(rows) == without_timing(serial)  # complete: every run re-flown, none failed
+    assert in_flight and not set(before.values()) & set(
+        after.values()
+    )  # runs lost; new worker processes
+    assert without_timing(rows) == without_timing(
+        serial
+    )  # complete: every run re-flown, none failed
     assert all(r["error"] == "" for r in rows)
 
 
 def test_the_order_of_the_rows_is_the_order_of_the_runs_whatever_finishes_first(scenario, cluster):
     s5, s62 = scenario("thesis-5.1"), scenario("thesis-6.2")
-    runs = [(s62, "closed_loop", 1), (s5, "nominal", 2), (s62, "nominal", 0), (s5, "closed_loop", 0)]
+    runs = [
+        (s62, "closed_loop", 1),
+        (s5, "nominal", 2),
+        (s62, "nominal", 0),
+        (s5, "closed_loop", 0),
+    ]
     rows = run_batch(runs, scheduler=cluster.scheduler_address, progress=False)
-    assert [(r["scenario"], r["mode"], r["seed"]) for r in rows] == [(s.name, m, k) for s, m, k in runs]
+    assert [(r["scenario"], r["mode"], r["seed"]) for r in rows] == [
+        (s.name, m, k) for s, m, k in runs
+    ]

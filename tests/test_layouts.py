@@ -20,11 +20,15 @@ def outer(e):
 
 
 @pytest.mark.parametrize("kind", ["moderate", "dense"])
-def test_every_layout_has_the_corridors_of_its_kind_between_ranges_and_around_start_and_target(kind):
+def test_every_layout_has_the_corridors_of_its_kind_between_ranges_and_around_start_and_target(
+    kind,
+):
     corridor = KINDS[kind].corridor
     for s in LAYOUTS[kind]:
         for a, b in itertools.combinations(s.enemies, 2):
-            assert np.linalg.norm(a.position - b.position) - outer(a) - outer(b) >= corridor, s.name
+            assert (
+                np.linalg.norm(a.position - b.position) - outer(a) - outer(b) >= corridor
+            ), s.name
         for e in s.enemies:
             for point in (s.uav.position, s.target.position):
                 assert np.linalg.norm(point - e.position) - outer(e) >= corridor, s.name
@@ -37,22 +41,36 @@ def test_platforms_pursuers_sample_time_horizon_and_noise_are_drawn_in_the_issue
         speeds = [e.speed_max for e in s.enemies if e.speed_max > 0]
         assert 4 <= len(s.enemies) <= 9 and 2 <= len(speeds) <= 6
         assert all(10 <= v <= KINDS[kind].pursuer_speed_max for v in speeds)
-        assert s.uav.speed_max == 60.0 and 2500 <= np.linalg.norm(s.uav.position - s.target.position) <= 3500
+        assert (
+            s.uav.speed_max == 60.0
+            and 2500 <= np.linalg.norm(s.uav.position - s.target.position) <= 3500
+        )
         assert s.planner.dt in (0.2, 0.5) and 8 <= s.planner.horizon <= 20
-        assert 0 <= s.noise.process_std <= 2 and s.noise.process_bound == 3 and 0 <= s.noise.measurement_std <= 3
+        assert (
+            0 <= s.noise.process_std <= 2
+            and s.noise.process_bound == 3
+            and 0 <= s.noise.measurement_std <= 3
+        )
         assert all(1 <= e.layer <= len(s.defence_layers) for e in s.enemies)
     # the draws vary: both sample times, several horizons and platform counts, GPS noise near 3 m
     assert {s.planner.dt for s in layouts} == {0.2, 0.5}
-    assert len({s.planner.horizon for s in layouts}) >= 6 and len({len(s.enemies) for s in layouts}) >= 4
+    assert (
+        len({s.planner.horizon for s in layouts}) >= 6
+        and len({len(s.enemies) for s in layouts}) >= 4
+    )
     assert max(s.noise.measurement_std for s in layouts) > 2.5
 
 
 def test_dense_layouts_are_more_crowded_than_moderate_ones():
     def narrowest(s):
-        return min(np.linalg.norm(a.position - b.position) - outer(a) - outer(b)
-                   for a, b in itertools.combinations(s.enemies, 2))
+        return min(
+            np.linalg.norm(a.position - b.position) - outer(a) - outer(b)
+            for a, b in itertools.combinations(s.enemies, 2)
+        )
 
-    assert np.median([narrowest(s) for s in LAYOUTS["dense"]]) < np.median([narrowest(s) for s in LAYOUTS["moderate"]])
+    assert np.median([narrowest(s) for s in LAYOUTS["dense"]]) < np.median(
+        [narrowest(s) for s in LAYOUTS["moderate"]]
+    )
 
 
 def test_layouts_are_deterministic_per_seed_and_layout_i_does_not_depend_on_the_count():
@@ -60,7 +78,10 @@ def test_layouts_are_deterministic_per_seed_and_layout_i_does_not_depend_on_the_
     assert [scenario_dict(s) for s in a] == [scenario_dict(s) for s in b[:5]]
     assert [s.name for s in a] == [f"mixed-s3-{i:03d}" for i in range(5)]
     assert scenario_dict(draw_layouts(1, 4, "mixed")[0]) != scenario_dict(a[0])
-    assert {s.source for s in b} == {"uav_mpc.layouts, kind moderate", "uav_mpc.layouts, kind dense"}
+    assert {s.source for s in b} == {
+        "uav_mpc.layouts, kind moderate",
+        "uav_mpc.layouts, kind dense",
+    }
 
 
 def test_a_written_layout_loads_back_as_the_same_scenario(tmp_path):
@@ -79,5 +100,7 @@ def test_a_shipped_scenario_survives_the_round_trip(tmp_path):
 
 
 def test_an_unknown_kind_is_rejected_with_the_choices():
-    with pytest.raises(ValueError, match="kind: expected one of moderate, dense, mixed, got 'crowded'"):
+    with pytest.raises(
+        ValueError, match="kind: expected one of moderate, dense, mixed, got 'crowded'"
+    ):
         draw_layout(np.random.default_rng(0), "crowded")

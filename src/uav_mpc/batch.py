@@ -31,8 +31,22 @@ from .scenario import Scenario
 from .simulation import simulate
 
 #: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
-ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
-            "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s", "steps", "end_reason", "error")
+ROW_KEYS = (
+    "scenario",
+    "mode",
+    "seed",
+    "reached_target",
+    "min_clearance_m",
+    "violation_steps",
+    "relaxed_steps",
+    "fallback_steps",
+    "solve_ms_median",
+    "solve_ms_p99",
+    "time_s",
+    "steps",
+    "end_reason",
+    "error",
+)
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -45,21 +59,43 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
     row = dict.fromkeys(ROW_KEYS, "")
     row.update(scenario=scenario.name, mode=mode, seed=seed)
     try:
-        with threadpool_limits(1):  # J workers with multi-threaded BLAS each would oversubscribe the cores
+        with threadpool_limits(
+            1
+        ):  # J workers with multi-threaded BLAS each would oversubscribe the cores
             s = summarise(simulate(scenario, mode=mode, seed=seed, **overrides))
     except Exception as exc:  # one bad run must not end the batch; it is reported in the row
         row.update(reached_target=False, error=f"{type(exc).__name__}: {exc}")
         return row
-    row.update({k: s[k] for k in ("reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
-                                  "fallback_steps", "time_s", "steps", "end_reason")},
-               solve_ms_median=s["solve_ms"]["median"], solve_ms_p99=s["solve_ms"]["p99"])
+    row.update(
+        {
+            k: s[k]
+            for k in (
+                "reached_target",
+                "min_clearance_m",
+                "violation_steps",
+                "relaxed_steps",
+                "fallback_steps",
+                "time_s",
+                "steps",
+                "end_reason",
+            )
+        },
+        solve_ms_median=s["solve_ms"]["median"],
+        solve_ms_p99=s["solve_ms"]["p99"],
+    )
     return row
 
 
 def failed_row(scenario: Scenario, mode: str, seed: int, exc: BaseException) -> dict:
     """The row of a run whose worker could not deliver it (e.g. ``KilledWorker``)."""
-    return {**dict.fromkeys(ROW_KEYS, ""), "scenario": scenario.name, "mode": mode, "seed": seed,
-            "reached_target": False, "error": f"{type(exc).__name__}: {exc}"}
+    return {
+        **dict.fromkeys(ROW_KEYS, ""),
+        "scenario": scenario.name,
+        "mode": mode,
+        "seed": seed,
+        "reached_target": False,
+        "error": f"{type(exc).__name__}: {exc}",
+    }
 
 
 @contextmanager
@@ -72,14 +108,28 @@ def dask_client(jobs: int, scheduler: str | None = None) -> Iterator:
         with Client(scheduler) as client:
             yield client
         return
-    with LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=jobs,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         yield client
 
 
-def run_batch(runs: Sequence[Run], jobs: int = 1, scheduler: str | None = None, progress: bool = True,
-              desc: str = "batch", on_row: Callable[[dict], None] | None = None,
-              overrides: dict | None = None) -> list[dict]:
+def run_batch(
+    runs: Sequence[Run],
+    jobs: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    desc: str = "batch",
+    on_row: Callable[[dict], None] | None = None,
+    overrides: dict | None = None,
+) -> list[dict]:
     """Fly every run; return the rows in the order of ``runs``.
 
     Parameters
@@ -116,13 +166,21 @@ def run_batch(runs: Sequence[Run], jobs: int = 1, scheduler: str | None = None, 
     return rows
 
 
-def _run_on_dask(runs: Sequence[Run], jobs: int, scheduler: str | None, overrides: dict,
-                 done: Callable[[int, dict], None]) -> None:
+def _run_on_dask(
+    runs: Sequence[Run],
+    jobs: int,
+    scheduler: str | None,
+    overrides: dict,
+    done: Callable[[int, dict], None],
+) -> None:
     from distributed import as_completed
 
     with dask_client(jobs, scheduler) as client:
         # pure=False: every run is its own task, even when two runs share their inputs
-        futures = {client.submit(fly, s, m, seed, overrides, pure=False): i for i, (s, m, seed) in enumerate(runs)}
+        futures = {
+            client.submit(fly, s, m, seed, overrides, pure=False): i
+            for i, (s, m, seed) in enumerate(runs)
+        }
         for f in as_completed(futures):
             i = futures[f]
             try:
@@ -149,8 +207,10 @@ class CsvAppender:
 
 
 def _formatted(row: dict) -> dict:
-    return {k: (f"{v:.9g}" if isinstance(v, (float, np.floating)) else "" if v is None else v)
-            for k, v in row.items()}
+    return {
+        k: (f"{v:.9g}" if isinstance(v, (float, np.floating)) else "" if v is None else v)
+        for k, v in row.items()
+    }
 
 
 def write_rows(rows: list[dict], path: Path, columns: Sequence[str]) -> None:

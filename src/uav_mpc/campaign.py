@@ -81,7 +81,8 @@ def read_campaign(path: str | Path) -> list[dict]:
     return rows
 
 
-def mode_summary(rows: list[dict], group: Callable[[dict], str] = lambda r: r["mode"]) -> dict[str, dict]:
+def mode_summary(rows: list[dict],
+                 group: Callable[[dict], str] = lambda r: r["mode"]) -> dict[str, dict]:
     """Per mode (or per ``group`` of a row): runs, failed runs, target reach rate, runs with a
     violation and their steps, clearance statistics (m), relaxed and fallback steps, median
     solve time (ms)."""
@@ -115,8 +116,8 @@ def plot_campaign(rows: list[dict], path: Path, title: str,
     modes = list(summary)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True,
                                  gridspec_kw=dict(width_ratios=[1.6, 1]))
-    data = [np.array([r["min_clearance_m"] for r in rows if group(r) == m and r["min_clearance_m"] is not None],
-                     float) for m in modes]
+    data = [np.array([r["min_clearance_m"] for r in rows
+                      if group(r) == m and r["min_clearance_m"] is not None], float) for m in modes]
     ax.boxplot(data, showfliers=False)
     ax.set_xticks(range(1, len(modes) + 1), modes)
     jitter = np.random.default_rng(0)  # fixed: the same rows give the same figure

@@ -43,7 +43,8 @@ def mode_list(text: str) -> list[str]:
     """A comma-separated list of modes, duplicates dropped, order kept."""
     names = [m.strip() for m in text.split(",") if m.strip()]
     if not names:
-        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(MODES)}, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected a comma-separated list of {', '.join(MODES)}, got {text!r}")
     return list(dict.fromkeys(mode_name(m) for m in names))
 
 

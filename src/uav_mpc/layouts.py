@@ -64,7 +64,9 @@ MAX_TIME = 300.0  # s: about five times the straight flight at full speed
 PLACEMENT_TRIES = 10_000
 
 
-def draw_layout(rng: np.random.Generator, kind: str = "moderate", name: str = "layout") -> Scenario:
+def draw_layout(
+    rng: np.random.Generator, kind: str = "moderate", name: str = "layout"
+) -> Scenario:
     """One random solvable layout of ``kind`` (moderate | dense | mixed), drawn from ``rng``.
 
     Raises
@@ -89,26 +91,62 @@ def draw_layout(rng: np.random.Generator, kind: str = "moderate", name: str = "l
     for j, (position, radius, buffer) in enumerate(discs):
         rho = float(np.linalg.norm(position - target))
         layer = int(rng.integers(1, 1 + sum(r >= rho for r in layers))) if rho <= layers[0] else 1
-        speed = round(float(rng.uniform(PURSUER_SPEED_MIN, k.pursuer_speed_max)), 1) if j < pursuers else 0.0
-        enemies.append(dict(id=f"{'pursuer' if speed else 'static'}-{j}", position=position.tolist(),
-                            range=radius, layer=layer, speed_max=speed, buffer=buffer))
+        speed = (
+            round(float(rng.uniform(PURSUER_SPEED_MIN, k.pursuer_speed_max)), 1)
+            if j < pursuers
+            else 0.0
+        )
+        enemies.append(
+            dict(
+                id=f"{'pursuer' if speed else 'static'}-{j}",
+                position=position.tolist(),
+                range=radius,
+                layer=layer,
+                speed_max=speed,
+                buffer=buffer,
+            )
+        )
     data = dict(
-        name=name, source=f"uav_mpc.layouts, kind {drawn}",
-        planner=dict(mode="minmax", horizon=int(rng.integers(HORIZONS[0], HORIZONS[1] + 1)),
-                     dt=float(rng.choice(DTS)), q=1.0, r=10.0,
-                     deflection_deg=float(rng.choice(DEFLECTIONS_DEG)), deflection_trigger_deg=22.5),
-        uav=dict(position=start.tolist(), velocity=np.round(UAV_START_SPEED * heading, 3).tolist(),
-                 speed_max=UAV_SPEED_MAX, accel_max=UAV_ACCEL_MAX),
+        name=name,
+        source=f"uav_mpc.layouts, kind {drawn}",
+        planner=dict(
+            mode="minmax",
+            horizon=int(rng.integers(HORIZONS[0], HORIZONS[1] + 1)),
+            dt=float(rng.choice(DTS)),
+            q=1.0,
+            r=10.0,
+            deflection_deg=float(rng.choice(DEFLECTIONS_DEG)),
+            deflection_trigger_deg=22.5,
+        ),
+        uav=dict(
+            position=start.tolist(),
+            velocity=np.round(UAV_START_SPEED * heading, 3).tolist(),
+            speed_max=UAV_SPEED_MAX,
+            accel_max=UAV_ACCEL_MAX,
+        ),
         target=dict(position=target.tolist(), radius=25.0),
-        defence_layers=layers, enemies=enemies,
-        noise=dict(process_std=round(float(rng.uniform(0.0, PROCESS_STD_MAX)), 2), process_bound=PROCESS_BOUND,
-                   measurement_std=round(float(rng.uniform(0.0, GPS_STD_MAX)), 2)),
-        seed=int(rng.integers(0, 2**31)), max_time=MAX_TIME)
+        defence_layers=layers,
+        enemies=enemies,
+        noise=dict(
+            process_std=round(float(rng.uniform(0.0, PROCESS_STD_MAX)), 2),
+            process_bound=PROCESS_BOUND,
+            measurement_std=round(float(rng.uniform(0.0, GPS_STD_MAX)), 2),
+        ),
+        seed=int(rng.integers(0, 2**31)),
+        max_time=MAX_TIME,
+    )
     return parse_scenario(data, name)
 
 
-def _place_platforms(rng: np.random.Generator, k: LayoutKind, n: int, target: np.ndarray, start: np.ndarray,
-                     bearing: float, distance: float) -> list[tuple[np.ndarray, float, float]]:
+def _place_platforms(
+    rng: np.random.Generator,
+    k: LayoutKind,
+    n: int,
+    target: np.ndarray,
+    start: np.ndarray,
+    bearing: float,
+    distance: float,
+) -> list[tuple[np.ndarray, float, float]]:
     """``n`` discs (centre (2,) m, range m, buffer m) with a corridor between every two and
     around start and target. Rejection sampling; a packed disc is drawn next to a placed one."""
     discs: list[tuple[np.ndarray, float, float]] = []
@@ -131,7 +169,9 @@ def _place_platforms(rng: np.random.Generator, k: LayoutKind, n: int, target: np
         gaps = [np.linalg.norm(centre - c) - outer - r - b for c, r, b in discs]
         if clear >= k.corridor and min(gaps, default=np.inf) >= k.corridor:
             discs.append((centre, float(radius), buffer))
-    raise RuntimeError(f"could not place {n} platforms with {k.corridor} m corridors in {PLACEMENT_TRIES} tries")
+    raise RuntimeError(
+        f"could not place {n} platforms with {k.corridor} m corridors in {PLACEMENT_TRIES} tries"
+    )
 
 
 def draw_layouts(count: int, seed: int, kind: str = "moderate") -> list[Scenario]:
@@ -139,7 +179,10 @@ def draw_layouts(count: int, seed: int, kind: str = "moderate") -> list[Scenario
     if count < 0:
         raise ValueError(f"count: expected an integer >= 0, got {count}")
     children = np.random.SeedSequence(seed).spawn(count)
-    return [draw_layout(np.random.default_rng(c), kind, f"{kind}-s{seed}-{i:03d}") for i, c in enumerate(children)]
+    return [
+        draw_layout(np.random.default_rng(c), kind, f"{kind}-s{seed}-{i:03d}")
+        for i, c in enumerate(children)
+    ]
 
 
 def write_layouts(layouts: list[Scenario], folder: str | Path) -> list[Path]:
@@ -150,4 +193,4 @@ def write_layouts(layouts: list[Scenario], folder: str | Path) -> list[Path]:
 def layout_kind(s: Scenario) -> str:
     """The kind (moderate | dense) a drawn layout was drawn as; "" for another scenario."""
     prefix = "uav_mpc.layouts, kind "
-    return s.source[len(prefix):] if s.source.startswith(prefix) else ""
+    return s.source[len(prefix) :] if s.source.startswith(prefix) else ""

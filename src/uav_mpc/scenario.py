@@ -337,8 +337,8 @@ def load_scenario(path: str | Path) -> Scenario:
 def scenario_dict(s: Scenario) -> dict:
     """The YAML document of a scenario: ``parse_scenario(scenario_dict(s))`` rebuilds ``s``."""
     p = s.planner
-    planner = dict(mode=p.mode, horizon=p.horizon, dt=p.dt, q=p.q, r=p.r, deflection_deg=p.deflection_deg,
-                   deflection_trigger_deg=p.deflection_trigger_deg)
+    planner = dict(mode=p.mode, horizon=p.horizon, dt=p.dt, q=p.q, r=p.r,
+                   deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg)
     if p.disturbance_bound is not None:
         planner["disturbance_bound"] = p.disturbance_bound
     return dict(

@@ -6,8 +6,8 @@
 
 - ``stress.csv``: one row per (layout, mode) with ``STRESS_COLUMNS``, sorted by layout and mode;
 - ``stress.png``: clearance per run and violation rate per kind and mode;
-- ``layouts/<layout>.yaml`` (written first, by the command): every layout as a scenario file, so that
-  ``uav-mpc simulate DIR/layouts/<layout>.yaml --mode M --seed SEED`` re-flies a row.
+- ``layouts/<layout>.yaml`` (written first, by the command): every layout as a scenario file,
+  so that ``uav-mpc simulate DIR/layouts/<layout>.yaml --mode M --seed SEED`` re-flies a row.
 """
 
 from __future__ import annotations
@@ -22,13 +22,34 @@ from .layouts import draw_layouts, layout_kind
 from .scenario import Scenario
 
 #: Columns of stress.csv; the first nine are fixed by issue 9.
-STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
-                  "fallback_steps", "end_reason", "solve_ms_p99", "kind", "seed", "time_s", "steps",
-                  "solve_ms_median", "platforms", "pursuers", "dt", "horizon", "process_std", "measurement_std",
-                  "error")
+STRESS_COLUMNS = (
+    "layout",
+    "mode",
+    "reached_target",
+    "min_clearance_m",
+    "violation_steps",
+    "relaxed_steps",
+    "fallback_steps",
+    "end_reason",
+    "solve_ms_p99",
+    "kind",
+    "seed",
+    "time_s",
+    "steps",
+    "solve_ms_median",
+    "platforms",
+    "pursuers",
+    "dt",
+    "horizon",
+    "process_std",
+    "measurement_std",
+    "error",
+)
 
 
-def stress_layouts(count: int, seed: int, kind: str, max_time: float | None = None) -> list[Scenario]:
+def stress_layouts(
+    count: int, seed: int, kind: str, max_time: float | None = None
+) -> list[Scenario]:
     """:func:`~uav_mpc.layouts.draw_layouts`, with every mission cut at ``max_time`` s if given."""
     layouts = draw_layouts(count, seed, kind)
     return [replace(s, max_time=max_time) for s in layouts] if max_time else layouts
@@ -36,21 +57,40 @@ def stress_layouts(count: int, seed: int, kind: str, max_time: float | None = No
 
 def stress_row(layout: Scenario, row: dict) -> dict:
     """A batch row of ``layout`` with the layout's columns of stress.csv."""
-    return {**row, "layout": layout.name, "kind": layout_kind(layout), "platforms": len(layout.enemies),
-            "pursuers": sum(e.speed_max > 0 for e in layout.enemies), "dt": layout.planner.dt,
-            "horizon": layout.planner.horizon, "process_std": layout.noise.process_std,
-            "measurement_std": layout.noise.measurement_std}
+    return {
+        **row,
+        "layout": layout.name,
+        "kind": layout_kind(layout),
+        "platforms": len(layout.enemies),
+        "pursuers": sum(e.speed_max > 0 for e in layout.enemies),
+        "dt": layout.planner.dt,
+        "horizon": layout.planner.horizon,
+        "process_std": layout.noise.process_std,
+        "measurement_std": layout.noise.measurement_std,
+    }
 
 
-def run_stress(layouts: Sequence[Scenario], modes: Iterable[str], jobs: int = 1, scheduler: str | None = None,
-               progress: bool = True, on_row: Callable[[dict], None] | None = None) -> list[dict]:
+def run_stress(
+    layouts: Sequence[Scenario],
+    modes: Iterable[str],
+    jobs: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    on_row: Callable[[dict], None] | None = None,
+) -> list[dict]:
     """Fly every layout with every mode on the layout's seed; rows sorted by layout, then mode."""
     by_name = {s.name: s for s in layouts}
     if len(by_name) != len(layouts):
         raise ValueError("layouts: expected unique names (they name the scenario files)")
     runs = [(s, m, s.seed) for s in layouts for m in modes]
-    rows = run_batch(runs, jobs, scheduler, progress, f"stress {len(layouts)} layouts",
-                     on_row and (lambda row: on_row(stress_row(by_name[row["scenario"]], row))))
+    rows = run_batch(
+        runs,
+        jobs,
+        scheduler,
+        progress,
+        f"stress {len(layouts)} layouts",
+        on_row and (lambda row: on_row(stress_row(by_name[row["scenario"]], row))),
+    )
     return [stress_row(s, r) for (s, _, _), r in zip(runs, rows)]
 
 
@@ -59,7 +99,9 @@ def group(row: dict) -> str:
     return f"{row['kind']}\n{row['mode']}"
 
 
-def write_stress(rows: list[dict], out: str | Path, title: str, plot: bool = True) -> dict[str, dict]:
+def write_stress(
+    rows: list[dict], out: str | Path, title: str, plot: bool = True
+) -> dict[str, dict]:
     """Write stress.csv (sorted rows) and stress.png into ``out``; return the summary per kind
     and mode (:func:`~uav_mpc.campaign.mode_summary`). The layouts are written before the runs,
     with :func:`~uav_mpc.layouts.write_layouts` into ``out/layouts``."""

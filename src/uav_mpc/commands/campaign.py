@@ -19,7 +19,8 @@ def register(sub) -> None:
 
     p = sub.add_parser("campaign", help="fly many noise seeds per planner in parallel; campaign.csv and campaign.png",
                        description="Fly K noise seeds per mode (seeds FIRST..FIRST+K-1, the same for every mode) "
-                                   "on Dask (J local worker processes, or --scheduler); write campaign.csv (one row per run) and campaign.png "
+                                   "on Dask (J local worker processes, or --scheduler); write campaign.csv "
+                                   "(one row per run) and campaign.png "
                                    "(clearance distribution and violation rate per mode) into --out.")
     p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
     p.add_argument("--modes", type=mode_list, default=list(MODES),
@@ -44,7 +45,8 @@ def run(args) -> int:
                                        minmax_method=args.minmax_method).items() if v is not None}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    partial = CsvAppender(out / "campaign.csv", CAMPAIGN_COLUMNS)  # rows as they finish; rewritten sorted
+    # rows as they finish; rewritten sorted below
+    partial = CsvAppender(out / "campaign.csv", CAMPAIGN_COLUMNS)
     try:
         rows = run_campaign(scenario, args.modes, seeds, args.jobs, progress=not args.quiet, on_row=partial,
                             scheduler=args.scheduler, **overrides)
@@ -67,16 +69,17 @@ def add_engine_arguments(p: argparse.ArgumentParser) -> None:
                    help="Dask worker processes of the embedded local cluster, one thread each; "
                         "1: in this process (default: the number of CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on the existing Dask cluster at ADDRESS (e.g. tcp://host:8786) instead")
+                   help="run on the existing Dask cluster at ADDRESS (tcp://host:8786) instead")
 
 
 def print_summary(summary: dict[str, dict], label: str = "mode", width: int = 12) -> None:
     """One line per mode (or group) of :func:`uav_mpc.campaign.mode_summary`."""
-    print(f"{label:<{width}} {'runs':>5} {'reached':>8} {'violating':>9} {'viol.steps':>10} {'min clr m':>10} "
-          f"{'median clr m':>12} {'relaxed':>8} {'fallback':>8} {'solve ms':>9}")
+    print(f"{label:<{width}} {'runs':>5} {'reached':>8} {'violating':>9} {'viol.steps':>10} "
+          f"{'min clr m':>10} {'median clr m':>12} {'relaxed':>8} {'fallback':>8} {'solve ms':>9}")
     for mode, s in summary.items():
-        print(f"{mode:<{width}} {s['runs']:>5} {s['reached_target']:>8} {s['runs_with_violation']:>9} "
-              f"{s['violation_steps']:>10} {_num(s['min_clearance_m']):>10} {_num(s['median_min_clearance_m']):>12} "
+        print(f"{mode:<{width}} {s['runs']:>5} {s['reached_target']:>8} "
+              f"{s['runs_with_violation']:>9} {s['violation_steps']:>10} "
+              f"{_num(s['min_clearance_m']):>10} {_num(s['median_min_clearance_m']):>12} "
               f"{s['relaxed_steps']:>8} {s['fallback_steps']:>8} {_num(s['solve_ms_median'], 3):>9}")
 
 

@@ -1,4 +1,4 @@
-"""``uav-mpc stress --layouts K --seed S --modes M,.. --jobs J --out DIR``: planners on random layouts."""
+"""``uav-mpc stress --layouts K --seed S --modes M,.. --jobs J --out DIR``: random layouts."""
 
 from __future__ import annotations
 
@@ -21,7 +21,9 @@ def register(sub) -> None:
         except ValueError:
             v = -1.0
         if not v > 0 or v == float("inf"):
-            raise argparse.ArgumentTypeError(f"expected a finite number of seconds > 0, got {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"expected a finite number of seconds > 0, got {text!r}"
+            )
         return v
 
     def seed(text: str) -> int:
@@ -29,23 +31,39 @@ def register(sub) -> None:
             raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
         return int(text)
 
-    p = sub.add_parser("stress", help="fly every planner on random solvable layouts; stress.csv and stress.png",
-                       description="Draw K random solvable layouts (uav_mpc.layouts: corridors between the "
-                                   "ranges, pursuers, noise, dt and N varied) from seed S, save each as "
-                                   "DIR/layouts/<layout>.yaml, fly each with every mode on the layout's noise "
-                                   "seed on Dask, and write DIR/stress.csv (one row per layout and mode) and "
-                                   "DIR/stress.png. Any row re-flies with `uav-mpc simulate "
-                                   "DIR/layouts/<layout>.yaml --mode M --seed SEED`.")
+    p = sub.add_parser(
+        "stress",
+        help="fly every planner on random solvable layouts; stress.csv and stress.png",
+        description="Draw K random solvable layouts (uav_mpc.layouts: corridors between the "
+        "ranges, pursuers, noise, dt and N varied) from seed S, save each as "
+        "DIR/layouts/<layout>.yaml, fly each with every mode on the layout's noise "
+        "seed on Dask, and write DIR/stress.csv (one row per layout and mode) and "
+        "DIR/stress.png. Any row re-flies with `uav-mpc simulate "
+        "DIR/layouts/<layout>.yaml --mode M --seed SEED`.",
+    )
     p.add_argument("--layouts", type=positive_int, required=True, help="number of layouts, K")
-    p.add_argument("--seed", type=seed, default=0, help="seed of the layout generator (default: 0)")
-    p.add_argument("--kind", choices=LAYOUT_KINDS, default="mixed",
-                   help="moderate (corridors >= 250 m, pursuers <= 25 m/s), dense (>= 120 m, <= 35 m/s), "
-                        "or mixed: each layout one of the two (default: mixed)")
-    p.add_argument("--modes", type=mode_list, default=list(MODES),
-                   help=f"comma-separated planners (default: {','.join(MODES)})")
+    p.add_argument(
+        "--seed", type=seed, default=0, help="seed of the layout generator (default: 0)"
+    )
+    p.add_argument(
+        "--kind",
+        choices=LAYOUT_KINDS,
+        default="mixed",
+        help="moderate (corridors >= 250 m, pursuers <= 25 m/s), dense (>= 120 m, <= 35 m/s), "
+        "or mixed: each layout one of the two (default: mixed)",
+    )
+    p.add_argument(
+        "--modes",
+        type=mode_list,
+        default=list(MODES),
+        help=f"comma-separated planners (default: {','.join(MODES)})",
+    )
     add_engine_arguments(p)
-    p.add_argument("--max-time", type=positive_seconds,
-                   help="end every mission after this many seconds (default: the layouts' 300 s)")
+    p.add_argument(
+        "--max-time",
+        type=positive_seconds,
+        help="end every mission after this many seconds (default: the layouts' 300 s)",
+    )
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip stress.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -56,16 +74,28 @@ def run(args) -> int:
     layouts = stress_layouts(args.layouts, args.seed, args.kind, args.max_time)
     out = Path(args.out)
     write_layouts(layouts, out / "layouts")
-    partial = CsvAppender(out / "stress.csv", STRESS_COLUMNS)  # rows as they finish; rewritten sorted below
+    partial = CsvAppender(
+        out / "stress.csv", STRESS_COLUMNS
+    )  # rows as they finish; rewritten sorted below
     try:
-        rows = run_stress(layouts, args.modes, args.jobs, args.scheduler, progress=not args.quiet, on_row=partial)
+        rows = run_stress(
+            layouts, args.modes, args.jobs, args.scheduler, progress=not args.quiet, on_row=partial
+        )
     finally:
         partial.close()
-    summary = write_stress(rows, out, f"stress: {args.layouts} {args.kind} layouts, seed {args.seed}",
-                           plot=not args.no_plot)
+    summary = write_stress(
+        rows,
+        out,
+        f"stress: {args.layouts} {args.kind} layouts, seed {args.seed}",
+        plot=not args.no_plot,
+    )
     print_summary({k.replace("\n", " "): v for k, v in summary.items()}, "kind mode", 20)
-    print(f"wrote {out}/stress.csv" + ("" if args.no_plot else ", stress.png") + f", {len(layouts)} layouts in "
-          f"{out}/layouts")
+    print(
+        f"wrote {out}/stress.csv"
+        + ("" if args.no_plot else ", stress.png")
+        + f", {len(layouts)} layouts in "
+        f"{out}/layouts"
+    )
     failed = [f"{r['layout']} {r['mode']}: {r['error']}" for r in rows if r["error"]]
     for line in failed:
         print(f"run failed: {line}")
