@@ -4,12 +4,16 @@ its tasks re-run elsewhere, so the campaign still completes with every row."""
 
 import os
 import signal
+import subprocess
+import sys
 
 import pytest
 from distributed import Client, LocalCluster
 
 from uav_mpc.batch import run_batch
 from uav_mpc.campaign import run_campaign
+
+from conftest import SCENARIOS
 
 MODES, SEEDS = ["nominal", "closed_loop"], [0, 1, 2, 3]
 
@@ -21,7 +25,7 @@ def without_timing(rows):
 @pytest.fixture(scope="module")
 def cluster():
     with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as c:
         yield c
 
@@ -85,3 +89,17 @@ def test_the_order_of_the_rows_is_the_order_of_the_runs_whatever_finishes_first(
     assert [(r["scenario"], r["mode"], r["seed"]) for r in rows] == [
         (s.name, m, k) for s, m, k in runs
     ]
+
+
+def test_the_commands_run_on_the_cluster_given_by_scheduler(cluster, tmp_path):
+    for args in (
+        ["campaign", str(SCENARIOS / "thesis-5.1.yaml"), "--seeds", "2"],
+        ["stress", "--layouts", "1", "--max-time", "20"],
+    ):
+        out = tmp_path / args[0]
+        cmd = [sys.executable, "-m", "uav_mpc.cli", *args, "--modes", "nominal", "--quiet"]
+        cmd += ["--scheduler", cluster.scheduler_address, "--out", str(out)]
+        run = subprocess.run(cmd, capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr
+        rows = (out / f"{args[0]}.csv").read_text().splitlines()[1:]
+        assert len(rows) == (2 if args[0] == "campaign" else 1)

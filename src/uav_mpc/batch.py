@@ -113,7 +113,7 @@ def dask_client(jobs: int, scheduler: str | None = None) -> Iterator:
             n_workers=jobs,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # its HTTP server on a free port: batches run side by side
             silence_logs=logging.ERROR,
         ) as cluster,
         Client(cluster) as client,
