@@ -31,22 +31,9 @@ from .scenario import Scenario
 from .simulation import simulate
 
 #: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
-ROW_KEYS = (
-    "scenario",
-    "mode",
-    "seed",
-    "reached_target",
-    "min_clearance_m",
-    "violation_steps",
-    "relaxed_steps",
-    "fallback_steps",
-    "solve_ms_median",
-    "solve_ms_p99",
-    "time_s",
-    "steps",
-    "end_reason",
-    "error",
-)
+ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
+            "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s", "steps",
+            "end_reason", "error")
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -59,9 +46,8 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
     row = dict.fromkeys(ROW_KEYS, "")
     row.update(scenario=scenario.name, mode=mode, seed=seed)
     try:
-        with threadpool_limits(
-            1
-        ):  # J workers with multi-threaded BLAS each would oversubscribe the cores
+        # J workers with multi-threaded BLAS each would oversubscribe the cores
+        with threadpool_limits(1):
             s = summarise(simulate(scenario, mode=mode, seed=seed, **overrides))
     except Exception as exc:  # one bad run must not end the batch; it is reported in the row
         row.update(reached_target=False, error=f"{type(exc).__name__}: {exc}")

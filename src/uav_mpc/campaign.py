@@ -55,6 +55,7 @@ def run_campaign(scenario: Scenario, modes: Iterable[str], seeds: Iterable[int],
     scheduler : address of an existing Dask scheduler to run on instead.
     overrides : :class:`PlannerSetup` fields for every run (horizon, solver, minmax_method, ...).
     """
+    seeds = list(seeds)
     runs = [(scenario, m, s) for m in modes for s in seeds]
 
     def campaign_row(row: dict) -> dict:

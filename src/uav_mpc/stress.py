@@ -22,29 +22,10 @@ from .layouts import draw_layouts, layout_kind
 from .scenario import Scenario
 
 #: Columns of stress.csv; the first nine are fixed by issue 9.
-STRESS_COLUMNS = (
-    "layout",
-    "mode",
-    "reached_target",
-    "min_clearance_m",
-    "violation_steps",
-    "relaxed_steps",
-    "fallback_steps",
-    "end_reason",
-    "solve_ms_p99",
-    "kind",
-    "seed",
-    "time_s",
-    "steps",
-    "solve_ms_median",
-    "platforms",
-    "pursuers",
-    "dt",
-    "horizon",
-    "process_std",
-    "measurement_std",
-    "error",
-)
+STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violation_steps",
+                  "relaxed_steps", "fallback_steps", "end_reason", "solve_ms_p99",
+                  "kind", "seed", "time_s", "steps", "solve_ms_median", "platforms", "pursuers", "dt",
+                  "horizon", "process_std", "measurement_std", "error")
 
 
 def stress_layouts(
@@ -82,6 +63,7 @@ def run_stress(
     by_name = {s.name: s for s in layouts}
     if len(by_name) != len(layouts):
         raise ValueError("layouts: expected unique names (they name the scenario files)")
+    modes = list(modes)
     runs = [(s, m, s.seed) for s in layouts for m in modes]
     rows = run_batch(
         runs,
