@@ -103,3 +103,17 @@ def test_the_commands_run_on_the_cluster_given_by_scheduler(cluster, tmp_path):
         assert run.returncode == 0, run.stderr
         rows = (out / f"{args[0]}.csv").read_text().splitlines()[1:]
         assert len(rows) == (2 if args[0] == "campaign" else 1)
+
+
+@pytest.mark.parametrize("address, reason", [
+    ("tcp://127.0.0.1:9", "Timed out trying to connect"),
+    ("nonsense://x", "unknown address scheme"),
+])
+def test_a_scheduler_that_cannot_be_reached_is_a_clear_error(tmp_path, address, reason):
+    cmd = [sys.executable, "-m", "uav_mpc.cli", "campaign", str(SCENARIOS / "thesis-5.1.yaml"),
+           "--scheduler", address, "--out", str(tmp_path / "x")]
+    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+    run = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    assert run.returncode == 2, run.stderr
+    assert f"error: --scheduler: cannot reach a Dask scheduler at {address!r}" in run.stderr
+    assert reason in run.stderr and "Traceback" not in run.stderr

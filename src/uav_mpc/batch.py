@@ -32,8 +32,8 @@ from .simulation import simulate
 
 #: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
 ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
-            "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s", "steps",
-            "end_reason", "error")
+            "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s",
+            "steps", "end_reason", "error")
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -91,7 +91,12 @@ def dask_client(jobs: int, scheduler: str | None = None) -> Iterator:
     from distributed import Client, LocalCluster
 
     if scheduler:
-        with Client(scheduler) as client:
+        try:  # within distributed.comm.timeouts.connect (30 s unless configured)
+            client = Client(scheduler)
+        except (OSError, ValueError) as exc:  # unreachable, or not an address
+            raise ValueError(
+                f"--scheduler: cannot reach a Dask scheduler at {scheduler!r}: {exc}") from None
+        with client:
             yield client
         return
     with (
