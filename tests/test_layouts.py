@@ -25,9 +25,9 @@ def test_every_layout_has_the_corridors_of_its_kind_between_ranges_and_around_st
     corridor = KINDS[kind].corridor
     for s in LAYOUTS[kind]:
         for a, b in itertools.combinations(s.enemies, 2):
-            assert np.linalg.norm(a.position - b.position) - outer(a) - outer(b) >= corridor, (
-                s.name
-            )
+            assert (
+                np.linalg.norm(a.position - b.position) - outer(a) - outer(b) >= corridor
+            ), s.name
         for e in s.enemies:
             for point in (s.uav.position, s.target.position):
                 assert np.linalg.norm(point - e.position) - outer(e) >= corridor, s.name
@@ -62,8 +62,10 @@ def test_platforms_pursuers_sample_time_horizon_and_noise_are_drawn_in_the_issue
 
 def test_dense_layouts_are_more_crowded_than_moderate_ones():
     def narrowest(s):
-        return min(np.linalg.norm(a.position - b.position) - outer(a) - outer(b)
-                   for a, b in itertools.combinations(s.enemies, 2))
+        return min(
+            np.linalg.norm(a.position - b.position) - outer(a) - outer(b)
+            for a, b in itertools.combinations(s.enemies, 2)
+        )
 
     assert np.median([narrowest(s) for s in LAYOUTS["dense"]]) < np.median(
         [narrowest(s) for s in LAYOUTS["moderate"]]
