@@ -5,17 +5,22 @@ running interpreter happens to have loaded.
 """
 
 import ast
+import re
 import sys
 from pathlib import Path
 
 import pytest
+import tomllib
 
 REPO = Path(__file__).resolve().parents[1]
 CORE = REPO / "src" / "uav_mpc"
 NODE_PACKAGES = ("sim_pkg", "enemy_pkg", "planner_pkg")
+#: Import names of distributions whose import name differs from the distribution name.
+IMPORT_NAMES = {"pyyaml": "yaml"}
 #: What the core may import besides the standard library and itself: its pyproject dependencies.
-CORE_DEPENDENCIES = {"numpy", "scipy", "cvxpy", "clarabel", "filterpy", "daqp", "osqp", "yaml",
-                     "matplotlib", "tqdm", "threadpoolctl"}
+CORE_DEPENDENCIES = {IMPORT_NAMES.get(name, name) for name in (
+    re.split(r"[^A-Za-z0-9_.-]", d)[0].lower()
+    for d in tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"])}
 
 
 def module_name(path: Path, root: Path) -> str:
