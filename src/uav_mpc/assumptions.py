@@ -55,3 +55,35 @@ VIOLATION_TOLERANCE_M = 0.5
 #: Longest prediction horizon the planner node accepts as a parameter (steps). The thesis went to
 #: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects typos.
 MAX_HORIZON = 200
+
+# --- what the nodes accept from the graph (issue 12; uav_mpc.gate) --------------------------
+
+#: A command may exceed the acceleration box by this much (m/s^2) before the simulator rejects
+#: it: the QP solvers meet the box to about 1e-8, so 1e-6 only rejects commands nobody planned.
+COMMAND_BOX_TOLERANCE = 1.0e-6
+
+#: Largest serialized message (bytes) a node takes off a stack topic; bigger ones are dropped
+#: unread. An EnemyArray of 1,000 platforms is about 90 kB; a 100,000-platform one (9 MB) would
+#: cost the planner a second to deserialise.
+MAX_MESSAGE_BYTES = 256 * 1024
+
+#: Most platforms the planner plans against; a bigger picture keeps the nearest. The thesis
+#: missions have at most 7; the dense QP grows with the platform count times the horizon.
+MAX_PLATFORMS = 1000
+
+#: Messages per second (wall time) a node accepts on one input topic, and the burst above it.
+#: Every stack topic carries one message per sample step: lockstep runs at 40-50 steps/s here,
+#: and a restarted node receives the latched history (depth 100) at once, hence the burst.
+MAX_INPUT_RATE_HZ = 1000.0
+MAX_INPUT_BURST = 250
+
+#: Most messages a node holds waiting for their partners (by stamp) per input; beyond it the one
+#: stamped farthest ahead is dropped. Twice the history depth of the stack's QoS.
+MAX_PENDING_STAMPS = 200
+
+#: Wall time (s) a matched publisher must have been silent, after publishing at least once, before
+#: a newcomer with the same node name replaces it: a SIGKILLed planner stays in the DDS graph
+#: until its lease expires (about 20 s in Fast DDS) and its restart publishes within 2-3 s, while
+#: a live planner publishes every sample period (at most 0.5 s in the scenarios; its stale-input
+#: fallback every period after two).
+REMATCH_SILENCE_S = 2.0

@@ -1,0 +1,181 @@
+"""What a node accepts from the graph (issue 12): the expected publisher, the current step, bounded volume.
+
+ROS-free: the ROS adapters (``uav_mpc_ros``) feed these classes with publisher ids (DDS GIDs
+as bytes) and the node names the graph reports, and act on the answers.
+
+- :class:`SourceMatch`: which publisher of a topic is the expected node's. The first publisher
+  that the graph lists under the expected node name is matched and trusted; a newcomer with the
+  same name replaces it only once the matched one has left the graph, or has been silent for
+  ``REMATCH_SILENCE_S`` after publishing (a restarted planner; the dead one lingers in the graph
+  until its DDS lease expires). Several newcomers at once: none is trusted (ambiguous).
+- :func:`command_rejection`: why the simulator refuses a command (foreign publisher, not for
+  the current step, non-finite, outside the acceleration box), or None.
+- :class:`Rejections`: counts by reason, for ``/diagnostics`` and ``summary.json``.
+- :class:`RateLimit`: a token bucket on wall time, per input topic.
+- :func:`bounded_put`: a by-stamp buffer that never holds more than a limit.
+- :func:`nearest`: the platforms kept when a picture has more than the limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .assumptions import (COMMAND_BOX_TOLERANCE, MAX_INPUT_BURST, MAX_INPUT_RATE_HZ,
+                          REMATCH_SILENCE_S)
+
+#: Reasons a command is refused, in report order.
+FOREIGN = "foreign publisher"
+STALE = "for a past step"
+AHEAD = "for a future step"
+NON_FINITE = "non-finite"
+OUT_OF_BOX = "outside the acceleration box"
+COMMAND_REASONS = (FOREIGN, STALE, AHEAD, NON_FINITE, OUT_OF_BOX)
+
+#: Reasons any input message is dropped before its node looks at it.
+OVERSIZED = "oversized"
+RATE = "over the rate limit"
+AMBIGUOUS = "ambiguous publisher"
+
+#: A SourceMatch that trusts every publisher (replays and tests that feed a node by hand).
+ANY = "*"
+
+
+@dataclass
+class Publisher:
+    """One publisher of a topic as the graph lists it: node name (no namespace) and DDS GID."""
+
+    node: str
+    gid: bytes
+
+
+@dataclass
+class SourceMatch:
+    """The publisher of one topic that a node trusts: the one of node ``expected`` (module docstring).
+
+    ``expected`` is a node name (``"planner"``), or ``ANY``. Times are wall seconds (monotonic).
+    """
+
+    expected: str
+    silence_s: float = REMATCH_SILENCE_S
+    matched: bytes | None = None
+    last_heard: float | None = None  # when the matched publisher last sent (None: never)
+    ambiguous: bool = False
+
+    def update(self, publishers: Iterable[Publisher], now: float) -> str | None:
+        """Re-match from the graph's current publishers; a sentence when the match changed."""
+        if self.expected == ANY:
+            return None
+        gids = [p.gid for p in publishers if p.node == self.expected]
+        if self.matched in gids:
+            newcomers = [g for g in gids if g != self.matched]
+            silent = self.last_heard is not None and now - self.last_heard > self.silence_s
+            if not (silent and len(newcomers) == 1):
+                return None
+            old, self.matched, self.last_heard = self.matched, newcomers[0], None
+            return (f"/{self.expected}: publisher {old.hex()} silent for more than {self.silence_s:g} s; "
+                    f"now trusting {self.matched.hex()}")
+        if len(gids) == 1:
+            old, self.matched, self.last_heard, self.ambiguous = self.matched, gids[0], None, False
+            return f"/{self.expected}: trusting publisher {self.matched.hex()}" + (
+                f" (publisher {old.hex()} left)" if old else "")
+        was, self.matched, self.ambiguous = self.matched, None, len(gids) > 1
+        if self.ambiguous:
+            return (f"/{self.expected}: {len(gids)} publishers claim the name and none was matched "
+                    "before: trusting none")
+        return f"/{self.expected}: publisher {was.hex()} left; none yet" if was else None
+
+    def trusts(self, gid: bytes) -> bool:
+        return self.expected == ANY or gid == self.matched
+
+    def heard(self, gid: bytes, now: float) -> None:
+        """Note a message from ``gid`` (for the silence rule)."""
+        if gid == self.matched:
+            self.last_heard = now
+
+
+def command_rejection(trusted: bool, stamp: int, current: int, u: Sequence[float],
+                      accel_max: float) -> str | None:
+    """Why the simulator refuses command ``u`` (2,) m/s^2 stamped ``stamp`` (ns) at step stamp
+    ``current`` (ns) with per-axis limit ``accel_max`` (m/s^2), or None to fly it."""
+    if not trusted:
+        return FOREIGN
+    if stamp < current:
+        return STALE
+    if stamp > current:
+        return AHEAD
+    a = np.asarray(u, float)
+    if not np.all(np.isfinite(a)):
+        return NON_FINITE
+    if np.any(np.abs(a) > accel_max + COMMAND_BOX_TOLERANCE):
+        return OUT_OF_BOX
+    return None
+
+
+@dataclass
+class Rejections:
+    """Messages refused, counted by reason; ``changed`` says whether a report is due."""
+
+    counts: Counter = field(default_factory=Counter)
+    reported: int = 0
+
+    def add(self, reason: str, n: int = 1) -> None:
+        self.counts[reason] += n
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+    def changed(self) -> bool:
+        """True once per growth of the total (then False until more come)."""
+        if self.total == self.reported:
+            return False
+        self.reported = self.total
+        return True
+
+    def text(self) -> str:
+        return ", ".join(f"{n} {r}" for r, n in sorted(self.counts.items(), key=lambda kv: -kv[1]))
+
+
+@dataclass
+class RateLimit:
+    """Token bucket: ``rate_hz`` messages per wall second sustained, ``burst`` at once."""
+
+    rate_hz: float = MAX_INPUT_RATE_HZ
+    burst: float = MAX_INPUT_BURST
+    tokens: float = math.nan
+    last: float = math.nan
+
+    def allow(self, now: float) -> bool:
+        if math.isnan(self.tokens):
+            self.tokens, self.last = self.burst, now
+        self.tokens = min(self.burst, self.tokens + (now - self.last) * self.rate_hz)
+        self.last = now
+        if self.tokens < 1.0:
+            return False
+        self.tokens -= 1.0
+        return True
+
+
+def bounded_put(by_stamp: dict, stamp: int, value, limit: int) -> int | None:
+    """Store ``value`` at ``stamp``; if that makes more than ``limit`` entries, drop the one stamped
+    farthest ahead (possibly this one). Returns the dropped stamp, or None."""
+    by_stamp[stamp] = value
+    if len(by_stamp) <= limit:
+        return None
+    drop = max(by_stamp)
+    del by_stamp[drop]
+    return drop
+
+
+def nearest(positions: np.ndarray, to: np.ndarray, limit: int) -> np.ndarray:
+    """Indices of the ``limit`` positions (n, 2) m nearest to ``to`` (2,) m, in their original order."""
+    if len(positions) <= limit:
+        return np.arange(len(positions))
+    d = np.linalg.norm(np.asarray(positions, float) - np.asarray(to, float), axis=1)
+    d = np.where(np.isfinite(d), d, -1.0)  # a non-finite position is kept: the planner falls back on it
+    return np.sort(np.argsort(d, kind="stable")[:limit])
