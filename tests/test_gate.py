@@ -12,54 +12,54 @@ PLANNER, RESTARTED, ROGUE = b"\x01" * 16, b"\x02" * 16, b"\x03" * 16
 
 
 def test_the_first_publisher_under_the_expected_name_is_trusted_and_others_are_not():
-    m = SourceMatch("planner")
-    assert m.update([Publisher("rogue", ROGUE), Publisher("planner", PLANNER)], now=0.0)
+    m = SourceMatch("/planner")
+    assert m.update([Publisher("/rogue", ROGUE), Publisher("/planner", PLANNER)], now=0.0)
     assert m.trusts(PLANNER) and not m.trusts(ROGUE)
 
 
 def test_a_newcomer_with_the_same_name_does_not_replace_a_live_planner():
-    m = SourceMatch("planner")
-    m.update([Publisher("planner", PLANNER)], now=0.0)
+    m = SourceMatch("/planner")
+    m.update([Publisher("/planner", PLANNER)], now=0.0)
     m.heard(PLANNER, now=10.0)
-    assert m.update([Publisher("planner", PLANNER), Publisher("planner", ROGUE)], now=10.5) is None
+    assert m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=10.5) is None
     assert m.trusts(PLANNER) and not m.trusts(ROGUE)
 
 
 def test_a_planner_that_never_published_is_not_replaced_while_it_is_in_the_graph():
-    m = SourceMatch("planner")
-    m.update([Publisher("planner", PLANNER)], now=0.0)
-    m.update([Publisher("planner", PLANNER), Publisher("planner", ROGUE)], now=100.0)
+    m = SourceMatch("/planner")
+    m.update([Publisher("/planner", PLANNER)], now=0.0)
+    m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=100.0)
     assert m.trusts(PLANNER) and not m.trusts(ROGUE)
 
 
 def test_a_restarted_planner_replaces_a_silent_one_that_lingers_in_the_graph():
-    m = SourceMatch("planner")
-    m.update([Publisher("planner", PLANNER)], now=0.0)
+    m = SourceMatch("/planner")
+    m.update([Publisher("/planner", PLANNER)], now=0.0)
     m.heard(PLANNER, now=1.0)
-    both = [Publisher("planner", PLANNER), Publisher("planner", RESTARTED)]
+    both = [Publisher("/planner", PLANNER), Publisher("/planner", RESTARTED)]
     assert m.update(both, now=1.0 + REMATCH_SILENCE_S / 2) is None
     assert "silent" in m.update(both, now=1.0 + 2 * REMATCH_SILENCE_S)
     assert m.trusts(RESTARTED) and not m.trusts(PLANNER)
 
 
 def test_a_restarted_planner_is_trusted_once_the_dead_one_left_the_graph():
-    m = SourceMatch("planner")
-    m.update([Publisher("planner", PLANNER)], now=0.0)
+    m = SourceMatch("/planner")
+    m.update([Publisher("/planner", PLANNER)], now=0.0)
     assert "left" in m.update([], now=1.0)
     assert not m.trusts(PLANNER)
-    m.update([Publisher("planner", RESTARTED)], now=2.0)
+    m.update([Publisher("/planner", RESTARTED)], now=2.0)
     assert m.trusts(RESTARTED)
 
 
 def test_two_strangers_claiming_the_name_at_once_are_both_refused():
-    m = SourceMatch("planner")
-    assert "none" in m.update([Publisher("planner", PLANNER), Publisher("planner", ROGUE)], now=0.0)
+    m = SourceMatch("/planner")
+    assert "none" in m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=0.0)
     assert m.ambiguous and not m.trusts(PLANNER) and not m.trusts(ROGUE)
 
 
 def test_any_trusts_everyone():
     m = SourceMatch(ANY)
-    assert m.update([Publisher("x", ROGUE)], now=0.0) is None and m.trusts(ROGUE)
+    assert m.update([Publisher("/x", ROGUE)], now=0.0) is None and m.trusts(ROGUE)
 
 
 def test_a_command_is_flown_only_from_the_planner_for_the_current_step_finite_and_in_the_box():

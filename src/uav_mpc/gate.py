@@ -47,7 +47,7 @@ ANY = "*"
 
 @dataclass
 class Publisher:
-    """One publisher of a topic as the graph lists it: node name (no namespace) and DDS GID."""
+    """One publisher of a topic as the graph lists it: fully qualified node name and DDS GID."""
 
     node: str
     gid: bytes
@@ -57,7 +57,8 @@ class Publisher:
 class SourceMatch:
     """The publisher of one topic that a node trusts: the one of node ``expected`` (module docstring).
 
-    ``expected`` is a node name (``"planner"``), or ``ANY``. Times are wall seconds (monotonic).
+    ``expected`` is a fully qualified node name (``"/planner"``), or ``ANY``. Times are wall
+    seconds (monotonic).
     """
 
     expected: str
@@ -77,17 +78,17 @@ class SourceMatch:
             if not (silent and len(newcomers) == 1):
                 return None
             old, self.matched, self.last_heard = self.matched, newcomers[0], None
-            return (f"/{self.expected}: publisher {old.hex()} silent for more than {self.silence_s:g} s; "
+            return (f"{self.expected}: publisher {old.hex()} silent for more than {self.silence_s:g} s; "
                     f"now trusting {self.matched.hex()}")
         if len(gids) == 1:
             old, self.matched, self.last_heard, self.ambiguous = self.matched, gids[0], None, False
-            return f"/{self.expected}: trusting publisher {self.matched.hex()}" + (
+            return f"{self.expected}: trusting publisher {self.matched.hex()}" + (
                 f" (publisher {old.hex()} left)" if old else "")
         was, self.matched, self.ambiguous = self.matched, None, len(gids) > 1
         if self.ambiguous:
-            return (f"/{self.expected}: {len(gids)} publishers claim the name and none was matched "
+            return (f"{self.expected}: {len(gids)} publishers claim the name and none was matched "
                     "before: trusting none")
-        return f"/{self.expected}: publisher {was.hex()} left; none yet" if was else None
+        return f"{self.expected}: publisher {was.hex()} left; none yet" if was else None
 
     def trusts(self, gid: bytes) -> bool:
         return self.expected == ANY or gid == self.matched

@@ -1,0 +1,357 @@
+"""Subscriptions that know who sent each message, and take only what the node's gate accepts (issue 12).
+
+rclpy 7.1 (Jazzy) gives a subscription callback a message info without the publisher: its dict
+holds ``source_timestamp``, ``received_timestamp`` and the two sequence numbers, but not the
+``publisher_gid`` that rcl's ``rmw_message_info_t`` carries. :class:`GuardedSubscription` is an
+rclpy Waitable (the executor's extension point, as for actions and QoS events) around an
+ordinary rcl subscription: when the executor finds it ready, it takes every queued sample with
+``rcl_take_serialized_message`` (through ctypes, from the librcl this rclpy runs on), which
+fills the publisher GID, and decides from the bytes and the GID alone, before deserialising:
+
+- a sample from a publisher other than the trusted one of the expected node
+  (uav_mpc.gate.SourceMatch, fed with ``get_publishers_info_by_topic``) is dropped: foreign;
+- a sample from a publisher the graph does not name yet (discovery of node names lags behind
+  the data) waits, at most ``UNIDENTIFIED_WAIT_S`` and ``UNIDENTIFIED_MAX`` samples, for the
+  graph to say whose it is;
+- a sample larger than ``max_bytes``, or beyond the topic's rate limit (uav_mpc.gate.RateLimit),
+  is dropped unread;
+- the rest is deserialised (or passed as bytes, ``raw``) to the callback with a message info
+  dict that adds ``publisher_gid`` (bytes) to rclpy's keys.
+
+Every drop is counted by reason in ``rejections``; :class:`DropReport` turns the counts of a
+node's guarded subscriptions into a diagnostics WARN naming the topic and the limit, at most
+once per ``REPORT_PERIOD_S``. The GID is what DDS says: a participant that forges its GUID or
+its node name is not detected here (README, threat model); SROS2 authenticates both.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.serialization import deserialize_message
+from rclpy.type_support import check_is_valid_msg_type
+from rclpy.waitable import NumberOfEntities, Waitable
+from uav_mpc.assumptions import MAX_INPUT_BURST, MAX_INPUT_RATE_HZ, MAX_MESSAGE_BYTES
+from uav_mpc.gate import (AMBIGUOUS, ANY, FOREIGN, OVERSIZED, RATE, Publisher, RateLimit, Rejections,
+                          SourceMatch)
+
+from . import interfaces as ifc
+
+#: Who publishes each stack topic (node names, relative to the stack's namespace).
+PUBLISHERS: dict[str, tuple[str, ...]] = {
+    ifc.CLOCK: ("sim",), ifc.ODOM: ("sim",), ifc.POSITION: ("sim",), ifc.APPLIED: ("sim",),
+    ifc.DISTURBANCE: ("sim",), ifc.MISSION: ("sim",), ifc.ENEMIES: ("enemy",),
+    ifc.ENEMY_MARKERS: ("enemy",), ifc.ESTIMATE: ("estimator",), ifc.COMMAND: ("planner",),
+    ifc.PLANNER_STATUS: ("planner",), ifc.PATH: ("planner",), ifc.PLANNER_MARKERS: ("planner",),
+    ifc.DIAGNOSTICS: ("sim", "planner"),
+}
+TAKE_BATCH = 256  # samples taken per executor visit at most, so that a flood cannot starve the rest
+GRAPH_REFRESH_S = 0.2  # a sample from an untrusted publisher re-reads the graph at most this often
+UNNAMED_REFRESH_S = 0.01  # the same for a publisher the graph does not name yet
+WAITING_PERIOD_S = 0.05  # held samples are looked at again this often (wall time)
+UNIDENTIFIED_WAIT_S = 5.0
+UNIDENTIFIED_MAX = 16
+REPORT_PERIOD_S = 1.0
+RCL_RET_OK = 0
+RMW_GID_STORAGE_SIZE = 16  # rmw/types.h (Jazzy)
+
+
+class _Gid(ctypes.Structure):
+    _fields_ = [("implementation_identifier", ctypes.c_char_p), ("data", ctypes.c_uint8 * RMW_GID_STORAGE_SIZE)]
+
+
+class _MessageInfo(ctypes.Structure):  # rmw_message_info_t
+    _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
+                ("publication_sequence_number", ctypes.c_uint64), ("reception_sequence_number", ctypes.c_uint64),
+                ("publisher_gid", _Gid), ("from_intra_process", ctypes.c_bool)]
+
+
+class _Allocator(ctypes.Structure):  # rcutils_allocator_t
+    _fields_ = [("allocate", ctypes.c_void_p), ("deallocate", ctypes.c_void_p), ("reallocate", ctypes.c_void_p),
+                ("zero_allocate", ctypes.c_void_p), ("state", ctypes.c_void_p)]
+
+
+class _Bytes(ctypes.Structure):  # rcutils_uint8_array_t = rcl_serialized_message_t
+    _fields_ = [("buffer", ctypes.POINTER(ctypes.c_uint8)), ("buffer_length", ctypes.c_size_t),
+                ("buffer_capacity", ctypes.c_size_t), ("allocator", _Allocator)]
+
+
+_libs: tuple | None = None
+
+
+def _rcl():
+    """librcl and librcutils (the ones this process's rclpy already loaded), their signatures set."""
+    global _libs
+    if _libs is None:
+        rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
+        rcutils.rcutils_get_default_allocator.restype = _Allocator
+        rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(_Bytes), ctypes.c_size_t,
+                                                     ctypes.POINTER(_Allocator)]
+        rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(_Bytes)]
+        rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Bytes),
+                                                    ctypes.POINTER(_MessageInfo), ctypes.c_void_p]
+        _libs = rcl, rcutils
+    return _libs
+
+
+def qualified(node, name: str) -> str:
+    """A node name as the graph spells it: absolute, or relative to ``node``'s namespace; ``*`` stays."""
+    if name == ANY or name.startswith("/"):
+        return name
+    ns = node.get_namespace().rstrip("/")
+    return f"{ns}/{name}"
+
+
+@dataclass
+class Limits:
+    """What one guarded subscription accepts besides its source: bytes per sample, rate (1/s), burst."""
+
+    max_bytes: int = MAX_MESSAGE_BYTES
+    rate_hz: float = MAX_INPUT_RATE_HZ
+    burst: float = MAX_INPUT_BURST
+
+
+@dataclass
+class _Waiting:
+    since: float
+    samples: list = field(default_factory=list)
+
+
+class GuardedSubscription(Waitable):
+    """A subscription to ``topic`` that hands ``callback(msg, info)`` only the samples of
+    ``sources`` (node names; ``*``: any), within ``limits`` (module docstring)."""
+
+    def __init__(self, node, msg_type, topic: str, qos, callback: Callable, sources: tuple[str, ...],
+                 limits: Limits | None = None, raw: bool = False, rejections: Rejections | None = None):
+        super().__init__(node.default_callback_group)
+        rcl, rcutils = _rcl()
+        check_is_valid_msg_type(msg_type)
+        with node.handle:
+            self.handle = _rclpy.Subscription(node.handle, msg_type, topic, qos.get_c_qos_profile())
+        self.node, self.msg_type, self.topic, self.callback, self.raw = node, msg_type, topic, callback, raw
+        self.topic_name = self.handle.get_topic_name()
+        self.limits = limits or Limits()
+        self.rate = RateLimit(self.limits.rate_hz, self.limits.burst)
+        self.matches = [SourceMatch(qualified(node, s)) for s in sources]
+        self.rejections = rejections if rejections is not None else Rejections()
+        self.dropped = Rejections()  # this topic's own drops (``rejections`` may be shared)
+        self.named: set[bytes] = set()  # GIDs the graph named at the last refresh
+        self.refreshed = -float("inf")
+        self.waiting: dict[bytes, _Waiting] = {}
+        self.buffer, self.info = _Bytes(), _MessageInfo()
+        if rcutils.rcutils_uint8_array_init(ctypes.byref(self.buffer), 4096,
+                                            ctypes.byref(rcutils.rcutils_get_default_allocator())) != RCL_RET_OK:
+            raise MemoryError("cannot allocate the serialized-message buffer")
+        self.index = None
+        self.timer = None  # releases held samples when nothing else arrives
+        node.add_waitable(self)
+        self.refresh(time.monotonic())
+
+    # --- the graph ------------------------------------------------------------------------
+
+    def refresh(self, now: float) -> None:
+        """Re-read the topic's publishers; re-match; log a change of trust."""
+        self.refreshed = now
+        pubs = [Publisher(qualified_name(i), bytes(i.endpoint_gid)[:RMW_GID_STORAGE_SIZE])
+                for i in self.node.get_publishers_info_by_topic(self.topic_name)]
+        self.named = {p.gid for p in pubs if not p.node.endswith(UNKNOWN_NODE)}
+        for m in self.matches:
+            text = m.update([p for p in pubs if p.gid in self.named], now)
+            if text:
+                self.node.get_logger().info(f"{self.topic_name}: {text}")
+
+    def trusts(self, gid: bytes) -> bool:
+        return any(m.trusts(gid) for m in self.matches)
+
+    def publisher_count(self) -> int:
+        return self.handle.get_publisher_count()
+
+    # --- Waitable -------------------------------------------------------------------------
+
+    def add_to_wait_set(self, wait_set) -> None:
+        self.index = wait_set.add_subscription(self.handle)
+
+    def is_ready(self, wait_set) -> bool:
+        return self.index is not None and wait_set.is_ready("subscription", self.index)
+
+    def get_num_entities(self) -> NumberOfEntities:
+        return NumberOfEntities(num_subs=1)
+
+    def __enter__(self):
+        self.handle.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self.handle.__exit__(*exc)
+
+    def take_data(self) -> list:
+        """Take up to TAKE_BATCH samples; keep the accepted ones as (bytes, info), count the rest."""
+        rcl, _ = _rcl()
+        now = time.monotonic()
+        accepted = self.release_waiting(now)
+        with self.handle:
+            pointer = self.handle.pointer
+            for _ in range(TAKE_BATCH):
+                if rcl.rcl_take_serialized_message(pointer, ctypes.byref(self.buffer), ctypes.byref(self.info),
+                                                   None) != RCL_RET_OK:
+                    break
+                gid = bytes(self.info.publisher_gid.data)
+                if gid not in self.named or not self.trusts(gid):
+                    if now - self.refreshed > (UNNAMED_REFRESH_S if gid not in self.named else GRAPH_REFRESH_S):
+                        self.refresh(now)
+                if gid not in self.named:
+                    self.wait_for_name(gid, now)
+                    continue
+                if not self.trusts(gid):
+                    self.drop(AMBIGUOUS if any(m.ambiguous for m in self.matches) else FOREIGN)
+                    continue
+                self.accept(gid, now, accepted)
+        return accepted
+
+    def accept(self, gid: bytes, now: float, into: list) -> None:
+        """Size and rate checks on the sample in the buffer (from a trusted ``gid``); copy it if it passes."""
+        for m in self.matches:
+            m.heard(gid, now)
+        if self.buffer.buffer_length > self.limits.max_bytes:
+            self.drop(OVERSIZED)
+            return
+        if not self.rate.allow(now):
+            self.drop(RATE)
+            return
+        info = {"source_timestamp": self.info.source_timestamp, "received_timestamp": self.info.received_timestamp,
+                "publication_sequence_number": self.info.publication_sequence_number,
+                "reception_sequence_number": self.info.reception_sequence_number, "publisher_gid": gid}
+        into.append((ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length), info))
+
+    def wait_for_name(self, gid: bytes, now: float) -> None:
+        """Hold a sample of a publisher the graph does not name yet (bounded)."""
+        if self.buffer.buffer_length > self.limits.max_bytes:
+            self.drop(OVERSIZED)
+            return
+        if sum(len(v.samples) for v in self.waiting.values()) >= UNIDENTIFIED_MAX:
+            self.drop(FOREIGN)
+            return
+        w = self.waiting.setdefault(gid, _Waiting(now))
+        if self.timer is None:
+            from rclpy.clock import Clock, ClockType
+
+            self.timer = self.node.create_timer(WAITING_PERIOD_S, self.on_timer,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+        elif self.timer.is_canceled():
+            self.timer.reset()
+        w.samples.append((ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length), _copy_info(self.info)))
+
+    def release_waiting(self, now: float) -> list:
+        """The held samples whose publisher is now named and trusted; drop the others named or too old."""
+        out = []
+        if not self.waiting:
+            return out
+        if now - self.refreshed > GRAPH_REFRESH_S:
+            self.refresh(now)
+        for gid, w in list(self.waiting.items()):
+            if gid in self.named:
+                del self.waiting[gid]
+                for data, info in w.samples:
+                    if self.trusts(gid) and self.rate.allow(now):
+                        out.append((data, {**info, "publisher_gid": gid}))
+                    else:
+                        self.drop(FOREIGN if not self.trusts(gid) else RATE)
+            elif now - w.since > UNIDENTIFIED_WAIT_S:
+                del self.waiting[gid]
+                self.drop(FOREIGN, len(w.samples))
+        return out
+
+    def on_timer(self) -> None:
+        """Deliver held samples whose publisher the graph has named meanwhile."""
+        for data, info in self.release_waiting(time.monotonic()):
+            self.callback(data if self.raw else deserialize_message(data, self.msg_type), info)
+        if not self.waiting:
+            self.timer.cancel()
+
+    def drop(self, reason: str, n: int = 1) -> None:
+        self.rejections.add(reason, n)
+        self.dropped.add(reason, n)
+
+    async def execute(self, taken: list) -> None:
+        for data, info in taken:
+            self.callback(data if self.raw else deserialize_message(data, self.msg_type), info)
+
+    def limit_text(self, reason: str) -> str:
+        """The limit behind a drop reason, in words."""
+        return {OVERSIZED: f"limit {self.limits.max_bytes} bytes", RATE: f"limit {self.limits.rate_hz:g}/s, "
+                f"burst {self.limits.burst:g}", FOREIGN: "only " + ", ".join(m.expected for m in self.matches),
+                AMBIGUOUS: "several publishers claim " + ", ".join(m.expected for m in self.matches)}.get(reason, "")
+
+    def destroy(self) -> None:
+        _, rcutils = _rcl()
+        self.node.remove_waitable(self)
+        if self.timer is not None:
+            self.node.destroy_timer(self.timer)
+        self.handle.destroy_when_not_in_use()
+        rcutils.rcutils_uint8_array_fini(ctypes.byref(self.buffer))
+
+
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports for an endpoint whose node is not known yet
+
+
+def destroy_guarded(node) -> None:
+    """Destroy a node's guarded subscriptions (before ``node.destroy_node()``)."""
+    for w in [w for w in node.waitables if isinstance(w, GuardedSubscription)]:
+        w.destroy()
+
+
+def qualified_name(info) -> str:
+    """Fully qualified node name of a TopicEndpointInfo."""
+    ns = info.node_namespace.rstrip("/")
+    return f"{ns}/{info.node_name}"
+
+
+def _copy_info(info: _MessageInfo) -> dict:
+    return {"source_timestamp": info.source_timestamp, "received_timestamp": info.received_timestamp,
+            "publication_sequence_number": info.publication_sequence_number,
+            "reception_sequence_number": info.reception_sequence_number}
+
+
+class DropReport:
+    """A node's drops on its guarded subscriptions as one diagnostics WARN per REPORT_PERIOD_S at most."""
+
+    def __init__(self, node, publisher, name: str):
+        self.node, self.publisher, self.name = node, publisher, name
+        self.subscriptions: list[GuardedSubscription] = []
+        self.reported: dict[str, int] = {}
+        self.last = -float("inf")
+
+    def add(self, sub: GuardedSubscription) -> GuardedSubscription:
+        self.subscriptions.append(sub)
+        return sub
+
+    def text(self) -> list[str]:
+        """One sentence per topic with drops: counts by reason and the limits."""
+        out = []
+        for s in self.subscriptions:
+            if s.dropped.total:
+                out.append(f"{s.topic_name}: dropped " + "; ".join(
+                    f"{n} {r} ({s.limit_text(r)})" for r, n in s.dropped.counts.items()))
+        return out
+
+    def check(self, stamp_ns: int) -> None:
+        """Publish the WARN if anything was dropped since the last one and the period has passed."""
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        now = time.monotonic()
+        counts = {s.topic_name: s.dropped.total for s in self.subscriptions}
+        if counts == self.reported or now - self.last < REPORT_PERIOD_S:
+            return
+        self.reported, self.last = counts, now
+        lines = self.text()
+        text = " | ".join(lines)
+        self.node.get_logger().warning(text)
+        values = [KeyValue(key=f"{s.topic_name}: {r}", value=str(n)) for s in self.subscriptions
+                  for r, n in s.dropped.counts.items()]
+        status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=f"{self.name}: inputs", message=text,
+                                  hardware_id=self.name, values=values)
+        self.publisher.publish(DiagnosticArray(header=ifc.header(stamp_ns), status=[status]))
