@@ -1,6 +1,7 @@
 # The ROS 2 stack on the official ROS 2 Jazzy image (Ubuntu 24.04, Python 3.12): colcon builds the
 # interface package and the three node packages, pip installs the core library, and the
-# container flies thesis-7.1 with the minmax planner through `uav-mpc launch` (what `make run` does).
+# container flies thesis-7.1 with the minmax planner through `uav-mpc launch --secure` (what
+# `make run` does, with SROS2: a keystore made at build time, one enclave per node, Enforce).
 #
 #   docker build -f docker/Dockerfile -t uav-mpc .          # from the repository root
 #   docker run --rm -v "$PWD/runs:/ws/src/uav_mpc/runs" uav-mpc
@@ -15,7 +16,7 @@ SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 RUN apt-get update && apt-get install -y --no-install-recommends \
       python3-pip python3-numpy python3-scipy python3-matplotlib python3-yaml \
       ros-jazzy-nav-msgs ros-jazzy-visualization-msgs ros-jazzy-diagnostic-msgs ros-jazzy-std-srvs \
-      ros-jazzy-rosgraph-msgs ros-jazzy-launch-ros ros-jazzy-ros2launch \
+      ros-jazzy-rosgraph-msgs ros-jazzy-launch-ros ros-jazzy-ros2launch ros-jazzy-sros2 \
     && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /ws/src/uav_mpc
@@ -32,7 +33,13 @@ WORKDIR /ws
 RUN source /opt/ros/jazzy/setup.bash \
     && colcon build --base-paths src/uav_mpc/msgs src/uav_mpc/sim_pkg src/uav_mpc/enemy_pkg src/uav_mpc/planner_pkg
 
+# SROS2: keystore and the enclaves /uav_mpc/{sim,enemy,estimator,planner,recorder} with the
+# permissions of docker/sros2_policy.xml (a demonstration keystore inside the image: for a real
+# vehicle make it outside, keep the CA keys off the vehicle and mount it).
+RUN source /ws/install/setup.bash && src/uav_mpc/docker/sros2.sh /ws/keystore
+
 WORKDIR /ws/src/uav_mpc
 ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 ENTRYPOINT ["/bin/bash", "-c", "source /ws/install/setup.bash && exec \"$@\"", "--"]
-CMD ["uav-mpc", "launch", "scenarios/thesis-7.1.yaml", "--mode", "minmax", "--record", "runs/thesis-7.1-minmax"]
+CMD ["uav-mpc", "launch", "scenarios/thesis-7.1.yaml", "--mode", "minmax", "--record", "runs/thesis-7.1-minmax", \
+     "--secure", "/ws/keystore"]

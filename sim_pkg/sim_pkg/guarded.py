@@ -35,7 +35,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.serialization import deserialize_message
 from rclpy.type_support import check_is_valid_msg_type
 from rclpy.waitable import NumberOfEntities, Waitable
-from uav_mpc.assumptions import MAX_INPUT_BURST, MAX_INPUT_RATE_HZ, MAX_MESSAGE_BYTES
+from uav_mpc.assumptions import MAX_INPUT_BURST, MAX_INPUT_RATE_HZ, MAX_MESSAGE_BYTES, MAX_PENDING_STAMPS
 from uav_mpc.gate import (AMBIGUOUS, ANY, FOREIGN, OVERSIZED, RATE, Publisher, RateLimit, Rejections,
                           SourceMatch)
 
@@ -355,3 +355,56 @@ class DropReport:
         status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=f"{self.name}: inputs", message=text,
                                   hardware_id=self.name, values=values)
         self.publisher.publish(DiagnosticArray(header=ifc.header(stamp_ns), status=[status]))
+
+
+# --- a node's guarded inputs, configured by its parameters ----------------------------------
+
+ROLES = ("sim", "enemy", "estimator", "planner")
+
+
+def _node_name_check(v: str) -> str | None:
+    ok = v == ANY or (v and all(part.replace("_", "a").isalnum() for part in v.strip("/").split("/")))
+    return None if ok else f"expected a node name (letters, digits, _ and /) or '*', got {v!r}"
+
+
+def guard_params(roles: tuple[str, ...]) -> list[ifc.Param]:
+    """The parameters of a node's input guard: whose messages it takes (per role), and its limits."""
+    big = 2**31 - 1
+    return [ifc.Param(f"source_{r}", r, f"node whose messages on the {r} node's topics are accepted "
+                      "(relative to this node's namespace, or absolute; '*': any publisher)", _node_name_check,
+                      read_only=True) for r in roles] + [
+        ifc.Param("max_message_bytes", MAX_MESSAGE_BYTES, "larger serialized messages are dropped unread",
+                  range=(1, big), read_only=True),
+        ifc.Param("max_input_rate", MAX_INPUT_RATE_HZ, "messages per second (wall) accepted per input topic",
+                  ifc.positive, (1e-3, 1e9), True),
+        ifc.Param("max_input_burst", MAX_INPUT_BURST, "messages accepted at once above the rate",
+                  range=(1, big), read_only=True),
+        ifc.Param("max_pending", MAX_PENDING_STAMPS, "messages held per input waiting for their partners",
+                  range=(1, big), read_only=True),
+    ]
+
+
+class Guard:
+    """A node's guarded inputs: subscriptions limited by the node's guard parameters, one drop report.
+
+    ``stamp()`` gives the stamp (ns) of the diagnostics the report publishes (default: the node's
+    clock, which is t_k on /clock in lockstep).
+    """
+
+    def __init__(self, node, diagnostics_publisher, name: str, stamp: Callable[[], int] | None = None):
+        value = lambda n: node.get_parameter(n).value  # noqa: E731
+        self.node = node
+        self.limits = Limits(value("max_message_bytes"), value("max_input_rate"), value("max_input_burst"))
+        self.max_pending = value("max_pending")
+        self.report = DropReport(node, diagnostics_publisher, name)
+        self.stamp = stamp or (lambda: node.get_clock().now().nanoseconds)
+        from rclpy.clock import Clock, ClockType
+
+        node.create_timer(REPORT_PERIOD_S, lambda: self.report.check(self.stamp()),
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def subscribe(self, msg_type, topic: str, callback: Callable, rejections: Rejections | None = None,
+                  raw: bool = False, qos=None) -> GuardedSubscription:
+        sources = tuple(self.node.get_parameter(f"source_{r}").value for r in PUBLISHERS[topic])
+        return self.report.add(GuardedSubscription(self.node, msg_type, topic, qos or ifc.qos_of(topic), callback,
+                                                   sources, self.limits, raw, rejections))

@@ -65,6 +65,24 @@ def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:
             for p in defences.platforms]
 
 
+def true_enemy_rows(scenario: Scenario, trajectory: list[dict]) -> list[dict]:
+    """The platforms' true states along a flown ``trajectory`` (rows with t, x, y), recomputed
+    from the scenario: what the enemy node and :func:`simulate` produce, whatever anyone published.
+
+    The platforms seen at step k moved with the UAV positions of steps 0..k-1 (Sec. 4.2-4.3).
+    """
+    defences = DefenceSystem(scenario.enemies, scenario.defence_layers, scenario.target.position)
+    dt = scenario.planner.dt
+    rows, prev = [], None
+    for r in trajectory:
+        if prev is not None:
+            gap = r["t"] - prev["t"]
+            defences.step(np.array([prev["x"], prev["y"]]), dt if abs(gap - dt) < 1e-6 else gap)
+        rows.extend(enemy_rows(r["t"], defences))
+        prev = r
+    return rows
+
+
 def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = None, seed: int | None = None,
              planner: MpcPlanner | None = None, **setup_overrides) -> MissionLog:
     """Fly one mission headless and return its log.
