@@ -19,6 +19,7 @@ COMMANDS = (
     "uav_mpc.commands.campaign",
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
+    "uav_mpc.commands.soak",
 )
 
 

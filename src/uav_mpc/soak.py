@@ -1,0 +1,249 @@
+"""Load and soak (issue 12): missions through the ROS stack, in real time, under attack and faults, for M minutes.
+
+Each mission: a random layout (uav_mpc.layouts when installed, else the thesis scenarios in
+turn), ``uav-mpc launch LAYOUT --realtime`` as a child process, one intruder flooding the domain
+(``python -m sim_pkg.intruder``, the attack cycling through commands, enemies, status, fixes and
+junk), and one SIGKILL of the planner or the estimator at a random moment, which the launcher
+restarts. While it flies the soak samples every process the launcher started (its pid is in their
+environment) for resident memory; afterwards it checks that no process of it is left and counts
+the shared-memory segments left in /dev/shm. Rows go to ``soak.json``; the totals are printed.
+
+No rclpy here: the stack and the intruder are other processes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"  # set by the launcher in its nodes' environment
+INTRUDER_MODULE = "sim_pkg.intruder"
+ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
+INTRUDER_RATE_HZ = 2000.0
+SAMPLE_PERIOD_S = 0.25
+KILLABLE = ("planner", "estimator")
+LAUNCH_GRACE_S = 120.0  # beyond the mission's own max_time
+SHM = Path("/dev/shm")
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+@dataclass
+class MissionResult:
+    """One soak mission. Memory in MB, times in s."""
+
+    scenario: str
+    attack: str
+    killed: str
+    exit_code: int
+    reached_target: bool | None
+    end_reason: str
+    steps: int
+    held_steps: int  # steps flown on the simulator's safe command (no command in time)
+    late_commands: int  # commands refused because their step had been flown
+    rejected_commands: int
+    intruder_rate_hz: float
+    wall_s: float
+    peak_rss_mb: dict[str, float] = field(default_factory=dict)
+    leaked_processes: int = 0
+    shm_left: int = 0
+
+
+def processes_of(launcher_pid: int) -> dict[int, str]:
+    """Live processes started by the launcher ``launcher_pid``: pid -> node name ("?" if none)."""
+    marker = f"{LAUNCHER_PID_ENV}={launcher_pid}".encode()
+    found = {}
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            if marker not in (proc / "environ").read_bytes().split(b"\0"):
+                continue
+            if (proc / "stat").read_text().rsplit(")", 1)[1].split()[0] == "Z":
+                continue
+            cmd = (proc / "cmdline").read_bytes().decode(errors="replace")
+        except OSError:
+            continue
+        m = re.search(r"__node:=(\w+)", cmd)
+        found[int(proc.name)] = m.group(1) if m else "?"
+    return found
+
+
+def rss_mb(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return 0.0
+
+
+def shm_entries() -> set[str]:
+    try:
+        return {p.name for p in SHM.iterdir()}
+    except OSError:
+        return set()
+
+
+def scenarios(seed: int, count: int, folder: Path) -> list[Path]:
+    """``count`` scenario files for the missions: random layouts if uav_mpc.layouts exists."""
+    try:
+        from .layouts import draw_layouts, write_layouts
+    except ImportError:
+        files = sorted(SCENARIOS.glob("*.yaml"))
+        return [files[i % len(files)] for i in range(count)]
+    return write_layouts(draw_layouts(count, seed, "moderate"), folder)
+
+
+def capped(path: Path, max_time: float | None, folder: Path) -> Path:
+    """The scenario file with max_time at most ``max_time`` s (a copy in ``folder``)."""
+    if max_time is None:
+        return path
+    import yaml
+
+    data = yaml.safe_load(path.read_text())
+    data["max_time"] = min(float(data["max_time"]), max_time)
+    out = folder / f"{path.stem}-capped.yaml"
+    out.write_text(yaml.safe_dump(data, sort_keys=False))
+    return out
+
+
+def fly(scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: dict) -> MissionResult:
+    """One soak mission (module docstring)."""
+    import yaml
+
+    s = yaml.safe_load(scenario.read_text())
+    max_time = float(s["max_time"])
+    shm_before = shm_entries()
+    started = time.monotonic()
+    launch = subprocess.Popen([sys.executable, "-m", "uav_mpc.cli", "launch", str(scenario), "--realtime",
+                               "--record", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True, start_new_session=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(line.rstrip("\n") for line in launch.stdout), daemon=True)
+    reader.start()
+    intruder = subprocess.Popen([sys.executable, "-m", INTRUDER_MODULE, attack, "--scenario", str(scenario),
+                                 "--rate", str(INTRUDER_RATE_HZ)], env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+    victim = str(rng.choice(KILLABLE))
+    kill_at = started + float(rng.uniform(5.0, 5.0 + max(1.0, 0.5 * max_time)))
+    killed = ""
+    peak: dict[str, float] = {}
+    try:
+        while launch.poll() is None and time.monotonic() - started < max_time + LAUNCH_GRACE_S:
+            procs = processes_of(launch.pid)
+            for pid, name in procs.items():
+                peak[name] = max(peak.get(name, 0.0), rss_mb(pid))
+            peak["launcher"] = max(peak.get("launcher", 0.0), rss_mb(launch.pid))
+            if not killed and time.monotonic() > kill_at:
+                pids = [pid for pid, name in procs.items() if name == victim]
+                if pids and any(" t = " in line for line in lines):  # the mission is flying
+                    os.kill(pids[0], signal.SIGKILL)
+                    killed = victim
+            time.sleep(SAMPLE_PERIOD_S)
+    finally:
+        if launch.poll() is None:
+            launch.send_signal(signal.SIGINT)
+        code = _wait(launch)
+        intruder.send_signal(signal.SIGINT)
+        _wait(intruder)
+        reader.join(timeout=5)
+    rate = 0.0
+    try:
+        rate = json.loads(intruder.stdout.read().strip().splitlines()[-1])["rate_hz"]
+    except (ValueError, IndexError, KeyError):
+        pass
+    time.sleep(0.5)  # the launcher reaped its nodes before exiting; let /proc settle
+    leaked = processes_of(launch.pid)
+    for pid in leaked:
+        os.kill(pid, signal.SIGKILL)
+    summary = _read_json(out / "summary.json")
+    held = _count_status(out / "trajectory.csv", "held")
+    reasons = summary.get("rejected_command_reasons", {})
+    return MissionResult(scenario=s.get("name", scenario.stem), attack=attack, killed=killed, exit_code=code,
+                         reached_target=summary.get("reached_target"), end_reason=summary.get("end_reason", ""),
+                         steps=summary.get("steps", 0), held_steps=held,
+                         late_commands=int(reasons.get("for a past step", 0)),
+                         rejected_commands=int(summary.get("rejected_commands", 0)), intruder_rate_hz=rate,
+                         wall_s=round(time.monotonic() - started, 1),
+                         peak_rss_mb={k: round(v, 1) for k, v in sorted(peak.items())},
+                         leaked_processes=len(leaked), shm_left=len(shm_entries() - shm_before))
+
+
+def _wait(p: subprocess.Popen) -> int:
+    for sig in (None, signal.SIGTERM, signal.SIGKILL):
+        if sig is not None:
+            try:
+                os.killpg(p.pid, sig)
+            except ProcessLookupError:
+                pass
+        try:
+            return p.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            continue
+    return p.wait()
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _count_status(path: Path, status: str) -> int:
+    try:
+        import csv
+
+        with path.open() as fh:
+            return sum(r["status"] == status for r in csv.DictReader(fh))
+    except (OSError, KeyError):
+        return 0
+
+
+def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = None) -> dict:
+    """Fly missions until ``minutes`` of wall time have passed; write out/soak.json; return its content."""
+    out = Path(out)
+    (out / "layouts").mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    env = {**os.environ, "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "PYTHONUNBUFFERED": "1",
+           "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(out / "ros_log")}
+    deadline = time.monotonic() + 60.0 * minutes
+    files = scenarios(seed, max(1, int(minutes * 4) + 1), out / "layouts")
+    results: list[MissionResult] = []
+    while time.monotonic() < deadline:
+        i = len(results)
+        path = capped(files[i % len(files)], mission_time, out / "layouts")
+        r = fly(path, out / f"mission-{i:03d}", ATTACKS[i % len(ATTACKS)], rng, env)
+        results.append(r)
+        print(f"mission {i}: {r.scenario}, attack {r.attack} at {r.intruder_rate_hz:g}/s, killed {r.killed or '-'}: "
+              f"exit {r.exit_code}, {r.end_reason}, {r.steps} steps, {r.held_steps} held, "
+              f"{r.rejected_commands} commands rejected, peak RSS {r.peak_rss_mb} MB, "
+              f"{r.leaked_processes} processes left, {r.shm_left} shm segments left", flush=True)
+    report = {
+        "minutes": minutes,
+        "missions": len(results),
+        "completed": sum(r.exit_code == 0 for r in results),
+        "reached_target": sum(bool(r.reached_target) for r in results),
+        "late_commands": sum(r.late_commands for r in results),
+        "held_steps": sum(r.held_steps for r in results),
+        "rejected_commands": sum(r.rejected_commands for r in results),
+        "peak_rss_mb": {n: max(r.peak_rss_mb.get(n, 0.0) for r in results)
+                        for n in sorted({n for r in results for n in r.peak_rss_mb})},
+        "leaked_processes": sum(r.leaked_processes for r in results),
+        "shm_left": sum(r.shm_left for r in results),
+        "runs": [asdict(r) for r in results],
+    }
+    (out / "soak.json").write_text(json.dumps(report, indent=2) + "\n")
+    return report
