@@ -5,16 +5,19 @@ previous state's stamp to t_k, pursuing the UAV position of that previous state 
 activation and pursuit as in uav_mpc.enemies), then publishes the platforms at t_k on
 ``/enemies`` (uav_mpc_msgs/EnemyArray) and as range discs on ``/enemies/markers``. This is the
 order of uav_mpc.simulation.simulate: the platforms seen at step k moved with the UAV positions
-of steps 0..k-1.
+of steps 0..k-1. Only the simulator's states count (a guarded subscription, sim_pkg.guarded:
+node ``source_sim``, within the guard's size and rate limits; drops reported on /diagnostics).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, Vector3
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
+from sim_pkg.guarded import Guard, guard_params
 from uav_mpc.enemies import DefenceSystem, Platform
 from uav_mpc.scenario import load_scenario
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
@@ -28,17 +31,18 @@ IDLE_RGBA = (0.9, 0.6, 0.1, 0.25)
 class EnemyNode(Node):
     def __init__(self):
         super().__init__("enemy")
-        ifc.Parameters(self).declare(ifc.scenario_param(read_only=True))
+        ifc.Parameters(self).declare(ifc.scenario_param(read_only=True), *guard_params(("sim",)))
         s = load_scenario(self.get_parameter("scenario").value)
         self.dt = s.planner.dt
         self.defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
         self.last: tuple[int, np.ndarray] | None = None  # stamp (ns) and UAV position (2,) of the last state
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
-        self.create_subscription(Odometry, ifc.ODOM, self.on_odom, ifc.STACK_QOS)
+        guard = Guard(self, self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS), "enemy")
+        guard.subscribe(Odometry, ifc.ODOM, self.on_odom)
         self.get_logger().info(f"scenario {s.name}: {len(s.enemies)} platforms in {len(s.defence_layers)} layers")
 
-    def on_odom(self, msg: Odometry) -> None:
+    def on_odom(self, msg: Odometry, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
         p = np.array([msg.pose.pose.position.x, msg.pose.pose.position.y])
         if self.last is not None:

@@ -25,6 +25,11 @@ the double integrator without disturbance), previous input u_a, the prior covari
 uav_mpc.assumptions.INITIAL_COV, and replays the later fixes of the history up to the current
 step. (The dead estimator's own latched estimates die with it, so there is no last estimate to
 resume from.)
+
+Bounded inputs (issue 12): each input is a guarded subscription (sim_pkg.guarded) that takes only
+the simulator's messages (node ``source_sim``) within the guard's size and rate limits; at most
+``max_pending`` fixes and commands wait to be fused (the one stamped farthest ahead is dropped).
+Drops are reported as a diagnostics WARN naming the topic and the limit.
 """
 
 from __future__ import annotations
@@ -32,21 +37,26 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
+from sim_pkg.guarded import Guard, guard_params
+from uav_mpc.gate import bounded_put
 from uav_mpc.estimator import StateEstimator
 from uav_mpc.model import NU
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import initial_state
 from uav_mpc_msgs.msg import MissionStatus
 
+PENDING = "beyond the waiting limit"  # drop reason of the estimator's own
+
 
 class EstimatorNode(Node):
     def __init__(self):
         super().__init__("estimator")
-        ifc.Parameters(self).declare(ifc.scenario_param(read_only=True))
+        ifc.Parameters(self).declare(ifc.scenario_param(read_only=True), *guard_params(("sim",)))
         self.scenario = load_scenario(self.get_parameter("scenario").value)
         self.dt = self.scenario.planner.dt
         self.filter: StateEstimator | None = None
@@ -57,11 +67,19 @@ class EstimatorNode(Node):
         self.fixes: dict[int, np.ndarray] = {}  # stamp -> position fix (2,) m, not yet fused
         self.applied: dict[int, np.ndarray] = {}  # stamp -> command (2,) m/s^2 applied from that stamp
         self.pub = self.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
-        self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
-        self.create_subscription(PointStamped, ifc.POSITION, self.on_fix, ifc.STACK_QOS)
-        self.create_subscription(AccelStamped, ifc.APPLIED, self.on_applied, ifc.STACK_QOS)
+        self.guard = Guard(self, self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS), "estimator")
+        self.inputs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
+            (ifc.MISSION, MissionStatus, self.on_mission), (ifc.POSITION, PointStamped, self.on_fix),
+            (ifc.APPLIED, AccelStamped, self.on_applied))}
+        for sub in self.inputs.values():
+            sub.limit_texts[PENDING] = f"limit {self.guard.max_pending} waiting"
 
-    def on_mission(self, msg: MissionStatus) -> None:
+    def hold(self, topic: str, by_stamp: dict, stamp: int, value) -> None:
+        """Keep an input until it is fused, within max_pending (else counted as dropped)."""
+        if bounded_put(by_stamp, stamp, value, self.guard.max_pending) is not None:
+            self.inputs[topic].drop(PENDING)
+
+    def on_mission(self, msg: MissionStatus, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
         if msg.step == 0 and msg.state == MissionStatus.RUNNING:
             s = self.scenario
@@ -81,16 +99,17 @@ class EstimatorNode(Node):
         self.publish()
         self.fuse()
 
-    def on_fix(self, msg: PointStamped) -> None:
+    def on_fix(self, msg: PointStamped, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
         if stamp in self.fixes or (self.filter is not None and stamp == self.stamp):
             self.get_logger().warning(f"a second fix for t = {self.time(stamp)} s: dropped (the first one counts)")
             return
-        self.fixes[stamp] = np.array([msg.point.x, msg.point.y])
+        self.hold(ifc.POSITION, self.fixes, stamp, np.array([msg.point.x, msg.point.y]))
         self.fuse()
 
-    def on_applied(self, msg: AccelStamped) -> None:
-        self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
+    def on_applied(self, msg: AccelStamped, info) -> None:
+        u = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        self.hold(ifc.APPLIED, self.applied, ifc.stamp_ns(msg.header.stamp), u)
         self.fuse()
 
     def time(self, stamp: int) -> str:

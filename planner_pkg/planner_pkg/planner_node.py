@@ -38,6 +38,13 @@ rebuilt then (its deflection sides start afresh). The numeric parameters default
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
 
+Bounded inputs (issue 12): each input is a guarded subscription (sim_pkg.guarded) that takes
+only the messages of its node (``source_sim``, ``source_estimator``, ``source_enemy``), at most
+``max_message_bytes`` each and ``max_input_rate`` per second; at most ``max_pending`` messages per
+input wait for their partners (the one stamped farthest ahead is dropped); an enemy picture of
+more than ``max_platforms`` keeps the nearest to the estimate. Every drop is counted and reported
+as a diagnostics WARN naming the topic and the limit (at most once a second).
+
 BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
 OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
 """
@@ -55,8 +62,10 @@ from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
+from sim_pkg.guarded import Guard, guard_params
 from threadpoolctl import threadpool_info, threadpool_limits
-from uav_mpc.assumptions import MAX_HORIZON
+from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
+from uav_mpc.gate import bounded_put, nearest
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.scenario import MODES, Scenario, ScenarioError, load_scenario
@@ -66,6 +75,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
 STALE_PERIODS = 2  # an input older than this many sample periods is stale (issue 5)
+TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
+PENDING = "beyond the waiting limit"
 
 
 def _mode_check(v: str) -> str | None:
@@ -119,6 +130,9 @@ class PlannerNode(Node):
                       _deflection_check, (0.0, 90.0)),
             ifc.Param("disturbance_bound", s.disturbance_bound, "per-axis disturbance bound minmax assumes (m/s^2)",
                       _bound_check, (0.0, 1e3)),
+            ifc.Param("max_platforms", MAX_PLATFORMS, "most platforms planned against; a bigger picture keeps "
+                      "the nearest", range=(1, 2**31 - 1), read_only=True),
+            *guard_params(("sim", "estimator", "enemy")),
         )
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None
@@ -144,10 +158,14 @@ class PlannerNode(Node):
         self.pub_path = pub(PathMsg, ifc.PATH)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
-        self.create_subscription(Odometry, ifc.ESTIMATE, self.on_estimate, ifc.STACK_QOS)
-        self.create_subscription(EnemyArray, ifc.ENEMIES, self.on_enemies, ifc.STACK_QOS)
-        self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
-        self.create_subscription(AccelStamped, ifc.APPLIED, self.on_applied, ifc.STACK_QOS)
+        self.guard = Guard(self, self.pub_diag, "planner")
+        self.max_platforms = self.get_parameter("max_platforms").value
+        self.inputs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
+            (ifc.ESTIMATE, Odometry, self.on_estimate), (ifc.ENEMIES, EnemyArray, self.on_enemies),
+            (ifc.MISSION, MissionStatus, self.on_mission), (ifc.APPLIED, AccelStamped, self.on_applied))}
+        self.inputs[ifc.ENEMIES].limit_texts[TRUNCATED] = f"limit {self.max_platforms} platforms, the nearest kept"
+        for sub in self.inputs.values():
+            sub.limit_texts[PENDING] = f"limit {self.guard.max_pending} waiting"
         self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
         blas = ", ".join(f"{i['internal_api']} {i['num_threads']}" for i in threadpool_info() if i["user_api"] == "blas")
         self.get_logger().info(f"BLAS threads: {blas or 'none'}")
@@ -159,33 +177,48 @@ class PlannerNode(Node):
 
     # --- inputs ---------------------------------------------------------------------------
 
+    def hold(self, topic: str, by_stamp: dict, stamp: int, value) -> bool:
+        """Keep an input until it is planned, within max_pending (else counted as dropped); False if dropped."""
+        dropped = bounded_put(by_stamp, stamp, value, self.guard.max_pending)
+        if dropped is not None:
+            self.inputs[topic].drop(PENDING)
+        return dropped != stamp
+
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         stamp = ifc.stamp_ns(msg.header.stamp)
-        self.estimates[stamp] = np.array([p.x, p.y, v.x, v.y])
-        self.heard(stamp, info, announces=self.running is None)
+        if self.hold(ifc.ESTIMATE, self.estimates, stamp, np.array([p.x, p.y, v.x, v.y])):
+            self.heard(stamp, info, announces=self.running is None)
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
-        self.enemies[stamp] = [
-            EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed)
-            for e in msg.enemies]
-        self.heard(stamp, info, announces=self.running is None)
+        seen = [EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed)
+                for e in msg.enemies]
+        if len(seen) > self.max_platforms:
+            near = self.estimates.get(stamp, self.estimates[max(self.estimates)] if self.estimates else None)
+            at = self.scenario.uav.position if near is None else near[:2]
+            seen = [seen[i] for i in nearest(np.array([e.position for e in seen]), at, self.max_platforms)]
+            self.inputs[ifc.ENEMIES].drop(TRUNCATED)
+        if self.hold(ifc.ENEMIES, self.enemies, stamp, seen):
+            self.heard(stamp, info, announces=self.running is None)
         self.step()
 
     def on_mission(self, msg: MissionStatus, info) -> None:
         self.running = self.running or {}
         if msg.state == MissionStatus.RUNNING:
             stamp = ifc.stamp_ns(msg.header.stamp)
-            self.running[stamp] = msg.step
+            if not self.hold(ifc.MISSION, self.running, stamp, msg.step):
+                return
             self.t0 = stamp - ifc.step_ns(msg.step, self.scenario.planner.dt)
             if self.heard(stamp, info, announces=True):
                 self.live.add(stamp)
+                self.live &= self.running.keys()
             self.step()
 
-    def on_applied(self, msg: AccelStamped) -> None:
-        self.applied[ifc.stamp_ns(msg.header.stamp)] = np.array([msg.accel.linear.x, msg.accel.linear.y])
+    def on_applied(self, msg: AccelStamped, info) -> None:
+        u = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        self.hold(ifc.APPLIED, self.applied, ifc.stamp_ns(msg.header.stamp), u)
         self.step()
 
     def heard(self, stamp: int, info, announces: bool) -> bool:

@@ -47,7 +47,7 @@ PUBLISHERS: dict[str, tuple[str, ...]] = {
     ifc.DISTURBANCE: ("sim",), ifc.MISSION: ("sim",), ifc.ENEMIES: ("enemy",),
     ifc.ENEMY_MARKERS: ("enemy",), ifc.ESTIMATE: ("estimator",), ifc.COMMAND: ("planner",),
     ifc.PLANNER_STATUS: ("planner",), ifc.PATH: ("planner",), ifc.PLANNER_MARKERS: ("planner",),
-    ifc.DIAGNOSTICS: ("sim", "planner"),
+    ifc.DIAGNOSTICS: ("sim", "enemy", "estimator", "planner"),
 }
 TAKE_BATCH = 256  # samples taken per executor visit at most, so that a flood cannot starve the rest
 GRAPH_REFRESH_S = 0.2  # a sample from an untrusted publisher re-reads the graph at most this often
@@ -139,6 +139,7 @@ class GuardedSubscription(Waitable):
         self.matches = [SourceMatch(qualified(node, s)) for s in sources]
         self.rejections = rejections if rejections is not None else Rejections()
         self.dropped = Rejections()  # this topic's own drops (``rejections`` may be shared)
+        self.limit_texts: dict[str, str] = {}  # the limit behind a drop reason of the node's own
         self.named: set[bytes] = set()  # GIDs the graph named at the last refresh
         self.refreshed = -float("inf")
         self.waiting: dict[bytes, _Waiting] = {}
@@ -284,7 +285,8 @@ class GuardedSubscription(Waitable):
         """The limit behind a drop reason, in words."""
         return {OVERSIZED: f"limit {self.limits.max_bytes} bytes", RATE: f"limit {self.limits.rate_hz:g}/s, "
                 f"burst {self.limits.burst:g}", FOREIGN: "only " + ", ".join(m.expected for m in self.matches),
-                AMBIGUOUS: "several publishers claim " + ", ".join(m.expected for m in self.matches)}.get(reason, "")
+                AMBIGUOUS: "several publishers claim " + ", ".join(m.expected for m in self.matches),
+                **self.limit_texts}.get(reason, "")
 
     def destroy(self) -> None:
         _, rcutils = _rcl()
@@ -344,7 +346,8 @@ class DropReport:
 
         now = time.monotonic()
         counts = {s.topic_name: s.dropped.total for s in self.subscriptions}
-        if counts == self.reported or now - self.last < REPORT_PERIOD_S:
+        grown = any(n > self.reported.get(t, 0) for t, n in counts.items())
+        if not grown or now - self.last < REPORT_PERIOD_S:
             return
         self.reported, self.last = counts, now
         lines = self.text()

@@ -38,6 +38,7 @@ from pathlib import Path
 
 from uav_mpc.mission import write_outputs
 from uav_mpc.scenario import Scenario
+from uav_mpc.simulation import true_enemy_rows
 
 from . import interfaces as ifc
 
@@ -234,14 +235,20 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     bag = out / "recording.mcap"
     print(f"uav-mpc launch: {scenario.name}, mode {mode}, {'real time' if realtime else 'lockstep on /clock'}, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
+    foreign: dict[str, int] = {}
     with Interrupted() as interrupted:
-        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted)
+        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted, foreign)
     from .recording import mission_log
 
     log = mission_log(bag, end_reason=reason)
     if not log.trajectory:
         print(f"no mission step was recorded ({reason}); recording: {bag}", file=sys.stderr)
         return code or 1
+    log.enemies = true_enemy_rows(scenario, log.trajectory)  # the truth, not what was published
+    log.foreign_messages = foreign
+    if foreign or log.rejected_commands:
+        print(f"refused: {sum(log.rejected_commands.values())} commands {log.rejected_commands or ''}; "
+              f"not recorded, from outside the stack: {foreign}", file=sys.stderr, flush=True)
     summary = write_outputs(log, out, scenario)
     print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
                                               "min_clearance_m", "violation_steps", "infeasible_steps",
@@ -252,7 +259,7 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
 
 
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
-         interrupted: Interrupted) -> tuple[str | None, int]:
+         interrupted: Interrupted, foreign: dict) -> tuple[str | None, int]:
     """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status).
 
     The recorder's node spins in a thread of its own; this thread watches the processes, the
@@ -297,6 +304,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         recorder.drain()
         executor.shutdown()
         spinner.join()
+        foreign.update(recorder.foreign())
         recorder.close()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -5,7 +5,9 @@ subscriptions, no re-serialisation) and ``ros2msg`` schemas with ``MSG: pkg/Type
 (rosbags' generate_msgdef), which rosbags, mcap-ros2-support and Foxglove read back. The
 stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any other topic that
 appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
-with its publishers. The open chunk is closed and written to the file at least every
+with its publishers. On a stack topic only the messages of the node that publishes it
+(sim_pkg.guarded.PUBLISHERS) are recorded: an intruder's are counted (:meth:`Recorder.foreign`),
+not written, so that the mission read back is the one the stack flew. The open chunk is closed and written to the file at least every
 ``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much; everything
 before is readable (sim_pkg.recording reads files without a summary section).
 """
@@ -22,12 +24,15 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from . import interfaces as ifc
+from .guarded import PUBLISHERS, GuardedSubscription, Limits
 
 FLUSH_PERIOD_S = 0.25
 DISCOVERY_PERIOD_S = 1.0
 CHUNK_BYTES = 256 * 1024
 DRAIN_QUIET_S = 0.3  # at the end: nothing received for this long means nothing is queued
 OWN_PACKAGES = ("uav_mpc_msgs",)  # interface packages not in rosbags' Jazzy type store
+#: The recorder takes whatever size and rate the stack's own nodes send (only their publishers).
+RECORDER_LIMITS = Limits(max_bytes=2**31 - 1, rate_hz=1e12, burst=1e12)
 
 
 def message_class(typename: str):
@@ -76,7 +81,7 @@ class Recorder:
 
     def connected(self, topics) -> bool:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
-        return all(self.subscriptions[t].get_publisher_count() > 0 for t in topics)
+        return all(_publisher_count(self.subscriptions[t]) > 0 for t in topics)
 
     def subscribe(self, topic: str, typename: str, qos: QoSProfile) -> None:
         try:
@@ -102,7 +107,16 @@ class Recorder:
             if listener is not None:
                 listener(data)
 
-        self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos, raw=True)
+        if topic in PUBLISHERS:  # a stack topic: only its node's messages (sim_pkg.guarded)
+            self.subscriptions[topic] = GuardedSubscription(self.node, cls, topic, qos, lambda data, info: write(data),
+                                                            PUBLISHERS[topic], RECORDER_LIMITS, raw=True)
+        else:
+            self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos, raw=True)
+
+    def foreign(self) -> dict[str, int]:
+        """Messages on stack topics not recorded because no node of the stack published them, by topic."""
+        return {t: s.dropped.total for t, s in self.subscriptions.items()
+                if isinstance(s, GuardedSubscription) and s.dropped.total}
 
     def discover(self) -> None:
         """Subscribe to topics that appeared since, with a QoS every publisher of theirs can serve."""
@@ -132,7 +146,14 @@ class Recorder:
     def close(self) -> None:
         """Stop receiving, write the summary and close the file."""
         for sub in self.subscriptions.values():
-            self.node.destroy_subscription(sub)
+            if isinstance(sub, GuardedSubscription):
+                sub.destroy()
+            else:
+                self.node.destroy_subscription(sub)
         self.subscriptions.clear()
         self.writer.finish()
         self.file.close()
+
+
+def _publisher_count(sub) -> int:
+    return sub.publisher_count() if isinstance(sub, GuardedSubscription) else sub.get_publisher_count()

@@ -118,7 +118,20 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     if end_reason:
         log.end_reason = end_reason
     log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
+    log.rejected_commands = rejected_commands(messages)
     return log
+
+
+def rejected_commands(messages) -> dict[str, int]:
+    """The simulator's last count of refused commands, by reason (its diagnostics), or {}."""
+    from .sim_node import REJECTED_DIAGNOSTICS
+
+    counts: dict[str, int] = {}
+    for arr in decode(messages, ifc.DIAGNOSTICS):
+        for st in arr.status:
+            if st.name == REJECTED_DIAGNOSTICS:
+                counts = {kv.key: int(kv.value) for kv in st.values if kv.key != "total"}
+    return counts
 
 
 def _state_row(t: float, odom, est) -> dict:

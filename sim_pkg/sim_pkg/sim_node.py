@@ -33,6 +33,14 @@ While the planner or estimator restarts (2-3 s of wall time), lockstep flies a f
 
 The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
 is called: the launcher does that once its recorder is connected.
+
+Only the planner steers (issue 12): commands are taken through a guarded subscription
+(sim_pkg.guarded) that drops, unread, those of any publisher other than the one of node
+``source_planner`` (default ``planner``) matched for this mission; of the planner's, a command
+for a past or a future step, non-finite, or outside the acceleration box (uav_mpc.gate) is
+refused too. Every refusal is counted by reason and reported with the next step (at most once a second, and at the end) on
+``/diagnostics`` (WARN "sim: rejected commands", one value per reason and ``total``; the
+recording's summary.json reads the last one as ``rejected_commands``).
 """
 
 from __future__ import annotations
@@ -48,16 +56,19 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
+from uav_mpc.gate import Rejections, command_rejection
 from uav_mpc.plant import UnicyclePlant
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import NoiseSource, initial_heading
 from uav_mpc_msgs.msg import MissionStatus
 
 from . import interfaces as ifc
+from .guarded import REPORT_PERIOD_S, Guard, guard_params
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
 SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
+REJECTED_DIAGNOSTICS = "sim: rejected commands"  # name of the diagnostics status with the counts
 
 
 def _seed_check(v: int) -> str | None:
@@ -76,6 +87,7 @@ class SimNode(Node):
                       "flying the step on the safe command (zero acceleration)", ifc.positive, (0.001, 3600.0), True),
             ifc.Param("autostart", True, "start the mission at once; false: wait for a call to /sim/start",
                       read_only=True),
+            *guard_params(("planner",)),
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
@@ -101,7 +113,10 @@ class SimNode(Node):
         self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
         self.pub_mission = pub(MissionStatus, ifc.MISSION)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
-        self.create_subscription(AccelStamped, ifc.COMMAND, self.on_command, ifc.STACK_QOS)
+        self.rejected = Rejections()  # commands refused, by reason (module docstring)
+        self.rejections_reported = -math.inf  # when (monotonic s)
+        self.guard = Guard(self, self.pub_diag, "sim", stamp=self.stamp)
+        self.guard.subscribe(AccelStamped, ifc.COMMAND, self.on_command, rejections=self.rejected)
         self.create_service(Trigger, "~/start", self.on_start)
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -129,12 +144,15 @@ class SimNode(Node):
         self.t0_ns = self.wall.now().nanoseconds if self.realtime else 0
         self.publish_step(None)
 
-    def on_command(self, msg: AccelStamped) -> None:
-        if not self.started or self.ended or ifc.stamp_ns(msg.header.stamp) != self.stamp():
-            return  # not for the current step (late, repeated, or before the start)
+    def on_command(self, msg: AccelStamped, info) -> None:
+        """A command of the matched planner (the guard dropped everyone else's)."""
+        if not self.started or self.ended:
+            return  # before the start, or after the end: nothing to steer
         u = np.array([msg.accel.linear.x, msg.accel.linear.y])
-        if not np.all(np.isfinite(u)):
-            self.get_logger().warning(f"ignoring a non-finite command for step {self.k}: {u}")
+        reason = command_rejection(True, ifc.stamp_ns(msg.header.stamp), self.stamp(), u,
+                                   self.scenario.uav.accel_max)
+        if reason:
+            self.rejected.add(reason)
             return
         if not self.realtime:
             self.advance(u, late=False)
@@ -190,7 +208,21 @@ class SimNode(Node):
         if state != MissionStatus.RUNNING:
             self.ended = True
             self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
+        due = time.monotonic() - self.rejections_reported > REPORT_PERIOD_S or self.ended
+        if due and self.rejected.changed():
+            self.rejections_reported = time.monotonic()
+            self.report_rejections()
         self.waiting_since = time.monotonic()
+
+    def report_rejections(self) -> None:
+        """The commands refused so far, by reason (a WARN on /diagnostics and in the log)."""
+        text = f"commands rejected up to step {self.k}: {self.rejected.text()}"
+        self.get_logger().warning(text)
+        values = [KeyValue(key=r, value=str(n)) for r, n in self.rejected.counts.items()]
+        status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=REJECTED_DIAGNOSTICS, message=text,
+                                  hardware_id="sim", values=[KeyValue(key="total", value=str(self.rejected.total)),
+                                                             *values])
+        self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 
     def odometry(self, stamp: int) -> Odometry:
         """True state: pose in map, twist in base_link (linear.x = signed forward speed)."""

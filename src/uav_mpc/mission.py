@@ -42,6 +42,8 @@ class MissionLog:
     time_s: float = 0.0
     end_reason: str = ""
     notes: list[str] = field(default_factory=list)
+    rejected_commands: dict[str, int] = field(default_factory=dict)  # by reason (ROS stack)
+    foreign_messages: dict[str, int] = field(default_factory=dict)  # by topic (ROS stack)
 
     def enemy_ids(self) -> list[str]:
         return list(dict.fromkeys(r["id"] for r in self.enemies))
@@ -70,6 +72,9 @@ def summarise(log: MissionLog) -> dict:
     ``min_clearance_m`` is the minimum over steps and platforms of distance minus true range;
     ``violation_steps`` counts steps deeper than VIOLATION_TOLERANCE_M inside any range;
     ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback).
+    ``rejected_commands`` counts the commands the simulator refused (``rejected_command_reasons``
+    by reason), ``foreign_messages`` the messages on stack topics from outside the stack, by
+    topic: both are zero for a headless mission.
     """
     _, c = log.clearances()
     per_step = c.min(axis=1) if c.size else np.full(len(log.trajectory), np.inf)
@@ -95,6 +100,9 @@ def summarise(log: MissionLog) -> dict:
         },
         "end_reason": log.end_reason,
         "violation_tolerance_m": VIOLATION_TOLERANCE_M,
+        "rejected_commands": sum(log.rejected_commands.values()),
+        "rejected_command_reasons": dict(log.rejected_commands),
+        "foreign_messages": dict(log.foreign_messages),
     }
 
 

@@ -106,7 +106,10 @@ def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe,
     command), step 4 gets the clamped K_cl fallback from the step-1 estimate predicted to t_4;
     fresh inputs at step 5 give an optimal plan again; then the enemy picture goes stale."""
     s = load_scenario(THESIS)
-    planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(THESIS)}, tmp_path, {})
+    me = probe.node.get_name()  # the test plays the other nodes: the planner takes their topics from it
+    planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(THESIS), "source_sim": me,
+                                                                    "source_estimator": me, "source_enemy": me},
+                         tmp_path, {})
     feed = FeedsThePlanner(probe, s)
     library = make_planner("nominal", PlannerSetup.from_scenario(s))  # the node's defaults
     try:
@@ -184,7 +187,8 @@ def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_
     s = load_scenario(THESIS)
     dt = s.planner.dt
     t = lambda k: ifc.step_ns(k, dt)  # noqa: E731
-    estimator = start_node("planner_pkg", "estimator_node", "estimator", {"scenario": str(THESIS)}, tmp_path, {})
+    estimator = start_node("planner_pkg", "estimator_node", "estimator",
+                           {"scenario": str(THESIS), "source_sim": probe.node.get_name()}, tmp_path, {})
     n = probe.node
     pub_status = n.create_publisher(MissionStatus, ifc.MISSION, ifc.STACK_QOS)
     pub_fix = n.create_publisher(PointStamped, ifc.POSITION, ifc.STACK_QOS)

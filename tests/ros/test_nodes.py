@@ -17,7 +17,8 @@ STEP_TIMEOUT_S = 0.2
 def test_without_commands_the_sim_flies_on_the_safe_command_says_so_and_ends_the_mission(probe, tmp_path):
     """Zero acceleration from the first step without a command; a warning for each, an error from the third."""
     scenario = short_scenario(tmp_path, "head-on-30", 3.0)  # dt 0.5 s: steps 0..6
-    sim = start_node("sim_pkg", "sim_node", "sim", {"scenario": str(scenario), "step_timeout": STEP_TIMEOUT_S},
+    sim = start_node("sim_pkg", "sim_node", "sim", {"scenario": str(scenario), "step_timeout": STEP_TIMEOUT_S,
+                                                    "source_planner": probe.node.get_name()},
                      tmp_path, {})
     mission, applied, reports = [], [], []
     n = probe.node

@@ -35,7 +35,9 @@ def test_replayed_estimates_and_enemies_give_the_recorded_commands_back(probe, t
     assert len(recorded) == 20
     scenario = tmp_path / "scenario.yaml"
     scenario.write_text(meta["scenario_yaml"])
-    planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(scenario), "mode": meta["mode"]},
+    me = probe.node.get_name()  # the test plays the estimator and the enemy node
+    planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(scenario), "mode": meta["mode"],
+                                                                    "source_estimator": me, "source_enemy": me},
                          tmp_path, {})
     try:
         pub_estimate = probe.node.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
