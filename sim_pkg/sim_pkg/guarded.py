@@ -26,6 +26,7 @@ its node name is not detected here (README, threat model); SROS2 authenticates b
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import time
 from dataclasses import dataclass, field
@@ -49,6 +50,13 @@ PUBLISHERS: dict[str, tuple[str, ...]] = {
     ifc.PLANNER_STATUS: ("planner",), ifc.PATH: ("planner",), ifc.PLANNER_MARKERS: ("planner",),
     ifc.DIAGNOSTICS: ("sim", "enemy", "estimator", "planner"),
 }
+#: Reader history of a guarded input (samples). DDS keeps the last ``depth`` samples of a topic
+#: whoever wrote them, so a flood pushes the trusted writer's sample out of a shallow history
+#: before the node takes it: with the stack's depth of 100, 1000 or less, a flood of 3-4 kHz on
+#: this loaded 2-core machine cost the estimator fixes (steps flown on the safe command); 10,000
+#: lost none. The guard drains the history at every wake-up, so it stays short (RSS grew by
+#: under 2 MB under the flood); a node stalled for long holds at most this many samples per input.
+GUARDED_DEPTH = 10000
 TAKE_BATCH = 256  # samples taken per executor visit at most, so that a flood cannot starve the rest
 GRAPH_REFRESH_S = 0.2  # a sample from an untrusted publisher re-reads the graph at most this often
 UNNAMED_REFRESH_S = 0.01  # the same for a publisher the graph does not name yet
@@ -409,5 +417,8 @@ class Guard:
     def subscribe(self, msg_type, topic: str, callback: Callable, rejections: Rejections | None = None,
                   raw: bool = False, qos=None) -> GuardedSubscription:
         sources = tuple(self.node.get_parameter(f"source_{r}").value for r in PUBLISHERS[topic])
-        return self.report.add(GuardedSubscription(self.node, msg_type, topic, qos or ifc.qos_of(topic), callback,
-                                                   sources, self.limits, raw, rejections))
+        if qos is None:
+            qos = copy.copy(ifc.qos_of(topic))
+            qos.depth = max(qos.depth, GUARDED_DEPTH)
+        return self.report.add(GuardedSubscription(self.node, msg_type, topic, qos, callback, sources, self.limits,
+                                                   raw, rejections))

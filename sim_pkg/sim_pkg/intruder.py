@@ -1,6 +1,7 @@
 """An intruder on the stack's ROS domain, for the tests and ``uav-mpc soak`` (issue 12).
 
-    python -m sim_pkg.intruder ATTACK [--rate HZ] [--duration S] [--name NODE] [--platforms N]
+    python -m sim_pkg.intruder ATTACK [--rate HZ] [--duration S] [--name NODE] [--join-at-step K]
+                                      [--platforms N]
 
 It follows the mission on ``/mission/status`` (as anyone on the domain can) and publishes, with
 the stack's QoS, for the step being flown:
@@ -13,7 +14,9 @@ the stack's QoS, for the step being flown:
 
 at ``--rate`` messages per second (as fast as it can if that is more than it manages), for
 ``--duration`` seconds of wall time (default: until SIGINT/SIGTERM). ``--name planner`` poses as
-the planner (the node name is not authenticated without SROS2). On exit it prints one JSON line:
+the planner (the node name is not authenticated without SROS2); ``--join-at-step K`` creates the
+publishing node only when the simulator announces step K (it listens as node ``intruder``), so
+that it joins a mission in flight. On exit it prints one JSON line:
 {"attack", "published", "seconds", "rate_hz"}.
 """
 
@@ -82,14 +85,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=math.inf, help="seconds (wall)")
     parser.add_argument("--name", default="intruder", help="node name (planner: pose as the planner)")
     parser.add_argument("--platforms", type=int, default=100, help="platforms per junk EnemyArray")
+    parser.add_argument("--join-at-step", type=int, default=0, help="create the publishing node at this step")
     args = parser.parse_args(argv)
     s = load_scenario(args.scenario)
     rclpy.init()
-    node = rclpy.create_node(args.name)
-    pubs = {topic: node.create_publisher(cls, topic, ifc.STACK_QOS) for topic, cls in (
-        (ifc.COMMAND, AccelStamped), (ifc.ENEMIES, EnemyArray), (ifc.MISSION, MissionStatus),
-        (ifc.POSITION, PointStamped), (ifc.ESTIMATE, Odometry))}
+    node = rclpy.create_node("intruder")
     from .guarded import GuardedSubscription
+
+    def publishers() -> dict:
+        n = node if args.name == "intruder" else rclpy.create_node(args.name)
+        return {topic: n.create_publisher(cls, topic, ifc.STACK_QOS) for topic, cls in (
+            (ifc.COMMAND, AccelStamped), (ifc.ENEMIES, EnemyArray), (ifc.MISSION, MissionStatus),
+            (ifc.POSITION, PointStamped), (ifc.ESTIMATE, Odometry))}
 
     step: list[MissionStatus] = []  # the simulator's, not our own (the status attack publishes some)
     uav = s.uav.position.copy()
@@ -103,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     published, start = 0, time.monotonic()
     batch: list = []
     current = None
+    pubs = None
     try:
         while time.monotonic() - start < args.duration:
             rclpy.spin_once(node, timeout_sec=0.0)
@@ -111,12 +119,15 @@ def main(argv: list[str] | None = None) -> int:
                 del step[:-1]
                 batch = _messages(args.attack, current.step, ifc.stamp_ns(current.header.stamp), s.planner.dt,
                                   s.uav.accel_max, uav, args.platforms)
-            if not batch:
-                time.sleep(0.01)
+            if not batch or current.step < args.join_at_step:
+                time.sleep(0.001)
                 continue
+            if pubs is None:
+                pubs, start, published = publishers(), time.monotonic(), 0
             due = start + published / args.rate
-            if time.monotonic() < due:
-                time.sleep(min(0.01, due - time.monotonic()))
+            wait = due - time.monotonic()
+            if wait > 0:
+                time.sleep(min(0.01, wait))
                 continue
             topic, msg = batch[published % len(batch)]
             pubs[topic].publish(msg)

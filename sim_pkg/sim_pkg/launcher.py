@@ -221,7 +221,8 @@ class Interrupted:
             signal.signal(sig, handler)
 
 
-def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False) -> int:
+def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
+                step_timeout: float | None = None) -> int:
     """Fly ``scenario`` through the stack with planner ``mode``; write the recording and outputs into ``out``.
 
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
@@ -237,7 +238,7 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
     foreign: dict[str, int] = {}
     with Interrupted() as interrupted:
-        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted, foreign)
+        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted, foreign, step_timeout)
     from .recording import mission_log
 
     log = mission_log(bag, end_reason=reason)
@@ -259,7 +260,7 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
 
 
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
-         interrupted: Interrupted, foreign: dict) -> tuple[str | None, int]:
+         interrupted: Interrupted, foreign: dict, step_timeout: float | None) -> tuple[str | None, int]:
     """Run the nodes and the recorder until the mission ends; return (early end reason or None, exit status).
 
     The recorder's node spins in a thread of its own; this thread watches the processes, the
@@ -290,7 +291,9 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     try:
         common = {"scenario": meta["scenario_path"]}
         sim_time = {"use_sim_time": not realtime}
-        params = {"sim": {**common, "realtime": realtime, "autostart": False}, "enemy": {**common, **sim_time},
+        timeout = {} if step_timeout is None else {"step_timeout": step_timeout}
+        params = {"sim": {**common, "realtime": realtime, "autostart": False, **timeout},
+                  "enemy": {**common, **sim_time},
                   "estimator": {**common, **sim_time}, "planner": {**common, **sim_time, "mode": mode}}
         for package, exe, name in NODES:
             nodes.append(start_node(package, exe, name, params[name], log_dir, env))

@@ -190,16 +190,16 @@ def probe(ros_env):
 
 
 @contextmanager
-def flying(probe: Probe, scenario: Path, out: Path, step: int, mode: str = "nominal"):
+def flying(probe: Probe, scenario: Path, out: Path, step: int, mode: str = "nominal", *options: str):
     """``uav-mpc launch`` of ``scenario`` whose mission has reached ``step`` as the probe hears it.
 
-    Yields the Launch and the (time.monotonic(), step) pairs heard on /mission/status so far
+    ``options`` go to the launcher. Yields the Launch and the (time.monotonic(), step) pairs heard on /mission/status so far
     (the list grows while the probe spins); kills whatever is left if the test fails.
     """
     from sim_pkg import interfaces as ifc
     from uav_mpc_msgs.msg import MissionStatus
 
-    run = Launch(str(scenario), "--mode", mode, "--record", str(out))
+    run = Launch(str(scenario), "--mode", mode, *options, "--record", str(out))
     steps: list[tuple[float, int]] = []
     probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: steps.append((time.monotonic(), m.step)),
                                    ifc.STACK_QOS)

@@ -23,6 +23,9 @@ def register(sub) -> None:
     p.add_argument("--record", metavar="DIR", help="output directory (default: runs/<scenario>-<mode>[-realtime])")
     p.add_argument("--realtime", action="store_true",
                    help="run on the wall clock at the scenario's sample rate (default: lockstep on /clock)")
+    p.add_argument("--step-timeout", type=positive_seconds, metavar="S",
+                   help="lockstep: wall seconds to wait for a step's command before flying it on the safe "
+                        "command (default: the simulator's, 1 s)")
     p.set_defaults(func=run)
 
 
@@ -34,4 +37,17 @@ def run(args) -> int:
         raise FileNotFoundError(f"the ROS 2 packages are not installed ({exc}); run `make setup`") from exc
     mode = args.mode or scenario.planner.mode
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{'-realtime' if args.realtime else ''}"
-    return run_mission(scenario, mode, Path(out), realtime=args.realtime)
+    return run_mission(scenario, mode, Path(out), realtime=args.realtime, step_timeout=args.step_timeout)
+
+
+def positive_seconds(text: str) -> float:
+    import argparse
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got {text!r}")
+    return v
