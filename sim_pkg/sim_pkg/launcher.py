@@ -41,6 +41,7 @@ from uav_mpc.scenario import Scenario
 from uav_mpc.simulation import true_enemy_rows
 
 from . import interfaces as ifc
+from . import security
 
 #: (package, executable, node name) of the stack, in start order.
 NODES = (("sim_pkg", "sim_node", "sim"), ("enemy_pkg", "enemy_node", "enemy"),
@@ -137,6 +138,8 @@ def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
 def start_node(package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict) -> NodeProcess:
     """Start one node in its own session, output into log_dir/<name>.log."""
     args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}"]
+    if "ROS_SECURITY_KEYSTORE" in env:
+        args += ["--enclave", security.enclave(name)]
     config = ifc.package_share("sim_pkg") / "config" / "mission.yaml"
     args += ["--params-file", str(config)]
     for key, value in params.items():
@@ -222,16 +225,19 @@ class Interrupted:
 
 
 def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
-                step_timeout: float | None = None) -> int:
+                step_timeout: float | None = None, keystore: str | None = None) -> int:
     """Fly ``scenario`` through the stack with planner ``mode``; write the recording and outputs into ``out``.
 
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
+    ``keystore``: run under SROS2 (sim_pkg.security); raises SecurityUnavailable, before anything
+    starts, where that cannot be honoured.
     """
+    secure = security.prepare(keystore) if keystore else {}
     out = Path(out)
     log_dir = out / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    env = ros_environment(log_dir)
+    env = {**ros_environment(log_dir), **secure}
     os.environ.update(env)
     bag = out / "recording.mcap"
     print(f"uav-mpc launch: {scenario.name}, mode {mode}, {'real time' if realtime else 'lockstep on /clock'}, "
@@ -275,7 +281,9 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     from .recorder import Recorder
     from .recording import METADATA
 
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    secure = "ROS_SECURITY_KEYSTORE" in env
+    rclpy.init(args=["--ros-args", "--enclave", security.enclave("recorder")] if secure else None,
+               signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")
     watch = MissionWatch()
     meta = {"scenario": scenario.name, "scenario_path": str(Path(scenario.path).resolve()),

@@ -5,8 +5,9 @@ turn), ``uav-mpc launch LAYOUT --realtime`` as a child process, one intruder flo
 (``python -m sim_pkg.intruder``, the attack cycling through commands, enemies, status, fixes and
 junk), and one SIGKILL of the planner or the estimator at a random moment, which the launcher
 restarts. While it flies the soak samples every process the launcher started (its pid is in their
-environment) for resident memory; afterwards it checks that no process of it is left and counts
-the shared-memory segments left in /dev/shm. Rows go to ``soak.json``; the totals are printed.
+environment) for resident memory and the Fast DDS shared-memory segments they map; afterwards it
+checks that no process of it is left and counts those segments still in /dev/shm (a SIGKILLed
+process cannot remove its own). Rows go to ``soak.json``; the totals are printed.
 
 No rclpy here: the stack and the intruder are other processes.
 """
@@ -55,7 +56,7 @@ class MissionResult:
     wall_s: float
     peak_rss_mb: dict[str, float] = field(default_factory=dict)
     leaked_processes: int = 0
-    shm_left: int = 0
+    shm_left: int = 0  # segments the mission's processes mapped, still in /dev/shm after it
 
 
 def processes_of(launcher_pid: int) -> dict[int, str]:
@@ -74,7 +75,7 @@ def processes_of(launcher_pid: int) -> dict[int, str]:
         except OSError:
             continue
         m = re.search(r"__node:=(\w+)", cmd)
-        found[int(proc.name)] = m.group(1) if m else "?"
+        found[int(proc.name)] = m.group(1) if m else "starting"  # not yet exec'd into the node
     return found
 
 
@@ -88,11 +89,13 @@ def rss_mb(pid: int) -> float:
     return 0.0
 
 
-def shm_entries() -> set[str]:
+def shm_segments(pid: int) -> set[str]:
+    """The Fast DDS shared-memory segments (not the per-domain port queues) a process has mapped."""
     try:
-        return {p.name for p in SHM.iterdir()}
+        lines = Path(f"/proc/{pid}/maps").read_text().splitlines()
     except OSError:
         return set()
+    return {line.split()[-1] for line in lines if f"{SHM}/fastrtps_" in line and "_port" not in line}
 
 
 def scenarios(seed: int, count: int, folder: Path) -> list[Path]:
@@ -124,7 +127,7 @@ def fly(scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: d
 
     s = yaml.safe_load(scenario.read_text())
     max_time = float(s["max_time"])
-    shm_before = shm_entries()
+    segments: set[str] = set()
     started = time.monotonic()
     launch = subprocess.Popen([sys.executable, "-m", "uav_mpc.cli", "launch", str(scenario), "--realtime",
                                "--record", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -143,7 +146,9 @@ def fly(scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: d
         while launch.poll() is None and time.monotonic() - started < max_time + LAUNCH_GRACE_S:
             procs = processes_of(launch.pid)
             for pid, name in procs.items():
-                peak[name] = max(peak.get(name, 0.0), rss_mb(pid))
+                if name != "starting":
+                    peak[name] = max(peak.get(name, 0.0), rss_mb(pid))
+                segments |= shm_segments(pid)
             peak["launcher"] = max(peak.get("launcher", 0.0), rss_mb(launch.pid))
             if not killed and time.monotonic() > kill_at:
                 pids = [pid for pid, name in procs.items() if name == victim]
@@ -177,7 +182,7 @@ def fly(scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: d
                          rejected_commands=int(summary.get("rejected_commands", 0)), intruder_rate_hz=rate,
                          wall_s=round(time.monotonic() - started, 1),
                          peak_rss_mb={k: round(v, 1) for k, v in sorted(peak.items())},
-                         leaked_processes=len(leaked), shm_left=len(shm_entries() - shm_before))
+                         leaked_processes=len(leaked), shm_left=sum(Path(s).exists() for s in segments))
 
 
 def _wait(p: subprocess.Popen) -> int:

@@ -1,4 +1,4 @@
-"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime]``: one mission through the ROS 2 stack.
+"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--secure KEYSTORE]``: one mission.
 
 The nodes, the recorder and the shutdown live in the ROS package sim_pkg (sim_pkg.launcher);
 this module only parses the command line, so ``uav-mpc`` itself never needs rclpy.
@@ -23,6 +23,10 @@ def register(sub) -> None:
     p.add_argument("--record", metavar="DIR", help="output directory (default: runs/<scenario>-<mode>[-realtime])")
     p.add_argument("--realtime", action="store_true",
                    help="run on the wall clock at the scenario's sample rate (default: lockstep on /clock)")
+    p.add_argument("--secure", metavar="KEYSTORE",
+                   help="SROS2: run every node in its enclave /uav_mpc/<node> of KEYSTORE with "
+                        "ROS_SECURITY_ENABLE=true and Enforce (docker/sros2.sh makes the keystore); "
+                        "refused where the middleware has no DDS Security plugins")
     p.add_argument("--step-timeout", type=positive_seconds, metavar="S",
                    help="lockstep: wall seconds to wait for a step's command before flying it on the safe "
                         "command (default: the simulator's, 1 s)")
@@ -37,7 +41,8 @@ def run(args) -> int:
         raise FileNotFoundError(f"the ROS 2 packages are not installed ({exc}); run `make setup`") from exc
     mode = args.mode or scenario.planner.mode
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{'-realtime' if args.realtime else ''}"
-    return run_mission(scenario, mode, Path(out), realtime=args.realtime, step_timeout=args.step_timeout)
+    return run_mission(scenario, mode, Path(out), realtime=args.realtime, step_timeout=args.step_timeout,
+                       keystore=args.secure)
 
 
 def positive_seconds(text: str) -> float:
