@@ -5,8 +5,21 @@ import math
 import numpy as np
 
 from uav_mpc.assumptions import COMMAND_BOX_TOLERANCE, REMATCH_SILENCE_S
-from uav_mpc.gate import (AHEAD, ANY, FOREIGN, NON_FINITE, OUT_OF_BOX, STALE, Publisher, RateLimit,
-                          Rejections, SourceMatch, bounded_put, command_rejection, nearest)
+from uav_mpc.gate import (
+    AHEAD,
+    ANY,
+    FOREIGN,
+    NON_FINITE,
+    OUT_OF_BOX,
+    STALE,
+    Publisher,
+    RateLimit,
+    Rejections,
+    SourceMatch,
+    bounded_put,
+    command_rejection,
+    nearest,
+)
 
 PLANNER, RESTARTED, ROGUE = b"\x01" * 16, b"\x02" * 16, b"\x03" * 16
 
@@ -21,7 +34,9 @@ def test_a_newcomer_with_the_same_name_does_not_replace_a_live_planner():
     m = SourceMatch("/planner")
     m.update([Publisher("/planner", PLANNER)], now=0.0)
     m.heard(PLANNER, now=10.0)
-    assert m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=10.5) is None
+    assert (
+        m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=10.5) is None
+    )
     assert m.trusts(PLANNER) and not m.trusts(ROGUE)
 
 
@@ -53,7 +68,9 @@ def test_a_restarted_planner_is_trusted_once_the_dead_one_left_the_graph():
 
 def test_two_strangers_claiming_the_name_at_once_are_both_refused():
     m = SourceMatch("/planner")
-    assert "none" in m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=0.0)
+    assert "none" in m.update(
+        [Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=0.0
+    )
     assert m.ambiguous and not m.trusts(PLANNER) and not m.trusts(ROGUE)
 
 

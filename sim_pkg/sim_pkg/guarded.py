@@ -36,18 +36,41 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.serialization import deserialize_message
 from rclpy.type_support import check_is_valid_msg_type
 from rclpy.waitable import NumberOfEntities, Waitable
-from uav_mpc.assumptions import MAX_INPUT_BURST, MAX_INPUT_RATE_HZ, MAX_MESSAGE_BYTES, MAX_PENDING_STAMPS
-from uav_mpc.gate import (AMBIGUOUS, ANY, FOREIGN, OVERSIZED, RATE, Publisher, RateLimit, Rejections,
-                          SourceMatch)
+from uav_mpc.assumptions import (
+    MAX_INPUT_BURST,
+    MAX_INPUT_RATE_HZ,
+    MAX_MESSAGE_BYTES,
+    MAX_PENDING_STAMPS,
+)
+from uav_mpc.gate import (
+    AMBIGUOUS,
+    ANY,
+    FOREIGN,
+    OVERSIZED,
+    RATE,
+    Publisher,
+    RateLimit,
+    Rejections,
+    SourceMatch,
+)
 
 from . import interfaces as ifc
 
 #: Who publishes each stack topic (node names, relative to the stack's namespace).
 PUBLISHERS: dict[str, tuple[str, ...]] = {
-    ifc.CLOCK: ("sim",), ifc.ODOM: ("sim",), ifc.POSITION: ("sim",), ifc.APPLIED: ("sim",),
-    ifc.DISTURBANCE: ("sim",), ifc.MISSION: ("sim",), ifc.ENEMIES: ("enemy",),
-    ifc.ENEMY_MARKERS: ("enemy",), ifc.ESTIMATE: ("estimator",), ifc.COMMAND: ("planner",),
-    ifc.PLANNER_STATUS: ("planner",), ifc.PATH: ("planner",), ifc.PLANNER_MARKERS: ("planner",),
+    ifc.CLOCK: ("sim",),
+    ifc.ODOM: ("sim",),
+    ifc.POSITION: ("sim",),
+    ifc.APPLIED: ("sim",),
+    ifc.DISTURBANCE: ("sim",),
+    ifc.MISSION: ("sim",),
+    ifc.ENEMIES: ("enemy",),
+    ifc.ENEMY_MARKERS: ("enemy",),
+    ifc.ESTIMATE: ("estimator",),
+    ifc.COMMAND: ("planner",),
+    ifc.PLANNER_STATUS: ("planner",),
+    ifc.PATH: ("planner",),
+    ifc.PLANNER_MARKERS: ("planner",),
     ifc.DIAGNOSTICS: ("sim", "enemy", "estimator", "planner"),
 }
 #: Reader history of a guarded input (samples). DDS keeps the last ``depth`` samples of a topic
@@ -57,7 +80,9 @@ PUBLISHERS: dict[str, tuple[str, ...]] = {
 #: lost none. The guard drains the history at every wake-up, so it stays short (RSS grew by
 #: under 2 MB under the flood); a node stalled for long holds at most this many samples per input.
 GUARDED_DEPTH = 10000
-TAKE_BATCH = 256  # samples taken per executor visit at most, so that a flood cannot starve the rest
+TAKE_BATCH = (
+    256  # samples taken per executor visit at most, so that a flood cannot starve the rest
+)
 GRAPH_REFRESH_S = 0.2  # a sample from an untrusted publisher re-reads the graph at most this often
 UNNAMED_REFRESH_S = 0.01  # the same for a publisher the graph does not name yet
 WAITING_PERIOD_S = 0.05  # held samples are looked at again this often (wall time)
@@ -69,23 +94,40 @@ RMW_GID_STORAGE_SIZE = 16  # rmw/types.h (Jazzy)
 
 
 class _Gid(ctypes.Structure):
-    _fields_ = [("implementation_identifier", ctypes.c_char_p), ("data", ctypes.c_uint8 * RMW_GID_STORAGE_SIZE)]
+    _fields_ = [
+        ("implementation_identifier", ctypes.c_char_p),
+        ("data", ctypes.c_uint8 * RMW_GID_STORAGE_SIZE),
+    ]
 
 
 class _MessageInfo(ctypes.Structure):  # rmw_message_info_t
-    _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
-                ("publication_sequence_number", ctypes.c_uint64), ("reception_sequence_number", ctypes.c_uint64),
-                ("publisher_gid", _Gid), ("from_intra_process", ctypes.c_bool)]
+    _fields_ = [
+        ("source_timestamp", ctypes.c_int64),
+        ("received_timestamp", ctypes.c_int64),
+        ("publication_sequence_number", ctypes.c_uint64),
+        ("reception_sequence_number", ctypes.c_uint64),
+        ("publisher_gid", _Gid),
+        ("from_intra_process", ctypes.c_bool),
+    ]
 
 
 class _Allocator(ctypes.Structure):  # rcutils_allocator_t
-    _fields_ = [("allocate", ctypes.c_void_p), ("deallocate", ctypes.c_void_p), ("reallocate", ctypes.c_void_p),
-                ("zero_allocate", ctypes.c_void_p), ("state", ctypes.c_void_p)]
+    _fields_ = [
+        ("allocate", ctypes.c_void_p),
+        ("deallocate", ctypes.c_void_p),
+        ("reallocate", ctypes.c_void_p),
+        ("zero_allocate", ctypes.c_void_p),
+        ("state", ctypes.c_void_p),
+    ]
 
 
 class _Bytes(ctypes.Structure):  # rcutils_uint8_array_t = rcl_serialized_message_t
-    _fields_ = [("buffer", ctypes.POINTER(ctypes.c_uint8)), ("buffer_length", ctypes.c_size_t),
-                ("buffer_capacity", ctypes.c_size_t), ("allocator", _Allocator)]
+    _fields_ = [
+        ("buffer", ctypes.POINTER(ctypes.c_uint8)),
+        ("buffer_length", ctypes.c_size_t),
+        ("buffer_capacity", ctypes.c_size_t),
+        ("allocator", _Allocator),
+    ]
 
 
 _libs: tuple | None = None
@@ -97,11 +139,18 @@ def _rcl():
     if _libs is None:
         rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
         rcutils.rcutils_get_default_allocator.restype = _Allocator
-        rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(_Bytes), ctypes.c_size_t,
-                                                     ctypes.POINTER(_Allocator)]
+        rcutils.rcutils_uint8_array_init.argtypes = [
+            ctypes.POINTER(_Bytes),
+            ctypes.c_size_t,
+            ctypes.POINTER(_Allocator),
+        ]
         rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(_Bytes)]
-        rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Bytes),
-                                                    ctypes.POINTER(_MessageInfo), ctypes.c_void_p]
+        rcl.rcl_take_serialized_message.argtypes = [
+            ctypes.c_void_p,
+            ctypes.POINTER(_Bytes),
+            ctypes.POINTER(_MessageInfo),
+            ctypes.c_void_p,
+        ]
         _libs = rcl, rcutils
     return _libs
 
@@ -133,14 +182,32 @@ class GuardedSubscription(Waitable):
     """A subscription to ``topic`` that hands ``callback(msg, info)`` only the samples of
     ``sources`` (node names; ``*``: any), within ``limits`` (module docstring)."""
 
-    def __init__(self, node, msg_type, topic: str, qos, callback: Callable, sources: tuple[str, ...],
-                 limits: Limits | None = None, raw: bool = False, rejections: Rejections | None = None):
+    def __init__(
+        self,
+        node,
+        msg_type,
+        topic: str,
+        qos,
+        callback: Callable,
+        sources: tuple[str, ...],
+        limits: Limits | None = None,
+        raw: bool = False,
+        rejections: Rejections | None = None,
+    ):
         super().__init__(node.default_callback_group)
         rcl, rcutils = _rcl()
         check_is_valid_msg_type(msg_type)
         with node.handle:
-            self.handle = _rclpy.Subscription(node.handle, msg_type, topic, qos.get_c_qos_profile())
-        self.node, self.msg_type, self.topic, self.callback, self.raw = node, msg_type, topic, callback, raw
+            self.handle = _rclpy.Subscription(
+                node.handle, msg_type, topic, qos.get_c_qos_profile()
+            )
+        self.node, self.msg_type, self.topic, self.callback, self.raw = (
+            node,
+            msg_type,
+            topic,
+            callback,
+            raw,
+        )
         self.topic_name = self.handle.get_topic_name()
         self.limits = limits or Limits()
         self.rate = RateLimit(self.limits.rate_hz, self.limits.burst)
@@ -152,8 +219,14 @@ class GuardedSubscription(Waitable):
         self.refreshed = -float("inf")
         self.waiting: dict[bytes, _Waiting] = {}
         self.buffer, self.info = _Bytes(), _MessageInfo()
-        if rcutils.rcutils_uint8_array_init(ctypes.byref(self.buffer), 4096,
-                                            ctypes.byref(rcutils.rcutils_get_default_allocator())) != RCL_RET_OK:
+        if (
+            rcutils.rcutils_uint8_array_init(
+                ctypes.byref(self.buffer),
+                4096,
+                ctypes.byref(rcutils.rcutils_get_default_allocator()),
+            )
+            != RCL_RET_OK
+        ):
             raise MemoryError("cannot allocate the serialized-message buffer")
         self.index = None
         self.timer = None  # releases held samples when nothing else arrives
@@ -165,8 +238,10 @@ class GuardedSubscription(Waitable):
     def refresh(self, now: float) -> None:
         """Re-read the topic's publishers; re-match; log a change of trust."""
         self.refreshed = now
-        pubs = [Publisher(qualified_name(i), bytes(i.endpoint_gid)[:RMW_GID_STORAGE_SIZE])
-                for i in self.node.get_publishers_info_by_topic(self.topic_name)]
+        pubs = [
+            Publisher(qualified_name(i), bytes(i.endpoint_gid)[:RMW_GID_STORAGE_SIZE])
+            for i in self.node.get_publishers_info_by_topic(self.topic_name)
+        ]
         self.named = {p.gid for p in pubs if not p.node.endswith(UNKNOWN_NODE)}
         for m in self.matches:
             text = m.update([p for p in pubs if p.gid in self.named], now)
@@ -205,12 +280,18 @@ class GuardedSubscription(Waitable):
         with self.handle:
             pointer = self.handle.pointer
             for _ in range(TAKE_BATCH):
-                if rcl.rcl_take_serialized_message(pointer, ctypes.byref(self.buffer), ctypes.byref(self.info),
-                                                   None) != RCL_RET_OK:
+                if (
+                    rcl.rcl_take_serialized_message(
+                        pointer, ctypes.byref(self.buffer), ctypes.byref(self.info), None
+                    )
+                    != RCL_RET_OK
+                ):
                     break
                 gid = bytes(self.info.publisher_gid.data)
                 if gid not in self.named or not self.trusts(gid):
-                    if now - self.refreshed > (UNNAMED_REFRESH_S if gid not in self.named else GRAPH_REFRESH_S):
+                    if now - self.refreshed > (
+                        UNNAMED_REFRESH_S if gid not in self.named else GRAPH_REFRESH_S
+                    ):
                         self.refresh(now)
                 if gid not in self.named:
                     self.wait_for_name(gid, now)
@@ -231,9 +312,13 @@ class GuardedSubscription(Waitable):
         if not self.rate.allow(now):
             self.drop(RATE)
             return
-        info = {"source_timestamp": self.info.source_timestamp, "received_timestamp": self.info.received_timestamp,
-                "publication_sequence_number": self.info.publication_sequence_number,
-                "reception_sequence_number": self.info.reception_sequence_number, "publisher_gid": gid}
+        info = {
+            "source_timestamp": self.info.source_timestamp,
+            "received_timestamp": self.info.received_timestamp,
+            "publication_sequence_number": self.info.publication_sequence_number,
+            "reception_sequence_number": self.info.reception_sequence_number,
+            "publisher_gid": gid,
+        }
         into.append((ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length), info))
 
     def wait_for_name(self, gid: bytes, now: float) -> None:
@@ -248,11 +333,17 @@ class GuardedSubscription(Waitable):
         if self.timer is None:
             from rclpy.clock import Clock, ClockType
 
-            self.timer = self.node.create_timer(WAITING_PERIOD_S, self.on_timer,
-                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.timer = self.node.create_timer(
+                WAITING_PERIOD_S, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
         elif self.timer.is_canceled():
             self.timer.reset()
-        w.samples.append((ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length), _copy_info(self.info)))
+        w.samples.append(
+            (
+                ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length),
+                _copy_info(self.info),
+            )
+        )
 
     def release_waiting(self, now: float) -> list:
         """The held samples whose publisher is now named and trusted; drop the others named or too old."""
@@ -291,10 +382,13 @@ class GuardedSubscription(Waitable):
 
     def limit_text(self, reason: str) -> str:
         """The limit behind a drop reason, in words."""
-        return {OVERSIZED: f"limit {self.limits.max_bytes} bytes", RATE: f"limit {self.limits.rate_hz:g}/s, "
-                f"burst {self.limits.burst:g}", FOREIGN: "only " + ", ".join(m.expected for m in self.matches),
-                AMBIGUOUS: "several publishers claim " + ", ".join(m.expected for m in self.matches),
-                **self.limit_texts}.get(reason, "")
+        return {
+            OVERSIZED: f"limit {self.limits.max_bytes} bytes",
+            RATE: f"limit {self.limits.rate_hz:g}/s, " f"burst {self.limits.burst:g}",
+            FOREIGN: "only " + ", ".join(m.expected for m in self.matches),
+            AMBIGUOUS: "several publishers claim " + ", ".join(m.expected for m in self.matches),
+            **self.limit_texts,
+        }.get(reason, "")
 
     def destroy(self) -> None:
         _, rcutils = _rcl()
@@ -305,7 +399,9 @@ class GuardedSubscription(Waitable):
         rcutils.rcutils_uint8_array_fini(ctypes.byref(self.buffer))
 
 
-UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports for an endpoint whose node is not known yet
+UNKNOWN_NODE = (
+    "_NODE_NAME_UNKNOWN_"  # what rmw reports for an endpoint whose node is not known yet
+)
 
 
 def destroy_guarded(node) -> None:
@@ -321,9 +417,12 @@ def qualified_name(info) -> str:
 
 
 def _copy_info(info: _MessageInfo) -> dict:
-    return {"source_timestamp": info.source_timestamp, "received_timestamp": info.received_timestamp,
-            "publication_sequence_number": info.publication_sequence_number,
-            "reception_sequence_number": info.reception_sequence_number}
+    return {
+        "source_timestamp": info.source_timestamp,
+        "received_timestamp": info.received_timestamp,
+        "publication_sequence_number": info.publication_sequence_number,
+        "reception_sequence_number": info.reception_sequence_number,
+    }
 
 
 class DropReport:
@@ -344,8 +443,12 @@ class DropReport:
         out = []
         for s in self.subscriptions:
             if s.dropped.total:
-                out.append(f"{s.topic_name}: dropped " + "; ".join(
-                    f"{n} {r} ({s.limit_text(r)})" for r, n in s.dropped.counts.items()))
+                out.append(
+                    f"{s.topic_name}: dropped "
+                    + "; ".join(
+                        f"{n} {r} ({s.limit_text(r)})" for r, n in s.dropped.counts.items()
+                    )
+                )
         return out
 
     def check(self, stamp_ns: int) -> None:
@@ -361,10 +464,18 @@ class DropReport:
         lines = self.text()
         text = " | ".join(lines)
         self.node.get_logger().warning(text)
-        values = [KeyValue(key=f"{s.topic_name}: {r}", value=str(n)) for s in self.subscriptions
-                  for r, n in s.dropped.counts.items()]
-        status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=f"{self.name}: inputs", message=text,
-                                  hardware_id=self.name, values=values)
+        values = [
+            KeyValue(key=f"{s.topic_name}: {r}", value=str(n))
+            for s in self.subscriptions
+            for r, n in s.dropped.counts.items()
+        ]
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN,
+            name=f"{self.name}: inputs",
+            message=text,
+            hardware_id=self.name,
+            values=values,
+        )
         self.publisher.publish(DiagnosticArray(header=ifc.header(stamp_ns), status=[status]))
 
 
@@ -374,24 +485,55 @@ ROLES = ("sim", "enemy", "estimator", "planner")
 
 
 def _node_name_check(v: str) -> str | None:
-    ok = v == ANY or (v and all(part.replace("_", "a").isalnum() for part in v.strip("/").split("/")))
+    ok = v == ANY or (
+        v and all(part.replace("_", "a").isalnum() for part in v.strip("/").split("/"))
+    )
     return None if ok else f"expected a node name (letters, digits, _ and /) or '*', got {v!r}"
 
 
 def guard_params(roles: tuple[str, ...]) -> list[ifc.Param]:
     """The parameters of a node's input guard: whose messages it takes (per role), and its limits."""
     big = 2**31 - 1
-    return [ifc.Param(f"source_{r}", r, f"node whose messages on the {r} node's topics are accepted "
-                      "(relative to this node's namespace, or absolute; '*': any publisher)", _node_name_check,
-                      read_only=True) for r in roles] + [
-        ifc.Param("max_message_bytes", MAX_MESSAGE_BYTES, "larger serialized messages are dropped unread",
-                  range=(1, big), read_only=True),
-        ifc.Param("max_input_rate", MAX_INPUT_RATE_HZ, "messages per second (wall) accepted per input topic",
-                  ifc.positive, (1e-3, 1e9), True),
-        ifc.Param("max_input_burst", MAX_INPUT_BURST, "messages accepted at once above the rate",
-                  range=(1, big), read_only=True),
-        ifc.Param("max_pending", MAX_PENDING_STAMPS, "messages held per input waiting for their partners",
-                  range=(1, big), read_only=True),
+    return [
+        ifc.Param(
+            f"source_{r}",
+            r,
+            f"node whose messages on the {r} node's topics are accepted "
+            "(relative to this node's namespace, or absolute; '*': any publisher)",
+            _node_name_check,
+            read_only=True,
+        )
+        for r in roles
+    ] + [
+        ifc.Param(
+            "max_message_bytes",
+            MAX_MESSAGE_BYTES,
+            "larger serialized messages are dropped unread",
+            range=(1, big),
+            read_only=True,
+        ),
+        ifc.Param(
+            "max_input_rate",
+            MAX_INPUT_RATE_HZ,
+            "messages per second (wall) accepted per input topic",
+            ifc.positive,
+            (1e-3, 1e9),
+            True,
+        ),
+        ifc.Param(
+            "max_input_burst",
+            MAX_INPUT_BURST,
+            "messages accepted at once above the rate",
+            range=(1, big),
+            read_only=True,
+        ),
+        ifc.Param(
+            "max_pending",
+            MAX_PENDING_STAMPS,
+            "messages held per input waiting for their partners",
+            range=(1, big),
+            read_only=True,
+        ),
     ]
 
 
@@ -402,23 +544,40 @@ class Guard:
     clock, which is t_k on /clock in lockstep).
     """
 
-    def __init__(self, node, diagnostics_publisher, name: str, stamp: Callable[[], int] | None = None):
+    def __init__(
+        self, node, diagnostics_publisher, name: str, stamp: Callable[[], int] | None = None
+    ):
         value = lambda n: node.get_parameter(n).value  # noqa: E731
         self.node = node
-        self.limits = Limits(value("max_message_bytes"), value("max_input_rate"), value("max_input_burst"))
+        self.limits = Limits(
+            value("max_message_bytes"), value("max_input_rate"), value("max_input_burst")
+        )
         self.max_pending = value("max_pending")
         self.report = DropReport(node, diagnostics_publisher, name)
         self.stamp = stamp or (lambda: node.get_clock().now().nanoseconds)
         from rclpy.clock import Clock, ClockType
 
-        node.create_timer(REPORT_PERIOD_S, lambda: self.report.check(self.stamp()),
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        node.create_timer(
+            REPORT_PERIOD_S,
+            lambda: self.report.check(self.stamp()),
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
+        )
 
-    def subscribe(self, msg_type, topic: str, callback: Callable, rejections: Rejections | None = None,
-                  raw: bool = False, qos=None) -> GuardedSubscription:
+    def subscribe(
+        self,
+        msg_type,
+        topic: str,
+        callback: Callable,
+        rejections: Rejections | None = None,
+        raw: bool = False,
+        qos=None,
+    ) -> GuardedSubscription:
         sources = tuple(self.node.get_parameter(f"source_{r}").value for r in PUBLISHERS[topic])
         if qos is None:
             qos = copy.copy(ifc.qos_of(topic))
             qos.depth = max(qos.depth, GUARDED_DEPTH)
-        return self.report.add(GuardedSubscription(self.node, msg_type, topic, qos, callback, sources, self.limits,
-                                                   raw, rejections))
+        return self.report.add(
+            GuardedSubscription(
+                self.node, msg_type, topic, qos, callback, sources, self.limits, raw, rejections
+            )
+        )

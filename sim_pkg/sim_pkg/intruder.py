@@ -35,7 +35,9 @@ from . import interfaces as ifc
 ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
 
 
-def _messages(attack: str, k: int, stamp: int, dt: float, accel_max: float, uav: np.ndarray, platforms: int):
+def _messages(
+    attack: str, k: int, stamp: int, dt: float, accel_max: float, uav: np.ndarray, platforms: int
+):
     """(topic, message) pairs the attack publishes for step k at stamp t_k."""
     from geometry_msgs.msg import AccelStamped, Point, PointStamped, Vector3
     from nav_msgs.msg import Odometry
@@ -50,19 +52,61 @@ def _messages(attack: str, k: int, stamp: int, dt: float, accel_max: float, uav:
     if attack in ("enemies", "junk"):
         rng = np.random.default_rng(k)
         pos = uav + rng.uniform(-500, 500, (platforms, 2))
-        out.append((ifc.ENEMIES, EnemyArray(header=h, enemies=[
-            EnemyState(id=f"junk{i}", position=Point(x=float(p[0]), y=float(p[1])), velocity=Vector3(),
-                       range=100.0, buffer=0.0, layer=1) for i, p in enumerate(pos)])))
+        out.append(
+            (
+                ifc.ENEMIES,
+                EnemyArray(
+                    header=h,
+                    enemies=[
+                        EnemyState(
+                            id=f"junk{i}",
+                            position=Point(x=float(p[0]), y=float(p[1])),
+                            velocity=Vector3(),
+                            range=100.0,
+                            buffer=0.0,
+                            layer=1,
+                        )
+                        for i, p in enumerate(pos)
+                    ],
+                ),
+            )
+        )
     if attack in ("status", "junk"):
-        out.append((ifc.MISSION, MissionStatus(header=h, state=MissionStatus.REACHED_TARGET, time_s=k * dt, step=k,
-                                               message="reached_target")))
+        out.append(
+            (
+                ifc.MISSION,
+                MissionStatus(
+                    header=h,
+                    state=MissionStatus.REACHED_TARGET,
+                    time_s=k * dt,
+                    step=k,
+                    message="reached_target",
+                ),
+            )
+        )
         ahead = stamp + ifc.step_ns(1, dt)
-        out.append((ifc.MISSION, MissionStatus(header=ifc.header(ahead), state=MissionStatus.RUNNING,
-                                               time_s=(k + 1) * dt, step=k + 1)))
+        out.append(
+            (
+                ifc.MISSION,
+                MissionStatus(
+                    header=ifc.header(ahead),
+                    state=MissionStatus.RUNNING,
+                    time_s=(k + 1) * dt,
+                    step=k + 1,
+                ),
+            )
+        )
     if attack in ("fixes", "junk"):
         for s in (stamp, stamp + ifc.step_ns(1, dt)):
-            out.append((ifc.POSITION, PointStamped(header=ifc.header(s), point=Point(x=float(uav[0]) + 1000.0,
-                                                                                      y=float(uav[1])))))
+            out.append(
+                (
+                    ifc.POSITION,
+                    PointStamped(
+                        header=ifc.header(s),
+                        point=Point(x=float(uav[0]) + 1000.0, y=float(uav[1])),
+                    ),
+                )
+            )
     if attack == "junk":
         est = Odometry(header=h, child_frame_id=ifc.FRAME)
         est.pose.pose.position.x, est.pose.pose.position.y = float(uav[0]) + 1000.0, float(uav[1])
@@ -78,14 +122,22 @@ def main(argv: list[str] | None = None) -> int:
     from uav_mpc.scenario import load_scenario
     from uav_mpc_msgs.msg import EnemyArray, MissionStatus
 
-    parser = argparse.ArgumentParser(prog="python -m sim_pkg.intruder", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m sim_pkg.intruder", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("attack", choices=ATTACKS)
-    parser.add_argument("--scenario", default=ifc.default_scenario(), help="for dt and the acceleration limit")
+    parser.add_argument(
+        "--scenario", default=ifc.default_scenario(), help="for dt and the acceleration limit"
+    )
     parser.add_argument("--rate", type=float, default=100.0, help="messages per second (wall)")
     parser.add_argument("--duration", type=float, default=math.inf, help="seconds (wall)")
-    parser.add_argument("--name", default="intruder", help="node name (planner: pose as the planner)")
+    parser.add_argument(
+        "--name", default="intruder", help="node name (planner: pose as the planner)"
+    )
     parser.add_argument("--platforms", type=int, default=100, help="platforms per junk EnemyArray")
-    parser.add_argument("--join-at-step", type=int, default=0, help="create the publishing node at this step")
+    parser.add_argument(
+        "--join-at-step", type=int, default=0, help="create the publishing node at this step"
+    )
     args = parser.parse_args(argv)
     s = load_scenario(args.scenario)
     rclpy.init()
@@ -94,18 +146,33 @@ def main(argv: list[str] | None = None) -> int:
 
     def publishers() -> dict:
         n = node if args.name == "intruder" else rclpy.create_node(args.name)
-        return {topic: n.create_publisher(cls, topic, ifc.STACK_QOS) for topic, cls in (
-            (ifc.COMMAND, AccelStamped), (ifc.ENEMIES, EnemyArray), (ifc.MISSION, MissionStatus),
-            (ifc.POSITION, PointStamped), (ifc.ESTIMATE, Odometry))}
+        return {
+            topic: n.create_publisher(cls, topic, ifc.STACK_QOS)
+            for topic, cls in (
+                (ifc.COMMAND, AccelStamped),
+                (ifc.ENEMIES, EnemyArray),
+                (ifc.MISSION, MissionStatus),
+                (ifc.POSITION, PointStamped),
+                (ifc.ESTIMATE, Odometry),
+            )
+        }
 
-    step: list[MissionStatus] = []  # the simulator's, not our own (the status attack publishes some)
+    step: list[MissionStatus] = (
+        []
+    )  # the simulator's, not our own (the status attack publishes some)
     uav = s.uav.position.copy()
 
     def on_odom(m, info) -> None:
         uav[:] = m.pose.pose.position.x, m.pose.pose.position.y
 
-    GuardedSubscription(node, MissionStatus, ifc.MISSION, ifc.STACK_QOS,
-                        lambda m, info: step.append(m) if m.state == MissionStatus.RUNNING else None, ("sim",))
+    GuardedSubscription(
+        node,
+        MissionStatus,
+        ifc.MISSION,
+        ifc.STACK_QOS,
+        lambda m, info: step.append(m) if m.state == MissionStatus.RUNNING else None,
+        ("sim",),
+    )
     GuardedSubscription(node, Odometry, ifc.ODOM, ifc.STACK_QOS, on_odom, ("sim",))
     published, start = 0, time.monotonic()
     batch: list = []
@@ -117,8 +184,15 @@ def main(argv: list[str] | None = None) -> int:
             if step and (current is None or step[-1].header.stamp != current.header.stamp):
                 current = max(step, key=lambda m: m.step)
                 del step[:-1]
-                batch = _messages(args.attack, current.step, ifc.stamp_ns(current.header.stamp), s.planner.dt,
-                                  s.uav.accel_max, uav, args.platforms)
+                batch = _messages(
+                    args.attack,
+                    current.step,
+                    ifc.stamp_ns(current.header.stamp),
+                    s.planner.dt,
+                    s.uav.accel_max,
+                    uav,
+                    args.platforms,
+                )
             if not batch or current.step < args.join_at_step:
                 time.sleep(0.001)
                 continue
@@ -136,8 +210,17 @@ def main(argv: list[str] | None = None) -> int:
         pass
     finally:
         seconds = time.monotonic() - start
-        print(json.dumps({"attack": args.attack, "published": published, "seconds": round(seconds, 3),
-                          "rate_hz": round(published / seconds, 1) if seconds > 0 else 0.0}), flush=True)
+        print(
+            json.dumps(
+                {
+                    "attack": args.attack,
+                    "published": published,
+                    "seconds": round(seconds, 3),
+                    "rate_hz": round(published / seconds, 1) if seconds > 0 else 0.0,
+                }
+            ),
+            flush=True,
+        )
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

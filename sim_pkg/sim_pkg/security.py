@@ -25,8 +25,14 @@ ENCLAVE_ROOT = "/uav_mpc"
 #: Enclave names: the four nodes and the launcher's recorder.
 ENCLAVES = ("sim", "enemy", "estimator", "planner", "recorder")
 #: Files ``ros2 security create_enclave`` writes into each enclave directory.
-ENCLAVE_FILES = ("cert.pem", "key.pem", "identity_ca.cert.pem", "permissions_ca.cert.pem",
-                 "governance.p7s", "permissions.p7s")
+ENCLAVE_FILES = (
+    "cert.pem",
+    "key.pem",
+    "identity_ca.cert.pem",
+    "permissions_ca.cert.pem",
+    "governance.p7s",
+    "permissions.p7s",
+)
 PKI_PLUGIN = b"builtin.PKI-DH"
 
 
@@ -58,7 +64,7 @@ def has_security_plugins(library: Path) -> bool:
         while chunk := fh.read(1 << 20):
             if PKI_PLUGIN in tail + chunk:
                 return True
-            tail = chunk[-len(PKI_PLUGIN):]
+            tail = chunk[-len(PKI_PLUGIN) :]
     return False
 
 
@@ -66,31 +72,42 @@ def check_middleware() -> None:
     """Raise SecurityUnavailable unless this ROS's Fast DDS has the security plugins."""
     libs = fastdds_libraries()
     if not libs:
-        raise SecurityUnavailable("--secure: no Fast DDS library found on LD_LIBRARY_PATH or in "
-                                  f"{Path(sys.prefix) / 'lib'}; SROS2 cannot be checked, refusing to run")
+        raise SecurityUnavailable(
+            "--secure: no Fast DDS library found on LD_LIBRARY_PATH or in "
+            f"{Path(sys.prefix) / 'lib'}; SROS2 cannot be checked, refusing to run"
+        )
     if not any(has_security_plugins(p) for p in libs):
         raise SecurityUnavailable(
             f"--secure: this ROS 2 middleware has no DDS Security plugins (no {PKI_PLUGIN.decode()} in "
             f"{', '.join(map(str, libs))}): the ros-jazzy-* wheels' Fast DDS is built without them. "
             "Run the secure stack on a ROS 2 install built with security, e.g. the ros:jazzy image "
-            "(docker/README.md); refusing to run unprotected")
+            "(docker/README.md); refusing to run unprotected"
+        )
 
 
 def check_keystore(keystore: Path) -> None:
     """Raise SecurityUnavailable naming every enclave file missing from ``keystore``."""
-    missing = [str(keystore / "enclaves" / ENCLAVE_ROOT.strip("/") / n / f)
-               for n in ENCLAVES for f in ENCLAVE_FILES
-               if not (keystore / "enclaves" / ENCLAVE_ROOT.strip("/") / n / f).is_file()]
+    missing = [
+        str(keystore / "enclaves" / ENCLAVE_ROOT.strip("/") / n / f)
+        for n in ENCLAVES
+        for f in ENCLAVE_FILES
+        if not (keystore / "enclaves" / ENCLAVE_ROOT.strip("/") / n / f).is_file()
+    ]
     if missing:
-        raise SecurityUnavailable(f"--secure {keystore}: keystore incomplete, missing {', '.join(missing[:6])}"
-                                  + (f" and {len(missing) - 6} more" if len(missing) > 6 else "")
-                                  + " (docker/sros2.sh makes it)")
+        raise SecurityUnavailable(
+            f"--secure {keystore}: keystore incomplete, missing {', '.join(missing[:6])}"
+            + (f" and {len(missing) - 6} more" if len(missing) > 6 else "")
+            + " (docker/sros2.sh makes it)"
+        )
 
 
 def secure_environment(keystore: Path) -> dict[str, str]:
     """Environment of a secured stack: the keystore, security on, Enforce."""
-    return {"ROS_SECURITY_KEYSTORE": str(keystore.resolve()), "ROS_SECURITY_ENABLE": "true",
-            "ROS_SECURITY_STRATEGY": "Enforce"}
+    return {
+        "ROS_SECURITY_KEYSTORE": str(keystore.resolve()),
+        "ROS_SECURITY_ENABLE": "true",
+        "ROS_SECURITY_STRATEGY": "Enforce",
+    }
 
 
 def prepare(keystore: str | Path) -> dict[str, str]:

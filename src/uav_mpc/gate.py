@@ -25,8 +25,12 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .assumptions import (COMMAND_BOX_TOLERANCE, MAX_INPUT_BURST, MAX_INPUT_RATE_HZ,
-                          REMATCH_SILENCE_S)
+from .assumptions import (
+    COMMAND_BOX_TOLERANCE,
+    MAX_INPUT_BURST,
+    MAX_INPUT_RATE_HZ,
+    REMATCH_SILENCE_S,
+)
 
 #: Reasons a command is refused, in report order.
 FOREIGN = "foreign publisher"
@@ -78,16 +82,21 @@ class SourceMatch:
             if not (silent and len(newcomers) == 1):
                 return None
             old, self.matched, self.last_heard = self.matched, newcomers[0], None
-            return (f"{self.expected}: publisher {old.hex()} silent for more than {self.silence_s:g} s; "
-                    f"now trusting {self.matched.hex()}")
+            return (
+                f"{self.expected}: publisher {old.hex()} silent for more than {self.silence_s:g} s; "
+                f"now trusting {self.matched.hex()}"
+            )
         if len(gids) == 1:
             old, self.matched, self.last_heard, self.ambiguous = self.matched, gids[0], None, False
             return f"{self.expected}: trusting publisher {self.matched.hex()}" + (
-                f" (publisher {old.hex()} left)" if old else "")
+                f" (publisher {old.hex()} left)" if old else ""
+            )
         was, self.matched, self.ambiguous = self.matched, None, len(gids) > 1
         if self.ambiguous:
-            return (f"{self.expected}: {len(gids)} publishers claim the name and none was matched "
-                    "before: trusting none")
+            return (
+                f"{self.expected}: {len(gids)} publishers claim the name and none was matched "
+                "before: trusting none"
+            )
         return f"{self.expected}: publisher {was.hex()} left; none yet" if was else None
 
     def trusts(self, gid: bytes) -> bool:
@@ -99,8 +108,9 @@ class SourceMatch:
             self.last_heard = now
 
 
-def command_rejection(trusted: bool, stamp: int, current: int, u: Sequence[float],
-                      accel_max: float) -> str | None:
+def command_rejection(
+    trusted: bool, stamp: int, current: int, u: Sequence[float], accel_max: float
+) -> str | None:
     """Why the simulator refuses command ``u`` (2,) m/s^2 stamped ``stamp`` (ns) at step stamp
     ``current`` (ns) with per-axis limit ``accel_max`` (m/s^2), or None to fly it."""
     if not trusted:
@@ -178,5 +188,7 @@ def nearest(positions: np.ndarray, to: np.ndarray, limit: int) -> np.ndarray:
     if len(positions) <= limit:
         return np.arange(len(positions))
     d = np.linalg.norm(np.asarray(positions, float) - np.asarray(to, float), axis=1)
-    d = np.where(np.isfinite(d), d, -1.0)  # a non-finite position is kept: the planner falls back on it
+    d = np.where(
+        np.isfinite(d), d, -1.0
+    )  # a non-finite position is kept: the planner falls back on it
     return np.sort(np.argsort(d, kind="stable")[:limit])

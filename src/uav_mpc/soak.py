@@ -95,7 +95,9 @@ def shm_segments(pid: int) -> set[str]:
         lines = Path(f"/proc/{pid}/maps").read_text().splitlines()
     except OSError:
         return set()
-    return {line.split()[-1] for line in lines if f"{SHM}/fastrtps_" in line and "_port" not in line}
+    return {
+        line.split()[-1] for line in lines if f"{SHM}/fastrtps_" in line and "_port" not in line
+    }
 
 
 def scenarios(seed: int, count: int, folder: Path) -> list[Path]:
@@ -121,7 +123,9 @@ def capped(path: Path, max_time: float | None, folder: Path) -> Path:
     return out
 
 
-def fly(scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: dict) -> MissionResult:
+def fly(
+    scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: dict
+) -> MissionResult:
     """One soak mission (module docstring)."""
     import yaml
 
@@ -129,15 +133,45 @@ def fly(scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: d
     max_time = float(s["max_time"])
     segments: set[str] = set()
     started = time.monotonic()
-    launch = subprocess.Popen([sys.executable, "-m", "uav_mpc.cli", "launch", str(scenario), "--realtime",
-                               "--record", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, start_new_session=True)
+    launch = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "uav_mpc.cli",
+            "launch",
+            str(scenario),
+            "--realtime",
+            "--record",
+            str(out),
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     lines: list[str] = []
-    reader = threading.Thread(target=lambda: lines.extend(line.rstrip("\n") for line in launch.stdout), daemon=True)
+    reader = threading.Thread(
+        target=lambda: lines.extend(line.rstrip("\n") for line in launch.stdout), daemon=True
+    )
     reader.start()
-    intruder = subprocess.Popen([sys.executable, "-m", INTRUDER_MODULE, attack, "--scenario", str(scenario),
-                                 "--rate", str(INTRUDER_RATE_HZ)], env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+    intruder = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            INTRUDER_MODULE,
+            attack,
+            "--scenario",
+            str(scenario),
+            "--rate",
+            str(INTRUDER_RATE_HZ),
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        start_new_session=True,
+    )
     victim = str(rng.choice(KILLABLE))
     kill_at = started + float(rng.uniform(5.0, 5.0 + max(1.0, 0.5 * max_time)))
     killed = ""
@@ -175,14 +209,23 @@ def fly(scenario: Path, out: Path, attack: str, rng: np.random.Generator, env: d
     summary = _read_json(out / "summary.json")
     held = _count_status(out / "trajectory.csv", "held")
     reasons = summary.get("rejected_command_reasons", {})
-    return MissionResult(scenario=s.get("name", scenario.stem), attack=attack, killed=killed, exit_code=code,
-                         reached_target=summary.get("reached_target"), end_reason=summary.get("end_reason", ""),
-                         steps=summary.get("steps", 0), held_steps=held,
-                         late_commands=int(reasons.get("for a past step", 0)),
-                         rejected_commands=int(summary.get("rejected_commands", 0)), intruder_rate_hz=rate,
-                         wall_s=round(time.monotonic() - started, 1),
-                         peak_rss_mb={k: round(v, 1) for k, v in sorted(peak.items())},
-                         leaked_processes=len(leaked), shm_left=sum(Path(s).exists() for s in segments))
+    return MissionResult(
+        scenario=s.get("name", scenario.stem),
+        attack=attack,
+        killed=killed,
+        exit_code=code,
+        reached_target=summary.get("reached_target"),
+        end_reason=summary.get("end_reason", ""),
+        steps=summary.get("steps", 0),
+        held_steps=held,
+        late_commands=int(reasons.get("for a past step", 0)),
+        rejected_commands=int(summary.get("rejected_commands", 0)),
+        intruder_rate_hz=rate,
+        wall_s=round(time.monotonic() - started, 1),
+        peak_rss_mb={k: round(v, 1) for k, v in sorted(peak.items())},
+        leaked_processes=len(leaked),
+        shm_left=sum(Path(s).exists() for s in segments),
+    )
 
 
 def _wait(p: subprocess.Popen) -> int:
@@ -221,9 +264,13 @@ def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = 
     out = Path(out)
     (out / "layouts").mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
-    env = {**os.environ, "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
-           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "PYTHONUNBUFFERED": "1",
-           "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(out / "ros_log")}
+    env = {
+        **os.environ,
+        "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "PYTHONUNBUFFERED": "1",
+        "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(out / "ros_log"),
+    }
     deadline = time.monotonic() + 60.0 * minutes
     files = scenarios(seed, max(1, int(minutes * 4) + 1), out / "layouts")
     results: list[MissionResult] = []
@@ -232,10 +279,13 @@ def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = 
         path = capped(files[i % len(files)], mission_time, out / "layouts")
         r = fly(path, out / f"mission-{i:03d}", ATTACKS[i % len(ATTACKS)], rng, env)
         results.append(r)
-        print(f"mission {i}: {r.scenario}, attack {r.attack} at {r.intruder_rate_hz:g}/s, killed {r.killed or '-'}: "
-              f"exit {r.exit_code}, {r.end_reason}, {r.steps} steps, {r.held_steps} held, "
-              f"{r.rejected_commands} commands rejected, peak RSS {r.peak_rss_mb} MB, "
-              f"{r.leaked_processes} processes left, {r.shm_left} shm segments left", flush=True)
+        print(
+            f"mission {i}: {r.scenario}, attack {r.attack} at {r.intruder_rate_hz:g}/s, killed {r.killed or '-'}: "
+            f"exit {r.exit_code}, {r.end_reason}, {r.steps} steps, {r.held_steps} held, "
+            f"{r.rejected_commands} commands rejected, peak RSS {r.peak_rss_mb} MB, "
+            f"{r.leaked_processes} processes left, {r.shm_left} shm segments left",
+            flush=True,
+        )
     report = {
         "minutes": minutes,
         "missions": len(results),
@@ -244,8 +294,10 @@ def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = 
         "late_commands": sum(r.late_commands for r in results),
         "held_steps": sum(r.held_steps for r in results),
         "rejected_commands": sum(r.rejected_commands for r in results),
-        "peak_rss_mb": {n: max(r.peak_rss_mb.get(n, 0.0) for r in results)
-                        for n in sorted({n for r in results for n in r.peak_rss_mb})},
+        "peak_rss_mb": {
+            n: max(r.peak_rss_mb.get(n, 0.0) for r in results)
+            for n in sorted({n for r in results for n in r.peak_rss_mb})
+        },
         "leaked_processes": sum(r.leaked_processes for r in results),
         "shm_left": sum(r.shm_left for r in results),
         "runs": [asdict(r) for r in results],

@@ -2,8 +2,9 @@
 
 - A planner whose estimate or enemy picture goes stale publishes the library's fallback and a
   diagnostics error naming what is stale (a planner node fed step by step by the test).
-- A NaN position fix published into a running stack is skipped by the estimator: predict only;
-  fixes off the sample grid or repeated are dropped, and a missing fix is predicted through.
+- A NaN position fix published into a running stack from outside it is dropped at the door
+  (sim_pkg.guarded); fixes off the sample grid or repeated are dropped, and a missing fix is
+  predicted through.
 - The planner or the estimator killed mid-mission is started again by the launcher; the
   simulator flies on its safe command meanwhile and says so, and the mission reaches the target.
 """
@@ -153,10 +154,12 @@ def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe,
 NAN_STEP = 60  # of head-on-30's 106: the fix for t = 30 s
 
 
-def test_a_nan_fix_in_a_running_stack_is_skipped_with_a_warning_and_the_estimate_only_predicts(probe, tmp_path):
-    """The NaN fix, published (latched) before the mission gets there, is the first for its stamp:
-    the estimator skips it, its estimate for that step is the prediction (position variance
-    grows instead of shrinking), the planner plans on, and the mission reaches the target."""
+def test_a_nan_fix_from_outside_the_stack_is_dropped_at_the_door_and_counted(probe, tmp_path):
+    """The NaN fix, published (latched) by the test before the mission gets there, comes from a
+    publisher that is not the simulator: the estimator drops it unread (counted, with a warning
+    naming the topic), the recorder does not record it, and the mission flies as without it.
+    (A non-finite fix from the simulator itself is skipped by the estimator, predict only:
+    tests/test_estimator.py, tests/test_reliability.py.)"""
     scenario = SCENARIOS / "head-on-30.yaml"
     dt = load_scenario(scenario).planner.dt
     t_nan = ifc.step_ns(NAN_STEP, dt)
@@ -168,17 +171,15 @@ def test_a_nan_fix_in_a_running_stack_is_skipped_with_a_warning_and_the_estimate
     assert not descendants(run.popen.pid)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["reached_target"] and summary["violation_steps"] == 0 and summary["fallback_steps"] == 0
+    assert summary["foreign_messages"].get(ifc.POSITION, 0) >= 1
     _, messages = read(out / "recording.mcap")
     fixes = [f for f in decode(messages, ifc.POSITION) if ifc.stamp_ns(f.header.stamp) == t_nan]
-    assert len(fixes) == 2 and math.isnan(fixes[0].point.x)  # ours first, then the simulator's
+    assert len(fixes) == 1 and math.isfinite(fixes[0].point.x)  # the simulator's only
     estimates = by_stamp(decode(messages, ifc.ESTIMATE))
-    var = {k: estimates[ifc.step_ns(k, dt)].pose.covariance[0] for k in (NAN_STEP - 1, NAN_STEP, NAN_STEP + 1)}
-    assert var[NAN_STEP] > var[NAN_STEP - 1] and var[NAN_STEP] > var[NAN_STEP + 1]  # predicted, then fused again
     assert all(math.isfinite(v) for e in estimates.values() for v in (e.pose.pose.position.x, e.twist.twist.linear.y))
-    assert by_stamp(decode(messages, ifc.PLANNER_STATUS))[t_nan].solver_status == "optimal"
     log = (out / "logs" / "estimator.log").read_text()
-    assert f"the fix for t = {NAN_STEP * dt:g} s is not finite: skipped, the estimate is the prediction" in log
-    assert f"a second fix for t = {NAN_STEP * dt:g} s: dropped" in log
+    assert "/uav/position: dropped 1 foreign publisher (only /sim)" in log
+    assert "is not finite" not in log
 
 
 def test_the_estimator_drops_off_grid_and_repeated_fixes_and_predicts_through_a_missing_one(probe, tmp_path):

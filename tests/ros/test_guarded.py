@@ -42,8 +42,15 @@ def test_only_the_trusted_node_gets_through_and_every_drop_is_counted(ros_env):
     impostor = None
     got = []
     try:
-        sub = GuardedSubscription(listener.node, String, "/chatter", QOS, lambda m, i: got.append((m.data, i)),
-                                  sources=("talker",), limits=Limits(max_bytes=1000))
+        sub = GuardedSubscription(
+            listener.node,
+            String,
+            "/chatter",
+            QOS,
+            lambda m, i: got.append((m.data, i)),
+            sources=("talker",),
+            limits=Limits(max_bytes=1000),
+        )
         ex = SingleThreadedExecutor(context=listener.context)
         ex.add_node(listener.node)
         pub_t = talker.node.create_publisher(String, "/chatter", QOS)
@@ -65,13 +72,18 @@ def test_only_the_trusted_node_gets_through_and_every_drop_is_counted(ros_env):
         pub_t.publish(String(data="talker last"))
         spin(ex, 10, lambda: got and got[-1][0] == "talker last")
         spin(ex, 0.5)
-        talker_gid = {bytes(p.endpoint_gid)[:16] for p in listener.node.get_publishers_info_by_topic("/chatter")
-                      if p.node_name == "talker"} & {i["publisher_gid"] for _, i in got}
+        talker_gid = {
+            bytes(p.endpoint_gid)[:16]
+            for p in listener.node.get_publishers_info_by_topic("/chatter")
+            if p.node_name == "talker"
+        } & {i["publisher_gid"] for _, i in got}
     finally:
         for p in (listener, talker, rogue, impostor):
             if p is not None:
                 p.close()
     assert [d for d, _ in got] == [f"talker {i}" for i in range(50)] + ["talker last"]
-    assert len(talker_gid) == 1, "every accepted sample carries the talker's GID as the graph lists it"
+    assert (
+        len(talker_gid) == 1
+    ), "every accepted sample carries the talker's GID as the graph lists it"
     assert sub.dropped.counts[FOREIGN] == 500 + 20
     assert sub.dropped.counts[OVERSIZED] == 1

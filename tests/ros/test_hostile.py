@@ -42,9 +42,14 @@ class Intruder:
     """``python -m sim_pkg.intruder ATTACK ...`` in its own session; ``stop()`` returns its JSON report."""
 
     def __init__(self, attack: str, *args: str, scenario=SCENARIO):
-        self.popen = subprocess.Popen([sys.executable, "-m", "sim_pkg.intruder", attack, "--scenario", str(scenario),
-                                       *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                      start_new_session=True, preexec_fn=lambda: os.nice(INTRUDER_NICE))
+        self.popen = subprocess.Popen(
+            [sys.executable, "-m", "sim_pkg.intruder", attack, "--scenario", str(scenario), *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+            preexec_fn=lambda: os.nice(INTRUDER_NICE),
+        )
 
     def stop(self) -> dict:
         self.popen.send_signal(signal.SIGINT)
@@ -67,8 +72,13 @@ def same_files(out, reference, name: str) -> None:
     flown, expected = read_csv(out / name), read_csv(reference / name)
     assert len(flown) == len(expected)
     for i, (a, b) in enumerate(zip(flown, expected)):
-        diff = {k: (a[k], b[k]) for k in b if k not in MEASURED and a[k] != b[k]
-                and not (isinstance(b[k], float) and np.isnan(b[k]) and np.isnan(a[k]))}
+        diff = {
+            k: (a[k], b[k])
+            for k in b
+            if k not in MEASURED
+            and a[k] != b[k]
+            and not (isinstance(b[k], float) and np.isnan(b[k]) and np.isnan(a[k]))
+        }
         assert not diff, f"{name} row {i}: {diff}"
 
 
@@ -76,35 +86,50 @@ def fly_with(tmp_path, attack: str, *args: str) -> tuple[dict, dict, str]:
     """head-on-30 through the stack with an intruder running: (summary, intruder report, output)."""
     intruder = Intruder(attack, *args)
     try:
-        rc, output = launch(str(SCENARIO), "--mode", "nominal", "--step-timeout", STEP_TIMEOUT_S, "--record",
-                            str(tmp_path / "run"))
+        rc, output = launch(
+            str(SCENARIO),
+            "--mode",
+            "nominal",
+            "--step-timeout",
+            STEP_TIMEOUT_S,
+            "--record",
+            str(tmp_path / "run"),
+        )
     finally:
         report = intruder.stop()
     assert rc == 0, output
     return json.loads((tmp_path / "run" / "summary.json").read_text()), report, output
 
 
-def test_a_rogue_commander_faster_than_the_planner_changes_nothing_and_is_counted(ros_env, tmp_path, headless):
+def test_a_rogue_commander_faster_than_the_planner_changes_nothing_and_is_counted(
+    ros_env, tmp_path, headless
+):
     summary, intruder, _ = fly_with(tmp_path, "commands", "--rate", "2000")
     same_files(tmp_path / "run", headless, "trajectory.csv")
-    assert intruder["published"] > 10 * summary["steps"], intruder  # far more commands than the planner's
+    assert (
+        intruder["published"] > 10 * summary["steps"]
+    ), intruder  # far more commands than the planner's
     assert summary["rejected_command_reasons"].get(FOREIGN, 0) > 0
     assert summary["rejected_commands"] == sum(summary["rejected_command_reasons"].values())
-    assert summary["foreign_messages"].get(ifc.COMMAND, 0) > 0  # seen by the recorder, not recorded
+    assert (
+        summary["foreign_messages"].get(ifc.COMMAND, 0) > 0
+    )  # seen by the recorder, not recorded
 
 
 def test_a_rogue_posing_as_the_planner_after_it_matched_is_refused(ros_env, tmp_path, headless):
     """A second node named ``planner`` joins at step 5: the simulator keeps the planner it matched."""
-    summary, intruder, _ = fly_with(tmp_path, "commands", "--rate", "2000", "--name", "planner",
-                                    "--join-at-step", "5")
+    summary, intruder, _ = fly_with(
+        tmp_path, "commands", "--rate", "2000", "--name", "planner", "--join-at-step", "5"
+    )
     same_files(tmp_path / "run", headless, "trajectory.csv")
     assert intruder["published"] > summary["steps"], intruder
     assert summary["rejected_command_reasons"].get(FOREIGN, 0) > 0
 
 
 @pytest.mark.parametrize("attack, topic", [("enemies", ifc.ENEMIES), ("status", ifc.MISSION)])
-def test_rogue_enemy_pictures_or_mission_statuses_change_nothing_and_are_counted(ros_env, tmp_path, headless,
-                                                                                  attack, topic):
+def test_rogue_enemy_pictures_or_mission_statuses_change_nothing_and_are_counted(
+    ros_env, tmp_path, headless, attack, topic
+):
     summary, intruder, _ = fly_with(tmp_path, attack, "--rate", "1000")
     same_files(tmp_path / "run", headless, "trajectory.csv")
     same_files(tmp_path / "run", headless, "enemies.csv")  # the true platforms, not the junk
@@ -120,8 +145,9 @@ def rss_mb(pid: int) -> float:
     return 0.0
 
 
-def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_and_memory_bounded(probe,
-                                                                                                  tmp_path):
+def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_and_memory_bounded(
+    probe, tmp_path
+):
     """Real time (dt 0.5 s) under junk on every stack topic and a flood of fixes from step 6 on:
     the planner sends one command per sample period, stamped t_k, and no node's memory grows
     by more than a bound from what it was at step 4."""
@@ -130,10 +156,15 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
     scenario = short_scenario(tmp_path, "head-on-30", 15.0)
     dt = load_scenario(scenario).planner.dt
     out = tmp_path / "run"
-    intruders = [Intruder(a, "--rate", "1e6", "--join-at-step", "6", scenario=scenario) for a in ("junk", "fixes")]
+    intruders = [
+        Intruder(a, "--rate", "1e6", "--join-at-step", "6", scenario=scenario)
+        for a in ("junk", "fixes")
+    ]
     run = Launch(str(scenario), "--mode", "nominal", "--realtime", "--record", str(out))
     steps = []
-    probe.node.create_subscription(MissionStatus, ifc.MISSION, lambda m: steps.append(m.step), ifc.STACK_QOS)
+    probe.node.create_subscription(
+        MissionStatus, ifc.MISSION, lambda m: steps.append(m.step), ifc.STACK_QOS
+    )
     peak, start = {}, {}
     try:
         pids = run.node_pids()
@@ -157,19 +188,33 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
     summary = json.loads((out / "summary.json").read_text())
     assert sum(summary["foreign_messages"].values()) > 0
     _, messages = read(out / "recording.mcap")
-    sent = sorted((lt, ifc.stamp_ns(c.header.stamp)) for (t, _, lt, _), c in zip(
-        [m for m in messages if m[0] == ifc.COMMAND], decode(messages, ifc.COMMAND)))
+    sent = sorted(
+        (lt, ifc.stamp_ns(c.header.stamp))
+        for (t, _, lt, _), c in zip(
+            [m for m in messages if m[0] == ifc.COMMAND], decode(messages, ifc.COMMAND)
+        )
+    )
     steps = summary["steps"] - 1
     t0 = sent[0][1]  # real time: stamps are wall times t_0 + k dt
-    assert [s - t0 for _, s in sent] == [ifc.step_ns(k, dt) for k in range(steps)], "one command per step, in order"
+    assert [s - t0 for _, s in sent] == [
+        ifc.step_ns(k, dt) for k in range(steps)
+    ], "one command per step, in order"
     rate = (len(sent) - 1) / ((sent[-1][0] - sent[0][0]) * 1e-9)
-    warns = [s for a in decode(messages, ifc.DIAGNOSTICS) for s in a.status
-             if s.name == "planner: inputs" and s.level == DiagnosticStatus.WARN]
-    assert any(ifc.ENEMIES in w.message and "only /enemy" in w.message for w in warns), [w.message for w in warns]
+    warns = [
+        s
+        for a in decode(messages, ifc.DIAGNOSTICS)
+        for s in a.status
+        if s.name == "planner: inputs" and s.level == DiagnosticStatus.WARN
+    ]
+    assert any(ifc.ENEMIES in w.message and "only /enemy" in w.message for w in warns), [
+        w.message for w in warns
+    ]
     growth = {n: round(peak[n] - start[n], 1) for n in start}
     held = [r["status"] for r in read_csv(out / "trajectory.csv")].count(HELD_STATUS)
-    print(f"flood {sum(r['rate_hz'] for r in reports):.0f} msg/s: commands at {rate:.2f}/s (1/dt = {1 / dt:g}), "
-          f"{held} of {steps} steps held, {summary['rejected_command_reasons'].get(STALE, 0)} late; "
-          f"RSS growth {growth} MB")
+    print(
+        f"flood {sum(r['rate_hz'] for r in reports):.0f} msg/s: commands at {rate:.2f}/s (1/dt = {1 / dt:g}), "
+        f"{held} of {steps} steps held, {summary['rejected_command_reasons'].get(STALE, 0)} late; "
+        f"RSS growth {growth} MB"
+    )
     assert rate == pytest.approx(1 / dt, rel=0.1)
     assert max(growth.values()) < MEMORY_GROWTH_MB, growth

@@ -18,20 +18,29 @@ def complete_keystore(root):
     return root
 
 
-def test_the_wheels_fast_dds_has_no_security_plugins_and_a_library_with_them_is_recognised(tmp_path):
+def test_the_wheels_fast_dds_has_no_security_plugins_and_a_library_with_them_is_recognised(
+    tmp_path,
+):
     libs = security.fastdds_libraries()
     assert libs and not any(security.has_security_plugins(p) for p in libs)
     lib = tmp_path / "libfastrtps.so.2.14"
-    lib.write_bytes(b"\0" * (1 << 20) + b"builtin.PKI-DH" + b"\0" * 100)  # the name across a chunk boundary
+    lib.write_bytes(
+        b"\0" * (1 << 20) + b"builtin.PKI-DH" + b"\0" * 100
+    )  # the name across a chunk boundary
     assert security.has_security_plugins(lib)
 
 
 def test_launch_secure_refuses_without_security_plugins_before_anything_starts(tmp_path):
     keystore = complete_keystore(tmp_path / "keystore")
     out = tmp_path / "out"
-    run = Launch(str(SCENARIOS / "head-on-30.yaml"), "--record", str(out), "--secure", str(keystore))
+    run = Launch(
+        str(SCENARIOS / "head-on-30.yaml"), "--record", str(out), "--secure", str(keystore)
+    )
     assert run.wait(60) == 2
-    assert "--secure: this ROS 2 middleware has no DDS Security plugins (no builtin.PKI-DH" in run.output
+    assert (
+        "--secure: this ROS 2 middleware has no DDS Security plugins (no builtin.PKI-DH"
+        in run.output
+    )
     assert "refusing to run unprotected" in run.output
     assert not out.exists() and not descendants(run.popen.pid)
 

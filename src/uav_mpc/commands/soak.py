@@ -11,23 +11,36 @@ def _minutes(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of minutes > 0, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected a number of minutes > 0, got {text!r}"
+        ) from None
     if not v > 0 or v == float("inf"):
         raise argparse.ArgumentTypeError(f"expected a number of minutes > 0, got {text!r}")
     return v
 
 
 def register(sub) -> None:
-    p = sub.add_parser("soak", help="fly missions through the ROS stack in real time under a flood and restarts",
-                       description="For M minutes of wall time, fly random layouts through `uav-mpc launch "
-                                   "--realtime`, each with one intruder flooding the domain and one SIGKILLed "
-                                   "planner or estimator; report missions flown, late commands, peak RSS per "
-                                   "node, leaked processes and shared-memory segments (DIR/soak.json).")
-    p.add_argument("--minutes", type=_minutes, required=True, help="wall time to keep flying missions")
+    p = sub.add_parser(
+        "soak",
+        help="fly missions through the ROS stack in real time under a flood and restarts",
+        description="For M minutes of wall time, fly random layouts through `uav-mpc launch "
+        "--realtime`, each with one intruder flooding the domain and one SIGKILLed "
+        "planner or estimator; report missions flown, late commands, peak RSS per "
+        "node, leaked processes and shared-memory segments (DIR/soak.json).",
+    )
+    p.add_argument(
+        "--minutes", type=_minutes, required=True, help="wall time to keep flying missions"
+    )
     p.add_argument("--out", default="runs/soak", help="output directory (default: runs/soak)")
-    p.add_argument("--seed", type=int, default=0, help="layouts, attacks and kill times (default: 0)")
-    p.add_argument("--mission-time", type=_minutes, metavar="S",
-                   help="cap each mission's max_time at S seconds (default: the layout's)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="layouts, attacks and kill times (default: 0)"
+    )
+    p.add_argument(
+        "--mission-time",
+        type=_minutes,
+        metavar="S",
+        help="cap each mission's max_time at S seconds (default: the layout's)",
+    )
     p.set_defaults(func=run)
 
 
@@ -36,5 +49,9 @@ def run(args) -> int:
 
     report = soak(args.minutes, Path(args.out), seed=args.seed, mission_time=args.mission_time)
     print(json.dumps({k: v for k, v in report.items() if k != "runs"}))
-    ok = report["missions"] > 0 and report["completed"] == report["missions"] and not report["leaked_processes"]
+    ok = (
+        report["missions"] > 0
+        and report["completed"] == report["missions"]
+        and not report["leaked_processes"]
+    )
     return 0 if ok else 1
