@@ -133,45 +133,15 @@ def fly(
     max_time = float(s["max_time"])
     segments: set[str] = set()
     started = time.monotonic()
-    launch = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "uav_mpc.cli",
-            "launch",
-            str(scenario),
-            "--realtime",
-            "--record",
-            str(out),
-        ],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        start_new_session=True,
-    )
+    launch = _start(["uav_mpc.cli", "launch", str(scenario), "--realtime", "--record", str(out)],
+                    env, subprocess.STDOUT)
     lines: list[str] = []
     reader = threading.Thread(
         target=lambda: lines.extend(line.rstrip("\n") for line in launch.stdout), daemon=True
     )
     reader.start()
-    intruder = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            INTRUDER_MODULE,
-            attack,
-            "--scenario",
-            str(scenario),
-            "--rate",
-            str(INTRUDER_RATE_HZ),
-        ],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-        start_new_session=True,
-    )
+    intruder = _start([INTRUDER_MODULE, attack, "--scenario", str(scenario),
+                       "--rate", str(INTRUDER_RATE_HZ)], env, subprocess.DEVNULL)
     victim = str(rng.choice(KILLABLE))
     kill_at = started + float(rng.uniform(5.0, 5.0 + max(1.0, 0.5 * max_time)))
     killed = ""
@@ -226,6 +196,12 @@ def fly(
         leaked_processes=len(leaked),
         shm_left=sum(Path(s).exists() for s in segments),
     )
+
+
+def _start(module_args: list[str], env: dict, stderr) -> subprocess.Popen:
+    """``python -m MODULE ARGS`` in its own session, its output readable as text."""
+    return subprocess.Popen([sys.executable, "-m", *module_args], env=env, stdout=subprocess.PIPE,
+                            stderr=stderr, text=True, start_new_session=True)
 
 
 def _wait(p: subprocess.Popen) -> int:
