@@ -1,4 +1,4 @@
-"""What a node accepts from the graph (uav_mpc.gate): expected publisher, current step, bounded volume."""
+"""What a node accepts from the graph (uav_mpc.gate): the expected publisher, the step, volume."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""summary.json's clearance comes from the scenario's true platforms, recomputed along the flown track."""
+"""summary.json's clearance comes from the scenario's true platforms, replayed along the track."""
 
 from pathlib import Path
 

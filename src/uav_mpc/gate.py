@@ -1,4 +1,4 @@
-"""What a node accepts from the graph (issue 12): the expected publisher, the current step, bounded volume.
+"""What a node accepts from the graph (issue 12): the expected publisher, the step, bounded volume.
 
 ROS-free: the ROS adapters (``uav_mpc_ros``) feed these classes with publisher ids (DDS GIDs
 as bytes) and the node names the graph reports, and act on the answers.
@@ -59,7 +59,7 @@ class Publisher:
 
 @dataclass
 class SourceMatch:
-    """The publisher of one topic that a node trusts: the one of node ``expected`` (module docstring).
+    """The publisher of one topic that a node trusts: that of node ``expected`` (module docstring).
 
     ``expected`` is a fully qualified node name (``"/planner"``), or ``ANY``. Times are wall
     seconds (monotonic).
@@ -83,8 +83,8 @@ class SourceMatch:
                 return None
             old, self.matched, self.last_heard = self.matched, newcomers[0], None
             return (
-                f"{self.expected}: publisher {old.hex()} silent for more than {self.silence_s:g} s; "
-                f"now trusting {self.matched.hex()}"
+                f"{self.expected}: publisher {old.hex()} silent for more than "
+                f"{self.silence_s:g} s; now trusting {self.matched.hex()}"
             )
         if len(gids) == 1:
             old, self.matched, self.last_heard, self.ambiguous = self.matched, gids[0], None, False
@@ -100,6 +100,7 @@ class SourceMatch:
         return f"{self.expected}: publisher {was.hex()} left; none yet" if was else None
 
     def trusts(self, gid: bytes) -> bool:
+        """Whether messages of publisher ``gid`` are taken."""
         return self.expected == ANY or gid == self.matched
 
     def heard(self, gid: bytes, now: float) -> None:
@@ -111,8 +112,11 @@ class SourceMatch:
 def command_rejection(
     trusted: bool, stamp: int, current: int, u: Sequence[float], accel_max: float
 ) -> str | None:
-    """Why the simulator refuses command ``u`` (2,) m/s^2 stamped ``stamp`` (ns) at step stamp
-    ``current`` (ns) with per-axis limit ``accel_max`` (m/s^2), or None to fly it."""
+    """Why the simulator refuses a command, or None to fly it.
+
+    ``u`` (2,) m/s^2 is stamped ``stamp`` (ns) and arrives at the step stamped ``current`` (ns);
+    ``accel_max`` (m/s^2) is the per-axis limit; ``trusted``: from the matched planner.
+    """
     if not trusted:
         return FOREIGN
     if stamp < current:
@@ -135,10 +139,12 @@ class Rejections:
     reported: int = 0
 
     def add(self, reason: str, n: int = 1) -> None:
+        """Count ``n`` more refused for ``reason``."""
         self.counts[reason] += n
 
     @property
     def total(self) -> int:
+        """All refused, whatever the reason."""
         return sum(self.counts.values())
 
     def changed(self) -> bool:
@@ -149,6 +155,7 @@ class Rejections:
         return True
 
     def text(self) -> str:
+        """The counts in words, the most frequent reason first."""
         return ", ".join(f"{n} {r}" for r, n in sorted(self.counts.items(), key=lambda kv: -kv[1]))
 
 
@@ -162,6 +169,7 @@ class RateLimit:
     last: float = math.nan
 
     def allow(self, now: float) -> bool:
+        """Whether one more message may pass at wall time ``now`` (s); it takes a token if so."""
         if math.isnan(self.tokens):
             self.tokens, self.last = self.burst, now
         self.tokens = min(self.burst, self.tokens + (now - self.last) * self.rate_hz)
@@ -173,8 +181,11 @@ class RateLimit:
 
 
 def bounded_put(by_stamp: dict, stamp: int, value, limit: int) -> int | None:
-    """Store ``value`` at ``stamp``; if that makes more than ``limit`` entries, drop the one stamped
-    farthest ahead (possibly this one). Returns the dropped stamp, or None."""
+    """Store ``value`` at ``stamp`` in a buffer of at most ``limit`` entries; the dropped stamp.
+
+    If the buffer then holds more than ``limit``, the entry stamped farthest ahead (possibly
+    this one) is dropped and its stamp returned; else None.
+    """
     by_stamp[stamp] = value
     if len(by_stamp) <= limit:
         return None
@@ -184,11 +195,9 @@ def bounded_put(by_stamp: dict, stamp: int, value, limit: int) -> int | None:
 
 
 def nearest(positions: np.ndarray, to: np.ndarray, limit: int) -> np.ndarray:
-    """Indices of the ``limit`` positions (n, 2) m nearest to ``to`` (2,) m, in their original order."""
+    """Indices of the ``limit`` positions (n, 2) m nearest to ``to`` (2,) m, in their order."""
     if len(positions) <= limit:
         return np.arange(len(positions))
     d = np.linalg.norm(np.asarray(positions, float) - np.asarray(to, float), axis=1)
-    d = np.where(
-        np.isfinite(d), d, -1.0
-    )  # a non-finite position is kept: the planner falls back on it
+    d = np.where(np.isfinite(d), d, -1.0)  # a non-finite position is kept: the planner falls back
     return np.sort(np.argsort(d, kind="stable")[:limit])

@@ -1,4 +1,4 @@
-"""Load and soak (issue 12): missions through the ROS stack, in real time, under attack and faults, for M minutes.
+"""Load and soak (issue 12): real-time missions through the ROS stack under attack and faults.
 
 Each mission: a random layout (uav_mpc.layouts when installed, else the thesis scenarios in
 turn), ``uav-mpc launch LAYOUT --realtime`` as a child process, one intruder flooding the domain
@@ -80,6 +80,7 @@ def processes_of(launcher_pid: int) -> dict[int, str]:
 
 
 def rss_mb(pid: int) -> float:
+    """Resident memory of process ``pid`` in MB (0 if it is gone)."""
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
             if line.startswith("VmRSS:"):
@@ -90,7 +91,7 @@ def rss_mb(pid: int) -> float:
 
 
 def shm_segments(pid: int) -> set[str]:
-    """The Fast DDS shared-memory segments (not the per-domain port queues) a process has mapped."""
+    """The Fast DDS shared-memory segments (not the per-domain port queues) a process maps."""
     try:
         lines = Path(f"/proc/{pid}/maps").read_text().splitlines()
     except OSError:
@@ -236,7 +237,7 @@ def _count_status(path: Path, status: str) -> int:
 
 
 def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = None) -> dict:
-    """Fly missions until ``minutes`` of wall time have passed; write out/soak.json; return its content."""
+    """Fly missions for ``minutes`` of wall time; write out/soak.json and return its content."""
     out = Path(out)
     (out / "layouts").mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -256,8 +257,8 @@ def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = 
         r = fly(path, out / f"mission-{i:03d}", ATTACKS[i % len(ATTACKS)], rng, env)
         results.append(r)
         print(
-            f"mission {i}: {r.scenario}, attack {r.attack} at {r.intruder_rate_hz:g}/s, killed {r.killed or '-'}: "
-            f"exit {r.exit_code}, {r.end_reason}, {r.steps} steps, {r.held_steps} held, "
+            f"mission {i}: {r.scenario}, attack {r.attack} at {r.intruder_rate_hz:g}/s, "
+            f"killed {r.killed or '-'}: exit {r.exit_code}, {r.end_reason}, {r.steps} steps, {r.held_steps} held, "
             f"{r.rejected_commands} commands rejected, peak RSS {r.peak_rss_mb} MB, "
             f"{r.leaked_processes} processes left, {r.shm_left} shm segments left",
             flush=True,

@@ -1,4 +1,4 @@
-"""``uav-mpc soak --minutes M [--out DIR] [--seed S] [--mission-time S]``: missions under attack and faults."""
+"""``uav-mpc soak --minutes M [--out DIR] [--seed S] [--mission-time S]``: missions under attack."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ def _minutes(text: str) -> float:
 
 
 def register(sub) -> None:
+    """Add the ``soak`` sub-command to the ``uav-mpc`` parser's sub-parsers ``sub``."""
     p = sub.add_parser(
         "soak",
         help="fly missions through the ROS stack in real time under a flood and restarts",
@@ -45,6 +46,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run the soak; exit status 0 if every mission ran to its end and no process was left."""
     from ..soak import soak
 
     report = soak(args.minutes, Path(args.out), seed=args.seed, mission_time=args.mission_time)
