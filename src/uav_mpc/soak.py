@@ -258,7 +258,8 @@ def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = 
         results.append(r)
         print(
             f"mission {i}: {r.scenario}, attack {r.attack} at {r.intruder_rate_hz:g}/s, "
-            f"killed {r.killed or '-'}: exit {r.exit_code}, {r.end_reason}, {r.steps} steps, {r.held_steps} held, "
+            f"killed {r.killed or '-'}: exit {r.exit_code}, {r.end_reason}, {r.steps} steps, "
+            f"{r.held_steps} held, "
             f"{r.rejected_commands} commands rejected, peak RSS {r.peak_rss_mb} MB, "
             f"{r.leaked_processes} processes left, {r.shm_left} shm segments left",
             flush=True,
