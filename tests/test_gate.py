@@ -35,15 +35,9 @@ def test_a_newcomer_with_the_same_name_does_not_replace_a_live_planner():
     m.update([Publisher("/planner", PLANNER)], now=0.0)
     m.heard(PLANNER, now=10.0)
     assert (
-        m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=10.5) is None
+        m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=10.5,
+                 sender=ROGUE) is None
     )
-    assert m.trusts(PLANNER) and not m.trusts(ROGUE)
-
-
-def test_a_planner_that_never_published_is_not_replaced_while_it_is_in_the_graph():
-    m = SourceMatch("/planner")
-    m.update([Publisher("/planner", PLANNER)], now=0.0)
-    m.update([Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=100.0)
     assert m.trusts(PLANNER) and not m.trusts(ROGUE)
 
 
@@ -52,8 +46,8 @@ def test_a_restarted_planner_replaces_a_silent_one_that_lingers_in_the_graph():
     m.update([Publisher("/planner", PLANNER)], now=0.0)
     m.heard(PLANNER, now=1.0)
     both = [Publisher("/planner", PLANNER), Publisher("/planner", RESTARTED)]
-    assert m.update(both, now=1.0 + REMATCH_SILENCE_S / 2) is None
-    assert "silent" in m.update(both, now=1.0 + 2 * REMATCH_SILENCE_S)
+    assert m.update(both, now=1.0 + REMATCH_SILENCE_S / 2, sender=RESTARTED) is None
+    assert "silent" in m.update(both, now=1.0 + 2 * REMATCH_SILENCE_S, sender=RESTARTED)
     assert m.trusts(RESTARTED) and not m.trusts(PLANNER)
 
 
@@ -66,12 +60,24 @@ def test_a_restarted_planner_is_trusted_once_the_dead_one_left_the_graph():
     assert m.trusts(RESTARTED)
 
 
-def test_two_strangers_claiming_the_name_at_once_are_both_refused():
+def test_a_matched_planner_that_never_published_is_replaced_by_one_that_does_after_the_silence():
+    """A planner SIGKILLed before its first command lingers in the graph; its restart takes over."""
     m = SourceMatch("/planner")
-    assert "none" in m.update(
-        [Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)], now=0.0
-    )
-    assert m.ambiguous and not m.trusts(PLANNER) and not m.trusts(ROGUE)
+    m.update([Publisher("/planner", PLANNER)], now=0.0)
+    both = [Publisher("/planner", PLANNER), Publisher("/planner", RESTARTED)]
+    assert m.update(both, now=REMATCH_SILENCE_S / 2, sender=RESTARTED) is None
+    assert "silent" in m.update(both, now=2 * REMATCH_SILENCE_S, sender=RESTARTED)
+    assert m.trusts(RESTARTED) and not m.trusts(PLANNER)
+
+
+def test_of_several_claimants_at_the_first_look_the_first_to_send_is_trusted():
+    m = SourceMatch("/planner")
+    both = [Publisher("/planner", PLANNER), Publisher("/planner", ROGUE)]
+    assert m.update(both, now=0.0) is None and not m.trusts(PLANNER) and not m.trusts(ROGUE)
+    assert "trusting" in m.update(both, now=0.1, sender=PLANNER)
+    assert m.trusts(PLANNER) and not m.trusts(ROGUE)
+    m.heard(PLANNER, now=0.2)
+    assert m.update(both, now=0.3, sender=ROGUE) is None and not m.trusts(ROGUE)
 
 
 def test_any_trusts_everyone():

@@ -9,7 +9,8 @@ ordinary rcl subscription: when the executor finds it ready, it takes every queu
 fills the publisher GID, and decides from the bytes and the GID alone, before deserialising:
 
 - a sample from a publisher other than the trusted one of the expected node
-  (uav_mpc.gate.SourceMatch, fed with ``get_publishers_info_by_topic``) is dropped: foreign;
+  (uav_mpc.gate.SourceMatch, fed with ``get_publishers_info_by_topic`` and the sample's
+  publisher) is dropped: foreign;
 - a sample from a publisher the graph does not name yet (discovery of node names lags behind
   the data) waits, at most ``UNIDENTIFIED_WAIT_S`` and ``UNIDENTIFIED_MAX`` samples, for the
   graph to say whose it is;
@@ -43,7 +44,6 @@ from uav_mpc.assumptions import (
     MAX_PENDING_STAMPS,
 )
 from uav_mpc.gate import (
-    AMBIGUOUS,
     ANY,
     FOREIGN,
     OVERSIZED,
@@ -235,7 +235,7 @@ class GuardedSubscription(Waitable):
 
     # --- the graph ------------------------------------------------------------------------
 
-    def refresh(self, now: float) -> None:
+    def refresh(self, now: float, sender: bytes | None = None) -> None:
         """Re-read the topic's publishers; re-match; log a change of trust."""
         self.refreshed = now
         pubs = [
@@ -244,7 +244,7 @@ class GuardedSubscription(Waitable):
         ]
         self.named = {p.gid for p in pubs if not p.node.endswith(UNKNOWN_NODE)}
         for m in self.matches:
-            text = m.update([p for p in pubs if p.gid in self.named], now)
+            text = m.update([p for p in pubs if p.gid in self.named], now, sender)
             if text:
                 self.node.get_logger().info(f"{self.topic_name}: {text}")
 
@@ -292,12 +292,12 @@ class GuardedSubscription(Waitable):
                     if now - self.refreshed > (
                         UNNAMED_REFRESH_S if gid not in self.named else GRAPH_REFRESH_S
                     ):
-                        self.refresh(now)
+                        self.refresh(now, gid)
                 if gid not in self.named:
                     self.wait_for_name(gid, now)
                     continue
                 if not self.trusts(gid):
-                    self.drop(AMBIGUOUS if any(m.ambiguous for m in self.matches) else FOREIGN)
+                    self.drop(FOREIGN)
                     continue
                 self.accept(gid, now, accepted)
         return accepted
@@ -355,6 +355,8 @@ class GuardedSubscription(Waitable):
         for gid, w in list(self.waiting.items()):
             if gid in self.named:
                 del self.waiting[gid]
+                if not self.trusts(gid):
+                    self.refresh(now, gid)  # the first claimant to send may be matched
                 for data, info in w.samples:
                     if self.trusts(gid) and self.rate.allow(now):
                         out.append((data, {**info, "publisher_gid": gid}))
@@ -386,7 +388,6 @@ class GuardedSubscription(Waitable):
             OVERSIZED: f"limit {self.limits.max_bytes} bytes",
             RATE: f"limit {self.limits.rate_hz:g}/s, " f"burst {self.limits.burst:g}",
             FOREIGN: "only " + ", ".join(m.expected for m in self.matches),
-            AMBIGUOUS: "several publishers claim " + ", ".join(m.expected for m in self.matches),
             **self.limit_texts,
         }.get(reason, "")
 

@@ -3,11 +3,12 @@
 ROS-free: the ROS adapters (``uav_mpc_ros``) feed these classes with publisher ids (DDS GIDs
 as bytes) and the node names the graph reports, and act on the answers.
 
-- :class:`SourceMatch`: which publisher of a topic is the expected node's. The first publisher
-  that the graph lists under the expected node name is matched and trusted; a newcomer with the
-  same name replaces it only once the matched one has left the graph, or has been silent for
-  ``REMATCH_SILENCE_S`` after publishing (a restarted planner; the dead one lingers in the graph
-  until its DDS lease expires). Several newcomers at once: none is trusted (ambiguous).
+- :class:`SourceMatch`: which publisher of a topic is the expected node's. A lone publisher the
+  graph lists under the expected node name is matched and trusted, of several the first to
+  send; a newcomer with the same name replaces it only once the matched one has left the graph,
+  or has been silent for ``REMATCH_SILENCE_S`` (since its last sample or its match) while the
+  newcomer sends (a restarted planner: the dead one lingers in the graph until its DDS lease
+  expires, and may have died before its first command).
 - :func:`command_rejection`: why the simulator refuses a command (foreign publisher, not for
   the current step, non-finite, outside the acceleration box), or None.
 - :class:`Rejections`: counts by reason, for ``/diagnostics`` and ``summary.json``.
@@ -43,7 +44,6 @@ COMMAND_REASONS = (FOREIGN, STALE, AHEAD, NON_FINITE, OUT_OF_BOX)
 #: Reasons any input message is dropped before its node looks at it.
 OVERSIZED = "oversized"
 RATE = "over the rate limit"
-AMBIGUOUS = "ambiguous publisher"
 
 #: A SourceMatch that trusts every publisher (replays and tests that feed a node by hand).
 ANY = "*"
@@ -68,36 +68,41 @@ class SourceMatch:
     expected: str
     silence_s: float = REMATCH_SILENCE_S
     matched: bytes | None = None
-    last_heard: float | None = None  # when the matched publisher last sent (None: never)
-    ambiguous: bool = False
+    last_heard: float = -math.inf  # when the matched publisher last sent, or was matched
 
-    def update(self, publishers: Iterable[Publisher], now: float) -> str | None:
-        """Re-match from the graph's current publishers; a sentence when the match changed."""
+    def update(self, publishers: Iterable[Publisher], now: float,
+               sender: bytes | None = None) -> str | None:
+        """Re-match from the graph's publishers and the ``sender`` of a sample; a sentence if changed.
+
+        The matched publisher stays while the graph lists it, unless it has been silent for
+        ``silence_s`` (since its last sample, or since it was matched) and another publisher
+        of the expected name sends. Unmatched, a lone claimant of the name is matched, and of
+        several the first to send.
+        """
         if self.expected == ANY:
             return None
         gids = [p.gid for p in publishers if p.node == self.expected]
         if self.matched in gids:
-            newcomers = [g for g in gids if g != self.matched]
-            silent = self.last_heard is not None and now - self.last_heard > self.silence_s
-            if not (silent and len(newcomers) == 1):
+            if sender is None or sender == self.matched or sender not in gids:
                 return None
-            old, self.matched, self.last_heard = self.matched, newcomers[0], None
-            return (
-                f"{self.expected}: publisher {old.hex()} silent for more than "
-                f"{self.silence_s:g} s; now trusting {self.matched.hex()}"
-            )
-        if len(gids) == 1:
-            old, self.matched, self.last_heard, self.ambiguous = self.matched, gids[0], None, False
-            return f"{self.expected}: trusting publisher {self.matched.hex()}" + (
-                f" (publisher {old.hex()} left)" if old else ""
-            )
-        was, self.matched, self.ambiguous = self.matched, None, len(gids) > 1
-        if self.ambiguous:
-            return (
-                f"{self.expected}: {len(gids)} publishers claim the name and none was matched "
-                "before: trusting none"
-            )
-        return f"{self.expected}: publisher {was.hex()} left; none yet" if was else None
+            if now - self.last_heard <= self.silence_s:
+                return None
+            old = self._match(sender, now)
+            return (f"{self.expected}: publisher {old.hex()} silent for more than "
+                    f"{self.silence_s:g} s; now trusting {sender.hex()}")
+        choice = gids[0] if len(gids) == 1 else sender if sender in gids else None
+        if choice is None:
+            if self.matched is None:
+                return None
+            old, self.matched = self.matched, None
+            return f"{self.expected}: publisher {old.hex()} left; none yet"
+        old = self._match(choice, now)
+        return f"{self.expected}: trusting publisher {choice.hex()}" + (
+            f" (publisher {old.hex()} left)" if old else "")
+
+    def _match(self, gid: bytes, now: float) -> bytes | None:
+        old, self.matched, self.last_heard = self.matched, gid, now
+        return old
 
     def trusts(self, gid: bytes) -> bool:
         """Whether messages of publisher ``gid`` are taken."""
