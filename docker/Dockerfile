@@ -1,7 +1,8 @@
 # The ROS 2 stack on the official ROS 2 Jazzy image (Ubuntu 24.04, Python 3.12): colcon builds the
-# interface package and the three node packages, pip installs the core library, and the
-# container flies thesis-7.1 with the minmax planner through `uav-mpc launch --secure` (what
-# `make run` does, with SROS2: a keystore made at build time, one enclave per node, Enforce).
+# interface package, the contract, the three node packages and the bring-up, pip installs the
+# core library, and the container flies thesis-7.1 with the minmax planner through
+# `uav-mpc launch --secure` (what `make run` does, with SROS2: a keystore made at build time,
+# one enclave per node, Enforce).
 #
 #   docker build -f docker/Dockerfile -t uav-mpc .          # from the repository root
 #   docker run --rm -v "$PWD/runs:/ws/src/uav_mpc/runs" uav-mpc
@@ -25,13 +26,16 @@ COPY . .
 # The core library and the recorder's readers/writers from the package index, keeping apt's numpy.
 RUN echo "numpy<2" > /tmp/constraints.txt \
     && pip3 install --break-system-packages --no-cache-dir -c /tmp/constraints.txt \
-         cvxpy clarabel daqp osqp filterpy tqdm threadpoolctl mcap mcap-ros2-support rosbags \
+         cvxpy clarabel daqp osqp filterpy tqdm threadpoolctl dask distributed mcap mcap-ros2-support \
+         rosbags \
     && pip3 install --break-system-packages --no-cache-dir --no-deps .
 
-# uav_mpc_msgs (ament_cmake) and sim_pkg, enemy_pkg, planner_pkg (ament_python).
+# uav_mpc_msgs (ament_cmake), the contract uav_mpc_ros, sim_pkg, enemy_pkg, planner_pkg and the
+# bring-up uav_mpc_bringup (ament_python; its entry point registers `uav-mpc launch`).
 WORKDIR /ws
 RUN source /opt/ros/jazzy/setup.bash \
-    && colcon build --base-paths src/uav_mpc/msgs src/uav_mpc/sim_pkg src/uav_mpc/enemy_pkg src/uav_mpc/planner_pkg
+    && colcon build --base-paths src/uav_mpc/msgs src/uav_mpc/uav_mpc_ros src/uav_mpc/sim_pkg \
+         src/uav_mpc/enemy_pkg src/uav_mpc/planner_pkg src/uav_mpc/uav_mpc_bringup
 
 # SROS2: keystore and the enclaves /uav_mpc/{sim,enemy,estimator,planner,recorder} with the
 # permissions of docker/sros2_policy.xml (a demonstration keystore inside the image: for a real

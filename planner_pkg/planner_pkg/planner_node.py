@@ -11,6 +11,9 @@ predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with 
 command applied before t_k, and plans only while the status says RUNNING, so the last step of a
 mission is never planned; without it (a replay, a real vehicle) estimate and platforms suffice.
 
+Which step to plan, restart gating and staleness are the core's uav_mpc.scheduler.InputScheduler
+(unit-tested without DDS); this node feeds it its messages and publishes what it plans.
+
 Stale inputs: time here is the stamps' ROS time, and "now" is the newest step the simulator
 announced (the newest estimate or platforms without a simulator). When the newest estimate or
 enemy picture is more than two sample periods older than now, the planner publishes for now
@@ -38,12 +41,12 @@ rebuilt then (its deflection sides start afresh). The numeric parameters default
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
 
-Bounded inputs (issue 12): each input is a guarded subscription (sim_pkg.guarded) that takes
+Bounded inputs (issue 12): each input is a guarded subscription (uav_mpc_ros.guarded) that takes
 only the messages of its node (``source_sim``, ``source_estimator``, ``source_enemy``), at most
-``max_message_bytes`` each and ``max_input_rate`` per second; at most ``max_pending`` messages per
-input wait for their partners (the one stamped farthest ahead is dropped); an enemy picture of
-more than ``max_platforms`` keeps the nearest to the estimate. Every drop is counted and reported
-as a diagnostics WARN naming the topic and the limit (at most once a second).
+``max_message_bytes`` each and ``max_input_rate`` per second; at most ``max_pending`` messages
+per input wait in the scheduler (the one stamped farthest ahead is dropped); an enemy picture of
+more than ``max_platforms`` keeps the nearest to the estimate. Every drop is counted and
+reported as a diagnostics WARN naming the topic and the limit (at most once a second).
 
 BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
 OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
@@ -51,7 +54,6 @@ OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -61,42 +63,33 @@ from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sim_pkg import interfaces as ifc
-from sim_pkg.guarded import Guard, guard_params
 from threadpoolctl import threadpool_info, threadpool_limits
-from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
-from uav_mpc.gate import bounded_put, nearest
-from uav_mpc.model import NU, UPREV
-from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
-from uav_mpc.scenario import MODES, Scenario, ScenarioError, load_scenario
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
+from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
+from uav_mpc.gate import nearest
+from uav_mpc.model import NU
+from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
+from uav_mpc.rules import MODE, MODES
+from uav_mpc.scenario import Scenario, ScenarioError, load_scenario
+from uav_mpc.scheduler import InputScheduler
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros.guarded import Guard, guard_params
+
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
-STALE_PERIODS = 2  # an input older than this many sample periods is stale (issue 5)
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
 PENDING = "beyond the waiting limit"
 
 
-def _mode_check(v: str) -> str | None:
-    return None if v in MODES else f"expected one of {', '.join(MODES)}, got {v!r}"
-
-
-def _deflection_check(v: float) -> str | None:
-    return None if math.isfinite(v) and 0 <= v < 90 else f"expected degrees in [0, 90), got {v!r}"
-
-
-def _bound_check(v: float) -> str | None:
-    return None if math.isfinite(v) and v >= 0 else f"expected a finite number >= 0 (m/s^2), got {v!r}"
-
-
-def _horizon_check(v: int) -> str | None:
-    return None if 1 <= v <= MAX_HORIZON else f"expected an integer in [1, {MAX_HORIZON}], got {v!r}"
+def _field_check(name: str):
+    """The check of a parameter that is the PlannerSetup field ``name``: the set-up's own rule."""
+    return lambda v: PlannerSetup.problem(name, v)
 
 
 def planner_setup(values: dict) -> tuple[Scenario, PlannerSetup]:
-    """The scenario and planner set-up that the parameter ``values`` describe (raises ValueError)."""
+    """The scenario and planner set-up the parameter ``values`` describe (raises ValueError)."""
     s = load_scenario(values["scenario"])
     setup = PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
                                        deflection_deg=values["deflection_deg"],
@@ -122,36 +115,49 @@ class PlannerNode(Node):
         s = load_scenario(self.get_parameter("scenario").value)
         p = s.planner
         self.params.declare(
-            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", _mode_check),
-            ifc.Param("horizon", p.horizon, "prediction horizon N (steps)", _horizon_check, (1, MAX_HORIZON)),
-            ifc.Param("q", p.q, "weight on the position error (> 0)", ifc.positive, (1e-9, 1e9)),
-            ifc.Param("r", p.r, "weight on the input increments (> 0)", ifc.positive, (1e-9, 1e9)),
-            ifc.Param("deflection_deg", p.deflection_deg, "head-on deflection angle (deg, 0 = off)",
-                      _deflection_check, (0.0, 90.0)),
-            ifc.Param("disturbance_bound", s.disturbance_bound, "per-axis disturbance bound minmax assumes (m/s^2)",
-                      _bound_check, (0.0, 1e3)),
-            ifc.Param("max_platforms", MAX_PLATFORMS, "most platforms planned against; a bigger picture keeps "
-                      "the nearest", range=(1, 2**31 - 1), read_only=True),
+            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", MODE.reason),
+            ifc.Param(
+                "horizon",
+                p.horizon,
+                "prediction horizon N (steps)",
+                _field_check("horizon"),
+                (1, MAX_HORIZON),
+            ),
+            ifc.Param(
+                "q", p.q, "weight on the position error (> 0)", _field_check("q"), (1e-9, 1e9)
+            ),
+            ifc.Param(
+                "r", p.r, "weight on the input increments (> 0)", _field_check("r"), (1e-9, 1e9)
+            ),
+            ifc.Param(
+                "deflection_deg",
+                p.deflection_deg,
+                "head-on deflection angle (deg, 0 = off)",
+                _field_check("deflection_deg"),
+                (0.0, 90.0),
+            ),
+            ifc.Param(
+                "disturbance_bound",
+                s.disturbance_bound,
+                "per-axis disturbance bound minmax assumes (m/s^2)",
+                _field_check("disturbance_bound"),
+                (0.0, 1e3),
+            ),
+            ifc.Param("max_platforms", MAX_PLATFORMS, "most platforms planned against; a bigger "
+                      "picture keeps the nearest", range=(1, 2**31 - 1), read_only=True),
             *guard_params(("sim", "estimator", "enemy")),
         )
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None
         self.scenario = s
         self.rebuild = True  # build the planner at the next control step
-        self.started_ns = time.time_ns()  # messages published before this (wall time) are the mission's past
-        self.last_stamp = -1
-        self.running: dict[int, int] | None = None  # stamp -> step said RUNNING (None: no simulator heard)
-        self.live: set[int] = set()  # stamps of the RUNNING statuses published while this process listens
-        self.now = -1  # newest step stamp heard live (module docstring)
-        self.first_live: int | None = None
-        self.t0 = 0  # stamp of the mission's step 0 (from /mission/status), for mission times in messages
+        # messages published before this (wall time) are the mission's past
+        self.started_ns = time.time_ns()
+        self.inputs = InputScheduler(p.dt, self.get_parameter("max_pending").value)
+        self.max_platforms = self.get_parameter("max_platforms").value
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.stale: list[str] = []  # what was stale at the last step
-        # Inputs by stamp: those not planned yet, and the newest of the planned ones.
-        self.estimates: dict[int, np.ndarray] = {}  # stamp -> [x, y, vx, vy]
-        self.enemies: dict[int, list[EnemyObservation]] = {}
-        self.applied: dict[int, np.ndarray] = {}  # stamp -> command applied from it (the sim's, else ours)
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.STACK_QOS)  # noqa: E731
         self.pub_cmd = pub(AccelStamped, ifc.COMMAND)
         self.pub_status = pub(PlannerStatus, ifc.PLANNER_STATUS)
@@ -159,15 +165,20 @@ class PlannerNode(Node):
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.guard = Guard(self, self.pub_diag, "planner")
-        self.max_platforms = self.get_parameter("max_platforms").value
-        self.inputs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
+        self.subs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
             (ifc.ESTIMATE, Odometry, self.on_estimate), (ifc.ENEMIES, EnemyArray, self.on_enemies),
-            (ifc.MISSION, MissionStatus, self.on_mission), (ifc.APPLIED, AccelStamped, self.on_applied))}
-        self.inputs[ifc.ENEMIES].limit_texts[TRUNCATED] = f"limit {self.max_platforms} platforms, the nearest kept"
-        for sub in self.inputs.values():
-            sub.limit_texts[PENDING] = f"limit {self.guard.max_pending} waiting"
+            (ifc.MISSION, MissionStatus, self.on_mission),
+            (ifc.APPLIED, AccelStamped, self.on_applied))}
+        self.subs[ifc.ENEMIES].limit_texts[TRUNCATED] = (
+            f"limit {self.max_platforms} platforms, the nearest kept")
+        for sub in self.subs.values():
+            sub.limit_texts[PENDING] = f"limit {self.inputs.max_pending} waiting"
         self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        blas = ", ".join(f"{i['internal_api']} {i['num_threads']}" for i in threadpool_info() if i["user_api"] == "blas")
+        blas = ", ".join(
+            f"{i['internal_api']} {i['num_threads']}"
+            for i in threadpool_info()
+            if i["user_api"] == "blas"
+        )
         self.get_logger().info(f"BLAS threads: {blas or 'none'}")
 
     def on_parameters_set(self, params) -> None:
@@ -175,153 +186,107 @@ class PlannerNode(Node):
         self.get_logger().info("accepted " + ", ".join(f"{p.name} = {p.value}" for p in params)
                                + ": applied at the next control step")
 
-    # --- inputs ---------------------------------------------------------------------------
+    # --- inputs: into the scheduler -------------------------------------------------------
 
-    def hold(self, topic: str, by_stamp: dict, stamp: int, value) -> bool:
-        """Keep an input until it is planned, within max_pending (else counted as dropped); False if dropped."""
-        dropped = bounded_put(by_stamp, stamp, value, self.guard.max_pending)
-        if dropped is not None:
-            self.inputs[topic].drop(PENDING)
-        return dropped != stamp
+    def live(self, info) -> bool:
+        """Whether a message was published while this process listens (not the latched past)."""
+        return info["source_timestamp"] >= self.started_ns
+
+    def held(self, topic: str, kept: bool) -> None:
+        """Count an input the scheduler dropped (max_pending)."""
+        if not kept:
+            self.subs[topic].drop(PENDING)
 
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
-        stamp = ifc.stamp_ns(msg.header.stamp)
-        if self.hold(ifc.ESTIMATE, self.estimates, stamp, np.array([p.x, p.y, v.x, v.y])):
-            self.heard(stamp, info, announces=self.running is None)
+        stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
+        self.held(ifc.ESTIMATE, self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
-        seen = [EnemyObservation(e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed)
-                for e in msg.enemies]
-        if len(seen) > self.max_platforms:
-            near = self.estimates.get(stamp, self.estimates[max(self.estimates)] if self.estimates else None)
-            at = self.scenario.uav.position if near is None else near[:2]
-            seen = [seen[i] for i in nearest(np.array([e.position for e in seen]), at, self.max_platforms)]
-            self.inputs[ifc.ENEMIES].drop(TRUNCATED)
-        if self.hold(ifc.ENEMIES, self.enemies, stamp, seen):
-            self.heard(stamp, info, announces=self.running is None)
+        enemies = [
+            EnemyObservation(
+                e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
+            )
+            for e in msg.enemies
+        ]
+        if len(enemies) > self.max_platforms:
+            at = self.inputs.position_near(stamp)
+            at = self.scenario.uav.position if at is None else at
+            keep = nearest(np.array([e.position for e in enemies]), at, self.max_platforms)
+            enemies = [enemies[i] for i in keep]
+            self.subs[ifc.ENEMIES].drop(TRUNCATED)
+        self.held(ifc.ENEMIES, self.inputs.platforms(stamp, enemies, self.live(info)))
         self.step()
 
     def on_mission(self, msg: MissionStatus, info) -> None:
-        self.running = self.running or {}
-        if msg.state == MissionStatus.RUNNING:
-            stamp = ifc.stamp_ns(msg.header.stamp)
-            if not self.hold(ifc.MISSION, self.running, stamp, msg.step):
-                return
-            self.t0 = stamp - ifc.step_ns(msg.step, self.scenario.planner.dt)
-            if self.heard(stamp, info, announces=True):
-                self.live.add(stamp)
-                self.live &= self.running.keys()
+        running = msg.state == MissionStatus.RUNNING
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        self.held(ifc.MISSION, self.inputs.status(stamp, msg.step, running, self.live(info)))
+        if running:
             self.step()
 
     def on_applied(self, msg: AccelStamped, info) -> None:
-        u = np.array([msg.accel.linear.x, msg.accel.linear.y])
-        self.hold(ifc.APPLIED, self.applied, ifc.stamp_ns(msg.header.stamp), u)
+        u = [msg.accel.linear.x, msg.accel.linear.y]
+        self.held(ifc.APPLIED, self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp), u))
         self.step()
-
-    def heard(self, stamp: int, info, announces: bool) -> bool:
-        """Whether a message was published while this process listens (not the latched past); if it
-        announces a step, advance "now" to it."""
-        live = info["source_timestamp"] >= self.started_ns
-        if announces and live:
-            self.now = max(self.now, stamp)
-            self.first_live = stamp if self.first_live is None else min(self.first_live, stamp)
-        return live
 
     # --- the control step -----------------------------------------------------------------
 
     def time(self, stamp: int) -> str:
         """Mission time of a stamp (s), for messages."""
-        return f"{(stamp - self.t0) * 1e-9:.9g}"
-
-    def dt_ns(self) -> int:
-        return ifc.step_ns(1, self.scenario.planner.dt)
-
-    def applied_before(self, t: int) -> np.ndarray | None:
-        """The command applied from the step before stamp t (m/s^2), if known."""
-        before = [s for s in self.applied if s < t]
-        if not before or t - max(before) > 1.5 * self.dt_ns():
-            return None
-        return self.applied[max(before)]
-
-    def may_plan(self, t: int) -> bool:
-        """With a simulator: step t was announced RUNNING while this process listens (or is step 0,
-        which the simulator waits for however long), and the command applied before it is known.
-
-        A restarted planner so never plans the latched past: its first step is the next one the
-        simulator announces (the current one, already waited for, is flown on the safe command).
-        """
-        if self.running is None:
-            return True
-        if t not in self.running:
-            return False
-        return self.running[t] == 0 or (t in self.live and self.applied_before(t) is not None)
+        return f"{self.inputs.mission_time(stamp):.9g}"
 
     def step(self) -> None:
-        """Plan for the newest stamp that has an estimate, the platforms (and a RUNNING status); drop older inputs."""
-        ready = [t for t in self.estimates if t in self.enemies and t > self.last_stamp and self.may_plan(t)]
-        if not ready:
+        """Plan the scheduler's next step, if any."""
+        step = self.inputs.next_step()
+        if step is None:
             return
-        stamp = max(ready)
-        prev = self.applied_before(stamp)
-        x = np.concatenate([self.estimates[stamp], np.zeros(NU) if prev is None else prev])
-        enemies = self.enemies[stamp]
+        stamp, x, enemies = step
         self.take(stamp)
         if self.stale:
-            self.get_logger().info(f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning")
+            self.get_logger().info(
+                f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning"
+            )
             self.stale, self.reported = [], None
         self.publish(stamp, self.planner.plan(x, enemies))
 
     def check_stale(self) -> None:
-        """Wall tick: the fallback for "now" if its estimate or enemy picture is more than two periods old."""
-        t = self.now
-        if t <= self.last_stamp or self.first_live is None:
+        """Wall tick: the fallback for "now" if an input is stale (module docstring)."""
+        stale = self.inputs.stale()
+        if stale is None:
             return
-        limit = t - STALE_PERIODS * self.dt_ns()
-        newest = {"estimate": _newest(self.estimates, t), "enemy picture": _newest(self.enemies, t)}
-        stale = [name for name, te in newest.items() if max(te, self.first_live) < limit]
-        if not stale:
-            return
+        t, newest = stale.t, stale.newest
         self.take(t)
-        x = self.predicted(t)
-        what = " and ".join(f"{name} (newest " + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0
-                                                  else "none)") for name in stale)
-        text = (f"no fresh {what} at t = {self.time(t)} s: "
-                + ("fallback (clamped K_cl feedback)" if x is not None else "no estimate to fall back from"))
-        if stale != self.stale:
+        x = self.inputs.predicted(t, self.planner.model)
+        what = " and ".join(
+            f"{name} (newest "
+            + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0 else "none)")
+            for name in stale.names
+        )
+        text = f"no fresh {what} at t = {self.time(t)} s: " + (
+            "fallback (clamped K_cl feedback)"
+            if x is not None
+            else "no estimate to fall back from"
+        )
+        if stale.names != self.stale:
             self.get_logger().error(text)
-        self.stale = stale
+        self.stale = stale.names
         if x is not None:
             self.publish(t, self.planner.fallback(x), stale=True)
-        status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name="planner", hardware_id="planner", message=text,
-                                  values=[KeyValue(key="stale", value=", ".join(stale))])
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR,
+            name="planner",
+            hardware_id="planner",
+            message=text,
+            values=[KeyValue(key="stale", value=", ".join(stale.names))],
+        )
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))
 
-    def predicted(self, t: int) -> np.ndarray | None:
-        """The newest estimate predicted to stamp t with the commands applied since (A.1): x (6,), or None."""
-        te = _newest(self.estimates, t)
-        if te < 0:
-            return None
-        prev = self.applied_before(te)
-        x = np.concatenate([self.estimates[te], np.zeros(NU) if prev is None else prev])
-        applied = [self.applied[s] for s in sorted(self.applied) if te <= s < t]
-        m = self.planner.model
-        for i in range(round((t - te) / self.dt_ns())):
-            u = applied[i] if i < len(applied) else x[UPREV]
-            x = m.A @ x + m.B @ (u - x[UPREV])
-        return x
-
     def take(self, stamp: int) -> None:
-        """Make stamp the step being planned: forget older inputs but the newest, rebuild the planner if due."""
-        self.last_stamp = stamp
-        self.estimates, self.enemies = _since_newest(self.estimates, stamp), _since_newest(self.enemies, stamp)
-        if self.running is not None:
-            self.running = {t: k for t, k in self.running.items() if t > stamp}
-            self.live = {t for t in self.live if t > stamp}
-        keep = min(stamp, _newest(self.estimates, stamp)) - 2 * self.dt_ns()
-        self.applied = {t: u for t, u in self.applied.items() if t >= keep}
+        """Make stamp the step being planned (older inputs are dropped); rebuild if due."""
+        self.inputs.take(stamp)
         if self.rebuild:
             self.build()
 
@@ -332,16 +297,21 @@ class PlannerNode(Node):
         try:
             self.scenario, setup = planner_setup(values)
             self.planner = make_planner(values["mode"], setup)
+            self.inputs.dt = setup.dt
         except (ScenarioError, ValueError) as exc:
             if self.planner is None:
                 raise
-            self.get_logger().error(f"cannot rebuild the planner ({exc}); keeping {self.planner.name}")
+            self.get_logger().error(
+                f"cannot rebuild the planner ({exc}); keeping {self.planner.name}"
+            )
             return
-        self.get_logger().info(f"planner {values['mode']}: N = {setup.horizon}, q = {setup.q}, r = {setup.r}, "
-                               f"deflection {setup.deflection_deg} deg, disturbance bound {setup.disturbance_bound}")
+        self.get_logger().info(
+            f"planner {values['mode']}: N = {setup.horizon}, q = {setup.q}, r = {setup.r}, "
+            f"deflection {setup.deflection_deg} deg, disturbance bound {setup.disturbance_bound}"
+        )
 
     def publish(self, stamp: int, plan: Plan, stale: bool = False) -> None:
-        """Command, status, path and markers of a plan for stamp; diagnostics when the status changes.
+        """Command, status, path and markers of a plan for stamp; diagnostics on a status change.
 
         ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
         """
@@ -349,17 +319,29 @@ class PlannerNode(Node):
         cmd = AccelStamped(header=h)
         cmd.accel.linear.x, cmd.accel.linear.y = float(plan.u[0]), float(plan.u[1])
         self.pub_cmd.publish(cmd)
-        self.applied.setdefault(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
+        self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
         self.relaxed_steps += plan.status == "relaxed"
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
         g = plan.v[:NU] if plan.v.size else np.zeros(NU)
-        self.pub_status.publish(PlannerStatus(
-            header=h, mode=mode, solver_status=plan.status, solve_time_ms=float(plan.solve_ms), cost=float(plan.cost),
-            relaxed=plan.status == "relaxed", infeasible=plan.status in ("relaxed", "fallback") and not stale,
-            fallback=plan.status == "fallback", step=self.steps, relaxed_steps=self.relaxed_steps,
-            fallback_steps=self.fallback_steps, first_input=[float(u) for u in plan.u], slack=float(plan.slack),
-            first_decision=[float(v) for v in g]))
+        self.pub_status.publish(
+            PlannerStatus(
+                header=h,
+                mode=mode,
+                solver_status=plan.status,
+                solve_time_ms=float(plan.solve_ms),
+                cost=float(plan.cost),
+                relaxed=plan.status == "relaxed",
+                infeasible=plan.status in ("relaxed", "fallback") and not stale,
+                fallback=plan.status == "fallback",
+                step=self.steps,
+                relaxed_steps=self.relaxed_steps,
+                fallback_steps=self.fallback_steps,
+                first_input=[float(u) for u in plan.u],
+                slack=float(plan.slack),
+                first_decision=[float(v) for v in g],
+            )
+        )
         self.steps += 1
         dt = self.planner.setup.dt
         poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, dt)), pose=_pose(p))
@@ -369,35 +351,36 @@ class PlannerNode(Node):
         if (mode, plan.status) != self.reported and not stale:
             self.reported = (mode, plan.status)
             level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
-            status = DiagnosticStatus(level=level, name="planner", hardware_id="planner",
-                                      message=f"{mode}: {plan.status} from step {self.steps - 1}",
-                                      values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}")])
+            status = DiagnosticStatus(
+                level=level,
+                name="planner",
+                hardware_id="planner",
+                message=f"{mode}: {plan.status} from step {self.steps - 1}",
+                values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}")],
+            )
             self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
 
     def markers(self, stamp: int, plan: Plan) -> list[Marker]:
-        line = Marker(header=ifc.header(stamp), ns="path", id=0, type=Marker.LINE_STRIP, action=Marker.ADD,
-                      points=[Point(x=float(p[0]), y=float(p[1])) for p in plan.path])
+        line = Marker(
+            header=ifc.header(stamp),
+            ns="path",
+            id=0,
+            type=Marker.LINE_STRIP,
+            action=Marker.ADD,
+            points=[Point(x=float(p[0]), y=float(p[1])) for p in plan.path],
+        )
         line.pose.orientation.w = 1.0
         line.scale.x = 8.0
         line.color.g = line.color.a = 1.0
         t = self.scenario.target
-        target = Marker(header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD)
+        target = Marker(
+            header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD
+        )
         target.pose = _pose(t.position)
         target.scale.x = target.scale.y = 2 * t.radius
         target.scale.z = 1.0
         target.color.b = target.color.a = 1.0
         return [line, target]
-
-
-def _newest(by_stamp: dict, t: int) -> int:
-    """The newest stamp at or before t, or -1."""
-    return max((s for s in by_stamp if s <= t), default=-1)
-
-
-def _since_newest(by_stamp: dict, t: int) -> dict:
-    """The entries after t and the newest at or before it."""
-    newest = _newest(by_stamp, t)
-    return {s: v for s, v in by_stamp.items() if s > t or s == newest}
 
 
 def _pose(p):

@@ -1,4 +1,4 @@
-"""Step-time benchmark of the planners against the thesis's way of solving them (issue 4).
+"""Step-time benchmark of the planners against the thesis's way of solving them.
 
 States: one flight of a thesis mission (thesis-7.1 by default) in its own mode and horizon;
 every (estimate, observed platforms) pair the planner was given is recorded and ``count`` of
@@ -30,13 +30,13 @@ from threadpoolctl import threadpool_limits
 
 from .baselines import CvxpyFresh, CvxpyLoops
 from .planners import EnemyObservation, PlannerSetup, make_planner
+from .rules import MODES as _PLANNERS
 from .scenario import Scenario
 from .simulation import simulate
 
-MODES = ("nominal", "closed_loop", "minmax", "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
+#: The three planners of the thesis's Figs 7.6/7.7, the exact reference and the cvxpy baselines.
+MODES = (*_PLANNERS, "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 HORIZONS = (1, 2, 5, 10, 15, 20, 25, 30)
-#: The three planners of the thesis's Figs 7.6/7.7, the reference and the baselines.
-PLANNER_MODES = ("nominal", "closed_loop", "minmax")
 BASELINE_MODES = ("baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 SLOW_MODES = ("reference_sdp", "baseline_cvxpy_loops")
 #: Seconds of replay a slow mode may spend per horizon, and its fewest states.
@@ -62,17 +62,21 @@ class ModeRun:
 
     @property
     def median_ms(self) -> float:
+        """Median step time (ms)."""
         return float(np.median(self.times_ms))
 
     @property
     def p95_ms(self) -> float:
+        """95th percentile of the step time (ms)."""
         return float(np.percentile(self.times_ms, 95))
 
     @property
     def feasible_fraction(self) -> float:
+        """Fraction of the states solved ``optimal``."""
         return float(np.mean([s == "optimal" for s in self.statuses]))
 
     def by_state(self) -> dict[int, tuple[str, float, float]]:
+        """State index -> (status, cost, step time ms)."""
         return dict(zip(self.states, zip(self.statuses, self.costs, self.times_ms)))
 
 
@@ -146,7 +150,7 @@ def speed_ratio(ours: ModeRun, base: ModeRun) -> float:
 
 
 def growth_exponent(runs: list[ModeRun]) -> float:
-    """k of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON (all if < 2)."""
+    """K of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON (all if < 2)."""
     pts = [(r.horizon, r.median_ms) for r in runs if r.horizon >= FIT_FROM_HORIZON]
     if len(pts) < 2:
         pts = [(r.horizon, r.median_ms) for r in runs]
@@ -169,7 +173,7 @@ def run_bench(scenario: Scenario, modes: list[str], horizons: list[int], states:
 
 
 def results(runs: dict[tuple[str, int], ModeRun]) -> list[dict]:
-    """The ``results`` rows of the JSON (issue 4's keys, in its order)."""
+    """The ``results`` rows of the JSON (the keys users rely on, in their documented order)."""
     rows = []
     for (mode, N), run in runs.items():
         ratio = None
@@ -182,6 +186,7 @@ def results(runs: dict[tuple[str, int], ModeRun]) -> list[dict]:
 
 
 def exponents(runs: dict[tuple[str, int], ModeRun]) -> dict[str, float]:
+    """Per mode: the growth exponent of its step time over the horizons (growth_exponent)."""
     modes = dict.fromkeys(m for m, _ in runs)
     return {m: growth_exponent([r for (mm, _), r in runs.items() if mm == m]) for m in modes}
 
@@ -230,6 +235,7 @@ def report(runs: dict[tuple[str, int], ModeRun], scenario: Scenario, n_states: i
 
 
 def write_json(runs: dict[tuple[str, int], ModeRun], path: str | Path, scenario: Scenario, n_states: int) -> None:
+    """Write the benchmark's JSON (results, growth exponents, scenario, states) to ``path``."""
     doc = {"results": results(runs), "growth_exponents": exponents(runs),
            "scenario": scenario.name, "states": n_states,
            "states_per_run": {f"{m}/{N}": len(r.states) for (m, N), r in runs.items()}}

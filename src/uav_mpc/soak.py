@@ -2,7 +2,7 @@
 
 Each mission: a random layout (uav_mpc.layouts when installed, else the thesis scenarios in
 turn), ``uav-mpc launch LAYOUT --realtime`` as a child process, one intruder flooding the domain
-(``python -m sim_pkg.intruder``, the attack cycling through commands, enemies, status, fixes and
+(``python -m uav_mpc_bringup.intruder``, the attack cycling through commands, enemies, status, fixes and
 junk), and one SIGKILL of the planner or the estimator at a random moment, which the launcher
 restarts. While it flies the soak samples every process the launcher started (its pid is in their
 environment) for resident memory and the Fast DDS shared-memory segments they map; afterwards it
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"  # set by the launcher in its nodes' environment
-INTRUDER_MODULE = "sim_pkg.intruder"
+INTRUDER_MODULE = "uav_mpc_bringup.intruder"
 ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
 INTRUDER_RATE_HZ = 2000.0
 SAMPLE_PERIOD_S = 0.25

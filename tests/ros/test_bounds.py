@@ -12,8 +12,8 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
-from sim_pkg import interfaces as ifc
-from sim_pkg.launcher import start_node, stop_nodes
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.launcher import start_node, stop_nodes
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
 
 from uav_mpc.assumptions import MAX_INPUT_BURST, MAX_MESSAGE_BYTES

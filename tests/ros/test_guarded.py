@@ -1,4 +1,4 @@
-"""Guarded subscriptions (sim_pkg.guarded): the publisher of every sample, from DDS, decides.
+"""Guarded subscriptions (uav_mpc_ros.guarded): the publisher of every sample, from DDS, decides.
 
 Real DDS participants (one rclpy context each) in the test process: a listener trusts node
 ``talker`` on /chatter; a node ``rogue`` and an impostor also named ``talker`` publish more,
@@ -12,7 +12,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from sim_pkg.guarded import GuardedSubscription, Limits, destroy_guarded
+from uav_mpc_ros.guarded import GuardedSubscription, Limits, destroy_guarded
 from uav_mpc.gate import FOREIGN, OVERSIZED
 
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

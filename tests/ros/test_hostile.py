@@ -1,6 +1,6 @@
 """Hostile and heavy inputs on the graph (issue 12), against the real stack over DDS.
 
-An intruder (``python -m sim_pkg.intruder``, its own process and DDS participant on the test's
+An intruder (``python -m uav_mpc_bringup.intruder``, its own process and DDS participant on the test's
 domain) follows the mission on /mission/status and publishes, for the step being flown, what
 the issue's measurements did: full-acceleration commands faster than the planner, junk enemy
 pictures, end-of-mission statuses, fixes 1 km off. head-on-30 is noiseless, so the flight
@@ -17,8 +17,8 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
-from sim_pkg import interfaces as ifc
-from sim_pkg.recording import HELD_STATUS, decode, read
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_bringup.recording import HELD_STATUS, decode, read
 
 from uav_mpc.gate import FOREIGN, STALE
 from uav_mpc.mission import read_csv, write_outputs
@@ -39,11 +39,11 @@ MEMORY_GROWTH_MB = 50.0  # "bounded": a node's RSS under the flood, above its RS
 
 
 class Intruder:
-    """``python -m sim_pkg.intruder ATTACK ...`` in its own session; ``stop()`` returns its JSON report."""
+    """``python -m uav_mpc_bringup.intruder ATTACK ...`` in its own session; ``stop()`` returns its JSON report."""
 
     def __init__(self, attack: str, *args: str, scenario=SCENARIO):
         self.popen = subprocess.Popen(
-            [sys.executable, "-m", "sim_pkg.intruder", attack, "--scenario", str(scenario), *args],
+            [sys.executable, "-m", "uav_mpc_bringup.intruder", attack, "--scenario", str(scenario), *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,

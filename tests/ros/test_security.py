@@ -4,7 +4,7 @@ The ros-jazzy-* wheels' Fast DDS has no DDS Security plugins: --secure must refu
 anything starts, rather than run unprotected; the docker image (not buildable here) has them.
 """
 
-from sim_pkg import security
+from uav_mpc_bringup import security
 
 from .conftest import SCENARIOS, Launch, descendants
 

@@ -89,6 +89,8 @@ WAITING_PERIOD_S = 0.05  # held samples are looked at again this often (wall tim
 UNIDENTIFIED_WAIT_S = 5.0
 UNIDENTIFIED_MAX = 16
 REPORT_PERIOD_S = 1.0
+#: Name of the simulator's diagnostics status that counts the commands it refused.
+REJECTED_DIAGNOSTICS = "sim: rejected commands"
 RCL_RET_OK = 0
 RMW_GID_STORAGE_SIZE = 16  # rmw/types.h (Jazzy)
 

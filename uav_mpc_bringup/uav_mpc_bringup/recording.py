@@ -14,16 +14,19 @@ from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
-from uav_mpc.mission import FINAL_STATUS, MissionLog
 
-from . import interfaces as ifc
+from uav_mpc.mission import MissionLog, TrajectoryRow
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS
+
 from .recorder import message_class
 
 #: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),
 #: scenario_path, scenario_yaml (the file's text), mode, seed, dt (s) and realtime (true|false).
 METADATA = "uav_mpc"
 
-#: Status of a step the simulator flew on a held command because no command came in time.
+#: Status of a step the simulator flew on its safe command (zero acceleration, sim_pkg.sim_node)
+#: because no command came in time. The value is a trajectory.csv interface, kept as it was.
 HELD_STATUS = "held"
 
 
@@ -38,7 +41,7 @@ def _records(path: Path) -> Iterator[object]:
 
 
 def read(path: str | Path) -> tuple[dict[str, str], list[tuple[str, str, int, bytes]]]:
-    """The launcher's metadata and every message as (topic, type, log_time ns, cdr bytes), in file order."""
+    """The launcher's metadata and every message as (topic, type, log_time ns, cdr), in order."""
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, str]] = {}
     meta: dict[str, str] = {}
@@ -75,14 +78,16 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
 
     One trajectory row per step the simulator announced on /mission/status: the true state at
     t_k, the command applied from t_k with its disturbance, the estimate at t_k, and the planner's
-    status for t_k (``held`` if the simulator had to hold the previous command). The last row is
+    status for t_k (``held`` if the simulator flew the step on its safe command). The last row is
     the state where the mission ended (status ``done``, no command). ``end_reason`` overrides
     the simulator's (the launcher passes why it stopped a mission early).
     """
     meta, messages = read(path)
     missing = [k for k in ("scenario", "mode", "seed", "dt") if k not in meta]
     if missing:
-        raise ValueError(f"{path}: not a uav-mpc recording (metadata {METADATA!r} lacks {', '.join(missing)})")
+        raise ValueError(
+            f"{path}: not a uav-mpc recording (metadata {METADATA!r} lacks {', '.join(missing)})"
+        )
     log = MissionLog(meta["scenario"], meta["mode"], int(meta["seed"]), float(meta["dt"]))
     steps = sorted(by_stamp(decode(messages, ifc.MISSION)).items(), key=lambda kv: kv[1].step)
     odom, applied, dist, est, status, enemies = (
@@ -96,25 +101,23 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
         if stamp in enemies:
             log.enemies.extend(_enemy_rows(t, enemies[stamp]))
         final = st.state != st.RUNNING or stamp not in applied
-        row = _state_row(t, odom[stamp], est.get(stamp))
+        state = _state(t, odom[stamp], est.get(stamp))
         if final:
-            row.update(ux=0.0, uy=0.0, wx=0.0, wy=0.0, mode=mode, status=FINAL_STATUS, solve_ms=0.0, cost=np.nan,
-                       slack=0.0, g_x=0.0, g_y=0.0)
-            log.trajectory.append(row)
+            log.trajectory.append(TrajectoryRow(**state, mode=mode).as_dict())
             log.reached_target = st.state == st.REACHED_TARGET
             log.end_reason = st.message if st.state != st.RUNNING else "aborted"
             break
         u, w = applied[stamp].accel.linear, dist[stamp].accel.linear if stamp in dist else None
-        row.update(ux=u.x, uy=u.y, wx=w.x if w else 0.0, wy=w.y if w else 0.0)
+        command = dict(ux=u.x, uy=u.y, wx=w.x if w else 0.0, wy=w.y if w else 0.0)
         ps = status.get(stamp)
         if ps is not None and np.allclose([u.x, u.y], list(ps.first_input), rtol=0, atol=1e-12):
             mode = ps.mode
             g = list(ps.first_decision) or [0.0, 0.0]
-            row.update(mode=mode, status=ps.solver_status, solve_ms=ps.solve_time_ms, cost=ps.cost, slack=ps.slack,
-                       g_x=g[0], g_y=g[1])
+            command.update(status=ps.solver_status, solve_ms=ps.solve_time_ms, cost=ps.cost,
+                           slack=ps.slack, g_x=g[0], g_y=g[1])
         else:
-            row.update(mode=mode, status=HELD_STATUS, solve_ms=0.0, cost=np.nan, slack=0.0, g_x=0.0, g_y=0.0)
-        log.trajectory.append(row)
+            command.update(status=HELD_STATUS)
+        log.trajectory.append(TrajectoryRow(**state, **command, mode=mode).as_dict())
     if end_reason:
         log.end_reason = end_reason
     log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
@@ -124,8 +127,6 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
 
 def rejected_commands(messages) -> dict[str, int]:
     """The simulator's last count of refused commands, by reason (its diagnostics), or {}."""
-    from .sim_node import REJECTED_DIAGNOSTICS
-
     counts: dict[str, int] = {}
     for arr in decode(messages, ifc.DIAGNOSTICS):
         for st in arr.status:
@@ -134,12 +135,20 @@ def rejected_commands(messages) -> dict[str, int]:
     return counts
 
 
-def _state_row(t: float, odom, est) -> dict:
+def _state(t: float, odom, est) -> dict:
+    """The state fields of a TrajectoryRow: true state (odometry) and estimate (or nan) at t."""
     heading = ifc.quaternion_yaw(odom.pose.pose.orientation)
     speed = odom.twist.twist.linear.x
     p = odom.pose.pose.position
-    row = dict(t=t, x=p.x, y=p.y, vx=speed * np.cos(heading), vy=speed * np.sin(heading), heading=heading,
-               speed=speed)
+    row = dict(
+        t=t,
+        x=p.x,
+        y=p.y,
+        vx=speed * np.cos(heading),
+        vy=speed * np.sin(heading),
+        heading=heading,
+        speed=speed,
+    )
     if est is None:
         row.update(est_x=np.nan, est_y=np.nan, est_vx=np.nan, est_vy=np.nan)
     else:
@@ -149,5 +158,17 @@ def _state_row(t: float, odom, est) -> dict:
 
 
 def _enemy_rows(t: float, msg) -> list[dict]:
-    return [dict(t=t, id=e.id, x=e.position.x, y=e.position.y, range=e.range, buffer=e.buffer, vx=e.velocity.x,
-                 vy=e.velocity.y, active=int(e.active)) for e in msg.enemies]
+    return [
+        dict(
+            t=t,
+            id=e.id,
+            x=e.position.x,
+            y=e.position.y,
+            range=e.range,
+            buffer=e.buffer,
+            vx=e.velocity.x,
+            vy=e.velocity.y,
+            active=int(e.active),
+        )
+        for e in msg.enemies
+    ]

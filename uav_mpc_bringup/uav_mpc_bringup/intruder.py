@@ -1,6 +1,6 @@
 """An intruder on the stack's ROS domain, for the tests and ``uav-mpc soak`` (issue 12).
 
-    python -m sim_pkg.intruder ATTACK [--rate HZ] [--duration S] [--name NODE] [--join-at-step K]
+    python -m uav_mpc_bringup.intruder ATTACK [--rate HZ] [--duration S] [--name NODE] [--join-at-step K]
                                       [--platforms N]
 
 It follows the mission on ``/mission/status`` (as anyone on the domain can) and publishes, with
@@ -30,7 +30,7 @@ import time
 
 import numpy as np
 
-from . import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc
 
 ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
 
@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     from uav_mpc_msgs.msg import EnemyArray, MissionStatus
 
     parser = argparse.ArgumentParser(
-        prog="python -m sim_pkg.intruder", description=__doc__.splitlines()[0]
+        prog="python -m uav_mpc_bringup.intruder", description=__doc__.splitlines()[0]
     )
     parser.add_argument("attack", choices=ATTACKS)
     parser.add_argument(
@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     s = load_scenario(args.scenario)
     rclpy.init()
     node = rclpy.create_node("intruder")
-    from .guarded import GuardedSubscription
+    from uav_mpc_ros.guarded import GuardedSubscription
 
     def publishers() -> dict:
         n = node if args.name == "intruder" else rclpy.create_node(args.name)
