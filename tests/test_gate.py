@@ -61,7 +61,7 @@ def test_a_restarted_planner_is_trusted_once_the_dead_one_left_the_graph():
 
 
 def test_a_matched_planner_that_never_published_is_replaced_by_one_that_does_after_the_silence():
-    """A planner SIGKILLed before its first command lingers in the graph; its restart takes over."""
+    """A planner SIGKILLed before its first command lingers in the graph; its restart wins."""
     m = SourceMatch("/planner")
     m.update([Publisher("/planner", PLANNER)], now=0.0)
     both = [Publisher("/planner", PLANNER), Publisher("/planner", RESTARTED)]

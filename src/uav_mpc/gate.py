@@ -72,7 +72,7 @@ class SourceMatch:
 
     def update(self, publishers: Iterable[Publisher], now: float,
                sender: bytes | None = None) -> str | None:
-        """Re-match from the graph's publishers and the ``sender`` of a sample; a sentence if changed.
+        """Re-match from the graph's publishers and a sample's ``sender``; a sentence if changed.
 
         The matched publisher stays while the graph lists it, unless it has been silent for
         ``silence_s`` (since its last sample, or since it was matched) and another publisher

@@ -38,8 +38,10 @@ def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:
 
 
 def true_enemy_rows(scenario: Scenario, trajectory: list[dict]) -> list[dict]:
-    """The platforms' true states along a flown ``trajectory`` (rows with t, x, y), recomputed
-    from the scenario: what the enemy node and :func:`simulate` produce, whatever anyone published.
+    """The platforms' true states along a flown ``trajectory`` (rows with t, x, y).
+
+    Recomputed from the scenario: what the enemy node and :func:`simulate` produce, whatever
+    anyone published.
 
     The platforms seen at step k moved with the UAV positions of steps 0..k-1 (Sec. 4.2-4.3).
     """

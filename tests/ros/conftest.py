@@ -193,10 +193,12 @@ def probe(ros_env):
 
 
 @contextmanager
-def flying(probe: Probe, scenario: Path, out: Path, step: int, mode: str = "nominal", *options: str):
+def flying(probe: Probe, scenario: Path, out: Path, step: int, mode: str = "nominal",
+           *options: str):
     """``uav-mpc launch`` of ``scenario`` whose mission has reached ``step`` as the probe hears it.
 
-    ``options`` go to the launcher. Yields the Launch and the (time.monotonic(), step) pairs heard on /mission/status so far
+    ``options`` go to the launcher. Yields the Launch and the (time.monotonic(), step) pairs
+    heard on /mission/status so far
     (the list grows while the probe spins); kills whatever is left if the test fails.
     """
     from uav_mpc_msgs.msg import MissionStatus

@@ -1,4 +1,4 @@
-"""Bounded inputs (issue 12): what a node's own sources send is bounded too, and each limit is named.
+"""Bounded inputs (issue 12): what a node's own sources send is bounded too, each limit named.
 
 One planner node fed step by step by the test, which plays the simulator, the estimator and the
 enemy node (the planner trusts the test's node as all three), with ``max_platforms`` 5 and
@@ -12,13 +12,13 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
-from uav_mpc_ros import interfaces as ifc
-from uav_mpc_bringup.launcher import start_node, stop_nodes
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
 
 from uav_mpc.assumptions import MAX_INPUT_BURST, MAX_MESSAGE_BYTES
 from uav_mpc.planners import EnemyObservation, PlannerSetup, make_planner
 from uav_mpc.scenario import load_scenario
+from uav_mpc_bringup.launcher import start_node, stop_nodes
+from uav_mpc_ros import interfaces as ifc
 
 from .test_faults import FIRST_COMMAND_TIMEOUT_S, THESIS, FeedsThePlanner
 

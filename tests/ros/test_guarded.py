@@ -12,8 +12,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from uav_mpc_ros.guarded import GuardedSubscription, Limits, destroy_guarded
 from uav_mpc.gate import FOREIGN, OVERSIZED
+from uav_mpc_ros.guarded import GuardedSubscription, Limits, destroy_guarded
 
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 

@@ -1,7 +1,7 @@
 """Hostile and heavy inputs on the graph (issue 12), against the real stack over DDS.
 
-An intruder (``python -m uav_mpc_bringup.intruder``, its own process and DDS participant on the test's
-domain) follows the mission on /mission/status and publishes, for the step being flown, what
+An intruder (``python -m uav_mpc_bringup.intruder``, its own process and DDS participant on the
+test's domain) follows the mission on /mission/status and publishes, for the step being flown, what
 the issue's measurements did: full-acceleration commands faster than the planner, junk enemy
 pictures, end-of-mission statuses, fixes 1 km off. head-on-30 is noiseless, so the flight
 without intruder is known exactly: ``uav-mpc simulate``'s trajectory.csv.
@@ -12,18 +12,17 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
-from uav_mpc_ros import interfaces as ifc
-from uav_mpc_bringup.recording import HELD_STATUS, decode, read
 
 from uav_mpc.gate import FOREIGN, STALE
-from uav_mpc.mission import read_csv, write_outputs
+from uav_mpc.outputs import read_csv, write_outputs
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import simulate
+from uav_mpc_bringup.recording import HELD_STATUS, decode, read
+from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, descendants, launch, short_scenario
 
@@ -39,11 +38,12 @@ MEMORY_GROWTH_MB = 50.0  # "bounded": a node's RSS under the flood, above its RS
 
 
 class Intruder:
-    """``python -m uav_mpc_bringup.intruder ATTACK ...`` in its own session; ``stop()`` returns its JSON report."""
+    """``python -m uav_mpc_bringup.intruder ATTACK ...`` in its own session; ``stop()``: report."""
 
     def __init__(self, attack: str, *args: str, scenario=SCENARIO):
         self.popen = subprocess.Popen(
-            [sys.executable, "-m", "uav_mpc_bringup.intruder", attack, "--scenario", str(scenario), *args],
+            [sys.executable, "-m", "uav_mpc_bringup.intruder", attack, "--scenario", str(scenario),
+             *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -83,7 +83,7 @@ def same_files(out, reference, name: str) -> None:
 
 
 def fly_with(tmp_path, attack: str, *args: str) -> tuple[dict, dict, str]:
-    """head-on-30 through the stack with an intruder running: (summary, intruder report, output)."""
+    """head-on-30 through the stack with an intruder running: (summary, its report, output)."""
     intruder = Intruder(attack, *args)
     try:
         rc, output = launch(
@@ -117,7 +117,7 @@ def test_a_rogue_commander_faster_than_the_planner_changes_nothing_and_is_counte
 
 
 def test_a_rogue_posing_as_the_planner_after_it_matched_is_refused(ros_env, tmp_path, headless):
-    """A second node named ``planner`` joins at step 5: the simulator keeps the planner it matched."""
+    """A second node named ``planner`` joins at step 5: the simulator keeps the one it matched."""
     summary, intruder, _ = fly_with(
         tmp_path, "commands", "--rate", "2000", "--name", "planner", "--join-at-step", "5"
     )
@@ -212,7 +212,8 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
     growth = {n: round(peak[n] - start[n], 1) for n in start}
     held = [r["status"] for r in read_csv(out / "trajectory.csv")].count(HELD_STATUS)
     print(
-        f"flood {sum(r['rate_hz'] for r in reports):.0f} msg/s: commands at {rate:.2f}/s (1/dt = {1 / dt:g}), "
+        f"flood {sum(r['rate_hz'] for r in reports):.0f} msg/s: commands at {rate:.2f}/s "
+        f"(1/dt = {1 / dt:g}), "
         f"{held} of {steps} steps held, {summary['rejected_command_reasons'].get(STALE, 0)} late; "
         f"RSS growth {growth} MB"
     )

@@ -1,4 +1,4 @@
-"""``uav-mpc soak --minutes 1``: real-time missions under an intruder and a SIGKILL each, nothing left behind."""
+"""``uav-mpc soak --minutes 1``: missions under an intruder and a SIGKILL each, nothing left."""
 
 import json
 import subprocess

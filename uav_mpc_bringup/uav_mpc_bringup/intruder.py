@@ -1,7 +1,7 @@
 """An intruder on the stack's ROS domain, for the tests and ``uav-mpc soak`` (issue 12).
 
-    python -m uav_mpc_bringup.intruder ATTACK [--rate HZ] [--duration S] [--name NODE] [--join-at-step K]
-                                      [--platforms N]
+    python -m uav_mpc_bringup.intruder ATTACK [--rate HZ] [--duration S] [--name NODE]
+                                              [--join-at-step K] [--platforms N]
 
 It follows the mission on ``/mission/status`` (as anyone on the domain can) and publishes, with
 the stack's QoS, for the step being flown:
@@ -116,11 +116,12 @@ def _messages(
 
 def main(argv: list[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException
     from geometry_msgs.msg import AccelStamped, PointStamped
     from nav_msgs.msg import Odometry
-    from uav_mpc.scenario import load_scenario
+    from rclpy.executors import ExternalShutdownException
     from uav_mpc_msgs.msg import EnemyArray, MissionStatus
+
+    from uav_mpc.scenario import load_scenario
 
     parser = argparse.ArgumentParser(
         prog="python -m uav_mpc_bringup.intruder", description=__doc__.splitlines()[0]

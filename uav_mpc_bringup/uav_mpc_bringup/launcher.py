@@ -289,7 +289,8 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     log.enemies = true_enemy_rows(scenario, log.trajectory)  # the truth, not what was published
     log.foreign_messages = foreign
     if foreign or log.rejected_commands:
-        print(f"refused: {sum(log.rejected_commands.values())} commands {log.rejected_commands or ''}; "
+        print(f"refused: {sum(log.rejected_commands.values())} commands "
+              f"{log.rejected_commands or ''}; "
               f"not recorded, from outside the stack: {foreign}", file=sys.stderr, flush=True)
     summary = write_outputs(log, out, scenario)
     print(

@@ -6,10 +6,11 @@ subscriptions, no re-serialisation) and ``ros2msg`` schemas with ``MSG: pkg/Type
 stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any other topic that
 appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
 with its publishers. On a stack topic only the messages of the node that publishes it
-(uav_mpc_ros.guarded.PUBLISHERS) are recorded: an intruder's are counted (:meth:`Recorder.foreign`),
-not written, so that the mission read back is the one the stack flew. The open chunk is closed and written to the file at least every
-``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much; everything
-before is readable (uav_mpc_bringup.recording reads files without a summary section).
+(uav_mpc_ros.guarded.PUBLISHERS) are recorded: an intruder's are counted
+(:meth:`Recorder.foreign`), not written, so that the mission read back is the one the stack
+flew. The open chunk is closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
+crash or kill of this process loses at most that much; everything before is readable
+(uav_mpc_bringup.recording reads files without a summary section).
 """
 
 from __future__ import annotations
@@ -107,13 +108,15 @@ class Recorder:
                 listener(data)
 
         if topic in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
-            self.subscriptions[topic] = GuardedSubscription(self.node, cls, topic, qos, lambda data, info: write(data),
-                                                            PUBLISHERS[topic], RECORDER_LIMITS, raw=True)
+            self.subscriptions[topic] = GuardedSubscription(
+                self.node, cls, topic, qos, lambda data, info: write(data), PUBLISHERS[topic],
+                RECORDER_LIMITS, raw=True)
         else:
-            self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos, raw=True)
+            self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos,
+                                                                      raw=True)
 
     def foreign(self) -> dict[str, int]:
-        """Messages on stack topics not recorded because no node of the stack published them, by topic."""
+        """Messages on stack topics not recorded (not from the node that owns them), by topic."""
         return {t: s.dropped.total for t, s in self.subscriptions.items()
                 if isinstance(s, GuardedSubscription) and s.dropped.total}
 
@@ -169,4 +172,6 @@ class Recorder:
 
 
 def _publisher_count(sub) -> int:
-    return sub.publisher_count() if isinstance(sub, GuardedSubscription) else sub.get_publisher_count()
+    if isinstance(sub, GuardedSubscription):
+        return sub.publisher_count()
+    return sub.get_publisher_count()

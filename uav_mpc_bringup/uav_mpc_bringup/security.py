@@ -1,4 +1,4 @@
-"""SROS2 for ``uav-mpc launch --secure KEYSTORE``: check the middleware and the keystore, then enclaves.
+"""SROS2 for ``uav-mpc launch --secure KEYSTORE``: check middleware and keystore, then enclaves.
 
 With DDS Security every participant proves its identity with a certificate of the keystore's
 identity CA and may publish and subscribe only what its enclave's signed permissions grant
@@ -45,7 +45,7 @@ def enclave(name: str) -> str:
 
 
 def fastdds_libraries() -> list[Path]:
-    """The libfastrtps / libfastdds files this process's ROS would load (its library path, the venv)."""
+    """The libfastrtps / libfastdds files this ROS would load (its library path, the venv)."""
     dirs = [Path(d) for d in os.environ.get("LD_LIBRARY_PATH", "").split(os.pathsep) if d]
     dirs.append(Path(sys.prefix) / "lib")
     found: dict[int, Path] = {}  # by size: the wheels ship the same library under three names
@@ -58,7 +58,7 @@ def fastdds_libraries() -> list[Path]:
 
 
 def has_security_plugins(library: Path) -> bool:
-    """Whether a Fast DDS library was built with the DDS Security plugins (names ``builtin.PKI-DH``)."""
+    """Whether a Fast DDS library has the DDS Security plugins (names ``builtin.PKI-DH``)."""
     tail = b""
     with open(library, "rb") as fh:
         while chunk := fh.read(1 << 20):
@@ -78,9 +78,10 @@ def check_middleware() -> None:
         )
     if not any(has_security_plugins(p) for p in libs):
         raise SecurityUnavailable(
-            f"--secure: this ROS 2 middleware has no DDS Security plugins (no {PKI_PLUGIN.decode()} in "
-            f"{', '.join(map(str, libs))}): the ros-jazzy-* wheels' Fast DDS is built without them. "
-            "Run the secure stack on a ROS 2 install built with security, e.g. the ros:jazzy image "
+            f"--secure: this ROS 2 middleware has no DDS Security plugins "
+            f"(no {PKI_PLUGIN.decode()} in {', '.join(map(str, libs))}): the ros-jazzy-* "
+            "wheels' Fast DDS is built without them. Run the secure stack on a ROS 2 install "
+            "built with security, e.g. the ros:jazzy image "
             "(docker/README.md); refusing to run unprotected"
         )
 
@@ -111,7 +112,7 @@ def secure_environment(keystore: Path) -> dict[str, str]:
 
 
 def prepare(keystore: str | Path) -> dict[str, str]:
-    """Check middleware and keystore; the environment to run the stack with (raises SecurityUnavailable)."""
+    """Check middleware and keystore; the stack's environment (raises SecurityUnavailable)."""
     check_middleware()
     path = Path(keystore)
     check_keystore(path)

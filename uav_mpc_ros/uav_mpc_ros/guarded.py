@@ -1,4 +1,4 @@
-"""Subscriptions that know who sent each message, and take only what the node's gate accepts (issue 12).
+"""Subscriptions that know who sent each message, and take only what the gate accepts (issue 12).
 
 rclpy 7.1 (Jazzy) gives a subscription callback a message info without the publisher: its dict
 holds ``source_timestamp``, ``received_timestamp`` and the two sequence numbers, but not the
@@ -37,6 +37,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.serialization import deserialize_message
 from rclpy.type_support import check_is_valid_msg_type
 from rclpy.waitable import NumberOfEntities, Waitable
+
 from uav_mpc.assumptions import (
     MAX_INPUT_BURST,
     MAX_INPUT_RATE_HZ,
@@ -136,7 +137,7 @@ _libs: tuple | None = None
 
 
 def _rcl():
-    """librcl and librcutils (the ones this process's rclpy already loaded), their signatures set."""
+    """librcl and librcutils (those this process's rclpy loaded), their signatures set."""
     global _libs
     if _libs is None:
         rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
@@ -158,7 +159,7 @@ def _rcl():
 
 
 def qualified(node, name: str) -> str:
-    """A node name as the graph spells it: absolute, or relative to ``node``'s namespace; ``*`` stays."""
+    """A node name as the graph spells it: absolute, or relative to ``node``'s namespace; ``*``."""
     if name == ANY or name.startswith("/"):
         return name
     ns = node.get_namespace().rstrip("/")
@@ -167,7 +168,7 @@ def qualified(node, name: str) -> str:
 
 @dataclass
 class Limits:
-    """What one guarded subscription accepts besides its source: bytes per sample, rate (1/s), burst."""
+    """What a guarded subscription accepts besides its source: bytes per sample, rate, burst."""
 
     max_bytes: int = MAX_MESSAGE_BYTES
     rate_hz: float = MAX_INPUT_RATE_HZ
@@ -275,7 +276,7 @@ class GuardedSubscription(Waitable):
         self.handle.__exit__(*exc)
 
     def take_data(self) -> list:
-        """Take up to TAKE_BATCH samples; keep the accepted ones as (bytes, info), count the rest."""
+        """Take up to TAKE_BATCH samples; keep the accepted as (bytes, info), count the rest."""
         rcl, _ = _rcl()
         now = time.monotonic()
         accepted = self.release_waiting(now)
@@ -305,7 +306,7 @@ class GuardedSubscription(Waitable):
         return accepted
 
     def accept(self, gid: bytes, now: float, into: list) -> None:
-        """Size and rate checks on the sample in the buffer (from a trusted ``gid``); copy it if it passes."""
+        """Size and rate checks on the buffered sample of trusted ``gid``; copy it if it passes."""
         for m in self.matches:
             m.heard(gid, now)
         if self.buffer.buffer_length > self.limits.max_bytes:
@@ -348,7 +349,7 @@ class GuardedSubscription(Waitable):
         )
 
     def release_waiting(self, now: float) -> list:
-        """The held samples whose publisher is now named and trusted; drop the others named or too old."""
+        """The held samples now named and trusted; drop the others named, or held too long."""
         out = []
         if not self.waiting:
             return out
@@ -429,7 +430,7 @@ def _copy_info(info: _MessageInfo) -> dict:
 
 
 class DropReport:
-    """A node's drops on its guarded subscriptions as one diagnostics WARN per REPORT_PERIOD_S at most."""
+    """A node's drops on its guarded subscriptions: one diagnostics WARN per REPORT_PERIOD_S."""
 
     def __init__(self, node, publisher, name: str):
         self.node, self.publisher, self.name = node, publisher, name
@@ -455,7 +456,7 @@ class DropReport:
         return out
 
     def check(self, stamp_ns: int) -> None:
-        """Publish the WARN if anything was dropped since the last one and the period has passed."""
+        """Publish the WARN if anything was dropped since the last one, once the period passed."""
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
         now = time.monotonic()
@@ -495,7 +496,7 @@ def _node_name_check(v: str) -> str | None:
 
 
 def guard_params(roles: tuple[str, ...]) -> list[ifc.Param]:
-    """The parameters of a node's input guard: whose messages it takes (per role), and its limits."""
+    """The parameters of a node's input guard: whose messages it takes (per role), its limits."""
     big = 2**31 - 1
     return [
         ifc.Param(
@@ -541,7 +542,7 @@ def guard_params(roles: tuple[str, ...]) -> list[ifc.Param]:
 
 
 class Guard:
-    """A node's guarded inputs: subscriptions limited by the node's guard parameters, one drop report.
+    """A node's guarded inputs: subscriptions limited by its guard parameters, one drop report.
 
     ``stamp()`` gives the stamp (ns) of the diagnostics the report publishes (default: the node's
     clock, which is t_k on /clock in lockstep).
