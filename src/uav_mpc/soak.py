@@ -5,9 +5,9 @@ turn), ``uav-mpc launch LAYOUT --realtime`` as a child process, one intruder flo
 (``python -m uav_mpc_bringup.intruder``, the attack cycling through commands, enemies, status,
 fixes and junk), and one SIGKILL of the planner or the estimator at a random moment, which the
 launcher restarts. While it flies the soak samples every process the launcher started (its pid
-is in their environment) for resident memory and the Fast DDS shared-memory segments they map; afterwards it
-checks that no process of it is left and counts those segments still in /dev/shm (a SIGKILLed
-process cannot remove its own). Rows go to ``soak.json``; the totals are printed.
+is in their environment) for resident memory and the Fast DDS shared-memory segments they map;
+afterwards it checks that no process of it is left and counts those segments still in /dev/shm
+(a SIGKILLed process cannot remove its own). Rows go to ``soak.json``; the totals are printed.
 
 No rclpy here: the stack and the intruder are other processes.
 """
