@@ -67,6 +67,8 @@ def test_only_the_trusted_node_gets_through_and_every_drop_is_counted(ros_env):
         pub_i = impostor.node.create_publisher(String, "/chatter", QOS)
         spin(ex, 10, lambda: sub.publisher_count() == 3)
         time.sleep(1.0)
+        pub_t.publish(String(data="talker beat"))  # alive: within 2 s of the impostor's samples
+        spin(ex, 0.2)
         for i in range(20):
             pub_i.publish(String(data=f"impostor {i}"))
         pub_t.publish(String(data="talker last"))
@@ -81,7 +83,8 @@ def test_only_the_trusted_node_gets_through_and_every_drop_is_counted(ros_env):
         for p in (listener, talker, rogue, impostor):
             if p is not None:
                 p.close()
-    assert [d for d, _ in got] == [f"talker {i}" for i in range(50)] + ["talker last"]
+    expected = [f"talker {i}" for i in range(50)] + ["talker beat", "talker last"]
+    assert [d for d, _ in got] == expected
     assert (
         len(talker_gid) == 1
     ), "every accepted sample carries the talker's GID as the graph lists it"
