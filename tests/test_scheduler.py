@@ -121,3 +121,13 @@ def test_the_two_fix_start_takes_the_oldest_consecutive_finite_pair_once_its_com
     assert two_fix_start(fixes, {}, DT) is None  # waits for the command flown from step 4
     ka, kb, x = two_fix_start(fixes, {4: np.zeros(2), 5: np.zeros(2)}, DT)
     assert (ka, kb) == (4, 5) and x == pytest.approx([2.0, 0.0, 5.0, 0.0, 0.0, 0.0])
+
+
+def test_at_most_max_pending_inputs_wait_and_the_farthest_ahead_are_dropped():
+    s = InputScheduler(DT, max_pending=3)
+    for k in (9, 8, 7):  # future estimates waiting for their platforms
+        assert s.estimate(T[k], [k, 0.0, 5.0, 0.0], live=True)
+    assert not s.estimate(T[1], [1.0, 0.0, 5.0, 0.0], live=True)  # one dropped: step 9's
+    assert sorted(s.estimates) == [T[1], T[7], T[8]]
+    s.platforms(T[1], ENEMIES, live=True)
+    assert s.next_step()[0] == T[1]  # the step due is still planned

@@ -47,6 +47,13 @@ rebuilt then (its deflection sides start afresh). The numeric parameters default
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
 
+Bounded inputs (issue 12): each input is a guarded subscription (uav_mpc_ros.guarded) that takes
+only the messages of its node (``source_sim``, ``source_estimator``, ``source_enemy``), at most
+``max_message_bytes`` each and ``max_input_rate`` per second; at most ``max_pending`` messages
+per input wait in the scheduler (the one stamped farthest ahead is dropped); an enemy picture of
+more than ``max_platforms`` keeps the nearest to the estimate. Every drop is counted and
+reported as a diagnostics WARN naming the topic and the limit (at most once a second).
+
 BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
 OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
 """
@@ -67,7 +74,8 @@ from threadpoolctl import threadpool_info, threadpool_limits
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
-from uav_mpc.assumptions import MAX_HORIZON
+from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
+from uav_mpc.gate import nearest
 from uav_mpc.goals import clearance, goal_rejection
 from uav_mpc.model import NU
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
@@ -76,12 +84,15 @@ from uav_mpc.scenario import Scenario
 from uav_mpc.scheduler import InputScheduler
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
+from uav_mpc_ros.guarded import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 
 from .goals import GoalServer
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
+TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
+PENDING = "beyond the waiting limit"
 
 
 def _field_check(name: str):
@@ -137,6 +148,9 @@ class PlannerNode(Node):
                 _field_check("disturbance_bound"),
                 (0.0, 1e3),
             ),
+            ifc.Param("max_platforms", MAX_PLATFORMS, "most platforms planned against; a bigger "
+                      "picture keeps the nearest", range=(1, 2**31 - 1), read_only=True),
+            *guard_params(("sim", "estimator", "enemy")),
         )
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None
@@ -148,7 +162,8 @@ class PlannerNode(Node):
         self.rebuild = True  # build the planner at the next control step
         # messages published before this (wall time) are the mission's past
         self.started_ns = time.time_ns()
-        self.inputs = InputScheduler(p.dt)
+        self.inputs = InputScheduler(p.dt, self.get_parameter("max_pending").value)
+        self.max_platforms = self.get_parameter("max_platforms").value
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.stale: list[str] = []  # what was stale at the last step
@@ -160,10 +175,15 @@ class PlannerNode(Node):
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
         self.goals = GoalServer(self, self.goal_check, self.set_goal, s.target.radius)
-        self.create_subscription(Odometry, ifc.ESTIMATE, self.on_estimate, ifc.STACK_QOS)
-        self.create_subscription(EnemyArray, ifc.ENEMIES, self.on_enemies, ifc.STACK_QOS)
-        self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
-        self.create_subscription(AccelStamped, ifc.APPLIED, self.on_applied, ifc.STACK_QOS)
+        self.guard = Guard(self, self.pub_diag, "planner")
+        self.subs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
+            (ifc.ESTIMATE, Odometry, self.on_estimate), (ifc.ENEMIES, EnemyArray, self.on_enemies),
+            (ifc.MISSION, MissionStatus, self.on_mission),
+            (ifc.APPLIED, AccelStamped, self.on_applied))}
+        self.subs[ifc.ENEMIES].limit_texts[TRUNCATED] = (
+            f"limit {self.max_platforms} platforms, the nearest kept")
+        for sub in self.subs.values():
+            sub.limit_texts[PENDING] = f"limit {self.inputs.max_pending} waiting"
         self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
         blas = ", ".join(
             f"{i['internal_api']} {i['num_threads']}"
@@ -208,38 +228,50 @@ class PlannerNode(Node):
         """Whether a message was published while this process listens (not the latched past)."""
         return info["source_timestamp"] >= self.started_ns
 
+    def held(self, topic: str, kept: bool) -> None:
+        """Count an input the scheduler dropped (max_pending)."""
+        if not kept:
+            self.subs[topic].drop(PENDING)
+
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
-        self.inputs.estimate(ifc.stamp_ns(msg.header.stamp), [p.x, p.y, v.x, v.y], self.live(info))
+        stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
+        self.held(ifc.ESTIMATE, self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
+        stamp = ifc.stamp_ns(msg.header.stamp)
         enemies = [
             EnemyObservation(
                 e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
             )
             for e in msg.enemies
         ]
-        stamp = ifc.stamp_ns(msg.header.stamp)
+        ranges = [e.range for e in msg.enemies]
+        if len(enemies) > self.max_platforms:
+            at = self.inputs.position_near(stamp)
+            at = self.scenario.uav.position if at is None else at
+            keep = nearest(np.array([e.position for e in enemies]), at, self.max_platforms)
+            enemies, ranges = [enemies[i] for i in keep], [ranges[i] for i in keep]
+            self.subs[ifc.ENEMIES].drop(TRUNCATED)
         if stamp >= max(self.ranges, default=-1):
             self.newest_platforms = enemies
-        self.ranges[stamp] = (
-            np.array([[e.position.x, e.position.y] for e in msg.enemies]).reshape(-1, 2),
-            np.array([e.range for e in msg.enemies]))
-        self.inputs.platforms(stamp, enemies, self.live(info))
+        self.ranges[stamp] = (np.array([e.position for e in enemies]).reshape(-1, 2), np.array(ranges))
+        self.held(ifc.ENEMIES, self.inputs.platforms(stamp, enemies, self.live(info)))
         self.step()
 
     def on_mission(self, msg: MissionStatus, info) -> None:
         running = msg.state == MissionStatus.RUNNING
+        stamp = ifc.stamp_ns(msg.header.stamp)
         if not running:
             self.goals.end(msg.message, reached=msg.state == MissionStatus.REACHED_TARGET)
-        self.inputs.status(ifc.stamp_ns(msg.header.stamp), msg.step, running, self.live(info))
+        self.held(ifc.MISSION, self.inputs.status(stamp, msg.step, running, self.live(info)))
         if running:
             self.step()
 
-    def on_applied(self, msg: AccelStamped) -> None:
+    def on_applied(self, msg: AccelStamped, info) -> None:
         u = [msg.accel.linear.x, msg.accel.linear.y]
-        self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp), u)
+        self.held(ifc.APPLIED, self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp), u))
         self.step()
 
     # --- the control step -----------------------------------------------------------------

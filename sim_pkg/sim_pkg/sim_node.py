@@ -41,6 +41,14 @@ after the mission ends, and the launch file shuts the stack down.
 
 The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
 is called: the launcher does that once its recorder is connected.
+
+Only the planner steers: commands are taken through a guarded subscription
+(uav_mpc_ros.guarded) that drops, unread, those of any publisher other than the one of node
+``source_planner`` (default ``planner``) matched for this mission; of the planner's, a command
+for a past or a future step, non-finite, or outside the acceleration box (uav_mpc.gate) is
+refused too. Every refusal is counted by reason and reported with the next step (at most once a
+second, and at the end) on ``/diagnostics`` (WARN "sim: rejected commands", one value per
+reason and ``total``; the recording's summary.json reads the last one as ``rejected_commands``).
 """
 
 from __future__ import annotations
@@ -60,12 +68,14 @@ from std_srvs.srv import Trigger
 from uav_mpc_msgs.msg import MissionScenario, MissionStatus, MissionTarget
 
 from uav_mpc.clock import MAX_TIME, REACHED_TARGET, MissionClock
+from uav_mpc.gate import Rejections, command_rejection
 from uav_mpc.initial import initial_heading
 from uav_mpc.noise import NoiseSource
 from uav_mpc.plant import UnicyclePlant
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
+from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
@@ -117,10 +127,12 @@ class SimNode(Node):
                 "(a launch file then shuts the stack down)",
                 read_only=True,
             ),
+            *guard_params(("planner",)),
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
         self.scenario_name = s.name
+        self.accel_max = s.uav.accel_max  # m/s^2 per axis: the box commands must be in
         self.clock = MissionClock.of(s)
         self.dt = self.clock.dt
         self.plant = UnicyclePlant(s.uav.position, s.uav.velocity, initial_heading(s))
@@ -146,7 +158,10 @@ class SimNode(Node):
             MissionScenario, "~/scenario", mission_scenario.QOS
         )
         self.pub_scenario.publish(mission_scenario.message(value("scenario"), seed))
-        self.create_subscription(AccelStamped, ifc.COMMAND, self.on_command, ifc.STACK_QOS)
+        self.rejected = Rejections()  # commands refused, by reason (module docstring)
+        self.rejections_reported = -math.inf  # when (monotonic s)
+        self.guard = Guard(self, self.pub_diag, "sim", stamp=self.stamp)
+        self.guard.subscribe(AccelStamped, ifc.COMMAND, self.on_command, rejections=self.rejected)
         self.create_subscription(
             MissionTarget, ifc.TARGET, self.on_target, mission_scenario.QOS
         )
@@ -193,12 +208,15 @@ class SimNode(Node):
         self.t0_ns = self.wall.now().nanoseconds if self.realtime else 0
         self.publish_step(None)
 
-    def on_command(self, msg: AccelStamped) -> None:
-        if not self.started or self.ended or ifc.stamp_ns(msg.header.stamp) != self.stamp():
-            return  # not for the current step (late, repeated, or before the start)
+    def on_command(self, msg: AccelStamped, info) -> None:
+        """A command of the matched planner (the guard dropped everyone else's)."""
+        if not self.started or self.ended:
+            return  # before the start, or after the end: nothing to steer
         u = np.array([msg.accel.linear.x, msg.accel.linear.y])
-        if not np.all(np.isfinite(u)):
-            self.get_logger().warning(f"ignoring a non-finite command for step {self.k}: {u}")
+        reason = command_rejection(True, ifc.stamp_ns(msg.header.stamp), self.stamp(), u,
+                                   self.accel_max)
+        if reason:
+            self.rejected.add(reason)
             return
         if not self.realtime:
             self.advance(u, late=False)
@@ -261,10 +279,25 @@ class SimNode(Node):
             if self.exit_at_end:
                 steady = Clock(clock_type=ClockType.STEADY_TIME)
                 self.create_timer(EXIT_GRACE_S, self.finish, clock=steady)
+        due = time.monotonic() - self.rejections_reported > REPORT_PERIOD_S or self.ended
+        if due and self.rejected.changed():
+            self.rejections_reported = time.monotonic()
+            self.report_rejections()
         self.waiting_since = time.monotonic()
 
     def finish(self) -> None:
+        """End the node after the mission (``exit_at_end``)."""
         raise ifc.Finished(f"mission ended: {self.scenario_name}")
+
+    def report_rejections(self) -> None:
+        """The commands refused so far, by reason (a WARN on /diagnostics and in the log)."""
+        text = f"commands rejected up to step {self.k}: {self.rejected.text()}"
+        self.get_logger().warning(text)
+        values = [KeyValue(key="total", value=str(self.rejected.total))] + [
+            KeyValue(key=r, value=str(n)) for r, n in self.rejected.counts.items()]
+        status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=REJECTED_DIAGNOSTICS,
+                                  message=text, hardware_id="sim", values=values)
+        self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 
     def odometry(self, stamp: int) -> Odometry:
         """True state: pose in map, twist in base_link (linear.x = signed forward speed)."""

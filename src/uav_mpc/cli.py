@@ -27,6 +27,7 @@ COMMANDS = (
     "uav_mpc.commands.stress",
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
+    "uav_mpc.commands.soak",
 )
 #: Entry point group of sub-commands registered by other packages.
 PLUGIN_GROUP = "uav_mpc.commands"

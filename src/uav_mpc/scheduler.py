@@ -13,6 +13,8 @@ Rules:
   announced RUNNING, and, but for step 0 (which the simulator waits for however long), while
   this process listens (not the latched past a restarted planner receives), with the command
   applied before it known. So a restarted planner plans from the next step announced.
+- At most ``max_pending`` inputs of each kind wait (uav_mpc.gate.bounded_put): beyond it the one
+  stamped farthest ahead is dropped, and the input method returns False for the caller to count.
 - "Now" is the newest step announced live: by the simulator, or without one by the newest
   estimate or platforms. An input whose newest stamp is more than STALE_PERIODS sample periods
   older than now (and than the first live step) is stale.
@@ -24,7 +26,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .assumptions import MAX_PENDING_STAMPS
 from .clock import step_ns
+from .gate import bounded_put
 from .model import NU, UPREV, ExtendedModel
 from .planners import EnemyObservation
 
@@ -59,6 +63,7 @@ class InputScheduler:
     """The planner's inputs by stamp and the rules of the module docstring. ``dt`` in s."""
 
     dt: float
+    max_pending: int = MAX_PENDING_STAMPS  # inputs of each kind held at most
     last_stamp: int = -1  # the step planned last
     running: dict[int, int] | None = None  # stamp -> step announced RUNNING (None: no simulator)
     live: set[int] = field(default_factory=set)  # RUNNING stamps announced while listening
@@ -82,28 +87,45 @@ class InputScheduler:
 
     # --- inputs ---------------------------------------------------------------------------
 
-    def estimate(self, stamp: int, xv: np.ndarray, live: bool) -> None:
-        """The estimate [x, y, vx, vy] (m, m/s) at stamp; ``live``: published while listening."""
-        self.estimates[stamp] = np.asarray(xv, float)
-        self._heard(stamp, live, announces=self.running is None)
+    def _hold(self, by_stamp: dict, stamp: int, value) -> tuple[bool, bool]:
+        """Keep an input within max_pending: (whether any was dropped, whether this one stays)."""
+        dropped = bounded_put(by_stamp, stamp, value, self.max_pending)
+        return dropped is not None, dropped != stamp
 
-    def platforms(self, stamp: int, enemies: list[EnemyObservation], live: bool) -> None:
+    def estimate(self, stamp: int, xv: np.ndarray, live: bool) -> bool:
+        """The estimate [x, y, vx, vy] (m, m/s) at stamp; ``live``: published while listening.
+
+        Returns False if an estimate was dropped (max_pending), as do the other inputs.
+        """
+        dropped, kept = self._hold(self.estimates, stamp, np.asarray(xv, float))
+        if kept:
+            self._heard(stamp, live, announces=self.running is None)
+        return not dropped
+
+    def platforms(self, stamp: int, enemies: list[EnemyObservation], live: bool) -> bool:
         """The platforms as the planner sees them at stamp."""
-        self.enemies[stamp] = enemies
-        self._heard(stamp, live, announces=self.running is None)
+        dropped, kept = self._hold(self.enemies, stamp, enemies)
+        if kept:
+            self._heard(stamp, live, announces=self.running is None)
+        return not dropped
 
-    def status(self, stamp: int, step: int, running: bool, live: bool) -> None:
+    def status(self, stamp: int, step: int, running: bool, live: bool) -> bool:
         """A mission status of the simulator: step k at stamp, RUNNING or not."""
         self.running = self.running or {}
-        if running:
-            self.running[stamp] = step
+        if not running:
+            return True
+        dropped, kept = self._hold(self.running, stamp, step)
+        if kept:
             self.t0 = stamp - step_ns(step, self.dt)
             if self._heard(stamp, live, announces=True):
                 self.live.add(stamp)
+                self.live &= self.running.keys()
+        return not dropped
 
-    def command_applied(self, stamp: int, u: np.ndarray) -> None:
+    def command_applied(self, stamp: int, u: np.ndarray) -> bool:
         """The command (2,) m/s^2 the simulator applied from stamp (overrides our own)."""
-        self.applied[stamp] = np.asarray(u, float)
+        dropped, _ = self._hold(self.applied, stamp, np.asarray(u, float))
+        return not dropped
 
     def command_sent(self, stamp: int, u: np.ndarray) -> None:
         """Our command for stamp: the applied one until the simulator says otherwise."""
@@ -114,6 +136,12 @@ class InputScheduler:
             self.now = max(self.now, stamp)
             self.first_live = stamp if self.first_live is None else min(self.first_live, stamp)
         return live
+
+    def position_near(self, stamp: int) -> np.ndarray | None:
+        """The estimated position (2,) m at stamp, else the newest estimate's, or None."""
+        if stamp in self.estimates:
+            return self.estimates[stamp][:2]
+        return self.estimates[max(self.estimates)][:2] if self.estimates else None
 
     # --- what to plan ---------------------------------------------------------------------
 

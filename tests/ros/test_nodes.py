@@ -24,7 +24,8 @@ def test_without_commands_the_sim_flies_on_the_safe_command_says_so_and_ends_the
         "sim_pkg",
         "sim_node",
         "sim",
-        {"scenario": str(scenario), "step_timeout": STEP_TIMEOUT_S},
+        {"scenario": str(scenario), "step_timeout": STEP_TIMEOUT_S,
+         "source_planner": probe.node.get_name()},
         tmp_path,
         {},
     )

@@ -1,5 +1,5 @@
-"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]`` and
-``uav-mpc replay DIR [--rate R] [--delay S]``.
+"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]
+[--secure KEYSTORE]`` and ``uav-mpc replay DIR [--rate R] [--delay S]``.
 
 One mission through the ROS 2 stack; a recording published again onto a running graph.
 
@@ -40,7 +40,28 @@ def register(sub) -> None:
                         "while the mission flies")
     p.add_argument("--foxglove-port", type=int, default=DEFAULT_PORT, metavar="PORT",
                    help=f"port of that server (default: {DEFAULT_PORT}, Foxglove's; 0: any free)")
+    p.add_argument("--secure", metavar="KEYSTORE",
+                   help="SROS2: run every node in its enclave /uav_mpc/<node> of KEYSTORE with "
+                        "ROS_SECURITY_ENABLE=true and Enforce (docker/sros2.sh makes the "
+                        "keystore); refused where the middleware has no DDS Security plugins")
+    p.add_argument("--step-timeout", type=positive_seconds, metavar="S",
+                   help="lockstep: wall seconds to wait for a step's command before flying it "
+                        "on the safe command (default: the simulator's, 1 s)")
     p.set_defaults(func=run)
+
+
+def positive_seconds(text: str) -> float:
+    """A number of seconds > 0 from the command line."""
+    import argparse
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got {text!r}")
+    return v
 
 
 def run(args) -> int:
@@ -54,7 +75,8 @@ def run(args) -> int:
     suffix = "-realtime" if args.realtime else ""
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{suffix}"
     return run_mission(scenario, mode, Path(out), realtime=args.realtime,
-                       foxglove_port=args.foxglove_port if args.foxglove else None)
+                       foxglove_port=args.foxglove_port if args.foxglove else None,
+                       step_timeout=args.step_timeout, keystore=args.secure)
 
 
 def register_replay(sub) -> None:

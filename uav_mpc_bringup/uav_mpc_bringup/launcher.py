@@ -41,7 +41,10 @@ from typing import Callable
 
 from uav_mpc.outputs import write_outputs
 from uav_mpc.scenario import Scenario
+from uav_mpc.simulation import true_enemy_rows
 from uav_mpc_ros import interfaces as ifc
+
+from . import security
 
 #: (package, executable, node name) of the stack, in start order.
 NODES = (
@@ -162,6 +165,8 @@ def start_node(
 ) -> NodeProcess:
     """Start one node in its own session, output into log_dir/<name>.log."""
     args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}"]
+    if "ROS_SECURITY_KEYSTORE" in env:
+        args += ["--enclave", security.enclave(name)]
     config = ifc.package_share("uav_mpc_bringup") / "config" / "mission.yaml"
     args += ["--params-file", str(config)]
     for key, value in params.items():
@@ -252,7 +257,8 @@ class Interrupted:
 
 
 def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
-                foxglove_port: int | None = None) -> int:
+                foxglove_port: int | None = None, step_timeout: float | None = None,
+                keystore: str | None = None) -> int:
     """Fly ``scenario`` through the stack with planner ``mode``; recording and outputs in ``out``.
 
     ``foxglove_port``: also serve the stack's topics live to Foxglove on that port
@@ -260,11 +266,14 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
 
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
+    ``keystore``: run under SROS2 (:mod:`.security`); raises SecurityUnavailable, before anything
+    starts, where that cannot be honoured.
     """
+    secure = security.prepare(keystore) if keystore else {}
     out = Path(out)
     log_dir = out / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    env = ros_environment(log_dir)
+    env = {**ros_environment(log_dir), **secure}
     os.environ.update(env)
     bag = out / "recording.mcap"
     print(
@@ -273,15 +282,22 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
         f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
         flush=True,
     )
+    foreign: dict[str, int] = {}
     with Interrupted() as interrupted:
         reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted,
-                            foxglove_port)
+                            foxglove_port, foreign, step_timeout)
     from .recording import mission_log
 
     log = mission_log(bag, end_reason=reason)
     if not log.trajectory:
         print(f"no mission step was recorded ({reason}); recording: {bag}", file=sys.stderr)
         return code or 1
+    log.enemies = true_enemy_rows(scenario, log.trajectory)  # the truth, not what was published
+    log.foreign_messages = foreign
+    if foreign or log.rejected_commands:
+        print(f"refused: {sum(log.rejected_commands.values())} commands "
+              f"{log.rejected_commands or ''}; "
+              f"not recorded, from outside the stack: {foreign}", file=sys.stderr, flush=True)
     summary = write_outputs(log, out, scenario)
     print(
         json.dumps(
@@ -322,7 +338,8 @@ def _chained(*listeners: dict) -> dict:
 
 
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
-         interrupted: Interrupted, foxglove_port: int | None) -> tuple[str | None, int]:
+         interrupted: Interrupted, foxglove_port: int | None, foreign: dict,
+         step_timeout: float | None) -> tuple[str | None, int]:
     """Run the nodes and the recorder until the mission ends.
 
     Returns (the early end reason or None, the exit status).
@@ -340,7 +357,9 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     from .recorder import Recorder, typestore
     from .recording import METADATA
 
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    secure = "ROS_SECURITY_KEYSTORE" in env
+    rclpy.init(args=["--ros-args", "--enclave", security.enclave("recorder")] if secure else None,
+               signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")
     watch = MissionWatch()
     meta = {
@@ -369,8 +388,10 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     nodes: list[NodeProcess] = []
     try:
         sim_time = {"use_sim_time": not realtime}  # the scenario goes to /sim alone
+        timeout = {} if step_timeout is None else {"step_timeout": step_timeout}
         params = {
-            "sim": {"scenario": meta["scenario_path"], "realtime": realtime, "autostart": False},
+            "sim": {"scenario": meta["scenario_path"], "realtime": realtime, "autostart": False,
+                    **timeout},
             "enemy": sim_time,
             "estimator": sim_time,
             "planner": {**sim_time, "mode": mode},
@@ -387,6 +408,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         recorder.drain()
         executor.shutdown()
         spinner.join()
+        foreign.update(recorder.foreign())
         recorder.close()
         write_metadata(bag, {k: v for k, v in meta.items() if k != "scenario_yaml"})
         if bridge is not None:

@@ -14,6 +14,7 @@ from rclpy.serialization import deserialize_message
 
 from uav_mpc.mission import MissionLog, TrajectoryRow
 from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS
 
 from .bag import records
 from .recorder import message_class
@@ -108,7 +109,18 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     if end_reason:
         log.end_reason = end_reason
     log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
+    log.rejected_commands = rejected_commands(messages)
     return log
+
+
+def rejected_commands(messages) -> dict[str, int]:
+    """The simulator's last count of refused commands, by reason (its diagnostics), or {}."""
+    counts: dict[str, int] = {}
+    for arr in decode(messages, ifc.DIAGNOSTICS):
+        for st in arr.status:
+            if st.name == REJECTED_DIAGNOSTICS:
+                counts = {kv.key: int(kv.value) for kv in st.values if kv.key != "total"}
+    return counts
 
 
 def _state(t: float, odom, est) -> dict:

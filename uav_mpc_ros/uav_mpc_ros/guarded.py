@@ -1,0 +1,587 @@
+"""Subscriptions that know who sent each message, and take only what the gate accepts (issue 12).
+
+rclpy 7.1 (Jazzy) gives a subscription callback a message info without the publisher: its dict
+holds ``source_timestamp``, ``received_timestamp`` and the two sequence numbers, but not the
+``publisher_gid`` that rcl's ``rmw_message_info_t`` carries. :class:`GuardedSubscription` is an
+rclpy Waitable (the executor's extension point, as for actions and QoS events) around an
+ordinary rcl subscription: when the executor finds it ready, it takes every queued sample with
+``rcl_take_serialized_message`` (through ctypes, from the librcl this rclpy runs on), which
+fills the publisher GID, and decides from the bytes and the GID alone, before deserialising:
+
+- a sample from a publisher other than the trusted one of the expected node
+  (uav_mpc.gate.SourceMatch, fed with ``get_publishers_info_by_topic`` and the sample's
+  publisher) is dropped: foreign;
+- a sample from a publisher the graph does not name yet (discovery of node names lags behind
+  the data) waits, at most ``UNIDENTIFIED_WAIT_S`` and ``UNIDENTIFIED_MAX`` samples, for the
+  graph to say whose it is;
+- a sample larger than ``max_bytes``, or beyond the topic's rate limit (uav_mpc.gate.RateLimit),
+  is dropped unread;
+- the rest is deserialised (or passed as bytes, ``raw``) to the callback with a message info
+  dict that adds ``publisher_gid`` (bytes) to rclpy's keys.
+
+Every drop is counted by reason in ``rejections``; :class:`DropReport` turns the counts of a
+node's guarded subscriptions into a diagnostics WARN naming the topic and the limit, at most
+once per ``REPORT_PERIOD_S``. The GID is what DDS says: a participant that forges its GUID or
+its node name is not detected here (README, threat model); SROS2 authenticates both.
+"""
+
+from __future__ import annotations
+
+import copy
+import ctypes
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.serialization import deserialize_message
+from rclpy.type_support import check_is_valid_msg_type
+from rclpy.waitable import NumberOfEntities, Waitable
+
+from uav_mpc.assumptions import (
+    MAX_INPUT_BURST,
+    MAX_INPUT_RATE_HZ,
+    MAX_MESSAGE_BYTES,
+    MAX_PENDING_STAMPS,
+)
+from uav_mpc.gate import (
+    ANY,
+    FOREIGN,
+    OVERSIZED,
+    RATE,
+    Publisher,
+    RateLimit,
+    Rejections,
+    SourceMatch,
+)
+
+from . import interfaces as ifc
+
+#: Who publishes each stack topic (node names, relative to the stack's namespace).
+PUBLISHERS: dict[str, tuple[str, ...]] = {
+    ifc.CLOCK: ("sim",),
+    ifc.ODOM: ("sim",),
+    ifc.POSITION: ("sim",),
+    ifc.APPLIED: ("sim",),
+    ifc.DISTURBANCE: ("sim",),
+    ifc.MISSION: ("sim",),
+    ifc.ENEMIES: ("enemy",),
+    ifc.ENEMY_MARKERS: ("enemy",),
+    ifc.ESTIMATE: ("estimator",),
+    ifc.COMMAND: ("planner",),
+    ifc.PLANNER_STATUS: ("planner",),
+    ifc.PATH: ("planner",),
+    ifc.PLANNER_MARKERS: ("planner",),
+    ifc.DIAGNOSTICS: ("sim", "enemy", "estimator", "planner"),
+}
+#: Reader history of a guarded input (samples). DDS keeps the last ``depth`` samples of a topic
+#: whoever wrote them, so a flood pushes the trusted writer's sample out of a shallow history
+#: before the node takes it: with the stack's depth of 100, 1000 or less, a flood of 3-4 kHz on
+#: this loaded 2-core machine cost the estimator fixes (steps flown on the safe command); 10,000
+#: lost none. The guard drains the history at every wake-up, so it stays short (RSS grew by
+#: under 2 MB under the flood); a node stalled for long holds at most this many samples per input.
+GUARDED_DEPTH = 10000
+TAKE_BATCH = (
+    256  # samples taken per executor visit at most, so that a flood cannot starve the rest
+)
+GRAPH_REFRESH_S = 0.2  # a sample from an untrusted publisher re-reads the graph at most this often
+UNNAMED_REFRESH_S = 0.01  # the same for a publisher the graph does not name yet
+WAITING_PERIOD_S = 0.05  # held samples are looked at again this often (wall time)
+UNIDENTIFIED_WAIT_S = 5.0
+UNIDENTIFIED_MAX = 16
+REPORT_PERIOD_S = 1.0
+#: Name of the simulator's diagnostics status that counts the commands it refused.
+REJECTED_DIAGNOSTICS = "sim: rejected commands"
+RCL_RET_OK = 0
+RMW_GID_STORAGE_SIZE = 16  # rmw/types.h (Jazzy)
+
+
+class _Gid(ctypes.Structure):
+    _fields_ = [
+        ("implementation_identifier", ctypes.c_char_p),
+        ("data", ctypes.c_uint8 * RMW_GID_STORAGE_SIZE),
+    ]
+
+
+class _MessageInfo(ctypes.Structure):  # rmw_message_info_t
+    _fields_ = [
+        ("source_timestamp", ctypes.c_int64),
+        ("received_timestamp", ctypes.c_int64),
+        ("publication_sequence_number", ctypes.c_uint64),
+        ("reception_sequence_number", ctypes.c_uint64),
+        ("publisher_gid", _Gid),
+        ("from_intra_process", ctypes.c_bool),
+    ]
+
+
+class _Allocator(ctypes.Structure):  # rcutils_allocator_t
+    _fields_ = [
+        ("allocate", ctypes.c_void_p),
+        ("deallocate", ctypes.c_void_p),
+        ("reallocate", ctypes.c_void_p),
+        ("zero_allocate", ctypes.c_void_p),
+        ("state", ctypes.c_void_p),
+    ]
+
+
+class _Bytes(ctypes.Structure):  # rcutils_uint8_array_t = rcl_serialized_message_t
+    _fields_ = [
+        ("buffer", ctypes.POINTER(ctypes.c_uint8)),
+        ("buffer_length", ctypes.c_size_t),
+        ("buffer_capacity", ctypes.c_size_t),
+        ("allocator", _Allocator),
+    ]
+
+
+_libs: tuple | None = None
+
+
+def _rcl():
+    """librcl and librcutils (those this process's rclpy loaded), their signatures set."""
+    global _libs
+    if _libs is None:
+        rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
+        rcutils.rcutils_get_default_allocator.restype = _Allocator
+        rcutils.rcutils_uint8_array_init.argtypes = [
+            ctypes.POINTER(_Bytes),
+            ctypes.c_size_t,
+            ctypes.POINTER(_Allocator),
+        ]
+        rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(_Bytes)]
+        rcl.rcl_take_serialized_message.argtypes = [
+            ctypes.c_void_p,
+            ctypes.POINTER(_Bytes),
+            ctypes.POINTER(_MessageInfo),
+            ctypes.c_void_p,
+        ]
+        _libs = rcl, rcutils
+    return _libs
+
+
+def qualified(node, name: str) -> str:
+    """A node name as the graph spells it: absolute, or relative to ``node``'s namespace; ``*``."""
+    if name == ANY or name.startswith("/"):
+        return name
+    ns = node.get_namespace().rstrip("/")
+    return f"{ns}/{name}"
+
+
+@dataclass
+class Limits:
+    """What a guarded subscription accepts besides its source: bytes per sample, rate, burst."""
+
+    max_bytes: int = MAX_MESSAGE_BYTES
+    rate_hz: float = MAX_INPUT_RATE_HZ
+    burst: float = MAX_INPUT_BURST
+
+
+@dataclass
+class _Waiting:
+    since: float
+    samples: list = field(default_factory=list)
+
+
+class GuardedSubscription(Waitable):
+    """A subscription to ``topic`` that hands ``callback(msg, info)`` only the samples of
+    ``sources`` (node names; ``*``: any), within ``limits`` (module docstring)."""
+
+    def __init__(
+        self,
+        node,
+        msg_type,
+        topic: str,
+        qos,
+        callback: Callable,
+        sources: tuple[str, ...],
+        limits: Limits | None = None,
+        raw: bool = False,
+        rejections: Rejections | None = None,
+    ):
+        super().__init__(node.default_callback_group)
+        rcl, rcutils = _rcl()
+        check_is_valid_msg_type(msg_type)
+        with node.handle:
+            self.handle = _rclpy.Subscription(
+                node.handle, msg_type, topic, qos.get_c_qos_profile()
+            )
+        self.node, self.msg_type, self.topic, self.callback, self.raw = (
+            node,
+            msg_type,
+            topic,
+            callback,
+            raw,
+        )
+        self.topic_name = self.handle.get_topic_name()
+        self.limits = limits or Limits()
+        self.rate = RateLimit(self.limits.rate_hz, self.limits.burst)
+        self.matches = [SourceMatch(qualified(node, s)) for s in sources]
+        self.rejections = rejections if rejections is not None else Rejections()
+        self.dropped = Rejections()  # this topic's own drops (``rejections`` may be shared)
+        self.limit_texts: dict[str, str] = {}  # the limit behind a drop reason of the node's own
+        self.named: set[bytes] = set()  # GIDs the graph named at the last refresh
+        self.refreshed = -float("inf")
+        self.waiting: dict[bytes, _Waiting] = {}
+        self.buffer, self.info = _Bytes(), _MessageInfo()
+        if (
+            rcutils.rcutils_uint8_array_init(
+                ctypes.byref(self.buffer),
+                4096,
+                ctypes.byref(rcutils.rcutils_get_default_allocator()),
+            )
+            != RCL_RET_OK
+        ):
+            raise MemoryError("cannot allocate the serialized-message buffer")
+        self.index = None
+        self.timer = None  # releases held samples when nothing else arrives
+        node.add_waitable(self)
+        self.refresh(time.monotonic())
+
+    # --- the graph ------------------------------------------------------------------------
+
+    def refresh(self, now: float, sender: bytes | None = None) -> None:
+        """Re-read the topic's publishers; re-match; log a change of trust."""
+        self.refreshed = now
+        pubs = [
+            Publisher(qualified_name(i), bytes(i.endpoint_gid)[:RMW_GID_STORAGE_SIZE])
+            for i in self.node.get_publishers_info_by_topic(self.topic_name)
+        ]
+        self.named = {p.gid for p in pubs if not p.node.endswith(UNKNOWN_NODE)}
+        for m in self.matches:
+            text = m.update([p for p in pubs if p.gid in self.named], now, sender)
+            if text:
+                self.node.get_logger().info(f"{self.topic_name}: {text}")
+
+    def trusts(self, gid: bytes) -> bool:
+        return any(m.trusts(gid) for m in self.matches)
+
+    def publisher_count(self) -> int:
+        return self.handle.get_publisher_count()
+
+    # --- Waitable -------------------------------------------------------------------------
+
+    def add_to_wait_set(self, wait_set) -> None:
+        self.index = wait_set.add_subscription(self.handle)
+
+    def is_ready(self, wait_set) -> bool:
+        return self.index is not None and wait_set.is_ready("subscription", self.index)
+
+    def get_num_entities(self) -> NumberOfEntities:
+        return NumberOfEntities(num_subs=1)
+
+    def __enter__(self):
+        self.handle.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self.handle.__exit__(*exc)
+
+    def take_data(self) -> list:
+        """Take up to TAKE_BATCH samples; keep the accepted as (bytes, info), count the rest."""
+        rcl, _ = _rcl()
+        now = time.monotonic()
+        accepted = self.release_waiting(now)
+        with self.handle:
+            pointer = self.handle.pointer
+            for _ in range(TAKE_BATCH):
+                if (
+                    rcl.rcl_take_serialized_message(
+                        pointer, ctypes.byref(self.buffer), ctypes.byref(self.info), None
+                    )
+                    != RCL_RET_OK
+                ):
+                    break
+                gid = bytes(self.info.publisher_gid.data)
+                if gid not in self.named or not self.trusts(gid):
+                    if now - self.refreshed > (
+                        UNNAMED_REFRESH_S if gid not in self.named else GRAPH_REFRESH_S
+                    ):
+                        self.refresh(now, gid)
+                if gid not in self.named:
+                    self.wait_for_name(gid, now)
+                    continue
+                if not self.trusts(gid):
+                    self.drop(FOREIGN)
+                    continue
+                self.accept(gid, now, accepted)
+        return accepted
+
+    def accept(self, gid: bytes, now: float, into: list) -> None:
+        """Size and rate checks on the buffered sample of trusted ``gid``; copy it if it passes."""
+        for m in self.matches:
+            m.heard(gid, now)
+        if self.buffer.buffer_length > self.limits.max_bytes:
+            self.drop(OVERSIZED)
+            return
+        if not self.rate.allow(now):
+            self.drop(RATE)
+            return
+        info = {
+            "source_timestamp": self.info.source_timestamp,
+            "received_timestamp": self.info.received_timestamp,
+            "publication_sequence_number": self.info.publication_sequence_number,
+            "reception_sequence_number": self.info.reception_sequence_number,
+            "publisher_gid": gid,
+        }
+        into.append((ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length), info))
+
+    def wait_for_name(self, gid: bytes, now: float) -> None:
+        """Hold a sample of a publisher the graph does not name yet (bounded)."""
+        if self.buffer.buffer_length > self.limits.max_bytes:
+            self.drop(OVERSIZED)
+            return
+        if sum(len(v.samples) for v in self.waiting.values()) >= UNIDENTIFIED_MAX:
+            self.drop(FOREIGN)
+            return
+        w = self.waiting.setdefault(gid, _Waiting(now))
+        if self.timer is None:
+            from rclpy.clock import Clock, ClockType
+
+            self.timer = self.node.create_timer(
+                WAITING_PERIOD_S, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
+        elif self.timer.is_canceled():
+            self.timer.reset()
+        w.samples.append(
+            (
+                ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length),
+                _copy_info(self.info),
+            )
+        )
+
+    def release_waiting(self, now: float) -> list:
+        """The held samples now named and trusted; drop the others named, or held too long."""
+        out = []
+        if not self.waiting:
+            return out
+        if now - self.refreshed > GRAPH_REFRESH_S:
+            self.refresh(now)
+        for gid, w in list(self.waiting.items()):
+            if gid in self.named:
+                del self.waiting[gid]
+                if not self.trusts(gid):
+                    self.refresh(now, gid)  # the first claimant to send may be matched
+                for data, info in w.samples:
+                    if self.trusts(gid) and self.rate.allow(now):
+                        out.append((data, {**info, "publisher_gid": gid}))
+                    else:
+                        self.drop(FOREIGN if not self.trusts(gid) else RATE)
+            elif now - w.since > UNIDENTIFIED_WAIT_S:
+                del self.waiting[gid]
+                self.drop(FOREIGN, len(w.samples))
+        return out
+
+    def on_timer(self) -> None:
+        """Deliver held samples whose publisher the graph has named meanwhile."""
+        for data, info in self.release_waiting(time.monotonic()):
+            self.callback(data if self.raw else deserialize_message(data, self.msg_type), info)
+        if not self.waiting:
+            self.timer.cancel()
+
+    def drop(self, reason: str, n: int = 1) -> None:
+        self.rejections.add(reason, n)
+        self.dropped.add(reason, n)
+
+    async def execute(self, taken: list) -> None:
+        for data, info in taken:
+            self.callback(data if self.raw else deserialize_message(data, self.msg_type), info)
+
+    def limit_text(self, reason: str) -> str:
+        """The limit behind a drop reason, in words."""
+        return {
+            OVERSIZED: f"limit {self.limits.max_bytes} bytes",
+            RATE: f"limit {self.limits.rate_hz:g}/s, " f"burst {self.limits.burst:g}",
+            FOREIGN: "only " + ", ".join(m.expected for m in self.matches),
+            **self.limit_texts,
+        }.get(reason, "")
+
+    def destroy(self) -> None:
+        _, rcutils = _rcl()
+        self.node.remove_waitable(self)
+        if self.timer is not None:
+            self.node.destroy_timer(self.timer)
+        self.handle.destroy_when_not_in_use()
+        rcutils.rcutils_uint8_array_fini(ctypes.byref(self.buffer))
+
+
+UNKNOWN_NODE = (
+    "_NODE_NAME_UNKNOWN_"  # what rmw reports for an endpoint whose node is not known yet
+)
+
+
+def destroy_guarded(node) -> None:
+    """Destroy a node's guarded subscriptions (before ``node.destroy_node()``)."""
+    for w in [w for w in node.waitables if isinstance(w, GuardedSubscription)]:
+        w.destroy()
+
+
+def qualified_name(info) -> str:
+    """Fully qualified node name of a TopicEndpointInfo."""
+    ns = info.node_namespace.rstrip("/")
+    return f"{ns}/{info.node_name}"
+
+
+def _copy_info(info: _MessageInfo) -> dict:
+    return {
+        "source_timestamp": info.source_timestamp,
+        "received_timestamp": info.received_timestamp,
+        "publication_sequence_number": info.publication_sequence_number,
+        "reception_sequence_number": info.reception_sequence_number,
+    }
+
+
+class DropReport:
+    """A node's drops on its guarded subscriptions: one diagnostics WARN per REPORT_PERIOD_S."""
+
+    def __init__(self, node, publisher, name: str):
+        self.node, self.publisher, self.name = node, publisher, name
+        self.subscriptions: list[GuardedSubscription] = []
+        self.reported: dict[str, int] = {}
+        self.last = -float("inf")
+
+    def add(self, sub: GuardedSubscription) -> GuardedSubscription:
+        self.subscriptions.append(sub)
+        return sub
+
+    def text(self) -> list[str]:
+        """One sentence per topic with drops: counts by reason and the limits."""
+        out = []
+        for s in self.subscriptions:
+            if s.dropped.total:
+                out.append(
+                    f"{s.topic_name}: dropped "
+                    + "; ".join(
+                        f"{n} {r} ({s.limit_text(r)})" for r, n in s.dropped.counts.items()
+                    )
+                )
+        return out
+
+    def check(self, stamp_ns: int) -> None:
+        """Publish the WARN if anything was dropped since the last one, once the period passed."""
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        now = time.monotonic()
+        counts = {s.topic_name: s.dropped.total for s in self.subscriptions}
+        grown = any(n > self.reported.get(t, 0) for t, n in counts.items())
+        if not grown or now - self.last < REPORT_PERIOD_S:
+            return
+        self.reported, self.last = counts, now
+        lines = self.text()
+        text = " | ".join(lines)
+        self.node.get_logger().warning(text)
+        values = [
+            KeyValue(key=f"{s.topic_name}: {r}", value=str(n))
+            for s in self.subscriptions
+            for r, n in s.dropped.counts.items()
+        ]
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN,
+            name=f"{self.name}: inputs",
+            message=text,
+            hardware_id=self.name,
+            values=values,
+        )
+        self.publisher.publish(DiagnosticArray(header=ifc.header(stamp_ns), status=[status]))
+
+
+# --- a node's guarded inputs, configured by its parameters ----------------------------------
+
+ROLES = ("sim", "enemy", "estimator", "planner")
+
+
+def _node_name_check(v: str) -> str | None:
+    ok = v == ANY or (
+        v and all(part.replace("_", "a").isalnum() for part in v.strip("/").split("/"))
+    )
+    return None if ok else f"expected a node name (letters, digits, _ and /) or '*', got {v!r}"
+
+
+def guard_params(roles: tuple[str, ...]) -> list[ifc.Param]:
+    """The parameters of a node's input guard: whose messages it takes (per role), its limits."""
+    big = 2**31 - 1
+    return [
+        ifc.Param(
+            f"source_{r}",
+            r,
+            f"node whose messages on the {r} node's topics are accepted "
+            "(relative to this node's namespace, or absolute; '*': any publisher)",
+            _node_name_check,
+            read_only=True,
+        )
+        for r in roles
+    ] + [
+        ifc.Param(
+            "max_message_bytes",
+            MAX_MESSAGE_BYTES,
+            "larger serialized messages are dropped unread",
+            range=(1, big),
+            read_only=True,
+        ),
+        ifc.Param(
+            "max_input_rate",
+            MAX_INPUT_RATE_HZ,
+            "messages per second (wall) accepted per input topic",
+            ifc.positive,
+            (1e-3, 1e9),
+            True,
+        ),
+        ifc.Param(
+            "max_input_burst",
+            MAX_INPUT_BURST,
+            "messages accepted at once above the rate",
+            range=(1, big),
+            read_only=True,
+        ),
+        ifc.Param(
+            "max_pending",
+            MAX_PENDING_STAMPS,
+            "messages held per input waiting for their partners",
+            range=(1, big),
+            read_only=True,
+        ),
+    ]
+
+
+class Guard:
+    """A node's guarded inputs: subscriptions limited by its guard parameters, one drop report.
+
+    ``stamp()`` gives the stamp (ns) of the diagnostics the report publishes (default: the node's
+    clock, which is t_k on /clock in lockstep).
+    """
+
+    def __init__(
+        self, node, diagnostics_publisher, name: str, stamp: Callable[[], int] | None = None
+    ):
+        value = lambda n: node.get_parameter(n).value  # noqa: E731
+        self.node = node
+        self.limits = Limits(
+            value("max_message_bytes"), value("max_input_rate"), value("max_input_burst")
+        )
+        self.max_pending = value("max_pending")
+        self.report = DropReport(node, diagnostics_publisher, name)
+        self.stamp = stamp or (lambda: node.get_clock().now().nanoseconds)
+        from rclpy.clock import Clock, ClockType
+
+        node.create_timer(
+            REPORT_PERIOD_S,
+            lambda: self.report.check(self.stamp()),
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
+        )
+
+    def subscribe(
+        self,
+        msg_type,
+        topic: str,
+        callback: Callable,
+        rejections: Rejections | None = None,
+        raw: bool = False,
+        qos=None,
+    ) -> GuardedSubscription:
+        sources = tuple(self.node.get_parameter(f"source_{r}").value for r in PUBLISHERS[topic])
+        if qos is None:
+            qos = copy.copy(ifc.qos_of(topic))
+            qos.depth = max(qos.depth, GUARDED_DEPTH)
+        return self.report.add(
+            GuardedSubscription(
+                self.node, msg_type, topic, qos, callback, sources, self.limits, raw, rejections
+            )
+        )
