@@ -256,7 +256,8 @@ class PlannerNode(Node):
             self.subs[ifc.ENEMIES].drop(TRUNCATED)
         if stamp >= max(self.ranges, default=-1):
             self.newest_platforms = enemies
-        self.ranges[stamp] = (np.array([e.position for e in enemies]).reshape(-1, 2), np.array(ranges))
+        self.ranges[stamp] = (
+            np.array([e.position for e in enemies]).reshape(-1, 2), np.array(ranges))
         self.held(ifc.ENEMIES, self.inputs.platforms(stamp, enemies, self.live(info)))
         self.step()
 
