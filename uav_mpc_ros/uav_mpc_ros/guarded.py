@@ -88,7 +88,10 @@ GRAPH_REFRESH_S = 0.2  # a sample from an untrusted publisher re-reads the graph
 UNNAMED_REFRESH_S = 0.01  # the same for a publisher the graph does not name yet
 WAITING_PERIOD_S = 0.05  # held samples are looked at again this often (wall time)
 UNIDENTIFIED_WAIT_S = 5.0
-UNIDENTIFIED_MAX = 16
+#: Samples held per subscription while the graph does not name their publisher: a restarted
+#: node receives the latched history (depth 100 per topic) before discovery names its writers,
+#: and with 16 it lost most of it (the restarted estimator never caught up, on a loaded machine).
+UNIDENTIFIED_MAX = 4 * ifc.STACK_QOS.depth
 REPORT_PERIOD_S = 1.0
 #: Name of the simulator's diagnostics status that counts the commands it refused.
 REJECTED_DIAGNOSTICS = "sim: rejected commands"
