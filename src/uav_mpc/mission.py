@@ -75,6 +75,8 @@ class MissionLog:
     reached_target: bool = False
     time_s: float = 0.0
     end_reason: str = ""
+    #: Keys a runner adds to the summary (the ROS launcher: its timing, uav_mpc_bringup).
+    stack: dict = field(default_factory=dict)
 
     def enemy_ids(self) -> list[str]:
         """Platform ids in order of first appearance."""
@@ -132,4 +134,5 @@ def summarise(log: MissionLog) -> dict:
         },
         "end_reason": log.end_reason,
         "violation_tolerance_m": VIOLATION_TOLERANCE_M,
+        **log.stack,
     }

@@ -109,3 +109,17 @@ def test_the_planner_runs_blas_on_one_thread(run):
     line = next(line for line in log.splitlines() if "BLAS threads: " in line)
     threads = [int(part.split()[-1]) for part in line.split("BLAS threads: ")[1].split(", ")]
     assert threads and set(threads) == {1}, line
+
+
+def test_summary_reports_the_stacks_speed_and_fix_to_command_latency(run):
+    out, _ = run
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["realtime"] is False and summary["safe_command_steps"] == 0
+    mission_s = (summary["steps"] - 1) * load_scenario(SCENARIO).planner.dt
+    assert summary["real_time_factor"] == pytest.approx(mission_s / summary["wall_time_s"],
+                                                        rel=1e-3)
+    for key in ("fix_to_command_ms", "step_wall_ms"):
+        q = summary[key]
+        assert 0 < q["p50"] <= q["p99"] <= q["max"]
+    # a command follows its fix: the latency is below the step's wall time at the median
+    assert summary["fix_to_command_ms"]["p50"] < summary["step_wall_ms"]["p50"]

@@ -1,7 +1,8 @@
 """An MCAP recorder inside an rclpy node: every topic, each message written as it arrives.
 
 The file uses the ``ros2`` profile: ``cdr`` message bytes exactly as received (raw
-subscriptions, no re-serialisation) and ``ros2msg`` schemas with ``MSG: pkg/Type`` separators
+subscriptions, no re-serialisation; log time when it arrived here, publish time the publisher's
+DDS source timestamp) and ``ros2msg`` schemas with ``MSG: pkg/Type`` separators
 (rosbags' generate_msgdef), which rosbags, mcap-ros2-support and Foxglove read back. The
 stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any other topic that
 appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
@@ -93,9 +94,12 @@ class Recorder:
         channel = self.writer.register_channel(topic, "cdr", self.schemas[typename])
         listener = self.listeners.get(topic)
 
-        def write(data: bytes) -> None:
+        def write(data: bytes, info) -> None:
+            # publish_time: when the publisher sent it (DDS source timestamp, this machine's
+            # clock), so latencies between nodes do not include this recorder's delay.
             now = time.time_ns()
-            self.writer.add_message(channel, log_time=now, data=data, publish_time=now)
+            self.writer.add_message(channel, log_time=now, data=data,
+                                    publish_time=info["source_timestamp"])
             self.dirty = True
             self.last_write = time.monotonic()
             if listener is not None:

@@ -39,8 +39,13 @@ def _records(path: Path) -> Iterator[object]:
             return  # a truncated tail (the writer was killed): everything before it is complete
 
 
-def read(path: str | Path) -> tuple[dict[str, str], list[tuple[str, str, int, bytes]]]:
-    """The launcher's metadata and every message as (topic, type, log_time ns, cdr), in order."""
+def read(path: str | Path, publish_time: bool = False
+         ) -> tuple[dict[str, str], list[tuple[str, str, int, bytes]]]:
+    """The launcher's metadata and every message as (topic, type, time ns, cdr), in order.
+
+    The time is the log time (arrival at the recorder), or with ``publish_time`` the time the
+    publisher sent it.
+    """
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, str]] = {}
     meta: dict[str, str] = {}
@@ -54,7 +59,7 @@ def read(path: str | Path) -> tuple[dict[str, str], list[tuple[str, str, int, by
             meta = dict(r.metadata)
         elif isinstance(r, Message) and r.channel_id in channels:
             topic, typename = channels[r.channel_id]
-            messages.append((topic, typename, r.log_time, r.data))
+            messages.append((topic, typename, r.publish_time if publish_time else r.log_time, r.data))
     return meta, messages
 
 
@@ -81,7 +86,7 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     the state where the mission ended (status ``done``, no command). ``end_reason`` overrides
     the simulator's (the launcher passes why it stopped a mission early).
     """
-    meta, messages = read(path)
+    meta, messages = read(path, publish_time=True)
     missing = [k for k in ("scenario", "mode", "seed", "dt") if k not in meta]
     if missing:
         raise ValueError(
@@ -119,6 +124,8 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
         log.trajectory.append(TrajectoryRow(**state, **command, mode=mode).as_dict())
     if end_reason:
         log.end_reason = end_reason
+    log.stack = stack_timing(messages, float(meta["dt"]), meta.get("realtime") == "true")
+    log.stack["safe_command_steps"] = sum(r["status"] == HELD_STATUS for r in log.trajectory)
     log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
     return log
 
@@ -160,3 +167,44 @@ def _enemy_rows(t: float, msg) -> list[dict]:
         )
         for e in msg.enemies
     ]
+
+
+def _first_sent(messages, topic: str) -> dict[int, int]:
+    """Header stamp -> publish time (ns) of the first message of ``topic`` with that stamp."""
+    out: dict[int, int] = {}
+    for m, (_, _, sent, _) in zip(decode(messages, topic),
+                                  (x for x in messages if x[0] == topic)):
+        out.setdefault(ifc.stamp_ns(m.header.stamp), sent)
+    return out
+
+
+def _percentiles_ms(ns: list[int]) -> dict[str, float | None]:
+    a = np.asarray(ns, float) * 1e-6
+    if not a.size:
+        return {"p50": None, "p99": None, "max": None}
+    return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
+            "max": float(a.max())}
+
+
+def stack_timing(messages, dt: float, realtime: bool) -> dict:
+    """How fast the stack flew (messages read with publish times, on this machine's clock).
+
+    ``wall_time_s``: from the simulator's status of step 0 to its last status;
+    ``real_time_factor``: mission time over that wall time (lockstep runs faster than 1);
+    ``fix_to_command_ms`` {p50, p99, max}: per step k >= 1, from the simulator sending the fix
+    stamped t_k to the planner sending the command stamped t_k (estimator, planner and both
+    hops; the enemy node runs in parallel); ``step_wall_ms``: wall time per step, same keys.
+    """
+    status = _first_sent(messages, ifc.MISSION)
+    fixes, commands = _first_sent(messages, ifc.POSITION), _first_sent(messages, ifc.COMMAND)
+    sent = [status[s] for s in sorted(status)]
+    wall_s = (sent[-1] - sent[0]) * 1e-9 if len(sent) > 1 else 0.0
+    mission_s = (len(sent) - 1) * dt
+    return {
+        "realtime": realtime,
+        "wall_time_s": round(wall_s, 6),
+        "real_time_factor": round(mission_s / wall_s, 3) if wall_s > 0 else None,
+        "fix_to_command_ms": _percentiles_ms(
+            [commands[s] - fixes[s] for s in fixes if s in commands]),
+        "step_wall_ms": _percentiles_ms(np.diff(sent).tolist()),
+    }
