@@ -59,7 +59,8 @@ def read(path: str | Path, publish_time: bool = False
             meta = dict(r.metadata)
         elif isinstance(r, Message) and r.channel_id in channels:
             topic, typename = channels[r.channel_id]
-            messages.append((topic, typename, r.publish_time if publish_time else r.log_time, r.data))
+            sent = r.publish_time if publish_time else r.log_time
+            messages.append((topic, typename, sent, r.data))
     return meta, messages
 
 
