@@ -42,3 +42,8 @@ float64 slack
 # First entry of the decision vector [m/s^2]: du_0 (nominal) or the perturbation g_0
 # (closed_loop, minmax) on top of the feedback du = -K e + g.
 float64[] first_decision
+
+# The planned accelerations u_0 .. u_{N-1}, u_j applied from the header stamp + j dt, flattened
+# [ax_0, ay_0, ax_1, ay_1, ...] in map [m/s^2]; empty when the planner gives none. During a
+# planner outage the simulator flies this tail of the last plan it heard (sim_pkg.sim_node).
+float64[] planned_inputs

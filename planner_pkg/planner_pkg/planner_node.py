@@ -6,7 +6,11 @@ simulator applied from t_{k-1} (``/uav/accel_applied``; without a simulator, its
 command; zero at the start), and publishes, all stamped t_k: the acceleration command on
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
 predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target), and
-``/diagnostics`` when the solver status or the mode changes. Once it hears ``/mission/status``
+``/diagnostics`` when the solver status or the mode changes. PlannerStatus carries the plan's
+inputs u_0..u_{N-1} (``planned_inputs``, from issue 9's ``Plan.inputs``; empty for a planner
+without them), which the simulator flies during an outage. The estimate's covariance
+(Odometry pose and twist covariance, x-y blocks) goes to planners that take one
+(``plan(x, enemies, covariance=P)``, issue 9's tightening by the estimation error). Once it hears ``/mission/status``
 (a simulator is running the mission) it also waits for that status for t_k, and for the
 command applied before t_k, and plans only while the status says RUNNING, so the last step of a
 mission is never planned; without it (a replay, a real vehicle) estimate and platforms suffice.
@@ -47,6 +51,7 @@ OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
 
 from __future__ import annotations
 
+import inspect
 import time
 
 import numpy as np
@@ -174,7 +179,8 @@ class PlannerNode(Node):
 
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
-        self.inputs.estimate(ifc.stamp_ns(msg.header.stamp), [p.x, p.y, v.x, v.y], self.live(info))
+        self.inputs.estimate(ifc.stamp_ns(msg.header.stamp), [p.x, p.y, v.x, v.y], self.live(info),
+                             _covariance(msg))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
@@ -216,7 +222,13 @@ class PlannerNode(Node):
                 f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning"
             )
             self.stale, self.reported = [], None
-        self.publish(stamp, self.planner.plan(x, enemies))
+        self.publish(stamp, self.plan(x, enemies, self.inputs.covariances.get(stamp)))
+
+    def plan(self, x: np.ndarray, enemies: list, covariance: np.ndarray | None) -> Plan:
+        """The planner's step, given the estimate's covariance where it takes one (issue 9)."""
+        if "covariance" in inspect.signature(self.planner.plan).parameters:
+            return self.planner.plan(x, enemies, covariance=covariance)
+        return self.planner.plan(x, enemies)
 
     def check_stale(self) -> None:
         """Wall tick: the fallback for "now" if an input is stale (module docstring)."""
@@ -306,6 +318,7 @@ class PlannerNode(Node):
                 first_input=[float(u) for u in plan.u],
                 slack=float(plan.slack),
                 first_decision=[float(v) for v in g],
+                planned_inputs=np.asarray(getattr(plan, "inputs", ()), float).ravel().tolist(),
             )
         )
         self.steps += 1
@@ -347,6 +360,18 @@ class PlannerNode(Node):
         target.scale.z = 1.0
         target.color.b = target.color.a = 1.0
         return [line, target]
+
+
+def _covariance(msg: Odometry) -> np.ndarray:
+    """The (6, 6) covariance of the planner's state [p, v, u_prev] from an estimate's Odometry.
+
+    Position and velocity blocks from the (x, y) corners of the pose and twist covariances;
+    Odometry carries no position-velocity cross terms, and u_prev is known (zero blocks).
+    """
+    P = np.zeros((6, 6))
+    P[0:2, 0:2] = np.reshape(msg.pose.covariance, (6, 6))[:2, :2]
+    P[2:4, 2:4] = np.reshape(msg.twist.covariance, (6, 6))[:2, :2]
+    return P
 
 
 def _pose(p):

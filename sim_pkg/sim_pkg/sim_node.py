@@ -20,13 +20,17 @@ Time modes (parameter ``realtime``):
   safe command if that command is late.
 In both modes step 0 waits for the first command, however long the nodes take to start.
 
-Safe command: zero acceleration, i.e. the UAV keeps the velocity the planner last gave it. It
-respects every limit by construction (no acceleration; the speed stays what the planner chose
-within speed_max), needs no estimate, model or solver, and flies a straight line the operator
-can predict. The alternatives are worse: holding the last command keeps accelerating (up to
-accel_max per second, past speed_max within seconds) and keeps turning; the clamped K_cl
-feedback steers straight at the target, through the defences the planner was steering around.
-None of them knows about the threats, so a long outage is not safe: the sim reports every
+Safe command: the tail of the last plan the planner published, then zero acceleration. Each
+``/planner/status`` carries the planned accelerations u_0..u_{N-1} from its stamp t_p
+(``planned_inputs``); a step t_k without a command flies u_j, j = (t_k - t_p)/dt, of the
+newest plan heard, while j < N: the manoeuvre the planner chose around the ranges it saw at t_p
+(it respects the acceleration box and the speed polygon as planned, and the ranges as far as
+the picture at t_p held). Past the plan's end, or with no plan heard (step 0, a planner that
+publishes no inputs), it is zero acceleration: the UAV keeps its velocity, which respects every
+limit by construction and flies a straight line the operator can predict. Holding the last
+command instead keeps accelerating (past speed_max within seconds); the clamped K_cl feedback
+steers straight at the target, through the defences. Neither the tail nor zero acceleration
+knows of threats that moved since t_p, so a long outage is not safe: the sim reports every
 step flown on the safe command, as a warning on ``/diagnostics`` and in its log, and as an
 error from the third in a row (the planner has been silent for more than two sample periods).
 While the planner or estimator restarts (2-3 s of wall time), lockstep flies a few such steps.
@@ -48,7 +52,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
-from uav_mpc_msgs.msg import MissionStatus
+from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
 
 from uav_mpc.clock import MAX_TIME, REACHED_TARGET, MissionClock
 from uav_mpc.initial import initial_heading
@@ -58,7 +62,7 @@ from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
-SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
+ZERO_ACCEL = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
 SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
 #: /mission/status state for the core's end reason ("" while the mission goes on).
 END_STATES = {"": MissionStatus.RUNNING, REACHED_TARGET: MissionStatus.REACHED_TARGET,
@@ -115,6 +119,7 @@ class SimNode(Node):
         self.pending: np.ndarray | None = None  # real time: the command for the current step
         self.waiting_since = math.inf
         self.silent = 0  # consecutive steps flown on the safe command
+        self.plan: tuple[int, np.ndarray] | None = None  # newest plan: stamp, inputs (N, 2) m/s^2
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
         self.pub_clock = pub(ClockMsg, ifc.CLOCK)
         self.pub_odom = pub(Odometry, ifc.ODOM)
@@ -124,6 +129,7 @@ class SimNode(Node):
         self.pub_mission = pub(MissionStatus, ifc.MISSION)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.create_subscription(AccelStamped, ifc.COMMAND, self.on_command, ifc.STACK_QOS)
+        self.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, self.on_plan, ifc.STACK_QOS)
         self.create_service(Trigger, "~/start", self.on_start)
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -173,12 +179,29 @@ class SimNode(Node):
             if self.ticker.is_canceled():
                 self.ticker.reset()  # the mission clock starts with the first command
 
+    def on_plan(self, msg: PlannerStatus) -> None:
+        """Keep the newest plan's inputs (the safe command's tail, module docstring)."""
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        u = np.asarray(msg.planned_inputs, float)
+        if self.plan is not None and stamp <= self.plan[0]:
+            return
+        if u.size and u.size % 2 == 0 and np.all(np.isfinite(u)):
+            self.plan = (stamp, u.reshape(-1, 2))
+
+    def safe_command(self) -> np.ndarray:
+        """The command (2,) m/s^2 for the current step without one: the plan's tail, else zero."""
+        if self.plan is None:
+            return ZERO_ACCEL
+        stamp, inputs = self.plan
+        j = round((self.stamp() - stamp) / ifc.step_ns(1, self.dt))
+        return inputs[j] if 0 <= j < len(inputs) else ZERO_ACCEL
+
     def on_tick(self) -> None:
         if self.ended:
             self.ticker.cancel()
             return
         u, self.pending = self.pending, None
-        self.advance(SAFE_COMMAND if u is None else u, late=u is None)
+        self.advance(self.safe_command() if u is None else u, late=u is None)
 
     def on_watchdog(self) -> None:
         if (
@@ -187,7 +210,7 @@ class SimNode(Node):
             and self.k > 0
             and time.monotonic() - self.waiting_since > self.step_timeout
         ):
-            self.advance(SAFE_COMMAND, late=True)
+            self.advance(self.safe_command(), late=True)
 
     # --- the step -------------------------------------------------------------------------
 
@@ -201,7 +224,7 @@ class SimNode(Node):
         self.pub_applied.publish(_accel(stamp, u))
         self.pub_disturbance.publish(_accel(stamp, w))
         if late or self.silent:
-            self.report(late)
+            self.report(late, u)
         self.plant.step(u + w, self.dt)
         self.k += 1
         self.publish_step(self.plant.position + self.noise.measurement())
@@ -235,13 +258,15 @@ class SimNode(Node):
         msg.twist.twist.linear.x = float(speed)
         return msg
 
-    def report(self, late: bool) -> None:
-        """Log and diagnose each step flown on the safe command, and the first in time again."""
+    def report(self, late: bool, u: np.ndarray) -> None:
+        """Log and diagnose each step flown on the safe command u, and the first in time again."""
         if late:
             self.silent += 1
+            what = ("zero acceleration" if not np.any(u)
+                    else f"the last plan's input ({u[0]:.3g}, {u[1]:.3g}) m/s^2")
             text = (
                 f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: "
-                "flying it on the safe command, zero acceleration "
+                f"flying it on the safe command, {what} "
                 f"({self.silent} step{'s' * (self.silent > 1)} in a row)"
             )
             # one logging call site per severity (rclpy requires it)
@@ -265,7 +290,8 @@ class SimNode(Node):
             name="sim: commands",
             message=text,
             hardware_id="sim",
-            values=[KeyValue(key="step", value=str(self.k))],
+            values=[KeyValue(key="step", value=str(self.k)),
+                    KeyValue(key="command", value=f"{u[0]:.17g} {u[1]:.17g}")],
         )
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 

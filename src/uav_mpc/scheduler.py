@@ -66,6 +66,7 @@ class InputScheduler:
     first_live: int | None = None
     t0: int = 0  # stamp of the mission's step 0 (from the statuses)
     estimates: dict[int, np.ndarray] = field(default_factory=dict)  # stamp -> [x, y, vx, vy]
+    covariances: dict[int, np.ndarray] = field(default_factory=dict)  # stamp -> (6, 6), if given
     enemies: dict[int, list[EnemyObservation]] = field(default_factory=dict)
     applied: dict[int, np.ndarray] = field(
         default_factory=dict
@@ -82,9 +83,15 @@ class InputScheduler:
 
     # --- inputs ---------------------------------------------------------------------------
 
-    def estimate(self, stamp: int, xv: np.ndarray, live: bool) -> None:
-        """The estimate [x, y, vx, vy] (m, m/s) at stamp; ``live``: published while listening."""
+    def estimate(self, stamp: int, xv: np.ndarray, live: bool,
+                 covariance: np.ndarray | None = None) -> None:
+        """The estimate [x, y, vx, vy] (m, m/s) at stamp; ``live``: published while listening.
+
+        ``covariance``: its (6, 6) covariance over the extended state (m^2, (m/s)^2, ...).
+        """
         self.estimates[stamp] = np.asarray(xv, float)
+        if covariance is not None:
+            self.covariances[stamp] = np.asarray(covariance, float)
         self._heard(stamp, live, announces=self.running is None)
 
     def platforms(self, stamp: int, enemies: list[EnemyObservation], live: bool) -> None:
@@ -173,6 +180,7 @@ class InputScheduler:
         """Make stamp the step being planned: forget older inputs but the newest."""
         self.last_stamp = stamp
         self.estimates = _since_newest(self.estimates, stamp)
+        self.covariances = {t: P for t, P in self.covariances.items() if t in self.estimates}
         self.enemies = _since_newest(self.enemies, stamp)
         if self.running is not None:
             self.running = {t: k for t, k in self.running.items() if t > stamp}

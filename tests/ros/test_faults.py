@@ -341,7 +341,7 @@ def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_
     probe, tmp_path, node
 ):
     """thesis-7.1, nominal. The steps the simulator reports flying on the safe command are
-    exactly those the recording shows flown on zero acceleration, all after the kill (and there
+    flown with the command it reports (the recording shows it), all after the kill (and there
     is at least one with the planner gone: its restart never plans the step already waited for);
     the restarted node picks up (the estimator from the latched fixes) and the planner plans
     every later step. (A dead writer's last samples can be lost, so the recording may show a
@@ -371,13 +371,11 @@ def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_
     dt = load_scenario(THESIS).planner.dt
     rows = log.trajectory[:-1]  # every step but the final state has the command it flew
     assert [round(r["t"] / dt) for r in rows] == list(range(len(rows)))  # no step missing
-    safe = {
-        round(r["t"] / dt) for r in rows if r["ux"] == r["uy"] == 0.0
-    }  # flown on the safe command
+    said = {int(d.values[0].value): [float(v) for v in d.values[1].value.split()]
+            for d in reports}  # step -> the safe command the simulator said it flew
+    safe = set(said)
+    assert all([rows[k]["ux"], rows[k]["uy"]] == u for k, u in said.items())  # and flew it
     held = {round(r["t"] / dt) for r in rows if r["status"] == HELD_STATUS}
-    assert {
-        int(d.values[0].value) for d in reports
-    } == safe  # the simulator said so for each of them
     assert safe <= held and all(k >= killed_at for k in safe) and (safe or node == "estimator")
     after = [r["status"] for r in rows if round(r["t"] / dt) > max(held, default=killed_at)]
     assert after and set(after) <= {"optimal", "relaxed", "fallback"} and "optimal" in after
@@ -389,3 +387,57 @@ def test_a_killed_planner_or_estimator_is_restarted_and_the_mission_reaches_the_
         f"{summary['fallback_steps']} fallback, min clearance {summary['min_clearance_m']:.1f} m, "
         f"{summary['violation_steps']} violation steps"
     )
+
+
+# --- a silent planner: the simulator flies the tail of its last plan ------------------------
+
+PLAN = np.array([[1.0, -0.5], [0.8, -0.4], [0.6, -0.3], [0.4, -0.2]])  # u_0..u_3, m/s^2
+LAST_PLANNED = 3  # the planner answers steps 0..3, then falls silent
+
+
+def test_a_silent_planners_last_plan_is_flown_to_its_end_then_zero_acceleration(probe, tmp_path):
+    """A real simulator in lockstep; the test plays a planner that commands steps 0..3, publishes
+    with step 3 the plan u_0..u_3 on /planner/status and then falls silent. The simulator flies
+    steps 4, 5, 6 on that plan's u_1, u_2, u_3 (the steps after the plan's stamp), then zero
+    acceleration, and reports each of them with the command it flew."""
+    s = load_scenario(THESIS)
+    sim = start_node("sim_pkg", "sim_node", "sim",
+                     {"scenario": str(THESIS), "step_timeout": 0.2}, tmp_path, {})
+    dt, n = s.planner.dt, probe.node
+    cmd = n.create_publisher(AccelStamped, ifc.COMMAND, ifc.STACK_QOS)
+    plan = n.create_publisher(PlannerStatus, ifc.PLANNER_STATUS, ifc.STACK_QOS)
+    applied: dict[int, list[float]] = {}
+    said: dict[int, list[float]] = {}
+    n.create_subscription(AccelStamped, ifc.APPLIED, lambda m: applied.setdefault(
+        round(ifc.stamp_ns(m.header.stamp) * 1e-9 / dt), [m.accel.linear.x, m.accel.linear.y]),
+        ifc.STACK_QOS)
+    n.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: said.update(
+        (int(d.values[0].value), [float(v) for v in d.values[1].value.split()])
+        for d in m.status if d.name == "sim: commands" and d.level != DiagnosticStatus.OK),
+        ifc.STACK_QOS)
+
+    def answer(m: MissionStatus) -> None:
+        if m.step > LAST_PLANNED:
+            return
+        h = ifc.header(ifc.stamp_ns(m.header.stamp))
+        if m.step == LAST_PLANNED:
+            plan.publish(PlannerStatus(header=h, mode="test", solver_status="optimal",
+                                       first_input=PLAN[0].tolist(),
+                                       planned_inputs=PLAN.ravel().tolist()))
+        a = AccelStamped(header=h)
+        a.accel.linear.x, a.accel.linear.y = PLAN[0] if m.step == LAST_PLANNED else (0.0, 0.0)
+        cmd.publish(a)
+
+    n.create_subscription(MissionStatus, ifc.MISSION, answer, ifc.STACK_QOS)
+    last = LAST_PLANNED + len(PLAN) + 1
+    try:
+        probe.spin_until(lambda: last in applied, FIRST_COMMAND_TIMEOUT_S, f"step {last}")
+        probe.spin_for(0.2)
+    finally:
+        stop_nodes([sim])
+    tail = {LAST_PLANNED + j: PLAN[j].tolist() for j in range(1, len(PLAN))}
+    zero = {k: [0.0, 0.0] for k in range(LAST_PLANNED + len(PLAN), last + 1)}
+    assert {k: applied[k] for k in range(LAST_PLANNED + 1, last + 1)} == tail | zero
+    assert applied[LAST_PLANNED] == PLAN[0].tolist()  # the command it got for step 3
+    assert {k: said[k] for k in tail | zero} == tail | zero  # reported as flown
+    assert "the last plan's input (0.8, -0.4) m/s^2" in sim.log.read_text()
