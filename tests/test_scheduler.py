@@ -121,3 +121,13 @@ def test_the_two_fix_start_takes_the_oldest_consecutive_finite_pair_once_its_com
     assert two_fix_start(fixes, {}, DT) is None  # waits for the command flown from step 4
     ka, kb, x = two_fix_start(fixes, {4: np.zeros(2), 5: np.zeros(2)}, DT)
     assert (ka, kb) == (4, 5) and x == pytest.approx([2.0, 0.0, 5.0, 0.0, 0.0, 0.0])
+
+
+def test_the_estimates_covariance_is_kept_by_stamp_until_an_older_step_is_forgotten():
+    s = InputScheduler(DT)
+    for k in (1, 2):
+        s.estimate(T[k], [k, 0.0, 5.0, 0.0], live=True, covariance=k * np.eye(6))
+    s.platforms(T[2], ENEMIES, live=True)
+    stamp, _, _ = s.next_step()
+    s.take(stamp)
+    assert list(s.covariances) == [T[2]] and s.covariances[T[2]] == pytest.approx(2 * np.eye(6))

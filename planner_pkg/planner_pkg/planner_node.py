@@ -10,10 +10,11 @@ predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with 
 inputs u_0..u_{N-1} (``planned_inputs``, from issue 9's ``Plan.inputs``; empty for a planner
 without them), which the simulator flies during an outage. The estimate's covariance
 (Odometry pose and twist covariance, x-y blocks) goes to planners that take one
-(``plan(x, enemies, covariance=P)``, issue 9's tightening by the estimation error). Once it hears ``/mission/status``
-(a simulator is running the mission) it also waits for that status for t_k, and for the
-command applied before t_k, and plans only while the status says RUNNING, so the last step of a
-mission is never planned; without it (a replay, a real vehicle) estimate and platforms suffice.
+(``plan(x, enemies, covariance=P)``, issue 9's tightening by the estimation error).
+Once it hears ``/mission/status`` (a simulator is running the mission) it also waits for that
+status for t_k, and for the command applied before t_k, and plans only while the status says
+RUNNING, so the last step of a mission is never planned; without it (a replay, a real vehicle)
+estimate and platforms suffice.
 
 Which step to plan, restart gating and staleness are the core's uav_mpc.scheduler.InputScheduler
 (unit-tested without DDS); this node feeds it its messages and publishes what it plans.

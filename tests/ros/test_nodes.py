@@ -97,3 +97,20 @@ def test_a_bad_parameter_at_start_up_exits_with_the_reason(ros_env, package, exe
     )
     assert done.returncode == 2
     assert all(w in done.stderr for w in words), done.stderr
+
+
+def test_the_planner_reads_the_estimators_covariance_blocks_into_its_state_covariance():
+    """/uav/estimate's pose and twist covariance (x-y corners) are the Kalman P's position and
+    velocity blocks; the planner's (6, 6) state covariance has them on its diagonal blocks."""
+    import numpy as np
+    from nav_msgs.msg import Odometry
+
+    from planner_pkg.estimator_node import _cov6
+    from planner_pkg.planner_node import _covariance
+
+    P = np.arange(36.0).reshape(6, 6)
+    msg = Odometry()
+    msg.pose.covariance, msg.twist.covariance = _cov6(P[0:2, 0:2]), _cov6(P[2:4, 2:4])
+    expected = np.zeros((6, 6))
+    expected[0:2, 0:2], expected[2:4, 2:4] = P[0:2, 0:2], P[2:4, 2:4]
+    assert np.array_equal(_covariance(msg), expected)
