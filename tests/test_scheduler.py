@@ -131,3 +131,13 @@ def test_at_most_max_pending_inputs_wait_and_the_farthest_ahead_are_dropped():
     assert sorted(s.estimates) == [T[1], T[7], T[8]]
     s.platforms(T[1], ENEMIES, live=True)
     assert s.next_step()[0] == T[1]  # the step due is still planned
+
+
+def test_the_estimates_covariance_is_kept_by_stamp_until_an_older_step_is_forgotten():
+    s = InputScheduler(DT)
+    for k in (1, 2):
+        s.estimate(T[k], [k, 0.0, 5.0, 0.0], live=True, covariance=k * np.eye(6))
+    s.platforms(T[2], ENEMIES, live=True)
+    stamp, _, _ = s.next_step()
+    s.take(stamp)
+    assert list(s.covariances) == [T[2]] and s.covariances[T[2]] == pytest.approx(2 * np.eye(6))

@@ -6,10 +6,15 @@ simulator applied from t_{k-1} (``/uav/accel_applied``; without a simulator, its
 command; zero at the start), and publishes, all stamped t_k: the acceleration command on
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
 predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target), and
-``/diagnostics`` when the solver status or the mode changes. Once it hears ``/mission/status``
-(a simulator is running the mission) it also waits for that status for t_k, and for the
-command applied before t_k, and plans only while the status says RUNNING, so the last step of a
-mission is never planned; without it (a replay, a real vehicle) estimate and platforms suffice.
+``/diagnostics`` when the solver status or the mode changes. PlannerStatus carries the plan's
+inputs u_0..u_{N-1} (``planned_inputs``, from issue 9's ``Plan.inputs``; empty for a planner
+without them), which the simulator flies during an outage. The estimate's covariance
+(Odometry pose and twist covariance, x-y blocks) goes to planners that take one
+(``plan(x, enemies, covariance=P)``, issue 9's tightening by the estimation error).
+Once it hears ``/mission/status`` (a simulator is running the mission) it also waits for that
+status for t_k, and for the command applied before t_k, and plans only while the status says
+RUNNING, so the last step of a mission is never planned; without it (a replay, a real vehicle)
+estimate and platforms suffice.
 
 Which step to plan, restart gating and staleness are the core's uav_mpc.scheduler.InputScheduler
 (unit-tested without DDS); this node feeds it its messages and publishes what it plans.
@@ -236,7 +241,8 @@ class PlannerNode(Node):
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
-        self.held(ifc.ESTIMATE, self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live))
+        self.held(ifc.ESTIMATE,
+                  self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live, _covariance(msg)))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
@@ -293,7 +299,8 @@ class PlannerNode(Node):
                 f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning"
             )
             self.stale, self.reported = [], None
-        self.publish(stamp, self.planner.plan(x, enemies), x[:2])
+        plan = self.planner.plan(x, enemies, covariance=self.inputs.covariances.get(stamp))
+        self.publish(stamp, plan, x[:2])
 
     def check_stale(self) -> None:
         """Wall tick: the fallback for "now" if an input is stale (module docstring)."""
@@ -391,6 +398,7 @@ class PlannerNode(Node):
                 slack=float(plan.slack),
                 first_decision=[float(v) for v in g],
                 clearance=clear,
+                planned_inputs=np.asarray(plan.inputs, float).ravel().tolist(),
             )
         )
         distance = float(np.linalg.norm(position - self.planner.setup.target))
@@ -433,6 +441,18 @@ class PlannerNode(Node):
         target.scale.z = 1.0
         target.color.b = target.color.a = 1.0
         return [line, target]
+
+
+def _covariance(msg: Odometry) -> np.ndarray:
+    """The (6, 6) covariance of the planner's state [p, v, u_prev] from an estimate's Odometry.
+
+    Position and velocity blocks from the (x, y) corners of the pose and twist covariances;
+    Odometry carries no position-velocity cross terms, and u_prev is known (zero blocks).
+    """
+    P = np.zeros((6, 6))
+    P[0:2, 0:2] = np.reshape(msg.pose.covariance, (6, 6))[:2, :2]
+    P[2:4, 2:4] = np.reshape(msg.twist.covariance, (6, 6))[:2, :2]
+    return P
 
 
 def _pose(p):

@@ -77,6 +77,8 @@ class MissionLog:
     end_reason: str = ""
     rejected_commands: dict[str, int] = field(default_factory=dict)  # by reason (ROS stack)
     foreign_messages: dict[str, int] = field(default_factory=dict)  # by topic (ROS stack)
+    #: Keys a runner adds to the summary (the ROS launcher: its timing, uav_mpc_bringup).
+    stack: dict = field(default_factory=dict)
 
     def enemy_ids(self) -> list[str]:
         """Platform ids in order of first appearance."""
@@ -140,4 +142,5 @@ def summarise(log: MissionLog) -> dict:
         "rejected_commands": sum(log.rejected_commands.values()),
         "rejected_command_reasons": dict(log.rejected_commands),
         "foreign_messages": dict(log.foreign_messages),
+        **log.stack,
     }

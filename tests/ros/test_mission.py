@@ -148,3 +148,17 @@ def test_the_record_directory_is_a_rosbag2_bag_that_rosbags_and_mcap_open(run):
     assert first.header.frame_id == ifc.FRAME
     assert odom.ext.offered_qos_profiles[0].durability.name == "TRANSIENT_LOCAL"
     assert odom.digest.startswith("RIHS01_")
+
+
+def test_summary_reports_the_stacks_speed_and_fix_to_command_latency(run):
+    out, _ = run
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["realtime"] is False and summary["safe_command_steps"] == 0
+    mission_s = (summary["steps"] - 1) * load_scenario(SCENARIO).planner.dt
+    assert summary["real_time_factor"] == pytest.approx(mission_s / summary["wall_time_s"],
+                                                        rel=1e-3)
+    for key in ("fix_to_command_ms", "step_wall_ms"):
+        q = summary[key]
+        assert 0 < q["p50"] <= q["p99"] <= q["max"]
+    # a command follows its fix: the latency is below the step's wall time at the median
+    assert summary["fix_to_command_ms"]["p50"] < summary["step_wall_ms"]["p50"]
