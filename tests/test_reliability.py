@@ -147,17 +147,16 @@ def test_a_solver_failure_falls_back_to_the_clamped_feedback(planner, scenario):
     np.testing.assert_array_equal(plan.u, clamped_feedback(planner, x))
 
 
-def test_a_solver_that_raises_falls_back_instead_of_crashing(scenario, caplog):
-    """Clarabel panics (a Rust index error, raised as a BaseException) on the SDP of a platform
-    reported 1e300 m away; the minmax planner logs it and falls back."""
+def test_a_platform_reported_1e300_m_away_is_screened_out_instead_of_crashing_the_solver(scenario):
+    """Clarabel used to panic (a Rust index error) on the SDP of a platform reported 1e300 m away;
+    such a platform is out of reach of the horizon, adds no row (planners/screening.py), and the
+    plan is the plan without it."""
     s = scenario("thesis-7.1")
-    planner = make_planner("minmax", PlannerSetup.from_scenario(s, minmax_method="sdp"))
     x = np.array([1000.0, 0.0, 11.1, 16.6, 0.0, 0.0])
-    with caplog.at_level(logging.WARNING, logger="uav_mpc.planners.base"):
-        plan = planner.plan(x, [EnemyObservation("far", np.array([1e300, 1e300]), 100.0)])
-    assert plan.status == "fallback"
-    assert "the solver raised PanicException" in caplog.text
-    np.testing.assert_array_equal(plan.u, clamped_feedback(planner, x))
+    plans = [make_planner("minmax", PlannerSetup.from_scenario(s, minmax_method="sdp")).plan(x, obs)
+             for obs in ([EnemyObservation("far", np.array([1e300, 1e300]), 100.0)], [])]
+    assert [p.status for p in plans] == ["optimal", "optimal"]
+    np.testing.assert_allclose(plans[0].u, plans[1].u, atol=1e-6)
 
 
 def test_the_fallback_also_respects_the_speed_limit(planner, scenario):

@@ -55,3 +55,10 @@ VIOLATION_TOLERANCE_M = 0.5
 #: Longest prediction horizon the planner node accepts as a parameter (steps). The thesis went to
 #: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects typos.
 MAX_HORIZON = 200
+
+#: Default time budget of one planning step, as a fraction of the sample period dt (issue 10).
+#: The robust planner (tau_qp) stops iterating before the budget runs out and returns its best
+#: valid worst-case bound (status ``deadline``); half the period leaves the other half for the
+#: estimator, the messages and a loaded machine. Set per mission with ``planner.time_budget``
+#: (s) or ``--time-budget``; nominal and closed_loop solve one QP and never need it.
+TIME_BUDGET_FRACTION = 0.5

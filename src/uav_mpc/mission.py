@@ -42,6 +42,7 @@ class MissionLog:
     time_s: float = 0.0
     end_reason: str = ""
     notes: list[str] = field(default_factory=list)
+    time_budget_ms: float | None = None  # the planner's budget per step, if known (late_steps)
 
     def enemy_ids(self) -> list[str]:
         return list(dict.fromkeys(r["id"] for r in self.enemies))
@@ -69,7 +70,9 @@ def summarise(log: MissionLog) -> dict:
 
     ``min_clearance_m`` is the minimum over steps and platforms of distance minus true range;
     ``violation_steps`` counts steps deeper than VIOLATION_TOLERANCE_M inside any range;
-    ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback).
+    ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback);
+    ``deadline_steps`` those where minmax returned its best valid bound at the time budget;
+    ``late_steps`` those whose step took longer than the budget (None if the budget is unknown).
     """
     _, c = log.clearances()
     per_step = c.min(axis=1) if c.size else np.full(len(log.trajectory), np.inf)
@@ -88,6 +91,9 @@ def summarise(log: MissionLog) -> dict:
         "infeasible_steps": relaxed + fallback,
         "relaxed_steps": relaxed,
         "fallback_steps": fallback,
+        "deadline_steps": status.count("deadline"),
+        "late_steps": (int(np.count_nonzero(ms > log.time_budget_ms)) if log.time_budget_ms is not None
+                       else None),
         "solve_ms": {
             "median": float(np.median(ms)) if ms.size else None,
             "p95": float(np.percentile(ms, 95)) if ms.size else None,

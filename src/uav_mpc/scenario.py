@@ -49,6 +49,7 @@ class PlannerConfig:
     deflection_deg: float
     deflection_trigger_deg: float
     disturbance_bound: float | None = None  # m/s^2 per axis; None: noise.process_bound
+    time_budget: float | None = None  # s per planning step; None: assumptions.TIME_BUDGET_FRACTION dt
 
 
 @dataclass(frozen=True)
@@ -220,7 +221,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies", "noise", "max_time"},
                     {"source", "seed"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
-                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound"})
+                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget"})
     planner = PlannerConfig(
         mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
         horizon=c.integer(p, "horizon", "planner.horizon", 1),
@@ -233,6 +234,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                                         lambda v: 0 <= v <= 180, "degrees in [0, 180]", 22.5),
         disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
                            if "disturbance_bound" in p else None),
+        time_budget=(c.number(p, "time_budget", "planner.time_budget", **_POSITIVE)
+                     if "time_budget" in p else None),
     )
     u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),

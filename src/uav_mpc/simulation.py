@@ -87,7 +87,8 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     x0 = initial_state(scenario)
     estimator = StateEstimator(dt, x0, scenario.noise.process_std, scenario.noise.measurement_std)
     noise = NoiseSource(scenario, seed)
-    log = MissionLog(scenario.name, mode, seed, dt)
+    setup = getattr(planner, "setup", None)  # a wrapper (bench's recorder) may not say
+    log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=None if setup is None else 1e3 * setup.budget_s)
     steps = int(np.floor(scenario.max_time / dt + 1e-9))
     for k in range(steps + 1):
         t = round(k * dt, 9)

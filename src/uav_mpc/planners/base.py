@@ -12,10 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..assumptions import TIME_BUDGET_FRACTION
 from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
 from ..scenario import Scenario
+from ..threads import blas_limited
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
+from .screening import reachable_rows, reach_distances
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +44,8 @@ class PlannerSetup:
     solver: str = "daqp"
     minmax_method: str = "tau_qp"  # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
     propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
+    time_budget: float | None = None  # s per planning step; None: TIME_BUDGET_FRACTION dt
+    blas_threads: int | None = 1  # BLAS threads while planning (None: leave BLAS alone); threads.py
 
     def __post_init__(self):
         if self.horizon < 1:
@@ -55,8 +60,18 @@ class PlannerSetup:
             v = getattr(self, name)
             if not np.isfinite(v) or v <= 0:
                 raise ValueError(f"{name}: expected a finite number > 0, got {v!r}")
+        if self.blas_threads is not None and (isinstance(self.blas_threads, bool) or
+                                              not isinstance(self.blas_threads, int) or self.blas_threads < 1):
+            raise ValueError(f"blas_threads: expected an integer >= 1 or None, got {self.blas_threads!r}")
+        if self.time_budget is not None and not (np.isfinite(self.time_budget) and self.time_budget > 0):
+            raise ValueError(f"time_budget: expected a finite number of seconds > 0, got {self.time_budget!r}")
         if not np.isfinite(self.disturbance_bound) or self.disturbance_bound < 0:
             raise ValueError(f"disturbance_bound: expected a finite number >= 0, got {self.disturbance_bound!r}")
+
+    @property
+    def budget_s(self) -> float:
+        """The time budget of one step (s): ``time_budget``, else TIME_BUDGET_FRACTION dt."""
+        return TIME_BUDGET_FRACTION * self.dt if self.time_budget is None else self.time_budget
 
     @classmethod
     def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
@@ -64,7 +79,7 @@ class PlannerSetup:
         fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
                       accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
                       deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg,
-                      disturbance_bound=s.disturbance_bound)
+                      disturbance_bound=s.disturbance_bound, time_budget=p.time_budget)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
 
@@ -105,7 +120,8 @@ class Plan:
     du : (2,) its increment over the previous input.
     path : (N, 2) predicted positions p_1..p_N (m).
     cost : the optimal objective (for minmax the worst-case bound t), NaN on fallback.
-    status : optimal | relaxed (slack on enemy constraints) | fallback (clamped K_cl feedback).
+    status : optimal | deadline (minmax: best valid bound at the time budget) | relaxed (slack on
+        enemy constraints) | fallback (clamped K_cl feedback).
     solve_ms : wall time of the whole step: constraint build, solve, extraction (ms).
     slack : largest enemy-constraint slack used (m), 0 unless relaxed.
     v : (2N,) the decision vector (dU for nominal, G for closed_loop and minmax).
@@ -128,6 +144,7 @@ class MpcPlanner:
 
     def __init__(self, setup: PlannerSetup):
         self.setup = setup
+        self.deadline: float | None = None  # of the step being planned (time.perf_counter() s)
         N = setup.horizon
         self.model: ExtendedModel = extended_model(setup.dt, setup.disturbance_bound)
         self.K, self.P = riccati(self.model, setup.q, setup.r)
@@ -195,17 +212,22 @@ class MpcPlanner:
         return normals, np.array([h.offset for h in planes]).reshape(-1, 1) - reach
 
     def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes (5.14-5.16) held over the horizon, as rows in v: (nE N, 2N), (nE N,)."""
+        """Enemy half-planes (5.14-5.16) held over the horizon, as rows in v: (m, 2N), (m,).
+
+        Only the m <= nE N rows the UAV can reach within the horizon (:mod:`.screening`).
+        """
         N = self.setup.horizon
         if not enemies:
             return np.zeros((0, NU * N)), np.zeros(0)
         normals, offsets = self.enemy_halfplanes(x, enemies)
+        zeta = self.tightening_rows(np.einsum("jd,kdw->jkw", normals, self.We_pos).reshape(len(enemies) * N, -1))
+        keep = reachable_rows(normals, offsets - zeta.reshape(-1, N), x[POS],
+                              reach_distances(x[VEL], self.setup.speed_max, self.setup.dt, N)).ravel()
         offsets = offsets - (normals @ self.setup.target)[:, None]  # error coords
         e0 = x - self.x_ref
         A = np.einsum("jd,kdv->jkv", normals, self.Se_pos).reshape(-1, NU * N)
         free = np.einsum("jd,kdv,v->jk", normals, self.Te_pos, e0)
-        zeta = self.tightening_rows(np.einsum("jd,kdw->jkw", normals, self.We_pos).reshape(len(enemies) * N, -1))
-        return A, (offsets - free).ravel() - zeta
+        return A[keep], ((offsets - free).ravel() - zeta)[keep]
 
     def constraints(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray, int]:
         """All rows A v <= b at the estimate x (6,): static rows first, then the enemy rows.
@@ -217,6 +239,7 @@ class MpcPlanner:
         b = np.concatenate([self.static_b - self.static_e0 @ (x - self.x_ref), be])
         return A, b, len(be)
 
+    @blas_limited
     def plan(self, x: np.ndarray, enemies: list[EnemyObservation]) -> Plan:
         """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms.
 
@@ -226,6 +249,7 @@ class MpcPlanner:
         clamped K_cl fallback.
         """
         t0 = time.perf_counter()
+        self.deadline = t0 + self.setup.budget_s  # perf_counter s; the robust planner stops before it
         x = np.asarray(x, float)
         e0 = x - self.x_ref
         if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies):
@@ -234,7 +258,7 @@ class MpcPlanner:
         if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
             return self._fallback(x, e0, t0)
         res, cost = self._solve(e0, A, b, None)
-        status = "optimal"
+        status = "deadline" if res.status == "deadline" else "optimal"
         if res.x is None:
             soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
             res, cost = self._solve(e0, A, b, soft)

@@ -108,7 +108,7 @@ class MinMaxPlanner(MpcPlanner):
 
     def _optimise(self, e0, A, b, soft):
         if self._tau_qp is not None:
-            return self._tau_qp.solve(self.Z0 @ e0, A, b, soft)
+            return self._tau_qp.solve(self.Z0 @ e0, A, b, soft, self.deadline)
         key = (A.shape[0], soft is not None)
         if key not in self._sdps:
             self._sdps[key] = _Sdp(self.Zv, self.Zw.shape[1], A.shape[0], soft)

@@ -94,40 +94,84 @@ def solve_qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, solver:
 
 
 class QpWorkspace:
-    """Repeated hard-constrained QPs of one solver, warm-started where the solver allows it.
+    """Repeated QPs of one solver, warm-started where the solver allows it.
 
-    With DAQP one workspace (``daqp.Model``) is kept per row count; each solve updates its data
-    and starts from the active set of the previous solve, which along a mission is usually the
-    optimal one (1-2 active-set iterations instead of tens). The Hessian is compared by
-    identity: pass the same array for an unchanged H (its factorisation is reused) and never
-    modify it in place. A warm solve that does not report optimal is repeated from scratch by
-    :func:`solve_qp`, whose verdict (infeasible or failed) stands. Clarabel, an interior-point
-    method without warm starts, and problems with soft rows are solved by :func:`solve_qp`.
+    With DAQP one workspace (``daqp.Model``) is kept per row count (and per number of soft rows);
+    each solve updates its data and starts from the active set of the previous solve, which
+    along a mission is usually the optimal one (1-2 active-set iterations instead of tens). The
+    Hessian is compared by identity: pass the same array for an unchanged H (its factorisation
+    is reused) and never modify it in place. Soft rows are solved in the slack form of
+    :func:`solve_qp` with the slacks first and s >= 0 as DAQP's simple bounds, warm-started like
+    the hard problems. An infeasible verdict of a warm solve stands (DAQP proves it with a dual
+    ray); a warm solve that fails otherwise is repeated from scratch by :func:`solve_qp`, whose
+    verdict stands. Clarabel, an interior-point method without warm starts, always goes
+    through :func:`solve_qp`.
     """
 
     def __init__(self, solver: str = "daqp"):
         if solver not in QP_SOLVERS:
             raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {solver!r}")
         self.solver = solver
-        self._models: dict[int, tuple[daqp.Model, np.ndarray]] = {}  # rows -> (model, its H)
+        self._models: dict[tuple[int, int], tuple[daqp.Model, np.ndarray]] = {}  # (rows, soft) -> model, H
+        self._soft_H: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # H -> slack-form H
 
     def solve(self, H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray,
               soft_rows: np.ndarray | None = None, penalty: float = SLACK_PENALTY) -> QpResult:
         """Same problem and result as :func:`solve_qp` (shapes there)."""
-        if self.solver != "daqp" or A.shape[0] == 0 or (soft_rows is not None and np.any(soft_rows)):
+        if self.solver != "daqp" or A.shape[0] == 0:
             return solve_qp(H, f, A, b, self.solver, soft_rows, penalty)
-        A = np.ascontiguousarray(A)
-        m = A.shape[0]
-        if m not in self._models:
-            model = daqp.Model()
-            ok = model.setup(H, f, A, b, np.full(m, -1e30))[0] >= 0
+        if soft_rows is not None and np.any(soft_rows):
+            return self._solve_soft(H, f, A, b, soft_rows, penalty)
+        x, flag = self._warm((A.shape[0], 0), H, H, f, np.ascontiguousarray(A), b, None)
+        if flag in (1, 2):
+            return QpResult(x, "optimal")
+        if flag == -1:
+            return QpResult(None, "infeasible")
+        return solve_qp(H, f, A, b, self.solver)
+
+    def _solve_soft(self, H, f, A, b, soft_rows, penalty) -> QpResult:
+        """The slack form of :func:`solve_qp`, variables [s (k), v (n)], s >= 0 as simple bounds."""
+        n, m, k = H.shape[0], A.shape[0], int(np.count_nonzero(soft_rows))
+        key = (m, k)
+        cached = self._soft_H.get(key)
+        if cached is not None and cached[0] is H:
+            Hs = cached[1]
         else:
-            model, H_prev = self._models[m]
-            ok = model.update(H=None if H is H_prev else H, f=f, A=A, bupper=b) >= 0
-        self._models[m] = (model, H)
+            Hs = np.zeros((k + n, k + n))
+            Hs[:k, :k] = SLACK_QUADRATIC * penalty * np.eye(k)
+            Hs[k:, k:] = H
+            self._soft_H[key] = (H, Hs)
+        As = np.zeros((m, k + n))
+        As[np.flatnonzero(soft_rows), np.arange(k)] = -1.0
+        As[:, k:] = A
+        lower = np.concatenate([np.zeros(k), np.full(m, -1e30)])
+        x, flag = self._warm(key, H, Hs, np.concatenate([np.full(k, penalty), f]), As,
+                             np.concatenate([np.full(k, 1e30), b]), lower)
+        if flag in (1, 2):
+            return QpResult(x[k:], "optimal", float(np.max(x[:k], initial=0.0)))
+        if flag == -1:
+            return QpResult(None, "infeasible")
+        return solve_qp(H, f, A, b, self.solver, soft_rows, penalty)
+
+    def _warm(self, key, H, Hm, f, A, bupper, blower) -> tuple[np.ndarray | None, int]:
+        """Solve with the workspace ``key`` (created on first use); DAQP's exit flag.
+
+        ``Hm`` is the model's Hessian, refactorised only when ``H`` is not the previous one.
+        """
+        if blower is None:
+            blower = np.full(len(bupper), -1e30)
+        if key not in self._models:
+            model = daqp.Model()
+            ok = model.setup(Hm, f, A, bupper, blower)[0] >= 0
+        else:
+            model, H_prev = self._models[key]
+            ok = model.update(H=None if H is H_prev else Hm, f=f, A=A, bupper=bupper, blower=blower) >= 0
+        self._models[key] = (model, H)
         if ok:
             x, _, flag, _ = model.solve()
             if flag in (1, 2):
-                return QpResult(np.array(x), "optimal")
-        del self._models[m]  # the next solve of this size starts afresh
-        return solve_qp(H, f, A, b, self.solver)
+                return np.array(x), flag
+        else:
+            flag = 0
+        del self._models[key]  # the next solve of this size starts afresh
+        return None, flag

@@ -39,9 +39,21 @@ down to BOUND_TOL F / 2N; the barrier log det S has parameter 2N, so a centred p
 2N mu, i.e. BOUND_TOL F, of the SDP optimum. The reported cost is F at the final iterate, a
 valid worst-case bound whatever the number of iterations (at most MAX_NEWTON), because every
 iterate has S > 0 and G feasible.
+
+Stopping. Before each Newton step a lower bound on the optimum from the barrier's dual point
+(:meth:`TauQp.lower_bound`, one QP with a constant Hessian) certifies the gap; the step stops
+once F - bound <= GAP_TOL F. Along a mission the first QP's F is usually already certified, so
+most steps cost two QPs; without the certificate, states near the target (where F falls by
+half each step and the warm start is poorly centred) walked the whole barrier path: 20-40
+Newton steps for the last 1 % of the bound (issue 10). With a ``deadline``
+(``time.perf_counter()`` seconds) the step also stops before an iteration that would end past
+it, at the average iteration time so far, and reports status ``deadline``; the first QP, which
+gives the first valid iterate, always runs.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import scipy.linalg
@@ -56,8 +68,14 @@ MU_START = 1.0e-2
 MU_SHRINK = 0.1
 #: Fraction of the distance to the boundary S > 0 that one Newton step may go.
 FRACTION = 0.5
-#: Most Newton steps (each one QP) per planning step.
-MAX_NEWTON = 40
+#: A step stops as soon as its bound F is certified within GAP_TOL F of the relaxation's optimum
+#: (:meth:`TauQp.lower_bound`). Issue 10 asks for 5 %; F is mostly the nominal cost, and at 1 %
+#: the plan of tests/test_planners.py (minmax keeps further from a range than closed_loop) lost
+#: that property, at 0.3 % it keeps it.
+GAP_TOL = 3.0e-3
+#: Most Newton steps (each two QPs with the certificate) per planning step: the few states that
+#: need more (near the target, F halving each step) get a valid bound within ~1-2 % (bench).
+MAX_NEWTON = 12
 
 
 class TauQp:
@@ -75,6 +93,7 @@ class TauQp:
         self.ZvZv, self.P, self.Q = Zv.T @ Zv, Zw.T @ Zv, Zw.T @ Zw
         self.nw = Zw.shape[1]
         self.qp = QpWorkspace(solver)
+        self.qp_lb, self.H_lb = QpWorkspace(solver), 2.0 * self.ZvZv  # the lower bound's QPs
         self.tau = self.initial()  # warm start of the next step; S > 0 always
 
     def initial(self, y: np.ndarray | None = None) -> np.ndarray:
@@ -111,8 +130,8 @@ class TauQp:
         c = scipy.linalg.solve_triangular(L, self.Zw.T @ z, lower=True)
         return float(tau.sum() + z @ z + c @ c - 2.0 * mu * np.log(np.diag(L)).sum() + penalty(G))
 
-    def solve(self, z0: np.ndarray, A: np.ndarray, b: np.ndarray,
-              soft: np.ndarray | None = None) -> tuple[QpResult, float]:
+    def solve(self, z0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None = None,
+              deadline: float | None = None) -> tuple[QpResult, float]:
         """Minimise the bound from z0 = Z0 e0 (nz,) subject to A G <= b (soft rows: L1 penalty).
 
         Returns the result (G (nv,), status, largest slack) and the bound F; (failed, NaN) if
@@ -138,20 +157,29 @@ class TauQp:
         tau = min((self.tau, self.initial(self.Zw.T @ z)), key=lambda t: self.bound(z, t))
         F = self.bound(z, tau)
         mu = self._fitted_mu(z, tau, F)
+        status, spent = "optimal", 0.0
         for k in range(MAX_NEWTON):
+            t_start = time.perf_counter()
+            if deadline is not None and t_start + spent / max(k, 1) > deadline:
+                status = "deadline"  # the next iteration would end past the deadline
+                break
             mu_start, mu_end = MU_START * F / self.nw, BOUND_TOL * F / self.nw
             mu = min(mu, mu_start)
+            if F + penalty(G) - self.lower_bound(z0, G, tau, mu, A, b, soft, penalty) <= GAP_TOL * F:
+                break  # certified: F is within GAP_TOL F of the relaxation's optimum
             step = self._newton(z0, G, tau, mu, A, b, soft, penalty)
             if step is None:  # the QP failed: keep the last (valid) iterate
                 break
             dG, dtau, decrease = step
             if k == 0 and mu < mu_start and decrease > self.nw * mu:
                 mu = mu_start  # far from centred for the fitted mu: centre from the largest instead
+                spent += time.perf_counter() - t_start
                 continue
             if decrease <= mu:  # centred for this mu
                 if mu <= mu_end:
                     break
                 mu = max(MU_SHRINK * mu, mu_end)
+                spent += time.perf_counter() - t_start
                 continue
             a = self._max_step(tau, dtau)
             m0 = self._merit(z0, G, tau, mu, penalty)
@@ -161,9 +189,33 @@ class TauQp:
                 break
             G, tau = G + a * dG, tau + a * dtau
             F = self.bound(z0 + self.Zv @ G, tau)
+            spent += time.perf_counter() - t_start
         self.tau = tau
         slack = 0.0 if soft is None else float(np.max(np.maximum(A[soft] @ G - b[soft], 0.0), initial=0.0))
-        return QpResult(G, "optimal", slack), F
+        return QpResult(G, status, slack), F
+
+    def lower_bound(self, z0, G, tau, mu, A, b, soft, penalty) -> float:
+        """A lower bound on the relaxation's optimum (plus slack cost) from the dual of (*).
+
+        The relaxed worst case for fixed G is max over [[1, w'], [w, X]] >= 0, diag X <= 1 of
+        L = |z|^2 + 2 z'Zw w + <Q, X> (the Lagrange dual of the S-procedure, strong duality);
+        so for any such (w, X), min over feasible G of L is below the optimum. The barrier's own
+        dual point is w = u = S^-1 y, X = u u' + mu S^-1 (diag X = 1 exactly when centred),
+        scaled by D = diag(max(1, diag X))^-1/2 into the feasible set. One QP in G with the
+        constant Hessian 2 Zv'Zv.
+        """
+        y = self.Zw.T @ (z0 + self.Zv @ G)
+        Si = scipy.linalg.cho_solve((self._chol(tau), True), np.eye(self.nw))
+        u = Si @ y
+        X = np.outer(u, u) + mu * Si
+        d = np.sqrt(np.maximum(np.diag(X), 1.0))
+        w, X = u / d, X / np.outer(d, d)
+        zw = self.Zw @ w
+        res = self.qp_lb.solve(self.H_lb, 2.0 * self.Zv.T @ (z0 + zw), A, b, soft)
+        if res.x is None:
+            return -np.inf
+        z = z0 + self.Zv @ res.x
+        return float(z @ z + 2.0 * z @ zw + np.sum(self.Q * X) + penalty(res.x))
 
     def _fitted_mu(self, z: np.ndarray, tau: np.ndarray, F: float) -> float:
         """The barrier weight for which tau is most nearly centred, within [mu_end, mu_start].
