@@ -5,29 +5,54 @@ import json
 import numpy as np
 import pytest
 
-from uav_mpc.bench import ModeRun, bound_ratios, growth_exponent, speed_ratio
+from uav_mpc.bench import ModeRun, bound_ratios, growth_exponent, layout_state_sets, pad_platforms, speed_ratio
 from uav_mpc.cli import main
 
-KEYS = ["mode", "horizon", "median_ms", "p95_ms", "setup_ms", "feasible_fraction", "worst_case_bound_ratio"]
+KEYS = ["mode", "horizon", "median_ms", "p95_ms", "setup_ms", "feasible_fraction", "worst_case_bound_ratio",
+        "p99_ms", "max_ms", "platforms", "layouts"]  # issue 4's, then issue 10's; more may follow
 
 
 def test_bench_writes_the_issue_json_the_tables_and_the_plot(tmp_path, capsys):
     out, png = tmp_path / "bench.json", tmp_path / "bench.png"
     modes = "nominal,closed_loop,minmax,reference_sdp,baseline_cvxpy_fresh,baseline_cvxpy_loops"
-    assert main(["bench", "--modes", modes, "--horizons", "2,5", "--states", "4",
+    assert main(["bench", "--quick", "--source", "thesis", "--platforms", "7", "--modes", modes,
                  "--json", str(out), "--plot", str(png)]) == 0
     doc = json.loads(out.read_text())
     rows = doc["results"]
     assert {(r["mode"], r["horizon"]) for r in rows} == {(m, N) for m in modes.split(",") for N in (2, 5)}
     for r in rows:
-        assert list(r) == KEYS
-        assert 0 < r["median_ms"] <= r["p95_ms"] and r["setup_ms"] > 0 and 0 <= r["feasible_fraction"] <= 1
+        assert list(r)[:len(KEYS)] == KEYS
+        assert 0 < r["median_ms"] <= r["p95_ms"] <= r["p99_ms"] <= r["max_ms"] and r["setup_ms"] > 0
+        assert 0 <= r["feasible_fraction"] <= 1 and r["platforms"] == 7 and r["layouts"] is None
         assert (r["worst_case_bound_ratio"] is None) == (r["mode"] != "minmax")
     assert all(1 - 1e-5 <= r["worst_case_bound_ratio"] <= 1.05 for r in rows if r["mode"] == "minmax")
     assert set(doc["growth_exponents"]) == set(modes.split(","))
     assert png.stat().st_size > 10_000
     text = capsys.readouterr().out
     assert "growth exponent" in text and "speed ratio" in text and "reference_sdp" in text
+
+
+def test_bench_replays_random_layouts_padded_to_each_platform_count(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--quick", "--source", "layouts", "--modes", "nominal,minmax,reference_sdp",
+                 "--horizons", "5", "--platforms", "7,50", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["results"]
+    # the reference runs at the first platform count only
+    assert {(r["mode"], r["platforms"]) for r in rows} == {("nominal", 7), ("minmax", 7), ("reference_sdp", 7),
+                                                           ("nominal", 50), ("minmax", 50)}
+    assert all(r["layouts"] == 2 and r["source"] == "layouts" and r["feasible_fraction"] == 1 for r in rows)
+    minmax = next(r for r in rows if r["mode"] == "minmax" and r["platforms"] == 7)
+    assert 1 - 1e-5 <= minmax["worst_case_bound_ratio"] <= 1.05
+
+
+def test_decoys_pad_every_state_and_keep_clear_of_the_track():
+    sets = layout_state_sets(1, seed=3, per_layout=4)
+    padded = pad_platforms(sets, 50)[0]
+    assert all(len(enemies) == 50 for _, enemies in padded.states)
+    decoys = [e for e in padded.states[0][1] if e.id.startswith("decoy")]
+    assert decoys == [e for e in padded.states[-1][1] if e.id.startswith("decoy")]  # fixed per flight
+    for x, _ in padded.states:
+        assert all(np.linalg.norm(x[:2] - e.position) > e.radius + 300 for e in decoys)
 
 
 def test_bench_rejects_an_unknown_mode_and_a_bad_horizon(capsys):

@@ -1,10 +1,14 @@
-"""Step-time benchmark of the planners against the thesis's way of solving them (issue 4).
+"""Step-time benchmark of the planners against the thesis's way of solving them (issues 4, 10).
 
-States: one flight of a thesis mission (thesis-7.1 by default) in its own mode and horizon;
-every (estimate, observed platforms) pair the planner was given is recorded and ``count`` of
-them, evenly spaced along the flight, are replayed in flight order to every mode at every
-horizon (warm starts carry over from one benchmark state to the next, a harder case than
-consecutive sample steps).
+States, from two sources. ``thesis``: one flight of a thesis mission (thesis-7.1 by default) in
+its own mode and horizon; every (estimate, observed platforms) pair the planner was given is
+recorded and ``count`` of them, evenly spaced along the flight, are replayed in flight order.
+``layouts``: the same from flights of random layouts (:mod:`.layouts`), each flown in minmax at
+its own horizon, each replayed to a planner built for its own mission. Every state is replayed
+to every mode at every horizon (warm starts carry over from one benchmark state to the next, a
+harder case than consecutive sample steps). Platforms axis: each state is padded with static
+and pursuing decoy platforms (:func:`pad_platforms`, fixed per flight, clear of its track) up to
+7, 20, 50 or 100 platforms: a large threat picture in which most platforms are far away.
 
 Modes: the three planners (``minmax`` with its fast ``tau_qp`` method), the exact reference
 ``reference_sdp`` (the same min-max relaxation as a full SDP, Clarabel) and the two cvxpy
@@ -26,13 +30,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from .baselines import CvxpyFresh, CvxpyLoops
+from .layouts import draw_layouts
 from .planners import EnemyObservation, PlannerSetup, make_planner
 from .scenario import Scenario
 from .simulation import simulate
+from .threads import blas_threads
 
+SOLVED = ("optimal", "deadline")  # statuses of a hard problem solved (with a valid bound)
 MODES = ("nominal", "closed_loop", "minmax", "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 HORIZONS = (1, 2, 5, 10, 15, 20, 25, 30)
 #: The three planners of the thesis's Figs 7.6/7.7, the reference and the baselines.
@@ -44,8 +50,28 @@ SLOW_BUDGET_S = 30.0
 SLOW_MIN_STATES = 8
 #: Horizons from which the growth exponent is fitted (below, fixed overheads dominate).
 FIT_FROM_HORIZON = 5
+SOURCES = ("thesis", "layouts")
+#: Platforms per state (the source's own, padded with decoys up to this many; issue 10).
+PLATFORMS = (7, 20, 50, 100)
+#: Decoy platforms: range (m), the pursuers' reach speed (m/s) and share, and the least gap (m)
+#: between a decoy's disc (grown by its reach) and the flown track or the target.
+DECOY_RANGE = (150.0, 400.0)
+DECOY_REACH_SPEED = 15.0
+DECOY_PURSUER_SHARE = 1 / 3
+DECOY_CLEARANCE = 300.0
+#: Margin (m) around the track, start, target and platforms of the area decoys are drawn in.
+DECOY_AREA_MARGIN = 2000.0
+STATES_PER_LAYOUT = 15
 
 State = tuple[np.ndarray, list[EnemyObservation]]
+
+
+@dataclass
+class StateSet:
+    """States recorded from one flight, replayed to planners built for its ``scenario``."""
+
+    scenario: Scenario
+    states: list[State]
 
 
 @dataclass
@@ -69,8 +95,17 @@ class ModeRun:
         return float(np.percentile(self.times_ms, 95))
 
     @property
+    def p99_ms(self) -> float:
+        return float(np.percentile(self.times_ms, 99))
+
+    @property
+    def max_ms(self) -> float:
+        return float(np.max(self.times_ms))
+
+    @property
     def feasible_fraction(self) -> float:
-        return float(np.mean([s == "optimal" for s in self.statuses]))
+        """Share of states solved without slack (optimal, or minmax's bound at the deadline)."""
+        return float(np.mean([s in SOLVED for s in self.statuses]))
 
     def by_state(self) -> dict[int, tuple[str, float, float]]:
         return dict(zip(self.states, zip(self.statuses, self.costs, self.times_ms)))
@@ -95,6 +130,41 @@ def record_states(scenario: Scenario, count: int = 75) -> list[State]:
     return [recorder.calls[i] for i in idx]
 
 
+def layout_state_sets(layouts: int, seed: int, kind: str = "moderate",
+                      per_layout: int = STATES_PER_LAYOUT) -> list[StateSet]:
+    """``per_layout`` states from a minmax flight of each of ``layouts`` random layouts."""
+    return [StateSet(s, record_states(s.with_planner(mode="minmax"), per_layout))
+            for s in draw_layouts(layouts, seed, kind)]
+
+
+def pad_platforms(sets: list[StateSet], platforms: int, seed: int = 0) -> list[StateSet]:
+    """Every state with decoys added up to ``platforms`` platforms (none if it has that many).
+
+    Decoys are fixed per flight (same ids and places in all its states), a share of them
+    pursuing (reach speed DECOY_REACH_SPEED), drawn in the area around the flight and kept
+    DECOY_CLEARANCE beyond their reach from every replayed position and from the target, so
+    they load the planner without making the flown states infeasible.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for group in sets:
+        s = group.scenario
+        track = np.array([x[:2] for x, _ in group.states])
+        have = max(len(e) for _, e in group.states)
+        t_turn = (s.uav.speed_max + DECOY_REACH_SPEED) / s.uav.accel_max
+        pts = np.vstack([track, s.target.position, s.uav.position] + [e.position for e in s.enemies])
+        lo, hi = pts.min(axis=0) - DECOY_AREA_MARGIN, pts.max(axis=0) + DECOY_AREA_MARGIN
+        keep_clear = np.vstack([track, s.target.position])
+        decoys: list[EnemyObservation] = []
+        while len(decoys) < platforms - have:
+            c, r = rng.uniform(lo, hi), float(rng.uniform(*DECOY_RANGE))
+            reach = DECOY_REACH_SPEED if rng.random() < DECOY_PURSUER_SHARE else 0.0
+            if np.min(np.linalg.norm(keep_clear - c, axis=1)) > r + reach * t_turn + DECOY_CLEARANCE:
+                decoys.append(EnemyObservation(f"decoy-{len(decoys)}", c, r, reach))
+        out.append(StateSet(s, [(x, list(e) + decoys[:max(platforms - len(e), 0)]) for x, e in group.states]))
+    return out
+
+
 def make_runner(mode: str, scenario: Scenario, horizon: int):
     """The object whose ``plan(x, enemies)`` a mode times (a planner or a baseline)."""
     if mode not in MODES:
@@ -108,22 +178,29 @@ def make_runner(mode: str, scenario: Scenario, horizon: int):
     return make_planner(mode, PlannerSetup.from_scenario(scenario, horizon=horizon, **overrides))
 
 
-def run_mode(mode: str, scenario: Scenario, horizon: int, states: list[State]) -> ModeRun:
-    """Time one mode at one horizon over the states (a subset for the slow modes)."""
+def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
+    """Time one mode at one horizon over the states of every set (a subset for the slow modes).
+
+    States are numbered across the sets in order; each set gets its own planner (its mission).
+    """
+    flat = [(g, i, st) for g, group in enumerate(sets) for i, st in enumerate(group.states)]
     t0 = time.perf_counter()
-    runner = make_runner(mode, scenario, horizon)
-    runner.plan(*states[0])
+    runners = {0: make_runner(mode, sets[0].scenario, horizon)}
+    runners[0].plan(*flat[0][2])
     setup_ms = 1e3 * (time.perf_counter() - t0)
-    idx = np.arange(len(states))
+    idx = np.arange(len(flat))
     if mode in SLOW_MODES:  # pace from a second, compiled call
         t1 = time.perf_counter()
-        runner.plan(*states[0])
-        n = int(np.clip(SLOW_BUDGET_S / max(time.perf_counter() - t1, 1e-6), SLOW_MIN_STATES, len(states)))
-        idx = np.unique(np.linspace(0, len(states) - 1, n).round().astype(int))
+        runners[0].plan(*flat[0][2])
+        n = int(np.clip(SLOW_BUDGET_S / max(time.perf_counter() - t1, 1e-6), SLOW_MIN_STATES, len(flat)))
+        idx = np.unique(np.linspace(0, len(flat) - 1, n).round().astype(int))
     run = ModeRun(mode, horizon, setup_ms)
     for i in idx:
+        g, _, state = flat[i]
+        if g not in runners:
+            runners[g] = make_runner(mode, sets[g].scenario, horizon)
         t = time.perf_counter()
-        step = runner.plan(*states[i])
+        step = runners[g].plan(*state)
         run.times_ms.append(1e3 * (time.perf_counter() - t))
         run.states.append(int(i))
         run.statuses.append(step.status)
@@ -135,7 +212,7 @@ def bound_ratios(fast: ModeRun, ref: ModeRun) -> np.ndarray:
     """Worst-case bound of ``fast`` over the reference's, on the states both solved optimally."""
     r = ref.by_state()
     return np.array([c / r[i][1] for i, s, c in zip(fast.states, fast.statuses, fast.costs)
-                     if s == "optimal" and i in r and r[i][0] == "optimal"])
+                     if s in SOLVED and i in r and r[i][0] == "optimal"])
 
 
 def speed_ratio(ours: ModeRun, base: ModeRun) -> float:
@@ -156,48 +233,74 @@ def growth_exponent(runs: list[ModeRun]) -> float:
     return float(np.polyfit(n, t, 1)[0])
 
 
-def run_bench(scenario: Scenario, modes: list[str], horizons: list[int], states: list[State],
-              progress=print) -> dict[tuple[str, int], ModeRun]:
-    """Every mode at every horizon, BLAS single-threaded; ``progress`` gets one line per run."""
-    runs = {}
-    with threadpool_limits(limits=1, user_api="blas"):
-        for N in horizons:
-            for mode in modes:
-                run = runs[mode, N] = run_mode(mode, scenario, N, states)
-                progress(f"  {mode:21s} N={N:<3d} {len(run.states):3d} states  median {run.median_ms:9.2f} ms")
-    return runs
+Block = tuple[str, int]  # (state source, platforms per state)
+Runs = dict[tuple[str, int], ModeRun]  # (mode, horizon) -> run
 
 
-def results(runs: dict[tuple[str, int], ModeRun]) -> list[dict]:
-    """The ``results`` rows of the JSON (issue 4's keys, in its order)."""
+def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: list[int],
+              progress=print) -> dict[Block, Runs]:
+    """Every mode at every horizon for every block, BLAS single-threaded.
+
+    The slow references and the baselines run only at the smallest platform count of a source
+    (their ratios are about the method, not the threat picture). ``progress`` gets one line per run.
+    """
+    first = {}
+    for source, P in blocks:
+        first[source] = min(first.get(source, P), P)
+    out: dict[Block, Runs] = {}
+    with blas_threads(1):
+        for (source, P), sets in blocks.items():
+            runs = out[source, P] = {}
+            for N in horizons:
+                for mode in modes:
+                    if mode not in PLANNER_MODES and P != first[source]:
+                        continue
+                    run = runs[mode, N] = run_mode(mode, sets, N)
+                    progress(f"  {source:7s} {P:3d} platforms  {mode:21s} N={N:<3d} {len(run.states):4d} states  "
+                             f"median {run.median_ms:9.2f}  p99 {run.p99_ms:9.2f}  max {run.max_ms:9.2f} ms")
+    return out
+
+
+def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
+    """The ``results`` rows of the JSON: issue 4's keys in its order, then issue 10's and ``source``."""
     rows = []
-    for (mode, N), run in runs.items():
-        ratio = None
-        if mode == "minmax" and ("reference_sdp", N) in runs:
-            r = bound_ratios(run, runs["reference_sdp", N])
-            ratio = float(np.median(r)) if r.size else None
-        rows.append(dict(mode=mode, horizon=N, median_ms=run.median_ms, p95_ms=run.p95_ms, setup_ms=run.setup_ms,
-                         feasible_fraction=run.feasible_fraction, worst_case_bound_ratio=ratio))
+    for (source, P), runs in bench.items():
+        for (mode, N), run in runs.items():
+            ratio = None
+            if mode == "minmax" and ("reference_sdp", N) in runs:
+                r = bound_ratios(run, runs["reference_sdp", N])
+                ratio = float(np.median(r)) if r.size else None
+            rows.append(dict(mode=mode, horizon=N, median_ms=run.median_ms, p95_ms=run.p95_ms,
+                             setup_ms=run.setup_ms, feasible_fraction=run.feasible_fraction,
+                             worst_case_bound_ratio=ratio, p99_ms=run.p99_ms, max_ms=run.max_ms,
+                             platforms=P, layouts=layouts if source == "layouts" else None, source=source,
+                             deadline_fraction=float(np.mean([s == "deadline" for s in run.statuses]))))
     return rows
 
 
-def exponents(runs: dict[tuple[str, int], ModeRun]) -> dict[str, float]:
+def exponents(runs: Runs) -> dict[str, float]:
     modes = dict.fromkeys(m for m, _ in runs)
     return {m: growth_exponent([r for (mm, _), r in runs.items() if mm == m]) for m in modes}
 
 
-def report(runs: dict[tuple[str, int], ModeRun], scenario: Scenario, n_states: int) -> str:
-    """The printed tables: per mode and horizon, growth exponents, speed ratios, bound and feasibility."""
-    lines = [f"uav-mpc bench: {n_states} states from a {scenario.name} flight ({scenario.planner.mode}, "
-             f"N={scenario.planner.horizon}, dt={scenario.planner.dt} s); BLAS single-threaded",
+def report(bench: dict[Block, Runs], titles: dict[str, str]) -> str:
+    """The printed tables, one section per source and platform count (``titles``: per source)."""
+    return "\n\n".join(report_block(runs, f"{titles[source]}; {P} platforms per state")
+                        for (source, P), runs in bench.items())
+
+
+def report_block(runs: Runs, title: str) -> str:
+    """Per mode and horizon, growth exponents, speed ratios, bound and feasibility."""
+    lines = [title + "; BLAS single-threaded",
              f"slow modes ({', '.join(SLOW_MODES)}) replay at most {SLOW_BUDGET_S:.0f} s of states per horizon "
              f"(at least {SLOW_MIN_STATES}): see the states column", "",
-             f"{'mode':21s} {'N':>3s} {'states':>6s} {'median ms':>10s} {'p95 ms':>10s} {'setup ms':>10s} "
-             f"{'feasible':>8s} {'bound/SDP':>10s}"]
-    for row, run in zip(results(runs), runs.values()):
+             f"{'mode':21s} {'N':>3s} {'states':>6s} {'median ms':>10s} {'p95 ms':>10s} {'p99 ms':>10s} "
+             f"{'max ms':>10s} {'setup ms':>10s} {'feasible':>8s} {'bound/SDP':>10s}"]
+    for row, run in zip(results({("", 0): runs}), runs.values()):
         ratio = "" if row["worst_case_bound_ratio"] is None else f"{row['worst_case_bound_ratio']:.6f}"
         lines.append(f"{row['mode']:21s} {row['horizon']:3d} {len(run.states):6d} {row['median_ms']:10.3f} "
-                     f"{row['p95_ms']:10.3f} {row['setup_ms']:10.1f} {row['feasible_fraction']:8.2f} {ratio:>10s}")
+                     f"{row['p95_ms']:10.3f} {row['p99_ms']:10.3f} {row['max_ms']:10.3f} {row['setup_ms']:10.1f} "
+                     f"{row['feasible_fraction']:8.2f} {ratio:>10s}")
     lines += ["", f"growth exponent k (median ~ N^k, least squares over N >= {FIT_FROM_HORIZON}, "
                   "all N if fewer than two):"]
     lines += [f"  {m:21s} {k:5.2f}" for m, k in exponents(runs).items()]
@@ -220,25 +323,32 @@ def report(runs: dict[tuple[str, int], ModeRun], scenario: Scenario, n_states: i
                     lines.append(f"  N={N:<3d} median {np.median(r):.6f}  min {r.min():.6f}  max {r.max():.6f}  "
                                  f"({r.size} states)")
     if any(m == "minmax" for m, _ in runs) and any(m == "nominal" for m, _ in runs):
-        lines += ["", "minmax feasible (optimal) where nominal is:"]
+        lines += ["", "minmax feasible (optimal or deadline) where nominal is:"]
         for N in horizons:
             if ("minmax", N) in runs and ("nominal", N) in runs:
                 nom, mm = runs["nominal", N].by_state(), runs["minmax", N].by_state()
                 both = [i for i in nom if nom[i][0] == "optimal"]
-                lines.append(f"  N={N:<3d} {sum(mm[i][0] == 'optimal' for i in both)}/{len(both)}")
+                lines.append(f"  N={N:<3d} {sum(mm[i][0] in SOLVED for i in both)}/{len(both)}")
     return "\n".join(lines)
 
 
-def write_json(runs: dict[tuple[str, int], ModeRun], path: str | Path, scenario: Scenario, n_states: int) -> None:
-    doc = {"results": results(runs), "growth_exponents": exponents(runs),
-           "scenario": scenario.name, "states": n_states,
-           "states_per_run": {f"{m}/{N}": len(r.states) for (m, N), r in runs.items()}}
+def write_json(bench: dict[Block, Runs], path: str | Path, info: dict) -> None:
+    """``results`` rows, growth exponents (those of the first block keyed by mode, as issue 4's),
+    states per run, and ``info`` (scenario, states, layouts, ...)."""
+    blocks = list(bench)
+    doc = {"results": results(bench, info.get("layouts")),
+           "growth_exponents": exponents(bench[blocks[0]]) if blocks else {},
+           "growth_exponents_by_block": {f"{src}/{P}": exponents(r) for (src, P), r in bench.items()},
+           **info,
+           "states_per_run": {f"{src}/{P}/{m}/{N}": len(r.states)
+                              for (src, P), runs in bench.items() for (m, N), r in runs.items()}}
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(json.dumps(doc, indent=2) + "\n")
 
 
-def plot(runs: dict[tuple[str, int], ModeRun], path: str | Path) -> None:
-    """Figs 7.6/7.7 with our numbers: median step time vs horizon, bars from p5 to p95."""
+def plot(bench: dict[Block, Runs], path: str | Path) -> None:
+    """Figs 7.6/7.7 with our numbers (the first block: median step time vs horizon, bars p5-p95);
+    with random layouts also their median and p99 vs horizon, and step time vs platforms."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -246,9 +356,13 @@ def plot(runs: dict[tuple[str, int], ModeRun], path: str | Path) -> None:
     labels = {"minmax": "minmax (tau_qp)", "reference_sdp": "reference SDP (Clarabel)"}
     style = {"nominal": ("C0", "-o"), "closed_loop": ("C1", "-s"), "minmax": ("C2", "-^"),
              "reference_sdp": ("C3", "--v"), "baseline_cvxpy_fresh": ("C7", ":x"), "baseline_cvxpy_loops": ("C5", ":+")}
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
-    for ax, modes, title, log in ((axes[0], MODES, "Fig. 7.6: robust vs nominal planners (log scale)", True),
-                                  (axes[1], ("nominal", "closed_loop"), "Fig. 7.7: nominal vs closed-loop", False)):
+    blocks = list(bench)
+    layout_blocks = [b for b in blocks if b[0] == "layouts"]
+    fig, axes = plt.subplots(2 if layout_blocks else 1, 2, figsize=(12, 9.6 if layout_blocks else 4.8),
+                             squeeze=False)
+    runs = bench[blocks[0]]
+    for ax, modes, title, log in ((axes[0, 0], MODES, "Fig. 7.6: robust vs nominal planners (log scale)", True),
+                                  (axes[0, 1], ("nominal", "closed_loop"), "Fig. 7.7: nominal vs closed-loop", False)):
         for m in modes:
             rr = sorted((r for (mm, _), r in runs.items() if mm == m), key=lambda r: r.horizon)
             if not rr:
@@ -259,14 +373,44 @@ def plot(runs: dict[tuple[str, int], ModeRun], path: str | Path) -> None:
             hi = np.array([r.p95_ms for r in rr]) - med
             c, fmt = style[m]
             ax.errorbar(N, med, yerr=[lo, hi], fmt=fmt, color=c, capsize=3, label=labels.get(m, m))
-        ax.set_xlabel("prediction horizon N")
-        ax.set_ylabel("step time (ms): median, bars p5-p95")
-        ax.set_title(title)
-        if log:
-            ax.set_yscale("log")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        _axes(ax, "prediction horizon N", f"{title}\n({blocks[0][0]} states, {blocks[0][1]} platforms)", log)
+    if layout_blocks:
+        ax = axes[1, 0]
+        lruns = bench[layout_blocks[0]]
+        for m in PLANNER_MODES:
+            rr = sorted((r for (mm, _), r in lruns.items() if mm == m), key=lambda r: r.horizon)
+            if rr:
+                c, fmt = style[m]
+                ax.plot([r.horizon for r in rr], [r.median_ms for r in rr], fmt, color=c, label=f"{labels.get(m, m)} median")
+                ax.plot([r.horizon for r in rr], [r.p99_ms for r in rr], fmt.replace("-", ":"), color=c, label="p99")
+                ax.plot([r.horizon for r in rr], [r.max_ms for r in rr], "x", color=c, label="max")
+        _axes(ax, "prediction horizon N", f"random layouts ({layout_blocks[0][1]} platforms): median, p99, max", True)
+        ax = axes[1, 1]
+        for src in dict.fromkeys(b[0] for b in blocks):
+            sb = sorted(b for b in blocks if b[0] == src)
+            horizons = sorted({N for b in sb for _, N in bench[b]})
+            N = max([n for n in horizons if n <= 20] or horizons)
+            for m in PLANNER_MODES:
+                pts = [(P, bench[src, P][m, N]) for _, P in sb if (m, N) in bench[src, P]]
+                if pts:
+                    c, fmt = style[m]
+                    ls = "-" if src == "layouts" else "--"
+                    ax.plot([P for P, _ in pts], [r.median_ms for _, r in pts], ls + fmt[-1], color=c,
+                            label=f"{m} {src} N={N} median")
+                    ax.plot([P for P, _ in pts], [r.p99_ms for _, r in pts], ":" + fmt[-1], color=c, alpha=0.6)
+        _axes(ax, "platforms per state", "step time vs platforms (dotted: p99)", True)
+        ax.set_xscale("log")
     fig.tight_layout()
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _axes(ax, xlabel: str, title: str, log: bool) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("step time (ms)")
+    ax.set_title(title, fontsize=10)
+    if log:
+        ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)

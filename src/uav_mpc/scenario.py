@@ -344,6 +344,8 @@ def scenario_dict(s: Scenario) -> dict:
                    deflection_trigger_deg=p.deflection_trigger_deg)
     if p.disturbance_bound is not None:
         planner["disturbance_bound"] = p.disturbance_bound
+    if p.time_budget is not None:
+        planner["time_budget"] = p.time_budget
     return dict(
         name=s.name, source=s.source, planner=planner,
         uav=dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),
