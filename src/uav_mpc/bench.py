@@ -83,6 +83,7 @@ class ModeRun:
     setup_ms: float
     states: list[int] = field(default_factory=list)
     times_ms: list[float] = field(default_factory=list)
+    cpu_ms: list[float] = field(default_factory=list)  # the thread's CPU time: robust to a loaded machine
     statuses: list[str] = field(default_factory=list)
     costs: list[float] = field(default_factory=list)
 
@@ -101,6 +102,9 @@ class ModeRun:
     @property
     def max_ms(self) -> float:
         return float(np.max(self.times_ms))
+
+    def cpu_percentile(self, q: float) -> float:
+        return float(np.percentile(self.cpu_ms, q)) if self.cpu_ms else float("nan")
 
     @property
     def feasible_fraction(self) -> float:
@@ -199,9 +203,10 @@ def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
         g, _, state = flat[i]
         if g not in runners:
             runners[g] = make_runner(mode, sets[g].scenario, horizon)
-        t = time.perf_counter()
+        c, t = time.thread_time(), time.perf_counter()
         step = runners[g].plan(*state)
         run.times_ms.append(1e3 * (time.perf_counter() - t))
+        run.cpu_ms.append(1e3 * (time.thread_time() - c))
         run.states.append(int(i))
         run.statuses.append(step.status)
         run.costs.append(float(step.cost))
@@ -257,7 +262,9 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
                         continue
                     run = runs[mode, N] = run_mode(mode, sets, N)
                     progress(f"  {source:7s} {P:3d} platforms  {mode:21s} N={N:<3d} {len(run.states):4d} states  "
-                             f"median {run.median_ms:9.2f}  p99 {run.p99_ms:9.2f}  max {run.max_ms:9.2f} ms")
+                             f"median {run.median_ms:9.2f}  p99 {run.p99_ms:9.2f}  max {run.max_ms:9.2f} ms  "
+                             f"(CPU {run.cpu_percentile(50):.2f} / {run.cpu_percentile(99):.2f} / "
+                             f"{run.cpu_percentile(100):.2f})")
     return out
 
 
@@ -274,7 +281,9 @@ def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
                              setup_ms=run.setup_ms, feasible_fraction=run.feasible_fraction,
                              worst_case_bound_ratio=ratio, p99_ms=run.p99_ms, max_ms=run.max_ms,
                              platforms=P, layouts=layouts if source == "layouts" else None, source=source,
-                             deadline_fraction=float(np.mean([s == "deadline" for s in run.statuses]))))
+                             deadline_fraction=float(np.mean([s == "deadline" for s in run.statuses])),
+                             cpu_median_ms=run.cpu_percentile(50), cpu_p99_ms=run.cpu_percentile(99),
+                             cpu_max_ms=run.cpu_percentile(100)))
     return rows
 
 
@@ -295,12 +304,13 @@ def report_block(runs: Runs, title: str) -> str:
              f"slow modes ({', '.join(SLOW_MODES)}) replay at most {SLOW_BUDGET_S:.0f} s of states per horizon "
              f"(at least {SLOW_MIN_STATES}): see the states column", "",
              f"{'mode':21s} {'N':>3s} {'states':>6s} {'median ms':>10s} {'p95 ms':>10s} {'p99 ms':>10s} "
-             f"{'max ms':>10s} {'setup ms':>10s} {'feasible':>8s} {'bound/SDP':>10s}"]
+             f"{'max ms':>10s} {'setup ms':>10s} {'feasible':>8s} {'bound/SDP':>10s} {'CPU p50/p99/max ms':>22s}"]
     for row, run in zip(results({("", 0): runs}), runs.values()):
         ratio = "" if row["worst_case_bound_ratio"] is None else f"{row['worst_case_bound_ratio']:.6f}"
         lines.append(f"{row['mode']:21s} {row['horizon']:3d} {len(run.states):6d} {row['median_ms']:10.3f} "
                      f"{row['p95_ms']:10.3f} {row['p99_ms']:10.3f} {row['max_ms']:10.3f} {row['setup_ms']:10.1f} "
-                     f"{row['feasible_fraction']:8.2f} {ratio:>10s}")
+                     f"{row['feasible_fraction']:8.2f} {ratio:>10s} {row['cpu_median_ms']:7.2f}/"
+                     f"{row['cpu_p99_ms']:.2f}/{row['cpu_max_ms']:.2f}")
     lines += ["", f"growth exponent k (median ~ N^k, least squares over N >= {FIT_FROM_HORIZON}, "
                   "all N if fewer than two):"]
     lines += [f"  {m:21s} {k:5.2f}" for m, k in exponents(runs).items()]
