@@ -38,8 +38,9 @@ rebuilt then (its deflection sides start afresh). The numeric parameters default
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
 
-BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
-OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
+BLAS runs single-threaded in this process (``uav_mpc.threads.pin_blas``, whoever starts it), as
+every planner's solves do anyway: multi-threaded OpenBLAS took the minmax step's p95 from 7.6 ms
+to 176 ms on a 2-core machine.
 """
 
 from __future__ import annotations
@@ -55,16 +56,18 @@ from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sim_pkg import interfaces as ifc
-from threadpoolctl import threadpool_info, threadpool_limits
+from threadpoolctl import threadpool_info
 from uav_mpc.assumptions import MAX_HORIZON
 from uav_mpc.model import NU, UPREV
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.scenario import MODES, Scenario, ScenarioError, load_scenario
+from uav_mpc.threads import pin_blas
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
-LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
+LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
+         "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
 STALE_PERIODS = 2  # an input older than this many sample periods is stale (issue 5)
 
 
@@ -377,7 +380,7 @@ def _pose(p):
 
 
 def main() -> None:
-    threadpool_limits(limits=1, user_api="blas")  # module docstring
+    pin_blas(1)  # module docstring
     raise SystemExit(ifc.run_node(PlannerNode))
 
 

@@ -62,3 +62,7 @@ MAX_HORIZON = 200
 #: estimator, the messages and a loaded machine. Set per mission with ``planner.time_budget``
 #: (s) or ``--time-budget``; nominal and closed_loop solve one QP and never need it.
 TIME_BUDGET_FRACTION = 0.5
+
+#: Share of the time budget kept back after the robust planner's last iteration, for extracting
+#: the plan and the checks that follow: its iterations stop at (1 - this) of the budget.
+TIME_BUDGET_RESERVE = 0.1

@@ -22,13 +22,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from .assumptions import VIOLATION_TOLERANCE_M
 from .mission import summarise
 from .scenario import Scenario
 from .simulation import simulate
+from .threads import blas_threads, pin_blas
 
 #: Columns of campaign.csv; the first eight are fixed by issue 5. ``error`` is empty unless the
 #: run raised (then the numeric columns are empty and the campaign goes on).
@@ -45,7 +45,7 @@ def campaign_seeds(count: int, first: int = 0) -> list[int]:
 
 def _single_threaded_blas() -> None:
     """Worker initialiser: J workers with multi-threaded BLAS each would oversubscribe the cores."""
-    threadpool_limits(1)
+    pin_blas(1)
 
 
 def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
@@ -93,7 +93,7 @@ def run_campaign(scenario: Scenario, modes: Iterable[str], seeds: Iterable[int],
 
     try:
         if jobs <= 1:
-            with threadpool_limits(1):  # as in the workers: the same arithmetic whatever the job count
+            with blas_threads(1):  # as in the workers: the same arithmetic whatever the job count
                 for m, s in tasks:
                     done(fly(scenario, m, s, overrides))
         else:

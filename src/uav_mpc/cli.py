@@ -32,6 +32,17 @@ def positive_int(text: str) -> int:
     return v
 
 
+def positive_seconds(text: str) -> float:
+    """A finite number of seconds > 0 (e.g. ``--time-budget``)."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not (v > 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got {text!r}")
+    return v
+
+
 def mode_name(text: str) -> str:
     if text not in MODES:
         raise argparse.ArgumentTypeError(f"expected one of {', '.join(MODES)}, got {text!r}")

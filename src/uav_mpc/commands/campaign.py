@@ -14,7 +14,7 @@ from ..scenario import MODES, load_scenario
 
 
 def register(sub) -> None:
-    from ..cli import mode_name, positive_int
+    from ..cli import mode_name, positive_int, positive_seconds
 
     def modes(text: str) -> list[str]:
         names = [m.strip() for m in text.split(",") if m.strip()]
@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--solver", choices=QP_SOLVERS, help="QP solver of nominal/closed_loop (default: daqp)")
     p.add_argument("--minmax-method", choices=MINMAX_METHODS,
                    help=f"how minmax solves its problem (default: {PlannerSetup.minmax_method})")
+    p.add_argument("--time-budget", type=positive_seconds, metavar="S",
+                   help="time budget of one planning step (s): minmax returns its best valid bound before "
+                        "it runs out (status deadline); default: planner.time_budget, else half of dt")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip campaign.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -46,8 +49,8 @@ def register(sub) -> None:
 def run(args) -> int:
     scenario = load_scenario(args.scenario)
     seeds = campaign_seeds(args.seeds, args.first_seed)
-    overrides = {k: v for k, v in dict(horizon=args.horizon, solver=args.solver,
-                                       minmax_method=args.minmax_method).items() if v is not None}
+    overrides = {k: v for k, v in dict(horizon=args.horizon, solver=args.solver, minmax_method=args.minmax_method,
+                                       time_budget=args.time_budget).items() if v is not None}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     partial = CsvAppender(out / "campaign.csv")  # rows as they finish; rewritten sorted below

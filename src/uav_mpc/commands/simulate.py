@@ -11,7 +11,7 @@ from ..simulation import simulate
 
 
 def register(sub) -> None:
-    from ..cli import mode_name, positive_int
+    from ..cli import mode_name, positive_int, positive_seconds
 
     p = sub.add_parser("simulate", help="fly one mission headless and write its files",
                        description="Fly one mission headless; write trajectory.csv, enemies.csv, summary.json "
@@ -21,6 +21,9 @@ def register(sub) -> None:
     p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
     p.add_argument("--seed", type=int, help="noise seed (default: the scenario's)")
     p.add_argument("--solver", choices=QP_SOLVERS, default="daqp", help="QP solver of nominal/closed_loop")
+    p.add_argument("--time-budget", type=positive_seconds, metavar="S",
+                   help="time budget of one planning step (s): minmax returns its best valid bound before "
+                        "it runs out (status deadline); default: planner.time_budget, else half of dt")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)
@@ -28,9 +31,11 @@ def register(sub) -> None:
 
 def run(args) -> int:
     scenario = load_scenario(args.scenario)
-    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver)
+    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver,
+                   time_budget=args.time_budget)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
     print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
-                                              "min_clearance_m", "violation_steps", "infeasible_steps")}))
+                                              "min_clearance_m", "violation_steps", "infeasible_steps",
+                                              "deadline_steps", "late_steps")}))
     print(f"wrote {args.out}/trajectory.csv, enemies.csv, summary.json" + ("" if args.no_plot else ", mission.png"))
     return 0

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..assumptions import TIME_BUDGET_FRACTION
+from ..assumptions import TIME_BUDGET_FRACTION, TIME_BUDGET_RESERVE
 from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
 from ..scenario import Scenario
@@ -249,7 +249,7 @@ class MpcPlanner:
         clamped K_cl fallback.
         """
         t0 = time.perf_counter()
-        self.deadline = t0 + self.setup.budget_s  # perf_counter s; the robust planner stops before it
+        self.deadline = t0 + (1 - TIME_BUDGET_RESERVE) * self.setup.budget_s  # the robust planner stops before it
         x = np.asarray(x, float)
         e0 = x - self.x_ref
         if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies):

@@ -47,7 +47,7 @@ most steps cost two QPs; without the certificate, states near the target (where 
 half each step and the warm start is poorly centred) walked the whole barrier path: 20-40
 Newton steps for the last 1 % of the bound (issue 10). With a ``deadline``
 (``time.perf_counter()`` seconds) the step also stops before an iteration that would end past
-it, at the average iteration time so far, and reports status ``deadline``; the first QP, which
+it (at the longest iteration so far) and reports status ``deadline``; the first QP, which
 gives the first valid iterate, always runs.
 """
 
@@ -157,10 +157,10 @@ class TauQp:
         tau = min((self.tau, self.initial(self.Zw.T @ z)), key=lambda t: self.bound(z, t))
         F = self.bound(z, tau)
         mu = self._fitted_mu(z, tau, F)
-        status, spent = "optimal", 0.0
+        status, longest = "optimal", 0.0
         for k in range(MAX_NEWTON):
             t_start = time.perf_counter()
-            if deadline is not None and t_start + spent / max(k, 1) > deadline:
+            if deadline is not None and t_start + longest > deadline:
                 status = "deadline"  # the next iteration would end past the deadline
                 break
             mu_start, mu_end = MU_START * F / self.nw, BOUND_TOL * F / self.nw
@@ -173,13 +173,13 @@ class TauQp:
             dG, dtau, decrease = step
             if k == 0 and mu < mu_start and decrease > self.nw * mu:
                 mu = mu_start  # far from centred for the fitted mu: centre from the largest instead
-                spent += time.perf_counter() - t_start
+                longest = max(longest, time.perf_counter() - t_start)
                 continue
             if decrease <= mu:  # centred for this mu
                 if mu <= mu_end:
                     break
                 mu = max(MU_SHRINK * mu, mu_end)
-                spent += time.perf_counter() - t_start
+                longest = max(longest, time.perf_counter() - t_start)
                 continue
             a = self._max_step(tau, dtau)
             m0 = self._merit(z0, G, tau, mu, penalty)
@@ -189,7 +189,7 @@ class TauQp:
                 break
             G, tau = G + a * dG, tau + a * dtau
             F = self.bound(z0 + self.Zv @ G, tau)
-            spent += time.perf_counter() - t_start
+            longest = max(longest, time.perf_counter() - t_start)
         self.tau = tau
         slack = 0.0 if soft is None else float(np.max(np.maximum(A[soft] @ G - b[soft], 0.0), initial=0.0))
         return QpResult(G, status, slack), F

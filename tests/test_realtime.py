@@ -1,0 +1,150 @@
+"""Real time (issue 10): the deadline path, platform screening, single-threaded solves.
+
+Claims: at its time budget minmax returns a valid worst-case bound (never below the exact SDP),
+says so (status ``deadline``) and the mission counts it; a platform out of reach of the horizon
+adds no row and leaves the plan unchanged, one within reach keeps its rows; the tau_qp
+certificate is a true lower bound; every planner solves with one BLAS thread unless told
+otherwise, in the library and in ``simulate``. No timing is asserted.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from uav_mpc.bench import record_states
+from uav_mpc.cli import main
+from uav_mpc.mission import summarise
+from uav_mpc.planners import EnemyObservation, NominalPlanner, PlannerSetup, make_planner
+from uav_mpc.planners.screening import reach_distances
+from uav_mpc.simulation import simulate
+from uav_mpc.threads import blas_threads, current_blas_threads
+
+SDP_TOL = 1e-5  # relative accuracy of the Clarabel SDP solution
+
+
+@pytest.fixture(scope="module")
+def mission(scenario):
+    s = scenario("thesis-7.1")
+    return s, record_states(s, 12)
+
+
+def test_at_the_deadline_minmax_returns_a_valid_bound_and_says_so(mission):
+    s, states = mission
+    late = make_planner("minmax", PlannerSetup.from_scenario(s, time_budget=1e-9))
+    exact = make_planner("minmax", PlannerSetup.from_scenario(s, minmax_method="sdp"))
+    for st in states:
+        a, b = late.plan(*st), exact.plan(*st)
+        assert a.status == "deadline" and b.status == "optimal"
+        assert a.cost >= b.cost * (1 - SDP_TOL)  # a worst-case bound, whenever it stops
+        assert np.all(np.abs(a.u) <= s.uav.accel_max) and np.all(np.isfinite(a.path))
+
+
+def test_the_certificate_is_below_the_sdp_optimum_and_the_bound_above_it(mission):
+    s, states = mission
+    fast = make_planner("minmax", PlannerSetup.from_scenario(s))
+    exact = make_planner("minmax", PlannerSetup.from_scenario(s, minmax_method="sdp"))
+    tq = fast._tau_qp
+    for x, enemies in states:
+        A, b, _ = fast.constraints(x, enemies)
+        z0 = fast.Z0 @ (x - fast.x_ref)
+        res, F = tq.solve(z0, A, b)
+        low = tq.lower_bound(z0, res.x, tq.tau, 0.0, A, b, None, lambda G: 0.0)
+        sdp = exact.plan(x, enemies).cost
+        assert low <= sdp * (1 + SDP_TOL) and F >= sdp * (1 - SDP_TOL)
+
+
+def test_a_mission_counts_its_deadline_steps_and_stays_out_of_every_range(scenario):
+    s = scenario("thesis-7.1")
+    log = simulate(s, time_budget=1e-9)
+    summary = summarise(log)
+    statuses = [r["status"] for r in log.trajectory]
+    assert summary["deadline_steps"] == statuses.count("deadline") > 0.9 * (len(statuses) - 1)
+    assert summary["reached_target"] and summary["violation_steps"] == 0
+    assert summary["late_steps"] == len(statuses) - 1  # every step took longer than 1 ns
+
+
+def test_the_default_budget_is_a_fraction_of_dt_and_a_bad_budget_is_refused(scenario):
+    s = scenario("thesis-7.1")
+    setup = PlannerSetup.from_scenario(s)
+    assert 0 < setup.budget_s < s.planner.dt
+    assert PlannerSetup.from_scenario(s, time_budget=0.02).budget_s == 0.02
+    with pytest.raises(ValueError, match="time_budget"):
+        PlannerSetup.from_scenario(s, time_budget=-1.0)
+
+
+def test_simulate_refuses_a_time_budget_that_is_not_positive(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["simulate", "scenarios/thesis-7.1.yaml", "--time-budget", "0", "--out", "/nonexistent"])
+    assert e.value.code == 2 and "seconds > 0" in capsys.readouterr().err
+
+
+FAR = [EnemyObservation(f"far-{i}", np.array(p), r, v) for i, (p, r, v) in
+       enumerate([((9000.0, 0.0), 300.0, 0.0), ((-4000.0, 6000.0), 250.0, 20.0), ((0.0, -7000.0), 400.0, 15.0)])]
+
+
+@pytest.mark.parametrize("mode", ["nominal", "closed_loop", "minmax"])
+def test_platforms_out_of_reach_add_no_row_and_leave_the_plan_unchanged(mission, mode):
+    s, states = mission
+    with_far, without = (make_planner(mode, PlannerSetup.from_scenario(s)) for _ in range(2))
+    for x, enemies in states:
+        far = [EnemyObservation(e.id, x[:2] + e.position, e.radius, e.reach_speed) for e in FAR]
+        assert with_far.constraints(x, enemies + far)[0].shape == without.constraints(x, enemies)[0].shape
+        a, b = with_far.plan(x, enemies + far), without.plan(x, enemies)
+        assert a.status == b.status
+        np.testing.assert_allclose(a.u, b.u, atol=1e-7)
+        np.testing.assert_allclose(a.path, b.path, atol=1e-5)
+
+
+def test_a_platform_within_reach_only_at_the_end_of_the_horizon_keeps_those_rows(scenario):
+    s = scenario("thesis-7.1")
+    setup = PlannerSetup.from_scenario(s)
+    planner = make_planner("nominal", setup)
+    x = np.array([0.0, 0.0, 30.0, 0.0, 0.0, 0.0])
+    D = reach_distances(x[2:4], setup.speed_max, setup.dt, setup.horizon)
+    gap = 0.5 * (D[-2] + D[-1])  # reachable at step N only
+    e = EnemyObservation("late", np.array([gap + 200.0, 0.0]), 200.0)
+    rows = planner.constraints(x, [e])[2]
+    assert rows == 1  # the last prediction step's row, and only that one
+
+
+def test_the_reach_bound_holds_for_every_plan(scenario):
+    """D_k bounds |p_k - p_0| for the extreme plans: full acceleration in any direction."""
+    s = scenario("thesis-7.1")
+    setup = PlannerSetup.from_scenario(s)
+    planner = make_planner("nominal", setup)
+    x = np.array([0.0, 0.0, 40.0, -10.0, 0.0, 0.0])
+    D = reach_distances(x[2:4], setup.speed_max, setup.dt, setup.horizon)
+    for angle in np.linspace(0, 2 * np.pi, 16, endpoint=False):
+        target = 1e5 * np.array([np.cos(angle), np.sin(angle)])
+        far = make_planner("nominal", PlannerSetup.from_scenario(s, target=target)).plan(x, [])
+        assert np.all(np.linalg.norm(far.path - x[:2], axis=1) <= D + 1e-6)
+    assert planner.plan(x, []).status == "optimal"
+
+
+class _Recording(NominalPlanner):
+    """The nominal planner, noting how many BLAS threads its solves ran with."""
+
+    def __init__(self, setup):
+        super().__init__(setup)
+        self.threads = []
+
+    def _optimise(self, *args):
+        self.threads.append(current_blas_threads())
+        return super()._optimise(*args)
+
+
+def test_library_planners_and_simulate_solve_with_one_blas_thread(scenario):
+    s = scenario("head-on-30")
+    x0 = np.concatenate([s.uav.position, s.uav.velocity, np.zeros(2)])
+    with blas_threads(2):  # whatever the caller's process uses (SCS's OpenBLAS stays at 1)
+        before = current_blas_threads()
+        planner = _Recording(PlannerSetup.from_scenario(s))
+        planner.plan(x0, [])
+        simulate(s, planner=planner)
+        assert current_blas_threads() == before  # and it is left as it was
+        told = _Recording(replace(PlannerSetup.from_scenario(s), blas_threads=None))
+        told.plan(x0, [])
+    assert 2 in before
+    assert len(planner.threads) > 100 and all(set(t) == {1} for t in planner.threads)
+    assert told.threads == [before]
