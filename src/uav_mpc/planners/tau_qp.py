@@ -73,9 +73,11 @@ FRACTION = 0.5
 #: the plan of tests/test_planners.py (minmax keeps further from a range than closed_loop) lost
 #: that property, at 0.3 % it keeps it.
 GAP_TOL = 3.0e-3
-#: Most Newton steps (each two QPs with the certificate) per planning step: the few states that
-#: need more (near the target, F halving each step) get a valid bound within ~1-2 % (bench).
-MAX_NEWTON = 12
+#: Most Newton steps (each two QPs with the certificate) per planning step. Only the last ~3 s
+#: before the target (F falling by half each step, the warm start poorly centred) reach it; there
+#: the bound stayed within 0.4 % of the SDP's on thesis-7.1 at N = 20 (0.05 % with 12 steps,
+#: 1.2 % with 2) and the thesis-7.1 flight is unchanged (13.35 m clearance, 67.2 s).
+MAX_NEWTON = 6
 
 
 class TauQp:
