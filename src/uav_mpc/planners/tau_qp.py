@@ -40,6 +40,11 @@ down to BOUND_TOL F / 2N; the barrier log det S has parameter 2N, so a centred p
 valid worst-case bound whatever the number of iterations (at most MAX_NEWTON), because every
 iterate has S > 0 and G feasible.
 
+Relaxed steps (soft rows) stop after the first QP: the L1 slack penalty, 1e8 per metre, drives
+G there, the bound F at the better of the two starts is valid for it, and each further slack-form
+QP cost as much as the rest of a step (relaxed steps were the late ones of a stress run with a
+budget of dt/10).
+
 Stopping. Before each Newton step a lower bound on the optimum from the barrier's dual point
 (:meth:`TauQp.lower_bound`, one QP with a constant Hessian) certifies the gap; the step stops
 once F - bound <= GAP_TOL F. Along a mission the first QP's F is usually already certified, so
@@ -158,6 +163,9 @@ class TauQp:
         # Start from the warm start or the diagonal closed form at this z, whichever bounds lower.
         tau = min((self.tau, self.initial(self.Zw.T @ z)), key=lambda t: self.bound(z, t))
         F = self.bound(z, tau)
+        if soft is not None and np.any(soft):  # relaxed: the slack cost (1e8 per m) drives G, keep the first QP's
+            self.tau = tau
+            return QpResult(G, "optimal", first.slack), F
         mu = self._fitted_mu(z, tau, F)
         status, longest = "optimal", 0.0
         for k in range(MAX_NEWTON):
