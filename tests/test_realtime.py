@@ -75,12 +75,13 @@ def test_the_default_budget_is_a_fraction_of_dt_and_a_bad_budget_is_refused(scen
 
 def test_simulate_refuses_a_time_budget_that_is_not_positive(capsys):
     with pytest.raises(SystemExit) as e:
-        main(["simulate", "scenarios/thesis-7.1.yaml", "--time-budget", "0", "--out", "/nonexistent"])
+        main(["simulate", "scenarios/thesis-7.1.yaml", "--time-budget", "0",
+              "--out", "/nonexistent"])
     assert e.value.code == 2 and "seconds > 0" in capsys.readouterr().err
 
 
-FAR = [EnemyObservation(f"far-{i}", np.array(p), r, v) for i, (p, r, v) in
-       enumerate([((9000.0, 0.0), 300.0, 0.0), ((-4000.0, 6000.0), 250.0, 20.0), ((0.0, -7000.0), 400.0, 15.0)])]
+FAR = [EnemyObservation(f"far-{i}", np.array(p), r, v) for i, (p, r, v) in enumerate(
+    [((9000.0, 0.0), 300.0, 0.0), ((-4e3, 6e3), 250.0, 20.0), ((0.0, -7e3), 400.0, 15.0)])]
 
 
 @pytest.mark.parametrize("mode", ["nominal", "closed_loop", "minmax"])
@@ -89,7 +90,8 @@ def test_platforms_out_of_reach_add_no_row_and_leave_the_plan_unchanged(mission,
     with_far, without = (make_planner(mode, PlannerSetup.from_scenario(s)) for _ in range(2))
     for x, enemies in states:
         far = [EnemyObservation(e.id, x[:2] + e.position, e.radius, e.reach_speed) for e in FAR]
-        assert with_far.constraints(x, enemies + far)[0].shape == without.constraints(x, enemies)[0].shape
+        rows = with_far.constraints(x, enemies + far)[0].shape
+        assert rows == without.constraints(x, enemies)[0].shape
         a, b = with_far.plan(x, enemies + far), without.plan(x, enemies)
         assert a.status == b.status
         np.testing.assert_allclose(a.u, b.u, atol=1e-7)

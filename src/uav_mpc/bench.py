@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,15 +34,15 @@ import numpy as np
 from .baselines import CvxpyFresh, CvxpyLoops
 from .layouts import draw_layouts
 from .planners import EnemyObservation, PlannerSetup, make_planner
+from .rules import MODES as _PLANNERS
 from .scenario import Scenario
 from .simulation import simulate
 from .threads import blas_threads
 
 SOLVED = ("optimal", "deadline")  # statuses of a hard problem solved (with a valid bound)
-MODES = ("nominal", "closed_loop", "minmax", "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
+#: The three planners of the thesis's Figs 7.6/7.7, the exact reference and the cvxpy baselines.
+MODES = (*_PLANNERS, "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 HORIZONS = (1, 2, 5, 10, 15, 20, 25, 30)
-#: The three planners of the thesis's Figs 7.6/7.7, the reference and the baselines.
-PLANNER_MODES = ("nominal", "closed_loop", "minmax")
 BASELINE_MODES = ("baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 SLOW_MODES = ("reference_sdp", "baseline_cvxpy_loops")
 #: Seconds of replay a slow mode may spend per horizon, and its fewest states.
@@ -89,21 +89,26 @@ class ModeRun:
 
     @property
     def median_ms(self) -> float:
+        """Median step time (ms)."""
         return float(np.median(self.times_ms))
 
     @property
     def p95_ms(self) -> float:
+        """95th percentile of the step time (ms)."""
         return float(np.percentile(self.times_ms, 95))
 
     @property
     def p99_ms(self) -> float:
+        """99th percentile of the step times (ms)."""
         return float(np.percentile(self.times_ms, 99))
 
     @property
     def max_ms(self) -> float:
+        """Longest step time (ms)."""
         return float(np.max(self.times_ms))
 
     def cpu_percentile(self, q: float) -> float:
+        """Percentile ``q`` (0-100) of the steps' thread CPU times (ms); NaN if none."""
         return float(np.percentile(self.cpu_ms, q)) if self.cpu_ms else float("nan")
 
     @property
@@ -112,6 +117,7 @@ class ModeRun:
         return float(np.mean([s in SOLVED for s in self.statuses]))
 
     def by_state(self) -> dict[int, tuple[str, float, float]]:
+        """State index -> (status, cost, step time ms)."""
         return dict(zip(self.states, zip(self.statuses, self.costs, self.times_ms)))
 
 
@@ -137,7 +143,7 @@ def record_states(scenario: Scenario, count: int = 75) -> list[State]:
 def layout_state_sets(layouts: int, seed: int, kind: str = "moderate",
                       per_layout: int = STATES_PER_LAYOUT) -> list[StateSet]:
     """``per_layout`` states from a minmax flight of each of ``layouts`` random layouts."""
-    return [StateSet(s, record_states(s.with_planner(mode="minmax"), per_layout))
+    return [StateSet(s, record_states(replace(s, planner=replace(s.planner, mode="minmax")), per_layout))
             for s in draw_layouts(layouts, seed, kind)]
 
 
@@ -228,7 +234,7 @@ def speed_ratio(ours: ModeRun, base: ModeRun) -> float:
 
 
 def growth_exponent(runs: list[ModeRun]) -> float:
-    """k of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON (all if < 2)."""
+    """K of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON (all if < 2)."""
     pts = [(r.horizon, r.median_ms) for r in runs if r.horizon >= FIT_FROM_HORIZON]
     if len(pts) < 2:
         pts = [(r.horizon, r.median_ms) for r in runs]
@@ -258,7 +264,7 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
             runs = out[source, P] = {}
             for N in horizons:
                 for mode in modes:
-                    if mode not in PLANNER_MODES and P != first[source]:
+                    if mode not in _PLANNERS and P != first[source]:
                         continue
                     run = runs[mode, N] = run_mode(mode, sets, N)
                     progress(f"  {source:7s} {P:3d} platforms  {mode:21s} N={N:<3d} {len(run.states):4d} states  "
@@ -288,6 +294,7 @@ def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
 
 
 def exponents(runs: Runs) -> dict[str, float]:
+    """Per mode: the growth exponent of its step time over the horizons (growth_exponent)."""
     modes = dict.fromkeys(m for m, _ in runs)
     return {m: growth_exponent([r for (mm, _), r in runs.items() if mm == m]) for m in modes}
 
@@ -343,8 +350,11 @@ def report_block(runs: Runs, title: str) -> str:
 
 
 def write_json(bench: dict[Block, Runs], path: str | Path, info: dict) -> None:
-    """``results`` rows, growth exponents (those of the first block keyed by mode, as issue 4's),
-    states per run, and ``info`` (scenario, states, layouts, ...)."""
+    """Write the benchmark's JSON to ``path``.
+
+    ``results`` rows, growth exponents (those of the first block keyed by mode, as issue 4's),
+    states per run, and ``info`` (scenario, states, layouts, ...).
+    """
     blocks = list(bench)
     doc = {"results": results(bench, info.get("layouts")),
            "growth_exponents": exponents(bench[blocks[0]]) if blocks else {},
@@ -357,8 +367,11 @@ def write_json(bench: dict[Block, Runs], path: str | Path, info: dict) -> None:
 
 
 def plot(bench: dict[Block, Runs], path: str | Path) -> None:
-    """Figs 7.6/7.7 with our numbers (the first block: median step time vs horizon, bars p5-p95);
-    with random layouts also their median and p99 vs horizon, and step time vs platforms."""
+    """Write the figure to ``path``.
+
+    Figs 7.6/7.7 with our numbers (the first block: median step time vs horizon, bars p5-p95);
+    with random layouts also their median and p99 vs horizon, and step time vs platforms.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -387,7 +400,7 @@ def plot(bench: dict[Block, Runs], path: str | Path) -> None:
     if layout_blocks:
         ax = axes[1, 0]
         lruns = bench[layout_blocks[0]]
-        for m in PLANNER_MODES:
+        for m in _PLANNERS:
             rr = sorted((r for (mm, _), r in lruns.items() if mm == m), key=lambda r: r.horizon)
             if rr:
                 c, fmt = style[m]
@@ -400,7 +413,7 @@ def plot(bench: dict[Block, Runs], path: str | Path) -> None:
             sb = sorted(b for b in blocks if b[0] == src)
             horizons = sorted({N for b in sb for _, N in bench[b]})
             N = max([n for n in horizons if n <= 20] or horizons)
-            for m in PLANNER_MODES:
+            for m in _PLANNERS:
                 pts = [(P, bench[src, P][m, N]) for _, P in sb if (m, N) in bench[src, P]]
                 if pts:
                     c, fmt = style[m]

@@ -17,7 +17,7 @@ from typing import Callable, TypeVar
 from threadpoolctl import ThreadpoolController
 
 F = TypeVar("F", bound=Callable)
-_controller: ThreadpoolController | None = None  # created on first use (scans the loaded libraries)
+_controller: ThreadpoolController | None = None  # created on first use (scans loaded libraries)
 
 
 def _blas() -> ThreadpoolController:
@@ -50,4 +50,5 @@ def blas_limited(plan: F) -> F:
 
 def current_blas_threads() -> list[int]:
     """Threads of every loaded BLAS library, as they are now (for checks and diagnostics)."""
-    return [lib.num_threads for lib in ThreadpoolController().select(user_api="blas").lib_controllers]
+    blas = ThreadpoolController().select(user_api="blas")
+    return [lib.num_threads for lib in blas.lib_controllers]

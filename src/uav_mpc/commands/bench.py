@@ -1,24 +1,41 @@
-"""``uav-mpc bench [--source S] [--platforms 7,20,..] [--modes M,..] [--horizons 1,2,..] [--quick]
-[--json FILE] [--plot FILE]``: step-time benchmark."""
+"""``uav-mpc bench``: step-time benchmark.
+
+``uav-mpc bench [--source S] [--platforms 7,20,..] [--modes M,..] [--horizons 1,2,..] [--quick]
+[--json FILE] [--plot FILE]``.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from ..bench import (HORIZONS, MODES, PLATFORMS, SOURCES, STATES_PER_LAYOUT, StateSet, layout_state_sets,
-                     pad_platforms, plot, record_states, report, run_bench, write_json)
+from ..bench import (
+    HORIZONS,
+    MODES,
+    PLATFORMS,
+    SOURCES,
+    STATES_PER_LAYOUT,
+    StateSet,
+    layout_state_sets,
+    pad_platforms,
+    plot,
+    record_states,
+    report,
+    run_bench,
+    write_json,
+)
 from ..layouts import LAYOUT_KINDS
 from ..scenario import load_scenario
+from ..scenarios import scenario_file
 
 #: ``--quick``: what the defaults shrink to (a bench in seconds, for tests and a first look).
 QUICK = dict(horizons=[2, 5], states=4, layouts=2, states_per_layout=3, platforms=[7, 20])
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[3] / "scenarios" / "thesis-7.1.yaml"
+DEFAULT_SCENARIO = scenario_file()
 
 
 def register(sub) -> None:
+    """Add the ``bench`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from ..cli import positive_int
 
     def modes(text: str) -> list[str]:
@@ -64,6 +81,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run ``uav-mpc bench`` with the parsed ``args``; the exit status."""
     defaults = dict(horizons=list(HORIZONS), states=75, layouts=10, states_per_layout=STATES_PER_LAYOUT,
                     platforms=list(PLATFORMS))
     defaults.update(QUICK if args.quick else {})
