@@ -41,8 +41,9 @@ rebuilt then (its deflection sides start afresh). The numeric parameters default
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
 
-BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
-OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
+BLAS runs single-threaded in this process (``uav_mpc.threads.pin_blas``, whoever starts it), as
+every planner's solves do anyway: multi-threaded OpenBLAS took the minmax step's p95 from 7.6 ms
+to 176 ms on a 2-core machine.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from threadpoolctl import threadpool_info, threadpool_limits
+from threadpoolctl import threadpool_info
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -66,10 +67,12 @@ from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, m
 from uav_mpc.rules import MODE, MODES
 from uav_mpc.scenario import Scenario, ScenarioError, load_scenario
 from uav_mpc.scheduler import InputScheduler
+from uav_mpc.threads import pin_blas
 from uav_mpc_ros import interfaces as ifc
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
-LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
+LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
+         "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
 
 
 def _field_check(name: str):
@@ -359,7 +362,7 @@ def _pose(p):
 
 
 def main() -> None:
-    threadpool_limits(limits=1, user_api="blas")  # module docstring
+    pin_blas(1)  # module docstring
     raise SystemExit(ifc.run_node(PlannerNode))
 
 

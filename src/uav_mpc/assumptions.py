@@ -56,3 +56,14 @@ VIOLATION_TOLERANCE_M = 0.5
 #: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects
 #: typos.
 MAX_HORIZON = 200
+
+#: Default time budget of one planning step, as a fraction of the sample period dt (issue 10).
+#: The robust planner (tau_qp) stops iterating before the budget runs out and returns its best
+#: valid worst-case bound (status ``deadline``); half the period leaves the other half for the
+#: estimator, the messages and a loaded machine. Set per mission with ``planner.time_budget``
+#: (s) or ``--time-budget``; nominal and closed_loop solve one QP and never need it.
+TIME_BUDGET_FRACTION = 0.5
+
+#: Share of the time budget kept back after the robust planner's last iteration, for extracting
+#: the plan and the checks that follow: its iterations stop at (1 - this) of the budget.
+TIME_BUDGET_RESERVE = 0.1

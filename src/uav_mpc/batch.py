@@ -23,17 +23,17 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from .mission import summarise
 from .scenario import Scenario
 from .simulation import simulate
+from .threads import blas_threads
 
 #: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
 ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
             "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s",
-            "steps", "end_reason", "error")
+            "steps", "end_reason", "error", "deadline_steps", "late_steps")
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -47,7 +47,7 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
     row.update(scenario=scenario.name, mode=mode, seed=seed)
     try:
         # J workers with multi-threaded BLAS each would oversubscribe the cores
-        with threadpool_limits(1):
+        with blas_threads(1):
             s = summarise(simulate(scenario, mode=mode, seed=seed, **overrides))
     except Exception as exc:  # one bad run must not end the batch; it is reported in the row
         row.update(reached_target=False, error=f"{type(exc).__name__}: {exc}")
@@ -64,6 +64,8 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
                 "time_s",
                 "steps",
                 "end_reason",
+                "deadline_steps",
+                "late_steps",
             )
         },
         solve_ms_median=s["solve_ms"]["median"],

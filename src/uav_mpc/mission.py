@@ -75,6 +75,7 @@ class MissionLog:
     reached_target: bool = False
     time_s: float = 0.0
     end_reason: str = ""
+    time_budget_ms: float | None = None  # the planner's budget per step, if known (late_steps)
 
     def enemy_ids(self) -> list[str]:
         """Platform ids in order of first appearance."""
@@ -103,7 +104,9 @@ def summarise(log: MissionLog) -> dict:
 
     ``min_clearance_m`` is the minimum over steps and platforms of distance minus true range;
     ``violation_steps`` counts steps deeper than VIOLATION_TOLERANCE_M inside any range;
-    ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback).
+    ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback);
+    ``deadline_steps`` those where minmax returned its best valid bound at the time budget;
+    ``late_steps`` those whose step took longer than the budget (None if the budget is unknown).
     """
     _, c = log.clearances()
     per_step = c.min(axis=1) if c.size else np.full(len(log.trajectory), np.inf)
@@ -124,6 +127,9 @@ def summarise(log: MissionLog) -> dict:
         "infeasible_steps": relaxed + fallback,
         "relaxed_steps": relaxed,
         "fallback_steps": fallback,
+        "deadline_steps": status.count("deadline"),
+        "late_steps": (None if log.time_budget_ms is None
+                       else int(np.count_nonzero(ms > log.time_budget_ms))),
         "solve_ms": {
             "median": float(np.median(ms)) if ms.size else None,
             "p95": float(np.percentile(ms, 95)) if ms.size else None,

@@ -48,6 +48,7 @@ class PlannerConfig:
     deflection_deg: float
     deflection_trigger_deg: float
     disturbance_bound: float | None = None  # m/s^2 per axis; None: noise.process_bound
+    time_budget: float | None = None  # s per planning step; None: assumptions.TIME_BUDGET_FRACTION dt
 
 
 @dataclass(frozen=True)
@@ -226,7 +227,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies", "noise", "max_time"},
                     {"source", "seed"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
-                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound"})
+                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget"})
     planner = PlannerConfig(
         mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
         horizon=c.integer(p, "horizon", "planner.horizon", 1),
@@ -239,6 +240,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                                         TRIGGER.holds, TRIGGER.expected, DEFLECTION_TRIGGER_DEG),
         disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
                            if "disturbance_bound" in p else None),
+        time_budget=(c.number(p, "time_budget", "planner.time_budget", **_POSITIVE)
+                     if "time_budget" in p else None),
     )
     u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),
@@ -350,6 +353,8 @@ def scenario_dict(s: Scenario) -> dict:
                    deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg)
     if p.disturbance_bound is not None:
         planner["disturbance_bound"] = p.disturbance_bound
+    if p.time_budget is not None:
+        planner["time_budget"] = p.time_budget
     return dict(
         name=s.name, source=s.source, planner=planner,
         uav=dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),

@@ -16,7 +16,7 @@ from ..scenario import MODES, load_scenario
 
 def register(sub) -> None:
     """Add the ``campaign`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from ..cli import mode_list, positive_int
+    from ..cli import mode_list, positive_int, positive_seconds
 
     p = sub.add_parser("campaign", help="fly many noise seeds per planner in parallel; campaign.csv and campaign.png",
                        description="Fly K noise seeds per mode (seeds FIRST..FIRST+K-1, the same for every mode) "
@@ -33,6 +33,9 @@ def register(sub) -> None:
     p.add_argument("--solver", choices=QP_SOLVERS, help="QP solver of nominal/closed_loop (default: daqp)")
     p.add_argument("--minmax-method", choices=MINMAX_METHODS,
                    help=f"how minmax solves its problem (default: {PlannerSetup.minmax_method})")
+    p.add_argument("--time-budget", type=positive_seconds, metavar="S",
+                   help="time budget of one planning step (s): minmax returns its best valid bound before "
+                        "it runs out (status deadline); default: planner.time_budget, else half of dt")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip campaign.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -43,8 +46,8 @@ def run(args) -> int:
     """Run ``uav-mpc campaign`` with the parsed ``args``; return the exit status."""
     scenario = load_scenario(args.scenario)
     seeds = campaign_seeds(args.seeds, args.first_seed)
-    overrides = {k: v for k, v in dict(horizon=args.horizon, solver=args.solver,
-                                       minmax_method=args.minmax_method).items() if v is not None}
+    overrides = {k: v for k, v in dict(horizon=args.horizon, solver=args.solver, minmax_method=args.minmax_method,
+                                       time_budget=args.time_budget).items() if v is not None}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     # rows as they finish; rewritten sorted below
