@@ -55,3 +55,27 @@ VIOLATION_TOLERANCE_M = 0.5
 #: Longest prediction horizon the planner node accepts as a parameter (steps). The thesis went to
 #: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects typos.
 MAX_HORIZON = 200
+
+#: Estimation-error tightening (issue 9): every enemy constraint at prediction step k is moved out
+#: by kappa sqrt(n' Sigma_pp,k n), Sigma_pp,k the position block of the Kalman covariance carried
+#: to step k by the planner's own prediction (Te P Te'). kappa = 3 covers 99.7 % of a Gaussian
+#: error along the normal; a scenario may set planner.estimation_kappa.
+ESTIMATION_KAPPA = 3.0
+
+#: Pursuer prediction (issue 9): an active pursuer is predicted over the horizon with its pursuit
+#: law against the UAV's reference path; what the model cannot know (the next plan differs from
+#: the reference, the law's gain is a guess) is covered by a reach margin growing at its speed
+#: limit for this long (s) and then held: at 35 m/s at most 35 m.
+PURSUIT_MARGIN_TIME_S = 1.0
+
+#: Constraints along the plan (issue 9): each platform's half-plane at step k is the tangent at
+#: the reference path's point k (the previous plan, shifted). A solution that moved further than
+#: this (m) from its reference is re-linearised and solved again, at most SCP_MAX_SOLVES solves per
+#: step in all (every iterate is safe: a tangent half-plane lies outside the disc).
+SCP_TOLERANCE_M = 10.0
+SCP_MAX_SOLVES = 2
+
+#: Keep-out policy (issue 9): when the hard problem has no solution, the slack of enemy row k
+#: (prediction step k = 1..N) is weighted KEEP_OUT_STEP_WEIGHT^(N - k): the least-exposed plan
+#: first minimises the predicted entry of the nearest steps, then the target cost acts within it.
+KEEP_OUT_STEP_WEIGHT = 2.0

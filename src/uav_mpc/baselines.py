@@ -77,7 +77,7 @@ class CvxpyLoops(_Baseline):
     def _build(self, x, enemies):
         s, p = self.setup, self.planner
         N, model = s.horizon, p.model
-        normals, offsets = p.enemy_halfplanes(x, enemies)  # (nE, 2), (nE, N)
+        normals, offsets = p.enemy_halfplanes(x, enemies)  # (nE, N, 2), (nE, N)
         sp_a, sp_b = speed_polygon(s.speed_max)
         ac_a, ac_b = accel_box(s.accel_max)
         X = cp.Variable((N + 1, NX))
@@ -89,7 +89,7 @@ class CvxpyLoops(_Baseline):
             cons.append(sp_a @ X[k + 1, VEL] <= sp_b)  # (5.9)
             cons.append(ac_a @ X[k + 1, UPREV] <= ac_b)  # (5.10)
             for j in range(len(normals)):
-                cons.append(normals[j] @ X[k + 1, POS] <= offsets[j, k])  # (5.14-5.16)
+                cons.append(normals[j, k] @ X[k + 1, POS] <= offsets[j, k])  # (5.14-5.16)
             cost += s.q * cp.sum_squares(X[k + 1, POS] - s.target) + s.r * cp.sum_squares(dU[k])  # (5.7)
         cost += cp.quad_form(X[N] - p.x_ref, p.P)  # terminal e_N' P e_N
         return cp.Problem(cp.Minimize(cost), cons), dU[0]

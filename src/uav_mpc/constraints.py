@@ -65,23 +65,68 @@ class EnemyConstraintBuilder:
     trigger: float = np.deg2rad(22.5)
     sides: dict[str, int] = field(default_factory=dict)
 
+    def angle(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray) -> float:
+        """The deflection (rad, signed by the platform's side) the UAV's motion triggers, else 0."""
+        speed = float(np.hypot(*velocity))
+        bearing = centre - uav
+        if self.deflection <= 0 or speed <= 0 or not np.any(bearing):
+            return 0.0
+        cosang = float(velocity @ bearing) / (speed * float(np.hypot(*bearing)))
+        if np.arccos(np.clip(cosang, -1.0, 1.0)) >= self.trigger:
+            return 0.0
+        if enemy_id not in self.sides:
+            cross = velocity[0] * bearing[1] - velocity[1] * bearing[0]
+            self.sides[enemy_id] = int(np.sign(cross)) or DEFLECTION_DEFAULT_SIDE
+        return self.sides[enemy_id] * self.deflection
+
     def build(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray,
               radius: float) -> HalfPlane:
         """The half-plane for one platform of planning radius r'_e = range + buffer (m)."""
         plain = tangent_halfplane(uav, centre, radius)
-        speed = float(np.hypot(*velocity))
-        bearing = centre - uav
-        if self.deflection <= 0 or speed <= 0 or not np.any(bearing):
+        angle = self.angle(uav, velocity, enemy_id, centre)
+        if not angle:
             return plain
-        cosang = float(velocity @ bearing) / (speed * float(np.hypot(*bearing)))
-        if np.arccos(np.clip(cosang, -1.0, 1.0)) >= self.trigger:
-            return plain
-        if enemy_id not in self.sides:
-            cross = velocity[0] * bearing[1] - velocity[1] * bearing[0]
-            self.sides[enemy_id] = int(np.sign(cross)) or DEFLECTION_DEFAULT_SIDE
-        deflected = tangent_halfplane(uav, centre, radius, self.sides[enemy_id] * self.deflection)
+        deflected = tangent_halfplane(uav, centre, radius, angle)
         # Never deflect so far that the UAV's own position becomes infeasible.
         return deflected if deflected.contains(uav) else plain
+
+
+def along_plan_normals(uav: np.ndarray, ref: np.ndarray, centres: np.ndarray, radii: np.ndarray,
+                       angles: np.ndarray) -> np.ndarray:
+    """Outward normals of the tangent half-planes along a reference path (issue 9, SCP).
+
+    Parameters
+    ----------
+    uav : (2,) current position (m).  ref : (N, 2) reference positions p_1..p_N (m).
+    centres : (nE, N, 2) predicted platform centres (m).  radii : (nE, N) radii to avoid (m).
+    angles : (nE,) deflection of each platform (rad, 0 = none), applied at the steps whose
+        deflected half-plane still holds the UAV's current position (5.17).
+
+    Returns (nE, N, 2) unit vectors n_jk from centre to the tangent point; the constraint is
+    n_jk . p_k >= n_jk . c_jk + r_jk. Step k uses the direction to the reference point while
+    that point is outside the disc; from the first one inside (an infeasible reference) it keeps
+    the previous step's direction, starting from the direction to the UAV (the thesis's normal).
+    """
+    nE, N = radii.shape
+    out = np.empty((nE, N, 2))
+    for j in range(nE):
+        d0 = uav - centres[j, 0]
+        n = d0 / np.hypot(*d0) if np.any(d0) else np.array([1.0, 0.0])
+        held = False
+        for k in range(N):
+            d = ref[k] - centres[j, k]
+            dist = float(np.hypot(*d))
+            if not held and dist > radii[j, k]:
+                n = d / dist
+            else:
+                held = True
+            if angles[j]:
+                rot = _rotate(n, float(angles[j]))
+                n_use = rot if float(rot @ (uav - centres[j, k])) >= radii[j, k] else n
+            else:
+                n_use = n
+            out[j, k] = n_use
+    return out
 
 
 def speed_polygon(speed_max: float, sides: int = SPEED_POLYGON_SIDES) -> tuple[np.ndarray, np.ndarray]:

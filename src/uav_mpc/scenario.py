@@ -17,9 +17,15 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from .assumptions import DEFAULT_PURSUIT_GAIN
+from .assumptions import DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA
 
 MODES = ("nominal", "closed_loop", "minmax")
+#: planner.constraints: the enemy half-planes along the plan with predicted pursuers (issue 9),
+#: or the thesis's tangent at the current position held over the horizon (5.14-5.16).
+CONSTRAINT_CONSTRUCTIONS = ("along_plan", "thesis")
+#: planner.on_infeasible: when no plan keeps out, fly the least-exposed one (issue 9), or relax
+#: and push through towards the target as the thesis does.
+INFEASIBLE_POLICIES = ("keep_out", "push_through")
 
 
 class ScenarioError(ValueError):
@@ -49,6 +55,9 @@ class PlannerConfig:
     deflection_deg: float
     deflection_trigger_deg: float
     disturbance_bound: float | None = None  # m/s^2 per axis; None: noise.process_bound
+    estimation_kappa: float = ESTIMATION_KAPPA  # estimation-error tightening, standard deviations
+    constraints: str = "along_plan"  # CONSTRAINT_CONSTRUCTIONS
+    on_infeasible: str = "keep_out"  # INFEASIBLE_POLICIES
 
 
 @dataclass(frozen=True)
@@ -220,7 +229,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies", "noise", "max_time"},
                     {"source", "seed"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
-                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound"})
+                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "estimation_kappa",
+                   "constraints", "on_infeasible"})
     planner = PlannerConfig(
         mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
         horizon=c.integer(p, "horizon", "planner.horizon", 1),
@@ -233,6 +243,10 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                                         lambda v: 0 <= v <= 180, "degrees in [0, 180]", 22.5),
         disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
                            if "disturbance_bound" in p else None),
+        estimation_kappa=c.number(p, "estimation_kappa", "planner.estimation_kappa", **_NONNEG,
+                                  default=ESTIMATION_KAPPA),
+        constraints=c.string(p, "constraints", "planner.constraints", CONSTRAINT_CONSTRUCTIONS) or "along_plan",
+        on_infeasible=c.string(p, "on_infeasible", "planner.on_infeasible", INFEASIBLE_POLICIES) or "keep_out",
     )
     u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),

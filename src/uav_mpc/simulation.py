@@ -3,10 +3,12 @@
 Each sample step k (t = k dt):
   1. record the true state at t; stop if the UAV is within ``target.radius`` of the target;
   2. the planner plans from the Kalman estimate (never the true state) against the platforms'
-     current positions (held static over its horizon, as in the thesis);
+     current positions (the planner predicts them over its horizon: planners/enemy_motion.py);
   3. the plant flies the command plus the clipped Gaussian disturbance for dt; the platforms
      move; the estimator predicts with the applied increment and fuses a noisy position fix.
-The run ends at the target or when t reaches ``max_time``.
+The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
+``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
+plan instead of pushing through, issue 9), else ``max_time``.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from .model import NU, NX
 from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .plant import UnicyclePlant
 from .scenario import Scenario
+
+NO_SAFE_PATH = "no_safe_path"
 
 
 class NoiseSource:
@@ -56,7 +60,8 @@ def initial_heading(scenario: Scenario) -> float:
 
 def observe(defences: DefenceSystem) -> list[EnemyObservation]:
     """What the planner is told about the platforms: id, position, planning radius, reach speed."""
-    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed) for p in defences.platforms]
+    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed, p.config.pursuit_gain)
+            for p in defences.platforms]
 
 
 def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:
@@ -89,6 +94,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     noise = NoiseSource(scenario, seed)
     log = MissionLog(scenario.name, mode, seed, dt)
     steps = int(np.floor(scenario.max_time / dt + 1e-9))
+    unsafe = False  # some step had no plan that kept out
     for k in range(steps + 1):
         t = round(k * dt, 9)
         p = plant.position
@@ -99,11 +105,12 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
                                        np.zeros(2)))
             break
         if k == steps:
-            log.end_reason = "max_time"
+            log.end_reason = NO_SAFE_PATH if unsafe else "max_time"
             log.trajectory.append(_row(t, plant, np.zeros(2), np.zeros(2), estimator, mode, FINAL_STATUS, 0.0, np.nan, 0.0,
                                        np.zeros(2)))
             break
-        plan = planner.plan(estimator.x, observe(defences))
+        plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
+        unsafe = unsafe or plan.status == "relaxed"
         w = noise.disturbance() * (scenario.noise.process_std > 0)
         log.trajectory.append(_row(t, plant, plan.u, w, estimator, mode, plan.status, plan.solve_ms, plan.cost,
                                    plan.slack, plan.v[:NU] if plan.v.size else np.zeros(2)))

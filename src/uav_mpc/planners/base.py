@@ -12,10 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
+from ..assumptions import (DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA, KEEP_OUT_STEP_WEIGHT, SCP_MAX_SOLVES,
+                           SCP_TOLERANCE_M)
+from ..constraints import EnemyConstraintBuilder, accel_box, along_plan_normals, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
-from ..scenario import Scenario
-from .qp import QP_SOLVERS, QpResult, QpWorkspace
+from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, Scenario
+from .enemy_motion import predict_platforms
+from .qp import QP_SOLVERS, QpResult, QpWorkspace, solve_qp
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +44,10 @@ class PlannerSetup:
     solver: str = "daqp"
     minmax_method: str = "tau_qp"  # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
     propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
+    estimation_kappa: float = ESTIMATION_KAPPA  # kappa of the estimation-error tightening (issue 9)
+    constraints: str = "along_plan"  # enemy half-planes: along_plan (issue 9) | thesis (5.14-5.16)
+    on_infeasible: str = "keep_out"  # hard problem infeasible: keep_out (issue 9) | push_through
+    scp_max_solves: int = SCP_MAX_SOLVES  # solves per step of the along-plan linearisation
 
     def __post_init__(self):
         if self.horizon < 1:
@@ -51,6 +58,16 @@ class PlannerSetup:
             raise ValueError(f"minmax_method: expected sdp or tau_qp, got {self.minmax_method!r}")
         if self.propagation not in ("closed_loop", "open_loop"):
             raise ValueError(f"propagation: expected closed_loop or open_loop, got {self.propagation!r}")
+        if self.constraints not in CONSTRAINT_CONSTRUCTIONS:
+            raise ValueError(f"constraints: expected one of {', '.join(CONSTRAINT_CONSTRUCTIONS)}, "
+                             f"got {self.constraints!r}")
+        if self.on_infeasible not in INFEASIBLE_POLICIES:
+            raise ValueError(f"on_infeasible: expected one of {', '.join(INFEASIBLE_POLICIES)}, "
+                             f"got {self.on_infeasible!r}")
+        if not isinstance(self.scp_max_solves, int) or self.scp_max_solves < 1:
+            raise ValueError(f"scp_max_solves: expected an integer >= 1, got {self.scp_max_solves!r}")
+        if not np.isfinite(self.estimation_kappa) or self.estimation_kappa < 0:
+            raise ValueError(f"estimation_kappa: expected a finite number >= 0, got {self.estimation_kappa!r}")
         for name in ("dt", "q", "r", "speed_max", "accel_max"):
             v = getattr(self, name)
             if not np.isfinite(v) or v <= 0:
@@ -64,7 +81,8 @@ class PlannerSetup:
         fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
                       accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
                       deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg,
-                      disturbance_bound=s.disturbance_bound)
+                      disturbance_bound=s.disturbance_bound, estimation_kappa=p.estimation_kappa,
+                      constraints=p.constraints, on_infeasible=p.on_infeasible)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
 
@@ -79,20 +97,24 @@ class EnemyObservation:
     position : (2,) m, ENU.
     radius : planning radius r'_e = range + buffer (m).
     reach_speed : how fast it can close in (m/s): its speed limit while it pursues, else 0.
-        The planner avoids the disc it can reach by prediction step k, radius + reach_speed k dt.
+    pursuit_gain : K_e of its pursuit law (1/s, 4.2), with which ``along_plan`` predicts it.
+        ``thesis`` constraints hold it still and avoid the disc it can reach by step k,
+        radius + reach_speed k dt (5.15).
     """
 
     id: str
     position: np.ndarray
     radius: float
     reach_speed: float = 0.0
+    pursuit_gain: float = DEFAULT_PURSUIT_GAIN
 
     @property
     def usable(self) -> bool:
-        """Finite (2,) position, finite radius and reach speed >= 0: else the picture is corrupt."""
+        """Finite (2,) position, finite radius, reach speed >= 0 and gain > 0: else the picture is corrupt."""
         p = np.asarray(self.position, float)
         return (p.shape == (2,) and bool(np.all(np.isfinite(p))) and np.isfinite(self.radius) and self.radius >= 0
-                and np.isfinite(self.reach_speed) and self.reach_speed >= 0)
+                and np.isfinite(self.reach_speed) and self.reach_speed >= 0
+                and np.isfinite(self.pursuit_gain) and self.pursuit_gain > 0)
 
 
 @dataclass(frozen=True)
@@ -105,10 +127,14 @@ class Plan:
     du : (2,) its increment over the previous input.
     path : (N, 2) predicted positions p_1..p_N (m).
     cost : the optimal objective (for minmax the worst-case bound t), NaN on fallback.
-    status : optimal | relaxed (slack on enemy constraints) | fallback (clamped K_cl feedback).
+    status : optimal | relaxed (the hard problem had no solution: the least-exposed plan, or the
+        thesis's push-through with ``on_infeasible='push_through'``) | fallback (the tail of the
+        last solved plan, or the clamped K_cl feedback when there is none).
     solve_ms : wall time of the whole step: constraint build, solve, extraction (ms).
     slack : largest enemy-constraint slack used (m), 0 unless relaxed.
     v : (2N,) the decision vector (dU for nominal, G for closed_loop and minmax).
+    inputs : (N, 2) planned accelerations u_0..u_{N-1} (m/s^2, ENU), u_0 = ``u`` before clamping.
+    solves : QP problems solved this step (along-plan re-linearisations, keep-out stages).
     """
 
     u: np.ndarray
@@ -119,6 +145,8 @@ class Plan:
     solve_ms: float
     slack: float = 0.0
     v: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, NU)))
+    solves: int = 0
 
 
 class MpcPlanner:
@@ -147,6 +175,10 @@ class MpcPlanner:
         self.Z0, self.Zv, self.Zw = stack(pr.Te, pr.Tu), stack(pr.Se, pr.Su), stack(pr.We, pr.Wu)
         self.H = 2 * self.Zv.T @ self.Zv
         self._qp = QpWorkspace(setup.solver)  # warm-started from the previous step's active set
+        # The last solved plan: states x_0..x_N (N+1, 6) from the step it was made, and the number
+        # of steps since (the fallback flies it, along_plan linearises about it).
+        self._tail: np.ndarray | None = None
+        self._age = 0
         # Static state constraints over the horizon (speed polygon on v_k, accel box on u_{k-1}).
         self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
         sp_a, sp_b = speed_polygon(setup.speed_max)
@@ -180,80 +212,180 @@ class MpcPlanner:
 
     # --- the step -----------------------------------------------------------------------
 
-    def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes n_j . p_k <= c_jk on p_1..p_N (5.14-5.16): normals (nE, 2), offsets (nE, N) m."""
-        N = self.setup.horizon
-        planes = [self.enemies.build(x[POS], x[VEL], e.id, np.asarray(e.position, float), e.radius)
-                  for e in enemies]
-        normals = np.array([h.normal for h in planes]).reshape(-1, 2)  # (nE, 2)
-        # A pursuer closes in by up to reach_speed per second; the UAV needs at most
-        # (speed_max + reach_speed) / accel_max to turn its own closing speed around, so the
-        # half-plane at step k is shifted out by reach_speed min(k dt, that time) (5.15).
-        vr = np.array([e.reach_speed for e in enemies])[:, None]
-        t_turn = (self.setup.speed_max + vr) / self.setup.accel_max
-        reach = vr * np.minimum(self.setup.dt * np.arange(1, N + 1), t_turn)  # (nE, N) m
-        return normals, np.array([h.offset for h in planes]).reshape(-1, 1) - reach
+    def reference_path(self, x: np.ndarray) -> np.ndarray:
+        """The UAV positions p_1..p_N (N, 2) m about which ``along_plan`` linearises: the last
+        solved plan shifted to now (held at constant velocity past its end), or, without one,
+        the straight line at the current velocity."""
+        if self._tail is None:
+            return x[POS] + np.outer(self.setup.dt * np.arange(1, self.setup.horizon + 1), x[VEL])
+        return self._tail_states(self._age)[1:, POS]
 
-    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes (5.14-5.16) held over the horizon, as rows in v: (nE N, 2N), (nE N,)."""
+    def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation],
+                         ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Enemy half-planes a_jk . p_k <= c_jk on p_1..p_N: normals (nE, N, 2), offsets (nE, N) m.
+
+        ``thesis``: one tangent per platform at the current position (5.14), held over the
+        horizon, the platform held still and its half-plane shifted out by what it can reach
+        (5.15). ``along_plan``: per step, the tangent at the reference path ``ref`` (N, 2)
+        (default :meth:`reference_path`) to the platform's predicted disc (:mod:`.enemy_motion`).
+        """
+        N = self.setup.horizon
+        if self.setup.constraints == "thesis":
+            planes = [self.enemies.build(x[POS], x[VEL], e.id, np.asarray(e.position, float), e.radius)
+                      for e in enemies]
+            normals = np.array([h.normal for h in planes]).reshape(-1, 1, 2)
+            # A pursuer closes in by up to reach_speed per second; the UAV needs at most
+            # (speed_max + reach_speed) / accel_max to turn its own closing speed around, so the
+            # half-plane at step k is shifted out by reach_speed min(k dt, that time) (5.15).
+            vr = np.array([e.reach_speed for e in enemies])[:, None]
+            t_turn = (self.setup.speed_max + vr) / self.setup.accel_max
+            reach = vr * np.minimum(self.setup.dt * np.arange(1, N + 1), t_turn)  # (nE, N) m
+            offsets = np.array([h.offset for h in planes]).reshape(-1, 1) - reach
+            return np.repeat(normals, N, axis=1), offsets
+        ref = self.reference_path(x) if ref is None else ref
+        centres, margins = predict_platforms(
+            np.array([e.position for e in enemies], float).reshape(-1, 2),
+            np.array([e.reach_speed for e in enemies], float), np.array([e.pursuit_gain for e in enemies], float),
+            np.vstack([x[POS], ref[:-1]]), self.setup.dt)
+        radii = np.array([e.radius for e in enemies], float)[:, None] + margins
+        angles = np.array([self.enemies.angle(x[POS], x[VEL], e.id, np.asarray(e.position, float))
+                           for e in enemies])
+        n = along_plan_normals(x[POS], ref, centres, radii, angles)
+        return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii)
+
+    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
+                   ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Enemy half-planes (:meth:`enemy_halfplanes`) as rows in v: (nE N, 2N), (nE N,).
+
+        Each row is tightened by the disturbance (:meth:`tightening_rows`) and by the estimation
+        error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance ``covariance`` (6, 6)
+        of the estimate carried to p_k by the prediction's free response T_k (issue 9).
+        """
         N = self.setup.horizon
         if not enemies:
             return np.zeros((0, NU * N)), np.zeros(0)
-        normals, offsets = self.enemy_halfplanes(x, enemies)
-        offsets = offsets - (normals @ self.setup.target)[:, None]  # error coords
+        normals, offsets = self.enemy_halfplanes(x, enemies, ref)
+        offsets = offsets - normals @ self.setup.target  # error coords
         e0 = x - self.x_ref
-        A = np.einsum("jd,kdv->jkv", normals, self.Se_pos).reshape(-1, NU * N)
-        free = np.einsum("jd,kdv,v->jk", normals, self.Te_pos, e0)
-        zeta = self.tightening_rows(np.einsum("jd,kdw->jkw", normals, self.We_pos).reshape(len(enemies) * N, -1))
+        A = np.einsum("jkd,kdv->jkv", normals, self.Se_pos).reshape(-1, NU * N)
+        free = np.einsum("jkd,kdv,v->jk", normals, self.Te_pos, e0)
+        zeta = self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, self.We_pos).reshape(len(enemies) * N, -1))
+        if covariance is not None and self.setup.estimation_kappa > 0:
+            sigma = np.einsum("kdv,vw,kew->kde", self.Te_pos, covariance, self.Te_pos)  # (N, 2, 2)
+            spread = np.einsum("jkd,kde,jke->jk", normals, sigma, normals)
+            offsets = offsets - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
         return A, (offsets - free).ravel() - zeta
 
-    def constraints(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray, int]:
+    def constraints(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
+                    ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
         """All rows A v <= b at the estimate x (6,): static rows first, then the enemy rows.
 
         Returns A (m, 2N), b (m,) and the number of enemy rows (the last ones, softened on relaxation).
         """
-        Ae, be = self.enemy_rows(x, enemies)
+        Ae, be = self.enemy_rows(x, enemies, covariance, ref)
         A = np.vstack([self.static_v, Ae])
         b = np.concatenate([self.static_b - self.static_e0 @ (x - self.x_ref), be])
         return A, b, len(be)
 
-    def plan(self, x: np.ndarray, enemies: list[EnemyObservation]) -> Plan:
+    def plan(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None) -> Plan:
         """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms.
 
+        ``covariance`` (6, 6) is the estimate's covariance (the Kalman P, m^2 and (m/s)^2 blocks);
+        the enemy constraints are tightened by it (:meth:`enemy_rows`); None: no tightening.
+
+        With ``along_plan`` constraints the problem is solved about the reference path, and
+        re-linearised about its own solution while that moved more than SCP_TOLERANCE_M, at most
+        ``scp_max_solves`` solves. When the hard problem has no solution, ``keep_out`` flies the
+        least-exposed plan (:meth:`_least_exposed`) and ``push_through`` the thesis's L1-relaxed one.
+
         Never raises on bad numbers and never returns a non-finite or out-of-limit command: a
-        non-finite estimate, an unusable platform (:attr:`EnemyObservation.usable`), problem data
-        that overflow, a solver that fails, raises or returns non-finite values all give the
-        clamped K_cl fallback.
+        non-finite estimate or covariance, an unusable platform (:attr:`EnemyObservation.usable`),
+        problem data that overflow, a solver that fails, raises or returns non-finite values all
+        give the fallback (:meth:`fallback`).
         """
         t0 = time.perf_counter()
         x = np.asarray(x, float)
         e0 = x - self.x_ref
-        if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies):
+        self._age += 1
+        if covariance is not None:
+            covariance = np.asarray(covariance, float)
+        if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies) or not _usable_covariance(covariance):
             return self._fallback(x, e0, t0)
-        A, b, n_enemy = self.constraints(x, enemies)
-        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
-            return self._fallback(x, e0, t0)
-        res, cost = self._solve(e0, A, b, None)
+        ref = None
+        best, solves = None, 0
+        for _ in range(1 if self.setup.constraints == "thesis" else self.setup.scp_max_solves):
+            A, b, n_enemy = self.constraints(x, enemies, covariance, ref)
+            if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
+                return self._fallback(x, e0, t0)
+            if best is None:
+                first = (A, b, n_enemy)
+            res, cost = self._solve(e0, A, b, None)
+            solves += 1
+            if res.x is None:
+                break
+            best = (res, cost)
+            path = self._states(e0, res.x)[1:, POS]
+            used = self.reference_path(x) if ref is None else ref
+            if np.max(np.hypot(*(path - used).T)) <= SCP_TOLERANCE_M:
+                break
+            ref = path
         status = "optimal"
-        if res.x is None:
+        if best is None:
+            A, b, n_enemy = first
             soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
-            res, cost = self._solve(e0, A, b, soft)
+            if self.setup.on_infeasible == "keep_out":
+                best = self._least_exposed(e0, A, b, soft)
+                solves += 2
+            else:
+                best = self._solve(e0, A, b, soft)
+                solves += 1
             status = "relaxed"
+        res, cost = best
         if res.x is None:
             return self._fallback(x, e0, t0)
         v = res.x
-        dU = self.pred.Tu @ e0 + self.pred.Su @ v
-        E = self.pred.Te @ e0 + self.pred.Se @ v
-        path = E.reshape(-1, NX)[:, POS] + self.setup.target
+        states = self._states(e0, v)
         a = self.setup.accel_max  # the solver's tolerance may overshoot the limit by ~1e-7
-        u = np.clip(x[UPREV] + dU[:NU], -a, a)
-        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(path))):
+        u = np.clip(states[1, UPREV], -a, a)
+        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(states))):
             return self._fallback(x, e0, t0)
-        return Plan(u, u - x[UPREV], path, cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v)
+        self._tail, self._age = states, 0
+        return Plan(u, u - x[UPREV], states[1:, POS], cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v,
+                    states[1:, UPREV], solves)
+
+    def _states(self, e0: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Predicted extended states x_0..x_N (N+1, 6) of the decision vector v (absolute, ENU)."""
+        E = (self.pred.Te @ e0 + self.pred.Se @ v).reshape(-1, NX)
+        return np.vstack([e0, E]) + self.x_ref
+
+    def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray) -> tuple[QpResult, float]:
+        """Safety first (issue 9): the plan that enters the enemy rows least, then the best one for
+        the target cost among those.
+
+        Stage 1 minimises the slack s of the soft rows, row of step k weighted
+        KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first), with no target cost (a 1e-6
+        regularisation on v); stage 2 is the mode's own problem with those rows moved out by s.
+        """
+        N = self.setup.horizon
+        weights = np.tile(KEEP_OUT_STEP_WEIGHT ** (N - 1 - np.arange(N)), int(soft.sum()) // N)
+        n = self.Zv.shape[1]
+        exposure = solve_qp(1e-6 * np.eye(n), np.zeros(n), A, b, self.setup.solver, soft, weights)
+        if exposure.x is None:
+            return exposure, np.nan
+        s = np.maximum(A[soft] @ exposure.x - b[soft], 0.0)
+        loosened = b.copy()
+        loosened[soft] += s + 1e-3
+        res, cost = self._solve(e0, A, loosened, None)
+        if res.x is None:  # stage 2 failed numerically: fly the least-exposed plan itself
+            res, cost = exposure, float(np.sum((self.Z0 @ e0 + self.Zv @ exposure.x) ** 2))
+        slack = float(np.max(np.maximum(A[soft] @ res.x - b[soft], 0.0), initial=0.0))
+        return QpResult(res.x, res.status, slack), cost
 
     def fallback(self, x: np.ndarray) -> Plan:
-        """The clamped K_cl fallback of :meth:`plan` at the state x (6,), without solving (e.g. stale inputs)."""
+        """The fallback of :meth:`plan` at the state x (6,), without solving (e.g. stale inputs);
+        counts as one step along the last plan."""
         x = np.asarray(x, float)
+        self._age += 1
         return self._fallback(x, x - self.x_ref, time.perf_counter())
 
     def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
@@ -269,20 +401,44 @@ class MpcPlanner:
             return QpResult(None, "failed"), np.nan
         return res, cost
 
-    def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
-        """The stabilising feedback du = -K_cl e0, clamped to the limits.
+    def _tail_states(self, k: int) -> np.ndarray:
+        """States x_k..x_{k+N} (N+1, 6) of the last solved plan, k steps after it was made; past
+        its end the plan continues at its last velocity with zero input."""
+        N, dt = self.setup.horizon, self.setup.dt
+        tail = self._tail
+        last = tail[-1]
+        idx = np.arange(k, k + N + 1)
+        out = tail[np.minimum(idx, N)].copy()
+        beyond = idx > N
+        out[beyond, POS] = last[POS] + np.outer(dt * (idx[beyond] - N), last[VEL])
+        out[beyond, VEL] = last[VEL]
+        out[beyond, UPREV] = 0.0
+        return out
 
-        First to the per-axis acceleration limit; then, if that would take the next velocity
-        v + dt u past speed_max, to the acceleration that brings it back onto the speed circle
-        (clipped again): the saturated feedback alone accelerates towards the target without
-        bound, and a speed beyond the planner's reach leaves every later step infeasible.
-        Zero acceleration if the estimate is not finite or the feedback overflows.
+    def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
+        """Fly the tail of the last solved plan, else the stabilising feedback du = -K_cl e0.
+
+        With a last plan made k steps ago (issue 9): du = (u_k - u_{k-1}) - K_cl (x - x_k) about
+        its states x_k and inputs u_k (shifted; K_cl on the deviation), so the UAV keeps to the
+        path that plan kept out of the ranges; past its end it holds its last velocity. Without
+        one: du = -K_cl e0 towards the target (blind to the ranges).
+
+        Clamped first to the per-axis acceleration limit; then, if that would take the next
+        velocity v + dt u past speed_max, to the acceleration that brings it back onto the speed
+        circle (clipped again): the saturated feedback alone accelerates without bound, and a
+        speed beyond the planner's reach leaves every later step infeasible. Zero acceleration if
+        the estimate is not finite or the feedback overflows.
         """
         a, dt, vmax = self.setup.accel_max, self.setup.dt, self.setup.speed_max
         u = np.zeros(NU)
+        tail = None if self._tail is None else self._tail_states(self._age)
         if np.all(np.isfinite(x)):
             with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught below
-                u = np.clip(x[UPREV] - self.K @ e0, -a, a)
+                if tail is None:
+                    du = -self.K @ e0
+                else:
+                    du = tail[1, UPREV] - tail[0, UPREV] - self.K @ (x - tail[0])
+                u = np.clip(x[UPREV] + du, -a, a)
             v_next = x[VEL] + dt * u
             speed = float(np.hypot(*v_next))
             if speed > vmax:
@@ -291,5 +447,13 @@ class MpcPlanner:
             if not np.all(np.isfinite(u)):  # the feedback overflowed
                 u = np.zeros(NU)
         prev = x[UPREV] if np.all(np.isfinite(x[UPREV])) else np.zeros(NU)
-        path = np.tile(x[POS], (self.setup.horizon, 1))
-        return Plan(u, u - prev, path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0))
+        if tail is None:
+            path, inputs = np.tile(x[POS], (self.setup.horizon, 1)), np.tile(u, (self.setup.horizon, 1))
+        else:
+            path, inputs = tail[1:, POS], tail[1:, UPREV]
+        return Plan(u, u - prev, path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0), inputs=inputs)
+
+
+def _usable_covariance(P: np.ndarray | None) -> bool:
+    """None (no tightening) or a finite (6, 6) matrix with a non-negative diagonal."""
+    return P is None or (P.shape == (NX, NX) and bool(np.all(np.isfinite(P))) and bool(np.all(np.diag(P) >= 0)))

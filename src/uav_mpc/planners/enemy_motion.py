@@ -1,0 +1,44 @@
+"""Platforms over the horizon (issue 9): where each one will be, and how far it may be off.
+
+Static and inactive platforms stay exactly where they are. An active pursuer follows its pursuit
+law v_e = sat_{speed_max}(K_e (p_uav - p_e)) (4.2) against the UAV's reference path, integrated
+with the sample time as the defences do; the law's error (the UAV will not fly the reference
+exactly, the gain is the scenario's) is covered by a reach margin that grows at the pursuer's
+speed limit for PURSUIT_MARGIN_TIME_S and is then held.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..assumptions import PURSUIT_MARGIN_TIME_S
+
+
+def predict_platforms(positions: np.ndarray, reach_speeds: np.ndarray, gains: np.ndarray,
+                      uav_path: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Predicted centres and reach margins of nE platforms at prediction steps 1..N.
+
+    Parameters
+    ----------
+    positions : (nE, 2) current positions (m).
+    reach_speeds : (nE,) speed limit of each active pursuer, 0 for static or inactive (m/s).
+    gains : (nE,) pursuit gains K_e (1/s).
+    uav_path : (N, 2) the UAV's reference positions p_0..p_{N-1} (m): the pursuer's move over
+        step k is decided by the UAV's position at its start.
+    dt : sample time (s).
+
+    Returns centres (nE, N, 2) m and margins (nE, N) m.
+    """
+    N = uav_path.shape[0]
+    c = np.asarray(positions, float).copy()
+    vmax = np.asarray(reach_speeds, float)
+    centres = np.empty((len(c), N, 2))
+    for k in range(N):
+        v = gains[:, None] * (uav_path[k] - c)
+        speed = np.hypot(v[:, 0], v[:, 1])
+        scale = np.where(speed > vmax, vmax / np.maximum(speed, 1e-12), 1.0)
+        c = c + dt * v * scale[:, None]
+        centres[:, k] = c
+    t = dt * np.arange(1, N + 1)
+    margins = vmax[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
+    return centres, margins
