@@ -66,7 +66,7 @@ ESTIMATION_KAPPA = 3.0
 #: law against the UAV's reference path; what the model cannot know (the next plan differs from
 #: the reference, the law's gain is a guess) is covered by a reach margin growing at its speed
 #: limit for this long (s) and then held: at 35 m/s at most 35 m.
-PURSUIT_MARGIN_TIME_S = 1.0
+PURSUIT_MARGIN_TIME_S = 2.0
 
 #: Constraints along the plan (issue 9): each platform's half-plane at step k is the tangent at
 #: the reference path's point k (the previous plan, shifted). A solution that moved further than
@@ -79,3 +79,13 @@ SCP_MAX_SOLVES = 2
 #: (prediction step k = 1..N) is weighted KEEP_OUT_STEP_WEIGHT^(N - k): the least-exposed plan
 #: first minimises the predicted entry of the nearest steps, then the target cost acts within it.
 KEEP_OUT_STEP_WEIGHT = 2.0
+
+#: Escape rows (issue 9): the plan's end state must be one the UAV can coast on from for this long
+#: (s) without an active pursuer catching up: n . (p_N + T v_N) >= n . c_N + r + reach_speed T.
+#: T = 4 s is about the time the UAV needs (accel_max 20 m/s^2) to turn a full-speed closing
+#: speed around, so the next plans can still turn away instead of finding themselves cornered.
+ESCAPE_TIME_S = 4.0
+
+#: Headings of the escape manoeuvres tried when the plan's linearisation has no safe solution
+#: (planners/escape.py): 16, every 22.5 deg, one QP more whatever the number.
+ESCAPE_HEADINGS = 16

@@ -59,9 +59,10 @@ def initial_heading(scenario: Scenario) -> float:
 
 
 def observe(defences: DefenceSystem) -> list[EnemyObservation]:
-    """What the planner is told about the platforms: id, position, planning radius, reach speed."""
-    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed, p.config.pursuit_gain)
-            for p in defences.platforms]
+    """What the planner is told about the platforms: id, position, planning radius, reach speed,
+    pursuit gain and top speed."""
+    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed, p.config.pursuit_gain,
+                             p.config.speed_max) for p in defences.platforms]
 
 
 def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:

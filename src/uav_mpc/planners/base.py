@@ -12,12 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..assumptions import (DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA, KEEP_OUT_STEP_WEIGHT, SCP_MAX_SOLVES,
-                           SCP_TOLERANCE_M)
+from ..assumptions import (DEFAULT_PURSUIT_GAIN, ESCAPE_TIME_S, ESTIMATION_KAPPA, KEEP_OUT_STEP_WEIGHT,
+                           SCP_MAX_SOLVES, SCP_TOLERANCE_M)
 from ..constraints import EnemyConstraintBuilder, accel_box, along_plan_normals, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
 from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, Scenario
 from .enemy_motion import predict_platforms
+from .escape import best_escape
 from .qp import QP_SOLVERS, QpResult, QpWorkspace, solve_qp
 
 log = logging.getLogger(__name__)
@@ -98,6 +99,9 @@ class EnemyObservation:
     radius : planning radius r'_e = range + buffer (m).
     reach_speed : how fast it can close in (m/s): its speed limit while it pursues, else 0.
     pursuit_gain : K_e of its pursuit law (1/s, 4.2), with which ``along_plan`` predicts it.
+    speed_max : its top speed if mobile, pursuing or not (m/s); ``along_plan`` keeps the margins
+        and escape rows of a dormant mobile platform at this speed (it may wake up). 0: unknown,
+        only ``reach_speed`` counts.
         ``thesis`` constraints hold it still and avoid the disc it can reach by step k,
         radius + reach_speed k dt (5.15).
     """
@@ -107,6 +111,12 @@ class EnemyObservation:
     radius: float
     reach_speed: float = 0.0
     pursuit_gain: float = DEFAULT_PURSUIT_GAIN
+    speed_max: float = 0.0
+
+    @property
+    def threat_speed(self) -> float:
+        """The speed (m/s) at which it may close in within a horizon: max(reach_speed, speed_max)."""
+        return max(self.reach_speed, self.speed_max)
 
     @property
     def usable(self) -> bool:
@@ -114,7 +124,8 @@ class EnemyObservation:
         p = np.asarray(self.position, float)
         return (p.shape == (2,) and bool(np.all(np.isfinite(p))) and np.isfinite(self.radius) and self.radius >= 0
                 and np.isfinite(self.reach_speed) and self.reach_speed >= 0
-                and np.isfinite(self.pursuit_gain) and self.pursuit_gain > 0)
+                and np.isfinite(self.pursuit_gain) and self.pursuit_gain > 0
+                and np.isfinite(self.speed_max) and self.speed_max >= 0)
 
 
 @dataclass(frozen=True)
@@ -181,6 +192,10 @@ class MpcPlanner:
         self._age = 0
         # Static state constraints over the horizon (speed polygon on v_k, accel box on u_{k-1}).
         self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
+        # The escape rows (issue 9) act on p_N + ESCAPE_TIME_S v_N: (2, .) maps of e0, v and W.
+        last = slice((N - 1) * NX, N * NX)
+        coast = np.hstack([np.eye(2), ESCAPE_TIME_S * np.eye(2), np.zeros((2, NX - 4))])
+        self.Se_esc, self.Te_esc, self.We_esc = (coast @ M[last] for M in (pr.Se, pr.Te, pr.We))
         sp_a, sp_b = speed_polygon(setup.speed_max)
         ac_a, ac_b = accel_box(setup.accel_max)
         rows, offs = [], []
@@ -245,7 +260,8 @@ class MpcPlanner:
         ref = self.reference_path(x) if ref is None else ref
         centres, margins = predict_platforms(
             np.array([e.position for e in enemies], float).reshape(-1, 2),
-            np.array([e.reach_speed for e in enemies], float), np.array([e.pursuit_gain for e in enemies], float),
+            np.array([e.reach_speed for e in enemies], float), np.array([e.threat_speed for e in enemies], float),
+            np.array([e.pursuit_gain for e in enemies], float),
             np.vstack([x[POS], ref[:-1]]), self.setup.dt)
         radii = np.array([e.radius for e in enemies], float)[:, None] + margins
         angles = np.array([self.enemies.angle(x[POS], x[VEL], e.id, np.asarray(e.position, float))
@@ -260,21 +276,40 @@ class MpcPlanner:
         Each row is tightened by the disturbance (:meth:`tightening_rows`) and by the estimation
         error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance ``covariance`` (6, 6)
         of the estimate carried to p_k by the prediction's free response T_k (issue 9).
+
+        With ``along_plan`` each mobile platform adds an escape row after the nE N step rows:
+        coasting on from p_N at v_N for ESCAPE_TIME_S must stay outside its step-N half-plane
+        moved out by what it can close in that time, threat_speed ESCAPE_TIME_S (m).
         """
         N = self.setup.horizon
         if not enemies:
             return np.zeros((0, NU * N)), np.zeros(0)
         normals, offsets = self.enemy_halfplanes(x, enemies, ref)
         offsets = offsets - normals @ self.setup.target  # error coords
+        Se, Te, We = self.Se_pos, self.Te_pos, self.We_pos  # (N, 2, .) maps to p_1..p_N
+        if self.setup.constraints == "along_plan":
+            vr = np.array([e.threat_speed for e in enemies])
+            chasing = np.flatnonzero(vr > 0)
+            esc_n = normals[chasing, -1]
+            esc_b = offsets[chasing, -1] - vr[chasing] * ESCAPE_TIME_S
         e0 = x - self.x_ref
-        A = np.einsum("jkd,kdv->jkv", normals, self.Se_pos).reshape(-1, NU * N)
-        free = np.einsum("jkd,kdv,v->jk", normals, self.Te_pos, e0)
-        zeta = self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, self.We_pos).reshape(len(enemies) * N, -1))
+        A = np.einsum("jkd,kdv->jkv", normals, Se).reshape(-1, NU * N)
+        free = np.einsum("jkd,kdv,v->jk", normals, Te, e0)
+        zeta = self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
+        b = offsets - free
         if covariance is not None and self.setup.estimation_kappa > 0:
-            sigma = np.einsum("kdv,vw,kew->kde", self.Te_pos, covariance, self.Te_pos)  # (N, 2, 2)
+            sigma = np.einsum("kdv,vw,kew->kde", Te, covariance, Te)  # (N, 2, 2)
             spread = np.einsum("jkd,kde,jke->jk", normals, sigma, normals)
-            offsets = offsets - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
-        return A, (offsets - free).ravel() - zeta
+            b = b - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
+        b = b.ravel() - zeta
+        if self.setup.constraints == "along_plan" and len(chasing):
+            A_esc = esc_n @ self.Se_esc
+            b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)
+            if covariance is not None and self.setup.estimation_kappa > 0:
+                spread = np.einsum("jd,dv,vw,ew,je->j", esc_n, self.Te_esc, covariance, self.Te_esc, esc_n)
+                b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
+            A, b = np.vstack([A, A_esc]), np.concatenate([b, b_esc])
+        return A, b
 
     def constraints(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
                     ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
@@ -295,7 +330,8 @@ class MpcPlanner:
 
         With ``along_plan`` constraints the problem is solved about the reference path, and
         re-linearised about its own solution while that moved more than SCP_TOLERANCE_M, at most
-        ``scp_max_solves`` solves. When the hard problem has no solution, ``keep_out`` flies the
+        ``scp_max_solves`` solves; without a solution, once more about the best escape manoeuvre
+        (:mod:`.escape`). When the hard problem has no solution, ``keep_out`` flies the
         least-exposed plan (:meth:`_least_exposed`) and ``push_through`` the thesis's L1-relaxed one.
 
         Never raises on bad numbers and never returns a non-finite or out-of-limit command: a
@@ -329,12 +365,17 @@ class MpcPlanner:
             if np.max(np.hypot(*(path - used).T)) <= SCP_TOLERANCE_M:
                 break
             ref = path
+        if best is None and self.setup.constraints == "along_plan" and enemies:
+            first = self.constraints(x, enemies, covariance, self._escape_reference(x, enemies))
+            res, cost = self._solve(e0, *first[:2], None)
+            solves += 1
+            best = (res, cost) if res.x is not None else None
         status = "optimal"
         if best is None:
             A, b, n_enemy = first
             soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
             if self.setup.on_infeasible == "keep_out":
-                best = self._least_exposed(e0, A, b, soft)
+                best = self._least_exposed(e0, A, b, soft, len(enemies))
                 solves += 2
             else:
                 best = self._solve(e0, A, b, soft)
@@ -353,21 +394,35 @@ class MpcPlanner:
         return Plan(u, u - x[UPREV], states[1:, POS], cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v,
                     states[1:, UPREV], solves)
 
+    def _escape_reference(self, x: np.ndarray, enemies: list[EnemyObservation]) -> np.ndarray:
+        """The reference (N, 2) of :func:`.escape.best_escape`: the way out with most clearance."""
+        s = self.setup
+        path, _ = best_escape(x[POS], x[VEL], s.dt, s.speed_max, s.accel_max,
+                              np.array([e.position for e in enemies], float),
+                              np.array([e.radius for e in enemies], float),
+                              np.array([e.reach_speed for e in enemies], float),
+                              np.array([e.threat_speed for e in enemies], float),
+                              np.array([e.pursuit_gain for e in enemies], float), s.horizon)
+        return path
+
     def _states(self, e0: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Predicted extended states x_0..x_N (N+1, 6) of the decision vector v (absolute, ENU)."""
         E = (self.pred.Te @ e0 + self.pred.Se @ v).reshape(-1, NX)
         return np.vstack([e0, E]) + self.x_ref
 
-    def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray) -> tuple[QpResult, float]:
+    def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray,
+                       platforms: int) -> tuple[QpResult, float]:
         """Safety first (issue 9): the plan that enters the enemy rows least, then the best one for
         the target cost among those.
 
         Stage 1 minimises the slack s of the soft rows, row of step k weighted
-        KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first), with no target cost (a 1e-6
-        regularisation on v); stage 2 is the mode's own problem with those rows moved out by s.
+        KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first, escape rows as step N), with no
+        target cost (a 1e-6 regularisation on v); stage 2 is the mode's own problem with those
+        rows moved out by s.
         """
         N = self.setup.horizon
-        weights = np.tile(KEEP_OUT_STEP_WEIGHT ** (N - 1 - np.arange(N)), int(soft.sum()) // N)
+        weights = np.concatenate([np.tile(KEEP_OUT_STEP_WEIGHT ** (N - 1 - np.arange(N)), platforms),
+                                  np.ones(int(soft.sum()) - platforms * N)])
         n = self.Zv.shape[1]
         exposure = solve_qp(1e-6 * np.eye(n), np.zeros(n), A, b, self.setup.solver, soft, weights)
         if exposure.x is None:

@@ -1,6 +1,7 @@
 """Platforms over the horizon (issue 9): where each one will be, and how far it may be off.
 
-Static and inactive platforms stay exactly where they are. An active pursuer follows its pursuit
+Static and dormant platforms stay where they are (a static one exactly; a dormant mobile one
+with the margin below, as it may wake up within the horizon). An active pursuer follows its pursuit
 law v_e = sat_{speed_max}(K_e (p_uav - p_e)) (4.2) against the UAV's reference path, integrated
 with the sample time as the defences do; the law's error (the UAV will not fly the reference
 exactly, the gain is the scenario's) is covered by a reach margin that grows at the pursuer's
@@ -14,14 +15,16 @@ import numpy as np
 from ..assumptions import PURSUIT_MARGIN_TIME_S
 
 
-def predict_platforms(positions: np.ndarray, reach_speeds: np.ndarray, gains: np.ndarray,
-                      uav_path: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def predict_platforms(positions: np.ndarray, reach_speeds: np.ndarray, threat_speeds: np.ndarray,
+                      gains: np.ndarray, uav_path: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Predicted centres and reach margins of nE platforms at prediction steps 1..N.
 
     Parameters
     ----------
     positions : (nE, 2) current positions (m).
     reach_speeds : (nE,) speed limit of each active pursuer, 0 for static or inactive (m/s).
+    threat_speeds : (nE,) speed at which the margin grows (m/s): >= reach_speeds; a dormant
+        mobile platform stays where it is but may wake up and close in at its top speed.
     gains : (nE,) pursuit gains K_e (1/s).
     uav_path : (N, 2) the UAV's reference positions p_0..p_{N-1} (m): the pursuer's move over
         step k is decided by the UAV's position at its start.
@@ -40,5 +43,5 @@ def predict_platforms(positions: np.ndarray, reach_speeds: np.ndarray, gains: np
         c = c + dt * v * scale[:, None]
         centres[:, k] = c
     t = dt * np.arange(1, N + 1)
-    margins = vmax[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
+    margins = np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
     return centres, margins
