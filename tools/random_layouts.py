@@ -16,6 +16,11 @@ solve time (p99 over all steps, max). Layouts are written to --keep DIR if given
 
 from __future__ import annotations
 
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one BLAS thread per run: --jobs parallelises (12x faster under load)
+
 import argparse
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor

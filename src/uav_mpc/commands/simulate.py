@@ -6,7 +6,7 @@ import json
 
 from ..mission import write_outputs
 from ..planners.qp import QP_SOLVERS
-from ..scenario import load_scenario
+from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, load_scenario
 from ..simulation import simulate
 
 
@@ -21,6 +21,13 @@ def register(sub) -> None:
     p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
     p.add_argument("--seed", type=int, help="noise seed (default: the scenario's)")
     p.add_argument("--solver", choices=QP_SOLVERS, default="daqp", help="QP solver of nominal/closed_loop")
+    p.add_argument("--on-infeasible", choices=INFEASIBLE_POLICIES,
+                   help="when no plan keeps out of the ranges: keep_out flies the least-exposed plan (may end "
+                        "with end_reason no_safe_path), push_through relaxes towards the target as the thesis "
+                        "does (default: the scenario's planner.on_infeasible, else keep_out)")
+    p.add_argument("--constraints", choices=CONSTRAINT_CONSTRUCTIONS,
+                   help="enemy half-planes: along_plan (predicted pursuers, per-step tangents) or thesis "
+                        "(5.14-5.16) (default: the scenario's planner.constraints, else along_plan)")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)
@@ -28,9 +35,11 @@ def register(sub) -> None:
 
 def run(args) -> int:
     scenario = load_scenario(args.scenario)
-    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver)
+    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver,
+                   on_infeasible=args.on_infeasible, constraints=args.constraints)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
     print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
-                                              "min_clearance_m", "violation_steps", "infeasible_steps")}))
+                                              "min_clearance_m", "violation_steps", "infeasible_steps",
+                                              "end_reason")}))
     print(f"wrote {args.out}/trajectory.csv, enemies.csv, summary.json" + ("" if args.no_plot else ", mission.png"))
     return 0

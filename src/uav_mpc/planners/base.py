@@ -229,11 +229,14 @@ class MpcPlanner:
 
     def reference_path(self, x: np.ndarray) -> np.ndarray:
         """The UAV positions p_1..p_N (N, 2) m about which ``along_plan`` linearises: the last
-        solved plan shifted to now (held at constant velocity past its end), or, without one,
-        the straight line at the current velocity."""
-        if self._tail is None:
-            return x[POS] + np.outer(self.setup.dt * np.arange(1, self.setup.horizon + 1), x[VEL])
-        return self._tail_states(self._age)[1:, POS]
+        solved plan shifted to now (held at constant velocity past its end), or, without one or
+        when the UAV is more than SCP_TOLERANCE_M from where it predicted, the straight line at
+        the current velocity."""
+        if self._tail is not None:
+            tail = self._tail_states(self._age)
+            if np.hypot(*(tail[0, POS] - x[POS])) <= SCP_TOLERANCE_M:
+                return tail[1:, POS]
+        return x[POS] + np.outer(self.setup.dt * np.arange(1, self.setup.horizon + 1), x[VEL])
 
     def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation],
                          ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
