@@ -37,22 +37,25 @@ def clearance(path: np.ndarray, centre: np.ndarray, radius: float) -> float:
 def test_a_larger_estimate_covariance_keeps_the_plan_proportionally_further_out(scenario, mode):
     s = scenario("thesis-7.1")
     obs = [EnemyObservation("inner-1", INNER_1, 250.0)]
-    x = np.array([2500.0, 2700.0, 50.0, 0.0, 0.0, 0.0])  # 50 m south of the range, flying east
+    x = np.array([2450.0, 2720.0, 40.0, 10.0, 0.0, 0.0])  # 30 m south of the range, the plan rides it
     planner = make_planner(mode, PlannerSetup.from_scenario(s))
-    # Each first-step row moves out by exactly kappa sigma: the position error is the error of p_1.
+    # Every row moves out by kappa sigma times how much of the position error reaches its step.
     (_, b0, n), (_, b1, _) = (planner.constraints(x, obs, position_covariance(sg)) for sg in (0.0, 4.0))
-    first = len(b0) - n  # the platform's step-1 row
-    assert b0[first] - b1[first] == pytest.approx(ESTIMATION_KAPPA * 4.0, rel=1e-9)
+    first = len(b0) - n  # the platform's step-1 row: open loop passes the error on unchanged
+    assert np.all(b1[first:] < b0[first:])
+    if mode == "nominal":
+        assert b0[first] - b1[first] == pytest.approx(ESTIMATION_KAPPA * 4.0, rel=1e-9)
     gaps = {}
     for sigma in (0.0, 2.0, 6.0):
         fresh = make_planner(mode, PlannerSetup.from_scenario(s))
         plan = fresh.plan(x, obs, covariance=position_covariance(sigma))
         assert plan.status == "optimal"
         gaps[sigma] = clearance(plan.path, INNER_1, 250.0)
-    # the nominal prediction carries a position error unchanged: kappa sigma more, to the metre
-    extra = ESTIMATION_KAPPA * 6.0
-    assert gaps[6.0] - gaps[0.0] >= (extra - 1.0 if mode == "nominal" else 0.3 * extra)
-    assert gaps[0.0] < gaps[2.0] < gaps[6.0]
+    extra = {sigma: gaps[sigma] - gaps[0.0] for sigma in (2.0, 6.0)}
+    assert extra[2.0] > 0.5
+    assert extra[6.0] == pytest.approx(3.0 * extra[2.0], rel=0.05)  # proportional to sigma
+    if mode == "nominal":  # open loop carries the position error unchanged: exactly kappa sigma
+        assert extra[6.0] == pytest.approx(ESTIMATION_KAPPA * 6.0, abs=0.1)
 
 
 def test_a_corrupt_covariance_falls_back_instead_of_planning(scenario):
@@ -135,8 +138,8 @@ class LossyPicture(ClosedLoopPlanner):
 
 
 def test_the_plan_tail_fallback_keeps_the_clearance_the_k_cl_fallback_loses(scenario):
-    s = scenario("thesis-6.2")  # rides the boundary of pursuers: where a blind step costs clearance
-    clean = summarise(simulate(s, mode="closed_loop", seed=0))
+    s = scenario("thesis-7.1").with_planner(mode="closed_loop")  # rides the inner ranges' boundaries
+    clean = summarise(simulate(s, seed=0))
     tail = LossyPicture(PlannerSetup.from_scenario(s))
     blind = LossyPicture(PlannerSetup.from_scenario(s))
     blind.blind = True
@@ -144,7 +147,7 @@ def test_the_plan_tail_fallback_keeps_the_clearance_the_k_cl_fallback_loses(scen
     assert with_tail["fallback_steps"] > 10 and with_k_cl["fallback_steps"] > 10
     assert with_tail["violation_steps"] == 0 and with_tail["reached_target"]
     assert with_tail["min_clearance_m"] >= clean["min_clearance_m"] - 0.5
-    assert with_k_cl["min_clearance_m"] < with_tail["min_clearance_m"] - 1.0
+    assert with_k_cl["min_clearance_m"] < with_tail["min_clearance_m"] - 3.0  # K_cl: blind to the ranges
 
 
 def test_the_fallback_plan_carries_the_remaining_inputs_and_path_of_the_last_plan(scenario):

@@ -79,6 +79,9 @@ SCP_MAX_SOLVES = 2
 #: (prediction step k = 1..N) is weighted KEEP_OUT_STEP_WEIGHT^(N - k): the least-exposed plan
 #: first minimises the predicted entry of the nearest steps, then the target cost acts within it.
 KEEP_OUT_STEP_WEIGHT = 2.0
+#: ... and slack that reaches past a row's margins into the planning radius costs this many times
+#: more than slack on the margins (a pursuer's reach margin, estimation and disturbance tightening).
+KEEP_OUT_RANGE_WEIGHT = 1.0e3
 
 #: Escape rows (issue 9): the plan's end state must be one the UAV can coast on from for this long
 #: (s) without an active pursuer catching up: n . (p_N + T v_N) >= n . c_N + r + reach_speed T.

@@ -77,7 +77,7 @@ class CvxpyLoops(_Baseline):
     def _build(self, x, enemies):
         s, p = self.setup, self.planner
         N, model = s.horizon, p.model
-        normals, offsets = p.enemy_halfplanes(x, enemies)  # (nE, N, 2), (nE, N)
+        normals, offsets, _ = p.enemy_halfplanes(x, enemies)  # (nE, N, 2), (nE, N)
         sp_a, sp_b = speed_polygon(s.speed_max)
         ac_a, ac_b = accel_box(s.accel_max)
         X = cp.Variable((N + 1, NX))

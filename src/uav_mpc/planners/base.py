@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..assumptions import (DEFAULT_PURSUIT_GAIN, ESCAPE_TIME_S, ESTIMATION_KAPPA, KEEP_OUT_STEP_WEIGHT,
-                           SCP_MAX_SOLVES, SCP_TOLERANCE_M)
+from ..assumptions import (DEFAULT_PURSUIT_GAIN, ESCAPE_TIME_S, ESTIMATION_KAPPA, KEEP_OUT_RANGE_WEIGHT,
+                           KEEP_OUT_STEP_WEIGHT, SCP_MAX_SOLVES, SCP_TOLERANCE_M)
 from ..constraints import EnemyConstraintBuilder, accel_box, along_plan_normals, speed_polygon
 from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
 from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, Scenario
@@ -239,8 +239,9 @@ class MpcPlanner:
         return x[POS] + np.outer(self.setup.dt * np.arange(1, self.setup.horizon + 1), x[VEL])
 
     def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation],
-                         ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes a_jk . p_k <= c_jk on p_1..p_N: normals (nE, N, 2), offsets (nE, N) m.
+                         ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Enemy half-planes a_jk . p_k <= c_jk on p_1..p_N: normals (nE, N, 2), offsets (nE, N) m,
+        and the reach margins (nE, N) m included in the offsets (what is not the range itself).
 
         ``thesis``: one tangent per platform at the current position (5.14), held over the
         horizon, the platform held still and its half-plane shifted out by what it can reach
@@ -259,7 +260,7 @@ class MpcPlanner:
             t_turn = (self.setup.speed_max + vr) / self.setup.accel_max
             reach = vr * np.minimum(self.setup.dt * np.arange(1, N + 1), t_turn)  # (nE, N) m
             offsets = np.array([h.offset for h in planes]).reshape(-1, 1) - reach
-            return np.repeat(normals, N, axis=1), offsets
+            return np.repeat(normals, N, axis=1), offsets, reach
         ref = self.reference_path(x) if ref is None else ref
         centres, margins = predict_platforms(
             np.array([e.position for e in enemies], float).reshape(-1, 2),
@@ -270,11 +271,13 @@ class MpcPlanner:
         angles = np.array([self.enemies.angle(x[POS], x[VEL], e.id, np.asarray(e.position, float))
                            for e in enemies])
         n = along_plan_normals(x[POS], ref, centres, radii, angles)
-        return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii)
+        return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii), margins
 
     def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
-                   ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes (:meth:`enemy_halfplanes`) as rows in v: (nE N, 2N), (nE N,).
+                   ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Enemy half-planes (:meth:`enemy_halfplanes`) as rows in v: A (m, 2N), b (m,), and each
+        row's margin (m,) m: how far its b lies inside the planning radius (reach, estimation and
+        disturbance tightening; inf for the escape rows, which are no range at all).
 
         Each row is tightened by the disturbance (:meth:`tightening_rows`) and by the estimation
         error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance ``covariance`` (6, 6)
@@ -286,8 +289,8 @@ class MpcPlanner:
         """
         N = self.setup.horizon
         if not enemies:
-            return np.zeros((0, NU * N)), np.zeros(0)
-        normals, offsets = self.enemy_halfplanes(x, enemies, ref)
+            return np.zeros((0, NU * N)), np.zeros(0), np.zeros(0)
+        normals, offsets, margins = self.enemy_halfplanes(x, enemies, ref)
         offsets = offsets - normals @ self.setup.target  # error coords
         Se, Te, We = self.Se_pos, self.Te_pos, self.We_pos  # (N, 2, .) maps to p_1..p_N
         if self.setup.constraints == "along_plan":
@@ -303,8 +306,9 @@ class MpcPlanner:
         if covariance is not None and self.setup.estimation_kappa > 0:
             sigma = np.einsum("kdv,vw,kew->kde", Te, covariance, Te)  # (N, 2, 2)
             spread = np.einsum("jkd,kde,jke->jk", normals, sigma, normals)
-            b = b - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
-        b = b.ravel() - zeta
+            tightened = self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
+            b, margins = b - tightened, margins + tightened
+        b, margins = b.ravel() - zeta, margins.ravel() + zeta
         if self.setup.constraints == "along_plan" and len(chasing):
             A_esc = esc_n @ self.Se_esc
             b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)
@@ -312,7 +316,8 @@ class MpcPlanner:
                 spread = np.einsum("jd,dv,vw,ew,je->j", esc_n, self.Te_esc, covariance, self.Te_esc, esc_n)
                 b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             A, b = np.vstack([A, A_esc]), np.concatenate([b, b_esc])
-        return A, b
+            margins = np.concatenate([margins, np.full(len(b_esc), np.inf)])
+        return A, b, margins
 
     def constraints(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
                     ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
@@ -320,10 +325,15 @@ class MpcPlanner:
 
         Returns A (m, 2N), b (m,) and the number of enemy rows (the last ones, softened on relaxation).
         """
-        Ae, be = self.enemy_rows(x, enemies, covariance, ref)
+        A, b, n_enemy, _ = self._constraints(x, enemies, covariance, ref)
+        return A, b, n_enemy
+
+    def _constraints(self, x, enemies, covariance, ref) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+        """:meth:`constraints` and the enemy rows' margins (:meth:`enemy_rows`)."""
+        Ae, be, margins = self.enemy_rows(x, enemies, covariance, ref)
         A = np.vstack([self.static_v, Ae])
         b = np.concatenate([self.static_b - self.static_e0 @ (x - self.x_ref), be])
-        return A, b, len(be)
+        return A, b, len(be), margins
 
     def plan(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None) -> Plan:
         """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms.
@@ -353,11 +363,11 @@ class MpcPlanner:
         ref = None
         best, solves = None, 0
         for _ in range(1 if self.setup.constraints == "thesis" else self.setup.scp_max_solves):
-            A, b, n_enemy = self.constraints(x, enemies, covariance, ref)
+            A, b, n_enemy, margins = self._constraints(x, enemies, covariance, ref)
             if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
                 return self._fallback(x, e0, t0)
             if best is None:
-                first = (A, b, n_enemy)
+                first = (A, b, n_enemy, margins)
             res, cost = self._solve(e0, A, b, None)
             solves += 1
             if res.x is None:
@@ -369,16 +379,16 @@ class MpcPlanner:
                 break
             ref = path
         if best is None and self.setup.constraints == "along_plan" and enemies:
-            first = self.constraints(x, enemies, covariance, self._escape_reference(x, enemies))
+            first = self._constraints(x, enemies, covariance, self._escape_reference(x, enemies))
             res, cost = self._solve(e0, *first[:2], None)
             solves += 1
             best = (res, cost) if res.x is not None else None
         status = "optimal"
         if best is None:
-            A, b, n_enemy = first
+            A, b, n_enemy, margins = first
             soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
             if self.setup.on_infeasible == "keep_out":
-                best = self._least_exposed(e0, A, b, soft, len(enemies))
+                best = self._least_exposed(e0, A, b, soft, len(enemies), margins)
                 solves += 2
             else:
                 best = self._solve(e0, A, b, soft)
@@ -414,20 +424,26 @@ class MpcPlanner:
         return np.vstack([e0, E]) + self.x_ref
 
     def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray,
-                       platforms: int) -> tuple[QpResult, float]:
+                       platforms: int, margins: np.ndarray) -> tuple[QpResult, float]:
         """Safety first (issue 9): the plan that enters the enemy rows least, then the best one for
         the target cost among those.
 
         Stage 1 minimises the slack s of the soft rows, row of step k weighted
         KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first, escape rows as step N), with no
-        target cost (a 1e-6 regularisation on v); stage 2 is the mode's own problem with those
-        rows moved out by s.
+        target cost (a 1e-6 regularisation on v); slack past a row's margins, into the planning
+        radius itself, costs KEEP_OUT_RANGE_WEIGHT times more (so a pursuer's reach margin gives
+        way before any range). Stage 2 is the mode's own problem with the rows moved out by s.
         """
         N = self.setup.horizon
         weights = np.concatenate([np.tile(KEEP_OUT_STEP_WEIGHT ** (N - 1 - np.arange(N)), platforms),
                                   np.ones(int(soft.sum()) - platforms * N)])
+        ranged = np.isfinite(margins)
+        A2 = np.vstack([A, A[soft][ranged]])  # the same rows moved out by their margins
+        b2 = np.concatenate([b, b[soft][ranged] + margins[ranged]])
+        soft2 = np.concatenate([soft, np.ones(int(ranged.sum()), bool)])
         n = self.Zv.shape[1]
-        exposure = solve_qp(1e-6 * np.eye(n), np.zeros(n), A, b, self.setup.solver, soft, weights)
+        exposure = solve_qp(1e-6 * np.eye(n), np.zeros(n), A2, b2, self.setup.solver, soft2,
+                            np.concatenate([weights, KEEP_OUT_RANGE_WEIGHT * weights[ranged]]))
         if exposure.x is None:
             return exposure, np.nan
         s = np.maximum(A[soft] @ exposure.x - b[soft], 0.0)
