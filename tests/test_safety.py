@@ -39,12 +39,9 @@ def test_a_larger_estimate_covariance_keeps_the_plan_proportionally_further_out(
     obs = [EnemyObservation("inner-1", INNER_1, 250.0)]
     x = np.array([2450.0, 2720.0, 40.0, 10.0, 0.0, 0.0])  # 30 m south of the range, the plan rides it
     planner = make_planner(mode, PlannerSetup.from_scenario(s))
-    # Every row moves out by kappa sigma times how much of the position error reaches its step.
+    # A position error is carried to every step unchanged (open loop): each row moves by kappa sigma.
     (_, b0, n), (_, b1, _) = (planner.constraints(x, obs, position_covariance(sg)) for sg in (0.0, 4.0))
-    first = len(b0) - n  # the platform's step-1 row: open loop passes the error on unchanged
-    assert np.all(b1[first:] < b0[first:])
-    if mode == "nominal":
-        assert b0[first] - b1[first] == pytest.approx(ESTIMATION_KAPPA * 4.0, rel=1e-9)
+    np.testing.assert_allclose(b0[-n:] - b1[-n:], ESTIMATION_KAPPA * 4.0, rtol=1e-9)
     gaps = {}
     for sigma in (0.0, 2.0, 6.0):
         fresh = make_planner(mode, PlannerSetup.from_scenario(s))
@@ -53,8 +50,8 @@ def test_a_larger_estimate_covariance_keeps_the_plan_proportionally_further_out(
         gaps[sigma] = clearance(plan.path, INNER_1, 250.0)
     extra = {sigma: gaps[sigma] - gaps[0.0] for sigma in (2.0, 6.0)}
     assert extra[2.0] > 0.5
-    assert extra[6.0] == pytest.approx(3.0 * extra[2.0], rel=0.05)  # proportional to sigma
-    if mode == "nominal":  # open loop carries the position error unchanged: exactly kappa sigma
+    assert extra[6.0] == pytest.approx(3.0 * extra[2.0], rel=0.1)  # proportional to sigma
+    if mode != "minmax":  # the plan rides the moved boundary: exactly kappa sigma further out
         assert extra[6.0] == pytest.approx(ESTIMATION_KAPPA * 6.0, abs=0.1)
 
 

@@ -15,7 +15,8 @@ import numpy as np
 from ..assumptions import (DEFAULT_PURSUIT_GAIN, ESCAPE_TIME_S, ESTIMATION_KAPPA, KEEP_OUT_RANGE_WEIGHT,
                            KEEP_OUT_STEP_WEIGHT, SCP_MAX_SOLVES, SCP_TOLERANCE_M)
 from ..constraints import EnemyConstraintBuilder, accel_box, along_plan_normals, speed_polygon
-from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
+from ..model import (NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, open_loop_predictions,
+                     riccati)
 from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, Scenario
 from .enemy_motion import predict_platforms
 from .escape import best_escape
@@ -196,6 +197,10 @@ class MpcPlanner:
         last = slice((N - 1) * NX, N * NX)
         coast = np.hstack([np.eye(2), ESCAPE_TIME_S * np.eye(2), np.zeros((2, NX - 4))])
         self.Se_esc, self.Te_esc, self.We_esc = (coast @ M[last] for M in (pr.Se, pr.Te, pr.We))
+        # The estimation error is carried over the horizon open loop, T_k = A^k, in every mode:
+        # the same tightening for nominal and closed_loop keeps their common minimiser (Sec. 6.4).
+        free = open_loop_predictions(self.model, N).Te
+        self.Tcov_pos, self.Tcov_esc = pr.position_rows(free), coast @ free[last]
         sp_a, sp_b = speed_polygon(setup.speed_max)
         ac_a, ac_b = accel_box(setup.accel_max)
         rows, offs = [], []
@@ -281,7 +286,7 @@ class MpcPlanner:
 
         Each row is tightened by the disturbance (:meth:`tightening_rows`) and by the estimation
         error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance ``covariance`` (6, 6)
-        of the estimate carried to p_k by the prediction's free response T_k (issue 9).
+        of the estimate carried to p_k open loop, T_k = A^k (issue 9).
 
         With ``along_plan`` each mobile platform adds an escape row after the nE N step rows:
         coasting on from p_N at v_N for ESCAPE_TIME_S must stay outside its step-N half-plane
@@ -304,7 +309,7 @@ class MpcPlanner:
         zeta = self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
         b = offsets - free
         if covariance is not None and self.setup.estimation_kappa > 0:
-            sigma = np.einsum("kdv,vw,kew->kde", Te, covariance, Te)  # (N, 2, 2)
+            sigma = np.einsum("kdv,vw,kew->kde", self.Tcov_pos, covariance, self.Tcov_pos)  # (N, 2, 2)
             spread = np.einsum("jkd,kde,jke->jk", normals, sigma, normals)
             tightened = self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             b, margins = b - tightened, margins + tightened
@@ -313,7 +318,7 @@ class MpcPlanner:
             A_esc = esc_n @ self.Se_esc
             b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)
             if covariance is not None and self.setup.estimation_kappa > 0:
-                spread = np.einsum("jd,dv,vw,ew,je->j", esc_n, self.Te_esc, covariance, self.Te_esc, esc_n)
+                spread = np.einsum("jd,dv,vw,ew,je->j", esc_n, self.Tcov_esc, covariance, self.Tcov_esc, esc_n)
                 b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             A, b = np.vstack([A, A_esc]), np.concatenate([b, b_esc])
             margins = np.concatenate([margins, np.full(len(b_esc), np.inf)])
