@@ -252,16 +252,16 @@ class LossyPicture(ClosedLoopPlanner):
 
     steps = 0
 
-    def plan(self, x, enemies):
+    def plan(self, x, enemies, covariance=None):
         self.steps += 1
         if self.steps % 10 == 0:
             enemies = [replace(e, position=np.full(2, np.nan)) for e in enemies]
-        return super().plan(x, enemies)
+        return super().plan(x, enemies, covariance)
 
 
 def test_a_mission_with_a_corrupted_enemy_picture_falls_back_and_still_completes(scenario, tmp_path):
-    """Each corrupted step flies the clamped K_cl feedback, blind to the ranges (so riding a range
-    boundary it can cost some metres of clearance); the others plan normally."""
+    """Each corrupted step flies the tail of the last plan (tests/test_safety.py shows it keeps the
+    clearance the K_cl feedback loses); the others plan normally."""
     s = scenario("thesis-7.1")
     planner = LossyPicture(PlannerSetup.from_scenario(s))
     summary = write_outputs(simulate(s, planner=planner, seed=0), tmp_path, s, plot=False)

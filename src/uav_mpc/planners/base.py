@@ -348,9 +348,10 @@ class MpcPlanner:
 
         With ``along_plan`` constraints the problem is solved about the reference path, and
         re-linearised about its own solution while that moved more than SCP_TOLERANCE_M, at most
-        ``scp_max_solves`` solves; without a solution, once more about the best escape manoeuvre
+        ``scp_max_solves`` solves; if infeasible, once more about the best escape manoeuvre
         (:mod:`.escape`). When the hard problem has no solution, ``keep_out`` flies the
-        least-exposed plan (:meth:`_least_exposed`) and ``push_through`` the thesis's L1-relaxed one.
+        least-exposed plan (:meth:`_least_exposed`) and ``push_through`` the thesis's L1-relaxed one;
+        when the solver fails (not infeasible), the fallback.
 
         Never raises on bad numbers and never returns a non-finite or out-of-limit command: a
         non-finite estimate or covariance, an unusable platform (:attr:`EnemyObservation.usable`),
@@ -366,7 +367,7 @@ class MpcPlanner:
         if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies) or not _usable_covariance(covariance):
             return self._fallback(x, e0, t0)
         ref = None
-        best, solves = None, 0
+        best, solves, verdict = None, 0, "infeasible"
         for _ in range(1 if self.setup.constraints == "thesis" else self.setup.scp_max_solves):
             A, b, n_enemy, margins = self._constraints(x, enemies, covariance, ref)
             if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
@@ -376,6 +377,7 @@ class MpcPlanner:
             res, cost = self._solve(e0, A, b, None)
             solves += 1
             if res.x is None:
+                verdict = res.status
                 break
             best = (res, cost)
             path = self._states(e0, res.x)[1:, POS]
@@ -383,6 +385,8 @@ class MpcPlanner:
             if np.max(np.hypot(*(path - used).T)) <= SCP_TOLERANCE_M:
                 break
             ref = path
+        if best is None and verdict != "infeasible":  # the solver failed: no relaxation either
+            return self._fallback(x, e0, t0)
         if best is None and self.setup.constraints == "along_plan" and enemies:
             first = self._constraints(x, enemies, covariance, self._escape_reference(x, enemies))
             res, cost = self._solve(e0, *first[:2], None)
@@ -400,7 +404,7 @@ class MpcPlanner:
                 solves += 1
             status = "relaxed"
         res, cost = best
-        if res.x is None:
+        if res.x is None or not np.isfinite(cost):  # no solution, or one whose numbers overflowed
             return self._fallback(x, e0, t0)
         v = res.x
         states = self._states(e0, v)
@@ -456,7 +460,8 @@ class MpcPlanner:
         loosened[soft] += s + 1e-3
         res, cost = self._solve(e0, A, loosened, None)
         if res.x is None:  # stage 2 failed numerically: fly the least-exposed plan itself
-            res, cost = exposure, float(np.sum((self.Z0 @ e0 + self.Zv @ exposure.x) ** 2))
+            with np.errstate(over="ignore", invalid="ignore"):  # plan() falls back on an overflow
+                res, cost = exposure, float(np.sum((self.Z0 @ e0 + self.Zv @ exposure.x) ** 2))
         slack = float(np.max(np.maximum(A[soft] @ res.x - b[soft], 0.0), initial=0.0))
         return QpResult(res.x, res.status, slack), cost
 
