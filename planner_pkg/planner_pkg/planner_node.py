@@ -14,9 +14,9 @@ mission is never planned; without it (a replay, a real vehicle) estimate and pla
 Stale inputs: time here is the stamps' ROS time, and "now" is the newest step the simulator
 announced (the newest estimate or platforms without a simulator). When the newest estimate or
 enemy picture is more than two sample periods older than now, the planner publishes for now
-the library's fallback (MpcPlanner.fallback: the clamped K_cl feedback) from the newest
-estimate predicted to now with the commands applied since (A.1), status ``fallback``, and a
-diagnostics ERROR naming what is stale; with no estimate at all it publishes only the error
+the library's fallback (MpcPlanner.fallback: the last plan's tail, K_cl on the deviation) from
+the newest estimate predicted to now with the commands applied since (A.1), status ``fallback``,
+and a diagnostics ERROR naming what is stale; with no estimate at all it publishes only the error
 (the simulator flies the step on its safe command). In lockstep ROS time stands still while
 the simulator waits for a command, so a missing estimate first costs two steps flown on the
 simulator's safe command (each after its step_timeout); the stale check then runs on a wall
@@ -126,6 +126,7 @@ class PlannerNode(Node):
         self.rebuild = True  # build the planner at the next control step
         self.started_ns = time.time_ns()  # messages published before this (wall time) are the mission's past
         self.last_stamp = -1
+        self.planned: int | None = None  # stamp of the last plan() call (the fallback flies its tail)
         self.running: dict[int, int] | None = None  # stamp -> step said RUNNING (None: no simulator heard)
         self.live: set[int] = set()  # stamps of the RUNNING statuses published while this process listens
         self.now = -1  # newest step stamp heard live (module docstring)
@@ -239,6 +240,7 @@ class PlannerNode(Node):
         if self.stale:
             self.get_logger().info(f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning")
             self.stale, self.reported = [], None
+        self.planned = stamp
         self.publish(stamp, self.planner.plan(x, enemies))
 
     def check_stale(self) -> None:
@@ -256,12 +258,13 @@ class PlannerNode(Node):
         what = " and ".join(f"{name} (newest " + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0
                                                   else "none)") for name in stale)
         text = (f"no fresh {what} at t = {self.time(t)} s: "
-                + ("fallback (clamped K_cl feedback)" if x is not None else "no estimate to fall back from"))
+                + ("fallback (the last plan's tail)" if x is not None else "no estimate to fall back from"))
         if stale != self.stale:
             self.get_logger().error(text)
         self.stale = stale
         if x is not None:
-            self.publish(t, self.planner.fallback(x), stale=True)
+            since = None if self.planned is None else round((t - self.planned) / self.dt_ns())
+            self.publish(t, self.planner.fallback(x, since), stale=True)
         status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name="planner", hardware_id="planner", message=text,
                                   values=[KeyValue(key="stale", value=", ".join(stale))])
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))

@@ -25,7 +25,7 @@ from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus, PlannerStatu
 
 from uav_mpc.estimator import StateEstimator
 from uav_mpc.model import NU, UPREV
-from uav_mpc.planners import PlannerSetup, make_planner
+from uav_mpc.planners import EnemyObservation, PlannerSetup, make_planner
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import initial_state
 
@@ -100,10 +100,20 @@ class FeedsThePlanner:
         return x
 
 
+def replay(feed, s, steps):
+    """A library planner with the node's defaults that planned what the node planned at ``steps``."""
+    planner = make_planner("nominal", PlannerSetup.from_scenario(s))
+    obs = [EnemyObservation(e.id, e.position, e.range + e.buffer) for e in s.enemies]
+    for k in steps:
+        planner.plan(np.concatenate([feed.sent[feed.t(k)], feed.applied.get(feed.t(k - 1), np.zeros(NU))]), obs)
+    return planner
+
+
 def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe, tmp_path):
     """Stale = more than two sample periods older than the newest step announced (ROS time):
     steps 2 and 3 without an estimate get no command (the simulator flies them on its safe
-    command), step 4 gets the clamped K_cl fallback from the step-1 estimate predicted to t_4;
+    command), step 4 gets the fallback (the tail of the step-1 plan, three steps on) from the
+    step-1 estimate predicted to t_4;
     fresh inputs at step 5 give an optimal plan again; then the enemy picture goes stale."""
     s = load_scenario(THESIS)
     planner = start_node("planner_pkg", "planner_node", "planner", {"scenario": str(THESIS)}, tmp_path, {})
@@ -130,8 +140,10 @@ def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe,
     finally:
         stop_nodes([planner])
     assert sorted(feed.commands) == [feed.t(k) for k in (0, 1, 4, 5, 8)]
-    np.testing.assert_allclose(u4, library.fallback(feed.predicted(1, 4, library)).u, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(u8, library.fallback(feed.predicted(8, 8, library)).u, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(u4, replay(feed, s, (0, 1)).fallback(feed.predicted(1, 4, library), 3).u,
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(u8, replay(feed, s, (0, 1, 5)).fallback(feed.predicted(8, 8, library), 3).u,
+                               rtol=0, atol=1e-9)
     assert np.all(np.abs(np.array([u4, u8])) <= s.uav.accel_max)
     st = {k: feed.statuses[feed.t(k)] for k in (0, 1, 4, 5, 8)}
     assert [st[k].solver_status for k in st] == ["optimal", "optimal", "fallback", "optimal", "fallback"]
@@ -139,8 +151,8 @@ def test_a_planner_without_fresh_inputs_falls_back_and_says_what_is_stale(probe,
     assert not any(st[k].relaxed or st[k].infeasible for k in st)  # stale is neither relaxed nor infeasible
     assert [(st[k].fallback_steps, st[k].relaxed_steps) for k in st] == [(0, 0), (0, 0), (1, 0), (1, 0), (2, 0)]
     assert [e.message for e in feed.errors] == [
-        "no fresh estimate (newest t = 0.2 s) at t = 0.8 s: fallback (clamped K_cl feedback)",
-        "no fresh enemy picture (newest t = 1 s) at t = 1.6 s: fallback (clamped K_cl feedback)"]
+        "no fresh estimate (newest t = 0.2 s) at t = 0.8 s: fallback (the last plan's tail)",
+        "no fresh enemy picture (newest t = 1 s) at t = 1.6 s: fallback (the last plan's tail)"]
     log = planner.log.read_text()
     assert "[ERROR]" in log and "fresh again at t = 1 s" in log
 

@@ -465,11 +465,14 @@ class MpcPlanner:
         slack = float(np.max(np.maximum(A[soft] @ res.x - b[soft], 0.0), initial=0.0))
         return QpResult(res.x, res.status, slack), cost
 
-    def fallback(self, x: np.ndarray) -> Plan:
-        """The fallback of :meth:`plan` at the state x (6,), without solving (e.g. stale inputs);
-        counts as one step along the last plan."""
+    def fallback(self, x: np.ndarray, steps: int | None = None) -> Plan:
+        """The fallback of :meth:`plan` at the state x (6,), without solving (e.g. stale inputs).
+
+        ``steps``: sample periods since the last :meth:`plan` call (a caller that skipped steps
+        says so); None counts this call as one step after the previous call.
+        """
         x = np.asarray(x, float)
-        self._age += 1
+        self._age = self._age + 1 if steps is None else int(steps)
         return self._fallback(x, x - self.x_ref, time.perf_counter())
 
     def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
