@@ -37,10 +37,14 @@ def clearance(path: np.ndarray, centre: np.ndarray, radius: float) -> float:
 def test_a_larger_estimate_covariance_keeps_the_plan_proportionally_further_out(scenario, mode):
     s = scenario("thesis-7.1")
     obs = [EnemyObservation("inner-1", INNER_1, 250.0)]
-    x = np.array([2450.0, 2720.0, 40.0, 10.0, 0.0, 0.0])  # 30 m south of the range, the plan rides it
+    x = np.array(
+        [2450.0, 2720.0, 40.0, 10.0, 0.0, 0.0]
+    )  # 30 m south of the range, the plan rides it
     planner = make_planner(mode, PlannerSetup.from_scenario(s))
-    # A position error is carried to every step unchanged (open loop): each row moves by kappa sigma.
-    (_, b0, n), (_, b1, _) = (planner.constraints(x, obs, position_covariance(sg)) for sg in (0.0, 4.0))
+    # A position error is carried to every step unchanged (open loop): each row moves kappa sigma.
+    (_, b0, n), (_, b1, _) = (
+        planner.constraints(x, obs, position_covariance(sg)) for sg in (0.0, 4.0)
+    )
     np.testing.assert_allclose(b0[-n:] - b1[-n:], ESTIMATION_KAPPA * 4.0, rtol=1e-9)
     gaps = {}
     for sigma in (0.0, 2.0, 6.0):
@@ -77,11 +81,19 @@ def test_the_pursuer_prediction_is_the_simulated_pursuit_along_the_reference_pat
     for p in uav:
         defences.step(p, dt)
         flown.append(defences.platforms[0].position.copy())
-    centres, margins = predict_platforms(np.array([[0.0, 800.0]]), np.array([30.0]), np.array([30.0]),
-                                         np.array([pursuer.pursuit_gain]), uav, dt)
+    centres, margins = predict_platforms(
+        np.array([[0.0, 800.0]]),
+        np.array([30.0]),
+        np.array([30.0]),
+        np.array([pursuer.pursuit_gain]),
+        uav,
+        dt,
+    )
     np.testing.assert_allclose(centres[0], np.array(flown), atol=1e-9)
     assert margins.max() == pytest.approx(30.0 * PURSUIT_MARGIN_TIME_S)
-    static, none = predict_platforms(np.array([[0.0, 800.0]]), np.zeros(1), np.zeros(1), np.ones(1), uav, dt)
+    static, none = predict_platforms(
+        np.array([[0.0, 800.0]]), np.zeros(1), np.zeros(1), np.ones(1), uav, dt
+    )
     np.testing.assert_array_equal(static[0], np.tile([0.0, 800.0], (N, 1)))  # static: exact
     assert not none.any()
 
@@ -91,9 +103,12 @@ def test_the_pursuer_prediction_is_the_simulated_pursuit_along_the_reference_pat
 
 def test_a_trap_the_fixed_normal_construction_enters_is_escaped_along_the_plan():
     """A dense random layout (pursuers waking up beside a corridor near the target): the thesis's
-    construction pushes through 60+ m deep; along the plan, with predicted pursuers, it stays out."""
+    construction pushes through 20+ m deep; along the plan, with predicted pursuers, it stays
+    out."""
     s = load_scenario(DATA / "trap-dense.yaml")
-    thesis = summarise(simulate(s, mode="nominal", constraints="thesis", on_infeasible="push_through"))
+    thesis = summarise(
+        simulate(s, mode="nominal", constraints="thesis", on_infeasible="push_through")
+    )
     ours = summarise(simulate(s, mode="nominal"))
     assert thesis["violation_steps"] > 0 and thesis["min_clearance_m"] < -20.0
     assert ours["violation_steps"] == 0 and ours["min_clearance_m"] > 0.0
@@ -135,8 +150,8 @@ class LossyPicture(ClosedLoopPlanner):
 
 
 def test_the_plan_tail_fallback_keeps_the_clearance_the_k_cl_fallback_loses(scenario):
-    s = scenario("thesis-7.1").with_planner(mode="closed_loop")  # rides the inner ranges' boundaries
-    clean = summarise(simulate(s, seed=0))
+    s = scenario("thesis-7.1")  # closed_loop rides the inner ranges' boundaries
+    clean = summarise(simulate(s, mode="closed_loop", seed=0))
     tail = LossyPicture(PlannerSetup.from_scenario(s))
     blind = LossyPicture(PlannerSetup.from_scenario(s))
     blind.blind = True
@@ -144,7 +159,9 @@ def test_the_plan_tail_fallback_keeps_the_clearance_the_k_cl_fallback_loses(scen
     assert with_tail["fallback_steps"] > 10 and with_k_cl["fallback_steps"] > 10
     assert with_tail["violation_steps"] == 0 and with_tail["reached_target"]
     assert with_tail["min_clearance_m"] >= clean["min_clearance_m"] - 0.5
-    assert with_k_cl["min_clearance_m"] < with_tail["min_clearance_m"] - 3.0  # K_cl: blind to the ranges
+    assert (
+        with_k_cl["min_clearance_m"] < with_tail["min_clearance_m"] - 3.0
+    )  # K_cl: blind to the ranges
 
 
 def test_the_fallback_plan_carries_the_remaining_inputs_and_path_of_the_last_plan(scenario):

@@ -1,4 +1,4 @@
-"""The simulator node ``/sim``: the true UAV (uav_mpc.plant) and the noise, stepped one sample at a time.
+"""The simulator node ``/sim``: the true UAV (uav_mpc.plant) and the noise, sample by sample.
 
 Each sample step k (mission time t_k = k dt, stamp t_k on every message of the step) it
 publishes ``/clock`` (lockstep mode), the true state on ``/uav/odom``, the noisy position fix
@@ -7,8 +7,8 @@ on ``/uav/position`` (from k = 1: the fix taken after the step, as in uav_mpc.si
 waits for the acceleration command stamped t_k on ``/uav/accel_cmd`` and advances:
 it publishes the applied command on ``/uav/accel_applied`` and the drawn disturbance on
 ``/sim/disturbance``, flies command + disturbance for dt, draws the next fix and publishes step
-k + 1. This is the loop order of uav_mpc.simulation.simulate with the planner, estimator and
-defences in other processes.
+k + 1. The step rules (t_k, the end of the mission, the disturbance gate) are the core's
+uav_mpc.clock.MissionClock, the same the headless uav_mpc.simulation.simulate uses.
 
 Time modes (parameter ``realtime``):
 - lockstep (default): the sim advances as soon as the command for the current step arrives,
@@ -48,16 +48,21 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
-from uav_mpc.plant import UnicyclePlant
-from uav_mpc.scenario import load_scenario
-from uav_mpc.simulation import NoiseSource, initial_heading
 from uav_mpc_msgs.msg import MissionStatus
 
-from . import interfaces as ifc
+from uav_mpc.clock import MAX_TIME, REACHED_TARGET, MissionClock
+from uav_mpc.initial import initial_heading
+from uav_mpc.noise import NoiseSource
+from uav_mpc.plant import UnicyclePlant
+from uav_mpc.scenario import load_scenario
+from uav_mpc_ros import interfaces as ifc
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 SAFE_COMMAND = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
 SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
+#: /mission/status state for the core's end reason ("" while the mission goes on).
+END_STATES = {"": MissionStatus.RUNNING, REACHED_TARGET: MissionStatus.REACHED_TARGET,
+              MAX_TIME: MissionStatus.TIMEOUT}
 
 
 def _seed_check(v: int) -> str | None:
@@ -69,19 +74,36 @@ class SimNode(Node):
         super().__init__("sim")
         ifc.Parameters(self).declare(
             ifc.scenario_param(read_only=True),
-            ifc.Param("seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True),
-            ifc.Param("realtime", False, "advance on the wall clock at the scenario's sample rate instead of "
-                      "in lockstep with the planner (and publish no /clock)", read_only=True),
-            ifc.Param("step_timeout", 1.0, "lockstep: seconds of wall time to wait for a step's command before "
-                      "flying the step on the safe command (zero acceleration)", ifc.positive, (0.001, 3600.0), True),
-            ifc.Param("autostart", True, "start the mission at once; false: wait for a call to /sim/start",
-                      read_only=True),
+            ifc.Param(
+                "seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True
+            ),
+            ifc.Param(
+                "realtime",
+                False,
+                "advance on the wall clock at the scenario's sample rate instead of "
+                "in lockstep with the planner (and publish no /clock)",
+                read_only=True,
+            ),
+            ifc.Param(
+                "step_timeout",
+                1.0,
+                "lockstep: seconds of wall time to wait for a step's command before "
+                "flying the step on the safe command (zero acceleration)",
+                ifc.positive,
+                (0.001, 3600.0),
+                True,
+            ),
+            ifc.Param(
+                "autostart",
+                True,
+                "start the mission at once; false: wait for a call to /sim/start",
+                read_only=True,
+            ),
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
-        self.scenario = s
-        self.dt = s.planner.dt
-        self.steps = int(math.floor(s.max_time / self.dt + 1e-9))
+        self.clock = MissionClock.of(s)
+        self.dt = self.clock.dt
         self.plant = UnicyclePlant(s.uav.position, s.uav.velocity, initial_heading(s))
         seed = value("seed")
         self.noise = NoiseSource(s, s.seed if seed < 0 else seed)
@@ -105,10 +127,16 @@ class SimNode(Node):
         self.create_service(Trigger, "~/start", self.on_start)
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.ticker = None if not self.realtime else self.create_timer(self.dt, self.on_tick, clock=steady,
-                                                                       autostart=False)
-        self.watchdog = None if self.realtime else self.create_timer(WATCHDOG_PERIOD_S, self.on_watchdog,
-                                                                     clock=steady)
+        self.ticker = (
+            None
+            if not self.realtime
+            else self.create_timer(self.dt, self.on_tick, clock=steady, autostart=False)
+        )
+        self.watchdog = (
+            None
+            if self.realtime
+            else self.create_timer(WATCHDOG_PERIOD_S, self.on_watchdog, clock=steady)
+        )
         self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
                                f"{'real time' if self.realtime else 'lockstep'}")
         if value("autostart"):
@@ -118,7 +146,9 @@ class SimNode(Node):
 
     def on_start(self, request, response):
         response.success = not self.started
-        response.message = "mission started" if response.success else "the mission has already started"
+        response.message = (
+            "mission started" if response.success else "the mission has already started"
+        )
         self.start()
         return response
 
@@ -151,7 +181,12 @@ class SimNode(Node):
         self.advance(SAFE_COMMAND if u is None else u, late=u is None)
 
     def on_watchdog(self) -> None:
-        if self.started and not self.ended and self.k > 0 and time.monotonic() - self.waiting_since > self.step_timeout:
+        if (
+            self.started
+            and not self.ended
+            and self.k > 0
+            and time.monotonic() - self.waiting_since > self.step_timeout
+        ):
             self.advance(SAFE_COMMAND, late=True)
 
     # --- the step -------------------------------------------------------------------------
@@ -160,9 +195,9 @@ class SimNode(Node):
         return self.t0_ns + ifc.step_ns(self.k if k is None else k, self.dt)
 
     def advance(self, u: np.ndarray, late: bool) -> None:
-        """Fly the step k -> k + 1 with command u (2,) m/s^2 plus the disturbance, and publish step k + 1."""
+        """Fly step k -> k + 1 with command u (2,) m/s^2 plus the disturbance; publish k + 1."""
         stamp = self.stamp()
-        w = self.noise.disturbance() * (self.scenario.noise.process_std > 0)
+        w = self.clock.gate(self.noise.disturbance())
         self.pub_applied.publish(_accel(stamp, u))
         self.pub_disturbance.publish(_accel(stamp, w))
         if late or self.silent:
@@ -172,21 +207,20 @@ class SimNode(Node):
         self.publish_step(self.plant.position + self.noise.measurement())
 
     def publish_step(self, fix: np.ndarray | None) -> None:
-        s = self.scenario
         stamp = self.stamp()
-        t = round(self.k * self.dt, 9)
+        t = self.clock.time(self.k)
         if not self.realtime:
             self.pub_clock.publish(ClockMsg(clock=ifc.to_stamp(stamp)))
         self.pub_odom.publish(self.odometry(stamp))
         if fix is not None:
             self.pub_fix.publish(PointStamped(header=ifc.header(stamp), point=_point(fix)))
-        state, text = MissionStatus.RUNNING, ""
-        if np.linalg.norm(self.plant.position - s.target.position) <= s.target.radius:
-            state, text = MissionStatus.REACHED_TARGET, "reached_target"
-        elif self.k >= self.steps:
-            state, text = MissionStatus.TIMEOUT, "max_time"
-        self.pub_mission.publish(MissionStatus(header=ifc.header(stamp), state=state, time_s=t, step=self.k,
-                                               message=text))
+        text = self.clock.end(self.k, self.plant.position) or ""
+        state = END_STATES[text]
+        self.pub_mission.publish(
+            MissionStatus(
+                header=ifc.header(stamp), state=state, time_s=t, step=self.k, message=text
+            )
+        )
         if state != MissionStatus.RUNNING:
             self.ended = True
             self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
@@ -202,23 +236,37 @@ class SimNode(Node):
         return msg
 
     def report(self, late: bool) -> None:
-        """Log and diagnose every step flown on the safe command, and the first one in time again."""
+        """Log and diagnose each step flown on the safe command, and the first in time again."""
         if late:
             self.silent += 1
-            text = (f"no command for step {self.k} (t = {round(self.k * self.dt, 9)} s) in time: flying it on the safe "
-                    f"command, zero acceleration ({self.silent} step{'s' * (self.silent > 1)} in a row)")
-            if self.silent < SILENT_STEPS_ERROR:  # one logging call site per severity (rclpy requires it)
+            text = (
+                f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: "
+                "flying it on the safe command, zero acceleration "
+                f"({self.silent} step{'s' * (self.silent > 1)} in a row)"
+            )
+            # one logging call site per severity (rclpy requires it)
+            if self.silent < SILENT_STEPS_ERROR:
                 level = DiagnosticStatus.WARN
                 self.get_logger().warning(text)
             else:
                 level = DiagnosticStatus.ERROR
                 self.get_logger().error(text)
         else:
-            level, text = DiagnosticStatus.OK, f"commands arriving in time again from step {self.k}"
-            self.get_logger().info(f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command")
+            level, text = (
+                DiagnosticStatus.OK,
+                f"commands arriving in time again from step {self.k}",
+            )
+            self.get_logger().info(
+                f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command"
+            )
             self.silent = 0
-        status = DiagnosticStatus(level=level, name="sim: commands", message=text, hardware_id="sim",
-                                  values=[KeyValue(key="step", value=str(self.k))])
+        status = DiagnosticStatus(
+            level=level,
+            name="sim: commands",
+            message=text,
+            hardware_id="sim",
+            values=[KeyValue(key="step", value=str(self.k))],
+        )
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 
 

@@ -49,11 +49,12 @@ DEFLECTION_DEFAULT_SIDE = 1
 #: A sample counts as a violation when it lies deeper than this inside a true range (m). With no
 #: buffer a correct planner rides a static platform's boundary exactly, and the unicycle plant
 #: differs from the planner's linear model by integration error, so "never enters a range" is
-#: judged with this tolerance (issue 2); min_clearance_m reports the exact value.
+#: judged with this tolerance; min_clearance_m reports the exact value.
 VIOLATION_TOLERANCE_M = 0.5
 
 #: Longest prediction horizon the planner node accepts as a parameter (steps). The thesis went to
-#: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects typos.
+#: N = 20; the dense QP grows as N^2 and the bench measures up to N = 30, so 200 only rejects
+#: typos.
 MAX_HORIZON = 200
 
 #: Estimation-error tightening (issue 9): every enemy constraint at prediction step k is moved out
@@ -80,7 +81,8 @@ SCP_MAX_SOLVES = 2
 #: first minimises the predicted entry of the nearest steps, then the target cost acts within it.
 KEEP_OUT_STEP_WEIGHT = 2.0
 #: ... and slack that reaches past a row's margins into the planning radius costs this many times
-#: more than slack on the margins (a pursuer's reach margin, estimation and disturbance tightening).
+#: more than slack on the margins (a pursuer's reach margin, estimation and disturbance
+#: tightening).
 KEEP_OUT_RANGE_WEIGHT = 1.0e3
 
 #: Escape rows (issue 9): the plan's end state must be one the UAV can coast on from for this long

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assumptions import DEFLECTION_DEFAULT_SIDE, SPEED_POLYGON_SIDES
+from .rules import DEFLECTION_TRIGGER_DEG
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,7 @@ class HalfPlane:
     offset: float
 
     def contains(self, p: np.ndarray, tol: float = 0.0) -> bool:
+        """Whether the point p (2,) m is in the half-plane, up to ``tol`` (m)."""
         return float(self.normal @ p) <= self.offset + tol
 
 
@@ -62,7 +64,7 @@ class EnemyConstraintBuilder:
     """
 
     deflection: float = 0.0
-    trigger: float = np.deg2rad(22.5)
+    trigger: float = np.deg2rad(DEFLECTION_TRIGGER_DEG)
     sides: dict[str, int] = field(default_factory=dict)
 
     def angle(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray) -> float:

@@ -10,7 +10,7 @@ input (unreadable, not UTF-8, not YAML, any YAML document) raises anything else.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -18,14 +18,16 @@ import numpy as np
 import yaml
 
 from .assumptions import DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA
-
-MODES = ("nominal", "closed_loop", "minmax")
-#: planner.constraints: the enemy half-planes along the plan with predicted pursuers (issue 9),
-#: or the thesis's tangent at the current position held over the horizon (5.14-5.16).
-CONSTRAINT_CONSTRUCTIONS = ("along_plan", "thesis")
-#: planner.on_infeasible: when no plan keeps out, fly the least-exposed one (issue 9), or relax
-#: and push through towards the target as the thesis does.
-INFEASIBLE_POLICIES = ("keep_out", "push_through")
+from .rules import (
+    CONSTRAINT_CONSTRUCTIONS,
+    DEFLECTION,
+    DEFLECTION_TRIGGER_DEG,
+    INFEASIBLE_POLICIES,
+    MODES,
+    NONNEGATIVE,
+    POSITIVE,
+    TRIGGER,
+)
 
 
 class ScenarioError(ValueError):
@@ -62,6 +64,8 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class UavConfig:
+    """The UAV at t = 0 and its limits."""
+
     position: np.ndarray  # (2,) m
     velocity: np.ndarray  # (2,) m/s
     speed_max: float  # m/s
@@ -70,12 +74,16 @@ class UavConfig:
 
 @dataclass(frozen=True)
 class Target:
+    """The target disc."""
+
     position: np.ndarray  # (2,) m
     radius: float  # m
 
 
 @dataclass(frozen=True)
 class EnemyConfig:
+    """One defence platform as the scenario file gives it."""
+
     id: str
     position: np.ndarray  # (2,) m
     range: float  # effective firing range r_e, m
@@ -87,6 +95,8 @@ class EnemyConfig:
 
 @dataclass(frozen=True)
 class Noise:
+    """Process disturbance and measurement noise levels."""
+
     process_std: float  # m/s^2 per axis
     process_bound: float  # clip bound, 0 = unbounded
     measurement_std: float  # m
@@ -94,6 +104,8 @@ class Noise:
 
 @dataclass(frozen=True)
 class Scenario:
+    """A whole mission: planner settings, UAV, target, defences, noise, seed, time limit (s)."""
+
     name: str
     source: str
     planner: PlannerConfig
@@ -112,9 +124,6 @@ class Scenario:
         b = self.planner.disturbance_bound
         return self.noise.process_bound if b is None else b
 
-    def with_planner(self, **changes: Any) -> "Scenario":
-        """A copy with planner fields replaced (e.g. ``mode``, ``horizon``)."""
-        return replace(self, planner=replace(self.planner, **changes))
 
 
 # --- validation helpers ------------------------------------------------------------------
@@ -213,8 +222,8 @@ class _Checker:
         return tuple(float(r) for r in v)
 
 
-_POSITIVE = dict(check=lambda v: v > 0, expected="a finite number > 0")
-_NONNEG = dict(check=lambda v: v >= 0, expected="a finite number >= 0")
+_POSITIVE = dict(check=POSITIVE.holds, expected=POSITIVE.expected)
+_NONNEG = dict(check=NONNEGATIVE.holds, expected=NONNEGATIVE.expected)
 
 
 def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
@@ -238,9 +247,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         q=c.number(p, "q", "planner.q", **_POSITIVE),
         r=c.number(p, "r", "planner.r", **_POSITIVE),
         deflection_deg=c.number(p, "deflection_deg", "planner.deflection_deg",
-                                lambda v: 0 <= v < 90, "degrees in [0, 90)", 0.0),
+                                DEFLECTION.holds, DEFLECTION.expected, 0.0),
         deflection_trigger_deg=c.number(p, "deflection_trigger_deg", "planner.deflection_trigger_deg",
-                                        lambda v: 0 <= v <= 180, "degrees in [0, 180]", 22.5),
+                                        TRIGGER.holds, TRIGGER.expected, DEFLECTION_TRIGGER_DEG),
         disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
                            if "disturbance_bound" in p else None),
         estimation_kappa=c.number(p, "estimation_kappa", "planner.estimation_kappa", **_NONNEG,
@@ -280,8 +289,11 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
 
 
 def _parse_enemies(c: _Checker, raw: Any, n_layers: int | None) -> tuple[EnemyConfig, ...]:
-    """The platforms; ``n_layers`` is None when defence_layers is missing or 0 when it is invalid,
-    and then layer indices are only type-checked (their range cannot be judged)."""
+    """The platforms of the scenario.
+
+    ``n_layers`` is None when defence_layers is missing or 0 when it is invalid, and then layer
+    indices are only type-checked (their range cannot be judged).
+    """
     if raw is None:
         return ()
     if not isinstance(raw, list):

@@ -12,17 +12,52 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..assumptions import (DEFAULT_PURSUIT_GAIN, ESCAPE_TIME_S, ESTIMATION_KAPPA, KEEP_OUT_RANGE_WEIGHT,
-                           KEEP_OUT_STEP_WEIGHT, SCP_MAX_SOLVES, SCP_TOLERANCE_M)
+from ..assumptions import (
+    DEFAULT_PURSUIT_GAIN,
+    ESCAPE_TIME_S,
+    ESTIMATION_KAPPA,
+    KEEP_OUT_RANGE_WEIGHT,
+    KEEP_OUT_STEP_WEIGHT,
+    SCP_MAX_SOLVES,
+    SCP_TOLERANCE_M,
+)
 from ..constraints import EnemyConstraintBuilder, accel_box, along_plan_normals, speed_polygon
-from ..model import (NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, open_loop_predictions,
-                     riccati)
-from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, Scenario
+from ..model import (
+    NU,
+    NX,
+    POS,
+    UPREV,
+    VEL,
+    ExtendedModel,
+    Predictions,
+    extended_model,
+    open_loop_predictions,
+    riccati,
+)
+from ..rules import (
+    CONSTRAINT_CONSTRUCTIONS,
+    DEFLECTION,
+    DEFLECTION_TRIGGER_DEG,
+    HORIZON,
+    INFEASIBLE_POLICIES,
+    MINMAX_METHODS,
+    NONNEGATIVE,
+    POSITIVE,
+    PROPAGATIONS,
+    TRIGGER,
+    Rule,
+    one_of,
+)
+from ..scenario import Scenario
 from .enemy_motion import predict_platforms
 from .escape import best_escape
 from .qp import QP_SOLVERS, QpResult, QpWorkspace, solve_qp
 
 log = logging.getLogger(__name__)
+
+
+def _point(v) -> bool:
+    return np.shape(v) == (2,) and bool(np.all(np.isfinite(v)))
 
 
 @dataclass(frozen=True)
@@ -41,7 +76,7 @@ class PlannerSetup:
     accel_max: float
     target: np.ndarray
     deflection_deg: float = 0.0
-    deflection_trigger_deg: float = 22.5
+    deflection_trigger_deg: float = DEFLECTION_TRIGGER_DEG
     disturbance_bound: float = 0.0
     solver: str = "daqp"
     minmax_method: str = "tau_qp"  # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
@@ -52,33 +87,20 @@ class PlannerSetup:
     scp_max_solves: int = SCP_MAX_SOLVES  # solves per step of the along-plan linearisation
 
     def __post_init__(self):
-        if self.horizon < 1:
-            raise ValueError(f"horizon: expected an integer >= 1, got {self.horizon}")
-        if self.solver not in QP_SOLVERS:
-            raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
-        if self.minmax_method not in ("sdp", "tau_qp"):
-            raise ValueError(f"minmax_method: expected sdp or tau_qp, got {self.minmax_method!r}")
-        if self.propagation not in ("closed_loop", "open_loop"):
-            raise ValueError(f"propagation: expected closed_loop or open_loop, got {self.propagation!r}")
-        if self.constraints not in CONSTRAINT_CONSTRUCTIONS:
-            raise ValueError(f"constraints: expected one of {', '.join(CONSTRAINT_CONSTRUCTIONS)}, "
-                             f"got {self.constraints!r}")
-        if self.on_infeasible not in INFEASIBLE_POLICIES:
-            raise ValueError(f"on_infeasible: expected one of {', '.join(INFEASIBLE_POLICIES)}, "
-                             f"got {self.on_infeasible!r}")
-        if not isinstance(self.scp_max_solves, int) or self.scp_max_solves < 1:
-            raise ValueError(f"scp_max_solves: expected an integer >= 1, got {self.scp_max_solves!r}")
-        if not np.isfinite(self.estimation_kappa) or self.estimation_kappa < 0:
-            raise ValueError(f"estimation_kappa: expected a finite number >= 0, got {self.estimation_kappa!r}")
-        for name in ("dt", "q", "r", "speed_max", "accel_max"):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
-                raise ValueError(f"{name}: expected a finite number > 0, got {v!r}")
-        if not np.isfinite(self.disturbance_bound) or self.disturbance_bound < 0:
-            raise ValueError(f"disturbance_bound: expected a finite number >= 0, got {self.disturbance_bound!r}")
+        """Check every field against its rule (:data:`FIELD_RULES`); raise ValueError naming it."""
+        for name in FIELD_RULES:
+            reason = self.problem(name, getattr(self, name))
+            if reason:
+                raise ValueError(f"{name}: {reason}")
+
+    @staticmethod
+    def problem(name: str, value) -> str | None:
+        """Why ``value`` is not valid for the field ``name`` (``expected ..., got ...``), or None."""
+        return FIELD_RULES[name].reason(value)
 
     @classmethod
     def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
+        """The set-up of scenario ``s``, with ``overrides`` (None values ignored) replacing fields."""
         p = s.planner
         fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
                       accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
@@ -87,6 +109,19 @@ class PlannerSetup:
                       constraints=p.constraints, on_infeasible=p.on_infeasible)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
+
+
+#: The rule of each PlannerSetup field.
+FIELD_RULES: dict[str, Rule] = {
+    "dt": POSITIVE, "horizon": HORIZON, "q": POSITIVE, "r": POSITIVE, "speed_max": POSITIVE,
+    "accel_max": POSITIVE, "target": Rule("two finite numbers (m)", _point),
+    "deflection_deg": DEFLECTION, "deflection_trigger_deg": TRIGGER,
+    "disturbance_bound": NONNEGATIVE, "solver": one_of(QP_SOLVERS),
+    "minmax_method": one_of(MINMAX_METHODS), "propagation": one_of(PROPAGATIONS),
+    "estimation_kappa": NONNEGATIVE, "constraints": one_of(CONSTRAINT_CONSTRUCTIONS),
+    "on_infeasible": one_of(INFEASIBLE_POLICIES),
+    "scp_max_solves": Rule("an integer >= 1", lambda v: isinstance(v, int) and v >= 1),
+}
 
 
 @dataclass(frozen=True)
@@ -233,10 +268,12 @@ class MpcPlanner:
     # --- the step -----------------------------------------------------------------------
 
     def reference_path(self, x: np.ndarray) -> np.ndarray:
-        """The UAV positions p_1..p_N (N, 2) m about which ``along_plan`` linearises: the last
-        solved plan shifted to now (held at constant velocity past its end), or, without one or
+        """The UAV positions p_1..p_N (N, 2) m about which ``along_plan`` linearises.
+
+        The last solved plan shifted to now (held at constant velocity past its end), or, without one or
         when the UAV is more than SCP_TOLERANCE_M from where it predicted, the straight line at
-        the current velocity."""
+        the current velocity.
+        """
         if self._tail is not None:
             tail = self._tail_states(self._age)
             if np.hypot(*(tail[0, POS] - x[POS])) <= SCP_TOLERANCE_M:
@@ -245,8 +282,10 @@ class MpcPlanner:
 
     def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation],
                          ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Enemy half-planes a_jk . p_k <= c_jk on p_1..p_N: normals (nE, N, 2), offsets (nE, N) m,
-        and the reach margins (nE, N) m included in the offsets (what is not the range itself).
+        """Enemy half-planes a_jk . p_k <= c_jk on p_1..p_N, and their margins.
+
+        Returns normals (nE, N, 2), offsets (nE, N) m, and the reach margins (nE, N) m included
+        in the offsets (what is not the range itself).
 
         ``thesis``: one tangent per platform at the current position (5.14), held over the
         horizon, the platform held still and its half-plane shifted out by what it can reach
@@ -280,8 +319,9 @@ class MpcPlanner:
 
     def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
                    ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Enemy half-planes (:meth:`enemy_halfplanes`) as rows in v: A (m, 2N), b (m,), and each
-        row's margin (m,) m: how far its b lies inside the planning radius (reach, estimation and
+        """Enemy half-planes (:meth:`enemy_halfplanes`) as rows in v, with their margins.
+
+        Returns A (m, 2N), b (m,), and each row's margin (m,) m: how far its b lies inside the planning radius (reach, estimation and
         disturbance tightening; inf for the escape rows, which are no range at all).
 
         Each row is tightened by the disturbance (:meth:`tightening_rows`) and by the estimation
@@ -434,8 +474,7 @@ class MpcPlanner:
 
     def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray,
                        platforms: int, margins: np.ndarray) -> tuple[QpResult, float]:
-        """Safety first (issue 9): the plan that enters the enemy rows least, then the best one for
-        the target cost among those.
+        """Safety first (issue 9): the plan entering the enemy rows least, best for the target.
 
         Stage 1 minimises the slack s of the soft rows, row of step k weighted
         KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first, escape rows as step N), with no
@@ -489,8 +528,10 @@ class MpcPlanner:
         return res, cost
 
     def _tail_states(self, k: int) -> np.ndarray:
-        """States x_k..x_{k+N} (N+1, 6) of the last solved plan, k steps after it was made; past
-        its end the plan continues at its last velocity with zero input."""
+        """States x_k..x_{k+N} (N+1, 6) of the last solved plan, k steps after it was made.
+
+        Past its end the plan continues at its last velocity with zero input.
+        """
         N, dt = self.setup.horizon, self.setup.dt
         tail = self._tail
         last = tail[-1]

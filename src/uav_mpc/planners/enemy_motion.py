@@ -15,8 +15,14 @@ import numpy as np
 from ..assumptions import PURSUIT_MARGIN_TIME_S
 
 
-def predict_platforms(positions: np.ndarray, reach_speeds: np.ndarray, threat_speeds: np.ndarray,
-                      gains: np.ndarray, uav_path: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def predict_platforms(
+    positions: np.ndarray,
+    reach_speeds: np.ndarray,
+    threat_speeds: np.ndarray,
+    gains: np.ndarray,
+    uav_path: np.ndarray,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Predicted centres and reach margins of nE platforms at prediction steps 1..N.
 
     Parameters
@@ -43,5 +49,7 @@ def predict_platforms(positions: np.ndarray, reach_speeds: np.ndarray, threat_sp
         c = c + dt * v * scale[:, None]
         centres[:, k] = c
     t = dt * np.arange(1, N + 1)
-    margins = np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
+    margins = (
+        np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
+    )
     return centres, margins
