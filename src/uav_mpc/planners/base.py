@@ -477,14 +477,16 @@ class MpcPlanner:
         """Safety first (issue 9): the plan entering the enemy rows least, best for the target.
 
         Stage 1 minimises the slack s of the soft rows, row of step k weighted
-        KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first, escape rows as step N), with no
+        KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first, escape rows as step 1: braking
+        in front of a pursuer is no way out), with no
         target cost (a 1e-6 regularisation on v); slack past a row's margins, into the planning
         radius itself, costs KEEP_OUT_RANGE_WEIGHT times more (so a pursuer's reach margin gives
         way before any range). Stage 2 is the mode's own problem with the rows moved out by s.
         """
         N = self.setup.horizon
-        weights = np.concatenate([np.tile(KEEP_OUT_STEP_WEIGHT ** (N - 1 - np.arange(N)), platforms),
-                                  np.ones(int(soft.sum()) - platforms * N)])
+        step = KEEP_OUT_STEP_WEIGHT ** (N - 1 - np.arange(N))
+        escape = np.full(int(soft.sum()) - platforms * N, step[0])  # as dear as the first step
+        weights = np.concatenate([np.tile(step, platforms), escape])
         ranged = np.isfinite(margins)
         A2 = np.vstack([A, A[soft][ranged]])  # the same rows moved out by their margins
         b2 = np.concatenate([b, b[soft][ranged] + margins[ranged]])
