@@ -1,6 +1,6 @@
-"""Random, solvable mission layouts that nobody tuned the planners for (issue 9).
+"""Random, solvable mission layouts that nobody tuned the planners for.
 
-A layout is a full :class:`~uav_mpc.scenario.Scenario`. Each one draws, as issue 9 asks:
+A layout is a full :class:`~uav_mpc.scenario.Scenario`. Each one draws:
 
 - a target and a start 2.5-3.5 km apart (the UAV at 20 m/s towards the target, 60 m/s top speed);
 - three defence layers around the target (outer, middle, inner radius as fractions of that
@@ -38,14 +38,14 @@ class LayoutKind:
     packed_gap: float  # that platform's gap is drawn in [corridor, corridor + packed_gap]
 
 
-#: The two kinds of issue 9 (corridor and pursuer speed limits as the issue states them).
+#: The two kinds of layout: corridor width (m) and pursuer speed limits (m/s).
 KINDS = {
     "moderate": LayoutKind(corridor=250.0, pursuer_speed_max=25.0, packed=0.3, packed_gap=250.0),
     "dense": LayoutKind(corridor=120.0, pursuer_speed_max=35.0, packed=0.7, packed_gap=120.0),
 }
 LAYOUT_KINDS = (*KINDS, "mixed")
 
-UAV_SPEED_MAX = 60.0  # m/s (issue 9: pursuers at 10-35 m/s against the UAV's 60 m/s)
+UAV_SPEED_MAX = 60.0  # m/s (pursuers fly 10-35 m/s against the UAV's 60 m/s)
 UAV_START_SPEED = 20.0  # m/s towards the target, as thesis-7.1
 UAV_ACCEL_MAX = 20.0  # m/s^2 per axis, as thesis-7.1
 START_DISTANCE = (2500.0, 3500.0)  # m, start to target
@@ -147,10 +147,10 @@ def _place_platforms(
     bearing: float,
     distance: float,
 ) -> list[tuple[np.ndarray, float, float]]:
-    """``n`` discs (centre (2,) m, range m, buffer m), corridors apart.
+    """``n`` discs (centre (2,) m, range m, buffer m), a corridor between every two.
 
-    A corridor separates every two and surrounds start and target. Rejection sampling; a packed
-    disc is drawn next to a placed one.
+    Corridors also keep start and target clear. Rejection sampling; a packed disc is drawn
+    next to a placed one.
     """
     discs: list[tuple[np.ndarray, float, float]] = []
     for _ in range(PLACEMENT_TRIES):
@@ -191,3 +191,9 @@ def draw_layouts(count: int, seed: int, kind: str = "moderate") -> list[Scenario
 def write_layouts(layouts: list[Scenario], folder: str | Path) -> list[Path]:
     """Each layout as ``folder/<name>.yaml``, a scenario file `uav-mpc simulate` flies."""
     return [write_scenario(s, Path(folder) / f"{s.name}.yaml") for s in layouts]
+
+
+def layout_kind(s: Scenario) -> str:
+    """The kind (moderate | dense) a drawn layout was drawn as; "" for another scenario."""
+    prefix = "uav_mpc.layouts, kind "
+    return s.source[len(prefix) :] if s.source.startswith(prefix) else ""
