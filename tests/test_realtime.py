@@ -31,8 +31,11 @@ def mission(scenario):
 
 def test_at_the_deadline_minmax_returns_a_valid_bound_and_says_so(mission):
     s, states = mission
-    late = make_planner("minmax", PlannerSetup.from_scenario(s, time_budget=1e-9))
-    exact = make_planner("minmax", PlannerSetup.from_scenario(s, minmax_method="sdp"))
+    # One linearisation for both (the bound is compared on the same problem), the reference
+    # exact whatever the machine's load.
+    thesis = PlannerSetup.from_scenario(s, constraints="thesis")
+    late = make_planner("minmax", replace(thesis, time_budget=1e-9))
+    exact = make_planner("minmax", replace(thesis, minmax_method="sdp", time_budget=60.0))
     for st in states:
         a, b = late.plan(*st), exact.plan(*st)
         assert a.status == "deadline" and b.status == "optimal"
@@ -42,8 +45,9 @@ def test_at_the_deadline_minmax_returns_a_valid_bound_and_says_so(mission):
 
 def test_the_certificate_is_below_the_sdp_optimum_and_the_bound_above_it(mission):
     s, states = mission
-    fast = make_planner("minmax", PlannerSetup.from_scenario(s))
-    exact = make_planner("minmax", PlannerSetup.from_scenario(s, minmax_method="sdp"))
+    thesis = PlannerSetup.from_scenario(s, constraints="thesis")
+    fast = make_planner("minmax", thesis)
+    exact = make_planner("minmax", replace(thesis, minmax_method="sdp", time_budget=60.0))
     tq = fast._tau_qp
     for x, enemies in states:
         A, b, _ = fast.constraints(x, enemies)
@@ -100,7 +104,7 @@ def test_platforms_out_of_reach_add_no_row_and_leave_the_plan_unchanged(mission,
 
 def test_a_platform_within_reach_only_at_the_end_of_the_horizon_keeps_those_rows(scenario):
     s = scenario("thesis-7.1")
-    setup = PlannerSetup.from_scenario(s)
+    setup = PlannerSetup.from_scenario(s, constraints="thesis")
     planner = make_planner("nominal", setup)
     x = np.array([0.0, 0.0, 30.0, 0.0, 0.0, 0.0])
     D = reach_distances(x[2:4], setup.speed_max, setup.dt, setup.horizon)
@@ -108,6 +112,8 @@ def test_a_platform_within_reach_only_at_the_end_of_the_horizon_keeps_those_rows
     e = EnemyObservation("late", np.array([gap + 200.0, 0.0]), 200.0)
     rows = planner.constraints(x, [e])[2]
     assert rows == 1  # the last prediction step's row, and only that one
+    along = make_planner("nominal", replace(setup, constraints="along_plan"))
+    assert along.constraints(x, [e])[2] == setup.horizon  # along the plan: the platform whole
 
 
 def test_the_reach_bound_holds_for_every_plan(scenario):

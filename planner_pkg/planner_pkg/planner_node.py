@@ -17,9 +17,9 @@ Which step to plan, restart gating and staleness are the core's uav_mpc.schedule
 Stale inputs: time here is the stamps' ROS time, and "now" is the newest step the simulator
 announced (the newest estimate or platforms without a simulator). When the newest estimate or
 enemy picture is more than two sample periods older than now, the planner publishes for now
-the library's fallback (MpcPlanner.fallback: the clamped K_cl feedback) from the newest
-estimate predicted to now with the commands applied since (A.1), status ``fallback``, and a
-diagnostics ERROR naming what is stale; with no estimate at all it publishes only the error
+the library's fallback (MpcPlanner.fallback: the last plan's tail, K_cl on the deviation) from
+the newest estimate predicted to now with the commands applied since (A.1), status ``fallback``,
+and a diagnostics ERROR naming what is stale; with no estimate at all it publishes only the error
 (the simulator flies the step on its safe command). In lockstep ROS time stands still while
 the simulator waits for a command, so a missing estimate first costs two steps flown on the
 simulator's safe command (each after its step_timeout); the stale check then runs on a wall
@@ -143,6 +143,7 @@ class PlannerNode(Node):
         # messages published before this (wall time) are the mission's past
         self.started_ns = time.time_ns()
         self.inputs = InputScheduler(p.dt)
+        self.planned: int | None = None  # stamp of the last plan() (the fallback flies its tail)
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.stale: list[str] = []  # what was stale at the last step
@@ -219,6 +220,7 @@ class PlannerNode(Node):
                 f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning"
             )
             self.stale, self.reported = [], None
+        self.planned = stamp
         self.publish(stamp, self.planner.plan(x, enemies))
 
     def check_stale(self) -> None:
@@ -235,7 +237,7 @@ class PlannerNode(Node):
             for name in stale.names
         )
         text = f"no fresh {what} at t = {self.time(t)} s: " + (
-            "fallback (clamped K_cl feedback)"
+            "fallback (the last plan's tail)"
             if x is not None
             else "no estimate to fall back from"
         )
@@ -243,7 +245,9 @@ class PlannerNode(Node):
             self.get_logger().error(text)
         self.stale = stale.names
         if x is not None:
-            self.publish(t, self.planner.fallback(x), stale=True)
+            dt_ns = ifc.step_ns(1, self.scenario.planner.dt)
+            since = None if self.planned is None else round((t - self.planned) / dt_ns)
+            self.publish(t, self.planner.fallback(x, since), stale=True)
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR,
             name="planner",

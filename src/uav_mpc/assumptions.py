@@ -67,3 +67,41 @@ TIME_BUDGET_FRACTION = 0.5
 #: Share of the time budget kept back after the robust planner's last iteration, for extracting
 #: the plan and the checks that follow: its iterations stop at (1 - this) of the budget.
 TIME_BUDGET_RESERVE = 0.1
+
+#: Estimation-error tightening (issue 9): every enemy constraint at prediction step k is moved out
+#: by kappa sqrt(n' Sigma_pp,k n), Sigma_pp,k the position block of the Kalman covariance carried
+#: to step k by the planner's own prediction (Te P Te'). kappa = 3 covers 99.7 % of a Gaussian
+#: error along the normal; a scenario may set planner.estimation_kappa.
+ESTIMATION_KAPPA = 3.0
+
+#: Pursuer prediction (issue 9): an active pursuer is predicted over the horizon with its pursuit
+#: law against the UAV's reference path; what the model cannot know (the next plan differs from
+#: the reference, the law's gain is a guess) is covered by a reach margin growing at its speed
+#: limit for this long (s) and then held: at 35 m/s at most 35 m.
+PURSUIT_MARGIN_TIME_S = 2.0
+
+#: Constraints along the plan (issue 9): each platform's half-plane at step k is the tangent at
+#: the reference path's point k (the previous plan, shifted). A solution that moved further than
+#: this (m) from its reference is re-linearised and solved again, at most SCP_MAX_SOLVES solves per
+#: step in all (every iterate is safe: a tangent half-plane lies outside the disc).
+SCP_TOLERANCE_M = 10.0
+SCP_MAX_SOLVES = 2
+
+#: Keep-out policy (issue 9): when the hard problem has no solution, the slack of enemy row k
+#: (prediction step k = 1..N) is weighted KEEP_OUT_STEP_WEIGHT^(N - k): the least-exposed plan
+#: first minimises the predicted entry of the nearest steps, then the target cost acts within it.
+KEEP_OUT_STEP_WEIGHT = 2.0
+#: ... and slack that reaches past a row's margins into the planning radius costs this many times
+#: more than slack on the margins (a pursuer's reach margin, estimation and disturbance
+#: tightening).
+KEEP_OUT_RANGE_WEIGHT = 1.0e3
+
+#: Escape rows (issue 9): the plan's end state must be one the UAV can coast on from for this long
+#: (s) without an active pursuer catching up: n . (p_N + T v_N) >= n . c_N + r + reach_speed T.
+#: T = 4 s is about the time the UAV needs (accel_max 20 m/s^2) to turn a full-speed closing
+#: speed around, so the next plans can still turn away instead of finding themselves cornered.
+ESCAPE_TIME_S = 4.0
+
+#: Headings of the escape manoeuvres tried when the plan's linearisation has no safe solution
+#: (planners/escape.py): 16, every 22.5 deg, one QP more whatever the number.
+ESCAPE_HEADINGS = 16

@@ -127,9 +127,9 @@ class _Recorder:
     def __init__(self, planner):
         self.planner, self.name, self.calls = planner, planner.name, []
 
-    def plan(self, x, enemies):
-        self.calls.append((np.array(x, float), list(enemies)))
-        return self.planner.plan(x, enemies)
+    def plan(self, x, enemies, covariance=None):
+        self.calls.append((np.array(x, float), list(enemies)))  # replayed without the covariance
+        return self.planner.plan(x, enemies, covariance)
 
 
 def record_states(scenario: Scenario, count: int = 75) -> list[State]:

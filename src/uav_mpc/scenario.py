@@ -17,8 +17,17 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from .assumptions import DEFAULT_PURSUIT_GAIN
-from .rules import DEFLECTION, DEFLECTION_TRIGGER_DEG, MODES, NONNEGATIVE, POSITIVE, TRIGGER
+from .assumptions import DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA
+from .rules import (
+    CONSTRAINT_CONSTRUCTIONS,
+    DEFLECTION,
+    DEFLECTION_TRIGGER_DEG,
+    INFEASIBLE_POLICIES,
+    MODES,
+    NONNEGATIVE,
+    POSITIVE,
+    TRIGGER,
+)
 
 
 class ScenarioError(ValueError):
@@ -49,6 +58,9 @@ class PlannerConfig:
     deflection_trigger_deg: float
     disturbance_bound: float | None = None  # m/s^2 per axis; None: noise.process_bound
     time_budget: float | None = None  # s per planning step; None: assumptions.TIME_BUDGET_FRACTION dt
+    estimation_kappa: float = ESTIMATION_KAPPA  # estimation-error tightening, standard deviations
+    constraints: str = "along_plan"  # CONSTRAINT_CONSTRUCTIONS
+    on_infeasible: str = "keep_out"  # INFEASIBLE_POLICIES
 
 
 @dataclass(frozen=True)
@@ -227,7 +239,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies", "noise", "max_time"},
                     {"source", "seed"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
-                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget"})
+                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget",
+                   "estimation_kappa", "constraints", "on_infeasible"})
     planner = PlannerConfig(
         mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
         horizon=c.integer(p, "horizon", "planner.horizon", 1),
@@ -242,6 +255,10 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                            if "disturbance_bound" in p else None),
         time_budget=(c.number(p, "time_budget", "planner.time_budget", **_POSITIVE)
                      if "time_budget" in p else None),
+        estimation_kappa=c.number(p, "estimation_kappa", "planner.estimation_kappa", **_NONNEG,
+                                  default=ESTIMATION_KAPPA),
+        constraints=c.string(p, "constraints", "planner.constraints", CONSTRAINT_CONSTRUCTIONS) or "along_plan",
+        on_infeasible=c.string(p, "on_infeasible", "planner.on_infeasible", INFEASIBLE_POLICIES) or "keep_out",
     )
     u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),
@@ -355,6 +372,7 @@ def scenario_dict(s: Scenario) -> dict:
         planner["disturbance_bound"] = p.disturbance_bound
     if p.time_budget is not None:
         planner["time_budget"] = p.time_budget
+    planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints, on_infeasible=p.on_infeasible)
     return dict(
         name=s.name, source=s.source, planner=planner,
         uav=dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),

@@ -29,9 +29,13 @@ def reach_distances(velocity: np.ndarray, speed_max: float, dt: float, horizon: 
 
 def reachable_rows(normals: np.ndarray, bounds: np.ndarray, position: np.ndarray,
                    reach: np.ndarray) -> np.ndarray:
-    """Mask (nE, N) of the rows n_j . p_k <= bounds[j, k] the UAV at ``position`` (2,) can touch.
+    """Mask (nE, N) of the rows n_jk . p_k <= bounds[j, k] the UAV at ``position`` (2,) can touch.
 
-    normals (nE, 2) unit; bounds (nE, N) m, the right-hand sides with every shift and
+    normals (nE, 2) unit, one per platform, or (nE, N, 2), one per platform and step (the
+    along-plan half-planes); bounds (nE, N) m, the right-hand sides with every shift and
     tightening applied; reach (N,) from :func:`reach_distances`.
     """
-    return (normals @ position)[:, None] + reach[None, :] > bounds - SCREEN_MARGIN_M
+    projection = normals @ position
+    if projection.ndim == 1:
+        projection = projection[:, None]
+    return projection + reach[None, :] > bounds - SCREEN_MARGIN_M
