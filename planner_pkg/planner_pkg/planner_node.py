@@ -22,9 +22,9 @@ Which step to plan, restart gating and staleness are the core's uav_mpc.schedule
 Stale inputs: time here is the stamps' ROS time, and "now" is the newest step the simulator
 announced (the newest estimate or platforms without a simulator). When the newest estimate or
 enemy picture is more than two sample periods older than now, the planner publishes for now
-the library's fallback (MpcPlanner.fallback: the clamped K_cl feedback) from the newest
-estimate predicted to now with the commands applied since (A.1), status ``fallback``, and a
-diagnostics ERROR naming what is stale; with no estimate at all it publishes only the error
+the library's fallback (MpcPlanner.fallback: the last plan's tail, K_cl on the deviation) from
+the newest estimate predicted to now with the commands applied since (A.1), status ``fallback``,
+and a diagnostics ERROR naming what is stale; with no estimate at all it publishes only the error
 (the simulator flies the step on its safe command). In lockstep ROS time stands still while
 the simulator waits for a command, so a missing estimate first costs two steps flown on the
 simulator's safe command (each after its step_timeout); the stale check then runs on a wall
@@ -52,15 +52,16 @@ rebuilt then (its deflection sides start afresh). The numeric parameters default
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
 
-Bounded inputs (issue 12): each input is a guarded subscription (uav_mpc_ros.guarded) that takes
+Bounded inputs: each input is a guarded subscription (uav_mpc_ros.guarded) that takes
 only the messages of its node (``source_sim``, ``source_estimator``, ``source_enemy``), at most
 ``max_message_bytes`` each and ``max_input_rate`` per second; at most ``max_pending`` messages
 per input wait in the scheduler (the one stamped farthest ahead is dropped); an enemy picture of
 more than ``max_platforms`` keeps the nearest to the estimate. Every drop is counted and
 reported as a diagnostics WARN naming the topic and the limit (at most once a second).
 
-BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
-OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
+BLAS runs single-threaded in this process (``uav_mpc.threads.pin_blas``, whoever starts it), as
+every planner's solves do anyway: multi-threaded OpenBLAS took the minmax step's p95 from 7.6 ms
+to 176 ms on a 2-core machine.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from threadpoolctl import threadpool_info, threadpool_limits
+from threadpoolctl import threadpool_info
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -87,6 +88,7 @@ from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, m
 from uav_mpc.rules import MODE, MODES
 from uav_mpc.scenario import Scenario
 from uav_mpc.scheduler import InputScheduler
+from uav_mpc.threads import pin_blas
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
 from uav_mpc_ros.guarded import Guard, guard_params
@@ -95,7 +97,8 @@ from uav_mpc_ros.mission_scenario import ScenarioSource
 from .goals import GoalServer
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
-LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
+LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
+         "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
 PENDING = "beyond the waiting limit"
 
@@ -169,6 +172,7 @@ class PlannerNode(Node):
         self.started_ns = time.time_ns()
         self.inputs = InputScheduler(p.dt, self.get_parameter("max_pending").value)
         self.max_platforms = self.get_parameter("max_platforms").value
+        self.planned: int | None = None  # stamp of the last plan() (the fallback flies its tail)
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.stale: list[str] = []  # what was stale at the last step
@@ -299,6 +303,7 @@ class PlannerNode(Node):
                 f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning"
             )
             self.stale, self.reported = [], None
+        self.planned = stamp
         plan = self.planner.plan(x, enemies, covariance=self.inputs.covariances.get(stamp))
         self.publish(stamp, plan, x[:2])
 
@@ -316,7 +321,7 @@ class PlannerNode(Node):
             for name in stale.names
         )
         text = f"no fresh {what} at t = {self.time(t)} s: " + (
-            "fallback (clamped K_cl feedback)"
+            "fallback (the last plan's tail)"
             if x is not None
             else "no estimate to fall back from"
         )
@@ -324,7 +329,9 @@ class PlannerNode(Node):
             self.get_logger().error(text)
         self.stale = stale.names
         if x is not None:
-            self.publish(t, self.planner.fallback(x), x[:2], stale=True)
+            dt_ns = ifc.step_ns(1, self.scenario.planner.dt)
+            since = None if self.planned is None else round((t - self.planned) / dt_ns)
+            self.publish(t, self.planner.fallback(x, since), x[:2], stale=True)
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR,
             name="planner",
@@ -465,7 +472,7 @@ def _pose(p):
 
 
 def main() -> None:
-    threadpool_limits(limits=1, user_api="blas")  # module docstring
+    pin_blas(1)  # module docstring
     raise SystemExit(ifc.run_node(PlannerNode))
 
 

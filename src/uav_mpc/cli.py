@@ -46,15 +46,24 @@ def positive_int(text: str) -> int:
     return v
 
 
-def positive_float(text: str) -> float:
-    """Argparse type: ``text`` as a finite number > 0."""
+def _finite_positive(text: str, noun: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+        v = float("nan")
     if not 0 < v < float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a finite {noun} > 0, got {text!r}")
     return v
+
+
+def positive_float(text: str) -> float:
+    """Argparse type: ``text`` as a finite number > 0."""
+    return _finite_positive(text, "number")
+
+
+def positive_seconds(text: str) -> float:
+    """Argparse type: ``text`` as a duration, a finite number of seconds > 0."""
+    return _finite_positive(text, "number of seconds")
 
 
 def mode_name(text: str) -> str:

@@ -77,6 +77,7 @@ class MissionLog:
     end_reason: str = ""
     rejected_commands: dict[str, int] = field(default_factory=dict)  # by reason (ROS stack)
     foreign_messages: dict[str, int] = field(default_factory=dict)  # by topic (ROS stack)
+    time_budget_ms: float | None = None  # the planner's budget per step, if known (late_steps)
     #: Keys a runner adds to the summary (the ROS launcher: its timing, uav_mpc_bringup).
     stack: dict = field(default_factory=dict)
 
@@ -107,7 +108,9 @@ def summarise(log: MissionLog) -> dict:
 
     ``min_clearance_m`` is the minimum over steps and platforms of distance minus true range;
     ``violation_steps`` counts steps deeper than VIOLATION_TOLERANCE_M inside any range;
-    ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback).
+    ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback);
+    ``deadline_steps`` those where minmax returned its best valid bound at the time budget;
+    ``late_steps`` those whose step took longer than the budget (None if the budget is unknown).
     ``rejected_commands`` counts the commands the simulator refused (``rejected_command_reasons``
     by reason), ``foreign_messages`` the messages on stack topics from outside the stack, by
     topic: both are zero for a headless mission.
@@ -131,6 +134,9 @@ def summarise(log: MissionLog) -> dict:
         "infeasible_steps": relaxed + fallback,
         "relaxed_steps": relaxed,
         "fallback_steps": fallback,
+        "deadline_steps": status.count("deadline"),
+        "late_steps": (None if log.time_budget_ms is None
+                       else int(np.count_nonzero(ms > log.time_budget_ms))),
         "solve_ms": {
             "median": float(np.median(ms)) if ms.size else None,
             "p95": float(np.percentile(ms, 95)) if ms.size else None,

@@ -3,10 +3,12 @@
 Each sample step k (t = k dt):
   1. record the true state at t; stop if the UAV is within ``target.radius`` of the target;
   2. the planner plans from the Kalman estimate (never the true state) against the platforms'
-     current positions (held static over its horizon, as in the thesis);
+     current positions (the planner predicts them over its horizon: planners/enemy_motion.py);
   3. the plant flies the command plus the clipped Gaussian disturbance for dt; the platforms
      move; the estimator predicts with the applied increment and fuses a noisy position fix.
-The run ends at the target or when t reaches ``max_time``.
+The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
+``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
+plan instead of pushing through, issue 9), else ``max_time``.
 """
 
 from __future__ import annotations
@@ -24,10 +26,16 @@ from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .plant import UnicyclePlant
 from .scenario import Scenario
 
+NO_SAFE_PATH = "no_safe_path"
+
 
 def observe(defences: DefenceSystem) -> list[EnemyObservation]:
-    """What the planner is told about the platforms: id, position, planning radius, reach speed."""
-    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed) for p in defences.platforms]
+    """What the planner is told about the platforms.
+
+    Id, position, planning radius, reach speed, pursuit gain and top speed.
+    """
+    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed, p.config.pursuit_gain,
+                             p.config.speed_max) for p in defences.platforms]
 
 
 def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:
@@ -80,17 +88,21 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     x0 = initial_state(scenario)
     estimator = StateEstimator(dt, x0, scenario.noise.process_std, scenario.noise.measurement_std)
     noise = NoiseSource(scenario, seed)
-    log = MissionLog(scenario.name, mode, seed, dt)
+    setup = getattr(planner, "setup", None)  # a wrapper (bench's recorder) may not say
+    log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=None if setup is None else 1e3 * setup.budget_s)
+    unsafe = False  # some step had no plan that kept out
     for k in range(clock.steps + 1):
         t = clock.time(k)
         p = plant.position
         log.enemies.extend(enemy_rows(t, defences))
         end = clock.end(k, p)
         if end:
+            end = NO_SAFE_PATH if end != REACHED_TARGET and unsafe else end
             log.reached_target, log.end_reason = end == REACHED_TARGET, end
             log.trajectory.append(TrajectoryRow(**_state(t, plant, estimator), mode=mode).as_dict())
             break
-        plan = planner.plan(estimator.x, observe(defences))
+        plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
+        unsafe = unsafe or plan.status == "relaxed"
         w = clock.gate(noise.disturbance())
         g = plan.v[:NU] if plan.v.size else np.zeros(2)
         log.trajectory.append(TrajectoryRow(

@@ -25,15 +25,28 @@ from .scenario import Scenario
 STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violation_steps",
                   "relaxed_steps", "fallback_steps", "end_reason", "solve_ms_p99",
                   "kind", "seed", "time_s", "steps", "solve_ms_median", "platforms", "pursuers",
-                  "dt", "horizon", "process_std", "measurement_std", "error")
+                  "dt", "horizon", "process_std", "measurement_std", "error", "deadline_steps",
+                  "late_steps")
 
 
 def stress_layouts(
-    count: int, seed: int, kind: str, max_time: float | None = None
+    count: int, seed: int, kind: str, max_time: float | None = None,
+    budget_fraction: float | None = None,
 ) -> list[Scenario]:
-    """:func:`~uav_mpc.layouts.draw_layouts`, with every mission cut at ``max_time`` s if given."""
+    """:func:`~uav_mpc.layouts.draw_layouts`, optionally cut and time-budgeted.
+
+    Every mission is cut at ``max_time`` s if given and, with ``budget_fraction``, gets a
+    planning time budget of that fraction of its dt.
+    """
     layouts = draw_layouts(count, seed, kind)
-    return [replace(s, max_time=max_time) for s in layouts] if max_time else layouts
+    if max_time:
+        layouts = [replace(s, max_time=max_time) for s in layouts]
+    if budget_fraction:
+        layouts = [
+            replace(s, planner=replace(s.planner, time_budget=budget_fraction * s.planner.dt))
+            for s in layouts
+        ]
+    return layouts
 
 
 def stress_row(layout: Scenario, row: dict) -> dict:

@@ -18,7 +18,7 @@ from .foxglove_bridge import DEFAULT_PORT
 
 def register(sub) -> None:
     """Add the ``launch`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from uav_mpc.cli import mode_name
+    from uav_mpc.cli import mode_name, positive_seconds
 
     p = sub.add_parser(
         "launch",
@@ -48,20 +48,6 @@ def register(sub) -> None:
                    help="lockstep: wall seconds to wait for a step's command before flying it "
                         "on the safe command (default: the simulator's, 1 s)")
     p.set_defaults(func=run)
-
-
-def positive_seconds(text: str) -> float:
-    """A number of seconds > 0 from the command line."""
-    import argparse
-    import math
-
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got {text!r}")
-    return v
 
 
 def run(args) -> int:

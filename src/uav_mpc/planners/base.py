@@ -12,12 +12,36 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..constraints import EnemyConstraintBuilder, accel_box, speed_polygon
-from ..model import NU, NX, POS, UPREV, VEL, ExtendedModel, Predictions, extended_model, riccati
+from ..assumptions import (
+    DEFAULT_PURSUIT_GAIN,
+    ESCAPE_TIME_S,
+    ESTIMATION_KAPPA,
+    KEEP_OUT_RANGE_WEIGHT,
+    KEEP_OUT_STEP_WEIGHT,
+    SCP_MAX_SOLVES,
+    SCP_TOLERANCE_M,
+    TIME_BUDGET_FRACTION,
+    TIME_BUDGET_RESERVE,
+)
+from ..constraints import EnemyConstraintBuilder, accel_box, along_plan_normals, speed_polygon
+from ..model import (
+    NU,
+    NX,
+    POS,
+    UPREV,
+    VEL,
+    ExtendedModel,
+    Predictions,
+    extended_model,
+    open_loop_predictions,
+    riccati,
+)
 from ..rules import (
+    CONSTRAINT_CONSTRUCTIONS,
     DEFLECTION,
     DEFLECTION_TRIGGER_DEG,
     HORIZON,
+    INFEASIBLE_POLICIES,
     MINMAX_METHODS,
     NONNEGATIVE,
     POSITIVE,
@@ -27,7 +51,11 @@ from ..rules import (
     one_of,
 )
 from ..scenario import Scenario
-from .qp import QP_SOLVERS, QpResult, QpWorkspace
+from ..threads import blas_limited
+from .enemy_motion import predict_platforms
+from .escape import best_escape
+from .qp import QP_SOLVERS, QpResult, QpWorkspace, solve_qp
+from .screening import reach_distances, reachable_rows
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +85,12 @@ class PlannerSetup:
     solver: str = "daqp"
     minmax_method: str = "tau_qp"  # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
     propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
+    time_budget: float | None = None  # s per planning step; None: TIME_BUDGET_FRACTION dt
+    blas_threads: int | None = 1  # BLAS threads while planning (None: leave BLAS alone); threads.py
+    estimation_kappa: float = ESTIMATION_KAPPA  # kappa of the estimation-error tightening (issue 9)
+    constraints: str = "along_plan"  # enemy half-planes: along_plan (issue 9) | thesis (5.14-5.16)
+    on_infeasible: str = "keep_out"  # hard problem infeasible: keep_out (issue 9) | push_through
+    scp_max_solves: int = SCP_MAX_SOLVES  # solves per step of the along-plan linearisation
 
     def __post_init__(self):
         """Check every field against its rule (:data:`FIELD_RULES`); raise ValueError naming it."""
@@ -70,6 +104,11 @@ class PlannerSetup:
         """Why ``value`` is not valid for the field ``name`` (``expected ..., got ...``), or None."""
         return FIELD_RULES[name].reason(value)
 
+    @property
+    def budget_s(self) -> float:
+        """The time budget of one step (s): ``time_budget``, else TIME_BUDGET_FRACTION dt."""
+        return TIME_BUDGET_FRACTION * self.dt if self.time_budget is None else self.time_budget
+
     @classmethod
     def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
         """The set-up of scenario ``s``, with ``overrides`` (None values ignored) replacing fields."""
@@ -77,7 +116,10 @@ class PlannerSetup:
         fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
                       accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
                       deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg,
-                      disturbance_bound=s.disturbance_bound)
+                      disturbance_bound=s.disturbance_bound, time_budget=p.time_budget,
+
+                      estimation_kappa=p.estimation_kappa, constraints=p.constraints,
+                      on_infeasible=p.on_infeasible)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
 
@@ -89,6 +131,12 @@ FIELD_RULES: dict[str, Rule] = {
     "deflection_deg": DEFLECTION, "deflection_trigger_deg": TRIGGER,
     "disturbance_bound": NONNEGATIVE, "solver": one_of(QP_SOLVERS),
     "minmax_method": one_of(MINMAX_METHODS), "propagation": one_of(PROPAGATIONS),
+    "time_budget": Rule("None or a finite number of seconds > 0", lambda v: v is None or POSITIVE.holds(v)),
+    "blas_threads": Rule("None or an integer >= 1",
+                         lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool) and v >= 1)),
+    "estimation_kappa": NONNEGATIVE, "constraints": one_of(CONSTRAINT_CONSTRUCTIONS),
+    "on_infeasible": one_of(INFEASIBLE_POLICIES),
+    "scp_max_solves": Rule("an integer >= 1", lambda v: isinstance(v, int) and v >= 1),
 }
 
 
@@ -102,20 +150,34 @@ class EnemyObservation:
     position : (2,) m, ENU.
     radius : planning radius r'_e = range + buffer (m).
     reach_speed : how fast it can close in (m/s): its speed limit while it pursues, else 0.
-        The planner avoids the disc it can reach by prediction step k, radius + reach_speed k dt.
+    pursuit_gain : K_e of its pursuit law (1/s, 4.2), with which ``along_plan`` predicts it.
+    speed_max : its top speed if mobile, pursuing or not (m/s); ``along_plan`` keeps the margins
+        and escape rows of a dormant mobile platform at this speed (it may wake up). 0: unknown,
+        only ``reach_speed`` counts.
+        ``thesis`` constraints hold it still and avoid the disc it can reach by step k,
+        radius + reach_speed k dt (5.15).
     """
 
     id: str
     position: np.ndarray
     radius: float
     reach_speed: float = 0.0
+    pursuit_gain: float = DEFAULT_PURSUIT_GAIN
+    speed_max: float = 0.0
+
+    @property
+    def threat_speed(self) -> float:
+        """The speed (m/s) at which it may close in within a horizon: max(reach_speed, speed_max)."""
+        return max(self.reach_speed, self.speed_max)
 
     @property
     def usable(self) -> bool:
-        """Finite (2,) position, finite radius and reach speed >= 0: else the picture is corrupt."""
+        """Finite (2,) position, finite radius, reach speed >= 0 and gain > 0: else the picture is corrupt."""
         p = np.asarray(self.position, float)
         return (p.shape == (2,) and bool(np.all(np.isfinite(p))) and np.isfinite(self.radius) and self.radius >= 0
-                and np.isfinite(self.reach_speed) and self.reach_speed >= 0)
+                and np.isfinite(self.reach_speed) and self.reach_speed >= 0
+                and np.isfinite(self.pursuit_gain) and self.pursuit_gain > 0
+                and np.isfinite(self.speed_max) and self.speed_max >= 0)
 
 
 @dataclass(frozen=True)
@@ -128,10 +190,16 @@ class Plan:
     du : (2,) its increment over the previous input.
     path : (N, 2) predicted positions p_1..p_N (m).
     cost : the optimal objective (for minmax the worst-case bound t), NaN on fallback.
-    status : optimal | relaxed (slack on enemy constraints) | fallback (clamped K_cl feedback).
+    status : optimal | deadline (a plan that keeps out, returned when the step's time budget ran
+        out: minmax's best valid bound, or the last along-plan linearisation) | relaxed (the hard
+        problem had no solution: the least-exposed plan, or the thesis's push-through with
+        ``on_infeasible='push_through'``) | fallback (the tail of the last solved plan, or the
+        clamped K_cl feedback when there is none).
     solve_ms : wall time of the whole step: constraint build, solve, extraction (ms).
     slack : largest enemy-constraint slack used (m), 0 unless relaxed.
     v : (2N,) the decision vector (dU for nominal, G for closed_loop and minmax).
+    inputs : (N, 2) planned accelerations u_0..u_{N-1} (m/s^2, ENU), u_0 = ``u`` before clamping.
+    solves : QP problems solved this step (along-plan re-linearisations, keep-out stages).
     """
 
     u: np.ndarray
@@ -142,6 +210,8 @@ class Plan:
     solve_ms: float
     slack: float = 0.0
     v: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, NU)))
+    solves: int = 0
 
 
 class MpcPlanner:
@@ -151,6 +221,7 @@ class MpcPlanner:
 
     def __init__(self, setup: PlannerSetup):
         self.setup = setup
+        self.deadline: float | None = None  # of the step being planned (time.perf_counter() s)
         N = setup.horizon
         self.model: ExtendedModel = extended_model(setup.dt, setup.disturbance_bound)
         self.K, self.P = riccati(self.model, setup.q, setup.r)
@@ -170,8 +241,20 @@ class MpcPlanner:
         self.Z0, self.Zv, self.Zw = stack(pr.Te, pr.Tu), stack(pr.Se, pr.Su), stack(pr.We, pr.Wu)
         self.H = 2 * self.Zv.T @ self.Zv
         self._qp = QpWorkspace(setup.solver)  # warm-started from the previous step's active set
+        # The last solved plan: states x_0..x_N (N+1, 6) from the step it was made, and the number
+        # of steps since (the fallback flies it, along_plan linearises about it).
+        self._tail: np.ndarray | None = None
+        self._age = 0
         # Static state constraints over the horizon (speed polygon on v_k, accel box on u_{k-1}).
         self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
+        # The escape rows (issue 9) act on p_N + ESCAPE_TIME_S v_N: (2, .) maps of e0, v and W.
+        last = slice((N - 1) * NX, N * NX)
+        coast = np.hstack([np.eye(2), ESCAPE_TIME_S * np.eye(2), np.zeros((2, NX - 4))])
+        self.Se_esc, self.Te_esc, self.We_esc = (coast @ M[last] for M in (pr.Se, pr.Te, pr.We))
+        # The estimation error is carried over the horizon open loop, T_k = A^k, in every mode:
+        # the same tightening for nominal and closed_loop keeps their common minimiser (Sec. 6.4).
+        free = open_loop_predictions(self.model, N).Te
+        self.Tcov_pos, self.Tcov_esc = pr.position_rows(free), coast @ free[last]
         sp_a, sp_b = speed_polygon(setup.speed_max)
         ac_a, ac_b = accel_box(setup.accel_max)
         rows, offs = [], []
@@ -203,80 +286,300 @@ class MpcPlanner:
 
     # --- the step -----------------------------------------------------------------------
 
-    def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes n_j . p_k <= c_jk on p_1..p_N (5.14-5.16): normals (nE, 2), offsets (nE, N) m."""
-        N = self.setup.horizon
-        planes = [self.enemies.build(x[POS], x[VEL], e.id, np.asarray(e.position, float), e.radius)
-                  for e in enemies]
-        normals = np.array([h.normal for h in planes]).reshape(-1, 2)  # (nE, 2)
-        # A pursuer closes in by up to reach_speed per second; the UAV needs at most
-        # (speed_max + reach_speed) / accel_max to turn its own closing speed around, so the
-        # half-plane at step k is shifted out by reach_speed min(k dt, that time) (5.15).
-        vr = np.array([e.reach_speed for e in enemies])[:, None]
-        t_turn = (self.setup.speed_max + vr) / self.setup.accel_max
-        reach = vr * np.minimum(self.setup.dt * np.arange(1, N + 1), t_turn)  # (nE, N) m
-        return normals, np.array([h.offset for h in planes]).reshape(-1, 1) - reach
+    def reference_path(self, x: np.ndarray) -> np.ndarray:
+        """The UAV positions p_1..p_N (N, 2) m about which ``along_plan`` linearises.
 
-    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray]:
-        """Enemy half-planes (5.14-5.16) held over the horizon, as rows in v: (nE N, 2N), (nE N,)."""
+        The last solved plan shifted to now (held at constant velocity past its end), or, without one or
+        when the UAV is more than SCP_TOLERANCE_M from where it predicted, the straight line at
+        the current velocity.
+        """
+        if self._tail is not None:
+            tail = self._tail_states(self._age)
+            if np.hypot(*(tail[0, POS] - x[POS])) <= SCP_TOLERANCE_M:
+                return tail[1:, POS]
+        return x[POS] + np.outer(self.setup.dt * np.arange(1, self.setup.horizon + 1), x[VEL])
+
+    def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation],
+                         ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Enemy half-planes a_jk . p_k <= c_jk on p_1..p_N, and their margins.
+
+        Returns normals (nE, N, 2), offsets (nE, N) m, and the reach margins (nE, N) m included
+        in the offsets (what is not the range itself).
+
+        ``thesis``: one tangent per platform at the current position (5.14), held over the
+        horizon, the platform held still and its half-plane shifted out by what it can reach
+        (5.15). ``along_plan``: per step, the tangent at the reference path ``ref`` (N, 2)
+        (default :meth:`reference_path`) to the platform's predicted disc (:mod:`.enemy_motion`).
+        """
+        N = self.setup.horizon
+        if self.setup.constraints == "thesis":
+            planes = [self.enemies.build(x[POS], x[VEL], e.id, np.asarray(e.position, float), e.radius)
+                      for e in enemies]
+            normals = np.array([h.normal for h in planes]).reshape(-1, 1, 2)
+            # A pursuer closes in by up to reach_speed per second; the UAV needs at most
+            # (speed_max + reach_speed) / accel_max to turn its own closing speed around, so the
+            # half-plane at step k is shifted out by reach_speed min(k dt, that time) (5.15).
+            vr = np.array([e.reach_speed for e in enemies])[:, None]
+            t_turn = (self.setup.speed_max + vr) / self.setup.accel_max
+            reach = vr * np.minimum(self.setup.dt * np.arange(1, N + 1), t_turn)  # (nE, N) m
+            offsets = np.array([h.offset for h in planes]).reshape(-1, 1) - reach
+            return np.repeat(normals, N, axis=1), offsets, reach
+        ref = self.reference_path(x) if ref is None else ref
+        centres, margins = predict_platforms(
+            np.array([e.position for e in enemies], float).reshape(-1, 2),
+            np.array([e.reach_speed for e in enemies], float), np.array([e.threat_speed for e in enemies], float),
+            np.array([e.pursuit_gain for e in enemies], float),
+            np.vstack([x[POS], ref[:-1]]), self.setup.dt)
+        radii = np.array([e.radius for e in enemies], float)[:, None] + margins
+        angles = np.array([self.enemies.angle(x[POS], x[VEL], e.id, np.asarray(e.position, float))
+                           for e in enemies])
+        n = along_plan_normals(x[POS], ref, centres, radii, angles)
+        return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii), margins
+
+    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
+                   ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Enemy half-planes (:meth:`enemy_halfplanes`) as rows in v, with their margins.
+
+        Returns A (m, 2N), b (m,), each row's margin (m,) m: how far its b lies inside the
+        planning radius (reach, estimation and disturbance tightening; inf for the escape rows,
+        which are no range at all), and each row's prediction step (m,) int, 0..N-1 (escape
+        rows 0: as urgent as the first step, :meth:`_least_exposed`).
+
+        Only the rows the UAV can reach within the horizon (:mod:`.screening`), each screened
+        with every shift and tightening applied; an escape row bounds p_N + T v_N, which lies
+        within D_N + T max(speed_max, |v_0|) of p_0. ``along_plan`` drops a platform's step rows
+        only all together (none reachable): dropping single implied steps leaves the same
+        feasible set but changes the solver's path by its tolerance, and that tipped the
+        head-on-0 mission's symmetric stall (the thesis's Fig. 5.6) into a pass.
+
+        Each row is tightened by the disturbance (:meth:`tightening_rows`) and by the estimation
+        error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance ``covariance`` (6, 6)
+        of the estimate carried to p_k open loop, T_k = A^k (issue 9).
+
+        With ``along_plan`` each mobile platform adds an escape row after the nE N step rows:
+        coasting on from p_N at v_N for ESCAPE_TIME_S must stay outside its step-N half-plane
+        moved out by what it can close in that time, threat_speed ESCAPE_TIME_S (m).
+        """
         N = self.setup.horizon
         if not enemies:
-            return np.zeros((0, NU * N)), np.zeros(0)
-        normals, offsets = self.enemy_halfplanes(x, enemies)
-        offsets = offsets - (normals @ self.setup.target)[:, None]  # error coords
+            return np.zeros((0, NU * N)), np.zeros(0), np.zeros(0), np.zeros(0, int)
+        normals, offsets, margins = self.enemy_halfplanes(x, enemies, ref)
+        to_abs = normals @ self.setup.target  # (nE, N): absolute bound = error-coords bound + this
+        offsets = offsets - to_abs  # error coords
+        Se, Te, We = self.Se_pos, self.Te_pos, self.We_pos  # (N, 2, .) maps to p_1..p_N
+        if self.setup.constraints == "along_plan":
+            vr = np.array([e.threat_speed for e in enemies])
+            chasing = np.flatnonzero(vr > 0)
+            esc_n = normals[chasing, -1]
+            esc_b = offsets[chasing, -1] - vr[chasing] * ESCAPE_TIME_S
         e0 = x - self.x_ref
-        A = np.einsum("jd,kdv->jkv", normals, self.Se_pos).reshape(-1, NU * N)
-        free = np.einsum("jd,kdv,v->jk", normals, self.Te_pos, e0)
-        zeta = self.tightening_rows(np.einsum("jd,kdw->jkw", normals, self.We_pos).reshape(len(enemies) * N, -1))
-        return A, (offsets - free).ravel() - zeta
+        A = np.einsum("jkd,kdv->jkv", normals, Se).reshape(-1, NU * N)
+        free = np.einsum("jkd,kdv,v->jk", normals, Te, e0)
+        zeta = self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
+        b = offsets - free
+        if covariance is not None and self.setup.estimation_kappa > 0:
+            sigma = np.einsum("kdv,vw,kew->kde", self.Tcov_pos, covariance, self.Tcov_pos)  # (N, 2, 2)
+            spread = np.einsum("jkd,kde,jke->jk", normals, sigma, normals)
+            tightened = self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
+            b, margins = b - tightened, margins + tightened
+        b, margins = b.ravel() - zeta, margins.ravel() + zeta
+        D = reach_distances(x[VEL], self.setup.speed_max, self.setup.dt, N)
+        keep = reachable_rows(normals, b.reshape(free.shape) + free + to_abs, x[POS], D)
+        if self.setup.constraints == "along_plan":  # whole platforms only (docstring)
+            keep = np.repeat(keep.any(axis=1, keepdims=True), N, axis=1)
+        keep = keep.ravel()
+        A, b, margins = A[keep], b[keep], margins[keep]
+        steps = np.tile(np.arange(N), len(enemies))[keep]
+        if self.setup.constraints == "along_plan" and len(chasing):
+            A_esc = esc_n @ self.Se_esc
+            b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)
+            if covariance is not None and self.setup.estimation_kappa > 0:
+                spread = np.einsum("jd,dv,vw,ew,je->j", esc_n, self.Tcov_esc, covariance, self.Tcov_esc, esc_n)
+                b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
+            coast = D[-1] + ESCAPE_TIME_S * max(self.setup.speed_max, float(np.hypot(*x[VEL])))
+            bound = b_esc + esc_n @ self.Te_esc @ e0 + esc_n @ self.setup.target  # on p_N + T v_N
+            near = reachable_rows(esc_n, bound[:, None], x[POS], np.array([coast])).ravel()
+            A, b = np.vstack([A, A_esc[near]]), np.concatenate([b, b_esc[near]])
+            margins = np.concatenate([margins, np.full(int(near.sum()), np.inf)])
+            steps = np.concatenate([steps, np.zeros(int(near.sum()), int)])
+        return A, b, margins, steps
 
-    def constraints(self, x: np.ndarray, enemies: list[EnemyObservation]) -> tuple[np.ndarray, np.ndarray, int]:
+    def constraints(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
+                    ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
         """All rows A v <= b at the estimate x (6,): static rows first, then the enemy rows.
 
         Returns A (m, 2N), b (m,) and the number of enemy rows (the last ones, softened on relaxation).
         """
-        Ae, be = self.enemy_rows(x, enemies)
+        A, b, n_enemy, _ = self._constraints(x, enemies, covariance, ref)
+        return A, b, n_enemy
+
+    def _constraints(self, x, enemies, covariance, ref) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+        """:meth:`constraints` and the enemy rows' (margins, steps) (:meth:`enemy_rows`)."""
+        Ae, be, margins, steps = self.enemy_rows(x, enemies, covariance, ref)
         A = np.vstack([self.static_v, Ae])
         b = np.concatenate([self.static_b - self.static_e0 @ (x - self.x_ref), be])
-        return A, b, len(be)
+        return A, b, len(be), (margins, steps)
 
-    def plan(self, x: np.ndarray, enemies: list[EnemyObservation]) -> Plan:
+    @blas_limited
+    def plan(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None) -> Plan:
         """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms.
 
+        ``covariance`` (6, 6) is the estimate's covariance (the Kalman P, m^2 and (m/s)^2 blocks);
+        the enemy constraints are tightened by it (:meth:`enemy_rows`); None: no tightening.
+
+        With ``along_plan`` constraints the problem is solved about the reference path, and
+        re-linearised about its own solution while that moved more than SCP_TOLERANCE_M, at most
+        ``scp_max_solves`` solves; if infeasible, once more about the best escape manoeuvre
+        (:mod:`.escape`). When the hard problem has no solution, ``keep_out`` flies the
+        least-exposed plan (:meth:`_least_exposed`) and ``push_through`` the thesis's L1-relaxed one;
+        when the solver fails (not infeasible), the fallback.
+
+        Time budget (issue 10): past the step's :attr:`deadline` no further stage starts: no
+        re-linearisation (the last solution keeps out: status ``deadline``), no escape re-solve,
+        no keep-out stage 2 (the least-exposed plan itself is flown); minmax's iterations stop
+        at their best valid bound (``deadline``). The keep-out stage 1 (one QP) always runs when
+        the hard problem had no solution: it alone knows the least-exposed way out.
+
         Never raises on bad numbers and never returns a non-finite or out-of-limit command: a
-        non-finite estimate, an unusable platform (:attr:`EnemyObservation.usable`), problem data
-        that overflow, a solver that fails, raises or returns non-finite values all give the
-        clamped K_cl fallback.
+        non-finite estimate or covariance, an unusable platform (:attr:`EnemyObservation.usable`),
+        problem data that overflow, a solver that fails, raises or returns non-finite values all
+        give the fallback (:meth:`fallback`).
         """
         t0 = time.perf_counter()
+        self.deadline = t0 + (1 - TIME_BUDGET_RESERVE) * self.setup.budget_s  # the robust planner stops before it
         x = np.asarray(x, float)
         e0 = x - self.x_ref
-        if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies):
+        self._age += 1
+        if covariance is not None:
+            covariance = np.asarray(covariance, float)
+        if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies) or not _usable_covariance(covariance):
             return self._fallback(x, e0, t0)
-        A, b, n_enemy = self.constraints(x, enemies)
-        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
+        ref = None
+        best, solves, verdict, cut = None, 0, "infeasible", False
+        for i in range(1 if self.setup.constraints == "thesis" else self.setup.scp_max_solves):
+            if i and self.past_deadline():  # no time to re-linearise: the last plan keeps out too
+                cut = True
+                break
+            A, b, n_enemy, rows = self._constraints(x, enemies, covariance, ref)
+            if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):  # |x| near the float limit
+                return self._fallback(x, e0, t0)
+            if best is None:
+                first = (A, b, n_enemy, rows)
+            res, cost = self._solve(e0, A, b, None)
+            solves += 1
+            if res.x is None:
+                verdict = res.status
+                break
+            best = (res, cost)
+            if res.status == "deadline":  # minmax stopped at its best valid bound
+                cut = True
+                break
+            if not enemies:  # nothing to linearise
+                break
+            path = self._states(e0, res.x)[1:, POS]
+            used = self.reference_path(x) if ref is None else ref
+            if np.max(np.hypot(*(path - used).T)) <= SCP_TOLERANCE_M:
+                break
+            ref = path
+        if best is None and verdict != "infeasible":  # the solver failed: no relaxation either
             return self._fallback(x, e0, t0)
-        res, cost = self._solve(e0, A, b, None)
-        status = "optimal"
-        if res.x is None:
+        if best is None and self.setup.constraints == "along_plan" and enemies and not self.past_deadline():
+            first = self._constraints(x, enemies, covariance, self._escape_reference(x, enemies))
+            res, cost = self._solve(e0, *first[:2], None)
+            solves += 1
+            best = (res, cost) if res.x is not None else None
+            cut = res.status == "deadline"
+        status = "deadline" if cut else "optimal"
+        if best is None:
+            A, b, n_enemy, rows = first
             soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
-            res, cost = self._solve(e0, A, b, soft)
+            if self.setup.on_infeasible == "keep_out":
+                best, stages = self._least_exposed(e0, A, b, soft, rows)
+                solves += stages
+            else:
+                best = self._solve(e0, A, b, soft)
+                solves += 1
             status = "relaxed"
-        if res.x is None:
+        res, cost = best
+        if res.x is None or not np.isfinite(cost):  # no solution, or one whose numbers overflowed
             return self._fallback(x, e0, t0)
         v = res.x
-        dU = self.pred.Tu @ e0 + self.pred.Su @ v
-        E = self.pred.Te @ e0 + self.pred.Se @ v
-        path = E.reshape(-1, NX)[:, POS] + self.setup.target
+        states = self._states(e0, v)
         a = self.setup.accel_max  # the solver's tolerance may overshoot the limit by ~1e-7
-        u = np.clip(x[UPREV] + dU[:NU], -a, a)
-        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(path))):
+        u = np.clip(states[1, UPREV], -a, a)
+        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(states))):
             return self._fallback(x, e0, t0)
-        return Plan(u, u - x[UPREV], path, cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v)
+        self._tail, self._age = states, 0
+        return Plan(u, u - x[UPREV], states[1:, POS], cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v,
+                    states[1:, UPREV], solves)
 
-    def fallback(self, x: np.ndarray) -> Plan:
-        """The clamped K_cl fallback of :meth:`plan` at the state x (6,), without solving (e.g. stale inputs)."""
+    def _escape_reference(self, x: np.ndarray, enemies: list[EnemyObservation]) -> np.ndarray:
+        """The reference (N, 2) of :func:`.escape.best_escape`: the way out with most clearance."""
+        s = self.setup
+        path, _ = best_escape(x[POS], x[VEL], s.dt, s.speed_max, s.accel_max,
+                              np.array([e.position for e in enemies], float),
+                              np.array([e.radius for e in enemies], float),
+                              np.array([e.reach_speed for e in enemies], float),
+                              np.array([e.threat_speed for e in enemies], float),
+                              np.array([e.pursuit_gain for e in enemies], float), s.horizon)
+        return path
+
+    def _states(self, e0: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Predicted extended states x_0..x_N (N+1, 6) of the decision vector v (absolute, ENU)."""
+        E = (self.pred.Te @ e0 + self.pred.Se @ v).reshape(-1, NX)
+        return np.vstack([e0, E]) + self.x_ref
+
+    def past_deadline(self) -> bool:
+        """Whether the step being planned has passed its deadline (:attr:`deadline`)."""
+        return self.deadline is not None and time.perf_counter() >= self.deadline
+
+    def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray,
+                       rows: tuple[np.ndarray, np.ndarray]) -> tuple[tuple[QpResult, float], int]:
+        """Safety first (issue 9): the plan entering the enemy rows least, best for the target.
+
+        ``rows`` are the enemy rows' margins and prediction steps (:meth:`enemy_rows`).
+        Stage 1 minimises the slack s of the soft rows, row of step k weighted
+        KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first, escape rows as step 1: braking
+        in front of a pursuer is no way out), with no
+        target cost (a 1e-6 regularisation on v); slack past a row's margins, into the planning
+        radius itself, costs KEEP_OUT_RANGE_WEIGHT times more (so a pursuer's reach margin gives
+        way before any range). Stage 2 is the mode's own problem with the rows moved out by s;
+        past the step's deadline it is skipped and the least-exposed plan itself is flown (as
+        safe: stage 2 only spends the room stage 1 left). Returns ((result, cost), QPs solved).
+        """
+        margins, steps = rows
+        N = self.setup.horizon
+        weights = KEEP_OUT_STEP_WEIGHT ** (N - 1 - steps)
+        ranged = np.isfinite(margins)
+        A2 = np.vstack([A, A[soft][ranged]])  # the same rows moved out by their margins
+        b2 = np.concatenate([b, b[soft][ranged] + margins[ranged]])
+        soft2 = np.concatenate([soft, np.ones(int(ranged.sum()), bool)])
+        n = self.Zv.shape[1]
+        exposure = solve_qp(1e-6 * np.eye(n), np.zeros(n), A2, b2, self.setup.solver, soft2,
+                            np.concatenate([weights, KEEP_OUT_RANGE_WEIGHT * weights[ranged]]))
+        if exposure.x is None:
+            return (exposure, np.nan), 1
+        res, stages = None, 1
+        if not self.past_deadline():
+            stages = 2
+            s = np.maximum(A[soft] @ exposure.x - b[soft], 0.0)
+            loosened = b.copy()
+            loosened[soft] += s + 1e-3
+            res, cost = self._solve(e0, A, loosened, None)
+        if res is None or res.x is None:  # past the deadline, or stage 2 failed numerically
+            with np.errstate(over="ignore", invalid="ignore"):  # plan() falls back on an overflow
+                res, cost = exposure, float(np.sum((self.Z0 @ e0 + self.Zv @ exposure.x) ** 2))
+        slack = float(np.max(np.maximum(A[soft] @ res.x - b[soft], 0.0), initial=0.0))
+        return (QpResult(res.x, res.status, slack), cost), stages
+
+    def fallback(self, x: np.ndarray, steps: int | None = None) -> Plan:
+        """The fallback of :meth:`plan` at the state x (6,), without solving (e.g. stale inputs).
+
+        ``steps``: sample periods since the last :meth:`plan` call (a caller that skipped steps
+        says so); None counts this call as one step after the previous call.
+        """
         x = np.asarray(x, float)
+        self._age = self._age + 1 if steps is None else int(steps)
         return self._fallback(x, x - self.x_ref, time.perf_counter())
 
     def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
@@ -292,20 +595,46 @@ class MpcPlanner:
             return QpResult(None, "failed"), np.nan
         return res, cost
 
-    def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
-        """The stabilising feedback du = -K_cl e0, clamped to the limits.
+    def _tail_states(self, k: int) -> np.ndarray:
+        """States x_k..x_{k+N} (N+1, 6) of the last solved plan, k steps after it was made.
 
-        First to the per-axis acceleration limit; then, if that would take the next velocity
-        v + dt u past speed_max, to the acceleration that brings it back onto the speed circle
-        (clipped again): the saturated feedback alone accelerates towards the target without
-        bound, and a speed beyond the planner's reach leaves every later step infeasible.
-        Zero acceleration if the estimate is not finite or the feedback overflows.
+        Past its end the plan continues at its last velocity with zero input.
+        """
+        N, dt = self.setup.horizon, self.setup.dt
+        tail = self._tail
+        last = tail[-1]
+        idx = np.arange(k, k + N + 1)
+        out = tail[np.minimum(idx, N)].copy()
+        beyond = idx > N
+        out[beyond, POS] = last[POS] + np.outer(dt * (idx[beyond] - N), last[VEL])
+        out[beyond, VEL] = last[VEL]
+        out[beyond, UPREV] = 0.0
+        return out
+
+    def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
+        """Fly the tail of the last solved plan, else the stabilising feedback du = -K_cl e0.
+
+        With a last plan made k steps ago (issue 9): du = (u_k - u_{k-1}) - K_cl (x - x_k) about
+        its states x_k and inputs u_k (shifted; K_cl on the deviation), so the UAV keeps to the
+        path that plan kept out of the ranges; past its end it holds its last velocity. Without
+        one: du = -K_cl e0 towards the target (blind to the ranges).
+
+        Clamped first to the per-axis acceleration limit; then, if that would take the next
+        velocity v + dt u past speed_max, to the acceleration that brings it back onto the speed
+        circle (clipped again): the saturated feedback alone accelerates without bound, and a
+        speed beyond the planner's reach leaves every later step infeasible. Zero acceleration if
+        the estimate is not finite or the feedback overflows.
         """
         a, dt, vmax = self.setup.accel_max, self.setup.dt, self.setup.speed_max
         u = np.zeros(NU)
+        tail = None if self._tail is None else self._tail_states(self._age)
         if np.all(np.isfinite(x)):
             with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught below
-                u = np.clip(x[UPREV] - self.K @ e0, -a, a)
+                if tail is None:
+                    du = -self.K @ e0
+                else:
+                    du = tail[1, UPREV] - tail[0, UPREV] - self.K @ (x - tail[0])
+                u = np.clip(x[UPREV] + du, -a, a)
             v_next = x[VEL] + dt * u
             speed = float(np.hypot(*v_next))
             if speed > vmax:
@@ -314,5 +643,13 @@ class MpcPlanner:
             if not np.all(np.isfinite(u)):  # the feedback overflowed
                 u = np.zeros(NU)
         prev = x[UPREV] if np.all(np.isfinite(x[UPREV])) else np.zeros(NU)
-        path = np.tile(x[POS], (self.setup.horizon, 1))
-        return Plan(u, u - prev, path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0))
+        if tail is None:
+            path, inputs = np.tile(x[POS], (self.setup.horizon, 1)), np.tile(u, (self.setup.horizon, 1))
+        else:
+            path, inputs = tail[1:, POS], tail[1:, UPREV]
+        return Plan(u, u - prev, path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0), inputs=inputs)
+
+
+def _usable_covariance(P: np.ndarray | None) -> bool:
+    """None (no tightening) or a finite (6, 6) matrix with a non-negative diagonal."""
+    return P is None or (P.shape == (NX, NX) and bool(np.all(np.isfinite(P))) and bool(np.all(np.diag(P) >= 0)))
