@@ -25,9 +25,10 @@ Safe command: the tail of the last plan the planner published, then zero acceler
 (``planned_inputs``); a step t_k without a command flies u_j, j = (t_k - t_p)/dt, of the
 newest plan heard, while j < N: the manoeuvre the planner chose around the ranges it saw at t_p
 (it respects the acceleration box and the speed polygon as planned, and the ranges as far as
-the picture at t_p held). Past the plan's end, or with no plan heard (step 0, a planner that
-publishes no inputs), it is zero acceleration: the UAV keeps its velocity, which respects every
-limit by construction and flies a straight line the operator can predict. Holding the last
+the picture at t_p held). Past the plan's end, or with no plan heard (step 0), or when the
+newest plan has no usable inputs (a planner that publishes none), it is zero acceleration:
+the UAV keeps its velocity, which respects every limit by construction and flies a straight
+line the operator can predict. Holding the last
 command instead keeps accelerating (past speed_max within seconds); the clamped K_cl feedback
 steers straight at the target, through the defences. Neither the tail nor zero acceleration
 knows of threats that moved since t_p, so a long outage is not safe: the sim reports every
@@ -180,13 +181,17 @@ class SimNode(Node):
                 self.ticker.reset()  # the mission clock starts with the first command
 
     def on_plan(self, msg: PlannerStatus) -> None:
-        """Keep the newest plan's inputs (the safe command's tail, module docstring)."""
+        """Keep the newest plan's inputs (the safe command's tail, module docstring).
+
+        A newer plan without usable inputs (none, an odd count, NaN/inf) ends the older tail:
+        the UAV no longer flies that plan.
+        """
         stamp = ifc.stamp_ns(msg.header.stamp)
-        u = np.asarray(msg.planned_inputs, float)
         if self.plan is not None and stamp <= self.plan[0]:
             return
-        if u.size and u.size % 2 == 0 and np.all(np.isfinite(u)):
-            self.plan = (stamp, u.reshape(-1, 2))
+        u = np.asarray(msg.planned_inputs, float)
+        usable = u.size % 2 == 0 and bool(np.all(np.isfinite(u)))
+        self.plan = (stamp, u.reshape(-1, 2) if usable else np.zeros((0, 2)))
 
     def safe_command(self) -> np.ndarray:
         """The command (2,) m/s^2 for the current step without one: the plan's tail, else zero."""
