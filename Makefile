@@ -10,7 +10,8 @@ ROS_PKGS := uav_mpc_ros sim_pkg enemy_pkg planner_pkg uav_mpc_bringup
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt pyproject.toml msgs/package.xml $(foreach p,$(ROS_PKGS),$(p)/setup.py)
+$(STAMP): requirements.txt pyproject.toml msgs/package.xml msgs/CMakeLists.txt \
+          $(wildcard msgs/msg/*.msg msgs/action/*.action) $(foreach p,$(ROS_PKGS),$(p)/setup.py)
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q -r requirements.txt

@@ -123,6 +123,16 @@ def test_the_two_fix_start_takes_the_oldest_consecutive_finite_pair_once_its_com
     assert (ka, kb) == (4, 5) and x == pytest.approx([2.0, 0.0, 5.0, 0.0, 0.0, 0.0])
 
 
+def test_at_most_max_pending_inputs_wait_and_the_farthest_ahead_are_dropped():
+    s = InputScheduler(DT, max_pending=3)
+    for k in (9, 8, 7):  # future estimates waiting for their platforms
+        assert s.estimate(T[k], [k, 0.0, 5.0, 0.0], live=True)
+    assert not s.estimate(T[1], [1.0, 0.0, 5.0, 0.0], live=True)  # one dropped: step 9's
+    assert sorted(s.estimates) == [T[1], T[7], T[8]]
+    s.platforms(T[1], ENEMIES, live=True)
+    assert s.next_step()[0] == T[1]  # the step due is still planned
+
+
 def test_the_estimates_covariance_is_kept_by_stamp_until_an_older_step_is_forgotten():
     s = InputScheduler(DT)
     for k in (1, 2):

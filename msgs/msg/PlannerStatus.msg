@@ -43,6 +43,10 @@ float64 slack
 # (closed_loop, minmax) on top of the feedback du = -K e + g.
 float64[] first_decision
 
+# Smallest distance from the planned-from estimate to a platform's true firing range
+# (distance - range) [m], over all platforms; +inf without platforms. Negative: inside a range.
+float64 clearance
+
 # The planned accelerations u_0 .. u_{N-1}, u_j applied from the header stamp + j dt, flattened
 # [ax_0, ay_0, ax_1, ay_1, ...] in map [m/s^2]; empty when the planner gives none. During a
 # planner outage the simulator flies this tail of the last plan it heard (sim_pkg.sim_node).

@@ -39,12 +39,25 @@ publisher is not matched by then counts as stale for those steps and is reported
 Counters: ``step``, ``relaxed_steps`` and ``fallback_steps`` of PlannerStatus count what this
 process planned; the recording's summary.json counts the whole mission across restarts.
 
-Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg``, ``disturbance_bound`` and
-``scenario`` can be set at any time; an invalid value is rejected with the reason. An accepted
+Scenario: the simulator's (uav_mpc_ros.mission_scenario), or the read-only ``scenario``
+parameter's (to plan without a simulator, e.g. on a replay; refused if a simulator flies
+another). Runtime goals (``/goal_pose``, the ``fly_mission`` action) move the target
+(planner_pkg.goals): the target is latched on ``/planner/target`` for the simulator, and
+PlannerStatus.clearance is the distance from the estimate to the nearest true range.
+
+Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg`` and ``disturbance_bound``
+can be set at any time; an invalid value is rejected with the reason. An accepted
 change takes effect at the start of the next control step, never during a solve: the planner is
 rebuilt then (its deflection sides start afresh). The numeric parameters default to the
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
+
+Bounded inputs (issue 12): each input is a guarded subscription (uav_mpc_ros.guarded) that takes
+only the messages of its node (``source_sim``, ``source_estimator``, ``source_enemy``), at most
+``max_message_bytes`` each and ``max_input_rate`` per second; at most ``max_pending`` messages
+per input wait in the scheduler (the one stamped farthest ahead is dropped); an enemy picture of
+more than ``max_platforms`` keeps the nearest to the estimate. Every drop is counted and
+reported as a diagnostics WARN naming the topic and the limit (at most once a second).
 
 BLAS runs single-threaded in this process (threadpoolctl, whoever starts it): multi-threaded
 OpenBLAS took the minmax step's p95 from 7.6 ms to 176 ms on a 2-core machine.
@@ -54,6 +67,7 @@ from __future__ import annotations
 
 import inspect
 import time
+from dataclasses import replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -63,19 +77,28 @@ from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from threadpoolctl import threadpool_info, threadpool_limits
-from uav_mpc_msgs.msg import EnemyArray, MissionStatus, PlannerStatus
+from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
-from uav_mpc.assumptions import MAX_HORIZON
+from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
+from uav_mpc.gate import nearest
+from uav_mpc.goals import clearance, goal_rejection
 from uav_mpc.model import NU
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.rules import MODE, MODES
-from uav_mpc.scenario import Scenario, ScenarioError, load_scenario
+from uav_mpc.scenario import Scenario
 from uav_mpc.scheduler import InputScheduler
 from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros import mission_scenario
+from uav_mpc_ros.guarded import Guard, guard_params
+from uav_mpc_ros.mission_scenario import ScenarioSource
+
+from .goals import GoalServer
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
+TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
+PENDING = "beyond the waiting limit"
 
 
 def _field_check(name: str):
@@ -83,34 +106,27 @@ def _field_check(name: str):
     return lambda v: PlannerSetup.problem(name, v)
 
 
-def planner_setup(values: dict) -> tuple[Scenario, PlannerSetup]:
-    """The scenario and planner set-up the parameter ``values`` describe (raises ValueError)."""
-    s = load_scenario(values["scenario"])
-    setup = PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
-                                       deflection_deg=values["deflection_deg"],
-                                       disturbance_bound=values["disturbance_bound"])
-    return s, setup
-
-
-def _setup_check(values: dict) -> str | None:
-    if len(values) < len(PARAMETERS):
-        return None  # still declaring
-    try:
-        planner_setup(values)
-    except (ScenarioError, ValueError) as exc:
-        return str(exc)
-    return None
+def planner_setup(s: Scenario, values: dict) -> PlannerSetup:
+    """The planner set-up of scenario ``s`` with the parameter ``values`` (raises ValueError)."""
+    return PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
+                                      deflection_deg=values["deflection_deg"],
+                                      disturbance_bound=values["disturbance_bound"])
 
 
 class PlannerNode(Node):
     def __init__(self):
         super().__init__("planner")
-        self.params = ifc.Parameters(self, extra_check=_setup_check)
-        self.params.declare(ifc.scenario_param(read_only=False))
-        s = load_scenario(self.get_parameter("scenario").value)
+        self.params = ifc.Parameters(self, extra_check=self.setup_check)
+        self.params.declare(
+            ifc.scenario_param(owner=False),
+            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", MODE.reason),
+        )
+        # The scenario: the given one, or the simulator's (waits for it).
+        self.source = ScenarioSource(self, self.get_parameter("scenario").value)
+        s, _ = self.source.scenario()
+        self.scenario = s  # the mission's; a runtime goal moves the target of the set-up
         p = s.planner
         self.params.declare(
-            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", MODE.reason),
             ifc.Param(
                 "horizon",
                 p.horizon,
@@ -138,14 +154,22 @@ class PlannerNode(Node):
                 _field_check("disturbance_bound"),
                 (0.0, 1e3),
             ),
+            ifc.Param("max_platforms", MAX_PLATFORMS, "most platforms planned against; a bigger "
+                      "picture keeps the nearest", range=(1, 2**31 - 1), read_only=True),
+            *guard_params(("sim", "estimator", "enemy")),
         )
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None
-        self.scenario = s
+        self.goal: np.ndarray | None = None  # target (2,) m of the last accepted runtime goal
+        self.goal_radius = s.target.radius
+        #: stamp -> platform centres (n, 2) m and true ranges (n,) m, for the clearance
+        self.ranges: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.newest_platforms: list[EnemyObservation] | None = None
         self.rebuild = True  # build the planner at the next control step
         # messages published before this (wall time) are the mission's past
         self.started_ns = time.time_ns()
-        self.inputs = InputScheduler(p.dt)
+        self.inputs = InputScheduler(p.dt, self.get_parameter("max_pending").value)
+        self.max_platforms = self.get_parameter("max_platforms").value
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str] | None = None
         self.stale: list[str] = []  # what was stale at the last step
@@ -155,10 +179,17 @@ class PlannerNode(Node):
         self.pub_path = pub(PathMsg, ifc.PATH)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
-        self.create_subscription(Odometry, ifc.ESTIMATE, self.on_estimate, ifc.STACK_QOS)
-        self.create_subscription(EnemyArray, ifc.ENEMIES, self.on_enemies, ifc.STACK_QOS)
-        self.create_subscription(MissionStatus, ifc.MISSION, self.on_mission, ifc.STACK_QOS)
-        self.create_subscription(AccelStamped, ifc.APPLIED, self.on_applied, ifc.STACK_QOS)
+        self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
+        self.goals = GoalServer(self, self.goal_check, self.set_goal, s.target.radius)
+        self.guard = Guard(self, self.pub_diag, "planner")
+        self.subs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
+            (ifc.ESTIMATE, Odometry, self.on_estimate), (ifc.ENEMIES, EnemyArray, self.on_enemies),
+            (ifc.MISSION, MissionStatus, self.on_mission),
+            (ifc.APPLIED, AccelStamped, self.on_applied))}
+        self.subs[ifc.ENEMIES].limit_texts[TRUNCATED] = (
+            f"limit {self.max_platforms} platforms, the nearest kept")
+        for sub in self.subs.values():
+            sub.limit_texts[PENDING] = f"limit {self.inputs.max_pending} waiting"
         self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
         blas = ", ".join(
             f"{i['internal_api']} {i['num_threads']}"
@@ -166,6 +197,31 @@ class PlannerNode(Node):
             if i["user_api"] == "blas"
         )
         self.get_logger().info(f"BLAS threads: {blas or 'none'}")
+
+    def setup_check(self, values: dict) -> str | None:
+        """Why parameter ``values`` give no valid planner set-up, or None."""
+        if len(values) < len(PARAMETERS):
+            return None  # still declaring
+        try:
+            planner_setup(self.scenario, values)
+        except ValueError as exc:
+            return str(exc)
+        return None
+
+    def goal_check(self, target: np.ndarray, radius: float) -> str | None:
+        """Why a runtime goal is refused (uav_mpc.goals), against the newest platforms heard."""
+        if self.newest_platforms is None:
+            return ("no platforms heard yet, so the target cannot be checked against their "
+                    "ranges: send it once the mission runs")
+        return goal_rejection(target, radius, self.newest_platforms)
+
+    def set_goal(self, target: np.ndarray, radius: float) -> None:
+        """Fly to ``target`` from the next control step; the mission ends within ``radius``."""
+        self.goal, self.goal_radius = target, radius
+        self.rebuild = True
+        self.pub_target.publish(MissionTarget(
+            header=ifc.header(max(self.ranges, default=0)),
+            position=Point(x=float(target[0]), y=float(target[1])), radius=float(radius)))
 
     def on_parameters_set(self, params) -> None:
         self.rebuild = True
@@ -178,31 +234,52 @@ class PlannerNode(Node):
         """Whether a message was published while this process listens (not the latched past)."""
         return info["source_timestamp"] >= self.started_ns
 
+    def held(self, topic: str, kept: bool) -> None:
+        """Count an input the scheduler dropped (max_pending)."""
+        if not kept:
+            self.subs[topic].drop(PENDING)
+
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
-        self.inputs.estimate(ifc.stamp_ns(msg.header.stamp), [p.x, p.y, v.x, v.y], self.live(info),
-                             _covariance(msg))
+        stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
+        self.held(ifc.ESTIMATE,
+                  self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live, _covariance(msg)))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
+        stamp = ifc.stamp_ns(msg.header.stamp)
         enemies = [
             EnemyObservation(
                 e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
             )
             for e in msg.enemies
         ]
-        self.inputs.platforms(ifc.stamp_ns(msg.header.stamp), enemies, self.live(info))
+        ranges = [e.range for e in msg.enemies]
+        if len(enemies) > self.max_platforms:
+            at = self.inputs.position_near(stamp)
+            at = self.scenario.uav.position if at is None else at
+            keep = nearest(np.array([e.position for e in enemies]), at, self.max_platforms)
+            enemies, ranges = [enemies[i] for i in keep], [ranges[i] for i in keep]
+            self.subs[ifc.ENEMIES].drop(TRUNCATED)
+        if stamp >= max(self.ranges, default=-1):
+            self.newest_platforms = enemies
+        self.ranges[stamp] = (
+            np.array([e.position for e in enemies]).reshape(-1, 2), np.array(ranges))
+        self.held(ifc.ENEMIES, self.inputs.platforms(stamp, enemies, self.live(info)))
         self.step()
 
     def on_mission(self, msg: MissionStatus, info) -> None:
         running = msg.state == MissionStatus.RUNNING
-        self.inputs.status(ifc.stamp_ns(msg.header.stamp), msg.step, running, self.live(info))
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        if not running:
+            self.goals.end(msg.message, reached=msg.state == MissionStatus.REACHED_TARGET)
+        self.held(ifc.MISSION, self.inputs.status(stamp, msg.step, running, self.live(info)))
         if running:
             self.step()
 
-    def on_applied(self, msg: AccelStamped) -> None:
+    def on_applied(self, msg: AccelStamped, info) -> None:
         u = [msg.accel.linear.x, msg.accel.linear.y]
-        self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp), u)
+        self.held(ifc.APPLIED, self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp), u))
         self.step()
 
     # --- the control step -----------------------------------------------------------------
@@ -223,7 +300,7 @@ class PlannerNode(Node):
                 f"estimate and platforms fresh again at t = {self.time(stamp)} s: planning"
             )
             self.stale, self.reported = [], None
-        self.publish(stamp, self.plan(x, enemies, self.inputs.covariances.get(stamp)))
+        self.publish(stamp, self.plan(x, enemies, self.inputs.covariances.get(stamp)), x[:2])
 
     def plan(self, x: np.ndarray, enemies: list, covariance: np.ndarray | None) -> Plan:
         """The planner's step, given the estimate's covariance where it takes one (issue 9)."""
@@ -253,7 +330,7 @@ class PlannerNode(Node):
             self.get_logger().error(text)
         self.stale = stale.names
         if x is not None:
-            self.publish(t, self.planner.fallback(x), stale=True)
+            self.publish(t, self.planner.fallback(x), x[:2], stale=True)
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR,
             name="planner",
@@ -266,6 +343,8 @@ class PlannerNode(Node):
     def take(self, stamp: int) -> None:
         """Make stamp the step being planned (older inputs are dropped); rebuild if due."""
         self.inputs.take(stamp)
+        newest = max((t for t in self.ranges if t <= stamp), default=None)
+        self.ranges = {t: v for t, v in self.ranges.items() if newest is None or t >= newest}
         if self.rebuild:
             self.build()
 
@@ -274,10 +353,12 @@ class PlannerNode(Node):
         self.rebuild = False
         values = self.params.values()
         try:
-            self.scenario, setup = planner_setup(values)
+            setup = planner_setup(self.scenario, values)
+            if self.goal is not None:
+                setup = replace(setup, target=self.goal)
             self.planner = make_planner(values["mode"], setup)
             self.inputs.dt = setup.dt
-        except (ScenarioError, ValueError) as exc:
+        except ValueError as exc:
             if self.planner is None:
                 raise
             self.get_logger().error(
@@ -289,8 +370,9 @@ class PlannerNode(Node):
             f"deflection {setup.deflection_deg} deg, disturbance bound {setup.disturbance_bound}"
         )
 
-    def publish(self, stamp: int, plan: Plan, stale: bool = False) -> None:
-        """Command, status, path and markers of a plan for stamp; diagnostics on a status change.
+    def publish(self, stamp: int, plan: Plan, position: np.ndarray, stale: bool = False) -> None:
+        """Command, status, path and markers of a plan for stamp made from the estimated
+        ``position`` (2,) m; diagnostics on a status change; the action's feedback.
 
         ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
         """
@@ -303,6 +385,8 @@ class PlannerNode(Node):
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
         g = plan.v[:NU] if plan.v.size else np.zeros(NU)
+        newest = max((t for t in self.ranges if t <= stamp), default=None)
+        clear = clearance(position, *self.ranges[newest]) if newest is not None else float("inf")
         self.pub_status.publish(
             PlannerStatus(
                 header=h,
@@ -319,9 +403,12 @@ class PlannerNode(Node):
                 first_input=[float(u) for u in plan.u],
                 slack=float(plan.slack),
                 first_decision=[float(v) for v in g],
+                clearance=clear,
                 planned_inputs=np.asarray(getattr(plan, "inputs", ()), float).ravel().tolist(),
             )
         )
+        distance = float(np.linalg.norm(position - self.planner.setup.target))
+        self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
         dt = self.planner.setup.dt
         poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, dt)), pose=_pose(p))
@@ -352,12 +439,11 @@ class PlannerNode(Node):
         line.pose.orientation.w = 1.0
         line.scale.x = 8.0
         line.color.g = line.color.a = 1.0
-        t = self.scenario.target
         target = Marker(
             header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD
         )
-        target.pose = _pose(t.position)
-        target.scale.x = target.scale.y = 2 * t.radius
+        target.pose = _pose(self.planner.setup.target)
+        target.scale.x = target.scale.y = 2 * self.goal_radius
         target.scale.z = 1.0
         target.color.b = target.color.a = 1.0
         return [line, target]

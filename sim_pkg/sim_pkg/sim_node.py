@@ -36,14 +36,31 @@ step flown on the safe command, as a warning on ``/diagnostics`` and in its log,
 error from the third in a row (the planner has been silent for more than two sample periods).
 While the planner or estimator restarts (2-3 s of wall time), lockstep flies a few such steps.
 
+The scenario is this node's (parameter ``scenario``): it publishes it once on its latched
+``~/scenario`` (uav_mpc_msgs/MissionScenario), where the other nodes take it from
+(uav_mpc_ros.mission_scenario). A runtime goal the planner accepts arrives on ``planner/target``
+(uav_mpc_msgs/MissionTarget): from then on the mission ends within that target's radius.
+
+With ``exit_at_end`` (the mission launch file sets it) the node exits with status 0 two seconds
+after the mission ends, and the launch file shuts the stack down.
+
 The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
 is called: the launcher does that once its recorder is connected.
+
+Only the planner steers: commands are taken through a guarded subscription
+(uav_mpc_ros.guarded) that drops, unread, those of any publisher other than the one of node
+``source_planner`` (default ``planner``) matched for this mission; of the planner's, a command
+for a past or a future step, non-finite, or outside the acceleration box (uav_mpc.gate) is
+refused too. Every refusal is counted by reason and reported with the next step (at most once a
+second, and at the end) on ``/diagnostics`` (WARN "sim: rejected commands", one value per
+reason and ``total``; the recording's summary.json reads the last one as ``rejected_commands``).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -53,17 +70,21 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
-from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
+from uav_mpc_msgs.msg import MissionScenario, MissionStatus, MissionTarget, PlannerStatus
 
 from uav_mpc.clock import MAX_TIME, REACHED_TARGET, MissionClock
+from uav_mpc.gate import Rejections, command_rejection
 from uav_mpc.initial import initial_heading
 from uav_mpc.noise import NoiseSource
 from uav_mpc.plant import UnicyclePlant
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros import mission_scenario
+from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
 
 WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 ZERO_ACCEL = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
+EXIT_GRACE_S = 2.0  # exit_at_end: time for the other nodes and a recorder to take the last step
 SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
 #: /mission/status state for the core's end reason ("" while the mission goes on).
 END_STATES = {"": MissionStatus.RUNNING, REACHED_TARGET: MissionStatus.REACHED_TARGET,
@@ -78,7 +99,7 @@ class SimNode(Node):
     def __init__(self):
         super().__init__("sim")
         ifc.Parameters(self).declare(
-            ifc.scenario_param(read_only=True),
+            ifc.scenario_param(owner=True),
             ifc.Param(
                 "seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True
             ),
@@ -104,14 +125,24 @@ class SimNode(Node):
                 "start the mission at once; false: wait for a call to /sim/start",
                 read_only=True,
             ),
+            ifc.Param(
+                "exit_at_end",
+                False,
+                f"exit (status 0) {EXIT_GRACE_S:g} s of wall time after the mission ends "
+                "(a launch file then shuts the stack down)",
+                read_only=True,
+            ),
+            *guard_params(("planner",)),
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         s = load_scenario(value("scenario"))
+        self.scenario_name = s.name
+        self.accel_max = s.uav.accel_max  # m/s^2 per axis: the box commands must be in
         self.clock = MissionClock.of(s)
         self.dt = self.clock.dt
         self.plant = UnicyclePlant(s.uav.position, s.uav.velocity, initial_heading(s))
-        seed = value("seed")
-        self.noise = NoiseSource(s, s.seed if seed < 0 else seed)
+        seed = s.seed if value("seed") < 0 else value("seed")
+        self.noise = NoiseSource(s, seed)
         self.realtime = value("realtime")
         self.step_timeout = value("step_timeout")
         self.k = 0
@@ -129,8 +160,19 @@ class SimNode(Node):
         self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
         self.pub_mission = pub(MissionStatus, ifc.MISSION)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
-        self.create_subscription(AccelStamped, ifc.COMMAND, self.on_command, ifc.STACK_QOS)
-        self.create_subscription(PlannerStatus, ifc.PLANNER_STATUS, self.on_plan, ifc.STACK_QOS)
+        self.pub_scenario = self.create_publisher(
+            MissionScenario, "~/scenario", mission_scenario.QOS
+        )
+        self.pub_scenario.publish(mission_scenario.message(value("scenario"), seed))
+        self.rejected = Rejections()  # commands refused, by reason (module docstring)
+        self.rejections_reported = -math.inf  # when (monotonic s)
+        self.guard = Guard(self, self.pub_diag, "sim", stamp=self.stamp)
+        self.guard.subscribe(AccelStamped, ifc.COMMAND, self.on_command, rejections=self.rejected)
+        self.create_subscription(
+            MissionTarget, ifc.TARGET, self.on_target, mission_scenario.QOS
+        )
+        # the plan whose tail is the safe command: from the trusted planner only, as the commands
+        self.guard.subscribe(PlannerStatus, ifc.PLANNER_STATUS, self.on_plan)
         self.create_service(Trigger, "~/start", self.on_start)
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -146,6 +188,7 @@ class SimNode(Node):
         )
         self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
                                f"{'real time' if self.realtime else 'lockstep'}")
+        self.exit_at_end = value("exit_at_end")
         if value("autostart"):
             self.start()
 
@@ -159,6 +202,13 @@ class SimNode(Node):
         self.start()
         return response
 
+    def on_target(self, msg: MissionTarget) -> None:
+        """A runtime goal the planner accepted: the mission now ends within its radius."""
+        target = np.array([msg.position.x, msg.position.y])
+        self.clock = replace(self.clock, target=target, radius=msg.radius)
+        self.get_logger().info(f"target moved to ({target[0]:.1f}, {target[1]:.1f}) m, "
+                               f"radius {msg.radius:g} m")
+
     def start(self) -> None:
         if self.started:
             return
@@ -166,12 +216,15 @@ class SimNode(Node):
         self.t0_ns = self.wall.now().nanoseconds if self.realtime else 0
         self.publish_step(None)
 
-    def on_command(self, msg: AccelStamped) -> None:
-        if not self.started or self.ended or ifc.stamp_ns(msg.header.stamp) != self.stamp():
-            return  # not for the current step (late, repeated, or before the start)
+    def on_command(self, msg: AccelStamped, info) -> None:
+        """A command of the matched planner (the guard dropped everyone else's)."""
+        if not self.started or self.ended:
+            return  # before the start, or after the end: nothing to steer
         u = np.array([msg.accel.linear.x, msg.accel.linear.y])
-        if not np.all(np.isfinite(u)):
-            self.get_logger().warning(f"ignoring a non-finite command for step {self.k}: {u}")
+        reason = command_rejection(True, ifc.stamp_ns(msg.header.stamp), self.stamp(), u,
+                                   self.accel_max)
+        if reason:
+            self.rejected.add(reason)
             return
         if not self.realtime:
             self.advance(u, late=False)
@@ -252,7 +305,28 @@ class SimNode(Node):
         if state != MissionStatus.RUNNING:
             self.ended = True
             self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
+            if self.exit_at_end:
+                steady = Clock(clock_type=ClockType.STEADY_TIME)
+                self.create_timer(EXIT_GRACE_S, self.finish, clock=steady)
+        due = time.monotonic() - self.rejections_reported > REPORT_PERIOD_S or self.ended
+        if due and self.rejected.changed():
+            self.rejections_reported = time.monotonic()
+            self.report_rejections()
         self.waiting_since = time.monotonic()
+
+    def finish(self) -> None:
+        """End the node after the mission (``exit_at_end``)."""
+        raise ifc.Finished(f"mission ended: {self.scenario_name}")
+
+    def report_rejections(self) -> None:
+        """The commands refused so far, by reason (a WARN on /diagnostics and in the log)."""
+        text = f"commands rejected up to step {self.k}: {self.rejected.text()}"
+        self.get_logger().warning(text)
+        values = [KeyValue(key="total", value=str(self.rejected.total))] + [
+            KeyValue(key=r, value=str(n)) for r, n in self.rejected.counts.items()]
+        status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=REJECTED_DIAGNOSTICS,
+                                  message=text, hardware_id="sim", values=values)
+        self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 
     def odometry(self, stamp: int) -> Odometry:
         """True state: pose in map, twist in base_link (linear.x = signed forward speed)."""

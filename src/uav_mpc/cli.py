@@ -22,15 +22,17 @@ from .scenario import MODES, ScenarioError
 COMMANDS = (
     "uav_mpc.commands.simulate",
     "launch",
+    "replay",
     "uav_mpc.commands.campaign",
     "uav_mpc.commands.stress",
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
+    "uav_mpc.commands.soak",
 )
 #: Entry point group of sub-commands registered by other packages.
 PLUGIN_GROUP = "uav_mpc.commands"
 #: Plugin sub-commands ``uav-mpc`` always lists -> the package that provides them.
-PLUGINS = {"launch": "uav_mpc_bringup (the ROS 2 side)"}
+PLUGINS = {name: "uav_mpc_bringup (the ROS 2 side)" for name in ("launch", "replay")}
 
 
 def positive_int(text: str) -> int:
@@ -41,6 +43,17 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if v < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    """Argparse type: ``text`` as a finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not 0 < v < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
     return v
 
 

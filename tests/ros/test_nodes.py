@@ -24,7 +24,8 @@ def test_without_commands_the_sim_flies_on_the_safe_command_says_so_and_ends_the
         "sim_pkg",
         "sim_node",
         "sim",
-        {"scenario": str(scenario), "step_timeout": STEP_TIMEOUT_S},
+        {"scenario": str(scenario), "step_timeout": STEP_TIMEOUT_S,
+         "source_planner": probe.node.get_name()},
         tmp_path,
         {},
     )
@@ -70,24 +71,14 @@ def test_without_commands_the_sim_flies_on_the_safe_command_says_so_and_ends_the
     assert "[WARN]" in log and "[ERROR]" in log and "no command for step 5 (t = 2.5 s)" in log
 
 
-@pytest.mark.parametrize(
-    "package, exe, arg, words",
-    [
-        ("sim_pkg", "sim_node", "step_timeout:=-1.0", ("step_timeout", "out of range")),
-        (
-            "planner_pkg",
-            "planner_node",
-            "mode:=bogus",
-            ("mode: expected one of nominal, closed_loop, minmax",),
-        ),
-        (
-            "enemy_pkg",
-            "enemy_node",
-            "scenario:=/no/such.yaml",
-            ("/no/such.yaml", "cannot read file"),
-        ),
-    ],
-)
+@pytest.mark.parametrize("package, exe, arg, words", [
+    ("sim_pkg", "sim_node", "step_timeout:=-1.0",
+     ("error: /sim: parameter step_timeout: expected a finite number > 0, got -1.0",)),
+    ("planner_pkg", "planner_node", "mode:=bogus",
+     ("error: /planner: parameter mode: expected one of nominal, closed_loop, minmax, "
+      "got 'bogus'",)),
+    ("enemy_pkg", "enemy_node", "scenario:=/no/such.yaml", ("/no/such.yaml", "cannot read file")),
+])
 def test_a_bad_parameter_at_start_up_exits_with_the_reason(ros_env, package, exe, arg, words):
     done = subprocess.run(
         [str(executable(package, exe)), "--ros-args", "-p", arg],

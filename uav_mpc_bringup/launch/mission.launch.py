@@ -1,30 +1,74 @@
 """The whole stack on a ROS 2 Jazzy install: /sim, /enemy, /estimator and /planner.
 
     ros2 launch uav_mpc_bringup mission.launch.py [scenario:=FILE.yaml] [mode:=minmax] \
-        [realtime:=true]
+        [realtime:=true] [exit_at_end:=false]
 
-Lockstep on the simulator's /clock unless realtime:=true. Record with
-``ros2 bag record -a -s mcap`` (transient-local topics: see the QoS in
+The scenario goes to /sim alone; the other nodes take it from its latched sim/scenario
+(uav_mpc_ros.mission_scenario). Lockstep on the simulator's /clock unless realtime:=true.
+Record with ``ros2 bag record -a -s mcap`` (transient-local topics: see the QoS in
 uav_mpc_ros/interfaces.py). ``uav-mpc launch`` does the same with its own recorder and writes
-the mission files. As there, a dead estimator or planner is started again (at most 3 times;
-uav_mpc_bringup.launcher); the simulator flies on its safe command meanwhile.
+the mission files.
+
+Ends: when the mission ends the simulator exits (exit_at_end, default true) and launch shuts
+everything down. A node that cannot start (a bad parameter, a conflicting scenario: exit code 2,
+the reason printed above) shuts the whole launch down with a non-zero status, without
+respawning it; so does a simulator or enemy node that dies. A dead estimator or planner is
+started again (at most 3 times, as in uav_mpc_bringup.launcher); the simulator flies on its
+safe command meanwhile.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, LogInfo, RegisterEventHandler, Shutdown
+from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 from uav_mpc.scenarios import scenario_file
 
+STARTUP_FAILURE = 2  # uav_mpc_ros.interfaces.run_node's exit status for a node that cannot start
+ESSENTIAL = ("sim", "enemy")  # their state cannot be rebuilt from the topics
+
+
+def on_exit(name: str):
+    """What launch does when /name exits: shut down at the end, fail on a start-up error."""
+
+    def handle(event, context):
+        code = event.returncode
+        if context.is_shutdown:
+            return None
+        if code == 0:  # the simulator at the mission's end; a node stopped by a signal of its own
+            why = "the mission ended" if name == "sim" else f"/{name} was stopped"
+            return [LogInfo(msg=f"{why}: shutting down"), Shutdown(reason=why)]
+        if code == STARTUP_FAILURE:
+            # An exception here ends `ros2 launch` with status 1 and stops every node.
+            raise RuntimeError(f"/{name} could not start (exit code 2, its error is above)")
+        if name in ESSENTIAL:
+            raise RuntimeError(f"/{name} exited with code {code}: the mission cannot go on")
+        return None  # the estimator and planner are respawned
+
+    return handle
+
 
 def generate_launch_description():
     """The four nodes with the bring-up's config, the scenario, the mode and the time mode."""
-    scenario, mode, realtime = (LaunchConfiguration(n) for n in ("scenario", "mode", "realtime"))
+    scenario, mode, realtime, exit_at_end = (
+        LaunchConfiguration(n) for n in ("scenario", "mode", "realtime", "exit_at_end"))
     lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
     config = PathJoinSubstitution([FindPackageShare("uav_mpc_bringup"), "config", "mission.yaml"])
-    on_clock = {"scenario": scenario, "use_sim_time": lockstep}
+    on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone
+    restart = {"respawn": True, "respawn_max_retries": 3, "respawn_delay": 1.0}
+    nodes = {
+        "sim": Node(package="sim_pkg", executable="sim_node", name="sim",
+                    parameters=[config, {"scenario": scenario, "realtime": realtime,
+                                         "exit_at_end": exit_at_end}]),
+        "enemy": Node(package="enemy_pkg", executable="enemy_node", name="enemy",
+                      parameters=[config, on_clock]),
+        "estimator": Node(package="planner_pkg", executable="estimator_node", name="estimator",
+                          parameters=[config, on_clock], **restart),
+        "planner": Node(package="planner_pkg", executable="planner_node", name="planner",
+                        parameters=[config, {**on_clock, "mode": mode}], **restart),
+    }
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value=str(scenario_file()),
                               description="mission scenario YAML file"),
@@ -32,13 +76,9 @@ def generate_launch_description():
                               description="planner: nominal | closed_loop | minmax"),
         DeclareLaunchArgument("realtime", default_value="false",
                               description="wall clock instead of lockstep"),
-        Node(package="sim_pkg", executable="sim_node", name="sim",
-             parameters=[config, {"scenario": scenario, "realtime": realtime}]),
-        Node(package="enemy_pkg", executable="enemy_node", name="enemy",
-             parameters=[config, on_clock]),
-        Node(package="planner_pkg", executable="estimator_node", name="estimator",
-             parameters=[config, on_clock], respawn=True, respawn_max_retries=3),
-        Node(package="planner_pkg", executable="planner_node", name="planner",
-             parameters=[config, {**on_clock, "mode": mode}], respawn=True,
-             respawn_max_retries=3),
+        DeclareLaunchArgument("exit_at_end", default_value="true",
+                              description="shut the launch down when the mission ends"),
+        *nodes.values(),
+        *(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))
+          for name, node in nodes.items()),
     ])

@@ -1,15 +1,19 @@
-"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime]``.
+"""``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]
+[--secure KEYSTORE]`` and ``uav-mpc replay DIR [--rate R] [--delay S]``.
 
-One mission through the ROS 2 stack.
+One mission through the ROS 2 stack; a recording published again onto a running graph.
 
-Registered with the ``uav-mpc`` command line through the entry point ``launch`` of the group
-``uav_mpc.commands`` (setup.py), so the core never imports ROS code; the nodes, the recorder
-and the shutdown are in :mod:`uav_mpc_bringup.launcher`.
+Registered with the ``uav-mpc`` command line through the entry points ``launch`` and ``replay``
+of the group ``uav_mpc.commands`` (setup.py), so the core never imports ROS code; the nodes, the
+recorder and the shutdown are in :mod:`uav_mpc_bringup.launcher`, the replay in
+:mod:`uav_mpc_bringup.replay`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+
+from .foxglove_bridge import DEFAULT_PORT
 
 
 def register(sub) -> None:
@@ -31,7 +35,33 @@ def register(sub) -> None:
     p.add_argument("--realtime", action="store_true",
                    help="run on the wall clock at the scenario's sample rate "
                         "(default: lockstep on /clock)")
+    p.add_argument("--foxglove", action="store_true",
+                   help="serve the topics live to Foxglove (foxglove-sdk WebSocket server) "
+                        "while the mission flies")
+    p.add_argument("--foxglove-port", type=int, default=DEFAULT_PORT, metavar="PORT",
+                   help=f"port of that server (default: {DEFAULT_PORT}, Foxglove's; 0: any free)")
+    p.add_argument("--secure", metavar="KEYSTORE",
+                   help="SROS2: run every node in its enclave /uav_mpc/<node> of KEYSTORE with "
+                        "ROS_SECURITY_ENABLE=true and Enforce (docker/sros2.sh makes the "
+                        "keystore); refused where the middleware has no DDS Security plugins")
+    p.add_argument("--step-timeout", type=positive_seconds, metavar="S",
+                   help="lockstep: wall seconds to wait for a step's command before flying it "
+                        "on the safe command (default: the simulator's, 1 s)")
     p.set_defaults(func=run)
+
+
+def positive_seconds(text: str) -> float:
+    """A number of seconds > 0 from the command line."""
+    import argparse
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got {text!r}")
+    return v
 
 
 def run(args) -> int:
@@ -44,4 +74,33 @@ def run(args) -> int:
     mode = args.mode or scenario.planner.mode
     suffix = "-realtime" if args.realtime else ""
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{suffix}"
-    return run_mission(scenario, mode, Path(out), realtime=args.realtime)
+    return run_mission(scenario, mode, Path(out), realtime=args.realtime,
+                       foxglove_port=args.foxglove_port if args.foxglove else None,
+                       step_timeout=args.step_timeout, keystore=args.secure)
+
+
+def register_replay(sub) -> None:
+    """Add the ``replay`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
+    from uav_mpc.cli import positive_float
+
+    p = sub.add_parser(
+        "replay",
+        help="republish a recording (rosbag2 directory) onto the running graph",
+        description="Publish every topic recorded in DIR (a rosbag2 directory, as "
+        "`uav-mpc launch --record DIR` writes it) again, with its recorded QoS, "
+        "spaced as recorded divided by --rate; for RViz, Foxglove or other nodes.",
+    )
+    p.add_argument("directory", metavar="DIR", help="rosbag2 directory (metadata.yaml + .mcap)")
+    p.add_argument("--rate", type=positive_float, default=1.0,
+                   help="speed-up over the recorded timing (default 1: as recorded)")
+    p.add_argument("--delay", type=positive_float, default=1.0, metavar="S",
+                   help="seconds to wait before the first message, for subscribers to match "
+                        "(default 1)")
+    p.set_defaults(func=run_replay)
+
+
+def run_replay(args) -> int:
+    """Replay the recording of ``args``; the replay's exit status."""
+    from .replay import replay
+
+    return replay(Path(args.directory), args.rate, args.delay)

@@ -3,7 +3,8 @@
 ``uav-mpc launch`` (uav_mpc_bringup.command) calls :func:`run_mission`. It starts the four nodes
 as separate processes through their installed ``lib/<package>/<node>`` executables, each in its
 own session with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, one ``ROS_DOMAIN_ID`` and
-``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process; starts the
+``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process, with a rosbag2
+``metadata.yaml`` beside it (uav_mpc_bringup.bag) once the recording is closed; starts the
 mission (``/sim/start``) once the recorder hears every stack topic; waits for the end on
 ``/mission/status``; stops every node (SIGINT, then SIGTERM, then SIGKILL to its process group);
 and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording.
@@ -36,10 +37,14 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from uav_mpc.outputs import write_outputs
 from uav_mpc.scenario import Scenario
+from uav_mpc.simulation import true_enemy_rows
 from uav_mpc_ros import interfaces as ifc
+
+from . import security
 
 #: (package, executable, node name) of the stack, in start order.
 NODES = (
@@ -160,6 +165,8 @@ def start_node(
 ) -> NodeProcess:
     """Start one node in its own session, output into log_dir/<name>.log."""
     args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}"]
+    if "ROS_SECURITY_KEYSTORE" in env:
+        args += ["--enclave", security.enclave(name)]
     config = ifc.package_share("uav_mpc_bringup") / "config" / "mission.yaml"
     args += ["--params-file", str(config)]
     for key, value in params.items():
@@ -249,16 +256,24 @@ class Interrupted:
             signal.signal(sig, handler)
 
 
-def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False) -> int:
+def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
+                foxglove_port: int | None = None, step_timeout: float | None = None,
+                keystore: str | None = None) -> int:
     """Fly ``scenario`` through the stack with planner ``mode``; recording and outputs in ``out``.
+
+    ``foxglove_port``: also serve the stack's topics live to Foxglove on that port
+    (uav_mpc_bringup.foxglove_bridge; 0: any free port, printed).
 
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
+    ``keystore``: run under SROS2 (:mod:`.security`); raises SecurityUnavailable, before anything
+    starts, where that cannot be honoured.
     """
+    secure = security.prepare(keystore) if keystore else {}
     out = Path(out)
     log_dir = out / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    env = ros_environment(log_dir)
+    env = {**ros_environment(log_dir), **secure}
     os.environ.update(env)
     bag = out / "recording.mcap"
     print(
@@ -267,14 +282,22 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
         f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
         flush=True,
     )
+    foreign: dict[str, int] = {}
     with Interrupted() as interrupted:
-        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted)
+        reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted,
+                            foxglove_port, foreign, step_timeout)
     from .recording import mission_log
 
     log = mission_log(bag, end_reason=reason)
     if not log.trajectory:
         print(f"no mission step was recorded ({reason}); recording: {bag}", file=sys.stderr)
         return code or 1
+    log.enemies = true_enemy_rows(scenario, log.trajectory)  # the truth, not what was published
+    log.foreign_messages = foreign
+    if foreign or log.rejected_commands:
+        print(f"refused: {sum(log.rejected_commands.values())} commands "
+              f"{log.rejected_commands or ''}; "
+              f"not recorded, from outside the stack: {foreign}", file=sys.stderr, flush=True)
     summary = write_outputs(log, out, scenario)
     print(
         json.dumps(
@@ -302,8 +325,21 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     return code
 
 
+def _chained(*listeners: dict) -> dict:
+    """Topic -> one function calling every given listener of that topic, in order."""
+    def calling(fns: list[Callable[[bytes], None]]) -> Callable[[bytes], None]:
+        def call(data: bytes) -> None:
+            for f in fns:
+                f(data)
+        return call
+
+    topics = dict.fromkeys(t for ls in listeners for t in ls)
+    return {t: calling([ls[t] for ls in listeners if t in ls]) for t in topics}
+
+
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
-         interrupted: Interrupted) -> tuple[str | None, int]:
+         interrupted: Interrupted, foxglove_port: int | None, foreign: dict,
+         step_timeout: float | None) -> tuple[str | None, int]:
     """Run the nodes and the recorder until the mission ends.
 
     Returns (the early end reason or None, the exit status).
@@ -317,10 +353,13 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     from rclpy.signals import SignalHandlerOptions
     from std_srvs.srv import Trigger
 
-    from .recorder import Recorder
+    from .bag import write_metadata
+    from .recorder import Recorder, typestore
     from .recording import METADATA
 
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    secure = "ROS_SECURITY_KEYSTORE" in env
+    rclpy.init(args=["--ros-args", "--enclave", security.enclave("recorder")] if secure else None,
+               signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")
     watch = MissionWatch()
     meta = {
@@ -332,7 +371,15 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         "dt": repr(scenario.planner.dt),
         "realtime": str(realtime).lower(),
     }
-    recorder = Recorder(node, bag, METADATA, meta, watch.listeners())
+    bridge = None
+    if foxglove_port is not None:
+        from .foxglove_bridge import FoxgloveBridge
+
+        bridge = FoxgloveBridge(node, typestore(), port=foxglove_port)
+        print(f"  Foxglove live view: {bridge.url} (Open connection -> Foxglove WebSocket)",
+              flush=True)
+    listeners = _chained(watch.listeners(), bridge.listeners() if bridge else {})
+    recorder = Recorder(node, bag, METADATA, meta, listeners)
     start = node.create_client(Trigger, "/sim/start")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -340,13 +387,14 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     spinner.start()
     nodes: list[NodeProcess] = []
     try:
-        common = {"scenario": meta["scenario_path"]}
-        sim_time = {"use_sim_time": not realtime}
+        sim_time = {"use_sim_time": not realtime}  # the scenario goes to /sim alone
+        timeout = {} if step_timeout is None else {"step_timeout": step_timeout}
         params = {
-            "sim": {**common, "realtime": realtime, "autostart": False},
-            "enemy": {**common, **sim_time},
-            "estimator": {**common, **sim_time},
-            "planner": {**common, **sim_time, "mode": mode},
+            "sim": {"scenario": meta["scenario_path"], "realtime": realtime, "autostart": False,
+                    **timeout},
+            "enemy": sim_time,
+            "estimator": sim_time,
+            "planner": {**sim_time, "mode": mode},
         }
         for package, exe, name in NODES:
             nodes.append(start_node(package, exe, name, params[name], log_dir, env))
@@ -360,7 +408,11 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         recorder.drain()
         executor.shutdown()
         spinner.join()
+        foreign.update(recorder.foreign())
         recorder.close()
+        write_metadata(bag, {k: v for k, v in meta.items() if k != "scenario_yaml"})
+        if bridge is not None:
+            bridge.stop()
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -6,9 +6,12 @@ DDS source timestamp) and ``ros2msg`` schemas with ``MSG: pkg/Type`` separators
 (rosbags' generate_msgdef), which rosbags, mcap-ros2-support and Foxglove read back. The
 stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any other topic that
 appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
-with its publishers. The open chunk is closed and written to the file at least every
-``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much; everything
-before is readable (uav_mpc_bringup.recording reads files without a summary section).
+with its publishers. On a stack topic only the messages of the node that publishes it
+(uav_mpc_ros.guarded.PUBLISHERS) are recorded: an intruder's are counted
+(:meth:`Recorder.foreign`), not written, so that the mission read back is the one the stack
+flew. The open chunk is closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
+crash or kill of this process loses at most that much; everything before is readable
+(uav_mpc_bringup.recording reads files without a summary section).
 """
 
 from __future__ import annotations
@@ -23,12 +26,17 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros.guarded import PUBLISHERS, GuardedSubscription, Limits
+
+from .bag import channel_metadata
 
 FLUSH_PERIOD_S = 0.25
 DISCOVERY_PERIOD_S = 1.0
 CHUNK_BYTES = 256 * 1024
 DRAIN_QUIET_S = 0.3  # at the end: nothing received for this long means nothing is queued
 OWN_PACKAGES = ("uav_mpc_msgs",)  # interface packages not in rosbags' Jazzy type store
+#: The recorder takes whatever size and rate the stack's own nodes send (only their publishers).
+RECORDER_LIMITS = Limits(max_bytes=2**31 - 1, rate_hz=1e12, burst=1e12)
 
 
 def message_class(typename: str):
@@ -53,8 +61,14 @@ class Recorder:
     (the launcher watches the mission this way).
     """
 
-    def __init__(self, node, path: Path, name: str, metadata: dict[str, str],
-                 listeners: dict[str, Callable[[bytes], None]] | None = None):
+    def __init__(
+        self,
+        node,
+        path: Path,
+        name: str,
+        metadata: dict[str, str],
+        listeners: dict[str, Callable[[bytes], None]] | None = None,
+    ):
         self.node = node
         self.listeners = listeners or {}
         self.store = typestore()
@@ -69,16 +83,23 @@ class Recorder:
         self.last_write = time.monotonic()
         for topic, typename in ifc.TOPICS.items():
             qos = ifc.qos_of(topic)
-            self.subscribe(topic, typename, QoSProfile(depth=1000, reliability=qos.reliability,
-                                                       durability=qos.durability))
+            self.subscribe(
+                topic,
+                typename,
+                QoSProfile(depth=1000, reliability=qos.reliability, durability=qos.durability),
+                [qos],
+            )
         node.create_timer(DISCOVERY_PERIOD_S, self.discover)
         node.create_timer(FLUSH_PERIOD_S, self.flush)
 
     def connected(self, topics) -> bool:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
-        return all(self.subscriptions[t].get_publisher_count() > 0 for t in topics)
+        return all(_publisher_count(self.subscriptions[t]) > 0 for t in topics)
 
-    def subscribe(self, topic: str, typename: str, qos: QoSProfile) -> None:
+    def subscribe(
+        self, topic: str, typename: str, qos: QoSProfile, offered: list[QoSProfile]
+    ) -> None:
+        """Record ``topic``; ``offered``: its publishers' QoS, kept in the channel (rosbag2)."""
         try:
             cls = message_class(typename)
             if typename not in self.schemas:
@@ -86,12 +107,15 @@ class Recorder:
                 self.schemas[typename] = self.writer.register_schema(
                     typename, "ros2msg", text.encode()
                 )
+            type_hash = self.store.hash_rihs01(typename)
         except Exception as exc:  # an interface this process cannot import or describe
             if topic not in self.unrecordable:
                 self.node.get_logger().warning(f"not recording {topic} ({typename}): {exc}")
             self.unrecordable.add(topic)
             return
-        channel = self.writer.register_channel(topic, "cdr", self.schemas[typename])
+        channel = self.writer.register_channel(
+            topic, "cdr", self.schemas[typename], channel_metadata(offered, type_hash)
+        )
         listener = self.listeners.get(topic)
 
         def write(data: bytes, info) -> None:
@@ -105,7 +129,18 @@ class Recorder:
             if listener is not None:
                 listener(data)
 
-        self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos, raw=True)
+        if topic in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
+            self.subscriptions[topic] = GuardedSubscription(
+                self.node, cls, topic, qos, lambda data, info: write(data), PUBLISHERS[topic],
+                RECORDER_LIMITS, raw=True)
+        else:
+            self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos,
+                                                                      raw=True)
+
+    def foreign(self) -> dict[str, int]:
+        """Messages on stack topics not recorded (not from the node that owns them), by topic."""
+        return {t: s.dropped.total for t, s in self.subscriptions.items()
+                if isinstance(s, GuardedSubscription) and s.dropped.total}
 
     def discover(self) -> None:
         """Subscribe to topics that appeared since, with a QoS each of their publishers serves."""
@@ -126,13 +161,16 @@ class Recorder:
                 types[0],
                 QoSProfile(
                     depth=1000,
-                    reliability=ReliabilityPolicy.BEST_EFFORT
-                    if best_effort
-                    else ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL
-                    if latched
-                    else DurabilityPolicy.VOLATILE,
+                    reliability=(
+                        ReliabilityPolicy.BEST_EFFORT
+                        if best_effort
+                        else ReliabilityPolicy.RELIABLE
+                    ),
+                    durability=(
+                        DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE
+                    ),
                 ),
+                [p.qos_profile for p in pubs],
             )
 
     def flush(self) -> None:
@@ -149,7 +187,16 @@ class Recorder:
     def close(self) -> None:
         """Stop receiving, write the summary and close the file."""
         for sub in self.subscriptions.values():
-            self.node.destroy_subscription(sub)
+            if isinstance(sub, GuardedSubscription):
+                sub.destroy()
+            else:
+                self.node.destroy_subscription(sub)
         self.subscriptions.clear()
         self.writer.finish()
         self.file.close()
+
+
+def _publisher_count(sub) -> int:
+    if isinstance(sub, GuardedSubscription):
+        return sub.publisher_count()
+    return sub.get_publisher_count()

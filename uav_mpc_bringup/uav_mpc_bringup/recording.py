@@ -7,17 +7,16 @@ last complete record, so everything flushed before the kill is available.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
-from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
 
 from uav_mpc.mission import MissionLog, TrajectoryRow
 from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS
 
+from .bag import records
 from .recorder import message_class
 
 #: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),
@@ -27,16 +26,6 @@ METADATA = "uav_mpc"
 #: Status of a step the simulator flew on its safe command (zero acceleration, sim_pkg.sim_node)
 #: because no command came in time. The value is a trajectory.csv interface, kept as it was.
 HELD_STATUS = "held"
-
-
-def _records(path: Path) -> Iterator[object]:
-    with open(path, "rb") as fh:
-        try:
-            yield from StreamReader(fh, skip_magic=False).records
-        except InvalidMagic as exc:
-            raise ValueError(f"{path}: not an MCAP file") from exc
-        except (McapError, EOFError, ValueError):
-            return  # a truncated tail (the writer was killed): everything before it is complete
 
 
 def read(path: str | Path, publish_time: bool = False
@@ -50,7 +39,7 @@ def read(path: str | Path, publish_time: bool = False
     channels: dict[int, tuple[str, str]] = {}
     meta: dict[str, str] = {}
     messages = []
-    for r in _records(Path(path)):
+    for r in records(Path(path)):
         if isinstance(r, Schema):
             schemas[r.id] = r.name
         elif isinstance(r, Channel):
@@ -128,7 +117,18 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     log.stack = stack_timing(messages, float(meta["dt"]), meta.get("realtime") == "true")
     log.stack["safe_command_steps"] = sum(r["status"] == HELD_STATUS for r in log.trajectory)
     log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
+    log.rejected_commands = rejected_commands(messages)
     return log
+
+
+def rejected_commands(messages) -> dict[str, int]:
+    """The simulator's last count of refused commands, by reason (its diagnostics), or {}."""
+    counts: dict[str, int] = {}
+    for arr in decode(messages, ifc.DIAGNOSTICS):
+        for st in arr.status:
+            if st.name == REJECTED_DIAGNOSTICS:
+                counts = {kv.key: int(kv.value) for kv in st.values if kv.key != "total"}
+    return counts
 
 
 def _state(t: float, odom, est) -> dict:

@@ -18,12 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    SetParametersResult,
-)
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from uav_mpc.clock import step_ns  # noqa: F401  (part of the contract: the stamp of step k)
@@ -46,6 +41,9 @@ PATH = "/planner/path"
 PLANNER_MARKERS = "/planner/markers"
 MISSION = "/mission/status"
 DIAGNOSTICS = "/diagnostics"
+#: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget;
+#: planner_pkg.goals).
+TARGET = "/planner/target"
 
 #: Topic -> message type of the stack (what the recorder subscribes to before the nodes start).
 TOPICS: dict[str, str] = {
@@ -155,7 +153,9 @@ class Param:
     """A node parameter: default, description, optional numeric range, and a check.
 
     ``check(value)`` returns a reason (str) when the value is invalid, else None. The range is
-    advertised in the descriptor (and enforced by rclpy); the check says why in words.
+    written into the description (``ros2 param describe`` shows it) but not into the
+    descriptor's integer/floating-point range: rclpy checks those before the node's callback,
+    and answers with its own range text instead of the check's reason.
     """
 
     name: str
@@ -166,20 +166,20 @@ class Param:
     read_only: bool = False
 
     def descriptor(self) -> ParameterDescriptor:
-        d = ParameterDescriptor(
-            name=self.name, description=self.description, read_only=self.read_only
-        )
+        text = self.description
         if self.range is not None:
-            lo, hi = self.range
             if isinstance(self.default, bool) or not isinstance(self.default, (int, float)):
                 raise TypeError(f"{self.name}: a range needs a numeric default")
-            if isinstance(self.default, int):
-                d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-            else:
-                d.floating_point_range = [
-                    FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
-                ]
-        return d
+            text += f" (range {self.range[0]:g} ... {self.range[1]:g})"
+        return ParameterDescriptor(name=self.name, description=text, read_only=self.read_only)
+
+
+class Finished(Exception):
+    """Raised from a node's callback to end it normally (run_node exits 0)."""
+
+
+class StartupError(RuntimeError):
+    """A node cannot start: a bad parameter (with the reason) or a conflicting scenario."""
 
 
 class Parameters:
@@ -188,19 +188,33 @@ class Parameters:
     The callback rejects a change with the reason given by the parameter's check, or by
     ``extra_check(values)``, which sees every declared value as it would be after the change
     (and must accept a dict that lacks parameters not declared yet). It also runs on
-    declaration, so a bad ``-p name:=value`` at start-up raises InvalidParameterValueException.
+    declaration, so a bad ``-p name:=value`` at start-up raises StartupError naming the node,
+    the parameter, the value and the reason.
     """
 
     def __init__(self, node, extra_check: Callable[[dict], str | None] | None = None):
         self.node = node
         self.params: dict[str, Param] = {}
         self.extra_check = extra_check
+        self.rejected = ""  # the reason of the last rejection
         node.add_on_set_parameters_callback(self.on_set)
 
     def declare(self, *params: Param) -> None:
+        from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
         for p in params:
             self.params[p.name] = p
-            self.node.declare_parameter(p.name, p.default, p.descriptor())
+            node = self.node.get_fully_qualified_name()
+            try:
+                self.node.declare_parameter(p.name, p.default, p.descriptor())
+            except InvalidParameterValueException:
+                raise StartupError(
+                    f"{node}: parameter {self.rejected}"
+                ) from None  # "name: reason"
+            except InvalidParameterTypeException as exc:
+                raise StartupError(
+                    f"{node}: parameter {p.name}: expected a {type(p.default).__name__} ({exc})"
+                ) from None
 
     def values(self) -> dict:
         return {
@@ -209,21 +223,26 @@ class Parameters:
 
     def on_set(self, changes) -> SetParametersResult:
         values = self.values()
+        reason = ""
         for c in changes:
             p = self.params.get(c.name)
             if p is None:
                 continue
-            reason = p.check(c.value)
-            if reason:
-                return SetParametersResult(successful=False, reason=f"{c.name}: {reason}")
+            why = p.check(c.value)
+            if why:
+                reason = f"{c.name}: {why}"
+                break
             values[c.name] = c.value
-        reason = self.extra_check(values) if self.extra_check else None
-        return SetParametersResult(successful=not reason, reason=reason or "")
+        reason = reason or (self.extra_check(values) if self.extra_check else None) or ""
+        self.rejected = reason
+        return SetParametersResult(successful=not reason, reason=reason)
 
 
 def check_scenario(path: str) -> str | None:
     from uav_mpc.scenario import ScenarioError, load_scenario
 
+    if path == "":
+        return None  # the simulator's (mission_scenario)
     try:
         load_scenario(path)
     except ScenarioError as exc:
@@ -231,13 +250,25 @@ def check_scenario(path: str) -> str | None:
     return None
 
 
-def scenario_param(read_only: bool) -> Param:
+def scenario_param(owner: bool) -> Param:
+    """``scenario``: the simulator's (``owner``) defaults to the packaged thesis-7.1; the other
+    nodes' to "", the scenario the simulator publishes (uav_mpc_ros.mission_scenario). Read-only.
+    """
+    if owner:
+        return Param(
+            "scenario",
+            default_scenario(),
+            "mission scenario YAML file (format: scenarios/README.md)",
+            check_scenario,
+            read_only=True,
+        )
     return Param(
         "scenario",
-        default_scenario(),
-        "mission scenario YAML file (format: scenarios/README.md)",
+        "",
+        "mission scenario YAML file; empty: the one the simulator flies "
+        "(published on sim/scenario); a different one is refused",
         check_scenario,
-        read_only=read_only,
+        read_only=True,
     )
 
 
@@ -267,24 +298,38 @@ def _die_with_launcher() -> None:
 
 
 def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
-    """Init rclpy, build the node, spin until SIGINT/SIGTERM; exit 0, or 2 on a bad parameter."""
+    """Init rclpy, build the node, spin until SIGINT/SIGTERM; exit 0, or 2 if it cannot start.
+
+    A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
+    prints ``error: <reason>`` and exits 2, at start-up or later. Once stopping, further
+    SIGINT/SIGTERM (``ros2 launch`` and the terminal both send one) are ignored, so cleanup
+    never ends in a traceback.
+    """
+    import signal
+
     import rclpy
-    from rclpy.exceptions import InvalidParameterValueException
     from rclpy.executors import ExternalShutdownException
+
+    from .mission_scenario import ScenarioConflict
 
     _die_with_launcher()
     rclpy.init(args=sys.argv if argv is None else argv)
     node = None
+    code = 0
     try:
         node = factory()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except InvalidParameterValueException as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    except Finished as done:
+        print(done, flush=True)
+    except (StartupError, ScenarioConflict) as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 2
     finally:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
