@@ -233,7 +233,7 @@ class SimNode(Node):
             if self.ticker.is_canceled():
                 self.ticker.reset()  # the mission clock starts with the first command
 
-    def on_plan(self, msg: PlannerStatus) -> None:
+    def on_plan(self, msg: PlannerStatus, info) -> None:
         """Keep the newest plan's inputs (the safe command's tail, module docstring).
 
         A newer plan without usable inputs (none, an odd count, NaN/inf) ends the older tail:

@@ -393,7 +393,8 @@ def test_a_silent_planners_last_plan_is_flown_to_its_end_then_zero_acceleration(
     acceleration, and reports each of them with the command it flew."""
     s = load_scenario(THESIS)
     sim = start_node("sim_pkg", "sim_node", "sim",
-                     {"scenario": str(THESIS), "step_timeout": 0.2}, tmp_path, {})
+                     {"scenario": str(THESIS), "step_timeout": 0.2,
+                      "source_planner": probe.node.get_name()}, tmp_path, {})
     dt, n = s.planner.dt, probe.node
     cmd = n.create_publisher(AccelStamped, ifc.COMMAND, ifc.STACK_QOS)
     plan = n.create_publisher(PlannerStatus, ifc.PLANNER_STATUS, ifc.STACK_QOS)

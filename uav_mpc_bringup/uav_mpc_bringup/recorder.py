@@ -131,7 +131,7 @@ class Recorder:
 
         if topic in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
             self.subscriptions[topic] = GuardedSubscription(
-                self.node, cls, topic, qos, lambda data, info: write(data), PUBLISHERS[topic],
+                self.node, cls, topic, qos, write, PUBLISHERS[topic],
                 RECORDER_LIMITS, raw=True)
         else:
             self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos,
