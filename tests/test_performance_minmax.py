@@ -11,6 +11,9 @@ import pytest
 from uav_mpc.bench import record_states
 from uav_mpc.planners import EnemyObservation, PlannerSetup, make_planner
 
+# Formulations are compared on the same problems: no step cut at a deadline on a loaded machine.
+BUDGET_S = 60.0
+
 SDP_TOL = 1e-5  # relative accuracy of the Clarabel SDP solution
 
 
@@ -22,7 +25,8 @@ def mission(scenario):
 
 def minmax(s, method, N, **kw):
     return make_planner(
-        "minmax", PlannerSetup.from_scenario(s, horizon=N, minmax_method=method, **kw)
+        "minmax",
+        PlannerSetup.from_scenario(s, horizon=N, minmax_method=method, time_budget=BUDGET_S, **kw),
     )
 
 

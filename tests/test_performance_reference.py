@@ -11,6 +11,9 @@ from uav_mpc.bench import record_states
 from uav_mpc.planners import PlannerSetup, make_planner
 from uav_mpc.planners.qp import QpWorkspace, solve_qp
 
+# Formulations are compared on the same problems: no step cut at a deadline on a loaded machine.
+BUDGET_S = 60.0
+
 TOL = 1e-5  # m/s^2 on the first input
 
 
@@ -21,7 +24,7 @@ def mission(scenario):
 
 
 def planner(s, mode, N, **kw):
-    return make_planner(mode, PlannerSetup.from_scenario(s, horizon=N, **kw))
+    return make_planner(mode, PlannerSetup.from_scenario(s, horizon=N, time_budget=BUDGET_S, **kw))
 
 
 def unsaturated(s, us):

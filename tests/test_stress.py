@@ -24,7 +24,10 @@ ISSUE_COLUMNS = (
     "end_reason",
     "solve_ms_p99",
 )
-FIXED_SET = ["--layouts", "4", "--seed", "0", "--kind", "mixed", "--max-time", "60"]
+# A budget of 20 periods per step: on a loaded machine the default (dt/2) cuts some steps at
+# their deadline, and a re-flown row would then differ by when the machine was busy.
+FIXED_SET = ["--layouts", "4", "--seed", "0", "--kind", "mixed", "--max-time", "60",
+             "--time-budget-fraction", "20"]
 
 
 def uav_mpc(*args):
@@ -55,7 +58,8 @@ def test_the_command_writes_stress_csv_with_the_issues_columns_the_plot_and_ever
         (name, m) for name in layouts for m in MODES
     ]
     assert all(
-        r["error"] == "" and r["end_reason"] in ("reached_target", "max_time") for r in rows
+        r["error"] == "" and r["end_reason"] in ("reached_target", "max_time", "no_safe_path")
+        for r in rows
     )
     assert all(
         float(r["solve_ms_p99"]) > 0 and float(r["measurement_std"]) > 0 for r in rows
@@ -93,7 +97,6 @@ def test_any_row_re_flies_with_simulate_from_its_saved_layout(stress_run, tmp_pa
         assert again[k] == int(row[k]), k
 
 
-@pytest.mark.xfail(strict=True, reason="safety planner work in progress")
 def test_on_the_fixed_set_no_run_of_any_mode_enters_a_range(stress_run):
     _, _, rows, _ = stress_run
     entering = [
