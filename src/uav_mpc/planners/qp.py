@@ -52,18 +52,22 @@ def _solve_daqp(H, f, A, b) -> tuple[np.ndarray | None, str]:
 
 
 def _solve_clarabel(H, f, A, b) -> tuple[np.ndarray | None, str]:
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CLARABEL_TOL
     if A.shape[0] == 0:
         A = np.zeros((1, H.shape[0]))
         b = np.ones(1)
     P = sp.triu(sp.csc_matrix(H), format="csc")
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CLARABEL_TOL
     solver = clarabel.DefaultSolver(P, f, sp.csc_matrix(A), b, [clarabel.NonnegativeConeT(len(b))], settings)
     sol = solver.solve()
     status = str(sol.status)
-    if status in ("Solved", "AlmostSolved"):
+    if status == "Solved":
         return np.asarray(sol.x), "optimal"
+    if status in ("AlmostSolved", "InsufficientProgress"):
+        # Short of CLARABEL_TOL (seen on thesis-7.1 states whose enemy rows are all screened out,
+        # inputs ~3e-3 m/s^2 off the optimum): the exact active-set solver decides.
+        return _solve_daqp(H, f, A, b)
     return None, "infeasible" if "Infeasible" in status else "failed"
 
 
