@@ -55,7 +55,8 @@ def test_the_command_writes_stress_csv_with_the_issues_columns_the_plot_and_ever
         (name, m) for name in layouts for m in MODES
     ]
     assert all(
-        r["error"] == "" and r["end_reason"] in ("reached_target", "max_time") for r in rows
+        r["error"] == "" and r["end_reason"] in ("reached_target", "max_time", "no_safe_path")
+        for r in rows
     )
     assert all(
         float(r["solve_ms_p99"]) > 0 and float(r["measurement_std"]) > 0 for r in rows
@@ -93,7 +94,6 @@ def test_any_row_re_flies_with_simulate_from_its_saved_layout(stress_run, tmp_pa
         assert again[k] == int(row[k]), k
 
 
-@pytest.mark.xfail(strict=True, reason="safety planner work in progress")
 def test_on_the_fixed_set_no_run_of_any_mode_enters_a_range(stress_run):
     _, _, rows, _ = stress_run
     entering = [
