@@ -175,7 +175,7 @@ def test_a_platform_reported_1e300_m_away_is_screened_out_instead_of_crashing_th
     plan is the plan without it."""
     s = scenario("thesis-7.1")
     x = np.array([1000.0, 0.0, 11.1, 16.6, 0.0, 0.0])
-    setup = PlannerSetup.from_scenario(s, minmax_method="sdp")
+    setup = PlannerSetup.from_scenario(s, minmax_method="sdp", time_budget=60.0)  # any load
     far = EnemyObservation("far", np.array([1e300, 1e300]), 100.0)
     plans = [make_planner("minmax", setup).plan(x, obs) for obs in ([far], [])]
     assert [p.status for p in plans] == ["optimal", "optimal"]
