@@ -54,7 +54,12 @@ def test_bench_replays_random_layouts_padded_to_each_platform_count(tmp_path):
     assert {(r["mode"], r["platforms"]) for r in rows} == {
         ("nominal", 7), ("minmax", 7), ("reference_sdp", 7), ("nominal", 50), ("minmax", 50)}
     assert all(r["layouts"] == 2 and r["source"] == "layouts" for r in rows)
-    assert all(r["feasible_fraction"] == 1 for r in rows)
+    # decoys make no state infeasible: each mode solves as many states with 50 platforms as
+    # with 7 (a state the flown minmax mission itself had to keep out of stays relaxed)
+    share = {(r["mode"], r["platforms"]): r["feasible_fraction"] for r in rows}
+    assert share["nominal", 50] == share["nominal", 7]
+    assert share["minmax", 50] == share["minmax", 7]
+    assert share["minmax", 7] == share["reference_sdp", 7] > 0.5
     minmax = next(r for r in rows if r["mode"] == "minmax" and r["platforms"] == 7)
     assert 1 - 1e-5 <= minmax["worst_case_bound_ratio"] <= 1.05
 
