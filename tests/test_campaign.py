@@ -5,6 +5,7 @@ range (closed_loop and nominal flown beside it under the same noise)."""
 import csv
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
 from conftest import SCENARIOS
@@ -47,6 +48,8 @@ def test_seeds_are_consecutive_from_the_first_and_shared_by_every_mode():
 
 def test_a_campaign_is_reproducible_and_independent_of_the_number_of_workers(scenario):
     s = scenario("thesis-6.2")
+    # a budget no step reaches: a step cut at its deadline depends on the machine's load
+    s = replace(s, planner=replace(s.planner, time_budget=60.0))
     serial = run_campaign(s, ["nominal", "closed_loop"], [3, 4, 5], jobs=1, progress=False)
     parallel = run_campaign(s, ["nominal", "closed_loop"], [3, 4, 5], jobs=2, progress=False)
     assert without_timing(serial) == without_timing(parallel)
