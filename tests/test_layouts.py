@@ -1,4 +1,4 @@
-"""Random layouts (issue 9): drawn as the issue describes, solvable by construction (disjoint
+"""Random layouts: drawn as the issue describes, solvable by construction (disjoint
 ranges with an open corridor between any two and around start and target), deterministic per
 seed, and written as scenario files that load back unchanged."""
 

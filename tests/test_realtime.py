@@ -1,4 +1,4 @@
-"""Real time (issue 10): the deadline path, platform screening, single-threaded solves.
+"""Real time: the deadline path, platform screening, single-threaded solves.
 
 Claims: at its time budget minmax returns a valid worst-case bound (never below the exact SDP),
 says so (status ``deadline``) and the mission counts it; a platform out of reach of the horizon

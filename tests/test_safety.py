@@ -1,4 +1,4 @@
-"""Safety beyond the thesis's missions (issue 9): estimation error in the constraints, pursuers
+"""Safety beyond the thesis's missions: estimation error in the constraints, pursuers
 predicted over the horizon, half-planes along the plan, keep-out when no plan is safe, and a
 fallback that flies the last safe plan."""
 

@@ -1,4 +1,4 @@
-"""``uav-mpc stress`` (issue 9): a small fixed set of random layouts (the generator's seed 0,
+"""``uav-mpc stress``: a small fixed set of random layouts (the generator's seed 0,
 4 layouts x every mode, missions cut at 60 s, noise on) through the real command: stress.csv
 with the issue's columns, the plot, every layout saved so any row re-flies with ``simulate``,
 and no run entering a range."""

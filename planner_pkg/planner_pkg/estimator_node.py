@@ -28,7 +28,7 @@ uav_mpc.assumptions.INITIAL_COV, and replays the later fixes of the history up t
 step. (The dead estimator's own latched estimates die with it, so there is no last estimate to
 resume from.)
 
-Bounded inputs (issue 12): each input is a guarded subscription (uav_mpc_ros.guarded) that takes
+Bounded inputs: each input is a guarded subscription (uav_mpc_ros.guarded) that takes
 only the simulator's messages (node ``source_sim``) within the guard's size and rate limits; at
 most ``max_pending`` fixes and commands wait to be fused (the one stamped farthest ahead is
 dropped). Drops are reported as a diagnostics WARN naming the topic and the limit.

@@ -7,10 +7,10 @@ command; zero at the start), and publishes, all stamped t_k: the acceleration co
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
 predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target), and
 ``/diagnostics`` when the solver status or the mode changes. PlannerStatus carries the plan's
-inputs u_0..u_{N-1} (``planned_inputs``, from issue 9's ``Plan.inputs``; empty for a planner
+inputs u_0..u_{N-1} (``planned_inputs``, from ``Plan.inputs``; empty for a planner
 without them), which the simulator flies during an outage. The estimate's covariance
 (Odometry pose and twist covariance, x-y blocks) goes to planners that take one
-(``plan(x, enemies, covariance=P)``, issue 9's tightening by the estimation error).
+(``plan(x, enemies, covariance=P)``, tightening by the estimation error).
 Once it hears ``/mission/status`` (a simulator is running the mission) it also waits for that
 status for t_k, and for the command applied before t_k, and plans only while the status says
 RUNNING, so the last step of a mission is never planned; without it (a replay, a real vehicle)

@@ -57,7 +57,7 @@ VIOLATION_TOLERANCE_M = 0.5
 #: typos.
 MAX_HORIZON = 200
 
-# --- what the nodes accept from the graph (issue 12; uav_mpc.gate) --------------------------
+# --- what the nodes accept from the graph (uav_mpc.gate) --------------------------
 
 #: A command may exceed the acceleration box by this much (m/s^2) before the simulator rejects
 #: it: the QP solvers meet the box to about 1e-8, so 1e-6 only rejects commands nobody planned.
@@ -89,7 +89,7 @@ MAX_PENDING_STAMPS = 200
 #: fallback every period after two).
 REMATCH_SILENCE_S = 2.0
 
-#: Default time budget of one planning step, as a fraction of the sample period dt (issue 10).
+#: Default time budget of one planning step, as a fraction of the sample period dt.
 #: The robust planner (tau_qp) stops iterating before the budget runs out and returns its best
 #: valid worst-case bound (status ``deadline``); half the period leaves the other half for the
 #: estimator, the messages and a loaded machine. Set per mission with ``planner.time_budget``
@@ -100,26 +100,26 @@ TIME_BUDGET_FRACTION = 0.5
 #: the plan and the checks that follow: its iterations stop at (1 - this) of the budget.
 TIME_BUDGET_RESERVE = 0.1
 
-#: Estimation-error tightening (issue 9): every enemy constraint at prediction step k is moved out
+#: Estimation-error tightening: every enemy constraint at prediction step k is moved out
 #: by kappa sqrt(n' Sigma_pp,k n), Sigma_pp,k the position block of the Kalman covariance carried
 #: to step k by the planner's own prediction (Te P Te'). kappa = 3 covers 99.7 % of a Gaussian
 #: error along the normal; a scenario may set planner.estimation_kappa.
 ESTIMATION_KAPPA = 3.0
 
-#: Pursuer prediction (issue 9): an active pursuer is predicted over the horizon with its pursuit
+#: Pursuer prediction: an active pursuer is predicted over the horizon with its pursuit
 #: law against the UAV's reference path; what the model cannot know (the next plan differs from
 #: the reference, the law's gain is a guess) is covered by a reach margin growing at its speed
 #: limit for this long (s) and then held: at 35 m/s at most 35 m.
 PURSUIT_MARGIN_TIME_S = 2.0
 
-#: Constraints along the plan (issue 9): each platform's half-plane at step k is the tangent at
+#: Constraints along the plan: each platform's half-plane at step k is the tangent at
 #: the reference path's point k (the previous plan, shifted). A solution that moved further than
 #: this (m) from its reference is re-linearised and solved again, at most SCP_MAX_SOLVES solves per
 #: step in all (every iterate is safe: a tangent half-plane lies outside the disc).
 SCP_TOLERANCE_M = 10.0
 SCP_MAX_SOLVES = 2
 
-#: Keep-out policy (issue 9): when the hard problem has no solution, the slack of enemy row k
+#: Keep-out policy: when the hard problem has no solution, the slack of enemy row k
 #: (prediction step k = 1..N) is weighted KEEP_OUT_STEP_WEIGHT^(N - k): the least-exposed plan
 #: first minimises the predicted entry of the nearest steps, then the target cost acts within it.
 KEEP_OUT_STEP_WEIGHT = 2.0
@@ -128,7 +128,7 @@ KEEP_OUT_STEP_WEIGHT = 2.0
 #: tightening).
 KEEP_OUT_RANGE_WEIGHT = 1.0e3
 
-#: Escape rows (issue 9): the plan's end state must be one the UAV can coast on from for this long
+#: Escape rows: the plan's end state must be one the UAV can coast on from for this long
 #: (s) without an active pursuer catching up: n . (p_N + T v_N) >= n . c_N + r + reach_speed T.
 #: T = 4 s is about the time the UAV needs (accel_max 20 m/s^2) to turn a full-speed closing
 #: speed around, so the next plans can still turn away instead of finding themselves cornered.

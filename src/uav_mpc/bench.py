@@ -51,7 +51,7 @@ SLOW_MIN_STATES = 8
 #: Horizons from which the growth exponent is fitted (below, fixed overheads dominate).
 FIT_FROM_HORIZON = 5
 SOURCES = ("thesis", "layouts")
-#: Platforms per state (the source's own, padded with decoys up to this many; issue 10).
+#: Platforms per state (the source's own, padded with decoys up to this many).
 PLATFORMS = (7, 20, 50, 100)
 #: Decoy platforms: range (m), the pursuers' reach speed (m/s) and share, and the least gap (m)
 #: between a decoy's disc (grown by its reach) and the flown track or the target.
@@ -275,7 +275,7 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
 
 
 def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
-    """The ``results`` rows of the JSON: issue 4's keys in its order, then issue 10's and ``source``."""
+    """The ``results`` rows of the JSON: the original keys in their order, then p99_ms, max_ms, platforms, layouts and ``source``."""
     rows = []
     for (source, P), runs in bench.items():
         for (mode, N), run in runs.items():
@@ -352,7 +352,7 @@ def report_block(runs: Runs, title: str) -> str:
 def write_json(bench: dict[Block, Runs], path: str | Path, info: dict) -> None:
     """Write the benchmark's JSON to ``path``.
 
-    ``results`` rows, growth exponents (those of the first block keyed by mode, as issue 4's),
+    ``results`` rows, growth exponents (those of the first block keyed by mode),
     states per run, and ``info`` (scenario, states, layouts, ...).
     """
     blocks = list(bench)

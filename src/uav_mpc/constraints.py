@@ -95,7 +95,7 @@ class EnemyConstraintBuilder:
 
 def along_plan_normals(uav: np.ndarray, ref: np.ndarray, centres: np.ndarray, radii: np.ndarray,
                        angles: np.ndarray) -> np.ndarray:
-    """Outward normals of the tangent half-planes along a reference path (issue 9, SCP).
+    """Outward normals of the tangent half-planes along a reference path (SCP).
 
     Parameters
     ----------

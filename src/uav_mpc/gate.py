@@ -1,4 +1,4 @@
-"""What a node accepts from the graph (issue 12): the expected publisher, the step, bounded volume.
+"""What a node accepts from the graph: the expected publisher, the step, bounded volume.
 
 ROS-free: the ROS adapters (``uav_mpc_ros``) feed these classes with publisher ids (DDS GIDs
 as bytes) and the node names the graph reports, and act on the answers.

@@ -19,10 +19,10 @@ MODES = ("nominal", "closed_loop", "minmax")
 MINMAX_METHODS = ("sdp", "tau_qp")
 #: Disturbance propagation of minmax over the horizon.
 PROPAGATIONS = ("closed_loop", "open_loop")
-#: Enemy half-planes: along the plan with predicted pursuers (issue 9), or the thesis's tangent
+#: Enemy half-planes: along the plan with predicted pursuers, or the thesis's tangent
 #: at the current position held over the horizon (5.14-5.16).
 CONSTRAINT_CONSTRUCTIONS = ("along_plan", "thesis")
-#: When no plan keeps out: fly the least-exposed one (issue 9), or relax and push through towards
+#: When no plan keeps out: fly the least-exposed one, or relax and push through towards
 #: the target as the thesis does.
 INFEASIBLE_POLICIES = ("keep_out", "push_through")
 #: Head-on deflection is applied when the UAV heading is within this angle of the direction to

@@ -8,7 +8,7 @@ Each sample step k (t = k dt):
      move; the estimator predicts with the applied increment and fuses a noisy position fix.
 The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
 ``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
-plan instead of pushing through, issue 9), else ``max_time``.
+plan instead of pushing through), else ``max_time``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Load and soak (issue 12): real-time missions through the ROS stack under attack and faults.
+"""Load and soak: real-time missions through the ROS stack under attack and faults.
 
 Each mission: a random layout (uav_mpc.layouts when installed, else the thesis scenarios in
 turn), ``uav-mpc launch LAYOUT --realtime`` as a child process, one intruder flooding the domain

@@ -2,7 +2,7 @@
 
 Multi-threaded OpenBLAS on the planners' small dense matrices gains nothing and, with two
 processes on two cores, spiked single steps of ``uav-mpc simulate`` from milliseconds to
-seconds (issue 10). Every planner therefore solves with ``PlannerSetup.blas_threads`` BLAS
+seconds. Every planner therefore solves with ``PlannerSetup.blas_threads`` BLAS
 threads (default 1; None leaves BLAS as it is): :func:`blas_limited` wraps
 ``MpcPlanner.plan``, so the library, ``simulate``, the commands and the ROS planner node all
 inherit it. :func:`pin_blas` sets the limit for a whole process (campaign workers, nodes).

@@ -1,4 +1,4 @@
-"""Bounded inputs (issue 12): what a node's own sources send is bounded too, each limit named.
+"""Bounded inputs: what a node's own sources send is bounded too, each limit named.
 
 One planner node fed step by step by the test, which plays the simulator, the estimator and the
 enemy node (the planner trusts the test's node as all three), with ``max_platforms`` 5 and

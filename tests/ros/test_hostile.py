@@ -1,4 +1,4 @@
-"""Hostile and heavy inputs on the graph (issue 12), against the real stack over DDS.
+"""Hostile and heavy inputs on the graph, against the real stack over DDS.
 
 An intruder (``python -m uav_mpc_bringup.intruder``, its own process and DDS participant on the
 test's domain) follows the mission on /mission/status and publishes, for the step being flown, what

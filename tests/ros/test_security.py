@@ -1,4 +1,4 @@
-"""SROS2 where it exists (issue 12): ``uav-mpc launch --secure`` refuses where it cannot be had.
+"""SROS2 where it exists: ``uav-mpc launch --secure`` refuses where it cannot be had.
 
 The ros-jazzy-* wheels' Fast DDS has no DDS Security plugins: --secure must refuse, before
 anything starts, rather than run unprotected; the docker image (not buildable here) has them.

@@ -1,4 +1,4 @@
-"""An intruder on the stack's ROS domain, for the tests and ``uav-mpc soak`` (issue 12).
+"""An intruder on the stack's ROS domain, for the tests and ``uav-mpc soak``.
 
     python -m uav_mpc_bringup.intruder ATTACK [--rate HZ] [--duration S] [--name NODE]
                                               [--join-at-step K] [--platforms N]

@@ -1,4 +1,4 @@
-"""Subscriptions that know who sent each message, and take only what the gate accepts (issue 12).
+"""Subscriptions that know who sent each message, and take only what the gate accepts.
 
 rclpy 7.1 (Jazzy) gives a subscription callback a message info without the publisher: its dict
 holds ``source_timestamp``, ``received_timestamp`` and the two sequence numbers, but not the

@@ -87,9 +87,9 @@ class PlannerSetup:
     propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
     time_budget: float | None = None  # s per planning step; None: TIME_BUDGET_FRACTION dt
     blas_threads: int | None = 1  # BLAS threads while planning (None: leave BLAS alone); threads.py
-    estimation_kappa: float = ESTIMATION_KAPPA  # kappa of the estimation-error tightening (issue 9)
-    constraints: str = "along_plan"  # enemy half-planes: along_plan (issue 9) | thesis (5.14-5.16)
-    on_infeasible: str = "keep_out"  # hard problem infeasible: keep_out (issue 9) | push_through
+    estimation_kappa: float = ESTIMATION_KAPPA  # kappa of the estimation-error tightening
+    constraints: str = "along_plan"  # enemy half-planes: along_plan | thesis (5.14-5.16)
+    on_infeasible: str = "keep_out"  # hard problem infeasible: keep_out | push_through
     scp_max_solves: int = SCP_MAX_SOLVES  # solves per step of the along-plan linearisation
 
     def __post_init__(self):
@@ -247,7 +247,7 @@ class MpcPlanner:
         self._age = 0
         # Static state constraints over the horizon (speed polygon on v_k, accel box on u_{k-1}).
         self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
-        # The escape rows (issue 9) act on p_N + ESCAPE_TIME_S v_N: (2, .) maps of e0, v and W.
+        # The escape rows act on p_N + ESCAPE_TIME_S v_N: (2, .) maps of e0, v and W.
         last = slice((N - 1) * NX, N * NX)
         coast = np.hstack([np.eye(2), ESCAPE_TIME_S * np.eye(2), np.zeros((2, NX - 4))])
         self.Se_esc, self.Te_esc, self.We_esc = (coast @ M[last] for M in (pr.Se, pr.Te, pr.We))
@@ -354,7 +354,7 @@ class MpcPlanner:
 
         Each row is tightened by the disturbance (:meth:`tightening_rows`) and by the estimation
         error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance ``covariance`` (6, 6)
-        of the estimate carried to p_k open loop, T_k = A^k (issue 9).
+        of the estimate carried to p_k open loop, T_k = A^k.
 
         With ``along_plan`` each mobile platform adds an escape row after the nE N step rows:
         coasting on from p_N at v_N for ESCAPE_TIME_S must stay outside its step-N half-plane
@@ -434,7 +434,7 @@ class MpcPlanner:
         least-exposed plan (:meth:`_least_exposed`) and ``push_through`` the thesis's L1-relaxed one;
         when the solver fails (not infeasible), the fallback.
 
-        Time budget (issue 10): past the step's :attr:`deadline` no further stage starts: no
+        Time budget: past the step's :attr:`deadline` no further stage starts: no
         re-linearisation (the last solution keeps out: status ``deadline``), no escape re-solve,
         no keep-out stage 2 (the least-exposed plan itself is flown); minmax's iterations stop
         at their best valid bound (``deadline``). The keep-out stage 1 (one QP) always runs when
@@ -535,7 +535,7 @@ class MpcPlanner:
 
     def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray,
                        rows: tuple[np.ndarray, np.ndarray]) -> tuple[tuple[QpResult, float], int]:
-        """Safety first (issue 9): the plan entering the enemy rows least, best for the target.
+        """Safety first: the plan entering the enemy rows least, best for the target.
 
         ``rows`` are the enemy rows' margins and prediction steps (:meth:`enemy_rows`).
         Stage 1 minimises the slack s of the soft rows, row of step k weighted
@@ -614,7 +614,7 @@ class MpcPlanner:
     def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
         """Fly the tail of the last solved plan, else the stabilising feedback du = -K_cl e0.
 
-        With a last plan made k steps ago (issue 9): du = (u_k - u_{k-1}) - K_cl (x - x_k) about
+        With a last plan made k steps ago: du = (u_k - u_{k-1}) - K_cl (x - x_k) about
         its states x_k and inputs u_k (shifted; K_cl on the deviation), so the UAV keeps to the
         path that plan kept out of the ranges; past its end it holds its last velocity. Without
         one: du = -K_cl e0 towards the target (blind to the ranges).

@@ -1,4 +1,4 @@
-"""Platforms over the horizon (issue 9): where each one will be, and how far it may be off.
+"""Platforms over the horizon: where each one will be, and how far it may be off.
 
 Static and dormant platforms stay where they are (a static one exactly; a dormant mobile one
 with the margin below, as it may wake up within the horizon). An active pursuer follows its pursuit

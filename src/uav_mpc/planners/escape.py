@@ -1,4 +1,4 @@
-"""Escape references (issue 9): which way out when the plan's linearisation has no safe solution.
+"""Escape references: which way out when the plan's linearisation has no safe solution.
 
 The along-plan constraints are tangents about a reference path; linearised about a path that
 runs into a trap they can be infeasible although a way out exists. This module draws

@@ -50,7 +50,7 @@ Stopping. Before each Newton step a lower bound on the optimum from the barrier'
 once F - bound <= GAP_TOL F. Along a mission the first QP's F is usually already certified, so
 most steps cost two QPs; without the certificate, states near the target (where F falls by
 half each step and the warm start is poorly centred) walked the whole barrier path: 20-40
-Newton steps for the last 1 % of the bound (issue 10). With a ``deadline``
+Newton steps for the last 1 % of the bound. With a ``deadline``
 (``time.perf_counter()`` seconds) the step also stops before an iteration that would end past
 it (at the longest iteration so far) and reports status ``deadline``; the first QP, which
 gives the first valid iterate, always runs.
