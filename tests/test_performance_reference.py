@@ -24,7 +24,10 @@ def mission(scenario):
 
 
 def planner(s, mode, N, **kw):
-    return make_planner(mode, PlannerSetup.from_scenario(s, horizon=N, time_budget=BUDGET_S, **kw))
+    """The planner on the problem the reference formulations write: the thesis's half-planes."""
+    setup = PlannerSetup.from_scenario(s, horizon=N, time_budget=BUDGET_S, constraints="thesis",
+                                       estimation_kappa=0.0, **kw)
+    return make_planner(mode, setup)
 
 
 def unsaturated(s, us):
