@@ -53,7 +53,12 @@ class Intruder:
 
     def stop(self) -> dict:
         self.popen.send_signal(signal.SIGINT)
-        out, _ = self.popen.communicate(timeout=30)
+        try:
+            out, _ = self.popen.communicate(timeout=30)
+        except subprocess.TimeoutExpired:  # never leave a flood running behind the test
+            os.killpg(self.popen.pid, signal.SIGKILL)
+            out, _ = self.popen.communicate()
+            raise AssertionError(f"the intruder did not stop on SIGINT:\n{out}") from None
         try:
             return json.loads(out.strip().splitlines()[-1])
         except (ValueError, IndexError):
