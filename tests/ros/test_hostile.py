@@ -59,6 +59,9 @@ class Intruder:
             os.killpg(self.popen.pid, signal.SIGKILL)
             out, _ = self.popen.communicate()
             raise AssertionError(f"the intruder did not stop on SIGINT:\n{out}") from None
+        finally:
+            if self.popen.poll() is None:
+                os.killpg(self.popen.pid, signal.SIGKILL)
         try:
             return json.loads(out.strip().splitlines()[-1])
         except (ValueError, IndexError):
@@ -191,7 +194,12 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
                 peak[n] = max(peak.get(n, 0.0), rss)
         rc = run.wait(60)
     finally:
-        reports = [i.stop() for i in intruders]
+        try:
+            reports = [i.stop() for i in intruders]
+        finally:  # every one is ended, even if an earlier one fails to report
+            for i in intruders:
+                if i.popen.poll() is None:
+                    os.killpg(i.popen.pid, signal.SIGKILL)
         if run.popen.poll() is None or descendants(run.popen.pid):
             run.kill()
     assert rc == 0, run.output
