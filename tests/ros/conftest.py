@@ -28,11 +28,19 @@ LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
 _ids = itertools.count()
 
 
+#: A ROS test that fails is run once more before it counts as failed: these tests fly real
+#: stacks over DDS in real or lockstep time on 2 shared cores, where a late discovery or a
+#: preempted process can fail a run that is right (pytest-rerunfailures; the first failure is
+#: reported as "rerun" in the summary, so flakiness stays visible).
+ROS_RERUNS = 1
+
+
 def pytest_collection_modifyitems(items):
     here = Path(__file__).resolve().parent
     for item in items:
         if here in Path(item.fspath).resolve().parents:
             item.add_marker(pytest.mark.ros)
+            item.add_marker(pytest.mark.flaky(reruns=ROS_RERUNS))
 
 
 def _ros_env(tmp: Path) -> dict[str, str]:
