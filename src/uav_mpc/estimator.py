@@ -116,23 +116,3 @@ def two_fix_start(fixes: dict[int, np.ndarray], applied: dict[int, np.ndarray],
     return None
 
 
-
-def reported_covariance(P: np.ndarray) -> np.ndarray:
-    """The covariance the planner is given for an estimate: the blocks an estimate message carries.
-
-    A ROS estimate (nav_msgs/Odometry) carries the (x, y) position and velocity covariances but
-    no position-velocity cross terms, and the previous input is known; the headless mission gives
-    the planner the same, so both fly the same plans.
-
-    Parameters
-    ----------
-    P : (6, 6) Kalman covariance of [p, v, u_prev] (m^2, m^2/s^2, ...).
-
-    Returns
-    -------
-    (6, 6) array: P's position block and velocity block, zeros elsewhere.
-    """
-    out = np.zeros((6, 6))
-    out[0:2, 0:2] = P[0:2, 0:2]
-    out[2:4, 2:4] = P[2:4, 2:4]
-    return out

@@ -17,7 +17,7 @@ import numpy as np
 
 from .clock import REACHED_TARGET, MissionClock
 from .enemies import DefenceSystem
-from .estimator import StateEstimator, reported_covariance
+from .estimator import StateEstimator
 from .initial import initial_heading, initial_state
 from .mission import MissionLog, TrajectoryRow
 from .model import NU
@@ -101,7 +101,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
             log.reached_target, log.end_reason = end == REACHED_TARGET, end
             log.trajectory.append(TrajectoryRow(**_state(t, plant, estimator), mode=mode).as_dict())
             break
-        plan = planner.plan(estimator.x, observe(defences), covariance=reported_covariance(estimator.P))
+        plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
         unsafe = unsafe or plan.status == "relaxed"
         w = clock.gate(noise.disturbance())
         g = plan.v[:NU] if plan.v.size else np.zeros(2)
