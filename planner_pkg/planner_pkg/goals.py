@@ -2,7 +2,7 @@
 
 The way ROS users command planners (RViz's "2D Goal Pose", Nav2's NavigateToPose):
 
-- ``/goal_pose`` (geometry_msgs/PoseStamped, frame ``map`` or empty; orientation ignored):
+- ``goal_pose`` (geometry_msgs/PoseStamped, frame ``map`` or empty; orientation ignored):
   the new target, with the scenario's target radius. Refused (a warning naming why) when
   uav_mpc.goals.goal_rejection refuses it or the frame is another.
 - ``fly_mission`` (uav_mpc_msgs/action/FlyMission): goal = target and radius (0: the
@@ -27,8 +27,8 @@ from rclpy.task import Future
 
 from uav_mpc_ros import interfaces as ifc
 
-GOAL_TOPIC = "/goal_pose"  # RViz's and Foxglove's default, global as they publish it
-ACTION = "fly_mission"
+GOAL_TOPIC = ifc.GOAL_POSE  # /goal_pose in the root namespace: RViz's and Foxglove's default
+ACTION = ifc.FLY_MISSION
 CANCEL_CHECK_PERIOD_S = 0.1
 
 

@@ -2,7 +2,8 @@
 
 Both are parsed as their tools read them (YAML, JSON) and checked against the stack's contract:
 every topic they show is one the stack publishes, with a display for its message type, every
-plotted field exists in the message definition, and goals are published on /goal_pose.
+plotted field exists in the message definition, and goals are published on goal_pose. RViz's
+names are relative (they follow RViz's namespace); Foxglove's, the root namespace's.
 """
 
 import json
@@ -14,7 +15,6 @@ from uav_mpc_bringup.recorder import typestore
 from uav_mpc_ros import interfaces as ifc
 
 VIEWS = ifc.package_share("uav_mpc_bringup") / "views"
-GOAL_POSE = "/goal_pose"
 #: RViz display class -> the message type it shows.
 RVIZ_DISPLAYS = {
     "rviz_default_plugins/MarkerArray": "visualization_msgs/msg/MarkerArray",
@@ -51,7 +51,7 @@ def test_rviz_shows_ranges_track_and_path_in_map_with_the_stack_qos(rviz):
 
 def test_rviz_goal_tool_publishes_goal_pose(rviz):
     goal = next(t for t in rviz["Tools"] if t["Class"] == "rviz_default_plugins/SetGoal")
-    assert goal["Topic"]["Value"] == GOAL_POSE
+    assert goal["Topic"]["Value"] == ifc.GOAL_POSE
 
 
 def _leaves(node) -> list[str]:
@@ -76,9 +76,11 @@ def test_foxglove_layout_panels_are_all_placed_and_configured(foxglove):
 def test_foxglove_map_shows_stack_topics_and_publishes_goal_pose(foxglove):
     scene = foxglove["configById"]["3D!map"]
     assert scene["followTf"] == ifc.FRAME
-    assert set(scene["topics"]) <= set(ifc.TOPICS)
-    assert {ifc.ENEMY_MARKERS, ifc.ODOM, ifc.PATH} <= set(scene["topics"])
-    assert scene["publish"]["type"] == "pose" and scene["publish"]["poseTopic"] == GOAL_POSE
+    shown = {ifc.stack_name(t) for t in scene["topics"]}
+    assert shown <= set(ifc.TOPICS)
+    assert {ifc.ENEMY_MARKERS, ifc.ODOM, ifc.PATH} <= shown
+    assert scene["publish"]["type"] == "pose"
+    assert scene["publish"]["poseTopic"] == ifc.resolve(ifc.GOAL_POSE) == "/goal_pose"
 
 
 def test_foxglove_plots_name_real_numeric_fields_of_stack_topics(foxglove):
@@ -92,7 +94,7 @@ def test_foxglove_plots_name_real_numeric_fields_of_stack_topics(foxglove):
         )
         for value in paths:
             topic, *fields = value.split(".")
-            assert _resolve(store, ifc.TOPICS[topic], fields) == "float64", value
+            assert _resolve(store, ifc.TOPICS[ifc.stack_name(topic)], fields) == "float64", value
             plotted[value] = pid
     assert plotted["/planner/status.clearance"] == "Plot!clearance"
     assert plotted["/planner/status.solve_time_ms"] == "Plot!solve"

@@ -1,13 +1,18 @@
 """The whole stack on a ROS 2 Jazzy install: /sim, /enemy, /estimator and /planner.
 
     ros2 launch uav_mpc_bringup mission.launch.py [scenario:=FILE.yaml] [mode:=minmax] \
-        [realtime:=true] [exit_at_end:=false]
+        [realtime:=true] [exit_at_end:=false] [namespace:=uav1]
 
 The scenario goes to /sim alone; the other nodes take it from its latched sim/scenario
 (uav_mpc_ros.mission_scenario). Lockstep on the simulator's /clock unless realtime:=true.
 Record with ``ros2 bag record -a -s mcap`` (transient-local topics: see the QoS in
 uav_mpc_ros/interfaces.py). ``uav-mpc launch`` does the same with its own recorder and writes
 the mission files.
+
+``namespace:=uav1`` pushes every node into /uav1 (as does including this file under
+PushRosNamespace): its topics are /uav1/uav/odom, ..., its clock /uav1/clock (each node remaps
+/clock to its namespace's ``clock``: uav_mpc_ros.interfaces.CLOCK_REMAP), so stacks in different
+namespaces fly side by side in one ROS domain; /diagnostics stays global.
 
 Ends: when the mission ends the simulator exits (exit_at_end, default true) and launch shuts
 everything down. A node that cannot start (a bad parameter, a conflicting scenario: exit code 2,
@@ -18,13 +23,15 @@ safe command meanwhile.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, LogInfo, RegisterEventHandler, Shutdown
+from launch.actions import (DeclareLaunchArgument, GroupAction, LogInfo, RegisterEventHandler,
+                            Shutdown)
 from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
-from launch_ros.actions import Node
+from launch_ros.actions import Node, PushRosNamespace
 from launch_ros.substitutions import FindPackageShare
 
 from uav_mpc.scenarios import scenario_file
+from uav_mpc_ros.interfaces import CLOCK_REMAP
 
 STARTUP_FAILURE = 2  # uav_mpc_ros.interfaces.run_node's exit status for a node that cannot start
 ESSENTIAL = ("sim", "enemy")  # their state cannot be rebuilt from the topics
@@ -58,16 +65,17 @@ def generate_launch_description():
     config = PathJoinSubstitution([FindPackageShare("uav_mpc_bringup"), "config", "mission.yaml"])
     on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone
     restart = {"respawn": True, "respawn_max_retries": 3, "respawn_delay": 1.0}
+    remap = {"remappings": [CLOCK_REMAP]}
     nodes = {
         "sim": Node(package="sim_pkg", executable="sim_node", name="sim",
                     parameters=[config, {"scenario": scenario, "realtime": realtime,
-                                         "exit_at_end": exit_at_end}]),
+                                         "exit_at_end": exit_at_end}], **remap),
         "enemy": Node(package="enemy_pkg", executable="enemy_node", name="enemy",
-                      parameters=[config, on_clock]),
+                      parameters=[config, on_clock], **remap),
         "estimator": Node(package="planner_pkg", executable="estimator_node", name="estimator",
-                          parameters=[config, on_clock], **restart),
+                          parameters=[config, on_clock], **restart, **remap),
         "planner": Node(package="planner_pkg", executable="planner_node", name="planner",
-                        parameters=[config, {**on_clock, "mode": mode}], **restart),
+                        parameters=[config, {**on_clock, "mode": mode}], **restart, **remap),
     }
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value=str(scenario_file()),
@@ -78,7 +86,9 @@ def generate_launch_description():
                               description="wall clock instead of lockstep"),
         DeclareLaunchArgument("exit_at_end", default_value="true",
                               description="shut the launch down when the mission ends"),
-        *nodes.values(),
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="ROS namespace of the whole stack (default: none)"),
+        GroupAction([PushRosNamespace(LaunchConfiguration("namespace")), *nodes.values()]),
         *(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))
           for name, node in nodes.items()),
     ])

@@ -1,5 +1,5 @@
 """``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]
-[--secure KEYSTORE]`` and ``uav-mpc replay DIR [--rate R] [--delay S]``.
+[--secure KEYSTORE] [--namespace NS]`` and ``uav-mpc replay DIR [--rate R] [--delay S]``.
 
 One mission through the ROS 2 stack; a recording published again onto a running graph.
 
@@ -31,7 +31,7 @@ def register(sub) -> None:
     p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
     p.add_argument("--mode", type=mode_name, help="planner (default: the scenario's planner.mode)")
     p.add_argument("--record", metavar="DIR",
-                   help="output directory (default: runs/<scenario>-<mode>[-realtime])")
+                   help="output directory (default: runs/<scenario>-<mode>[-realtime][-NS])")
     p.add_argument("--realtime", action="store_true",
                    help="run on the wall clock at the scenario's sample rate "
                         "(default: lockstep on /clock)")
@@ -44,6 +44,11 @@ def register(sub) -> None:
                    help="SROS2: run every node in its enclave /uav_mpc/<node> of KEYSTORE with "
                         "ROS_SECURITY_ENABLE=true and Enforce (docker/sros2.sh makes the "
                         "keystore); refused where the middleware has no DDS Security plugins")
+    p.add_argument("--namespace", type=namespace, default="/", metavar="NS",
+                   help="push every node and the recorder into the ROS namespace NS (its "
+                        "topics /NS/uav/odom, ..., its clock /NS/clock), so that missions in "
+                        "different namespaces fly side by side in one ROS domain "
+                        "(default: the root namespace)")
     p.add_argument("--step-timeout", type=positive_seconds, metavar="S",
                    help="lockstep: wall seconds to wait for a step's command before flying it "
                         "on the safe command (default: the simulator's, 1 s)")
@@ -59,10 +64,25 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     mode = args.mode or scenario.planner.mode
     suffix = "-realtime" if args.realtime else ""
+    if args.namespace != "/":
+        suffix += "-" + args.namespace.strip("/").replace("/", "-")
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{suffix}"
     return run_mission(scenario, mode, Path(out), realtime=args.realtime,
                        foxglove_port=args.foxglove_port if args.foxglove else None,
-                       step_timeout=args.step_timeout, keystore=args.secure)
+                       step_timeout=args.step_timeout, keystore=args.secure,
+                       namespace=args.namespace)
+
+
+def namespace(text: str) -> str:
+    """argparse type of ``--namespace``: the namespace as ROS spells it, or a usage error."""
+    import argparse
+
+    from uav_mpc_ros.interfaces import namespace_of
+
+    try:
+        return namespace_of(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def register_replay(sub) -> None:

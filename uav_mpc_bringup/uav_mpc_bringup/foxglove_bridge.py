@@ -1,13 +1,14 @@
 """A live Foxglove view: the foxglove-sdk WebSocket server fed by the launcher's recorder.
 
 ``uav-mpc launch --foxglove`` starts :class:`FoxgloveBridge` in the launcher's process. It
-advertises one channel per stack topic (interfaces.TOPICS), with the ROS 2 schema Foxglove
+advertises one channel per stack topic (interfaces.TOPICS, named as on the ROS graph:
+``/uav/odom``, or ``/uav1/uav/odom`` for ``--namespace uav1``), with the ROS 2 schema Foxglove
 decodes (encoding ``ros2msg``, the same text the recording carries) and ``cdr`` messages, and
 forwards the bytes the recorder receives (no second subscription, no re-serialisation). Open it
 in Foxglove with "Open connection" -> "Foxglove WebSocket" -> ``ws://HOST:PORT``, and the shipped
 layout (share/uav_mpc_bringup/views/foxglove-layout.json). A client may publish
-geometry_msgs/msg/PoseStamped (CDR) on ``/goal_pose`` (the 3D panel's pose tool): it is
-published onto the ROS graph as is; any other client topic is refused with a log line.
+geometry_msgs/msg/PoseStamped (CDR) on the stack's ``goal_pose`` (``/goal_pose`` in the root
+namespace: the 3D panel's pose tool): it is published onto the ROS graph as is; any other client topic is refused with a log line.
 """
 
 from __future__ import annotations
@@ -16,23 +17,25 @@ import time
 from typing import Callable
 
 DEFAULT_PORT = 8765  # Foxglove's default WebSocket port
-GOAL_TOPIC = "/goal_pose"
 GOAL_TYPE = "geometry_msgs/msg/PoseStamped"
 
 
 class _ClientGoals:
-    """foxglove ServerListener: /goal_pose from clients onto the ROS graph, nothing else."""
+    """foxglove ServerListener: goal_pose from clients onto the ROS graph, nothing else."""
 
     def __init__(self, node):
         from geometry_msgs.msg import PoseStamped
 
+        from uav_mpc_ros import interfaces as ifc
+
         self.node = node
-        self.publisher = node.create_publisher(PoseStamped, GOAL_TOPIC, 10)
+        self.publisher = node.create_publisher(PoseStamped, ifc.GOAL_POSE, 10)
+        self.topic = self.publisher.topic_name  # as the graph names it
         self.accepted: set[tuple[int, int]] = set()  # (client id, client channel id)
 
     def on_client_advertise(self, client, channel) -> None:
         if (
-            channel.topic == GOAL_TOPIC
+            channel.topic == self.topic
             and channel.encoding == "cdr"
             and channel.schema_name == GOAL_TYPE
         ):
@@ -41,7 +44,7 @@ class _ClientGoals:
             self.node.get_logger().warning(
                 f"foxglove client {client.id}: not publishing {channel.topic} "
                 f"({channel.schema_name}, "
-                f"{channel.encoding}); clients may publish only {GOAL_TYPE} in cdr on {GOAL_TOPIC}"
+                f"{channel.encoding}); clients may publish only {GOAL_TYPE} in cdr on {self.topic}"
             )
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
@@ -64,6 +67,8 @@ class FoxgloveBridge:
 
         from uav_mpc_ros import interfaces as ifc
 
+        from .recorder import schema_text
+
         self.server = foxglove.start_server(
             name="uav-mpc",
             host=host,
@@ -75,12 +80,12 @@ class FoxgloveBridge:
         self.url = f"ws://{host}:{self.server.port}"
         self.channels = {
             topic: foxglove.Channel(
-                topic,
+                node.resolve_topic_name(topic),
                 message_encoding="cdr",
                 schema=foxglove.Schema(
                     name=typename,
                     encoding="ros2msg",
-                    data=store.generate_msgdef(typename, ros_version=2)[0].encode(),
+                    data=schema_text(store, typename).encode(),
                 ),
             )
             for topic, typename in ifc.TOPICS.items()

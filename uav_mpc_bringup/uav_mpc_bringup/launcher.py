@@ -5,9 +5,14 @@ as separate processes through their installed ``lib/<package>/<node>`` executabl
 own session with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, one ``ROS_DOMAIN_ID`` and
 ``ROS_LOG_DIR``; records every topic into ``recording.mcap`` from this process, with a rosbag2
 ``metadata.yaml`` beside it (uav_mpc_bringup.bag) once the recording is closed; starts the
-mission (``/sim/start``) once the recorder hears every stack topic; waits for the end on
-``/mission/status``; stops every node (SIGINT, then SIGTERM, then SIGKILL to its process group);
+mission (``sim/start``) once the recorder hears every stack topic; waits for the end on
+``mission/status``; stops every node (SIGINT, then SIGTERM, then SIGKILL to its process group);
 and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording.
+
+Namespaces: ``namespace`` pushes every node and the recorder into it (``-r __ns:=/uav1``, and
+/clock remapped to ``/uav1/clock``: uav_mpc_ros.interfaces.namespace_arguments), so stacks in
+different namespaces fly side by side in one ROS domain, each recording only its own topics
+(uav_mpc_bringup.recorder).
 
 Faults: an estimator or planner that dies mid-mission is started again (a fresh process of the
 same executable with the same arguments, as ``ros2 run`` would; log ``<name>.<n>.log``), at
@@ -161,10 +166,12 @@ def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
 
 
 def start_node(
-    package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict
+    package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict,
+    namespace: str = "/",
 ) -> NodeProcess:
-    """Start one node in its own session, output into log_dir/<name>.log."""
-    args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}"]
+    """Start one node in its own session in ``namespace``, output into log_dir/<name>.log."""
+    args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}",
+            *ifc.namespace_arguments(namespace)]
     if "ROS_SECURITY_KEYSTORE" in env:
         args += ["--enclave", security.enclave(name)]
     config = ifc.package_share("uav_mpc_bringup") / "config" / "mission.yaml"
@@ -258,7 +265,7 @@ class Interrupted:
 
 def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
                 foxglove_port: int | None = None, step_timeout: float | None = None,
-                keystore: str | None = None) -> int:
+                keystore: str | None = None, namespace: str = "/") -> int:
     """Fly ``scenario`` through the stack with planner ``mode``; recording and outputs in ``out``.
 
     ``foxglove_port``: also serve the stack's topics live to Foxglove on that port
@@ -267,8 +274,10 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
     ``keystore``: run under SROS2 (:mod:`.security`); raises SecurityUnavailable, before anything
-    starts, where that cannot be honoured.
+    starts, where that cannot be honoured. ``namespace``: the stack's (module docstring);
+    raises ValueError naming the problem if it is not a valid ROS namespace.
     """
+    namespace = ifc.namespace_of(namespace)
     secure = security.prepare(keystore) if keystore else {}
     out = Path(out)
     log_dir = out / "logs"
@@ -278,14 +287,14 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     bag = out / "recording.mcap"
     print(
         f"uav-mpc launch: {scenario.name}, mode {mode}, "
-        f"{'real time' if realtime else 'lockstep on /clock'}, "
-        f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
+        f"{'real time' if realtime else 'lockstep on ' + ifc.resolve(ifc.CLOCK, namespace)}, "
+        f"namespace {namespace}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
         flush=True,
     )
     foreign: dict[str, int] = {}
     with Interrupted() as interrupted:
         reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted,
-                            foxglove_port, foreign, step_timeout)
+                            foxglove_port, foreign, step_timeout, namespace)
     from .recording import mission_log
 
     log = mission_log(bag, end_reason=reason)
@@ -339,7 +348,7 @@ def _chained(*listeners: dict) -> dict:
 
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
          interrupted: Interrupted, foxglove_port: int | None, foreign: dict,
-         step_timeout: float | None) -> tuple[str | None, int]:
+         step_timeout: float | None, namespace: str) -> tuple[str | None, int]:
     """Run the nodes and the recorder until the mission ends.
 
     Returns (the early end reason or None, the exit status).
@@ -358,7 +367,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     from .recording import METADATA
 
     secure = "ROS_SECURITY_KEYSTORE" in env
-    rclpy.init(args=["--ros-args", "--enclave", security.enclave("recorder")] if secure else None,
+    enclave = ["--enclave", security.enclave("recorder")] if secure else []
+    rclpy.init(args=["--ros-args", *ifc.namespace_arguments(namespace), *enclave],
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")
     watch = MissionWatch()
@@ -370,6 +380,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         "seed": str(scenario.seed),
         "dt": repr(scenario.planner.dt),
         "realtime": str(realtime).lower(),
+        "namespace": namespace,
     }
     bridge = None
     if foxglove_port is not None:
@@ -380,7 +391,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
               flush=True)
     listeners = _chained(watch.listeners(), bridge.listeners() if bridge else {})
     recorder = Recorder(node, bag, METADATA, meta, listeners)
-    start = node.create_client(Trigger, "/sim/start")
+    start = node.create_client(Trigger, ifc.START)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, name="recorder", daemon=True)
@@ -397,8 +408,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
             "planner": {**sim_time, "mode": mode},
         }
         for package, exe, name in NODES:
-            nodes.append(start_node(package, exe, name, params[name], log_dir, env))
-            print(f"  /{name:<10} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
+            nodes.append(start_node(package, exe, name, params[name], log_dir, env, namespace))
+            print(f"  {ifc.resolve(name, namespace):<14} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
         return _watch(nodes, recorder, start, watch, interrupted)
     finally:
         # Let the recorder take what the nodes sent before they go (a sample in a dead writer's

@@ -6,7 +6,10 @@ DDS source timestamp) and ``ros2msg`` schemas with ``MSG: pkg/Type`` separators
 (rosbags' generate_msgdef), which rosbags, mcap-ros2-support and Foxglove read back. The
 stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any other topic that
 appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
-with its publishers. On a stack topic only the messages of the node that publishes it
+with its publishers. Channels carry the names the graph uses (``/uav1/uav/odom`` for a stack
+pushed into ``/uav1``). A recorder node in a namespace records that stack alone: the topics
+inside its namespace and /diagnostics (its own nodes' messages only, as below), not the
+domain-wide /rosout and /parameter_events (the nodes' logs are in the launcher's logs/). On a stack topic only the messages of the node that publishes it
 (uav_mpc_ros.guarded.PUBLISHERS) are recorded: an intruder's are counted
 (:meth:`Recorder.foreign`), not written, so that the mission read back is the one the stack
 flew. The open chunk is closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
@@ -40,18 +43,48 @@ RECORDER_LIMITS = Limits(max_bytes=2**31 - 1, rate_hz=1e12, burst=1e12)
 
 
 def message_class(typename: str):
-    """The Python class of a ``pkg/msg/Type`` name."""
+    """The Python class of a ``pkg/msg/Type`` name, or of an action's topic type
+    ``pkg/action/Action_FeedbackMessage`` (the action's ``Impl``; also ``Action_Feedback``)."""
     pkg, kind, name = typename.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    module = importlib.import_module(f"{pkg}.{kind}")
+    if kind != "action":
+        return getattr(module, name)
+    action, _, part = name.partition("_")
+    cls = getattr(module, action)
+    return getattr(cls, part, None) or getattr(cls.Impl, part)
 
 
 def typestore():
-    """rosbags' Jazzy type store plus this project's messages (from their installed .msg files)."""
+    """rosbags' Jazzy type store plus this project's messages and actions (installed files).
+
+    An action ``A`` of package ``pkg`` gives ``pkg/action/A_Goal``, ``A_Result``, ``A_Feedback``
+    and its feedback topic's ``A_FeedbackMessage`` (goal id + feedback, as rosidl generates it),
+    and the same types under ``pkg/msg/`` names, from which :func:`schema_text` writes text.
+    """
     store = get_typestore(Stores.ROS2_JAZZY)
     for pkg in OWN_PACKAGES:
-        for f in sorted((ifc.package_share(pkg) / "msg").glob("*.msg")):
+        share = ifc.package_share(pkg)
+        for f in sorted((share / "msg").glob("*.msg")):
             store.register(get_types_from_msg(f.read_text(), f"{pkg}/msg/{f.stem}"))
+        for f in sorted((share / "action").glob("*.action")):
+            goal, result, feedback = f.read_text().split("\n---\n")
+            for kind in ("action", "msg"):
+                base = f"{pkg}/{kind}/{f.stem}"
+                for part, text in (("Goal", goal), ("Result", result), ("Feedback", feedback)):
+                    store.register(get_types_from_msg(text, f"{base}_{part}"))
+                store.register(get_types_from_msg(
+                    f"unique_identifier_msgs/UUID goal_id\n{base}_Feedback feedback",
+                    f"{base}_FeedbackMessage"))
     return store
+
+
+def schema_text(store, typename: str) -> str:
+    """The ``ros2msg`` schema of ``typename`` (embedded types after ``MSG: pkg/Type`` lines).
+
+    rosbags writes text for ``pkg/msg/`` types only: an action's types are written from their
+    ``pkg/msg/`` twins (:func:`typestore`); the text names embedded types ``pkg/Type`` anyway.
+    """
+    return store.generate_msgdef(typename.replace("/action/", "/msg/"), ros_version=2)[0]
 
 
 class Recorder:
@@ -77,7 +110,8 @@ class Recorder:
         self.writer.start(profile="ros2", library="uav_mpc recorder")
         self.writer.add_metadata(name, metadata)
         self.schemas: dict[str, int] = {}
-        self.subscriptions: dict[str, object] = {}
+        self.namespace = node.get_namespace()
+        self.subscriptions: dict[str, object] = {}  # by the graph's name of the topic
         self.unrecordable: set[str] = set()
         self.dirty = False
         self.last_write = time.monotonic()
@@ -94,16 +128,21 @@ class Recorder:
 
     def connected(self, topics) -> bool:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
-        return all(_publisher_count(self.subscriptions[t]) > 0 for t in topics)
+        return all(
+            _publisher_count(self.subscriptions[self.node.resolve_topic_name(t)]) > 0
+            for t in topics
+        )
 
     def subscribe(
         self, topic: str, typename: str, qos: QoSProfile, offered: list[QoSProfile]
     ) -> None:
-        """Record ``topic``; ``offered``: its publishers' QoS, kept in the channel (rosbag2)."""
+        """Record ``topic`` (a stack name or the graph's); ``offered``: its publishers' QoS, kept
+        in the channel (rosbag2)."""
+        topic = self.node.resolve_topic_name(topic)
         try:
             cls = message_class(typename)
             if typename not in self.schemas:
-                text, _ = self.store.generate_msgdef(typename, ros_version=2)
+                text = schema_text(self.store, typename)
                 self.schemas[typename] = self.writer.register_schema(
                     typename, "ros2msg", text.encode()
                 )
@@ -116,7 +155,7 @@ class Recorder:
         channel = self.writer.register_channel(
             topic, "cdr", self.schemas[typename], channel_metadata(offered, type_hash)
         )
-        listener = self.listeners.get(topic)
+        listener = self.listeners.get(ifc.stack_name(topic, self.namespace))
 
         def write(data: bytes, info) -> None:
             # publish_time: when the publisher sent it (DDS source timestamp, this machine's
@@ -129,9 +168,10 @@ class Recorder:
             if listener is not None:
                 listener(data)
 
-        if topic in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
+        name = ifc.stack_name(topic, self.namespace)
+        if name in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
             self.subscriptions[topic] = GuardedSubscription(
-                self.node, cls, topic, qos, write, PUBLISHERS[topic],
+                self.node, cls, topic, qos, write, PUBLISHERS[name],
                 RECORDER_LIMITS, raw=True)
         else:
             self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos,
@@ -145,7 +185,7 @@ class Recorder:
     def discover(self) -> None:
         """Subscribe to topics that appeared since, with a QoS each of their publishers serves."""
         for topic, types in self.node.get_topic_names_and_types():
-            if topic in self.subscriptions or topic in self.unrecordable:
+            if topic in self.subscriptions or topic in self.unrecordable or not self.ours(topic):
                 continue
             pubs = self.node.get_publishers_info_by_topic(topic)
             if not pubs:
@@ -172,6 +212,11 @@ class Recorder:
                 ),
                 [p.qos_profile for p in pubs],
             )
+
+    def ours(self, topic: str) -> bool:
+        """Whether ``topic`` (the graph's name) belongs to this recorder's stack."""
+        name = ifc.stack_name(topic, self.namespace)
+        return name is not None and (self.namespace == "/" or name not in ifc.SHARED)
 
     def flush(self) -> None:
         if self.dirty:

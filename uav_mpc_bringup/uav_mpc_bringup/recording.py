@@ -20,7 +20,8 @@ from .bag import records
 from .recorder import message_class
 
 #: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),
-#: scenario_path, scenario_yaml (the file's text), mode, seed, dt (s) and realtime (true|false).
+#: scenario_path, scenario_yaml (the file's text), mode, seed, dt (s), realtime (true|false) and
+#: namespace (the stack's, ``/`` if none; older recordings lack it: ``/``).
 METADATA = "uav_mpc"
 
 #: Status of a step the simulator flew on its safe command (zero acceleration, sim_pkg.sim_node)
@@ -32,7 +33,9 @@ def read(path: str | Path, publish_time: bool = False
          ) -> tuple[dict[str, str], list[tuple[str, str, int, bytes]]]:
     """The launcher's metadata and every message as (topic, type, time ns, cdr), in order.
 
-    The time is the log time (arrival at the recorder), or with ``publish_time`` the time the
+    The topic is the stack's name (uav_mpc_ros.interfaces: ``uav/odom``, ``/clock``) of the
+    recorded channel, whatever namespace the stack flew in (metadata ``namespace``); a topic
+    outside it keeps its recorded name. The time is the log time (arrival at the recorder), or with ``publish_time`` the time the
     publisher sent it.
     """
     schemas: dict[int, str] = {}
@@ -43,7 +46,8 @@ def read(path: str | Path, publish_time: bool = False
         if isinstance(r, Schema):
             schemas[r.id] = r.name
         elif isinstance(r, Channel):
-            channels[r.id] = (r.topic, schemas.get(r.schema_id, ""))
+            name = ifc.stack_name(r.topic, meta.get("namespace", "/"))
+            channels[r.id] = (name or r.topic, schemas.get(r.schema_id, ""))
         elif isinstance(r, Metadata) and r.name == METADATA:
             meta = dict(r.metadata)
         elif isinstance(r, Message) and r.channel_id in channels:

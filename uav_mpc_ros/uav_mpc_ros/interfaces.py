@@ -27,23 +27,37 @@ from uav_mpc.rules import POSITIVE
 FRAME = "map"
 BODY_FRAME = "base_link"
 
+#: Names are relative, so that a stack pushed into a namespace (``--ros-args -r __ns:=/uav1``,
+#: ``namespace:=`` of the launch file, ``uav-mpc launch --namespace``) keeps them all inside it.
+#: Global as ROS expects: /clock (use_sim_time reads it; a namespaced stack remaps it, see
+#: :func:`namespace_arguments`) and /diagnostics (every node's, aggregated domain-wide).
 CLOCK = "/clock"
-ODOM = "/uav/odom"
-POSITION = "/uav/position"
-COMMAND = "/uav/accel_cmd"
-APPLIED = "/uav/accel_applied"
-DISTURBANCE = "/sim/disturbance"
-ESTIMATE = "/uav/estimate"
-ENEMIES = "/enemies"
-ENEMY_MARKERS = "/enemies/markers"
-PLANNER_STATUS = "/planner/status"
-PATH = "/planner/path"
-PLANNER_MARKERS = "/planner/markers"
-MISSION = "/mission/status"
+ODOM = "uav/odom"
+POSITION = "uav/position"
+COMMAND = "uav/accel_cmd"
+APPLIED = "uav/accel_applied"
+DISTURBANCE = "sim/disturbance"
+ESTIMATE = "uav/estimate"
+ENEMIES = "enemies"
+ENEMY_MARKERS = "enemies/markers"
+PLANNER_STATUS = "planner/status"
+PATH = "planner/path"
+PLANNER_MARKERS = "planner/markers"
+MISSION = "mission/status"
 DIAGNOSTICS = "/diagnostics"
 #: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget;
 #: planner_pkg.goals).
-TARGET = "/planner/target"
+TARGET = "planner/target"
+#: The simulator's latched scenario (its ``~/scenario``: uav_mpc_ros.mission_scenario) and its
+#: start service (``~/start``, std_srvs/Trigger).
+SCENARIO = "sim/scenario"
+START = "sim/start"
+#: Runtime goals (planner_pkg.goals): geometry_msgs/PoseStamped, RViz's "2D Goal Pose" topic
+#: (``/goal_pose`` in the root namespace), and the uav_mpc_msgs/action/FlyMission action.
+GOAL_POSE = "goal_pose"
+FLY_MISSION = "fly_mission"
+#: Topics every node of a domain shares whatever its namespace (rcl's own and /diagnostics).
+SHARED = ("/rosout", "/parameter_events", DIAGNOSTICS)
 
 #: Topic -> message type of the stack (what the recorder subscribes to before the nodes start).
 TOPICS: dict[str, str] = {
@@ -84,6 +98,73 @@ CLOCK_QOS = QoSProfile(
 
 def qos_of(topic: str) -> QoSProfile:
     return CLOCK_QOS if topic == CLOCK else STACK_QOS
+
+
+# --- namespaces -----------------------------------------------------------------------------
+
+
+def namespace_of(name: str) -> str:
+    """A namespace as ROS spells it: ``uav1``, ``/uav1/`` -> ``/uav1``; ``""`` -> ``/``.
+
+    Raises ValueError naming the problem when ``name`` is not a valid namespace.
+    """
+    parts = [p for p in name.strip().strip("/").split("/")]
+    if parts == [""]:
+        return "/"
+    for p in parts:
+        if not p or not p.replace("_", "a").isalnum() or p[0].isdigit():
+            raise ValueError(
+                f"namespace {name!r}: expected names of letters, digits and _ separated by /, "
+                "none starting with a digit (e.g. uav1 or fleet/uav1)"
+            )
+    return "/" + "/".join(parts)
+
+
+#: Every node of a stack remaps /clock to its namespace's ``clock`` (rcl expands the relative
+#: replacement in the node's namespace; in the root namespace it is /clock itself). Two lockstep
+#: simulators in one domain step at their own pace, so each stack has its own clock: one shared
+#: /clock would have two writers, and each stack's time would jump back and forth.
+CLOCK_REMAP = (CLOCK, "clock")
+
+
+def namespace_arguments(namespace: str) -> list[str]:
+    """The ``--ros-args`` remappings that push a node into the stack ``namespace``.
+
+    Every relative name follows ``__ns``; /clock follows :data:`CLOCK_REMAP`. Nothing in the
+    root namespace.
+    """
+    ns = namespace_of(namespace)
+    if ns == "/":
+        return []
+    return ["-r", f"__ns:={ns}", "-r", ":=".join(CLOCK_REMAP)]
+
+
+def resolve(name: str, namespace: str = "/") -> str:
+    """The graph's name of stack name ``name`` in a stack pushed into ``namespace``.
+
+    Relative names go into the namespace, /clock too (:data:`CLOCK_REMAP`), other absolute
+    names stay.
+    """
+    ns = namespace_of(namespace).rstrip("/")
+    if name == CLOCK:
+        return f"{ns}{CLOCK}"
+    return name if name.startswith("/") else f"{ns}/{name}"
+
+
+def stack_name(topic: str, namespace: str = "/") -> str | None:
+    """The inverse of :func:`resolve`: the stack name of graph name ``topic``.
+
+    A relative name for a topic inside ``namespace``, the name itself for a shared one
+    (:data:`SHARED`), None for a topic of another namespace.
+    """
+    ns = namespace_of(namespace).rstrip("/")
+    if topic == f"{ns}{CLOCK}":
+        return CLOCK
+    if topic in SHARED:
+        return topic
+    if topic.startswith(f"{ns}/"):
+        return topic[len(ns) + 1:]
+    return None
 
 
 # --- time ----------------------------------------------------------------------------------

@@ -18,8 +18,10 @@ from pathlib import Path
 import yaml
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from .interfaces import SCENARIO
+
 #: The simulator publishes ``~/scenario``; the others subscribe to ``sim/scenario``.
-TOPIC = "sim/scenario"
+TOPIC = SCENARIO
 QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=1,
