@@ -47,7 +47,8 @@ class GoalServer:
         self.Result = FlyMission.Result
         self.Feedback = FlyMission.Feedback
         self.active = None  # (goal handle, Future of its result) of the running action goal
-        node.create_subscription(PoseStamped, GOAL_TOPIC, self.on_pose, 10)
+        self.pose_topic = node.create_subscription(
+            PoseStamped, GOAL_TOPIC, self.on_pose, 10).topic_name  # as the graph names it
         self.server = ActionServer(
             node,
             FlyMission,
@@ -67,10 +68,10 @@ class GoalServer:
         if msg.header.frame_id not in ("", ifc.FRAME):
             reason = f"frame {msg.header.frame_id!r}: expected {ifc.FRAME!r} (ENU, m)"
         if reason:
-            self.node.get_logger().warning(f"{GOAL_TOPIC} refused: {reason}")
+            self.node.get_logger().warning(f"{self.pose_topic} refused: {reason}")
             return
         self.end("superseded by a new goal", reached=False)
-        self.accept(target, self.default_radius, GOAL_TOPIC)
+        self.accept(target, self.default_radius, self.pose_topic)
 
     async def execute(self, handle):
         goal = handle.request

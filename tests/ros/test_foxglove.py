@@ -82,7 +82,8 @@ def test_a_websocket_client_receives_every_stack_channel_live(live):
         assert ws.subprotocol == SUBPROTOCOL
         assert "cdr" in next_json(ws, "serverInfo")["supportedEncodings"]
         channels = {c["topic"]: c for c in next_json(ws, "advertise")["channels"]}
-        assert {t: c["schemaName"] for t, c in channels.items()} == ifc.TOPICS
+        assert {t: c["schemaName"] for t, c in channels.items()} == {
+            ifc.resolve(t): typename for t, typename in ifc.TOPICS.items()}  # the graph's names
         assert all(
             c["encoding"] == "cdr" and c["schemaEncoding"] == "ros2msg" for c in channels.values()
         )
@@ -92,7 +93,7 @@ def test_a_websocket_client_receives_every_stack_channel_live(live):
                 {
                     "op": "subscribe",
                     "subscriptions": [
-                        {"id": sid, "channelId": channels[topic]["id"]}
+                        {"id": sid, "channelId": channels[ifc.resolve(topic)]["id"]}
                         for sid, (topic, _) in wanted.items()
                     ],
                 }

@@ -22,6 +22,7 @@ from .conftest import SCENARIOS, launch
 
 SCENARIO = SCENARIOS / "head-on-30.yaml"
 PATH_TOLERANCE_M = 3.0  # "within a few metres"
+TOPICS = {ifc.resolve(t) for t in ifc.TOPICS}  # as the graph (and the recording) names them
 
 
 @pytest.fixture(scope="module")
@@ -92,14 +93,14 @@ def test_recording_is_read_back_by_rosbags_and_mcap_ros2(run):
         enemies = [
             reader.deserialize(raw, c.msgtype)
             for c, _, raw in reader.messages()
-            if c.topic == ifc.ENEMIES
+            if c.topic == ifc.resolve(ifc.ENEMIES)
         ]
-    assert set(ifc.TOPICS) <= topics
+    assert TOPICS <= topics
     assert enemies[-1].enemies[0].id == "blocker"
     with open(path, "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
         decoded = {channel.topic for _, channel, _, _ in reader.iter_decoded_messages()}
-    assert set(ifc.TOPICS) <= decoded  # every stack topic has messages
+    assert TOPICS <= decoded  # every stack topic has messages
     assert (
         len(mission_log(path).trajectory)
         == json.loads((run[0] / "summary.json").read_text())["steps"]
@@ -139,12 +140,12 @@ def test_the_record_directory_is_a_rosbag2_bag_that_rosbags_and_mcap_open(run):
             c.topic: c.msgcount for c in bag.connections if c.msgcount
         }  # a topic may stay empty
         read_back = Counter(c.topic for c, _, _ in bag.messages())
-        odom = next(c for c in bag.connections if c.topic == ifc.ODOM)
+        odom = next(c for c in bag.connections if c.topic == ifc.resolve(ifc.ODOM))
         first = store.deserialize_cdr(
             next(raw for c, _, raw in bag.messages([odom])), odom.msgtype
         )
         assert bag.message_count == sum(in_file.values())
-    assert counts == dict(in_file) == dict(read_back) and set(ifc.TOPICS) <= set(counts)
+    assert counts == dict(in_file) == dict(read_back) and TOPICS <= set(counts)
     assert first.header.frame_id == ifc.FRAME
     assert odom.ext.offered_qos_profiles[0].durability.name == "TRANSIENT_LOCAL"
     assert odom.digest.startswith("RIHS01_")

@@ -3,16 +3,20 @@
 head-on-30 in real time (dt 0.5 s, so the mission lasts long enough to be redirected): a goal
 inside the blocker's range is refused with the reason; a goal beside the start is flown to, with
 feedback every step, and the mission ends there (the simulator takes the planner's target).
+The recording holds the action's feedback and status topics.
 """
 
 import json
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
+from action_msgs.msg import GoalStatus, GoalStatusArray
 from rclpy.action import ActionClient
+from rclpy.serialization import deserialize_message
 from uav_mpc_msgs.action import FlyMission
 from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
 
+from uav_mpc_bringup.recording import read
 from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, descendants
@@ -40,11 +44,12 @@ def send(probe, client, target, feedback=None):
     ).result
 
 
-def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe, tmp_path):
+def test_the_action_refuses_a_goal_inside_a_range_flies_to_a_valid_one_and_is_recorded(
+        probe, tmp_path):
     run = fly(tmp_path)
     statuses = []
     try:
-        client = ActionClient(probe.node, FlyMission, "fly_mission")
+        client = ActionClient(probe.node, FlyMission, ifc.FLY_MISSION)
         probe.node.create_subscription(
             PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS
         )
@@ -69,6 +74,19 @@ def test_the_action_refuses_a_goal_inside_a_range_and_flies_to_a_valid_one(probe
     assert feedback[-1].distance < feedback[0].distance and all(f.clearance > 0 for f in feedback)
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["reached_target"] and summary["time_s"] < 60
+    _, messages = read(tmp_path / "run" / "recording.mcap")
+
+    def recorded(topic, cls):
+        return [deserialize_message(data, cls) for t, _, _, data in messages if t == topic]
+
+    action = f"{ifc.FLY_MISSION}/_action"
+    fed = recorded(f"{action}/feedback", FlyMission.Impl.FeedbackMessage)
+    assert [f.distance for f in feedback] == [
+        m.feedback.distance for m in fed][-len(feedback):], "the client's feedback, recorded"
+    states = {s.status for a in recorded(f"{action}/status", GoalStatusArray)
+              for s in a.status_list}
+    assert {GoalStatus.STATUS_ABORTED, GoalStatus.STATUS_SUCCEEDED} <= states
+    assert "not recording" not in run.output
 
 
 def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path):
@@ -84,7 +102,7 @@ def test_a_goal_pose_moves_the_target_and_the_mission_ends_there(probe, tmp_path
         ifc.STACK_QOS,
     )
     probe.node.create_subscription(Odometry, ifc.ODOM, odom.append, ifc.STACK_QOS)
-    pub = probe.node.create_publisher(PoseStamped, "/goal_pose", 10)
+    pub = probe.node.create_publisher(PoseStamped, ifc.GOAL_POSE, 10)
     goal = PoseStamped()
     goal.header.frame_id = ifc.FRAME
     goal.pose.position.x, goal.pose.position.y = NEAR_GOAL

@@ -178,9 +178,16 @@ class Recorder:
                                                                       raw=True)
 
     def foreign(self) -> dict[str, int]:
-        """Messages on stack topics not recorded (not from the node that owns them), by topic."""
-        return {t: s.dropped.total for t, s in self.subscriptions.items()
-                if isinstance(s, GuardedSubscription) and s.dropped.total}
+        """Messages on stack topics not recorded (not from the node that owns them), by stack
+        name of the topic (uav_mpc_ros.interfaces: ``uav/accel_cmd``).
+
+        In a namespace, /diagnostics is not counted: every stack of the domain publishes there
+        (its nodes' messages alone are recorded all the same).
+        """
+        shared = ifc.DIAGNOSTICS if self.namespace != "/" else None
+        return {ifc.stack_name(t, self.namespace): s.dropped.total
+                for t, s in self.subscriptions.items()
+                if isinstance(s, GuardedSubscription) and s.dropped.total and t != shared}
 
     def discover(self) -> None:
         """Subscribe to topics that appeared since, with a QoS each of their publishers serves."""
