@@ -3,7 +3,9 @@
 The real ``ros2`` command line is not on the package index, so each ``ros2`` verb is carried out
 by what it runs: ``ros2 run PKG EXE ARGS`` starts the installed executable ``lib/PKG/EXE`` with
 the same arguments (what ros2run does); ``ros2 param set NODE NAME VALUE`` is the same request
-through rclpy's parameter client, VALUE read as YAML (as ros2param does); ``ros2 topic pub``
+through rclpy's parameter client, VALUE read as YAML (as ros2param does); ``ros2 param load
+NODE FILE`` is that client's ``load_parameter_file`` (what ros2param calls), and every parameter
+must be set (no read-only one in FILE: the README explains); ``ros2 topic pub``
 publishes the YAML message; ``ros2 launch PKG FILE ARGS`` checks FILE in share/PKG/launch
 declares every ARG and starts only installed executables (launch itself is not installable
 here); ``rviz2 -d FILE`` checks FILE is installed. ``.venv/bin/uav-mpc`` lines run as written, in
@@ -34,6 +36,7 @@ SECTION = "## The ROS 2 stack"
 KINDS = (
     "ros2 run",
     "ros2 param set",
+    "ros2 param load",
     "ros2 topic pub",
     "ros2 launch",
     "rviz2 -d",
@@ -105,6 +108,33 @@ def _param_set(probe: Probe, node: str, name: str, value: str):
     return result.results[0]
 
 
+def _param_load(probe: Probe, node: str, path: str) -> dict[str, str]:
+    """``ros2 param load NODE FILE``: parameter name -> the refusal's reason, for those refused."""
+    from rclpy.parameter import parameter_dict_from_yaml_file
+    from rclpy.parameter_client import AsyncParameterClient
+
+    client = AsyncParameterClient(probe.node, node.lstrip("/"))
+    probe.spin_until(
+        lambda: client.wait_for_services(timeout_sec=0.1), 60, f"{node}'s parameter services"
+    )
+    future = client.load_parameter_file(path)
+    results = probe.spin_until(
+        lambda: future.done() and future.result(), 60, f"{node}: load {path}"
+    ).results
+    names = list(parameter_dict_from_yaml_file(path))
+    assert names and len(results) == len(names)
+    return {n: r.reason for n, r in zip(names, results) if not r.successful}
+
+
+def _expand(word: str) -> str:
+    """``$(ros2 pkg prefix PKG)`` as ros2pkg prints it (the package's install prefix)."""
+    from uav_mpc_ros import interfaces as ifc
+
+    return re.sub(
+        r"\$\(ros2 pkg prefix (\w+)\)", lambda m: str(ifc.package_prefix(m.group(1))), word
+    )
+
+
 def _topic_pub(probe: Probe, topic: str, typename: str, text: str) -> None:
     from uav_mpc_bringup.recorder import message_class
 
@@ -140,7 +170,7 @@ def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
     nodes: list[tuple[str, subprocess.Popen, Path]] = []
     try:
         for i, command in enumerate(block):
-            words = shlex.split(command)
+            words = shlex.split(_expand(command))
             if kind(command) == "ros2 run":
                 log = tmp_path / f"{i}-{words[3]}.log"
                 with open(log, "wb") as out:
@@ -164,6 +194,8 @@ def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
             if kind(command) == "ros2 param set":
                 result = _param_set(probe, *words[3:6])
                 assert result.successful, f"{command}: {result.reason}"
+            elif kind(command) == "ros2 param load":
+                assert _param_load(probe, words[3], words[4]) == {}, command
             elif kind(command) == "ros2 topic pub":
                 _topic_pub(probe, *[w for w in words[3:] if not w.startswith("--")])
         probe.spin_until(
@@ -235,12 +267,7 @@ def test_ros2_launch_lines_name_an_installed_file_and_its_declared_arguments(com
 
 @pytest.mark.parametrize("command", [c for c in ALL if kind(c) == "rviz2 -d"])
 def test_rviz2_lines_open_an_installed_config(command):
-    from uav_mpc_ros import interfaces as ifc
-
-    path = command[len("rviz2 -d ") :]
-    path = re.sub(
-        r"\$\(ros2 pkg prefix (\w+)\)", lambda m: str(ifc.package_prefix(m.group(1))), path
-    )
+    path = _expand(command[len("rviz2 -d ") :])
     assert Path(path).is_file(), path
 
 
