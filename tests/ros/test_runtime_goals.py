@@ -8,9 +8,9 @@ The recording holds the action's feedback and status topics.
 
 import json
 
+from action_msgs.msg import GoalStatus, GoalStatusArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from action_msgs.msg import GoalStatus, GoalStatusArray
 from rclpy.action import ActionClient
 from rclpy.serialization import deserialize_message
 from uav_mpc_msgs.action import FlyMission

@@ -23,8 +23,13 @@ safe command meanwhile.
 """
 
 from launch import LaunchDescription
-from launch.actions import (DeclareLaunchArgument, GroupAction, LogInfo, RegisterEventHandler,
-                            Shutdown)
+from launch.actions import (
+    DeclareLaunchArgument,
+    GroupAction,
+    LogInfo,
+    RegisterEventHandler,
+    Shutdown,
+)
 from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node, PushRosNamespace

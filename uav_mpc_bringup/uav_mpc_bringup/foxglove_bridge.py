@@ -8,7 +8,8 @@ forwards the bytes the recorder receives (no second subscription, no re-serialis
 in Foxglove with "Open connection" -> "Foxglove WebSocket" -> ``ws://HOST:PORT``, and the shipped
 layout (share/uav_mpc_bringup/views/foxglove-layout.json). A client may publish
 geometry_msgs/msg/PoseStamped (CDR) on the stack's ``goal_pose`` (``/goal_pose`` in the root
-namespace: the 3D panel's pose tool): it is published onto the ROS graph as is; any other client topic is refused with a log line.
+namespace: the 3D panel's pose tool): it is published onto the ROS graph as is; any other
+client topic is refused with a log line.
 """
 
 from __future__ import annotations

@@ -409,7 +409,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         }
         for package, exe, name in NODES:
             nodes.append(start_node(package, exe, name, params[name], log_dir, env, namespace))
-            print(f"  {ifc.resolve(name, namespace):<14} pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
+            print(f"  {ifc.resolve(name, namespace):<14} pid {nodes[-1].popen.pid:<7} "
+                  f"log {nodes[-1].log}", flush=True)
         return _watch(nodes, recorder, start, watch, interrupted)
     finally:
         # Let the recorder take what the nodes sent before they go (a sample in a dead writer's

@@ -9,8 +9,9 @@ appears (/rosout, /parameter_events, ...) is picked up within a second with a Qo
 with its publishers. Channels carry the names the graph uses (``/uav1/uav/odom`` for a stack
 pushed into ``/uav1``). A recorder node in a namespace records that stack alone: the topics
 inside its namespace and /diagnostics (its own nodes' messages only, as below), not the
-domain-wide /rosout and /parameter_events (the nodes' logs are in the launcher's logs/). On a stack topic only the messages of the node that publishes it
-(uav_mpc_ros.guarded.PUBLISHERS) are recorded: an intruder's are counted
+domain-wide /rosout and /parameter_events (the nodes' logs are in the launcher's logs/). On a
+stack topic only the messages of the node that publishes it (uav_mpc_ros.guarded.PUBLISHERS)
+are recorded: an intruder's are counted
 (:meth:`Recorder.foreign`), not written, so that the mission read back is the one the stack
 flew. The open chunk is closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
 crash or kill of this process loses at most that much; everything before is readable

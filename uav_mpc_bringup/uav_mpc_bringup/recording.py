@@ -35,8 +35,8 @@ def read(path: str | Path, publish_time: bool = False
 
     The topic is the stack's name (uav_mpc_ros.interfaces: ``uav/odom``, ``/clock``) of the
     recorded channel, whatever namespace the stack flew in (metadata ``namespace``); a topic
-    outside it keeps its recorded name. The time is the log time (arrival at the recorder), or with ``publish_time`` the time the
-    publisher sent it.
+    outside it keeps its recorded name. The time is the log time (arrival at the recorder), or
+    with ``publish_time`` the time the publisher sent it.
     """
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, str]] = {}
