@@ -21,7 +21,7 @@ from uav_mpc_bringup.launcher import executable
 from uav_mpc_bringup.recording import read
 from uav_mpc_ros import interfaces as ifc
 
-from .conftest import SCENARIOS, Launch, descendants
+from .conftest import SCENARIOS, UAV_MPC, Launch, descendants
 
 MISSIONS = {"a": "head-on-30", "b": "head-on-45"}
 PATH_TOLERANCE_M = 3.0  # as tests/ros/test_mission.py: the stack flies the headless path
@@ -43,6 +43,20 @@ def test_namespace_helpers_resolve_and_invert_stack_names():
     assert ifc.stack_name("/uav2/uav/odom", "/uav1") is None
     assert ifc.namespace_arguments("/") == []
     assert ifc.namespace_arguments("uav1") == ["-r", "__ns:=/uav1", "-r", "/clock:=clock"]
+
+
+@pytest.mark.parametrize("args, reason", [
+    (("--namespace", "1uav"), "namespace '1uav': expected names of letters, digits and _"),
+    (("--namespace", "a", "--secure", "keys"),
+     "--secure with --namespace /a: the SROS2 policy (docker/sros2_policy.xml) grants the root"),
+])
+def test_launch_refuses_a_bad_namespace_or_secure_with_one_before_anything_starts(
+        args, reason, tmp_path):
+    done = subprocess.run([str(UAV_MPC), "launch", str(SCENARIOS / "head-on-30.yaml"), *args,
+                           "--record", str(tmp_path / "run")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and reason in done.stderr, done.stderr
+    assert not (tmp_path / "run").exists()
 
 
 def test_ros_args_ns_puts_a_nodes_names_under_the_namespace(probe, ros_env):

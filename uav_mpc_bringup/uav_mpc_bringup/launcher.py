@@ -275,9 +275,13 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
     ``keystore``: run under SROS2 (:mod:`.security`); raises SecurityUnavailable, before anything
     starts, where that cannot be honoured. ``namespace``: the stack's (module docstring);
-    raises ValueError naming the problem if it is not a valid ROS namespace.
+    raises ValueError naming the problem if it is not a valid ROS namespace, or if given with
+    ``keystore`` (the SROS2 policy grants the root namespace's names only).
     """
     namespace = ifc.namespace_of(namespace)
+    if keystore and namespace != "/":
+        raise ValueError(f"--secure with --namespace {namespace}: the SROS2 policy "
+                         "(docker/sros2_policy.xml) grants the root namespace's names only")
     secure = security.prepare(keystore) if keystore else {}
     out = Path(out)
     log_dir = out / "logs"
