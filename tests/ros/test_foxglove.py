@@ -114,7 +114,7 @@ def test_a_websocket_client_receives_every_stack_channel_live(live):
 def test_a_goal_published_by_the_client_reaches_the_ros_graph(live, probe):
     run, url = live
     goals = []
-    probe.node.create_subscription(PoseStamped, "/goal_pose", goals.append, 10)
+    probe.node.create_subscription(PoseStamped, ifc.GOAL_POSE, goals.append, 10)
     goal = PoseStamped()
     goal.header.frame_id = ifc.FRAME
     goal.pose.position.x, goal.pose.position.y = 2500.0, 2000.0
@@ -126,7 +126,7 @@ def test_a_goal_published_by_the_client_reaches_the_ros_graph(live, probe):
                     "channels": [
                         {
                             "id": 7,
-                            "topic": "/goal_pose",
+                            "topic": ifc.resolve(ifc.GOAL_POSE),
                             "encoding": "cdr",
                             "schemaName": "geometry_msgs/msg/PoseStamped",
                         }
@@ -140,5 +140,5 @@ def test_a_goal_published_by_the_client_reaches_the_ros_graph(live, probe):
             probe.spin_for(0.2)
             return goals
 
-        probe.spin_until(sent_and_heard, 30, f"the client's goal on /goal_pose\n{run.output}")
+        probe.spin_until(sent_and_heard, 30, f"the client's goal on {ifc.GOAL_POSE}\n{run.output}")
     assert (goals[0].pose.position.x, goals[0].pose.position.y) == (2500.0, 2000.0)

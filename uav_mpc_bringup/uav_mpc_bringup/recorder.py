@@ -11,11 +11,11 @@ pushed into ``/uav1``). A recorder node in a namespace records that stack alone:
 inside its namespace and /diagnostics (its own nodes' messages only, as below), not the
 domain-wide /rosout and /parameter_events (the nodes' logs are in the launcher's logs/). On a
 stack topic only the messages of the node that publishes it (uav_mpc_ros.guarded.PUBLISHERS)
-are recorded: an intruder's are counted
-(:meth:`Recorder.foreign`), not written, so that the mission read back is the one the stack
-flew. The open chunk is closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
-crash or kill of this process loses at most that much; everything before is readable
-(uav_mpc_bringup.recording reads files without a summary section).
+are recorded: an intruder's are counted (:meth:`Recorder.foreign`), not written, so that the
+mission read back is the one the stack flew. The open chunk is closed and written to the file
+at least every ``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much;
+everything before is readable (uav_mpc_bringup.recording reads files without a summary
+section).
 """
 
 from __future__ import annotations
@@ -156,7 +156,8 @@ class Recorder:
         channel = self.writer.register_channel(
             topic, "cdr", self.schemas[typename], channel_metadata(offered, type_hash)
         )
-        listener = self.listeners.get(ifc.stack_name(topic, self.namespace))
+        name = ifc.stack_name(topic, self.namespace)
+        listener = self.listeners.get(name)
 
         def write(data: bytes, info) -> None:
             # publish_time: when the publisher sent it (DDS source timestamp, this machine's
@@ -169,7 +170,6 @@ class Recorder:
             if listener is not None:
                 listener(data)
 
-        name = ifc.stack_name(topic, self.namespace)
         if name in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
             self.subscriptions[topic] = GuardedSubscription(
                 self.node, cls, topic, qos, write, PUBLISHERS[name],
@@ -224,7 +224,7 @@ class Recorder:
     def ours(self, topic: str) -> bool:
         """Whether ``topic`` (the graph's name) belongs to this recorder's stack."""
         name = ifc.stack_name(topic, self.namespace)
-        return name is not None and (self.namespace == "/" or name not in ifc.SHARED)
+        return name is not None and (self.namespace == "/" or name not in ifc.NODE_OWN)
 
     def flush(self) -> None:
         if self.dirty:

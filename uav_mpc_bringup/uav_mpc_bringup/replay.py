@@ -20,7 +20,7 @@ from uav_mpc_ros import interfaces as ifc
 from .bag import METADATA_FILE
 
 #: Topics every node publishes for itself: replaying them would mix two graphs' logs and events.
-SKIPPED = ("/rosout", "/parameter_events")
+SKIPPED = ifc.NODE_OWN
 DELAY_S = 1.0  # default wait after creating the publishers, for subscribers to match (discovery)
 ACK_TIMEOUT_S = 5.0  # at the end: wait this long at most for reliable subscribers to acknowledge
 

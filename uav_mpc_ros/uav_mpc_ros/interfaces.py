@@ -56,8 +56,10 @@ START = "sim/start"
 #: (``/goal_pose`` in the root namespace), and the uav_mpc_msgs/action/FlyMission action.
 GOAL_POSE = "goal_pose"
 FLY_MISSION = "fly_mission"
-#: Topics every node of a domain shares whatever its namespace (rcl's own and /diagnostics).
-SHARED = ("/rosout", "/parameter_events", DIAGNOSTICS)
+#: Topics every rcl node publishes for itself, global whatever its namespace.
+NODE_OWN = ("/rosout", "/parameter_events")
+#: Topics every node of a domain shares whatever its namespace.
+SHARED = (*NODE_OWN, DIAGNOSTICS)
 
 #: Topic -> message type of the stack (what the recorder subscribes to before the nodes start).
 TOPICS: dict[str, str] = {
