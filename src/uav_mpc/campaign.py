@@ -27,16 +27,18 @@ from .assumptions import VIOLATION_TOLERANCE_M
 from .batch import run_batch, write_rows
 from .scenario import Scenario
 
-#: Columns of campaign.csv; the first eight are an interface (README). ``error`` is empty unless the
-#: run raised (then the numeric columns are empty and the campaign goes on).
-CAMPAIGN_COLUMNS = ("mode", "seed", "reached_target", "min_clearance_m", "violation_steps", "relaxed_steps",
-                    "fallback_steps", "solve_ms_median", "time_s", "steps", "end_reason", "error")
+#: Columns of campaign.csv; the first eight are an interface (README). ``error`` is empty
+#: unless the run raised (then the numeric columns are empty and the campaign goes on).
+CAMPAIGN_COLUMNS = ("mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
+                    "relaxed_steps", "fallback_steps", "solve_ms_median", "time_s", "steps",
+                    "end_reason", "error")
 
 
 def campaign_seeds(count: int, first: int = 0) -> list[int]:
     """The noise seeds of a campaign: first, first + 1, ..., first + count - 1 (for every mode)."""
     if count < 1 or first < 0:
-        raise ValueError(f"seeds: expected count >= 1 and first >= 0, got count={count}, first={first}")
+        raise ValueError("seeds: expected count >= 1 and first >= 0, "
+                         f"got count={count}, first={first}")
     return list(range(first, first + count))
 
 
@@ -88,14 +90,15 @@ def mode_summary(rows: list[dict],
                  group: Callable[[dict], str] = lambda r: r["mode"]) -> dict[str, dict]:
     """Per mode (or per ``group`` of a row): the campaign's statistics.
 
-    Runs, failed runs, target reach rate, runs with a violation and their steps, clearance statistics (m), relaxed and fallback steps, median
-    solve time (ms).
+    Runs, failed runs, target reach rate, runs with a violation and their steps, clearance
+    statistics (m), relaxed and fallback steps, median solve time (ms).
     """
     out = {}
     for mode in dict.fromkeys(group(r) for r in rows):
         mine = [r for r in rows if group(r) == mode]
         ok = [r for r in mine if not r["error"]]
-        clear = np.array([r["min_clearance_m"] for r in ok if r["min_clearance_m"] is not None], float)
+        clear = np.array([r["min_clearance_m"] for r in ok
+                          if r["min_clearance_m"] is not None], float)
         out[mode] = {
             "runs": len(mine),
             "failed_runs": len(mine) - len(ok),
@@ -106,7 +109,8 @@ def mode_summary(rows: list[dict],
             "median_min_clearance_m": float(np.median(clear)) if clear.size else None,
             "relaxed_steps": sum(r["relaxed_steps"] for r in ok),
             "fallback_steps": sum(r["fallback_steps"] for r in ok),
-            "solve_ms_median": float(np.median([r["solve_ms_median"] for r in ok])) if ok else None,
+            "solve_ms_median": (float(np.median([r["solve_ms_median"] for r in ok]))
+                                if ok else None),
         }
     return out
 
@@ -125,23 +129,27 @@ def plot_campaign(rows: list[dict], path: Path, title: str,
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True,
                                  gridspec_kw=dict(width_ratios=[1.6, 1]))
     data = [np.array([r["min_clearance_m"] for r in rows
-                      if group(r) == m and r["min_clearance_m"] is not None], float) for m in modes]
+                      if group(r) == m and r["min_clearance_m"] is not None], float)
+            for m in modes]
     ax.boxplot(data, showfliers=False)
     ax.set_xticks(range(1, len(modes) + 1), modes)
     jitter = np.random.default_rng(0)  # fixed: the same rows give the same figure
     for i, d in enumerate(data, start=1):
         ax.plot(i + jitter.uniform(-0.18, 0.18, d.size), d, ".", ms=4, alpha=0.6)
     ax.axhline(0.0, color="k", lw=0.8)
-    ax.axhline(-VIOLATION_TOLERANCE_M, color="tab:red", lw=0.8, ls="--", label=f"violation (-{VIOLATION_TOLERANCE_M} m)")
+    ax.axhline(-VIOLATION_TOLERANCE_M, color="tab:red", lw=0.8, ls="--",
+               label=f"violation (-{VIOLATION_TOLERANCE_M} m)")
     ax.set_ylabel("minimum clearance over the mission (m)")
     ax.set_title(f"{title}: clearance per run")
     ax.legend(fontsize=8, loc="upper right")
-    rates = [100.0 * s["runs_with_violation"] / max(s["runs"] - s["failed_runs"], 1) for s in summary.values()]
+    rates = [100.0 * s["runs_with_violation"] / max(s["runs"] - s["failed_runs"], 1)
+             for s in summary.values()]
     bars = bx.bar(modes, rates, color=["tab:red" if r > 0 else "tab:green" for r in rates])
     for b, s in zip(bars, summary.values()):
-        text = (f"{s['runs_with_violation']}/{s['runs'] - s['failed_runs']} runs\n{s['violation_steps']} steps\n"
-                f"reached {s['reached_target']}")
-        bx.annotate(text, (b.get_x() + b.get_width() / 2, b.get_height()), ha="center", va="bottom", fontsize=8)
+        text = (f"{s['runs_with_violation']}/{s['runs'] - s['failed_runs']} runs\n"
+                f"{s['violation_steps']} steps\nreached {s['reached_target']}")
+        bx.annotate(text, (b.get_x() + b.get_width() / 2, b.get_height()),
+                    ha="center", va="bottom", fontsize=8)
     bx.set_ylim(0, max(max(rates, default=0.0) * 1.35, 10.0))
     bx.set_ylabel("runs with a violation (%)")
     bx.set_title("violation rate per mode")
@@ -149,8 +157,12 @@ def plot_campaign(rows: list[dict], path: Path, title: str,
     plt.close(fig)
 
 
-def write_campaign(rows: list[dict], out: str | Path, title: str, plot: bool = True) -> dict[str, dict]:
-    """Write campaign.csv (sorted rows) and campaign.png into ``out``; return :func:`mode_summary`."""
+def write_campaign(rows: list[dict], out: str | Path, title: str,
+                   plot: bool = True) -> dict[str, dict]:
+    """Write campaign.csv (sorted rows) and campaign.png into ``out``.
+
+    Return :func:`mode_summary` of the rows.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     write_rows(rows, out / "campaign.csv", CAMPAIGN_COLUMNS)

@@ -52,13 +52,14 @@ class DefenceSystem:
     v_e = sat_{speed_max}(K_e (p_uav - p_e)) (4.2), integrated with the sample time.
     """
 
-    def __init__(self, enemies: tuple[EnemyConfig, ...], layers: tuple[float, ...], target: np.ndarray):
+    def __init__(self, enemies: tuple[EnemyConfig, ...], layers: tuple[float, ...],
+                 target: np.ndarray):
         self.layers = layers
         self.target = np.asarray(target, float)
         self.platforms = [Platform(e, e.position.copy(), np.zeros(2)) for e in enemies]
 
     def step(self, uav: np.ndarray, dt: float) -> None:
-        """Advance every platform by dt (s) given the UAV position (2,) at the start of the step."""
+        """Advance every platform by dt (s) given the UAV position (2,) at the step's start."""
         dist = float(np.linalg.norm(uav - self.target))
         for p in self.platforms:
             p.active = p.active or dist <= self.layers[p.config.layer - 1]

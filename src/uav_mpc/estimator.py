@@ -82,7 +82,8 @@ class StateEstimator:
         if not math.isnan(stamp):
             if stamp < self.last_stamp:
                 self.skipped += 1
-                log.warning("skipping out-of-order measurement stamped %.3f s < %.3f s", stamp, self.last_stamp)
+                log.warning("skipping out-of-order measurement stamped %.3f s < %.3f s",
+                            stamp, self.last_stamp)
                 return False
             self.last_stamp = stamp
         self.kf.update(y.reshape(2, 1))

@@ -57,7 +57,7 @@ class PlannerConfig:
     deflection_deg: float
     deflection_trigger_deg: float
     disturbance_bound: float | None = None  # m/s^2 per axis; None: noise.process_bound
-    time_budget: float | None = None  # s per planning step; None: assumptions.TIME_BUDGET_FRACTION dt
+    time_budget: float | None = None  # s per step; None: assumptions.TIME_BUDGET_FRACTION dt
     estimation_kappa: float = ESTIMATION_KAPPA  # estimation-error tightening, standard deviations
     constraints: str = "along_plan"  # CONSTRAINT_CONSTRUCTIONS
     on_infeasible: str = "keep_out"  # INFEASIBLE_POLICIES
@@ -156,7 +156,8 @@ class _Checker:
 
     def fail(self, key: str, expected: str, got: Any) -> None:
         text = repr(got)
-        self.problems.append(f"{key}: expected {expected}, got {text if len(text) <= 80 else text[:77] + '...'}")
+        shown = text if len(text) <= 80 else text[:77] + "..."
+        self.problems.append(f"{key}: expected {expected}, got {shown}")
 
     def mapping(self, data: Any, key: str, required: set[str], optional: set[str]) -> dict:
         if not isinstance(data, dict):
@@ -175,7 +176,8 @@ class _Checker:
         """A nested mapping; a missing one was reported by its parent, so its keys are not."""
         return self.mapping(parent[key], key, required, optional) if key in parent else {}
 
-    def number(self, data: dict, key: str, path: str, check: Callable[[float], bool] = lambda v: True,
+    def number(self, data: dict, key: str, path: str,
+               check: Callable[[float], bool] = lambda v: True,
                expected: str = "a finite number", default: float | None = None) -> float:
         if key not in data:
             return math.nan if default is None else default
@@ -192,7 +194,8 @@ class _Checker:
             return minimum
         return v
 
-    def string(self, data: dict, key: str, path: str, choices: tuple[str, ...] | None = None) -> str:
+    def string(self, data: dict, key: str, path: str,
+               choices: tuple[str, ...] | None = None) -> str:
         if key not in data:
             return ""
         v = data[key]
@@ -236,7 +239,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         Listing every problem found, one per bad field, each naming the key and what was expected.
     """
     c = _Checker(source)
-    top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies", "noise", "max_time"},
+    top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies",
+                               "noise", "max_time"},
                     {"source", "seed"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
                   {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget",
@@ -249,7 +253,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         r=c.number(p, "r", "planner.r", **_POSITIVE),
         deflection_deg=c.number(p, "deflection_deg", "planner.deflection_deg",
                                 DEFLECTION.holds, DEFLECTION.expected, 0.0),
-        deflection_trigger_deg=c.number(p, "deflection_trigger_deg", "planner.deflection_trigger_deg",
+        deflection_trigger_deg=c.number(p, "deflection_trigger_deg",
+                                        "planner.deflection_trigger_deg",
                                         TRIGGER.holds, TRIGGER.expected, DEFLECTION_TRIGGER_DEG),
         disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
                            if "disturbance_bound" in p else None),
@@ -257,32 +262,40 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                      if "time_budget" in p else None),
         estimation_kappa=c.number(p, "estimation_kappa", "planner.estimation_kappa", **_NONNEG,
                                   default=ESTIMATION_KAPPA),
-        constraints=c.string(p, "constraints", "planner.constraints", CONSTRAINT_CONSTRUCTIONS) or "along_plan",
-        on_infeasible=c.string(p, "on_infeasible", "planner.on_infeasible", INFEASIBLE_POLICIES) or "keep_out",
+        constraints=(c.string(p, "constraints", "planner.constraints", CONSTRAINT_CONSTRUCTIONS)
+                     or "along_plan"),
+        on_infeasible=(c.string(p, "on_infeasible", "planner.on_infeasible", INFEASIBLE_POLICIES)
+                       or "keep_out"),
     )
     u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),
                     c.number(u, "speed_max", "uav.speed_max", **_POSITIVE),
                     c.number(u, "accel_max", "uav.accel_max", **_POSITIVE))
-    if np.hypot(*uav.velocity) > uav.speed_max + 1e-9:  # False when either is NaN (already reported)
-        c.fail("uav.velocity", f"a speed <= uav.speed_max ({uav.speed_max} m/s)", u.get("velocity"))
+    # False when either is NaN (already reported)
+    if np.hypot(*uav.velocity) > uav.speed_max + 1e-9:
+        c.fail("uav.velocity", f"a speed <= uav.speed_max ({uav.speed_max} m/s)",
+               u.get("velocity"))
     t = c.section(top, "target", {"position", "radius"}, set())
-    target = Target(c.point(t, "position", "target.position"), c.number(t, "radius", "target.radius", **_POSITIVE))
+    target = Target(c.point(t, "position", "target.position"),
+                    c.number(t, "radius", "target.radius", **_POSITIVE))
     layers = c.radii(top, "defence_layers")
-    enemies = _parse_enemies(c, top.get("enemies", []), len(layers) if "defence_layers" in top else None)
+    enemies = _parse_enemies(c, top.get("enemies", []),
+                             len(layers) if "defence_layers" in top else None)
     n = c.section(top, "noise", {"process_std", "process_bound", "measurement_std"}, set())
     noise = Noise(c.number(n, "process_std", "noise.process_std", **_NONNEG),
                   c.number(n, "process_bound", "noise.process_bound", **_NONNEG),
                   c.number(n, "measurement_std", "noise.measurement_std", **_NONNEG))
-    if planner.mode == "minmax" and planner.disturbance_bound is None and noise.process_bound == 0 \
-            and noise.process_std > 0:
-        c.fail("noise.process_bound", "a bound > 0 when planner.mode is minmax and the noise is unbounded"
+    if (planner.mode == "minmax" and planner.disturbance_bound is None
+            and noise.process_bound == 0 and noise.process_std > 0):
+        c.fail("noise.process_bound",
+               "a bound > 0 when planner.mode is minmax and the noise is unbounded"
                " (or set planner.disturbance_bound)", 0.0)
     if "source" in top and not isinstance(top["source"], str):
         c.fail("source", "a string", top["source"])
     scenario = Scenario(
-        name=c.string(top, "name", "name"), source=str(top.get("source", "")), planner=planner, uav=uav,
-        target=target, defence_layers=layers, enemies=enemies, noise=noise,
+        name=c.string(top, "name", "name"), source=str(top.get("source", "")),
+        planner=planner, uav=uav, target=target, defence_layers=layers, enemies=enemies,
+        noise=noise,
         seed=c.integer(top, "seed", "seed", 0),
         max_time=c.number(top, "max_time", "max_time", **_POSITIVE), path=source)
     _check_geometry(c, scenario)
@@ -305,7 +318,8 @@ def _parse_enemies(c: _Checker, raw: Any, n_layers: int | None) -> tuple[EnemyCo
     out, seen = [], set()
     for i, e in enumerate(raw):
         key = f"enemies[{i}]"
-        d = c.mapping(e, key, {"id", "position", "range", "layer", "speed_max"}, {"buffer", "pursuit_gain"})
+        d = c.mapping(e, key, {"id", "position", "range", "layer", "speed_max"},
+                      {"buffer", "pursuit_gain"})
         eid = c.string(d, "id", f"{key}.id")
         if eid in seen:
             c.problems.append(f"{key}.id: duplicate id {eid!r} (ids must be unique)")
@@ -334,11 +348,13 @@ def _check_geometry(c: _Checker, s: Scenario) -> None:
     for i, e in enumerate(s.enemies):
         radius = e.range + e.buffer
         if np.linalg.norm(s.uav.position - e.position) <= radius:
-            c.problems.append(f"uav.position: starts inside the range (+buffer) of enemies[{i}] {e.id!r}"
-                              f" ({radius:g} m around {e.position.tolist()})")
+            c.problems.append(f"uav.position: starts inside the range (+buffer) of "
+                              f"enemies[{i}] {e.id!r} ({radius:g} m around "
+                              f"{e.position.tolist()})")
         if e.speed_max == 0 and np.linalg.norm(s.target.position - e.position) <= radius:
-            c.problems.append(f"target.position: lies inside the range (+buffer) of static enemies[{i}] {e.id!r}"
-                              f" ({radius:g} m around {e.position.tolist()}; the mission cannot be completed)")
+            c.problems.append(f"target.position: lies inside the range (+buffer) of static "
+                              f"enemies[{i}] {e.id!r} ({radius:g} m around "
+                              f"{e.position.tolist()}; the mission cannot be completed)")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -355,7 +371,8 @@ def load_scenario(path: str | Path) -> Scenario:
     except OSError as exc:
         raise ScenarioError(str(path), [f"cannot read file: {exc.strerror or exc}"]) from exc
     except UnicodeDecodeError as exc:
-        raise ScenarioError(str(path), [f"not UTF-8 text: {exc.reason} at byte {exc.start}"]) from exc
+        raise ScenarioError(str(path),
+                            [f"not UTF-8 text: {exc.reason} at byte {exc.start}"]) from exc
     except yaml.YAMLError as exc:
         raise ScenarioError(str(path), [f"not valid YAML: {exc}"]) from exc
     except RecursionError:
@@ -367,12 +384,14 @@ def scenario_dict(s: Scenario) -> dict:
     """The YAML document of a scenario: ``parse_scenario(scenario_dict(s))`` rebuilds ``s``."""
     p = s.planner
     planner = dict(mode=p.mode, horizon=p.horizon, dt=p.dt, q=p.q, r=p.r,
-                   deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg)
+                   deflection_deg=p.deflection_deg,
+                   deflection_trigger_deg=p.deflection_trigger_deg)
     if p.disturbance_bound is not None:
         planner["disturbance_bound"] = p.disturbance_bound
     if p.time_budget is not None:
         planner["time_budget"] = p.time_budget
-    planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints, on_infeasible=p.on_infeasible)
+    planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints,
+                   on_infeasible=p.on_infeasible)
     return dict(
         name=s.name, source=s.source, planner=planner,
         uav=dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),

@@ -34,14 +34,16 @@ def observe(defences: DefenceSystem) -> list[EnemyObservation]:
 
     Id, position, planning radius, reach speed, pursuit gain and top speed.
     """
-    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed, p.config.pursuit_gain,
-                             p.config.speed_max) for p in defences.platforms]
+    return [EnemyObservation(p.id, p.position.copy(), p.planning_radius, p.reach_speed,
+                             p.config.pursuit_gain, p.config.speed_max)
+            for p in defences.platforms]
 
 
 def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:
     """The platforms' rows of enemies.csv at time t (s)."""
     return [dict(t=t, id=p.id, x=float(p.position[0]), y=float(p.position[1]), range=p.range,
-                 buffer=p.config.buffer, vx=float(p.velocity[0]), vy=float(p.velocity[1]), active=int(p.active))
+                 buffer=p.config.buffer, vx=float(p.velocity[0]), vy=float(p.velocity[1]),
+                 active=int(p.active))
             for p in defences.platforms]
 
 
@@ -65,8 +67,9 @@ def true_enemy_rows(scenario: Scenario, trajectory: list[dict]) -> list[dict]:
     return rows
 
 
-def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = None, seed: int | None = None,
-             planner: MpcPlanner | None = None, **setup_overrides) -> MissionLog:
+def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = None,
+             seed: int | None = None, planner: MpcPlanner | None = None,
+             **setup_overrides) -> MissionLog:
     """Fly one mission headless and return its log.
 
     Parameters
@@ -79,7 +82,8 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     mode = mode or scenario.planner.mode
     seed = scenario.seed if seed is None else seed
     if planner is None:
-        planner = make_planner(mode, PlannerSetup.from_scenario(scenario, horizon=horizon, **setup_overrides))
+        planner = make_planner(
+            mode, PlannerSetup.from_scenario(scenario, horizon=horizon, **setup_overrides))
     mode = planner.name
     clock = MissionClock.of(scenario)
     dt = clock.dt
@@ -89,7 +93,8 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     estimator = StateEstimator(dt, x0, scenario.noise.process_std, scenario.noise.measurement_std)
     noise = NoiseSource(scenario, seed)
     setup = getattr(planner, "setup", None)  # a wrapper (bench's recorder) may not say
-    log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=None if setup is None else 1e3 * setup.budget_s)
+    budget_ms = None if setup is None else 1e3 * setup.budget_s
+    log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=budget_ms)
     unsafe = False  # some step had no plan that kept out
     for k in range(clock.steps + 1):
         t = clock.time(k)
@@ -99,7 +104,8 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
         if end:
             end = NO_SAFE_PATH if end != REACHED_TARGET and unsafe else end
             log.reached_target, log.end_reason = end == REACHED_TARGET, end
-            log.trajectory.append(TrajectoryRow(**_state(t, plant, estimator), mode=mode).as_dict())
+            log.trajectory.append(TrajectoryRow(
+                **_state(t, plant, estimator), mode=mode).as_dict())
             break
         plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
         unsafe = unsafe or plan.status == "relaxed"
