@@ -1,4 +1,7 @@
-"""``uav-mpc campaign SCENARIO [--modes M,..] [--seeds K] [--jobs J] --out DIR``: a Monte-Carlo campaign."""
+"""``uav-mpc campaign SCENARIO [--modes M,..] [--seeds K] [--jobs J] --out DIR``.
+
+A Monte-Carlo campaign.
+"""
 
 from __future__ import annotations
 
@@ -18,24 +21,31 @@ def register(sub) -> None:
     """Add the ``campaign`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from ..cli import mode_list, positive_int, positive_seconds
 
-    p = sub.add_parser("campaign", help="fly many noise seeds per planner in parallel; campaign.csv and campaign.png",
-                       description="Fly K noise seeds per mode (seeds FIRST..FIRST+K-1, the same for every mode) "
-                                   "on Dask (J local worker processes, or --scheduler); write campaign.csv "
-                                   "(one row per run) and campaign.png "
-                                   "(clearance distribution and violation rate per mode) into --out.")
+    p = sub.add_parser("campaign",
+                       help="fly many noise seeds per planner in parallel; campaign.csv and "
+                            "campaign.png",
+                       description="Fly K noise seeds per mode (seeds FIRST..FIRST+K-1, the same "
+                                   "for every mode) on Dask (J local worker processes, or "
+                                   "--scheduler); write campaign.csv (one row per run) and "
+                                   "campaign.png (clearance distribution and violation rate per "
+                                   "mode) into --out.")
     p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
     p.add_argument("--modes", type=mode_list, default=list(MODES),
                    help=f"comma-separated planners (default: {','.join(MODES)})")
-    p.add_argument("--seeds", type=positive_int, default=20, help="noise seeds per mode, K (default: 20)")
+    p.add_argument("--seeds", type=positive_int, default=20,
+                   help="noise seeds per mode, K (default: 20)")
     p.add_argument("--first-seed", type=int, default=0, help="first noise seed (default: 0)")
     add_engine_arguments(p)
-    p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
-    p.add_argument("--solver", choices=QP_SOLVERS, help="QP solver of nominal/closed_loop (default: daqp)")
+    p.add_argument("--horizon", type=positive_int,
+                   help="prediction horizon N (default: the scenario's)")
+    p.add_argument("--solver", choices=QP_SOLVERS,
+                   help="QP solver of nominal/closed_loop (default: daqp)")
     p.add_argument("--minmax-method", choices=MINMAX_METHODS,
                    help=f"how minmax solves its problem (default: {PlannerSetup.minmax_method})")
     p.add_argument("--time-budget", type=positive_seconds, metavar="S",
-                   help="time budget of one planning step (s): minmax returns its best valid bound before "
-                        "it runs out (status deadline); default: planner.time_budget, else half of dt")
+                   help="time budget of one planning step (s): minmax returns its best valid "
+                        "bound before it runs out (status deadline); default: "
+                        "planner.time_budget, else half of dt")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip campaign.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -46,15 +56,16 @@ def run(args) -> int:
     """Run ``uav-mpc campaign`` with the parsed ``args``; return the exit status."""
     scenario = load_scenario(args.scenario)
     seeds = campaign_seeds(args.seeds, args.first_seed)
-    overrides = {k: v for k, v in dict(horizon=args.horizon, solver=args.solver, minmax_method=args.minmax_method,
-                                       time_budget=args.time_budget).items() if v is not None}
+    given = dict(horizon=args.horizon, solver=args.solver, minmax_method=args.minmax_method,
+                 time_budget=args.time_budget)
+    overrides = {k: v for k, v in given.items() if v is not None}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     # rows as they finish; rewritten sorted below
     partial = CsvAppender(out / "campaign.csv", CAMPAIGN_COLUMNS)
     try:
-        rows = run_campaign(scenario, args.modes, seeds, args.jobs, progress=not args.quiet, on_row=partial,
-                            scheduler=args.scheduler, **overrides)
+        rows = run_campaign(scenario, args.modes, seeds, args.jobs, progress=not args.quiet,
+                            on_row=partial, scheduler=args.scheduler, **overrides)
     finally:
         partial.close()
     summary = write_campaign(rows, out, scenario.name, plot=not args.no_plot)
@@ -85,7 +96,8 @@ def print_summary(summary: dict[str, dict], label: str = "mode", width: int = 12
         print(f"{mode:<{width}} {s['runs']:>5} {s['reached_target']:>8} "
               f"{s['runs_with_violation']:>9} {s['violation_steps']:>10} "
               f"{_num(s['min_clearance_m']):>10} {_num(s['median_min_clearance_m']):>12} "
-              f"{s['relaxed_steps']:>8} {s['fallback_steps']:>8} {_num(s['solve_ms_median'], 3):>9}")
+              f"{s['relaxed_steps']:>8} {s['fallback_steps']:>8} "
+              f"{_num(s['solve_ms_median'], 3):>9}")
 
 
 def _num(v: float | None, digits: int = 2) -> str:

@@ -1,4 +1,7 @@
-"""``uav-mpc simulate SCENARIO.yaml [--mode M] [--horizon N] [--seed S] --out DIR``: one headless mission."""
+"""``uav-mpc simulate SCENARIO.yaml [--mode M] [--horizon N] [--seed S] --out DIR``.
+
+One headless mission.
+"""
 
 from __future__ import annotations
 
@@ -15,23 +18,28 @@ def register(sub) -> None:
     from ..cli import mode_name, positive_int, positive_seconds
 
     p = sub.add_parser("simulate", help="fly one mission headless and write its files",
-                       description="Fly one mission headless; write trajectory.csv, enemies.csv, summary.json "
-                                   "and mission.png into --out.")
+                       description="Fly one mission headless; write trajectory.csv, enemies.csv, "
+                                   "summary.json and mission.png into --out.")
     p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
     p.add_argument("--mode", type=mode_name, help="planner (default: the scenario's planner.mode)")
-    p.add_argument("--horizon", type=positive_int, help="prediction horizon N (default: the scenario's)")
+    p.add_argument("--horizon", type=positive_int,
+                   help="prediction horizon N (default: the scenario's)")
     p.add_argument("--seed", type=int, help="noise seed (default: the scenario's)")
-    p.add_argument("--solver", choices=QP_SOLVERS, default="daqp", help="QP solver of nominal/closed_loop")
+    p.add_argument("--solver", choices=QP_SOLVERS, default="daqp",
+                   help="QP solver of nominal/closed_loop")
     p.add_argument("--time-budget", type=positive_seconds, metavar="S",
-                   help="time budget of one planning step (s): minmax returns its best valid bound before "
-                        "it runs out (status deadline); default: planner.time_budget, else half of dt")
+                   help="time budget of one planning step (s): minmax returns its best valid "
+                        "bound before it runs out (status deadline); default: "
+                        "planner.time_budget, else half of dt")
     p.add_argument("--on-infeasible", choices=INFEASIBLE_POLICIES,
-                   help="when no plan keeps out of the ranges: keep_out flies the least-exposed plan (may end "
-                        "with end_reason no_safe_path), push_through relaxes towards the target as the thesis "
-                        "does (default: the scenario's planner.on_infeasible, else keep_out)")
+                   help="when no plan keeps out of the ranges: keep_out flies the least-exposed "
+                        "plan (may end with end_reason no_safe_path), push_through relaxes "
+                        "towards the target as the thesis does (default: the scenario's "
+                        "planner.on_infeasible, else keep_out)")
     p.add_argument("--constraints", choices=CONSTRAINT_CONSTRUCTIONS,
-                   help="enemy half-planes: along_plan (predicted pursuers, per-step tangents) or thesis "
-                        "(5.14-5.16) (default: the scenario's planner.constraints, else along_plan)")
+                   help="enemy half-planes: along_plan (predicted pursuers, per-step tangents) "
+                        "or thesis (5.14-5.16) (default: the scenario's planner.constraints, "
+                        "else along_plan)")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)
@@ -40,12 +48,13 @@ def register(sub) -> None:
 def run(args) -> int:
     """Run ``uav-mpc simulate`` with the parsed ``args``; the exit status."""
     scenario = load_scenario(args.scenario)
-    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver,
-                   time_budget=args.time_budget, on_infeasible=args.on_infeasible,
-                   constraints=args.constraints)
+    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed,
+                   solver=args.solver, time_budget=args.time_budget,
+                   on_infeasible=args.on_infeasible, constraints=args.constraints)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
-    print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
-                                              "min_clearance_m", "violation_steps", "infeasible_steps",
-                                              "deadline_steps", "late_steps", "end_reason")}))
-    print(f"wrote {args.out}/trajectory.csv, enemies.csv, summary.json" + ("" if args.no_plot else ", mission.png"))
+    keys = ("scenario", "mode", "seed", "reached_target", "time_s", "min_clearance_m",
+            "violation_steps", "infeasible_steps", "deadline_steps", "late_steps", "end_reason")
+    print(json.dumps({k: summary[k] for k in keys}))
+    print(f"wrote {args.out}/trajectory.csv, enemies.csv, summary.json"
+          + ("" if args.no_plot else ", mission.png"))
     return 0

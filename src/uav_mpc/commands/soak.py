@@ -1,4 +1,7 @@
-"""``uav-mpc soak --minutes M [--out DIR] [--seed S] [--mission-time S]``: missions under attack."""
+"""``uav-mpc soak --minutes M [--out DIR] [--seed S] [--mission-time S]``.
+
+Missions under attack.
+"""
 
 from __future__ import annotations
 

@@ -59,7 +59,8 @@ def register(sub) -> None:
         type=positive_seconds,
         metavar="F",
         help="planning time budget of each step as a fraction of the layout's dt (e.g. 0.1; "
-        "default: planner.time_budget, else half of dt); stress.csv counts deadline_steps, late_steps",
+        "default: planner.time_budget, else half of dt); "
+        "stress.csv counts deadline_steps, late_steps",
     )
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip stress.png")
@@ -69,7 +70,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run ``uav-mpc stress`` with the parsed ``args``; return the exit status."""
-    layouts = stress_layouts(args.layouts, args.seed, args.kind, args.max_time, args.time_budget_fraction)
+    layouts = stress_layouts(args.layouts, args.seed, args.kind, args.max_time,
+                             args.time_budget_fraction)
     out = Path(args.out)
     write_layouts(layouts, out / "layouts")
     partial = CsvAppender(
