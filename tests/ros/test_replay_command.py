@@ -3,12 +3,14 @@
 The committed 4 s thesis-7.1 run (data/replay.mcap) is made a rosbag2 directory
 (uav_mpc_bringup.bag)
 and replayed at 10x, after a 5 s delay for discovery, to a subscriber with the QoS of the
-shipped RViz config (reliable, transient-local: one that matches late still gets the history).
+shipped RViz config (reliable, transient-local: one that matches late still gets the history);
+with ``--namespace uav2``, under /uav2.
 """
 
 import shutil
 import subprocess
 
+import pytest
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -23,7 +25,8 @@ from .conftest import DATA, UAV_MPC
 TOPICS = {ifc.ODOM: Odometry, ifc.ENEMIES: EnemyArray, ifc.COMMAND: AccelStamped}
 
 
-def test_a_replayed_recording_reaches_a_subscriber_in_recorded_order(probe, tmp_path):
+@pytest.mark.parametrize("namespace", [None, "uav2"])
+def test_a_replayed_recording_reaches_a_subscriber_in_recorded_order(probe, tmp_path, namespace):
     bag = tmp_path / "run"
     bag.mkdir()
     shutil.copy(DATA / "replay.mcap", bag / "recording.mcap")
@@ -35,10 +38,12 @@ def test_a_replayed_recording_reaches_a_subscriber_in_recorded_order(probe, tmp_
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
     for topic, cls in TOPICS.items():
         probe.node.create_subscription(
-            cls, topic, lambda m, t=topic: heard[t].append(ifc.stamp_ns(m.header.stamp)), like_rviz
+            cls, ifc.resolve(topic, namespace or "/"),
+            lambda m, t=topic: heard[t].append(ifc.stamp_ns(m.header.stamp)), like_rviz
         )
     run = subprocess.Popen(
-        [str(UAV_MPC), "replay", str(bag), "--rate", "10", "--delay", "5"],
+        [str(UAV_MPC), "replay", str(bag), "--rate", "10", "--delay", "5",
+         *(["--namespace", namespace] if namespace else [])],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,

@@ -1,5 +1,6 @@
 """``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]
-[--secure KEYSTORE] [--namespace NS]`` and ``uav-mpc replay DIR [--rate R] [--delay S]``.
+[--secure KEYSTORE] [--namespace NS]`` and
+``uav-mpc replay DIR [--rate R] [--delay S] [--namespace NS]``.
 
 One mission through the ROS 2 stack; a recording published again onto a running graph.
 
@@ -102,6 +103,9 @@ def register_replay(sub) -> None:
     p.add_argument("--delay", type=positive_float, default=1.0, metavar="S",
                    help="seconds to wait before the first message, for subscribers to match "
                         "(default 1)")
+    p.add_argument("--namespace", type=namespace, metavar="NS",
+                   help="publish the stack's topics in the ROS namespace NS (/NS/uav/odom, "
+                        "/NS/clock; /diagnostics stays global) instead of the recorded one")
     p.set_defaults(func=run_replay)
 
 
@@ -109,4 +113,4 @@ def run_replay(args) -> int:
     """Replay the recording of ``args``; the replay's exit status."""
     from .replay import replay
 
-    return replay(Path(args.directory), args.rate, args.delay)
+    return replay(Path(args.directory), args.rate, args.delay, args.namespace)

@@ -1,12 +1,15 @@
 """Replay a recording onto a running ROS 2 graph: the rosbag-free ``ros2 bag play``.
 
-``uav-mpc replay DIR [--rate R] [--delay S]`` (uav_mpc_bringup.command) calls :func:`replay`.
-DIR is a
-rosbag2 directory (``metadata.yaml`` beside the ``.mcap``, what ``uav-mpc launch --record DIR``
-writes, uav_mpc_bringup.bag). Every recorded topic but the nodes' own ``/rosout`` and
-``/parameter_events`` is published again, each with the QoS its publishers offered when it was
-recorded (a transient-local topic stays latched for late joiners such as RViz), the recorded
-CDR bytes unchanged, spaced as they were received by the recorder, divided by ``rate``.
+``uav-mpc replay DIR [--rate R] [--delay S] [--namespace NS]`` (uav_mpc_bringup.command) calls
+:func:`replay`. DIR is a rosbag2 directory (``metadata.yaml`` beside the ``.mcap``, what
+``uav-mpc launch --record DIR`` writes, uav_mpc_bringup.bag). Every recorded topic but the
+nodes' own ``/rosout`` and ``/parameter_events`` is published again, each with the QoS its
+publishers offered when it was recorded (a transient-local topic stays latched for late joiners
+such as RViz), the recorded CDR bytes unchanged, spaced as they were received by the recorder,
+divided by ``rate``.
+Under the recorded names (``/uav1/uav/odom`` for a stack recorded in ``/uav1``), or with
+``namespace`` the stack's topics moved into that namespace (uav_mpc_ros.interfaces.resolve:
+``/uav2/uav/odom``, its clock ``/uav2/clock``; /diagnostics stays global).
 """
 
 from __future__ import annotations
@@ -49,8 +52,22 @@ def _stop(sig, frame) -> None:
     raise Stopped(sig)
 
 
-def replay(directory: Path, rate: float = 1.0, delay: float = DELAY_S) -> int:
+def _renamed(directory: Path, namespace: str | None):
+    """Recorded topic -> the topic to publish it on (module docstring; None: as recorded)."""
+    import yaml
+
+    if namespace is None:
+        return lambda topic: topic
+    info = yaml.safe_load((directory / METADATA_FILE).read_text())["rosbag2_bagfile_information"]
+    recorded = (info.get("custom_data") or {}).get("namespace", "/")
+    return lambda topic: ifc.resolve(ifc.stack_name(topic, recorded) or topic, namespace)
+
+
+def replay(directory: Path, rate: float = 1.0, delay: float = DELAY_S,
+           namespace: str | None = None) -> int:
     """Publish the recording in ``directory`` at ``rate`` times its recorded speed; exit status.
+
+    ``namespace``: publish the stack's topics in that namespace instead of the recorded one.
 
     0 when everything was published, 130/143 when interrupted by SIGINT/SIGTERM.
     Raises FileNotFoundError (no metadata.yaml) or ValueError (rate not > 0).
@@ -67,6 +84,7 @@ def replay(directory: Path, rate: float = 1.0, delay: float = DELAY_S) -> int:
         raise ValueError(f"--rate: expected a number > 0, got {rate!r}")
     if not (directory / METADATA_FILE).is_file():
         raise FileNotFoundError(f"{directory}: not a rosbag2 directory (no {METADATA_FILE})")
+    topic_of = _renamed(directory, namespace)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("replay")
     count = 0
@@ -75,7 +93,7 @@ def replay(directory: Path, rate: float = 1.0, delay: float = DELAY_S) -> int:
         with Reader(directory) as bag:
             connections = [c for c in bag.connections if c.topic not in SKIPPED and c.msgcount]
             publishers = {
-                c.id: node.create_publisher(message_class(c.msgtype), c.topic, _qos(c))
+                c.id: node.create_publisher(message_class(c.msgtype), topic_of(c.topic), _qos(c))
                 for c in connections
             }
             total = sum(c.msgcount for c in connections)
