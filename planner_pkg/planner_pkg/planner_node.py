@@ -335,7 +335,7 @@ class PlannerNode(Node):
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR,
             name="planner",
-            hardware_id="planner",
+            hardware_id=self.get_fully_qualified_name(),
             message=text,
             values=[KeyValue(key="stale", value=", ".join(stale.names))],
         )
@@ -422,7 +422,7 @@ class PlannerNode(Node):
             status = DiagnosticStatus(
                 level=level,
                 name="planner",
-                hardware_id="planner",
+                hardware_id=self.get_fully_qualified_name(),
                 message=f"{mode}: {plan.status} from step {self.steps - 1}",
                 values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}")],
             )

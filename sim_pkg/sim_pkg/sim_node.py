@@ -326,7 +326,8 @@ class SimNode(Node):
         values = [KeyValue(key="total", value=str(self.rejected.total))] + [
             KeyValue(key=r, value=str(n)) for r, n in self.rejected.counts.items()]
         status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=REJECTED_DIAGNOSTICS,
-                                  message=text, hardware_id="sim", values=values)
+                                  message=text, hardware_id=self.get_fully_qualified_name(),
+                                  values=values)
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 
     def odometry(self, stamp: int) -> Odometry:
@@ -369,7 +370,7 @@ class SimNode(Node):
             level=level,
             name="sim: commands",
             message=text,
-            hardware_id="sim",
+            hardware_id=self.get_fully_qualified_name(),
             values=[KeyValue(key="step", value=str(self.k)),
                     KeyValue(key="command", value=f"{u[0]:.17g} {u[1]:.17g}")],
         )

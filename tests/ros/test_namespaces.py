@@ -18,7 +18,7 @@ from uav_mpc.outputs import read_csv
 from uav_mpc.scenario import load_scenario
 from uav_mpc.simulation import simulate
 from uav_mpc_bringup.launcher import executable
-from uav_mpc_bringup.recording import read
+from uav_mpc_bringup.recording import decode, read
 from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, UAV_MPC, Launch, descendants
@@ -142,3 +142,6 @@ def test_each_recording_holds_its_own_stack_alone_and_complete(side_by_side, ns)
     meta, messages = read(out / "recording.mcap")
     assert meta["namespace"] == f"/{ns}"
     assert set(ifc.TOPICS) <= {t for t, _, _, _ in messages}  # read back under stack names
+    # the global /diagnostics: only this stack's nodes' statuses (hardware_id: the node's name)
+    sources = {s.hardware_id for a in decode(messages, ifc.DIAGNOSTICS) for s in a.status}
+    assert sources and all(s.startswith(f"/{ns}/") for s in sources), sources

@@ -480,7 +480,7 @@ class DropReport:
             level=DiagnosticStatus.WARN,
             name=f"{self.name}: inputs",
             message=text,
-            hardware_id=self.name,
+            hardware_id=self.node.get_fully_qualified_name(),
             values=values,
         )
         self.publisher.publish(DiagnosticArray(header=ifc.header(stamp_ns), status=[status]))
