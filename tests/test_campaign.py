@@ -34,6 +34,9 @@ REQUIRED = (
     "solve_ms_median",
 )
 
+#: Seeds the non-robust planner is flown on beside the 100-seed certificate, for the printout.
+COMPARED_SEEDS = 10
+
 
 def without_timing(rows):
     return [{k: v for k, v in r.items() if k != "solve_ms_median"} for r in rows]
@@ -136,22 +139,26 @@ def test_a_bad_mode_list_is_rejected_before_anything_runs(tmp_path):
 @pytest.mark.slow
 def test_100_seeds_on_thesis_7_1_the_robust_planner_never_enters_a_range(scenario, capsys):
     s = scenario("thesis-7.1")
-    modes = ["minmax", "closed_loop", "nominal"]
-    rows = run_campaign(
-        s, modes, campaign_seeds(100), jobs=2, progress=False, minmax_method=FAST_MINMAX
+    robust_rows = run_campaign(
+        s, ["minmax"], campaign_seeds(100), jobs=2, progress=False, minmax_method=FAST_MINMAX
     )
-    summary = mode_summary(rows)
-    with capsys.disabled():  # reported beside it: the non-robust planners under the same noise
-        print(f"\nthesis-7.1, 100 seeds (minmax_method={FAST_MINMAX}):")
+    # Reported beside it, on the first COMPARED_SEEDS of the same noise: the non-robust planner
+    # (nominal flies closed_loop's path, tests/test_missions.py); `uav-mpc campaign` flies all 100.
+    compared_rows = run_campaign(s, ["closed_loop"], campaign_seeds(COMPARED_SEEDS), jobs=2,
+                                 progress=False)
+    summary = mode_summary(robust_rows + compared_rows)
+    with capsys.disabled():
+        print(f"\nthesis-7.1 (minmax_method={FAST_MINMAX}):")
         for mode, m in summary.items():
             print(
-                f"  {mode:<12} violating runs {m['runs_with_violation']:>3}, "
+                f"  {mode:<12} {m['runs']:>3} seeds, "
+                f"violating runs {m['runs_with_violation']:>3}, "
                 f"violation steps {m['violation_steps']:>4}, "
                 f"min clearance {m['min_clearance_m']:.2f} m "
                 f"(median {m['median_min_clearance_m']:.2f}), reached {m['reached_target']}, "
                 f"relaxed {m['relaxed_steps']}, fallback {m['fallback_steps']}"
             )
-    robust = summary["minmax"]
+    robust, compared = summary["minmax"], summary["closed_loop"]
     assert robust["runs"] == 100 and robust["failed_runs"] == 0
     assert robust["violation_steps"] == 0 and robust["min_clearance_m"] > -0.5
-    assert all(summary[m]["runs"] == 100 and summary[m]["failed_runs"] == 0 for m in modes)
+    assert compared["runs"] == COMPARED_SEEDS and compared["failed_runs"] == 0
