@@ -4,8 +4,9 @@ A node started as ``ros2 run`` starts it (its installed executable) with
 ``--ros-args -r __ns:=/x`` publishes and serves under /x, /diagnostics staying global. Two
 missions launched at once into namespaces ``a`` and ``b`` of one ROS domain (head-on-30 and
 head-on-45, noiseless, lockstep on their own clocks /a/clock and /b/clock) each reach their
-target along the path ``uav-mpc simulate`` flies alone, refuse no command, and record only their
-own stack's topics.
+target along the path ``uav-mpc simulate`` flies, refuse no command, record only their own
+stack's topics, and fly exactly as each flew alone in its namespace (lockstep: every column of
+trajectory.csv but the measured solve time).
 """
 
 import json
@@ -25,6 +26,7 @@ from .conftest import SCENARIOS, UAV_MPC, Launch, descendants
 
 MISSIONS = {"a": "head-on-30", "b": "head-on-45"}
 PATH_TOLERANCE_M = 3.0  # as tests/ros/test_mission.py: the stack flies the headless path
+MEASURED = ("solve_ms",)  # the only column that differs between two flights of one mission
 WAIT_S = 240.0
 
 
@@ -97,12 +99,10 @@ def test_ros_args_ns_puts_a_nodes_names_under_the_namespace(probe, ros_env):
     assert {("sim", "/x"), ("planner", "/x")} <= set(nodes)
 
 
-@pytest.fixture(scope="module")
-def side_by_side(module_ros_env, tmp_path_factory):
-    """The two missions launched at once into /a and /b of one domain; (output dir, output)."""
-    out = tmp_path_factory.mktemp("namespaces")
-    runs = {ns: Launch(str(SCENARIOS / f"{name}.yaml"), "--mode", "nominal", "--namespace", ns,
-                       "--record", str(out / ns)) for ns, name in MISSIONS.items()}
+def fly(namespaces, out) -> dict:
+    """The missions of ``namespaces`` launched at once in this domain; ns -> (dir, output)."""
+    runs = {ns: Launch(str(SCENARIOS / f"{MISSIONS[ns]}.yaml"), "--mode", "nominal",
+                       "--namespace", ns, "--record", str(out / ns)) for ns in namespaces}
     try:
         codes = {ns: run.wait(WAIT_S) for ns, run in runs.items()}
     finally:
@@ -112,6 +112,19 @@ def side_by_side(module_ros_env, tmp_path_factory):
     for ns, run in runs.items():
         assert codes[ns] == 0, run.output
     return {ns: (out / ns, run.output) for ns, run in runs.items()}
+
+
+@pytest.fixture(scope="module")
+def side_by_side(module_ros_env, tmp_path_factory):
+    """The two missions launched at once into /a and /b of one domain."""
+    return fly(MISSIONS, tmp_path_factory.mktemp("namespaces"))
+
+
+@pytest.fixture(scope="module")
+def alone(side_by_side, tmp_path_factory):
+    """Each mission flown by itself in its namespace, after the two (same domain)."""
+    out = tmp_path_factory.mktemp("alone")
+    return {ns: fly([ns], out)[ns] for ns in MISSIONS}
 
 
 @pytest.mark.parametrize("ns", MISSIONS)
@@ -127,6 +140,17 @@ def test_two_namespaced_missions_each_reach_their_target_as_flown_alone(side_by_
     # neither stack took a message of the other's
     assert summary["rejected_commands"] == 0 and summary["foreign_messages"] == {}, output
     assert f"lockstep on /{ns}/clock, namespace /{ns}" in output
+
+
+@pytest.mark.parametrize("ns", MISSIONS)
+def test_side_by_side_each_mission_flies_exactly_as_it_flew_alone(side_by_side, alone, ns):
+    together = read_csv(side_by_side[ns][0] / "trajectory.csv")
+    by_itself = read_csv(alone[ns][0] / "trajectory.csv")
+    assert len(together) == len(by_itself)
+    for i, (a, b) in enumerate(zip(together, by_itself)):
+        diff = {k: (a[k], b[k]) for k in b if k not in MEASURED and a[k] != b[k]
+                and not (isinstance(b[k], float) and np.isnan(b[k]) and np.isnan(a[k]))}
+        assert not diff, f"{MISSIONS[ns]} row {i}: {diff}"
 
 
 @pytest.mark.parametrize("ns", MISSIONS)
