@@ -84,19 +84,19 @@ def test_ros_args_ns_puts_a_nodes_names_under_the_namespace(probe, ros_env):
 
     try:
         names = probe.spin_until(topics, 60, f"the topics {sorted(wanted)} on the graph")
-        services = probe.spin_until(
-            lambda: {n for n, _ in probe.node.get_service_names_and_types()} & {
-                "/x/sim/start", "/x/fly_mission/_action/send_goal"},
-            30, "the start service and the action")
-        nodes = probe.node.get_node_names_and_namespaces()
+        services = {"/x/sim/start", "/x/fly_mission/_action/send_goal"}
+        probe.spin_until(
+            lambda: services <= {n for n, _ in probe.node.get_service_names_and_types()},
+            30, f"the services {sorted(services)}")
+        probe.spin_until(  # node names come with discovery, later than topics at times
+            lambda: {("sim", "/x"), ("planner", "/x")} <= set(
+                probe.node.get_node_names_and_namespaces()), 30, "the nodes /x/sim, /x/planner")
     finally:
         for p in procs:
             p.terminate()
         outputs = [p.communicate(timeout=30)[0].decode(errors="replace") for p in procs]
-    stack = {n for n in names if n not in ifc.SHARED and n != ifc.CLOCK}
+    stack = {n for n in names if n not in ifc.SHARED and n != ifc.CLOCK}  # no -r /clock:=clock
     assert all(n.startswith("/x/") for n in stack), (sorted(stack), outputs)
-    assert services == {"/x/sim/start", "/x/fly_mission/_action/send_goal"}
-    assert {("sim", "/x"), ("planner", "/x")} <= set(nodes)
 
 
 def fly(namespaces, out) -> dict:
