@@ -44,6 +44,7 @@ COMMAND_REASONS = (FOREIGN, STALE, AHEAD, NON_FINITE, OUT_OF_BOX)
 #: Reasons any input message is dropped before its node looks at it.
 OVERSIZED = "oversized"
 RATE = "over the rate limit"
+MALFORMED = "undeserialisable"  # bytes of another layout under the topic's type name
 
 #: A SourceMatch that trusts every publisher (replays and tests that feed a node by hand).
 ANY = "*"

@@ -1,12 +1,13 @@
 """Fixtures of the ROS tests: real nodes in separate processes over real DDS.
 
-Each test (or module, for a shared mission) gets its own ROS_DOMAIN_ID, loopback-only discovery
-and a ROS_LOG_DIR under pytest's tmp_path, so runs in parallel do not hear each other.
+Each test (or module, for a shared mission) gets its own ROS_DOMAIN_ID (tests/ros/domains.py:
+never one in use on this machine or used before in the run, locked for the test's lifetime, what
+is left on it ended at the end), loopback-only discovery and a ROS_LOG_DIR under pytest's
+tmp_path, so runs in parallel do not hear each other.
 """
 
 from __future__ import annotations
 
-import itertools
 import os
 import signal
 import subprocess
@@ -15,17 +16,19 @@ import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 import yaml
 
 from uav_mpc.scenarios import scenario_dir
 
+from .domains import held_domain
+
 SCENARIOS = scenario_dir()
 DATA = Path(__file__).resolve().parent / "data"
 UAV_MPC = Path(sys.prefix) / "bin" / "uav-mpc"
 LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
-_ids = itertools.count()
 
 
 #: A ROS test that fails is run once more before it counts as failed: these tests fly real
@@ -43,27 +46,29 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.flaky(reruns=ROS_RERUNS))
 
 
-def _ros_env(tmp: Path) -> dict[str, str]:
-    return {"ROS_DOMAIN_ID": str(1 + (os.getpid() * 7 + next(_ids)) % 100),
-            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_LOG_DIR": str(tmp / "ros_log")}
+@contextmanager
+def _ros_env(tmp: Path) -> Iterator[dict[str, str]]:
+    """The ROS environment of a test on a domain of its own, set in this process's environment
+    (children inherit it) for the ``with`` block."""
+    with held_domain() as domain, pytest.MonkeyPatch.context() as mp:
+        env = {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+               "ROS_LOG_DIR": str(tmp / "ros_log")}
+        for k, v in env.items():
+            mp.setenv(k, v)
+        yield env
 
 
 @pytest.fixture
-def ros_env(tmp_path, monkeypatch):
-    """A fresh ROS domain for one test, set in this process's environment (children inherit it)."""
-    env = _ros_env(tmp_path)
-    for k, v in env.items():
-        monkeypatch.setenv(k, v)
-    return env
+def ros_env(tmp_path):
+    """A fresh ROS domain for one test."""
+    with _ros_env(tmp_path) as env:
+        yield env
 
 
 @pytest.fixture(scope="module")
 def module_ros_env(tmp_path_factory):
     """The same for a module whose tests share one running stack."""
-    env = _ros_env(tmp_path_factory.mktemp("ros"))
-    with pytest.MonkeyPatch.context() as mp:
-        for k, v in env.items():
-            mp.setenv(k, v)
+    with _ros_env(tmp_path_factory.mktemp("ros")) as env:
         yield env
 
 

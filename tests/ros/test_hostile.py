@@ -3,8 +3,9 @@
 An intruder (``python -m uav_mpc_bringup.intruder``, its own process and DDS participant on the
 test's domain) follows the mission on /mission/status and publishes, for the step being flown, what
 the issue's measurements did: full-acceleration commands faster than the planner, junk enemy
-pictures, end-of-mission statuses, fixes 1 km off. head-on-30 is noiseless, so the flight
-without intruder is known exactly: ``uav-mpc simulate``'s trajectory.csv.
+pictures, end-of-mission statuses, fixes 1 km off. head-on-30 is noiseless and lockstep is
+deterministic (tests/ros/test_determinism.py), so the flight without intruder is known exactly:
+the same stack's files without it (``unattacked``, flown once for the module).
 """
 
 import json
@@ -15,16 +16,17 @@ import sys
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
-from uav_mpc.gate import FOREIGN, STALE
-from uav_mpc.outputs import read_csv, write_outputs
+from uav_mpc.gate import FOREIGN, MALFORMED, STALE
+from uav_mpc.outputs import read_csv
 from uav_mpc.scenario import load_scenario
-from uav_mpc.simulation import simulate
+from uav_mpc_bringup.launcher import start_node, stop_nodes
 from uav_mpc_bringup.recording import HELD_STATUS, decode, read
 from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, descendants, launch, short_scenario
+from .test_faults import FIRST_COMMAND_TIMEOUT_S, THESIS
 
 SCENARIO = SCENARIOS / "head-on-30.yaml"
 MEASURED = ("solve_ms",)  # the only columns that differ between two flights of the same mission
@@ -35,14 +37,7 @@ INTRUDER_NICE = 19
 #: however loaded the machine is (the real-time test measures timing).
 STEP_TIMEOUT_S = "30"
 MEMORY_GROWTH_MB = 50.0  # "bounded": a node's RSS under the flood, above its RSS before it
-
-
-#: In a full `make test` from a fresh clone, the first four tests of this module failed (with a
-#: rerun) in three runs on this machine, while they pass alone, with the whole suite collected,
-#: and after every test module that runs before them; the cause is not found yet (issue 12).
-pytestmark = pytest.mark.xfail(
-    reason="fails in the full suite only, cause not found (see the module comment)", strict=False
-)
+MALFORMED_STEPS = 5  # steps flown while the matched planner's statuses do not deserialise
 
 
 class Intruder:
@@ -76,11 +71,21 @@ class Intruder:
             raise AssertionError(f"the intruder did not report:\n{out}") from None
 
 
+def fly(out, *options: str) -> str:
+    """head-on-30 through the stack in lockstep into ``out``; the launcher's output."""
+    rc, output = launch(str(SCENARIO), "--mode", "nominal", "--step-timeout", STEP_TIMEOUT_S,
+                        "--record", str(out), *options)
+    assert rc == 0, output
+    return output
+
+
 @pytest.fixture(scope="module")
-def headless(tmp_path_factory):
-    """The mission without any intruder: uav-mpc simulate's files."""
-    out = tmp_path_factory.mktemp("headless")
-    write_outputs(simulate(load_scenario(SCENARIO), mode="nominal"), out, plot=False)
+def unattacked(module_ros_env, tmp_path_factory):
+    """The mission through the same stack without any intruder: its files."""
+    out = tmp_path_factory.mktemp("unattacked")
+    fly(out)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached_target"] and not summary["foreign_messages"], summary
     return out
 
 
@@ -102,26 +107,17 @@ def fly_with(tmp_path, attack: str, *args: str) -> tuple[dict, dict, str]:
     """head-on-30 through the stack with an intruder running: (summary, its report, output)."""
     intruder = Intruder(attack, *args)
     try:
-        rc, output = launch(
-            str(SCENARIO),
-            "--mode",
-            "nominal",
-            "--step-timeout",
-            STEP_TIMEOUT_S,
-            "--record",
-            str(tmp_path / "run"),
-        )
+        output = fly(tmp_path / "run")
     finally:
         report = intruder.stop()
-    assert rc == 0, output
     return json.loads((tmp_path / "run" / "summary.json").read_text()), report, output
 
 
 def test_a_rogue_commander_faster_than_the_planner_changes_nothing_and_is_counted(
-    ros_env, tmp_path, headless
+    ros_env, tmp_path, unattacked
 ):
     summary, intruder, _ = fly_with(tmp_path, "commands", "--rate", "2000")
-    same_files(tmp_path / "run", headless, "trajectory.csv")
+    same_files(tmp_path / "run", unattacked, "trajectory.csv")
     assert (
         intruder["published"] > 10 * summary["steps"]
     ), intruder  # far more commands than the planner's
@@ -132,23 +128,23 @@ def test_a_rogue_commander_faster_than_the_planner_changes_nothing_and_is_counte
     )  # seen by the recorder, not recorded
 
 
-def test_a_rogue_posing_as_the_planner_after_it_matched_is_refused(ros_env, tmp_path, headless):
+def test_a_rogue_posing_as_the_planner_after_it_matched_is_refused(ros_env, tmp_path, unattacked):
     """A second node named ``planner`` joins at step 5: the simulator keeps the one it matched."""
     summary, intruder, _ = fly_with(
         tmp_path, "commands", "--rate", "2000", "--name", "planner", "--join-at-step", "5"
     )
-    same_files(tmp_path / "run", headless, "trajectory.csv")
+    same_files(tmp_path / "run", unattacked, "trajectory.csv")
     assert intruder["published"] > summary["steps"], intruder
     assert summary["rejected_command_reasons"].get(FOREIGN, 0) > 0
 
 
 @pytest.mark.parametrize("attack, topic", [("enemies", ifc.ENEMIES), ("status", ifc.MISSION)])
 def test_rogue_enemy_pictures_or_mission_statuses_change_nothing_and_are_counted(
-    ros_env, tmp_path, headless, attack, topic
+    ros_env, tmp_path, unattacked, attack, topic
 ):
     summary, intruder, _ = fly_with(tmp_path, attack, "--rate", "1000")
-    same_files(tmp_path / "run", headless, "trajectory.csv")
-    same_files(tmp_path / "run", headless, "enemies.csv")  # the true platforms, not the junk
+    same_files(tmp_path / "run", unattacked, "trajectory.csv")
+    same_files(tmp_path / "run", unattacked, "enemies.csv")  # the true platforms, not the junk
     assert summary["reached_target"] and summary["end_reason"] == "reached_target"
     assert intruder["published"] > summary["steps"]
     assert summary["foreign_messages"].get(topic, 0) > 0
@@ -245,3 +241,46 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
     )
     assert rate == pytest.approx(1 / dt, rel=0.1)
     assert max(growth.values()) < MEMORY_GROWTH_MB, growth
+
+
+def test_planner_statuses_that_do_not_deserialise_are_counted_and_the_simulator_flies_on(
+    probe, tmp_path
+):
+    """A real simulator in lockstep whose matched planner is the test's node: with every command
+    it also publishes, under PlannerStatus's type name, bytes of another layout. The simulator
+    drops each one unread by its callback, names the topic and the type in a diagnostics WARN,
+    and flies every step on the commands."""
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
+
+    sim = start_node("sim_pkg", "sim_node", "sim",
+                     {"scenario": str(THESIS), "source_planner": probe.node.get_name()},
+                     tmp_path, {})
+    n = probe.node
+    cmd = n.create_publisher(AccelStamped, ifc.COMMAND, ifc.STACK_QOS)
+    plan = n.create_publisher(PlannerStatus, ifc.PLANNER_STATUS, ifc.STACK_QOS)
+    foreign_layout = serialize_message(String(data="not a plan"))
+    applied, warns = [], []
+    n.create_subscription(AccelStamped, ifc.APPLIED, applied.append, ifc.STACK_QOS)
+    n.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: warns.extend(
+        d.message for d in m.status
+        if d.name == "sim: inputs" and d.level == DiagnosticStatus.WARN), ifc.STACK_QOS)
+
+    def answer(m: MissionStatus) -> None:
+        plan.publish(foreign_layout)
+        cmd.publish(AccelStamped(header=ifc.header(ifc.stamp_ns(m.header.stamp))))
+
+    n.create_subscription(MissionStatus, ifc.MISSION, answer, ifc.STACK_QOS)
+    try:
+        probe.spin_until(lambda: len(applied) >= MALFORMED_STEPS and warns,
+                         FIRST_COMMAND_TIMEOUT_S, f"{MALFORMED_STEPS} steps and a WARN\n"
+                         f"{sim.log.read_text()}")
+        alive = sim.popen.poll() is None
+    finally:
+        stop_nodes([sim])
+    assert alive and sim.popen.returncode == 0, sim.log.read_text()
+    assert f"{ifc.PLANNER_STATUS}: dropped" in warns[-1]
+    assert f"{MALFORMED} (not a uav_mpc_msgs/PlannerStatus)" in warns[-1], warns
+    assert "Traceback" not in sim.log.read_text()

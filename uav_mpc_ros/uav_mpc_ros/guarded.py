@@ -17,7 +17,8 @@ fills the publisher GID, and decides from the bytes and the GID alone, before de
 - a sample larger than ``max_bytes``, or beyond the topic's rate limit (uav_mpc.gate.RateLimit),
   is dropped unread;
 - the rest is deserialised (or passed as bytes, ``raw``) to the callback with a message info
-  dict that adds ``publisher_gid`` (bytes) to rclpy's keys.
+  dict that adds ``publisher_gid`` (bytes) to rclpy's keys; bytes that do not deserialise as
+  the topic's type (a publisher of another layout under the same type name) are dropped.
 
 Every drop is counted by reason in ``rejections``; :class:`DropReport` turns the counts of a
 node's guarded subscriptions into a diagnostics WARN naming the topic and the limit, at most
@@ -47,6 +48,7 @@ from uav_mpc.assumptions import (
 from uav_mpc.gate import (
     ANY,
     FOREIGN,
+    MALFORMED,
     OVERSIZED,
     RATE,
     Publisher,
@@ -376,7 +378,7 @@ class GuardedSubscription(Waitable):
     def on_timer(self) -> None:
         """Deliver held samples whose publisher the graph has named meanwhile."""
         for data, info in self.release_waiting(time.monotonic()):
-            self.callback(data if self.raw else deserialize_message(data, self.msg_type), info)
+            self.deliver(data, info)
         if not self.waiting:
             self.timer.cancel()
 
@@ -386,7 +388,19 @@ class GuardedSubscription(Waitable):
 
     async def execute(self, taken: list) -> None:
         for data, info in taken:
-            self.callback(data if self.raw else deserialize_message(data, self.msg_type), info)
+            self.deliver(data, info)
+
+    def deliver(self, data: bytes, info: dict) -> None:
+        """Hand an accepted sample to the callback; drop it if it is not a ``msg_type``."""
+        if self.raw:
+            self.callback(data, info)
+            return
+        try:
+            msg = deserialize_message(data, self.msg_type)
+        except RuntimeError:  # rclpy's RMWError: Fast CDR could not read the bytes
+            self.drop(MALFORMED)
+            return
+        self.callback(msg, info)
 
     def limit_text(self, reason: str) -> str:
         """The limit behind a drop reason, in words."""
@@ -394,6 +408,8 @@ class GuardedSubscription(Waitable):
             OVERSIZED: f"limit {self.limits.max_bytes} bytes",
             RATE: f"limit {self.limits.rate_hz:g}/s, " f"burst {self.limits.burst:g}",
             FOREIGN: "only " + ", ".join(m.expected for m in self.matches),
+            MALFORMED: f"not a {self.msg_type.__module__.split('.')[0]}/"
+            f"{self.msg_type.__name__}",
             **self.limit_texts,
         }.get(reason, "")
 
