@@ -22,7 +22,7 @@ from uav_mpc.gate import FOREIGN, MALFORMED, STALE
 from uav_mpc.outputs import read_csv
 from uav_mpc.scenario import load_scenario
 from uav_mpc_bringup.launcher import start_node, stop_nodes
-from uav_mpc_bringup.recording import HELD_STATUS, decode, read
+from uav_mpc_bringup.recording import HELD_STATUS, decode, gaps, read
 from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, descendants, launch, short_scenario
@@ -66,9 +66,11 @@ class Intruder:
             if self.popen.poll() is None:
                 os.killpg(self.popen.pid, signal.SIGKILL)
         try:
-            return json.loads(out.strip().splitlines()[-1])
+            report = json.loads(out.strip().splitlines()[-1])
         except (ValueError, IndexError):
             raise AssertionError(f"the intruder did not report:\n{out}") from None
+        assert self.popen.returncode == 0, out
+        return report
 
 
 def fly(out, *options: str) -> str:
@@ -157,11 +159,6 @@ def rss_mb(pid: int) -> float:
     return 0.0
 
 
-@pytest.mark.xfail(
-    reason="after the safety/real-time merge a command or two of the 30 under the 1e6/s flood is "
-    "missing from the recording (open on issue 12); the rate and memory claims still hold",
-    strict=False,
-)
 def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_and_memory_bounded(
     probe, tmp_path
 ):
@@ -218,9 +215,14 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
     )
     steps = summary["steps"] - 1
     t0 = sent[0][1]  # real time: stamps are wall times t_0 + k dt
-    assert [s - t0 for _, s in sent] == [
-        ifc.step_ns(k, dt) for k in range(steps)
-    ], "one command per step, in order"
+    missed = gaps(out / "recording.mcap")
+    planned = {ifc.stamp_ns(p.header.stamp) - t0 for p in decode(messages, ifc.PLANNER_STATUS)}
+    lost = sorted(set(ifc.step_ns(k, dt) for k in range(steps)) - {s - t0 for _, s in sent})
+    assert [s - t0 for _, s in sent] == [ifc.step_ns(k, dt) for k in range(steps)], (
+        f"one command per step, in order; missing steps {[round(t / 1e9 / dt) for t in lost]}, "
+        f"planned (status recorded): {[t in planned for t in lost]}, "
+        f"samples of the stack's publishers that never reached the recorder: {missed}")
+    assert not missed, missed
     rate = (len(sent) - 1) / ((sent[-1][0] - sent[0][0]) * 1e-9)
     warns = [
         s

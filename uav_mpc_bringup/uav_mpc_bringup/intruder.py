@@ -16,8 +16,13 @@ at ``--rate`` messages per second (as fast as it can if that is more than it man
 ``--duration`` seconds of wall time (default: until SIGINT/SIGTERM). ``--name planner`` poses as
 the planner (the node name is not authenticated without SROS2); ``--join-at-step K`` creates the
 publishing node only when the simulator announces step K (it listens as node ``intruder``), so
-that it joins a mission in flight. On exit it prints one JSON line:
+that it joins a mission in flight. On exit it prints one JSON line, its last:
 {"attack", "published", "seconds", "rate_hz"}.
+
+SIGINT and SIGTERM only set a flag that the loop reads (rclpy's own handlers are not installed):
+rclpy's handler shuts the context down from another thread, and a loop that entered spin_once
+just then failed with RCLError ("the given context is not valid"), its traceback printed after
+the report (the first hostile tests failed on it in full test runs, issue 12).
 """
 
 from __future__ import annotations
@@ -25,7 +30,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
+import threading
 import time
 
 import numpy as np
@@ -118,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy
     from geometry_msgs.msg import AccelStamped, PointStamped
     from nav_msgs.msg import Odometry
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     from uav_mpc_msgs.msg import EnemyArray, MissionStatus
 
     from uav_mpc.scenario import load_scenario
@@ -141,7 +148,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     s = load_scenario(args.scenario)
-    rclpy.init()
+    stopping = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stopping.set())
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("intruder")
     from uav_mpc_ros.guarded import GuardedSubscription
 
@@ -180,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     current = None
     pubs = None
     try:
-        while time.monotonic() - start < args.duration:
+        while not stopping.is_set() and time.monotonic() - start < args.duration:
             rclpy.spin_once(node, timeout_sec=0.0)
             if step and (current is None or step[-1].header.stamp != current.header.stamp):
                 current = max(step, key=lambda m: m.step)
@@ -207,10 +217,10 @@ def main(argv: list[str] | None = None) -> int:
             topic, msg = batch[published % len(batch)]
             pubs[topic].publish(msg)
             published += 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
         seconds = time.monotonic() - start
+        node.destroy_node()
+        rclpy.try_shutdown()
         print(
             json.dumps(
                 {
@@ -222,8 +232,6 @@ def main(argv: list[str] | None = None) -> int:
             ),
             flush=True,
         )
-        node.destroy_node()
-        rclpy.try_shutdown()
     return 0
 
 

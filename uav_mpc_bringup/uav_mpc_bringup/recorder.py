@@ -9,7 +9,13 @@ appears (/rosout, /parameter_events, ...) is picked up within a second with a Qo
 with its publishers. On a stack topic only the messages of the node that publishes it
 (uav_mpc_ros.guarded.PUBLISHERS) are recorded: an intruder's are counted
 (:meth:`Recorder.foreign`), not written, so that the mission read back is the one the stack
-flew. The open chunk is closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
+flew. The stack's topics are read with the nodes' deep history (uav_mpc_ros.guarded.GUARDED_DEPTH):
+DDS keeps the last ``depth`` samples of a topic whoever wrote them, so under a flood a shallow
+history loses the stack's own samples before they are taken (a command or two of 30 under a
+1e6/s flood with depth 1000). Samples of a stack publisher that never arrived here are counted
+from the gaps in its publication sequence numbers (:meth:`Recorder.missed`) and written, at
+the end, into the MCAP metadata record ``GAPS_METADATA`` (topic -> count). The open chunk is
+closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
 crash or kill of this process loses at most that much; everything before is readable
 (uav_mpc_bringup.recording reads files without a summary section).
 """
@@ -26,7 +32,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros.guarded import PUBLISHERS, GuardedSubscription, Limits
+from uav_mpc_ros.guarded import GUARDED_DEPTH, PUBLISHERS, GuardedSubscription, Limits
 
 from .bag import channel_metadata
 
@@ -37,6 +43,9 @@ DRAIN_QUIET_S = 0.3  # at the end: nothing received for this long means nothing 
 OWN_PACKAGES = ("uav_mpc_msgs",)  # interface packages not in rosbags' Jazzy type store
 #: The recorder takes whatever size and rate the stack's own nodes send (only their publishers).
 RECORDER_LIMITS = Limits(max_bytes=2**31 - 1, rate_hz=1e12, burst=1e12)
+#: Name of the MCAP metadata record with the samples of stack publishers that never reached the
+#: recorder, by topic (counts as text; absent or empty: none).
+GAPS_METADATA = "uav_mpc_recorder_gaps"
 
 
 def message_class(typename: str):
@@ -81,12 +90,15 @@ class Recorder:
         self.unrecordable: set[str] = set()
         self.dirty = False
         self.last_write = time.monotonic()
+        self.sequence: dict[tuple[str, bytes], int] = {}  # (topic, publisher GID): last number
+        self.gaps: dict[str, int] = {}
         for topic, typename in ifc.TOPICS.items():
             qos = ifc.qos_of(topic)
             self.subscribe(
                 topic,
                 typename,
-                QoSProfile(depth=1000, reliability=qos.reliability, durability=qos.durability),
+                QoSProfile(depth=GUARDED_DEPTH, reliability=qos.reliability,
+                           durability=qos.durability),
                 [qos],
             )
         node.create_timer(DISCOVERY_PERIOD_S, self.discover)
@@ -126,6 +138,8 @@ class Recorder:
                                     publish_time=info["source_timestamp"])
             self.dirty = True
             self.last_write = time.monotonic()
+            if "publisher_gid" in info:
+                self.count_gap(topic, info["publisher_gid"], info["publication_sequence_number"])
             if listener is not None:
                 listener(data)
 
@@ -136,6 +150,17 @@ class Recorder:
         else:
             self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos,
                                                                       raw=True)
+
+    def count_gap(self, topic: str, gid: bytes, number: int) -> None:
+        """Count the samples of publisher ``gid`` on ``topic`` before ``number`` never received."""
+        last = self.sequence.get((topic, gid))
+        if last is not None and number > last + 1:
+            self.gaps[topic] = self.gaps.get(topic, 0) + number - last - 1
+        self.sequence[(topic, gid)] = max(number, last or 0)
+
+    def missed(self) -> dict[str, int]:
+        """Samples of the stack's publishers that never reached the recorder, by topic."""
+        return dict(self.gaps)
 
     def foreign(self) -> dict[str, int]:
         """Messages on stack topics not recorded (not from the node that owns them), by topic."""
@@ -192,6 +217,7 @@ class Recorder:
             else:
                 self.node.destroy_subscription(sub)
         self.subscriptions.clear()
+        self.writer.add_metadata(GAPS_METADATA, {t: str(n) for t, n in self.gaps.items()})
         self.writer.finish()
         self.file.close()
 

@@ -17,7 +17,7 @@ from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS
 
 from .bag import records
-from .recorder import message_class
+from .recorder import GAPS_METADATA, message_class
 
 #: Name of the MCAP metadata record the launcher writes, with the keys scenario (its name),
 #: scenario_path, scenario_yaml (the file's text), mode, seed, dt (s) and realtime (true|false).
@@ -51,6 +51,15 @@ def read(path: str | Path, publish_time: bool = False
             sent = r.publish_time if publish_time else r.log_time
             messages.append((topic, typename, sent, r.data))
     return meta, messages
+
+
+def gaps(path: str | Path) -> dict[str, int]:
+    """Samples of the stack's publishers that never reached the recorder, by topic (recorder)."""
+    found: dict[str, int] = {}
+    for r in records(Path(path)):
+        if isinstance(r, Metadata) and r.name == GAPS_METADATA:
+            found = {t: int(n) for t, n in r.metadata.items()}
+    return found
 
 
 def decode(messages, topic: str) -> list:
