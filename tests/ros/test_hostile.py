@@ -43,7 +43,11 @@ MALFORMED_STEPS = 5  # steps flown while the matched planner's statuses do not d
 class Intruder:
     """``python -m uav_mpc_bringup.intruder ATTACK ...`` in its own session; ``stop()``: report."""
 
-    def __init__(self, attack: str, *args: str, scenario=SCENARIO):
+    def __init__(self, attack: str, *args: str, scenario=SCENARIO, preexec=lambda: None):
+        def start():
+            os.nice(INTRUDER_NICE)
+            preexec()
+
         self.popen = subprocess.Popen(
             [sys.executable, "-m", "uav_mpc_bringup.intruder", attack, "--scenario", str(scenario),
              *args],
@@ -51,7 +55,7 @@ class Intruder:
             stderr=subprocess.STDOUT,
             text=True,
             start_new_session=True,
-            preexec_fn=lambda: os.nice(INTRUDER_NICE),
+            preexec_fn=start,
         )
 
     def stop(self) -> dict:
@@ -150,6 +154,17 @@ def test_rogue_enemy_pictures_or_mission_statuses_change_nothing_and_are_counted
     assert summary["reached_target"] and summary["end_reason"] == "reached_target"
     assert intruder["published"] > summary["steps"]
     assert summary["foreign_messages"].get(topic, 0) > 0
+
+
+def test_an_intruder_started_with_sigint_ignored_still_stops_on_sigint_and_reports(probe):
+    """``make test`` started in the background of a non-interactive shell gives every process
+    SIGINT ignored. Python then installs no KeyboardInterrupt handler, and rclpy's own handler
+    only shut the intruder's context down: it died with RCLError after its report, which the
+    first tests of this module then missed (their failure in full test runs)."""
+    intruder = Intruder("commands", preexec=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    probe.spin_until(lambda: "intruder" in probe.node.get_node_names(), 60, "the intruder's node")
+    report = intruder.stop()
+    assert report["attack"] == "commands" and report["published"] == 0, report
 
 
 def rss_mb(pid: int) -> float:
