@@ -59,9 +59,9 @@ class MissionResult:
     shm_left: int = 0  # segments the mission's processes mapped, still in /dev/shm after it
 
 
-def processes_of(launcher_pid: int) -> dict[int, str]:
-    """Live processes started by the launcher ``launcher_pid``: pid -> node name ("?" if none)."""
-    marker = f"{LAUNCHER_PID_ENV}={launcher_pid}".encode()
+def processes_with(entry: str) -> dict[int, str]:
+    """Live processes whose environment holds ``entry`` (``NAME=value``): pid -> command line."""
+    marker = entry.encode()
     found = {}
     for proc in Path("/proc").iterdir():
         if not proc.name.isdigit():
@@ -71,11 +71,18 @@ def processes_of(launcher_pid: int) -> dict[int, str]:
                 continue
             if (proc / "stat").read_text().rsplit(")", 1)[1].split()[0] == "Z":
                 continue
-            cmd = (proc / "cmdline").read_bytes().decode(errors="replace")
+            found[int(proc.name)] = (proc / "cmdline").read_bytes().decode(errors="replace")
         except OSError:
             continue
+    return found
+
+
+def processes_of(launcher_pid: int) -> dict[int, str]:
+    """Live processes started by the launcher ``launcher_pid``: pid -> node name ("?" if none)."""
+    found = {}
+    for pid, cmd in processes_with(f"{LAUNCHER_PID_ENV}={launcher_pid}").items():
         m = re.search(r"__node:=(\w+)", cmd)
-        found[int(proc.name)] = m.group(1) if m else "starting"  # not yet exec'd into the node
+        found[pid] = m.group(1) if m else "starting"  # not yet exec'd into the node
     return found
 
 

@@ -22,6 +22,7 @@ import pytest
 import yaml
 
 from uav_mpc.scenarios import scenario_dir
+from uav_mpc.soak import processes_with
 
 from .domains import held_domain
 
@@ -87,19 +88,7 @@ def short_scenario(tmp: Path, base: str, max_time: float) -> Path:
 
 def descendants(launcher_pid: int) -> list[int]:
     """Live processes started by the launcher ``launcher_pid`` (its pid is in their env)."""
-    marker = f"{LAUNCHER_PID_ENV}={launcher_pid}".encode()
-    found = []
-    for proc in Path("/proc").iterdir():
-        if not proc.name.isdigit():
-            continue
-        try:
-            environ = (proc / "environ").read_bytes().split(b"\0")
-            state = (proc / "stat").read_text().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if marker in environ and state != "Z":
-            found.append(int(proc.name))
-    return found
+    return list(processes_with(f"{LAUNCHER_PID_ENV}={launcher_pid}"))
 
 
 class Launch:

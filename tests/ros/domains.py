@@ -29,6 +29,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from uav_mpc.soak import processes_with
+
 #: Fast DDS's ports for domain d are 7400 + 250 d + offset (offset < 250, RTPS well-known ports:
 #: PB 7400, DG 250); the highest domain whose ports fit below 65536 is 232. Domain 0 is the
 #: default of every ROS process started without an id: never used.
@@ -45,21 +47,9 @@ class LeakedProcessWarning(UserWarning):
 
 def processes_on(domain: int) -> dict[int, str]:
     """Live processes (other than this one) whose environment sets ROS_DOMAIN_ID=domain: cmd."""
-    marker = f"ROS_DOMAIN_ID={domain}".encode()
-    found = {}
-    for proc in Path("/proc").iterdir():
-        if not proc.name.isdigit() or int(proc.name) == os.getpid():
-            continue
-        try:
-            if marker not in (proc / "environ").read_bytes().split(b"\0"):
-                continue
-            if (proc / "stat").read_text().rsplit(")", 1)[1].split()[0] == "Z":
-                continue
-            found[int(proc.name)] = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(
-                errors="replace")[:200]
-        except OSError:
-            continue
-    return found
+    return {pid: cmd.replace("\0", " ")[:200]
+            for pid, cmd in processes_with(f"ROS_DOMAIN_ID={domain}").items()
+            if pid != os.getpid()}
 
 
 def udp_ports() -> set[int]:
