@@ -110,11 +110,11 @@ def namespace_of(name: str) -> str:
 
     Raises ValueError naming the problem when ``name`` is not a valid namespace.
     """
-    parts = [p for p in name.strip().strip("/").split("/")]
+    parts = name.strip().strip("/").split("/")
     if parts == [""]:
         return "/"
     for p in parts:
-        if not p or not p.replace("_", "a").isalnum() or p[0].isdigit():
+        if not (p.isascii() and p.replace("_", "a").isalnum()) or p[0].isdigit():
             raise ValueError(
                 f"namespace {name!r}: expected names of letters, digits and _ separated by /, "
                 "none starting with a digit (e.g. uav1 or fleet/uav1)"
