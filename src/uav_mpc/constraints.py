@@ -69,9 +69,11 @@ class EnemyConstraintBuilder:
 
     def angle(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray) -> float:
         """The deflection (rad, signed by the platform's side) the UAV's motion triggers, else 0."""
+        if self.deflection <= 0:
+            return 0.0
         speed = float(np.hypot(*velocity))
         bearing = centre - uav
-        if self.deflection <= 0 or speed <= 0 or not np.any(bearing):
+        if speed <= 0 or not np.any(bearing):
             return 0.0
         cosang = float(velocity @ bearing) / (speed * float(np.hypot(*bearing)))
         if np.arccos(np.clip(cosang, -1.0, 1.0)) >= self.trigger:
@@ -110,25 +112,23 @@ def along_plan_normals(uav: np.ndarray, ref: np.ndarray, centres: np.ndarray, ra
     the previous step's direction, starting from the direction to the UAV (the thesis's normal).
     """
     nE, N = radii.shape
-    out = np.empty((nE, N, 2))
-    for j in range(nE):
-        d0 = uav - centres[j, 0]
-        n = d0 / np.hypot(*d0) if np.any(d0) else np.array([1.0, 0.0])
-        held = False
-        for k in range(N):
-            d = ref[k] - centres[j, k]
-            dist = float(np.hypot(*d))
-            if not held and dist > radii[j, k]:
-                n = d / dist
-            else:
-                held = True
-            if angles[j]:
-                rot = _rotate(n, float(angles[j]))
-                n_use = rot if float(rot @ (uav - centres[j, k])) >= radii[j, k] else n
-            else:
-                n_use = n
-            out[j, k] = n_use
-    return out
+    d0 = uav - centres[:, 0]  # (nE, 2)
+    dist0 = np.hypot(d0[:, 0], d0[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        start = np.where((dist0 > 0)[:, None], d0 / dist0[:, None], np.array([1.0, 0.0]))
+        d = ref[None] - centres  # (nE, N, 2)
+        dist = np.hypot(d[..., 0], d[..., 1])
+        unit = d / dist[..., None]
+    # Steps up to the first reference point inside its disc follow the reference; later ones hold.
+    held = np.logical_or.accumulate(~(dist > radii), axis=1)
+    last = np.maximum.accumulate(np.where(held, -1, np.arange(N)), axis=1)  # (nE, N)
+    n = np.take_along_axis(unit, np.maximum(last, 0)[..., None], axis=1)
+    n = np.where((last >= 0)[..., None], n, start[:, None, :])
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    rot = np.stack([c * n[..., 0] - s * n[..., 1], s * n[..., 0] + c * n[..., 1]], axis=-1)
+    to_uav = uav - centres
+    keeps = rot[..., 0] * to_uav[..., 0] + rot[..., 1] * to_uav[..., 1] >= radii
+    return np.where(((angles != 0)[:, None] & keeps)[..., None], rot, n)
 
 
 def speed_polygon(speed_max: float, sides: int = SPEED_POLYGON_SIDES) -> tuple[np.ndarray, np.ndarray]:

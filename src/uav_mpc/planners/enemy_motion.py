@@ -39,15 +39,20 @@ def predict_platforms(
     Returns centres (nE, N, 2) m and margins (nE, N) m.
     """
     N = uav_path.shape[0]
-    c = np.asarray(positions, float).copy()
+    positions = np.asarray(positions, float)
     vmax = np.asarray(reach_speeds, float)
-    centres = np.empty((len(c), N, 2))
-    for k in range(N):
-        v = gains[:, None] * (uav_path[k] - c)
-        speed = np.hypot(v[:, 0], v[:, 1])
-        scale = np.where(speed > vmax, vmax / np.maximum(speed, 1e-12), 1.0)
-        c = c + dt * v * scale[:, None]
-        centres[:, k] = c
+    centres = np.repeat(positions[:, None, :], N, axis=1)  # a static or dormant one stays
+    path = np.asarray(uav_path, float).tolist()
+    for j in np.flatnonzero(vmax > 0):  # scalar arithmetic: a few pursuers, N sequential steps
+        cx, cy = positions[j].tolist()
+        vm, gain = float(vmax[j]), float(gains[j])
+        track = centres[j]
+        for k in range(N):
+            vx, vy = gain * (path[k][0] - cx), gain * (path[k][1] - cy)
+            speed = float(np.hypot(vx, vy))  # as the defences integrate it (not math.hypot)
+            scale = vm / max(speed, 1e-12) if speed > vm else 1.0
+            cx, cy = cx + dt * vx * scale, cy + dt * vy * scale
+            track[k] = cx, cy
     t = dt * np.arange(1, N + 1)
     margins = (
         np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
