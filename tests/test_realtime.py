@@ -43,6 +43,30 @@ def test_at_the_deadline_minmax_returns_a_valid_bound_and_says_so(mission):
         assert np.all(np.abs(a.u) <= s.uav.accel_max) and np.all(np.isfinite(a.path))
 
 
+def test_with_the_safety_stages_a_step_stopped_by_the_budget_still_bounds_the_sdp(mission):
+    s, states = mission
+    # The default along-plan constraints: the budget stops the step after its first solve (no
+    # re-linearisation); fresh planners linearise both about the same straight line.
+    setup = PlannerSetup.from_scenario(s)
+    assert setup.constraints == "along_plan"
+    for st in states:
+        late = make_planner("minmax", replace(setup, time_budget=1e-9)).plan(*st)
+        exact = make_planner("minmax", replace(setup, minmax_method="sdp", time_budget=60.0,
+                                                scp_max_solves=1)).plan(*st)
+        assert late.status == "deadline" and late.solves == 1 and exact.status == "optimal"
+        assert late.cost >= exact.cost * (1 - SDP_TOL)
+        assert np.all(np.abs(late.u) <= s.uav.accel_max) and np.all(np.isfinite(late.path))
+
+
+def test_a_solve_that_would_end_past_the_deadline_is_not_started(mission):
+    s, states = mission
+    planner = make_planner("nominal", PlannerSetup.from_scenario(s, time_budget=1.0))
+    planner.plan(*states[0])
+    assert not planner.past_deadline()  # one second leaves room for any solve
+    planner._longest_solve = 2.0  # as if this step's solves took two seconds each
+    assert planner.past_deadline()
+
+
 def test_the_certificate_is_below_the_sdp_optimum_and_the_bound_above_it(mission):
     s, states = mission
     thesis = PlannerSetup.from_scenario(s, constraints="thesis")

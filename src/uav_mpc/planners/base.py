@@ -16,6 +16,7 @@ from ..assumptions import (
     DEFAULT_PURSUIT_GAIN,
     ESCAPE_TIME_S,
     ESTIMATION_KAPPA,
+    KEEP_OUT_BLOCK_STEPS,
     KEEP_OUT_RANGE_WEIGHT,
     KEEP_OUT_STEP_WEIGHT,
     SCP_MAX_SOLVES,
@@ -54,7 +55,7 @@ from ..scenario import Scenario
 from ..threads import blas_limited
 from .enemy_motion import predict_platforms
 from .escape import best_escape
-from .qp import QP_SOLVERS, QpResult, QpWorkspace, solve_qp
+from .qp import QP_SOLVERS, QpResult, QpWorkspace
 from .screening import reach_distances, reachable_rows
 
 log = logging.getLogger(__name__)
@@ -222,6 +223,7 @@ class MpcPlanner:
     def __init__(self, setup: PlannerSetup):
         self.setup = setup
         self.deadline: float | None = None  # of the step being planned (time.perf_counter() s)
+        self._longest_solve = 0.0  # s, the longest solve of the step being planned (past_deadline)
         N = setup.horizon
         self.model: ExtendedModel = extended_model(setup.dt, setup.disturbance_bound)
         self.K, self.P = riccati(self.model, setup.q, setup.r)
@@ -241,6 +243,9 @@ class MpcPlanner:
         self.Z0, self.Zv, self.Zw = stack(pr.Te, pr.Tu), stack(pr.Se, pr.Su), stack(pr.We, pr.Wu)
         self.H = 2 * self.Zv.T @ self.Zv
         self._qp = QpWorkspace(setup.solver)  # warm-started from the previous step's active set
+        # The keep-out stage 1 (least exposure): its own workspace, its slacks as simple bounds.
+        self._qp_exposure = QpWorkspace(setup.solver)
+        self._H_exposure = 1e-6 * np.eye(self.Zv.shape[1])
         # The last solved plan: states x_0..x_N (N+1, 6) from the step it was made, and the number
         # of steps since (the fallback flies it, along_plan linearises about it).
         self._tail: np.ndarray | None = None
@@ -337,13 +342,15 @@ class MpcPlanner:
         return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii), margins
 
     def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
-                   ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                   ref: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Enemy half-planes (:meth:`enemy_halfplanes`) as rows in v, with their margins.
 
         Returns A (m, 2N), b (m,), each row's margin (m,) m: how far its b lies inside the
         planning radius (reach, estimation and disturbance tightening; inf for the escape rows,
-        which are no range at all), and each row's prediction step (m,) int, 0..N-1 (escape
-        rows 0: as urgent as the first step, :meth:`_least_exposed`).
+        which are no range at all), each row's prediction step (m,) int, 0..N-1 (escape
+        rows 0: as urgent as the first step, :meth:`_least_exposed`) and each row's platform
+        (m,) int, its index in ``enemies``.
 
         Only the rows the UAV can reach within the horizon (:mod:`.screening`), each screened
         with every shift and tightening applied; an escape row bounds p_N + T v_N, which lies
@@ -362,7 +369,7 @@ class MpcPlanner:
         """
         N = self.setup.horizon
         if not enemies:
-            return np.zeros((0, NU * N)), np.zeros(0), np.zeros(0), np.zeros(0, int)
+            return np.zeros((0, NU * N)), np.zeros(0), np.zeros(0), np.zeros(0, int), np.zeros(0, int)
         normals, offsets, margins = self.enemy_halfplanes(x, enemies, ref)
         to_abs = normals @ self.setup.target  # (nE, N): absolute bound = error-coords bound + this
         offsets = offsets - to_abs  # error coords
@@ -390,6 +397,7 @@ class MpcPlanner:
         keep = keep.ravel()
         A, b, margins = A[keep], b[keep], margins[keep]
         steps = np.tile(np.arange(N), len(enemies))[keep]
+        owners = np.repeat(np.arange(len(enemies)), N)[keep]
         if self.setup.constraints == "along_plan" and len(chasing):
             A_esc = esc_n @ self.Se_esc
             b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)
@@ -402,7 +410,8 @@ class MpcPlanner:
             A, b = np.vstack([A, A_esc[near]]), np.concatenate([b, b_esc[near]])
             margins = np.concatenate([margins, np.full(int(near.sum()), np.inf)])
             steps = np.concatenate([steps, np.zeros(int(near.sum()), int)])
-        return A, b, margins, steps
+            owners = np.concatenate([owners, chasing[near]])
+        return A, b, margins, steps, owners
 
     def constraints(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
                     ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
@@ -414,11 +423,11 @@ class MpcPlanner:
         return A, b, n_enemy
 
     def _constraints(self, x, enemies, covariance, ref) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
-        """:meth:`constraints` and the enemy rows' (margins, steps) (:meth:`enemy_rows`)."""
-        Ae, be, margins, steps = self.enemy_rows(x, enemies, covariance, ref)
+        """:meth:`constraints` and the enemy rows' (margins, steps, owners) (:meth:`enemy_rows`)."""
+        Ae, be, *rows = self.enemy_rows(x, enemies, covariance, ref)
         A = np.vstack([self.static_v, Ae])
         b = np.concatenate([self.static_b - self.static_e0 @ (x - self.x_ref), be])
-        return A, b, len(be), (margins, steps)
+        return A, b, len(be), tuple(rows)
 
     @blas_limited
     def plan(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None) -> Plan:
@@ -434,7 +443,8 @@ class MpcPlanner:
         least-exposed plan (:meth:`_least_exposed`) and ``push_through`` the thesis's L1-relaxed one;
         when the solver fails (not infeasible), the fallback.
 
-        Time budget: past the step's :attr:`deadline` no further stage starts: no
+        Time budget: no further stage starts that would end past the step's :attr:`deadline`
+        (one as long as the step's longest solve so far, :meth:`past_deadline`): no
         re-linearisation (the last solution keeps out: status ``deadline``), no escape re-solve,
         no keep-out stage 2 (the least-exposed plan itself is flown); minmax's iterations stop
         at their best valid bound (``deadline``). The keep-out stage 1 (one QP) always runs when
@@ -447,6 +457,7 @@ class MpcPlanner:
         """
         t0 = time.perf_counter()
         self.deadline = t0 + (1 - TIME_BUDGET_RESERVE) * self.setup.budget_s  # the robust planner stops before it
+        self._longest_solve = 0.0
         x = np.asarray(x, float)
         e0 = x - self.x_ref
         self._age += 1
@@ -530,33 +541,47 @@ class MpcPlanner:
         return np.vstack([e0, E]) + self.x_ref
 
     def past_deadline(self) -> bool:
-        """Whether the step being planned has passed its deadline (:attr:`deadline`)."""
-        return self.deadline is not None and time.perf_counter() >= self.deadline
+        """Whether one more solve would end past the step's deadline (:attr:`deadline`).
+
+        A solve is expected to take as long as the longest one of this step so far: a stage
+        is skipped before it starts, not found late once it has run.
+        """
+        return self.deadline is not None and time.perf_counter() + self._longest_solve >= self.deadline
 
     def _least_exposed(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray,
-                       rows: tuple[np.ndarray, np.ndarray]) -> tuple[tuple[QpResult, float], int]:
+                       rows: tuple[np.ndarray, np.ndarray, np.ndarray]
+                       ) -> tuple[tuple[QpResult, float], int]:
         """Safety first: the plan entering the enemy rows least, best for the target.
 
-        ``rows`` are the enemy rows' margins and prediction steps (:meth:`enemy_rows`).
-        Stage 1 minimises the slack s of the soft rows, row of step k weighted
-        KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first, escape rows as step 1: braking
-        in front of a pursuer is no way out), with no
+        ``rows`` are the enemy rows' margins, prediction steps and platforms (:meth:`enemy_rows`).
+        Stage 1 minimises the slacks of the soft rows, one slack per platform and block of
+        KEEP_OUT_BLOCK_STEPS prediction steps (the block's deepest entry), the block from step
+        k on weighted KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first; a platform's
+        escape row has a slack of its own, weighted as step 1: braking in front of a pursuer is
+        no way out), with no
         target cost (a 1e-6 regularisation on v); slack past a row's margins, into the planning
         radius itself, costs KEEP_OUT_RANGE_WEIGHT times more (so a pursuer's reach margin gives
-        way before any range). Stage 2 is the mode's own problem with the rows moved out by s;
+        way before any range), again one slack per platform and block. Stage 2 is the mode's own problem with the rows moved out by s;
         past the step's deadline it is skipped and the least-exposed plan itself is flown (as
         safe: stage 2 only spends the room stage 1 left). Returns ((result, cost), QPs solved).
         """
-        margins, steps = rows
-        N = self.setup.horizon
-        weights = KEEP_OUT_STEP_WEIGHT ** (N - 1 - steps)
-        ranged = np.isfinite(margins)
+        margins, steps, owners = rows
+        ranged = np.isfinite(margins)  # the escape rows are no range
         A2 = np.vstack([A, A[soft][ranged]])  # the same rows moved out by their margins
         b2 = np.concatenate([b, b[soft][ranged] + margins[ranged]])
         soft2 = np.concatenate([soft, np.ones(int(ranged.sum()), bool)])
-        n = self.Zv.shape[1]
-        exposure = solve_qp(1e-6 * np.eye(n), np.zeros(n), A2, b2, self.setup.solver, soft2,
-                            np.concatenate([weights, KEEP_OUT_RANGE_WEIGHT * weights[ranged]]))
+        block = np.where(ranged, steps // KEEP_OUT_BLOCK_STEPS, -1)
+        keys = np.column_stack([np.concatenate([owners, owners[ranged]]),
+                                np.concatenate([block, block[ranged]]),
+                                np.repeat([0, 1], [len(steps), int(ranged.sum())])])
+        _, groups = np.unique(keys, axis=0, return_inverse=True)
+        groups = groups.ravel()
+        row_weight = KEEP_OUT_STEP_WEIGHT ** (self.setup.horizon - 1 - steps)
+        row_weight = np.concatenate([row_weight, KEEP_OUT_RANGE_WEIGHT * row_weight[ranged]])
+        weights = np.zeros(int(groups.max(initial=-1)) + 1)
+        np.maximum.at(weights, groups, row_weight)  # a block weighs as its nearest step
+        exposure = self._qp_exposure.solve(self._H_exposure, np.zeros(self.Zv.shape[1]), A2, b2,
+                                           soft2, weights, groups)
         if exposure.x is None:
             return (exposure, np.nan), 1
         res, stages = None, 1
@@ -584,6 +609,7 @@ class MpcPlanner:
 
     def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
         """:meth:`_optimise`; a solver that raises or returns a non-finite point counts as failed."""
+        start = time.perf_counter()
         try:
             res, cost = self._optimise(e0, A, b, soft)
         except (KeyboardInterrupt, SystemExit):
@@ -591,6 +617,8 @@ class MpcPlanner:
         except BaseException as exc:  # Clarabel's Rust panics arrive as pyo3 PanicException(BaseException)
             log.warning("%s planner: the solver raised %s: %s", self.name, type(exc).__name__, exc)
             return QpResult(None, "failed"), np.nan
+        finally:
+            self._longest_solve = max(self._longest_solve, time.perf_counter() - start)
         if res.x is not None and not np.all(np.isfinite(res.x)):
             return QpResult(None, "failed"), np.nan
         return res, cost

@@ -71,24 +71,40 @@ def _solve_clarabel(H, f, A, b) -> tuple[np.ndarray | None, str]:
     return None, "infeasible" if "Infeasible" in status else "failed"
 
 
+def slack_map(m: int, soft_rows: np.ndarray, groups: np.ndarray | None) -> np.ndarray:
+    """The (m, k) map from the k slacks to the m rows: -1 where slack g loosens row i.
+
+    ``groups`` (number of soft rows,) int: the slack of each soft row, 0..k-1 (rows of one group
+    share one slack, the group's largest violation); None: one slack per soft row.
+    """
+    rows = np.flatnonzero(soft_rows)
+    groups = np.arange(len(rows)) if groups is None else np.asarray(groups, int)
+    S = np.zeros((m, int(groups.max(initial=-1)) + 1))
+    S[rows, groups] = -1.0
+    return S
+
+
 def solve_qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, solver: str = "daqp",
-             soft_rows: np.ndarray | None = None, penalty: float = SLACK_PENALTY) -> QpResult:
+             soft_rows: np.ndarray | None = None, penalty: float | np.ndarray = SLACK_PENALTY,
+             groups: np.ndarray | None = None) -> QpResult:
     """Solve the QP; with ``soft_rows`` (boolean mask over rows of A) add L1-penalised slack.
 
     Parameters
     ----------
     H : (n, n) positive definite;  f : (n,);  A : (m, n);  b : (m,)
     solver : one of ``QP_SOLVERS``.
+    penalty : the L1 weight rho, one for all slacks or (k,) one per slack.
+    groups : which slack each soft row uses (:func:`slack_map`); None: one per soft row.
     """
     run = _solve_daqp if solver == "daqp" else _solve_clarabel
     if soft_rows is None or not np.any(soft_rows):
         x, status = run(H, f, A, b)
         return QpResult(x, status)
-    n, k = H.shape[0], int(np.count_nonzero(soft_rows))
-    S = np.zeros((A.shape[0], k))
-    S[np.flatnonzero(soft_rows), np.arange(k)] = -1.0
-    Hs = np.block([[H, np.zeros((n, k))], [np.zeros((k, n)), SLACK_QUADRATIC * penalty * np.eye(k)]])
-    fs = np.concatenate([f, np.full(k, penalty)])
+    S = slack_map(A.shape[0], soft_rows, groups)
+    n, k = H.shape[0], S.shape[1]
+    penalty = np.broadcast_to(np.asarray(penalty, float), (k,))
+    Hs = np.block([[H, np.zeros((n, k))], [np.zeros((k, n)), np.diag(SLACK_QUADRATIC * penalty)]])
+    fs = np.concatenate([f, penalty])
     As = np.block([[A, S], [np.zeros((k, n)), -np.eye(k)]])
     bs = np.concatenate([b, np.zeros(k)])
     x, status = run(Hs, fs, As, bs)
@@ -117,15 +133,17 @@ class QpWorkspace:
             raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {solver!r}")
         self.solver = solver
         self._models: dict[tuple[int, int], tuple[daqp.Model, np.ndarray]] = {}  # (rows, soft) -> model, H
-        self._soft_H: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # H -> slack-form H
+        # (rows, soft) -> (H, slack penalties, slack-form H)
+        self._soft_H: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def solve(self, H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray,
-              soft_rows: np.ndarray | None = None, penalty: float = SLACK_PENALTY) -> QpResult:
+              soft_rows: np.ndarray | None = None, penalty: float | np.ndarray = SLACK_PENALTY,
+              groups: np.ndarray | None = None) -> QpResult:
         """Same problem and result as :func:`solve_qp` (shapes there)."""
         if self.solver != "daqp" or A.shape[0] == 0:
-            return solve_qp(H, f, A, b, self.solver, soft_rows, penalty)
+            return solve_qp(H, f, A, b, self.solver, soft_rows, penalty, groups)
         if soft_rows is not None and np.any(soft_rows):
-            return self._solve_soft(H, f, A, b, soft_rows, penalty)
+            return self._solve_soft(H, f, A, b, soft_rows, penalty, groups)
         x, flag = self._warm((A.shape[0], 0), H, H, f, np.ascontiguousarray(A), b, None)
         if flag in (1, 2):
             return QpResult(x, "optimal")
@@ -133,29 +151,29 @@ class QpWorkspace:
             return QpResult(None, "infeasible")
         return solve_qp(H, f, A, b, self.solver)
 
-    def _solve_soft(self, H, f, A, b, soft_rows, penalty) -> QpResult:
+    def _solve_soft(self, H, f, A, b, soft_rows, penalty, groups) -> QpResult:
         """The slack form of :func:`solve_qp`, variables [s (k), v (n)], s >= 0 as simple bounds."""
-        n, m, k = H.shape[0], A.shape[0], int(np.count_nonzero(soft_rows))
+        S = slack_map(A.shape[0], soft_rows, groups)
+        n, m, k = H.shape[0], A.shape[0], S.shape[1]
         key = (m, k)
+        penalty = np.broadcast_to(np.asarray(penalty, float), (k,))
         cached = self._soft_H.get(key)
-        if cached is not None and cached[0] is H:
-            Hs = cached[1]
+        if cached is not None and cached[0] is H and np.array_equal(cached[1], penalty):
+            Hs = cached[2]
         else:
             Hs = np.zeros((k + n, k + n))
-            Hs[:k, :k] = SLACK_QUADRATIC * penalty * np.eye(k)
+            Hs[:k, :k] = np.diag(SLACK_QUADRATIC * penalty)
             Hs[k:, k:] = H
-            self._soft_H[key] = (H, Hs)
-        As = np.zeros((m, k + n))
-        As[np.flatnonzero(soft_rows), np.arange(k)] = -1.0
-        As[:, k:] = A
+            self._soft_H[key] = (H, penalty.copy(), Hs)
+        As = np.hstack([S, A])
         lower = np.concatenate([np.zeros(k), np.full(m, -1e30)])
-        x, flag = self._warm(key, H, Hs, np.concatenate([np.full(k, penalty), f]), As,
+        x, flag = self._warm(key, Hs, Hs, np.concatenate([penalty, f]), As,
                              np.concatenate([np.full(k, 1e30), b]), lower)
         if flag in (1, 2):
             return QpResult(x[k:], "optimal", float(np.max(x[:k], initial=0.0)))
         if flag == -1:
             return QpResult(None, "infeasible")
-        return solve_qp(H, f, A, b, self.solver, soft_rows, penalty)
+        return solve_qp(H, f, A, b, self.solver, soft_rows, penalty, groups)
 
     def _warm(self, key, H, Hm, f, A, bupper, blower) -> tuple[np.ndarray | None, int]:
         """Solve with the workspace ``key`` (created on first use); DAQP's exit flag.
