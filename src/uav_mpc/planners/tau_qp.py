@@ -175,8 +175,11 @@ class TauQp:
                 break
             mu_start, mu_end = MU_START * F / self.nw, BOUND_TOL * F / self.nw
             mu = min(mu, mu_start)
-            if F + penalty(G) - self.lower_bound(z0, G, tau, mu, A, b, soft, penalty) <= GAP_TOL * F:
-                break  # certified: F is within GAP_TOL F of the relaxation's optimum
+            # Certified: F is within GAP_TOL F of the relaxation's optimum. The barrier's dual
+            # point is nw mu from F even when centred, so with nw mu > GAP_TOL F it is not tried.
+            if self.nw * mu <= GAP_TOL * F and \
+                    F + penalty(G) - self.lower_bound(z0, G, tau, mu, A, b, soft, penalty) <= GAP_TOL * F:
+                break
             step = self._newton(z0, G, tau, mu, A, b, soft, penalty)
             if step is None:  # the QP failed: keep the last (valid) iterate
                 break
