@@ -127,11 +127,10 @@ KEEP_OUT_STEP_WEIGHT = 2.0
 #: more than slack on the margins (a pursuer's reach margin, estimation and disturbance
 #: tightening).
 KEEP_OUT_RANGE_WEIGHT = 1.0e3
-#: ... with one slack per platform and block of this many prediction steps (its deepest entry)
-#: instead of one per row: on random layouts the stage-1 QP with a slack per row (some 200 for 5
-#: platforms at N = 20) was the slowest stage of every planner (up to 30 ms CPU), and the steps
-#: within one block are weighted within a factor KEEP_OUT_STEP_WEIGHT^(this - 1) of each other.
-KEEP_OUT_BLOCK_STEPS = 4
+#: The stage-1 slacks are one per platform and block of prediction steps, the blocks doubling
+#: (steps 1, 2, 3-4, 5-8, ...; planners/base.py keep_out_blocks), not one per row: on random
+#: layouts the stage-1 QP with a slack per row (some 200 for 5 platforms at N = 20) was the
+#: slowest stage of every planner (up to 30 ms CPU).
 
 #: Escape rows: the plan's end state must be one the UAV can coast on from for this long
 #: (s) without an active pursuer catching up: n . (p_N + T v_N) >= n . c_N + r + reach_speed T.

@@ -16,7 +16,6 @@ from ..assumptions import (
     DEFAULT_PURSUIT_GAIN,
     ESCAPE_TIME_S,
     ESTIMATION_KAPPA,
-    KEEP_OUT_BLOCK_STEPS,
     KEEP_OUT_RANGE_WEIGHT,
     KEEP_OUT_STEP_WEIGHT,
     SCP_MAX_SOLVES,
@@ -555,8 +554,8 @@ class MpcPlanner:
 
         ``rows`` are the enemy rows' margins, prediction steps and platforms (:meth:`enemy_rows`).
         Stage 1 minimises the slacks of the soft rows, one slack per platform and block of
-        KEEP_OUT_BLOCK_STEPS prediction steps (the block's deepest entry), the block from step
-        k on weighted KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first; a platform's
+        prediction steps (:func:`keep_out_blocks`; the block's deepest entry), the block from
+        step k on weighted KEEP_OUT_STEP_WEIGHT^(N - k) (the nearest steps first; a platform's
         escape row has a slack of its own, weighted as step 1: braking in front of a pursuer is
         no way out), with no
         target cost (a 1e-6 regularisation on v); slack past a row's margins, into the planning
@@ -570,7 +569,7 @@ class MpcPlanner:
         A2 = np.vstack([A, A[soft][ranged]])  # the same rows moved out by their margins
         b2 = np.concatenate([b, b[soft][ranged] + margins[ranged]])
         soft2 = np.concatenate([soft, np.ones(int(ranged.sum()), bool)])
-        block = np.where(ranged, steps // KEEP_OUT_BLOCK_STEPS, -1)
+        block = np.where(ranged, keep_out_blocks(steps), -1)
         keys = np.column_stack([np.concatenate([owners, owners[ranged]]),
                                 np.concatenate([block, block[ranged]]),
                                 np.repeat([0, 1], [len(steps), int(ranged.sum())])])
@@ -676,6 +675,17 @@ class MpcPlanner:
         else:
             path, inputs = tail[1:, POS], tail[1:, UPREV]
         return Plan(u, u - prev, path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0), inputs=inputs)
+
+
+def keep_out_blocks(steps: np.ndarray) -> np.ndarray:
+    """The keep-out slack block of each prediction step k = 0..N-1 (int array): blocks double.
+
+    Steps 0 and 1 have a block each, then 2-3, 4-7, 8-15, ... (the block is the bit length of
+    k): the nearest steps, the ones flown next, keep a slack of their own. Equal blocks of 4
+    steps let the trapped random layouts enter ranges 15-25 m deeper than one slack per row;
+    doubling blocks stay within a few metres of it (``assumptions.KEEP_OUT_STEP_WEIGHT``).
+    """
+    return np.ceil(np.log2(np.asarray(steps, int) + 1.0)).astype(int)
 
 
 def _usable_covariance(P: np.ndarray | None) -> bool:
