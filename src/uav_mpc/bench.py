@@ -62,6 +62,10 @@ DECOY_CLEARANCE = 300.0
 #: Margin (m) around the track, start, target and platforms of the area decoys are drawn in.
 DECOY_AREA_MARGIN = 2000.0
 STATES_PER_LAYOUT = 15
+#: Time budget (s) of the exact reference's steps: unbounded in practice. With the default
+#: (dt/2) a loaded machine stopped its along-plan re-solve at the deadline, and a reference
+#: status ``deadline`` left the bound ratio without states.
+REFERENCE_BUDGET_S = 3600.0
 
 State = tuple[np.ndarray, list[EnemyObservation]]
 
@@ -182,8 +186,9 @@ def make_runner(mode: str, scenario: Scenario, horizon: int):
     if mode in BASELINE_MODES:
         planner = make_planner("nominal", PlannerSetup.from_scenario(scenario, horizon=horizon))
         return (CvxpyFresh if mode == "baseline_cvxpy_fresh" else CvxpyLoops)(planner)
-    if mode == "reference_sdp":
-        return make_planner("minmax", PlannerSetup.from_scenario(scenario, horizon=horizon, minmax_method="sdp"))
+    if mode == "reference_sdp":  # exact: no time budget cuts it (an SDP step takes seconds)
+        return make_planner("minmax", PlannerSetup.from_scenario(scenario, horizon=horizon, minmax_method="sdp",
+                                                                 time_budget=REFERENCE_BUDGET_S))
     overrides = {"minmax_method": "tau_qp"} if mode == "minmax" else {}
     return make_planner(mode, PlannerSetup.from_scenario(scenario, horizon=horizon, **overrides))
 
