@@ -87,3 +87,28 @@ def test_workspace_reports_infeasible_like_a_cold_solve():
     assert ws.solve(H, f, A, np.array([1.0, -2.0])).status == "infeasible"  # x1 <= 1 and x1 >= 2
     again = ws.solve(H, f, A, np.array([1.0, 1.0]))
     assert again.status == "optimal" and np.allclose(again.x, 0.0)
+
+
+def test_rows_sharing_a_slack_are_loosened_by_their_deepest_violation():
+    # x >= 1, x >= 3 (soft, one shared slack) and x <= 0 (hard): the slack is 3, paid once.
+    H, f = np.eye(1), np.zeros(1)
+    A, b = np.array([[-1.0], [-1.0], [1.0]]), np.array([-1.0, -3.0, 0.0])
+    soft, penalty = np.array([True, True, False]), np.array([10.0])
+    for res in (solve_qp(H, f, A, b, "daqp", soft, penalty, np.array([0, 0])),
+                QpWorkspace("daqp").solve(H, f, A, b, soft, penalty, np.array([0, 0])),
+                solve_qp(H, f, A, b, "clarabel", soft, penalty, np.array([0, 0]))):
+        assert res.status == "optimal"
+        assert abs(res.x[0]) <= 1e-6 and abs(res.slack - 3.0) <= 1e-5
+
+
+def test_a_warm_grouped_slack_solve_is_the_cold_one_and_new_weights_are_not_ignored():
+    rng = np.random.default_rng(3)
+    H, f = np.eye(4), rng.normal(size=4)
+    A, b = rng.normal(size=(12, 4)), rng.normal(size=12) - 2.0  # infeasible as hard rows
+    soft, groups = np.ones(12, bool), np.repeat(np.arange(4), 3)
+    ws = QpWorkspace("daqp")
+    for weights in (np.array([1.0, 2.0, 4.0, 8.0]), np.array([8.0, 4.0, 2.0, 1.0])):
+        warm, cold = ws.solve(H, f, A, b, soft, weights, groups), solve_qp(H, f, A, b, "daqp", soft,
+                                                                            weights, groups)
+        assert warm.status == cold.status == "optimal"
+        assert np.max(np.abs(warm.x - cold.x)) <= 1e-8 * max(1.0, np.max(np.abs(cold.x)))
