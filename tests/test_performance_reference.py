@@ -108,7 +108,7 @@ def test_a_warm_grouped_slack_solve_is_the_cold_one_and_new_weights_are_not_igno
     soft, groups = np.ones(12, bool), np.repeat(np.arange(4), 3)
     ws = QpWorkspace("daqp")
     for weights in (np.array([1.0, 2.0, 4.0, 8.0]), np.array([8.0, 4.0, 2.0, 1.0])):
-        warm, cold = ws.solve(H, f, A, b, soft, weights, groups), solve_qp(H, f, A, b, "daqp", soft,
-                                                                            weights, groups)
+        warm = ws.solve(H, f, A, b, soft, weights, groups)
+        cold = solve_qp(H, f, A, b, "daqp", soft, weights, groups)
         assert warm.status == cold.status == "optimal"
         assert np.max(np.abs(warm.x - cold.x)) <= 1e-8 * max(1.0, np.max(np.abs(cold.x)))
