@@ -94,6 +94,16 @@ def test_an_infeasible_step_is_relaxed_with_a_finite_in_limit_command(
         assert depth(plan.path[-1]) < depth(x[:2])
 
 
+@pytest.mark.parametrize("mode", ["nominal", "minmax"])
+def test_an_infeasible_step_at_horizon_1_is_relaxed_too(scenario, mode):
+    # The escape stage coasts on from the last two planned positions; at N = 1 there is one.
+    s = scenario("thesis-7.1")
+    x, _ = SITUATIONS["pushed inside a range"]
+    plan = make_planner(mode, PlannerSetup.from_scenario(s, horizon=1)).plan(x, observations(s))
+    assert plan.status == "relaxed" and plan.path.shape == (1, 2)
+    assert_safe_command(plan, s.uav.accel_max)
+
+
 def states(s, count, rng, near_boundary):
     """Random estimates with pursuers active or not; ``near_boundary``: 0.5-60 m outside a range,
     flying at it (where constraint multipliers are largest and infeasibility is close)."""

@@ -64,7 +64,8 @@ def best_escape(
             positions, reach_speeds, threat_speeds, gains, np.vstack([p0, path[:-1]]), dt
         )
         clear = np.hypot(*(path[None] - centres).transpose(2, 0, 1)) - radii[:, None] - margins
-        coast = path[-1] + ESCAPE_TIME_S * (path[-1] - path[-2]) / dt
+        before = path[-2] if N > 1 else p0  # N = 1: the path is p_1 alone
+        coast = path[-1] + ESCAPE_TIME_S * (path[-1] - before) / dt
         coast_clear = (
             np.hypot(*(coast - centres[:, -1]).T)
             - radii
