@@ -57,7 +57,8 @@ def test_every_plan_respects_the_limits_and_keeps_its_path_outside_the_ranges(sc
 
 def test_minmax_tightens_so_its_plan_stays_further_from_a_range(scenario):
     s = scenario("thesis-7.1")
-    setup = PlannerSetup.from_scenario(s)
+    # The solved plan's property: no deadline cuts minmax's iterations on a loaded machine.
+    setup = PlannerSetup.from_scenario(s, time_budget=60.0)
     e = s.enemies[0]  # static inner-1 at (2500, 3000), range 250
     obs = [EnemyObservation(e.id, e.position, e.range)]
     x = np.array([2500.0, 2700.0, 50.0, 0.0, 0.0, 0.0])  # 50 m south of its range, flying east

@@ -115,7 +115,9 @@ FAR = [EnemyObservation(f"far-{i}", np.array(p), r, v) for i, (p, r, v) in enume
 @pytest.mark.parametrize("mode", ["nominal", "closed_loop", "minmax"])
 def test_platforms_out_of_reach_add_no_row_and_leave_the_plan_unchanged(mission, mode):
     s, states = mission
-    with_far, without = (make_planner(mode, PlannerSetup.from_scenario(s)) for _ in range(2))
+    # Screening's claim, not the deadline's: no budget cuts one of the two on a loaded machine.
+    setup = PlannerSetup.from_scenario(s, time_budget=60.0)
+    with_far, without = (make_planner(mode, setup) for _ in range(2))
     for x, enemies in states:
         far = [EnemyObservation(e.id, x[:2] + e.position, e.radius, e.reach_speed) for e in FAR]
         rows = with_far.constraints(x, enemies + far)[0].shape

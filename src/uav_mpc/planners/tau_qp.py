@@ -78,11 +78,12 @@ FRACTION = 0.5
 #: the plan of tests/test_planners.py (minmax keeps further from a range than closed_loop) lost
 #: that property, at 0.3 % it keeps it.
 GAP_TOL = 3.0e-3
-#: Most Newton steps (each two QPs with the certificate) per planning step. Only the last ~3 s
-#: before the target (F falling by half each step, the warm start poorly centred) reach it; there
-#: the bound stayed within 0.4 % of the SDP's on thesis-7.1 at N = 20 (0.05 % with 12 steps,
-#: 1.2 % with 2) and the thesis-7.1 flight is unchanged (13.35 m clearance, 67.2 s).
-MAX_NEWTON = 6
+#: Most Newton steps (each one or two QPs with the certificate) per planning step. Only the
+#: last ~3 s before the target (F falling by half each step, the warm start poorly centred)
+#: reach it: 6 % of the steps of random-layout flights, their slowest. On the last 40 states of
+#: a thesis-7.1 flight at N = 20 the bound's largest excess over the SDP's is 1.1 % with 4 steps
+#: (0.14 % with 6, 2.3 % with 3); 4 took the layout flights' CPU p95 from 6.5 to 5.1 ms.
+MAX_NEWTON = 4
 
 
 class TauQp:
