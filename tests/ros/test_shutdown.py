@@ -101,3 +101,36 @@ def test_a_bad_scenario_is_refused_before_anything_starts(tmp_path):
     assert run.wait(60) == 2
     assert "bad.yaml: invalid scenario" in run.output and "missing required key" in run.output
     assert not (tmp_path / "out").exists()
+
+
+#: A node whose callback finds the context shut down under it, as rclpy's SIGINT handler does
+#: in a process started with SIGINT ignored (the background of a non-interactive shell).
+RACING_NODE = """
+import sys
+import rclpy
+from rclpy.node import Node
+from std_msgs.msg import Empty
+from uav_mpc_ros.interfaces import run_node
+
+class Racing(Node):
+    def __init__(self):
+        super().__init__("racing")
+        self.pub = self.create_publisher(Empty, "racing", 1)
+        self.create_timer(0.05, self.tick)
+
+    def tick(self):
+        rclpy.shutdown()  # what the signal handler does between two statements of a callback
+        self.pub.publish(Empty())
+
+sys.exit(run_node(Racing, sys.argv))
+"""
+
+
+def test_a_callback_caught_by_the_shutdown_ends_the_node_cleanly(ros_env):
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", RACING_NODE], env={**os.environ, **ros_env},
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert "Traceback" not in run.stderr

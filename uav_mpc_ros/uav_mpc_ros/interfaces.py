@@ -386,11 +386,15 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
     prints ``error: <reason>`` and exits 2, at start-up or later. Once stopping, further
     SIGINT/SIGTERM (``ros2 launch`` and the terminal both send one) are ignored, so cleanup
-    never ends in a traceback.
+    never ends in a traceback. A callback that was running when SIGINT shut the context down
+    (rclpy's handler does that itself when the process started with SIGINT ignored, e.g. in the
+    background of a non-interactive shell) fails on its next publish: that is the shutdown, not
+    a failure of the node, and it exits 0.
     """
     import signal
 
     import rclpy
+    from rclpy._rclpy_pybind11 import RCLError
     from rclpy.executors import ExternalShutdownException
 
     from .mission_scenario import ScenarioConflict
@@ -404,6 +408,9 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():  # the context is still valid: a real failure of the node
+            raise
     except Finished as done:
         print(done, flush=True)
     except (StartupError, ScenarioConflict) as exc:
