@@ -137,3 +137,23 @@ ESCAPE_TIME_S = 4.0
 #: Headings of the escape manoeuvres tried when the plan's linearisation has no safe solution
 #: (planners/escape.py): 16, every 22.5 deg, one QP more whatever the number.
 ESCAPE_HEADINGS = 16
+
+#: Route above the horizon (planners/route.py). Each platform's disc is inflated by this
+#: clearance (m), more than a pursuer's reach margin (35 m) plus the 3-sigma estimation error
+#: at 3 m GPS noise (9 m), so the route's corners leave the MPC room ...
+ROUTE_CLEARANCE_M = 60.0
+#: ... plus what the platform can close in (its threat speed) while the UAV flies to it, for
+#: at most this long (s): a pursuer 8 s away at 25 m/s may be 200 m nearer when the UAV passes.
+ROUTE_REACH_TIME_S = 8.0
+#: Inflation scales tried in turn when no route exists (1: full, 0: the bare planning discs).
+ROUTE_INFLATION_SCALES = (1.0, 0.5, 0.0)
+#: Sides of the polygon circumscribing each inflated disc (its vertices are the graph's nodes);
+#: 12 sides add at most 3.5 % to a detour.
+ROUTE_SIDES = 12
+#: The goal is this far along the route (s at speed_max, 300 m at 60 m/s): beyond the 90 m the
+#: UAV needs to brake from full speed, so it rounds the route's corners at speed.
+ROUTE_LOOKAHEAD_S = 5.0
+#: Flee: the manoeuvres are compared over this look-ahead (s), and a relaxed plan makes the UAV
+#: flee for this long (s) before the route is tried again.
+ROUTE_FLEE_LOOK_S = 10.0
+ROUTE_FLEE_HOLD_S = 3.0

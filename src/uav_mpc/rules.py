@@ -25,6 +25,9 @@ CONSTRAINT_CONSTRUCTIONS = ("along_plan", "thesis")
 #: When no plan keeps out: fly the least-exposed one, or relax and push through towards
 #: the target as the thesis does.
 INFEASIBLE_POLICIES = ("keep_out", "push_through")
+#: The goal the MPC steers to: a tangent-graph route around the platforms (planners/route.py),
+#: or the target itself as the thesis does.
+ROUTES = ("graph", "none")
 #: Head-on deflection is applied when the UAV heading is within this angle of the direction to
 #: the platform (thesis sec. 5.2: 22.5 deg, "obtained through trial and error").
 DEFLECTION_TRIGGER_DEG = 22.5

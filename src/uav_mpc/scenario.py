@@ -26,6 +26,7 @@ from .rules import (
     MODES,
     NONNEGATIVE,
     POSITIVE,
+    ROUTES,
     TRIGGER,
 )
 
@@ -61,6 +62,7 @@ class PlannerConfig:
     estimation_kappa: float = ESTIMATION_KAPPA  # estimation-error tightening, standard deviations
     constraints: str = "along_plan"  # CONSTRAINT_CONSTRUCTIONS
     on_infeasible: str = "keep_out"  # INFEASIBLE_POLICIES
+    route: str = "graph"  # ROUTES
 
 
 @dataclass(frozen=True)
@@ -240,7 +242,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                     {"source", "seed"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
                   {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget",
-                   "estimation_kappa", "constraints", "on_infeasible"})
+                   "estimation_kappa", "constraints", "on_infeasible", "route"})
     planner = PlannerConfig(
         mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
         horizon=c.integer(p, "horizon", "planner.horizon", 1),
@@ -259,6 +261,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                                   default=ESTIMATION_KAPPA),
         constraints=c.string(p, "constraints", "planner.constraints", CONSTRAINT_CONSTRUCTIONS) or "along_plan",
         on_infeasible=c.string(p, "on_infeasible", "planner.on_infeasible", INFEASIBLE_POLICIES) or "keep_out",
+        route=c.string(p, "route", "planner.route", ROUTES) or "graph",
     )
     u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),
@@ -372,7 +375,8 @@ def scenario_dict(s: Scenario) -> dict:
         planner["disturbance_bound"] = p.disturbance_bound
     if p.time_budget is not None:
         planner["time_budget"] = p.time_budget
-    planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints, on_infeasible=p.on_infeasible)
+    planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints, on_infeasible=p.on_infeasible,
+                   route=p.route)
     return dict(
         name=s.name, source=s.source, planner=planner,
         uav=dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),

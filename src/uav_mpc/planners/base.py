@@ -43,6 +43,7 @@ from ..rules import (
     HORIZON,
     INFEASIBLE_POLICIES,
     MINMAX_METHODS,
+    ROUTES,
     NONNEGATIVE,
     POSITIVE,
     PROPAGATIONS,
@@ -55,6 +56,7 @@ from ..threads import blas_limited
 from .enemy_motion import predict_platforms
 from .escape import best_escape
 from .qp import QP_SOLVERS, QpResult, QpWorkspace, solve_qp
+from .route import Discs, Route
 from .screening import reach_distances, reachable_rows
 
 log = logging.getLogger(__name__)
@@ -91,6 +93,7 @@ class PlannerSetup:
     constraints: str = "along_plan"  # enemy half-planes: along_plan | thesis (5.14-5.16)
     on_infeasible: str = "keep_out"  # hard problem infeasible: keep_out | push_through
     scp_max_solves: int = SCP_MAX_SOLVES  # solves per step of the along-plan linearisation
+    route: str = "graph"  # goal layer above the horizon: graph (route.py) | none (the target)
 
     def __post_init__(self):
         """Check every field against its rule (:data:`FIELD_RULES`); raise ValueError naming it."""
@@ -119,7 +122,7 @@ class PlannerSetup:
                       disturbance_bound=s.disturbance_bound, time_budget=p.time_budget,
 
                       estimation_kappa=p.estimation_kappa, constraints=p.constraints,
-                      on_infeasible=p.on_infeasible)
+                      on_infeasible=p.on_infeasible, route=p.route)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
 
@@ -137,6 +140,7 @@ FIELD_RULES: dict[str, Rule] = {
     "estimation_kappa": NONNEGATIVE, "constraints": one_of(CONSTRAINT_CONSTRUCTIONS),
     "on_infeasible": one_of(INFEASIBLE_POLICIES),
     "scp_max_solves": Rule("an integer >= 1", lambda v: isinstance(v, int) and v >= 1),
+    "route": one_of(ROUTES),
 }
 
 
@@ -200,6 +204,8 @@ class Plan:
     v : (2N,) the decision vector (dU for nominal, G for closed_loop and minmax).
     inputs : (N, 2) planned accelerations u_0..u_{N-1} (m/s^2, ENU), u_0 = ``u`` before clamping.
     solves : QP problems solved this step (along-plan re-linearisations, keep-out stages).
+    goal : (2,) the point the step steered to (m, ENU): the target, or the route's goal.
+    route : how that goal was chosen (:mod:`.route`: direct | route | flee), "" without a route.
     """
 
     u: np.ndarray
@@ -212,6 +218,8 @@ class Plan:
     v: np.ndarray = field(default_factory=lambda: np.zeros(0))
     inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, NU)))
     solves: int = 0
+    goal: np.ndarray | None = None
+    route: str = ""
 
 
 class MpcPlanner:
@@ -226,7 +234,10 @@ class MpcPlanner:
         self.model: ExtendedModel = extended_model(setup.dt, setup.disturbance_bound)
         self.K, self.P = riccati(self.model, setup.q, setup.r)
         self.pred: Predictions = self._predictions()
-        self.x_ref = np.concatenate([setup.target, np.zeros(NX - 2)])
+        self.x_ref = np.concatenate([setup.target, np.zeros(NX - 2)])  # its position: the goal
+        self.route = (None if setup.route == "none"
+                      else Route(setup.target, setup.speed_max, setup.accel_max))
+        self._time = -setup.dt  # mission time of the step being planned (s), counted by plan()
         self.enemies = EnemyConstraintBuilder(np.deg2rad(setup.deflection_deg),
                                               np.deg2rad(setup.deflection_trigger_deg))
         pr = self.pred
@@ -364,7 +375,7 @@ class MpcPlanner:
         if not enemies:
             return np.zeros((0, NU * N)), np.zeros(0), np.zeros(0), np.zeros(0, int)
         normals, offsets, margins = self.enemy_halfplanes(x, enemies, ref)
-        to_abs = normals @ self.setup.target  # (nE, N): absolute bound = error-coords bound + this
+        to_abs = normals @ self.x_ref[:2]  # (nE, N): absolute bound = error-coords bound + this
         offsets = offsets - to_abs  # error coords
         Se, Te, We = self.Se_pos, self.Te_pos, self.We_pos  # (N, 2, .) maps to p_1..p_N
         if self.setup.constraints == "along_plan":
@@ -397,7 +408,7 @@ class MpcPlanner:
                 spread = np.einsum("jd,dv,vw,ew,je->j", esc_n, self.Tcov_esc, covariance, self.Tcov_esc, esc_n)
                 b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             coast = D[-1] + ESCAPE_TIME_S * max(self.setup.speed_max, float(np.hypot(*x[VEL])))
-            bound = b_esc + esc_n @ self.Te_esc @ e0 + esc_n @ self.setup.target  # on p_N + T v_N
+            bound = b_esc + esc_n @ self.Te_esc @ e0 + esc_n @ self.x_ref[:2]  # on p_N + T v_N
             near = reachable_rows(esc_n, bound[:, None], x[POS], np.array([coast])).ravel()
             A, b = np.vstack([A, A_esc[near]]), np.concatenate([b, b_esc[near]])
             margins = np.concatenate([margins, np.full(int(near.sum()), np.inf)])
@@ -448,12 +459,14 @@ class MpcPlanner:
         t0 = time.perf_counter()
         self.deadline = t0 + (1 - TIME_BUDGET_RESERVE) * self.setup.budget_s  # the robust planner stops before it
         x = np.asarray(x, float)
-        e0 = x - self.x_ref
         self._age += 1
+        self._time += self.setup.dt
         if covariance is not None:
             covariance = np.asarray(covariance, float)
         if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies) or not _usable_covariance(covariance):
-            return self._fallback(x, e0, t0)
+            return self._fallback(x, x - self.x_ref, t0)
+        self._steer(x, enemies)
+        e0 = x - self.x_ref
         ref = None
         best, solves, verdict, cut = None, 0, "infeasible", False
         for i in range(1 if self.setup.constraints == "thesis" else self.setup.scp_max_solves):
@@ -510,8 +523,25 @@ class MpcPlanner:
         if not (np.all(np.isfinite(u)) and np.all(np.isfinite(states))):
             return self._fallback(x, e0, t0)
         self._tail, self._age = states, 0
+        if status == "relaxed" and self.route is not None:
+            self.route.alarm()  # no plan kept out: turn away from the pursuers for a while
         return Plan(u, u - x[UPREV], states[1:, POS], cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v,
-                    states[1:, UPREV], solves)
+                    states[1:, UPREV], solves, self.x_ref[:2].copy(), self._route_kind())
+
+    def _steer(self, x: np.ndarray, enemies: list[EnemyObservation]) -> None:
+        """Set this step's goal (the position part of :attr:`x_ref`): the route's, else the target."""
+        if self.route is None or not enemies:
+            self.x_ref[:2] = self.setup.target
+            return
+        discs = Discs(np.array([e.position for e in enemies], float),
+                      np.array([e.radius for e in enemies], float),
+                      np.array([e.threat_speed for e in enemies], float),
+                      np.array([e.reach_speed for e in enemies], float),
+                      np.array([e.pursuit_gain for e in enemies], float))
+        self.x_ref[:2] = self.route.goal(x[POS], x[VEL], discs, self._time)
+
+    def _route_kind(self) -> str:
+        return "" if self.route is None else self.route.kind
 
     def _escape_reference(self, x: np.ndarray, enemies: list[EnemyObservation]) -> np.ndarray:
         """The reference (N, 2) of :func:`.escape.best_escape`: the way out with most clearance."""
@@ -580,6 +610,7 @@ class MpcPlanner:
         """
         x = np.asarray(x, float)
         self._age = self._age + 1 if steps is None else int(steps)
+        self._time += self.setup.dt * (1 if steps is None else int(steps))
         return self._fallback(x, x - self.x_ref, time.perf_counter())
 
     def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
