@@ -147,9 +147,12 @@ ROUTE_CLEARANCE_M = 60.0
 ROUTE_REACH_TIME_S = 8.0
 #: Inflation scales tried in turn when no route exists (1: full, 0: the bare planning discs).
 ROUTE_INFLATION_SCALES = (1.0, 0.5, 0.0)
+#: The route is searched again this often (s): pursuers at <= 35 m/s move <= 35 m meanwhile,
+#: less than ROUTE_CLEARANCE_M; between searches the goal moves along the last route.
+ROUTE_REPLAN_S = 1.0
 #: Sides of the polygon circumscribing each inflated disc (its vertices are the graph's nodes);
-#: 12 sides add at most 3.5 % to a detour.
-ROUTE_SIDES = 12
+#: 8 sides add at most 8 % to a detour and keep the search near 0.5 ms.
+ROUTE_SIDES = 8
 #: The goal is this far along the route (s at speed_max, 300 m at 60 m/s): beyond the 90 m the
 #: UAV needs to brake from full speed, so it rounds the route's corners at speed.
 ROUTE_LOOKAHEAD_S = 5.0

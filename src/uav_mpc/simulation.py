@@ -8,7 +8,8 @@ Each sample step k (t = k dt):
      move; the estimator predicts with the applied increment and fuses a noisy position fix.
 The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
 ``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
-plan instead of pushing through), else ``max_time``.
+plan instead of pushing through) or its route found no way to the target and fled from the
+platforms (planners/route.py), else ``max_time``.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from .mission import MissionLog, TrajectoryRow
 from .model import NU
 from .noise import NoiseSource
 from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
+from .planners.route import FLEE
 from .plant import UnicyclePlant
 from .scenario import Scenario
 
@@ -102,7 +104,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
             log.trajectory.append(TrajectoryRow(**_state(t, plant, estimator), mode=mode).as_dict())
             break
         plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
-        unsafe = unsafe or plan.status == "relaxed"
+        unsafe = unsafe or plan.status == "relaxed" or plan.route == FLEE
         w = clock.gate(noise.disturbance())
         g = plan.v[:NU] if plan.v.size else np.zeros(2)
         log.trajectory.append(TrajectoryRow(

@@ -6,7 +6,7 @@ import json
 
 from ..outputs import write_outputs
 from ..planners.qp import QP_SOLVERS
-from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, load_scenario
+from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, ROUTES, load_scenario
 from ..simulation import simulate
 
 
@@ -32,6 +32,10 @@ def register(sub) -> None:
     p.add_argument("--constraints", choices=CONSTRAINT_CONSTRUCTIONS,
                    help="enemy half-planes: along_plan (predicted pursuers, per-step tangents) or thesis "
                         "(5.14-5.16) (default: the scenario's planner.constraints, else along_plan)")
+    p.add_argument("--route", choices=ROUTES,
+                   help="goal of the MPC: graph (a route around the platforms, fleeing pursuers that close "
+                        "in) or none (the target, as the thesis) (default: the scenario's planner.route, "
+                        "else graph)")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)
@@ -42,7 +46,7 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver,
                    time_budget=args.time_budget, on_infeasible=args.on_infeasible,
-                   constraints=args.constraints)
+                   constraints=args.constraints, route=args.route)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
     print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "reached_target", "time_s",
                                               "min_clearance_m", "violation_steps", "infeasible_steps",

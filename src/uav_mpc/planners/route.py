@@ -10,9 +10,12 @@ of the target:
   (threat speed times the UAV's time to reach the disc, at most ROUTE_REACH_TIME_S), each disc
   circumscribed by a ROUTE_SIDES-gon; its shortest path from the UAV to the target chooses
   the side of each platform. The goal is the point ROUTE_LOOKAHEAD_S speed_max along that path
-  (a carrot that keeps the UAV moving at speed round the corners), or the target on the last leg.
+  (a carrot that keeps the UAV moving at speed round the corners), or the target itself when
+  the path is the straight line (the thesis's behaviour where nothing is in the way).
   A disc holding the UAV or the target is shrunk to leave it outside; with no path the
-  inflation is scaled down (ROUTE_INFLATION_SCALES) before giving up.
+  inflation is scaled down (ROUTE_INFLATION_SCALES) before giving up. The graph is searched
+  again every ROUTE_REPLAN_S (pursuers move) and after fleeing; in between the carrot moves
+  along the last route from the point of it nearest the UAV.
 - **Flee**: the UAV is inside an active pursuer's inflated disc, no path exists even around the
   bare planning discs, or the last plan found no way to keep out (:meth:`Route.alarm`, then for
   ROUTE_FLEE_HOLD_S): the goal is far along the manoeuvre of :func:`.escape.candidate_paths`
@@ -33,15 +36,16 @@ import numpy as np
 from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
 
 from ..assumptions import (
+    PURSUIT_MARGIN_TIME_S,
     ROUTE_CLEARANCE_M,
     ROUTE_FLEE_HOLD_S,
     ROUTE_FLEE_LOOK_S,
     ROUTE_INFLATION_SCALES,
     ROUTE_LOOKAHEAD_S,
     ROUTE_REACH_TIME_S,
+    ROUTE_REPLAN_S,
     ROUTE_SIDES,
 )
-from .enemy_motion import predict_platforms
 from .escape import candidate_paths
 
 #: How a goal was chosen (:attr:`Route.kind`).
@@ -115,16 +119,19 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     return nodes[path[::-1]]
 
 
-def carrot(path: np.ndarray, lookahead: float) -> np.ndarray:
-    """The point ``lookahead`` m along the polyline ``path`` (K, 2), its end if shorter."""
+def carrot(path: np.ndarray, p: np.ndarray, lookahead: float) -> np.ndarray:
+    """The point ``lookahead`` m along the polyline ``path`` (K, 2) past the point of it nearest
+    to ``p`` (2,); its end if that is nearer."""
     seg = np.diff(path, axis=0)
-    lengths = np.hypot(*seg.T)
+    lengths = np.maximum(np.hypot(*seg.T), 1e-12)
+    t = np.clip(np.einsum("kd,kd->k", p - path[:-1], seg) / lengths**2, 0.0, 1.0)
+    k0 = int(np.argmin(np.hypot(*(path[:-1] + t[:, None] * seg - p).T)))
     ends = np.cumsum(lengths)
-    k = int(np.searchsorted(ends, lookahead))
+    along = ends[k0] - lengths[k0] * (1 - t[k0]) + lookahead
+    k = int(np.searchsorted(ends, along))
     if k >= len(seg):
         return path[-1].copy()
-    before = ends[k] - lengths[k]
-    return path[k] + seg[k] * ((lookahead - before) / max(lengths[k], 1e-12))
+    return path[k] + seg[k] * ((along - (ends[k] - lengths[k])) / lengths[k])
 
 
 def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
@@ -133,8 +140,8 @@ def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
     """Unit heading (2,) of the manoeuvre that keeps furthest outside every platform.
 
     Candidates: :func:`.escape.candidate_paths` over ROUTE_FLEE_LOOK_S in 0.5 s steps, each
-    pursuer predicted with its pursuit law against it plus its reach margin
-    (:func:`.enemy_motion.predict_platforms`). Score: the least clearance over the look-ahead
+    pursuer predicted with its pursuit law against it plus its reach margin (as
+    :func:`.enemy_motion.predict_platforms` does, for all candidates at once). Score: the least clearance over the look-ahead
     (in 5 m bins, capped at ROUTE_CLEARANCE_M: more is no safer), then staying within 45 deg
     of the ``previous`` heading (2,) if given (a UAV torn between two ways slows down and is
     caught), then the progress to the target.
@@ -142,12 +149,17 @@ def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
     dt = 0.5
     steps = int(np.ceil(ROUTE_FLEE_LOOK_S / dt))
     paths = candidate_paths(p, v, dt, steps, speed_max, accel_max)  # (H, steps, 2)
-    worst = np.empty(len(paths))
-    for h, path in enumerate(paths):
-        centres, margins = predict_platforms(discs.centres, discs.chasing, discs.speeds,
-                                             discs.gains, np.vstack([p, path[:-1]]), dt)
-        gap = np.hypot(*(path[None] - centres).transpose(2, 0, 1))
-        worst[h] = float((gap - discs.radii[:, None] - margins).min())
+    worst = np.full(len(paths), np.inf)
+    c = np.broadcast_to(discs.centres, (len(paths), *discs.centres.shape)).copy()  # (H, n, 2)
+    before = np.broadcast_to(p, (len(paths), 2))
+    for k in range(steps):  # the pursuit law (4.2) against each path, as enemy_motion does
+        v_e = discs.gains[None, :, None] * (before[:, None] - c)
+        speed = np.maximum(np.hypot(v_e[..., 0], v_e[..., 1]), 1e-12)
+        c = c + dt * v_e * np.minimum(1.0, discs.chasing[None] / speed)[..., None]
+        margin = discs.speeds * min(dt * (k + 1), PURSUIT_MARGIN_TIME_S)
+        gap = np.hypot(*(paths[:, k, None] - c).transpose(2, 0, 1)) - discs.radii - margin
+        worst = np.minimum(worst, gap.min(axis=1))
+        before = paths[:, k]
     heads = paths[:, -1] - p
     heads /= np.maximum(np.hypot(*heads.T), 1e-12)[:, None]
     to_target = (target - p) / max(float(np.hypot(*(target - p))), 1e-12)
@@ -172,6 +184,7 @@ class Route:
         self.path: np.ndarray | None = None  # the last route (K, 2) m, None when fleeing
         self._flee_until = -np.inf  # mission time (s) until which the UAV flees
         self._heading = np.zeros(2)  # the last flee heading (unit)
+        self._planned = -np.inf  # mission time (s) of the last route search
         self._time = 0.0
 
     def alarm(self) -> None:
@@ -189,17 +202,22 @@ class Route:
             p, self.target, discs, self.speed_max, keep=False)
         if t < self._flee_until or np.any(near & (discs.chasing > 0)):
             return self._flee(p, v, discs)
-        for scale in ROUTE_INFLATION_SCALES:
-            radii = inflated_radii(p, self.target, discs, self.speed_max, scale)
-            path = shortest_route(p, self.target, discs.centres, radii)
-            if path is not None:
-                self.path = path
-                self.kind = DIRECT if len(path) == 2 else ROUTED
-                return carrot(path, ROUTE_LOOKAHEAD_S * self.speed_max)
-        return self._flee(p, v, discs)
+        if self.kind == FLEE or t >= self._planned + ROUTE_REPLAN_S - 1e-9:
+            self._planned, self.path = t, None
+            for scale in ROUTE_INFLATION_SCALES:
+                radii = inflated_radii(p, self.target, discs, self.speed_max, scale)
+                self.path = shortest_route(p, self.target, discs.centres, radii)
+                if self.path is not None:
+                    break
+            self.kind = FLEE if self.path is None else DIRECT if len(self.path) == 2 else ROUTED
+        if self.path is None:
+            return self._flee(p, v, discs)
+        if self.kind == DIRECT:
+            return self.target.copy()
+        return carrot(self.path, p, ROUTE_LOOKAHEAD_S * self.speed_max)
 
     def _flee(self, p: np.ndarray, v: np.ndarray, discs: Discs) -> np.ndarray:
-        previous = self._heading if self.kind == FLEE else None
+        previous = self._heading if self.kind == FLEE and self.path is None else None
         self.kind, self.path = FLEE, None
         self._heading = flee_heading(p, v, self.target, discs, self.speed_max, self.accel_max,
                                      previous)

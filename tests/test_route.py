@@ -1,0 +1,98 @@
+"""The route above the horizon: which side of each platform, the goal the MPC steers to, and
+the way out when pursuers close in."""
+
+import numpy as np
+import pytest
+
+from uav_mpc.assumptions import ROUTE_LOOKAHEAD_S
+from uav_mpc.planners.route import (
+    DIRECT,
+    FLEE,
+    ROUTED,
+    Discs,
+    Route,
+    carrot,
+    flee_heading,
+    shortest_route,
+)
+
+
+def discs(*platforms) -> Discs:
+    """Discs from (x, y, radius, speed) tuples; a mobile one is pursuing at its speed."""
+    a = np.array(platforms, float).reshape(-1, 4)
+    return Discs(a[:, :2], a[:, 2], a[:, 3], a[:, 3], np.full(len(a), 0.1))
+
+
+def segment_clearance(path: np.ndarray, centre: np.ndarray) -> float:
+    """Least distance (m) from ``centre`` to the polyline ``path``."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    t = np.clip(np.einsum("kd,kd->k", centre - a, ab) / np.einsum("kd,kd->k", ab, ab), 0, 1)
+    return float(np.min(np.hypot(*(a + t[:, None] * ab - centre).T)))
+
+
+def test_the_route_goes_round_a_platform_on_the_shorter_side_and_never_through_it():
+    start, target = np.array([0.0, 0.0]), np.array([2000.0, 0.0])
+    centre = np.array([1000.0, -60.0])  # a little south of the line: the north side is shorter
+    path = shortest_route(start, target, centre[None], np.array([300.0]))
+    assert path is not None
+    np.testing.assert_array_equal(path[0], start)
+    np.testing.assert_array_equal(path[-1], target)
+    assert segment_clearance(path, centre) >= 300.0 - 1e-6
+    assert np.max(path[:, 1]) > 200.0 and np.min(path[:, 1]) >= -1e-9  # north of the platform
+    assert np.sum(np.hypot(*np.diff(path, axis=0).T)) < 1.1 * np.pi * 300.0 + 1400.0
+
+
+def test_nothing_in_the_way_gives_the_target_and_a_closed_ring_gives_no_route():
+    start, target = np.array([0.0, 0.0]), np.array([2000.0, 0.0])
+    clear = shortest_route(start, target, np.array([[1000.0, 800.0]]), np.array([300.0]))
+    np.testing.assert_array_equal(clear, np.vstack([start, target]))
+    ring = 600.0 * np.column_stack([np.cos(np.arange(8) * np.pi / 4),
+                                    np.sin(np.arange(8) * np.pi / 4)]) + target
+    assert shortest_route(start, target, ring, np.full(8, 260.0)) is None  # gaps < 0
+
+
+def test_the_carrot_runs_ahead_along_the_route_from_the_nearest_point():
+    path = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 500.0]])
+    np.testing.assert_allclose(carrot(path, np.array([50.0, -20.0]), 150.0), [100.0, 100.0])
+    np.testing.assert_allclose(carrot(path, np.array([0.0, 0.0]), 1e4), [100.0, 500.0])
+
+
+def test_the_goal_is_the_target_on_an_open_field_and_on_the_route_behind_a_platform():
+    target = np.array([3000.0, 0.0])
+    route = Route(target, speed_max=60.0, accel_max=20.0)
+    p, v = np.zeros(2), np.array([20.0, 0.0])
+    np.testing.assert_array_equal(route.goal(p, v, discs((1500.0, 900.0, 300.0, 0.0)), 0.0),
+                                  target)
+    assert route.kind == DIRECT
+    blocked = Route(target, 60.0, 20.0)
+    goal = blocked.goal(p, v, discs((1500.0, 0.0, 300.0, 0.0)), 0.0)
+    assert blocked.kind == ROUTED
+    assert np.hypot(*goal) == pytest.approx(ROUTE_LOOKAHEAD_S * 60.0, rel=1e-6)
+    assert abs(goal[1]) > 50.0  # steering off the line, to one side of the platform
+
+
+def test_a_pursuer_closing_in_makes_the_uav_flee_away_from_it_at_speed():
+    """30 m from the edge of an active 25 m/s pursuer's range: the goal is far from it."""
+    target = np.array([3000.0, 0.0])
+    route = Route(target, 60.0, 20.0)
+    p, v = np.zeros(2), np.array([40.0, 0.0])
+    pursuer = discs((330.0, 0.0, 300.0, 25.0))  # between the UAV and the target
+    goal = route.goal(p, v, pursuer, 0.0)
+    assert route.kind == FLEE
+    away = (goal - p) @ (p - pursuer.centres[0]) / np.hypot(*(p - pursuer.centres[0]))
+    assert away > 0.5 * np.hypot(*(goal - p))  # within 60 deg of straight away
+    heading = flee_heading(p, v, target, pursuer, 60.0, 20.0)
+    assert heading @ np.array([-1.0, 0.0]) > 0.5
+
+
+def test_after_an_alarm_the_uav_flees_for_a_while_then_takes_the_route_again():
+    target = np.array([3000.0, 0.0])
+    route = Route(target, 60.0, 20.0)
+    far = discs((1500.0, 900.0, 300.0, 0.0))
+    route.goal(np.zeros(2), np.array([20.0, 0.0]), far, 0.0)
+    route.alarm()
+    route.goal(np.zeros(2), np.array([20.0, 0.0]), far, 1.0)
+    assert route.kind == FLEE
+    route.goal(np.zeros(2), np.array([20.0, 0.0]), far, 10.0)
+    assert route.kind == DIRECT
