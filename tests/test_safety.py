@@ -104,15 +104,30 @@ def test_the_pursuer_prediction_is_the_simulated_pursuit_along_the_reference_pat
 def test_a_trap_the_fixed_normal_construction_enters_is_escaped_along_the_plan():
     """A dense random layout (pursuers waking up beside a corridor near the target): the thesis's
     construction pushes through 20+ m deep; along the plan, with predicted pursuers, it stays
-    out."""
+    out (without the route, which keeps out too)."""
     s = load_scenario(DATA / "trap-dense.yaml")
     thesis = summarise(
-        simulate(s, mode="nominal", constraints="thesis", on_infeasible="push_through")
+        simulate(s, mode="nominal", constraints="thesis", on_infeasible="push_through",
+                 route="none")
     )
-    ours = summarise(simulate(s, mode="nominal"))
+    ours = summarise(simulate(s, mode="nominal", route="none"))
     assert thesis["violation_steps"] > 0 and thesis["min_clearance_m"] < -20.0
     assert ours["violation_steps"] == 0 and ours["min_clearance_m"] > 0.0
     assert ours["reached_target"]
+    routed = summarise(simulate(s, mode="nominal"))
+    assert routed["violation_steps"] == 0 and routed["min_clearance_m"] > 0.0
+    assert routed["reached_target"] or routed["end_reason"] == NO_SAFE_PATH
+
+
+def test_a_pincer_of_pursuers_the_horizon_alone_enters_is_escaped_with_the_route():
+    """A moderate random layout (five pursuers waking at once around a static platform): with
+    the target as its only goal the UAV stalls between them and is cornered, 60+ m deep; the
+    route turns it away before they close in, and it keeps out."""
+    s = load_scenario(DATA / "trap-pincer.yaml")
+    alone = summarise(simulate(s, mode="nominal", route="none"))
+    routed = summarise(simulate(s, mode="nominal"))
+    assert alone["violation_steps"] > 0 and alone["min_clearance_m"] < -20.0
+    assert routed["violation_steps"] == 0 and routed["min_clearance_m"] > 10.0
 
 
 # --- no safe plan: keep out -------------------------------------------------------------------

@@ -142,8 +142,11 @@ ESCAPE_HEADINGS = 16
 #: clearance (m), more than a pursuer's reach margin (35 m) plus the 3-sigma estimation error
 #: at 3 m GPS noise (9 m), so the route's corners leave the MPC room ...
 ROUTE_CLEARANCE_M = 60.0
-#: ... plus what the platform can close in (its threat speed) while the UAV flies to it, for
-#: at most this long (s): a pursuer 8 s away at 25 m/s may be 200 m nearer when the UAV passes.
+#: ... plus what the platform can close in (its threat speed) while the UAV flies to it and
+#: past it (this long, s: about the time to turn a full-speed closing speed around, as
+#: ESCAPE_TIME_S), for at most ROUTE_REACH_TIME_S (s): a pursuer 4 s away at 25 m/s may be
+#: 200 m nearer when the UAV passes it.
+ROUTE_PASS_TIME_S = 4.0
 ROUTE_REACH_TIME_S = 8.0
 #: Inflation scales tried in turn when no route exists (1: full, 0: the bare planning discs).
 ROUTE_INFLATION_SCALES = (1.0, 0.5, 0.0)
@@ -160,3 +163,7 @@ ROUTE_LOOKAHEAD_S = 5.0
 #: flee for this long (s) before the route is tried again.
 ROUTE_FLEE_LOOK_S = 10.0
 ROUTE_FLEE_HOLD_S = 3.0
+#: ... unless a dash at the target, pursuers predicted with their law and reach margin, keeps
+#: this clearance (m) to every planning disc until the UAV gets there (the estimation error's
+#: 3 sigma at 3 m GPS noise).
+ROUTE_DASH_CLEARANCE_M = 10.0

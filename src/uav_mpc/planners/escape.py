@@ -24,10 +24,17 @@ def candidate_paths(
     speed_max: float,
     accel_max: float,
     headings: int = ESCAPE_HEADINGS,
+    directions: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Positions p_1..p_N (H, N, 2) m of full-acceleration turns towards H evenly spaced headings."""
-    ang = 2 * np.pi * np.arange(headings) / headings
-    a = accel_max * np.column_stack([np.cos(ang), np.sin(ang)])  # (H, 2)
+    """Positions p_1..p_N (H, N, 2) m of full-acceleration turns towards H evenly spaced headings.
+
+    ``directions`` (H, 2) unit vectors replace the evenly spaced headings if given.
+    """
+    if directions is None:
+        ang = 2 * np.pi * np.arange(headings) / headings
+        directions = np.column_stack([np.cos(ang), np.sin(ang)])
+    a = accel_max * np.asarray(directions, float).reshape(-1, 2)  # (H, 2)
+    headings = len(a)
     p = np.tile(np.asarray(p0, float), (headings, 1))
     v = np.tile(np.asarray(v0, float), (headings, 1))
     out = np.empty((headings, N, 2))

@@ -6,22 +6,23 @@ pursuer catches a slow UAV. This layer, run every planning step, gives the MPC a
 of the target:
 
 - **Route**: a tangent (visibility) graph around every platform's disc inflated by
-  ROUTE_CLEARANCE_M plus what the platform could close in before the UAV gets there
-  (threat speed times the UAV's time to reach the disc, at most ROUTE_REACH_TIME_S), each disc
-  circumscribed by a ROUTE_SIDES-gon; its shortest path from the UAV to the target chooses
-  the side of each platform. The goal is the point ROUTE_LOOKAHEAD_S speed_max along that path
+  ROUTE_CLEARANCE_M plus what the platform could close in before the UAV is past it
+  (:func:`inflated_radii`), each disc circumscribed by a ROUTE_SIDES-gon; its shortest path
+  from the UAV to the target (:func:`plan_route`) chooses the side of each platform. The goal is the point ROUTE_LOOKAHEAD_S speed_max along that path
   (a carrot that keeps the UAV moving at speed round the corners), or the target itself when
   the path is the straight line (the thesis's behaviour where nothing is in the way).
-  A disc holding the UAV or the target is shrunk to leave it outside; with no path the
+  A UAV inside an inflated disc is led straight out of it first; with no path the
   inflation is scaled down (ROUTE_INFLATION_SCALES) before giving up. The graph is searched
   again every ROUTE_REPLAN_S (pursuers move) and after fleeing; in between the carrot moves
   along the last route from the point of it nearest the UAV.
-- **Flee**: the UAV is inside an active pursuer's inflated disc, no path exists even around the
+- **Flee**: an active pursuer is so near that the UAV must turn away now
+  (:func:`must_turn_away`), no path exists even around the
   bare planning discs, or the last plan found no way to keep out (:meth:`Route.alarm`, then for
   ROUTE_FLEE_HOLD_S): the goal is far along the manoeuvre of :func:`.escape.candidate_paths`
   that keeps the UAV furthest outside every platform over ROUTE_FLEE_LOOK_S, the pursuers
   predicted with their pursuit law (:func:`flee_heading`); ties go to the heading nearest the
-  target.
+  target. Unless a dash at the target gets there first (:func:`dash_is_safe`): then the goal
+  is the target.
   Pursuers slower than the UAV are always outrun this way; the safety itself stays with the
   MPC's constraints (a goal is only a cost).
 
@@ -38,10 +39,12 @@ from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
 from ..assumptions import (
     PURSUIT_MARGIN_TIME_S,
     ROUTE_CLEARANCE_M,
+    ROUTE_DASH_CLEARANCE_M,
     ROUTE_FLEE_HOLD_S,
     ROUTE_FLEE_LOOK_S,
     ROUTE_INFLATION_SCALES,
     ROUTE_LOOKAHEAD_S,
+    ROUTE_PASS_TIME_S,
     ROUTE_REACH_TIME_S,
     ROUTE_REPLAN_S,
     ROUTE_SIDES,
@@ -49,7 +52,7 @@ from ..assumptions import (
 from .escape import candidate_paths
 
 #: How a goal was chosen (:attr:`Route.kind`).
-DIRECT, ROUTED, FLEE = "direct", "route", "flee"
+DIRECT, ROUTED, FLEE, DASH = "direct", "route", "flee", "dash"
 
 
 @dataclass(frozen=True)
@@ -68,21 +71,59 @@ class Discs:
     gains: np.ndarray
 
 
-def inflated_radii(p: np.ndarray, target: np.ndarray, discs: Discs, speed_max: float,
-                   scale: float = 1.0, keep: bool = True) -> np.ndarray:
+def inflated_radii(p: np.ndarray, discs: Discs, speed_max: float, scale: float = 1.0
+                   ) -> np.ndarray:
     """Radii (n,) m the route keeps out of, from the UAV at ``p``.
 
-    r + scale (ROUTE_CLEARANCE_M + s min(t, ROUTE_REACH_TIME_S)), t the time the UAV needs
-    at speed_max to reach the disc; with ``keep`` a disc holding ``p`` or ``target`` is shrunk
-    to 1 m short of it (the route must start and end somewhere).
+    r + scale (ROUTE_CLEARANCE_M + s min(t + ROUTE_PASS_TIME_S, ROUTE_REACH_TIME_S)), t the
+    time the UAV needs at speed_max to reach the disc: what a platform of threat speed s can
+    close in before the UAV is past it.
     """
-    d = np.hypot(*(discs.centres - p).T)
-    t = np.maximum(d - discs.radii, 0.0) / speed_max
-    R = discs.radii + scale * (ROUTE_CLEARANCE_M + discs.speeds * np.minimum(t, ROUTE_REACH_TIME_S))
-    if not keep:
-        return R
-    d_target = np.hypot(*(discs.centres - target).T)
-    return np.minimum(R, np.minimum(d, d_target) - 1.0)
+    t = np.maximum(np.hypot(*(discs.centres - p).T) - discs.radii, 0.0) / speed_max
+    reach = discs.speeds * np.minimum(t + ROUTE_PASS_TIME_S, ROUTE_REACH_TIME_S)
+    return discs.radii + scale * (ROUTE_CLEARANCE_M + reach)
+
+
+def plan_route(p: np.ndarray, target: np.ndarray, discs: Discs, speed_max: float,
+               scale: float = 1.0) -> np.ndarray | None:
+    """The route (K, 2) m from ``p`` to ``target`` around the inflated discs, or None.
+
+    A UAV inside the inflated disc of a platform that is not chasing it first leaves it
+    straight outwards (the deepest one: the route starts at its exit point), so a UAV that came
+    close is led back out rather than along; a disc still holding that start, the UAV (an
+    active pursuer's: whether to turn away from it is :func:`must_turn_away`'s call) or the
+    target is shrunk to 1 m short of it.
+    """
+    c = discs.centres
+    R = inflated_radii(p, discs, speed_max, scale)
+    d = np.hypot(*(c - p).T)
+    start = p
+    still = (d < R) & (discs.chasing <= 0)
+    if np.any(still):
+        j = int(np.argmax(np.where(still, R - d, -np.inf)))
+        out = (p - c[j]) / d[j] if d[j] > 0 else np.array([1.0, 0.0])
+        start = c[j] + (R[j] + 1.0) * out
+    R = np.minimum(R, np.minimum(np.hypot(*(c - start).T), np.hypot(*(c - target).T)) - 1.0)
+    R = np.where(discs.chasing > 0, np.minimum(R, d - 1.0), R)
+    path = shortest_route(start, target, c, R)
+    if path is None or start is p:
+        return path
+    return np.vstack([p, path])
+
+
+def must_turn_away(p: np.ndarray, v: np.ndarray, discs: Discs, accel_max: float) -> bool:
+    """Whether an active pursuer is so near that the UAV must turn away now.
+
+    Closing on a pursuer at v_c (m/s) of speed s, the UAV needs T = (v_c + s) / accel_max to
+    turn its closing speed around and loses v_c T / 2 + s T meanwhile; it must turn away when
+    its clearance to the pursuer's planning disc is less than that plus ROUTE_CLEARANCE_M.
+    """
+    gap = p - discs.centres
+    d = np.maximum(np.hypot(*gap.T), 1e-9)
+    closing = np.maximum(-(gap @ v) / d, 0.0)
+    T = (closing + discs.chasing) / accel_max
+    lost = closing * T / 2 + discs.chasing * T
+    return bool(np.any((discs.chasing > 0) & (d - discs.radii < ROUTE_CLEARANCE_M + lost)))
 
 
 def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
@@ -120,8 +161,10 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
 
 
 def carrot(path: np.ndarray, p: np.ndarray, lookahead: float) -> np.ndarray:
-    """The point ``lookahead`` m along the polyline ``path`` (K, 2) past the point of it nearest
-    to ``p`` (2,); its end if that is nearer."""
+    """The point ``lookahead`` m along the polyline ``path`` (K, 2) past ``p``'s foot on it.
+
+    The foot is the point of the polyline nearest to ``p`` (2,); the end if that is nearer.
+    """
     seg = np.diff(path, axis=0)
     lengths = np.maximum(np.hypot(*seg.T), 1e-12)
     t = np.clip(np.einsum("kd,kd->k", p - path[:-1], seg) / lengths**2, 0.0, 1.0)
@@ -134,32 +177,71 @@ def carrot(path: np.ndarray, p: np.ndarray, lookahead: float) -> np.ndarray:
     return path[k] + seg[k] * ((along - (ends[k] - lengths[k])) / lengths[k])
 
 
-def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
-                 speed_max: float, accel_max: float, previous: np.ndarray | None = None
-                 ) -> np.ndarray:
-    """Unit heading (2,) of the manoeuvre that keeps furthest outside every platform.
+#: Sample time (s) and steps of the manoeuvres :func:`flee_heading` compares ...
+FLEE_DT = 0.5
+FLEE_STEPS = int(np.ceil(ROUTE_FLEE_LOOK_S / FLEE_DT))
+#: ... the one dash at the target, finer (s): 12 m apart at 60 m/s, so a dash skimming past a
+#: platform is not judged by where its samples happen to fall.
+DASH_DT = 0.2
 
-    Candidates: :func:`.escape.candidate_paths` over ROUTE_FLEE_LOOK_S in 0.5 s steps, each
-    pursuer predicted with its pursuit law against it plus its reach margin (as
-    :func:`.enemy_motion.predict_platforms` does, for all candidates at once). Score: the least clearance over the look-ahead
-    (in 5 m bins, capped at ROUTE_CLEARANCE_M: more is no safer), then staying within 45 deg
-    of the ``previous`` heading (2,) if given (a UAV torn between two ways slows down and is
-    caught), then the progress to the target.
+
+def least_clearance(p: np.ndarray, paths: np.ndarray, discs: Discs,
+                    steps: np.ndarray | None = None, dt: float = FLEE_DT) -> np.ndarray:
+    """Least clearance (H,) m of each UAV path to the platforms' planning discs.
+
+    Paths (H, K, 2) are positions every ``dt`` s from ``p``; each pursuer is predicted with its
+    pursuit law (4.2) against each path plus its reach margin (as
+    :func:`.enemy_motion.predict_platforms` does, for all paths at once); ``steps`` (H,) counts
+    only each path's first steps.
     """
-    dt = 0.5
-    steps = int(np.ceil(ROUTE_FLEE_LOOK_S / dt))
-    paths = candidate_paths(p, v, dt, steps, speed_max, accel_max)  # (H, steps, 2)
-    worst = np.full(len(paths), np.inf)
-    c = np.broadcast_to(discs.centres, (len(paths), *discs.centres.shape)).copy()  # (H, n, 2)
-    before = np.broadcast_to(p, (len(paths), 2))
-    for k in range(steps):  # the pursuit law (4.2) against each path, as enemy_motion does
+    H, K = paths.shape[:2]
+    worst = np.full(H, np.inf)
+    c = np.broadcast_to(discs.centres, (H, *discs.centres.shape)).copy()  # (H, n, 2)
+    before = np.broadcast_to(p, (H, 2))
+    for k in range(K):
         v_e = discs.gains[None, :, None] * (before[:, None] - c)
         speed = np.maximum(np.hypot(v_e[..., 0], v_e[..., 1]), 1e-12)
         c = c + dt * v_e * np.minimum(1.0, discs.chasing[None] / speed)[..., None]
         margin = discs.speeds * min(dt * (k + 1), PURSUIT_MARGIN_TIME_S)
         gap = np.hypot(*(paths[:, k, None] - c).transpose(2, 0, 1)) - discs.radii - margin
-        worst = np.minimum(worst, gap.min(axis=1))
+        counted = np.ones(H, bool) if steps is None else k < steps
+        worst = np.where(counted, np.minimum(worst, gap.min(axis=1)), worst)
         before = paths[:, k]
+    return worst
+
+
+def dash_is_safe(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
+                 speed_max: float, accel_max: float, clearance: float = ROUTE_DASH_CLEARANCE_M
+                 ) -> bool:
+    """Whether a full-acceleration dash at the target keeps out of every platform.
+
+    It must keep ``clearance`` m outside every planning disc until it gets there (within
+    ROUTE_FLEE_LOOK_S), pursuers predicted (:func:`least_clearance`).
+    """
+    to_target = target - p
+    dist = float(np.hypot(*to_target))
+    if dist > speed_max * ROUTE_FLEE_LOOK_S:
+        return False
+    steps = int(np.ceil(ROUTE_FLEE_LOOK_S / DASH_DT))
+    path = candidate_paths(p, v, DASH_DT, steps, speed_max, accel_max,
+                           directions=(to_target / max(dist, 1e-12))[None])
+    arrive = int(np.argmin(np.hypot(*(path[0] - target).T))) + 1
+    return bool(least_clearance(p, path, discs, np.array([arrive]), DASH_DT)[0] >= clearance)
+
+
+def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
+                 speed_max: float, accel_max: float, previous: np.ndarray | None = None
+                 ) -> np.ndarray:
+    """Unit heading (2,) of the manoeuvre that keeps furthest outside every platform.
+
+    Candidates: :func:`.escape.candidate_paths` over ROUTE_FLEE_LOOK_S in FLEE_DT steps, scored
+    by :func:`least_clearance`: the least clearance over the look-ahead
+    (in 5 m bins, capped at ROUTE_CLEARANCE_M: more is no safer), then staying within 45 deg
+    of the ``previous`` heading (2,) if given (a UAV torn between two ways slows down and is
+    caught), then the progress to the target.
+    """
+    paths = candidate_paths(p, v, FLEE_DT, FLEE_STEPS, speed_max, accel_max)  # (H, steps, 2)
+    worst = least_clearance(p, paths, discs)
     heads = paths[:, -1] - p
     heads /= np.maximum(np.hypot(*heads.T), 1e-12)[:, None]
     to_target = (target - p) / max(float(np.hypot(*(target - p))), 1e-12)
@@ -170,11 +252,13 @@ def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
 
 
 class Route:
-    """The goal layer of one mission: call :meth:`goal` every step, :meth:`alarm` when the plan
-    found no way to keep out.
+    """The goal layer of one mission.
+
+    Call :meth:`goal` every step, :meth:`alarm` when the plan found no way to keep out.
 
     ``kind`` says how the last goal was chosen: ``direct`` (nothing in the way), ``route``
-    (a tangent-graph path) or ``flee`` (no path, or after an alarm).
+    (a tangent-graph path), ``flee`` (pursuers too near, no path, or after an alarm) or
+    ``dash`` (pursuers near, but the target is reached first).
     """
 
     def __init__(self, target: np.ndarray, speed_max: float, accel_max: float):
@@ -198,15 +282,18 @@ class Route:
         if not len(discs.radii):
             self.kind, self.path = DIRECT, np.vstack([p, self.target])
             return self.target.copy()
-        near = np.hypot(*(discs.centres - p).T) < inflated_radii(
-            p, self.target, discs, self.speed_max, keep=False)
-        if t < self._flee_until or np.any(near & (discs.chasing > 0)):
+        v = np.asarray(v, float)
+        if t < self._flee_until or must_turn_away(p, v, discs, self.accel_max):
+            dashing = self.kind == DASH  # once on its way, a dash goes on while it keeps out
+            if dash_is_safe(p, v, self.target, discs, self.speed_max, self.accel_max,
+                            0.0 if dashing else ROUTE_DASH_CLEARANCE_M):
+                self.kind, self.path = DASH, np.vstack([p, self.target])
+                return self.target.copy()
             return self._flee(p, v, discs)
-        if self.kind == FLEE or t >= self._planned + ROUTE_REPLAN_S - 1e-9:
+        if self.kind in (FLEE, DASH) or t >= self._planned + ROUTE_REPLAN_S - 1e-9:
             self._planned, self.path = t, None
             for scale in ROUTE_INFLATION_SCALES:
-                radii = inflated_radii(p, self.target, discs, self.speed_max, scale)
-                self.path = shortest_route(p, self.target, discs.centres, radii)
+                self.path = plan_route(p, self.target, discs, self.speed_max, scale)
                 if self.path is not None:
                     break
             self.kind = FLEE if self.path is None else DIRECT if len(self.path) == 2 else ROUTED
