@@ -8,23 +8,24 @@ of the target:
 - **Route**: a tangent (visibility) graph around every platform's disc inflated by
   ROUTE_CLEARANCE_M plus what the platform could close in before the UAV is past it
   (:func:`inflated_radii`), each disc circumscribed by a ROUTE_SIDES-gon; its shortest path
-  from the UAV to the target (:func:`plan_route`) chooses the side of each platform. The goal is the point ROUTE_LOOKAHEAD_S speed_max along that path
-  (a carrot that keeps the UAV moving at speed round the corners), or the target itself when
-  the path is the straight line (the thesis's behaviour where nothing is in the way).
-  A UAV inside an inflated disc is led straight out of it first; with no path the
-  inflation is scaled down (ROUTE_INFLATION_SCALES) before giving up. The graph is searched
-  again every ROUTE_REPLAN_S (pursuers move) and after fleeing; in between the carrot moves
-  along the last route from the point of it nearest the UAV.
+  from the UAV to the target (:func:`plan_route`) chooses the side of each platform. The goal
+  is the point ROUTE_LOOKAHEAD_S speed_max along that path (a carrot that keeps the UAV moving
+  at speed round the corners), or the target itself when the path is the straight line (the
+  thesis's behaviour where nothing is in the way). A UAV inside a static platform's inflated
+  disc is led straight out of it first; with no path the inflation is scaled down
+  (ROUTE_INFLATION_SCALES) before giving up. The graph is searched again every ROUTE_REPLAN_S
+  (pursuers move) and after fleeing; in between the carrot moves along the last route.
 - **Flee**: an active pursuer is so near that the UAV must turn away now
-  (:func:`must_turn_away`), no path exists even around the
-  bare planning discs, or the last plan found no way to keep out (:meth:`Route.alarm`, then for
-  ROUTE_FLEE_HOLD_S): the goal is far along the manoeuvre of :func:`.escape.candidate_paths`
-  that keeps the UAV furthest outside every platform over ROUTE_FLEE_LOOK_S, the pursuers
-  predicted with their pursuit law (:func:`flee_heading`); ties go to the heading nearest the
-  target. Unless a dash at the target gets there first (:func:`dash_is_safe`): then the goal
-  is the target.
-  Pursuers slower than the UAV are always outrun this way; the safety itself stays with the
-  MPC's constraints (a goal is only a cost).
+  (:func:`must_turn_away`), no path exists even around the bare planning discs, or the last
+  plan found no way to keep out (:meth:`Route.alarm`, then for ROUTE_FLEE_HOLD_S): the goal is
+  far along the manoeuvre of :func:`.escape.candidate_paths` that keeps the UAV furthest
+  outside every platform over ROUTE_FLEE_LOOK_S, the pursuers predicted with their pursuit law
+  (:func:`flee_heading`); ties go to the heading nearest the target. Pursuers slower than the
+  UAV are outrun this way.
+- **Dash**: while it would flee, the goal is the target itself if a dash at it gets there
+  first, keeping out of every platform (:func:`dash_is_safe`).
+
+The safety itself stays with the MPC's constraints: a goal is only a cost.
 
 Units m, s, m/s; positions (2,) ENU.
 """
