@@ -35,7 +35,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from ..assumptions import (
     PURSUIT_MARGIN_TIME_S,
@@ -143,15 +144,15 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     nodes = np.vstack([p, target, verts[~inside.any(axis=1)]])
     i, j = np.triu_indices(len(nodes), 1)
     a, ab = nodes[i], nodes[j] - nodes[i]
-    length = np.hypot(*ab.T)
-    ac = centres[None] - a[:, None]  # (pairs, n, 2)
-    t = np.clip(np.einsum("pnd,pd->pn", ac, ab) / np.maximum(length**2, 1e-12)[:, None], 0, 1)
-    gap = np.hypot(*(ac - t[..., None] * ab[:, None]).transpose(2, 0, 1))
-    clear = np.all(gap >= radii[None] - 1e-6, axis=1)
-    W = np.full((len(nodes), len(nodes)), np.inf)
-    W[i[clear], j[clear]] = W[j[clear], i[clear]] = np.maximum(length[clear], 1e-9)
-    dist, pred = dijkstra(csgraph_from_dense(W, null_value=np.inf), indices=0,
-                          return_predecessors=True)
+    length = np.hypot(ab[:, 0], ab[:, 1])
+    acx, acy = centres[None, :, 0] - a[:, None, 0], centres[None, :, 1] - a[:, None, 1]
+    abx, aby = ab[:, None, 0], ab[:, None, 1]  # (pairs, 1) against (pairs, n)
+    t = np.clip((acx * abx + acy * aby) / np.maximum(length**2, 1e-12)[:, None], 0, 1)
+    clear = np.all(np.hypot(acx - t * abx, acy - t * aby) >= radii[None] - 1e-6, axis=1)
+    i, j, w = i[clear], j[clear], np.maximum(length[clear], 1e-9)
+    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
+                       shape=(len(nodes), len(nodes)))
+    dist, pred = dijkstra(graph, indices=0, return_predecessors=True)
     if not np.isfinite(dist[1]):
         return None
     path, k = [1], 1
@@ -187,13 +188,12 @@ DASH_DT = 0.2
 
 
 def least_clearance(p: np.ndarray, paths: np.ndarray, discs: Discs,
-                    steps: np.ndarray | None = None, dt: float = FLEE_DT) -> np.ndarray:
+                    dt: float = FLEE_DT) -> np.ndarray:
     """Least clearance (H,) m of each UAV path to the platforms' planning discs.
 
     Paths (H, K, 2) are positions every ``dt`` s from ``p``; each pursuer is predicted with its
     pursuit law (4.2) against each path plus its reach margin (as
-    :func:`.enemy_motion.predict_platforms` does, for all paths at once); ``steps`` (H,) counts
-    only each path's first steps.
+    :func:`.enemy_motion.predict_platforms` does, for all paths at once).
     """
     H, K = paths.shape[:2]
     worst = np.full(H, np.inf)
@@ -205,8 +205,7 @@ def least_clearance(p: np.ndarray, paths: np.ndarray, discs: Discs,
         c = c + dt * v_e * np.minimum(1.0, discs.chasing[None] / speed)[..., None]
         margin = discs.speeds * min(dt * (k + 1), PURSUIT_MARGIN_TIME_S)
         gap = np.hypot(*(paths[:, k, None] - c).transpose(2, 0, 1)) - discs.radii - margin
-        counted = np.ones(H, bool) if steps is None else k < steps
-        worst = np.where(counted, np.minimum(worst, gap.min(axis=1)), worst)
+        worst = np.minimum(worst, gap.min(axis=1))
         before = paths[:, k]
     return worst
 
@@ -227,7 +226,7 @@ def dash_is_safe(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
     path = candidate_paths(p, v, DASH_DT, steps, speed_max, accel_max,
                            directions=(to_target / max(dist, 1e-12))[None])
     arrive = int(np.argmin(np.hypot(*(path[0] - target).T))) + 1
-    return bool(least_clearance(p, path, discs, np.array([arrive]), DASH_DT)[0] >= clearance)
+    return bool(least_clearance(p, path[:, :arrive], discs, dt=DASH_DT)[0] >= clearance)
 
 
 def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
