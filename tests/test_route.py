@@ -4,8 +4,9 @@ the way out when pursuers close in."""
 import numpy as np
 import pytest
 
-from uav_mpc.assumptions import ROUTE_LOOKAHEAD_S
+from uav_mpc.assumptions import ROUTE_CLEARANCE_M, ROUTE_LOOKAHEAD_S
 from uav_mpc.planners.route import (
+    DASH,
     DIRECT,
     FLEE,
     ROUTED,
@@ -13,6 +14,8 @@ from uav_mpc.planners.route import (
     Route,
     carrot,
     flee_heading,
+    must_turn_away,
+    plan_route,
     shortest_route,
 )
 
@@ -96,3 +99,25 @@ def test_after_an_alarm_the_uav_flees_for_a_while_then_takes_the_route_again():
     assert route.kind == FLEE
     route.goal(np.zeros(2), np.array([20.0, 0.0]), far, 10.0)
     assert route.kind == DIRECT
+
+
+def test_a_uav_that_came_close_to_a_static_platform_is_led_back_out_first():
+    """10 m outside a static disc, beside it: the route starts straight away from the disc,
+    out to its inflated radius, before going round."""
+    centre = np.array([0.0, 0.0])
+    p = np.array([0.0, 310.0])  # radius 300: 10 m out
+    path = plan_route(p, np.array([2000.0, 0.0]), discs((0.0, 0.0, 300.0, 0.0)), 60.0)
+    np.testing.assert_array_equal(path[0], p)
+    out = path[1] - p
+    assert out @ (p - centre) == pytest.approx(np.hypot(*out) * 310.0, rel=1e-9)  # radial
+    assert np.hypot(*path[1]) >= 300.0 + ROUTE_CLEARANCE_M
+
+
+def test_turning_away_depends_on_the_closing_speed_and_a_dash_is_taken_when_it_arrives_first():
+    pursuer = discs((0.0, 450.0, 200.0, 25.0))  # 250 m from the UAV at the origin
+    assert must_turn_away(np.zeros(2), np.array([0.0, 60.0]), pursuer, 20.0)  # flying at it
+    assert not must_turn_away(np.zeros(2), np.array([0.0, -60.0]), pursuer, 20.0)  # away
+    near_target = Route(np.array([0.0, -150.0]), 60.0, 20.0)
+    goal = near_target.goal(np.zeros(2), np.array([0.0, 60.0]), pursuer, 0.0)
+    assert near_target.kind == DASH  # 150 m behind it, before the pursuer gets there
+    np.testing.assert_array_equal(goal, [0.0, -150.0])
