@@ -268,7 +268,9 @@ def test_the_estimator_skips_a_bad_measurement_with_a_warning_and_only_predicts(
 
 def test_summary_counts_the_relaxed_steps_of_a_mission(scenario, tmp_path):
     s = scenario("thesis-6.2")  # pursuers close in between steps: a few steps start infeasible
-    summary = write_outputs(simulate(s, mode="nominal", seed=0), tmp_path, s, plot=False)
+    # (straight at the target: the route keeps this mission clear of every infeasible step)
+    log = simulate(s, mode="nominal", seed=0, route="none")
+    summary = write_outputs(log, tmp_path, s, plot=False)
     statuses = [r["status"] for r in read_csv(tmp_path / "trajectory.csv")]
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == summary
