@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from uav_mpc.assumptions import ROUTE_CLEARANCE_M, ROUTE_LOOKAHEAD_S
+from uav_mpc.mission import summarise
 from uav_mpc.planners.route import (
     DASH,
     DIRECT,
@@ -18,6 +19,7 @@ from uav_mpc.planners.route import (
     plan_route,
     shortest_route,
 )
+from uav_mpc.simulation import simulate
 
 
 def discs(*platforms) -> Discs:
@@ -121,3 +123,12 @@ def test_turning_away_depends_on_the_closing_speed_and_a_dash_is_taken_when_it_a
     goal = near_target.goal(np.zeros(2), np.array([0.0, 60.0]), pursuer, 0.0)
     assert near_target.kind == DASH  # 150 m behind it, before the pursuer gets there
     np.testing.assert_array_equal(goal, [0.0, -150.0])
+
+
+def test_the_route_passes_the_head_on_platform_the_target_alone_stalls_in_front_of(scenario):
+    """head-on-0 (Fig 5.6): flown straight at the target the UAV stalls at the platform until
+    max_time; with the route it goes round and reaches the target, outside the range."""
+    s = scenario("head-on-0")  # route: none, the thesis's deflection experiment
+    routed = summarise(simulate(s, route="graph"))
+    assert routed["reached_target"] and routed["violation_steps"] == 0
+    assert routed["min_clearance_m"] > 0.0 and routed["time_s"] < 0.2 * s.max_time
