@@ -2,7 +2,7 @@
 
 The way ROS users command planners (RViz's "2D Goal Pose", Nav2's NavigateToPose):
 
-- ``/goal_pose`` (geometry_msgs/PoseStamped, frame ``map`` or empty; orientation ignored):
+- ``goal_pose`` (geometry_msgs/PoseStamped, frame ``map`` or empty; orientation ignored):
   the new target, with the scenario's target radius. Refused (a warning naming why) when
   uav_mpc.goals.goal_rejection refuses it or the frame is another.
 - ``fly_mission`` (uav_mpc_msgs/action/FlyMission): goal = target and radius (0: the
@@ -27,8 +27,8 @@ from rclpy.task import Future
 
 from uav_mpc_ros import interfaces as ifc
 
-GOAL_TOPIC = "/goal_pose"  # RViz's and Foxglove's default, global as they publish it
-ACTION = "fly_mission"
+GOAL_TOPIC = ifc.GOAL_POSE  # /goal_pose in the root namespace: RViz's and Foxglove's default
+ACTION = ifc.FLY_MISSION
 CANCEL_CHECK_PERIOD_S = 0.1
 
 
@@ -47,7 +47,8 @@ class GoalServer:
         self.Result = FlyMission.Result
         self.Feedback = FlyMission.Feedback
         self.active = None  # (goal handle, Future of its result) of the running action goal
-        node.create_subscription(PoseStamped, GOAL_TOPIC, self.on_pose, 10)
+        self.pose_topic = node.create_subscription(
+            PoseStamped, GOAL_TOPIC, self.on_pose, 10).topic_name  # as the graph names it
         self.server = ActionServer(
             node,
             FlyMission,
@@ -67,10 +68,10 @@ class GoalServer:
         if msg.header.frame_id not in ("", ifc.FRAME):
             reason = f"frame {msg.header.frame_id!r}: expected {ifc.FRAME!r} (ENU, m)"
         if reason:
-            self.node.get_logger().warning(f"{GOAL_TOPIC} refused: {reason}")
+            self.node.get_logger().warning(f"{self.pose_topic} refused: {reason}")
             return
         self.end("superseded by a new goal", reached=False)
-        self.accept(target, self.default_radius, GOAL_TOPIC)
+        self.accept(target, self.default_radius, self.pose_topic)
 
     async def execute(self, handle):
         goal = handle.request

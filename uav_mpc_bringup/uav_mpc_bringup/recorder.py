@@ -6,18 +6,22 @@ DDS source timestamp) and ``ros2msg`` schemas with ``MSG: pkg/Type`` separators
 (rosbags' generate_msgdef), which rosbags, mcap-ros2-support and Foxglove read back. The
 stack's topics (interfaces.TOPICS) are subscribed before the nodes start; any other topic that
 appears (/rosout, /parameter_events, ...) is picked up within a second with a QoS compatible
-with its publishers. On a stack topic only the messages of the node that publishes it
-(uav_mpc_ros.guarded.PUBLISHERS) are recorded: an intruder's are counted
-(:meth:`Recorder.foreign`), not written, so that the mission read back is the one the stack
-flew. The stack's topics are read with the nodes' deep history (uav_mpc_ros.guarded.GUARDED_DEPTH):
-DDS keeps the last ``depth`` samples of a topic whoever wrote them, so under a flood a shallow
-history loses the stack's own samples before they are taken (a command or two of 30 under a
-1e6/s flood with depth 1000). Samples of a stack publisher that never arrived here are counted
-from the gaps in its publication sequence numbers (:meth:`Recorder.missed`) and written, at
-the end, into the MCAP metadata record ``GAPS_METADATA`` (topic -> count). The open chunk is
-closed and written to the file at least every ``FLUSH_PERIOD_S``, so a
-crash or kill of this process loses at most that much; everything before is readable
-(uav_mpc_bringup.recording reads files without a summary section).
+with its publishers. Channels carry the names the graph uses (``/uav1/uav/odom`` for a stack
+pushed into ``/uav1``). A recorder node in a namespace records that stack alone: the topics
+inside its namespace and /diagnostics (its own nodes' messages only, as below), not the
+domain-wide /rosout and /parameter_events (the nodes' logs are in the launcher's logs/). On a
+stack topic only the messages of the node that publishes it (uav_mpc_ros.guarded.PUBLISHERS)
+are recorded: an intruder's are counted (:meth:`Recorder.foreign`), not written, so that the
+mission read back is the one the stack flew. The stack's topics are read with the nodes' deep
+history (uav_mpc_ros.guarded.GUARDED_DEPTH): DDS keeps the last ``depth`` samples of a topic
+whoever wrote them, so under a flood a shallow history loses the stack's own samples before they
+are taken (a command or two of 30 under a 1e6/s flood with depth 1000). Samples of a stack
+publisher that never arrived here are counted from the gaps in its publication sequence numbers
+(:meth:`Recorder.missed`) and written, at the end, into the MCAP metadata record
+``GAPS_METADATA`` (topic -> count). The open chunk is closed and written to the file at least
+every ``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much;
+everything before is readable (uav_mpc_bringup.recording reads files without a summary
+section).
 """
 
 from __future__ import annotations
@@ -49,18 +53,48 @@ GAPS_METADATA = "uav_mpc_recorder_gaps"
 
 
 def message_class(typename: str):
-    """The Python class of a ``pkg/msg/Type`` name."""
+    """The Python class of a ``pkg/msg/Type`` name, or of an action's topic type
+    ``pkg/action/Action_FeedbackMessage`` (the action's ``Impl``; also ``Action_Feedback``)."""
     pkg, kind, name = typename.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    module = importlib.import_module(f"{pkg}.{kind}")
+    if kind != "action":
+        return getattr(module, name)
+    action, _, part = name.partition("_")
+    cls = getattr(module, action)
+    return getattr(cls, part, None) or getattr(cls.Impl, part)
 
 
 def typestore():
-    """rosbags' Jazzy type store plus this project's messages (from their installed .msg files)."""
+    """rosbags' Jazzy type store plus this project's messages and actions (installed files).
+
+    An action ``A`` of package ``pkg`` gives ``pkg/action/A_Goal``, ``A_Result``, ``A_Feedback``
+    and its feedback topic's ``A_FeedbackMessage`` (goal id + feedback, as rosidl generates it),
+    and the same types under ``pkg/msg/`` names, from which :func:`schema_text` writes text.
+    """
     store = get_typestore(Stores.ROS2_JAZZY)
     for pkg in OWN_PACKAGES:
-        for f in sorted((ifc.package_share(pkg) / "msg").glob("*.msg")):
+        share = ifc.package_share(pkg)
+        for f in sorted((share / "msg").glob("*.msg")):
             store.register(get_types_from_msg(f.read_text(), f"{pkg}/msg/{f.stem}"))
+        for f in sorted((share / "action").glob("*.action")):
+            goal, result, feedback = f.read_text().split("\n---\n")
+            for kind in ("action", "msg"):
+                base = f"{pkg}/{kind}/{f.stem}"
+                for part, text in (("Goal", goal), ("Result", result), ("Feedback", feedback)):
+                    store.register(get_types_from_msg(text, f"{base}_{part}"))
+                store.register(get_types_from_msg(
+                    f"unique_identifier_msgs/UUID goal_id\n{base}_Feedback feedback",
+                    f"{base}_FeedbackMessage"))
     return store
+
+
+def schema_text(store, typename: str) -> str:
+    """The ``ros2msg`` schema of ``typename`` (embedded types after ``MSG: pkg/Type`` lines).
+
+    rosbags writes text for ``pkg/msg/`` types only: an action's types are written from their
+    ``pkg/msg/`` twins (:func:`typestore`); the text names embedded types ``pkg/Type`` anyway.
+    """
+    return store.generate_msgdef(typename.replace("/action/", "/msg/"), ros_version=2)[0]
 
 
 class Recorder:
@@ -86,7 +120,8 @@ class Recorder:
         self.writer.start(profile="ros2", library="uav_mpc recorder")
         self.writer.add_metadata(name, metadata)
         self.schemas: dict[str, int] = {}
-        self.subscriptions: dict[str, object] = {}
+        self.namespace = node.get_namespace()
+        self.subscriptions: dict[str, object] = {}  # by the graph's name of the topic
         self.unrecordable: set[str] = set()
         self.dirty = False
         self.last_write = time.monotonic()
@@ -106,16 +141,21 @@ class Recorder:
 
     def connected(self, topics) -> bool:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
-        return all(_publisher_count(self.subscriptions[t]) > 0 for t in topics)
+        return all(
+            _publisher_count(self.subscriptions[self.node.resolve_topic_name(t)]) > 0
+            for t in topics
+        )
 
     def subscribe(
         self, topic: str, typename: str, qos: QoSProfile, offered: list[QoSProfile]
     ) -> None:
-        """Record ``topic``; ``offered``: its publishers' QoS, kept in the channel (rosbag2)."""
+        """Record ``topic`` (a stack name or the graph's); ``offered``: its publishers' QoS, kept
+        in the channel (rosbag2)."""
+        topic = self.node.resolve_topic_name(topic)
         try:
             cls = message_class(typename)
             if typename not in self.schemas:
-                text, _ = self.store.generate_msgdef(typename, ros_version=2)
+                text = schema_text(self.store, typename)
                 self.schemas[typename] = self.writer.register_schema(
                     typename, "ros2msg", text.encode()
                 )
@@ -128,7 +168,8 @@ class Recorder:
         channel = self.writer.register_channel(
             topic, "cdr", self.schemas[typename], channel_metadata(offered, type_hash)
         )
-        listener = self.listeners.get(topic)
+        name = ifc.stack_name(topic, self.namespace)
+        listener = self.listeners.get(name)
 
         def write(data: bytes, info) -> None:
             # publish_time: when the publisher sent it (DDS source timestamp, this machine's
@@ -143,9 +184,9 @@ class Recorder:
             if listener is not None:
                 listener(data)
 
-        if topic in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
+        if name in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
             self.subscriptions[topic] = GuardedSubscription(
-                self.node, cls, topic, qos, write, PUBLISHERS[topic],
+                self.node, cls, topic, qos, write, PUBLISHERS[name],
                 RECORDER_LIMITS, raw=True)
         else:
             self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos,
@@ -163,14 +204,21 @@ class Recorder:
         return dict(self.gaps)
 
     def foreign(self) -> dict[str, int]:
-        """Messages on stack topics not recorded (not from the node that owns them), by topic."""
-        return {t: s.dropped.total for t, s in self.subscriptions.items()
-                if isinstance(s, GuardedSubscription) and s.dropped.total}
+        """Messages on stack topics not recorded (not from the node that owns them), by stack
+        name of the topic (uav_mpc_ros.interfaces: ``uav/accel_cmd``).
+
+        In a namespace, /diagnostics is not counted: every stack of the domain publishes there
+        (its nodes' messages alone are recorded all the same).
+        """
+        shared = ifc.DIAGNOSTICS if self.namespace != "/" else None
+        return {ifc.stack_name(t, self.namespace): s.dropped.total
+                for t, s in self.subscriptions.items()
+                if isinstance(s, GuardedSubscription) and s.dropped.total and t != shared}
 
     def discover(self) -> None:
         """Subscribe to topics that appeared since, with a QoS each of their publishers serves."""
         for topic, types in self.node.get_topic_names_and_types():
-            if topic in self.subscriptions or topic in self.unrecordable:
+            if topic in self.subscriptions or topic in self.unrecordable or not self.ours(topic):
                 continue
             pubs = self.node.get_publishers_info_by_topic(topic)
             if not pubs:
@@ -197,6 +245,11 @@ class Recorder:
                 ),
                 [p.qos_profile for p in pubs],
             )
+
+    def ours(self, topic: str) -> bool:
+        """Whether ``topic`` (the graph's name) belongs to this recorder's stack."""
+        name = ifc.stack_name(topic, self.namespace)
+        return name is not None and (self.namespace == "/" or name not in ifc.NODE_OWN)
 
     def flush(self) -> None:
         if self.dirty:
