@@ -141,3 +141,33 @@ ESCAPE_TIME_S = 4.0
 #: Headings of the escape manoeuvres tried when the plan's linearisation has no safe solution
 #: (planners/escape.py): 16, every 22.5 deg, one QP more whatever the number.
 ESCAPE_HEADINGS = 16
+
+#: Route above the horizon (planners/route.py). Each platform's disc is inflated by this
+#: clearance (m), more than a pursuer's reach margin (35 m) plus the 3-sigma estimation error
+#: at 3 m GPS noise (9 m), so the route's corners leave the MPC room ...
+ROUTE_CLEARANCE_M = 60.0
+#: ... plus what the platform can close in (its threat speed) while the UAV flies to it and
+#: past it (this long, s: about the time to turn a full-speed closing speed around, as
+#: ESCAPE_TIME_S), for at most ROUTE_REACH_TIME_S (s): a pursuer 4 s away at 25 m/s may be
+#: 200 m nearer when the UAV passes it.
+ROUTE_PASS_TIME_S = 4.0
+ROUTE_REACH_TIME_S = 8.0
+#: Inflation scales tried in turn when no route exists (1: full, 0: the bare planning discs).
+ROUTE_INFLATION_SCALES = (1.0, 0.5, 0.0)
+#: The route is searched again this often (s): pursuers at <= 35 m/s move <= 35 m meanwhile,
+#: less than ROUTE_CLEARANCE_M; between searches the goal moves along the last route.
+ROUTE_REPLAN_S = 1.0
+#: Sides of the polygon circumscribing each inflated disc (its vertices are the graph's nodes);
+#: 8 sides add at most 8 % to a detour and keep the search near 0.5 ms.
+ROUTE_SIDES = 8
+#: The goal is this far along the route (s at speed_max, 300 m at 60 m/s): beyond the 90 m the
+#: UAV needs to brake from full speed, so it rounds the route's corners at speed.
+ROUTE_LOOKAHEAD_S = 5.0
+#: Flee: the manoeuvres are compared over this look-ahead (s), and a relaxed plan makes the UAV
+#: flee for this long (s) before the route is tried again.
+ROUTE_FLEE_LOOK_S = 10.0
+ROUTE_FLEE_HOLD_S = 3.0
+#: ... unless a dash at the target, pursuers predicted with their law and reach margin, keeps
+#: this clearance (m) to every planning disc until the UAV gets there (the estimation error's
+#: 3 sigma at 3 m GPS noise).
+ROUTE_DASH_CLEARANCE_M = 10.0

@@ -9,7 +9,7 @@ import json
 
 from ..outputs import write_outputs
 from ..planners.qp import QP_SOLVERS
-from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, load_scenario
+from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, ROUTES, load_scenario
 from ..simulation import simulate
 
 
@@ -40,6 +40,10 @@ def register(sub) -> None:
                    help="enemy half-planes: along_plan (predicted pursuers, per-step tangents) "
                         "or thesis (5.14-5.16) (default: the scenario's planner.constraints, "
                         "else along_plan)")
+    p.add_argument("--route", choices=ROUTES,
+                   help="goal of the MPC: graph (a route around the platforms, fleeing pursuers "
+                        "that close in) or none (the target, as the thesis) (default: the "
+                        "scenario's planner.route, else graph)")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)
@@ -50,7 +54,8 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed,
                    solver=args.solver, time_budget=args.time_budget,
-                   on_infeasible=args.on_infeasible, constraints=args.constraints)
+                   on_infeasible=args.on_infeasible, constraints=args.constraints,
+                   route=args.route)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
     keys = ("scenario", "mode", "seed", "reached_target", "time_s", "min_clearance_m",
             "violation_steps", "infeasible_steps", "deadline_steps", "late_steps", "end_reason")

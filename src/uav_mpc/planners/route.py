@@ -1,0 +1,311 @@
+"""A route above the horizon (the thesis's Sec. 2 "global + local"): where the MPC steers to.
+
+The MPC sees N dt seconds ahead (2-10 s on the random layouts); behind a platform, or between
+pursuers closing in, its target cost makes it stall at the boundary nearest the target, where a
+pursuer catches a slow UAV. This layer, run every planning step, gives the MPC a goal instead
+of the target:
+
+- **Route**: a tangent (visibility) graph around every platform's disc inflated by
+  ROUTE_CLEARANCE_M plus what the platform could close in before the UAV is past it
+  (:func:`inflated_radii`), each disc circumscribed by a ROUTE_SIDES-gon; its shortest path
+  from the UAV to the target (:func:`plan_route`) chooses the side of each platform. The goal
+  is the point ROUTE_LOOKAHEAD_S speed_max along that path (a carrot that keeps the UAV moving
+  at speed round the corners), or the target itself when the path is the straight line (the
+  thesis's behaviour where nothing is in the way). A UAV inside a static platform's inflated
+  disc is led straight out of it first; with no path the inflation is scaled down
+  (ROUTE_INFLATION_SCALES) before giving up. The graph is searched again every ROUTE_REPLAN_S
+  (pursuers move) and after fleeing; in between the carrot moves along the last route.
+- **Flee**: an active pursuer is so near that the UAV must turn away now
+  (:func:`must_turn_away`), no path exists even around the bare planning discs, or the last
+  plan found no way to keep out (:meth:`Route.alarm`, then for ROUTE_FLEE_HOLD_S): the goal is
+  far along the manoeuvre of :func:`.escape.candidate_paths` that keeps the UAV furthest
+  outside every platform over ROUTE_FLEE_LOOK_S, the pursuers predicted with their pursuit law
+  (:func:`flee_heading`); ties go to the heading nearest the target. Pursuers slower than the
+  UAV are outrun this way.
+- **Dash**: while it would flee, the goal is the target itself if a dash at it gets there
+  first, keeping out of every platform (:func:`dash_is_safe`).
+
+The safety itself stays with the MPC's constraints: a goal is only a cost.
+
+Units m, s, m/s; positions (2,) ENU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from ..assumptions import (
+    PURSUIT_MARGIN_TIME_S,
+    ROUTE_CLEARANCE_M,
+    ROUTE_DASH_CLEARANCE_M,
+    ROUTE_FLEE_HOLD_S,
+    ROUTE_FLEE_LOOK_S,
+    ROUTE_INFLATION_SCALES,
+    ROUTE_LOOKAHEAD_S,
+    ROUTE_PASS_TIME_S,
+    ROUTE_REACH_TIME_S,
+    ROUTE_REPLAN_S,
+    ROUTE_SIDES,
+)
+from .escape import candidate_paths
+
+#: How a goal was chosen (:attr:`Route.kind`).
+DIRECT, ROUTED, FLEE, DASH = "direct", "route", "flee", "dash"
+
+
+@dataclass(frozen=True)
+class Discs:
+    """Platforms as the route sees them.
+
+    centres (n, 2) m, planning radii (n,) m; threat speeds (n,) m/s (how fast each may close
+    in: a mobile platform's speed limit, 0 for a static one); chasing (n,) m/s the speed limit
+    of each active pursuer (0 if not pursuing); gains (n,) 1/s their pursuit gains (4.2).
+    """
+
+    centres: np.ndarray
+    radii: np.ndarray
+    speeds: np.ndarray
+    chasing: np.ndarray
+    gains: np.ndarray
+
+
+def inflated_radii(p: np.ndarray, discs: Discs, speed_max: float, scale: float = 1.0
+                   ) -> np.ndarray:
+    """Radii (n,) m the route keeps out of, from the UAV at ``p``.
+
+    r + scale (ROUTE_CLEARANCE_M + s min(t + ROUTE_PASS_TIME_S, ROUTE_REACH_TIME_S)), t the
+    time the UAV needs at speed_max to reach the disc: what a platform of threat speed s can
+    close in before the UAV is past it.
+    """
+    t = np.maximum(np.hypot(*(discs.centres - p).T) - discs.radii, 0.0) / speed_max
+    reach = discs.speeds * np.minimum(t + ROUTE_PASS_TIME_S, ROUTE_REACH_TIME_S)
+    return discs.radii + scale * (ROUTE_CLEARANCE_M + reach)
+
+
+def plan_route(p: np.ndarray, target: np.ndarray, discs: Discs, speed_max: float,
+               scale: float = 1.0) -> np.ndarray | None:
+    """The route (K, 2) m from ``p`` to ``target`` around the inflated discs, or None.
+
+    A UAV inside the inflated disc of a platform that is not chasing it first leaves it
+    straight outwards (the deepest one: the route starts at its exit point), so a UAV that came
+    close is led back out rather than along; a disc still holding that start, the UAV (an
+    active pursuer's: whether to turn away from it is :func:`must_turn_away`'s call) or the
+    target is shrunk to 1 m short of it.
+    """
+    c = discs.centres
+    R = inflated_radii(p, discs, speed_max, scale)
+    d = np.hypot(*(c - p).T)
+    start = p
+    still = (d < R) & (discs.chasing <= 0)
+    if np.any(still):
+        j = int(np.argmax(np.where(still, R - d, -np.inf)))
+        out = (p - c[j]) / d[j] if d[j] > 0 else np.array([1.0, 0.0])
+        start = c[j] + (R[j] + 1.0) * out
+    R = np.minimum(R, np.minimum(np.hypot(*(c - start).T), np.hypot(*(c - target).T)) - 1.0)
+    R = np.where(discs.chasing > 0, np.minimum(R, d - 1.0), R)
+    path = shortest_route(start, target, c, R)
+    if path is None or start is p:
+        return path
+    return np.vstack([p, path])
+
+
+def must_turn_away(p: np.ndarray, v: np.ndarray, discs: Discs, accel_max: float) -> bool:
+    """Whether an active pursuer is so near that the UAV must turn away now.
+
+    Closing on a pursuer at v_c (m/s) of speed s, the UAV needs T = (v_c + s) / accel_max to
+    turn its closing speed around and loses v_c T / 2 + s T meanwhile; it must turn away when
+    its clearance to the pursuer's planning disc is less than that plus ROUTE_CLEARANCE_M.
+    """
+    gap = p - discs.centres
+    d = np.maximum(np.hypot(*gap.T), 1e-9)
+    closing = np.maximum(-(gap @ v) / d, 0.0)
+    T = (closing + discs.chasing) / accel_max
+    lost = closing * T / 2 + discs.chasing * T
+    return bool(np.any((discs.chasing > 0) & (d - discs.radii < ROUTE_CLEARANCE_M + lost)))
+
+
+def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
+                   radii: np.ndarray, sides: int = ROUTE_SIDES) -> np.ndarray | None:
+    """The shortest polyline (K, 2) m from ``p`` to ``target`` outside every disc, or None.
+
+    Nodes are the vertices of a ``sides``-gon circumscribing each disc (centres (n, 2), radii
+    (n,) m) that lie outside every other disc; two nodes are joined when the segment between
+    them stays outside every disc. The polyline starts at ``p`` and ends at ``target``.
+    """
+    ang = 2 * np.pi * np.arange(sides) / sides
+    ring = np.column_stack([np.cos(ang), np.sin(ang)])
+    outer = radii / np.cos(np.pi / sides) + 1e-3
+    verts = (centres[:, None, :] + outer[:, None, None] * ring[None]).reshape(-1, 2)
+    inside = np.hypot(*(verts[:, None] - centres[None]).transpose(2, 0, 1)) < radii[None] - 1e-6
+    nodes = np.vstack([p, target, verts[~inside.any(axis=1)]])
+    i, j = np.triu_indices(len(nodes), 1)
+    a, ab = nodes[i], nodes[j] - nodes[i]
+    length = np.hypot(ab[:, 0], ab[:, 1])
+    acx, acy = centres[None, :, 0] - a[:, None, 0], centres[None, :, 1] - a[:, None, 1]
+    abx, aby = ab[:, None, 0], ab[:, None, 1]  # (pairs, 1) against (pairs, n)
+    t = np.clip((acx * abx + acy * aby) / np.maximum(length**2, 1e-12)[:, None], 0, 1)
+    clear = np.all(np.hypot(acx - t * abx, acy - t * aby) >= radii[None] - 1e-6, axis=1)
+    i, j, w = i[clear], j[clear], np.maximum(length[clear], 1e-9)
+    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
+                       shape=(len(nodes), len(nodes)))
+    dist, pred = dijkstra(graph, indices=0, return_predecessors=True)
+    if not np.isfinite(dist[1]):
+        return None
+    path, k = [1], 1
+    while k != 0:
+        k = pred[k]
+        path.append(k)
+    return nodes[path[::-1]]
+
+
+def carrot(path: np.ndarray, p: np.ndarray, lookahead: float) -> np.ndarray:
+    """The point ``lookahead`` m along the polyline ``path`` (K, 2) past ``p``'s foot on it.
+
+    The foot is the point of the polyline nearest to ``p`` (2,); the end if that is nearer.
+    """
+    seg = np.diff(path, axis=0)
+    lengths = np.maximum(np.hypot(*seg.T), 1e-12)
+    t = np.clip(np.einsum("kd,kd->k", p - path[:-1], seg) / lengths**2, 0.0, 1.0)
+    k0 = int(np.argmin(np.hypot(*(path[:-1] + t[:, None] * seg - p).T)))
+    ends = np.cumsum(lengths)
+    along = ends[k0] - lengths[k0] * (1 - t[k0]) + lookahead
+    k = int(np.searchsorted(ends, along))
+    if k >= len(seg):
+        return path[-1].copy()
+    return path[k] + seg[k] * ((along - (ends[k] - lengths[k])) / lengths[k])
+
+
+#: Sample time (s) and steps of the manoeuvres :func:`flee_heading` compares ...
+FLEE_DT = 0.5
+FLEE_STEPS = int(np.ceil(ROUTE_FLEE_LOOK_S / FLEE_DT))
+#: ... the one dash at the target, finer (s): 12 m apart at 60 m/s, so a dash skimming past a
+#: platform is not judged by where its samples happen to fall.
+DASH_DT = 0.2
+
+
+def least_clearance(p: np.ndarray, paths: np.ndarray, discs: Discs,
+                    dt: float = FLEE_DT) -> np.ndarray:
+    """Least clearance (H,) m of each UAV path to the platforms' planning discs.
+
+    Paths (H, K, 2) are positions every ``dt`` s from ``p``; each pursuer is predicted with its
+    pursuit law (4.2) against each path plus its reach margin (as
+    :func:`.enemy_motion.predict_platforms` does, for all paths at once).
+    """
+    H, K = paths.shape[:2]
+    worst = np.full(H, np.inf)
+    c = np.broadcast_to(discs.centres, (H, *discs.centres.shape)).copy()  # (H, n, 2)
+    before = np.broadcast_to(p, (H, 2))
+    for k in range(K):
+        v_e = discs.gains[None, :, None] * (before[:, None] - c)
+        speed = np.maximum(np.hypot(v_e[..., 0], v_e[..., 1]), 1e-12)
+        c = c + dt * v_e * np.minimum(1.0, discs.chasing[None] / speed)[..., None]
+        margin = discs.speeds * min(dt * (k + 1), PURSUIT_MARGIN_TIME_S)
+        gap = np.hypot(*(paths[:, k, None] - c).transpose(2, 0, 1)) - discs.radii - margin
+        worst = np.minimum(worst, gap.min(axis=1))
+        before = paths[:, k]
+    return worst
+
+
+def dash_is_safe(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
+                 speed_max: float, accel_max: float, clearance: float = ROUTE_DASH_CLEARANCE_M
+                 ) -> bool:
+    """Whether a full-acceleration dash at the target keeps out of every platform.
+
+    It must keep ``clearance`` m outside every planning disc until it gets there (within
+    ROUTE_FLEE_LOOK_S), pursuers predicted (:func:`least_clearance`).
+    """
+    to_target = target - p
+    dist = float(np.hypot(*to_target))
+    if dist > speed_max * ROUTE_FLEE_LOOK_S:
+        return False
+    steps = int(np.ceil(ROUTE_FLEE_LOOK_S / DASH_DT))
+    path = candidate_paths(p, v, DASH_DT, steps, speed_max, accel_max,
+                           directions=(to_target / max(dist, 1e-12))[None])
+    arrive = int(np.argmin(np.hypot(*(path[0] - target).T))) + 1
+    return bool(least_clearance(p, path[:, :arrive], discs, dt=DASH_DT)[0] >= clearance)
+
+
+def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
+                 speed_max: float, accel_max: float, previous: np.ndarray | None = None
+                 ) -> np.ndarray:
+    """Unit heading (2,) of the manoeuvre that keeps furthest outside every platform.
+
+    Candidates: :func:`.escape.candidate_paths` over ROUTE_FLEE_LOOK_S in FLEE_DT steps, scored
+    by :func:`least_clearance`: the least clearance over the look-ahead
+    (in 5 m bins, capped at ROUTE_CLEARANCE_M: more is no safer), then staying within 45 deg
+    of the ``previous`` heading (2,) if given (a UAV torn between two ways slows down and is
+    caught), then the progress to the target.
+    """
+    paths = candidate_paths(p, v, FLEE_DT, FLEE_STEPS, speed_max, accel_max)  # (H, steps, 2)
+    worst = least_clearance(p, paths, discs)
+    heads = paths[:, -1] - p
+    heads /= np.maximum(np.hypot(*heads.T), 1e-12)[:, None]
+    to_target = (target - p) / max(float(np.hypot(*(target - p))), 1e-12)
+    kept = heads @ previous > np.cos(np.pi / 4) if previous is not None else np.zeros(len(heads))
+    order = np.lexsort((heads @ to_target, kept,
+                        np.floor(np.minimum(worst, ROUTE_CLEARANCE_M) / 5)))
+    return heads[order[-1]]
+
+
+class Route:
+    """The goal layer of one mission.
+
+    Call :meth:`goal` every step, :meth:`alarm` when the plan found no way to keep out.
+
+    ``kind`` says how the last goal was chosen: ``direct`` (nothing in the way), ``route``
+    (a tangent-graph path), ``flee`` (pursuers too near, no path, or after an alarm) or
+    ``dash`` (pursuers near, but the target is reached first).
+    """
+
+    def __init__(self, target: np.ndarray, speed_max: float, accel_max: float):
+        self.target = np.asarray(target, float)
+        self.speed_max, self.accel_max = speed_max, accel_max
+        self.kind = DIRECT
+        self.path: np.ndarray | None = None  # the last route (K, 2) m, None when fleeing
+        self._flee_until = -np.inf  # mission time (s) until which the UAV flees
+        self._heading = np.zeros(2)  # the last flee heading (unit)
+        self._planned = -np.inf  # mission time (s) of the last route search
+        self._time = 0.0
+
+    def alarm(self) -> None:
+        """The plan just flown had no way to keep out: flee for ROUTE_FLEE_HOLD_S."""
+        self._flee_until = self._time + ROUTE_FLEE_HOLD_S
+
+    def goal(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float) -> np.ndarray:
+        """The point (2,) m the MPC steers to at mission time ``t`` s, from ``p``, ``v``."""
+        self._time = t
+        p = np.asarray(p, float)
+        if not len(discs.radii):
+            self.kind, self.path = DIRECT, np.vstack([p, self.target])
+            return self.target.copy()
+        v = np.asarray(v, float)
+        if t < self._flee_until or must_turn_away(p, v, discs, self.accel_max):
+            dashing = self.kind == DASH  # once on its way, a dash goes on while it keeps out
+            if dash_is_safe(p, v, self.target, discs, self.speed_max, self.accel_max,
+                            0.0 if dashing else ROUTE_DASH_CLEARANCE_M):
+                self.kind, self.path = DASH, np.vstack([p, self.target])
+                return self.target.copy()
+            return self._flee(p, v, discs)
+        if self.kind in (FLEE, DASH) or t >= self._planned + ROUTE_REPLAN_S - 1e-9:
+            self._planned, self.path = t, None
+            for scale in ROUTE_INFLATION_SCALES:
+                self.path = plan_route(p, self.target, discs, self.speed_max, scale)
+                if self.path is not None:
+                    break
+            self.kind = FLEE if self.path is None else DIRECT if len(self.path) == 2 else ROUTED
+        if self.path is None:
+            return self._flee(p, v, discs)
+        if self.kind == DIRECT:
+            return self.target.copy()
+        return carrot(self.path, p, ROUTE_LOOKAHEAD_S * self.speed_max)
+
+    def _flee(self, p: np.ndarray, v: np.ndarray, discs: Discs) -> np.ndarray:
+        previous = self._heading if self.kind == FLEE and self.path is None else None
+        self.kind, self.path = FLEE, None
+        self._heading = flee_heading(p, v, self.target, discs, self.speed_max, self.accel_max,
+                                     previous)
+        return p + ROUTE_LOOKAHEAD_S * self.speed_max * self._heading
