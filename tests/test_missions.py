@@ -1,4 +1,11 @@
-"""Claims of the thesis, checked by flying its missions headless (chapters 5-7)."""
+"""Claims of the thesis, checked by flying its missions headless (chapters 5-7).
+
+The scenario files are the thesis's, unchanged; the ``scenario`` fixture sets them up for the
+thesis's planner, straight at the target (``route: none``), as the claims on the MPC itself
+(minmax's margin, the deflection rule, the stall) are the thesis's. The planner's default adds a
+route above the horizon (planners/route.py): the last test holds it to what every thesis mission
+must keep.
+"""
 
 import numpy as np
 import pytest
@@ -82,3 +89,12 @@ def test_head_on_without_deflection_stalls_and_ends_at_max_time(scenario):
     assert summary["reached_target"] is False
     assert summary["time_s"] == pytest.approx(s.max_time)
     assert summary["end_reason"] == "max_time"
+
+
+@pytest.mark.parametrize("name", ["thesis-5.1", "thesis-6.1", "thesis-6.2", "thesis-7.1",
+                                  "head-on-0", "head-on-30", "head-on-45"])
+def test_with_its_route_every_thesis_mission_reaches_the_target_outside_the_ranges(
+    scenario, name
+):
+    summary = summarise(simulate(scenario(name, route=None)))
+    assert summary["reached_target"] and summary["violation_steps"] == 0

@@ -128,7 +128,7 @@ def test_turning_away_depends_on_the_closing_speed_and_a_dash_is_taken_when_it_a
 def test_the_route_passes_the_head_on_platform_the_target_alone_stalls_in_front_of(scenario):
     """head-on-0 (Fig 5.6): flown straight at the target the UAV stalls at the platform until
     max_time; with the route it goes round and reaches the target, outside the range."""
-    s = scenario("head-on-0")  # route: none, the thesis's deflection experiment
+    s = scenario("head-on-0")  # set up for the thesis planner (route: none)
     routed = summarise(simulate(s, route="graph"))
     assert routed["reached_target"] and routed["violation_steps"] == 0
     assert routed["min_clearance_m"] > 0.0 and routed["time_s"] < 0.2 * s.max_time
