@@ -44,6 +44,7 @@ class EnemyNode(Node):
         )
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
+        self.markers = _markers(self.defences.platforms)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
         Guard(self, diagnostics, "enemy").subscribe(Odometry, ifc.ODOM, self.on_odom)
         self.get_logger().info(
@@ -66,7 +67,8 @@ class EnemyNode(Node):
                 header=ifc.header(stamp), enemies=[_state(e) for e in self.defences.platforms]
             )
         )
-        self.pub_markers.publish(MarkerArray(markers=_markers(stamp, self.defences.platforms)))
+        platforms = self.defences.platforms
+        self.pub_markers.publish(MarkerArray(markers=_update(self.markers, stamp, platforms)))
 
 
 def _state(p: Platform) -> EnemyState:
@@ -83,31 +85,37 @@ def _state(p: Platform) -> EnemyState:
     )
 
 
-def _markers(stamp: int, platforms: list[Platform]) -> list[Marker]:
+def _markers(platforms: list[Platform]) -> list[Marker]:
+    """A range disc and an id label per platform (stamp and platform state set by _update)."""
     out = []
     for i, p in enumerate(platforms):
-        r, g, b, a = ACTIVE_RGBA if p.active else IDLE_RGBA
-        disc = Marker(
-            header=ifc.header(stamp), ns="range", id=i, type=Marker.CYLINDER, action=Marker.ADD
-        )
-        disc.pose.position = Point(x=float(p.position[0]), y=float(p.position[1]))
+        disc = Marker(ns="range", id=i, type=Marker.CYLINDER, action=Marker.ADD)
         disc.pose.orientation.w = 1.0
-        disc.scale = Vector3(x=2 * p.range, y=2 * p.range, z=1.0)
-        disc.color.r, disc.color.g, disc.color.b, disc.color.a = r, g, b, a
-        label = Marker(
-            header=ifc.header(stamp),
-            ns="id",
-            id=i,
-            type=Marker.TEXT_VIEW_FACING,
-            action=Marker.ADD,
-            text=p.id,
-        )
-        label.pose.position = Point(x=float(p.position[0]), y=float(p.position[1]), z=20.0)
+        label = Marker(ns="id", id=i, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD, text=p.id)
         label.pose.orientation.w = 1.0
         label.scale.z = 60.0
         label.color.r = label.color.g = label.color.b = label.color.a = 1.0
         out += [disc, label]
     return out
+
+
+def _update(markers: list[Marker], stamp: int, platforms: list[Platform]) -> list[Marker]:
+    """The markers of _markers at ``stamp`` for the platforms' positions, ranges and activity.
+
+    The messages are reused from step to step (publish serialises them at once): building 2
+    markers per platform afresh was most of this node's work per step.
+    """
+    header = ifc.header(stamp)
+    for p, disc, label in zip(platforms, markers[::2], markers[1::2]):
+        x, y = float(p.position[0]), float(p.position[1])
+        disc.header = label.header = header
+        disc.pose.position.x, disc.pose.position.y = x, y
+        disc.scale.x = disc.scale.y = 2 * float(p.range)
+        disc.scale.z = 1.0
+        c = disc.color
+        c.r, c.g, c.b, c.a = ACTIVE_RGBA if p.active else IDLE_RGBA
+        label.pose.position.x, label.pose.position.y, label.pose.position.z = x, y, 20.0
+    return markers
 
 
 def main() -> None:

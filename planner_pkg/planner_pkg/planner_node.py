@@ -66,6 +66,7 @@ to 176 ms on a 2-core machine.
 
 from __future__ import annotations
 
+import array
 import time
 from dataclasses import replace
 
@@ -180,6 +181,7 @@ class PlannerNode(Node):
         self.pub_cmd = pub(AccelStamped, ifc.COMMAND)
         self.pub_status = pub(PlannerStatus, ifc.PLANNER_STATUS)
         self.pub_path = pub(PathMsg, ifc.PATH)
+        self.path = PathMsg()  # reused from step to step (_path)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
@@ -405,16 +407,14 @@ class PlannerNode(Node):
                 slack=float(plan.slack),
                 first_decision=[float(v) for v in g],
                 clearance=clear,
-                planned_inputs=np.asarray(plan.inputs, float).ravel().tolist(),
+                planned_inputs=_doubles(plan.inputs),
             )
         )
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
         dt = self.planner.setup.dt
-        poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, dt)), pose=_pose(p))
-                 for i, p in enumerate(plan.path)]
-        self.pub_path.publish(PathMsg(header=h, poses=poses))
+        self.pub_path.publish(_path(self.path, h, plan.path, dt))
         self.pub_markers.publish(MarkerArray(markers=self.markers(stamp, plan)))
         if (mode, plan.status) != self.reported and not stale:
             self.reported = (mode, plan.status)
@@ -460,6 +460,29 @@ def _covariance(msg: Odometry) -> np.ndarray:
     P[0:2, 0:2] = np.reshape(msg.pose.covariance, (6, 6))[:2, :2]
     P[2:4, 2:4] = np.reshape(msg.twist.covariance, (6, 6))[:2, :2]
     return P
+
+
+def _doubles(a) -> array.array:
+    """An array of numbers as a float64[] field (rosidl keeps array.array('d') as it is)."""
+    return array.array("d", np.ascontiguousarray(a, float).tobytes())
+
+
+def _path(msg: PathMsg, header, path: np.ndarray, dt: float) -> PathMsg:
+    """``msg`` set to the predicted ``path`` (N, 2) m, pose i stamped header + (i + 1) dt.
+
+    The poses are reused from step to step (publish serialises the message at once), as many
+    as the path has: building N PoseStamped afresh each step was the node's largest
+    message cost.
+    """
+    stamp = ifc.stamp_ns(header.stamp)
+    while len(msg.poses) < len(path):
+        msg.poses.append(PoseStamped(pose=_pose((0.0, 0.0))))
+    del msg.poses[len(path):]
+    msg.header = header
+    for i, (pose, p) in enumerate(zip(msg.poses, path)):
+        pose.header = ifc.header(stamp + ifc.step_ns(i + 1, dt))
+        pose.pose.position.x, pose.pose.position.y = float(p[0]), float(p[1])
+    return msg
 
 
 def _pose(p):

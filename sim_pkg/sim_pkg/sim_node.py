@@ -82,7 +82,6 @@ from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
 from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
 
-WATCHDOG_PERIOD_S = 0.05  # how often lockstep mode checks the step timeout (wall time)
 ZERO_ACCEL = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
 EXIT_GRACE_S = 2.0  # exit_at_end: time for the other nodes and a recorder to take the last step
 SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the report is an error
@@ -149,7 +148,6 @@ class SimNode(Node):
         self.t0_ns = 0
         self.started = self.ended = False
         self.pending: np.ndarray | None = None  # real time: the command for the current step
-        self.waiting_since = math.inf
         self.silent = 0  # consecutive steps flown on the safe command
         self.plan: tuple[int, np.ndarray] | None = None  # newest plan: stamp, inputs (N, 2) m/s^2
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
@@ -180,10 +178,12 @@ class SimNode(Node):
             if not self.realtime
             else self.create_timer(self.dt, self.on_tick, clock=steady, autostart=False)
         )
+        # lockstep: fires step_timeout after the newest step was published (reset with each
+        # step), so the step's command is waited for without polling
         self.watchdog = (
             None
             if self.realtime
-            else self.create_timer(WATCHDOG_PERIOD_S, self.on_watchdog, clock=steady)
+            else self.create_timer(self.step_timeout, self.on_watchdog, clock=steady)
         )
         self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
                                f"{'real time' if self.realtime else 'lockstep'}")
@@ -263,12 +263,8 @@ class SimNode(Node):
         self.advance(self.safe_command() if u is None else u, late=u is None)
 
     def on_watchdog(self) -> None:
-        if (
-            self.started
-            and not self.ended
-            and self.k > 0
-            and time.monotonic() - self.waiting_since > self.step_timeout
-        ):
+        """Lockstep: no command for step k within step_timeout of its publication (k >= 1)."""
+        if self.started and not self.ended and self.k > 0:
             self.advance(self.safe_command(), late=True)
 
     # --- the step -------------------------------------------------------------------------
@@ -313,7 +309,8 @@ class SimNode(Node):
         if due and self.rejected.changed():
             self.rejections_reported = time.monotonic()
             self.report_rejections()
-        self.waiting_since = time.monotonic()
+        if self.watchdog is not None:
+            self.watchdog.reset()
 
     def finish(self) -> None:
         """End the node after the mission (``exit_at_end``)."""

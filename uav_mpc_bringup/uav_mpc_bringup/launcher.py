@@ -381,6 +381,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     listeners = _chained(watch.listeners(), bridge.listeners() if bridge else {})
     recorder = Recorder(node, bag, METADATA, meta, listeners)
     start = node.create_client(Trigger, "/sim/start")
+    ifc.without_event_handlers(node)  # fewer waitables per wake-up (the recorder's CPU per step)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, name="recorder", daemon=True)

@@ -297,6 +297,23 @@ def _die_with_launcher() -> None:
         sys.exit(1)
 
 
+def without_event_handlers(node) -> None:
+    """Remove the QoS event handlers rclpy gives each of ``node``'s publishers and subscriptions.
+
+    rclpy attaches two by default to every endpoint (they log an incompatible QoS or type of a
+    peer): waitables the default executor visits at every wake-up. A node of the stack has 10-20
+    endpoints and wakes several times per lockstep step; these visits were the largest part of
+    the executor's overhead. The stack's inputs (uav_mpc_ros.guarded) never had them; a peer with
+    an incompatible QoS is still reported by its own side (``ros2 topic echo`` warns). Call it
+    once the node has made its endpoints; endpoints made later keep theirs.
+    """
+    for endpoint in (*node.publishers, *node.subscriptions):
+        for handler in endpoint.event_handlers:
+            node.remove_waitable(handler)
+            handler.destroy()
+        endpoint.event_handlers = []
+
+
 def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     """Init rclpy, build the node, spin until SIGINT/SIGTERM; exit 0, or 2 if it cannot start.
 
@@ -318,6 +335,7 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     code = 0
     try:
         node = factory()
+        without_event_handlers(node)
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -1,0 +1,80 @@
+"""Messages the nodes reuse from step to step say what freshly built ones would (no DDS graph).
+
+The planner's path and the enemy node's markers are filled in place each step instead of being
+built afresh (uav_mpc_ros: the nodes' per-step message cost); nodes have their QoS event
+handlers removed (uav_mpc_ros.interfaces.without_event_handlers).
+"""
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.event_handler import EventHandler
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+
+from enemy_pkg.enemy_node import ACTIVE_RGBA, IDLE_RGBA, _markers, _update
+from planner_pkg.planner_node import _path, _pose
+from uav_mpc.enemies import DefenceSystem
+from uav_mpc.scenario import load_scenario
+from uav_mpc_ros import interfaces as ifc
+
+from .conftest import SCENARIOS
+
+DT = 0.2
+
+
+def fresh_path(stamp: int, path: np.ndarray) -> PathMsg:
+    poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, DT)), pose=_pose(p))
+             for i, p in enumerate(path)]
+    return PathMsg(header=ifc.header(stamp), poses=poses)
+
+
+def test_a_reused_path_serialises_exactly_like_a_fresh_one_as_the_horizon_grows_and_shrinks():
+    rng = np.random.default_rng(1)
+    msg = PathMsg()
+    for k, n in enumerate((20, 20, 30, 10, 0, 5)):
+        stamp = ifc.step_ns(k, DT)
+        path = rng.uniform(-500, 500, (n, 2))
+        assert serialize_message(_path(msg, ifc.header(stamp), path, DT)) == serialize_message(
+            fresh_path(stamp, path))
+
+
+def test_reused_enemy_markers_show_each_step_the_platforms_positions_ranges_and_activity():
+    s = load_scenario(SCENARIOS / "thesis-7.1.yaml")
+    defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
+    markers = _markers(defences.platforms)
+    uav = s.uav.position.copy()
+    seen_active = False
+    for k in range(40):
+        stamp = ifc.step_ns(k, DT)
+        out = _update(markers, stamp, defences.platforms)
+        assert len(out) == 2 * len(defences.platforms)
+        for p, disc, label in zip(defences.platforms, out[::2], out[1::2]):
+            assert ifc.stamp_ns(disc.header.stamp) == ifc.stamp_ns(label.header.stamp) == stamp
+            assert (disc.pose.position.x, disc.pose.position.y) == tuple(map(float, p.position))
+            assert (label.pose.position.x, label.pose.position.y) == tuple(map(float, p.position))
+            assert disc.scale.x == disc.scale.y == 2 * p.range
+            rgba = (disc.color.r, disc.color.g, disc.color.b, disc.color.a)
+            assert np.allclose(rgba, ACTIVE_RGBA if p.active else IDLE_RGBA)
+            assert label.text == p.id
+            seen_active |= bool(p.active)
+        defences.step(uav, DT)
+        uav += (s.target.position - uav) * 0.05  # towards the target, through the layers
+    assert seen_active, "the flight should activate a layer, so that the colours change"
+
+
+def test_a_node_without_event_handlers_keeps_its_endpoints_and_is_destroyed_cleanly():
+    rclpy.init()
+    try:
+        node = rclpy.create_node("reused_messages_probe")
+        pub = node.create_publisher(String, "/reused/chatter", 10)
+        sub = node.create_subscription(String, "/reused/chatter", lambda m: None, 10)
+        assert any(isinstance(w, EventHandler) for w in node.waitables)
+        ifc.without_event_handlers(node)
+        assert not any(isinstance(w, EventHandler) for w in node.waitables)
+        assert pub in node.publishers and sub in node.subscriptions
+        assert node.destroy_publisher(pub) and node.destroy_subscription(sub)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
