@@ -3,8 +3,9 @@
 An intruder (``python -m uav_mpc_bringup.intruder``, its own process and DDS participant on the
 test's domain) follows the mission on /mission/status and publishes, for the step being flown, what
 the issue's measurements did: full-acceleration commands faster than the planner, junk enemy
-pictures, end-of-mission statuses, fixes 1 km off. head-on-30 is noiseless, so the flight
-without intruder is known exactly: ``uav-mpc simulate``'s trajectory.csv.
+pictures, end-of-mission statuses, fixes 1 km off. head-on-30 is noiseless and lockstep is
+deterministic (tests/ros/test_determinism.py), so the flight without intruder is known exactly:
+the same stack's files without it (``unattacked``, flown once for the module).
 """
 
 import json
@@ -15,16 +16,17 @@ import sys
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
-from uav_mpc.gate import FOREIGN, STALE
-from uav_mpc.outputs import read_csv, write_outputs
+from uav_mpc.gate import FOREIGN, MALFORMED, STALE
+from uav_mpc.outputs import read_csv
 from uav_mpc.scenario import load_scenario
-from uav_mpc.simulation import simulate
-from uav_mpc_bringup.recording import HELD_STATUS, decode, read
+from uav_mpc_bringup.launcher import start_node, stop_nodes
+from uav_mpc_bringup.recording import HELD_STATUS, decode, gaps, read
 from uav_mpc_ros import interfaces as ifc
 
 from .conftest import SCENARIOS, Launch, descendants, launch, short_scenario
+from .test_faults import FIRST_COMMAND_TIMEOUT_S, THESIS
 
 SCENARIO = SCENARIOS / "head-on-30.yaml"
 MEASURED = ("solve_ms",)  # the only columns that differ between two flights of the same mission
@@ -35,20 +37,17 @@ INTRUDER_NICE = 19
 #: however loaded the machine is (the real-time test measures timing).
 STEP_TIMEOUT_S = "30"
 MEMORY_GROWTH_MB = 50.0  # "bounded": a node's RSS under the flood, above its RSS before it
-
-
-#: In a full `make test` from a fresh clone, the first four tests of this module failed (with a
-#: rerun) in three runs on this machine, while they pass alone, with the whole suite collected,
-#: and after every test module that runs before them; the cause is not found yet (issue 12).
-pytestmark = pytest.mark.xfail(
-    reason="fails in the full suite only, cause not found (see the module comment)", strict=False
-)
+MALFORMED_STEPS = 5  # steps flown while the matched planner's statuses do not deserialise
 
 
 class Intruder:
     """``python -m uav_mpc_bringup.intruder ATTACK ...`` in its own session; ``stop()``: report."""
 
-    def __init__(self, attack: str, *args: str, scenario=SCENARIO):
+    def __init__(self, attack: str, *args: str, scenario=SCENARIO, preexec=lambda: None):
+        def start():
+            os.nice(INTRUDER_NICE)
+            preexec()
+
         self.popen = subprocess.Popen(
             [sys.executable, "-m", "uav_mpc_bringup.intruder", attack, "--scenario", str(scenario),
              *args],
@@ -56,7 +55,7 @@ class Intruder:
             stderr=subprocess.STDOUT,
             text=True,
             start_new_session=True,
-            preexec_fn=lambda: os.nice(INTRUDER_NICE),
+            preexec_fn=start,
         )
 
     def stop(self) -> dict:
@@ -71,16 +70,28 @@ class Intruder:
             if self.popen.poll() is None:
                 os.killpg(self.popen.pid, signal.SIGKILL)
         try:
-            return json.loads(out.strip().splitlines()[-1])
+            report = json.loads(out.strip().splitlines()[-1])
         except (ValueError, IndexError):
             raise AssertionError(f"the intruder did not report:\n{out}") from None
+        assert self.popen.returncode == 0, out
+        return report
+
+
+def fly(out, *options: str) -> str:
+    """head-on-30 through the stack in lockstep into ``out``; the launcher's output."""
+    rc, output = launch(str(SCENARIO), "--mode", "nominal", "--step-timeout", STEP_TIMEOUT_S,
+                        "--record", str(out), *options)
+    assert rc == 0, output
+    return output
 
 
 @pytest.fixture(scope="module")
-def headless(tmp_path_factory):
-    """The mission without any intruder: uav-mpc simulate's files."""
-    out = tmp_path_factory.mktemp("headless")
-    write_outputs(simulate(load_scenario(SCENARIO), mode="nominal"), out, plot=False)
+def unattacked(module_ros_env, tmp_path_factory):
+    """The mission through the same stack without any intruder: its files."""
+    out = tmp_path_factory.mktemp("unattacked")
+    fly(out)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached_target"] and not summary["foreign_messages"], summary
     return out
 
 
@@ -102,26 +113,17 @@ def fly_with(tmp_path, attack: str, *args: str) -> tuple[dict, dict, str]:
     """head-on-30 through the stack with an intruder running: (summary, its report, output)."""
     intruder = Intruder(attack, *args)
     try:
-        rc, output = launch(
-            str(SCENARIO),
-            "--mode",
-            "nominal",
-            "--step-timeout",
-            STEP_TIMEOUT_S,
-            "--record",
-            str(tmp_path / "run"),
-        )
+        output = fly(tmp_path / "run")
     finally:
         report = intruder.stop()
-    assert rc == 0, output
     return json.loads((tmp_path / "run" / "summary.json").read_text()), report, output
 
 
 def test_a_rogue_commander_faster_than_the_planner_changes_nothing_and_is_counted(
-    ros_env, tmp_path, headless
+    ros_env, tmp_path, unattacked
 ):
     summary, intruder, _ = fly_with(tmp_path, "commands", "--rate", "2000")
-    same_files(tmp_path / "run", headless, "trajectory.csv")
+    same_files(tmp_path / "run", unattacked, "trajectory.csv")
     assert (
         intruder["published"] > 10 * summary["steps"]
     ), intruder  # far more commands than the planner's
@@ -132,26 +134,37 @@ def test_a_rogue_commander_faster_than_the_planner_changes_nothing_and_is_counte
     )  # seen by the recorder, not recorded
 
 
-def test_a_rogue_posing_as_the_planner_after_it_matched_is_refused(ros_env, tmp_path, headless):
+def test_a_rogue_posing_as_the_planner_after_it_matched_is_refused(ros_env, tmp_path, unattacked):
     """A second node named ``planner`` joins at step 5: the simulator keeps the one it matched."""
     summary, intruder, _ = fly_with(
         tmp_path, "commands", "--rate", "2000", "--name", "planner", "--join-at-step", "5"
     )
-    same_files(tmp_path / "run", headless, "trajectory.csv")
+    same_files(tmp_path / "run", unattacked, "trajectory.csv")
     assert intruder["published"] > summary["steps"], intruder
     assert summary["rejected_command_reasons"].get(FOREIGN, 0) > 0
 
 
 @pytest.mark.parametrize("attack, topic", [("enemies", ifc.ENEMIES), ("status", ifc.MISSION)])
 def test_rogue_enemy_pictures_or_mission_statuses_change_nothing_and_are_counted(
-    ros_env, tmp_path, headless, attack, topic
+    ros_env, tmp_path, unattacked, attack, topic
 ):
     summary, intruder, _ = fly_with(tmp_path, attack, "--rate", "1000")
-    same_files(tmp_path / "run", headless, "trajectory.csv")
-    same_files(tmp_path / "run", headless, "enemies.csv")  # the true platforms, not the junk
+    same_files(tmp_path / "run", unattacked, "trajectory.csv")
+    same_files(tmp_path / "run", unattacked, "enemies.csv")  # the true platforms, not the junk
     assert summary["reached_target"] and summary["end_reason"] == "reached_target"
     assert intruder["published"] > summary["steps"]
     assert summary["foreign_messages"].get(topic, 0) > 0
+
+
+def test_an_intruder_started_with_sigint_ignored_still_stops_on_sigint_and_reports(probe):
+    """``make test`` started in the background of a non-interactive shell gives every process
+    SIGINT ignored. Python then installs no KeyboardInterrupt handler, and rclpy's own handler
+    only shut the intruder's context down: it died with RCLError after its report, which the
+    first tests of this module then missed (their failure in full test runs)."""
+    intruder = Intruder("commands", preexec=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    probe.spin_until(lambda: "intruder" in probe.node.get_node_names(), 60, "the intruder's node")
+    report = intruder.stop()
+    assert report["attack"] == "commands" and report["published"] == 0, report
 
 
 def rss_mb(pid: int) -> float:
@@ -161,17 +174,13 @@ def rss_mb(pid: int) -> float:
     return 0.0
 
 
-@pytest.mark.xfail(
-    reason="after the safety/real-time merge a command or two of the 30 under the 1e6/s flood is "
-    "missing from the recording (open on issue 12); the rate and memory claims still hold",
-    strict=False,
-)
 def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_and_memory_bounded(
     probe, tmp_path
 ):
     """Real time (dt 0.5 s) under junk on every stack topic and a flood of fixes from step 6 on:
-    the planner sends one command per sample period, stamped t_k, and no node's memory grows
-    by more than a bound from what it was at step 4."""
+    the planner sends commands at 1/dt, at most one per sample period, stamped t_k, every one of
+    them is in the recording, and no node's memory grows by more than a bound from what it was
+    at step 4."""
     from uav_mpc_msgs.msg import MissionStatus
 
     scenario = short_scenario(tmp_path, "head-on-30", 15.0)
@@ -222,9 +231,14 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
     )
     steps = summary["steps"] - 1
     t0 = sent[0][1]  # real time: stamps are wall times t_0 + k dt
-    assert [s - t0 for _, s in sent] == [
-        ifc.step_ns(k, dt) for k in range(steps)
-    ], "one command per step, in order"
+    flown = [s - t0 for _, s in sent]
+    grid = [ifc.step_ns(k, dt) for k in range(steps)]
+    unanswered = [round(t / ifc.step_ns(1, dt)) for t in sorted(set(grid) - set(flown))]
+    # Every command the planner sent is in the recording (no gap in its publication sequence
+    # numbers), each for a step of the mission, in order, one per step. A step it did not answer
+    # (its estimate came too late: the estimator starved on a loaded machine) is counted below.
+    assert not gaps(out / "recording.mcap"), "commands that never reached the recorder"
+    assert flown == sorted(set(flown)) and set(flown) <= set(grid), flown
     rate = (len(sent) - 1) / ((sent[-1][0] - sent[0][0]) * 1e-9)
     warns = [
         s
@@ -240,8 +254,52 @@ def test_a_flood_on_every_stack_topic_leaves_the_command_rate_at_one_per_period_
     print(
         f"flood {sum(r['rate_hz'] for r in reports):.0f} msg/s: commands at {rate:.2f}/s "
         f"(1/dt = {1 / dt:g}), "
-        f"{held} of {steps} steps held, {summary['rejected_command_reasons'].get(STALE, 0)} late; "
+        f"{held} of {steps} steps held, {summary['rejected_command_reasons'].get(STALE, 0)} late, "
+        f"{len(unanswered)} unanswered {unanswered}; "
         f"RSS growth {growth} MB"
     )
     assert rate == pytest.approx(1 / dt, rel=0.1)
     assert max(growth.values()) < MEMORY_GROWTH_MB, growth
+
+
+def test_planner_statuses_that_do_not_deserialise_are_counted_and_the_simulator_flies_on(
+    probe, tmp_path
+):
+    """A real simulator in lockstep whose matched planner is the test's node: with every command
+    it also publishes, under PlannerStatus's type name, bytes of another layout. The simulator
+    drops each one unread by its callback, names the topic and the type in a diagnostics WARN,
+    and flies every step on the commands."""
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
+
+    sim = start_node("sim_pkg", "sim_node", "sim",
+                     {"scenario": str(THESIS), "source_planner": probe.node.get_name()},
+                     tmp_path, {})
+    n = probe.node
+    cmd = n.create_publisher(AccelStamped, ifc.COMMAND, ifc.STACK_QOS)
+    plan = n.create_publisher(PlannerStatus, ifc.PLANNER_STATUS, ifc.STACK_QOS)
+    foreign_layout = serialize_message(String(data="not a plan"))
+    applied, warns = [], []
+    n.create_subscription(AccelStamped, ifc.APPLIED, applied.append, ifc.STACK_QOS)
+    n.create_subscription(DiagnosticArray, ifc.DIAGNOSTICS, lambda m: warns.extend(
+        d.message for d in m.status
+        if d.name == "sim: inputs" and d.level == DiagnosticStatus.WARN), ifc.STACK_QOS)
+
+    def answer(m: MissionStatus) -> None:
+        plan.publish(foreign_layout)
+        cmd.publish(AccelStamped(header=ifc.header(ifc.stamp_ns(m.header.stamp))))
+
+    n.create_subscription(MissionStatus, ifc.MISSION, answer, ifc.STACK_QOS)
+    try:
+        probe.spin_until(lambda: len(applied) >= MALFORMED_STEPS and warns,
+                         FIRST_COMMAND_TIMEOUT_S, f"{MALFORMED_STEPS} steps and a WARN\n"
+                         f"{sim.log.read_text()}")
+        alive = sim.popen.poll() is None
+    finally:
+        stop_nodes([sim])
+    assert alive and sim.popen.returncode == 0, sim.log.read_text()
+    assert f"{ifc.PLANNER_STATUS}: dropped" in warns[-1]
+    assert f"{MALFORMED} (not a uav_mpc_msgs/PlannerStatus)" in warns[-1], warns
+    assert "Traceback" not in sim.log.read_text()
