@@ -2,9 +2,9 @@
 
 The scenario files are the thesis's, unchanged; the ``scenario`` fixture sets them up for the
 thesis's planner, straight at the target (``route: none``), as the claims on the MPC itself
-(minmax's margin, the deflection rule, the stall) are the thesis's. The planner's default adds a
-route above the horizon (planners/route.py): the last test holds it to what every thesis mission
-must keep.
+(the deflection rule, the stall) are the thesis's. The planner's default adds a route above the
+horizon (planners/route.py): minmax's margin is checked with it too, and the last test holds it
+to what every thesis mission must keep.
 """
 
 import numpy as np
@@ -50,10 +50,12 @@ def test_thesis_6_2_closed_loop_under_process_noise_reaches_the_target_outside_t
     assert deepest_entry(log) <= VIOLATION_TOLERANCE_M
 
 
+@pytest.mark.parametrize("route", ["none", None], ids=["thesis planner", "with its route"])
 def test_thesis_7_1_minmax_stays_out_under_bounded_noise_with_more_margin_than_closed_loop(
-    scenario,
+    scenario, route
 ):
-    s = scenario("thesis-7.1")
+    """Also with the route: it keeps the robust planner's worst-case tube out of the ranges."""
+    s = scenario("thesis-7.1", route=route)
     seeds = (0, 1, 2)
     robust = [simulate(s, mode="minmax", seed=k) for k in seeds]
     plain = [simulate(s, mode="closed_loop", seed=k) for k in seeds]

@@ -262,6 +262,13 @@ class MpcPlanner:
         self._age = 0
         # Static state constraints over the horizon (speed polygon on v_k, accel box on u_{k-1}).
         self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
+        # The route keeps the robust planner's tube out of the ranges too: the widest worst-case
+        # position deviation over the horizon, zeta (7.28) of the position rows in 16 bearings
+        # (m; 0 for the planners that do not tighten by the disturbance).
+        bearings = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        rows = np.einsum("sd,kdw->skw", np.column_stack([np.cos(bearings), np.sin(bearings)]),
+                         self.We_pos).reshape(-1, self.We_pos.shape[-1])
+        self.route_tube = float(self.tightening_rows(rows).max(initial=0.0))
         # The escape rows act on p_N + ESCAPE_TIME_S v_N: (2, .) maps of e0, v and W.
         last = slice((N - 1) * NX, N * NX)
         coast = np.hstack([np.eye(2), ESCAPE_TIME_S * np.eye(2), np.zeros((2, NX - 4))])
@@ -544,7 +551,7 @@ class MpcPlanner:
             self.x_ref[:2] = self.setup.target
             return
         discs = Discs(np.array([e.position for e in enemies], float),
-                      np.array([e.radius for e in enemies], float),
+                      np.array([e.radius for e in enemies], float) + self.route_tube,
                       np.array([e.threat_speed for e in enemies], float),
                       np.array([e.reach_speed for e in enemies], float),
                       np.array([e.pursuit_gain for e in enemies], float))
