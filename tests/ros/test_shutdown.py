@@ -11,6 +11,8 @@ the estimator does not end the mission (test_faults.py).
 import json
 import os
 import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -127,9 +129,6 @@ sys.exit(run_node(Racing, sys.argv))
 
 
 def test_a_callback_caught_by_the_shutdown_ends_the_node_cleanly(ros_env):
-    import subprocess
-    import sys
-
     run = subprocess.run([sys.executable, "-c", RACING_NODE], env={**os.environ, **ros_env},
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
