@@ -18,6 +18,6 @@ setup(
                 "run_node",
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PKG}"]),
-        (f"share/{PKG}", ["package.xml"]),
+        (f"share/{PKG}", ["package.xml", "fastdds.xml"]),
     ],
 )

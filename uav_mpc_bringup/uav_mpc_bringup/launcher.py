@@ -68,11 +68,10 @@ RESTARTABLE = ("estimator", "planner")  # module docstring
 MAX_RESTARTS = 3
 #: Participant id of the first restarted node, counting down: the top of the range 0-31 that
 #: rmw_fastrtps announces to on localhost, clear of the ids taken in start order from 0.
-#: FASTDDS_PROFILE: that id, and UDP on 127.0.0.1 only (no shared memory, no multicast).
+#: RESTART_PROFILE: that id, and UDP on 127.0.0.1 only (no shared memory, no multicast).
 RESTART_PARTICIPANT_ID = 31
-FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
+#: Added to the stack's profile (uav_mpc_ros.interfaces.dds_profile) for a restarted node.
+RESTART_PROFILE = """  <transport_descriptors>
     <transport_descriptor>
       <transport_id>loopback_udp</transport_id>
       <type>UDPv4</type>
@@ -97,6 +96,12 @@ FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
   </participant>
 </profiles>
 """
+
+
+def restart_profile(participant_id: int) -> str:
+    """The Fast DDS profile of a restarted node: the stack's, on loopback UDP with its own id."""
+    stack = ifc.dds_profile().read_text()
+    return stack[: stack.rindex("</profiles>")] + RESTART_PROFILE.format(participant_id)
 
 
 def executable(package: str, name: str) -> Path:
@@ -142,7 +147,7 @@ class NodeProcess:
         n = self.restarts + 1
         log = self.log.with_name(f"{self.name}.{n}.log")
         profile = log.with_suffix(".fastdds.xml")
-        profile.write_text(FASTDDS_PROFILE.format(participant_id))
+        profile.write_text(restart_profile(participant_id))
         env = {
             **self.env,
             "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
@@ -372,6 +377,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
 
     secure = "ROS_SECURITY_KEYSTORE" in env
     enclave = ["--enclave", security.enclave("recorder")] if secure else []
+    ifc.use_dds_profile()  # the recorder's participant, and the nodes' (their environment)
     rclpy.init(args=["--ros-args", *ifc.namespace_arguments(namespace), *enclave],
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")

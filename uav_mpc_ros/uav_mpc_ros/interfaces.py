@@ -217,6 +217,22 @@ def package_prefix(package: str) -> Path:
     return Path(sys.prefix)
 
 
+#: The environment variable that names the Fast DDS XML profile a process loads at rclpy.init.
+DDS_PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def dds_profile() -> Path:
+    """The stack's Fast DDS profile (share/uav_mpc_ros/fastdds.xml: why, in its comment)."""
+    return package_share("uav_mpc_ros") / "fastdds.xml"
+
+
+def use_dds_profile() -> None:
+    """Load the stack's Fast DDS profile in this process and its children, unless the user's
+    environment names one already (theirs wins). Call before ``rclpy.init``."""
+    if dds_profile().is_file():
+        os.environ.setdefault(DDS_PROFILE_ENV, str(dds_profile()))
+
+
 def package_share(package: str) -> Path:
     return package_prefix(package) / "share" / package
 
@@ -417,6 +433,7 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     from .mission_scenario import ScenarioConflict
 
     _die_with_launcher()
+    use_dds_profile()
     rclpy.init(args=sys.argv if argv is None else argv)
     node = None
     code = 0
