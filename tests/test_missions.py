@@ -7,6 +7,8 @@ horizon (planners/route.py): minmax's margin is checked with it too, and the las
 to what every thesis mission must keep.
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -85,7 +87,11 @@ def test_head_on_deflection_passes_the_platform_and_more_deflection_stays_furthe
 
 
 def test_head_on_without_deflection_stalls_and_ends_at_max_time(scenario):
+    """The thesis's planner (its straight-line half-planes) stalls head-on. With the
+    half-planes along the plan the symmetric stall is a knife edge that rounding decides: with
+    numpy 2.4.6 and daqp 0.11.0 the UAV slides round the range (0.03 m clear) to the target."""
     s = scenario("head-on-0")
+    s = replace(s, planner=replace(s.planner, constraints="thesis"))
     log = simulate(s)
     summary = summarise(log)
     assert summary["reached_target"] is False
