@@ -132,9 +132,32 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
                    radii: np.ndarray, sides: int = ROUTE_SIDES) -> np.ndarray | None:
     """The shortest polyline (K, 2) m from ``p`` to ``target`` outside every disc, or None.
 
+    The graph (:func:`visibility_route`) is built over the discs the path meets only: first
+    those the straight line crosses, then every disc the last path crossed, until a path is
+    clear of all of them. Adding a disc only takes paths away, so the first clear path is the
+    shortest around all of them, and no path around some of the discs means none around all.
+    The graph over n discs costs O(n^3) (200 ms with 100 platforms); this one, the cube of the
+    discs in the way.
+    """
+    met = _blocked(p[None], target[None], centres, radii)[0]
+    while True:
+        path = visibility_route(p, target, centres[met], radii[met], sides)
+        if path is None:
+            return None
+        crossed = _blocked(path[:-1], path[1:], centres, radii).any(axis=0) & ~met
+        if not crossed.any():
+            return path
+        met |= crossed
+
+
+def visibility_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
+                     radii: np.ndarray, sides: int = ROUTE_SIDES) -> np.ndarray | None:
+    """The shortest polyline (K, 2) m from ``p`` to ``target`` in the discs' visibility graph.
+
     Nodes are the vertices of a ``sides``-gon circumscribing each disc (centres (n, 2), radii
     (n,) m) that lie outside every other disc; two nodes are joined when the segment between
-    them stays outside every disc. The polyline starts at ``p`` and ends at ``target``.
+    them stays outside every disc. The polyline starts at ``p`` and ends at ``target``; None
+    when the graph joins them by no path.
     """
     ang = 2 * np.pi * np.arange(sides) / sides
     ring = np.column_stack([np.cos(ang), np.sin(ang)])
@@ -143,12 +166,8 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     inside = np.hypot(*(verts[:, None] - centres[None]).transpose(2, 0, 1)) < radii[None] - 1e-6
     nodes = np.vstack([p, target, verts[~inside.any(axis=1)]])
     i, j = np.triu_indices(len(nodes), 1)
-    a, ab = nodes[i], nodes[j] - nodes[i]
-    length = np.hypot(ab[:, 0], ab[:, 1])
-    acx, acy = centres[None, :, 0] - a[:, None, 0], centres[None, :, 1] - a[:, None, 1]
-    abx, aby = ab[:, None, 0], ab[:, None, 1]  # (pairs, 1) against (pairs, n)
-    t = np.clip((acx * abx + acy * aby) / np.maximum(length**2, 1e-12)[:, None], 0, 1)
-    clear = np.all(np.hypot(acx - t * abx, acy - t * aby) >= radii[None] - 1e-6, axis=1)
+    clear = ~_blocked(nodes[i], nodes[j], centres, radii).any(axis=1)
+    length = np.hypot(*(nodes[j] - nodes[i]).T)
     i, j, w = i[clear], j[clear], np.maximum(length[clear], 1e-9)
     graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
                        shape=(len(nodes), len(nodes)))
@@ -160,6 +179,17 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
         k = pred[k]
         path.append(k)
     return nodes[path[::-1]]
+
+
+def _blocked(a: np.ndarray, b: np.ndarray, centres: np.ndarray,
+             radii: np.ndarray) -> np.ndarray:
+    """(m, n) bool: whether segment a_k b_k (a, b (m, 2) m) passes inside disc n."""
+    ab = b - a
+    length2 = np.maximum(np.hypot(ab[:, 0], ab[:, 1]) ** 2, 1e-12)
+    acx, acy = centres[None, :, 0] - a[:, None, 0], centres[None, :, 1] - a[:, None, 1]
+    abx, aby = ab[:, None, 0], ab[:, None, 1]  # (m, 1) against (m, n)
+    t = np.clip((acx * abx + acy * aby) / length2[:, None], 0, 1)
+    return np.hypot(acx - t * abx, acy - t * aby) < radii[None] - 1e-6
 
 
 def carrot(path: np.ndarray, p: np.ndarray, lookahead: float) -> np.ndarray:
