@@ -7,10 +7,13 @@ import pytest
 
 from uav_mpc.bench import (
     ModeRun,
+    StateSet,
     bound_ratios,
     growth_exponent,
     layout_state_sets,
     pad_platforms,
+    record_states,
+    run_mode,
     speed_ratio,
 )
 from uav_mpc.cli import main
@@ -100,9 +103,18 @@ def test_growth_exponent_recovers_a_power_law_from_n_5_on():
 
 
 def test_ratios_use_only_the_states_both_modes_solved():
-    ours = run("minmax", [1.0, 1.0, 1.0, 1.0], costs=[10.0, 12.0, 30.0, 40.0],
-               statuses=["optimal", "optimal", "relaxed", "optimal"])
-    ref = run("reference_sdp", [50.0, 70.0], costs=[10.0, 10.0])
-    ref.states = [0, 1]  # a slow mode replays a subset
-    assert list(bound_ratios(ours, ref)) == [1.0, 1.2]
+    ours = run("minmax", [1.0, 1.0, 1.0, 1.0])
+    ref = run("reference_sdp", [50.0, 70.0, 60.0, 60.0], costs=[10.0, 10.0, 10.0, 10.0],
+              statuses=["optimal", "optimal", "optimal", "relaxed"])
+    ref.twins = [("optimal", 10.0), ("deadline", 12.0), ("relaxed", 30.0), ("optimal", 40.0)]
+    assert list(bound_ratios(ref)) == [1.0, 1.2]  # minmax's bound on the reference's problems
+    ref.states, ref.times_ms = [0, 1], [50.0, 70.0]  # a slow mode replays a subset
     assert speed_ratio(ours, ref) == pytest.approx(60.0)
+
+
+def test_the_bound_ratio_compares_one_problem_and_never_falls_below_one(scenario):
+    s = scenario("thesis-7.1", route=None)  # the planner as it flies by default: route, along-plan
+    sets = [StateSet(s, record_states(s, 4))]
+    ref = run_mode("reference_sdp", sets, 10)
+    r = bound_ratios(ref)
+    assert r.size == 4 and np.all(r >= 1 - 1e-5) and np.all(r <= 1.05), r

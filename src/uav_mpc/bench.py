@@ -16,7 +16,9 @@ baselines of :mod:`.baselines` built afresh each step. A mode's step time is the
 ``plan`` (constraint build, solve, extraction); its setup time is construction plus the first
 ``plan`` call (which compiles what is compiled once). The slow modes (``SLOW_MODES``) replay
 only as many evenly spaced states as fit in ``SLOW_BUDGET_S`` at the pace of a second call (at
-least ``SLOW_MIN_STATES``); the bound ratio and the speed ratios use the states both ran.
+least ``SLOW_MIN_STATES``); the speed ratios use the states both ran. The bound ratio compares
+minmax with the reference on the same problem: fresh planners for each reference state
+(:func:`reference_pair`).
 
 BLAS runs single-threaded while timing: multi-threaded OpenBLAS on small dense matrices
 spikes step times on a shared machine.
@@ -90,6 +92,8 @@ class ModeRun:
     cpu_ms: list[float] = field(default_factory=list)  # the thread's CPU time: robust to a loaded machine
     statuses: list[str] = field(default_factory=list)
     costs: list[float] = field(default_factory=list)
+    #: The reference's only: (status, worst-case bound) of minmax (tau_qp) on each same problem.
+    twins: list[tuple[str, float]] = field(default_factory=list)
 
     @property
     def median_ms(self) -> float:
@@ -187,10 +191,22 @@ def make_runner(mode: str, scenario: Scenario, horizon: int):
         planner = make_planner("nominal", PlannerSetup.from_scenario(scenario, horizon=horizon))
         return (CvxpyFresh if mode == "baseline_cvxpy_fresh" else CvxpyLoops)(planner)
     if mode == "reference_sdp":  # exact: no time budget cuts it (an SDP step takes seconds)
-        return make_planner("minmax", PlannerSetup.from_scenario(scenario, horizon=horizon, minmax_method="sdp",
-                                                                 time_budget=REFERENCE_BUDGET_S))
+        return reference_pair(scenario, horizon)[0]
     overrides = {"minmax_method": "tau_qp"} if mode == "minmax" else {}
     return make_planner(mode, PlannerSetup.from_scenario(scenario, horizon=horizon, **overrides))
+
+
+def reference_pair(scenario: Scenario, horizon: int) -> tuple:
+    """Fresh planners that pose one state the same problem: the exact SDP and minmax (tau_qp).
+
+    A planner's problem depends on its past (the route's timers, the plan the half-planes are
+    taken along), and the reference replays a subset of the states: so each reference state
+    gets fresh planners, both with one linearisation (about the straight line), whose worst-case
+    bounds compare (:func:`bound_ratios`), as in tests/test_realtime.py.
+    """
+    setup = PlannerSetup.from_scenario(scenario, horizon=horizon, scp_max_solves=1)
+    return (make_planner("minmax", replace(setup, minmax_method="sdp", time_budget=REFERENCE_BUDGET_S)),
+            make_planner("minmax", replace(setup, minmax_method="tau_qp")))
 
 
 def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
@@ -212,7 +228,10 @@ def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
     run = ModeRun(mode, horizon, setup_ms)
     for i in idx:
         g, _, state = flat[i]
-        if g not in runners:
+        twin = None
+        if mode == "reference_sdp":  # its own problem each state (reference_pair)
+            runners[g], twin = reference_pair(sets[g].scenario, horizon)
+        elif g not in runners:
             runners[g] = make_runner(mode, sets[g].scenario, horizon)
         c, t = time.thread_time(), time.perf_counter()
         step = runners[g].plan(*state)
@@ -221,14 +240,20 @@ def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
         run.states.append(int(i))
         run.statuses.append(step.status)
         run.costs.append(float(step.cost))
+        if twin is not None:
+            bound = twin.plan(*state)
+            run.twins.append((bound.status, float(bound.cost)))
     return run
 
 
-def bound_ratios(fast: ModeRun, ref: ModeRun) -> np.ndarray:
-    """Worst-case bound of ``fast`` over the reference's, on the states both solved optimally."""
-    r = ref.by_state()
-    return np.array([c / r[i][1] for i, s, c in zip(fast.states, fast.statuses, fast.costs)
-                     if s in SOLVED and i in r and r[i][0] == "optimal"])
+def bound_ratios(ref: ModeRun) -> np.ndarray:
+    """Minmax's worst-case bound over the exact SDP's, on the same problems.
+
+    Those are the reference run's :attr:`ModeRun.twins`, where the SDP was optimal and minmax
+    solved.
+    """
+    return np.array([c / rc for rs, rc, (s, c) in zip(ref.statuses, ref.costs, ref.twins)
+                     if rs == "optimal" and s in SOLVED])
 
 
 def speed_ratio(ours: ModeRun, base: ModeRun) -> float:
@@ -286,7 +311,7 @@ def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
         for (mode, N), run in runs.items():
             ratio = None
             if mode == "minmax" and ("reference_sdp", N) in runs:
-                r = bound_ratios(run, runs["reference_sdp", N])
+                r = bound_ratios(runs["reference_sdp", N])
                 ratio = float(np.median(r)) if r.size else None
             rows.append(dict(mode=mode, horizon=N, median_ms=run.median_ms, p95_ms=run.p95_ms,
                              setup_ms=run.setup_ms, feasible_fraction=run.feasible_fraction,
@@ -337,10 +362,10 @@ def report_block(runs: Runs, title: str) -> str:
                      else f"{'-':>8s}" for N in horizons]
             lines.append(f"{o:12s} {b:21s} " + " ".join(cells))
     if any(m == "minmax" for m, _ in runs) and any(m == "reference_sdp" for m, _ in runs):
-        lines += ["", "minmax (tau_qp) worst-case bound / reference SDP's, over the states both solved:"]
+        lines += ["", "minmax (tau_qp) worst-case bound / reference SDP's, same problems (fresh planners):"]
         for N in horizons:
             if ("minmax", N) in runs and ("reference_sdp", N) in runs:
-                r = bound_ratios(runs["minmax", N], runs["reference_sdp", N])
+                r = bound_ratios(runs["reference_sdp", N])
                 if r.size:
                     lines.append(f"  N={N:<3d} median {np.median(r):.6f}  min {r.min():.6f}  max {r.max():.6f}  "
                                  f"({r.size} states)")
