@@ -27,6 +27,7 @@ from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .planners.route import FLEE
 from .plant import UnicyclePlant
 from .scenario import Scenario
+from .threads import blas_threads
 
 NO_SAFE_PATH = "no_safe_path"
 
@@ -98,30 +99,32 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     budget_ms = None if setup is None else 1e3 * setup.budget_s
     log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=budget_ms)
     unsafe = False  # some step had no plan that kept out
-    for k in range(clock.steps + 1):
-        t = clock.time(k)
-        p = plant.position
-        log.enemies.extend(enemy_rows(t, defences))
-        end = clock.end(k, p)
-        if end:
-            end = NO_SAFE_PATH if end != REACHED_TARGET and unsafe else end
-            log.reached_target, log.end_reason = end == REACHED_TARGET, end
+    # The planner's BLAS limit held over the mission: each step then finds it set (threads.py).
+    with blas_threads(None if setup is None else setup.blas_threads):
+        for k in range(clock.steps + 1):
+            t = clock.time(k)
+            p = plant.position
+            log.enemies.extend(enemy_rows(t, defences))
+            end = clock.end(k, p)
+            if end:
+                end = NO_SAFE_PATH if end != REACHED_TARGET and unsafe else end
+                log.reached_target, log.end_reason = end == REACHED_TARGET, end
+                log.trajectory.append(TrajectoryRow(
+                    **_state(t, plant, estimator), mode=mode).as_dict())
+                break
+            plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
+            unsafe = unsafe or plan.status == "relaxed" or plan.route == FLEE
+            w = clock.gate(noise.disturbance())
+            g = plan.v[:NU] if plan.v.size else np.zeros(2)
             log.trajectory.append(TrajectoryRow(
-                **_state(t, plant, estimator), mode=mode).as_dict())
-            break
-        plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
-        unsafe = unsafe or plan.status == "relaxed" or plan.route == FLEE
-        w = clock.gate(noise.disturbance())
-        g = plan.v[:NU] if plan.v.size else np.zeros(2)
-        log.trajectory.append(TrajectoryRow(
-            **_state(t, plant, estimator), mode=mode, ux=float(plan.u[0]), uy=float(plan.u[1]),
-            wx=float(w[0]), wy=float(w[1]), status=plan.status, solve_ms=float(plan.solve_ms),
-            cost=float(plan.cost), slack=float(plan.slack), g_x=float(g[0]), g_y=float(g[1]),
-        ).as_dict())
-        defences.step(p, dt)
-        plant.step(plan.u + w, dt)
-        estimator.predict(plan.du)
-        estimator.update(plant.position + noise.measurement(), t + dt)
+                **_state(t, plant, estimator), mode=mode, ux=float(plan.u[0]), uy=float(plan.u[1]),
+                wx=float(w[0]), wy=float(w[1]), status=plan.status, solve_ms=float(plan.solve_ms),
+                cost=float(plan.cost), slack=float(plan.slack), g_x=float(g[0]), g_y=float(g[1]),
+            ).as_dict())
+            defences.step(p, dt)
+            plant.step(plan.u + w, dt)
+            estimator.predict(plan.du)
+            estimator.update(plant.position + noise.measurement(), t + dt)
     log.time_s = log.trajectory[-1]["t"]
     return log
 
