@@ -62,6 +62,7 @@ import time
 
 import numpy as np
 import scipy.linalg
+from scipy.linalg.lapack import dpotrs, dtrtrs
 
 from ..assumptions import SLACK_PENALTY
 from .qp import SLACK_QUADRATIC, QpResult, QpWorkspace
@@ -86,6 +87,40 @@ GAP_TOL = 3.0e-3
 MAX_NEWTON = 4
 
 
+def _finite(*arrays: np.ndarray) -> None:
+    """Raise ValueError on a non-finite entry, as scipy.linalg's check_finite does."""
+    if not all(np.isfinite(a).all() for a in arrays):
+        raise ValueError("array must not contain infs or NaNs")
+
+
+def solve_lower(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """L^-1 B for L (n, n) float lower triangular, B (n,) or (n, k) float.
+
+    ``scipy.linalg.solve_triangular(L, B, lower=True)`` bit for bit: the same LAPACK call on
+    the same branch (a C-ordered L is solved as its transpose), without its ~35 us of
+    validation around a ~3 us solve, which ran ~8 times per planning step.
+    """
+    _finite(L, B)
+    if L.flags.f_contiguous:
+        x, info = dtrtrs(L, B, lower=1, trans=0)
+    else:
+        x, info = dtrtrs(L.T, B, lower=0, trans=1)
+    if info > 0:
+        raise np.linalg.LinAlgError(f"singular matrix: resolution failed at diagonal {info - 1}")
+    return x
+
+
+def cho_solve(factor: tuple[np.ndarray, bool], B: np.ndarray) -> np.ndarray:
+    """(C C')^-1 B from ``factor`` = (C (n, n), lower), as scipy.linalg.cho_factor gives it.
+
+    ``scipy.linalg.cho_solve(factor, B)``, B (n,) or (n, k) float, bit for bit (the same
+    LAPACK potrs call) without its validation (:func:`solve_lower`).
+    """
+    C, lower = factor
+    _finite(C, B)
+    return dpotrs(C, B, lower=int(lower))[0]
+
+
 class TauQp:
     """Solve min over (G, tau) of F (*) subject to A G <= b for one structure (Zv, Zw).
 
@@ -102,6 +137,7 @@ class TauQp:
         self.nw = Zw.shape[1]
         self.qp = QpWorkspace(solver)
         self.qp_lb, self.H_lb = QpWorkspace(solver), 2.0 * self.ZvZv  # the lower bound's QPs
+        self._chol_key, self._chol_L = b"", None  # the last tau of _chol (bytes) and its factor
         self.tau = self.initial()  # warm start of the next step; S > 0 always
 
     def initial(self, y: np.ndarray | None = None) -> np.ndarray:
@@ -120,14 +156,22 @@ class TauQp:
         L = self._chol(tau)
         if L is None:
             return np.inf
-        c = scipy.linalg.solve_triangular(L, self.Zw.T @ z, lower=True)
+        c = solve_lower(L, self.Zw.T @ z)
         return float(tau.sum() + z @ z + c @ c)
 
     def _chol(self, tau: np.ndarray) -> np.ndarray | None:
-        try:
-            return np.linalg.cholesky(np.diag(tau) - self.Q)
-        except np.linalg.LinAlgError:
-            return None
+        """The lower Cholesky factor (nw, nw) of S = diag(tau) - Q, None unless S > 0.
+
+        The last one is kept (read only): a planning step asks up to six times for one tau's.
+        """
+        key = tau.tobytes()
+        if key != self._chol_key:
+            try:
+                L = np.linalg.cholesky(np.diag(tau) - self.Q)
+            except np.linalg.LinAlgError:
+                L = None
+            self._chol_key, self._chol_L = key, L
+        return self._chol_L
 
     def _merit(self, z0, G, tau, mu, penalty) -> float:
         """F_mu plus the L1 penalty (a function of G) of the soft rows; +inf unless S > 0."""
@@ -135,7 +179,7 @@ class TauQp:
         L = self._chol(tau)
         if L is None:
             return np.inf
-        c = scipy.linalg.solve_triangular(L, self.Zw.T @ z, lower=True)
+        c = solve_lower(L, self.Zw.T @ z)
         return float(tau.sum() + z @ z + c @ c - 2.0 * mu * np.log(np.diag(L)).sum() + penalty(G))
 
     def solve(self, z0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None = None,
@@ -162,8 +206,8 @@ class TauQp:
         if not np.any(self.Q):  # no disturbance: the nominal problem, F = |z|^2 as tau -> 0
             return first, float(z @ z)
         # Start from the warm start or the diagonal closed form at this z, whichever bounds lower.
-        tau = min((self.tau, self.initial(self.Zw.T @ z)), key=lambda t: self.bound(z, t))
-        F = self.bound(z, tau)
+        starts = (self.tau, self.initial(self.Zw.T @ z))
+        tau, F = min(zip(starts, (self.bound(z, t) for t in starts)), key=lambda start: start[1])
         if soft is not None and np.any(soft):  # relaxed: the slack cost (1e8 per m) drives G, keep the first QP's
             self.tau = tau
             return QpResult(G, "optimal", first.slack), F
@@ -219,7 +263,7 @@ class TauQp:
         constant Hessian 2 Zv'Zv.
         """
         y = self.Zw.T @ (z0 + self.Zv @ G)
-        Si = scipy.linalg.cho_solve((self._chol(tau), True), np.eye(self.nw))
+        Si = cho_solve((self._chol(tau), True), np.eye(self.nw))
         u = Si @ y
         X = np.outer(u, u) + mu * Si
         d = np.sqrt(np.maximum(np.diag(X), 1.0))
@@ -246,8 +290,8 @@ class TauQp:
     def _g_step(self, z0, tau, A, b, soft) -> QpResult:
         """The QP in G for fixed tau: min |z|^2 + |C z|^2 (exact minimiser of F for this tau)."""
         L = self._chol(tau)
-        CP = scipy.linalg.solve_triangular(L, self.P, lower=True)
-        Cz0 = scipy.linalg.solve_triangular(L, self.Zw.T @ z0, lower=True)
+        CP = solve_lower(L, self.P)
+        Cz0 = solve_lower(L, self.Zw.T @ z0)
         H = 2.0 * (self.ZvZv + CP.T @ CP)
         f = 2.0 * (self.Zv.T @ z0 + CP.T @ Cz0)
         return self.qp.solve(H, f, A, b, soft)
@@ -257,7 +301,7 @@ class TauQp:
         z = z0 + self.Zv @ G
         y = self.Zw.T @ z
         Lc = (self._chol(tau), True)
-        Si = scipy.linalg.cho_solve(Lc, np.eye(self.nw))
+        Si = cho_solve(Lc, np.eye(self.nw))
         u = Si @ y
         SiP = Si @ self.P  # (nw, nv)
         g_G = 2.0 * (self.Zv.T @ z + self.P.T @ u)
@@ -269,7 +313,7 @@ class TauQp:
             K = scipy.linalg.cho_factor(H_tt)
         except np.linalg.LinAlgError:
             return None
-        X = scipy.linalg.cho_solve(K, np.column_stack([H_tG, g_t]))
+        X = cho_solve(K, np.column_stack([H_tG, g_t]))
         H_red = H_GG - H_tG.T @ X[:, :-1]
         H_red = 0.5 * (H_red + H_red.T)
         g_red = g_G - H_tG.T @ X[:, -1]
@@ -284,6 +328,6 @@ class TauQp:
     def _max_step(self, tau: np.ndarray, dtau: np.ndarray) -> float:
         """min(1, FRACTION x the longest step a with diag(tau + a dtau) - Q > 0)."""
         L = self._chol(tau)
-        M = scipy.linalg.solve_triangular(L, scipy.linalg.solve_triangular(L, np.diag(dtau), lower=True).T, lower=True)
+        M = solve_lower(L, solve_lower(L, np.diag(dtau)).T)
         lam = float(np.linalg.eigvalsh(-M)[-1])
         return 1.0 if lam <= 0 else min(1.0, FRACTION / lam)
