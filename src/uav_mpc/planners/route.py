@@ -32,6 +32,7 @@ Units m, s, m/s; positions (2,) ENU.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,6 +129,18 @@ def must_turn_away(p: np.ndarray, v: np.ndarray, discs: Discs, accel_max: float)
     return bool(np.any((discs.chasing > 0) & (d - discs.radii < ROUTE_CLEARANCE_M + lost)))
 
 
+@functools.lru_cache(maxsize=16)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (i, j), i < j, of every pair of n nodes, read only: np.triu_indices(n, 1).
+
+    Kept per n: a route search asks for them every ROUTE_REPLAN_S with the same few node counts.
+    """
+    i, j = np.triu_indices(n, 1)
+    i.setflags(write=False)
+    j.setflags(write=False)
+    return i, j
+
+
 def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
                    radii: np.ndarray, sides: int = ROUTE_SIDES) -> np.ndarray | None:
     """The shortest polyline (K, 2) m from ``p`` to ``target`` outside every disc, or None.
@@ -142,8 +155,9 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     verts = (centres[:, None, :] + outer[:, None, None] * ring[None]).reshape(-1, 2)
     inside = np.hypot(*(verts[:, None] - centres[None]).transpose(2, 0, 1)) < radii[None] - 1e-6
     nodes = np.vstack([p, target, verts[~inside.any(axis=1)]])
-    i, j = np.triu_indices(len(nodes), 1)
-    a, ab = nodes[i], nodes[j] - nodes[i]
+    i, j = _pairs(len(nodes))
+    a = nodes[i]
+    ab = nodes[j] - a
     length = np.hypot(ab[:, 0], ab[:, 1])
     acx, acy = centres[None, :, 0] - a[:, None, 0], centres[None, :, 1] - a[:, None, 1]
     abx, aby = ab[:, None, 0], ab[:, None, 1]  # (pairs, 1) against (pairs, n)
