@@ -46,13 +46,14 @@ def predict_platforms(
     for j in np.flatnonzero(vmax > 0):  # scalar arithmetic: a few pursuers, N sequential steps
         cx, cy = positions[j].tolist()
         vm, gain = float(vmax[j]), float(gains[j])
-        track = centres[j]
-        for k in range(N):
-            vx, vy = gain * (path[k][0] - cx), gain * (path[k][1] - cy)
+        track = []
+        for px, py in path:
+            vx, vy = gain * (px - cx), gain * (py - cy)
             speed = float(np.hypot(vx, vy))  # as the defences integrate it (not math.hypot)
             scale = vm / max(speed, 1e-12) if speed > vm else 1.0
             cx, cy = cx + dt * vx * scale, cy + dt * vy * scale
-            track[k] = cx, cy
+            track.append((cx, cy))
+        centres[j] = track
     t = dt * np.arange(1, N + 1)
     margins = (
         np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
