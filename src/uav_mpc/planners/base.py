@@ -7,6 +7,7 @@ call rebuilds only the enemy half-planes and the data that depend on the current
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -178,10 +179,12 @@ class EnemyObservation:
     def usable(self) -> bool:
         """Finite (2,) position, finite radius, reach speed >= 0 and gain > 0: else the picture is corrupt."""
         p = np.asarray(self.position, float)
-        return (p.shape == (2,) and bool(np.all(np.isfinite(p))) and np.isfinite(self.radius) and self.radius >= 0
-                and np.isfinite(self.reach_speed) and self.reach_speed >= 0
-                and np.isfinite(self.pursuit_gain) and self.pursuit_gain > 0
-                and np.isfinite(self.speed_max) and self.speed_max >= 0)
+        # math.isfinite on the scalars: numpy's costs ~1 us each, for every platform every step
+        return (p.shape == (2,) and math.isfinite(p[0]) and math.isfinite(p[1])
+                and math.isfinite(self.radius) and self.radius >= 0
+                and math.isfinite(self.reach_speed) and self.reach_speed >= 0
+                and math.isfinite(self.pursuit_gain) and self.pursuit_gain > 0
+                and math.isfinite(self.speed_max) and self.speed_max >= 0)
 
 
 @dataclass(frozen=True)
@@ -668,12 +671,12 @@ class MpcPlanner:
         N, dt = self.setup.horizon, self.setup.dt
         tail = self._tail
         last = tail[-1]
-        idx = np.arange(k, k + N + 1)
-        out = tail[np.minimum(idx, N)].copy()
-        beyond = idx > N
-        out[beyond, POS] = last[POS] + np.outer(dt * (idx[beyond] - N), last[VEL])
-        out[beyond, VEL] = last[VEL]
-        out[beyond, UPREV] = 0.0
+        kept = max(N + 1 - k, 0)  # x_k..x_N still in the plan; slices, as this runs twice a step
+        out = np.empty_like(tail)
+        out[:kept] = tail[k:]
+        out[kept:, POS] = last[POS] + np.outer(dt * np.arange(max(k, N + 1) - N, k + 1), last[VEL])
+        out[kept:, VEL] = last[VEL]
+        out[kept:, UPREV] = 0.0
         return out
 
     def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
