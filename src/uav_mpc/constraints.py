@@ -83,6 +83,16 @@ class EnemyConstraintBuilder:
             self.sides[enemy_id] = int(np.sign(cross)) or DEFLECTION_DEFAULT_SIDE
         return self.sides[enemy_id] * self.deflection
 
+    def angles(self, uav: np.ndarray, velocity: np.ndarray, enemy_ids: list[str],
+               centres: np.ndarray) -> np.ndarray:
+        """:meth:`angle` (rad) of each platform, ids (nE,) at centres (nE, 2): (nE,).
+
+        All 0 without deflection, without asking each platform (every planning step).
+        """
+        if self.deflection <= 0:
+            return np.zeros(len(enemy_ids))
+        return np.array([self.angle(uav, velocity, i, c) for i, c in zip(enemy_ids, centres)])
+
     def build(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray,
               radius: float) -> HalfPlane:
         """The half-plane for one platform of planning radius r'_e = range + buffer (m)."""

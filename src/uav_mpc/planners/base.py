@@ -229,6 +229,8 @@ class MpcPlanner:
     """Base class: subclasses choose the predictions and may replace :meth:`_optimise`."""
 
     name = "base"
+    #: Whether :meth:`tightening_rows` tightens at all: the per-step rows skip it when not.
+    tightens = False
 
     def __init__(self, setup: PlannerSetup):
         self.setup = setup
@@ -350,14 +352,14 @@ class MpcPlanner:
             offsets = np.array([h.offset for h in planes]).reshape(-1, 1) - reach
             return np.repeat(normals, N, axis=1), offsets, reach
         ref = self.reference_path(x) if ref is None else ref
+        positions = np.array([e.position for e in enemies], float).reshape(-1, 2)
         centres, margins = predict_platforms(
-            np.array([e.position for e in enemies], float).reshape(-1, 2),
+            positions,
             np.array([e.reach_speed for e in enemies], float), np.array([e.threat_speed for e in enemies], float),
             np.array([e.pursuit_gain for e in enemies], float),
             np.vstack([x[POS], ref[:-1]]), self.setup.dt)
         radii = np.array([e.radius for e in enemies], float)[:, None] + margins
-        angles = np.array([self.enemies.angle(x[POS], x[VEL], e.id, np.asarray(e.position, float))
-                           for e in enemies])
+        angles = self.enemies.angles(x[POS], x[VEL], [e.id for e in enemies], positions)
         n = along_plan_normals(x[POS], ref, centres, radii, angles)
         return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii), margins
 
@@ -402,7 +404,8 @@ class MpcPlanner:
         e0 = x - self.x_ref
         A = np.einsum("jkd,kdv->jkv", normals, Se).reshape(-1, NU * N)
         free = np.einsum("jkd,kdv,v->jk", normals, Te, e0)
-        zeta = self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
+        zeta = (self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
+                if self.tightens else np.zeros(len(enemies) * N))
         b = offsets - free
         if covariance is not None and self.setup.estimation_kappa > 0:
             sigma = np.einsum("kdv,vw,kew->kde", self.Tcov_pos, covariance, self.Tcov_pos)  # (N, 2, 2)
@@ -416,8 +419,8 @@ class MpcPlanner:
             keep = np.repeat(keep.any(axis=1, keepdims=True), N, axis=1)
         keep = keep.ravel()
         A, b, margins = A[keep], b[keep], margins[keep]
-        steps = np.tile(np.arange(N), len(enemies))[keep]
-        owners = np.repeat(np.arange(len(enemies)), N)[keep]
+        row = np.arange(len(enemies) * N)  # row j N + k: platform j, step k
+        steps, owners = (row % N)[keep], (row // N)[keep]
         if self.setup.constraints == "along_plan" and len(chasing):
             A_esc = esc_n @ self.Se_esc
             b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)

@@ -91,6 +91,7 @@ class MinMaxPlanner(MpcPlanner):
     """Worst-case planner over a box-bounded acceleration disturbance (per-axis bound, m/s^2)."""
 
     name = "minmax"
+    tightens = True
 
     def __init__(self, setup):
         self._sdps: dict[tuple[int, bool], _Sdp] = {}
