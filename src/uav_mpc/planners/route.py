@@ -141,6 +141,19 @@ def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
+def _symmetric_graph(i: np.ndarray, j: np.ndarray, w: np.ndarray, n: int) -> csr_matrix:
+    """The (n, n) graph of the edges i < j (int, in np.triu_indices order) of weights w, both ways.
+
+    In canonical CSR form (columns ascending in each row), built by one stable sort: the COO
+    constructor's conversion and sort to the same arrays cost half as much again.
+    """
+    rows, cols = np.concatenate([j, i]), np.concatenate([i, j])  # per row: columns < it, then > it
+    order = np.argsort(rows, kind="stable")
+    indptr = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    return csr_matrix((np.concatenate([w, w])[order], cols[order], indptr), shape=(n, n))
+
+
 def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
                    radii: np.ndarray, sides: int = ROUTE_SIDES) -> np.ndarray | None:
     """The shortest polyline (K, 2) m from ``p`` to ``target`` outside every disc, or None.
@@ -164,9 +177,8 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     t = np.clip((acx * abx + acy * aby) / np.maximum(length**2, 1e-12)[:, None], 0, 1)
     clear = np.all(np.hypot(acx - t * abx, acy - t * aby) >= radii[None] - 1e-6, axis=1)
     i, j, w = i[clear], j[clear], np.maximum(length[clear], 1e-9)
-    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
-                       shape=(len(nodes), len(nodes)))
-    dist, pred = dijkstra(graph, indices=0, return_predecessors=True)
+    dist, pred = dijkstra(_symmetric_graph(i, j, w, len(nodes)), indices=0,
+                          return_predecessors=True)
     if not np.isfinite(dist[1]):
         return None
     path, k = [1], 1
