@@ -490,7 +490,7 @@ class MpcPlanner:
             return self._fallback(x, x - self.x_ref, t0)
         self._steer(x, enemies)
         e0 = x - self.x_ref
-        ref = None
+        ref = self.reference_path(x) if enemies else None  # the first linearisation's, found once
         best, solves, verdict, cut = None, 0, "infeasible", False
         for i in range(1 if self.setup.constraints == "thesis" else self.setup.scp_max_solves):
             if i and self.past_deadline():  # no time to re-linearise: the last plan keeps out too
@@ -513,8 +513,7 @@ class MpcPlanner:
             if not enemies:  # nothing to linearise
                 break
             path = self._states(e0, res.x)[1:, POS]
-            used = self.reference_path(x) if ref is None else ref
-            if np.max(np.hypot(*(path - used).T)) <= SCP_TOLERANCE_M:
+            if np.max(np.hypot(*(path - ref).T)) <= SCP_TOLERANCE_M:
                 break
             ref = path
         if best is None and verdict != "infeasible":  # the solver failed: no relaxation either
