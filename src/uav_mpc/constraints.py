@@ -132,7 +132,7 @@ def along_plan_normals(uav: np.ndarray, ref: np.ndarray, centres: np.ndarray, ra
     # Steps up to the first reference point inside its disc follow the reference; later ones hold.
     held = np.logical_or.accumulate(~(dist > radii), axis=1)
     last = np.maximum.accumulate(np.where(held, -1, np.arange(N)), axis=1)  # (nE, N)
-    n = unit[np.arange(nE)[:, None], np.maximum(last, 0)]  # (nE, N, 2): step last[j, k] of row j
+    n = unit[np.arange(nE)[:, None], np.maximum(last, 0)]  # (nE, N, 2): n[j, k] = unit[j, last[j, k]]
     n = np.where((last >= 0)[..., None], n, start[:, None, :])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
     rot = np.stack([c * n[..., 0] - s * n[..., 1], s * n[..., 0] + c * n[..., 1]], axis=-1)

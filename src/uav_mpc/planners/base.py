@@ -673,7 +673,7 @@ class MpcPlanner:
         N, dt = self.setup.horizon, self.setup.dt
         tail = self._tail
         last = tail[-1]
-        kept = max(N + 1 - k, 0)  # x_k..x_N still in the plan; slices, as this runs twice a step
+        kept = max(N + 1 - k, 0)  # x_k..x_N still in the plan: copied as slices (every step)
         out = np.empty_like(tail)
         out[:kept] = tail[k:]
         out[kept:, POS] = last[POS] + np.outer(dt * np.arange(max(k, N + 1) - N, k + 1), last[VEL])
