@@ -83,6 +83,16 @@ class EnemyConstraintBuilder:
             self.sides[enemy_id] = int(np.sign(cross)) or DEFLECTION_DEFAULT_SIDE
         return self.sides[enemy_id] * self.deflection
 
+    def angles(self, uav: np.ndarray, velocity: np.ndarray, enemy_ids: list[str],
+               centres: np.ndarray) -> np.ndarray:
+        """:meth:`angle` (rad) of each platform, ids (nE,) at centres (nE, 2): (nE,).
+
+        All 0 without deflection, without asking each platform (every planning step).
+        """
+        if self.deflection <= 0:
+            return np.zeros(len(enemy_ids))
+        return np.array([self.angle(uav, velocity, i, c) for i, c in zip(enemy_ids, centres)])
+
     def build(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray,
               radius: float) -> HalfPlane:
         """The half-plane for one platform of planning radius r'_e = range + buffer (m)."""
@@ -122,7 +132,7 @@ def along_plan_normals(uav: np.ndarray, ref: np.ndarray, centres: np.ndarray, ra
     # Steps up to the first reference point inside its disc follow the reference; later ones hold.
     held = np.logical_or.accumulate(~(dist > radii), axis=1)
     last = np.maximum.accumulate(np.where(held, -1, np.arange(N)), axis=1)  # (nE, N)
-    n = np.take_along_axis(unit, np.maximum(last, 0)[..., None], axis=1)
+    n = unit[np.arange(nE)[:, None], np.maximum(last, 0)]  # (nE, N, 2): n[j, k] = unit[j, last[j, k]]
     n = np.where((last >= 0)[..., None], n, start[:, None, :])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
     rot = np.stack([c * n[..., 0] - s * n[..., 1], s * n[..., 0] + c * n[..., 1]], axis=-1)

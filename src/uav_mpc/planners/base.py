@@ -7,6 +7,7 @@ call rebuilds only the enemy half-planes and the data that depend on the current
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -178,10 +179,12 @@ class EnemyObservation:
     def usable(self) -> bool:
         """Finite (2,) position, finite radius, reach speed >= 0 and gain > 0: else the picture is corrupt."""
         p = np.asarray(self.position, float)
-        return (p.shape == (2,) and bool(np.all(np.isfinite(p))) and np.isfinite(self.radius) and self.radius >= 0
-                and np.isfinite(self.reach_speed) and self.reach_speed >= 0
-                and np.isfinite(self.pursuit_gain) and self.pursuit_gain > 0
-                and np.isfinite(self.speed_max) and self.speed_max >= 0)
+        # math.isfinite on the scalars: numpy's costs ~1 us each, for every platform every step
+        return (p.shape == (2,) and math.isfinite(p[0]) and math.isfinite(p[1])
+                and math.isfinite(self.radius) and self.radius >= 0
+                and math.isfinite(self.reach_speed) and self.reach_speed >= 0
+                and math.isfinite(self.pursuit_gain) and self.pursuit_gain > 0
+                and math.isfinite(self.speed_max) and self.speed_max >= 0)
 
 
 @dataclass(frozen=True)
@@ -226,6 +229,8 @@ class MpcPlanner:
     """Base class: subclasses choose the predictions and may replace :meth:`_optimise`."""
 
     name = "base"
+    #: Whether :meth:`tightening_rows` tightens at all: the per-step rows skip it when not.
+    tightens = False
 
     def __init__(self, setup: PlannerSetup):
         self.setup = setup
@@ -347,14 +352,14 @@ class MpcPlanner:
             offsets = np.array([h.offset for h in planes]).reshape(-1, 1) - reach
             return np.repeat(normals, N, axis=1), offsets, reach
         ref = self.reference_path(x) if ref is None else ref
+        positions = np.array([e.position for e in enemies], float).reshape(-1, 2)
         centres, margins = predict_platforms(
-            np.array([e.position for e in enemies], float).reshape(-1, 2),
+            positions,
             np.array([e.reach_speed for e in enemies], float), np.array([e.threat_speed for e in enemies], float),
             np.array([e.pursuit_gain for e in enemies], float),
             np.vstack([x[POS], ref[:-1]]), self.setup.dt)
         radii = np.array([e.radius for e in enemies], float)[:, None] + margins
-        angles = np.array([self.enemies.angle(x[POS], x[VEL], e.id, np.asarray(e.position, float))
-                           for e in enemies])
+        angles = self.enemies.angles(x[POS], x[VEL], [e.id for e in enemies], positions)
         n = along_plan_normals(x[POS], ref, centres, radii, angles)
         return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii), margins
 
@@ -399,7 +404,8 @@ class MpcPlanner:
         e0 = x - self.x_ref
         A = np.einsum("jkd,kdv->jkv", normals, Se).reshape(-1, NU * N)
         free = np.einsum("jkd,kdv,v->jk", normals, Te, e0)
-        zeta = self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
+        zeta = (self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
+                if self.tightens else np.zeros(len(enemies) * N))
         b = offsets - free
         if covariance is not None and self.setup.estimation_kappa > 0:
             sigma = np.einsum("kdv,vw,kew->kde", self.Tcov_pos, covariance, self.Tcov_pos)  # (N, 2, 2)
@@ -413,8 +419,8 @@ class MpcPlanner:
             keep = np.repeat(keep.any(axis=1, keepdims=True), N, axis=1)
         keep = keep.ravel()
         A, b, margins = A[keep], b[keep], margins[keep]
-        steps = np.tile(np.arange(N), len(enemies))[keep]
-        owners = np.repeat(np.arange(len(enemies)), N)[keep]
+        row = np.arange(len(enemies) * N)  # row j N + k: platform j, step k
+        steps, owners = (row % N)[keep], (row // N)[keep]
         if self.setup.constraints == "along_plan" and len(chasing):
             A_esc = esc_n @ self.Se_esc
             b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)
@@ -484,7 +490,7 @@ class MpcPlanner:
             return self._fallback(x, x - self.x_ref, t0)
         self._steer(x, enemies)
         e0 = x - self.x_ref
-        ref = None
+        ref = self.reference_path(x) if enemies else None  # the first linearisation's, found once
         best, solves, verdict, cut = None, 0, "infeasible", False
         for i in range(1 if self.setup.constraints == "thesis" else self.setup.scp_max_solves):
             if i and self.past_deadline():  # no time to re-linearise: the last plan keeps out too
@@ -507,8 +513,7 @@ class MpcPlanner:
             if not enemies:  # nothing to linearise
                 break
             path = self._states(e0, res.x)[1:, POS]
-            used = self.reference_path(x) if ref is None else ref
-            if np.max(np.hypot(*(path - used).T)) <= SCP_TOLERANCE_M:
+            if np.max(np.hypot(*(path - ref).T)) <= SCP_TOLERANCE_M:
                 break
             ref = path
         if best is None and verdict != "infeasible":  # the solver failed: no relaxation either
@@ -668,12 +673,12 @@ class MpcPlanner:
         N, dt = self.setup.horizon, self.setup.dt
         tail = self._tail
         last = tail[-1]
-        idx = np.arange(k, k + N + 1)
-        out = tail[np.minimum(idx, N)].copy()
-        beyond = idx > N
-        out[beyond, POS] = last[POS] + np.outer(dt * (idx[beyond] - N), last[VEL])
-        out[beyond, VEL] = last[VEL]
-        out[beyond, UPREV] = 0.0
+        kept = max(N + 1 - k, 0)  # x_k..x_N still in the plan: copied as slices (every step)
+        out = np.empty_like(tail)
+        out[:kept] = tail[k:]
+        out[kept:, POS] = last[POS] + np.outer(dt * np.arange(max(k, N + 1) - N, k + 1), last[VEL])
+        out[kept:, VEL] = last[VEL]
+        out[kept:, UPREV] = 0.0
         return out
 
     def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:

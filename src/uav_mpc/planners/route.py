@@ -32,6 +32,7 @@ Units m, s, m/s; positions (2,) ENU.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,6 +129,31 @@ def must_turn_away(p: np.ndarray, v: np.ndarray, discs: Discs, accel_max: float)
     return bool(np.any((discs.chasing > 0) & (d - discs.radii < ROUTE_CLEARANCE_M + lost)))
 
 
+@functools.lru_cache(maxsize=16)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (i, j), i < j, of every pair of n nodes, read only: np.triu_indices(n, 1).
+
+    Kept per n: a route search asks for them every ROUTE_REPLAN_S with the same few node counts.
+    """
+    i, j = np.triu_indices(n, 1)
+    i.setflags(write=False)
+    j.setflags(write=False)
+    return i, j
+
+
+def _symmetric_graph(i: np.ndarray, j: np.ndarray, w: np.ndarray, n: int) -> csr_matrix:
+    """The (n, n) graph of the edges i < j (int, in np.triu_indices order) of weights w, both ways.
+
+    In canonical CSR form (columns ascending in each row), built by one stable sort: the COO
+    constructor's conversion and sort to the same arrays cost half as much again.
+    """
+    rows, cols = np.concatenate([j, i]), np.concatenate([i, j])  # per row: columns < it, then > it
+    order = np.argsort(rows, kind="stable")
+    indptr = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    return csr_matrix((np.concatenate([w, w])[order], cols[order], indptr), shape=(n, n))
+
+
 def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
                    radii: np.ndarray, sides: int = ROUTE_SIDES) -> np.ndarray | None:
     """The shortest polyline (K, 2) m from ``p`` to ``target`` outside every disc, or None.
@@ -165,13 +191,12 @@ def visibility_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     verts = (centres[:, None, :] + outer[:, None, None] * ring[None]).reshape(-1, 2)
     inside = np.hypot(*(verts[:, None] - centres[None]).transpose(2, 0, 1)) < radii[None] - 1e-6
     nodes = np.vstack([p, target, verts[~inside.any(axis=1)]])
-    i, j = np.triu_indices(len(nodes), 1)
+    i, j = _pairs(len(nodes))
     clear = ~_blocked(nodes[i], nodes[j], centres, radii).any(axis=1)
     length = np.hypot(*(nodes[j] - nodes[i]).T)
     i, j, w = i[clear], j[clear], np.maximum(length[clear], 1e-9)
-    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
-                       shape=(len(nodes), len(nodes)))
-    dist, pred = dijkstra(graph, indices=0, return_predecessors=True)
+    dist, pred = dijkstra(_symmetric_graph(i, j, w, len(nodes)), indices=0,
+                          return_predecessors=True)
     if not np.isfinite(dist[1]):
         return None
     path, k = [1], 1
