@@ -37,11 +37,11 @@ INTRUDER_NICE = 19
 #: however loaded the machine is (the real-time test measures timing).
 STEP_TIMEOUT_S = "30"
 MEMORY_GROWTH_MB = 50.0  # "bounded": a node's RSS under the flood, above its RSS before it
-#: The command rate under the flood, relative to 1/dt. The intruders' publishing loops run on the
-#: same two cores as the stack (on a vehicle they would be elsewhere) and the stack's nodes pay
-#: for every junk sample they drop: on this machine 1.64-1.69/s of 2 with other jobs running
-#: (load 3-5, 4 of 30 steps unanswered), 1.82-2.01/s at load 9 without them.
-FLOOD_RATE_TOLERANCE = 0.25
+#: The command rate under the flood, relative to 1/dt. The lost steps once measured here (1.00 to
+#: 1.69/s of 2) were reliable DDS waiting for Fast DDS's 3 s heartbeat to repair a sample the
+#: flood pushed out of a transport queue (share/uav_mpc_ros/fastdds.xml); with the stack's
+#: 50 ms heartbeat: 1.94-2.01/s, the intruders at normal priority, the test at nice 19.
+FLOOD_RATE_TOLERANCE = 0.1
 MALFORMED_STEPS = 5  # steps flown while the matched planner's statuses do not deserialise
 
 
