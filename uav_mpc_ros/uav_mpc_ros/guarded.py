@@ -397,7 +397,10 @@ class GuardedSubscription(Waitable):
             return
         try:
             msg = deserialize_message(data, self.msg_type)
-        except RuntimeError:  # rclpy's RMWError: Fast CDR could not read the bytes
+        except Exception:  # noqa: BLE001 - the bytes are someone else's: whatever fails, drop
+            # Mostly rclpy's RMWError (Fast CDR could not read the bytes); once in a fresh-clone
+            # run, a TypeError from pybind11 converting what it read ("Unable to convert function
+            # return value to a Python type"), which ended the simulator.
             self.drop(MALFORMED)
             return
         self.callback(msg, info)
