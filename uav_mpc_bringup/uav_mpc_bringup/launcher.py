@@ -474,7 +474,7 @@ def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
                 flush=True,
             )
         if start_call is None:
-            if recorder.connected(ifc.TOPICS) and start.service_is_ready():
+            if recorder.ready() and start.service_is_ready():
                 start_call = start.call_async(Trigger.Request())
             elif time.monotonic() - started_at > STARTUP_TIMEOUT_S:
                 reason = f"aborted: the nodes did not come up within {STARTUP_TIMEOUT_S:.0f} s"

@@ -45,6 +45,13 @@ DISCOVERY_PERIOD_S = 1.0
 CHUNK_BYTES = 256 * 1024
 DRAIN_QUIET_S = 0.3  # at the end: nothing received for this long means nothing is queued
 OWN_PACKAGES = ("uav_mpc_msgs",)  # interface packages not in rosbags' Jazzy type store
+#: The planner's fly_mission action topics (their names and types as rcl gives them), recorded
+#: from the start: a goal's feedback is volatile, and found by discovery (every
+#: DISCOVERY_PERIOD_S) a lockstep mission's first second of feedback went unrecorded.
+ACTION_TOPICS = {
+    f"{ifc.FLY_MISSION}/_action/feedback": "uav_mpc_msgs/action/FlyMission_FeedbackMessage",
+    f"{ifc.FLY_MISSION}/_action/status": "action_msgs/msg/GoalStatusArray",
+}
 #: The recorder takes whatever size and rate the stack's own nodes send (only their publishers).
 RECORDER_LIMITS = Limits(max_bytes=2**31 - 1, rate_hz=1e12, burst=1e12)
 #: Name of the MCAP metadata record with the samples of stack publishers that never reached the
@@ -136,8 +143,15 @@ class Recorder:
                            durability=qos.durability),
                 [qos],
             )
+        for topic, typename in ACTION_TOPICS.items():  # reliable, volatile: any publisher serves
+            self.subscribe(topic, typename, QoSProfile(depth=1000), [QoSProfile(depth=10)])
         node.create_timer(DISCOVERY_PERIOD_S, self.discover)
         node.create_timer(FLUSH_PERIOD_S, self.flush)
+
+    def ready(self) -> bool:
+        """Whether every stack topic and the action's have a publisher matched: the mission may
+        start with nothing of it unrecorded."""
+        return self.connected([*ifc.TOPICS, *ACTION_TOPICS])
 
     def connected(self, topics) -> bool:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
