@@ -150,7 +150,7 @@ class NodeProcess:
         profile.write_text(restart_profile(participant_id))
         env = {
             **self.env,
-            "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
+            ifc.DDS_PROFILE_ENV: str(profile),
             "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT",
         }  # the profile's loopback UDP, no SHM
         return NodeProcess(
