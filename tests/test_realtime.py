@@ -2,7 +2,8 @@
 
 Claims: at its time budget minmax returns a valid worst-case bound (never below the exact SDP),
 says so (status ``deadline``) and the mission counts it; a platform out of reach of the horizon
-adds no row and leaves the plan unchanged, one within reach keeps its rows; the tau_qp
+adds no row and leaves the plan unchanged, one within reach keeps its rows, and the platforms
+dropped before their rows are built are only ones with no row; the tau_qp
 certificate is a true lower bound; every planner solves with one BLAS thread unless told
 otherwise, in the library and in ``simulate``. No timing is asserted.
 """
@@ -126,6 +127,44 @@ def test_platforms_out_of_reach_add_no_row_and_leave_the_plan_unchanged(mission,
         assert a.status == b.status
         np.testing.assert_allclose(a.u, b.u, atol=1e-7)
         np.testing.assert_allclose(a.path, b.path, atol=1e-5)
+
+
+@pytest.mark.parametrize("mode", ["nominal", "minmax"])
+def test_platforms_dropped_before_their_rows_are_built_have_none_and_the_rest_keep_theirs(
+        scenario, mode):
+    """Platforms at every distance around the horizon's reach, static, dormant and pursuing,
+    deflected and tightened for the estimate: the screening before the rows are built drops only
+    platforms the full row test drops entirely, and the others' rows are the same to the bit."""
+    s = scenario("thesis-7.1")
+    setup = PlannerSetup.from_scenario(s, deflection_deg=20.0)
+    planner = make_planner(mode, setup)
+    rng = np.random.default_rng(7)
+    v_max = np.array([setup.speed_max, 0.0])
+    D_N = reach_distances(v_max, setup.speed_max, setup.dt, setup.horizon)[-1]
+    dropped = ruled = 0
+    for trial in range(300):
+        heading = rng.uniform(0, 2 * np.pi)
+        x = np.concatenate([rng.uniform(-1e3, 1e3, 2), rng.uniform(0, setup.speed_max) *
+                            np.array([np.cos(heading), np.sin(heading)]), rng.uniform(-2, 2, 2)])
+        enemies = []
+        for j in range(8):
+            radius, bearing = rng.uniform(100, 400), rng.uniform(0, 2 * np.pi)
+            distance = radius + rng.uniform(0.8, 2.0) * D_N
+            # static, dormant, pursuing
+            reach, top = [(0.0, 0.0), (0.0, 25.0), (25.0, 25.0)][j % 3]
+            enemies.append(EnemyObservation(
+                f"e{trial}-{j}", x[:2] + distance * np.array([np.cos(bearing), np.sin(bearing)]),
+                radius, reach, 0.5, top))
+        covariance = np.diag(rng.uniform(0, 30, 6))
+        ref = planner.reference_path(x)
+        full = planner._enemy_rows(x, enemies, covariance, ref)  # every platform's rows built
+        near = planner._near_platforms(x, enemies, covariance, ref)
+        assert set(full[4]) <= set(near)
+        for got, want in zip(planner.enemy_rows(x, enemies, covariance, ref), full):
+            np.testing.assert_array_equal(got, want)
+        dropped += len(enemies) - len(near)
+        ruled += len(set(full[4]))
+    assert dropped > 100 and ruled > 50  # both sides of the reach were tried
 
 
 def test_a_platform_within_reach_only_at_the_end_of_the_horizon_keeps_those_rows(scenario):

@@ -69,29 +69,30 @@ class EnemyConstraintBuilder:
 
     def angle(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray) -> float:
         """The deflection (rad, signed by the platform's side) the UAV's motion triggers, else 0."""
-        if self.deflection <= 0:
-            return 0.0
-        speed = float(np.hypot(*velocity))
-        bearing = centre - uav
-        if speed <= 0 or not np.any(bearing):
-            return 0.0
-        cosang = float(velocity @ bearing) / (speed * float(np.hypot(*bearing)))
-        if np.arccos(np.clip(cosang, -1.0, 1.0)) >= self.trigger:
-            return 0.0
-        if enemy_id not in self.sides:
-            cross = velocity[0] * bearing[1] - velocity[1] * bearing[0]
-            self.sides[enemy_id] = int(np.sign(cross)) or DEFLECTION_DEFAULT_SIDE
-        return self.sides[enemy_id] * self.deflection
+        return float(self.angles(uav, velocity, [enemy_id], np.asarray(centre, float)[None])[0])
 
     def angles(self, uav: np.ndarray, velocity: np.ndarray, enemy_ids: list[str],
                centres: np.ndarray) -> np.ndarray:
-        """:meth:`angle` (rad) of each platform, ids (nE,) at centres (nE, 2): (nE,).
+        """The deflection of each platform, ids (nE,) at centres (nE, 2): (nE,) rad, 0 = none.
 
-        All 0 without deflection, without asking each platform (every planning step).
+        A platform triggers when the UAV heads at it within the trigger angle; its side is the
+        side of the heading it lies on, chosen the first time it triggers (:attr:`sides`).
         """
-        if self.deflection <= 0:
-            return np.zeros(len(enemy_ids))
-        return np.array([self.angle(uav, velocity, i, c) for i, c in zip(enemy_ids, centres)])
+        out = np.zeros(len(enemy_ids))
+        speed = float(np.hypot(*velocity))
+        if self.deflection <= 0 or speed <= 0 or not len(enemy_ids):
+            return out
+        bearing = np.asarray(centres, float) - uav  # (nE, 2)
+        dist = np.hypot(bearing[:, 0], bearing[:, 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cosang = (velocity[0] * bearing[:, 0] + velocity[1] * bearing[:, 1]) / (speed * dist)
+        heading_at = (dist > 0) & (np.arccos(np.clip(cosang, -1.0, 1.0)) < self.trigger)
+        for j in np.flatnonzero(heading_at):
+            if enemy_ids[j] not in self.sides:
+                cross = velocity[0] * bearing[j, 1] - velocity[1] * bearing[j, 0]
+                self.sides[enemy_ids[j]] = int(np.sign(cross)) or DEFLECTION_DEFAULT_SIDE
+            out[j] = self.sides[enemy_ids[j]] * self.deflection
+        return out
 
     def build(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray,
               radius: float) -> HalfPlane:

@@ -54,11 +54,11 @@ from ..rules import (
 )
 from ..scenario import Scenario
 from ..threads import blas_limited
-from .enemy_motion import predict_platforms
+from .enemy_motion import predict_platforms, reach_margins
 from .escape import best_escape
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
 from .route import Discs, Route
-from .screening import reach_distances, reachable_rows
+from .screening import far_platforms, reach_distances, reachable_rows
 
 log = logging.getLogger(__name__)
 
@@ -282,6 +282,10 @@ class MpcPlanner:
         # the same tightening for nominal and closed_loop keeps their common minimiser (Sec. 6.4).
         free = open_loop_predictions(self.model, N).Te
         self.Tcov_pos, self.Tcov_esc = pr.position_rows(free), coast @ free[last]
+        # The largest disturbance tightening of any unit row on p_k (N,) and on the escape point:
+        # |n' w_i| <= |w_i| column by column (the platform screening's bound).
+        self._zeta_bound = self.tightening_rows(np.linalg.norm(self.We_pos, axis=1))
+        self._zeta_esc_bound = float(self.tightening_rows(np.linalg.norm(self.We_esc, axis=0)[None])[0])
         sp_a, sp_b = speed_polygon(setup.speed_max)
         ac_a, ac_b = accel_box(setup.accel_max)
         rows, offs = [], []
@@ -388,12 +392,55 @@ class MpcPlanner:
         With ``along_plan`` each mobile platform adds an escape row after the nE N step rows:
         coasting on from p_N at v_N for ESCAPE_TIME_S must stay outside its step-N half-plane
         moved out by what it can close in that time, threat_speed ESCAPE_TIME_S (m).
+
+        With ``along_plan`` the platforms :func:`.screening.far_platforms` finds out of reach
+        are dropped before their rows are built (the same rows as without, to the bit).
         """
+        if self.setup.constraints == "along_plan" and enemies:
+            ref = self.reference_path(x) if ref is None else ref
+            near = self._near_platforms(x, enemies, covariance, ref)
+            if len(near) < len(enemies):
+                A, b, margins, steps, owners = self._enemy_rows(x, [enemies[j] for j in near], covariance, ref)
+                return A, b, margins, steps, near[owners]
+        return self._enemy_rows(x, enemies, covariance, ref)
+
+    def _near_platforms(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None,
+                        ref: np.ndarray) -> np.ndarray:
+        """Indices of the platforms :func:`.screening.far_platforms` keeps, the reference ref (N, 2)."""
+        s, N = self.setup, self.setup.horizon
+        positions = np.array([e.position for e in enemies], float).reshape(-1, 2)
+        reach = np.array([e.reach_speed for e in enemies], float)
+        threat = np.array([e.threat_speed for e in enemies], float)
+        radii = np.array([e.radius for e in enemies], float)[:, None] + reach_margins(threat, s.dt, N)
+        angles = self.enemies.angles(x[POS], x[VEL], [e.id for e in enemies], positions)
+        est = self._estimation_bound(covariance, self.Tcov_pos)
+        est_esc = self._estimation_bound(covariance, self.Tcov_esc[None])[0]
+        D = reach_distances(x[VEL], s.speed_max, s.dt, N)
+        need = radii + est + self._zeta_bound + D
+        coast = D[-1] + ESCAPE_TIME_S * max(s.speed_max, float(np.hypot(*x[VEL])))
+        escape = radii[:, -1] + threat * ESCAPE_TIME_S + est_esc + self._zeta_esc_bound + coast
+        need[:, -1] = np.where(threat > 0, np.maximum(need[:, -1], escape), need[:, -1])
+        drift = reach[:, None] * (s.dt * np.arange(1, N + 1))
+        spread = float(np.max(np.hypot(*(ref - x[POS]).T)))
+        return np.flatnonzero(~far_platforms(x[POS], positions, drift, spread, angles, radii, need))
+
+    def _estimation_bound(self, covariance: np.ndarray | None, T: np.ndarray) -> np.ndarray:
+        """The largest estimation tightening kappa sqrt(a' T P T' a) of a unit row a, each T (K, 2, 6): (K,) m."""
+        if covariance is None or self.setup.estimation_kappa <= 0:
+            return np.zeros(len(T))
+        sigma = np.einsum("kdv,vw,kew->kde", T, covariance, T)
+        a, c, off = sigma[:, 0, 0], sigma[:, 1, 1], 0.5 * (sigma[:, 0, 1] + sigma[:, 1, 0])
+        top = 0.5 * (a + c) + np.hypot(0.5 * (a - c), off)  # the largest eigenvalue, symmetric part
+        return self.setup.estimation_kappa * np.sqrt(np.maximum(top, 0.0))
+
+    def _enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None,
+                    ref: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`enemy_rows` of every platform in ``enemies``."""
         N = self.setup.horizon
         if not enemies:
             return np.zeros((0, NU * N)), np.zeros(0), np.zeros(0), np.zeros(0, int), np.zeros(0, int)
         normals, offsets, margins = self.enemy_halfplanes(x, enemies, ref)
-        to_abs = normals @ self.x_ref[:2]  # (nE, N): absolute bound = error-coords bound + this
+        to_abs = _dot2(normals, self.x_ref[:2])  # (nE, N): absolute bound = error-coords bound + this
         offsets = offsets - to_abs  # error coords
         Se, Te, We = self.Se_pos, self.Te_pos, self.We_pos  # (N, 2, .) maps to p_1..p_N
         if self.setup.constraints == "along_plan":
@@ -403,13 +450,13 @@ class MpcPlanner:
             esc_b = offsets[chasing, -1] - vr[chasing] * ESCAPE_TIME_S
         e0 = x - self.x_ref
         A = np.einsum("jkd,kdv->jkv", normals, Se).reshape(-1, NU * N)
-        free = np.einsum("jkd,kdv,v->jk", normals, Te, e0)
+        free = _dot2(normals, np.einsum("kdv,v->kd", Te, e0))
         zeta = (self.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
                 if self.tightens else np.zeros(len(enemies) * N))
         b = offsets - free
         if covariance is not None and self.setup.estimation_kappa > 0:
             sigma = np.einsum("kdv,vw,kew->kde", self.Tcov_pos, covariance, self.Tcov_pos)  # (N, 2, 2)
-            spread = np.einsum("jkd,kde,jke->jk", normals, sigma, normals)
+            spread = _dot2(normals, np.einsum("kde,jke->jkd", sigma, normals))
             tightened = self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             b, margins = b - tightened, margins + tightened
         b, margins = b.ravel() - zeta, margins.ravel() + zeta
@@ -422,13 +469,15 @@ class MpcPlanner:
         row = np.arange(len(enemies) * N)  # row j N + k: platform j, step k
         steps, owners = (row % N)[keep], (row // N)[keep]
         if self.setup.constraints == "along_plan" and len(chasing):
-            A_esc = esc_n @ self.Se_esc
-            b_esc = esc_b - esc_n @ self.Te_esc @ e0 - self.tightening_rows(esc_n @ self.We_esc)
+            A_esc = np.einsum("jd,dv->jv", esc_n, self.Se_esc)
+            free_esc = _dot2(esc_n, self.Te_esc @ e0)
+            b_esc = esc_b - free_esc - self.tightening_rows(np.einsum("jd,dw->jw", esc_n, self.We_esc))
             if covariance is not None and self.setup.estimation_kappa > 0:
-                spread = np.einsum("jd,dv,vw,ew,je->j", esc_n, self.Tcov_esc, covariance, self.Tcov_esc, esc_n)
+                sigma_esc = self.Tcov_esc @ covariance @ self.Tcov_esc.T
+                spread = _dot2(esc_n, np.einsum("de,je->jd", sigma_esc, esc_n))
                 b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             coast = D[-1] + ESCAPE_TIME_S * max(self.setup.speed_max, float(np.hypot(*x[VEL])))
-            bound = b_esc + esc_n @ self.Te_esc @ e0 + esc_n @ self.x_ref[:2]  # on p_N + T v_N
+            bound = b_esc + free_esc + _dot2(esc_n, self.x_ref[:2])  # on p_N + T v_N
             near = reachable_rows(esc_n, bound[:, None], x[POS], np.array([coast])).ravel()
             A, b = np.vstack([A, A_esc[near]]), np.concatenate([b, b_esc[near]])
             margins = np.concatenate([margins, np.full(int(near.sum()), np.inf)])
@@ -718,6 +767,15 @@ class MpcPlanner:
         else:
             path, inputs = tail[1:, POS], tail[1:, UPREV]
         return Plan(u, u - prev, path, np.nan, "fallback", 1e3 * (time.perf_counter() - t0), inputs=inputs)
+
+
+def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The dot product a . b over the last axis, of length 2 (broadcast): the same bits whatever the batch.
+
+    A platform's rows must not depend on which other platforms are in the batch (platform
+    screening); a matrix product may round differently with the number of rows.
+    """
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
 def keep_out_blocks(steps: np.ndarray) -> np.ndarray:

@@ -42,20 +42,23 @@ def predict_platforms(
     positions = np.asarray(positions, float)
     vmax = np.asarray(reach_speeds, float)
     centres = np.repeat(positions[:, None, :], N, axis=1)  # a static or dormant one stays
-    path = np.asarray(uav_path, float).tolist()
-    for j in np.flatnonzero(vmax > 0):  # scalar arithmetic: a few pursuers, N sequential steps
-        cx, cy = positions[j].tolist()
-        vm, gain = float(vmax[j]), float(gains[j])
-        track = []
-        for px, py in path:
+    chasing = np.flatnonzero(vmax > 0)
+    if len(chasing):  # all pursuers at once, the N steps in sequence, x and y apart (1-D: fast)
+        cx, cy = positions[chasing, 0], positions[chasing, 1]
+        vm, gain = vmax[chasing], np.asarray(gains, float)[chasing]
+        xs, ys = [], []
+        for px, py in np.asarray(uav_path, float).tolist():
             vx, vy = gain * (px - cx), gain * (py - cy)
-            speed = float(np.hypot(vx, vy))  # as the defences integrate it (not math.hypot)
-            scale = vm / max(speed, 1e-12) if speed > vm else 1.0
+            # v_e saturated at vm, with speed |v_e| as the defences integrate it (np.hypot)
+            scale = np.minimum(vm / np.maximum(np.hypot(vx, vy), 1e-12), 1.0)
             cx, cy = cx + dt * vx * scale, cy + dt * vy * scale
-            track.append((cx, cy))
-        centres[j] = track
-    t = dt * np.arange(1, N + 1)
-    margins = (
-        np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
-    )
-    return centres, margins
+            xs.append(cx)
+            ys.append(cy)
+        centres[chasing] = np.stack([np.array(xs).T, np.array(ys).T], axis=-1)
+    return centres, reach_margins(threat_speeds, dt, N)
+
+
+def reach_margins(threat_speeds: np.ndarray, dt: float, horizon: int) -> np.ndarray:
+    """Reach margins (nE, N) m at steps 1..N: threat speed x min(k dt, PURSUIT_MARGIN_TIME_S)."""
+    t = dt * np.arange(1, horizon + 1)
+    return np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
