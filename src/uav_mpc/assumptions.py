@@ -116,8 +116,13 @@ PURSUIT_MARGIN_TIME_S = 2.0
 #: the reference path's point k (the previous plan, shifted). A solution that moved further than
 #: this (m) from its reference is re-linearised and solved again, at most SCP_MAX_SOLVES solves per
 #: step in all (every iterate is safe: a tangent half-plane lies outside the disc).
+#: One solve per step by default, a real-time iteration: the next step linearises about this
+#: step's solution. Against two, on the stress seeds 41/43 dense and 42/777 moderate (240 runs
+#: each): 0 range entries either way; targets reached of 80 per mode 75/75/75 against 74/74/75
+#: (nominal/closed_loop/minmax); the worst clearance of each seed and mode 15.7-42.1 m against
+#: 5.0-42.1 m.
 SCP_TOLERANCE_M = 10.0
-SCP_MAX_SOLVES = 2
+SCP_MAX_SOLVES = 1
 
 #: Keep-out policy: when the hard problem has no solution, the slack of enemy row k
 #: (prediction step k = 1..N) is weighted KEEP_OUT_STEP_WEIGHT^(N - k): the least-exposed plan
