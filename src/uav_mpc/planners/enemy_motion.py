@@ -33,28 +33,32 @@ def predict_platforms(
         mobile platform stays where it is but may wake up and close in at its top speed.
     gains : (nE,) pursuit gains K_e (1/s).
     uav_path : (N, 2) the UAV's reference positions p_0..p_{N-1} (m): the pursuer's move over
-        step k is decided by the UAV's position at its start.
+        step k is decided by the UAV's position at its start; or (H, N, 2), H paths at once.
     dt : sample time (s).
 
-    Returns centres (nE, N, 2) m and margins (nE, N) m.
+    Returns centres (nE, N, 2) m, or (H, nE, N, 2) for H paths, and margins (nE, N) m.
     """
-    N = uav_path.shape[0]
+    path = np.asarray(uav_path, float)
+    batch, N = path.shape[:-2], path.shape[-2]
     positions = np.asarray(positions, float)
     vmax = np.asarray(reach_speeds, float)
-    centres = np.repeat(positions[:, None, :], N, axis=1)  # a static or dormant one stays
+    # a static or dormant one stays
+    centres = np.broadcast_to(positions[:, None, :], (*batch, len(positions), N, 2)).copy()
     chasing = np.flatnonzero(vmax > 0)
-    if len(chasing):  # all pursuers at once, the N steps in sequence, x and y apart (1-D: fast)
-        cx, cy = positions[chasing, 0], positions[chasing, 1]
+    if len(chasing):  # all pursuers (and paths) at once, the N steps in sequence, x and y apart
+        cx = np.broadcast_to(positions[chasing, 0], (*batch, len(chasing)))
+        cy = np.broadcast_to(positions[chasing, 1], (*batch, len(chasing)))
         vm, gain = vmax[chasing], np.asarray(gains, float)[chasing]
         xs, ys = [], []
-        for px, py in np.asarray(uav_path, float).tolist():
+        for k in range(N):
+            px, py = path[..., k, 0, None], path[..., k, 1, None]
             vx, vy = gain * (px - cx), gain * (py - cy)
             # v_e saturated at vm, with speed |v_e| as the defences integrate it (np.hypot)
             scale = np.minimum(vm / np.maximum(np.hypot(vx, vy), 1e-12), 1.0)
             cx, cy = cx + dt * vx * scale, cy + dt * vy * scale
             xs.append(cx)
             ys.append(cy)
-        centres[chasing] = np.stack([np.array(xs).T, np.array(ys).T], axis=-1)
+        centres[..., chasing, :, :] = np.stack([np.stack(xs, axis=-1), np.stack(ys, axis=-1)], axis=-1)
     return centres, reach_margins(threat_speeds, dt, N)
 
 

@@ -65,21 +65,17 @@ def best_escape(
 
     Against the nE platforms: positions (nE, 2), planning radii (nE,), speeds and gains (nE,).
     """
-    best, score = None, -np.inf
-    for path in candidate_paths(p0, v0, dt, N, speed_max, accel_max):
-        centres, margins = predict_platforms(
-            positions, reach_speeds, threat_speeds, gains, np.vstack([p0, path[:-1]]), dt
-        )
-        clear = np.hypot(*(path[None] - centres).transpose(2, 0, 1)) - radii[:, None] - margins
-        before = path[-2] if N > 1 else p0  # N = 1: the path is p_1 alone
-        coast = path[-1] + ESCAPE_TIME_S * (path[-1] - before) / dt
-        coast_clear = (
-            np.hypot(*(coast - centres[:, -1]).T)
-            - radii
-            - margins[:, -1]
-            - threat_speeds * ESCAPE_TIME_S
-        )
-        worst = min(float(clear.min(initial=np.inf)), float(coast_clear.min(initial=np.inf)))
-        if worst > score:
-            best, score = path, worst
-    return best, score
+    paths = candidate_paths(p0, v0, dt, N, speed_max, accel_max)  # (H, N, 2)
+    starts = np.concatenate([np.broadcast_to(p0, (len(paths), 1, 2)), paths[:, :-1]], axis=1)
+    centres, margins = predict_platforms(positions, reach_speeds, threat_speeds, gains, starts, dt)
+    clear = np.hypot(*np.moveaxis(paths[:, None] - centres, -1, 0)) - radii[:, None] - margins
+    before = paths[:, -2] if N > 1 else np.broadcast_to(p0, paths[:, -1].shape)  # N = 1: p_1 alone
+    coast = paths[:, -1] + ESCAPE_TIME_S * (paths[:, -1] - before) / dt  # (H, 2)
+    coast_clear = (np.hypot(*np.moveaxis(coast[:, None] - centres[:, :, -1], -1, 0))
+                   - radii - margins[:, -1] - threat_speeds * ESCAPE_TIME_S)  # (H, nE)
+    worst = np.minimum(clear.min(axis=(1, 2), initial=np.inf), coast_clear.min(axis=1, initial=np.inf))
+    worst = np.where(np.isnan(worst), -np.inf, worst)
+    best = int(np.argmax(worst))  # the first of the best
+    if not worst[best] > -np.inf:
+        return None, -np.inf
+    return paths[best], float(worst[best])

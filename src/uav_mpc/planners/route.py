@@ -40,7 +40,6 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from ..assumptions import (
-    PURSUIT_MARGIN_TIME_S,
     ROUTE_CLEARANCE_M,
     ROUTE_DASH_CLEARANCE_M,
     ROUTE_FLEE_HOLD_S,
@@ -52,6 +51,7 @@ from ..assumptions import (
     ROUTE_REPLAN_S,
     ROUTE_SIDES,
 )
+from .enemy_motion import predict_platforms
 from .escape import candidate_paths
 
 #: How a goal was chosen (:attr:`Route.kind`).
@@ -247,22 +247,14 @@ def least_clearance(p: np.ndarray, paths: np.ndarray, discs: Discs,
     """Least clearance (H,) m of each UAV path to the platforms' planning discs.
 
     Paths (H, K, 2) are positions every ``dt`` s from ``p``; each pursuer is predicted with its
-    pursuit law (4.2) against each path plus its reach margin (as
-    :func:`.enemy_motion.predict_platforms` does, for all paths at once).
+    pursuit law (4.2) against each path plus its reach margin
+    (:func:`.enemy_motion.predict_platforms`, all paths at once).
     """
-    H, K = paths.shape[:2]
-    worst = np.full(H, np.inf)
-    c = np.broadcast_to(discs.centres, (H, *discs.centres.shape)).copy()  # (H, n, 2)
-    before = np.broadcast_to(p, (H, 2))
-    for k in range(K):
-        v_e = discs.gains[None, :, None] * (before[:, None] - c)
-        speed = np.maximum(np.hypot(v_e[..., 0], v_e[..., 1]), 1e-12)
-        c = c + dt * v_e * np.minimum(1.0, discs.chasing[None] / speed)[..., None]
-        margin = discs.speeds * min(dt * (k + 1), PURSUIT_MARGIN_TIME_S)
-        gap = np.hypot(*(paths[:, k, None] - c).transpose(2, 0, 1)) - discs.radii - margin
-        worst = np.minimum(worst, gap.min(axis=1))
-        before = paths[:, k]
-    return worst
+    starts = np.concatenate([np.broadcast_to(p, (len(paths), 1, 2)), paths[:, :-1]], axis=1)
+    centres, margins = predict_platforms(discs.centres, discs.chasing, discs.speeds, discs.gains,
+                                         starts, dt)  # (H, n, K, 2), (n, K)
+    gap = np.hypot(*np.moveaxis(paths[:, None] - centres, -1, 0)) - discs.radii[:, None] - margins
+    return gap.min(axis=(1, 2), initial=np.inf)
 
 
 def dash_is_safe(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
