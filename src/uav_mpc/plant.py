@@ -11,17 +11,23 @@ commanded at near-zero speed is only partly achieved (the map (4.3) is singular 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .assumptions import PLANT_SUBSTEPS, SPEED_FLOOR
 
 
-def _unicycle_rhs(s: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """(4.1) with (4.3): d/dt [x, y, th, v] for Cartesian acceleration u."""
+def _unicycle_rhs(s: tuple[float, ...], u0: float, u1: float) -> tuple[float, ...]:
+    """(4.1) with (4.3): d/dt [x, y, th, v] for Cartesian acceleration (u0, u1).
+
+    Python floats: the plant runs PLANT_SUBSTEPS RK4 sub-steps per sample step, in the
+    simulator's step of the lockstep chain (math's sin and cos are numpy's, bit for bit, here).
+    """
     _, _, th, v = s
-    c, sn = np.cos(th), np.sin(th)
+    c, sn = math.cos(th), math.sin(th)
     v_turn = max(abs(v), SPEED_FLOOR) * (1.0 if v >= 0 else -1.0)
-    return np.array([v * c, v * sn, (-u[0] * sn + u[1] * c) / v_turn, u[0] * c + u[1] * sn])
+    return v * c, v * sn, (-u0 * sn + u1 * c) / v_turn, u0 * c + u1 * sn
 
 
 class UnicyclePlant:
@@ -45,12 +51,15 @@ class UnicyclePlant:
     def step(self, accel: np.ndarray, dt: float, substeps: int = PLANT_SUBSTEPS) -> None:
         """Hold the Cartesian acceleration (2,) m/s^2 for dt seconds."""
         h = dt / substeps
-        s = self.s
+        u0, u1 = float(accel[0]), float(accel[1])
+        s = tuple(self.s.tolist())
         for _ in range(substeps):
-            k1 = _unicycle_rhs(s, accel)
-            k2 = _unicycle_rhs(s + 0.5 * h * k1, accel)
-            k3 = _unicycle_rhs(s + 0.5 * h * k2, accel)
-            k4 = _unicycle_rhs(s + h * k3, accel)
-            s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            k1 = _unicycle_rhs(s, u0, u1)
+            k2 = _unicycle_rhs(tuple(a + 0.5 * h * b for a, b in zip(s, k1)), u0, u1)
+            k3 = _unicycle_rhs(tuple(a + 0.5 * h * b for a, b in zip(s, k2)), u0, u1)
+            k4 = _unicycle_rhs(tuple(a + h * b for a, b in zip(s, k3)), u0, u1)
+            s = tuple(a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+                      for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
+        s = np.array(s)
         s[2] = (s[2] + np.pi) % (2 * np.pi) - np.pi
         self.s = s
