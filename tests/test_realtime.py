@@ -17,7 +17,7 @@ from uav_mpc.bench import record_states
 from uav_mpc.cli import main
 from uav_mpc.mission import summarise
 from uav_mpc.planners import EnemyObservation, NominalPlanner, PlannerSetup, make_planner
-from uav_mpc.planners.screening import reach_distances
+from uav_mpc.planners.screening import reach_distances, reachable_speed_rows
 from uav_mpc.simulation import simulate
 from uav_mpc.threads import blas_threads, current_blas_threads
 
@@ -165,6 +165,29 @@ def test_platforms_dropped_before_their_rows_are_built_have_none_and_the_rest_ke
         dropped += len(enemies) - len(near)
         ruled += len(set(full[4]))
     assert dropped > 100 and ruled > 50  # both sides of the reach were tried
+
+
+def test_the_speed_rows_left_out_hold_for_every_input_in_the_acceleration_box(scenario):
+    """A speed row is left out only where no input sequence within the acceleration limit can
+    reach it from the current velocity (random sequences and the box's corners), and cruising
+    near the speed limit some are left out."""
+    setup = PlannerSetup.from_scenario(scenario("thesis-7.1"))
+    planner = make_planner("minmax", setup)
+    normals, steps, bounds = planner._static_normals, planner._static_steps, planner.static_b
+    rng = np.random.default_rng(3)
+    left_out = 0
+    for _ in range(40):
+        heading = rng.uniform(0, 2 * np.pi)
+        v0 = rng.uniform(0.5, 1.0) * setup.speed_max * np.array([np.cos(heading), np.sin(heading)])
+        out = ~reachable_speed_rows(normals, steps, bounds, v0, setup.dt, setup.accel_max)
+        left_out += out.sum()
+        corners = setup.accel_max * np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]])
+        for u in [*rng.uniform(-1, 1, (50, setup.horizon, 2)) * setup.accel_max,
+                  *np.repeat(corners[:, None], setup.horizon, axis=1)]:
+            v = v0 + setup.dt * np.cumsum(u, axis=0)  # v_1..v_N
+            reached = np.einsum("rd,rd->r", normals, v[np.maximum(steps, 1) - 1])
+            assert np.all(reached[out] <= bounds[out])
+    assert left_out > 0
 
 
 def test_a_platform_within_reach_only_at_the_end_of_the_horizon_keeps_those_rows(scenario):

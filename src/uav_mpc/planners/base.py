@@ -58,7 +58,7 @@ from .enemy_motion import predict_platforms, reach_margins
 from .escape import best_escape
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
 from .route import Discs, Route
-from .screening import far_platforms, reach_distances, reachable_rows
+from .screening import far_platforms, reach_distances, reachable_rows, reachable_speed_rows
 
 log = logging.getLogger(__name__)
 
@@ -298,6 +298,12 @@ class MpcPlanner:
         Ms = np.vstack(rows)
         self.static_v, self.static_e0 = Ms @ pr.Se, Ms @ pr.Te
         self.static_b = np.concatenate(offs) - self.tightening_rows(Ms @ pr.We)
+        # Each static row's velocity normal and step k = 1..N (speed rows; 0 and no normal for
+        # the acceleration rows, always kept), for :func:`.screening.reachable_speed_rows`.
+        per_step = len(sp_b) + len(ac_b)
+        speed = np.tile(np.arange(per_step) < len(sp_b), N)
+        self._static_normals = np.where(speed[:, None], np.tile(np.vstack([sp_a, 0 * ac_a]), (N, 1)), 0.0)
+        self._static_steps = np.where(speed, np.repeat(np.arange(1, N + 1), per_step), 0)
 
     # --- hooks --------------------------------------------------------------------------
 
@@ -489,6 +495,9 @@ class MpcPlanner:
                     ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
         """All rows A v <= b at the estimate x (6,): static rows first, then the enemy rows.
 
+        The speed rows the acceleration limit keeps out of reach are left out
+        (:func:`.screening.reachable_speed_rows`): the same feasible set.
+
         Returns A (m, 2N), b (m,) and the number of enemy rows (the last ones, softened on relaxation).
         """
         A, b, n_enemy, _ = self._constraints(x, enemies, covariance, ref)
@@ -497,8 +506,10 @@ class MpcPlanner:
     def _constraints(self, x, enemies, covariance, ref) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
         """:meth:`constraints` and the enemy rows' (margins, steps, owners) (:meth:`enemy_rows`)."""
         Ae, be, *rows = self.enemy_rows(x, enemies, covariance, ref)
-        A = np.vstack([self.static_v, Ae])
-        b = np.concatenate([self.static_b - self.static_e0 @ (x - self.x_ref), be])
+        keep = reachable_speed_rows(self._static_normals, self._static_steps, self.static_b,
+                                    x[VEL], self.setup.dt, self.setup.accel_max)
+        A = np.vstack([self.static_v[keep], Ae])
+        b = np.concatenate([(self.static_b - self.static_e0 @ (x - self.x_ref))[keep], be])
         return A, b, len(be), tuple(rows)
 
     @blas_limited
@@ -576,7 +587,7 @@ class MpcPlanner:
         status = "deadline" if cut else "optimal"
         if best is None:
             A, b, n_enemy, rows = first
-            soft = np.concatenate([np.zeros(len(self.static_b), bool), np.ones(n_enemy, bool)])
+            soft = np.arange(len(b)) >= len(b) - n_enemy  # the enemy rows, last
             if self.setup.on_infeasible == "keep_out":
                 best, stages = self._least_exposed(e0, A, b, soft, rows)
                 solves += stages

@@ -11,6 +11,12 @@ leaves the feasible set, hence the plan, unchanged (hard or relaxed: such a row 
 slack). A platform all of whose rows are implied adds no row at all. With 50-100 platforms most
 are far away, and the QPs shrink from thousands of rows to the few that can bind.
 
+Speed rows. The same holds for the speed polygon: v_k = v_0 + dt (u_0 + ... + u_{k-1}) with
+every |u_j| <= accel_max per axis (the acceleration rows, hard), so a . v_k <= b is implied when
+a . v_0 + k dt accel_max |a|_1 <= b (:func:`reachable_speed_rows`): cruising near the speed
+limit, the rows behind the UAV's velocity over the first steps, up to half of them at dt 0.2 s.
+A QP's set-up costs about 0.5 us per row (DAQP's update), its warm-started solve 10-40 us.
+
 Platforms first. Building a platform's along-plan rows (its prediction, normals, tightening)
 costs more than solving with them, so :func:`far_platforms` drops, before any of that, the
 platforms whose rows would all be implied by a bound that needs none of it: a platform now at
@@ -79,3 +85,14 @@ def far_platforms(position: np.ndarray, centres: np.ndarray, drift: np.ndarray, 
         turn = np.arcsin(np.clip(spread / d, 0.0, 1.0)) + np.abs(angles)[:, None]
         low = np.where((d > 0) & (turn < np.pi / 2), d * np.cos(np.minimum(turn, np.pi / 2)), -np.inf)
     return np.all((low >= need + PLATFORM_SCREEN_MARGIN_M) & (d - spread > radii), axis=1)
+
+
+def reachable_speed_rows(normals: np.ndarray, steps: np.ndarray, bounds: np.ndarray,
+                         velocity: np.ndarray, dt: float, accel_max: float) -> np.ndarray:
+    """Mask (R,) of the static rows to keep: speed rows a . v_k <= b the UAV can touch, and all others.
+
+    normals (R, 2) the rows' velocity normals a, steps (R,) their step k (0: not a speed row,
+    kept), bounds (R,) their b (m/s, tightened), velocity (2,) v_0 m/s, dt s, accel_max m/s^2.
+    """
+    reach = normals @ velocity + steps * (dt * accel_max) * np.abs(normals).sum(axis=1)
+    return (steps == 0) | (reach > bounds - SCREEN_MARGIN_M)
