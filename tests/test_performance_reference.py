@@ -9,7 +9,7 @@ import pytest
 from uav_mpc.baselines import ACCURATE, CvxpyFresh, CvxpyLoops
 from uav_mpc.bench import record_states
 from uav_mpc.planners import PlannerSetup, make_planner
-from uav_mpc.planners.qp import QpWorkspace, solve_qp
+from uav_mpc.planners.qp import MODELS_KEPT, QpWorkspace, solve_qp
 
 # Formulations are compared on the same problems: no step cut at a deadline on a loaded machine.
 BUDGET_S = 60.0
@@ -87,6 +87,20 @@ def test_workspace_reports_infeasible_like_a_cold_solve():
     assert ws.solve(H, f, A, np.array([1.0, -2.0])).status == "infeasible"  # x1 <= 1 and x1 >= 2
     again = ws.solve(H, f, A, np.array([1.0, 1.0]))
     assert again.status == "optimal" and np.allclose(again.x, 0.0)
+
+
+def test_a_workspace_keeps_a_bounded_number_of_solver_workspaces_and_still_solves_exactly():
+    """Row counts vary along a mission (enemy and speed rows): the cache of DAQP workspaces stays
+    at MODELS_KEPT, the most recent, and a count seen again after eviction solves as cold."""
+    ws = QpWorkspace("daqp")
+    H, f = np.eye(2), np.array([-4.0, -4.0])  # unconstrained optimum (2, 2)
+    for m in [*range(1, 30), 1, 2]:
+        A = np.tile([[1.0, 0.0]], (m, 1))
+        b = np.linspace(1.0, 1.0 + m, m)  # x1 <= 1 binds
+        res = ws.solve(H, f, A, b)
+        assert res.status == "optimal" and np.allclose(res.x, [1.0, 2.0])
+        assert len(ws._models) <= MODELS_KEPT
+    assert len(ws._models) == MODELS_KEPT
 
 
 def test_rows_sharing_a_slack_are_loosened_by_their_deepest_violation():

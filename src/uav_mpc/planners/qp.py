@@ -13,6 +13,7 @@ problems of one size, warm-started from the previous active set (DAQP) — the p
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import clarabel
@@ -113,11 +114,17 @@ def solve_qp(H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray, solver:
     return QpResult(x[:n], status, float(np.max(x[n:], initial=0.0)))
 
 
+#: DAQP workspaces a QpWorkspace keeps, the most recently used (one per row count): the row count
+#: varies along a mission with the enemy rows and the speed rows in reach, and an unbounded cache
+#: grew with every new count (a workspace holds a copy of A, ~100 kB).
+MODELS_KEPT = 8
+
+
 class QpWorkspace:
     """Repeated QPs of one solver, warm-started where the solver allows it.
 
-    With DAQP one workspace (``daqp.Model``) is kept per row count (and per number of soft rows);
-    each solve updates its data and starts from the active set of the previous solve, which
+    With DAQP one workspace (``daqp.Model``) is kept per row count (and per number of soft rows;
+    the MODELS_KEPT most recent); each solve updates its data and starts from the active set of the previous solve, which
     along a mission is usually the optimal one (1-2 active-set iterations instead of tens). The
     Hessian is compared by identity: pass the same array for an unchanged H (its factorisation
     is reused) and never modify it in place. Soft rows are solved in the slack form of
@@ -132,9 +139,10 @@ class QpWorkspace:
         if solver not in QP_SOLVERS:
             raise ValueError(f"solver: expected one of {', '.join(QP_SOLVERS)}, got {solver!r}")
         self.solver = solver
-        self._models: dict[tuple[int, int], tuple[daqp.Model, np.ndarray]] = {}  # (rows, soft) -> model, H
-        # (rows, soft) -> (H, slack penalties, slack-form H)
-        self._soft_H: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        # (rows, soft) -> model, H; the MODELS_KEPT most recently used
+        self._models: OrderedDict[tuple[int, int], tuple[daqp.Model, np.ndarray]] = OrderedDict()
+        # (rows, soft) -> (H, slack penalties, slack-form H), as many
+        self._soft_H: OrderedDict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
 
     def solve(self, H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray,
               soft_rows: np.ndarray | None = None, penalty: float | np.ndarray = SLACK_PENALTY,
@@ -164,7 +172,7 @@ class QpWorkspace:
             Hs = np.zeros((k + n, k + n))
             Hs[:k, :k] = np.diag(SLACK_QUADRATIC * penalty)
             Hs[k:, k:] = H
-            self._soft_H[key] = (H, penalty.copy(), Hs)
+            _keep(self._soft_H, key, (H, penalty.copy(), Hs))
         As = np.hstack([S, A])
         lower = np.concatenate([np.zeros(k), np.full(m, -1e30)])
         x, flag = self._warm(key, Hs, Hs, np.concatenate([penalty, f]), As,
@@ -188,7 +196,7 @@ class QpWorkspace:
         else:
             model, H_prev = self._models[key]
             ok = model.update(H=None if H is H_prev else Hm, f=f, A=A, bupper=bupper, blower=blower) >= 0
-        self._models[key] = (model, H)
+        _keep(self._models, key, (model, H))
         if ok:
             x, _, flag, _ = model.solve()
             if flag in (1, 2):
@@ -197,3 +205,11 @@ class QpWorkspace:
             flag = 0
         del self._models[key]  # the next solve of this size starts afresh
         return None, flag
+
+
+def _keep(cache: OrderedDict, key, value) -> None:
+    """Store ``value`` as the most recent entry of ``cache``, dropping beyond MODELS_KEPT."""
+    cache[key] = value
+    cache.move_to_end(key)
+    while len(cache) > MODELS_KEPT:
+        cache.popitem(last=False)
