@@ -93,12 +93,12 @@ def test_a_workspace_keeps_a_bounded_number_of_solver_workspaces_and_still_solve
     """Row counts vary along a mission (enemy and speed rows): the cache of DAQP workspaces stays
     at MODELS_KEPT, the most recent, and a count seen again after eviction solves as cold."""
     ws = QpWorkspace("daqp")
-    H, f = np.eye(2), np.array([-4.0, -4.0])  # unconstrained optimum (2, 2)
+    H, f = np.eye(2), np.array([-4.0, -4.0])  # min x.x / 2 + f.x: unconstrained at (4, 4)
     for m in [*range(1, 30), 1, 2]:
         A = np.tile([[1.0, 0.0]], (m, 1))
         b = np.linspace(1.0, 1.0 + m, m)  # x1 <= 1 binds
         res = ws.solve(H, f, A, b)
-        assert res.status == "optimal" and np.allclose(res.x, [1.0, 2.0])
+        assert res.status == "optimal" and np.allclose(res.x, [1.0, 4.0])
         assert len(ws._models) <= MODELS_KEPT
     assert len(ws._models) == MODELS_KEPT
 
