@@ -430,11 +430,16 @@ class MpcPlanner:
         spread = float(np.max(np.hypot(*(ref - x[POS]).T)))
         return np.flatnonzero(~far_platforms(x[POS], positions, drift, spread, angles, radii, need))
 
+    @staticmethod
+    def _carried(covariance: np.ndarray, T: np.ndarray) -> np.ndarray:
+        """Sigma_k = T_k P T_k' (K, 2, 2): the estimate's covariance P (6, 6) carried by each T (K, 2, 6)."""
+        return np.einsum("kdv,vw,kew->kde", T, covariance, T)
+
     def _estimation_bound(self, covariance: np.ndarray | None, T: np.ndarray) -> np.ndarray:
         """The largest estimation tightening kappa sqrt(a' T P T' a) of a unit row a, each T (K, 2, 6): (K,) m."""
         if covariance is None or self.setup.estimation_kappa <= 0:
             return np.zeros(len(T))
-        sigma = np.einsum("kdv,vw,kew->kde", T, covariance, T)
+        sigma = self._carried(covariance, T)
         a, c, off = sigma[:, 0, 0], sigma[:, 1, 1], 0.5 * (sigma[:, 0, 1] + sigma[:, 1, 0])
         top = 0.5 * (a + c) + np.hypot(0.5 * (a - c), off)  # the largest eigenvalue, symmetric part
         return self.setup.estimation_kappa * np.sqrt(np.maximum(top, 0.0))
@@ -461,7 +466,7 @@ class MpcPlanner:
                 if self.tightens else np.zeros(len(enemies) * N))
         b = offsets - free
         if covariance is not None and self.setup.estimation_kappa > 0:
-            sigma = np.einsum("kdv,vw,kew->kde", self.Tcov_pos, covariance, self.Tcov_pos)  # (N, 2, 2)
+            sigma = self._carried(covariance, self.Tcov_pos)  # (N, 2, 2)
             spread = _dot2(normals, np.einsum("kde,jke->jkd", sigma, normals))
             tightened = self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             b, margins = b - tightened, margins + tightened
@@ -479,7 +484,7 @@ class MpcPlanner:
             free_esc = _dot2(esc_n, self.Te_esc @ e0)
             b_esc = esc_b - free_esc - self.tightening_rows(np.einsum("jd,dw->jw", esc_n, self.We_esc))
             if covariance is not None and self.setup.estimation_kappa > 0:
-                sigma_esc = self.Tcov_esc @ covariance @ self.Tcov_esc.T
+                sigma_esc = self._carried(covariance, self.Tcov_esc[None])[0]
                 spread = _dot2(esc_n, np.einsum("de,je->jd", sigma_esc, esc_n))
                 b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             coast = D[-1] + ESCAPE_TIME_S * max(self.setup.speed_max, float(np.hypot(*x[VEL])))
