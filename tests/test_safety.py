@@ -98,6 +98,28 @@ def test_the_pursuer_prediction_is_the_simulated_pursuit_along_the_reference_pat
     assert not none.any()
 
 
+def test_pursuers_predicted_against_many_paths_at_once_are_each_path_s_own_prediction():
+    """The escape search and the route predict every platform against H paths in one call:
+    each path's centres are, to the bit, those of predicting against that path alone, and
+    each pursuer's those of predicting it alone."""
+    rng = np.random.default_rng(5)
+    H, N, dt = 6, 15, 0.5
+    positions = rng.uniform(-2e3, 2e3, (5, 2))
+    reach = np.array([0.0, 25.0, 0.0, 35.0, 15.0])
+    threat, gains = np.maximum(reach, 20.0), rng.uniform(0.05, 1.0, 5)
+    paths = np.cumsum(rng.uniform(-30, 30, (H, N, 2)), axis=1)
+    together, margins = predict_platforms(positions, reach, threat, gains, paths, dt)
+    assert together.shape == (H, 5, N, 2)
+    for h in range(H):
+        alone, same = predict_platforms(positions, reach, threat, gains, paths[h], dt)
+        np.testing.assert_array_equal(together[h], alone)
+        np.testing.assert_array_equal(margins, same)
+        for j in range(5):
+            one, _ = predict_platforms(positions[j:j + 1], reach[j:j + 1], threat[j:j + 1],
+                                       gains[j:j + 1], paths[h], dt)
+            np.testing.assert_array_equal(alone[j], one[0])
+
+
 # --- constraints along the plan ---------------------------------------------------------------
 
 
