@@ -95,4 +95,4 @@ def reachable_speed_rows(normals: np.ndarray, steps: np.ndarray, bounds: np.ndar
     kept), bounds (R,) their b (m/s, tightened), velocity (2,) v_0 m/s, dt s, accel_max m/s^2.
     """
     reach = normals @ velocity + steps * (dt * accel_max) * np.abs(normals).sum(axis=1)
-    return (steps == 0) | (reach > bounds - SCREEN_MARGIN_M)
+    return (steps == 0) | ~(reach <= bounds - SCREEN_MARGIN_M)  # kept unless shown implied (NaN)
