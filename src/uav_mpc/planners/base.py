@@ -302,7 +302,7 @@ class MpcPlanner:
         # the acceleration rows, always kept), for :func:`.screening.reachable_speed_rows`.
         per_step = len(sp_b) + len(ac_b)
         speed = np.tile(np.arange(per_step) < len(sp_b), N)
-        self._static_normals = np.where(speed[:, None], np.tile(np.vstack([sp_a, 0 * ac_a]), (N, 1)), 0.0)
+        self._static_normals = np.tile(np.vstack([sp_a, np.zeros_like(ac_a)]), (N, 1))
         self._static_steps = np.where(speed, np.repeat(np.arange(1, N + 1), per_step), 0)
 
     # --- hooks --------------------------------------------------------------------------
@@ -423,12 +423,16 @@ class MpcPlanner:
         est_esc = self._estimation_bound(covariance, self.Tcov_esc[None])[0]
         D = reach_distances(x[VEL], s.speed_max, s.dt, N)
         need = radii + est + self._zeta_bound + D
-        coast = D[-1] + ESCAPE_TIME_S * max(s.speed_max, float(np.hypot(*x[VEL])))
+        coast = self._coast_reach(x, D)
         escape = radii[:, -1] + threat * ESCAPE_TIME_S + est_esc + self._zeta_esc_bound + coast
         need[:, -1] = np.where(threat > 0, np.maximum(need[:, -1], escape), need[:, -1])
         drift = reach[:, None] * (s.dt * np.arange(1, N + 1))
         spread = float(np.max(np.hypot(*(ref - x[POS]).T)))
         return np.flatnonzero(~far_platforms(x[POS], positions, drift, spread, angles, radii, need))
+
+    def _coast_reach(self, x: np.ndarray, D: np.ndarray) -> float:
+        """How far p_N + ESCAPE_TIME_S v_N can be from p_0 (m), D the reach D_1..D_N (N,)."""
+        return float(D[-1] + ESCAPE_TIME_S * max(self.setup.speed_max, float(np.hypot(*x[VEL]))))
 
     @staticmethod
     def _carried(covariance: np.ndarray, T: np.ndarray) -> np.ndarray:
@@ -487,7 +491,7 @@ class MpcPlanner:
                 sigma_esc = self._carried(covariance, self.Tcov_esc[None])[0]
                 spread = _dot2(esc_n, np.einsum("de,je->jd", sigma_esc, esc_n))
                 b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
-            coast = D[-1] + ESCAPE_TIME_S * max(self.setup.speed_max, float(np.hypot(*x[VEL])))
+            coast = self._coast_reach(x, D)
             bound = b_esc + free_esc + _dot2(esc_n, self.x_ref[:2])  # on p_N + T v_N
             near = reachable_rows(esc_n, bound[:, None], x[POS], np.array([coast])).ravel()
             A, b = np.vstack([A, A_esc[near]]), np.concatenate([b, b_esc[near]])
