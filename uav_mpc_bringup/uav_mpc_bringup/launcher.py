@@ -425,7 +425,9 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         return _watch(nodes, recorder, start, watch, interrupted)
     finally:
         # Let the recorder take what the nodes sent before they go (a sample in a dead writer's
-        # shared memory is lost), stop them, and take what came during the shutdown.
+        # shared memory is lost, and one whose publisher the graph has not named yet is never
+        # written once it has gone), stop them, and take what came during the shutdown.
+        recorder.settle()
         recorder.drain(limit_s=1.0)
         stop_nodes(nodes)
         recorder.drain()

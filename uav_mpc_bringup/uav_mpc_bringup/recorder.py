@@ -22,6 +22,13 @@ publisher that never arrived here are counted from the gaps in its publication s
 every ``FLUSH_PERIOD_S``, so a crash or kill of this process loses at most that much;
 everything before is readable (uav_mpc_bringup.recording reads files without a summary
 section).
+
+A stack sample is written once the graph names its publisher (discovery of node names lags
+behind the data; until then the guard holds it). So the recorder is :meth:`~Recorder.ready`
+only when every stack topic's publisher is named, and the launcher lets it :meth:`~Recorder.settle`
+before it stops the nodes: a mission interrupted in its first steps on a loaded machine used to
+leave the recording without a step (every sample still held when the nodes went, their
+publishers never to be named).
 """
 
 from __future__ import annotations
@@ -36,12 +43,19 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros.guarded import GUARDED_DEPTH, PUBLISHERS, GuardedSubscription, Limits
+from uav_mpc_ros.guarded import (
+    GUARDED_DEPTH,
+    PUBLISHERS,
+    UNIDENTIFIED_WAIT_S,
+    GuardedSubscription,
+    Limits,
+)
 
 from .bag import channel_metadata
 
 FLUSH_PERIOD_S = 0.25
 DISCOVERY_PERIOD_S = 1.0
+IDENTIFY_PERIOD_S = 0.05  # a stack topic whose publisher the graph does not name: re-read it
 CHUNK_BYTES = 256 * 1024
 DRAIN_QUIET_S = 0.3  # at the end: nothing received for this long means nothing is queued
 OWN_PACKAGES = ("uav_mpc_msgs",)  # interface packages not in rosbags' Jazzy type store
@@ -146,12 +160,36 @@ class Recorder:
         for topic, typename in ACTION_TOPICS.items():  # reliable, volatile: any publisher serves
             self.subscribe(topic, typename, QoSProfile(depth=1000), [QoSProfile(depth=10)])
         node.create_timer(DISCOVERY_PERIOD_S, self.discover)
+        node.create_timer(IDENTIFY_PERIOD_S, self.identify)
         node.create_timer(FLUSH_PERIOD_S, self.flush)
 
     def ready(self) -> bool:
-        """Whether every stack topic and the action's have a publisher matched: the mission may
-        start with nothing of it unrecorded."""
-        return self.connected([*ifc.TOPICS, *ACTION_TOPICS])
+        """Whether every stack topic and the action's have a publisher matched, and the graph
+        names each stack topic's: the mission may start with nothing of it unrecorded."""
+        return self.connected([*ifc.TOPICS, *ACTION_TOPICS]) and all(
+            s.identified() for s in self.guarded())
+
+    def guarded(self) -> list[GuardedSubscription]:
+        """The subscriptions to stack topics (only their node's samples are written)."""
+        return [s for s in self.subscriptions.values() if isinstance(s, GuardedSubscription)]
+
+    def identify(self) -> None:
+        """Re-read the graph for the stack topics whose publisher it has not named yet."""
+        now = time.monotonic()
+        for sub in self.guarded():
+            if not sub.identified():
+                sub.refresh(now)
+
+    def holding(self) -> int:
+        """Samples waiting for the graph to name their (still listed) publisher."""
+        return sum(s.held() for s in self.guarded() if s.publisher_count() > 0)
+
+    def settle(self, limit_s: float = UNIDENTIFIED_WAIT_S) -> None:
+        """Wait (while another thread spins the node) until no sample waits for its publisher's
+        name, at most ``limit_s``."""
+        deadline = time.monotonic() + limit_s
+        while self.holding() and time.monotonic() < deadline:
+            time.sleep(0.02)
 
     def connected(self, topics) -> bool:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""

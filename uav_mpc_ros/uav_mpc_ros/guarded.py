@@ -259,6 +259,14 @@ class GuardedSubscription(Waitable):
     def trusts(self, gid: bytes) -> bool:
         return any(m.trusts(gid) for m in self.matches)
 
+    def identified(self) -> bool:
+        """Whether every expected node has a publisher here that the graph names (matched)."""
+        return all(m.expected == ANY or m.matched is not None for m in self.matches)
+
+    def held(self) -> int:
+        """Samples held for a publisher the graph does not name yet."""
+        return sum(len(w.samples) for w in self.waiting.values())
+
     def publisher_count(self) -> int:
         return self.handle.get_publisher_count()
 
@@ -334,7 +342,7 @@ class GuardedSubscription(Waitable):
         if self.buffer.buffer_length > self.limits.max_bytes:
             self.drop(OVERSIZED)
             return
-        if sum(len(v.samples) for v in self.waiting.values()) >= UNIDENTIFIED_MAX:
+        if self.held() >= UNIDENTIFIED_MAX:
             self.drop(FOREIGN)
             return
         w = self.waiting.setdefault(gid, _Waiting(now))
