@@ -170,8 +170,11 @@ class Recorder:
             s.identified() for s in self.guarded())
 
     def guarded(self) -> list[GuardedSubscription]:
-        """The subscriptions to stack topics (only their node's samples are written)."""
-        return [s for s in self.subscriptions.values() if isinstance(s, GuardedSubscription)]
+        """The subscriptions to stack topics (only their node's samples are written).
+
+        A snapshot (``list`` copies the dict at once): the launcher's thread asks while the
+        executor's may subscribe to a new topic."""
+        return [s for s in list(self.subscriptions.values()) if isinstance(s, GuardedSubscription)]
 
     def identify(self) -> None:
         """Re-read the graph for the stack topics whose publisher it has not named yet."""

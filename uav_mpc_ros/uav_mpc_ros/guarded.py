@@ -264,8 +264,9 @@ class GuardedSubscription(Waitable):
         return all(m.expected == ANY or m.matched is not None for m in self.matches)
 
     def held(self) -> int:
-        """Samples held for a publisher the graph does not name yet."""
-        return sum(len(w.samples) for w in self.waiting.values())
+        """Samples held for a publisher the graph does not name yet (safe from another thread:
+        ``list`` copies the dict at once)."""
+        return sum(len(w.samples) for w in list(self.waiting.values()))
 
     def publisher_count(self) -> int:
         return self.handle.get_publisher_count()
