@@ -90,3 +90,33 @@ def test_only_the_trusted_node_gets_through_and_every_drop_is_counted(ros_env):
     ), "every accepted sample carries the talker's GID as the graph lists it"
     assert sub.dropped.counts[FOREIGN] == 500 + 20
     assert sub.dropped.counts[OVERSIZED] == 1
+
+
+def test_a_subscription_is_identified_once_the_graph_names_its_nodes_publisher(ros_env):
+    """What the recorder waits for before the mission starts (uav_mpc_bringup.recorder.ready)."""
+    domain = int(ros_env["ROS_DOMAIN_ID"])
+    listener, talker = (Participant(n, domain) for n in ("listener", "talker"))
+    try:
+        sub = GuardedSubscription(listener.node, String, "/chatter", QOS, lambda m, i: None,
+                                  sources=("talker",))
+        ex = SingleThreadedExecutor(context=listener.context)
+        ex.add_node(listener.node)
+        spin(ex, 0.5)
+        sub.refresh(time.monotonic())
+        before = sub.identified()
+        pub = talker.node.create_publisher(String, "/chatter", QOS)
+
+        def named():
+            sub.refresh(time.monotonic())
+            return sub.identified()
+
+        spin(ex, 20, named)
+        after = sub.identified()
+        talker.node.destroy_publisher(pub)
+        spin(ex, 20, lambda: not named())
+        gone = sub.identified()
+    finally:
+        for p in (listener, talker):
+            p.close()
+    assert (before, after, gone) == (False, True, False)
+    assert sub.held() == 0
