@@ -444,7 +444,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
 
 def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
            interrupted: Interrupted) -> tuple[str | None, int]:
-    """Start the mission once the recorder hears every topic; wait for end, dead node or signal."""
+    """Start the mission once the recorder is ready (:meth:`.recorder.Recorder.ready`); wait for
+    end, dead node or signal."""
     from std_srvs.srv import Trigger
 
     started_at = time.monotonic()
