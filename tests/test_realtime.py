@@ -5,9 +5,12 @@ says so (status ``deadline``) and the mission counts it; a platform out of reach
 adds no row and leaves the plan unchanged, one within reach keeps its rows, and the platforms
 dropped before their rows are built are only ones with no row; the tau_qp
 certificate is a true lower bound; every planner solves with one BLAS thread unless told
-otherwise, in the library and in ``simulate``. No timing is asserted.
+otherwise, in the library and in ``simulate``; no garbage collection starts inside a planning
+step. No timing is asserted.
 """
 
+import gc
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -244,3 +247,39 @@ def test_library_planners_and_simulate_solve_with_one_blas_thread(scenario):
     assert 2 in before
     assert len(planner.threads) > 100 and all(set(t) == {1} for t in planner.threads)
     assert told.threads == [before]
+
+
+@pytest.mark.parametrize("mode", ["nominal", "closed_loop", "minmax"])
+def test_no_garbage_collection_starts_inside_a_planning_step(mission, mode):
+    """Collections due during the body of ``MpcPlanner.plan`` start after it
+    (uav_mpc.collector): here every allocation makes one due."""
+    s, states = mission
+    planner = make_planner(mode, PlannerSetup.from_scenario(s))
+    starts = {"inside": 0, "outside": 0}
+
+    def count(phase, info):
+        if phase == "start":
+            starts["inside" if _in_plan(sys._getframe(1)) else "outside"] += 1
+
+    thresholds = gc.get_threshold()
+    gc.callbacks.append(count)
+    gc.set_threshold(1, 1, 1)
+    try:
+        for x, enemies in states:
+            planner.plan(x, enemies)
+    finally:
+        gc.set_threshold(*thresholds)
+        gc.callbacks.remove(count)
+    assert starts["inside"] == 0
+    assert starts["outside"] >= len(states)  # they do start, once the step is over
+    assert gc.isenabled()
+
+
+def _in_plan(frame) -> bool:
+    """Whether ``frame`` runs inside the body of MpcPlanner.plan."""
+    while frame is not None:
+        code = frame.f_code
+        if code.co_name == "plan" and code.co_filename.endswith("base.py"):
+            return True
+        frame = frame.f_back
+    return False

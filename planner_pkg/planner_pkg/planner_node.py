@@ -61,7 +61,8 @@ reported as a diagnostics WARN naming the topic and the limit (at most once a se
 
 BLAS runs single-threaded in this process (``uav_mpc.threads.pin_blas``, whoever starts it), as
 every planner's solves do anyway: multi-threaded OpenBLAS took the minmax step's p95 from 7.6 ms
-to 176 ms on a 2-core machine.
+to 176 ms on a 2-core machine. No garbage collection starts between the inputs of a step and its
+last message (uav_mpc.collector): a full collection took 41 ms.
 """
 
 from __future__ import annotations
@@ -82,6 +83,7 @@ from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerSt
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
+from uav_mpc.collector import collector_paused
 from uav_mpc.gate import nearest
 from uav_mpc.goals import clearance, goal_rejection
 from uav_mpc.model import NU
@@ -306,8 +308,9 @@ class PlannerNode(Node):
             )
             self.stale, self.reported = [], None
         self.planned = stamp
-        plan = self.planner.plan(x, enemies, covariance=self.inputs.covariances.get(stamp))
-        self.publish(stamp, plan, x[:2])
+        with collector_paused():  # a collection due meanwhile runs after the messages went out
+            plan = self.planner.plan(x, enemies, covariance=self.inputs.covariances.get(stamp))
+            self.publish(stamp, plan, x[:2])
 
     def check_stale(self) -> None:
         """Wall tick: the fallback for "now" if an input is stale (module docstring)."""

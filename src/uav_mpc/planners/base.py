@@ -24,6 +24,7 @@ from ..assumptions import (
     TIME_BUDGET_FRACTION,
     TIME_BUDGET_RESERVE,
 )
+from ..collector import paused
 from ..constraints import EnemyConstraintBuilder, accel_box, along_plan_normals, speed_polygon
 from ..model import (
     NU,
@@ -521,6 +522,7 @@ class MpcPlanner:
         b = np.concatenate([(self.static_b - self.static_e0 @ (x - self.x_ref))[keep], be])
         return A, b, len(be), tuple(rows)
 
+    @paused
     @blas_limited
     def plan(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None) -> Plan:
         """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms.

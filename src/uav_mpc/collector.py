@@ -1,0 +1,47 @@
+"""No garbage collection starts inside a planning step: Python's cycle collector waits outside.
+
+CPython's automatic collector runs when allocations pass its thresholds, in whatever code
+happens to allocate. A full (generation 2) collection visits every tracked object of the
+process: in a stress run of nine missions in one process it took 41 ms (86,400 objects,
+collecting none) inside one planning step of the layout mixed-s5-002, whose budget was 20 ms
+(``uav-mpc stress --layouts 3 --seed 5 --time-budget-fraction 0.1 --jobs 1``: one late step
+in every run, in whichever mode and stage was running then). :func:`collector_paused` holds
+the automatic collector off for a block; ``MpcPlanner.plan`` runs in it (:func:`paused`), so
+a collection that falls due during a step runs at the first allocation after it, between
+steps. The planner node holds it over the step and its publishing, so the command goes out
+first.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import gc
+from typing import Callable, Iterator, TypeVar
+
+F = TypeVar("F", bound=Callable)
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """Context manager: no automatic garbage collection starts inside the block.
+
+    Nested blocks are free: only the outermost turns the collector back on, and only if it was
+    on when it entered (a program that disabled it keeps it disabled).
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def paused(step: F) -> F:
+    """Decorate a function: it runs with :func:`collector_paused`."""
+    @functools.wraps(step)
+    def without_collection(*args, **kwargs):
+        with collector_paused():
+            return step(*args, **kwargs)
+    return without_collection  # type: ignore[return-value]
