@@ -80,6 +80,18 @@ def test_of_several_claimants_at_the_first_look_the_first_to_send_is_trusted():
     assert m.update(both, now=0.3, sender=ROGUE) is None and not m.trusts(ROGUE)
 
 
+def test_a_match_is_identified_while_its_node_has_a_publisher_matched():
+    m = SourceMatch("/planner")
+    assert not m.identified()
+    m.update([Publisher("/rogue", ROGUE)], now=0.0)
+    assert not m.identified()
+    m.update([Publisher("/planner", PLANNER)], now=1.0)
+    assert m.identified()
+    m.update([], now=2.0)
+    assert not m.identified()
+    assert SourceMatch(ANY).identified()
+
+
 def test_any_trusts_everyone():
     m = SourceMatch(ANY)
     assert m.update([Publisher("/x", ROGUE)], now=0.0) is None and m.trusts(ROGUE)

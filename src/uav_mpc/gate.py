@@ -109,6 +109,10 @@ class SourceMatch:
         """Whether messages of publisher ``gid`` are taken."""
         return self.expected == ANY or gid == self.matched
 
+    def identified(self) -> bool:
+        """Whether a publisher of the expected node is matched (``ANY``: always)."""
+        return self.expected == ANY or self.matched is not None
+
     def heard(self, gid: bytes, now: float) -> None:
         """Note a message from ``gid`` (for the silence rule)."""
         if gid == self.matched:

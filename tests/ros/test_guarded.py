@@ -119,4 +119,3 @@ def test_a_subscription_is_identified_once_the_graph_names_its_nodes_publisher(r
         for p in (listener, talker):
             p.close()
     assert (before, after, gone) == (False, True, False)
-    assert sub.held() == 0

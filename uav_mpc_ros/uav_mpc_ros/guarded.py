@@ -261,7 +261,7 @@ class GuardedSubscription(Waitable):
 
     def identified(self) -> bool:
         """Whether every expected node has a publisher here that the graph names (matched)."""
-        return all(m.expected == ANY or m.matched is not None for m in self.matches)
+        return all(m.identified() for m in self.matches)
 
     def held(self) -> int:
         """Samples held for a publisher the graph does not name yet (safe from another thread:
