@@ -79,7 +79,7 @@ from uav_mpc.noise import NoiseSource
 from uav_mpc.plant import UnicyclePlant
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros import mission_scenario
+from uav_mpc_ros import mission_scenario, spinning
 from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
 
 ZERO_ACCEL = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
@@ -314,7 +314,7 @@ class SimNode(Node):
 
     def finish(self) -> None:
         """End the node after the mission (``exit_at_end``)."""
-        raise ifc.Finished(f"mission ended: {self.scenario_name}")
+        spinning.finish(self, f"mission ended: {self.scenario_name}")
 
     def report_rejections(self) -> None:
         """The commands refused so far, by reason (a WARN on /diagnostics and in the log)."""

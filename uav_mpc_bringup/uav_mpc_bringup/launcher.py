@@ -38,7 +38,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,7 +46,7 @@ from typing import Callable
 from uav_mpc.outputs import write_outputs
 from uav_mpc.scenario import Scenario
 from uav_mpc.simulation import true_enemy_rows
-from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros import interfaces as ifc, spinning
 
 from . import security
 
@@ -367,7 +366,6 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     recorder has taken everything queued.
     """
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from std_srvs.srv import Trigger
 
@@ -402,11 +400,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     listeners = _chained(watch.listeners(), bridge.listeners() if bridge else {})
     recorder = Recorder(node, bag, METADATA, meta, listeners)
     start = node.create_client(Trigger, ifc.START)
-    ifc.without_event_handlers(node)  # fewer waitables per wake-up (the recorder's CPU per step)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, name="recorder", daemon=True)
-    spinner.start()
+    ifc.without_event_handlers(node)
+    stop_spinning = spinning.spin_in_thread(node, "recorder")
     nodes: list[NodeProcess] = []
     try:
         sim_time = {"use_sim_time": not realtime}  # the scenario goes to /sim alone
@@ -431,8 +426,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         recorder.drain(limit_s=1.0)
         stop_nodes(nodes)
         recorder.drain()
-        executor.shutdown()
-        spinner.join()
+        stop_spinning()
         foreign.update(recorder.foreign())
         recorder.close()
         write_metadata(bag, {k: v for k, v in meta.items() if k != "scenario_yaml"})

@@ -44,6 +44,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guarded import (
+    ANY,
     GUARDED_DEPTH,
     PUBLISHERS,
     UNIDENTIFIED_WAIT_S,
@@ -142,7 +143,10 @@ class Recorder:
         self.writer.add_metadata(name, metadata)
         self.schemas: dict[str, int] = {}
         self.namespace = node.get_namespace()
-        self.subscriptions: dict[str, object] = {}  # by the graph's name of the topic
+        #: by the graph's name of the topic; on stack topics (``stack``) only their node's
+        #: samples are written, on the others anyone's (ANY)
+        self.subscriptions: dict[str, GuardedSubscription] = {}
+        self.stack: set[str] = set()
         self.unrecordable: set[str] = set()
         self.dirty = False
         self.last_write = time.monotonic()
@@ -174,7 +178,7 @@ class Recorder:
 
         A snapshot (``list`` copies the dict at once): the launcher's thread asks while the
         executor's may subscribe to a new topic."""
-        return [s for s in list(self.subscriptions.values()) if isinstance(s, GuardedSubscription)]
+        return [s for t, s in list(self.subscriptions.items()) if t in self.stack]
 
     def identify(self) -> None:
         """Re-read the graph for the stack topics whose publisher it has not named yet."""
@@ -197,7 +201,7 @@ class Recorder:
     def connected(self, topics) -> bool:
         """Whether every one of ``topics`` has a publisher matched to our subscription."""
         return all(
-            _publisher_count(self.subscriptions[self.node.resolve_topic_name(t)]) > 0
+            self.subscriptions[self.node.resolve_topic_name(t)].publisher_count() > 0
             for t in topics
         )
 
@@ -234,18 +238,17 @@ class Recorder:
                                     publish_time=info["source_timestamp"])
             self.dirty = True
             self.last_write = time.monotonic()
-            if "publisher_gid" in info:
+            if topic in self.stack:
                 self.count_gap(topic, info["publisher_gid"], info["publication_sequence_number"])
             if listener is not None:
                 listener(data)
 
         if name in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
-            self.subscriptions[topic] = GuardedSubscription(
-                self.node, cls, topic, qos, write, PUBLISHERS[name],
-                RECORDER_LIMITS, raw=True)
-        else:
-            self.subscriptions[topic] = self.node.create_subscription(cls, topic, write, qos,
-                                                                      raw=True)
+            self.stack.add(topic)
+        # a waitable, not a subscription with a callback(msg, info) (uav_mpc_ros.spinning)
+        self.subscriptions[topic] = GuardedSubscription(
+            self.node, cls, topic, qos, write, PUBLISHERS.get(name, (ANY,)), RECORDER_LIMITS,
+            raw=True)
 
     def count_gap(self, topic: str, gid: bytes, number: int) -> None:
         """Count the samples of publisher ``gid`` on ``topic`` before ``number`` never received."""
@@ -268,7 +271,7 @@ class Recorder:
         shared = ifc.DIAGNOSTICS if self.namespace != "/" else None
         return {ifc.stack_name(t, self.namespace): s.dropped.total
                 for t, s in self.subscriptions.items()
-                if isinstance(s, GuardedSubscription) and s.dropped.total and t != shared}
+                if t in self.stack and s.dropped.total and t != shared}
 
     def discover(self) -> None:
         """Subscribe to topics that appeared since, with a QoS each of their publishers serves."""
@@ -320,17 +323,9 @@ class Recorder:
     def close(self) -> None:
         """Stop receiving, write the summary and close the file."""
         for sub in self.subscriptions.values():
-            if isinstance(sub, GuardedSubscription):
-                sub.destroy()
-            else:
-                self.node.destroy_subscription(sub)
+            sub.destroy()
         self.subscriptions.clear()
         self.writer.add_metadata(GAPS_METADATA, {t: str(n) for t, n in self.gaps.items()})
         self.writer.finish()
         self.file.close()
 
-
-def _publisher_count(sub) -> int:
-    if isinstance(sub, GuardedSubscription):
-        return sub.publisher_count()
-    return sub.get_publisher_count()

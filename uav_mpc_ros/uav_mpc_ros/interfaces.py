@@ -273,10 +273,6 @@ class Param:
         return ParameterDescriptor(name=self.name, description=text, read_only=self.read_only)
 
 
-class Finished(Exception):
-    """Raised from a node's callback to end it normally (run_node exits 0)."""
-
-
 class StartupError(RuntimeError):
     """A node cannot start: a bad parameter (with the reason) or a conflicting scenario."""
 
@@ -414,7 +410,8 @@ def without_event_handlers(node) -> None:
 
 
 def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
-    """Init rclpy, build the node, spin until SIGINT/SIGTERM; exit 0, or 2 if it cannot start.
+    """Init rclpy, build the node, spin it (uav_mpc_ros.spinning) until SIGINT/SIGTERM or its
+    ``finish`` (the text is printed); exit 0, or 2 if it cannot start.
 
     A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
     prints ``error: <reason>`` and exits 2, at start-up or later. Once stopping, further
@@ -431,6 +428,7 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from .mission_scenario import ScenarioConflict
+    from .spinning import spin
 
     _die_with_launcher()
     use_dds_profile()
@@ -440,14 +438,12 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     try:
         node = factory()
         without_event_handlers(node)
-        rclpy.spin(node)
+        print(spin(node), flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:
         if rclpy.ok():  # the context is still valid: a real failure of the node
             raise
-    except Finished as done:
-        print(done, flush=True)
     except (StartupError, ScenarioConflict) as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = 2

@@ -1,0 +1,90 @@
+"""How the stack's nodes run their callbacks: rclpy's EventsExecutor, around its faults.
+
+A lockstep step is a chain of wake-ups: simulator -> estimator -> planner -> simulator, with
+the enemy node and the recorder beside them. rclpy's default SingleThreadedExecutor rebuilds
+its wait set in Python at every wake-up, the largest part of a node's CPU per step (README,
+Performance). The EventsExecutor of ``rclpy.experimental`` (C++, rclpy >= 7) reacts to each
+event as it comes instead. Measured (``uav-mpc launch scenarios/thesis-7.1.yaml --mode minmax``,
+lockstep, 322 steps, idle machine, within one hour): ``real_time_factor`` 11.9x, 13.1x, 15.8x
+with the default executor in the four nodes, 20.0x, 18.3x, 17.8x with this one.
+
+rclpy 7.1.5's EventsExecutor (the Jazzy wheels) has three faults, each shown with a minimal
+node of nothing of ours, and each avoided here:
+
+- ``spin()``, and ``spin_until_future_complete`` without a timeout, run no callback at all
+  (timers, subscriptions, services) and ignore SIGTERM. ``spin_once`` with a timeout runs them,
+  and returns at SIGINT/SIGTERM: :func:`spin` calls it in a loop.
+- A subscription whose callback takes the message info, ``callback(msg, info)``, fails with
+  ``SystemError: null argument to internal routine`` at every sample. The stack's inputs are
+  uav_mpc_ros.guarded waitables, which take their own samples with their info (the
+  recorder's too, uav_mpc_bringup.recorder); the nodes' other subscriptions take the message
+  alone.
+- An exception raised from a callback is logged FATAL before it propagates. A node that ends
+  normally calls :func:`finish` instead of raising.
+"""
+
+from __future__ import annotations
+
+import threading
+import weakref
+from typing import Callable
+
+#: spin_once's timeout (s): how long a turn may wait for an event. Events and shutdown end a
+#: turn at once; the timeout only avoids the blocking call that runs no callback (above).
+TURN_TIMEOUT_S = 3600.0
+
+_finished: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # node -> finish text
+
+
+def finish(node, text: str) -> None:
+    """End :func:`spin` of ``node`` normally once the running callback returns (it returns
+    ``text``)."""
+    _finished[node] = text
+
+
+def spin(node) -> str:
+    """Run ``node``'s callbacks on an EventsExecutor until a callback calls :func:`finish`, or
+    the context shuts down (SIGINT, SIGTERM), as ``rclpy.spin`` would.
+
+    Returns:
+        The text given to :func:`finish`.
+
+    Raises:
+        ExternalShutdownException: the context was shut down (KeyboardInterrupt at SIGINT,
+            from rclpy's handler); whatever a callback raised.
+    """
+    from rclpy.experimental import EventsExecutor
+
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    while node not in _finished:
+        executor.spin_once(timeout_sec=TURN_TIMEOUT_S)
+    return _finished.pop(node)
+
+
+def spin_in_thread(node, name: str) -> Callable[[], None]:
+    """Run ``node``'s callbacks on an EventsExecutor in a daemon thread ``name``, while the
+    calling thread goes on (the launcher's recorder).
+
+    Returns:
+        A function that stops the thread (after the callback running, if any) and joins it.
+    """
+    from rclpy.experimental import EventsExecutor
+    from rclpy.task import Future
+
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    stop = Future()
+
+    def run() -> None:
+        while not stop.done():
+            executor.spin_until_future_complete(stop, timeout_sec=TURN_TIMEOUT_S)
+
+    thread = threading.Thread(target=run, name=name, daemon=True)
+    thread.start()
+
+    def stop_and_join() -> None:
+        stop.set_result(True)
+        thread.join()
+
+    return stop_and_join
