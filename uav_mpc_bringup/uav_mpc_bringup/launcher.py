@@ -46,7 +46,8 @@ from typing import Callable
 from uav_mpc.outputs import write_outputs
 from uav_mpc.scenario import Scenario
 from uav_mpc.simulation import true_enemy_rows
-from uav_mpc_ros import interfaces as ifc, spinning
+from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros import spinning
 
 from . import security
 

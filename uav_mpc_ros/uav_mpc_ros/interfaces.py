@@ -399,9 +399,10 @@ def without_event_handlers(node) -> None:
     peer): waitables the default executor visits at every wake-up. A node of the stack has 10-20
     endpoints and wakes several times per lockstep step; these visits were the largest part of
     the default executor's overhead (measured before the stack moved to the events executor,
-    uav_mpc_ros.spinning, which serves a waitable only when it has an event). The stack's inputs (uav_mpc_ros.guarded) never had them; a peer with
-    an incompatible QoS is still reported by its own side (``ros2 topic echo`` warns). Call it
-    once the node has made its endpoints; endpoints made later keep theirs.
+    uav_mpc_ros.spinning, which serves a waitable only when it has an event). The stack's
+    inputs (uav_mpc_ros.guarded) never had them; a peer with an incompatible QoS is still
+    reported by its own side (``ros2 topic echo`` warns). Call it once the node has made its
+    endpoints; endpoints made later keep theirs.
     """
     for endpoint in (*node.publishers, *node.subscriptions):
         for handler in endpoint.event_handlers:
