@@ -6,6 +6,8 @@ thread, so that a spin that runs no callback (rclpy 7.1.5's own ``EventsExecutor
 fails the test instead of hanging it.
 """
 
+import gc
+import signal
 import threading
 import time
 
@@ -16,6 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from uav_mpc_ros.guarded import GuardedSubscription, destroy_guarded
+from uav_mpc_ros.interfaces import run_node
 from uav_mpc_ros.spinning import finish, spin
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -93,3 +96,26 @@ def test_spin_ends_as_rclpy_spin_does_when_the_context_shuts_down(ros_env):
     finally:
         node.destroy_node()
         node.context.try_shutdown()
+
+
+def test_a_node_run_by_run_node_keeps_its_start_up_out_of_full_collections(ros_env):
+    frozen: list[int] = []
+
+    def factory():
+        node = rclpy.create_node("freezer")
+
+        def tick():
+            frozen.append(gc.get_freeze_count())
+            finish(node, "frozen counted")
+
+        node.create_timer(0.05, tick)
+        return node
+
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        assert run_node(factory, argv=["freezer"]) == 0
+    finally:
+        gc.unfreeze()
+        for s, h in handlers.items():  # run_node ignores both as it stops
+            signal.signal(s, h)
+    assert frozen and frozen[0] > 10_000  # modules, rclpy, the node: all of start-up

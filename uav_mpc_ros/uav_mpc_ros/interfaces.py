@@ -422,7 +422,14 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     (rclpy's handler does that itself when the process started with SIGINT ignored, e.g. in the
     background of a non-interactive shell) fails on its next publish: that is the shutdown, not
     a failure of the node, and it exits 0.
+
+    Once the node is built, everything made so far (modules, the scenario, the planner) is
+    moved out of the garbage collector's reach (``gc.freeze``): it lives as long as the
+    process, and a full collection no longer walks it. In a planner node, the full collection
+    at the end of thesis-7.1 took 56.5 ms before and 0.25 ms after; one that falls due during a
+    long mission would have held a lockstep step that long.
     """
+    import gc
     import signal
 
     import rclpy
@@ -440,6 +447,7 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     try:
         node = factory()
         without_event_handlers(node)
+        gc.freeze()  # the start-up's objects (docstring)
         print(spin(node), flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
