@@ -2,11 +2,12 @@
 
 Real DDS in the test process: a node on :func:`spin` with a steady timer and a guarded
 subscription (the stack's kind of input) from a publisher in another context. spin() runs in a
-thread, so that a spin that runs no callback (rclpy 7.1.5's own ``EventsExecutor.spin()``)
-fails the test instead of hanging it.
+thread, bounded by WAIT_S. With rclpy 7.1.5's own ``EventsExecutor.spin()`` in its place the
+first test does not pass: the run hangs (that spin ignores the shutdown and cannot be stopped).
 """
 
 import gc
+import os
 import signal
 import threading
 import time
@@ -18,7 +19,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from uav_mpc_ros.guarded import GuardedSubscription, destroy_guarded
-from uav_mpc_ros.interfaces import run_node
+from uav_mpc_ros.interfaces import DDS_PROFILE_ENV, run_node
 from uav_mpc_ros.spinning import finish, spin
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -112,10 +113,15 @@ def test_a_node_run_by_run_node_keeps_its_start_up_out_of_full_collections(ros_e
         return node
 
     handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    profile = os.environ.get(DDS_PROFILE_ENV)
     try:
         assert run_node(factory, argv=["freezer"]) == 0
-    finally:
+    finally:  # what run_node does to its process, undone for the tests after this one
         gc.unfreeze()
-        for s, h in handlers.items():  # run_node ignores both as it stops
+        for s, h in handlers.items():  # ignored as it stops
             signal.signal(s, h)
+        if profile is None:  # the stack's DDS profile, set for its children
+            os.environ.pop(DDS_PROFILE_ENV, None)
+        else:
+            os.environ[DDS_PROFILE_ENV] = profile
     assert frozen and frozen[0] > 10_000  # modules, rclpy, the node: all of start-up

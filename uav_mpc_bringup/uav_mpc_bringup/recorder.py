@@ -229,6 +229,7 @@ class Recorder:
         )
         name = ifc.stack_name(topic, self.namespace)
         listener = self.listeners.get(name)
+        stack = name in PUBLISHERS  # a stack topic
 
         def write(data: bytes, info) -> None:
             # publish_time: when the publisher sent it (DDS source timestamp, this machine's
@@ -238,12 +239,12 @@ class Recorder:
                                     publish_time=info["source_timestamp"])
             self.dirty = True
             self.last_write = time.monotonic()
-            if topic in self.stack:
+            if stack:
                 self.count_gap(topic, info["publisher_gid"], info["publication_sequence_number"])
             if listener is not None:
                 listener(data)
 
-        if name in PUBLISHERS:  # a stack topic: only its node's messages (uav_mpc_ros.guarded)
+        if stack:  # only its node's messages are written (uav_mpc_ros.guarded)
             self.stack.add(topic)
         # a waitable, not a subscription with a callback(msg, info) (uav_mpc_ros.spinning)
         self.subscriptions[topic] = GuardedSubscription(

@@ -5,8 +5,9 @@ the enemy node and the recorder beside them. rclpy's default SingleThreadedExecu
 its wait set in Python at every wake-up, the largest part of a node's CPU per step (README,
 Performance). The EventsExecutor of ``rclpy.experimental`` (C++, rclpy >= 7) reacts to each
 event as it comes instead. Measured (``uav-mpc launch scenarios/thesis-7.1.yaml --mode minmax``,
-lockstep, 322 steps, idle machine, within one hour): ``real_time_factor`` 11.9x, 13.1x, 15.8x
-with the default executor in the four nodes, 20.0x, 18.3x, 17.8x with this one.
+lockstep, 322 steps, idle machine, 8 runs of each in turn, README Performance): median
+``real_time_factor`` 16.8x with the default executor, 17.9x with this one; fix-to-command p99
+median 15.1 -> 12.2 ms; the recorder's CPU over a mission 2.3 -> 1.2-1.6 s.
 
 rclpy 7.1.5's EventsExecutor (the Jazzy wheels) has three faults, each shown with a minimal
 node of nothing of ours, and each avoided here:
@@ -36,6 +37,15 @@ TURN_TIMEOUT_S = 3600.0
 _finished: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # node -> finish text
 
 
+def _executor(node):
+    """An EventsExecutor on ``node``'s context, serving ``node``."""
+    from rclpy.experimental import EventsExecutor
+
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    return executor
+
+
 def finish(node, text: str) -> None:
     """End :func:`spin` of ``node`` normally once the running callback returns (it returns
     ``text``)."""
@@ -53,10 +63,7 @@ def spin(node) -> str:
         ExternalShutdownException: the context was shut down (KeyboardInterrupt at SIGINT,
             from rclpy's handler); whatever a callback raised.
     """
-    from rclpy.experimental import EventsExecutor
-
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
+    executor = _executor(node)
     while node not in _finished:
         executor.spin_once(timeout_sec=TURN_TIMEOUT_S)
     return _finished.pop(node)
@@ -69,11 +76,9 @@ def spin_in_thread(node, name: str) -> Callable[[], None]:
     Returns:
         A function that stops the thread (after the callback running, if any) and joins it.
     """
-    from rclpy.experimental import EventsExecutor
     from rclpy.task import Future
 
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
+    executor = _executor(node)
     stop = Future()
 
     def run() -> None:
