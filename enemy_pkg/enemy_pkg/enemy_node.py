@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Point, Vector3
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
@@ -44,6 +43,7 @@ class EnemyNode(Node):
         )
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
+        self.picture = EnemyArray(enemies=[EnemyState() for _ in self.defences.platforms])
         self.markers = _markers(self.defences.platforms)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
         Guard(self, diagnostics, "enemy").subscribe(Odometry, ifc.ODOM, self.on_odom)
@@ -62,27 +62,24 @@ class EnemyNode(Node):
             # Stamps are whole nanoseconds: a gap of one sample period is exactly dt.
             self.defences.step(last_p, self.dt if abs(dt - self.dt) < 1e-6 else dt)
         self.last = (stamp, p)
-        self.pub.publish(
-            EnemyArray(
-                header=ifc.header(stamp), enemies=[_state(e) for e in self.defences.platforms]
-            )
-        )
         platforms = self.defences.platforms
+        self.pub.publish(_picture(self.picture, stamp, platforms))
         self.pub_markers.publish(MarkerArray(markers=_update(self.markers, stamp, platforms)))
 
 
-def _state(p: Platform) -> EnemyState:
-    return EnemyState(
-        id=p.id,
-        position=Point(x=float(p.position[0]), y=float(p.position[1])),
-        velocity=Vector3(x=float(p.velocity[0]), y=float(p.velocity[1])),
-        range=p.range,
-        buffer=p.config.buffer,
-        layer=p.config.layer,
-        active=bool(p.active),
-        mobile=p.mobile,
-        reach_speed=float(p.reach_speed),
-    )
+def _picture(msg: EnemyArray, stamp: int, platforms: list[Platform]) -> EnemyArray:
+    """``msg`` set to the platforms at ``stamp``, one EnemyState each, in order.
+
+    The states are reused from step to step, as the markers are (_update).
+    """
+    msg.header = ifc.header(stamp)
+    for e, p in zip(msg.enemies, platforms):
+        e.id, e.layer, e.mobile = p.id, p.config.layer, bool(p.mobile)
+        e.buffer, e.range = float(p.config.buffer), float(p.range)
+        e.position.x, e.position.y = float(p.position[0]), float(p.position[1])
+        e.velocity.x, e.velocity.y = float(p.velocity[0]), float(p.velocity[1])
+        e.active, e.reach_speed = bool(p.active), float(p.reach_speed)
+    return msg
 
 
 def _markers(platforms: list[Platform]) -> list[Marker]:

@@ -73,6 +73,7 @@ class EstimatorNode(Node):
             int, np.ndarray
         ] = {}  # stamp -> command (2,) m/s^2 applied from that stamp
         self.pub = self.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
+        self.msg = Odometry(child_frame_id=ifc.FRAME)  # the estimate, reused (publish)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
         self.guard = Guard(self, diagnostics, "estimator")
         self.inputs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
@@ -189,24 +190,30 @@ class EstimatorNode(Node):
             self.publish()
 
     def publish(self) -> None:
-        x, P = self.filter.x, self.filter.P
-        msg = Odometry(header=ifc.header(self.stamp), child_frame_id=ifc.FRAME)
-        msg.pose.pose.position.x, msg.pose.pose.position.y = float(x[0]), float(x[1])
-        if np.hypot(x[2], x[3]) > 0:  # heading of the estimated velocity, for display only
-            msg.pose.pose.orientation = ifc.yaw_quaternion(math.atan2(x[3], x[2]))
-        else:
-            msg.pose.pose.orientation.w = 1.0
-        msg.twist.twist.linear.x, msg.twist.twist.linear.y = float(x[2]), float(x[3])
-        msg.pose.covariance = _cov6(P[0:2, 0:2])
-        msg.twist.covariance = _cov6(P[2:4, 2:4])
+        """The current estimate on /uav/estimate (the message is reused from step to step)."""
+        x, P = self.filter.x.tolist(), self.filter.P
+        msg = self.msg
+        msg.header = ifc.header(self.stamp)
+        pose, twist = msg.pose, msg.twist
+        pose.pose.position.x, pose.pose.position.y = x[0], x[1]
+        # heading of the estimated velocity, for display only
+        yaw = math.atan2(x[3], x[2]) if math.hypot(x[2], x[3]) > 0 else 0.0
+        pose.pose.orientation = ifc.yaw_quaternion(yaw)
+        twist.twist.linear.x, twist.twist.linear.y = x[2], x[3]
+        _set_covariances(msg, P)
         self.pub.publish(msg)
 
 
-def _cov6(block: np.ndarray) -> np.ndarray:
-    """A 2x2 (x, y) covariance block inside the row-major 6x6 of geometry_msgs *WithCovariance."""
-    c = np.zeros((6, 6))
-    c[:2, :2] = block
-    return c.ravel()
+#: Row-major indices of the (x, y) block in the 6x6 covariance of geometry_msgs *WithCovariance.
+XY_OF_6X6 = [0, 1, 6, 7]
+
+
+def _set_covariances(msg: Odometry, P: np.ndarray) -> None:
+    """Set the (x, y) corners of ``msg``'s pose and twist covariances (row-major 6x6, in place)
+    to the position and velocity blocks of the estimate's covariance ``P`` (4, 4) or larger,
+    [p, v] first (m^2, (m/s)^2)."""
+    msg.pose.covariance[XY_OF_6X6] = P[0:2, 0:2].ravel()
+    msg.twist.covariance[XY_OF_6X6] = P[2:4, 2:4].ravel()
 
 
 def main() -> None:

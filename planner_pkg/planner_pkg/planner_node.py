@@ -185,6 +185,7 @@ class PlannerNode(Node):
         self.pub_path = pub(PathMsg, ifc.PATH)
         self.path = PathMsg()  # reused from step to step (_path)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
+        self.marker_array = _marker_array()  # reused from step to step (markers)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
         self.goals = GoalServer(self, self.goal_check, self.set_goal, s.target.radius)
@@ -418,7 +419,7 @@ class PlannerNode(Node):
         self.steps += 1
         dt = self.planner.setup.dt
         self.pub_path.publish(_path(self.path, h, plan.path, dt))
-        self.pub_markers.publish(MarkerArray(markers=self.markers(stamp, plan)))
+        self.pub_markers.publish(self.markers(stamp, plan))
         if (mode, plan.status) != self.reported and not stale:
             self.reported = (mode, plan.status)
             level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
@@ -431,26 +432,38 @@ class PlannerNode(Node):
             )
             self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
 
-    def markers(self, stamp: int, plan: Plan) -> list[Marker]:
-        line = Marker(
-            header=ifc.header(stamp),
-            ns="path",
-            id=0,
-            type=Marker.LINE_STRIP,
-            action=Marker.ADD,
-            points=[Point(x=float(p[0]), y=float(p[1])) for p in plan.path],
-        )
-        line.pose.orientation.w = 1.0
-        line.scale.x = 8.0
-        line.color.g = line.color.a = 1.0
-        target = Marker(
-            header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD
-        )
-        target.pose = _pose(self.planner.setup.target)
+    def markers(self, stamp: int, plan: Plan) -> MarkerArray:
+        """The predicted path as a line and the target as a disc, at ``stamp`` (reused from step
+        to step, as the path is: _path)."""
+        line, target = self.marker_array.markers
+        line.header = target.header = ifc.header(stamp)
+        _points(line.points, plan.path)
+        target.pose.position.x, target.pose.position.y = self.planner.setup.target.tolist()
         target.scale.x = target.scale.y = 2 * self.goal_radius
-        target.scale.z = 1.0
-        target.color.b = target.color.a = 1.0
-        return [line, target]
+        return self.marker_array
+
+
+def _marker_array() -> MarkerArray:
+    """The planner's markers: a green line (the path) and a blue disc (the target)."""
+    line = Marker(ns="path", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
+    line.pose.orientation.w = 1.0
+    line.scale.x = 8.0
+    line.color.g = line.color.a = 1.0
+    target = Marker(ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD)
+    target.pose.orientation.w = 1.0
+    target.scale.z = 1.0
+    target.color.b = target.color.a = 1.0
+    return MarkerArray(markers=[line, target])
+
+
+def _points(points: list, path: np.ndarray) -> None:
+    """Set the list of geometry_msgs/Point ``points`` to the (n, 2) m ``path`` (z = 0), in
+    place: as many points as the path has, the existing ones reused."""
+    while len(points) < len(path):
+        points.append(Point())
+    del points[len(path):]
+    for q, p in zip(points, path.tolist()):
+        q.x, q.y = p[0], p[1]
 
 
 def _covariance(msg: Odometry) -> np.ndarray:
@@ -474,27 +487,21 @@ def _path(msg: PathMsg, header, path: np.ndarray, dt: float) -> PathMsg:
     """``msg`` set to the predicted ``path`` (N, 2) m, pose i stamped header + (i + 1) dt.
 
     The poses are reused from step to step (publish serialises the message at once), as many
-    as the path has: building N PoseStamped afresh each step was the node's largest
-    message cost.
+    as the path has, and set in place: building N PoseStamped afresh each step was the node's
+    largest message cost.
     """
     stamp = ifc.stamp_ns(header.stamp)
     while len(msg.poses) < len(path):
-        msg.poses.append(PoseStamped(pose=_pose((0.0, 0.0))))
+        pose = PoseStamped(header=ifc.header(0))
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
     del msg.poses[len(path):]
     msg.header = header
-    for i, (pose, p) in enumerate(zip(msg.poses, path)):
-        pose.header = ifc.header(stamp + ifc.step_ns(i + 1, dt))
-        pose.pose.position.x, pose.pose.position.y = float(p[0]), float(p[1])
+    for i, (pose, p) in enumerate(zip(msg.poses, path.tolist())):
+        t = pose.header.stamp
+        t.sec, t.nanosec = divmod(stamp + ifc.step_ns(i + 1, dt), 1_000_000_000)
+        pose.pose.position.x, pose.pose.position.y = p[0], p[1]
     return msg
-
-
-def _pose(p):
-    from geometry_msgs.msg import Pose
-
-    pose = Pose()
-    pose.position = Point(x=float(p[0]), y=float(p[1]))
-    pose.orientation.w = 1.0
-    return pose
 
 
 def main() -> None:

@@ -46,6 +46,8 @@ def test_without_commands_the_sim_flies_on_the_safe_command_says_so_and_ends_the
             lambda: mission[-1].state != MissionStatus.RUNNING, 30, f"the end\n{sim.tail()}"
         )
         probe.spin_until(lambda: len(reports) >= 5, 5, "the diagnostics")
+        # its own topic: the last command flown may arrive after the final status
+        probe.spin_until(lambda: len(applied) >= 6, 5, "the commands flown")
     finally:
         stop_nodes([sim])
     assert mission[-1].state == MissionStatus.TIMEOUT and mission[-1].step == 6
@@ -96,12 +98,12 @@ def test_the_planner_reads_the_estimators_covariance_blocks_into_its_state_covar
     import numpy as np
     from nav_msgs.msg import Odometry
 
-    from planner_pkg.estimator_node import _cov6
+    from planner_pkg.estimator_node import _set_covariances
     from planner_pkg.planner_node import _covariance
 
     P = np.arange(36.0).reshape(6, 6)
     msg = Odometry()
-    msg.pose.covariance, msg.twist.covariance = _cov6(P[0:2, 0:2]), _cov6(P[2:4, 2:4])
+    _set_covariances(msg, P)
     expected = np.zeros((6, 6))
     expected[0:2, 0:2], expected[2:4, 2:4] = P[0:2, 0:2], P[2:4, 2:4]
     assert np.array_equal(_covariance(msg), expected)

@@ -1,20 +1,21 @@
 """Messages the nodes reuse from step to step say what freshly built ones would (no DDS graph).
 
-The planner's path and the enemy node's markers are filled in place each step instead of being
-built afresh (uav_mpc_ros: the nodes' per-step message cost); nodes have their QoS event
-handlers removed (uav_mpc_ros.interfaces.without_event_handlers).
+The planner's path and markers, the enemy node's picture and markers are filled in place each
+step instead of being built afresh (uav_mpc_ros: the nodes' per-step message cost); nodes have
+their QoS event handlers removed (uav_mpc_ros.interfaces.without_event_handlers).
 """
 
 import numpy as np
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point, Pose, PoseStamped, Vector3
 from nav_msgs.msg import Path as PathMsg
 from rclpy.event_handler import EventHandler
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
+from uav_mpc_msgs.msg import EnemyArray, EnemyState
 
-from enemy_pkg.enemy_node import ACTIVE_RGBA, IDLE_RGBA, _markers, _update
-from planner_pkg.planner_node import _path, _pose
+from enemy_pkg.enemy_node import ACTIVE_RGBA, IDLE_RGBA, _markers, _picture, _update
+from planner_pkg.planner_node import _path, _points
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
@@ -24,10 +25,24 @@ from .conftest import SCENARIOS
 DT = 0.2
 
 
+def fresh_pose(p) -> Pose:
+    pose = Pose(position=Point(x=float(p[0]), y=float(p[1])))
+    pose.orientation.w = 1.0
+    return pose
+
+
 def fresh_path(stamp: int, path: np.ndarray) -> PathMsg:
-    poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, DT)), pose=_pose(p))
+    poses = [PoseStamped(header=ifc.header(stamp + ifc.step_ns(i + 1, DT)), pose=fresh_pose(p))
              for i, p in enumerate(path)]
     return PathMsg(header=ifc.header(stamp), poses=poses)
+
+
+def fresh_picture(stamp: int, platforms) -> EnemyArray:
+    return EnemyArray(header=ifc.header(stamp), enemies=[EnemyState(
+        id=p.id, position=Point(x=float(p.position[0]), y=float(p.position[1])),
+        velocity=Vector3(x=float(p.velocity[0]), y=float(p.velocity[1])), range=float(p.range),
+        buffer=float(p.config.buffer), layer=p.config.layer, active=bool(p.active),
+        mobile=bool(p.mobile), reach_speed=float(p.reach_speed)) for p in platforms])
 
 
 def test_a_reused_path_serialises_exactly_like_a_fresh_one_as_the_horizon_grows_and_shrinks():
@@ -38,6 +53,31 @@ def test_a_reused_path_serialises_exactly_like_a_fresh_one_as_the_horizon_grows_
         path = rng.uniform(-500, 500, (n, 2))
         assert serialize_message(_path(msg, ifc.header(stamp), path, DT)) == serialize_message(
             fresh_path(stamp, path))
+
+
+def test_reused_path_points_are_the_path_as_it_grows_and_shrinks():
+    rng = np.random.default_rng(2)
+    points: list = []
+    for n in (20, 20, 30, 10, 0, 5):
+        path = rng.uniform(-500, 500, (n, 2))
+        _points(points, path)
+        assert points == [Point(x=float(x), y=float(y)) for x, y in path]
+
+
+def test_a_reused_enemy_picture_serialises_exactly_like_a_fresh_one_along_a_flight():
+    s = load_scenario(SCENARIOS / "thesis-7.1.yaml")
+    defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
+    msg = EnemyArray(enemies=[EnemyState() for _ in defences.platforms])
+    uav = s.uav.position.copy()
+    seen = set()
+    for k in range(40):
+        stamp = ifc.step_ns(k, DT)
+        assert serialize_message(_picture(msg, stamp, defences.platforms)) == serialize_message(
+            fresh_picture(stamp, defences.platforms))
+        seen |= {bool(p.active) for p in defences.platforms}
+        defences.step(uav, DT)
+        uav += (s.target.position - uav) * 0.05  # towards the target, through the layers
+    assert seen == {False, True}, "the flight should activate a layer"
 
 
 def test_reused_enemy_markers_show_each_step_the_platforms_positions_ranges_and_activity():

@@ -18,8 +18,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Quaternion
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
 
 from uav_mpc.clock import step_ns  # noqa: F401  (part of the contract: the stamp of step k)
 from uav_mpc.rules import POSITIVE
@@ -179,21 +182,15 @@ def stamp_ns(stamp) -> int:
 
 def to_stamp(ns: int):
     """Integer nanoseconds as a builtin_interfaces/Time."""
-    from builtin_interfaces.msg import Time
-
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def header(ns: int):
-    from std_msgs.msg import Header
-
     return Header(stamp=to_stamp(ns), frame_id=FRAME)
 
 
 def yaw_quaternion(yaw: float):
     """A rotation by ``yaw`` (rad) about +z as a geometry_msgs/Quaternion."""
-    from geometry_msgs.msg import Quaternion
-
     return Quaternion(z=math.sin(yaw / 2), w=math.cos(yaw / 2))
 
 
