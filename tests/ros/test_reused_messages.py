@@ -2,7 +2,8 @@
 
 The planner's path and markers, the enemy node's picture and markers are filled in place each
 step instead of being built afresh (uav_mpc_ros: the nodes' per-step message cost); nodes have
-their QoS event handlers removed (uav_mpc_ros.interfaces.without_event_handlers).
+their QoS event handlers removed (uav_mpc_ros.interfaces.without_event_handlers); the launcher
+reads the stamps it follows from the bytes (uav_mpc_ros.interfaces.header_stamp_ns).
 """
 
 import numpy as np
@@ -118,3 +119,22 @@ def test_a_node_without_event_handlers_keeps_its_endpoints_and_is_destroyed_clea
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
+
+
+def test_the_launcher_reads_a_header_stamp_from_the_bytes_as_deserialising_would():
+    import struct
+
+    import pytest
+    from geometry_msgs.msg import PointStamped
+    from nav_msgs.msg import Odometry
+    from uav_mpc_msgs.msg import MissionStatus
+
+    for ns in (0, 1_500_000_000, -2_000_000_001, (2**31 - 1) * 10**9 + 999_999_999):
+        for cls in (Odometry, EnemyArray, MissionStatus, PointStamped):
+            msg = cls(header=ifc.header(ns))
+            msg.header.frame_id = "a frame name of some length"
+            assert ifc.header_stamp_ns(serialize_message(msg)) == ns
+    assert ifc.header_stamp_ns(b"\x00\x00\x00\x00" + struct.pack(">iI", -3, 7)) == -3 * 10**9 + 7
+    for bad in (b"\x00\x01\x00\x00\x01", b"\x00\x07\x00\x00" + bytes(8)):  # short; XCDR2
+        with pytest.raises(ValueError):
+            ifc.header_stamp_ns(bad)

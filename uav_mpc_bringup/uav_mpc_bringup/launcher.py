@@ -226,15 +226,14 @@ class MissionWatch:
 
         from .recorder import message_class
 
-        def follow(topic):
-            cls = message_class(ifc.TOPICS[topic])
+        status_class = message_class(ifc.TOPICS[ifc.MISSION])
 
+        def follow(topic):
             def on_message(data: bytes) -> None:
-                msg = deserialize_message(data, cls)
-                stamp = ifc.stamp_ns(msg.header.stamp)
+                stamp = ifc.header_stamp_ns(data)  # the status alone is read whole
                 self.latest[topic] = max(stamp, self.latest.get(topic, stamp))
                 if topic == ifc.MISSION:
-                    self.status = msg
+                    self.status = msg = deserialize_message(data, status_class)
                     if msg.state != msg.RUNNING:
                         self.end_stamp = stamp
             return on_message

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -173,6 +174,24 @@ def stack_name(topic: str, namespace: str = "/") -> str | None:
 
 
 # --- time ----------------------------------------------------------------------------------
+
+
+def header_stamp_ns(cdr: bytes) -> int:
+    """The header stamp (ns) of a serialised message whose first field is a std_msgs/Header,
+    read from its bytes without deserialising the message.
+
+    CDR (XCDR1, what rmw serialises ROS messages as): a 4-byte encapsulation header, its second
+    byte 1 for little-endian and 0 for big-endian, then the data, which starts with the
+    stamp's int32 sec and uint32 nanosec. Deserialising an Odometry took 105 us and an
+    EnemyArray of 7 platforms 135 us, warm, for the launcher's watch that needs only this.
+
+    Raises:
+        ValueError: fewer than 12 bytes, or an encapsulation other than plain CDR.
+    """
+    if len(cdr) < 12 or cdr[0] != 0 or cdr[1] not in (0, 1):
+        raise ValueError("not a CDR message with a header")
+    sec, nanosec = struct.unpack_from("<iI" if cdr[1] else ">iI", cdr, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def stamp_ns(stamp) -> int:
