@@ -1,15 +1,14 @@
 """The simulator node ``/sim``: the true UAV (uav_mpc.plant) and the noise, sample by sample.
 
 Each sample step k (mission time t_k = k dt, stamp t_k on every message of the step) it
-publishes the true state on ``/uav/odom``, the noisy position fix on ``/uav/position`` (from
-k = 1: the fix taken after the step, as in uav_mpc.simulation), ``/mission/status`` (RUNNING, or
-REACHED_TARGET / TIMEOUT when the mission ends at t_k) and ``/clock`` (lockstep mode). Then it
-waits for the acceleration command stamped t_k on ``/uav/accel_cmd``, flies command +
-disturbance for dt, draws the next fix and publishes step k + 1, with the command applied
-from t_k on ``/uav/accel_applied`` (after the state, before the fix) and the drawn disturbance
-on ``/sim/disturbance`` (last). The step rules (t_k, the end of the mission, the disturbance
-gate) are the core's uav_mpc.clock.MissionClock, the same the headless
-uav_mpc.simulation.simulate uses.
+publishes ``/clock`` (lockstep mode), the true state on ``/uav/odom``, the noisy position fix
+on ``/uav/position`` (from k = 1: the fix taken after the step, as in uav_mpc.simulation) and
+``/mission/status`` (RUNNING, or REACHED_TARGET / TIMEOUT when the mission ends at t_k). Then it
+waits for the acceleration command stamped t_k on ``/uav/accel_cmd`` and advances:
+it publishes the applied command on ``/uav/accel_applied`` and the drawn disturbance on
+``/sim/disturbance``, flies command + disturbance for dt, draws the next fix and publishes step
+k + 1. The step rules (t_k, the end of the mission, the disturbance gate) are the core's
+uav_mpc.clock.MissionClock, the same the headless uav_mpc.simulation.simulate uses.
 
 Time modes (parameter ``realtime``):
 - lockstep (default): the sim advances as soon as the command for the current step arrives,
@@ -275,27 +274,22 @@ class SimNode(Node):
 
     def advance(self, u: np.ndarray, late: bool) -> None:
         """Fly step k -> k + 1 with command u (2,) m/s^2 plus the disturbance; publish k + 1."""
-        flown = (self.stamp(), u, self.clock.gate(self.noise.disturbance()))
+        stamp = self.stamp()
+        w = self.clock.gate(self.noise.disturbance())
+        self.pub_applied.publish(_accel(stamp, u))
+        self.pub_disturbance.publish(_accel(stamp, w))
         if late or self.silent:
             self.report(late, u)
-        self.plant.step(u + flown[2], self.dt)
+        self.plant.step(u + w, self.dt)
         self.k += 1
-        self.publish_step(self.plant.position + self.noise.measurement(), flown)
+        self.publish_step(self.plant.position + self.noise.measurement())
 
-    def publish_step(self, fix: np.ndarray | None, flown: tuple | None = None) -> None:
-        """Publish step k: the true state, the command flown from t_{k-1} (``flown``: its stamp,
-        the command u and the disturbance w, (2,) m/s^2 each), the fix and the mission status,
-        then /clock and the disturbance.
-
-        The order is the step's chain: the enemy node waits for the state, the estimator for
-        the command and the fix, the planner for those and the status; /clock (lockstep) and
-        the disturbance (for the recording) wake the other nodes only after that.
-        """
+    def publish_step(self, fix: np.ndarray | None) -> None:
         stamp = self.stamp()
         t = self.clock.time(self.k)
+        if not self.realtime:
+            self.pub_clock.publish(ClockMsg(clock=ifc.to_stamp(stamp)))
         self.pub_odom.publish(self.odometry(stamp))
-        if flown is not None:
-            self.pub_applied.publish(_accel(flown[0], flown[1]))
         if fix is not None:
             self.pub_fix.publish(PointStamped(header=ifc.header(stamp), point=_point(fix)))
         text = self.clock.end(self.k, self.plant.position) or ""
@@ -305,10 +299,6 @@ class SimNode(Node):
                 header=ifc.header(stamp), state=state, time_s=t, step=self.k, message=text
             )
         )
-        if not self.realtime:
-            self.pub_clock.publish(ClockMsg(clock=ifc.to_stamp(stamp)))
-        if flown is not None:
-            self.pub_disturbance.publish(_accel(flown[0], flown[2]))
         if state != MissionStatus.RUNNING:
             self.ended = True
             self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
