@@ -433,14 +433,22 @@ class PlannerNode(Node):
             self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
 
     def markers(self, stamp: int, plan: Plan) -> MarkerArray:
-        """The predicted path as a line and the target as a disc, at ``stamp`` (reused from step
-        to step, as the path is: _path)."""
-        line, target = self.marker_array.markers
-        line.header = target.header = ifc.header(stamp)
-        _points(line.points, plan.path)
-        target.pose.position.x, target.pose.position.y = self.planner.setup.target.tolist()
-        target.scale.x = target.scale.y = 2 * self.goal_radius
-        return self.marker_array
+        """The predicted path as a line and the target as a disc, at ``stamp``."""
+        return _path_markers(self.marker_array, stamp, plan.path, self.planner.setup.target,
+                             self.goal_radius)
+
+
+def _path_markers(msg: MarkerArray, stamp: int, path: np.ndarray, target: np.ndarray,
+                  radius: float) -> MarkerArray:
+    """``msg`` (from _marker_array) set to the ``path`` (N, 2) m as a line and the ``target``
+    (2,) m as a disc of ``radius`` m, at ``stamp``; reused from step to step, as the path is
+    (_path)."""
+    line, disc = msg.markers
+    line.header = disc.header = ifc.header(stamp)
+    _points(line.points, path)
+    disc.pose.position.x, disc.pose.position.y = (float(c) for c in target)
+    disc.scale.x = disc.scale.y = 2 * float(radius)
+    return msg
 
 
 def _marker_array() -> MarkerArray:

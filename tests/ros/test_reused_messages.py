@@ -14,9 +14,10 @@ from rclpy.event_handler import EventHandler
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
+from visualization_msgs.msg import Marker, MarkerArray
 
 from enemy_pkg.enemy_node import ACTIVE_RGBA, IDLE_RGBA, _markers, _picture, _update
-from planner_pkg.planner_node import _path, _points
+from planner_pkg.planner_node import _marker_array, _path, _path_markers, _points
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
@@ -63,6 +64,30 @@ def test_reused_path_points_are_the_path_as_it_grows_and_shrinks():
         path = rng.uniform(-500, 500, (n, 2))
         _points(points, path)
         assert points == [Point(x=float(x), y=float(y)) for x, y in path]
+
+
+def fresh_planner_markers(stamp: int, path: np.ndarray, target, radius: float) -> MarkerArray:
+    line = Marker(header=ifc.header(stamp), ns="path", id=0, type=Marker.LINE_STRIP,
+                  action=Marker.ADD, points=[Point(x=float(x), y=float(y)) for x, y in path])
+    line.pose.orientation.w = 1.0
+    line.scale.x = 8.0
+    line.color.g = line.color.a = 1.0
+    disc = Marker(header=ifc.header(stamp), ns="target", id=0, type=Marker.CYLINDER,
+                  action=Marker.ADD, pose=fresh_pose(target))
+    disc.scale.x = disc.scale.y = 2 * radius
+    disc.scale.z = 1.0
+    disc.color.b = disc.color.a = 1.0
+    return MarkerArray(markers=[line, disc])
+
+
+def test_reused_planner_markers_serialise_like_fresh_ones_as_the_path_and_the_goal_change():
+    rng = np.random.default_rng(3)
+    msg = _marker_array()
+    for k, n in enumerate((20, 30, 10, 0, 5)):
+        stamp, path = ifc.step_ns(k, DT), rng.uniform(-500, 500, (n, 2))
+        target, radius = rng.uniform(-500, 500, 2), float(rng.uniform(10, 60))
+        assert serialize_message(_path_markers(msg, stamp, path, target, radius)) == (
+            serialize_message(fresh_planner_markers(stamp, path, target, radius)))
 
 
 def test_a_reused_enemy_picture_serialises_exactly_like_a_fresh_one_along_a_flight():
