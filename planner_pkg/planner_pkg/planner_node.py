@@ -507,7 +507,7 @@ def _path(msg: PathMsg, header, path: np.ndarray, dt: float) -> PathMsg:
     msg.header = header
     for i, (pose, p) in enumerate(zip(msg.poses, path.tolist())):
         t = pose.header.stamp
-        t.sec, t.nanosec = divmod(stamp + ifc.step_ns(i + 1, dt), 1_000_000_000)
+        t.sec, t.nanosec = ifc.sec_nanosec(stamp + ifc.step_ns(i + 1, dt))
         pose.pose.position.x, pose.pose.position.y = p[0], p[1]
     return msg
 

@@ -176,6 +176,9 @@ def stack_name(topic: str, namespace: str = "/") -> str | None:
 # --- time ----------------------------------------------------------------------------------
 
 
+NS_PER_S = 1_000_000_000
+
+
 def header_stamp_ns(cdr: bytes) -> int:
     """The header stamp (ns) of a serialised message whose first field is a std_msgs/Header,
     read from its bytes without deserialising the message.
@@ -188,20 +191,29 @@ def header_stamp_ns(cdr: bytes) -> int:
     Raises:
         ValueError: fewer than 12 bytes, or an encapsulation other than plain CDR.
     """
-    if len(cdr) < 12 or cdr[0] != 0 or cdr[1] not in (0, 1):
-        raise ValueError("not a CDR message with a header")
+    if len(cdr) < 12:
+        raise ValueError(f"{len(cdr)} bytes: too short for a CDR message with a header (12)")
+    if cdr[0] != 0 or cdr[1] not in (0, 1):
+        raise ValueError(f"encapsulation {cdr[:2].hex()}: not plain CDR (0000 or 0001)")
     sec, nanosec = struct.unpack_from("<iI" if cdr[1] else ">iI", cdr, 4)
-    return sec * 1_000_000_000 + nanosec
+    return sec * NS_PER_S + nanosec
 
 
 def stamp_ns(stamp) -> int:
     """A builtin_interfaces/Time as integer nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
 
 
 def to_stamp(ns: int):
     """Integer nanoseconds as a builtin_interfaces/Time."""
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec, nanosec = sec_nanosec(ns)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def sec_nanosec(ns: int) -> tuple[int, int]:
+    """Integer nanoseconds as the (sec, nanosec) of a builtin_interfaces/Time, nanosec in
+    [0, 1e9)."""
+    return divmod(ns, NS_PER_S)
 
 
 def header(ns: int):
