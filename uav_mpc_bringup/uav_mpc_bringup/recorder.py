@@ -123,7 +123,9 @@ class Recorder:
     """Records into ``path``; ``metadata`` (str -> str) goes into an MCAP metadata record ``name``.
 
     ``listeners`` maps a topic to a function called with each raw message after it is written
-    (the launcher watches the mission this way).
+    (the launcher watches the mission this way). A listener that raises loses neither that
+    message nor the recording: the error is logged (the first of each topic) and counted
+    (:meth:`listener_errors`), and the recorder goes on.
     """
 
     def __init__(
@@ -152,6 +154,7 @@ class Recorder:
         self.last_write = time.monotonic()
         self.sequence: dict[tuple[str, bytes], int] = {}  # (topic, publisher GID): last number
         self.gaps: dict[str, int] = {}
+        self.listener_faults: dict[str, int] = {}  # by topic: listener calls that raised
         for topic, typename in ifc.TOPICS.items():
             qos = ifc.qos_of(topic)
             self.subscribe(
@@ -242,7 +245,7 @@ class Recorder:
             if stack:
                 self.count_gap(topic, info["publisher_gid"], info["publication_sequence_number"])
             if listener is not None:
-                listener(data)
+                self.call_listener(listener, topic, data)
 
         if stack:  # only its node's messages are written (uav_mpc_ros.guarded)
             self.stack.add(topic)
@@ -250,6 +253,25 @@ class Recorder:
         self.subscriptions[topic] = GuardedSubscription(
             self.node, cls, topic, qos, write, PUBLISHERS.get(name, (ANY,)), RECORDER_LIMITS,
             raw=True)
+
+    def call_listener(self, listener: Callable[[bytes], None], topic: str, data: bytes) -> None:
+        """Give ``data`` (written already) to ``listener``; what it raises is logged and counted.
+
+        The recorder's callbacks run on its executor's thread: an exception let through would
+        end that thread, and with it the recording, mid-mission.
+        """
+        try:
+            listener(data)
+        except Exception as exc:  # any fault of a listener: the recording goes on
+            faults = self.listener_faults[topic] = self.listener_faults.get(topic, 0) + 1
+            if faults == 1:
+                self.node.get_logger().error(
+                    f"the listener of {topic} raised {exc!r} on a recorded message; "
+                    "the recording goes on (further errors of this topic are counted)")
+
+    def listener_errors(self) -> dict[str, int]:
+        """Listener calls that raised, by topic (the message itself was recorded)."""
+        return dict(self.listener_faults)
 
     def count_gap(self, topic: str, gid: bytes, number: int) -> None:
         """Count the samples of publisher ``gid`` on ``topic`` before ``number`` never received."""
