@@ -12,13 +12,14 @@ from uav_mpc.layouts import KINDS, draw_layout, draw_layouts, write_layouts
 from uav_mpc.scenario import load_scenario, scenario_dict
 
 LAYOUTS = {kind: draw_layouts(40, 11, kind) for kind in ("moderate", "dense")}
+LAYOUTS["field"] = draw_layouts(8, 11, "field")
 
 
 def outer(e):
     return e.range + e.buffer
 
 
-@pytest.mark.parametrize("kind", ["moderate", "dense"])
+@pytest.mark.parametrize("kind", ["moderate", "dense", "field"])
 def test_every_layout_has_the_corridors_of_its_kind_between_ranges_and_around_start_and_target(
     kind,
 ):
@@ -100,6 +101,17 @@ def test_a_shipped_scenario_survives_the_round_trip(tmp_path):
 
 def test_an_unknown_kind_is_rejected_with_the_choices():
     with pytest.raises(
-        ValueError, match="kind: expected one of moderate, dense, mixed, got 'crowded'"
+        ValueError, match="kind: expected one of moderate, dense, field, mixed, got 'crowded'"
     ):
         draw_layout(np.random.default_rng(0), "crowded")
+
+
+def test_a_field_is_a_large_threat_picture_across_a_long_track_that_mixed_never_draws():
+    for s in LAYOUTS["field"]:
+        speeds = [e.speed_max for e in s.enemies if e.speed_max > 0]
+        assert 40 <= len(s.enemies) <= 100 and 2 <= len(speeds) <= 6
+        assert all(10 <= v <= 25 for v in speeds)
+        assert 12000 <= np.linalg.norm(s.uav.position - s.target.position) <= 16000
+        assert s.max_time == 600.0 and s.source == "uav_mpc.layouts, kind field"
+    assert max(len(s.enemies) for s in LAYOUTS["field"]) > 70
+    assert "uav_mpc.layouts, kind field" not in {s.source for s in draw_layouts(40, 11, "mixed")}

@@ -4,7 +4,7 @@ the way out when pursuers close in."""
 import numpy as np
 import pytest
 
-from uav_mpc.assumptions import ROUTE_CLEARANCE_M, ROUTE_LOOKAHEAD_S
+from uav_mpc.assumptions import ROUTE_CLEARANCE_M, ROUTE_LOOKAHEAD_S, ROUTE_MAX_DISCS
 from uav_mpc.mission import summarise
 from uav_mpc.planners.route import (
     DASH,
@@ -132,3 +132,43 @@ def test_the_route_passes_the_head_on_platform_the_target_alone_stalls_in_front_
     routed = summarise(simulate(s, route="graph"))
     assert routed["reached_target"] and routed["violation_steps"] == 0
     assert routed["min_clearance_m"] > 0.0 and routed["time_s"] < 0.2 * s.max_time
+
+
+def field(count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (count, 2) m and radii (count,) m of a field of platforms across a 20 km track."""
+    rng = np.random.default_rng(seed)
+    centres = np.column_stack([rng.uniform(1000, 19000, count), rng.uniform(-3000, 3000, count)])
+    return centres, rng.uniform(150, 400, count)
+
+
+def test_a_field_of_200_platforms_is_routed_over_at_most_ROUTE_MAX_DISCS_graphs_of_as_many(
+        monkeypatch):
+    import uav_mpc.planners.route as route
+
+    graphs = []
+
+    def counted(p, target, centres, radii, sides):
+        graphs.append(len(centres))
+        return visibility(p, target, centres, radii, sides)
+
+    visibility = route.visibility_route
+    monkeypatch.setattr(route, "visibility_route", counted)
+    centres, radii = field(200)
+    start, target = np.array([0.0, 0.0]), np.array([20000.0, 0.0])
+    path = shortest_route(start, target, centres, radii)
+    assert path is not None and 0 < len(graphs) <= ROUTE_MAX_DISCS
+    assert max(graphs) == ROUTE_MAX_DISCS  # more discs are in the way than a graph takes
+    # the path keeps out of the nearest of the discs in the way (the first graph's are those)
+    in_way = np.flatnonzero([segment_clearance(np.vstack([start, target]), c) < r
+                             for c, r in zip(centres, radii)])
+    nearest = in_way[np.argmin(np.hypot(*(centres[in_way] - start).T) - radii[in_way])]
+    assert segment_clearance(path, centres[nearest]) >= radii[nearest] - 1e-6
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_with_at_most_ROUTE_MAX_DISCS_platforms_the_route_is_the_one_searched_over_all(seed):
+    centres, radii = field(ROUTE_MAX_DISCS, seed)
+    start, target = np.array([0.0, 0.0]), np.array([20000.0, 0.0])
+    capped = shortest_route(start, target, centres, radii)
+    every = shortest_route(start, target, centres, radii, max_discs=len(centres) + 1000)
+    assert (capped is None and every is None) or np.array_equal(capped, every)

@@ -14,8 +14,11 @@ corridor, and the start and the target lie at least one corridor outside every r
 buffer), so the discs are disjoint and an open path of that width joins start and target.
 Kinds: ``moderate`` (corridors >= 250 m, pursuers <= 25 m/s), ``dense`` (corridors >= 120 m,
 pursuers <= 35 m/s, platforms packed against each other) and ``mixed`` (each layout one of the
-two, drawn). :func:`draw_layouts` is deterministic per seed, and layout i does not depend on how
-many are drawn.
+two, drawn); ``field``, a large threat picture: 40-100 platforms (2-6 pursuing at <= 25 m/s)
+with corridors >= 150 m within 25 degrees of a 12-16 km track, 600 s to fly it (not drawn by
+``mixed``).
+:func:`draw_layouts` is deterministic per seed, and layout i does not depend on how many are
+drawn.
 """
 
 from __future__ import annotations
@@ -27,47 +30,58 @@ import numpy as np
 
 from .scenario import Scenario, parse_scenario, write_scenario
 
+UAV_SPEED_MAX = 60.0  # m/s (pursuers fly 10-35 m/s against the UAV's 60 m/s)
+UAV_START_SPEED = 20.0  # m/s towards the target, as thesis-7.1
+UAV_ACCEL_MAX = 20.0  # m/s^2 per axis, as thesis-7.1
+START_DISTANCE = (2500.0, 3500.0)  # m, start to target
+PLATFORMS = (4, 9)  # inclusive
+MAX_TIME = 300.0  # s: about five times the straight flight at full speed
+SECTOR_DEG = 75.0  # platforms within this angle of the target-to-start bearing
+
 
 @dataclass(frozen=True)
 class LayoutKind:
-    """How crowded a layout is. Distances m, speeds m/s."""
+    """How crowded a layout is. Distances m, speeds m/s, times s."""
 
     corridor: float  # least open gap between two ranges+buffers, and around start and target
     pursuer_speed_max: float  # fastest pursuer
     packed: float  # probability that a platform is placed next to one already drawn
     packed_gap: float  # that platform's gap is drawn in [corridor, corridor + packed_gap]
+    platforms: tuple[int, int] = PLATFORMS  # inclusive
+    start_distance: tuple[float, float] = START_DISTANCE  # start to target
+    max_time: float = MAX_TIME
+    sector_deg: float = SECTOR_DEG  # half-angle (deg) about the target-to-start bearing
 
 
-#: The two kinds of layout: corridor width (m) and pursuer speed limits (m/s).
+#: The kinds of layout: corridor width (m), pursuer speed limits (m/s), how many platforms over
+#: how long a track.
 KINDS = {
     "moderate": LayoutKind(corridor=250.0, pursuer_speed_max=25.0, packed=0.3, packed_gap=250.0),
     "dense": LayoutKind(corridor=120.0, pursuer_speed_max=35.0, packed=0.7, packed_gap=120.0),
+    "field": LayoutKind(corridor=150.0, pursuer_speed_max=25.0, packed=0.3, packed_gap=200.0,
+                        platforms=(40, 100), start_distance=(12000.0, 16000.0), max_time=600.0,
+                        sector_deg=25.0),
 }
+#: The kinds ``mixed`` draws from, one per layout.
+MIXED = ("moderate", "dense")
 LAYOUT_KINDS = (*KINDS, "mixed")
 
-UAV_SPEED_MAX = 60.0  # m/s (pursuers fly 10-35 m/s against the UAV's 60 m/s)
-UAV_START_SPEED = 20.0  # m/s towards the target, as thesis-7.1
-UAV_ACCEL_MAX = 20.0  # m/s^2 per axis, as thesis-7.1
-START_DISTANCE = (2500.0, 3500.0)  # m, start to target
 LAYER_FRACTIONS = ((0.75, 0.9), (0.45, 0.6), (0.15, 0.3))  # layer radius / start distance
 RANGES = (150.0, 400.0)  # m
 BUFFERS = (0.0, 25.0)  # m
-PLATFORMS = (4, 9)  # inclusive
 PURSUERS = (2, 6)  # inclusive
 PURSUER_SPEED_MIN = 10.0  # m/s
-SECTOR_DEG = 75.0  # platforms within this angle of the target-to-start bearing
 DTS = (0.2, 0.5)  # s
 HORIZONS = (8, 20)  # inclusive
 DEFLECTIONS_DEG = (0.0, 30.0)
 PROCESS_STD_MAX, PROCESS_BOUND, GPS_STD_MAX = 2.0, 3.0, 3.0  # m/s^2, m/s^2, m
-MAX_TIME = 300.0  # s: about five times the straight flight at full speed
 PLACEMENT_TRIES = 10_000
 
 
 def draw_layout(
     rng: np.random.Generator, kind: str = "moderate", name: str = "layout"
 ) -> Scenario:
-    """One random solvable layout of ``kind`` (moderate | dense | mixed), drawn from ``rng``.
+    """One random solvable layout of ``kind`` (:data:`LAYOUT_KINDS`), drawn from ``rng``.
 
     Raises
     ------
@@ -76,15 +90,15 @@ def draw_layout(
     """
     if kind not in LAYOUT_KINDS:
         raise ValueError(f"kind: expected one of {', '.join(LAYOUT_KINDS)}, got {kind!r}")
-    drawn = str(rng.choice(list(KINDS))) if kind == "mixed" else kind
+    drawn = str(rng.choice(list(MIXED))) if kind == "mixed" else kind
     k = KINDS[drawn]
     target = np.round(rng.uniform(2000.0, 4000.0, 2), 1)
-    distance = rng.uniform(*START_DISTANCE)
+    distance = rng.uniform(*k.start_distance)
     bearing = rng.uniform(-np.pi, np.pi)  # from the target to the start
     start = np.round(target + distance * np.array([np.cos(bearing), np.sin(bearing)]), 1)
     heading = (target - start) / np.linalg.norm(target - start)
     layers = [round(float(rng.uniform(*f)) * distance, 1) for f in LAYER_FRACTIONS]
-    n = int(rng.integers(PLATFORMS[0], PLATFORMS[1] + 1))
+    n = int(rng.integers(k.platforms[0], k.platforms[1] + 1))
     pursuers = int(rng.integers(PURSUERS[0], min(PURSUERS[1], n) + 1))
     discs = _place_platforms(rng, k, n, target, start, bearing, distance)
     enemies = []
@@ -133,7 +147,7 @@ def draw_layout(
             measurement_std=round(float(rng.uniform(0.0, GPS_STD_MAX)), 2),
         ),
         seed=int(rng.integers(0, 2**31)),
-        max_time=MAX_TIME,
+        max_time=k.max_time,
     )
     return parse_scenario(data, name)
 
@@ -165,7 +179,7 @@ def _place_platforms(
             centre = c + (r + b + gap + outer) * np.array([np.cos(a), np.sin(a)])
         else:
             rho = rng.uniform(0.1, 0.85) * distance
-            a = bearing + np.radians(rng.uniform(-SECTOR_DEG, SECTOR_DEG))
+            a = bearing + np.radians(rng.uniform(-k.sector_deg, k.sector_deg))
             centre = target + rho * np.array([np.cos(a), np.sin(a)])
         centre = np.round(centre, 1)
         clear = min(np.linalg.norm(centre - target), np.linalg.norm(centre - start)) - outer

@@ -40,7 +40,8 @@ def register(sub) -> None:
         choices=LAYOUT_KINDS,
         default="mixed",
         help="moderate (corridors >= 250 m, pursuers <= 25 m/s), dense (>= 120 m, <= 35 m/s), "
-        "or mixed: each layout one of the two (default: mixed)",
+        "field (40-100 platforms, >= 150 m, <= 25 m/s, across 12-16 km), or mixed: each "
+        "layout moderate or dense (default: mixed)",
     )
     p.add_argument(
         "--modes",

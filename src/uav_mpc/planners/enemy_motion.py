@@ -45,20 +45,19 @@ def predict_platforms(
     # a static or dormant one stays
     centres = np.broadcast_to(positions[:, None, :], (*batch, len(positions), N, 2)).copy()
     chasing = np.flatnonzero(vmax > 0)
-    if len(chasing):  # all pursuers (and paths) at once, the N steps in sequence, x and y apart
-        cx = np.broadcast_to(positions[chasing, 0], (*batch, len(chasing)))
-        cy = np.broadcast_to(positions[chasing, 1], (*batch, len(chasing)))
+    if len(chasing):  # all pursuers (and paths) at once, the N steps in sequence, x and y stacked
+        n = len(chasing)
+        c = np.broadcast_to(positions[chasing].T, (*batch, 2, n))  # (..., 2, nC)
         vm, gain = vmax[chasing], np.asarray(gains, float)[chasing]
-        xs, ys = [], []
+        at = np.moveaxis(path, -2, 0)[..., None]  # (N, ..., 2, 1): the UAV at the start of step k
+        out = np.empty((N, *batch, 2, n))
         for k in range(N):
-            px, py = path[..., k, 0, None], path[..., k, 1, None]
-            vx, vy = gain * (px - cx), gain * (py - cy)
+            v = gain * (at[k] - c)
             # v_e saturated at vm, with speed |v_e| as the defences integrate it (np.hypot)
-            scale = np.minimum(vm / np.maximum(np.hypot(vx, vy), 1e-12), 1.0)
-            cx, cy = cx + dt * vx * scale, cy + dt * vy * scale
-            xs.append(cx)
-            ys.append(cy)
-        centres[..., chasing, :, :] = np.stack([np.stack(xs, axis=-1), np.stack(ys, axis=-1)], axis=-1)
+            scale = np.minimum(vm / np.maximum(np.hypot(v[..., 0, :], v[..., 1, :]), 1e-12), 1.0)
+            c = out[k] = c + dt * v * scale[..., None, :]
+        b = len(batch)  # out (N, ..., 2, nC) -> (..., nC, N, 2)
+        centres[..., chasing, :, :] = out.transpose(*range(1, b + 1), b + 2, 0, b + 1)
     return centres, reach_margins(threat_speeds, dt, N)
 
 

@@ -46,6 +46,7 @@ from ..assumptions import (
     ROUTE_FLEE_LOOK_S,
     ROUTE_INFLATION_SCALES,
     ROUTE_LOOKAHEAD_S,
+    ROUTE_MAX_DISCS,
     ROUTE_PASS_TIME_S,
     ROUTE_REACH_TIME_S,
     ROUTE_REPLAN_S,
@@ -155,7 +156,8 @@ def _symmetric_graph(i: np.ndarray, j: np.ndarray, w: np.ndarray, n: int) -> csr
 
 
 def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
-                   radii: np.ndarray, sides: int = ROUTE_SIDES) -> np.ndarray | None:
+                   radii: np.ndarray, sides: int = ROUTE_SIDES,
+                   max_discs: int = ROUTE_MAX_DISCS) -> np.ndarray | None:
     """The shortest polyline (K, 2) m from ``p`` to ``target`` outside every disc, or None.
 
     The graph (:func:`visibility_route`) is built over the discs the path meets only: first
@@ -163,17 +165,32 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     clear of all of them. Adding a disc only takes paths away, so the first clear path is the
     shortest around all of them, and no path around some of the discs means none around all.
     The graph over n discs costs O(n^3) (200 ms with 100 platforms); this one, the cube of the
-    discs in the way.
+    discs in the way, and of at most ``max_discs`` of them: when more are in the way, those
+    nearest ``p`` (least clearance) are kept, and the path returned is clear of those (a
+    cost-only route, searched again every ROUTE_REPLAN_S; the far ones are seen once nearer).
+    Each search adds at least one disc, so there are at most ``max_discs`` graphs.
     """
-    met = _blocked(p[None], target[None], centres, radii)[0]
+    clearance = np.hypot(*(centres - p).T) - radii
+    met = _nearest(_blocked(p[None], target[None], centres, radii)[0], clearance, max_discs)
     while True:
         path = visibility_route(p, target, centres[met], radii[met], sides)
         if path is None:
             return None
         crossed = _blocked(path[:-1], path[1:], centres, radii).any(axis=0) & ~met
-        if not crossed.any():
+        room = max_discs - int(met.sum())
+        if not crossed.any() or room <= 0:
             return path
-        met |= crossed
+        met |= _nearest(crossed, clearance, room)
+
+
+def _nearest(chosen: np.ndarray, clearance: np.ndarray, count: int) -> np.ndarray:
+    """The ``count`` entries of the mask ``chosen`` (n,) of least ``clearance`` (n,) m, as a mask."""
+    if chosen.sum() <= count:
+        return chosen
+    index = np.flatnonzero(chosen)
+    keep = np.zeros_like(chosen)
+    keep[index[np.argsort(clearance[index], kind="stable")[:count]]] = True
+    return keep
 
 
 def visibility_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
