@@ -165,6 +165,27 @@ def test_a_field_of_200_platforms_is_routed_over_at_most_ROUTE_MAX_DISCS_graphs_
     assert segment_clearance(path, centres[nearest]) >= radii[nearest] - 1e-6
 
 
+@pytest.mark.parametrize("seed", range(10))
+def test_a_capped_route_crosses_only_discs_farther_than_every_disc_it_was_searched_around(
+        monkeypatch, seed):
+    import uav_mpc.planners.route as route
+
+    graphs = []
+
+    def kept(p, target, centres, radii, sides):
+        graphs.append((centres, radii))
+        return visibility(p, target, centres, radii, sides)
+
+    visibility = route.visibility_route
+    monkeypatch.setattr(route, "visibility_route", kept)
+    centres, radii = field(200, seed)
+    start, target = np.array([0.0, 0.0]), np.array([20000.0, 0.0])
+    path = shortest_route(start, target, centres, radii)
+    clearance = lambda c, r: np.hypot(*(c - start).T) - r  # noqa: E731
+    crossed = [segment_clearance(path, c) < r - 1e-6 for c, r in zip(centres, radii)]
+    assert np.min(clearance(centres[crossed], radii[crossed])) >= np.max(clearance(*graphs[-1]))
+
+
 @pytest.mark.parametrize("seed", range(20))
 def test_with_at_most_ROUTE_MAX_DISCS_platforms_the_route_is_the_one_searched_over_all(seed):
     centres, radii = field(ROUTE_MAX_DISCS, seed)

@@ -169,7 +169,8 @@ ROUTE_SIDES = 8
 #: with 24, on the 2-core machine of 23 December), and a field of 100 platforms across the
 #: track took up to 0.9 s a search, 200 platforms 8 s. Beyond it the search keeps the discs
 #: nearest the UAV (a route clear of those), the others are seen at a later search, once
-#: nearer. 10: a layout of at most 10 platforms is routed exactly as without the cap.
+#: nearer. 10: a layout of at most 10 platforms is routed exactly as without the cap; 16 took
+#: the p99 step of two field flights to 14 ms (10: 4-5 ms, the same clearance within 2 m).
 ROUTE_MAX_DISCS = 10
 #: The goal is this far along the route (s at speed_max, 300 m at 60 m/s): beyond the 90 m the
 #: UAV needs to brake from full speed, so it rounds the route's corners at speed.

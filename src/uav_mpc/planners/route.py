@@ -165,22 +165,28 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
     clear of all of them. Adding a disc only takes paths away, so the first clear path is the
     shortest around all of them, and no path around some of the discs means none around all.
     The graph over n discs costs O(n^3) (200 ms with 100 platforms); this one, the cube of the
-    discs in the way, and of at most ``max_discs`` of them: when more are in the way, those
-    nearest ``p`` (least clearance) are kept, and the path returned is clear of those (a
-    cost-only route, searched again every ROUTE_REPLAN_S; the far ones are seen once nearer).
-    Each search adds at least one disc, so there are at most ``max_discs`` graphs.
+    discs in the way, and of at most ``max_discs`` of them: when more have been in the way,
+    the graph keeps those nearest ``p`` (least clearance) of all seen so far, and the search
+    ends when every disc newly in the way is farther than those, or after ``max_discs``
+    graphs; the path is then clear of the nearest discs in the way, not of the far ones (a
+    cost-only route, searched again every ROUTE_REPLAN_S: the far ones count once nearer).
     """
     clearance = np.hypot(*(centres - p).T) - radii
-    met = _nearest(_blocked(p[None], target[None], centres, radii)[0], clearance, max_discs)
-    while True:
+    seen = _blocked(p[None], target[None], centres, radii)[0]
+    met = _nearest(seen, clearance, max_discs)
+    for _ in range(max_discs):
         path = visibility_route(p, target, centres[met], radii[met], sides)
         if path is None:
             return None
-        crossed = _blocked(path[:-1], path[1:], centres, radii).any(axis=0) & ~met
-        room = max_discs - int(met.sum())
-        if not crossed.any() or room <= 0:
+        crossed = _blocked(path[:-1], path[1:], centres, radii).any(axis=0) & ~seen
+        if not crossed.any():
             return path
-        met |= _nearest(crossed, clearance, room)
+        seen = seen | crossed
+        kept = _nearest(seen, clearance, max_discs)
+        if np.array_equal(kept, met):  # every disc newly in the way is farther than those kept
+            return path
+        met = kept
+    return path
 
 
 def _nearest(chosen: np.ndarray, clearance: np.ndarray, count: int) -> np.ndarray:
