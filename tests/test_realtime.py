@@ -18,6 +18,7 @@ import pytest
 
 from uav_mpc.bench import record_states
 from uav_mpc.cli import main
+from uav_mpc.collector import long_lived_frozen
 from uav_mpc.mission import summarise
 from uav_mpc.planners import EnemyObservation, NominalPlanner, PlannerSetup, make_planner
 from uav_mpc.planners.screening import reach_distances, reachable_speed_rows
@@ -273,6 +274,34 @@ def test_no_garbage_collection_starts_inside_a_planning_step(mission, mode):
     assert starts["inside"] == 0
     assert starts["outside"] >= len(states)  # they do start, once the step is over
     assert gc.isenabled()
+
+
+def test_what_is_alive_when_a_mission_starts_is_out_of_every_collection_during_it(mission):
+    """simulate freezes what survives a collection at its start (collector.long_lived_frozen):
+    a full collection during the mission walks the objects made since, not the process's."""
+    s, _ = mission
+    long_lived = [[i] for i in range(50_000)]  # tracked objects alive before the mission
+    planner = make_planner("nominal", PlannerSetup.from_scenario(s))
+    frozen = []
+    plan = planner.plan
+
+    def counted(*args, **kwargs):
+        frozen.append(gc.get_freeze_count())
+        return plan(*args, **kwargs)
+
+    planner.plan = counted
+    simulate(s, planner=planner)
+    assert len(frozen) > 100 and min(frozen) >= len(long_lived)
+    assert gc.get_freeze_count() == 0  # and within its reach again after it
+
+
+def test_a_mission_inside_a_frozen_block_leaves_the_outer_freeze_in_place():
+    with long_lived_frozen():  # as the bench around its replays
+        outer = gc.get_freeze_count()
+        with long_lived_frozen():  # as simulate inside it
+            pass
+        assert outer > 0 and gc.get_freeze_count() == outer
+    assert gc.get_freeze_count() == 0
 
 
 def _in_plan(frame) -> bool:

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from .baselines import CvxpyFresh, CvxpyLoops
+from .collector import long_lived_frozen
 from .layouts import draw_layouts
 from .planners import EnemyObservation, PlannerSetup, make_planner
 from .rules import MODES as _PLANNERS
@@ -282,6 +283,10 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
               progress=print) -> dict[Block, Runs]:
     """Every mode at every horizon for every block, BLAS single-threaded.
 
+    What exists when it starts (the recorded flights, the imports) is out of the garbage
+    collector's reach meanwhile (:func:`.collector.long_lived_frozen`): a full collection of it
+    took 38-55 ms, and one that fell due during a step ran inside its timing.
+
     The slow references and the baselines run only at the smallest platform count of a source
     (their ratios are about the method, not the threat picture). ``progress`` gets one line per run.
     """
@@ -289,7 +294,7 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
     for source, P in blocks:
         first[source] = min(first.get(source, P), P)
     out: dict[Block, Runs] = {}
-    with blas_threads(1):
+    with blas_threads(1), long_lived_frozen():  # the recorded states: out of every collection
         for (source, P), sets in blocks.items():
             runs = out[source, P] = {}
             for N in horizons:

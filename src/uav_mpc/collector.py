@@ -10,6 +10,13 @@ the automatic collector off for a block; ``MpcPlanner.plan`` runs in it (:func:`
 a collection that falls due during a step runs at the first allocation after it, between
 steps. The planner node holds it over the step and its publishing, so the command goes out
 first.
+
+A collection that falls due still walks every tracked object of the process, between steps
+or, in a caller's timing, right after one: in ``uav-mpc bench`` (about 90,000 objects: numpy,
+cvxpy, the recorded flights) a full collection took 38-55 ms and landed in the step time of
+one minmax state in two runs of four. :func:`long_lived_frozen` leaves out of every collection
+what is alive when a mission (``simulate``) or a bench starts, as the ROS nodes do for their
+start-up (``uav_mpc_ros.interfaces.run_node``).
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import gc
 from typing import Callable, Iterator, TypeVar
 
 F = TypeVar("F", bound=Callable)
+_frozen_depth = 0  # nesting of long_lived_frozen blocks: the outermost freezes and unfreezes
 
 
 @contextlib.contextmanager
@@ -45,3 +53,26 @@ def paused(step: F) -> F:
         with collector_paused():
             return step(*args, **kwargs)
     return without_collection  # type: ignore[return-value]
+
+
+@contextlib.contextmanager
+def long_lived_frozen() -> Iterator[None]:
+    """Context manager: what is alive on entry is out of the collector's reach inside the block.
+
+    On entry of the outermost block, one full collection (the garbage so far), then
+    ``gc.freeze()``: the survivors (modules, the scenario, the planner) move to the permanent
+    generation, which no collection walks; a collection inside the block visits the objects
+    made since. On exit ``gc.unfreeze()``, so that a long-lived process (``stress --jobs 1``
+    flies many missions) still collects what a finished mission left in cycles.
+    """
+    global _frozen_depth
+    if _frozen_depth == 0:
+        gc.collect()
+        gc.freeze()
+    _frozen_depth += 1
+    try:
+        yield
+    finally:
+        _frozen_depth -= 1
+        if _frozen_depth == 0:
+            gc.unfreeze()

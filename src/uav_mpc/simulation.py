@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .clock import REACHED_TARGET, MissionClock
+from .collector import long_lived_frozen
 from .enemies import DefenceSystem
 from .estimator import StateEstimator
 from .initial import initial_heading, initial_state
@@ -99,8 +100,9 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     budget_ms = None if setup is None else 1e3 * setup.budget_s
     log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=budget_ms)
     unsafe = False  # some step had no plan that kept out
-    # The planner's BLAS limit held over the mission: each step then finds it set (threads.py).
-    with blas_threads(None if setup is None else setup.blas_threads):
+    # The planner's BLAS limit held over the mission (each step then finds it set, threads.py),
+    # and what exists before it out of the collector's reach (collector.long_lived_frozen).
+    with blas_threads(None if setup is None else setup.blas_threads), long_lived_frozen():
         for k in range(clock.steps + 1):
             t = clock.time(k)
             p = plant.position
