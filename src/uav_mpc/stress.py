@@ -7,7 +7,8 @@
 - ``stress.csv``: one row per (layout, mode) with ``STRESS_COLUMNS``, sorted by layout and mode;
 - ``stress.png``: clearance per run and violation rate per kind and mode;
 - ``layouts/<layout>.yaml`` (written first, by the command): every layout as a scenario file,
-  so that ``uav-mpc simulate DIR/layouts/<layout>.yaml --mode M --seed SEED`` re-flies a row.
+  so that ``uav-mpc simulate DIR/layouts/<layout>.yaml --mode M --seed SEED --out OUT``
+  re-flies a row.
 """
 
 from __future__ import annotations

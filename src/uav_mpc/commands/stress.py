@@ -29,7 +29,7 @@ def register(sub) -> None:
         "DIR/layouts/<layout>.yaml, fly each with every mode on the layout's noise "
         "seed on Dask, and write DIR/stress.csv (one row per layout and mode) and "
         "DIR/stress.png. Any row re-flies with `uav-mpc simulate "
-        "DIR/layouts/<layout>.yaml --mode M --seed SEED`.",
+        "DIR/layouts/<layout>.yaml --mode M --seed SEED --out OUT`.",
     )
     p.add_argument("--layouts", type=positive_int, required=True, help="number of layouts, K")
     p.add_argument(
