@@ -304,6 +304,18 @@ def test_a_mission_inside_a_frozen_block_leaves_the_outer_freeze_in_place():
     assert gc.get_freeze_count() == 0
 
 
+def test_a_mission_leaves_frozen_what_its_caller_had_frozen():
+    keep = [[i] for i in range(1000)]  # noqa: F841  (alive, as a node's start-up)
+    gc.freeze()  # as run_node does
+    try:
+        before = gc.get_freeze_count()
+        with long_lived_frozen():  # as simulate inside such a process
+            pass
+        assert gc.get_freeze_count() >= before > 0
+    finally:
+        gc.unfreeze()
+
+
 def _in_plan(frame) -> bool:
     """Whether ``frame`` runs inside the body of MpcPlanner.plan."""
     while frame is not None:

@@ -28,6 +28,7 @@ from typing import Callable, Iterator, TypeVar
 
 F = TypeVar("F", bound=Callable)
 _frozen_depth = 0  # nesting of long_lived_frozen blocks: the outermost freezes and unfreezes
+_unfreeze_at_exit = True  # whether the outermost block found nothing frozen before it
 
 
 @contextlib.contextmanager
@@ -63,10 +64,13 @@ def long_lived_frozen() -> Iterator[None]:
     ``gc.freeze()``: the survivors (modules, the scenario, the planner) move to the permanent
     generation, which no collection walks; a collection inside the block visits the objects
     made since. On exit ``gc.unfreeze()``, so that a long-lived process (``stress --jobs 1``
-    flies many missions) still collects what a finished mission left in cycles.
+    flies many missions) still collects what a finished mission left in cycles; unless
+    something had frozen objects before the block (a ROS node's start-up, a user's program):
+    ``gc.unfreeze`` would release theirs too, so the block's stay frozen with them.
     """
-    global _frozen_depth
+    global _frozen_depth, _unfreeze_at_exit
     if _frozen_depth == 0:
+        _unfreeze_at_exit = gc.get_freeze_count() == 0
         gc.collect()
         gc.freeze()
     _frozen_depth += 1
@@ -74,5 +78,5 @@ def long_lived_frozen() -> Iterator[None]:
         yield
     finally:
         _frozen_depth -= 1
-        if _frozen_depth == 0:
+        if _frozen_depth == 0 and _unfreeze_at_exit:
             gc.unfreeze()
