@@ -186,10 +186,31 @@ def test_a_capped_route_crosses_only_discs_farther_than_every_disc_it_was_search
     assert np.min(clearance(centres[crossed], radii[crossed])) >= np.max(clearance(*graphs[-1]))
 
 
-@pytest.mark.parametrize("seed", range(20))
-def test_with_at_most_ROUTE_MAX_DISCS_platforms_the_route_is_the_one_searched_over_all(seed):
-    centres, radii = field(ROUTE_MAX_DISCS, seed)
+def test_with_at_most_ROUTE_MAX_DISCS_platforms_the_route_is_the_one_searched_over_all(
+        monkeypatch):
+    import uav_mpc.planners.route as route
+
+    graphs = []
+
+    def counted(p, target, centres, radii, sides):
+        graphs.append(len(centres))
+        return visibility(p, target, centres, radii, sides)
+
+    visibility = route.visibility_route
+    monkeypatch.setattr(route, "visibility_route", counted)
     start, target = np.array([0.0, 0.0]), np.array([20000.0, 0.0])
-    capped = shortest_route(start, target, centres, radii)
-    every = shortest_route(start, target, centres, radii, max_discs=len(centres) + 1000)
-    assert (capped is None and every is None) or np.array_equal(capped, every)
+    for seed in range(20):  # platforms across the track, most of them in the way
+        rng = np.random.default_rng(seed)
+        centres = np.column_stack([np.linspace(1500, 18500, ROUTE_MAX_DISCS),
+                                   rng.uniform(-300, 300, ROUTE_MAX_DISCS)])
+        radii = rng.uniform(150, 400, ROUTE_MAX_DISCS)
+        capped = shortest_route(start, target, centres, radii)
+        every = shortest_route(start, target, centres, radii, max_discs=len(centres) + 1000)
+        assert (capped is None and every is None) or np.array_equal(capped, every)
+    assert max(graphs) == ROUTE_MAX_DISCS  # the capped searches did reach the cap
+
+
+def test_a_route_search_needs_room_for_one_disc():
+    with pytest.raises(ValueError, match="max_discs"):
+        shortest_route(np.zeros(2), np.array([1000.0, 0.0]), np.zeros((0, 2)), np.zeros(0),
+                       max_discs=0)

@@ -24,11 +24,13 @@ from __future__ import annotations
 import contextlib
 import functools
 import gc
+import threading
 from typing import Callable, Iterator, TypeVar
 
 F = TypeVar("F", bound=Callable)
 _frozen_depth = 0  # nesting of long_lived_frozen blocks: the outermost freezes and unfreezes
 _unfreeze_at_exit = True  # whether the outermost block found nothing frozen before it
+_frozen_lock = threading.Lock()  # missions flown in threads of one process enter and leave apart
 
 
 @contextlib.contextmanager
@@ -66,17 +68,21 @@ def long_lived_frozen() -> Iterator[None]:
     made since. On exit ``gc.unfreeze()``, so that a long-lived process (``stress --jobs 1``
     flies many missions) still collects what a finished mission left in cycles; unless
     something had frozen objects before the block (a ROS node's start-up, a user's program):
-    ``gc.unfreeze`` would release theirs too, so the block's stay frozen with them.
+    ``gc.unfreeze`` would release theirs too, so the block's stay frozen with them (and
+    cycles among them are never collected). Blocks in several threads count as one (a lock):
+    the first to enter freezes, the last to leave unfreezes.
     """
     global _frozen_depth, _unfreeze_at_exit
-    if _frozen_depth == 0:
-        _unfreeze_at_exit = gc.get_freeze_count() == 0
-        gc.collect()
-        gc.freeze()
-    _frozen_depth += 1
+    with _frozen_lock:
+        if _frozen_depth == 0:
+            _unfreeze_at_exit = gc.get_freeze_count() == 0
+            gc.collect()
+            gc.freeze()
+        _frozen_depth += 1
     try:
         yield
     finally:
-        _frozen_depth -= 1
-        if _frozen_depth == 0 and _unfreeze_at_exit:
-            gc.unfreeze()
+        with _frozen_lock:
+            _frozen_depth -= 1
+            if _frozen_depth == 0 and _unfreeze_at_exit:
+                gc.unfreeze()

@@ -208,6 +208,6 @@ def write_layouts(layouts: list[Scenario], folder: str | Path) -> list[Path]:
 
 
 def layout_kind(s: Scenario) -> str:
-    """The kind (moderate | dense) a drawn layout was drawn as; "" for another scenario."""
+    """The kind (moderate | dense | field) a layout was drawn as; "" for another scenario."""
     prefix = "uav_mpc.layouts, kind "
     return s.source[len(prefix) :] if s.source.startswith(prefix) else ""

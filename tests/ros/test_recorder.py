@@ -57,3 +57,17 @@ def test_a_listener_that_raises_loses_neither_the_message_nor_the_recording(ros_
 @pytest.fixture(autouse=True)
 def _quiet_logs(monkeypatch):
     monkeypatch.setenv("RCUTILS_LOGGING_SEVERITY_THRESHOLD", "FATAL")
+
+
+def test_a_listener_that_raises_keeps_the_message_from_the_next_ones_of_its_topic():
+    from uav_mpc_bringup.launcher import _chained
+
+    heard = []
+
+    def watch(data: bytes) -> None:  # the launcher's follower, with a bug
+        raise ValueError("bad status")
+
+    chained = _chained({"status": watch}, {"status": heard.append, "other": heard.append})
+    with pytest.raises(ValueError, match="bad status"):  # still raised: the recorder counts it
+        chained["status"](b"sample")
+    assert heard == [b"sample"]  # the listener after it (the Foxglove bridge) got the message

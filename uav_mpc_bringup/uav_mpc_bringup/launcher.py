@@ -343,11 +343,21 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
 
 
 def _chained(*listeners: dict) -> dict:
-    """Topic -> one function calling every given listener of that topic, in order."""
+    """Topic -> one function calling every given listener of that topic, in order.
+
+    A listener that raises does not keep the message from the next ones; the first exception
+    is raised again after them (the recorder logs and counts it).
+    """
     def calling(fns: list[Callable[[bytes], None]]) -> Callable[[bytes], None]:
         def call(data: bytes) -> None:
+            error = None
             for f in fns:
-                f(data)
+                try:
+                    f(data)
+                except Exception as exc:  # the others still get it (docstring)
+                    error = error or exc
+            if error is not None:
+                raise error
         return call
 
     topics = dict.fromkeys(t for ls in listeners for t in ls)

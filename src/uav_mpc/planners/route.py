@@ -158,19 +158,23 @@ def _symmetric_graph(i: np.ndarray, j: np.ndarray, w: np.ndarray, n: int) -> csr
 def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
                    radii: np.ndarray, sides: int = ROUTE_SIDES,
                    max_discs: int = ROUTE_MAX_DISCS) -> np.ndarray | None:
-    """The shortest polyline (K, 2) m from ``p`` to ``target`` outside every disc, or None.
+    """The shortest polyline (K, 2) m from ``p`` to ``target`` outside the discs in its way, or None.
 
     The graph (:func:`visibility_route`) is built over the discs the path meets only: first
     those the straight line crosses, then every disc the last path crossed, until a path is
     clear of all of them. Adding a disc only takes paths away, so the first clear path is the
     shortest around all of them, and no path around some of the discs means none around all.
     The graph over n discs costs O(n^3) (200 ms with 100 platforms); this one, the cube of the
-    discs in the way, and of at most ``max_discs`` of them: when more have been in the way,
-    the graph keeps those nearest ``p`` (least clearance) of all seen so far, and the search
-    ends when every disc newly in the way is farther than those, or after ``max_discs``
-    graphs; the path is then clear of the nearest discs in the way, not of the far ones (a
-    cost-only route, searched again every ROUTE_REPLAN_S: the far ones count once nearer).
+    discs in the way, and of at most ``max_discs`` (>= 1) of them: when more have been in the
+    way, the graph keeps those nearest ``p`` (least clearance) of all seen so far, and the
+    search ends when every disc newly in the way is at least as far as those (the path is then
+    clear of every disc nearer than the farthest it kept), or after ``max_discs`` graphs (the
+    last path, clear of the discs of its graph only). The far discs count at a later search,
+    once nearer (a cost-only route, searched again every ROUTE_REPLAN_S): with more than
+    ``max_discs`` discs in the way the path may lead where the full search finds none.
     """
+    if max_discs < 1:
+        raise ValueError(f"max_discs: expected at least 1, got {max_discs}")
     clearance = np.hypot(*(centres - p).T) - radii
     seen = _blocked(p[None], target[None], centres, radii)[0]
     met = _nearest(seen, clearance, max_discs)
