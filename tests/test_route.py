@@ -141,23 +141,29 @@ def field(count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return centres, rng.uniform(150, 400, count)
 
 
-def test_a_field_of_200_platforms_is_routed_over_at_most_ROUTE_MAX_DISCS_graphs_of_as_many(
-        monkeypatch):
+@pytest.fixture
+def graphs(monkeypatch) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The discs (centres, radii) of every visibility graph a route search builds, in order."""
     import uav_mpc.planners.route as route
 
-    graphs = []
+    built = []
+    visibility = route.visibility_route
 
-    def counted(p, target, centres, radii, sides):
-        graphs.append(len(centres))
+    def recorded(p, target, centres, radii, sides):
+        built.append((centres, radii))
         return visibility(p, target, centres, radii, sides)
 
-    visibility = route.visibility_route
-    monkeypatch.setattr(route, "visibility_route", counted)
+    monkeypatch.setattr(route, "visibility_route", recorded)
+    return built
+
+
+def test_a_field_of_200_platforms_is_routed_over_at_most_ROUTE_MAX_DISCS_graphs_of_as_many(
+        graphs):
     centres, radii = field(200)
     start, target = np.array([0.0, 0.0]), np.array([20000.0, 0.0])
     path = shortest_route(start, target, centres, radii)
     assert path is not None and 0 < len(graphs) <= ROUTE_MAX_DISCS
-    assert max(graphs) == ROUTE_MAX_DISCS  # more discs are in the way than a graph takes
+    assert max(len(r) for _, r in graphs) == ROUTE_MAX_DISCS  # more in the way than a graph takes
     # the path keeps out of the nearest of the discs in the way (the first graph's are those)
     in_way = np.flatnonzero([segment_clearance(np.vstack([start, target]), c) < r
                              for c, r in zip(centres, radii)])
@@ -167,17 +173,7 @@ def test_a_field_of_200_platforms_is_routed_over_at_most_ROUTE_MAX_DISCS_graphs_
 
 @pytest.mark.parametrize("seed", range(10))
 def test_a_capped_route_crosses_only_discs_farther_than_every_disc_it_was_searched_around(
-        monkeypatch, seed):
-    import uav_mpc.planners.route as route
-
-    graphs = []
-
-    def kept(p, target, centres, radii, sides):
-        graphs.append((centres, radii))
-        return visibility(p, target, centres, radii, sides)
-
-    visibility = route.visibility_route
-    monkeypatch.setattr(route, "visibility_route", kept)
+        graphs, seed):
     centres, radii = field(200, seed)
     start, target = np.array([0.0, 0.0]), np.array([20000.0, 0.0])
     path = shortest_route(start, target, centres, radii)
@@ -186,18 +182,7 @@ def test_a_capped_route_crosses_only_discs_farther_than_every_disc_it_was_search
     assert np.min(clearance(centres[crossed], radii[crossed])) >= np.max(clearance(*graphs[-1]))
 
 
-def test_with_at_most_ROUTE_MAX_DISCS_platforms_the_route_is_the_one_searched_over_all(
-        monkeypatch):
-    import uav_mpc.planners.route as route
-
-    graphs = []
-
-    def counted(p, target, centres, radii, sides):
-        graphs.append(len(centres))
-        return visibility(p, target, centres, radii, sides)
-
-    visibility = route.visibility_route
-    monkeypatch.setattr(route, "visibility_route", counted)
+def test_with_at_most_ROUTE_MAX_DISCS_platforms_the_route_is_the_one_searched_over_all(graphs):
     start, target = np.array([0.0, 0.0]), np.array([20000.0, 0.0])
     for seed in range(20):  # platforms across the track, most of them in the way
         rng = np.random.default_rng(seed)
@@ -207,7 +192,7 @@ def test_with_at_most_ROUTE_MAX_DISCS_platforms_the_route_is_the_one_searched_ov
         capped = shortest_route(start, target, centres, radii)
         every = shortest_route(start, target, centres, radii, max_discs=len(centres) + 1000)
         assert (capped is None and every is None) or np.array_equal(capped, every)
-    assert max(graphs) == ROUTE_MAX_DISCS  # the capped searches did reach the cap
+    assert max(len(r) for _, r in graphs) == ROUTE_MAX_DISCS  # the searches reached the cap
 
 
 def test_a_route_search_needs_room_for_one_disc():

@@ -14,7 +14,7 @@ first.
 A collection that falls due still walks every tracked object of the process, between steps
 or, in a caller's timing, right after one: in ``uav-mpc bench`` (about 90,000 objects: numpy,
 cvxpy, the recorded flights) a full collection took 38-55 ms and landed in the step time of
-one minmax state in two runs of four. :func:`long_lived_frozen` leaves out of every collection
+one minmax state in two bench runs of six. :func:`long_lived_frozen` leaves out of every collection
 what is alive when a mission (``simulate``) or a bench starts, as the ROS nodes do for their
 start-up (``uav_mpc_ros.interfaces.run_node``).
 """

@@ -9,6 +9,11 @@ LISTENED = "chatter"
 MESSAGES = 10
 
 
+@pytest.fixture(autouse=True)
+def _quiet_logs(monkeypatch):
+    monkeypatch.setenv("RCUTILS_LOGGING_SEVERITY_THRESHOLD", "FATAL")
+
+
 def wait_for(condition, timeout: float = 20.0) -> bool:
     deadline = time.monotonic() + timeout
     while not condition() and time.monotonic() < deadline:
@@ -52,11 +57,6 @@ def test_a_listener_that_raises_loses_neither_the_message_nor_the_recording(ros_
     with open(path, "rb") as f:
         recorded = [m.data for _, c, m in make_reader(f).iter_messages() if c.topic == TOPIC]
     assert recorded == heard and len(recorded) == MESSAGES
-
-
-@pytest.fixture(autouse=True)
-def _quiet_logs(monkeypatch):
-    monkeypatch.setenv("RCUTILS_LOGGING_SEVERITY_THRESHOLD", "FATAL")
 
 
 def test_a_listener_that_raises_keeps_the_message_from_the_next_ones_of_its_topic():

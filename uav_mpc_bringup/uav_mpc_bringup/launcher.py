@@ -439,7 +439,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         stop_spinning()
         foreign.update(recorder.foreign())
         if recorder.listener_errors():  # the messages were recorded all the same
-            print(f"warning: the launcher's listeners raised on recorded messages: "
+            print("warning: the launcher's listeners raised on recorded messages: "
                   f"{recorder.listener_errors()} (by topic)", file=sys.stderr, flush=True)
         recorder.close()
         write_metadata(bag, {k: v for k, v in meta.items() if k != "scenario_yaml"})

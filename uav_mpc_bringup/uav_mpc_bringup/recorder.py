@@ -154,7 +154,7 @@ class Recorder:
         self.last_write = time.monotonic()
         self.sequence: dict[tuple[str, bytes], int] = {}  # (topic, publisher GID): last number
         self.gaps: dict[str, int] = {}
-        self.listener_faults: dict[str, int] = {}  # by topic: listener calls that raised
+        self._listener_faults: dict[str, int] = {}  # by topic: listener calls that raised
         for topic, typename in ifc.TOPICS.items():
             qos = ifc.qos_of(topic)
             self.subscribe(
@@ -263,7 +263,7 @@ class Recorder:
         try:
             listener(data)
         except Exception as exc:  # any fault of a listener: the recording goes on
-            faults = self.listener_faults[topic] = self.listener_faults.get(topic, 0) + 1
+            faults = self._listener_faults[topic] = self._listener_faults.get(topic, 0) + 1
             if faults == 1:
                 self.node.get_logger().error(
                     f"the listener of {topic} raised {exc!r} on a recorded message; "
@@ -271,7 +271,7 @@ class Recorder:
 
     def listener_errors(self) -> dict[str, int]:
         """Listener calls that raised, by topic (the message itself was recorded)."""
-        return dict(self.listener_faults)
+        return dict(self._listener_faults)
 
     def count_gap(self, topic: str, gid: bytes, number: int) -> None:
         """Count the samples of publisher ``gid`` on ``topic`` before ``number`` never received."""
