@@ -6,7 +6,9 @@ the same arguments (what ros2run does); ``ros2 param set NODE NAME VALUE`` is th
 through rclpy's parameter client, VALUE read as YAML (as ros2param does); ``ros2 param load
 NODE FILE`` is that client's ``load_parameter_file`` (what ros2param calls), and every parameter
 must be set (no read-only one in FILE: the README explains); ``ros2 topic pub``
-publishes the YAML message; ``ros2 launch PKG FILE ARGS`` checks FILE in share/PKG/launch
+publishes the YAML message; ``ros2 service call SERVICE TYPE [VALUES]`` sends the YAML request
+(``{}`` if none) once the service is there and waits for the answer (a Trigger must answer
+success); ``ros2 launch PKG FILE ARGS`` checks FILE in share/PKG/launch
 declares every ARG and starts only installed executables (launch itself is not installable
 here); ``rviz2 -d FILE`` checks FILE is installed. ``.venv/bin/uav-mpc`` lines run as written, in
 order, in a folder where ``scenarios/`` and ``.venv`` are this checkout's. A command of any
@@ -38,6 +40,7 @@ KINDS = (
     "ros2 param set",
     "ros2 param load",
     "ros2 topic pub",
+    "ros2 service call",
     "ros2 launch",
     "rviz2 -d",
     ".venv/bin/uav-mpc",
@@ -145,6 +148,16 @@ def _topic_pub(probe: Probe, topic: str, typename: str, text: str) -> None:
     probe.spin_for(0.5)
 
 
+def _service_call(probe: Probe, service: str, typename: str, text: str = "{}"):
+    from uav_mpc_bringup.recorder import message_class
+
+    cls = message_class(typename)
+    client = probe.node.create_client(cls, service)
+    probe.spin_until(lambda: client.service_is_ready(), 60, f"the service {service}")
+    future = client.call_async(_fill(cls.Request(), yaml.safe_load(text) or {}))
+    return probe.spin_until(lambda: future.done() and future.result(), 60, f"{service}'s answer")
+
+
 RUN_BLOCKS = [b for b in section_commands() if any(kind(c) == "ros2 run" for c in b)]
 
 
@@ -188,9 +201,6 @@ def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
                         )
                     )
                 continue
-            probe.spin_until(
-                lambda: statuses, 120, f"the planner's first status before `{command}`"
-            )
             if kind(command) == "ros2 param set":
                 result = _param_set(probe, *words[3:6])
                 assert result.successful, f"{command}: {result.reason}"
@@ -198,6 +208,9 @@ def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
                 assert _param_load(probe, words[3], words[4]) == {}, command
             elif kind(command) == "ros2 topic pub":
                 _topic_pub(probe, *[w for w in words[3:] if not w.startswith("--")])
+            elif kind(command) == "ros2 service call":
+                answer = _service_call(probe, *words[3:])
+                assert getattr(answer, "success", True), f"{command}: {answer}"
         probe.spin_until(
             lambda: ended, MISSION_TIMEOUT_S, "the end of the mission\n" + _tails(nodes)
         )
