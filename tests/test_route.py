@@ -199,3 +199,90 @@ def test_a_route_search_needs_room_for_one_disc():
     with pytest.raises(ValueError, match="max_discs"):
         shortest_route(np.zeros(2), np.array([1000.0, 0.0]), np.zeros((0, 2)), np.zeros(0),
                        max_discs=0)
+
+
+# --- the preparation phase (Route.prepare / Route.steer) ----------------------------------------
+
+BEHIND = discs((1500.0, 0.0, 300.0, 0.0), (2200.0, 500.0, 250.0, 0.0))
+IDS = ("sam-1", "sam-2")
+
+
+def _state(route: Route) -> dict:
+    """What a route carries from one step to the next, comparable with ==."""
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+            for k, v in vars(route).items() if k != "_prepared"}
+
+
+def test_a_prepared_goal_is_the_goal_the_step_would_have_chosen_from_that_state():
+    p, v = np.zeros(2), np.array([40.0, 0.0])
+    prepared, plain = (Route(np.array([3000.0, 0.0]), 60.0, 20.0) for _ in range(2))
+    for k in range(12):  # a route search due every ROUTE_REPLAN_S: one in every two steps
+        t = 0.5 * k
+        prepared.prepare(p, v, BEHIND, t, IDS)
+        np.testing.assert_array_equal(prepared.steer(p, v, BEHIND, t, IDS),
+                                      plain.goal(p, v, BEHIND, t))
+        assert _state(prepared) == _state(plain)
+        p = p + 0.5 * v
+
+
+@pytest.mark.parametrize("step", ["later", "moved", "other platforms"])
+def test_a_prepared_goal_that_no_longer_holds_is_chosen_anew_as_if_never_prepared(step):
+    """Prepared for another time, from a position more than ROUTE_PREPARED_TOLERANCE_M off, or
+    against other platforms: the step's goal and the route afterwards are those of a route
+    that was never prepared."""
+    from uav_mpc.assumptions import ROUTE_PREPARED_TOLERANCE_M
+
+    p, v, t = np.zeros(2), np.array([40.0, 0.0]), 0.0
+    prepared, plain = (Route(np.array([3000.0, 0.0]), 60.0, 20.0) for _ in range(2))
+    prepared.prepare(p + [0.0, 400.0], v, BEHIND, t, IDS)  # replaced by the next one
+    off = ROUTE_PREPARED_TOLERANCE_M + 1.0 if step == "moved" else ROUTE_PREPARED_TOLERANCE_M
+    prepared.prepare(p + [0.0, off], v, BEHIND, t, IDS)
+    ids = ("sam-1", "sam-3") if step == "other platforms" else IDS
+    t = 0.5 if step == "later" else t
+    goal = prepared.steer(p, v, BEHIND, t, ids)
+    np.testing.assert_array_equal(goal, plain.goal(p, v, BEHIND, t))
+    assert _state(prepared) == _state(plain)
+
+
+def test_a_pursuer_the_prepared_goal_does_not_flee_from_is_fled_from_at_once():
+    """Prepared from a state the pursuer was still far from; the step's estimate is so near it
+    that the UAV must turn away: the goal is the flight away from it, not the prepared one."""
+    target = np.array([3000.0, 0.0])
+    route = Route(target, 60.0, 20.0)
+    v = np.array([40.0, 0.0])
+    far, near = discs((900.0, 0.0, 300.0, 25.0)), discs((330.0, 0.0, 300.0, 25.0))
+    route.prepare(np.zeros(2), v, far, 0.0, ("pursuer",))
+    assert route.kind != FLEE
+    assert must_turn_away(np.zeros(2), v, near, 20.0)
+    goal = route.steer(np.zeros(2), v, near, 0.0, ("pursuer",))
+    assert route.kind == FLEE and goal[0] < 0.0
+
+
+def test_with_prepare_the_route_search_is_out_of_the_step_and_the_flight_keeps_out(
+    scenario, monkeypatch
+):
+    """head-on-0 with the route, through simulate (which prepares after every command): every
+    route search but step 0's runs in prepare; the UAV goes round the platform to the target."""
+    from uav_mpc.planners import base
+    from uav_mpc.planners import route as route_module
+
+    searches = {"plan": 0, "prepare": 0}
+    phase = ["prepare"]
+    for name in ("plan", "prepare"):
+        original = getattr(base.MpcPlanner, name)
+
+        def timed(self, *args, _original=original, _name=name, **kwargs):
+            phase[0] = _name
+            return _original(self, *args, **kwargs)
+
+        monkeypatch.setattr(base.MpcPlanner, name, timed)
+    search = route_module.plan_route
+
+    def counted(*args, **kwargs):
+        searches[phase[0]] += 1
+        return search(*args, **kwargs)
+
+    monkeypatch.setattr(route_module, "plan_route", counted)
+    summary = summarise(simulate(scenario("head-on-0"), seed=0, route="graph"))
+    assert summary["reached_target"] and summary["violation_steps"] == 0
+    assert searches["prepare"] > 10 and searches["plan"] <= 1  # step 0 has nothing prepared

@@ -42,8 +42,9 @@ process planned; the recording's summary.json counts the whole mission across re
 Scenario: the simulator's (uav_mpc_ros.mission_scenario), or the read-only ``scenario``
 parameter's (to plan without a simulator, e.g. on a replay; refused if a simulator flies
 another). Runtime goals (``/goal_pose``, the ``fly_mission`` action) move the target
-(planner_pkg.goals): the target is latched on ``/planner/target`` for the simulator, and
-PlannerStatus.clearance is the distance from the estimate to the nearest true range.
+(planner_pkg.goals), checked against the newest platforms heard (before the mission starts:
+the scenario's, where they start): the target is latched on ``/planner/target`` for the
+simulator, and PlannerStatus.clearance is the distance from the estimate to the nearest true range.
 
 Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg`` and ``disturbance_bound``
 can be set at any time; an invalid value is rejected with the reason. An accepted
@@ -91,6 +92,7 @@ from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, m
 from uav_mpc.rules import MODE, MODES
 from uav_mpc.scenario import Scenario
 from uav_mpc.scheduler import InputScheduler
+from uav_mpc.simulation import observed_at_start
 from uav_mpc.threads import pin_blas
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
@@ -217,11 +219,12 @@ class PlannerNode(Node):
         return None
 
     def goal_check(self, target: np.ndarray, radius: float) -> str | None:
-        """Why a runtime goal is refused (uav_mpc.goals), against the newest platforms heard."""
-        if self.newest_platforms is None:
-            return ("no platforms heard yet, so the target cannot be checked against their "
-                    "ranges: send it once the mission runs")
-        return goal_rejection(target, radius, self.newest_platforms)
+        """Why a runtime goal is refused (uav_mpc.goals), against the newest platforms heard,
+        or before any (a mission not started yet), the scenario's where they start."""
+        platforms = self.newest_platforms
+        if platforms is None:
+            platforms = observed_at_start(self.scenario)
+        return goal_rejection(target, radius, platforms)
 
     def set_goal(self, target: np.ndarray, radius: float) -> None:
         """Fly to ``target`` from the next control step; the mission ends within ``radius``."""
@@ -312,6 +315,7 @@ class PlannerNode(Node):
         with collector_paused():  # a collection due meanwhile runs after the messages went out
             plan = self.planner.plan(x, enemies, covariance=self.inputs.covariances.get(stamp))
             self.publish(stamp, plan, x[:2])
+            self.planner.prepare()  # the next step's route goal, after the command went out
 
     def check_stale(self) -> None:
         """Wall tick: the fallback for "now" if an input is stale (module docstring)."""

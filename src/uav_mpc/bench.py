@@ -91,6 +91,8 @@ class ModeRun:
     states: list[int] = field(default_factory=list)
     times_ms: list[float] = field(default_factory=list)
     cpu_ms: list[float] = field(default_factory=list)  # the thread's CPU time: robust to a loaded machine
+    #: The preparation phase after each step (``prepare``, the next state's route goal; ms, CPU).
+    prepare_cpu_ms: list[float] = field(default_factory=list)
     statuses: list[str] = field(default_factory=list)
     costs: list[float] = field(default_factory=list)
     #: The reference's only: (status, worst-case bound) of minmax (tau_qp) on each same problem.
@@ -139,6 +141,9 @@ class _Recorder:
     def plan(self, x, enemies, covariance=None):
         self.calls.append((np.array(x, float), list(enemies)))  # replayed without the covariance
         return self.planner.plan(x, enemies, covariance)
+
+    def prepare(self, x_next=None, enemies=None):
+        self.planner.prepare(x_next, enemies)
 
 
 def record_states(scenario: Scenario, count: int = 75) -> list[State]:
@@ -234,6 +239,11 @@ def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
             runners[g], twin = reference_pair(sets[g].scenario, horizon)
         elif g not in runners:
             runners[g] = make_runner(mode, sets[g].scenario, horizon)
+        prepare = getattr(runners[g], "prepare", None)
+        if prepare is not None:  # the last step's preparation, its prediction come true
+            c = time.thread_time()
+            prepare(*state)
+            run.prepare_cpu_ms.append(1e3 * (time.thread_time() - c))
         c, t = time.thread_time(), time.perf_counter()
         step = runners[g].plan(*state)
         run.times_ms.append(1e3 * (time.perf_counter() - t))
@@ -245,6 +255,11 @@ def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
             bound = twin.plan(*state)
             run.twins.append((bound.status, float(bound.cost)))
     return run
+
+
+def _percentile(values: list[float], q: float) -> float | None:
+    """Percentile ``q`` (0-100) of ``values``; None (JSON null) if there are none."""
+    return float(np.percentile(values, q)) if values else None
 
 
 def bound_ratios(ref: ModeRun) -> np.ndarray:
@@ -324,7 +339,9 @@ def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
                              platforms=P, layouts=layouts if source == "layouts" else None, source=source,
                              deadline_fraction=float(np.mean([s == "deadline" for s in run.statuses])),
                              cpu_median_ms=run.cpu_percentile(50), cpu_p99_ms=run.cpu_percentile(99),
-                             cpu_max_ms=run.cpu_percentile(100)))
+                             cpu_max_ms=run.cpu_percentile(100),
+                             prepare_cpu_p99_ms=_percentile(run.prepare_cpu_ms, 99),
+                             prepare_cpu_max_ms=_percentile(run.prepare_cpu_ms, 100)))
     return rows
 
 
@@ -346,13 +363,14 @@ def report_block(runs: Runs, title: str) -> str:
              f"slow modes ({', '.join(SLOW_MODES)}) replay at most {SLOW_BUDGET_S:.0f} s of states per horizon "
              f"(at least {SLOW_MIN_STATES}): see the states column", "",
              f"{'mode':21s} {'N':>3s} {'states':>6s} {'median ms':>10s} {'p95 ms':>10s} {'p99 ms':>10s} "
-             f"{'max ms':>10s} {'setup ms':>10s} {'feasible':>8s} {'bound/SDP':>10s} {'CPU p50/p99/max ms':>22s}"]
+             f"{'max ms':>10s} {'setup ms':>10s} {'feasible':>8s} {'bound/SDP':>10s} {'CPU p50/p99/max ms':>22s} "
+             f"{'prepare p99/max':>16s}"]
     for row, run in zip(results({("", 0): runs}), runs.values()):
         ratio = "" if row["worst_case_bound_ratio"] is None else f"{row['worst_case_bound_ratio']:.6f}"
         lines.append(f"{row['mode']:21s} {row['horizon']:3d} {len(run.states):6d} {row['median_ms']:10.3f} "
                      f"{row['p95_ms']:10.3f} {row['p99_ms']:10.3f} {row['max_ms']:10.3f} {row['setup_ms']:10.1f} "
                      f"{row['feasible_fraction']:8.2f} {ratio:>10s} {row['cpu_median_ms']:7.2f}/"
-                     f"{row['cpu_p99_ms']:.2f}/{row['cpu_max_ms']:.2f}")
+                     f"{row['cpu_p99_ms']:.2f}/{row['cpu_max_ms']:.2f} " + _prepared(row))
     lines += ["", f"growth exponent k (median ~ N^k, least squares over N >= {FIT_FROM_HORIZON}, "
                   "all N if fewer than two):"]
     lines += [f"  {m:21s} {k:5.2f}" for m, k in exponents(runs).items()]
@@ -382,6 +400,13 @@ def report_block(runs: Runs, title: str) -> str:
                 both = [i for i in nom if nom[i][0] == "optimal"]
                 lines.append(f"  N={N:<3d} {sum(mm[i][0] in SOLVED for i in both)}/{len(both)}")
     return "\n".join(lines)
+
+
+def _prepared(row: dict) -> str:
+    """The report's preparation cell: p99/max CPU ms, or "-" for a mode that prepares nothing."""
+    if row["prepare_cpu_p99_ms"] is None:
+        return f"{'-':>16s}"
+    return f"{row['prepare_cpu_p99_ms']:>10.2f}/{row['prepare_cpu_max_ms']:.2f}"
 
 
 def write_json(bench: dict[Block, Runs], path: str | Path, info: dict) -> None:

@@ -43,6 +43,12 @@ def observe(defences: DefenceSystem) -> list[EnemyObservation]:
             for p in defences.platforms]
 
 
+def observed_at_start(scenario: Scenario) -> list[EnemyObservation]:
+    """What the planner is told about the platforms at t = 0, where the scenario places them."""
+    return observe(
+        DefenceSystem(scenario.enemies, scenario.defence_layers, scenario.target.position))
+
+
 def enemy_rows(t: float, defences: DefenceSystem) -> list[dict]:
     """The platforms' rows of enemies.csv at time t (s)."""
     return [dict(t=t, id=p.id, x=float(p.position[0]), y=float(p.position[1]), range=p.range,
@@ -115,6 +121,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
                     **_state(t, plant, estimator), mode=mode).as_dict())
                 break
             plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
+            planner.prepare()  # the next step's preparation, once the command is out (route.py)
             unsafe = unsafe or plan.status == "relaxed" or plan.route == FLEE
             w = clock.gate(noise.disturbance())
             g = plan.v[:NU] if plan.v.size else np.zeros(2)

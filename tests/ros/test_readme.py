@@ -165,9 +165,10 @@ RUN_BLOCKS = [b for b in section_commands() if any(kind(c) == "ros2 run" for c i
 def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
     block, ros_env, tmp_path
 ):
-    from uav_mpc_msgs.msg import MissionStatus, PlannerStatus
+    from uav_mpc_msgs.msg import MissionStatus, MissionTarget, PlannerStatus
 
     from uav_mpc_ros import interfaces as ifc
+    from uav_mpc_ros import mission_scenario
 
     probe = Probe(int(ros_env["ROS_DOMAIN_ID"]))
     ended, statuses = [], []
@@ -180,6 +181,8 @@ def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
     probe.node.create_subscription(
         PlannerStatus, ifc.PLANNER_STATUS, statuses.append, ifc.STACK_QOS
     )
+    targets = []
+    probe.node.create_subscription(MissionTarget, ifc.TARGET, targets.append, mission_scenario.QOS)
     nodes: list[tuple[str, subprocess.Popen, Path]] = []
     try:
         for i, command in enumerate(block):
@@ -228,6 +231,11 @@ def test_ros2_run_blocks_fly_the_mission_and_every_other_command_is_accepted(
             name, value = shlex.split(command)[4:6]
             if name == "mode":
                 assert statuses[-1].mode == value
+        if kind(command) == "ros2 topic pub" and " /goal_pose " in command:  # the goal was taken
+            position = yaml.safe_load(shlex.split(command)[-1])["pose"]["position"]
+            assert targets, f"{command}: no target on {ifc.TARGET}\n" + _tails(nodes)
+            taken = targets[-1].position
+            assert (taken.x, taken.y) == (position["x"], position["y"])
 
 
 def _wait(popen: subprocess.Popen) -> int:

@@ -245,6 +245,7 @@ class MpcPlanner:
         self.route = (None if setup.route == "none"
                       else Route(setup.target, setup.speed_max, setup.accel_max))
         self._time = -setup.dt  # mission time of the step being planned (s), counted by plan()
+        self._seen: list[EnemyObservation] = []  # the platforms of the last plan (prepare's default)
         self.enemies = EnemyConstraintBuilder(np.deg2rad(setup.deflection_deg),
                                               np.deg2rad(setup.deflection_trigger_deg))
         pr = self.pred
@@ -621,17 +622,41 @@ class MpcPlanner:
         return Plan(u, u - x[UPREV], states[1:, POS], cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v,
                     states[1:, UPREV], solves, self.x_ref[:2].copy(), self._route_kind())
 
+    def prepare(self, x_next: np.ndarray | None = None,
+                enemies: list[EnemyObservation] | None = None) -> None:
+        """The preparation phase of the next step: call it once the command of :meth:`plan` went out.
+
+        The route's goal for the next step (:meth:`.route.Route.prepare`) from ``x_next`` (6,),
+        by default the state the last plan predicts for it (x_1), against ``enemies``, by default
+        the platforms of the last plan; the next :meth:`plan` steers to it if it still holds
+        (:meth:`.route.Route.steer`), so the route's search is not part of the command's delay.
+        Without a route, platforms or a plan made this step (a fallback), nothing is prepared.
+        """
+        enemies = self._seen if enemies is None else enemies
+        if x_next is None and self._tail is not None and self._age == 0:
+            x_next = self._tail[1]
+        if self.route is None or not enemies or x_next is None:
+            return
+        x_next = np.asarray(x_next, float)
+        self.route.prepare(x_next[POS], x_next[VEL], self._discs(enemies),
+                           self._time + self.setup.dt, tuple(e.id for e in enemies))
+
     def _steer(self, x: np.ndarray, enemies: list[EnemyObservation]) -> None:
         """Set this step's goal (the position part of :attr:`x_ref`): the route's, else the target."""
+        self._seen = enemies
         if self.route is None or not enemies:
             self.x_ref[:2] = self.setup.target
             return
-        discs = Discs(np.array([e.position for e in enemies], float),
-                      np.array([e.radius for e in enemies], float) + self.route_tube,
-                      np.array([e.threat_speed for e in enemies], float),
-                      np.array([e.reach_speed for e in enemies], float),
-                      np.array([e.pursuit_gain for e in enemies], float))
-        self.x_ref[:2] = self.route.goal(x[POS], x[VEL], discs, self._time)
+        self.x_ref[:2] = self.route.steer(x[POS], x[VEL], self._discs(enemies), self._time,
+                                          tuple(e.id for e in enemies))
+
+    def _discs(self, enemies: list[EnemyObservation]) -> Discs:
+        """The platforms as the route sees them (planning radii widened by the route's tube)."""
+        return Discs(np.array([e.position for e in enemies], float),
+                     np.array([e.radius for e in enemies], float) + self.route_tube,
+                     np.array([e.threat_speed for e in enemies], float),
+                     np.array([e.reach_speed for e in enemies], float),
+                     np.array([e.pursuit_gain for e in enemies], float))
 
     def _route_kind(self) -> str:
         return "" if self.route is None else self.route.kind

@@ -27,11 +27,21 @@ of the target:
 
 The safety itself stays with the MPC's constraints: a goal is only a cost.
 
+The layer's cost (a graph search, or the flee and dash manoeuvres' predictions: up to 2 ms
+where the MPC step takes 0.6) need not delay the command: as in real-time iterations
+(Diehl et al. 2005, a preparation phase before the state is known and a feedback phase after),
+:meth:`Route.prepare` chooses the next step's goal from the state the plan predicts for it,
+after the command went out, and :meth:`Route.steer` takes that goal when the step comes and
+it still holds (same platforms, the estimate within ROUTE_PREPARED_TOLERANCE_M of the
+prediction, and no pursuer it does not flee from makes the UAV turn away); otherwise it
+chooses the goal as if nothing had been prepared.
+
 Units m, s, m/s; positions (2,) ENU.
 """
 
 from __future__ import annotations
 
+import copy
 import functools
 from dataclasses import dataclass
 
@@ -48,6 +58,7 @@ from ..assumptions import (
     ROUTE_LOOKAHEAD_S,
     ROUTE_MAX_DISCS,
     ROUTE_PASS_TIME_S,
+    ROUTE_PREPARED_TOLERANCE_M,
     ROUTE_REACH_TIME_S,
     ROUTE_REPLAN_S,
     ROUTE_SIDES,
@@ -325,10 +336,26 @@ def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
     return heads[order[-1]]
 
 
+@dataclass(frozen=True)
+class _Prepared:
+    """A goal :meth:`Route.prepare` chose for a step.
+
+    For the step at ``t`` s, from ``p`` (2,) m, against the platforms ``ids``; ``before`` is the
+    route as it was (what :meth:`Route.steer` goes back to).
+    """
+
+    t: float
+    p: np.ndarray
+    ids: tuple[str, ...]
+    goal: np.ndarray
+    before: "Route"
+
+
 class Route:
     """The goal layer of one mission.
 
-    Call :meth:`goal` every step, :meth:`alarm` when the plan found no way to keep out.
+    Call :meth:`goal` (or :meth:`steer`, after a :meth:`prepare`) every step, :meth:`alarm`
+    when the plan found no way to keep out.
 
     ``kind`` says how the last goal was chosen: ``direct`` (nothing in the way), ``route``
     (a tangent-graph path), ``flee`` (pursuers too near, no path, or after an alarm) or
@@ -344,6 +371,47 @@ class Route:
         self._heading = np.zeros(2)  # the last flee heading (unit)
         self._planned = -np.inf  # mission time (s) of the last route search
         self._time = 0.0
+        self._prepared: _Prepared | None = None
+
+    def prepare(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float,
+                ids: tuple[str, ...]) -> None:
+        """The preparation phase: :meth:`goal` of the step at ``t`` s, kept for :meth:`steer`.
+
+        From the step's predicted position ``p`` (2,) m and velocity ``v`` (2,) m/s and the
+        platforms known now (``discs``, their ``ids``); it replaces an earlier preparation not
+        yet used.
+        """
+        if self._prepared is not None:
+            self._restore(self._prepared)
+        before = copy.copy(self)
+        p = np.array(p, float)
+        self._prepared = _Prepared(t, p, tuple(ids), self.goal(p, v, discs, t), before)
+
+    def steer(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float,
+              ids: tuple[str, ...]) -> np.ndarray:
+        """The feedback phase: :meth:`goal` of the step at ``t`` s, the prepared one if it holds.
+
+        It holds when it was prepared for ``t``, against the same platforms ``ids``, from a
+        position within ROUTE_PREPARED_TOLERANCE_M of ``p``, and it flees or dashes or no active
+        pursuer makes the UAV turn away (:func:`must_turn_away`, at ``p``, ``v``, ``discs``).
+        Otherwise the route goes back to how it was before :meth:`prepare` and chooses anew.
+        """
+        ready, self._prepared = self._prepared, None
+        if ready is None:
+            return self.goal(p, v, discs, t)
+        if (ready.t == t and ready.ids == tuple(ids)
+                and np.hypot(*(np.asarray(p, float) - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
+                and (self.kind in (FLEE, DASH)
+                     or not must_turn_away(np.asarray(p, float), np.asarray(v, float), discs,
+                                           self.accel_max))):
+            return ready.goal.copy()
+        self._restore(ready)
+        return self.goal(p, v, discs, t)
+
+    def _restore(self, prepared: _Prepared) -> None:
+        """Back to the route as it was before ``prepared`` was made, nothing prepared."""
+        self.__dict__.update(prepared.before.__dict__)
+        self._prepared = None
 
     def alarm(self) -> None:
         """The plan just flown had no way to keep out: flee for ROUTE_FLEE_HOLD_S."""
