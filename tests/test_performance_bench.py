@@ -38,6 +38,10 @@ def test_bench_writes_the_issue_json_the_tables_and_the_plot(tmp_path, capsys):
         assert r["setup_ms"] > 0
         assert 0 <= r["feasible_fraction"] <= 1 and r["platforms"] == 7 and r["layouts"] is None
         assert (r["worst_case_bound_ratio"] is None) == (r["mode"] != "minmax")
+        # the planners' preparation phase is timed apart; the baselines prepare nothing
+        prepares = r["mode"] in ("nominal", "closed_loop", "minmax", "reference_sdp")
+        assert (r["prepare_cpu_p99_ms"] is not None) == prepares
+        assert not prepares or 0 <= r["prepare_cpu_p99_ms"] <= r["prepare_cpu_max_ms"]
     assert all(
         1 - 1e-5 <= r["worst_case_bound_ratio"] <= 1.05 for r in rows if r["mode"] == "minmax"
     )

@@ -13,7 +13,10 @@ and pursuing decoy platforms (:func:`pad_platforms`, fixed per flight, clear of 
 Modes: the three planners (``minmax`` with its fast ``tau_qp`` method), the exact reference
 ``reference_sdp`` (the same min-max relaxation as a full SDP, Clarabel) and the two cvxpy
 baselines of :mod:`.baselines` built afresh each step. A mode's step time is the wall time of
-``plan`` (constraint build, solve, extraction); its setup time is construction plus the first
+``plan`` (constraint build, solve, extraction): the command's delay. A planner's preparation
+phase (``prepare``, the route's goal, run in flight once the previous command went out) runs
+before each state's ``plan``, given that state (the prediction come true), and is timed apart
+(``prepare_cpu_ms``); its setup time is construction plus the first
 ``plan`` call (which compiles what is compiled once). The slow modes (``SLOW_MODES``) replay
 only as many evenly spaced states as fit in ``SLOW_BUDGET_S`` at the pace of a second call (at
 least ``SLOW_MIN_STATES``); the speed ratios use the states both ran. The bound ratio compares
