@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from uav_mpc.assumptions import ROUTE_CLEARANCE_M, VIOLATION_TOLERANCE_M
+from uav_mpc.assumptions import VIOLATION_TOLERANCE_M
 from uav_mpc.mission import summarise
 from uav_mpc.simulation import simulate
 
@@ -56,11 +56,7 @@ def test_thesis_6_2_closed_loop_under_process_noise_reaches_the_target_outside_t
 def test_thesis_7_1_minmax_stays_out_under_bounded_noise_with_more_margin_than_closed_loop(
     scenario, route
 ):
-    """Also with the route: it keeps the robust planner's worst-case tube out of the ranges.
-
-    The margins compare as the thesis compares them for the thesis planner; with the route both
-    planners fly its corridor ROUTE_CLEARANCE_M out, which sets both margins (56.3 and 56.8 m
-    mean, 55.8-57.1 m each run), so there the claim is that corridor, not their order."""
+    """Also with the route: it keeps the robust planner's worst-case tube out of the ranges."""
     s = scenario("thesis-7.1", route=route)
     seeds = (0, 1, 2)
     robust = [simulate(s, mode="minmax", seed=k) for k in seeds]
@@ -71,12 +67,9 @@ def test_thesis_7_1_minmax_stays_out_under_bounded_noise_with_more_margin_than_c
     # identical noise per seed: the disturbance stream does not depend on the planner
     for a, b in zip(robust, plain):
         assert a.trajectory[3]["wx"] == b.trajectory[3]["wx"]
-    margin = {name: [log.clearances()[1].min() for log in logs]
+    margin = {name: np.mean([log.clearances()[1].min() for log in logs])
               for name, logs in (("minmax", robust), ("closed_loop", plain))}
-    if route == "none":
-        assert np.mean(margin["minmax"]) > np.mean(margin["closed_loop"])
-    else:
-        assert min(margin["minmax"] + margin["closed_loop"]) > 0.75 * ROUTE_CLEARANCE_M
+    assert margin["minmax"] > margin["closed_loop"]
 
 
 def proximity(log, within: float = 200.0) -> float:

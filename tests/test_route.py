@@ -244,18 +244,21 @@ def test_a_prepared_goal_that_no_longer_holds_is_chosen_anew_as_if_never_prepare
     assert _state(prepared) == _state(plain)
 
 
-def test_a_pursuer_the_prepared_goal_does_not_flee_from_is_fled_from_at_once():
-    """Prepared from a state the pursuer was still far from; the step's estimate is so near it
-    that the UAV must turn away: the goal is the flight away from it, not the prepared one."""
-    target = np.array([3000.0, 0.0])
-    route = Route(target, 60.0, 20.0)
-    v = np.array([40.0, 0.0])
-    far, near = discs((900.0, 0.0, 300.0, 25.0)), discs((330.0, 0.0, 300.0, 25.0))
-    route.prepare(np.zeros(2), v, far, 0.0, ("pursuer",))
-    assert route.kind != FLEE
-    assert must_turn_away(np.zeros(2), v, near, 20.0)
-    goal = route.steer(np.zeros(2), v, near, 0.0, ("pursuer",))
-    assert route.kind == FLEE and goal[0] < 0.0
+@pytest.mark.parametrize("prepared_at, flown_at", [("far", "near"), ("near", "far")])
+def test_the_turn_away_is_decided_on_the_steps_own_estimate(prepared_at, flown_at):
+    """Prepared where the pursuer was far (no turn-away), flown where it is near (turn away),
+    or the other way round: the step's goal is the one chosen at the step's own estimate, as
+    if nothing had been prepared (the flight away from it, or the route on)."""
+    target, v = np.array([3000.0, 0.0]), np.array([40.0, 0.0])
+    pursuer = {"far": discs((900.0, 0.0, 300.0, 25.0)), "near": discs((330.0, 0.0, 300.0, 25.0))}
+    assert must_turn_away(np.zeros(2), v, pursuer["near"], 20.0)
+    assert not must_turn_away(np.zeros(2), v, pursuer["far"], 20.0)
+    prepared, plain = (Route(target, 60.0, 20.0) for _ in range(2))
+    prepared.prepare(np.zeros(2), v, pursuer[prepared_at], 0.0, ("pursuer",))
+    assert (prepared.kind == FLEE) == (prepared_at == "near")
+    goal = prepared.steer(np.zeros(2), v, pursuer[flown_at], 0.0, ("pursuer",))
+    np.testing.assert_array_equal(goal, plain.goal(np.zeros(2), v, pursuer[flown_at], 0.0))
+    assert (prepared.kind == FLEE) == (flown_at == "near")
 
 
 def test_with_prepare_the_route_search_is_out_of_the_step_and_the_flight_keeps_out(

@@ -9,7 +9,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -245,7 +245,9 @@ class MpcPlanner:
         self.route = (None if setup.route == "none"
                       else Route(setup.target, setup.speed_max, setup.accel_max))
         self._time = -setup.dt  # mission time of the step being planned (s), counted by plan()
-        self._seen: list[EnemyObservation] = []  # the platforms of the last plan (prepare's default)
+        # the platforms of the last plan, and the UAV's position (2,) m then (prepare's default)
+        self._seen: list[EnemyObservation] = []
+        self._seen_from = np.zeros(2)
         self.enemies = EnemyConstraintBuilder(np.deg2rad(setup.deflection_deg),
                                               np.deg2rad(setup.deflection_trigger_deg))
         pr = self.pred
@@ -627,23 +629,30 @@ class MpcPlanner:
         """The preparation phase of the next step: call it once the command of :meth:`plan` went out.
 
         The route's goal for the next step (:meth:`.route.Route.prepare`) from ``x_next`` (6,),
-        by default the state the last plan predicts for it (x_1), against ``enemies``, by default
-        the platforms of the last plan; the next :meth:`plan` steers to it if it still holds
-        (:meth:`.route.Route.steer`), so the route's search is not part of the command's delay.
-        Without a route, platforms or a plan made this step (a fallback), nothing is prepared.
+        by default the state the last plan predicts for it (x_1), against ``enemies`` as they
+        will be then, by default the platforms of the last plan with each active pursuer moved
+        one step by its pursuit law (4.2) towards the UAV's last estimate, as the defences move;
+        the next :meth:`plan` steers to it if it still holds (:meth:`.route.Route.steer`), so
+        the route's search is not part of the command's delay. Without a route, platforms or
+        a plan made this step (a fallback), nothing is prepared.
         """
-        enemies = self._seen if enemies is None else enemies
         if x_next is None and self._tail is not None and self._age == 0:
             x_next = self._tail[1]
-        if self.route is None or not enemies or x_next is None:
+        seen = self._seen if enemies is None else enemies
+        if self.route is None or not seen or x_next is None:
             return
+        discs = self._discs(seen)
+        if enemies is None:  # where the pursuers will be at the next step
+            centres, _ = predict_platforms(discs.centres, discs.chasing, discs.speeds, discs.gains,
+                                           self._seen_from[None], self.setup.dt)
+            discs = replace(discs, centres=centres[:, 0])
         x_next = np.asarray(x_next, float)
-        self.route.prepare(x_next[POS], x_next[VEL], self._discs(enemies),
-                           self._time + self.setup.dt, tuple(e.id for e in enemies))
+        self.route.prepare(x_next[POS], x_next[VEL], discs, self._time + self.setup.dt,
+                           tuple(e.id for e in seen))
 
     def _steer(self, x: np.ndarray, enemies: list[EnemyObservation]) -> None:
         """Set this step's goal (the position part of :attr:`x_ref`): the route's, else the target."""
-        self._seen = enemies
+        self._seen, self._seen_from = enemies, x[POS].copy()
         if self.route is None or not enemies:
             self.x_ref[:2] = self.setup.target
             return

@@ -33,7 +33,7 @@ where the MPC step takes 0.6) need not delay the command: as in real-time iterat
 :meth:`Route.prepare` chooses the next step's goal from the state the plan predicts for it,
 after the command went out, and :meth:`Route.steer` takes that goal when the step comes and
 it still holds (same platforms, the estimate within ROUTE_PREPARED_TOLERANCE_M of the
-prediction, and no pursuer it does not flee from makes the UAV turn away); otherwise it
+prediction, and the same turn-away verdict at the estimate as at the prediction); otherwise it
 chooses the goal as if nothing had been prepared.
 
 Units m, s, m/s; positions (2,) ENU.
@@ -340,13 +340,15 @@ def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
 class _Prepared:
     """A goal :meth:`Route.prepare` chose for a step.
 
-    For the step at ``t`` s, from ``p`` (2,) m, against the platforms ``ids``; ``before`` is the
+    For the step at ``t`` s, from ``p`` (2,) m, against the platforms ``ids``; ``turn``: whether
+    an active pursuer made the UAV turn away there (:func:`must_turn_away`); ``before`` is the
     route as it was (what :meth:`Route.steer` goes back to).
     """
 
     t: float
     p: np.ndarray
     ids: tuple[str, ...]
+    turn: bool
     goal: np.ndarray
     before: "Route"
 
@@ -384,26 +386,27 @@ class Route:
         if self._prepared is not None:
             self._restore(self._prepared)
         before = copy.copy(self)
-        p = np.array(p, float)
-        self._prepared = _Prepared(t, p, tuple(ids), self.goal(p, v, discs, t), before)
+        p, v = np.array(p, float), np.asarray(v, float)
+        turn = must_turn_away(p, v, discs, self.accel_max)
+        self._prepared = _Prepared(t, p, tuple(ids), turn, self.goal(p, v, discs, t), before)
 
     def steer(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float,
               ids: tuple[str, ...]) -> np.ndarray:
         """The feedback phase: :meth:`goal` of the step at ``t`` s, the prepared one if it holds.
 
         It holds when it was prepared for ``t``, against the same platforms ``ids``, from a
-        position within ROUTE_PREPARED_TOLERANCE_M of ``p``, and it flees or dashes or no active
-        pursuer makes the UAV turn away (:func:`must_turn_away`, at ``p``, ``v``, ``discs``).
-        Otherwise the route goes back to how it was before :meth:`prepare` and chooses anew.
+        position within ROUTE_PREPARED_TOLERANCE_M of ``p``, and an active pursuer makes the UAV
+        turn away at ``p``, ``v``, ``discs`` (:func:`must_turn_away`) if and only if one did
+        where it was prepared: the turn-away is decided on the step's own estimate. Otherwise
+        the route goes back to how it was before :meth:`prepare` and chooses anew.
         """
         ready, self._prepared = self._prepared, None
         if ready is None:
             return self.goal(p, v, discs, t)
         if (ready.t == t and ready.ids == tuple(ids)
                 and np.hypot(*(np.asarray(p, float) - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
-                and (self.kind in (FLEE, DASH)
-                     or not must_turn_away(np.asarray(p, float), np.asarray(v, float), discs,
-                                           self.accel_max))):
+                and must_turn_away(np.asarray(p, float), np.asarray(v, float), discs,
+                                   self.accel_max) == ready.turn):
             return ready.goal.copy()
         self._restore(ready)
         return self.goal(p, v, discs, t)
