@@ -349,7 +349,6 @@ class _Prepared:
     p: np.ndarray
     ids: tuple[str, ...]
     turn: bool
-    goal: np.ndarray
     before: "Route"
 
 
@@ -388,11 +387,16 @@ class Route:
         before = copy.copy(self)
         p, v = np.array(p, float), np.asarray(v, float)
         turn = must_turn_away(p, v, discs, self.accel_max)
-        self._prepared = _Prepared(t, p, tuple(ids), turn, self.goal(p, v, discs, t), before)
+        self.goal(p, v, discs, t)
+        self._prepared = _Prepared(t, p, tuple(ids), turn, before)
 
     def steer(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float,
               ids: tuple[str, ...]) -> np.ndarray:
         """The feedback phase: :meth:`goal` of the step at ``t`` s, the prepared one if it holds.
+
+        The prepared choice (the route, the flee heading, the dash or the target) is kept and
+        its goal taken from ``p``: the carrot on the prepared route, or the flee heading's point,
+        ahead of the step's own estimate.
 
         It holds when it was prepared for ``t``, against the same platforms ``ids``, from a
         position within ROUTE_PREPARED_TOLERANCE_M of ``p``, and an active pursuer makes the UAV
@@ -407,7 +411,7 @@ class Route:
                 and np.hypot(*(np.asarray(p, float) - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
                 and must_turn_away(np.asarray(p, float), np.asarray(v, float), discs,
                                    self.accel_max) == ready.turn):
-            return ready.goal.copy()
+            return self._aim(np.asarray(p, float))
         self._restore(ready)
         return self.goal(p, v, discs, t)
 
@@ -444,7 +448,16 @@ class Route:
             self.kind = FLEE if self.path is None else DIRECT if len(self.path) == 2 else ROUTED
         if self.path is None:
             return self._flee(p, v, discs)
-        if self.kind == DIRECT:
+        return self._aim(p)
+
+    def _aim(self, p: np.ndarray) -> np.ndarray:
+        """The goal (2,) m of the choice made (:attr:`kind`), seen from ``p`` (2,) m.
+
+        The target, the carrot on the route, or the point ahead along the flee heading.
+        """
+        if self.kind == FLEE:
+            return p + ROUTE_LOOKAHEAD_S * self.speed_max * self._heading
+        if self.kind in (DIRECT, DASH):
             return self.target.copy()
         return carrot(self.path, p, ROUTE_LOOKAHEAD_S * self.speed_max)
 
@@ -453,4 +466,4 @@ class Route:
         self.kind, self.path = FLEE, None
         self._heading = flee_heading(p, v, self.target, discs, self.speed_max, self.accel_max,
                                      previous)
-        return p + ROUTE_LOOKAHEAD_S * self.speed_max * self._heading
+        return self._aim(p)
