@@ -183,8 +183,9 @@ ROUTE_FLEE_HOLD_S = 3.0
 #: this clearance (m) to every planning disc until the UAV gets there (the estimation error's
 #: 3 sigma at 3 m GPS noise).
 ROUTE_DASH_CLEARANCE_M = 10.0
-#: A goal prepared from the predicted state (planners/route.py, Route.steer) is flown while
-#: the estimate is within this distance (m) of that prediction: the goal lies ROUTE_LOOKAHEAD_S
-#: speed_max (300 m) ahead, so 30 m turns it by at most 6 deg, and one step's disturbance and
-#: estimation error (GPS noise of 3 m) are a few metres. Farther off, the goal is chosen anew.
+#: A route choice prepared from the predicted state (planners/route.py, Route.steer) is flown
+#: while the estimate is within this distance (m) of that prediction: its search started there,
+#: the goal lies ROUTE_LOOKAHEAD_S speed_max (300 m) ahead along it, so 30 m moves the route by
+#: about 6 deg, and one step's disturbance and estimation error (GPS noise of 3 m) are a few
+#: metres. Farther off, the choice is made anew.
 ROUTE_PREPARED_TOLERANCE_M = 30.0

@@ -632,8 +632,9 @@ class MpcPlanner:
         by default the state the last plan predicts for it (x_1), against ``enemies`` as they
         will be then, by default the platforms of the last plan with each active pursuer moved
         one step by its pursuit law (4.2) towards the UAV's last estimate, as the defences move;
-        the next :meth:`plan` steers to it if it still holds (:meth:`.route.Route.steer`), so
-        the route's search is not part of the command's delay. Without a route, platforms or
+        the next :meth:`plan` keeps that choice and aims from its own estimate if it still
+        holds (:meth:`.route.Route.steer`), so the route's search is not part of the command's
+        delay. Without a route, platforms or
         a plan made this step (a fallback), nothing is prepared.
         """
         if x_next is None and self._tail is not None and self._age == 0:

@@ -31,10 +31,10 @@ The layer's cost (a graph search, or the flee and dash manoeuvres' predictions: 
 where the MPC step takes 0.6) need not delay the command: as in real-time iterations
 (Diehl et al. 2005, a preparation phase before the state is known and a feedback phase after),
 :meth:`Route.prepare` chooses the next step's goal from the state the plan predicts for it,
-after the command went out, and :meth:`Route.steer` takes that goal when the step comes and
-it still holds (same platforms, the estimate within ROUTE_PREPARED_TOLERANCE_M of the
-prediction, and the same turn-away verdict at the estimate as at the prediction); otherwise it
-chooses the goal as if nothing had been prepared.
+after the command went out, and :meth:`Route.steer`, when the step comes, keeps that choice
+and aims from the step's estimate if it still holds (same platforms, the estimate within
+ROUTE_PREPARED_TOLERANCE_M of the prediction, and the same turn-away verdict at the estimate
+as at the prediction); otherwise it chooses as if nothing had been prepared.
 
 Units m, s, m/s; positions (2,) ENU.
 """
@@ -338,7 +338,7 @@ def flee_heading(p: np.ndarray, v: np.ndarray, target: np.ndarray, discs: Discs,
 
 @dataclass(frozen=True)
 class _Prepared:
-    """A goal :meth:`Route.prepare` chose for a step.
+    """A choice :meth:`Route.prepare` made for a step (route, flee heading, dash or target).
 
     For the step at ``t`` s, from ``p`` (2,) m, against the platforms ``ids``; ``turn``: whether
     an active pursuer made the UAV turn away there (:func:`must_turn_away`); ``before`` is the
