@@ -407,11 +407,11 @@ class Route:
         ready, self._prepared = self._prepared, None
         if ready is None:
             return self.goal(p, v, discs, t)
+        p, v = np.asarray(p, float), np.asarray(v, float)
         if (ready.t == t and ready.ids == tuple(ids)
-                and np.hypot(*(np.asarray(p, float) - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
-                and must_turn_away(np.asarray(p, float), np.asarray(v, float), discs,
-                                   self.accel_max) == ready.turn):
-            return self._aim(np.asarray(p, float))
+                and np.hypot(*(p - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
+                and must_turn_away(p, v, discs, self.accel_max) == ready.turn):
+            return self._aim(p)
         self._restore(ready)
         return self.goal(p, v, discs, t)
 
