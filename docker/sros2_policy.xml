@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- SROS2 access policy of the uav-mpc stack (issue 12): who may publish and subscribe what.
+<!-- SROS2 access policy of the uav-mpc stack: who may publish and subscribe what.
      `ros2 security generate_artifacts -k KEYSTORE -p docker/sros2_policy.xml` (docker/sros2.sh)
      makes one enclave per node with these permissions, signed by the keystore's permissions CA.
      Everything not granted is denied: only /uav_mpc/planner may write /uav/accel_cmd, only

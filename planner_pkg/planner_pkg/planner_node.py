@@ -61,9 +61,9 @@ more than ``max_platforms`` keeps the nearest to the estimate. Every drop is cou
 reported as a diagnostics WARN naming the topic and the limit (at most once a second).
 
 BLAS runs single-threaded in this process (``uav_mpc.threads.pin_blas``, whoever starts it), as
-every planner's solves do anyway: multi-threaded OpenBLAS took the minmax step's p95 from 7.6 ms
-to 176 ms on a 2-core machine. No garbage collection starts between the inputs of a step and its
-last message (uav_mpc.collector): a full collection took 41 ms.
+every planner's solves do anyway: multi-threaded OpenBLAS spikes the small solves of a step by
+an order of magnitude on a shared machine. No garbage collection starts between the inputs of a
+step and its last message (uav_mpc.collector): a full collection takes tens of milliseconds.
 """
 
 from __future__ import annotations

@@ -165,9 +165,9 @@ ROUTE_REPLAN_S = 1.0
 #: Sides of the polygon circumscribing each inflated disc (its vertices are the graph's nodes);
 #: 8 sides add at most 8 % to a detour and keep the search near 0.5 ms.
 ROUTE_SIDES = 8
-#: Most discs in one route graph: the graph over n discs costs O(n^3) (3 ms with 10 discs, 26 ms
-#: with 24, on the 2-core machine of 23 December), and a field of 100 platforms across the
-#: track took up to 0.9 s a search, 200 platforms 8 s. Beyond it the search keeps the discs
+#: Most discs in one route graph: the graph over n discs costs O(n^3) (about 3 ms with 10 discs,
+#: 26 ms with 24), and a field of 100 platforms across the track takes up to 0.9 s a search,
+#: 200 platforms 8 s. Beyond it the search keeps the discs
 #: nearest the UAV (a route clear of those), the others are seen at a later search, once
 #: nearer. 10: a layout of at most 10 platforms is routed exactly as without the cap; 16 took
 #: the p99 step of two field flights to 14 ms (10: 4-5 ms, the same clearance within 2 m).

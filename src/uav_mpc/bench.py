@@ -1,4 +1,4 @@
-"""Step-time benchmark of the planners against the thesis's way of solving them (issues 4, 10).
+"""Step-time benchmark of the planners against the thesis's way of solving them.
 
 States, from two sources. ``thesis``: one flight of a thesis mission (thesis-7.1 by default) in
 its own mode and horizon; every (estimate, observed platforms) pair the planner was given is

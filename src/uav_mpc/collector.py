@@ -2,19 +2,18 @@
 
 CPython's automatic collector runs when allocations pass its thresholds, in whatever code
 happens to allocate. A full (generation 2) collection visits every tracked object of the
-process: in a stress run of nine missions in one process it took 41 ms (86,400 objects,
-collecting none) inside one planning step of the layout mixed-s5-002, whose budget was 20 ms
-(``uav-mpc stress --layouts 3 --seed 5 --time-budget-fraction 0.1 --jobs 1``: one late step
-in every run, in whichever mode and stage was running then). :func:`collector_paused` holds
-the automatic collector off for a block; ``MpcPlanner.plan`` runs in it (:func:`paused`), so
-a collection that falls due during a step runs at the first allocation after it, between
-steps. The planner node holds it over the step and its publishing, so the command goes out
-first.
+process: with the objects of nine missions in one process (about 86,000) it takes some 40 ms,
+twice a 20 ms step budget, so it would make a step late in whichever mode and stage runs then
+(``uav-mpc stress --layouts 3 --seed 5 --time-budget-fraction 0.1 --jobs 1`` shows it).
+:func:`collector_paused` holds the automatic collector off for a block; ``MpcPlanner.plan``
+runs in it (:func:`paused`), so a collection that falls due during a step runs at the first
+allocation after it, between steps. The planner node holds it over the step and its
+publishing, so the command goes out first.
 
 A collection that falls due still walks every tracked object of the process, between steps
 or, in a caller's timing, right after one: in ``uav-mpc bench`` (about 90,000 objects: numpy,
-cvxpy, the recorded flights) a full collection took 38-55 ms and landed in the step time of
-one minmax state in two bench runs of six. :func:`long_lived_frozen` leaves out of every collection
+cvxpy, the recorded flights) a full collection takes 38-55 ms and would land in the step time
+of whichever state was being timed. :func:`long_lived_frozen` leaves out of every collection
 what is alive when a mission (``simulate``) or a bench starts, as the ROS nodes do for their
 start-up (``uav_mpc_ros.interfaces.run_node``).
 """

@@ -20,9 +20,9 @@ that it joins a mission in flight. On exit it prints one JSON line, its last:
 {"attack", "published", "seconds", "rate_hz"}.
 
 SIGINT and SIGTERM only set a flag that the loop reads (rclpy's own handlers are not installed):
-rclpy's handler shuts the context down from another thread, and a loop that entered spin_once
-just then failed with RCLError ("the given context is not valid"), its traceback printed after
-the report (the first hostile tests failed on it in full test runs, issue 12).
+rclpy's handler shuts the context down from another thread, and a loop that enters spin_once
+just then fails with RCLError ("the given context is not valid"), its traceback printed after
+the report.
 """
 
 from __future__ import annotations

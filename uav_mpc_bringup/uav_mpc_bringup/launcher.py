@@ -23,12 +23,12 @@ A parameter set at run time (``ros2 param set``) is not carried over to the new 
 new process talks over loopback UDP only, with a Fast DDS participant id of its own (an XML
 profile in FASTRTPS_DEFAULT_PROFILES_FILE, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT so that
 rmw_fastrtps keeps the profile's transports): Fast DDS 2.14's shared-memory transport does not
-recover from a SIGKILLed peer (eProsima/Fast-DDS#5053, #5469): with it, a restarted planner was
-discovered but received nothing, or its data never reached the recorder, 3 times in about 30
-restarts here. A restart by hand or by a launch file's ``respawn`` is exposed to that bug. A
-simulator or enemy node that dies ends the mission (the true state, the noise streams and the
-platforms cannot be rebuilt from the topics), as does SIGINT or SIGTERM to the launcher: the
-nodes are stopped and the outputs written from what was recorded so far.
+recover from a SIGKILLed peer (eProsima/Fast-DDS#5053, eProsima/Fast-DDS#5469): with it, a
+restarted planner is discovered but may receive nothing, or its data never reach the recorder,
+in about one restart of ten. A restart by hand or by a launch file's ``respawn`` is exposed to
+that bug. A simulator or enemy node that dies ends the mission (the true state, the noise
+streams and the platforms cannot be rebuilt from the topics), as does SIGINT or SIGTERM to the
+launcher: the nodes are stopped and the outputs written from what was recorded so far.
 """
 
 from __future__ import annotations

@@ -26,9 +26,9 @@ section).
 A stack sample is written once the graph names its publisher (discovery of node names lags
 behind the data; until then the guard holds it). So the recorder is :meth:`~Recorder.ready`
 only when every stack topic's publisher is named, and the launcher lets it :meth:`~Recorder.settle`
-before it stops the nodes: a mission interrupted in its first steps on a loaded machine used to
-leave the recording without a step (every sample still held when the nodes went, their
-publishers never to be named).
+before it stops the nodes: otherwise a mission interrupted in its first steps on a loaded
+machine would leave the recording without a step (every sample still held when the nodes
+went, their publishers never to be named).
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ fills the publisher GID, and decides from the bytes and the GID alone, before de
 Every drop is counted by reason in ``rejections``; :class:`DropReport` turns the counts of a
 node's guarded subscriptions into a diagnostics WARN naming the topic and the limit, at most
 once per ``REPORT_PERIOD_S``. The GID is what DDS says: a participant that forges its GUID or
-its node name is not detected here (README, threat model); SROS2 authenticates both.
+its node name is not detected here (docs, threat model); SROS2 authenticates both.
 """
 
 from __future__ import annotations
@@ -78,9 +78,9 @@ PUBLISHERS: dict[str, tuple[str, ...]] = {
 }
 #: Reader history of a guarded input (samples). DDS keeps the last ``depth`` samples of a topic
 #: whoever wrote them, so a flood pushes the trusted writer's sample out of a shallow history
-#: before the node takes it: with the stack's depth of 100, 1000 or less, a flood of 3-4 kHz on
-#: this loaded 2-core machine cost the estimator fixes (steps flown on the safe command); 10,000
-#: lost none. The guard drains the history at every wake-up, so it stays short (RSS grew by
+#: before the node takes it: with a depth of 1000 or less, a flood of 3-4 kHz on a loaded
+#: 2-core machine costs the estimator fixes (steps flown on the safe command); 10,000 loses
+#: none. The guard drains the history at every wake-up, so it stays short (RSS grew by
 #: under 2 MB under the flood); a node stalled for long holds at most this many samples per input.
 GUARDED_DEPTH = 10000
 TAKE_BATCH = (

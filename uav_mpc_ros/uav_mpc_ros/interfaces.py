@@ -425,9 +425,9 @@ def without_event_handlers(node) -> None:
 
     rclpy attaches two by default to every endpoint (they log an incompatible QoS or type of a
     peer): waitables the default executor visits at every wake-up. A node of the stack has 10-20
-    endpoints and wakes several times per lockstep step; these visits were the largest part of
-    the default executor's overhead (measured before the stack moved to the events executor,
-    uav_mpc_ros.spinning, which serves a waitable only when it has an event). The stack's
+    endpoints and wakes several times per lockstep step; these visits are the largest part of
+    the default executor's overhead (the events executor, uav_mpc_ros.spinning, serves a
+    waitable only when it has an event, but a node spun otherwise still pays them). The stack's
     inputs (uav_mpc_ros.guarded) never had them; a peer with an incompatible QoS is still
     reported by its own side (``ros2 topic echo`` warns). Call it once the node has made its
     endpoints; endpoints made later keep theirs.

@@ -2,12 +2,10 @@
 
 A lockstep step is a chain of wake-ups: simulator -> estimator -> planner -> simulator, with
 the enemy node and the recorder beside them. rclpy's default SingleThreadedExecutor rebuilds
-its wait set in Python at every wake-up, the largest part of a node's CPU per step (README,
-Performance). The EventsExecutor of ``rclpy.experimental`` (C++, rclpy >= 7) reacts to each
-event as it comes instead. Measured (``uav-mpc launch scenarios/thesis-7.1.yaml --mode minmax``,
-lockstep, 322 steps, idle machine, 8 runs of each in turn, README Performance): median
-``real_time_factor`` 16.8x with the default executor, 17.9x with this one; fix-to-command p99
-median 15.1 -> 12.2 ms; the recorder's CPU over a mission 2.3 -> 1.2-1.6 s.
+its wait set in Python at every wake-up, the largest part of a node's CPU per step. The
+EventsExecutor of ``rclpy.experimental`` (C++, rclpy >= 7) reacts to each event as it comes
+instead: a lockstep mission runs faster, with a shorter fix-to-command latency and less CPU in
+the recorder (docs/performance.md).
 
 rclpy 7.1.5's EventsExecutor (the Jazzy wheels) has three faults, each shown with a minimal
 node of nothing of ours, and each avoided here:

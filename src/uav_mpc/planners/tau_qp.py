@@ -75,9 +75,9 @@ MU_SHRINK = 0.1
 #: Fraction of the distance to the boundary S > 0 that one Newton step may go.
 FRACTION = 0.5
 #: A step stops as soon as its bound F is certified within GAP_TOL F of the relaxation's optimum
-#: (:meth:`TauQp.lower_bound`). Issue 10 asks for 5 %; F is mostly the nominal cost, and at 1 %
-#: the plan of tests/test_planners.py (minmax keeps further from a range than closed_loop) lost
-#: that property, at 0.3 % it keeps it.
+#: (:meth:`TauQp.lower_bound`). F is mostly the nominal cost: at a 1 % gap the plan of
+#: tests/test_planners.py (minmax keeps further from a range than closed_loop) loses that
+#: property, at 0.3 % it keeps it.
 GAP_TOL = 3.0e-3
 #: Most Newton steps (each one or two QPs with the certificate) per planning step. Only the
 #: last ~3 s before the target (F falling by half each step, the warm start poorly centred)
