@@ -13,13 +13,14 @@ from uav_mpc.scenario import load_scenario, scenario_dict
 
 LAYOUTS = {kind: draw_layouts(40, 11, kind) for kind in ("moderate", "dense")}
 LAYOUTS["field"] = draw_layouts(8, 11, "field")
+LAYOUTS["ringed"] = draw_layouts(40, 11, "ringed")
 
 
 def outer(e):
     return e.range + e.buffer
 
 
-@pytest.mark.parametrize("kind", ["moderate", "dense", "field"])
+@pytest.mark.parametrize("kind", ["moderate", "dense", "field", "ringed"])
 def test_every_layout_has_the_corridors_of_its_kind_between_ranges_and_around_start_and_target(
     kind,
 ):
@@ -101,7 +102,8 @@ def test_a_shipped_scenario_survives_the_round_trip(tmp_path):
 
 def test_an_unknown_kind_is_rejected_with_the_choices():
     with pytest.raises(
-        ValueError, match="kind: expected one of moderate, dense, field, mixed, got 'crowded'"
+        ValueError,
+        match="kind: expected one of moderate, dense, field, ringed, mixed, got 'crowded'",
     ):
         draw_layout(np.random.default_rng(0), "crowded")
 
@@ -115,3 +117,17 @@ def test_a_field_is_a_large_threat_picture_across_a_long_track_that_mixed_never_
         assert s.max_time == 600.0 and s.source == "uav_mpc.layouts, kind field"
     assert max(len(s.enemies) for s in LAYOUTS["field"]) > 70
     assert "uav_mpc.layouts, kind field" not in {s.source for s in draw_layouts(40, 11, "mixed")}
+
+
+def test_a_ringed_target_has_platforms_at_every_bearing_and_pursuers_up_to_45_m_s():
+    for s in LAYOUTS["ringed"]:
+        mobile = [e.speed_max for e in s.enemies if e.speed_max > 0]
+        assert 4 <= len(s.enemies) - len(mobile) <= 6 and 3 <= len(mobile) <= 6
+        assert all(10 <= v <= 45 for v in mobile)
+        offsets = [e.position - s.target.position for e in s.enemies]
+        bearings = np.sort([np.arctan2(d[1], d[0]) for d in offsets])
+        gaps = np.diff(np.append(bearings, bearings[0] + 2 * np.pi))
+        assert gaps.max() < np.radians(90), s.name  # no quarter of the compass is open
+        assert s.source == "uav_mpc.layouts, kind ringed"
+    assert max(max(e.speed_max for e in s.enemies) for s in LAYOUTS["ringed"]) > 40
+    assert "uav_mpc.layouts, kind ringed" not in {s.source for s in draw_layouts(40, 11, "mixed")}

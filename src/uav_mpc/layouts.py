@@ -16,7 +16,9 @@ Kinds: ``moderate`` (corridors >= 250 m, pursuers <= 25 m/s), ``dense`` (corrido
 pursuers <= 35 m/s, platforms packed against each other) and ``mixed`` (each layout one of the
 two, drawn); ``field``, a large threat picture: 40-100 platforms (2-6 pursuing at <= 25 m/s)
 with corridors >= 150 m within 25 degrees of a 12-16 km track, 600 s to fly it (not drawn by
-``mixed``).
+``mixed``); ``ringed``, the target ringed at every bearing: 4-6 static and 3-6 mobile platforms
+(pursuers 10-45 m/s), one per sector of 360/n degrees around it, with corridors >= 120 m (not
+drawn by ``mixed``).
 :func:`draw_layouts` is deterministic per seed, and layout i does not depend on how many are
 drawn.
 """
@@ -51,6 +53,10 @@ class LayoutKind:
     start_distance: tuple[float, float] = START_DISTANCE  # start to target
     max_time: float = MAX_TIME
     sector_deg: float = SECTOR_DEG  # half-angle (deg) about the target-to-start bearing
+    #: Ringed layouts: (static, mobile) platform counts, each inclusive, and the platforms placed
+    #: round the target at every bearing (:func:`_ring_platforms`); None: ``platforms`` in the
+    #: sector, PURSUERS of them mobile.
+    ring: tuple[tuple[int, int], tuple[int, int]] | None = None
 
 
 #: The kinds of layout: corridor width (m), pursuer speed limits (m/s), how many platforms over
@@ -61,6 +67,8 @@ KINDS = {
     "field": LayoutKind(corridor=150.0, pursuer_speed_max=25.0, packed=0.3, packed_gap=200.0,
                         platforms=(40, 100), start_distance=(12000.0, 16000.0), max_time=600.0,
                         sector_deg=25.0),
+    "ringed": LayoutKind(corridor=120.0, pursuer_speed_max=45.0, packed=0.0, packed_gap=0.0,
+                         ring=((4, 6), (3, 6))),
 }
 #: The kinds ``mixed`` draws from, one per layout.
 MIXED = ("moderate", "dense")
@@ -76,6 +84,10 @@ HORIZONS = (8, 20)  # inclusive
 DEFLECTIONS_DEG = (0.0, 30.0)
 PROCESS_STD_MAX, PROCESS_BOUND, GPS_STD_MAX = 2.0, 3.0, 3.0  # m/s^2, m/s^2, m
 PLACEMENT_TRIES = 10_000
+#: Ringed layouts: a platform's centre lies this far (fraction of the start distance) beyond the
+#: corridor around the target, at most; its bearing within this fraction of its sector's width of
+#: the sector's middle.
+RING_DEPTH, RING_JITTER = 0.35, 0.35
 
 
 def draw_layout(
@@ -98,9 +110,14 @@ def draw_layout(
     start = np.round(target + distance * np.array([np.cos(bearing), np.sin(bearing)]), 1)
     heading = (target - start) / np.linalg.norm(target - start)
     layers = [round(float(rng.uniform(*f)) * distance, 1) for f in LAYER_FRACTIONS]
-    n = int(rng.integers(k.platforms[0], k.platforms[1] + 1))
-    pursuers = int(rng.integers(PURSUERS[0], min(PURSUERS[1], n) + 1))
-    discs = _place_platforms(rng, k, n, target, start, bearing, distance)
+    if k.ring is None:
+        n = int(rng.integers(k.platforms[0], k.platforms[1] + 1))
+        pursuers = int(rng.integers(PURSUERS[0], min(PURSUERS[1], n) + 1))
+        discs = _place_platforms(rng, k, n, target, start, bearing, distance)
+    else:
+        (s_lo, s_hi), (m_lo, m_hi) = k.ring
+        statics, pursuers = int(rng.integers(s_lo, s_hi + 1)), int(rng.integers(m_lo, m_hi + 1))
+        discs = _ring_platforms(rng, k, statics + pursuers, target, start, distance)
     enemies = []
     for j, (position, radius, buffer) in enumerate(discs):
         rho = float(np.linalg.norm(position - target))
@@ -182,12 +199,63 @@ def _place_platforms(
             a = bearing + np.radians(rng.uniform(-k.sector_deg, k.sector_deg))
             centre = target + rho * np.array([np.cos(a), np.sin(a)])
         centre = np.round(centre, 1)
-        clear = min(np.linalg.norm(centre - target), np.linalg.norm(centre - start)) - outer
-        gaps = [np.linalg.norm(centre - c) - outer - r - b for c, r, b in discs]
-        if clear >= k.corridor and min(gaps, default=np.inf) >= k.corridor:
+        if _fits(centre, outer, discs, (target, start), k.corridor):
             discs.append((centre, float(radius), buffer))
     raise RuntimeError(
         f"could not place {n} platforms with {k.corridor} m corridors in {PLACEMENT_TRIES} tries"
+    )
+
+
+def _fits(
+    centre: np.ndarray,
+    outer: float,
+    discs: list[tuple[np.ndarray, float, float]],
+    points: tuple[np.ndarray, ...],
+    corridor: float,
+) -> bool:
+    """Whether a disc at ``centre`` (2,) m of radius ``outer`` m leaves ``corridor`` m open.
+
+    Open to every disc of ``discs`` and around each of ``points`` (start and target).
+    """
+    clear = min(float(np.linalg.norm(centre - q)) for q in points) - outer
+    gaps = [np.linalg.norm(centre - c) - outer - r - b for c, r, b in discs]
+    return clear >= corridor and min(gaps, default=np.inf) >= corridor
+
+
+def _ring_platforms(
+    rng: np.random.Generator,
+    k: LayoutKind,
+    n: int,
+    target: np.ndarray,
+    start: np.ndarray,
+    distance: float,
+) -> list[tuple[np.ndarray, float, float]]:
+    """``n`` discs (centre (2,) m, range m, buffer m) round ``target``, one per sector of 2 pi / n.
+
+    The sectors start at a random bearing and are visited in a random order (so the mobile
+    platforms, the first ones, sit at random bearings); each disc lies within RING_JITTER of its
+    sector's middle, its edge one corridor to RING_DEPTH ``distance`` beyond the corridor around
+    the target. Rejection sampling with the corridors of :func:`_place_platforms`.
+    """
+    base = rng.uniform(-np.pi, np.pi)
+    for _ in range(PLACEMENT_TRIES // 100):
+        discs: list[tuple[np.ndarray, float, float]] = []
+        for sector in rng.permutation(n):
+            for _ in range(100):
+                radius, buffer = round(float(rng.uniform(*RANGES))), float(rng.choice(BUFFERS))
+                outer = radius + buffer
+                a = base + 2 * np.pi * (sector + rng.uniform(-RING_JITTER, RING_JITTER)) / n
+                rho = outer + k.corridor + rng.uniform(0.0, RING_DEPTH) * distance
+                centre = np.round(target + rho * np.array([np.cos(a), np.sin(a)]), 1)
+                if _fits(centre, outer, discs, (target, start), k.corridor):
+                    discs.append((centre, float(radius), buffer))
+                    break
+            else:
+                break
+        if len(discs) == n:
+            return discs
+    raise RuntimeError(
+        f"could not ring the target with {n} platforms and {k.corridor} m corridors"
     )
 
 
@@ -208,6 +276,6 @@ def write_layouts(layouts: list[Scenario], folder: str | Path) -> list[Path]:
 
 
 def layout_kind(s: Scenario) -> str:
-    """The kind (moderate | dense | field) a layout was drawn as; "" for another scenario."""
+    """The kind (moderate | dense | field | ringed) a layout was drawn as; "" for others."""
     prefix = "uav_mpc.layouts, kind "
     return s.source[len(prefix) :] if s.source.startswith(prefix) else ""

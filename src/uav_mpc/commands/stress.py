@@ -40,8 +40,9 @@ def register(sub) -> None:
         choices=LAYOUT_KINDS,
         default="mixed",
         help="moderate (corridors >= 250 m, pursuers <= 25 m/s), dense (>= 120 m, <= 35 m/s), "
-        "field (40-100 platforms, >= 150 m, <= 25 m/s, across 12-16 km), or mixed: each "
-        "layout moderate or dense (default: mixed)",
+        "field (40-100 platforms, >= 150 m, <= 25 m/s, across 12-16 km), ringed (the target "
+        "ringed at every bearing by 4-6 static and 3-6 mobile platforms, >= 120 m, <= 45 m/s), "
+        "or mixed: each layout moderate or dense (default: mixed)",
     )
     p.add_argument(
         "--modes",
