@@ -189,3 +189,79 @@ ROUTE_DASH_CLEARANCE_M = 10.0
 #: about 6 deg, and one step's disturbance and estimation error (GPS noise of 3 m) are a few
 #: metres. Farther off, the choice is made anew.
 ROUTE_PREPARED_TOLERANCE_M = 30.0
+
+# --- a fixed-wing aircraft: the JSBSim plant, its autopilot and its envelope --------------
+
+#: Standard gravity (m/s^2): a level turn at bank phi accelerates by GRAVITY tan(phi).
+GRAVITY = 9.80665
+
+#: Roll loop (aileron per rad of bank error, per rad/s of roll rate): a PD on the bank. With
+#: 3 / 0.5 the J3Cub reaches 63 % of a bank step in about 0.5 s (docs/aircraft.md); stiffer
+#: gains saturate the ailerons on every command jump, softer ones double the lag.
+AUTOPILOT_ROLL_GAINS = (3.0, 0.5)
+
+#: Pitch loop (elevator per rad of pitch error, per rad/s of pitch rate): the inner loop of the
+#: altitude hold. Elevator is normalised in [-1, 1]; 0.1 rad of error asks a third of it.
+AUTOPILOT_PITCH_GAINS = (3.0, 1.0)
+
+#: Altitude loop: pitch reference per m of height error (rad/m), per m/s of climb rate
+#: (rad s/m) and per m s of integrated error (rad/(m s)). They keep the Cub within a few metres
+#: in 45 deg turns; the integral removes the sag of a long turn.
+AUTOPILOT_ALTITUDE_GAINS = (0.01, 0.03, 0.001)
+
+#: Largest pitch the altitude loop asks away from trim (rad): 12 deg keeps the Cub off the stall.
+AUTOPILOT_PITCH_LIMIT_RAD = 0.21
+
+#: Pitch added per unit of (1/cos(phi) - 1) in a turn (rad): the extra lift of a level turn
+#: asked for at once instead of after the height error builds up (0.41 at 45 deg: 2.4 deg).
+AUTOPILOT_TURN_PITCH_RAD = 0.1
+
+#: Sideslip loop (rudder per rad of beta; per rad/s of washed-out yaw rate; washout s): a
+#: coordinated turn. The washout leaves the steady turn rate alone and damps the dutch roll.
+AUTOPILOT_YAW_GAINS = (2.0, 0.3, 1.0)
+
+#: Speed loop: throttle per m/s of airspeed error on top of the feed-forward of the tangential
+#: command (throttle per m/s^2 from the measured authority).
+AUTOPILOT_SPEED_GAIN = 0.15
+
+#: Bank limit of the autopilot and the planner's normal acceleration g tan(limit) (deg). 45 deg
+#: is ArduPlane's default (PX4: 50): 9.8 m/s^2. At 60-65 deg the J3Cub made 17-20 m/s^2 but
+#: lost 22-62 m of height (docs/aircraft.md).
+BANK_LIMIT_DEG = 45.0
+
+#: Rate limit of the command (m/s^3 per axis): 1 m/s^2 per 0.2 s sample step. Commands that jump
+#: at most this much are tracked by the roll lag within about 2 m/s^2 (docs/aircraft.md).
+JERK_MAX = 5.0
+
+#: Flight-model rate of the JSBSim plant (Hz): JSBSim's default, above the 100 Hz floor.
+JSBSIM_RATE_HZ = 120.0
+
+#: Altitude of every mission (m above sea level): 3000 ft, where the J3Cub was measured. The
+#: unicycle reports it as its constant altitude.
+FLIGHT_ALTITUDE_M = 914.4
+
+#: Where the JSBSim plant's local ENU origin lies (geodetic deg): the equator, where the
+#: flat-earth conversion of lat/lon to metres uses the WGS-84 meridian and equatorial radii.
+JSBSIM_ORIGIN_DEG = (0.0, 0.0)
+
+#: Speed margin over the slowest level trim (factor): the least airspeed the planner may fly is
+#: the slowest trimmed level flight times sqrt(1/cos(bank limit)), so a turn at the bank limit
+#: at that speed does not stall (the load factor raises the stall speed by its square root).
+#: Times this extra margin for gusts.
+STALL_SPEED_MARGIN = 1.1
+
+#: Airspeed the planner starts an aircraft at when the scenario asks for less than it can fly
+#: and the layouts fitted to an aircraft fly (fraction of the way from speed_min to speed_max).
+CRUISE_FRACTION = 0.35
+
+#: JSBSim turbulence (``atmosphere/turb-type`` 3, MIL-F-8785C): severity index and wind at 20 ft
+#: (kt) of each level, FlightGear's mapping of light, moderate and severe.
+TURBULENCE_MILSPEC = {"light": (3, 15.0), "moderate": (4, 30.0), "severe": (6, 45.0)}
+
+#: Flown time (s) of the random admissible commands of ``uav-mpc envelope`` and of the bound
+#: measured at a JSBSim mission's start: 600 sample steps of 0.2 s.
+ENVELOPE_FLIGHT_S = 120.0
+
+#: The measured bound is the largest per-axis tracking error seen, times this margin, rounded
+#: up to 0.1 m/s^2.
+DISTURBANCE_MARGIN = 1.1

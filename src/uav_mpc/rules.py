@@ -59,6 +59,8 @@ def _number(v: Any) -> bool:
 
 
 POSITIVE = Rule("a finite number > 0", lambda v: _number(v) and v > 0)
+OPTIONAL_POSITIVE = Rule("None or a finite number > 0",
+                         lambda v: v is None or (_number(v) and v > 0))
 NONNEGATIVE = Rule("a finite number >= 0", lambda v: _number(v) and v >= 0)
 #: Head-on deflection angle (deg, 0 = off).
 DEFLECTION = Rule("degrees in [0, 90)", lambda v: _number(v) and 0 <= v < 90)

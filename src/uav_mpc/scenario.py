@@ -73,6 +73,50 @@ class UavConfig:
     velocity: np.ndarray  # (2,) m/s
     speed_max: float  # m/s
     accel_max: float  # m/s^2 per axis
+    # The envelope of a fixed-wing aircraft (planners/envelope.py); 0 / None: no such limit.
+    speed_min: float = 0.0  # m/s: the least airspeed (0: the thesis's double integrator)
+    accel_normal_max: float | None = None  # m/s^2 normal to the track (the bank limit)
+    accel_forward_max: float | None = None  # m/s^2 along the track (full thrust)
+    accel_brake_max: float | None = None  # m/s^2 against the track (idle and drag)
+    jerk_max: float | None = None  # m/s^3 per axis, the rate limit of the command
+
+    def envelope(self) -> dict:
+        """The envelope fields as :class:`~uav_mpc.planners.PlannerSetup` takes them."""
+        return {k: getattr(self, k) for k in ENVELOPE_KEYS}
+
+
+#: The optional envelope keys of the ``uav`` block (UavConfig fields, PlannerSetup fields).
+ENVELOPE_KEYS = ("speed_min", "accel_normal_max", "accel_forward_max", "accel_brake_max",
+                 "jerk_max")
+#: Plant models (``plant.model``): the thesis's unicycle, or a JSBSim aircraft by name.
+PLANT_MODELS = ("unicycle", "jsbsim")
+#: JSBSim's turbulence levels (``wind.turbulence``).
+TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
+#: The aircraft a JSBSim plant flies when ``plant.aircraft`` is not given.
+DEFAULT_AIRCRAFT = "J3Cub"
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The true aircraft: ``model`` (PLANT_MODELS) and, for jsbsim, the ``aircraft`` by name."""
+
+    model: str = "unicycle"
+    aircraft: str = DEFAULT_AIRCRAFT
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Steady wind ``speed_mps`` from ``from_deg`` (deg clockwise from north), and turbulence."""
+
+    speed_mps: float = 0.0
+    from_deg: float = 0.0
+    turbulence: str = "none"  # TURBULENCE_LEVELS
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Where the air moves (2,) m/s ENU: wind from the north blows towards -y."""
+        a = math.radians(self.from_deg)
+        return -self.speed_mps * np.array([math.sin(a), math.cos(a)])
 
 
 @dataclass(frozen=True)
@@ -120,6 +164,8 @@ class Scenario:
     seed: int
     max_time: float
     path: str = field(default="<memory>", compare=False)
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    wind: Wind = field(default_factory=Wind)
 
     @property
     def disturbance_bound(self) -> float:
@@ -243,7 +289,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     c = _Checker(source)
     top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies",
                                "noise", "max_time"},
-                    {"source", "seed"})
+                    {"source", "seed", "plant", "wind"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
                   {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget",
                    "estimation_kappa", "constraints", "on_infeasible", "route"})
@@ -270,10 +316,16 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                        or "keep_out"),
         route=c.string(p, "route", "planner.route", ROUTES) or "graph",
     )
-    u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"}, set())
+    u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"},
+                  set(ENVELOPE_KEYS))
     uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),
                     c.number(u, "speed_max", "uav.speed_max", **_POSITIVE),
-                    c.number(u, "accel_max", "uav.accel_max", **_POSITIVE))
+                    c.number(u, "accel_max", "uav.accel_max", **_POSITIVE),
+                    c.number(u, "speed_min", "uav.speed_min", **_NONNEG, default=0.0),
+                    *(c.number(u, k, f"uav.{k}", **_POSITIVE) if k in u else None
+                      for k in ENVELOPE_KEYS[1:]))
+    if uav.speed_min >= uav.speed_max:  # False when either is NaN (already reported)
+        c.fail("uav.speed_min", f"a speed < uav.speed_max ({uav.speed_max} m/s)", uav.speed_min)
     # False when either is NaN (already reported)
     if np.hypot(*uav.velocity) > uav.speed_max + 1e-9:
         c.fail("uav.velocity", f"a speed <= uav.speed_max ({uav.speed_max} m/s)",
@@ -293,6 +345,13 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         c.fail("noise.process_bound",
                "a bound > 0 when planner.mode is minmax and the noise is unbounded"
                " (or set planner.disturbance_bound)", 0.0)
+    pl = c.section(top, "plant", set(), {"model", "aircraft"})
+    plant = PlantConfig(c.string(pl, "model", "plant.model", PLANT_MODELS) or "unicycle",
+                        c.string(pl, "aircraft", "plant.aircraft") or DEFAULT_AIRCRAFT)
+    w = c.section(top, "wind", set(), {"speed_mps", "from_deg", "turbulence"})
+    wind = Wind(c.number(w, "speed_mps", "wind.speed_mps", **_NONNEG, default=0.0),
+                c.number(w, "from_deg", "wind.from_deg", default=0.0),
+                c.string(w, "turbulence", "wind.turbulence", TURBULENCE_LEVELS) or "none")
     if "source" in top and not isinstance(top["source"], str):
         c.fail("source", "a string", top["source"])
     scenario = Scenario(
@@ -300,7 +359,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         planner=planner, uav=uav, target=target, defence_layers=layers, enemies=enemies,
         noise=noise,
         seed=c.integer(top, "seed", "seed", 0),
-        max_time=c.number(top, "max_time", "max_time", **_POSITIVE), path=source)
+        max_time=c.number(top, "max_time", "max_time", **_POSITIVE), path=source,
+        plant=plant, wind=wind)
     _check_geometry(c, scenario)
     if c.problems:
         raise ScenarioError(source, c.problems)
@@ -395,10 +455,17 @@ def scenario_dict(s: Scenario) -> dict:
         planner["time_budget"] = p.time_budget
     planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints,
                    on_infeasible=p.on_infeasible, route=p.route)
+    uav = dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),
+               speed_max=s.uav.speed_max, accel_max=s.uav.accel_max)
+    uav.update({k: v for k, v in s.uav.envelope().items() if v})  # the set limits only
+    extra = {}
+    if s.plant != PlantConfig():
+        extra["plant"] = dict(model=s.plant.model, aircraft=s.plant.aircraft)
+    if s.wind != Wind():
+        extra["wind"] = dict(speed_mps=s.wind.speed_mps, from_deg=s.wind.from_deg,
+                             turbulence=s.wind.turbulence)
     return dict(
-        name=s.name, source=s.source, planner=planner,
-        uav=dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),
-                 speed_max=s.uav.speed_max, accel_max=s.uav.accel_max),
+        name=s.name, source=s.source, planner=planner, uav=uav,
         target=dict(position=s.target.position.tolist(), radius=s.target.radius),
         defence_layers=list(s.defence_layers),
         enemies=[dict(id=e.id, position=e.position.tolist(), range=e.range, layer=e.layer,
@@ -406,7 +473,7 @@ def scenario_dict(s: Scenario) -> dict:
                  for e in s.enemies],
         noise=dict(process_std=s.noise.process_std, process_bound=s.noise.process_bound,
                    measurement_std=s.noise.measurement_std),
-        seed=s.seed, max_time=s.max_time)
+        seed=s.seed, max_time=s.max_time, **extra)
 
 
 def write_scenario(s: Scenario, path: str | Path) -> Path:

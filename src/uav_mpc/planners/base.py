@@ -46,6 +46,7 @@ from ..rules import (
     INFEASIBLE_POLICIES,
     MINMAX_METHODS,
     NONNEGATIVE,
+    OPTIONAL_POSITIVE,
     POSITIVE,
     PROPAGATIONS,
     ROUTES,
@@ -56,6 +57,7 @@ from ..rules import (
 from ..scenario import Scenario
 from ..threads import blas_limited
 from .enemy_motion import predict_platforms, reach_margins
+from .envelope import EnvelopeRows
 from .escape import best_escape
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
 from .route import Discs, Route
@@ -96,6 +98,14 @@ class PlannerSetup:
     on_infeasible: str = "keep_out"  # hard problem infeasible: keep_out | push_through
     scp_max_solves: int = SCP_MAX_SOLVES  # solves per step of the along-plan linearisation
     route: str = "graph"  # goal layer above the horizon: graph (route.py) | none (the target)
+    # The aircraft's envelope (envelope.py): 0 / None leave a row out (the thesis's unicycle).
+    speed_min: float = 0.0  # m/s, least airspeed along the track
+    air_speed_max: float | None = None  # m/s, most airspeed along the track
+    accel_normal_max: float | None = None  # m/s^2, normal to the track (the bank limit)
+    accel_forward_max: float | None = None  # m/s^2, along the track (full thrust)
+    accel_brake_max: float | None = None  # m/s^2, against the track (idle and drag)
+    jerk_max: float | None = None  # m/s^3 per axis: |du| <= jerk_max dt (the roll rate)
+    wind: np.ndarray = field(default_factory=lambda: np.zeros(2))  # (2,) m/s ENU, steady, air moves to
 
     def __post_init__(self):
         """Check every field against its rule (:data:`FIELD_RULES`); raise ValueError naming it."""
@@ -124,7 +134,8 @@ class PlannerSetup:
                       disturbance_bound=s.disturbance_bound, time_budget=p.time_budget,
 
                       estimation_kappa=p.estimation_kappa, constraints=p.constraints,
-                      on_infeasible=p.on_infeasible, route=p.route)
+                      on_infeasible=p.on_infeasible, route=p.route, **s.uav.envelope(),
+                      wind=s.wind.velocity)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
 
@@ -142,7 +153,10 @@ FIELD_RULES: dict[str, Rule] = {
     "estimation_kappa": NONNEGATIVE, "constraints": one_of(CONSTRAINT_CONSTRUCTIONS),
     "on_infeasible": one_of(INFEASIBLE_POLICIES),
     "scp_max_solves": Rule("an integer >= 1", lambda v: isinstance(v, int) and v >= 1),
-    "route": one_of(ROUTES),
+    "route": one_of(ROUTES), "speed_min": NONNEGATIVE, "air_speed_max": OPTIONAL_POSITIVE,
+    "accel_normal_max": OPTIONAL_POSITIVE, "accel_forward_max": OPTIONAL_POSITIVE,
+    "accel_brake_max": OPTIONAL_POSITIVE, "jerk_max": OPTIONAL_POSITIVE,
+    "wind": Rule("two finite numbers (m/s)", _point),
 }
 
 
@@ -308,6 +322,7 @@ class MpcPlanner:
         speed = np.tile(np.arange(per_step) < len(sp_b), N)
         self._static_normals = np.tile(np.vstack([sp_a, np.zeros_like(ac_a)]), (N, 1))
         self._static_steps = np.where(speed, np.repeat(np.arange(1, N + 1), per_step), 0)
+        self.envelope = EnvelopeRows(setup, pr)
 
     # --- hooks --------------------------------------------------------------------------
 
@@ -521,9 +536,17 @@ class MpcPlanner:
         Ae, be, *rows = self.enemy_rows(x, enemies, covariance, ref)
         keep = reachable_speed_rows(self._static_normals, self._static_steps, self.static_b,
                                     x[VEL], self.setup.dt, self.setup.accel_max)
-        A = np.vstack([self.static_v[keep], Ae])
-        b = np.concatenate([(self.static_b - self.static_e0 @ (x - self.x_ref))[keep], be])
+        Av, bv = self._envelope_rows(x, ref)
+        A = np.vstack([self.static_v[keep], Av, Ae])
+        b = np.concatenate([(self.static_b - self.static_e0 @ (x - self.x_ref))[keep], bv, be])
         return A, b, len(be), tuple(rows)
+
+    def _envelope_rows(self, x: np.ndarray, ref: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """The aircraft's envelope rows (:mod:`.envelope`) along ``ref`` (default: the reference path)."""
+        if not self.envelope.active:
+            return np.zeros((0, self.Zv.shape[1])), np.zeros(0)
+        ref = self.reference_path(x) if ref is None else ref
+        return self.envelope.rows(x, x - self.x_ref, ref, self.x_ref[:2])
 
     @paused
     @blas_limited

@@ -1,0 +1,148 @@
+"""A fixed-wing aircraft's flight envelope as linear rows along the predicted track.
+
+The double integrator (4.4) lets the planner take any acceleration in any direction and any
+speed down to zero. A fixed-wing aircraft flies between a minimum and a maximum airspeed,
+turns by banking (normal acceleration g tan(phi_max) at its bank limit), changes speed only by
+what thrust and drag give (small tangential limits) and needs time to roll (a rate limit on the
+command). These rows add that envelope to every mode.
+
+Along the reference track (the reference path of the step, or the straight line at the
+current velocity) let W (2,) be the steady wind (m/s, ENU, where the air moves to), ``t_k`` the
+unit vector of the reference air velocity at step k (reference ground velocity minus W; the
+current estimate's at k = 0) and ``n_k`` its left normal. On the extended state (model.py):
+
+    speed_min  <=  t_k . (v_k - W)  <=  air_speed_max      k = 1..N   (airspeed, along track)
+    |n_k . u_k| <= accel_normal_max                         k = 0..N-1 (the bank limit)
+    -accel_brake_max <= t_k . u_k <= accel_forward_max       k = 0..N-1 (thrust and drag)
+    |du_k| <= jerk_max dt   per axis                        k = 0..N-1 (the roll rate)
+
+Approximations (documented, each conservative or covered by the measured disturbance bound):
+
+- ``t_k . a >= speed_min`` implies |a| >= speed_min: an inner approximation of the non-convex
+  speed floor, exact when the plan flies along its reference track. The upper airspeed row is
+  along track only; the static speed polygon bounds the ground speed by ``speed_max``.
+- The direction t_k is the reference's, not the plan's own: the along-plan iterations
+  re-linearise about the plan, so a turn of the plan moves t_k with it.
+- Reachability: from an estimate slower than ``speed_min`` (or faster than the maximum) the
+  bound at step k is relaxed to what half the tangential limit reaches in k dt, and the first
+  increment may take the command back into the envelope beyond ``jerk_max`` dt; so the rows
+  never make a problem infeasible by themselves.
+- The rows bound the planned inputs and are not tightened by the disturbance (minmax): the
+  first input, the one flown, has no disturbance before it; the shortfall of later steps is
+  re-planned each step. Roll lag is not modelled: it is part of the tracking error w that
+  ``uav-mpc envelope`` measures and the robust planner's disturbance bound covers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import NX, POS, UPREV, VEL, Predictions
+
+#: Below this reference airspeed (m/s) a step's track direction is taken from the step before
+#: it (from the direction to the goal at step 0): a UAV at rest has no track.
+_TRACK_SPEED_FLOOR = 0.5
+#: Fraction of the tangential limits the reachability relaxation assumes (module docstring).
+_REACH_FRACTION = 0.5
+
+
+class EnvelopeRows:
+    """The envelope rows A v <= b of one planner (module docstring), built each step.
+
+    Parameters
+    ----------
+    setup : the planner's :class:`~.base.PlannerSetup` (speed_min, accel_normal_max,
+        accel_forward_max, accel_brake_max, jerk_max, air_speed_max, wind, dt, horizon).
+    pred : the planner's :class:`~uav_mpc.model.Predictions` (the maps of e0 and v).
+    """
+
+    def __init__(self, setup, pred: Predictions):
+        self.setup = setup
+        N = setup.horizon
+        self.wind = np.asarray(setup.wind, float)
+        Se = pred.Se.reshape(N, NX, -1)
+        self._Se_vel, self._Se_u = Se[:, VEL], Se[:, UPREV]  # (N, 2, 2N): v_1..v_N, u_0..u_{N-1}
+        self._Te = pred.Te
+        self._Su, self._Tu = pred.Su, pred.Tu
+        self.speed_rows = setup.speed_min > 0 or setup.air_speed_max is not None
+        self.accel_rows = any(getattr(setup, f) is not None for f in
+                              ("accel_normal_max", "accel_forward_max", "accel_brake_max"))
+        self.rate_rows = setup.jerk_max is not None
+        # the tangential limits (m/s^2) the reachability relaxation uses: the box's without rows
+        self._forward = setup.accel_max if setup.accel_forward_max is None else setup.accel_forward_max
+        self._brake = setup.accel_max if setup.accel_brake_max is None else setup.accel_brake_max
+
+    @property
+    def active(self) -> bool:
+        """Whether the set-up has any envelope row."""
+        return self.speed_rows or self.accel_rows or self.rate_rows
+
+    def tracks(self, x: np.ndarray, ref: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Unit track directions t_0..t_N (N+1, 2) of the reference air velocity.
+
+        ``x`` (6,) the estimate, ``ref`` (N, 2) the reference positions p_1..p_N (m), ``goal``
+        (2,) m where the step steers (the direction at rest).
+        """
+        dt = self.setup.dt
+        vel = np.vstack([x[VEL], np.diff(np.vstack([x[POS], ref]), axis=0) / dt]) - self.wind
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        ok = speed > _TRACK_SPEED_FLOOR
+        d = goal - x[POS]
+        rest = d / np.hypot(*d) if np.hypot(*d) > 0 else np.array([1.0, 0.0])
+        unit = np.where(ok[:, None], vel / np.where(ok, speed, 1.0)[:, None], rest)
+        last = np.maximum.accumulate(np.where(ok, np.arange(len(ok)), -1))  # forward fill
+        return np.where((last >= 0)[:, None], unit[np.maximum(last, 0)], rest)
+
+    def rows(self, x: np.ndarray, e0: np.ndarray, ref: np.ndarray, goal: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray]:
+        """The rows A (m, 2N), b (m,) at the estimate x (6,), error e0 (6,), reference ref (N, 2)."""
+        s, N = self.setup, self.setup.horizon
+        if not self.active:
+            return np.zeros((0, 2 * N)), np.zeros(0)
+        t = self.tracks(x, ref, goal)
+        normal = np.column_stack([-t[:, 1], t[:, 0]])
+        free = (self._Te @ e0).reshape(N, NX)
+        A, b = [], []
+        air0 = float(t[0] @ (x[VEL] - self.wind))
+        steps = s.dt * np.arange(1, N + 1)
+
+        def along(dirs: np.ndarray, M: np.ndarray, f: np.ndarray, upper: np.ndarray) -> None:
+            """Rows dirs_k . (M_k v + f_k) <= upper_k."""
+            A.append(np.einsum("kd,kdv->kv", dirs, M))
+            b.append(upper - np.einsum("kd,kd->k", dirs, f))
+
+        if self.speed_rows:
+            tk, fv = t[1:], free[:, VEL]
+            wind_along = tk @ self.wind
+            if s.speed_min > 0:
+                reach = air0 + _REACH_FRACTION * self._forward * steps
+                floor = np.minimum(s.speed_min, reach)
+                along(-tk, self._Se_vel, fv, -(floor + wind_along))
+            if s.air_speed_max is not None:
+                reach = air0 - _REACH_FRACTION * self._brake * steps
+                top = np.maximum(s.air_speed_max, reach)
+                along(tk, self._Se_vel, fv, top + wind_along)
+        if self.accel_rows:
+            tk, nk, fu = t[:-1], normal[:-1], free[:, UPREV]
+            if s.accel_normal_max is not None:
+                cap = np.full(N, s.accel_normal_max)
+                along(nk, self._Se_u, fu, cap)
+                along(-nk, self._Se_u, fu, cap)
+            if s.accel_forward_max is not None:
+                along(tk, self._Se_u, fu, np.full(N, s.accel_forward_max))
+            if s.accel_brake_max is not None:
+                along(-tk, self._Se_u, fu, np.full(N, s.accel_brake_max))
+        if self.rate_rows:
+            du = self._Tu @ e0  # (2N,) the increments' free part
+            step = np.full(2 * N, s.jerk_max * s.dt)
+            step[:2] += self._outside(x[UPREV], t[0], normal[0])
+            A += [self._Su, -self._Su]
+            b += [step - du, step + du]
+        return np.vstack(A), np.concatenate(b)
+
+    def _outside(self, u: np.ndarray, t: np.ndarray, n: np.ndarray) -> np.ndarray:
+        """How far (2,) per axis, m/s^2, the previous command u lies outside the acceleration rows."""
+        s = self.setup
+        ut = float(np.clip(t @ u, -(s.accel_brake_max or np.inf), s.accel_forward_max or np.inf))
+        un = float(np.clip(n @ u, -(s.accel_normal_max or np.inf), s.accel_normal_max or np.inf))
+        return np.abs(u - (ut * t + un * n))
