@@ -2,7 +2,8 @@
 
 ruff checks the whole repository with the configuration in pyproject.toml: pycodestyle (lines
 <= 99), pyflakes, warnings, import order, and numpy-convention docstrings for every public
-class and function of the core library.
+class and function of the core library. mypy checks the core library's types with the
+configuration in pyproject.toml (what ``make lint`` runs).
 """
 
 import subprocess
@@ -14,5 +15,11 @@ REPO = Path(__file__).resolve().parents[1]
 
 def test_ruff_finds_nothing():
     run = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", str(REPO)],
+                         capture_output=True, text=True, cwd=REPO)
+    assert run.returncode == 0, run.stdout + run.stderr
+
+
+def test_mypy_finds_nothing_in_the_core_library():
+    run = subprocess.run([sys.executable, "-m", "mypy"],
                          capture_output=True, text=True, cwd=REPO)
     assert run.returncode == 0, run.stdout + run.stderr

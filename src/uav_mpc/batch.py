@@ -21,6 +21,7 @@ import logging
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
@@ -43,7 +44,7 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
 
     An exception becomes the row's ``error`` (numbers empty, reached_target False).
     """
-    row = dict.fromkeys(ROW_KEYS, "")
+    row: dict[str, Any] = dict.fromkeys(ROW_KEYS, "")
     row.update(scenario=scenario.name, mode=mode, seed=seed)
     try:
         # J workers with multi-threaded BLAS each would oversubscribe the cores
@@ -158,7 +159,7 @@ def run_batch(
             _run_on_dask(runs, jobs, scheduler, overrides, done)
     finally:
         bar.close()
-    return rows
+    return [row for row in rows if row is not None]  # every run has reported
 
 
 def _run_on_dask(

@@ -33,13 +33,14 @@ import json
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
 from .baselines import CvxpyFresh, CvxpyLoops
 from .collector import long_lived_frozen
 from .layouts import draw_layouts
-from .planners import EnemyObservation, PlannerSetup, make_planner
+from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .rules import MODES as _PLANNERS
 from .scenario import Scenario
 from .simulation import simulate
@@ -152,7 +153,7 @@ class _Recorder:
 def record_states(scenario: Scenario, count: int = 75) -> list[State]:
     """Fly the scenario in its own mode and horizon; ``count`` evenly spaced planner inputs."""
     recorder = _Recorder(make_planner(scenario.planner.mode, PlannerSetup.from_scenario(scenario)))
-    simulate(scenario, planner=recorder)
+    simulate(scenario, planner=cast(MpcPlanner, recorder))  # duck-typed: plan, prepare, name
     idx = np.unique(np.linspace(0, len(recorder.calls) - 1, min(count, len(recorder.calls))).round().astype(int))
     return [recorder.calls[i] for i in idx]
 
@@ -308,7 +309,7 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
     The slow references and the baselines run only at the smallest platform count of a source
     (their ratios are about the method, not the threat picture). ``progress`` gets one line per run.
     """
-    first = {}
+    first: dict[str, int] = {}
     for source, P in blocks:
         first[source] = min(first.get(source, P), P)
     out: dict[Block, Runs] = {}
@@ -453,12 +454,12 @@ def plot(bench: dict[Block, Runs], path: str | Path) -> None:
             rr = sorted((r for (mm, _), r in runs.items() if mm == m), key=lambda r: r.horizon)
             if not rr:
                 continue
-            N = [r.horizon for r in rr]
+            horizon_values = [r.horizon for r in rr]
             med = np.array([r.median_ms for r in rr])
             lo = med - np.array([np.percentile(r.times_ms, 5) for r in rr])
             hi = np.array([r.p95_ms for r in rr]) - med
             c, fmt = style[m]
-            ax.errorbar(N, med, yerr=[lo, hi], fmt=fmt, color=c, capsize=3, label=labels.get(m, m))
+            ax.errorbar(horizon_values, med, yerr=[lo, hi], fmt=fmt, color=c, capsize=3, label=labels.get(m, m))
         _axes(ax, "prediction horizon N", f"{title}\n({blocks[0][0]} states, {blocks[0][1]} platforms)", log)
     if layout_blocks:
         ax = axes[1, 0]

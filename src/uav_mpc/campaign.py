@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -75,7 +76,7 @@ def read_campaign(path: str | Path) -> list[dict]:
     rows = []
     with Path(path).open() as fh:
         for r in csv.DictReader(fh):
-            row = {k: (None if v == "" else v) for k, v in r.items()}
+            row: dict[str, Any] = {k: (None if v == "" else v) for k, v in r.items()}
             row["seed"] = int(row["seed"])
             row["reached_target"] = row["reached_target"] == "True"
             for k in ("violation_steps", "relaxed_steps", "fallback_steps", "steps"):

@@ -88,7 +88,7 @@ class SourceMatch:
                 return None
             if now - self.last_heard <= self.silence_s:
                 return None
-            old = self._match(sender, now)
+            old = self._match(sender, now) or b""
             return (f"{self.expected}: publisher {old.hex()} silent for more than "
                     f"{self.silence_s:g} s; now trusting {sender.hex()}")
         choice = gids[0] if len(gids) == 1 else sender if sender in gids else None
@@ -97,9 +97,9 @@ class SourceMatch:
                 return None
             old, self.matched = self.matched, None
             return f"{self.expected}: publisher {old.hex()} left; none yet"
-        old = self._match(choice, now)
+        left = self._match(choice, now)
         return f"{self.expected}: trusting publisher {choice.hex()}" + (
-            f" (publisher {old.hex()} left)" if old else "")
+            f" (publisher {left.hex()} left)" if left else "")
 
     def _match(self, gid: bytes, now: float) -> bytes | None:
         old, self.matched, self.last_heard = self.matched, gid, now

@@ -29,7 +29,7 @@ def read_csv(path: Path) -> list[dict]:
     out = []
     with Path(path).open() as fh:
         for r in csv.DictReader(fh):
-            row = {}
+            row: dict[str, float | str] = {}
             for k, v in r.items():
                 try:
                     row[k] = float(v)

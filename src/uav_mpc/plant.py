@@ -60,6 +60,6 @@ class UnicyclePlant:
             k4 = _unicycle_rhs(tuple(a + h * b for a, b in zip(s, k3)), u0, u1)
             s = tuple(a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
                       for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
-        s = np.array(s)
-        s[2] = (s[2] + np.pi) % (2 * np.pi) - np.pi
-        self.s = s
+        state = np.array(s)
+        state[2] = (state[2] + np.pi) % (2 * np.pi) - np.pi
+        self.s = state

@@ -274,8 +274,8 @@ class _Checker:
         return tuple(float(r) for r in v)
 
 
-_POSITIVE = dict(check=POSITIVE.holds, expected=POSITIVE.expected)
-_NONNEG = dict(check=NONNEGATIVE.holds, expected=NONNEGATIVE.expected)
+_POSITIVE: dict[str, Any] = dict(check=POSITIVE.holds, expected=POSITIVE.expected)
+_NONNEG: dict[str, Any] = dict(check=NONNEGATIVE.holds, expected=NONNEGATIVE.expected)
 
 
 def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:

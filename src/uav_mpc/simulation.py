@@ -6,6 +6,7 @@ Each sample step k (t = k dt):
      current positions (the planner predicts them over its horizon: planners/enemy_motion.py);
   3. the plant flies the command plus the clipped Gaussian disturbance for dt; the platforms
      move; the estimator predicts with the applied increment and fuses a noisy position fix.
+
 The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
 ``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
 plan instead of pushing through) or its route found no way to the target and fled from the

@@ -144,8 +144,10 @@ def fly(
     launch = _start(["uav_mpc.cli", "launch", str(scenario), "--realtime", "--record", str(out)],
                     env, subprocess.STDOUT)
     lines: list[str] = []
+    output = launch.stdout
+    assert output is not None  # started with stdout=PIPE
     reader = threading.Thread(
-        target=lambda: lines.extend(line.rstrip("\n") for line in launch.stdout), daemon=True
+        target=lambda: lines.extend(line.rstrip("\n") for line in output), daemon=True
     )
     reader.start()
     intruder = _start([INTRUDER_MODULE, attack, "--scenario", str(scenario),
@@ -177,7 +179,8 @@ def fly(
         reader.join(timeout=5)
     rate = 0.0
     try:
-        rate = json.loads(intruder.stdout.read().strip().splitlines()[-1])["rate_hz"]
+        report = intruder.stdout.read() if intruder.stdout else ""
+        rate = json.loads(report.strip().splitlines()[-1])["rate_hz"]
     except (ValueError, IndexError, KeyError):
         pass
     time.sleep(0.5)  # the launcher reaped its nodes before exiting; let /proc settle

@@ -1,4 +1,4 @@
-"""``uav-mpc stress --layouts K --seed S --modes M,.. --jobs J --out DIR``: random layouts."""
+"""``uav-mpc stress --layouts K --seed S --modes M[,M] --jobs J --out DIR``: random layouts."""
 
 from __future__ import annotations
 

@@ -60,7 +60,7 @@ def best_escape(
     threat_speeds: np.ndarray,
     gains: np.ndarray,
     N: int,
-) -> tuple[np.ndarray, float]:
+) -> tuple[np.ndarray | None, float]:
     """The candidate path (N, 2) with the largest worst clearance (m), and that clearance.
 
     Against the nE platforms: positions (nE, 2), planning radii (nE,), speeds and gains (nE,).

@@ -83,8 +83,9 @@ class _Sdp:
         if self.problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self.g.value is None:
             infeasible = self.problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE)
             return QpResult(None, "infeasible" if infeasible else "failed"), np.nan
-        slack = 0.0 if self.slack is None else s * float(np.max(self.slack.value, initial=0.0))
-        return QpResult(s * self.g.value, "optimal", slack), s * s * float(self.t.value)
+        slack = 0.0 if self.slack is None else s * float(np.max(np.asarray(self.slack.value),
+                                                                 initial=0.0))
+        return QpResult(s * self.g.value, "optimal", slack), s * s * float(np.asarray(self.t.value))
 
 
 class MinMaxPlanner(MpcPlanner):

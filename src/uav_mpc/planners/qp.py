@@ -177,7 +177,7 @@ class QpWorkspace:
         lower = np.concatenate([np.zeros(k), np.full(m, -1e30)])
         x, flag = self._warm(key, Hs, Hs, np.concatenate([penalty, f]), As,
                              np.concatenate([np.full(k, 1e30), b]), lower)
-        if flag in (1, 2):
+        if flag in (1, 2) and x is not None:
             return QpResult(x[k:], "optimal", float(np.max(x[:k], initial=0.0)))
         if flag == -1:
             return QpResult(None, "infeasible")

@@ -459,6 +459,7 @@ class Route:
             return p + ROUTE_LOOKAHEAD_S * self.speed_max * self._heading
         if self.kind in (DIRECT, DASH):
             return self.target.copy()
+        assert self.path is not None  # ROUTED: a route was found
         return carrot(self.path, p, ROUTE_LOOKAHEAD_S * self.speed_max)
 
     def _flee(self, p: np.ndarray, v: np.ndarray, discs: Discs) -> np.ndarray:

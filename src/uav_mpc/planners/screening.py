@@ -76,6 +76,8 @@ def far_platforms(position: np.ndarray, centres: np.ndarray, drift: np.ndarray, 
     need : (nE, N) the most each row can ask of n_k . (p_0 - c_k) (m): radius, margins, every
         tightening and the reach D_k (the escape row's, coast included, at step N).
 
+    Notes
+    -----
     A platform is far when, at every step, the bound of the module docstring exceeds ``need`` by
     PLATFORM_SCREEN_MARGIN_M and no reference point can lie in its disc (d_k - R > radii_k, so
     its normals follow the reference, :func:`..constraints.along_plan_normals`).

@@ -18,7 +18,7 @@ Newton in tau stalls. We therefore take Newton steps in (G, tau) jointly on the 
 
     F_mu(G, tau) = F(G, tau) - mu log det S,
 
-with the gradient and Hessian (u = S^-1 y, P = Zw'Zv, all blocks exact):
+with the gradient and Hessian (u = S^-1 y, P = Zw'Zv, all blocks exact)::
 
     g_G  = 2 Zv' z + 2 P' u                     H_GG = 2 Zv'Zv + 2 P' S^-1 P
     g_t  = 1 - u*u - mu diag(S^-1)              H_Gt = -2 P' S^-1 diag(u)
@@ -137,7 +137,9 @@ class TauQp:
         self.nw = Zw.shape[1]
         self.qp = QpWorkspace(solver)
         self.qp_lb, self.H_lb = QpWorkspace(solver), 2.0 * self.ZvZv  # the lower bound's QPs
-        self._chol_key, self._chol_L = b"", None  # the last tau of _chol (bytes) and its factor
+        # the last tau of _chol (bytes) and its factor
+        self._chol_key: bytes = b""
+        self._chol_L: np.ndarray | None = None
         self.tau = self.initial()  # warm start of the next step; S > 0 always
 
     def initial(self, y: np.ndarray | None = None) -> np.ndarray:
@@ -172,6 +174,13 @@ class TauQp:
                 L = None
             self._chol_key, self._chol_L = key, L
         return self._chol_L
+
+    def _factor(self, tau: np.ndarray) -> np.ndarray:
+        """The Cholesky factor of S(tau) at an iterate, which keeps S > 0 (FRACTION)."""
+        L = self._chol(tau)
+        if L is None:
+            raise np.linalg.LinAlgError("S(tau) is not positive definite at an interior iterate")
+        return L
 
     def _merit(self, z0, G, tau, mu, penalty) -> float:
         """F_mu plus the L1 penalty (a function of G) of the soft rows; +inf unless S > 0."""
@@ -263,7 +272,7 @@ class TauQp:
         constant Hessian 2 Zv'Zv.
         """
         y = self.Zw.T @ (z0 + self.Zv @ G)
-        Si = cho_solve((self._chol(tau), True), np.eye(self.nw))
+        Si = cho_solve((self._factor(tau), True), np.eye(self.nw))
         u = Si @ y
         X = np.outer(u, u) + mu * Si
         d = np.sqrt(np.maximum(np.diag(X), 1.0))
@@ -289,7 +298,7 @@ class TauQp:
 
     def _g_step(self, z0, tau, A, b, soft) -> QpResult:
         """The QP in G for fixed tau: min |z|^2 + |C z|^2 (exact minimiser of F for this tau)."""
-        L = self._chol(tau)
+        L = self._factor(tau)
         CP = solve_lower(L, self.P)
         Cz0 = solve_lower(L, self.Zw.T @ z0)
         H = 2.0 * (self.ZvZv + CP.T @ CP)
@@ -300,7 +309,7 @@ class TauQp:
         """Joint Newton step (dG, dtau) on F_mu under A (G + dG) <= b, and its predicted decrease."""
         z = z0 + self.Zv @ G
         y = self.Zw.T @ z
-        Lc = (self._chol(tau), True)
+        Lc = (self._factor(tau), True)
         Si = cho_solve(Lc, np.eye(self.nw))
         u = Si @ y
         SiP = Si @ self.P  # (nw, nv)
@@ -327,7 +336,7 @@ class TauQp:
 
     def _max_step(self, tau: np.ndarray, dtau: np.ndarray) -> float:
         """min(1, FRACTION x the longest step a with diag(tau + a dtau) - Q > 0)."""
-        L = self._chol(tau)
+        L = self._factor(tau)
         M = solve_lower(L, solve_lower(L, np.diag(dtau)).T)
         lam = float(np.linalg.eigvalsh(-M)[-1])
         return 1.0 if lam <= 0 else min(1.0, FRACTION / lam)
