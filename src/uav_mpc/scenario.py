@@ -458,7 +458,7 @@ def scenario_dict(s: Scenario) -> dict:
     uav = dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),
                speed_max=s.uav.speed_max, accel_max=s.uav.accel_max)
     uav.update({k: v for k, v in s.uav.envelope().items() if v})  # the set limits only
-    extra = {}
+    extra: dict[str, dict[str, Any]] = {}
     if s.plant != PlantConfig():
         extra["plant"] = dict(model=s.plant.model, aircraft=s.plant.aircraft)
     if s.wind != Wind():
