@@ -265,3 +265,19 @@ ENVELOPE_FLIGHT_S = 120.0
 #: The measured bound is the largest per-axis tracking error seen, times this margin, rounded
 #: up to 0.1 m/s^2.
 DISTURBANCE_MARGIN = 1.1
+
+# --- the terminal set (uav_mpc.terminal, chapter 8) --------------------------------
+
+#: The S-procedure multiplier lambda of the invariance LMI is searched on this many points in
+#: (rho(Phi)^2, 1), uniform in log(1 - lambda), then refined by this many golden-section steps:
+#: the SDP in Q is convex only for a fixed lambda, and its optimum is unimodal in lambda on the
+#: thesis's files (12 + 6 solves, 25-40 ms each).
+TERMINAL_LAMBDA_GRID = 12
+TERMINAL_LAMBDA_REFINE = 6
+#: Margin of the SDP (relative on the rows, absolute on 1 - lambda): Clarabel reports these
+#: log-det problems "optimal_inaccurate", so the set is built a little inside and then
+#: certified by the exact check (uav_mpc.terminal_check), never taken on the solver's word.
+TERMINAL_SDP_MARGIN = 1.0e-3
+#: Bisection steps on the scale of the disturbance box when no set exists with the scenario's
+#: W: the largest scale is found to 2^-8 (0.4 %).
+TERMINAL_W_BISECTIONS = 8

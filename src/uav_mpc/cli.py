@@ -28,6 +28,7 @@ COMMANDS = (
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
     "uav_mpc.commands.soak",
+    "uav_mpc.commands.terminal_set",
 )
 #: Entry point group of sub-commands registered by other packages.
 PLUGIN_GROUP = "uav_mpc.commands"
