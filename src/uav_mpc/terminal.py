@@ -413,7 +413,7 @@ def terminal_set(dt: float, q: float, r: float, w_bound: float, speed_max: float
     ranges = range_rows(centre, centres, radii, ids)
     rows = free.rows + ranges
     exact = largest_invariant_ellipsoid(free.dyn, rows) if len(ranges.h) else free.ellipsoid
-    notes = ()
+    notes: tuple[str, ...] = ()
     if exact is None:
         exact = Ellipsoid(free.ellipsoid.Pi / scale**2, free.ellipsoid.lam)
         notes = (f"the SDP with the range rows failed; the free set at scale {scale:.4f}",)

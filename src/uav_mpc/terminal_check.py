@@ -156,7 +156,9 @@ def certify_json(data: dict) -> Certificate:
     n = Pi.shape[0]
     level, w = worst_level(Pi, np.asarray(data["Phi"], float), np.asarray(data["D"], float),
                            np.asarray(data["w_bound"], float))
-    H, h, names = [], [], []
+    H: list[np.ndarray] = []
+    h: list[np.ndarray] = []
+    names: list[str] = []
     for key, label in (("input", "input"), ("speed", "speed"), ("state", "state")):
         rows = np.asarray(data.get(f"{key}_rows", []), float).reshape(-1, n)
         H.append(rows)

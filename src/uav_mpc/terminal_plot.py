@@ -40,7 +40,7 @@ def plot_terminal_set(ts, scenario, path: str | Path) -> Path:
     if len(ts.ranges.h):  # show the nearest range too
         extent = max(extent, float(np.min(ts.ranges.h)) + 150.0)
     for e in scenario.enemies:
-        c = np.asarray(e.position, float)
+        c = (float(e.position[0]), float(e.position[1]))
         ax.add_patch(plt.Circle(c, e.range, color="tab:red", alpha=0.2))
         if e.buffer:
             ax.add_patch(plt.Circle(c, e.range + e.buffer, color="tab:red", fill=False, ls="--"))
@@ -53,7 +53,8 @@ def plot_terminal_set(ts, scenario, path: str | Path) -> Path:
     ax.plot(*ts.real_target, "k*", ms=12, label="target")
     if ts.moved:
         ax.plot(*centre, "gx", ms=10, label="moved centre (chapter 10)")
-    ax.add_patch(plt.Circle(ts.real_target, scenario.target.radius, color="k", fill=False, ls=":"))
+    ax.add_patch(plt.Circle((float(ts.real_target[0]), float(ts.real_target[1])),
+                            scenario.target.radius, color="k", fill=False, ls=":"))
     ax.set_xlim(centre[0] - extent, centre[0] + extent)
     ax.set_ylim(centre[1] - extent, centre[1] + extent)
     ax.set_aspect("equal")
