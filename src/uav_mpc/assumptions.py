@@ -195,26 +195,28 @@ ROUTE_PREPARED_TOLERANCE_M = 30.0
 #: Standard gravity (m/s^2): a level turn at bank phi accelerates by GRAVITY tan(phi).
 GRAVITY = 9.80665
 
-#: Roll loop (aileron per rad of bank error, per rad/s of roll rate): a PD on the bank. With
-#: 3 / 0.5 the J3Cub reaches 63 % of a bank step in about 0.5 s (docs/aircraft.md); stiffer
-#: gains saturate the ailerons on every command jump, softer ones double the lag.
-AUTOPILOT_ROLL_GAINS = (3.0, 0.5)
+#: Roll loop (aileron per rad of bank error, per rad/s of roll rate): a PD on the bank. On the
+#: J3Cub's random admissible commands (flight_envelope.py) 8 / 0.6 tracks with a per-step error
+#: of 0.74 m/s^2 RMS, against 1.17 with 3 / 0.5 and 0.86 with 8 / 1.2; a 45 deg bank step reaches
+#: 63 % in about 0.6 s with any of them (the ailerons saturate).
+AUTOPILOT_ROLL_GAINS = (8.0, 0.6)
 
 #: Pitch loop (elevator per rad of pitch error, per rad/s of pitch rate): the inner loop of the
 #: altitude hold. Elevator is normalised in [-1, 1]; 0.1 rad of error asks a third of it.
 AUTOPILOT_PITCH_GAINS = (3.0, 1.0)
 
 #: Altitude loop: pitch reference per m of height error (rad/m), per m/s of climb rate
-#: (rad s/m) and per m s of integrated error (rad/(m s)). They keep the Cub within a few metres
-#: in 45 deg turns; the integral removes the sag of a long turn.
-AUTOPILOT_ALTITUDE_GAINS = (0.01, 0.03, 0.001)
+#: (rad s/m), and elevator per m s of integrated error. They keep the Cub within about 10 m in
+#: 45 deg turns and over its whole speed range (the integral trims the elevator: from a 26 m/s
+#: trim, level flight at 42 m/s needs half the elevator's travel more).
+AUTOPILOT_ALTITUDE_GAINS = (0.02, 0.05, 0.002)
 
 #: Largest pitch the altitude loop asks away from trim (rad): 12 deg keeps the Cub off the stall.
 AUTOPILOT_PITCH_LIMIT_RAD = 0.21
 
 #: Pitch added per unit of (1/cos(phi) - 1) in a turn (rad): the extra lift of a level turn
 #: asked for at once instead of after the height error builds up (0.41 at 45 deg: 2.4 deg).
-AUTOPILOT_TURN_PITCH_RAD = 0.1
+AUTOPILOT_TURN_PITCH_RAD = 0.15
 
 #: Sideslip loop (rudder per rad of beta; per rad/s of washed-out yaw rate; washout s): a
 #: coordinated turn. The washout leaves the steady turn rate alone and damps the dutch roll.
@@ -224,14 +226,19 @@ AUTOPILOT_YAW_GAINS = (2.0, 0.3, 1.0)
 #: command (throttle per m/s^2 from the measured authority).
 AUTOPILOT_SPEED_GAIN = 0.15
 
+#: Below the least airspeed the pitch reference drops by this much per m/s short (rad s/m):
+#: the autopilot trades height for speed rather than stall in a turn (0.05: 3 deg per m/s).
+AUTOPILOT_SPEED_PITCH = 0.05
+
 #: Bank limit of the autopilot and the planner's normal acceleration g tan(limit) (deg). 45 deg
 #: is ArduPlane's default (PX4: 50): 9.8 m/s^2. At 60-65 deg the J3Cub made 17-20 m/s^2 but
 #: lost 22-62 m of height (docs/aircraft.md).
 BANK_LIMIT_DEG = 45.0
 
-#: Rate limit of the command (m/s^3 per axis): 1 m/s^2 per 0.2 s sample step. Commands that jump
-#: at most this much are tracked by the roll lag within about 2 m/s^2 (docs/aircraft.md).
-JERK_MAX = 5.0
+#: Rate limit of the command (m/s^3 per axis): 0.5 m/s^2 per 0.2 s sample step. The roll lag
+#: turns a command ramp into a tracking error of about ramp x lag: on the J3Cub's random
+#: admissible commands the largest per-step error was 1.6 m/s^2 at 2.5 m/s^3 and 2.6 at 5.
+JERK_MAX = 2.5
 
 #: Flight-model rate of the JSBSim plant (Hz): JSBSim's default, above the 100 Hz floor.
 JSBSIM_RATE_HZ = 120.0
@@ -281,3 +288,9 @@ TERMINAL_SDP_MARGIN = 1.0e-3
 #: Bisection steps on the scale of the disturbance box when no set exists with the scenario's
 #: W: the largest scale is found to 2^-8 (0.4 %).
 TERMINAL_W_BISECTIONS = 8
+
+#: Layouts fitted to an aircraft (``uav-mpc stress --plant jsbsim``) fly their pursuers at this
+#: fraction of the speeds drawn for the thesis's UAV: that UAV may fly 60 m/s, the J3Cub 46 at
+#: most and 33 at cruise, so half keeps the pursuers slower than the aircraft as in the thesis
+#: (its 20 m/s pursuers become 10 m/s).
+PURSUER_SPEED_FACTOR = 0.5

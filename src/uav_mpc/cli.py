@@ -15,7 +15,7 @@ import importlib
 import sys
 from importlib.metadata import entry_points
 
-from .scenario import MODES, ScenarioError
+from .scenario import MODES, PLANT_MODELS, TURBULENCE_LEVELS, Scenario, ScenarioError, with_plant
 
 #: Sub-commands in help order: modules exposing ``register(subparsers)``, which sets ``func`` on
 #: its parser, or names of plugin sub-commands (:data:`PLUGINS`).
@@ -81,6 +81,39 @@ def mode_list(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(
             f"expected a comma-separated list of {', '.join(MODES)}, got {text!r}")
     return list(dict.fromkeys(mode_name(m) for m in names))
+
+
+def wind(text: str) -> tuple[float, float]:
+    """Argparse type: ``SPEED,FROM_DEG`` as (m/s >= 0, degrees clockwise from north)."""
+    try:
+        speed, frm = (float(v) for v in text.split(","))
+    except ValueError:
+        speed = frm = float("nan")
+    if not (0 <= speed < float("inf") and abs(frm) < float("inf")):
+        raise argparse.ArgumentTypeError(
+            f"expected SPEED,FROM_DEG (m/s >= 0, degrees from north), got {text!r}")
+    return speed, frm
+
+
+def add_plant_arguments(p: argparse.ArgumentParser) -> None:
+    """The true aircraft's options: ``--plant``, ``--aircraft``, ``--wind``, ``--turbulence``."""
+    p.add_argument("--plant", choices=PLANT_MODELS,
+                   help="the true aircraft: unicycle (the thesis's) or jsbsim (a JSBSim aircraft "
+                        "flown by the autopilot, the envelope measured; docs/aircraft.md) "
+                        "(default: the scenario's plant.model, else unicycle)")
+    p.add_argument("--aircraft", metavar="NAME",
+                   help="the JSBSim aircraft, e.g. J3Cub or c172x (default: the scenario's "
+                        "plant.aircraft, else J3Cub)")
+    p.add_argument("--wind", type=wind, metavar="SPEED,FROM_DEG",
+                   help="steady wind: m/s from degrees clockwise from north (default: the "
+                        "scenario's wind, else none)")
+    p.add_argument("--turbulence", choices=TURBULENCE_LEVELS,
+                   help="JSBSim's turbulence (default: the scenario's wind.turbulence, else none)")
+
+
+def plant_of(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    """``scenario`` with the plant options of :func:`add_plant_arguments` applied."""
+    return with_plant(scenario, args.plant, args.aircraft, args.wind, args.turbulence)
 
 
 def build_parser() -> argparse.ArgumentParser:

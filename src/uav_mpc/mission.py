@@ -49,6 +49,9 @@ class TrajectoryRow:
     slack: float = 0.0  # the planner's constraint slack
     g_x: float = 0.0  # m/s^2, first decision of the plan (its v_0)
     g_y: float = 0.0
+    roll_deg: float = 0.0  # deg, bank (> 0 right wing down); the unicycle's: atan(-a_n / g)
+    airspeed_mps: float = math.nan  # m/s, true airspeed
+    altitude_m: float = math.nan  # m above sea level
 
     def as_dict(self) -> dict:
         """The row keyed by column name (what :attr:`MissionLog.trajectory` holds)."""
@@ -80,6 +83,8 @@ class MissionLog:
     time_budget_ms: float | None = None  # the planner's budget per step, if known (late_steps)
     #: Keys a runner adds to the summary (the ROS launcher: its timing, uav_mpc_bringup).
     stack: dict = field(default_factory=dict)
+    plant: str = "unicycle"  # the true aircraft: unicycle, or jsbsim:<aircraft>
+    disturbance_bound: float = 0.0  # m/s^2, the per-axis box half-width the planner used
 
     def enemy_ids(self) -> list[str]:
         """Platform ids in order of first appearance."""
@@ -103,6 +108,22 @@ class MissionLog:
         return t, c
 
 
+def tracking_errors(log: MissionLog) -> np.ndarray:
+    """Per-step tracking error |w_k|_inf (K,) m/s^2, w_k = (v_{k+1} - v_k) / dt - u_k.
+
+    What the plant did beyond the command of each step flown (consecutive rows one dt apart,
+    true ground velocities): the disturbance the robust planner's box must cover.
+    """
+    rows = log.trajectory
+    out = []
+    for a, b in zip(rows, rows[1:]):
+        if a["status"] == FINAL_STATUS or abs(b["t"] - a["t"] - log.dt) > 1e-6:
+            continue
+        out.append(max(abs((b["vx"] - a["vx"]) / log.dt - a["ux"]),
+                       abs((b["vy"] - a["vy"]) / log.dt - a["uy"])))
+    return np.array(out, float)
+
+
 def summarise(log: MissionLog) -> dict:
     """The summary of a mission (summary.json).
 
@@ -111,6 +132,9 @@ def summarise(log: MissionLog) -> dict:
     ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback);
     ``deadline_steps`` those where minmax returned its best valid bound at the time budget;
     ``late_steps`` those whose step took longer than the budget (None if the budget is unknown).
+    ``plant`` names the true aircraft, ``disturbance_bound_mps2`` the box half-width the planner
+    used, ``tracking_error_p99_mps2`` and ``tracking_error_max_mps2`` the 99th percentile and
+    the largest per-step tracking error (:func:`tracking_errors`).
     ``rejected_commands`` counts the commands the simulator refused (``rejected_command_reasons``
     by reason), ``foreign_messages`` the messages on stack topics from outside the stack, by
     topic: both are zero for a headless mission.
@@ -120,6 +144,7 @@ def summarise(log: MissionLog) -> dict:
     status = [r["status"] for r in log.trajectory]
     ms = np.array([r["solve_ms"] for r in log.trajectory if r["status"] != FINAL_STATUS], float)
     relaxed, fallback = status.count("relaxed"), status.count("fallback")
+    w = tracking_errors(log)
     return {
         "scenario": log.scenario,
         "mode": log.mode,
@@ -148,5 +173,9 @@ def summarise(log: MissionLog) -> dict:
         "rejected_commands": sum(log.rejected_commands.values()),
         "rejected_command_reasons": dict(log.rejected_commands),
         "foreign_messages": dict(log.foreign_messages),
+        "plant": log.plant,
+        "disturbance_bound_mps2": float(log.disturbance_bound),
+        "tracking_error_p99_mps2": float(np.percentile(w, 99)) if w.size else None,
+        "tracking_error_max_mps2": float(w.max()) if w.size else None,
         **log.stack,
     }

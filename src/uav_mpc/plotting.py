@@ -63,9 +63,9 @@ def draw_track(
 
 
 def plot_mission(log: MissionLog, path: Path, scenario=None) -> None:
-    """Three panels: track with ranges and target, clearance over time, inputs."""
-    fig = plt.figure(figsize=(12, 5.5), constrained_layout=True)
-    gs = fig.add_gridspec(2, 2, width_ratios=[1.1, 1])
+    """Five panels: track with ranges and target; clearance, inputs, bank, airspeed in time."""
+    fig = plt.figure(figsize=(12, 8), constrained_layout=True)
+    gs = fig.add_gridspec(4, 2, width_ratios=[1.1, 1])
     ax = fig.add_subplot(gs[:, 0])
     draw_track(ax, log, scenario)
     ax.set_title(f"{log.scenario} - {log.mode} (seed {log.seed})")
@@ -86,8 +86,16 @@ def plot_mission(log: MissionLog, path: Path, scenario=None) -> None:
     ax = fig.add_subplot(gs[1, 1], sharex=ax)
     ax.step(t, column(log, "ux"), where="post", label="u_x")
     ax.step(t, column(log, "uy"), where="post", label="u_y")
-    ax.set_xlabel("t (s)")
     ax.set_ylabel("acceleration (m/s$^2$)")
     ax.legend(fontsize=8)
+    ax = fig.add_subplot(gs[2, 1], sharex=ax)
+    ax.plot(t, column(log, "roll_deg"), lw=0.9, color="tab:purple")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_ylabel("bank (deg)")
+    ax.set_title(f"plant {log.plant}", fontsize=8)
+    ax = fig.add_subplot(gs[3, 1], sharex=ax)
+    ax.plot(t, column(log, "airspeed_mps"), lw=0.9, color="tab:green")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("airspeed (m/s)")
     fig.savefig(path, dpi=110)
     plt.close(fig)

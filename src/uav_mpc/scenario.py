@@ -10,7 +10,7 @@ input (unreadable, not UTF-8, not YAML, any YAML document) raises anything else.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -474,6 +474,30 @@ def scenario_dict(s: Scenario) -> dict:
         noise=dict(process_std=s.noise.process_std, process_bound=s.noise.process_bound,
                    measurement_std=s.noise.measurement_std),
         seed=s.seed, max_time=s.max_time, **extra)
+
+
+def with_plant(s: Scenario, model: str | None = None, aircraft: str | None = None,
+               wind: tuple[float, float] | None = None, turbulence: str | None = None) -> Scenario:
+    """``s`` with its plant and wind replaced where given (None keeps the file's).
+
+    ``model``: PLANT_MODELS; ``aircraft``: a JSBSim aircraft name; ``wind``: (speed m/s, from
+    deg); ``turbulence``: TURBULENCE_LEVELS. Raises ValueError naming a bad value.
+    """
+    if model is not None and model not in PLANT_MODELS:
+        raise ValueError(f"plant: expected one of {', '.join(PLANT_MODELS)}, got {model!r}")
+    if turbulence is not None and turbulence not in TURBULENCE_LEVELS:
+        raise ValueError(f"turbulence: expected one of {', '.join(TURBULENCE_LEVELS)}, "
+                         f"got {turbulence!r}")
+    if wind is not None and not (len(wind) == 2 and all(map(_finite_number, wind))
+                                 and wind[0] >= 0):
+        raise ValueError(f"wind: expected SPEED,FROM_DEG with a finite speed >= 0 (m/s), "
+                         f"got {wind!r}")
+    plant = replace(s.plant, **{k: v for k, v in (("model", model), ("aircraft", aircraft))
+                                if v is not None})
+    w = s.wind if wind is None else replace(s.wind, speed_mps=float(wind[0]),
+                                            from_deg=float(wind[1]))
+    w = w if turbulence is None else replace(w, turbulence=turbulence)
+    return replace(s, plant=plant, wind=w)
 
 
 def write_scenario(s: Scenario, path: str | Path) -> Path:

@@ -4,8 +4,10 @@ Each sample step k (t = k dt):
   1. record the true state at t; stop if the UAV is within ``target.radius`` of the target;
   2. the planner plans from the Kalman estimate (never the true state) against the platforms'
      current positions (the planner predicts them over its horizon: planners/enemy_motion.py);
-  3. the plant flies the command plus the clipped Gaussian disturbance for dt; the platforms
-     move; the estimator predicts with the applied increment and fuses a noisy position fix.
+  3. the plant flies the command plus the clipped Gaussian disturbance for dt (the unicycle;
+     a JSBSim aircraft flies the command alone, its autopilot's tracking error, the wind and the
+     turbulence are its disturbance); the platforms move; the estimator predicts with the
+     applied increment and fuses a noisy position fix.
 
 The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
 ``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
@@ -21,13 +23,14 @@ from .clock import REACHED_TARGET, MissionClock
 from .collector import long_lived_frozen
 from .enemies import DefenceSystem
 from .estimator import StateEstimator
+from .flight_envelope import flown_scenario, scenario_envelope
 from .initial import initial_heading, initial_state
 from .mission import MissionLog, TrajectoryRow
 from .model import NU
 from .noise import NoiseSource
 from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .planners.route import FLEE
-from .plant import UnicyclePlant
+from .plant import Plant, make_plant
 from .scenario import Scenario
 from .threads import blas_threads
 
@@ -92,20 +95,24 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     """
     mode = mode or scenario.planner.mode
     seed = scenario.seed if seed is None else seed
+    scenario = flown_scenario(scenario)  # with the JSBSim plant: fitted to the aircraft
     if planner is None:
         planner = make_planner(
             mode, PlannerSetup.from_scenario(scenario, horizon=horizon, **setup_overrides))
     mode = planner.name
     clock = MissionClock.of(scenario)
     dt = clock.dt
-    plant = UnicyclePlant(scenario.uav.position, scenario.uav.velocity, initial_heading(scenario))
+    plant = _plant(scenario, seed)
+    drawn = scenario.plant.model == "unicycle"  # an aircraft's disturbance is its own
     defences = DefenceSystem(scenario.enemies, scenario.defence_layers, scenario.target.position)
     x0 = initial_state(scenario)
     estimator = StateEstimator(dt, x0, scenario.noise.process_std, scenario.noise.measurement_std)
     noise = NoiseSource(scenario, seed)
     setup = getattr(planner, "setup", None)  # a wrapper (bench's recorder) may not say
     budget_ms = None if setup is None else 1e3 * setup.budget_s
-    log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=budget_ms)
+    log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=budget_ms,
+                     plant=plant_name(scenario),
+                     disturbance_bound=0.0 if setup is None else setup.disturbance_bound)
     unsafe = False  # some step had no plan that kept out
     # The planner's BLAS limit held over the mission (each step then finds it set, threads.py),
     # and what exists before it out of the collector's reach (collector.long_lived_frozen).
@@ -124,7 +131,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
             plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
             planner.prepare()  # the next step's preparation, once the command is out (route.py)
             unsafe = unsafe or plan.status == "relaxed" or plan.route == FLEE
-            w = clock.gate(noise.disturbance())
+            w = clock.gate(noise.disturbance()) if drawn else np.zeros(NU)
             g = plan.v[:NU] if plan.v.size else np.zeros(2)
             log.trajectory.append(TrajectoryRow(
                 **_state(t, plant, estimator), mode=mode, ux=float(plan.u[0]), uy=float(plan.u[1]),
@@ -139,10 +146,25 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     return log
 
 
-def _state(t: float, plant: UnicyclePlant, estimator: StateEstimator) -> dict:
+def plant_name(scenario: Scenario) -> str:
+    """The true aircraft as summary.json names it: ``unicycle`` or ``jsbsim:<aircraft>``."""
+    p = scenario.plant
+    return "unicycle" if p.model == "unicycle" else f"{p.model}:{p.aircraft}"
+
+
+def _plant(scenario: Scenario, seed: int) -> Plant:
+    """The plant of the (flown) scenario, the JSBSim one with its measured envelope's loops."""
+    if scenario.plant.model == "jsbsim":
+        return make_plant(scenario, seed=seed, **scenario_envelope(scenario).plant_arguments())
+    return make_plant(scenario, initial_heading(scenario))
+
+
+def _state(t: float, plant: Plant, estimator: StateEstimator) -> dict:
     """The state fields of a TrajectoryRow: true state and estimate at t."""
     xh = estimator.x
-    v = plant.velocity
-    return dict(t=t, x=float(plant.s[0]), y=float(plant.s[1]), vx=float(v[0]), vy=float(v[1]),
-                heading=float(plant.s[2]), speed=float(plant.s[3]), est_x=float(xh[0]),
-                est_y=float(xh[1]), est_vx=float(xh[2]), est_vy=float(xh[3]))
+    p, v = plant.position, plant.velocity
+    return dict(t=t, x=float(p[0]), y=float(p[1]), vx=float(v[0]), vy=float(v[1]),
+                heading=float(plant.heading), speed=float(plant.speed), est_x=float(xh[0]),
+                est_y=float(xh[1]), est_vx=float(xh[2]), est_vy=float(xh[3]),
+                roll_deg=float(plant.roll_deg), airspeed_mps=float(plant.airspeed_mps),
+                altitude_m=float(plant.altitude_m))

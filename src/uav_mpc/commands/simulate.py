@@ -15,7 +15,7 @@ from ..simulation import simulate
 
 def register(sub) -> None:
     """Add the ``simulate`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from ..cli import mode_name, positive_int, positive_seconds
+    from ..cli import add_plant_arguments, mode_name, positive_int, positive_seconds
 
     p = sub.add_parser("simulate", help="fly one mission headless and write its files",
                        description="Fly one mission headless; write trajectory.csv, enemies.csv, "
@@ -44,6 +44,7 @@ def register(sub) -> None:
                    help="goal of the MPC: graph (a route around the platforms, fleeing pursuers "
                         "that close in) or none (the target, as the thesis) (default: the "
                         "scenario's planner.route, else graph)")
+    add_plant_arguments(p)
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)
@@ -51,14 +52,17 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run ``uav-mpc simulate`` with the parsed ``args``; the exit status."""
-    scenario = load_scenario(args.scenario)
+    from ..cli import plant_of
+
+    scenario = plant_of(load_scenario(args.scenario), args)
     log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed,
                    solver=args.solver, time_budget=args.time_budget,
                    on_infeasible=args.on_infeasible, constraints=args.constraints,
                    route=args.route)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
     keys = ("scenario", "mode", "seed", "reached_target", "time_s", "min_clearance_m",
-            "violation_steps", "infeasible_steps", "deadline_steps", "late_steps", "end_reason")
+            "violation_steps", "infeasible_steps", "deadline_steps", "late_steps", "end_reason",
+            "plant", "tracking_error_p99_mps2")
     print(json.dumps({k: summary[k] for k in keys}))
     print(f"wrote {args.out}/trajectory.csv, enemies.csv, summary.json"
           + ("" if args.no_plot else ", mission.png"))

@@ -128,7 +128,11 @@ class PlannerSetup:
     def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
         """The set-up of scenario ``s``, with ``overrides`` (None values ignored) replacing fields."""
         p = s.planner
-        fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
+        # uav.speed_max is the airspeed limit: in wind the ground speed reaches it plus the wind
+        wind = float(np.hypot(*s.wind.velocity))
+        air_max = s.uav.speed_max if wind > 0 or s.plant.model != "unicycle" else None
+        fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max + wind,
+                      air_speed_max=air_max,
                       accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
                       deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg,
                       disturbance_bound=s.disturbance_bound, time_budget=p.time_budget,
@@ -841,6 +845,8 @@ class MpcPlanner:
                     u = np.clip((v_next * (vmax / speed) - x[VEL]) / dt, -a, a)
             if not np.all(np.isfinite(u)):  # the feedback overflowed
                 u = np.zeros(NU)
+            elif self.envelope.active:  # what the aircraft can fly
+                u = np.clip(self.envelope.project(x, u), -a, a)
         prev = x[UPREV] if np.all(np.isfinite(x[UPREV])) else np.zeros(NU)
         if tail is None:
             path, inputs = np.tile(x[POS], (self.setup.horizon, 1)), np.tile(u, (self.setup.horizon, 1))

@@ -140,6 +140,27 @@ class EnvelopeRows:
             b += [step - du, step + du]
         return np.vstack(A), np.concatenate(b)
 
+    def project(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The command u (2,) m/s^2 moved into the acceleration and rate rows at the estimate x (6,).
+
+        The fallback's feedback knows no envelope: its tangential and normal parts on the current
+        track are clipped to the limits, then its increment to jerk_max dt (plus the way back
+        into the envelope, as the rows allow).
+        """
+        s = self.setup
+        air = x[VEL] - self.wind
+        speed = float(np.hypot(*air))
+        t = air / speed if speed > _TRACK_SPEED_FLOOR else np.array([1.0, 0.0])
+        n = np.array([-t[1], t[0]])
+        inf = np.inf
+        ut = float(np.clip(t @ u, -(s.accel_brake_max or inf), s.accel_forward_max or inf))
+        un = float(np.clip(n @ u, -(s.accel_normal_max or inf), s.accel_normal_max or inf))
+        u = ut * t + un * n
+        if self.rate_rows:
+            step = s.jerk_max * s.dt + self._outside(x[UPREV], t, n)
+            u = x[UPREV] + np.clip(u - x[UPREV], -step, step)
+        return u
+
     def _outside(self, u: np.ndarray, t: np.ndarray, n: np.ndarray) -> np.ndarray:
         """How far (2,) per axis, m/s^2, the previous command u lies outside the acceleration rows."""
         s = self.setup

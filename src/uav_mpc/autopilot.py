@@ -1,0 +1,182 @@
+"""The autopilot between the planner's acceleration command and a fixed-wing aircraft's controls.
+
+The planner commands a horizontal acceleration u (2,) m/s^2 ENU, held for one sample period.
+In steady wind the ground-frame acceleration is the air-relative one, so the autopilot splits
+u on the current air track, unit vector t of the air velocity a = v - W, left normal n:
+
+    a_t = t . u          tangential: the speed loop (throttle)
+    a_n = n . u          normal: the bank phi_ref = atan(-a_n / g), |phi_ref| <= bank limit
+                         (a coordinated level turn of bank phi accelerates by g tan(phi),
+                          to the right for phi > 0, so a left acceleration needs phi < 0)
+
+and runs four loops at the flight model's rate (every gain in :mod:`uav_mpc.assumptions`):
+
+- roll: aileron = K_phi (phi_ref - phi) - K_p p; the closed loop is close to a first-order lag
+  of about 0.5 s (docs/aircraft.md);
+- altitude: pitch reference theta_ref = theta_trim + K_h (h_ref - h) - K_hdot h' (limited),
+  elevator = elevator_trim - (K_theta (theta_ref - theta) - K_q q) - K_he int(h_ref - h)
+  (positive elevator pitches the nose down in JSBSim's convention; the integral finds the
+  elevator of level flight away from the trim speed);
+- sideslip: rudder = -K_beta beta + K_r r_washed (positive rudder yaws left and raises beta);
+- speed: the airspeed reference ramps from the airspeed at the command by a_t, throttle =
+  throttle_trim + a_t / authority + K_v (v_ref - V), clipped to [0, 1], the reference held in
+  [speed_min, speed_max].
+
+The autopilot is plain arithmetic on an :class:`AircraftState`: no flight model, so its step
+responses are tested alone (tests/test_autopilot.py) and it flies any aircraft that reports
+these quantities.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assumptions import (
+    AUTOPILOT_ALTITUDE_GAINS,
+    AUTOPILOT_PITCH_GAINS,
+    AUTOPILOT_PITCH_LIMIT_RAD,
+    AUTOPILOT_ROLL_GAINS,
+    AUTOPILOT_SPEED_GAIN,
+    AUTOPILOT_SPEED_PITCH,
+    AUTOPILOT_TURN_PITCH_RAD,
+    AUTOPILOT_YAW_GAINS,
+    GRAVITY,
+    STALL_SPEED_MARGIN,
+)
+
+
+@dataclass(frozen=True)
+class AircraftState:
+    """What the autopilot reads, each flight-model step (SI, ENU horizontal, angles in rad).
+
+    air_velocity : (2,) m/s, horizontal velocity relative to the air (ground velocity - wind).
+    airspeed : true airspeed (m/s).  altitude, climb_rate : m, m/s (up).
+    roll, pitch : phi, theta (rad; phi > 0 right wing down).  p, q, r : body rates (rad/s).
+    sideslip : beta (rad).
+    """
+
+    air_velocity: np.ndarray
+    airspeed: float
+    altitude: float
+    climb_rate: float
+    roll: float
+    pitch: float
+    p: float
+    q: float
+    r: float
+    sideslip: float
+
+
+@dataclass(frozen=True)
+class Controls:
+    """Normalised control commands: aileron, elevator, rudder in [-1, 1], throttle in [0, 1]."""
+
+    aileron: float
+    elevator: float
+    rudder: float
+    throttle: float
+
+
+@dataclass(frozen=True)
+class Trim:
+    """The trimmed flight the loops hold about: pitch (rad), throttle, elevator, altitude (m)."""
+
+    pitch: float
+    throttle: float
+    elevator: float
+    altitude: float
+
+
+def _clip(v: float, lo: float, hi: float) -> float:
+    """The value v clipped to [lo, hi], in scalar arithmetic (numpy's clip costs microseconds)."""
+    return lo if v < lo else hi if v > hi else float(v)
+
+
+def split(u: np.ndarray, air_velocity: np.ndarray) -> tuple[float, float]:
+    """Tangential and normal (left) parts (a_t, a_n) m/s^2 of a command u (2,) on the air track."""
+    speed = float(np.hypot(*air_velocity))
+    t = air_velocity / speed if speed > 0 else np.array([1.0, 0.0])
+    return float(t @ u), float(-t[1] * u[0] + t[0] * u[1])
+
+
+def bank_for(a_normal: float, bank_limit: float) -> float:
+    """Bank phi_ref = atan(-a_n / g) within +/- bank_limit: a left acceleration banks left."""
+    return _clip(math.atan2(-a_normal, GRAVITY), -bank_limit, bank_limit)
+
+
+class Autopilot:
+    """Roll, altitude, sideslip and speed loops tracking an acceleration command (module doc).
+
+    Parameters
+    ----------
+    trim : the trimmed flight (:class:`Trim`).
+    bank_limit : rad, the largest bank the normal command may ask for.
+    speed_min, speed_max : m/s, the airspeed reference's bounds.
+    authority : (forward, brake) m/s^2, the tangential acceleration at full and at idle throttle
+        (the feed-forward of the speed loop: throttle per m/s^2).
+    stall_speed : m/s, the slowest level flight: below speed_min the bank is capped to the load
+        factor the airspeed can carry, (V / stall_speed)^2 / STALL_SPEED_MARGIN^2, and the pitch
+        reference gives up height for speed (AUTOPILOT_SPEED_PITCH). 0: no protection.
+
+    Example
+    -------
+    >>> ap = Autopilot(Trim(0.0, 0.6, 0.0, 900.0), math.radians(45), 20.0, 45.0, (0.6, 0.6))
+    >>> ap.command(np.array([0.0, 9.81]), np.array([30.0, 0.0]), 30.0)  # left: bank left
+    >>> round(math.degrees(ap.bank_ref))
+    -45
+    """
+
+    def __init__(self, trim: Trim, bank_limit: float, speed_min: float, speed_max: float,
+                 authority: tuple[float, float], stall_speed: float = 0.0):
+        self.trim = trim
+        self.stall_speed = stall_speed
+        self.bank_limit = bank_limit
+        self.speed_min, self.speed_max = speed_min, speed_max
+        self.authority = authority
+        self.bank_ref = 0.0
+        self.accel_t = 0.0  # m/s^2, the tangential command
+        self.speed_ref = speed_min  # m/s, ramps from the airspeed at the command
+        self._h_int = 0.0  # m s, the altitude error's integral
+        self._r_lp = 0.0  # rad/s, the yaw rate's low-pass (the washout of the yaw damper)
+
+    def command(self, u: np.ndarray, air_velocity: np.ndarray, airspeed: float) -> None:
+        """Take a new command u (2,) m/s^2 at the air velocity (2,) m/s and airspeed (m/s)."""
+        self.accel_t, a_n = split(np.asarray(u, float), np.asarray(air_velocity, float))
+        self.bank_ref = bank_for(a_n, self.bank_limit)
+        self.speed_ref = _clip(airspeed, self.speed_min, self.speed_max)
+
+    def controls(self, s: AircraftState, dt: float) -> Controls:
+        """The controls for the next flight-model step of dt seconds from the state ``s``."""
+        k_phi, k_p = AUTOPILOT_ROLL_GAINS
+        bank_ref, slow = self.bank_ref, self.speed_min - s.airspeed
+        if slow > 0 and self.stall_speed > 0:  # protect the speed before the turn and the height
+            n = (s.airspeed / (self.stall_speed * STALL_SPEED_MARGIN)) ** 2
+            cap = math.acos(min(1.0, 1.0 / n)) if n > 1.0 else 0.0
+            bank_ref = _clip(bank_ref, -cap, cap)
+        aileron = k_phi * (bank_ref - s.roll) - k_p * s.p
+        k_h, k_hdot, k_he = AUTOPILOT_ALTITUDE_GAINS
+        err = self.trim.altitude - s.altitude
+        # the integral trims the elevator: away from the trim speed level flight needs another
+        # elevator than the trim's, whatever the pitch (the pitch reference is limited)
+        self._h_int = _clip(self._h_int + err * dt, -1.0 / k_he, 1.0 / k_he)
+        # a level turn at bank phi needs 1/cos(phi) g of lift: the pitch up that gives it
+        turn = (1.0 / max(math.cos(s.roll), 0.3) - 1.0) * AUTOPILOT_TURN_PITCH_RAD
+        dive = AUTOPILOT_SPEED_PITCH * slow if slow > 0 and self.stall_speed > 0 else 0.0
+        theta_ref = self.trim.pitch + _clip(k_h * err - k_hdot * s.climb_rate + turn - dive,
+                                            -AUTOPILOT_PITCH_LIMIT_RAD, AUTOPILOT_PITCH_LIMIT_RAD)
+        k_theta, k_q = AUTOPILOT_PITCH_GAINS
+        elevator = (self.trim.elevator - (k_theta * (theta_ref - s.pitch) - k_q * s.q)
+                    - k_he * self._h_int)
+        k_beta, k_r, tau_r = AUTOPILOT_YAW_GAINS
+        self._r_lp += (s.r - self._r_lp) * min(dt / tau_r, 1.0)
+        rudder = -k_beta * s.sideslip - k_r * (s.r - self._r_lp)
+        self.speed_ref = _clip(self.speed_ref + self.accel_t * dt, self.speed_min, self.speed_max)
+        fwd, brake = self.authority
+        ff = ((1.0 - self.trim.throttle) * self.accel_t / fwd if self.accel_t >= 0
+              else self.trim.throttle * self.accel_t / brake)
+        throttle = self.trim.throttle + ff + AUTOPILOT_SPEED_GAIN * (self.speed_ref - s.airspeed)
+        return Controls(_clip(aileron, -1.0, 1.0), _clip(elevator, -1.0, 1.0),
+                        _clip(rudder, -1.0, 1.0), _clip(throttle, 0.0, 1.0))

@@ -1,0 +1,296 @@
+"""An aircraft's envelope and tracking error, measured by flying it; scenarios fitted to it.
+
+:func:`measure_envelope` flies a JSBSim aircraft through its autopilot:
+
+1. level trims from 10 m/s up in steps of ``_TRIM_STEP`` m/s: the slowest and fastest level
+   flight it trims in (``trim_speed_min``, ``trim_speed_max``);
+2. the planner's airspeeds: speed_min = trim_speed_min sqrt(1/cos(bank limit)) STALL_SPEED_MARGIN
+   (a turn at the bank limit does not stall), speed_max the fastest level trim, and the cruise
+   CRUISE_FRACTION of the way between them;
+3. at cruise: full throttle and idle for ``_PROBE_S`` (the tangential limits), and a turn at the
+   bank limit (the normal acceleration it makes, the height it loses, the roll lag: the time to
+   63 % of the bank);
+4. random admissible commands in the wind and turbulence: a target acceleration drawn inside the
+   envelope on the current track every ``_HOLD_S``, approached at jerk_max, pushed back towards
+   cruise near the speed limits; for ENVELOPE_FLIGHT_S at the planner's dt it records the per-step
+   tracking error w_k = (v_{k+1} - v_k) / dt - u_k (ground velocities, m/s^2), and the bound
+   covering it: the largest per-axis |w| times DISTURBANCE_MARGIN, rounded up to 0.1 m/s^2.
+
+:func:`fit_to_aircraft` restricts a scenario to the envelope (the ``uav`` block can only narrow
+it); :func:`flown_scenario` is what a mission with the JSBSim plant flies.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .assumptions import (
+    BANK_LIMIT_DEG,
+    CRUISE_FRACTION,
+    DISTURBANCE_MARGIN,
+    ENVELOPE_FLIGHT_S,
+    FLIGHT_ALTITUDE_M,
+    GRAVITY,
+    JERK_MAX,
+    PURSUER_SPEED_FACTOR,
+    STALL_SPEED_MARGIN,
+)
+from .autopilot import split
+from .scenario import Scenario, with_plant
+
+_TRIM_STEP = 2.0  # m/s between the level trims of the sweep
+_TRIM_TOP = 120.0  # m/s, the sweep's end (no bundled light aircraft trims level beyond it)
+_PROBE_S = 4.0  # s of full throttle, idle and the bank-limit turn
+_HOLD_S = 2.0  # s between the random targets of step 4
+
+
+@dataclass(frozen=True)
+class AircraftEnvelope:
+    """What an aircraft can do and how well the autopilot tracks commands (SI units).
+
+    Speeds are airspeeds (m/s); accelerations m/s^2; ``jerk_max`` m/s^3; the tracking errors are
+    the per-step infinity norms of w (module docstring) flown in ``wind_mps`` and ``turbulence``.
+    """
+
+    aircraft: str
+    altitude_m: float
+    trim_speed_min: float
+    trim_speed_max: float
+    speed_min: float
+    speed_max: float
+    cruise: float
+    throttle_trim: float
+    bank_limit_deg: float
+    accel_normal_max: float
+    accel_normal_flown: float
+    height_lost_m: float
+    roll_time_constant_s: float
+    accel_forward_max: float
+    accel_brake_max: float
+    jerk_max: float
+    dt: float
+    wind_mps: float
+    turbulence: str
+    tracking_rms: float
+    tracking_p99: float
+    tracking_max: float
+    disturbance_bound: float
+
+    def uav_block(self) -> dict:
+        """The scenario ``uav`` limits of this aircraft."""
+        return dict(speed_min=self.speed_min, speed_max=self.speed_max,
+                    accel_max=self.accel_normal_max, accel_normal_max=self.accel_normal_max,
+                    accel_forward_max=self.accel_forward_max,
+                    accel_brake_max=self.accel_brake_max, jerk_max=self.jerk_max)
+
+    def plant_arguments(self) -> dict:
+        """The :class:`~uav_mpc.jsbsim_plant.JsbsimPlant` arguments the envelope fixes."""
+        return dict(speed_range=(self.speed_min, self.speed_max),
+                    authority=(self.accel_forward_max, self.accel_brake_max),
+                    bank_limit_deg=self.bank_limit_deg, stall_speed=self.trim_speed_min)
+
+
+def _plant(aircraft: str, speed: float, wind=np.zeros(2), turbulence="none", seed=0, **kw):
+    from .jsbsim_plant import JsbsimPlant
+
+    return JsbsimPlant(aircraft, np.zeros(2), np.array([speed, 0.0]) + wind, wind, turbulence,
+                       seed, **kw)
+
+
+def _trim_range(aircraft: str) -> tuple[float, float, float]:
+    """Slowest and fastest level trim (m/s) and the throttle of the fastest's neighbour list."""
+    from .jsbsim_plant import AircraftError
+
+    trimmed = []
+    for v in np.arange(10.0, _TRIM_TOP, _TRIM_STEP):
+        try:
+            p = _plant(aircraft, float(v))
+        except AircraftError:
+            if trimmed:
+                break
+            continue
+        if p.trim.throttle >= 0.999:
+            break
+        trimmed.append(float(v))
+    if not trimmed:
+        from .jsbsim_plant import AircraftError as Err
+
+        raise Err(f"{aircraft}: no level trim between 10 and {_TRIM_TOP:g} m/s")
+    return trimmed[0], trimmed[-1], len(trimmed)
+
+
+def _fly(plant, command, seconds: float, dt: float) -> np.ndarray:
+    """Fly ``command(plant) -> u (2,)`` each dt; rows t, V, roll, alt, a_t, a_n, |w|_inf."""
+    rows = []
+    for k in range(int(round(seconds / dt))):
+        v = plant.velocity
+        u = command(plant)
+        plant.step(u, dt)
+        acc = (plant.velocity - v) / dt
+        a_t, a_n = split(acc, v - plant.wind)
+        rows.append((k * dt, plant.airspeed_mps, plant.roll_deg, plant.altitude_m, a_t, a_n,
+                     float(np.max(np.abs(acc - u)))))
+    return np.array(rows)
+
+
+def _along(plant, a_t: float, a_n: float) -> np.ndarray:
+    """The ENU command of tangential a_t and normal (left) a_n on the plant's air track."""
+    air = plant.velocity - plant.wind
+    t = air / np.hypot(*air)
+    return a_t * t + a_n * np.array([-t[1], t[0]])
+
+
+@lru_cache(maxsize=32)
+def measure_envelope(aircraft: str, dt: float = 0.2, wind_mps: float = 0.0,
+                     turbulence: str = "none", seed: int = 0, cruise: float | None = None,
+                     bank_limit_deg: float = BANK_LIMIT_DEG,
+                     flight_s: float = ENVELOPE_FLIGHT_S) -> AircraftEnvelope:
+    """Measure ``aircraft``'s envelope and tracking error (module docstring).
+
+    Parameters
+    ----------
+    aircraft : JSBSim aircraft name.  dt : the planner's sample period (s).
+    wind_mps : steady wind of step 4 (m/s, from the north).  turbulence : its level.
+    seed : the random commands' and the turbulence's seed.  cruise : m/s, default the
+        CRUISE_FRACTION point of the speed range.  bank_limit_deg : the autopilot's.
+    flight_s : seconds of random commands.
+
+    Example
+    -------
+    >>> env = measure_envelope("J3Cub")  # doctest: +SKIP
+    >>> round(env.accel_normal_max, 1)   # doctest: +SKIP
+    9.8
+    """
+    lo, hi, _ = _trim_range(aircraft)
+    bank = math.radians(bank_limit_deg)
+    speed_min = lo * math.sqrt(1.0 / math.cos(bank)) * STALL_SPEED_MARGIN
+    speed_max = hi
+    cruise = cruise or speed_min + CRUISE_FRACTION * (speed_max - speed_min)
+    limits = dict(speed_range=(speed_min, speed_max), bank_limit_deg=bank_limit_deg,
+                  stall_speed=lo)
+    p = _plant(aircraft, cruise, **limits)
+    throttle_trim = p.trim.throttle
+    full = _fly(p, lambda q: _along(q, 10.0, 0.0), _PROBE_S, dt)
+    idle = _fly(_plant(aircraft, cruise, **limits), lambda q: _along(q, -10.0, 0.0), _PROBE_S, dt)
+    late = slice(len(full) // 4, None)
+    forward, brake = float(np.mean(full[late, 4])), float(-np.mean(idle[late, 4]))
+    authority = (max(forward, 0.05), max(brake, 0.05))
+    limits["authority"] = authority
+    a_bank = GRAVITY * math.tan(bank)
+    p = _plant(aircraft, cruise, **limits)
+    turn = _fly(p, lambda q: _along(q, 0.0, a_bank), 2 * _PROBE_S, dt)
+    flown = float(np.mean(turn[len(turn) // 2:, 5]))
+    reached = np.flatnonzero(np.abs(turn[:, 2]) >= 0.63 * bank_limit_deg)
+    tau = float(turn[reached[0], 0] + dt) if reached.size else math.inf
+    height = float(FLIGHT_ALTITUDE_M - turn[:, 3].min())
+    a_n_max = min(a_bank, flown)
+    jerk = JERK_MAX
+    rng = np.random.default_rng(seed)
+    wind = np.array([0.0, -wind_mps])  # from the north
+    p = _plant(aircraft, cruise, wind, turbulence, seed, **limits)
+    state = dict(u=np.zeros(2), goal=(0.0, 0.0), k=0)
+    hold = max(1, int(round(_HOLD_S / dt)))
+
+    def random_command(q) -> np.ndarray:
+        if state["k"] % hold == 0:
+            state["goal"] = (rng.uniform(-brake, forward), rng.uniform(-a_n_max, a_n_max))
+        state["k"] += 1
+        g_t, g_n = state["goal"]
+        v = q.airspeed_mps
+        if v < speed_min + 2.0:
+            g_t = forward
+        elif v > speed_max - 2.0:
+            g_t = -brake
+        goal = _along(q, g_t, g_n)
+        u = state["u"] + np.clip(goal - state["u"], -jerk * dt, jerk * dt)
+        a_t, a_n = split(u, q.velocity - q.wind)
+        state["u"] = _along(q, float(np.clip(a_t, -brake, forward)),
+                            float(np.clip(a_n, -a_n_max, a_n_max)))
+        return state["u"]
+
+    w = _fly(p, random_command, flight_s, dt)[:, 6]
+    bound = math.ceil(10.0 * DISTURBANCE_MARGIN * float(w.max())) / 10.0
+    return AircraftEnvelope(
+        aircraft=aircraft, altitude_m=FLIGHT_ALTITUDE_M, trim_speed_min=lo, trim_speed_max=hi,
+        speed_min=round(speed_min, 2), speed_max=round(speed_max, 2), cruise=round(cruise, 2),
+        throttle_trim=throttle_trim, bank_limit_deg=bank_limit_deg,
+        accel_normal_max=round(a_n_max, 2), accel_normal_flown=flown, height_lost_m=height,
+        roll_time_constant_s=tau, accel_forward_max=round(authority[0], 3),
+        accel_brake_max=round(authority[1], 3), jerk_max=jerk, dt=dt, wind_mps=wind_mps,
+        turbulence=turbulence, tracking_rms=float(np.sqrt(np.mean(w ** 2))),
+        tracking_p99=float(np.percentile(w, 99)), tracking_max=float(w.max()),
+        disturbance_bound=bound)
+
+
+def _lower(file_value: float | None, aircraft: float) -> float:
+    return aircraft if file_value is None else min(file_value, aircraft)
+
+
+def fit_to_aircraft(s: Scenario, env: AircraftEnvelope) -> Scenario:
+    """``s`` restricted to the envelope ``env``: the uav block can only narrow the aircraft's.
+
+    Limits: the larger speed floor, the smaller of every other limit. The start's airspeed is
+    clipped into [speed_min, speed_max] along its heading (the ground velocity is the airspeed
+    plus the wind). The robust planner's bound is the measured one unless the file sets
+    ``planner.disturbance_bound``. The process noise becomes the measured tracking error (RMS
+    and bound: what the estimator's model assumes); the simulation draws none for the JSBSim
+    plant (the aircraft's own tracking error is the disturbance); the measurement noise stays.
+    """
+    u = s.uav
+    wind = s.wind.velocity
+    air = u.velocity - wind
+    speed = float(np.hypot(*air))
+    heading = air / speed if speed > 0 else (s.target.position - u.position) / max(
+        float(np.hypot(*(s.target.position - u.position))), 1e-9)
+    speed_min = max(u.speed_min, env.speed_min)
+    speed_max = min(u.speed_max, env.speed_max)
+    start = float(np.clip(speed, speed_min, speed_max))
+    uav = dataclasses.replace(
+        u, velocity=heading * start + wind, speed_min=speed_min, speed_max=speed_max,
+        accel_max=min(u.accel_max, env.accel_normal_max),
+        accel_normal_max=_lower(u.accel_normal_max, env.accel_normal_max),
+        accel_forward_max=_lower(u.accel_forward_max, env.accel_forward_max),
+        accel_brake_max=_lower(u.accel_brake_max, env.accel_brake_max),
+        jerk_max=_lower(u.jerk_max, env.jerk_max))
+    bound = s.planner.disturbance_bound
+    planner = dataclasses.replace(
+        s.planner, disturbance_bound=env.disturbance_bound if bound is None else bound)
+    noise = dataclasses.replace(s.noise, process_std=round(env.tracking_rms, 3),
+                                process_bound=env.disturbance_bound)
+    return dataclasses.replace(s, uav=uav, planner=planner, noise=noise)
+
+
+def scenario_envelope(s: Scenario) -> AircraftEnvelope:
+    """The envelope of the aircraft ``s`` flies, measured in its wind and turbulence (cached)."""
+    return measure_envelope(s.plant.aircraft, float(s.planner.dt), float(s.wind.speed_mps),
+                            s.wind.turbulence, 0)
+
+
+def flown_scenario(s: Scenario) -> Scenario:
+    """The scenario a mission flies: with the JSBSim plant fitted to its aircraft, else ``s``."""
+    return fit_to_aircraft(s, scenario_envelope(s)) if s.plant.model == "jsbsim" else s
+
+
+def aircraft_layout(s: Scenario, aircraft: str, wind: tuple[float, float] = (0.0, 0.0),
+                    turbulence: str = "none") -> Scenario:
+    """A layout drawn for the thesis's UAV, fitted to ``aircraft`` (stress --plant jsbsim).
+
+    The plant is the JSBSim ``aircraft`` in ``wind`` (speed m/s, from deg) and ``turbulence``;
+    the UAV starts at the aircraft's cruise airspeed along the layout's start heading; every
+    pursuer's top speed is PURSUER_SPEED_FACTOR of the layout's (slower than the aircraft, as
+    the thesis's pursuers are slower than its UAV); static platforms, ranges and target stay.
+    """
+    s = with_plant(s, "jsbsim", aircraft, wind, turbulence)
+    env = scenario_envelope(s)
+    v = s.uav.velocity
+    d = v if np.hypot(*v) > 0 else s.target.position - s.uav.position
+    heading = d / np.hypot(*d)
+    uav = dataclasses.replace(s.uav, velocity=np.round(heading * env.cruise + s.wind.velocity, 3))
+    enemies = tuple(dataclasses.replace(e, speed_max=round(PURSUER_SPEED_FACTOR * e.speed_max, 2))
+                    for e in s.enemies)
+    return dataclasses.replace(s, uav=uav, enemies=enemies)

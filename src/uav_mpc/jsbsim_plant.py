@@ -1,0 +1,225 @@
+"""A fixed-wing aircraft of JSBSim, flown by the autopilot, as the mission's true plant.
+
+Any fixed-wing aircraft of the ``jsbsim`` wheel by name (``J3Cub``, ``c172x``, ...). The plant
+starts trimmed in level flight at the scenario's start state (position, ground velocity in the
+steady wind) at ``FLIGHT_ALTITUDE_M``, and integrates at ``JSBSIM_RATE_HZ``; each sample period
+it holds the planner's acceleration command through :class:`uav_mpc.autopilot.Autopilot`,
+which holds the altitude (the planner's plane is horizontal).
+
+Local metres: JSBSim's ``position/distance-from-start-*`` carry no sign, so the plant converts
+latitude and longitude about an origin on the equator (``JSBSIM_ORIGIN_DEG``) with the WGS-84
+meridian and equatorial radii (flat earth: under 1 mm per km over a mission's few km).
+
+Wind: the steady wind is JSBSim's initial-condition wind (``ic/vw-mag-fps``, ``ic/vw-dir-deg``,
+the direction the air moves to); turbulence is JSBSim's MIL-F-8785C model
+(``atmosphere/turb-type`` 3, ``atmosphere/turbulence/milspec/severity`` and
+``.../windspeed_at_20ft_AGL-fps``, ``TURBULENCE_MILSPEC``), seeded by ``atmosphere/randomseed``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import math
+import os
+import sys
+from functools import lru_cache
+
+import numpy as np
+
+from .assumptions import (
+    BANK_LIMIT_DEG,
+    FLIGHT_ALTITUDE_M,
+    JSBSIM_ORIGIN_DEG,
+    JSBSIM_RATE_HZ,
+    TURBULENCE_MILSPEC,
+)
+from .autopilot import AircraftState, Autopilot, Trim
+
+FT = 0.3048  # m per ft
+_LIBC = ctypes.CDLL(None)  # fflush: JSBSim's prints go through C's stdout buffer
+#: WGS-84 meridian and prime-vertical radii on the equator (m), the flat-earth conversion's.
+_R_NORTH, _R_EAST = 6335439.327, 6378137.0
+
+
+class AircraftError(ValueError):
+    """An aircraft JSBSim cannot load or trim at the asked state (the message says which)."""
+
+
+@lru_cache(maxsize=None)
+def aircraft_names() -> tuple[str, ...]:
+    """The aircraft of the installed ``jsbsim`` wheel (folders of its ``aircraft/``)."""
+    from pathlib import Path
+
+    import jsbsim
+
+    root = Path(jsbsim.get_default_root_dir()) / "aircraft"
+    return tuple(sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file()))
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Hold JSBSim's own prints to stdout (the trim's "Sorry, ... doesn't appear to be trimmable").
+
+    JSBSim writes them from C++ to file descriptor 1, past Python's sys.stdout: the descriptor
+    is pointed at /dev/null meanwhile, C's buffers flushed into it, and restored after.
+    """
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+            try:
+                yield
+            finally:
+                _LIBC.fflush(None)
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _open(aircraft: str, rate_hz: float):
+    """A JSBSim executive with ``aircraft`` loaded, quiet, at ``rate_hz``."""
+    import jsbsim
+
+    jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner on stdout
+    fdm = jsbsim.FGFDMExec(None)
+    fdm.set_debug_level(0)
+    if aircraft not in aircraft_names() or not fdm.load_model(aircraft):
+        raise AircraftError(f"plant.aircraft: expected an aircraft of the jsbsim wheel "
+                            f"({', '.join(aircraft_names())}), got {aircraft!r}")
+    fdm.set_dt(1.0 / rate_hz)
+    return fdm
+
+
+class JsbsimPlant:
+    """A JSBSim aircraft at constant altitude, commanded by horizontal acceleration.
+
+    Parameters
+    ----------
+    aircraft : JSBSim aircraft name.
+    position : (2,) m ENU at t = 0.  velocity : (2,) m/s ENU ground velocity at t = 0.
+    wind : (2,) m/s ENU, where the air moves.  turbulence : none | light | moderate | severe.
+    seed : the turbulence's random seed.
+    speed_range : (min, max) m/s, the airspeeds the autopilot's speed loop keeps to.
+    authority : (forward, brake) m/s^2, the speed loop's feed-forward (:class:`Autopilot`).
+    bank_limit_deg : the autopilot's bank limit.  stall_speed : m/s, its slowest level trim
+        (the autopilot's speed protection; 0: none).
+
+    Raises
+    ------
+    AircraftError
+        If the aircraft is unknown or does not trim at the start's airspeed.
+    """
+
+    def __init__(self, aircraft: str, position: np.ndarray, velocity: np.ndarray,
+                 wind: np.ndarray = np.zeros(2), turbulence: str = "none", seed: int = 0,
+                 speed_range: tuple[float, float] = (0.0, math.inf),
+                 authority: tuple[float, float] = (0.6, 0.6),
+                 bank_limit_deg: float = BANK_LIMIT_DEG, stall_speed: float = 0.0,
+                 rate_hz: float = JSBSIM_RATE_HZ,
+                 altitude: float = FLIGHT_ALTITUDE_M):
+        self.aircraft = aircraft
+        self.wind = np.asarray(wind, float)
+        self.fdm = fdm = _open(aircraft, rate_hz)
+        self.h = 1.0 / rate_hz
+        ground = np.asarray(velocity, float)
+        air = ground - self.wind
+        self.origin = np.asarray(position, float)
+        lat0, lon0 = JSBSIM_ORIGIN_DEG
+        fdm["ic/h-sl-ft"] = altitude / FT
+        fdm["ic/lat-geod-deg"], fdm["ic/long-gc-deg"] = lat0, lon0
+        # the order matters: wind, then the ground velocity, then the heading (of the air velocity)
+        fdm["ic/vw-mag-fps"] = float(np.hypot(*self.wind)) / FT
+        fdm["ic/vw-dir-deg"] = math.degrees(math.atan2(self.wind[0], self.wind[1]))
+        fdm["ic/vn-fps"], fdm["ic/ve-fps"], fdm["ic/vd-fps"] = ground[1] / FT, ground[0] / FT, 0.0
+        fdm["ic/psi-true-deg"] = math.degrees(math.atan2(air[0], air[1]))
+        if not fdm.run_ic():
+            raise AircraftError(f"{aircraft}: JSBSim refused the initial conditions")
+        fdm["propulsion/magneto_cmd"] = 3
+        fdm["fcs/mixture-cmd-norm"] = 1.0
+        fdm["propulsion/set-running"] = -1
+        try:
+            with _quiet():
+                fdm["simulation/do_simple_trim"] = 1
+        except RuntimeError as exc:  # jsbsim.TrimFailureError
+            raise AircraftError(f"{aircraft}: no level trim at {np.hypot(*air):.1f} m/s airspeed "
+                                f"({exc})") from None
+        if turbulence != "none":
+            severity, w20_kt = TURBULENCE_MILSPEC[turbulence]
+            fdm["atmosphere/randomseed"] = int(seed) % 2**31
+            fdm["atmosphere/turb-type"] = 3
+            fdm["atmosphere/turbulence/milspec/severity"] = severity
+            fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20_kt * 1.68781
+        self.trim = Trim(fdm["attitude/theta-rad"], fdm["fcs/throttle-cmd-norm"],
+                         fdm["fcs/elevator-cmd-norm"], fdm["position/h-sl-ft"] * FT)
+        lo, hi = speed_range
+        self.autopilot = Autopilot(self.trim, math.radians(bank_limit_deg), lo, hi, authority,
+                                   stall_speed)
+        self.autopilot.command(np.zeros(2), air, float(np.hypot(*air)))
+
+    # --- the plant interface (uav_mpc.plant.Plant) ------------------------------------------
+
+    @property
+    def position(self) -> np.ndarray:
+        """Position (2,) m ENU (flat earth about the start)."""
+        f = self.fdm
+        lat0, lon0 = JSBSIM_ORIGIN_DEG
+        north = math.radians(f["position/lat-geod-deg"] - lat0) * _R_NORTH
+        east = math.radians(f["position/long-gc-deg"] - lon0) * _R_EAST
+        return self.origin + np.array([east, north])
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Ground velocity (2,) m/s ENU."""
+        f = self.fdm
+        return np.array([f["velocities/v-east-fps"], f["velocities/v-north-fps"]]) * FT
+
+    @property
+    def heading(self) -> float:
+        """Heading (rad, ENU from +x): where the nose points."""
+        return math.pi / 2 - self.fdm["attitude/psi-rad"]
+
+    @property
+    def speed(self) -> float:
+        """Ground speed (m/s)."""
+        return float(np.hypot(*self.velocity))
+
+    @property
+    def roll_deg(self) -> float:
+        """Bank angle (deg, > 0 right wing down)."""
+        return math.degrees(self.fdm["attitude/phi-rad"])
+
+    @property
+    def airspeed_mps(self) -> float:
+        """True airspeed (m/s)."""
+        return self.fdm["velocities/vtrue-fps"] * FT
+
+    @property
+    def altitude_m(self) -> float:
+        """Altitude above sea level (m)."""
+        return self.fdm["position/h-sl-ft"] * FT
+
+    def state(self) -> AircraftState:
+        """What the autopilot reads now."""
+        f = self.fdm
+        air = np.array([f["velocities/v-east-fps"] - f["atmosphere/total-wind-east-fps"],
+                        f["velocities/v-north-fps"] - f["atmosphere/total-wind-north-fps"]]) * FT
+        return AircraftState(air, f["velocities/vtrue-fps"] * FT, f["position/h-sl-ft"] * FT,
+                             f["velocities/h-dot-fps"] * FT, f["attitude/phi-rad"],
+                             f["attitude/theta-rad"], f["velocities/p-rad_sec"],
+                             f["velocities/q-rad_sec"], f["velocities/r-rad_sec"],
+                             f["aero/beta-rad"])
+
+    def step(self, accel: np.ndarray, dt: float) -> None:
+        """Hold the acceleration command (2,) m/s^2 for dt seconds through the autopilot."""
+        f, ap = self.fdm, self.autopilot
+        s = self.state()
+        ap.command(np.asarray(accel, float), s.air_velocity, s.airspeed)
+        for _ in range(max(1, round(dt / self.h))):
+            c = ap.controls(s, self.h)
+            f["fcs/aileron-cmd-norm"], f["fcs/elevator-cmd-norm"] = c.aileron, c.elevator
+            f["fcs/rudder-cmd-norm"], f["fcs/throttle-cmd-norm"] = c.rudder, c.throttle
+            if not f.run():
+                raise AircraftError(f"{self.aircraft}: JSBSim stopped")
+            s = self.state()

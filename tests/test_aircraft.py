@@ -1,0 +1,93 @@
+"""The JSBSim plant, its measured envelope, wind, and a short mission flown by a real J3Cub."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from uav_mpc.assumptions import FLIGHT_ALTITUDE_M, GRAVITY
+from uav_mpc.flight_envelope import aircraft_layout, fit_to_aircraft, measure_envelope
+from uav_mpc.jsbsim_plant import AircraftError, JsbsimPlant
+from uav_mpc.mission import TRAJECTORY_COLUMNS, summarise
+from uav_mpc.plant import UnicyclePlant, make_plant
+from uav_mpc.scenario import with_plant
+from uav_mpc.simulation import simulate
+
+
+@pytest.mark.parametrize("aircraft, speed", [("J3Cub", 33.0), ("c172x", 45.0)])
+def test_an_aircraft_of_the_wheel_starts_trimmed_at_the_start_state_in_the_wind(aircraft, speed):
+    wind = np.array([3.0, -4.0])
+    start = np.array([speed * 0.6, speed * 0.8]) + wind  # ground velocity
+    plant = JsbsimPlant(aircraft, np.array([100.0, -50.0]), start, wind)
+    np.testing.assert_allclose(plant.velocity, start, atol=0.05)
+    assert plant.airspeed_mps == pytest.approx(speed, abs=0.05)
+    np.testing.assert_allclose(plant.position, [100.0, -50.0], atol=1e-6)
+    assert plant.altitude_m == pytest.approx(FLIGHT_ALTITUDE_M, abs=0.1)
+    plant.step(np.zeros(2), 5.0)
+    # it flies on at its trimmed airspeed: the ground track moves by (air + wind) t
+    np.testing.assert_allclose(plant.position, [100.0, -50.0] + 5.0 * start, atol=3.0)
+
+
+def test_an_unknown_aircraft_is_refused_with_the_names_of_the_wheels():
+    with pytest.raises(AircraftError, match=r"plant.aircraft: expected an aircraft of the jsbsim "
+                                            r"wheel \(.*J3Cub.*\), got 'Cessna9'"):
+        JsbsimPlant("Cessna9", np.zeros(2), np.array([30.0, 0.0]))
+
+
+def test_the_unicycle_drifts_with_the_steady_wind(scenario):
+    s = with_plant(scenario("thesis-5.1"), wind=(5.0, 90.0))  # from the east: drift to -x
+    plant = make_plant(s)
+    assert isinstance(plant, UnicyclePlant)
+    np.testing.assert_allclose(plant.velocity, s.uav.velocity)  # the ground velocity at t = 0
+    plant.step(np.zeros(2), 10.0)
+    np.testing.assert_allclose(plant.position, s.uav.position + 10.0 * s.uav.velocity, atol=1e-9)
+    assert plant.airspeed_mps == pytest.approx(np.hypot(*(s.uav.velocity - [-5.0, 0.0])))
+
+
+def test_the_envelope_is_measured_by_flying_the_aircraft():
+    env = measure_envelope("J3Cub")
+    assert 18.0 <= env.trim_speed_min < env.speed_min < env.cruise < env.speed_max <= 60.0
+    assert env.accel_normal_max == pytest.approx(GRAVITY, abs=0.3)  # 45 deg bank
+    assert 0.3 <= env.accel_forward_max <= 1.2 and 0.3 <= env.accel_brake_max <= 1.2
+    assert env.roll_time_constant_s <= 1.0
+    # the bound covers every tracking error flown with random admissible commands
+    assert env.tracking_p99 <= env.tracking_max < env.disturbance_bound
+    block = env.uav_block()
+    assert block["accel_max"] == env.accel_normal_max and block["jerk_max"] == env.jerk_max
+
+
+def test_the_scenario_can_only_narrow_the_aircraft_envelope(scenario):
+    env = measure_envelope("J3Cub")
+    s = with_plant(scenario("thesis-7.1"), "jsbsim")
+    narrow = dataclasses.replace(s.uav, speed_max=40.0, accel_max=5.0)
+    fitted = fit_to_aircraft(dataclasses.replace(s, uav=narrow), env)
+    assert fitted.uav.speed_max == 40.0 and fitted.uav.accel_max == 5.0
+    wide = fit_to_aircraft(s, env)  # the thesis's 60 m/s and 20 m/s^2 are beyond the Cub
+    assert wide.uav.speed_max == env.speed_max and wide.uav.accel_max == env.accel_normal_max
+    assert wide.uav.speed_min == env.speed_min
+    assert np.hypot(*wide.uav.velocity) == pytest.approx(env.speed_min)  # 20 m/s raised
+    assert wide.planner.disturbance_bound == env.disturbance_bound
+
+
+def test_a_short_mission_on_a_j3cub_in_wind_and_turbulence_banks_and_keeps_out(scenario):
+    s = aircraft_layout(scenario("thesis-7.1"), "J3Cub", (6.0, 135.0), "light")
+    s = dataclasses.replace(s, max_time=40.0)
+    log = simulate(s, mode="minmax")
+    summary = summarise(log)
+    assert summary["plant"] == "jsbsim:J3Cub"
+    assert summary["violation_steps"] == 0
+    assert summary["disturbance_bound_mps2"] > 0
+    assert summary["tracking_error_p99_mps2"] <= summary["disturbance_bound_mps2"]
+    assert {"roll_deg", "airspeed_mps", "altitude_m"} <= set(TRAJECTORY_COLUMNS)
+    roll = np.array([r["roll_deg"] for r in log.trajectory])
+    airspeed = np.array([r["airspeed_mps"] for r in log.trajectory])
+    altitude = np.array([r["altitude_m"] for r in log.trajectory])
+    # it turns by banking: the bank follows the commands' atan(a_n / g) on the track (with lag)
+    u = np.array([[r["ux"], r["uy"]] for r in log.trajectory[:-1]])
+    v = np.array([[r["vx"], r["vy"]] for r in log.trajectory[:-1]]) - s.wind.velocity
+    t = v / np.hypot(*v.T)[:, None]
+    asked = np.degrees(np.arctan2(-(t[:, 0] * u[:, 1] - t[:, 1] * u[:, 0]), GRAVITY))
+    assert np.abs(roll).max() > 5.0
+    assert np.corrcoef(asked, roll[1:])[0, 1] > 0.9  # at the end of each command's step
+    assert airspeed.min() >= 20.0  # above the Cub's slowest level flight
+    assert np.abs(altitude - FLIGHT_ALTITUDE_M).max() <= 25.0
