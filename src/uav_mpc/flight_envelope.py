@@ -106,7 +106,7 @@ def _trim_range(aircraft: str) -> tuple[float, float, float]:
     """Slowest and fastest level trim (m/s) and the throttle of the fastest's neighbour list."""
     from .jsbsim_plant import AircraftError
 
-    trimmed = []
+    trimmed: list[float] = []
     for v in np.arange(10.0, _TRIM_TOP, _TRIM_STEP):
         try:
             p = _plant(aircraft, float(v))
@@ -193,27 +193,8 @@ def measure_envelope(aircraft: str, dt: float = 0.2, wind_mps: float = 0.0,
     rng = np.random.default_rng(seed)
     wind = np.array([0.0, -wind_mps])  # from the north
     p = _plant(aircraft, cruise, wind, turbulence, seed, **limits)
-    state = dict(u=np.zeros(2), goal=(0.0, 0.0), k=0)
-    hold = max(1, int(round(_HOLD_S / dt)))
-
-    def random_command(q) -> np.ndarray:
-        if state["k"] % hold == 0:
-            state["goal"] = (rng.uniform(-brake, forward), rng.uniform(-a_n_max, a_n_max))
-        state["k"] += 1
-        g_t, g_n = state["goal"]
-        v = q.airspeed_mps
-        if v < speed_min + 2.0:
-            g_t = forward
-        elif v > speed_max - 2.0:
-            g_t = -brake
-        goal = _along(q, g_t, g_n)
-        u = state["u"] + np.clip(goal - state["u"], -jerk * dt, jerk * dt)
-        a_t, a_n = split(u, q.velocity - q.wind)
-        state["u"] = _along(q, float(np.clip(a_t, -brake, forward)),
-                            float(np.clip(a_n, -a_n_max, a_n_max)))
-        return state["u"]
-
-    w = _fly(p, random_command, flight_s, dt)[:, 6]
+    commands = _RandomCommands(rng, dt, jerk, (speed_min, speed_max), (forward, brake), a_n_max)
+    w = _fly(p, commands, flight_s, dt)[:, 6]
     bound = math.ceil(10.0 * DISTURBANCE_MARGIN * float(w.max())) / 10.0
     return AircraftEnvelope(
         aircraft=aircraft, altitude_m=FLIGHT_ALTITUDE_M, trim_speed_min=lo, trim_speed_max=hi,
@@ -225,6 +206,36 @@ def measure_envelope(aircraft: str, dt: float = 0.2, wind_mps: float = 0.0,
         turbulence=turbulence, tracking_rms=float(np.sqrt(np.mean(w ** 2))),
         tracking_p99=float(np.percentile(w, 99)), tracking_max=float(w.max()),
         disturbance_bound=bound)
+
+
+class _RandomCommands:
+    """Random admissible commands (module docstring, step 4): call with the plant, get u (2,)."""
+
+    def __init__(self, rng: np.random.Generator, dt: float, jerk: float,
+                 speeds: tuple[float, float], tangential: tuple[float, float], normal: float):
+        self.rng, self.dt, self.jerk = rng, dt, jerk
+        self.speeds, self.tangential, self.normal = speeds, tangential, normal
+        self.hold = max(1, int(round(_HOLD_S / dt)))
+        self.u, self.goal, self.k = np.zeros(2), (0.0, 0.0), 0
+
+    def __call__(self, q) -> np.ndarray:
+        forward, brake = self.tangential
+        if self.k % self.hold == 0:
+            self.goal = (float(self.rng.uniform(-brake, forward)),
+                         float(self.rng.uniform(-self.normal, self.normal)))
+        self.k += 1
+        g_t, g_n = self.goal
+        v, (lo, hi) = q.airspeed_mps, self.speeds
+        if v < lo + 2.0:
+            g_t = forward
+        elif v > hi - 2.0:
+            g_t = -brake
+        step = self.jerk * self.dt
+        u = self.u + np.clip(_along(q, g_t, g_n) - self.u, -step, step)
+        a_t, a_n = split(u, q.velocity - q.wind)
+        self.u = _along(q, float(np.clip(a_t, -brake, forward)),
+                        float(np.clip(a_n, -self.normal, self.normal)))
+        return self.u
 
 
 def _lower(file_value: float | None, aircraft: float) -> float:

@@ -36,13 +36,20 @@ class Plant(Protocol):
     ``airspeed_mps``, ``altitude_m`` its bank, airspeed and altitude.
     """
 
-    position: np.ndarray
-    velocity: np.ndarray
-    heading: float
-    speed: float
-    roll_deg: float
-    airspeed_mps: float
-    altitude_m: float
+    @property
+    def position(self) -> np.ndarray: ...  # noqa: D102
+    @property
+    def velocity(self) -> np.ndarray: ...  # noqa: D102
+    @property
+    def heading(self) -> float: ...  # noqa: D102
+    @property
+    def speed(self) -> float: ...  # noqa: D102
+    @property
+    def roll_deg(self) -> float: ...  # noqa: D102
+    @property
+    def airspeed_mps(self) -> float: ...  # noqa: D102
+    @property
+    def altitude_m(self) -> float: ...  # noqa: D102
 
     def step(self, accel: np.ndarray, dt: float) -> None:
         """Hold the acceleration command (2,) m/s^2 ENU for dt seconds."""
