@@ -103,7 +103,7 @@ from .goals import GoalServer
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
-         "relaxed": DiagnosticStatus.WARN}  # anything else: ERROR
+         "relaxed": DiagnosticStatus.WARN, "escape": DiagnosticStatus.WARN}  # else: ERROR
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
 PENDING = "beyond the waiting limit"
 

@@ -294,3 +294,13 @@ TERMINAL_W_BISECTIONS = 8
 #: most and 33 at cruise, so half keeps the pursuers slower than the aircraft as in the thesis
 #: (its 20 m/s pursuers become 10 m/s).
 PURSUER_SPEED_FACTOR = 0.5
+
+#: Safety filter (planners/safety.py): the escape's turn and the plan it follows are checked
+#: against the platforms' reachable discs every SAFETY_CHECK_DT (s; the distance the UAV and a
+#: disc can close between two samples is added to the margin: 10.5 m at 60 + 45 m/s); the
+#: dash after the turn is checked to t = infinity in closed form.
+SAFETY_CHECK_DT = 0.2
+#: ... and keeps this clearance (m) beyond every reachable disc, on top of the estimation
+#: error's kappa sigma: the drift of one step's bounded disturbance (under 1 m) and the
+#: difference between the escape flown at the planner's dt and the one checked (a few m).
+SAFETY_MARGIN_M = 10.0

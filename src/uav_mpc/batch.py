@@ -34,7 +34,7 @@ from .threads import blas_threads
 #: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
 ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
             "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s",
-            "steps", "end_reason", "error", "deadline_steps", "late_steps")
+            "steps", "end_reason", "error", "deadline_steps", "late_steps", "escape_steps")
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -67,6 +67,7 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
                 "end_reason",
                 "deadline_steps",
                 "late_steps",
+                "escape_steps",
             )
         },
         solve_ms_median=s["solve_ms"]["median"],

@@ -130,6 +130,7 @@ def summarise(log: MissionLog) -> dict:
     ``min_clearance_m`` is the minimum over steps and platforms of distance minus true range;
     ``violation_steps`` counts steps deeper than VIOLATION_TOLERANCE_M inside any range;
     ``infeasible_steps`` counts steps whose hard problem had no solution (relaxed + fallback);
+    ``escape_steps`` those where the safety filter flew its escape (planners/safety.py);
     ``deadline_steps`` those where minmax returned its best valid bound at the time budget;
     ``late_steps`` those whose step took longer than the budget (None if the budget is unknown).
     ``plant`` names the true aircraft, ``disturbance_bound_mps2`` the box half-width the planner
@@ -160,6 +161,7 @@ def summarise(log: MissionLog) -> dict:
         "relaxed_steps": relaxed,
         "fallback_steps": fallback,
         "deadline_steps": status.count("deadline"),
+        "escape_steps": status.count("escape"),
         "late_steps": (None if log.time_budget_ms is None
                        else int(np.count_nonzero(ms > log.time_budget_ms))),
         "solve_ms": {

@@ -28,6 +28,9 @@ INFEASIBLE_POLICIES = ("keep_out", "push_through")
 #: The goal the MPC steers to: a tangent-graph route around the platforms (planners/route.py),
 #: or the target itself as the thesis does.
 ROUTES = ("graph", "none")
+#: The safety filter: a plan is flown only while an escape from where it leads is certified
+#: against every platform's reachable disc (planners/safety.py), or none.
+SAFETY_FILTERS = ("reachable", "none")
 #: Head-on deflection is applied when the UAV heading is within this angle of the direction to
 #: the platform (thesis sec. 5.2: 22.5 deg, "obtained through trial and error").
 DEFLECTION_TRIGGER_DEG = 22.5

@@ -11,7 +11,8 @@ Each sample step k (t = k dt):
 
 The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
 ``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
-plan instead of pushing through) or its route found no way to the target and fled from the
+plan instead of pushing through), the safety filter flew its escape (planners/safety.py), or
+its route found no way to the target and fled from the
 platforms (planners/route.py), else ``max_time``.
 """
 
@@ -130,7 +131,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
                 break
             plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
             planner.prepare()  # the next step's preparation, once the command is out (route.py)
-            unsafe = unsafe or plan.status == "relaxed" or plan.route == FLEE
+            unsafe = unsafe or plan.status in ("relaxed", "escape") or plan.route == FLEE
             w = clock.gate(noise.disturbance()) if drawn else np.zeros(NU)
             g = plan.v[:NU] if plan.v.size else np.zeros(2)
             log.trajectory.append(TrajectoryRow(

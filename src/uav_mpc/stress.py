@@ -27,7 +27,7 @@ STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violat
                   "relaxed_steps", "fallback_steps", "end_reason", "solve_ms_p99",
                   "kind", "seed", "time_s", "steps", "solve_ms_median", "platforms", "pursuers",
                   "dt", "horizon", "process_std", "measurement_std", "error", "deadline_steps",
-                  "late_steps")
+                  "late_steps", "escape_steps")
 
 
 def stress_layouts(

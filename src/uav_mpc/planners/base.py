@@ -19,6 +19,7 @@ from ..assumptions import (
     ESTIMATION_KAPPA,
     KEEP_OUT_RANGE_WEIGHT,
     KEEP_OUT_STEP_WEIGHT,
+    SAFETY_MARGIN_M,
     SCP_MAX_SOLVES,
     SCP_TOLERANCE_M,
     TIME_BUDGET_FRACTION,
@@ -50,6 +51,7 @@ from ..rules import (
     POSITIVE,
     PROPAGATIONS,
     ROUTES,
+    SAFETY_FILTERS,
     TRIGGER,
     Rule,
     one_of,
@@ -61,6 +63,7 @@ from .envelope import EnvelopeRows
 from .escape import best_escape
 from .qp import QP_SOLVERS, QpResult, QpWorkspace
 from .route import Discs, Route
+from .safety import Reach, SafetyFilter, escape_states
 from .screening import far_platforms, reach_distances, reachable_rows, reachable_speed_rows
 
 log = logging.getLogger(__name__)
@@ -106,6 +109,9 @@ class PlannerSetup:
     accel_brake_max: float | None = None  # m/s^2, against the track (idle and drag)
     jerk_max: float | None = None  # m/s^3 per axis: |du| <= jerk_max dt (the roll rate)
     wind: np.ndarray = field(default_factory=lambda: np.zeros(2))  # (2,) m/s ENU, steady, air moves to
+    # safety filter: reachable (safety.py) | none (the plan as solved); None: reachable with a
+    # route, none without one (the thesis's planner flies as the thesis's)
+    safety: str | None = None
 
     def __post_init__(self):
         """Check every field against its rule (:data:`FIELD_RULES`); raise ValueError naming it."""
@@ -160,7 +166,8 @@ FIELD_RULES: dict[str, Rule] = {
     "route": one_of(ROUTES), "speed_min": NONNEGATIVE, "air_speed_max": OPTIONAL_POSITIVE,
     "accel_normal_max": OPTIONAL_POSITIVE, "accel_forward_max": OPTIONAL_POSITIVE,
     "accel_brake_max": OPTIONAL_POSITIVE, "jerk_max": OPTIONAL_POSITIVE,
-    "wind": Rule("two finite numbers (m/s)", _point),
+    "wind": Rule("two finite numbers (m/s)", _point), "safety": Rule(
+        f"None or one of {', '.join(SAFETY_FILTERS)}", lambda v: v is None or v in SAFETY_FILTERS),
 }
 
 
@@ -220,7 +227,8 @@ class Plan:
         out: minmax's best valid bound, or the last along-plan linearisation) | relaxed (the hard
         problem had no solution: the least-exposed plan, or the thesis's push-through with
         ``on_infeasible='push_through'``) | fallback (the tail of the last solved plan, or the
-        clamped K_cl feedback when there is none).
+        clamped K_cl feedback when there is none) | escape (the safety filter found no escape
+        certified from where the plan leads: the command is the filter's escape, :mod:`.safety`).
     solve_ms : wall time of the whole step: constraint build, solve, extraction (ms).
     slack : largest enemy-constraint slack used (m), 0 unless relaxed.
     v : (2N,) the decision vector (dU for nominal, G for closed_loop and minmax).
@@ -262,6 +270,9 @@ class MpcPlanner:
         self.x_ref = np.concatenate([setup.target, np.zeros(NX - 2)])  # its position: the goal
         self.route = (None if setup.route == "none"
                       else Route(setup.target, setup.speed_max, setup.accel_max))
+        filtered = setup.safety == "reachable" or (setup.safety is None and self.route is not None)
+        self.safety = (SafetyFilter(setup.dt, setup.speed_max, setup.accel_max) if filtered
+                       else None)
         self._time = -setup.dt  # mission time of the step being planned (s), counted by plan()
         # the platforms of the last plan, and the UAV's position (2,) m then (prepare's default)
         self._seen: list[EnemyObservation] = []
@@ -648,8 +659,37 @@ class MpcPlanner:
         self._tail, self._age = states, 0
         if status == "relaxed" and self.route is not None:
             self.route.alarm()  # no plan kept out: turn away from the pursuers for a while
+        escape = self._escape(states, x, enemies, covariance)
+        if escape is not None:
+            return replace(escape, solve_ms=1e3 * (time.perf_counter() - t0), solves=solves)
         return Plan(u, u - x[UPREV], states[1:, POS], cost, status, 1e3 * (time.perf_counter() - t0), res.slack, v,
                     states[1:, UPREV], solves, self.x_ref[:2].copy(), self._route_kind())
+
+    def _escape(self, states: np.ndarray, x: np.ndarray, enemies: list[EnemyObservation],
+                covariance: np.ndarray | None) -> Plan | None:
+        """The safety filter's verdict on the plan of ``states`` (N+1, 6): None, or the escape.
+
+        :class:`.safety.SafetyFilter` against every platform's reachable disc (planning radius,
+        top speed), with SAFETY_MARGIN_M plus the estimate's kappa sigma as margin. The escape
+        flown becomes the last plan (the next step linearises about it) and the route flees.
+        """
+        if self.safety is None or not enemies:
+            return None
+        reach = Reach(np.array([e.position for e in enemies], float),
+                      np.array([e.radius for e in enemies], float),
+                      np.array([e.threat_speed for e in enemies], float))
+        margin = SAFETY_MARGIN_M + float(self._estimation_bound(covariance, self.Tcov_pos[:1])[0])
+        u = self.safety.check(states, x, reach, margin, self.x_ref[:2])
+        if u is None:
+            return None
+        s = self.setup
+        tail = escape_states(x, self.safety.last.heading, s.dt, s.horizon, s.speed_max, s.accel_max)
+        tail[1, UPREV] = u
+        self._tail, self._age = tail, 0
+        if self.route is not None:
+            self.route.alarm()
+        return Plan(u, u - x[UPREV], tail[1:, POS], np.nan, "escape", 0.0, inputs=tail[1:, UPREV],
+                    goal=self.x_ref[:2].copy(), route=self._route_kind())
 
     def prepare(self, x_next: np.ndarray | None = None,
                 enemies: list[EnemyObservation] | None = None) -> None:

@@ -1,0 +1,298 @@
+"""A safety filter: fly a plan only while an escape is known from where it leads.
+
+The MPC keeps its plan out of the platforms' ranges as it predicts them (pursuit law (4.2) and a
+reach margin); a pursuer that does not follow that law, or a plan that runs into a pocket two
+pursuers can close, is not covered. This filter is a backup-policy check (a "gatekeeper", as
+in Agrawal & Sreenath's safety filters): a plan is accepted when a *committed trajectory*, the
+plan's first k steps followed by an escape from its state k, stays outside every platform's
+**reachable range** for ever:
+
+    |p(t) - c_j| >= r_j + s_j t + margin   for all t >= 0 and every platform j,
+
+with c_j where platform j is now, r_j its planning radius and s_j its top speed (a mobile
+platform's, pursuing or dormant; 0 for a static one): the disc every motion of platform j
+within its top speed stays in, whatever law it follows. The escape (:class:`Escapes`) is a
+full-acceleration turn of the velocity to speed_max towards one of ESCAPE_HEADINGS headings
+(the first straight on), then a dash; the dash is checked in closed form to t = infinity
+(:func:`dash_clear`: the quadratic |a + w t|^2 - (rho + s t)^2 >= 0 for all t >= 0), the
+turn and the plan's prefix every SAFETY_CHECK_DT with the distance either can cover between
+two samples added to the margin.
+The largest k (the whole plan first: "the plan ends where an escape is known") is taken.
+
+When no k passes, the UAV flies the escape itself: a certified escape from the current state if
+there is one, else the rest of the last committed trajectory (its plan, then its escape). Every
+committed trajectory stays certified at the next step, because each platform is then inside
+the disc it could reach in one step, so its reachable discs from there lie inside the ones
+checked (up to one step's disturbance and estimation error, which the margin covers):
+**once a step is certified, every later step is** - the UAV never enters a pocket it cannot
+leave against any pursuer motion within the top speeds. What it does not cover: a pursuer
+faster than the UAV's dash (it is never clear of it: no escape is certified, the filter flies
+the best one it has), disturbances beyond the scenario's bound, and a first state that is
+already uncertified.
+
+Units m, s, m/s; positions (2,) ENU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..assumptions import ESCAPE_HEADINGS, SAFETY_CHECK_DT
+
+#: What an escape whose dash a disc catches loses in its score (m): more than any clearance.
+CAUGHT = 1e7
+
+
+@dataclass(frozen=True)
+class Reach:
+    """The platforms as the filter sees them, now.
+
+    centres (n, 2) m, planning radii (n,) m and top speeds (n,) m/s (0: static).
+    """
+
+    centres: np.ndarray
+    radii: np.ndarray
+    speeds: np.ndarray
+
+
+class Escapes:
+    """The escape manoeuvres of one UAV: a turn at full acceleration, then a dash.
+
+    Escape h steers the velocity straight to w = speed_max h (one of ``headings`` headings
+    evenly spaced from the velocity's, the first straight on) at accel_max, reaching it after
+    T = |w - v| / accel_max (<= 2 speed_max / accel_max), then holds it: the quickest change of
+    velocity, on a chord of the speed disc (so within speed_max), and the same law from every
+    state along it (:func:`escape_command`), so flying on an escape is flying the one checked.
+    """
+
+    def __init__(self, speed_max: float, accel_max: float, headings: int = ESCAPE_HEADINGS):
+        self.speed_max, self.accel_max = speed_max, accel_max
+        ang = 2 * np.pi * np.arange(headings) / headings
+        self.headings = np.column_stack([np.cos(ang), np.sin(ang)])  # (H, 2), frame of v
+        self.times = SAFETY_CHECK_DT * np.arange(
+            1, int(np.ceil(2 * speed_max / accel_max / SAFETY_CHECK_DT)) + 1)
+
+    def at(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The escapes from ``p``, ``v`` (2,): where each is, and how it dashes on.
+
+        Returns positions (H, K, 2) m at ``times`` (K,) s, the dash velocities (H, 2) m/s
+        (reached by then) and the headings (H, 2) (unit, ENU).
+        """
+        p, v = np.asarray(p, float), np.asarray(v, float)
+        speed = float(np.hypot(*v))
+        c, s = (v / speed) if speed > 1e-9 else (1.0, 0.0)
+        heads = self.headings @ np.array([[c, s], [-s, c]])  # the velocity's frame to ENU
+        w = self.speed_max * heads
+        dv = w - v
+        T = np.hypot(dv[:, 0], dv[:, 1]) / self.accel_max  # (H,) s
+        accel = dv / np.maximum(T, 1e-12)[:, None]  # accel_max towards w
+        t = np.minimum(self.times[None, :], T[:, None])[..., None]  # (H, K, 1) accelerating
+        pos = (p + v * t + 0.5 * accel[:, None] * t**2
+               + w[:, None] * (self.times[None, :, None] - t))
+        return pos, w, heads
+
+
+def dash_clear(a: np.ndarray, w: np.ndarray, rho: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Whether |a + w t| >= rho + s t for all t >= 0: a straight dash outruns a growing disc.
+
+    ``a`` (..., 2) m the dash's start minus the disc's centre, ``w`` (..., 2) m/s its
+    velocity, ``rho`` (...) m the disc's radius then, ``s`` (...) m/s how fast it grows.
+    The difference of squares is (|w|^2 - s^2) t^2 + 2 (a.w - rho s) t + |a|^2 - rho^2; it
+    stays >= 0 when it is at t = 0 and either its slope there is >= 0 or it has no real root,
+    and its leading coefficient is >= 0 (a disc growing faster than the dash catches it).
+    """
+    aa = a[..., 0] ** 2 + a[..., 1] ** 2
+    lead = w[..., 0] ** 2 + w[..., 1] ** 2 - s**2
+    slope = a[..., 0] * w[..., 0] + a[..., 1] * w[..., 1] - rho * s
+    const = aa - rho**2
+    return (const >= 0) & (lead >= 0) & ((slope >= 0) | (slope**2 <= lead * const))
+
+
+def _gaps(points: np.ndarray, times: np.ndarray, reach: Reach) -> np.ndarray:
+    """Clearance (..., K, n) m of points (..., K, 2) at times (K,) s to each reachable disc."""
+    dx = points[..., 0, None] - reach.centres[:, 0]
+    dy = points[..., 1, None] - reach.centres[:, 1]
+    return np.sqrt(dx * dx + dy * dy) - (reach.radii + reach.speeds * times[:, None])
+
+
+def _within_reach(p: np.ndarray, t0: float, duration: float, reach: Reach, speed: float
+                  ) -> Reach:
+    """The platforms whose reachable disc a flight of ``duration`` s from ``p`` may touch.
+
+    The others' discs at t0 + duration are farther than the UAV flies at ``speed`` meanwhile.
+    """
+    d = np.hypot(*(reach.centres - p).T)
+    near = d - reach.radii - reach.speeds * (t0 + duration) - speed * duration <= 0.0
+    return Reach(reach.centres[near], reach.radii[near], reach.speeds[near])
+
+
+def escape_margins(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach,
+                   escapes: Escapes, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each escape's score (H,) and heading (H, 2): its least clearance (m) if its dash is clear.
+
+    The escapes (:class:`Escapes`) from ``p``, ``v`` at ``t0`` s from now (the platforms'
+    discs have grown by s t0 then). The turn is sampled every SAFETY_CHECK_DT: each sample's
+    clearance counts less what the UAV and the disc can close between two samples; the dash
+    must outrun every disc grown by ``margin`` m (:func:`dash_clear`), else the score is the
+    clearance (at most CAUGHT) less 2 CAUGHT (an escape whose dash is clear ranks first). An escape is
+    certified when its score is >= ``margin``.
+    """
+    dt = SAFETY_CHECK_DT
+    pos, w, heads = escapes.at(p, v)
+    times = t0 + escapes.times
+    near = _within_reach(np.asarray(p, float), t0, times[-1] - t0 + dt, reach, escapes.speed_max)
+    sampling = 0.5 * dt * (escapes.speed_max + near.speeds)
+    turn = (_gaps(pos, times, near) - sampling).min(axis=(1, 2), initial=np.inf)
+    start = (_gaps(np.asarray(p, float)[None, None], np.array([t0]), near)[0, 0]
+             - sampling).min(initial=np.inf)
+    a = pos[:, -1, None, :] - reach.centres  # (H, n, 2)
+    rho = reach.radii + reach.speeds * times[-1] + margin
+    clear = dash_clear(a, w[:, None, :], rho, reach.speeds).all(axis=1)
+    least = np.minimum(np.minimum(turn, start), CAUGHT)
+    return np.where(clear, least, least - 2 * CAUGHT), heads
+
+
+def prefix_ok(path: np.ndarray, p0: np.ndarray, dt: float, reach: Reach, speed_max: float,
+              margin: float) -> int:
+    """How many steps k of a plan stay certified-clear: path (N, 2) m at dt, 2 dt, ...
+
+    Each segment p_{i-1} p_i (p_0 = ``p0``) is sampled every SAFETY_CHECK_DT at most and must
+    keep ``margin`` m plus the sampling allowance outside every reachable disc. Returns the
+    number of leading steps that do.
+    """
+    sub = max(int(np.ceil(dt / SAFETY_CHECK_DT)), 1)
+    pts = np.vstack([p0, path])
+    f = np.arange(1, sub + 1) / sub
+    dense = (pts[:-1, None] + f[:, None] * np.diff(pts, axis=0)[:, None]).reshape(-1, 2)
+    times = dt * (np.repeat(np.arange(len(path)), sub) + np.tile(f, len(path)))
+    sampling = 0.5 * (dt / sub) * (speed_max + reach.speeds)
+    ok = ((_gaps(dense, times, reach) - sampling).min(axis=1, initial=np.inf) >= margin)
+    ok = ok.reshape(len(path), sub).all(axis=1)
+    return len(path) if ok.all() else int(np.argmin(ok))
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What the filter decided for one step.
+
+    ``steps``: how many steps of the plan the commitment flies before its escape (0: the escape
+    from the current state; -1: nothing certified, the best escape flown uncertified);
+    ``heading`` (2,) the escape's heading; ``accepted``: the plan's first command is flown.
+    """
+
+    accepted: bool
+    steps: int
+    heading: np.ndarray
+
+
+def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margin: float
+            ) -> Verdict:
+    """The longest committed trajectory of a plan: its first k steps, then a certified escape.
+
+    ``states`` (N+1, >= 4) the plan's states x_0..x_N (position, velocity first). Tries
+    k = N, then fewer steps, halving, down to 1; Verdict(False, ...) when none is certified
+    (the caller then flies the escape: :func:`best_escape`).
+    """
+    N = len(states) - 1
+    k = min(prefix_ok(states[1:, :2], states[0, :2], dt, reach, escapes.speed_max, margin), N)
+    tried: list[int] = []
+    while k >= 1:
+        tried.append(k)
+        worst, heads = escape_margins(states[k, :2], states[k, 2:4], k * dt, reach, escapes,
+                                      margin)
+        best = int(np.argmax(worst))
+        if worst[best] >= margin:
+            return Verdict(True, k, heads[best])
+        k = k // 2 if k > 1 else 0
+    return Verdict(False, -1, np.zeros(2))
+
+
+def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, margin: float,
+                toward: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The escape to fly from ``p``, ``v`` now: its heading (2,) and whether it is certified.
+
+    Among the certified escapes, the one whose heading is nearest ``toward`` (2,) m (the goal
+    the MPC steered to); if none is certified, the one of best score (:func:`escape_margins`).
+    """
+    worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin)
+    ok = worst >= margin
+    if not ok.any():
+        return heads[int(np.argmax(worst))], False
+    to = np.asarray(toward, float) - p
+    score = heads @ (to / max(float(np.hypot(*to)), 1e-9))
+    return heads[int(np.argmax(np.where(ok, score, -np.inf)))], True
+
+
+def escape_command(v: np.ndarray, heading: np.ndarray, dt: float, speed_max: float,
+                   accel_max: float) -> np.ndarray:
+    """The acceleration (2,) m/s^2 of one step of the escape towards ``heading`` from ``v``.
+
+    The law of :class:`Escapes`: accel_max towards w = speed_max ``heading``, and in the step
+    that reaches it just what is left.
+    """
+    dv = speed_max * np.asarray(heading, float) - np.asarray(v, float)
+    gap = float(np.hypot(*dv))
+    return dv / dt if gap <= accel_max * dt else accel_max * dv / gap
+
+
+def escape_states(x: np.ndarray, heading: np.ndarray, dt: float, steps: int, speed_max: float,
+                  accel_max: float) -> np.ndarray:
+    """States x_0..x_steps (steps+1, 6) [p, v, u] of the escape towards ``heading`` from x (6,).
+
+    Each step flies :func:`escape_command` (its input u_k on x_{k+1}, as the planners' states
+    carry the previous input).
+    """
+    out = np.empty((steps + 1, len(x)))
+    out[0] = x
+    for k in range(steps):
+        p, v = out[k, :2], out[k, 2:4]
+        u = escape_command(v, heading, dt, speed_max, accel_max)
+        v_new = v + dt * u
+        out[k + 1, :2], out[k + 1, 2:4], out[k + 1, 4:] = p + 0.5 * dt * (v + v_new), v_new, u
+    return out
+
+
+class SafetyFilter:
+    """The filter of one mission: :meth:`check` every plan, before its command goes out.
+
+    It remembers the last committed trajectory (the accepted plan's states and how many of its
+    steps come before the escape, with the escape's heading) to fly it when a later step
+    certifies nothing.
+    """
+
+    def __init__(self, dt: float, speed_max: float, accel_max: float):
+        self.dt, self.speed_max, self.accel_max = dt, speed_max, accel_max
+        self.escapes = Escapes(speed_max, accel_max)
+        self._states: np.ndarray | None = None  # the committed plan's states (N+1, 6)
+        self._steps = 0  # how many of them before the escape
+        self._heading: np.ndarray | None = None  # the committed escape's heading (2,)
+        self._age = 0  # steps since the commitment was made
+        self.last: Verdict | None = None  # the last step's verdict
+
+    def check(self, states: np.ndarray | None, x: np.ndarray, reach: Reach, margin: float,
+              goal: np.ndarray) -> np.ndarray | None:
+        """None if the plan of ``states`` (N+1, 6) is accepted, else the command (2,) to fly.
+
+        ``x`` (6,) the state estimate, ``reach`` the platforms now, ``margin`` m, ``goal`` (2,)
+        m the point the plan steered to (an escape towards it is preferred). ``states`` None:
+        no plan to check (the escape is flown).
+        """
+        self._age += 1
+        kw = dict(speed_max=self.speed_max, accel_max=self.accel_max)
+        if states is not None:
+            self.last = certify(states, self.dt, reach, self.escapes, margin)
+            if self.last.accepted:
+                self._states, self._steps, self._heading = states, self.last.steps, self.last.heading
+                self._age = 0
+                return None
+        heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal)
+        if certified or self._heading is None:
+            self._states, self._steps, self._heading, self._age = None, 0, heading, 0
+            self.last = Verdict(False, 0 if certified else -1, heading)
+            return escape_command(x[2:4], heading, self.dt, **kw)
+        self.last = Verdict(False, max(self._steps - self._age, 0), self._heading)
+        if self._states is not None and self._age < self._steps:
+            return self._states[self._age + 1, 4:].copy()  # the committed plan's own input
+        return escape_command(x[2:4], self._heading, self.dt, **kw)
