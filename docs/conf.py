@@ -2,6 +2,7 @@
 
 import importlib.util
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -25,12 +26,14 @@ extensions = [
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+myst_fence_as_directive = ["mermaid"]  # the README's node graph renders on GitHub and here
 myst_heading_anchors = 3
-exclude_patterns = ["_build", "bench.png", "README.md"]
+exclude_patterns = ["_build", "_generated", "README.md"]
 
 # API reference: numpy-style docstrings, members in source order, type hints in the signature.
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
+napoleon_use_ivar = True  # an Attributes entry may also be a documented property
 autodoc_member_order = "bysource"
 autodoc_typehints = "signature"
 autodoc_preserve_defaults = True
@@ -52,3 +55,9 @@ if "ROS_DOMAIN_ID" not in os.environ:
     _held = _domains.held_domain()
     os.environ["ROS_DOMAIN_ID"] = str(_held.__enter__())
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+# The tutorials write their outputs here (git-ignored), fresh for every build.
+shutil.rmtree(ROOT / "docs" / "_generated", ignore_errors=True)
+(ROOT / "docs" / "_generated").mkdir()
+# A short name in a docstring that several classes define (``position``) is not an error.
+suppress_warnings = ["ref.python"]

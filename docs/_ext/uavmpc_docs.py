@@ -40,6 +40,7 @@ def _env() -> dict[str, str]:
     env["PATH"] = f"{VENV_BIN}{os.pathsep}{env.get('PATH', '')}"
     env.setdefault("MPLBACKEND", "Agg")
     env["PYTHONUNBUFFERED"] = "1"
+    env["TQDM_DISABLE"] = "1"  # no progress bars in the shown output
     return env
 
 
@@ -109,6 +110,35 @@ class RunDirective(SphinxDirective):
         text = "$ " + command + ("\n" + "\n".join(lines) if lines else "")
         block = nodes.literal_block(text, text, language="console")
         return [block]
+
+
+class ReadmeExampleDirective(SphinxDirective):
+    """The README's Python example (between its ``<!-- example -->`` markers), run from the
+    project root with this interpreter; its output."""
+
+    def run(self):
+        readme = ROOT / "README.md"
+        self.env.note_dependency(str(readme))
+        block = readme.read_text().split("<!-- example -->", 1)[1].split("<!-- /example -->")[0]
+        code = re.search(r"```python\n(.*?)```", block, re.S).group(1)
+        done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=_env(), text=True,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=600)
+        if done.returncode != 0:
+            raise self.error(f"the README's example exited {done.returncode}:\n{done.stdout}")
+        text = "$ .venv/bin/python example.py\n" + done.stdout.rstrip("\n")
+        return [nodes.literal_block(text, text, language="console")]
+
+
+class OtherPagesDirective(Generated):
+    """A toctree of the top-level pages of docs/ that no other toctree of the index lists: a
+    feature's page (docs/<topic>.md) is on the site as soon as it is written."""
+
+    def rst(self) -> list[str]:
+        index = ROOT / "docs" / "index.md"
+        listed = set(re.findall(r"^([\w/-]+)$", index.read_text(), re.M))
+        pages = sorted(p.stem for p in (ROOT / "docs").glob("*.md")
+                       if p.stem not in listed | {"index", "README"})
+        return ["```{toctree}", ":maxdepth: 1", "", *pages, "```"] if pages else []
 
 
 # --- the ROS contract ------------------------------------------------------------------------
@@ -252,7 +282,14 @@ def _edit(data: dict, key: str, value=None, delete: bool = False) -> dict:
     *parents, last = key.replace("[]", ".0").split(".")
     node = out
     for part in parents:
-        node = node[int(part)] if part.isdigit() else node[part]
+        if part.isdigit():
+            node = node[int(part)]
+        elif part in node:
+            node = node[part]
+        elif delete:
+            return out  # an optional section the file leaves out: nothing to delete
+        else:
+            node = node.setdefault(part, {})
     if delete:
         node.pop(last, None)
     else:
@@ -407,10 +444,46 @@ def plain_bars(app, what, name, obj, options, lines: list[str]) -> None:
                            for j, part in enumerate(parts))
 
 
+def _indent(line: str) -> int:
+    return len(line) - len(line.lstrip())
+
+
+#: A paragraph that is markup, not prose: a field, a directive, a list item, a doctest.
+MARKUP = re.compile(r"\s*(:|\.\. |[-*+] |\d+\. |>>>)")
+
+
+def formula_blocks(app, what, name, obj, options, lines: list[str]) -> None:
+    """Docstrings set equations off as indented blocks after a prose paragraph: show each as a
+    literal block (RST would read it as a block quote, and refuse its ragged indentation)."""
+    out: list[str] = []
+    para_indent, para_prose, para_last = None, False, ""
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        starts = line.strip() and (i == 0 or not lines[i - 1].strip())
+        if starts and para_indent is not None and _indent(line) > para_indent and para_prose \
+                and not para_last.rstrip().endswith("::"):
+            out += [" " * para_indent + "::", ""]
+            while i < len(lines) and (not lines[i].strip() or _indent(lines[i]) > para_indent):
+                out.append(lines[i])
+                i += 1
+            continue
+        if starts:
+            para_indent, para_prose = _indent(line), not MARKUP.match(line)
+        if line.strip():
+            para_last = line
+        out.append(line)
+        i += 1
+    lines[:] = out
+
+
 def setup(app):
-    """Register the directives and the docstring filter."""
+    """Register the directives and the docstring filters."""
     app.connect("autodoc-process-docstring", plain_bars)
+    app.connect("autodoc-process-docstring", formula_blocks)
     app.add_directive("run", RunDirective)
+    app.add_directive("readme-example", ReadmeExampleDirective)
+    app.add_directive("other-pages", OtherPagesDirective)
     app.add_directive("ros-topics", RosTopicsDirective)
     app.add_directive("ros-parameters", RosParametersDirective)
     app.add_directive("ros-messages", RosMessagesDirective)

@@ -1,18 +1,18 @@
-"""Every command of the README's ROS section, run the way a user types it.
+"""Every command of the ROS 2 guide (docs/ros.md), run the way a user types it.
 
 The real ``ros2`` command line is not on the package index, so each ``ros2`` verb is carried out
 by what it runs: ``ros2 run PKG EXE ARGS`` starts the installed executable ``lib/PKG/EXE`` with
 the same arguments (what ros2run does); ``ros2 param set NODE NAME VALUE`` is the same request
 through rclpy's parameter client, VALUE read as YAML (as ros2param does); ``ros2 param load
 NODE FILE`` is that client's ``load_parameter_file`` (what ros2param calls), and every parameter
-must be set (no read-only one in FILE: the README explains); ``ros2 topic pub``
+must be set (no read-only one in FILE: the guide explains); ``ros2 topic pub``
 publishes the YAML message; ``ros2 service call SERVICE TYPE [VALUES]`` sends the YAML request
 (``{}`` if none) once the service is there and waits for the answer (a Trigger must answer
 success); ``ros2 launch PKG FILE ARGS`` checks FILE in share/PKG/launch
 declares every ARG and starts only installed executables (launch itself is not installable
 here); ``rviz2 -d FILE`` checks FILE is installed. ``.venv/bin/uav-mpc`` lines run as written, in
 order, in a folder where ``scenarios/`` and ``.venv`` are this checkout's. A command of any
-other kind fails the coverage test: the README may show only what is tested here.
+other kind fails the coverage test: the guide may show only what is tested here.
 """
 
 from __future__ import annotations
@@ -33,8 +33,7 @@ import yaml
 from .conftest import Probe, descendants
 
 REPO = Path(__file__).resolve().parents[2]
-README = REPO / "README.md"
-SECTION = "## The ROS 2 stack"
+GUIDE = REPO / "docs" / "ros.md"
 KINDS = (
     "ros2 run",
     "ros2 param set",
@@ -49,10 +48,8 @@ MISSION_TIMEOUT_S = 240.0
 
 
 def section_commands() -> list[list[str]]:
-    """The README's ROS section: each ```sh block's commands, comments dropped, $PWD expanded."""
-    text = README.read_text()
-    body = text[text.index(SECTION) :]
-    body = body[: body.index("\n## ", len(SECTION))]
+    """The guide's ```sh blocks: each block's commands, comments dropped, $PWD expanded."""
+    body = GUIDE.read_text()
     return [
         [
             re.sub(r"\s+#(\s.*)?$", "", line).strip().replace("$PWD", str(REPO))
@@ -71,7 +68,7 @@ ALL = [c for block in section_commands() for c in block]
 
 
 def test_the_ros_section_shows_only_commands_this_file_runs():
-    assert ALL, "no commands found in the README's ROS section"
+    assert ALL, "no commands found in docs/ros.md"
     assert [c for c in ALL if kind(c) is None] == []
 
 
