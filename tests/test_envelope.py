@@ -7,6 +7,7 @@ import pytest
 
 from uav_mpc.model import NX, UPREV, VEL
 from uav_mpc.planners import EnemyObservation, PlannerSetup, make_planner
+from uav_mpc.planners.step import StepData
 from uav_mpc.scenario import ScenarioError, parse_scenario, scenario_dict
 from uav_mpc.simulation import simulate
 
@@ -49,7 +50,7 @@ def test_every_flown_command_is_within_the_envelope_on_the_current_track(scenari
         assert du[1:].max() <= LIMITS["jerk_max"] * s.planner.dt + 1e-6
         # the first may also take the last command back into the envelope of the turned track
         t0 = x[VEL] / np.hypot(*x[VEL])
-        back = planner.envelope._outside(x[UPREV], t0, np.array([-t0[1], t0[0]]))
+        back = planner.rows["envelope"]._outside(x[UPREV], t0, np.array([-t0[1], t0[0]]))
         assert np.all(du[0] <= LIMITS["jerk_max"] * s.planner.dt + back + 1e-6)
         banks.append(abs(normal))
         x = states[1]
@@ -59,9 +60,10 @@ def test_every_flown_command_is_within_the_envelope_on_the_current_track(scenari
 def test_without_envelope_keys_the_planner_has_no_envelope_rows(scenario):
     s = scenario("thesis-7.1")
     planner = make_planner("minmax", PlannerSetup.from_scenario(s))
-    assert not planner.envelope.active
+    assert not planner.rows["envelope"].active
     x = np.concatenate([s.uav.position, s.uav.velocity, np.zeros(NX - 4)])
-    A, b = planner._envelope_rows(x, None)
+    rows = planner.rows["envelope"].rows(StepData(x, [], None, 0.0, x - planner.x_ref))
+    A, b = rows.A, rows.b
     assert A.shape == (0, 2 * s.planner.horizon) and b.shape == (0,)
 
 

@@ -161,8 +161,9 @@ def test_platforms_dropped_before_their_rows_are_built_have_none_and_the_rest_ke
                 radius, reach, 0.5, top))
         covariance = np.diag(rng.uniform(0, 30, 6))
         ref = planner.reference_path(x)
-        full = planner._enemy_rows(x, enemies, covariance, ref)  # every platform's rows built
-        near = planner._near_platforms(x, enemies, covariance, ref)
+        ranges = planner.rows["ranges"]
+        full = ranges.all_rows(x, enemies, covariance, ref)  # every platform's rows built
+        near = ranges.near_platforms(x, enemies, covariance, ref)
         assert set(full[4]) <= set(near)
         for got, want in zip(planner.enemy_rows(x, enemies, covariance, ref), full):
             np.testing.assert_array_equal(got, want)
@@ -177,7 +178,8 @@ def test_the_speed_rows_left_out_hold_for_every_input_in_the_acceleration_box(sc
     near the speed limit some are left out."""
     setup = PlannerSetup.from_scenario(scenario("thesis-7.1"))
     planner = make_planner("minmax", setup)
-    normals, steps, bounds = planner._static_normals, planner._static_steps, planner.static_b
+    static = planner.rows["static"]
+    normals, steps, bounds = static.normals, static.steps, static.b
     rng = np.random.default_rng(3)
     left_out = 0
     for _ in range(40):

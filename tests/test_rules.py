@@ -8,7 +8,7 @@ import yaml
 
 from uav_mpc.assumptions import MAX_HORIZON
 from uav_mpc.planners import PLANNERS, PlannerSetup
-from uav_mpc.planners.base import FIELD_RULES
+from uav_mpc.planners.setup import FIELD_RULES
 from uav_mpc.rules import MODES
 from uav_mpc.scenario import ScenarioError, parse_scenario
 from uav_mpc.scenarios import scenario_file

@@ -133,9 +133,9 @@ KEEP_OUT_STEP_WEIGHT = 2.0
 #: tightening).
 KEEP_OUT_RANGE_WEIGHT = 1.0e3
 #: The stage-1 slacks are one per platform and block of prediction steps, the blocks doubling
-#: (steps 1, 2, 3-4, 5-8, ...; planners/base.py keep_out_blocks), not one per row: on random
-#: layouts the stage-1 QP with a slack per row (some 200 for 5 platforms at N = 20) was the
-#: slowest stage of every planner (up to 30 ms CPU).
+#: (steps 1, 2, 3-4, 5-8, ...; planners/stages/keep_out.py keep_out_blocks), not one per row:
+#: on random layouts the stage-1 QP with a slack per row (some 200 for 5 platforms at N = 20)
+#: was the slowest stage of every planner (up to 30 ms CPU).
 
 #: Escape rows: the plan's end state must be one the UAV can coast on from for this long
 #: (s) without an active pursuer catching up: n . (p_N + T v_N) >= n . c_N + r + reach_speed T.

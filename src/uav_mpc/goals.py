@@ -11,7 +11,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .planners.base import EnemyObservation
+from .planners.observation import EnemyObservation
 
 
 def goal_rejection(

@@ -73,7 +73,7 @@ class UavConfig:
     velocity: np.ndarray  # (2,) m/s
     speed_max: float  # m/s
     accel_max: float  # m/s^2 per axis
-    # The envelope of a fixed-wing aircraft (planners/envelope.py); 0 / None: no such limit.
+    # The envelope of a fixed-wing aircraft (planners/rows/envelope.py); 0 / None: no such limit.
     speed_min: float = 0.0  # m/s: the least airspeed (0: the thesis's double integrator)
     accel_normal_max: float | None = None  # m/s^2 normal to the track (the bank limit)
     accel_forward_max: float | None = None  # m/s^2 along the track (full thrust)

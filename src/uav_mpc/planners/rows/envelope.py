@@ -37,7 +37,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model import NX, POS, UPREV, VEL, Predictions
+from ...model import NX, POS, UPREV, VEL
+from ..step import RowBlock, StepData
 
 #: Below this reference airspeed (m/s) a step's track direction is taken from the step before
 #: it (from the direction to the goal at step 0): a UAV at rest has no track.
@@ -47,16 +48,18 @@ _REACH_FRACTION = 0.5
 
 
 class EnvelopeRows:
-    """The envelope rows A v <= b of one planner (module docstring), built each step.
+    """The envelope rows A v <= b of one planner (module docstring), built each step: hard.
 
-    Parameters
-    ----------
-    setup : the planner's :class:`~.base.PlannerSetup` (speed_min, accel_normal_max,
-        accel_forward_max, accel_brake_max, jerk_max, air_speed_max, wind, dt, horizon).
-    pred : the planner's :class:`~uav_mpc.model.Predictions` (the maps of e0 and v).
+    A row builder of :data:`..pipeline.ROW_BUILDERS`. Parameters: the ``planner``, whose set-up
+    (speed_min, accel_normal_max, accel_forward_max, accel_brake_max, jerk_max, air_speed_max,
+    wind, dt, horizon) and predictions (the maps of e0 and v) it reads.
     """
 
-    def __init__(self, setup, pred: Predictions):
+    name = "envelope"
+
+    def __init__(self, planner):
+        self.planner = planner
+        setup, pred = planner.setup, planner.pred
         self.setup = setup
         N = setup.horizon
         self.wind = np.asarray(setup.wind, float)
@@ -93,12 +96,18 @@ class EnvelopeRows:
         last = np.maximum.accumulate(np.where(ok, np.arange(len(ok)), -1))  # forward fill
         return np.where((last >= 0)[:, None], unit[np.maximum(last, 0)], rest)
 
-    def rows(self, x: np.ndarray, e0: np.ndarray, ref: np.ndarray, goal: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def rows(self, step: StepData) -> RowBlock:
+        """The rows at ``step`` along its reference path (default: the planner's), none if inactive."""
+        if not self.active:
+            return RowBlock(np.zeros((0, 2 * self.setup.horizon)), np.zeros(0))
+        p = self.planner
+        ref = p.reference_path(step.x) if step.ref is None else step.ref
+        return RowBlock(*self.rows_at(step.x, step.e0, ref, p.x_ref[:2]))
+
+    def rows_at(self, x: np.ndarray, e0: np.ndarray, ref: np.ndarray, goal: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
         """The rows A (m, 2N), b (m,) at the estimate x (6,), error e0 (6,), reference ref (N, 2)."""
         s, N = self.setup, self.setup.horizon
-        if not self.active:
-            return np.zeros((0, 2 * N)), np.zeros(0)
         t = self.tracks(x, ref, goal)
         normal = np.column_stack([-t[:, 1], t[:, 0]])
         free = (self._Te @ e0).reshape(N, NX)

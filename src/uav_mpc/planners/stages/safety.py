@@ -1,0 +1,54 @@
+"""Safety: fly the extracted plan only while an escape from where it leads is certified.
+
+The filter of :mod:`..safety` checks the plan's states against every platform's reachable disc
+(planning radius, top speed: any motion), with SAFETY_MARGIN_M plus the estimate's kappa sigma
+at p_1 as margin. When it certifies no prefix of the plan, the step's plan becomes the
+filter's escape (status ``escape``): the escape flown becomes the last plan (the next step
+linearises about it) and the route flees. On with ``safety='reachable'``, or by default when
+the planner has a route (``safety=None``); off otherwise (the thesis's planner).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...assumptions import SAFETY_MARGIN_M
+from ...model import POS, UPREV
+from ..plan import Plan
+from ..safety import Reach, SafetyFilter, escape_states
+from ..step import StepData
+
+
+class Safety:
+    """Runs after :class:`.extract.Extract` on a solved plan (not on a fallback)."""
+
+    def __init__(self, planner):
+        self.planner = planner
+        s = planner.setup
+        filtered = s.safety == "reachable" or (s.safety is None and planner.route is not None)
+        self.filter = SafetyFilter(s.dt, s.speed_max, s.accel_max) if filtered else None
+
+    def run(self, step: StepData) -> None:
+        """Replace ``step.plan`` by the filter's escape when no prefix of it is certified."""
+        if self.filter is None or not step.enemies or step.states is None:
+            return
+        p, x, enemies = self.planner, step.x, step.enemies
+        reach = Reach(np.array([e.position for e in enemies], float),
+                      np.array([e.radius for e in enemies], float),
+                      np.array([e.threat_speed for e in enemies], float))
+        ranges = p.rows["ranges"]
+        est = ranges.estimation_bound(step.covariance, ranges.Tcov_pos[:1])
+        margin = SAFETY_MARGIN_M + float(est[0])
+        u = self.filter.check(step.states, x, reach, margin, p.x_ref[:2])
+        if u is None:
+            return
+        s = p.setup
+        tail = escape_states(x, self.filter.last.heading, s.dt, s.horizon, s.speed_max,
+                             s.accel_max)
+        tail[1, UPREV] = u
+        p._tail, p._age = tail, 0
+        if p.route is not None:
+            p.route.alarm()
+        step.plan = Plan(u=u, du=u - x[UPREV], path=tail[1:, POS], cost=np.nan, status="escape",
+                         solve_ms=0.0, inputs=tail[1:, UPREV], solves=step.solves,
+                         goal=p.x_ref[:2].copy(), route=p._route_kind())
