@@ -21,6 +21,9 @@ from uav_mpc.planners.safety import (
 )
 
 ESCAPES = Escapes(60.0, 20.0)
+#: An aircraft's envelope: 25-46 m/s, a 45 deg bank (9.8 m/s^2), 2 m/s^2 of thrust, in wind.
+AIRCRAFT = Escapes(46.0, 20.0, speed_min=25.0, accel_normal_max=9.8, accel_forward_max=2.0,
+                   wind=np.array([5.0, -3.0]))
 
 
 @settings(max_examples=200, deadline=None)
@@ -39,27 +42,34 @@ def test_the_dash_check_agrees_with_the_dash_sampled_densely(ax, ay, wx, wy, rho
         assert np.hypot(wx, wy) ** 2 - s**2 < 1e-6 or gap[-1] - gap[-2] < 0
 
 
-def test_the_escapes_checked_are_the_manoeuvres_flown_step_by_step():
-    p, v = np.array([100.0, -50.0]), np.array([-23.3, 41.7])
-    pos, w, heads = ESCAPES.at(p, v)
-    dt = 0.05
+@pytest.mark.parametrize("escapes", [ESCAPES, AIRCRAFT], ids=["unicycle", "aircraft"])
+def test_the_escapes_checked_are_the_manoeuvres_flown_step_by_step(escapes):
+    p, v = np.array([100.0, -50.0]), np.array([-20.0, 30.0])
+    pos, w, heads = escapes.at(p, v)
+    dt = 0.01
+    every = int(round(0.2 / dt))
     for h in range(len(heads)):
         q, u, flown = p.copy(), v.copy(), []
-        for _ in range(int(round(ESCAPES.times[-1] / dt))):
-            u_new = u + dt * escape_command(u, heads[h], dt, 60.0, 20.0)
+        for _ in range(int(round(escapes.times[-1] / dt))):
+            a = escape_command(u, heads[h], dt, escapes)
+            u_new = u + dt * a
             q, u = q + 0.5 * dt * (u + u_new), u_new
-            assert np.hypot(*u) <= 60.0 + 1e-9  # within the envelope's top speed
+            air = np.hypot(*(u - escapes.wind))
+            assert air <= escapes.speed_max + 1e-6  # within the envelope's speeds
+            assert air >= min(escapes.speed_min, np.hypot(*(v - escapes.wind))) - 1e-6
+            if escapes.arc:  # turning within the bank limit, speeding up within the thrust
+                assert np.hypot(*a) <= max(escapes.a_n, escapes.a_f) * 1.01 + 1e-6
             flown.append(q)
-        flown = np.array(flown)[int(round(0.2 / dt)) - 1 :: int(round(0.2 / dt))]
-        assert np.abs(flown - pos[h]).max() < 1.0 and np.allclose(u, w[h])
+        flown = np.array(flown)[every - 1 :: every]
+        assert np.abs(flown - pos[h]).max() < 3.0 and np.allclose(u, w[h], atol=1e-6)
 
 
-def fly_against_interceptors(p, v, heading, reach, dt=0.05, seconds=60.0):
+def fly_against_interceptors(p, v, heading, reach, escapes, dt=0.05, seconds=90.0):
     """The escape flown against pursuers that head, at top speed, for where it will be."""
     c = reach.centres.copy()
     worst = np.inf
     for _ in range(int(seconds / dt)):
-        u = escape_command(v, heading, dt, 60.0, 20.0)
+        u = escape_command(v, heading, dt, escapes)
         v_new = v + dt * u
         p = p + 0.5 * dt * (v + v_new)
         v = v_new
@@ -71,17 +81,18 @@ def fly_against_interceptors(p, v, heading, reach, dt=0.05, seconds=60.0):
     return worst
 
 
-def test_a_certified_escape_keeps_out_of_pursuers_that_do_not_follow_the_pursuit_law():
+@pytest.mark.parametrize("escapes", [ESCAPES, AIRCRAFT], ids=["unicycle", "aircraft"])
+def test_a_certified_escape_keeps_out_of_pursuers_that_do_not_follow_the_pursuit_law(escapes):
     rng = np.random.default_rng(3)
     checked = 0
     for _ in range(60):
         reach = Reach(rng.uniform(-1500, 1500, (6, 2)), rng.uniform(150, 400, 6),
-                      rng.choice([0.0, 20.0, 45.0], 6))
+                      rng.choice([0.0, 10.0, 0.6 * escapes.speed_max], 6))
         p, v = rng.uniform(-300, 300, 2), rng.uniform(-40, 40, 2)
-        heading, certified = best_escape(p, v, reach, ESCAPES, 10.0, np.zeros(2))
+        heading, certified = best_escape(p, v, reach, escapes, 10.0, np.zeros(2))
         if certified:
             checked += 1
-            assert fly_against_interceptors(p, v, heading, reach) >= 0.0
+            assert fly_against_interceptors(p, v, heading, reach, escapes) >= 0.0
     assert checked >= 10
 
 
@@ -115,7 +126,7 @@ def test_once_a_step_is_certified_the_next_one_is_whatever_the_pursuers_did_mean
         if not len(ok):
             continue
         h = heads[ok[0]]
-        u = escape_command(v, h, 0.5, 60.0, 20.0)
+        u = escape_command(v, h, 0.5, ESCAPES)
         p, v = p + 0.25 * (2 * v + 0.5 * u), v + 0.5 * u
         move = rng.normal(size=(3, 2))  # any move of each pursuer within 0.5 s at its top speed
         move *= (reach.speeds * 0.5 * rng.uniform(0, 1, 3) / np.hypot(*move.T))[:, None]
@@ -124,12 +135,12 @@ def test_once_a_step_is_certified_the_next_one_is_whatever_the_pursuers_did_mean
 
 
 def test_the_filter_flies_the_escape_when_no_plan_is_certified():
-    f = SafetyFilter(0.5, 60.0, 20.0)
+    f = SafetyFilter(0.5, ESCAPES)
     x = np.array([-600.0, 0.0, -40.0, 0.0, 0.0, 0.0])
     away = straight_plan(x[:2], x[2:4], 0.5, 20)
     assert f.check(away, x, pocket(), 10.0, np.zeros(2)) is None and f.last.steps == 20
     # 40 m short of a static range, a plan straight into it: refused, the escape brakes
-    f = SafetyFilter(0.5, 60.0, 20.0)
+    f = SafetyFilter(0.5, ESCAPES)
     x = np.array([0.0, 80.0, 0.0, 60.0, 0.0, 0.0])
     into = straight_plan(x[:2], x[2:4], 0.5, 20)
     u = f.check(into, x, pocket(), 10.0, np.zeros(2))

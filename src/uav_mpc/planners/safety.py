@@ -12,8 +12,9 @@ plan's first k steps followed by an escape from its state k, stays outside every
 with c_j where platform j is now, r_j its planning radius and s_j its top speed (a mobile
 platform's, pursuing or dormant; 0 for a static one): the disc every motion of platform j
 within its top speed stays in, whatever law it follows. The escape (:class:`Escapes`) is a
-full-acceleration turn of the velocity to speed_max towards one of ESCAPE_HEADINGS headings
-(the first straight on), then a dash; the dash is checked in closed form to t = infinity
+turn within the UAV's envelope towards one of ESCAPE_HEADINGS headings (the first straight
+on; the unicycle's full-acceleration change of velocity, an aircraft's banked turn at its
+airspeed), then a dash at speed_max; the dash is checked in closed form to t = infinity
 (:func:`dash_clear`: the quadratic |a + w t|^2 - (rho + s t)^2 >= 0 for all t >= 0), the
 turn and the plan's prefix every SAFETY_CHECK_DT with the distance either can cover between
 two samples added to the margin.
@@ -58,21 +59,40 @@ class Reach:
 
 
 class Escapes:
-    """The escape manoeuvres of one UAV: a turn at full acceleration, then a dash.
+    """The escape manoeuvres of one UAV: a turn within its envelope, then a dash.
 
-    Escape h steers the velocity straight to w = speed_max h (one of ``headings`` headings
-    evenly spaced from the velocity's, the first straight on) at accel_max, reaching it after
-    T = |w - v| / accel_max (<= 2 speed_max / accel_max), then holds it: the quickest change of
-    velocity, on a chord of the speed disc (so within speed_max), and the same law from every
-    state along it (:func:`escape_command`), so flying on an escape is flying the one checked.
+    Escape h turns the velocity to the heading h (one of ``headings`` evenly spaced from the
+    velocity's, the first straight on) and dashes on at speed_max:
+
+    - a UAV that may fly at any speed (``speed_min`` 0, no normal limit: the unicycle of the
+      thesis) steers its velocity straight to w = speed_max h at accel_max, reaching it after
+      T = |w - v| / accel_max (<= 2 speed_max / accel_max): the quickest change of velocity,
+      on a chord of the speed disc;
+    - an aircraft (``speed_min`` > 0 or a normal limit: its envelope, :mod:`.envelope`) turns
+      at its airspeed (clipped into [speed_min, speed_max]) with the normal acceleration
+      a_n = min(accel_normal_max, accel_max) the shorter way round (an arc of radius s^2 / a_n),
+      then speeds up along h at min(accel_forward_max, accel_max) to speed_max; the steady
+      wind carries it meanwhile.
+
+    Each is the same law from every state along it (:func:`escape_command`), so flying on an
+    escape is flying the one checked.
     """
 
-    def __init__(self, speed_max: float, accel_max: float, headings: int = ESCAPE_HEADINGS):
-        self.speed_max, self.accel_max = speed_max, accel_max
+    def __init__(self, speed_max: float, accel_max: float, speed_min: float = 0.0,
+                 accel_normal_max: float | None = None, accel_forward_max: float | None = None,
+                 wind: np.ndarray | None = None, headings: int = ESCAPE_HEADINGS):
+        self.speed_max, self.accel_max, self.speed_min = speed_max, accel_max, speed_min
+        self.arc = speed_min > 0 or accel_normal_max is not None
+        self.a_n = min(accel_normal_max or accel_max, accel_max)
+        self.a_f = min(accel_forward_max or accel_max, accel_max)
+        self.wind = np.zeros(2) if wind is None else np.asarray(wind, float)
         ang = 2 * np.pi * np.arange(headings) / headings
         self.headings = np.column_stack([np.cos(ang), np.sin(ang)])  # (H, 2), frame of v
-        self.times = SAFETY_CHECK_DT * np.arange(
-            1, int(np.ceil(2 * speed_max / accel_max / SAFETY_CHECK_DT)) + 1)
+        if self.arc:  # the longest turn: half round at the top speed, then nothing to speed up
+            longest = np.pi * speed_max / self.a_n + (speed_max - speed_min) / self.a_f
+        else:
+            longest = 2 * speed_max / accel_max
+        self.times = SAFETY_CHECK_DT * np.arange(1, int(np.ceil(longest / SAFETY_CHECK_DT)) + 1)
 
     def at(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The escapes from ``p``, ``v`` (2,): where each is, and how it dashes on.
@@ -80,18 +100,38 @@ class Escapes:
         Returns positions (H, K, 2) m at ``times`` (K,) s, the dash velocities (H, 2) m/s
         (reached by then) and the headings (H, 2) (unit, ENU).
         """
-        p, v = np.asarray(p, float), np.asarray(v, float)
-        speed = float(np.hypot(*v))
-        c, s = (v / speed) if speed > 1e-9 else (1.0, 0.0)
+        p, air = np.asarray(p, float), np.asarray(v, float) - self.wind
+        speed = float(np.hypot(*air))
+        c, s = (air / speed) if speed > 1e-9 else (1.0, 0.0)
         heads = self.headings @ np.array([[c, s], [-s, c]])  # the velocity's frame to ENU
         w = self.speed_max * heads
-        dv = w - v
-        T = np.hypot(dv[:, 0], dv[:, 1]) / self.accel_max  # (H,) s
-        accel = dv / np.maximum(T, 1e-12)[:, None]  # accel_max towards w
-        t = np.minimum(self.times[None, :], T[:, None])[..., None]  # (H, K, 1) accelerating
-        pos = (p + v * t + 0.5 * accel[:, None] * t**2
-               + w[:, None] * (self.times[None, :, None] - t))
-        return pos, w, heads
+        t = self.times[None, :, None]
+        if self.arc:
+            local = self._arcs(speed)
+            pos = np.einsum("hkd,ed->hke", local, np.array([[c, -s], [s, c]]))
+        else:
+            dv = w - air
+            T = np.hypot(dv[:, 0], dv[:, 1]) / self.accel_max  # (H,) s
+            accel = dv / np.maximum(T, 1e-12)[:, None]  # accel_max towards w
+            t_a = np.minimum(self.times[None, :], T[:, None])[..., None]  # accelerating
+            pos = air * t_a + 0.5 * accel[:, None] * t_a**2 + w[:, None] * (t - t_a)
+        return p + pos + self.wind * t, w + self.wind, heads
+
+    def _arcs(self, speed: float) -> np.ndarray:
+        """The aircraft's escapes (H, K, 2) m in the frame of its air velocity, from the origin."""
+        s0 = float(np.clip(speed, max(self.speed_min, 1e-3), self.speed_max))
+        omega = self.a_n / s0
+        turn = np.arctan2(self.headings[:, 1], self.headings[:, 0])  # (H,) signed, <= pi
+        T1 = np.abs(turn) / omega
+        T2 = (self.speed_max - s0) / self.a_f
+        t = self.times[None, :]
+        tt = np.minimum(t, T1[:, None])
+        side = np.sign(turn)[:, None]
+        x, y = s0 / omega * np.sin(omega * tt), side * s0 / omega * (1 - np.cos(omega * tt))
+        tau = np.minimum(np.maximum(t - T1[:, None], 0.0), T2)  # speeding up along h
+        run = s0 * tau + 0.5 * self.a_f * tau**2 + self.speed_max * np.maximum(
+            t - T1[:, None] - T2, 0.0)
+        return np.stack([x, y], -1) + run[..., None] * self.headings[:, None]
 
 
 def dash_clear(a: np.ndarray, w: np.ndarray, rho: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -225,20 +265,36 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
     return heads[int(np.argmax(np.where(ok, score, -np.inf)))], True
 
 
-def escape_command(v: np.ndarray, heading: np.ndarray, dt: float, speed_max: float,
-                   accel_max: float) -> np.ndarray:
+def escape_command(v: np.ndarray, heading: np.ndarray, dt: float, escapes: Escapes
+                   ) -> np.ndarray:
     """The acceleration (2,) m/s^2 of one step of the escape towards ``heading`` from ``v``.
 
-    The law of :class:`Escapes`: accel_max towards w = speed_max ``heading``, and in the step
-    that reaches it just what is left.
+    The law of :class:`Escapes`: the unicycle's accel_max towards w = speed_max ``heading``
+    (in the step that reaches it just what is left); the aircraft's turn of its air velocity
+    by a_n / s per second at its airspeed s (in [speed_min, speed_max]) while the heading is
+    more than that step's turn away, then along the heading at a_f up to speed_max. Clipped
+    to accel_max per axis.
     """
-    dv = speed_max * np.asarray(heading, float) - np.asarray(v, float)
-    gap = float(np.hypot(*dv))
-    return dv / dt if gap <= accel_max * dt else accel_max * dv / gap
+    e, h = escapes, np.asarray(heading, float)
+    air = np.asarray(v, float) - e.wind
+    if not e.arc:
+        dv = e.speed_max * h - air
+        gap = float(np.hypot(*dv))
+        return dv / dt if gap <= e.accel_max * dt else e.accel_max * dv / gap
+    s = float(np.clip(np.hypot(*air), max(e.speed_min, 1e-3), e.speed_max))
+    turn = float(np.arctan2(air[0] * h[1] - air[1] * h[0], air @ h))
+    step = e.a_n / s * dt
+    if abs(turn) > step:
+        c, n = np.cos(np.sign(turn) * step), np.sin(np.sign(turn) * step)
+        direction = np.array([c * air[0] - n * air[1], n * air[0] + c * air[1]])
+        new = s * direction / max(float(np.hypot(*direction)), 1e-12)
+    else:
+        new = h * min(s + e.a_f * dt, e.speed_max)
+    return np.clip((new - air) / dt, -e.accel_max, e.accel_max)
 
 
-def escape_states(x: np.ndarray, heading: np.ndarray, dt: float, steps: int, speed_max: float,
-                  accel_max: float) -> np.ndarray:
+def escape_states(x: np.ndarray, heading: np.ndarray, dt: float, steps: int, escapes: Escapes
+                  ) -> np.ndarray:
     """States x_0..x_steps (steps+1, 6) [p, v, u] of the escape towards ``heading`` from x (6,).
 
     Each step flies :func:`escape_command` (its input u_k on x_{k+1}, as the planners' states
@@ -248,7 +304,7 @@ def escape_states(x: np.ndarray, heading: np.ndarray, dt: float, steps: int, spe
     out[0] = x
     for k in range(steps):
         p, v = out[k, :2], out[k, 2:4]
-        u = escape_command(v, heading, dt, speed_max, accel_max)
+        u = escape_command(v, heading, dt, escapes)
         v_new = v + dt * u
         out[k + 1, :2], out[k + 1, 2:4], out[k + 1, 4:] = p + 0.5 * dt * (v + v_new), v_new, u
     return out
@@ -262,9 +318,8 @@ class SafetyFilter:
     certifies nothing.
     """
 
-    def __init__(self, dt: float, speed_max: float, accel_max: float):
-        self.dt, self.speed_max, self.accel_max = dt, speed_max, accel_max
-        self.escapes = Escapes(speed_max, accel_max)
+    def __init__(self, dt: float, escapes: Escapes):
+        self.dt, self.escapes = dt, escapes
         self._states: np.ndarray | None = None  # the committed plan's states (N+1, 6)
         self._steps = 0  # how many of them before the escape
         self._heading: np.ndarray | None = None  # the committed escape's heading (2,)
@@ -280,7 +335,6 @@ class SafetyFilter:
         no plan to check (the escape is flown).
         """
         self._age += 1
-        kw = dict(speed_max=self.speed_max, accel_max=self.accel_max)
         if states is not None:
             self.last = certify(states, self.dt, reach, self.escapes, margin)
             if self.last.accepted:
@@ -291,8 +345,8 @@ class SafetyFilter:
         if certified or self._heading is None:
             self._states, self._steps, self._heading, self._age = None, 0, heading, 0
             self.last = Verdict(False, 0 if certified else -1, heading)
-            return escape_command(x[2:4], heading, self.dt, **kw)
+            return escape_command(x[2:4], heading, self.dt, self.escapes)
         self.last = Verdict(False, max(self._steps - self._age, 0), self._heading)
         if self._states is not None and self._age < self._steps:
             return self._states[self._age + 1, 4:].copy()  # the committed plan's own input
-        return escape_command(x[2:4], self._heading, self.dt, **kw)
+        return escape_command(x[2:4], self._heading, self.dt, self.escapes)

@@ -15,7 +15,7 @@ import numpy as np
 from ...assumptions import SAFETY_MARGIN_M
 from ...model import POS, UPREV
 from ..plan import Plan
-from ..safety import Reach, SafetyFilter, escape_states
+from ..safety import Escapes, Reach, SafetyFilter, escape_states
 from ..step import StepData
 
 
@@ -26,7 +26,9 @@ class Safety:
         self.planner = planner
         s = planner.setup
         filtered = s.safety == "reachable" or (s.safety is None and planner.route is not None)
-        self.filter = SafetyFilter(s.dt, s.speed_max, s.accel_max) if filtered else None
+        escapes = Escapes(s.speed_max, s.accel_max, s.speed_min, s.accel_normal_max,
+                          s.accel_forward_max, s.wind)  # within the aircraft's envelope
+        self.filter = SafetyFilter(s.dt, escapes) if filtered else None
 
     def run(self, step: StepData) -> None:
         """Replace ``step.plan`` by the filter's escape when no prefix of it is certified."""
@@ -43,8 +45,7 @@ class Safety:
         if u is None:
             return
         s = p.setup
-        tail = escape_states(x, self.filter.last.heading, s.dt, s.horizon, s.speed_max,
-                             s.accel_max)
+        tail = escape_states(x, self.filter.last.heading, s.dt, s.horizon, self.filter.escapes)
         tail[1, UPREV] = u
         p._tail, p._age = tail, 0
         if p.route is not None:
