@@ -73,11 +73,11 @@ from std_srvs.srv import Trigger
 from uav_mpc_msgs.msg import MissionScenario, MissionStatus, MissionTarget, PlannerStatus
 
 from uav_mpc.clock import MAX_TIME, REACHED_TARGET, MissionClock
+from uav_mpc.flight_envelope import flown_scenario
 from uav_mpc.gate import Rejections, command_rejection
-from uav_mpc.initial import initial_heading
 from uav_mpc.noise import NoiseSource
-from uav_mpc.plant import UnicyclePlant
-from uav_mpc.scenario import load_scenario
+from uav_mpc.plant import mission_plant
+from uav_mpc.scenario import PLANT_MODELS, load_scenario, with_plant
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario, spinning
 from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
@@ -88,6 +88,11 @@ SILENT_STEPS_ERROR = 3  # consecutive steps on the safe command from which the r
 #: /mission/status state for the core's end reason ("" while the mission goes on).
 END_STATES = {"": MissionStatus.RUNNING, REACHED_TARGET: MissionStatus.REACHED_TARGET,
               MAX_TIME: MissionStatus.TIMEOUT}
+
+
+def _plant_check(v: str) -> str | None:
+    return None if v in ("", *PLANT_MODELS) else (
+        f"expected one of {', '.join(PLANT_MODELS)} or empty (the scenario's), got {v!r}")
 
 
 def _seed_check(v: int) -> str | None:
@@ -131,17 +136,36 @@ class SimNode(Node):
                 "(a launch file then shuts the stack down)",
                 read_only=True,
             ),
+            ifc.Param(
+                "plant",
+                "",
+                f"the true aircraft, one of {', '.join(PLANT_MODELS)}; empty: the scenario's "
+                "plant.model (the other nodes take it from ~/scenario)",
+                _plant_check,
+                read_only=True,
+            ),
+            ifc.Param(
+                "aircraft",
+                "",
+                "the JSBSim aircraft by name (J3Cub, c172x, ...); empty: the scenario's "
+                "plant.aircraft",
+                read_only=True,
+            ),
             *guard_params(("planner",)),
         )
         value = lambda name: self.get_parameter(name).value  # noqa: E731
-        s = load_scenario(value("scenario"))
+        given = load_scenario(value("scenario"))
+        s = with_plant(given, value("plant") or None, value("aircraft") or None)
+        flown = flown_scenario(s)  # with the JSBSim plant: fitted to the aircraft (measured)
         self.scenario_name = s.name
-        self.accel_max = s.uav.accel_max  # m/s^2 per axis: the box commands must be in
-        self.clock = MissionClock.of(s)
+        self.accel_max = flown.uav.accel_max  # m/s^2 per axis: the box commands must be in
+        self.clock = MissionClock.of(flown)
         self.dt = self.clock.dt
-        self.plant = UnicyclePlant(s.uav.position, s.uav.velocity, initial_heading(s))
         seed = s.seed if value("seed") < 0 else value("seed")
-        self.noise = NoiseSource(s, seed)
+        self.plant = mission_plant(flown, seed)
+        self.wind = flown.wind.velocity  # (2,) m/s: the odometry's airspeed is relative to it
+        self.drawn = flown.plant.model == "unicycle"  # an aircraft's disturbance is its own
+        self.noise = NoiseSource(flown, seed)
         self.realtime = value("realtime")
         self.step_timeout = value("step_timeout")
         self.k = 0
@@ -161,7 +185,8 @@ class SimNode(Node):
         self.pub_scenario = self.create_publisher(
             MissionScenario, "~/scenario", mission_scenario.QOS
         )
-        self.pub_scenario.publish(mission_scenario.message(value("scenario"), seed))
+        self.pub_scenario.publish(mission_scenario.message(
+            value("scenario"), seed, None if s.plant == given.plant else s))
         self.rejected = Rejections()  # commands refused, by reason (module docstring)
         self.rejections_reported = -math.inf  # when (monotonic s)
         self.guard = Guard(self, self.pub_diag, "sim", stamp=self.stamp)
@@ -275,7 +300,7 @@ class SimNode(Node):
     def advance(self, u: np.ndarray, late: bool) -> None:
         """Fly step k -> k + 1 with command u (2,) m/s^2 plus the disturbance; publish k + 1."""
         stamp = self.stamp()
-        w = self.clock.gate(self.noise.disturbance())
+        w = self.clock.gate(self.noise.disturbance()) if self.drawn else ZERO_ACCEL
         self.pub_applied.publish(_accel(stamp, u))
         self.pub_disturbance.publish(_accel(stamp, w))
         if late or self.silent:
@@ -328,12 +353,22 @@ class SimNode(Node):
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
 
     def odometry(self, stamp: int) -> Odometry:
-        """True state: pose in map, twist in base_link (linear.x = signed forward speed)."""
-        x, y, heading, speed = self.plant.s
+        """True state: pose in map (z the altitude, the orientation yaw then roll: RViz shows
+        the bank), twist in base_link (linear.x the signed forward speed, linear.y the sideways
+        ground speed of a crab in wind).
+        """
+        p, v, heading = self.plant.position, self.plant.velocity, self.plant.heading
         msg = Odometry(header=ifc.header(stamp), child_frame_id=ifc.BODY_FRAME)
-        msg.pose.pose.position = _point((x, y))
-        msg.pose.pose.orientation = ifc.yaw_quaternion(float(heading))
-        msg.twist.twist.linear.x = float(speed)
+        msg.pose.pose.position = _point((p[0], p[1]))
+        msg.pose.pose.position.z = float(self.plant.altitude_m)
+        msg.pose.pose.orientation = ifc.yaw_roll_quaternion(
+            float(heading), math.radians(self.plant.roll_deg))
+        if self.drawn and not np.any(self.wind):  # the unicycle in still air: along its heading
+            msg.twist.twist.linear.x = float(self.plant.speed)
+        else:
+            c, sn = math.cos(heading), math.sin(heading)
+            msg.twist.twist.linear.x = float(c * v[0] + sn * v[1])
+            msg.twist.twist.linear.y = float(-sn * v[0] + c * v[1])
         return msg
 
     def report(self, late: bool, u: np.ndarray) -> None:

@@ -31,10 +31,14 @@ from .scenario import Scenario
 from .simulation import simulate
 from .threads import blas_threads
 
+#: The aircraft's keys of a row (summary.json's, and the largest bank flown, deg).
+AIRCRAFT_KEYS = ("plant", "disturbance_bound_mps2", "tracking_error_p99_mps2",
+                 "tracking_error_max_mps2", "bank_max_deg")
 #: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
 ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
             "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s",
-            "steps", "end_reason", "error", "deadline_steps", "late_steps", "escape_steps")
+            "steps", "end_reason", "error", "deadline_steps", "late_steps", "escape_steps",
+            *AIRCRAFT_KEYS)
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -49,7 +53,8 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
     try:
         # J workers with multi-threaded BLAS each would oversubscribe the cores
         with blas_threads(1):
-            s = summarise(simulate(scenario, mode=mode, seed=seed, **overrides))
+            log = simulate(scenario, mode=mode, seed=seed, **overrides)
+            s = summarise(log)
     except Exception as exc:  # one bad run must not end the batch; it is reported in the row
         row.update(reached_target=False, error=f"{type(exc).__name__}: {exc}")
         return row
@@ -68,8 +73,10 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
                 "deadline_steps",
                 "late_steps",
                 "escape_steps",
+                *AIRCRAFT_KEYS[:-1],
             )
         },
+        bank_max_deg=max(abs(r["roll_deg"]) for r in log.trajectory),
         solve_ms_median=s["solve_ms"]["median"],
         solve_ms_p99=s["solve_ms"]["p99"],
     )

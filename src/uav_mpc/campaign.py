@@ -25,14 +25,14 @@ from typing import Any
 import numpy as np
 
 from .assumptions import VIOLATION_TOLERANCE_M
-from .batch import run_batch, write_rows
+from .batch import AIRCRAFT_KEYS, run_batch, write_rows
 from .scenario import Scenario
 
 #: Columns of campaign.csv; the first eight are an interface (README). ``error`` is empty
 #: unless the run raised (then the numeric columns are empty and the campaign goes on).
 CAMPAIGN_COLUMNS = ("mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
                     "relaxed_steps", "fallback_steps", "solve_ms_median", "time_s", "steps",
-                    "end_reason", "error")
+                    "end_reason", "error", *AIRCRAFT_KEYS)
 
 
 def campaign_seeds(count: int, first: int = 0) -> list[int]:

@@ -29,6 +29,7 @@ COMMANDS = (
     "uav_mpc.commands.figures",
     "uav_mpc.commands.soak",
     "uav_mpc.commands.terminal_set",
+    "uav_mpc.commands.envelope",
 )
 #: Entry point group of sub-commands registered by other packages.
 PLUGIN_GROUP = "uav_mpc.commands"
@@ -109,11 +110,24 @@ def add_plant_arguments(p: argparse.ArgumentParser) -> None:
                         "scenario's wind, else none)")
     p.add_argument("--turbulence", choices=TURBULENCE_LEVELS,
                    help="JSBSim's turbulence (default: the scenario's wind.turbulence, else none)")
+    p.add_argument("--fit-aircraft", action="store_true",
+                   help="with --plant jsbsim: fit the mission to the aircraft as `stress --plant "
+                        "jsbsim` fits its layouts: start at its cruise airspeed, pursuers at half "
+                        "their speeds (docs/aircraft.md)")
 
 
 def plant_of(scenario: Scenario, args: argparse.Namespace) -> Scenario:
     """``scenario`` with the plant options of :func:`add_plant_arguments` applied."""
-    return with_plant(scenario, args.plant, args.aircraft, args.wind, args.turbulence)
+    s = with_plant(scenario, args.plant, args.aircraft, args.wind, args.turbulence)
+    if getattr(args, "fit_aircraft", False):
+        if s.plant.model != "jsbsim":
+            raise ValueError("--fit-aircraft: expected with --plant jsbsim (or plant.model "
+                             "jsbsim in the scenario)")
+        from .flight_envelope import aircraft_layout
+
+        w = s.wind
+        s = aircraft_layout(s, s.plant.aircraft, (w.speed_mps, w.from_deg), w.turbulence)
+    return s
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -41,7 +41,7 @@ from .assumptions import (
     STALL_SPEED_MARGIN,
 )
 from .autopilot import split
-from .scenario import Scenario, with_plant
+from .scenario import Scenario, Wind, with_plant
 
 _TRIM_STEP = 2.0  # m/s between the level trims of the sweep
 _TRIM_TOP = 120.0  # m/s, the sweep's end (no bundled light aircraft trims level beyond it)
@@ -149,13 +149,14 @@ def _along(plant, a_t: float, a_n: float) -> np.ndarray:
 def measure_envelope(aircraft: str, dt: float = 0.2, wind_mps: float = 0.0,
                      turbulence: str = "none", seed: int = 0, cruise: float | None = None,
                      bank_limit_deg: float = BANK_LIMIT_DEG,
-                     flight_s: float = ENVELOPE_FLIGHT_S) -> AircraftEnvelope:
+                     flight_s: float = ENVELOPE_FLIGHT_S,
+                     wind_from_deg: float = 0.0) -> AircraftEnvelope:
     """Measure ``aircraft``'s envelope and tracking error (module docstring).
 
     Parameters
     ----------
     aircraft : JSBSim aircraft name.  dt : the planner's sample period (s).
-    wind_mps : steady wind of step 4 (m/s, from the north).  turbulence : its level.
+    wind_mps, wind_from_deg : steady wind of step 4 (m/s, from deg).  turbulence : its level.
     seed : the random commands' and the turbulence's seed.  cruise : m/s, default the
         CRUISE_FRACTION point of the speed range.  bank_limit_deg : the autopilot's.
     flight_s : seconds of random commands.
@@ -191,7 +192,7 @@ def measure_envelope(aircraft: str, dt: float = 0.2, wind_mps: float = 0.0,
     a_n_max = min(a_bank, flown)
     jerk = JERK_MAX
     rng = np.random.default_rng(seed)
-    wind = np.array([0.0, -wind_mps])  # from the north
+    wind = Wind(wind_mps, wind_from_deg).velocity
     p = _plant(aircraft, cruise, wind, turbulence, seed, **limits)
     commands = _RandomCommands(rng, dt, jerk, (speed_min, speed_max), (forward, brake), a_n_max)
     w = _fly(p, commands, flight_s, dt)[:, 6]
@@ -279,7 +280,7 @@ def fit_to_aircraft(s: Scenario, env: AircraftEnvelope) -> Scenario:
 def scenario_envelope(s: Scenario) -> AircraftEnvelope:
     """The envelope of the aircraft ``s`` flies, measured in its wind and turbulence (cached)."""
     return measure_envelope(s.plant.aircraft, float(s.planner.dt), float(s.wind.speed_mps),
-                            s.wind.turbulence, 0)
+                            s.wind.turbulence, 0, wind_from_deg=float(s.wind.from_deg))
 
 
 def flown_scenario(s: Scenario) -> Scenario:

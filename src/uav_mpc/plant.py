@@ -55,6 +55,21 @@ class Plant(Protocol):
         """Hold the acceleration command (2,) m/s^2 ENU for dt seconds."""
 
 
+def mission_plant(scenario: Scenario, seed: int) -> Plant:
+    """The plant of a mission of the flown scenario, with noise ``seed``.
+
+    ``scenario`` as :func:`~uav_mpc.flight_envelope.flown_scenario` made it: a JSBSim aircraft
+    with its measured envelope's loops, or the unicycle (towards the target if it starts still).
+    """
+    from .initial import initial_heading
+
+    if scenario.plant.model == "jsbsim":
+        from .flight_envelope import scenario_envelope
+
+        return make_plant(scenario, seed=seed, **scenario_envelope(scenario).plant_arguments())
+    return make_plant(scenario, initial_heading(scenario))
+
+
 def make_plant(scenario: Scenario, heading_if_still: float = 0.0, seed: int | None = None,
                **aircraft) -> Plant:
     """The scenario's plant at its start state (``plant.model``, ``wind``).

@@ -24,14 +24,14 @@ from .clock import REACHED_TARGET, MissionClock
 from .collector import long_lived_frozen
 from .enemies import DefenceSystem
 from .estimator import StateEstimator
-from .flight_envelope import flown_scenario, scenario_envelope
-from .initial import initial_heading, initial_state
+from .flight_envelope import flown_scenario
+from .initial import initial_state
 from .mission import MissionLog, TrajectoryRow
 from .model import NU
 from .noise import NoiseSource
 from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .planners.route import FLEE
-from .plant import Plant, make_plant
+from .plant import Plant, mission_plant
 from .scenario import Scenario
 from .threads import blas_threads
 
@@ -103,7 +103,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     mode = planner.name
     clock = MissionClock.of(scenario)
     dt = clock.dt
-    plant = _plant(scenario, seed)
+    plant = mission_plant(scenario, seed)
     drawn = scenario.plant.model == "unicycle"  # an aircraft's disturbance is its own
     defences = DefenceSystem(scenario.enemies, scenario.defence_layers, scenario.target.position)
     x0 = initial_state(scenario)
@@ -151,13 +151,6 @@ def plant_name(scenario: Scenario) -> str:
     """The true aircraft as summary.json names it: ``unicycle`` or ``jsbsim:<aircraft>``."""
     p = scenario.plant
     return "unicycle" if p.model == "unicycle" else f"{p.model}:{p.aircraft}"
-
-
-def _plant(scenario: Scenario, seed: int) -> Plant:
-    """The plant of the (flown) scenario, the JSBSim one with its measured envelope's loops."""
-    if scenario.plant.model == "jsbsim":
-        return make_plant(scenario, seed=seed, **scenario_envelope(scenario).plant_arguments())
-    return make_plant(scenario, initial_heading(scenario))
 
 
 def _state(t: float, plant: Plant, estimator: StateEstimator) -> dict:

@@ -17,8 +17,11 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from .batch import run_batch, write_rows
+import numpy as np
+
+from .batch import AIRCRAFT_KEYS, run_batch, write_rows
 from .campaign import mode_summary, plot_campaign
+from .flight_envelope import aircraft_layout
 from .layouts import draw_layouts, layout_kind
 from .scenario import Scenario
 
@@ -27,7 +30,7 @@ STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violat
                   "relaxed_steps", "fallback_steps", "end_reason", "solve_ms_p99",
                   "kind", "seed", "time_s", "steps", "solve_ms_median", "platforms", "pursuers",
                   "dt", "horizon", "process_std", "measurement_std", "error", "deadline_steps",
-                  "late_steps", "escape_steps")
+                  "late_steps", "escape_steps", *AIRCRAFT_KEYS)
 
 
 def stress_layouts(
@@ -48,6 +51,24 @@ def stress_layouts(
             for s in layouts
         ]
     return layouts
+
+
+def aircraft_layouts(layouts: Sequence[Scenario], aircraft: str,
+                     wind: tuple[float, float] | None = None, turbulence: str = "none",
+                     wind_max: float | None = None, seed: int = 0) -> list[Scenario]:
+    """The layouts fitted to the JSBSim ``aircraft`` (:func:`.flight_envelope.aircraft_layout`).
+
+    The wind is ``wind`` (speed m/s, from deg) for every layout, or, with ``wind_max``, drawn
+    per layout from ``seed``: speed uniform in [0, wind_max], from a uniform direction.
+    """
+    rng = np.random.default_rng([seed, 22])
+    out = []
+    for s in layouts:
+        w = wind or (0.0, 0.0)
+        if wind_max is not None:
+            w = (round(float(rng.uniform(0.0, wind_max)), 2), round(float(rng.uniform(0, 360)), 1))
+        out.append(aircraft_layout(s, aircraft, w, turbulence))
+    return out
 
 
 def stress_row(layout: Scenario, row: dict) -> dict:

@@ -64,8 +64,9 @@ def on_exit(name: str):
 
 def generate_launch_description():
     """The four nodes with the bring-up's config, the scenario, the mode and the time mode."""
-    scenario, mode, realtime, exit_at_end = (
-        LaunchConfiguration(n) for n in ("scenario", "mode", "realtime", "exit_at_end"))
+    scenario, mode, realtime, exit_at_end, plant, aircraft = (
+        LaunchConfiguration(n) for n in ("scenario", "mode", "realtime", "exit_at_end", "plant",
+                                         "aircraft"))
     lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
     config = PathJoinSubstitution([FindPackageShare("uav_mpc_bringup"), "config", "mission.yaml"])
     on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone
@@ -74,7 +75,8 @@ def generate_launch_description():
     nodes = {
         "sim": Node(package="sim_pkg", executable="sim_node", name="sim",
                     parameters=[config, {"scenario": scenario, "realtime": realtime,
-                                         "exit_at_end": exit_at_end}], **remap),
+                                         "exit_at_end": exit_at_end, "plant": plant,
+                                         "aircraft": aircraft}], **remap),
         "enemy": Node(package="enemy_pkg", executable="enemy_node", name="enemy",
                       parameters=[config, on_clock], **remap),
         "estimator": Node(package="planner_pkg", executable="estimator_node", name="estimator",
@@ -91,6 +93,12 @@ def generate_launch_description():
                               description="wall clock instead of lockstep"),
         DeclareLaunchArgument("exit_at_end", default_value="true",
                               description="shut the launch down when the mission ends"),
+        DeclareLaunchArgument("plant", default_value="",
+                              description="the true aircraft: unicycle | jsbsim (default: the "
+                                          "scenario's plant.model)"),
+        DeclareLaunchArgument("aircraft", default_value="",
+                              description="the JSBSim aircraft, e.g. J3Cub (default: the "
+                                          "scenario's plant.aircraft)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="ROS namespace of the whole stack (default: none)"),
         GroupAction([PushRosNamespace(LaunchConfiguration("namespace")), *nodes.values()]),

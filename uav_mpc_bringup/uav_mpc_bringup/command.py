@@ -19,7 +19,7 @@ from .foxglove_bridge import DEFAULT_PORT
 
 def register(sub) -> None:
     """Add the ``launch`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from uav_mpc.cli import mode_name, positive_seconds
+    from uav_mpc.cli import add_plant_arguments, mode_name, positive_seconds
 
     p = sub.add_parser(
         "launch",
@@ -53,21 +53,29 @@ def register(sub) -> None:
     p.add_argument("--step-timeout", type=positive_seconds, metavar="S",
                    help="lockstep: wall seconds to wait for a step's command before flying it "
                         "on the safe command (default: the simulator's, 1 s)")
+    add_plant_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Fly the mission of ``args`` through the stack; the launcher's exit status."""
-    from uav_mpc.scenario import load_scenario
+    from uav_mpc.cli import plant_of
+    from uav_mpc.scenario import load_scenario, write_scenario
 
     from .launcher import run_mission
 
-    scenario = load_scenario(args.scenario)
+    given = load_scenario(args.scenario)
+    scenario = plant_of(given, args)
     mode = args.mode or scenario.planner.mode
     suffix = "-realtime" if args.realtime else ""
     if args.namespace != "/":
         suffix += "-" + args.namespace.strip("/").replace("/", "-")
+    if scenario.plant.model != "unicycle":
+        suffix += f"-{scenario.plant.aircraft}"
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{suffix}"
+    if args.fit_aircraft or (scenario.plant, scenario.wind) != (given.plant, given.wind):
+        # the stack flies the file the options made: it goes to /sim
+        scenario = load_scenario(write_scenario(scenario, Path(out) / "scenario.yaml"))
     return run_mission(scenario, mode, Path(out), realtime=args.realtime,
                        foxglove_port=args.foxglove_port if args.foxglove else None,
                        step_timeout=args.step_timeout, keystore=args.secure,

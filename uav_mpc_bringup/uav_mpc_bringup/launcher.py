@@ -43,9 +43,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
+from uav_mpc.flight_envelope import flown_scenario
+from uav_mpc.mission import MissionLog
 from uav_mpc.outputs import write_outputs
 from uav_mpc.scenario import Scenario
-from uav_mpc.simulation import true_enemy_rows
+from uav_mpc.simulation import plant_name, true_enemy_rows
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import spinning
 
@@ -267,6 +271,17 @@ class Interrupted:
             signal.signal(sig, handler)
 
 
+def aircraft(log: MissionLog, scenario: Scenario) -> None:
+    """The plant's part of a recorded mission: its name, the planner's disturbance bound, and
+    each row's airspeed (the odometry's ground velocity less the scenario's steady wind).
+    """
+    flown = flown_scenario(scenario)
+    log.plant, log.disturbance_bound = plant_name(scenario), flown.disturbance_bound
+    wx, wy = flown.wind.velocity
+    for r in log.trajectory:
+        r["airspeed_mps"] = float(np.hypot(r["vx"] - wx, r["vy"] - wy))
+
+
 def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
                 foxglove_port: int | None = None, step_timeout: float | None = None,
                 keystore: str | None = None, namespace: str = "/") -> int:
@@ -311,6 +326,7 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
         return code or 1
     log.enemies = true_enemy_rows(scenario, log.trajectory)  # the truth, not what was published
     log.foreign_messages = foreign
+    aircraft(log, scenario)
     if foreign or log.rejected_commands:
         print(f"refused: {sum(log.rejected_commands.values())} commands "
               f"{log.rejected_commands or ''}; "

@@ -6,6 +6,7 @@ last complete record, so everything flushed before the kill is available.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -147,16 +148,19 @@ def rejected_commands(messages) -> dict[str, int]:
 def _state(t: float, odom, est) -> dict:
     """The state fields of a TrajectoryRow: true state (odometry) and estimate (or nan) at t."""
     heading = ifc.quaternion_yaw(odom.pose.pose.orientation)
-    speed = odom.twist.twist.linear.x
+    speed, side = odom.twist.twist.linear.x, odom.twist.twist.linear.y
     p = odom.pose.pose.position
+    c, s = np.cos(heading), np.sin(heading)
     row = dict(
         t=t,
         x=p.x,
         y=p.y,
-        vx=speed * np.cos(heading),
-        vy=speed * np.sin(heading),
+        vx=speed * c - side * s if side else speed * c,
+        vy=speed * s + side * c if side else speed * s,
         heading=heading,
         speed=speed,
+        roll_deg=math.degrees(ifc.quaternion_roll(odom.pose.pose.orientation)),
+        altitude_m=p.z,
     )
     if est is None:
         row.update(est_x=np.nan, est_y=np.nan, est_vx=np.nan, est_vy=np.nan)

@@ -225,9 +225,24 @@ def yaw_quaternion(yaw: float):
     return Quaternion(z=math.sin(yaw / 2), w=math.cos(yaw / 2))
 
 
+def yaw_roll_quaternion(yaw: float, roll: float):
+    """Yaw (rad) about +z, then roll (rad) about the body's +x (REP-103 FLU: roll > 0 lowers the
+    right wing, a right bank) as a geometry_msgs/Quaternion; roll 0 is :func:`yaw_quaternion`.
+    """
+    cy, sy, cr, sr = math.cos(yaw / 2), math.sin(yaw / 2), math.cos(roll / 2), math.sin(roll / 2)
+    return Quaternion(x=cy * sr, y=sy * sr, z=sy * cr, w=cy * cr)
+
+
 def quaternion_yaw(q) -> float:
-    """Yaw (rad, in [-pi, pi)) of a rotation about +z."""
-    return (2 * math.atan2(q.z, q.w) + math.pi) % (2 * math.pi) - math.pi
+    """Yaw (rad, in [-pi, pi)) of a rotation: yaw then roll (:func:`yaw_roll_quaternion`)."""
+    if q.x == 0 and q.y == 0:  # about +z alone
+        return (2 * math.atan2(q.z, q.w) + math.pi) % (2 * math.pi) - math.pi
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def quaternion_roll(q) -> float:
+    """Roll (rad, > 0 right wing down) of a yaw-then-roll rotation (yaw_roll_quaternion)."""
+    return math.atan2(2 * (q.w * q.x + q.y * q.z), 1 - 2 * (q.x * q.x + q.y * q.y))
 
 
 # --- where things are installed -------------------------------------------------------------

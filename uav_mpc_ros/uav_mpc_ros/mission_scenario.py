@@ -38,17 +38,22 @@ class ScenarioConflict(RuntimeError):
     """A node was given a scenario other than the one the simulator flies."""
 
 
-def message(path: str, seed: int):
-    """The MissionScenario of the file at ``path`` (validated) flown with noise ``seed``."""
+def message(path: str, seed: int, flown=None):
+    """The MissionScenario of the file at ``path`` (validated) flown with noise ``seed``.
+
+    ``flown``: the Scenario the simulator flies when it differs from the file's (its ``plant``
+    and ``aircraft`` parameters), published as its YAML instead of the file's text.
+    """
     from uav_mpc_msgs.msg import MissionScenario
 
-    from uav_mpc.scenario import load_scenario
+    from uav_mpc.scenario import load_scenario, scenario_dict
 
-    s = load_scenario(path)
+    s = load_scenario(path) if flown is None else flown
     return MissionScenario(
         name=s.name,
         path=str(Path(path).resolve()),
-        text=Path(path).read_text(),
+        text=(Path(path).read_text() if flown is None
+              else yaml.safe_dump(scenario_dict(flown), sort_keys=False)),
         dt=float(s.planner.dt),
         seed=int(seed),
     )
@@ -90,6 +95,7 @@ class ScenarioSource:
         """The Scenario to fly (uav_mpc.scenario), and where it came from (for logs)."""
         import rclpy
 
+        from uav_mpc.flight_envelope import flown_scenario
         from uav_mpc.scenario import load_scenario, parse_scenario
 
         if self.given:
@@ -97,7 +103,7 @@ class ScenarioSource:
             self.flown = (f"{s.name} ({self.given})", Path(self.given).read_text())
             if self.received is not None:
                 self.on_scenario(self.received)
-            return s, self.given
+            return flown_scenario(s), self.given
         topic = self.node.resolve_topic_name(TOPIC)
         next_log = time.monotonic() + WAIT_QUIET_S
         while self.received is None:
@@ -111,6 +117,6 @@ class ScenarioSource:
         msg = self.received
         self.flown = (f"{msg.name} ({msg.path})", msg.text)
         return (
-            parse_scenario(yaml.safe_load(msg.text), f"{msg.path} (from {topic})"),
+            flown_scenario(parse_scenario(yaml.safe_load(msg.text), f"{msg.path} (from {topic})")),
             f"{msg.path} (from {topic})",
         )

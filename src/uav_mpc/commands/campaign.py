@@ -19,7 +19,7 @@ from ..scenario import MODES, load_scenario
 
 def register(sub) -> None:
     """Add the ``campaign`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from ..cli import mode_list, positive_int, positive_seconds
+    from ..cli import add_plant_arguments, mode_list, positive_int, positive_seconds
 
     p = sub.add_parser("campaign",
                        help="fly many noise seeds per planner in parallel; campaign.csv and "
@@ -46,6 +46,7 @@ def register(sub) -> None:
                    help="time budget of one planning step (s): minmax returns its best valid "
                         "bound before it runs out (status deadline); default: "
                         "planner.time_budget, else half of dt")
+    add_plant_arguments(p)
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip campaign.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -54,7 +55,9 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run ``uav-mpc campaign`` with the parsed ``args``; return the exit status."""
-    scenario = load_scenario(args.scenario)
+    from ..cli import plant_of
+
+    scenario = plant_of(load_scenario(args.scenario), args)
     seeds = campaign_seeds(args.seeds, args.first_seed)
     given = dict(horizon=args.horizon, solver=args.solver, minmax_method=args.minmax_method,
                  time_budget=args.time_budget)

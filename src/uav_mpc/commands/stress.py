@@ -7,14 +7,20 @@ from pathlib import Path
 
 from ..batch import CsvAppender
 from ..layouts import LAYOUT_KINDS, write_layouts
-from ..scenario import MODES
-from ..stress import STRESS_COLUMNS, run_stress, stress_layouts, write_stress
+from ..scenario import DEFAULT_AIRCRAFT, MODES
+from ..stress import STRESS_COLUMNS, aircraft_layouts, run_stress, stress_layouts, write_stress
 from .campaign import add_engine_arguments, print_summary
 
 
 def register(sub) -> None:
     """Add the ``stress`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from ..cli import mode_list, positive_int, positive_seconds
+    from ..cli import (
+        add_plant_arguments,
+        mode_list,
+        positive_float,
+        positive_int,
+        positive_seconds,
+    )
 
     def seed(text: str) -> int:
         if not text.isdigit():
@@ -29,7 +35,9 @@ def register(sub) -> None:
         "DIR/layouts/<layout>.yaml, fly each with every mode on the layout's noise "
         "seed on Dask, and write DIR/stress.csv (one row per layout and mode) and "
         "DIR/stress.png. Any row re-flies with `uav-mpc simulate "
-        "DIR/layouts/<layout>.yaml --mode M --seed SEED --out OUT`.",
+        "DIR/layouts/<layout>.yaml --mode M --seed SEED --out OUT`. With --plant jsbsim "
+        "the layouts are fitted to the aircraft (start at its cruise airspeed, pursuers at "
+        "half the drawn speeds; docs/aircraft.md).",
     )
     p.add_argument("--layouts", type=positive_int, required=True, help="number of layouts, K")
     p.add_argument(
@@ -64,6 +72,10 @@ def register(sub) -> None:
         "default: planner.time_budget, else half of dt); "
         "stress.csv counts deadline_steps, late_steps",
     )
+    add_plant_arguments(p)
+    p.add_argument("--wind-max", type=positive_float, metavar="SPEED",
+                   help="with --plant jsbsim: a random wind per layout, 0..SPEED m/s from any "
+                        "direction (drawn from --seed), instead of --wind")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip stress.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -72,8 +84,17 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run ``uav-mpc stress`` with the parsed ``args``; return the exit status."""
+    from ..cli import plant_of
+
     layouts = stress_layouts(args.layouts, args.seed, args.kind, args.max_time,
                              args.time_budget_fraction)
+    if args.plant == "jsbsim":  # fitted to the aircraft: its speeds, pursuers slower than it
+        layouts = aircraft_layouts(layouts, args.aircraft or DEFAULT_AIRCRAFT, args.wind,
+                                   args.turbulence or "none", args.wind_max, args.seed)
+    elif args.wind_max is not None:
+        raise ValueError("--wind-max: expected with --plant jsbsim")
+    else:
+        layouts = [plant_of(s, args) for s in layouts]
     out = Path(args.out)
     write_layouts(layouts, out / "layouts")
     partial = CsvAppender(
