@@ -226,9 +226,16 @@ AUTOPILOT_YAW_GAINS = (2.0, 0.3, 1.0)
 #: command (throttle per m/s^2 from the measured authority).
 AUTOPILOT_SPEED_GAIN = 0.15
 
-#: Below the least airspeed the pitch reference drops by this much per m/s short (rad s/m):
-#: the autopilot trades height for speed rather than stall in a turn (0.05: 3 deg per m/s).
+#: Below the least airspeed plus AUTOPILOT_SPEED_MARGIN (m/s) the pitch reference drops by
+#: AUTOPILOT_SPEED_PITCH per m/s short (rad s/m, 3 deg per m/s): the autopilot trades height
+#: for speed. In light turbulence at 3000 ft the Dryden downdrafts last tens of seconds and
+#: are stronger than the Cub's climb at full throttle: holding the height then cost it 10 m/s of
+#: airspeed, below its least, where it could no longer bank.
 AUTOPILOT_SPEED_PITCH = 0.05
+AUTOPILOT_SPEED_MARGIN = 3.0
+
+#: Rate (m/s) at which the altitude held climbs back to the trim's after it gave way to speed.
+AUTOPILOT_CLIMB_BACK_MPS = 0.5
 
 #: Bank limit of the autopilot and the planner's normal acceleration g tan(limit) (deg). 45 deg
 #: is ArduPlane's default (PX4: 50): 9.8 m/s^2. At 60-65 deg the J3Cub made 17-20 m/s^2 but

@@ -16,7 +16,8 @@ and runs four loops at the flight model's rate (every gain in :mod:`uav_mpc.assu
 - altitude: pitch reference theta_ref = theta_trim + K_h (h_ref - h) - K_hdot h' (limited),
   elevator = elevator_trim - (K_theta (theta_ref - theta) - K_q q) - K_he int(h_ref - h)
   (positive elevator pitches the nose down in JSBSim's convention; the integral finds the
-  elevator of level flight away from the trim speed);
+  elevator of level flight away from the trim speed); near the least airspeed the height held
+  gives way to the speed (:class:`Autopilot`, ``stall_speed``);
 - sideslip: rudder = -K_beta beta + K_r r_washed (positive rudder yaws left and raises beta);
 - speed: the airspeed reference ramps from the airspeed at the command by a_t, throttle =
   throttle_trim + a_t / authority + K_v (v_ref - V), clipped to [0, 1], the reference held in
@@ -36,10 +37,12 @@ import numpy as np
 
 from .assumptions import (
     AUTOPILOT_ALTITUDE_GAINS,
+    AUTOPILOT_CLIMB_BACK_MPS,
     AUTOPILOT_PITCH_GAINS,
     AUTOPILOT_PITCH_LIMIT_RAD,
     AUTOPILOT_ROLL_GAINS,
     AUTOPILOT_SPEED_GAIN,
+    AUTOPILOT_SPEED_MARGIN,
     AUTOPILOT_SPEED_PITCH,
     AUTOPILOT_TURN_PITCH_RAD,
     AUTOPILOT_YAW_GAINS,
@@ -118,8 +121,9 @@ class Autopilot:
     authority : (forward, brake) m/s^2, the tangential acceleration at full and at idle throttle
         (the feed-forward of the speed loop: throttle per m/s^2).
     stall_speed : m/s, the slowest level flight: below speed_min the bank is capped to the load
-        factor the airspeed can carry, (V / stall_speed)^2 / STALL_SPEED_MARGIN^2, and the pitch
-        reference gives up height for speed (AUTOPILOT_SPEED_PITCH). 0: no protection.
+        factor the airspeed can carry, (V / stall_speed)^2 / STALL_SPEED_MARGIN^2, and below
+        speed_min + AUTOPILOT_SPEED_MARGIN the pitch reference gives up height for speed
+        (AUTOPILOT_SPEED_PITCH). 0: no protection.
 
     Example
     -------
@@ -137,6 +141,7 @@ class Autopilot:
         self.speed_min, self.speed_max = speed_min, speed_max
         self.authority = authority
         self.bank_ref = 0.0
+        self.altitude_ref = trim.altitude  # m, the trim's unless a downdraft pushed it down
         self.accel_t = 0.0  # m/s^2, the tangential command
         self.speed_ref = speed_min  # m/s, ramps from the airspeed at the command
         self._h_int = 0.0  # m s, the altitude error's integral
@@ -158,13 +163,22 @@ class Autopilot:
             bank_ref = _clip(bank_ref, -cap, cap)
         aileron = k_phi * (bank_ref - s.roll) - k_p * s.p
         k_h, k_hdot, k_he = AUTOPILOT_ALTITUDE_GAINS
-        err = self.trim.altitude - s.altitude
+        # within AUTOPILOT_SPEED_MARGIN of speed_min the height gives way to the speed (a
+        # downdraft the throttle cannot climb out of costs height, not airspeed): the altitude
+        # held follows the aircraft down, and climbs back to the trim's once the speed is back
+        short = slow + AUTOPILOT_SPEED_MARGIN if self.stall_speed > 0 else -1.0
+        if short > 0:
+            self.altitude_ref = min(self.altitude_ref, s.altitude)
+        else:
+            self.altitude_ref = min(self.trim.altitude,
+                                    self.altitude_ref + AUTOPILOT_CLIMB_BACK_MPS * dt)
+        err = self.altitude_ref - s.altitude
         # the integral trims the elevator: away from the trim speed level flight needs another
         # elevator than the trim's, whatever the pitch (the pitch reference is limited)
         self._h_int = _clip(self._h_int + err * dt, -1.0 / k_he, 1.0 / k_he)
         # a level turn at bank phi needs 1/cos(phi) g of lift: the pitch up that gives it
         turn = (1.0 / max(math.cos(s.roll), 0.3) - 1.0) * AUTOPILOT_TURN_PITCH_RAD
-        dive = AUTOPILOT_SPEED_PITCH * slow if slow > 0 and self.stall_speed > 0 else 0.0
+        dive = AUTOPILOT_SPEED_PITCH * short if short > 0 else 0.0
         theta_ref = self.trim.pitch + _clip(k_h * err - k_hdot * s.climb_rate + turn - dive,
                                             -AUTOPILOT_PITCH_LIMIT_RAD, AUTOPILOT_PITCH_LIMIT_RAD)
         k_theta, k_q = AUTOPILOT_PITCH_GAINS
