@@ -61,3 +61,5 @@ shutil.rmtree(ROOT / "docs" / "_generated", ignore_errors=True)
 (ROOT / "docs" / "_generated").mkdir()
 # A short name in a docstring that several classes define (``position``) is not an error.
 suppress_warnings = ["ref.python"]
+# The API pages are generated afresh: a module renamed or moved leaves no stale page behind.
+shutil.rmtree(ROOT / "docs" / "reference" / "_api", ignore_errors=True)

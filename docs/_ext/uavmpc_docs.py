@@ -13,7 +13,8 @@ a message field, a scenario key's rule) changes the page.
 - ``ros-messages``: the fields and comments of ``msgs/msg/*.msg`` and ``msgs/action/*.action``.
 - ``scenario-keys``: the scenario file's keys, types, defaults and rules from
   :mod:`uav_mpc.scenario` and :mod:`uav_mpc.rules`.
-- ``bench-table``, ``soak-table``, ``campaign-table``: the measured files in ``docs/``.
+- ``bench-table``, ``soak-table``, ``campaign-table``, ``stress-table``: the measured files in
+  ``docs/``.
 """
 
 from __future__ import annotations
@@ -477,6 +478,36 @@ def formula_blocks(app, what, name, obj, options, lines: list[str]) -> None:
     lines[:] = out
 
 
+class StressTableDirective(Generated):
+    """A stress.csv summarised per mode, as `uav-mpc stress` prints it."""
+
+    option_spec = {"file": directives.unchanged}
+
+    def rst(self) -> list[str]:
+        path = ROOT / self.options["file"]
+        self.env.note_dependency(str(path))
+        with path.open() as fh:
+            rows = list(csv.DictReader(fh))
+        out = []
+        for mode in dict.fromkeys(r["mode"] for r in rows):
+            rr = [r for r in rows if r["mode"] == mode]
+            reasons: dict[str, int] = {}
+            for r in rr:
+                if r["reached_target"] != "True":
+                    key = r["end_reason"] or "error"
+                    reasons[key] = reasons.get(key, 0) + 1
+            p99 = sorted(float(r["solve_ms_p99"]) for r in rr if r["solve_ms_p99"])
+            out.append([mode, len(rr), sum(int(r["violation_steps"] or 0) > 0 for r in rr),
+                        f"{min(float(r['min_clearance_m']) for r in rr):.1f}",
+                        f"{sum(r['reached_target'] == 'True' for r in rr)}/{len(rr)}",
+                        ", ".join(f"{k} {v}" for k, v in reasons.items()) or "-",
+                        sum(int(r["relaxed_steps"] or 0) for r in rr),
+                        f"{p99[len(p99) // 2]:.1f} / {p99[-1]:.1f}" if p99 else ""])
+        return list_table(["mode", "runs", "runs entering a range", "worst clearance m",
+                           "reached", "not reached: end reasons", "relaxed steps",
+                           "solve ms p99, median / max over runs"], out)
+
+
 def setup(app):
     """Register the directives and the docstring filters."""
     app.connect("autodoc-process-docstring", plain_bars)
@@ -491,5 +522,6 @@ def setup(app):
     app.add_directive("bench-table", BenchTableDirective)
     app.add_directive("soak-table", SoakTableDirective)
     app.add_directive("campaign-table", CampaignTableDirective)
+    app.add_directive("stress-table", StressTableDirective)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
 
