@@ -130,7 +130,7 @@ def test_without_a_set_for_the_box_the_largest_box_that_has_one_is_reported():
 
 def test_every_scale_between_s_min_and_one_is_robustly_invariant():
     fs = free_set(0.2, 1.0, 10.0, 3.0, 60.0, 20.0)
-    s_min = fs.s_min
+    s_min = rpi_scale_min(fs.ellipsoid.Pi, fs.dyn)
     assert 0 < s_min <= 1
     for s in np.linspace(s_min, 1.0, 5):
         level, _ = worst_level(fs.ellipsoid.Pi / s**2, fs.dyn.Phi, fs.dyn.D, fs.dyn.w_bound)
@@ -139,7 +139,6 @@ def test_every_scale_between_s_min_and_one_is_robustly_invariant():
         level, _ = worst_level(fs.ellipsoid.Pi / (0.9 * s_min) ** 2, fs.dyn.Phi, fs.dyn.D,
                                fs.dyn.w_bound)
         assert level > 1.0
-    assert rpi_scale_min(fs.ellipsoid.Pi, fs.dyn) == pytest.approx(s_min)
 
 
 def test_a_target_next_to_a_range_is_moved_to_the_nearest_point_where_the_set_fits(tmp_path):
@@ -156,3 +155,19 @@ def test_a_target_next_to_a_range_is_moved_to_the_nearest_point_where_the_set_fi
     assert math.hypot(*shift) < 60.0
     assert certify_json(ts.as_json("minmax")).holds
     assert inner.id in " ".join(ts.ranges.names)
+
+
+def test_the_summary_lists_each_move_of_the_centre_and_its_restoration():
+    from uav_mpc.mission import MissionLog, terminal_summary
+
+    log = MissionLog("m", "minmax", 0, 0.2, target=(0.0, 0.0))
+    rows = [("", math.nan, math.nan), ("dropped", 0.0, 0.0), ("met", 30.0, 0.0),
+            ("met", 30.0, 0.0), ("met", 0.0, 0.0)]
+    log.trajectory = [dict(t=0.2 * k, terminal=s, terminal_x=x, terminal_y=y)
+                      for k, (s, x, y) in enumerate(rows)]
+    summary = terminal_summary(log)
+    assert summary["terminal_steps"] == 3 and summary["terminal_dropped_steps"] == 1
+    assert summary["terminal_first_met_s"] == pytest.approx(0.4)
+    assert summary["terminal_target_moves"] == [
+        {"t": pytest.approx(0.4), "x": 30.0, "y": 0.0, "distance_m": 30.0, "restored": False},
+        {"t": pytest.approx(0.8), "x": 0.0, "y": 0.0, "distance_m": 0.0, "restored": True}]

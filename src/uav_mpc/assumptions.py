@@ -311,3 +311,6 @@ SAFETY_CHECK_DT = 0.2
 #: error's kappa sigma: the drift of one step's bounded disturbance (under 1 m) and the
 #: difference between the escape flown at the planner's dt and the one checked (a few m).
 SAFETY_MARGIN_M = 10.0
+#: Most powers of Phi in the terminal polytope O (planners/rows/terminal.py) before it is given
+#: up: O is complete at the first power whose rows E_P implies (10-40 on the thesis's files).
+TERMINAL_POLYTOPE_STEPS = 200

@@ -52,6 +52,9 @@ class TrajectoryRow:
     roll_deg: float = 0.0  # deg, bank (> 0 right wing down); the unicycle's: atan(-a_n / g)
     airspeed_mps: float = math.nan  # m/s, true airspeed
     altitude_m: float = math.nan  # m above sea level
+    terminal: str = ""  # the terminal constraint (planners/rows/terminal.py): met | dropped | ""
+    terminal_x: float = math.nan  # m, the terminal set's centre when it was due (nan: not due)
+    terminal_y: float = math.nan
 
     def as_dict(self) -> dict:
         """The row keyed by column name (what :attr:`MissionLog.trajectory` holds)."""
@@ -81,6 +84,7 @@ class MissionLog:
     rejected_commands: dict[str, int] = field(default_factory=dict)  # by reason (ROS stack)
     foreign_messages: dict[str, int] = field(default_factory=dict)  # by topic (ROS stack)
     time_budget_ms: float | None = None  # the planner's budget per step, if known (late_steps)
+    target: tuple[float, float] | None = None  # m, the scenario's target (terminal_target_moves)
     #: Keys a runner adds to the summary (the ROS launcher: its timing, uav_mpc_bringup).
     stack: dict = field(default_factory=dict)
     plant: str = "unicycle"  # the true aircraft: unicycle, or jsbsim:<aircraft>
@@ -122,6 +126,33 @@ def tracking_errors(log: MissionLog) -> np.ndarray:
         out.append(max(abs((b["vx"] - a["vx"]) / log.dt - a["ux"]),
                        abs((b["vy"] - a["vy"]) / log.dt - a["uy"])))
     return np.array(out, float)
+
+
+def terminal_summary(log: MissionLog) -> dict:
+    """The terminal constraint's keys of summary.json (docs/terminal-set.md).
+
+    ``terminal_steps``: steps whose plan ended in the terminal set; ``terminal_dropped_steps``:
+    steps at which it was due but no plan met it (flown without); ``terminal_first_met_s``: the
+    first step that met it (None: never); ``terminal_target_moves``: each change of the set's
+    centre, ``{"t", "x", "y", "distance_m", "restored"}`` (distance_m from the real target,
+    restored: back at it), the first due step's centre counting when it is not the target.
+    """
+    rows = [r for r in log.trajectory if r.get("terminal")]
+    met = [r["t"] for r in rows if r["terminal"] == "met"]
+    moves: list[dict] = []
+    last = log.target
+    for r in rows:
+        centre = (r["terminal_x"], r["terminal_y"])
+        if centre != last:
+            distance = (math.nan if log.target is None else
+                        math.hypot(centre[0] - log.target[0], centre[1] - log.target[1]))
+            moves.append({"t": r["t"], "x": centre[0], "y": centre[1], "distance_m": distance,
+                          "restored": distance == 0.0})
+        last = centre
+    return {"terminal_steps": len(met),
+            "terminal_dropped_steps": sum(r["terminal"] == "dropped" for r in rows),
+            "terminal_first_met_s": met[0] if met else None,
+            "terminal_target_moves": moves}
 
 
 def summarise(log: MissionLog) -> dict:
@@ -171,6 +202,7 @@ def summarise(log: MissionLog) -> dict:
             "max": float(ms.max()) if ms.size else None,
         },
         "end_reason": log.end_reason,
+        **terminal_summary(log),
         "violation_tolerance_m": VIOLATION_TOLERANCE_M,
         "rejected_commands": sum(log.rejected_commands.values()),
         "rejected_command_reasons": dict(log.rejected_commands),

@@ -31,6 +31,9 @@ ROUTES = ("graph", "none")
 #: The safety filter: a plan is flown only while an escape from where it leads is certified
 #: against every platform's reachable disc (planners/safety.py), or none.
 SAFETY_FILTERS = ("reachable", "none")
+#: Terminal constraint of chapter 8: none (the thesis's flights), or the last predicted error in
+#: the robustly invariant set E_P once the target is within the horizon's reach (terminal.py).
+TERMINALS = ("none", "ellipsoid")
 #: Head-on deflection is applied when the UAV heading is within this angle of the direction to
 #: the platform (thesis sec. 5.2: 22.5 deg, "obtained through trial and error").
 DEFLECTION_TRIGGER_DEG = 22.5

@@ -27,6 +27,7 @@ from .rules import (
     NONNEGATIVE,
     POSITIVE,
     ROUTES,
+    TERMINALS,
     TRIGGER,
 )
 
@@ -63,6 +64,7 @@ class PlannerConfig:
     constraints: str = "along_plan"  # CONSTRAINT_CONSTRUCTIONS
     on_infeasible: str = "keep_out"  # INFEASIBLE_POLICIES
     route: str = "graph"  # ROUTES
+    terminal: str = "none"  # TERMINALS
 
 
 @dataclass(frozen=True)
@@ -292,7 +294,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                     {"source", "seed", "plant", "wind"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
                   {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget",
-                   "estimation_kappa", "constraints", "on_infeasible", "route"})
+                   "estimation_kappa", "constraints", "on_infeasible", "route",
+                   "terminal"})
     planner = PlannerConfig(
         mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
         horizon=c.integer(p, "horizon", "planner.horizon", 1),
@@ -315,6 +318,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         on_infeasible=(c.string(p, "on_infeasible", "planner.on_infeasible", INFEASIBLE_POLICIES)
                        or "keep_out"),
         route=c.string(p, "route", "planner.route", ROUTES) or "graph",
+        terminal=c.string(p, "terminal", "planner.terminal", TERMINALS) or "none",
     )
     u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"},
                   set(ENVELOPE_KEYS))
@@ -443,6 +447,12 @@ def load_scenario(path: str | Path) -> Scenario:
     return parse_scenario(data, str(path))
 
 
+def with_planner(s: Scenario, **changes) -> Scenario:
+    """``s`` with the planner settings ``changes`` (PlannerConfig fields; None values ignored)."""
+    changes = {k: v for k, v in changes.items() if v is not None}
+    return replace(s, planner=replace(s.planner, **changes)) if changes else s
+
+
 def scenario_dict(s: Scenario) -> dict:
     """The YAML document of a scenario: ``parse_scenario(scenario_dict(s))`` rebuilds ``s``."""
     p = s.planner
@@ -455,6 +465,8 @@ def scenario_dict(s: Scenario) -> dict:
         planner["time_budget"] = p.time_budget
     planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints,
                    on_infeasible=p.on_infeasible, route=p.route)
+    if p.terminal != "none":
+        planner["terminal"] = p.terminal
     uav = dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),
                speed_max=s.uav.speed_max, accel_max=s.uav.accel_max)
     uav.update({k: v for k, v in s.uav.envelope().items() if v})  # the set limits only

@@ -113,7 +113,9 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     budget_ms = None if setup is None else 1e3 * setup.budget_s
     log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=budget_ms,
                      plant=plant_name(scenario),
-                     disturbance_bound=0.0 if setup is None else setup.disturbance_bound)
+                     disturbance_bound=0.0 if setup is None else setup.disturbance_bound,
+                     target=(float(scenario.target.position[0]),
+                             float(scenario.target.position[1])))
     unsafe = False  # some step had no plan that kept out
     # The planner's BLAS limit held over the mission (each step then finds it set, threads.py),
     # and what exists before it out of the collector's reach (collector.long_lived_frozen).
@@ -138,6 +140,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
                 **_state(t, plant, estimator), mode=mode, ux=float(plan.u[0]), uy=float(plan.u[1]),
                 wx=float(w[0]), wy=float(w[1]), status=plan.status, solve_ms=float(plan.solve_ms),
                 cost=float(plan.cost), slack=float(plan.slack), g_x=float(g[0]), g_y=float(g[1]),
+                **_terminal(plan),
             ).as_dict())
             defences.step(p, dt)
             plant.step(plan.u + w, dt)
@@ -151,6 +154,14 @@ def plant_name(scenario: Scenario) -> str:
     """The true aircraft as summary.json names it: ``unicycle`` or ``jsbsim:<aircraft>``."""
     p = scenario.plant
     return "unicycle" if p.model == "unicycle" else f"{p.model}:{p.aircraft}"
+
+
+def _terminal(plan) -> dict:
+    """The terminal fields of a TrajectoryRow: the constraint's state and the set's centre."""
+    centre = getattr(plan, "terminal_centre", None)
+    if centre is None:
+        return {}
+    return dict(terminal=plan.terminal, terminal_x=float(centre[0]), terminal_y=float(centre[1]))
 
 
 def _state(t: float, plant: Plant, estimator: StateEstimator) -> dict:

@@ -23,7 +23,7 @@ from .batch import AIRCRAFT_KEYS, run_batch, write_rows
 from .campaign import mode_summary, plot_campaign
 from .flight_envelope import aircraft_layout
 from .layouts import draw_layouts, layout_kind
-from .scenario import Scenario
+from .scenario import Scenario, with_planner
 
 #: Columns of stress.csv; the first nine are an interface (README), more may follow.
 STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violation_steps",
@@ -35,12 +35,12 @@ STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violat
 
 def stress_layouts(
     count: int, seed: int, kind: str, max_time: float | None = None,
-    budget_fraction: float | None = None,
+    budget_fraction: float | None = None, terminal: str | None = None,
 ) -> list[Scenario]:
     """:func:`~uav_mpc.layouts.draw_layouts`, optionally cut and time-budgeted.
 
     Every mission is cut at ``max_time`` s if given and, with ``budget_fraction``, gets a
-    planning time budget of that fraction of its dt.
+    planning time budget of that fraction of its dt; ``terminal`` sets planner.terminal.
     """
     layouts = draw_layouts(count, seed, kind)
     if max_time:
@@ -50,7 +50,7 @@ def stress_layouts(
             replace(s, planner=replace(s.planner, time_budget=budget_fraction * s.planner.dt))
             for s in layouts
         ]
-    return layouts
+    return [with_planner(s, terminal=terminal) for s in layouts]
 
 
 def aircraft_layouts(layouts: Sequence[Scenario], aircraft: str,

@@ -3,7 +3,7 @@
 In error coordinates e = x - x_r about the target at rest (6,), the stabilising feedback
 du = -K_cl e (6.3) closes the loop of the extended model (5.2, 7.2):
 
-    e+ = Phi e + D w,   Phi = A_bar - B_bar K_cl,   D = [B; 0],   |w_i| <= w_bound_i   (8.1)
+    e+ = Phi e + D w,   Phi = A_bar - B_bar K_cl,   D = [B; 0],   abs(w_i) <= w_bound_i   (8.1)
 
 with w the acceleration disturbance (m/s^2 per axis). The terminal set of Theorems 5-6 is the
 ellipsoid E_P = {e : e' Pi e <= 1} (8.3), built here as the largest-volume ellipsoid that is
@@ -53,7 +53,7 @@ from .terminal_target import terminal_centre
 
 @dataclass(frozen=True)
 class ErrorDynamics:
-    """e+ = Phi e + D w with |w_i| <= w_bound_i (8.1).
+    """e+ = Phi e + D w with abs(w_i) <= w_bound_i (8.1).
 
     Attributes
     ----------
@@ -127,7 +127,7 @@ def range_rows(centre: np.ndarray, centres: np.ndarray, radii: np.ndarray,
     """One half-plane per platform about ``centre`` (2,) m: (nE, 6) rows.
 
     The tangent (5.12-5.14) at the disc's point nearest the centre,
-    -n . e_pos <= |centre - c_j| - r_j with n the unit vector from the platform to the centre.
+    -n . e_pos <= dist(centre, c_j) - r_j with n the unit vector from the platform to the centre.
     A platform on the centre gets the +x normal.
     """
     centres = np.asarray(centres, float).reshape(-1, 2)
@@ -296,6 +296,8 @@ class TerminalSet:
     w_scale_max : 1 when a set exists with W; otherwise the largest scale of W for which one
         does (its set is ``Pi_reduced``).
     certificate : the exact check of ``Pi`` (:mod:`.terminal_check`).
+    lam : the S-procedure multiplier of the SDP that built it.
+    s_min : every scale of the set in [s_min, 1] is robustly invariant.
     """
 
     dyn: ErrorDynamics
@@ -309,6 +311,7 @@ class TerminalSet:
     Pi_reduced: np.ndarray | None = None
     certificate: Certificate | None = None
     lam: float = math.nan
+    s_min: float = math.nan
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     @property
@@ -333,7 +336,8 @@ class TerminalSet:
             "state_rows": self.ranges.H.tolist(), "state_bounds": self.ranges.h.tolist(),
             "state_row_names": list(self.ranges.names),
             "target": self.target.tolist(), "real_target": self.real_target.tolist(),
-            "moved": self.moved, "lambda": self.lam, "K_cl": self.dyn.K.tolist(),
+            "moved": self.moved, "lambda": self.lam, "s_min": self.s_min,
+            "K_cl": self.dyn.K.tolist(),
             "notes": list(self.notes),
         }
         if self.certificate is not None:
@@ -353,8 +357,7 @@ class FreeSet:
     """The set without range rows: what the planner carries (the ranges are met by the centre).
 
     ``ellipsoid`` is None when none exists with the box W; ``w_scale_max`` is then the largest
-    scale of W for which one does and ``reduced`` its ellipsoid. ``s_min``: every scale of the
-    ellipsoid in [s_min, 1] is robustly invariant (:func:`.terminal_check.rpi_scale_min`).
+    scale of W for which one does and ``reduced`` its ellipsoid.
     """
 
     dyn: ErrorDynamics
@@ -363,7 +366,6 @@ class FreeSet:
     ellipsoid: Ellipsoid | None
     w_scale_max: float
     reduced: Ellipsoid | None
-    s_min: float
 
     @property
     def rows(self) -> Rows:
@@ -379,9 +381,9 @@ def free_set(dt: float, q: float, r: float, w_bound: float, speed_max: float,
     inputs, speeds = input_rows(dyn, accel_max), speed_rows(speed_max)
     e = largest_invariant_ellipsoid(dyn, inputs + speeds)
     if e is not None:
-        return FreeSet(dyn, inputs, speeds, e, 1.0, None, rpi_scale_min(e.Pi, dyn))
+        return FreeSet(dyn, inputs, speeds, e, 1.0, None)
     scale, reduced = largest_disturbance_scale(dyn, inputs + speeds)
-    return FreeSet(dyn, inputs, speeds, None, scale, reduced, 1.0)
+    return FreeSet(dyn, inputs, speeds, None, scale, reduced)
 
 
 def terminal_set(dt: float, q: float, r: float, w_bound: float, speed_max: float,
@@ -392,7 +394,7 @@ def terminal_set(dt: float, q: float, r: float, w_bound: float, speed_max: float
     The centre is the target, or where :func:`.terminal_target.terminal_centre` moves it (the
     free set does not fit there); the ellipsoid is then the largest invariant one inside the
     input, speed and range rows at that centre (the SDP again, with the range rows), else
-    (the solver fails) the free set at the scale that fits.
+    (the solver fails) the free set, which fits there by the rule.
     """
     target = np.asarray(target, float)
     free = free_set(dt, q, r, w_bound, speed_max, accel_max)
@@ -409,19 +411,20 @@ def terminal_set(dt: float, q: float, r: float, w_bound: float, speed_max: float
                            free.w_scale_max, None if free.reduced is None else free.reduced.Pi,
                            cert, notes=(note,))
     Q = free.ellipsoid.Q
-    centre, scale = terminal_centre(target, Q[POS, POS], free.s_min, centres, radii)
+    centre = terminal_centre(target, Q[POS, POS], centres, radii)
     ranges = range_rows(centre, centres, radii, ids)
     rows = free.rows + ranges
     exact = largest_invariant_ellipsoid(free.dyn, rows) if len(ranges.h) else free.ellipsoid
     notes: tuple[str, ...] = ()
-    if exact is None:
-        exact = Ellipsoid(free.ellipsoid.Pi / scale**2, free.ellipsoid.lam)
-        notes = (f"the SDP with the range rows failed; the free set at scale {scale:.4f}",)
+    if exact is None:  # the free set fits there by the rule
+        exact = free.ellipsoid
+        notes = ("the SDP with the range rows failed; the set without them, which fits",)
     if np.any(centre != target):
         notes += (f"target moved by {float(np.hypot(*(centre - target))):.2f} m: the set does "
                   "not fit around the real target (chapter 10)",)
     return TerminalSet(free.dyn, exact.Pi, free.inputs, free.speeds, ranges, centre, target,
-                       certificate=certify(exact.Pi, free.dyn, rows), lam=exact.lam, notes=notes)
+                       certificate=certify(exact.Pi, free.dyn, rows), lam=exact.lam,
+                       s_min=rpi_scale_min(exact.Pi, free.dyn), notes=notes)
 
 
 def terminal_set_of_scenario(scenario) -> TerminalSet:

@@ -1,7 +1,7 @@
 """The exact check of a terminal ellipsoid, by another method than the SDP that built it.
 
 For E = {e : e' Pi e <= 1}, Pi = L L' (Cholesky), z = L' e ranges over the unit ball and the
-successor's level is |L' (Phi e + D w)|^2 = |M z + c|^2 with M = L' Phi L^-T, c = L' D w.
+successor's level is norm(L' (Phi e + D w))^2 = norm(M z + c)^2 with M = L' Phi L^-T, c = L' D w.
 Its maximum over the ball is a trust-region problem solved exactly: with M'M = V diag(s) V' and
 beta = V' M' c, the maximiser is z = (mu I - M'M)^-1 M' c on the sphere with mu >= s_max, i.e.
 the root of the secular equation sum_i beta_i^2 / (mu - s_i)^2 = 1 (Gay 1981; More and
@@ -23,10 +23,11 @@ SECULAR_STEPS = 200
 
 
 def max_on_ball(M: np.ndarray, c: np.ndarray) -> float:
-    """Max |M z + c|^2 over |z| <= 1 (M (n, n), c (n,)), as its exact dual bound.
+    """Max of norm(M z + c)^2 over norm(z) <= 1 (M (n, n), c (n,)), as its exact dual bound.
 
-    For |z| <= 1 and mu > s_max, |M z + c|^2 <= U(mu) = mu + |c|^2 + sum_i beta_i^2 / (mu - s_i)
-    (add mu (1 - |z|^2) and maximise the concave rest over z). U is convex in mu; its minimum is
+    For norm(z) <= 1 and mu > s_max, norm(M z + c)^2 <= U(mu) = mu + c'c + sum_i beta_i^2 /
+    (mu - s_i)
+    (add mu (1 - z'z) and maximise the concave rest over z). U is convex in mu; its minimum is
     the root of the secular equation sum_i beta_i^2 / (mu - s_i)^2 = 1, or mu = s_max in the hard
     case, and there U equals the maximum (the trust-region problem has no duality gap). The value
     returned is U at the end of a bisection bracket that keeps mu above the root: never below the
@@ -98,7 +99,7 @@ class Certificate:
     Attributes
     ----------
     level : max of e+' Pi e+ over the set and the box (<= 1: robustly invariant).
-    invariance_margin : 1 - level.
+    worst_w : the box's vertex (m,) where it is reached (m/s^2).
     tightest_row : the row with the least relative slack, and that slack 1 - max/bound.
     """
 
@@ -168,10 +169,10 @@ def certify_json(data: dict) -> Certificate:
 
 
 def rpi_scale_min(Pi: np.ndarray, dyn, steps: int = 60) -> float:
-    """The least s in (0, 1] such that s E is robustly invariant for every scale in [s, 1].
+    """The least s in (0, 1] such that s E is robustly invariant at every scale in [s, 1].
 
-    s E = {e' (Pi / s^2) e <= 1} is robustly invariant iff max_{z, w} |M z + c_w / s| <= 1; that
-    maximum is convex in t = 1/s, below 1 at t = 1 (E certified) and at t = 0 (|M| < 1), so the
+    sE = {e' (Pi / s^2) e <= 1} is robustly invariant iff max_{z, w} norm(M z + c_w / s) <= 1; that
+    maximum is convex in t = 1/s, below 1 at t = 1 (E certified) and at t = 0 (norm(M) < 1), so the
     scales that hold form an interval [s_min, 1] (and beyond), found by bisection in t.
     Returns 1 if E itself is not robustly invariant (no smaller scale is certified).
     """

@@ -5,14 +5,14 @@ constraints, and proposes moving it temporarily into the admissible region. The 
 
 * the set fits at a centre c when, for every platform j (centre c_j, planning radius r_j), the
   set's position projection lies beyond the tangent at the disc's point nearest c:
-  s sqrt(n_j' Q_pp n_j) <= |c - c_j| - r_j, n_j = (c - c_j) / |c - c_j|, for a scale s in
-  [s_min, 1] of the set (Q_pp the position block of Pi^-1; s_min from
-  :func:`.terminal_check.rpi_scale_min`: every such scale is robustly invariant);
+  sqrt(n_j' Q_pp n_j) <= dist(c, c_j) - r_j, n_j = (c - c_j) / dist(c, c_j), Q_pp the position
+  block of Pi^-1 (the set cannot shrink instead: with a disturbance its smallest invariant scale
+  is within a few per cent of itself, :func:`.terminal_check.rpi_scale_min`);
 * when it does not fit at the target, the centre is the nearest point to the target outside
-  every disc of radius r_j + s_min rho, rho = sqrt(lambda_max(Q_pp)) the set's largest position
-  extent: there the smallest certified scale fits whatever the direction. The nearest point
-  outside a union of discs is the target itself, the target pushed radially out of one disc,
-  or a crossing of two circles; all are tried, the nearest one outside every disc wins;
+  every disc of radius r_j + rho, rho = sqrt(lambda_max(Q_pp)) the set's largest position
+  extent: there it fits whatever the direction. The nearest point outside a union of discs is
+  the target itself, the target pushed radially out of one disc, or a crossing of two circles;
+  all are tried, the nearest one outside every disc wins;
 * the real target is restored at the first step at which the set fits around it again.
 """
 
@@ -27,25 +27,21 @@ import numpy as np
 MOVE_CLEARANCE_M = 1e-6
 
 
-def fit_scale(Q_pos: np.ndarray, centre: np.ndarray, centres: np.ndarray,
-              radii: np.ndarray) -> float:
-    """The largest scale s (<= 1) of the set whose range rows hold at ``centre``.
-
-    -inf when the centre is inside a disc.
+def fits(Q_pos: np.ndarray, centre: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> bool:
+    """Whether the set centred at ``centre`` (2,) m keeps beyond every platform's tangent row.
 
     ``Q_pos`` (2, 2) the position block of Pi^-1 (m^2), centres (nE, 2) m, radii (nE,) m.
     """
     centres = np.asarray(centres, float).reshape(-1, 2)
     if not len(centres):
-        return 1.0
+        return True
     d = np.asarray(centre, float) - centres
     dist = np.hypot(d[:, 0], d[:, 1])
     room = dist - np.asarray(radii, float)
     if np.any(room <= 0):
-        return -math.inf
+        return False
     n = d / dist[:, None]
-    extent = np.sqrt(np.einsum("ji,ik,jk->j", n, Q_pos, n))
-    return float(min(1.0, np.min(room / extent)))
+    return bool(np.all(np.sqrt(np.einsum("ji,ik,jk->j", n, Q_pos, n)) <= room))
 
 
 def nearest_outside(point: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -83,18 +79,15 @@ def _crossings(c1: np.ndarray, r1: float, c2: np.ndarray, r2: float) -> list[np.
     return [mid + h * perp, mid - h * perp]
 
 
-def terminal_centre(target: np.ndarray, Q_pos: np.ndarray, s_min: float, centres: np.ndarray,
-                    radii: np.ndarray) -> tuple[np.ndarray, float]:
-    """The set's centre by the rule of this module, and the scale that fits there.
+def terminal_centre(target: np.ndarray, Q_pos: np.ndarray, centres: np.ndarray,
+                    radii: np.ndarray) -> np.ndarray:
+    """The set's centre (2,) m by the rule of this module.
 
-    Returns (centre (2,) m, scale in [s_min, 1]): the target when the set fits around it,
-    else the nearest point outside every disc enlarged by s_min times the set's largest
-    position extent.
+    The target when the set fits around it, else the nearest point outside every disc enlarged
+    by the set's largest position extent.
     """
     target = np.asarray(target, float)
-    s = fit_scale(Q_pos, target, centres, radii)
-    if s >= s_min:
-        return target.copy(), s
+    if fits(Q_pos, target, centres, radii):
+        return target.copy()
     rho = math.sqrt(float(np.max(np.linalg.eigvalsh(Q_pos))))
-    centre = nearest_outside(target, centres, np.asarray(radii, float) + s_min * rho)
-    return centre, max(fit_scale(Q_pos, centre, centres, radii), s_min)
+    return nearest_outside(target, centres, np.asarray(radii, float) + rho)

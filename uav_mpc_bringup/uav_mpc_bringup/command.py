@@ -20,6 +20,7 @@ from .foxglove_bridge import DEFAULT_PORT
 def register(sub) -> None:
     """Add the ``launch`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from uav_mpc.cli import add_plant_arguments, mode_name, positive_seconds
+    from uav_mpc.rules import TERMINALS
 
     p = sub.add_parser(
         "launch",
@@ -54,18 +55,23 @@ def register(sub) -> None:
                    help="lockstep: wall seconds to wait for a step's command before flying it "
                         "on the safe command (default: the simulator's, 1 s)")
     add_plant_arguments(p)
+    p.add_argument("--terminal", choices=TERMINALS,
+                   help="terminal constraint of chapter 8: ellipsoid (the last predicted "
+                        "error in the robustly invariant set E_P once the target is within reach; "
+                        "docs/terminal-set.md) or none (default: the scenario's "
+                        "planner.terminal, else none)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Fly the mission of ``args`` through the stack; the launcher's exit status."""
     from uav_mpc.cli import plant_of
-    from uav_mpc.scenario import load_scenario, write_scenario
+    from uav_mpc.scenario import load_scenario, with_planner, write_scenario
 
     from .launcher import run_mission
 
     given = load_scenario(args.scenario)
-    scenario = plant_of(given, args)
+    scenario = with_planner(plant_of(given, args), terminal=args.terminal)
     mode = args.mode or scenario.planner.mode
     suffix = "-realtime" if args.realtime else ""
     if args.namespace != "/":
@@ -73,7 +79,8 @@ def run(args) -> int:
     if scenario.plant.model != "unicycle":
         suffix += f"-{scenario.plant.aircraft}"
     out = args.record or Path("runs") / f"{scenario.name}-{mode}{suffix}"
-    if args.fit_aircraft or (scenario.plant, scenario.wind) != (given.plant, given.wind):
+    if (args.fit_aircraft or (scenario.plant, scenario.wind) != (given.plant, given.wind)
+            or scenario.planner != given.planner):
         # the stack flies the file the options made: it goes to /sim
         scenario = load_scenario(write_scenario(scenario, Path(out) / "scenario.yaml"))
     return run_mission(scenario, mode, Path(out), realtime=args.realtime,

@@ -9,7 +9,14 @@ import json
 
 from ..outputs import write_outputs
 from ..planners.qp import QP_SOLVERS
-from ..scenario import CONSTRAINT_CONSTRUCTIONS, INFEASIBLE_POLICIES, ROUTES, load_scenario
+from ..scenario import (
+    CONSTRAINT_CONSTRUCTIONS,
+    INFEASIBLE_POLICIES,
+    ROUTES,
+    TERMINALS,
+    load_scenario,
+    with_planner,
+)
 from ..simulation import simulate
 
 
@@ -45,6 +52,11 @@ def register(sub) -> None:
                         "that close in) or none (the target, as the thesis) (default: the "
                         "scenario's planner.route, else graph)")
     add_plant_arguments(p)
+    p.add_argument("--terminal", choices=TERMINALS,
+                   help="terminal constraint of chapter 8: ellipsoid (the last predicted "
+                        "error in the robustly invariant set E_P once the target is within reach; "
+                        "docs/terminal-set.md) or none (default: the scenario's "
+                        "planner.terminal, else none)")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)
@@ -54,7 +66,7 @@ def run(args) -> int:
     """Run ``uav-mpc simulate`` with the parsed ``args``; the exit status."""
     from ..cli import plant_of
 
-    scenario = plant_of(load_scenario(args.scenario), args)
+    scenario = with_planner(plant_of(load_scenario(args.scenario), args), terminal=args.terminal)
     log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed,
                    solver=args.solver, time_budget=args.time_budget,
                    on_infeasible=args.on_infeasible, constraints=args.constraints,

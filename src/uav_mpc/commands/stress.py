@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..batch import CsvAppender
 from ..layouts import LAYOUT_KINDS, write_layouts
-from ..scenario import DEFAULT_AIRCRAFT, MODES
+from ..scenario import DEFAULT_AIRCRAFT, MODES, TERMINALS
 from ..stress import STRESS_COLUMNS, aircraft_layouts, run_stress, stress_layouts, write_stress
 from .campaign import add_engine_arguments, print_summary
 
@@ -76,6 +76,11 @@ def register(sub) -> None:
     p.add_argument("--wind-max", type=positive_float, metavar="SPEED",
                    help="with --plant jsbsim: a random wind per layout, 0..SPEED m/s from any "
                         "direction (drawn from --seed), instead of --wind")
+    p.add_argument("--terminal", choices=TERMINALS,
+                   help="terminal constraint of chapter 8: ellipsoid (the last predicted "
+                        "error in the robustly invariant set E_P once the target is within reach; "
+                        "docs/terminal-set.md) or none (default: the layouts' "
+                        "planner.terminal, else none)")
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip stress.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -87,7 +92,7 @@ def run(args) -> int:
     from ..cli import plant_of
 
     layouts = stress_layouts(args.layouts, args.seed, args.kind, args.max_time,
-                             args.time_budget_fraction)
+                             args.time_budget_fraction, args.terminal)
     if args.plant == "jsbsim":  # fitted to the aircraft: its speeds, pursuers slower than it
         layouts = aircraft_layouts(layouts, args.aircraft or DEFAULT_AIRCRAFT, args.wind,
                                    args.turbulence or "none", args.wind_max, args.seed)

@@ -26,23 +26,28 @@ from __future__ import annotations
 from .rows.envelope import EnvelopeRows
 from .rows.ranges import RangeRows
 from .rows.static import StaticRows
+from .rows.terminal import TerminalRows
 from .stages.escape import Escape
 from .stages.extract import Extract
 from .stages.keep_out import KeepOut
 from .stages.push_through import PushThrough
 from .stages.safety import Safety
 from .stages.solve import Solve
+from .stages.terminal import TerminalGoal, TerminalRelease
 
 #: The constraint families of the step's problem, in the order their rows are stacked.
 ROW_BUILDERS = (
     StaticRows,  # speed polygon and acceleration box (5.9-5.10), hard
     EnvelopeRows,  # a fixed-wing aircraft's airspeed, bank, thrust and rate limits, hard
+    TerminalRows,  # the last predicted error in the terminal set (chapter 8), hard, when due
     RangeRows,  # the platforms' planning radii (5.14-5.16 or along the plan), soft
 )
 
 #: The stages of a step, in the order they run; Extract always sets the plan.
 STAGES = (
+    TerminalGoal,  # planner.terminal: the goal the terminal set's centre, once within reach
     Solve,  # the hard problem, re-linearised about its solution
+    TerminalRelease,  # the terminal constraint met, or dropped for this step and solved again
     Escape,  # infeasible: once more about the best escape manoeuvre
     KeepOut,  # still none, on_infeasible=keep_out: the plan that enters least
     PushThrough,  # still none, on_infeasible=push_through: the thesis's L1 relaxation

@@ -32,6 +32,11 @@ class Plan:
     solves : QP problems solved this step (along-plan re-linearisations, keep-out stages).
     goal : (2,) the point the step steered to (m, ENU): the target, or the route's goal.
     route : how that goal was chosen (:mod:`.route`: direct | route | flee), "" without a route.
+    terminal : the terminal constraint this step (:mod:`.stages.terminal`): met (the plan ends in
+        the terminal set about ``goal``, the set's centre), dropped (due, but no plan met it:
+        flown without), "" (not due, or off).
+    terminal_centre : (2,) m, the terminal set's centre when it was due (the target, or where it
+        was moved, chapter 10), else None.
     """
 
     u: np.ndarray
@@ -46,4 +51,6 @@ class Plan:
     solves: int = 0
     goal: np.ndarray | None = None
     route: str = ""
+    terminal: str = ""
+    terminal_centre: np.ndarray | None = None
 

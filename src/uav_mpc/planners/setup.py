@@ -24,6 +24,7 @@ from ..rules import (
     PROPAGATIONS,
     ROUTES,
     SAFETY_FILTERS,
+    TERMINALS,
     TRIGGER,
     Rule,
     one_of,
@@ -75,6 +76,7 @@ class PlannerSetup:
     # safety filter: reachable (safety.py) | none (the plan as solved); None: reachable with a
     # route, none without one (the thesis's planner flies as the thesis's)
     safety: str | None = None
+    terminal: str = "none"  # terminal constraint: none | ellipsoid (rows/terminal.py, chapter 8)
 
     def __post_init__(self):
         """Check every field against its rule (:data:`FIELD_RULES`); raise ValueError naming it."""
@@ -103,7 +105,8 @@ class PlannerSetup:
                       disturbance_bound=s.disturbance_bound, time_budget=p.time_budget,
 
                       estimation_kappa=p.estimation_kappa, constraints=p.constraints,
-                      on_infeasible=p.on_infeasible, route=p.route, **s.uav.envelope(),
+                      on_infeasible=p.on_infeasible, route=p.route, terminal=p.terminal,
+                      **s.uav.envelope(),
                       wind=s.wind.velocity)
         fields.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**fields)
@@ -127,5 +130,6 @@ FIELD_RULES: dict[str, Rule] = {
     "accel_brake_max": OPTIONAL_POSITIVE, "jerk_max": OPTIONAL_POSITIVE,
     "wind": Rule("two finite numbers (m/s)", _point), "safety": Rule(
         f"None or one of {', '.join(SAFETY_FILTERS)}", lambda v: v is None or v in SAFETY_FILTERS),
+    "terminal": one_of(TERMINALS),
 }
 

@@ -111,6 +111,9 @@ class StepData:
     states : (N+1, 6) the predicted states x_0..x_N of ``plan`` once it is extracted.
     plan : the step's result so far (a later stage may replace it).
     done : whether the step is over (:meth:`end`): no later stage runs.
+    terminal : the terminal constraint (:mod:`.stages.terminal`): "" (not due), due (its rows
+        are in the problem), met (a solution had them), dropped (none did: solved without).
+    terminal_centre : (2,) m, the terminal set's centre once it is due.
     """
 
     x: np.ndarray
@@ -128,6 +131,8 @@ class StepData:
     states: np.ndarray | None = None
     plan: Plan | None = None
     done: bool = False
+    terminal: str = ""
+    terminal_centre: np.ndarray | None = None
 
     def end(self, plan: Plan) -> None:
         """End the step with ``plan`` (the fallback's, say): no later stage runs."""
