@@ -15,7 +15,9 @@ from uav_mpc.simulation import simulate
 
 
 @pytest.mark.parametrize("aircraft, speed", [("J3Cub", 33.0), ("c172x", 45.0)])
-def test_an_aircraft_of_the_wheel_starts_trimmed_at_the_start_state_in_the_wind(aircraft, speed):
+def test_an_aircraft_of_the_wheel_starts_trimmed_at_the_start_state_in_the_wind(
+        aircraft, speed, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     wind = np.array([3.0, -4.0])
     start = np.array([speed * 0.6, speed * 0.8]) + wind  # ground velocity
     plant = JsbsimPlant(aircraft, np.array([100.0, -50.0]), start, wind)
@@ -26,6 +28,7 @@ def test_an_aircraft_of_the_wheel_starts_trimmed_at_the_start_state_in_the_wind(
     plant.step(np.zeros(2), 5.0)
     # it flies on at its trimmed airspeed: the ground track moves by (air + wind) t
     np.testing.assert_allclose(plant.position, [100.0, -50.0] + 5.0 * start, atol=3.0)
+    assert not list(tmp_path.iterdir())  # no JSBSim log file (c172x asks for one) left behind
 
 
 def test_an_unknown_aircraft_is_refused_with_the_names_of_the_wheels():

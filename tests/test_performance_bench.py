@@ -49,6 +49,11 @@ def test_bench_writes_the_issue_json_the_tables_and_the_plot(tmp_path, capsys):
     assert png.stat().st_size > 10_000
     text = capsys.readouterr().out
     assert "growth exponent" in text and "speed ratio" in text and "reference_sdp" in text
+    # the plant's cost per step beside the planner's, and a JSBSim mission's speed
+    assert [p["plant"] for p in doc["plants"]] == ["unicycle", "jsbsim:J3Cub"]
+    assert all(p["step_ms"] > 0 and p["real_time_factor"] > 0 for p in doc["plants"])
+    assert doc["jsbsim_mission"]["real_time_factor"] > 0
+    assert "plant cost per sample step" in text
 
 
 def test_bench_replays_random_layouts_padded_to_each_platform_count(tmp_path):

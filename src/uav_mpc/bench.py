@@ -37,6 +37,7 @@ from typing import cast
 
 import numpy as np
 
+from .assumptions import JSBSIM_RATE_HZ
 from .baselines import CvxpyFresh, CvxpyLoops
 from .collector import long_lived_frozen
 from .layouts import draw_layouts
@@ -501,3 +502,73 @@ def _axes(ax, xlabel: str, title: str, log: bool) -> None:
         ax.set_yscale("log")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
+
+
+#: The plants ``uav-mpc bench`` times beside the planners: the thesis's, and two JSBSim aircraft.
+PLANT_CASES = (("unicycle", "unicycle"), ("jsbsim", "J3Cub"), ("jsbsim", "c172x"))
+
+
+def plant_costs(scenario: Scenario, steps: int = 300,
+                cases: tuple[tuple[str, str], ...] = PLANT_CASES) -> list[dict]:
+    """Wall time of the plant per sample step (a slalom of banked turns), for PLANT_CASES.
+
+    Each plant flies ``steps`` sample periods of the scenario's dt from its start state, fitted
+    to the aircraft (:func:`.flight_envelope.flown_scenario`; the envelope's measurement, done
+    once per aircraft, is not timed). Rows: plant, step_ms (median over blocks of 10 steps),
+    per_step_us per flight-model step, real_time_factor (dt / step time). ``cases``: (model,
+    aircraft) pairs.
+    """
+    from .flight_envelope import flown_scenario
+    from .plant import mission_plant
+    from .scenario import with_plant
+
+    rows = []
+    dt = scenario.planner.dt
+    for model, aircraft in cases:
+        s = flown_scenario(with_plant(scenario, model, aircraft if model != "unicycle" else None))
+        plant = mission_plant(s, 0)
+        a_n = 0.5 * (s.uav.accel_normal_max or s.uav.accel_max)
+        blocks = []
+        for b in range(steps // 10):
+            t0 = time.perf_counter()
+            for k in range(10):
+                v = plant.velocity
+                t = v / max(float(np.hypot(*v)), 1e-9)
+                side = a_n if (b // 5) % 2 else -a_n  # turns of 10 s each way
+                plant.step(side * np.array([-t[1], t[0]]), dt)
+            blocks.append((time.perf_counter() - t0) / 10)
+        step = float(np.median(blocks))
+        substeps = 1 if model == "unicycle" else max(1, round(dt * JSBSIM_RATE_HZ))
+        rows.append(dict(plant=model if model == "unicycle" else f"{model}:{aircraft}",
+                         step_ms=1e3 * step, per_step_us=1e6 * step / substeps,
+                         real_time_factor=dt / step))
+    return rows
+
+
+def plant_report(rows: list[dict], planner_ms: float | None) -> str:
+    """The plants' table, with the planner's median step (ms) for comparison."""
+    out = ["plant cost per sample step (beside the planner's"
+           + (f" median {planner_ms:.2f} ms)" if planner_ms is not None else ")"),
+           f"  {'plant':<14} {'ms/step':>8} {'us/model step':>14} {'x real time':>12}"]
+    out += [f"  {r['plant']:<14} {r['step_ms']:>8.3f} {r['per_step_us']:>14.1f} "
+            f"{r['real_time_factor']:>12.0f}" for r in rows]
+    return "\n".join(out)
+
+
+def mission_real_time(scenario: Scenario, aircraft: str = "J3Cub") -> dict:
+    """A whole headless mission of ``scenario`` fitted to the JSBSim ``aircraft``, timed.
+
+    Planner and plant in one process: the mission time over the wall time and over the CPU
+    time (what one core spent: on a shared machine the wall time counts the other processes'
+    turns too). The envelope is measured before, outside the timing.
+    """
+    from .flight_envelope import aircraft_layout, scenario_envelope
+
+    s = aircraft_layout(scenario, aircraft)
+    scenario_envelope(s)  # measured once, outside the timing
+    t0, c0 = time.perf_counter(), time.process_time()
+    log = simulate(s)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return dict(plant=f"jsbsim:{aircraft}", scenario=scenario.name, mode=log.mode,
+                mission_s=log.time_s, wall_s=wall, cpu_s=cpu, real_time_factor=log.time_s / wall,
+                cpu_real_time_factor=log.time_s / cpu)

@@ -88,6 +88,10 @@ def _open(aircraft: str, rate_hz: float):
     if aircraft not in aircraft_names() or not fdm.load_model(aircraft):
         raise AircraftError(f"plant.aircraft: expected an aircraft of the jsbsim wheel "
                             f"({', '.join(aircraft_names())}), got {aircraft!r}")
+    # some aircraft (c172x) log every step to a CSV file in the working directory: to nowhere
+    n = 0
+    while fdm.set_output_filename(n, os.devnull):
+        n += 1
     fdm.set_dt(1.0 / rate_hz)
     return fdm
 

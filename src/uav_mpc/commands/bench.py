@@ -12,12 +12,16 @@ import sys
 from ..bench import (
     HORIZONS,
     MODES,
+    PLANT_CASES,
     PLATFORMS,
     SOURCES,
     STATES_PER_LAYOUT,
     StateSet,
     layout_state_sets,
+    mission_real_time,
     pad_platforms,
+    plant_costs,
+    plant_report,
     plot,
     record_states,
     report,
@@ -130,8 +134,19 @@ def run(args) -> int:
                       progress=lambda line: print(line, flush=True))
     print()
     print(report(bench, titles))
+    plants = plant_costs(scenario, cases=PLANT_CASES[:2] if args.quick else PLANT_CASES)
+    ours = next((r for (src, _), runs in bench.items() if src == "thesis"
+                 for (m, N), r in runs.items()
+                 if m == scenario.planner.mode and N == scenario.planner.horizon), None)
+    print(plant_report(plants, None if ours is None else ours.median_ms))
+    mission = mission_real_time(scenario)
+    print(f"a {mission['scenario']} mission ({mission['mode']}) on {mission['plant']}, headless: "
+          f"{mission['mission_s']:g} s in {mission['wall_s']:.2f} s of wall time "
+          f"({mission['real_time_factor']:.0f}x real time), {mission['cpu_s']:.2f} s of CPU "
+          f"({mission['cpu_real_time_factor']:.0f}x real time on one core)")
     if args.json:
         write_json(bench, args.json, dict(
+            plants=plants, jsbsim_mission=mission,
             scenario=scenario.name,
             states=len(flights["thesis"][0].states) if "thesis" in flights else None,
             layouts=args.layouts if "layouts" in flights else None, layout_seed=args.layout_seed,
