@@ -56,7 +56,8 @@ def test_the_envelope_is_measured_by_flying_the_aircraft():
     # the bound covers every tracking error flown with random admissible commands
     assert env.tracking_p99 <= env.tracking_max < env.disturbance_bound
     block = env.uav_block()
-    assert block["accel_max"] == env.accel_normal_max and block["jerk_max"] == env.jerk_max
+    assert block["accel_max"] == pytest.approx(env.accel_normal_max + env.disturbance_bound)
+    assert block["jerk_max"] == env.jerk_max
 
 
 def test_the_scenario_can_only_narrow_the_aircraft_envelope(scenario):
@@ -66,7 +67,8 @@ def test_the_scenario_can_only_narrow_the_aircraft_envelope(scenario):
     fitted = fit_to_aircraft(dataclasses.replace(s, uav=narrow), env)
     assert fitted.uav.speed_max == 40.0 and fitted.uav.accel_max == 5.0
     wide = fit_to_aircraft(s, env)  # the thesis's 60 m/s and 20 m/s^2 are beyond the Cub
-    assert wide.uav.speed_max == env.speed_max and wide.uav.accel_max == env.accel_normal_max
+    assert wide.uav.speed_max == env.speed_max
+    assert wide.uav.accel_normal_max == env.accel_normal_max
     assert wide.uav.speed_min == env.speed_min
     assert np.hypot(*wide.uav.velocity) == pytest.approx(env.speed_min)  # 20 m/s raised
     assert wide.planner.disturbance_bound == env.disturbance_bound

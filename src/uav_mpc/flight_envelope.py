@@ -82,9 +82,16 @@ class AircraftEnvelope:
     disturbance_bound: float
 
     def uav_block(self) -> dict:
-        """The scenario ``uav`` limits of this aircraft."""
+        """The scenario ``uav`` limits of this aircraft.
+
+        ``accel_max`` (the per-axis box) is the normal limit plus the disturbance bound: the
+        envelope's rows bound the command, and the box only must not bind before them once
+        minmax tightened it by the disturbance (else a turn at the bank limit, whose command
+        lies near the box on one axis, could not be unwound at jerk_max: no plan at all).
+        """
         return dict(speed_min=self.speed_min, speed_max=self.speed_max,
-                    accel_max=self.accel_normal_max, accel_normal_max=self.accel_normal_max,
+                    accel_max=round(self.accel_normal_max + self.disturbance_bound, 2),
+                    accel_normal_max=self.accel_normal_max,
                     accel_forward_max=self.accel_forward_max,
                     accel_brake_max=self.accel_brake_max, jerk_max=self.jerk_max)
 
@@ -264,7 +271,7 @@ def fit_to_aircraft(s: Scenario, env: AircraftEnvelope) -> Scenario:
     start = float(np.clip(speed, speed_min, speed_max))
     uav = dataclasses.replace(
         u, velocity=heading * start + wind, speed_min=speed_min, speed_max=speed_max,
-        accel_max=min(u.accel_max, env.accel_normal_max),
+        accel_max=min(u.accel_max, env.uav_block()["accel_max"]),
         accel_normal_max=_lower(u.accel_normal_max, env.accel_normal_max),
         accel_forward_max=_lower(u.accel_forward_max, env.accel_forward_max),
         accel_brake_max=_lower(u.accel_brake_max, env.accel_brake_max),

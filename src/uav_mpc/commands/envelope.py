@@ -63,8 +63,9 @@ def table(env: AircraftEnvelope) -> str:
          f"tracking error RMS {env.tracking_rms:.2f}, p99 {env.tracking_p99:.2f}, max "
          f"{env.tracking_max:.2f} -> bound {env.disturbance_bound:g}"),
     ]
+    turbulence = "no" if env.turbulence == "none" else env.turbulence
     lines = ["| | thesis's UAV | " + f"{env.aircraft} (wind {env.wind_mps:g} m/s, "
-             f"{env.turbulence} turbulence, dt {env.dt:g} s) |", "|---|---|---|"]
+             f"{turbulence} turbulence, dt {env.dt:g} s) |", "|---|---|---|"]
     return "\n".join(lines + [f"| {a} | {b} | {c} |" for a, b, c in rows])
 
 

@@ -21,6 +21,7 @@ from ..collector import paused
 from ..model import (
     NX,
     POS,
+    UPREV,
     VEL,
     ExtendedModel,
     Predictions,
@@ -36,6 +37,7 @@ from .pipeline import ROW_BUILDERS, STAGES
 from .plan import Plan
 from .qp import QpResult, QpWorkspace
 from .route import Discs, Route
+from .rows.envelope import EnvelopeRows
 from .rows.ranges import RangeRows
 from .setup import PlannerSetup
 from .step import Problem, StepData
@@ -318,9 +320,19 @@ class MpcPlanner:
         return tail_states(self._tail, k, self.setup.dt)
 
     def _fallback(self, x: np.ndarray, e0: np.ndarray, t0: float) -> Plan:
-        """Fly the tail of the last solved plan, else du = -K_cl e0 (:mod:`.fallback`)."""
+        """Fly the tail of the last solved plan, else du = -K_cl e0 (:mod:`.fallback`).
+
+        With an aircraft's envelope the command is moved into it (:meth:`.rows.envelope.
+        EnvelopeRows.project`): the feedback knows no bank limit nor thrust.
+        """
         tail = None if self._tail is None else self._tail_states(self._age)
-        return fallback_plan(self.setup, self.K, tail, x, e0, t0)
+        plan = fallback_plan(self.setup, self.K, tail, x, e0, t0)
+        envelope = self.rows.get("envelope")
+        if not isinstance(envelope, EnvelopeRows) or not envelope.active or not np.all(np.isfinite(x)):
+            return plan
+        a = self.setup.accel_max
+        u = np.clip(envelope.project(x, plan.u), -a, a)
+        return replace(plan, u=u, du=u - x[UPREV])
 
 
 def _usable_covariance(P: np.ndarray | None) -> bool:
