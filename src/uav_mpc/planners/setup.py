@@ -99,7 +99,11 @@ class PlannerSetup:
     def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
         """The set-up of scenario ``s``, with ``overrides`` (None values ignored) replacing fields."""
         p = s.planner
-        fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max,
+        # uav.speed_max is the airspeed limit: in wind the ground speed reaches it plus the wind
+        wind = float(np.hypot(*s.wind.velocity))
+        air_max = s.uav.speed_max if wind > 0 or s.plant.model != "unicycle" else None
+        fields = dict(dt=p.dt, horizon=p.horizon, q=p.q, r=p.r, speed_max=s.uav.speed_max + wind,
+                      air_speed_max=air_max,
                       accel_max=s.uav.accel_max, target=np.asarray(s.target.position, float),
                       deflection_deg=p.deflection_deg, deflection_trigger_deg=p.deflection_trigger_deg,
                       disturbance_bound=s.disturbance_bound, time_budget=p.time_budget,

@@ -23,10 +23,12 @@ Approximations (documented, each conservative or covered by the measured disturb
   along track only; the static speed polygon bounds the ground speed by ``speed_max``.
 - The direction t_k is the reference's, not the plan's own: the along-plan iterations
   re-linearise about the plan, so a turn of the plan moves t_k with it.
-- Reachability: from an estimate slower than ``speed_min`` (or faster than the maximum) the
-  bound at step k is relaxed to what half the tangential limit reaches in k dt, and the first
-  increment may take the command back into the envelope beyond ``jerk_max`` dt; so the rows
-  never make a problem infeasible by themselves.
+- Reachability: the airspeed bound at step k is relaxed to what the aircraft can reach by
+  then, the last command's tangential part ramped at half of ``jerk_max`` towards half of the
+  tangential limits (a command still braking, or an estimate already slower than
+  ``speed_min``, cannot be undone at once), and the first increment may take the command back
+  into the envelope beyond ``jerk_max`` dt; so the rows never make a problem infeasible by
+  themselves.
 - The rows bound the planned inputs and are not tightened by the disturbance (minmax): the
   first input, the one flown, has no disturbance before it; the shortfall of later steps is
   re-planned each step. Roll lag is not modelled: it is part of the tracking error w that
@@ -94,7 +96,32 @@ class EnvelopeRows:
         rest = d / np.hypot(*d) if np.hypot(*d) > 0 else np.array([1.0, 0.0])
         unit = np.where(ok[:, None], vel / np.where(ok, speed, 1.0)[:, None], rest)
         last = np.maximum.accumulate(np.where(ok, np.arange(len(ok)), -1))  # forward fill
-        return np.where((last >= 0)[:, None], unit[np.maximum(last, 0)], rest)
+        t = np.where((last >= 0)[:, None], unit[np.maximum(last, 0)], rest)
+        return self._reachable(t, x, float(speed[0]))
+
+    def _reachable(self, t: np.ndarray, x: np.ndarray, airspeed: float) -> np.ndarray:
+        """The tracks t (N+1, 2) turned no faster than the aircraft can from its last command.
+
+        The reference (the last solved plan) may turn one way while the last command (an escape,
+        a fallback) turns the other: the heading of step k is kept within what the normal
+        acceleration reaches, the last command's normal part ramped at jerk_max towards the
+        limit, at the current airspeed; else the speed rows along it cannot be met.
+        """
+        s = self.setup
+        if not self.rate_rows or airspeed <= _TRACK_SPEED_FLOOR:
+            return t
+        limit = s.accel_normal_max if s.accel_normal_max is not None else s.accel_max
+        n0 = np.array([-t[0, 1], t[0, 0]])
+        last = float(n0 @ x[UPREV])
+        ramp = np.sqrt(2.0) * s.jerk_max * s.dt * np.arange(1, len(t))
+        lo = np.maximum(-limit, last - ramp) * s.dt / airspeed  # heading change per step, rad
+        hi = np.minimum(limit, last + ramp) * s.dt / airspeed
+        psi = np.unwrap(np.arctan2(t[:, 1], t[:, 0]))
+        turn = np.diff(psi)
+        psi_lo, psi_hi = psi[0] + np.cumsum(lo), psi[0] + np.cumsum(hi)
+        clipped = np.clip(psi[0] + np.cumsum(turn), psi_lo, psi_hi)
+        psi = np.concatenate([psi[:1], clipped])
+        return np.column_stack([np.cos(psi), np.sin(psi)])
 
     def rows(self, step: StepData) -> RowBlock:
         """The rows at ``step`` along its reference path (default: the planner's), none if inactive."""
@@ -123,13 +150,18 @@ class EnvelopeRows:
         if self.speed_rows:
             tk, fv = t[1:], free[:, VEL]
             wind_along = tk @ self.wind
+            # what the airspeed can reach by each step: the last command's tangential part
+            # ramped at (a fraction of) jerk_max towards (a fraction of) the tangential limits
+            last = float(t[0] @ x[UPREV])
+            ramp = (_REACH_FRACTION * s.jerk_max * steps if self.rate_rows
+                    else np.full(N, np.inf))
             if s.speed_min > 0:
-                reach = air0 + _REACH_FRACTION * self._forward * steps
-                floor = np.minimum(s.speed_min, reach)
+                up = np.minimum(_REACH_FRACTION * self._forward, last + ramp)
+                floor = np.minimum(s.speed_min, air0 + s.dt * np.cumsum(up))
                 along(-tk, self._Se_vel, fv, -(floor + wind_along))
             if s.air_speed_max is not None:
-                reach = air0 - _REACH_FRACTION * self._brake * steps
-                top = np.maximum(s.air_speed_max, reach)
+                down = np.maximum(-_REACH_FRACTION * self._brake, last - ramp)
+                top = np.maximum(s.air_speed_max, air0 + s.dt * np.cumsum(down))
                 along(tk, self._Se_vel, fv, top + wind_along)
         if self.accel_rows:
             tk, nk, fu = t[:-1], normal[:-1], free[:, UPREV]
