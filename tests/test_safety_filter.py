@@ -7,6 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from uav_mpc.layouts import draw_layouts
+from uav_mpc.mission import summarise
 from uav_mpc.planners import PlannerSetup, make_planner
 from uav_mpc.planners.base import EnemyObservation
 from uav_mpc.planners.safety import (
@@ -19,6 +21,7 @@ from uav_mpc.planners.safety import (
     escape_command,
     escape_margins,
 )
+from uav_mpc.simulation import simulate
 
 ESCAPES = Escapes(60.0, 20.0)
 #: An aircraft's envelope: 25-46 m/s, a 45 deg bank (9.8 m/s^2), 2 m/s^2 of thrust, in wind.
@@ -158,3 +161,12 @@ def test_a_planner_with_the_filter_flies_an_escape_and_says_so(mode):
     off = make_planner(mode, PlannerSetup(**{**setup.__dict__, "safety": "none"})).plan(x, enemies)
     assert plan.status == "escape" and off.status != "escape"
     assert plan.u[0] < 0  # it brakes and turns back
+
+
+def test_the_ringed_layout_whose_pocket_trapped_the_planners_is_flown_outside_every_range():
+    """ringed-s1-000: without the filter every mode was cornered between two static ranges and
+    two pursuers and flew through them (about 110 m deep); with it the UAV keeps out."""
+    s = draw_layouts(1, 1, "ringed")[0]
+    summary = summarise(simulate(s, mode="nominal"))
+    assert summary["violation_steps"] == 0 and summary["min_clearance_m"] > 0
+    assert summary["end_reason"] in ("reached_target", "no_safe_path")
