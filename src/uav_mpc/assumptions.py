@@ -277,8 +277,10 @@ TURBULENCE_MILSPEC = {"light": (3, 15.0), "moderate": (4, 30.0), "severe": (6, 4
 ENVELOPE_FLIGHT_S = 120.0
 
 #: The measured bound is the largest per-axis tracking error seen, times this margin, rounded
-#: up to 0.1 m/s^2.
-DISTURBANCE_MARGIN = 1.1
+#: up to 0.1 m/s^2. Missions ask for more than the random admissible commands do (escapes,
+#: commands taken back into the envelope, turns reversed at the bank limit): with 1.1 the
+#: J3Cub's minmax missions in light turbulence at dt 0.5 s had a p99 just above the bound.
+DISTURBANCE_MARGIN = 1.3
 
 # --- the terminal set (uav_mpc.terminal, chapter 8) --------------------------------
 
