@@ -160,7 +160,7 @@ def test_a_target_next_to_a_range_is_moved_to_the_nearest_point_where_the_set_fi
 def test_the_summary_lists_each_move_of_the_centre_and_its_restoration():
     from uav_mpc.mission import MissionLog, terminal_summary
 
-    log = MissionLog("m", "minmax", 0, 0.2, target=(0.0, 0.0))
+    log = MissionLog("m", "minmax", 0, 0.2, target=(0.0, 0.0), terminal="ellipsoid")
     rows = [("", math.nan, math.nan), ("dropped", 0.0, 0.0), ("met", 30.0, 0.0),
             ("met", 30.0, 0.0), ("met", 0.0, 0.0)]
     log.trajectory = [dict(t=0.2 * k, terminal=s, terminal_x=x, terminal_y=y)

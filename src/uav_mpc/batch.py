@@ -34,11 +34,14 @@ from .threads import blas_threads
 #: The aircraft's keys of a row (summary.json's, and the largest bank flown, deg).
 AIRCRAFT_KEYS = ("plant", "disturbance_bound_mps2", "tracking_error_p99_mps2",
                  "tracking_error_max_mps2", "bank_max_deg")
+#: The terminal constraint's columns (docs/terminal-set.md): its setting, the steps that met it,
+#: those it was dropped at, and how often the set's centre moved.
+TERMINAL_KEYS = ("terminal", "terminal_steps", "terminal_dropped_steps", "terminal_moves")
 #: Everything :func:`fly` puts in a row; campaign.csv and stress.csv choose their columns from it.
 ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
             "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s",
             "steps", "end_reason", "error", "deadline_steps", "late_steps", "escape_steps",
-            *AIRCRAFT_KEYS)
+            *AIRCRAFT_KEYS, *TERMINAL_KEYS)
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -74,8 +77,10 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
                 "late_steps",
                 "escape_steps",
                 *AIRCRAFT_KEYS[:-1],
+                *TERMINAL_KEYS[:-1],
             )
         },
+        terminal_moves=len(s["terminal_target_moves"]),
         bank_max_deg=max(abs(r["roll_deg"]) for r in log.trajectory),
         solve_ms_median=s["solve_ms"]["median"],
         solve_ms_p99=s["solve_ms"]["p99"],

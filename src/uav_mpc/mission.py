@@ -85,6 +85,9 @@ class MissionLog:
     foreign_messages: dict[str, int] = field(default_factory=dict)  # by topic (ROS stack)
     time_budget_ms: float | None = None  # the planner's budget per step, if known (late_steps)
     target: tuple[float, float] | None = None  # m, the scenario's target (terminal_target_moves)
+    #: The planner's terminal setting (none | ellipsoid) when its steps report on it: headless.
+    #: The ROS stack's PlannerStatus does not carry it, so None there: no terminal keys.
+    terminal: str | None = None
     #: Keys a runner adds to the summary (the ROS launcher: its timing, uav_mpc_bringup).
     stack: dict = field(default_factory=dict)
     plant: str = "unicycle"  # the true aircraft: unicycle, or jsbsim:<aircraft>
@@ -136,7 +139,10 @@ def terminal_summary(log: MissionLog) -> dict:
     first step that met it (None: never); ``terminal_target_moves``: each change of the set's
     centre, ``{"t", "x", "y", "distance_m", "restored"}`` (distance_m from the real target,
     restored: back at it), the first due step's centre counting when it is not the target.
+    None of these keys when the log does not know (``log.terminal`` None: the ROS stack's).
     """
+    if log.terminal is None:
+        return {}
     rows = [r for r in log.trajectory if r.get("terminal")]
     met = [r["t"] for r in rows if r["terminal"] == "met"]
     moves: list[dict] = []
@@ -149,7 +155,7 @@ def terminal_summary(log: MissionLog) -> dict:
             moves.append({"t": r["t"], "x": centre[0], "y": centre[1], "distance_m": distance,
                           "restored": distance == 0.0})
         last = centre
-    return {"terminal_steps": len(met),
+    return {"terminal": log.terminal, "terminal_steps": len(met),
             "terminal_dropped_steps": sum(r["terminal"] == "dropped" for r in rows),
             "terminal_first_met_s": met[0] if met else None,
             "terminal_target_moves": moves}

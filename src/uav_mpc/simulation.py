@@ -114,6 +114,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
     log = MissionLog(scenario.name, mode, seed, dt, time_budget_ms=budget_ms,
                      plant=plant_name(scenario),
                      disturbance_bound=0.0 if setup is None else setup.disturbance_bound,
+                     terminal=None if setup is None else setup.terminal,
                      target=(float(scenario.target.position[0]),
                              float(scenario.target.position[1])))
     unsafe = False  # some step had no plan that kept out

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .batch import AIRCRAFT_KEYS, run_batch, write_rows
+from .batch import AIRCRAFT_KEYS, TERMINAL_KEYS, run_batch, write_rows
 from .campaign import mode_summary, plot_campaign
 from .flight_envelope import aircraft_layout
 from .layouts import draw_layouts, layout_kind
@@ -30,7 +30,7 @@ STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violat
                   "relaxed_steps", "fallback_steps", "end_reason", "solve_ms_p99",
                   "kind", "seed", "time_s", "steps", "solve_ms_median", "platforms", "pursuers",
                   "dt", "horizon", "process_std", "measurement_std", "error", "deadline_steps",
-                  "late_steps", "escape_steps", *AIRCRAFT_KEYS)
+                  "late_steps", "escape_steps", *AIRCRAFT_KEYS, *TERMINAL_KEYS)
 
 
 def stress_layouts(
