@@ -48,6 +48,9 @@ from .simulation import simulate
 from .threads import blas_threads
 
 SOLVED = ("optimal", "deadline")  # statuses of a hard problem solved (with a valid bound)
+#: Statuses of a step whose command keeps out without slack: a solved plan, or the safety
+#: filter's certified escape (the filter overrides a solved plan whose end it cannot certify).
+KEPT_OUT = SOLVED + ("escape",)
 #: The three planners of the thesis's Figs 7.6/7.7, the exact reference and the cvxpy baselines.
 MODES = (*_PLANNERS, "reference_sdp", "baseline_cvxpy_fresh", "baseline_cvxpy_loops")
 HORIZONS = (1, 2, 5, 10, 15, 20, 25, 30)
@@ -129,8 +132,8 @@ class ModeRun:
 
     @property
     def feasible_fraction(self) -> float:
-        """Share of states solved without slack (optimal, or minmax's bound at the deadline)."""
-        return float(np.mean([s in SOLVED for s in self.statuses]))
+        """Share of states planned without slack (solved, or the safety filter's escape)."""
+        return float(np.mean([s in KEPT_OUT for s in self.statuses]))
 
     def by_state(self) -> dict[int, tuple[str, float, float]]:
         """State index -> (status, cost, step time ms)."""
