@@ -316,3 +316,25 @@ SAFETY_MARGIN_M = 10.0
 #: Most powers of Phi in the terminal polytope O (planners/rows/terminal.py) before it is given
 #: up: O is complete at the first power whose rows E_P implies (10-40 on the thesis's files).
 TERMINAL_POLYTOPE_STEPS = 200
+
+# --- fleets (docs/fleet.md) ---------------------------------------------------------------
+#: arrival_window_s when a fleet file does not give it (s): a quarter-minute, the window the
+#: fleet's acceptance runs use.
+FLEET_ARRIVAL_WINDOW_S = 15.0
+#: Separation discs: another UAV's plan is trusted up to this tube (m) past the steps where its
+#: full reach is smaller. Its reach (what a UAV with the same limits can do differently from
+#: its plan since its next step, sqrt(2) a_max s^2 capped at 2 v_max s) bounds the near steps,
+#: so the next sample keeps separation_m whatever it does; the cap keeps the far steps from
+#: reserving the whole sky (a plan changes little from one step to the next).
+FLEET_PLAN_TUBE_M = 10.0
+#: A plan counts as fresh for this many of its sample periods; an older one (a late or
+#: restarted planner, or one that fell back) is bounded by its full, uncapped reach.
+FLEET_FRESH_STEPS = 2
+#: Priority: a UAV yields to every UAV listed before it in ``uavs`` by widening their discs by
+#: this much (m), so that in a conflict the later one moves out of the way first.
+FLEET_YIELD_MARGIN_M = 10.0
+#: Pacing never slows a UAV below this fraction of its top speed (12 m/s of the layouts' 60: a
+#: UAV ahead of the fleet waits for the others near the target by flying slowly)...
+FLEET_PACE_MIN_FRACTION = 0.2
+#: ...nor below this factor times the fastest active pursuer's top speed (outrunning first).
+FLEET_PACE_PURSUER_FACTOR = 1.3

@@ -26,7 +26,8 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from .mission import summarise
+from .fleet import simulate_fleet, summarise_fleet
+from .mission import FINAL_STATUS, summarise
 from .scenario import Scenario
 from .simulation import simulate
 from .threads import blas_threads
@@ -41,7 +42,8 @@ TERMINAL_KEYS = ("terminal", "terminal_steps", "terminal_dropped_steps", "termin
 ROW_KEYS = ("scenario", "mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
             "relaxed_steps", "fallback_steps", "solve_ms_median", "solve_ms_p99", "time_s",
             "steps", "end_reason", "error", "deadline_steps", "late_steps", "escape_steps",
-            *AIRCRAFT_KEYS, *TERMINAL_KEYS)
+            *AIRCRAFT_KEYS, *TERMINAL_KEYS, "uavs",
+            "min_separation_m", "arrival_spread_s")
 
 Run = tuple[Scenario, str, int]  # scenario, mode, noise seed
 
@@ -56,6 +58,8 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
     try:
         # J workers with multi-threaded BLAS each would oversubscribe the cores
         with blas_threads(1):
+            if scenario.is_fleet:
+                return _fleet_row(row, simulate_fleet(scenario, mode=mode, seed=seed, **overrides))
             log = simulate(scenario, mode=mode, seed=seed, **overrides)
             s = summarise(log)
     except Exception as exc:  # one bad run must not end the batch; it is reported in the row
@@ -85,6 +89,35 @@ def fly(scenario: Scenario, mode: str, seed: int, overrides: dict) -> dict:
         solve_ms_median=s["solve_ms"]["median"],
         solve_ms_p99=s["solve_ms"]["p99"],
     )
+    return row
+
+
+def _fleet_row(row: dict, log) -> dict:
+    """The row of a fleet mission (:class:`~uav_mpc.fleet.FleetLog`): the fleet as one run.
+
+    ``reached_target`` is every UAV's, the counts are summed over the UAVs, ``min_clearance_m``,
+    ``time_s`` and ``steps`` the fleet's worst, the step times over every UAV's steps;
+    ``end_reason`` the UAVs' distinct reasons joined by ``+``.
+    """
+    s = summarise_fleet(log)
+    uavs = s["uavs"]
+    ms = np.array([r["solve_ms"] for m in log.uavs.values() for r in m.trajectory
+                   if r["status"] != FINAL_STATUS], float)
+    late = [u["late_steps"] for u in uavs]
+    row.update(
+        reached_target=s["all_reached"], min_clearance_m=s["min_clearance_m"],
+        violation_steps=s["violation_steps"],
+        relaxed_steps=sum(u["relaxed_steps"] for u in uavs),
+        fallback_steps=sum(u["fallback_steps"] for u in uavs),
+        deadline_steps=sum(u["deadline_steps"] for u in uavs),
+        escape_steps=sum(u["escape_steps"] for u in uavs),
+        late_steps=None if None in late else sum(late),
+        time_s=max(u["time_s"] for u in uavs), steps=max(u["steps"] for u in uavs),
+        end_reason="+".join(dict.fromkeys(u["end_reason"] for u in uavs)),
+        solve_ms_median=float(np.median(ms)) if ms.size else None,
+        solve_ms_p99=float(np.percentile(ms, 99)) if ms.size else None,
+        uavs=len(uavs), min_separation_m=s["min_separation_m"],
+        arrival_spread_s=s["arrival_spread_s"])
     return row
 
 

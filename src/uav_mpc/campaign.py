@@ -32,7 +32,8 @@ from .scenario import Scenario
 #: unless the run raised (then the numeric columns are empty and the campaign goes on).
 CAMPAIGN_COLUMNS = ("mode", "seed", "reached_target", "min_clearance_m", "violation_steps",
                     "relaxed_steps", "fallback_steps", "solve_ms_median", "time_s", "steps",
-                    "end_reason", "error", *AIRCRAFT_KEYS)
+                    "end_reason", "error", *AIRCRAFT_KEYS, "uavs",
+                    "min_separation_m", "arrival_spread_s")
 
 
 def campaign_seeds(count: int, first: int = 0) -> list[int]:
@@ -81,8 +82,9 @@ def read_campaign(path: str | Path) -> list[dict]:
             row["reached_target"] = row["reached_target"] == "True"
             for k in ("violation_steps", "relaxed_steps", "fallback_steps", "steps"):
                 row[k] = None if row[k] is None else int(row[k])
-            for k in ("min_clearance_m", "solve_ms_median", "time_s"):
-                row[k] = None if row[k] is None else float(row[k])
+            for k in ("min_clearance_m", "solve_ms_median", "time_s", "min_separation_m",
+                      "arrival_spread_s"):
+                row[k] = None if row.get(k) is None else float(row[k])
             rows.append(row)
     return rows
 
@@ -113,6 +115,12 @@ def mode_summary(rows: list[dict],
             "solve_ms_median": (float(np.median([r["solve_ms_median"] for r in ok]))
                                 if ok else None),
         }
+        fleet = [r for r in ok if r.get("uavs")]
+        if fleet:  # fleet missions (--fleet N): separation and arrival spread
+            sep = [r["min_separation_m"] for r in fleet if r["min_separation_m"] is not None]
+            spread = [r["arrival_spread_s"] for r in fleet if r["arrival_spread_s"] is not None]
+            out[mode].update(min_separation_m=min(sep, default=None),
+                             max_arrival_spread_s=max(spread, default=None))
     return out
 
 

@@ -47,9 +47,10 @@ class Platform:
 class DefenceSystem:
     """Layered defences around the target.
 
-    A layer activates (and stays active) once the UAV is inside its radius around the target;
-    from then on its mobile platforms pursue with the saturated proportional law
-    v_e = sat_{speed_max}(K_e (p_uav - p_e)) (4.2), integrated with the sample time.
+    A layer activates (and stays active) once the UAV (in a fleet: the first UAV) is inside its
+    radius around the target; from then on its mobile platforms pursue (each the UAV nearest
+    to it) with the saturated proportional law v_e = sat_{speed_max}(K_e (p_uav - p_e)) (4.2),
+    integrated with the sample time.
     """
 
     def __init__(self, enemies: tuple[EnemyConfig, ...], layers: tuple[float, ...],
@@ -59,14 +60,25 @@ class DefenceSystem:
         self.platforms = [Platform(e, e.position.copy(), np.zeros(2)) for e in enemies]
 
     def step(self, uav: np.ndarray, dt: float) -> None:
-        """Advance every platform by dt (s) given the UAV position (2,) at the step's start."""
-        dist = float(np.linalg.norm(uav - self.target))
+        """Advance every platform by dt (s) given the UAV position (2,) at the step's start.
+
+        A fleet passes every flying UAV's position (M, 2): a layer activates on the first UAV
+        inside it, and each pursuer pursues the UAV nearest to it (4.2 with that UAV's p_uav;
+        ties to the first listed).
+        """
+        uavs = np.asarray(uav, float).reshape(-1, 2)
+        if not len(uavs):
+            for p in self.platforms:
+                p.velocity = np.zeros(2)
+            return
+        dist = min(float(np.linalg.norm(u - self.target)) for u in uavs)
         for p in self.platforms:
             p.active = p.active or dist <= self.layers[p.config.layer - 1]
             if not (p.active and p.mobile):
                 p.velocity = np.zeros(2)
                 continue
-            v = p.config.pursuit_gain * (uav - p.position)
+            chased = uavs[int(np.argmin(np.linalg.norm(uavs - p.position, axis=1)))]
+            v = p.config.pursuit_gain * (chased - p.position)
             speed = float(np.hypot(*v))
             if speed > p.config.speed_max:
                 v *= p.config.speed_max / speed

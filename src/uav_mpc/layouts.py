@@ -25,12 +25,20 @@ drawn.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from .scenario import Scenario, parse_scenario, write_scenario
+from .assumptions import FLEET_ARRIVAL_WINDOW_S
+from .scenario import (
+    FleetConfig,
+    Scenario,
+    UavConfig,
+    parse_scenario,
+    scenario_dict,
+    write_scenario,
+)
 
 UAV_SPEED_MAX = 60.0  # m/s (pursuers fly 10-35 m/s against the UAV's 60 m/s)
 UAV_START_SPEED = 20.0  # m/s towards the target, as thesis-7.1
@@ -88,6 +96,10 @@ PLACEMENT_TRIES = 10_000
 #: corridor around the target, at most; its bearing within this fraction of its sector's width of
 #: the sector's middle.
 RING_DEPTH, RING_JITTER = 0.35, 0.35
+FLEET_SPACING = 150.0  # m between two UAVs abreast (--fleet N)
+FLEET_SEPARATION = 60.0  # m, separation_m of a fleet drawn abreast
+FLEET_SETBACK = 100.0  # m: the line moves back this far at a time until every start is clear
+FLEET_SETBACK_TRIES = 30
 
 
 def draw_layout(
@@ -279,3 +291,44 @@ def layout_kind(s: Scenario) -> str:
     """The kind (moderate | dense | field | ringed) a layout was drawn as; "" for others."""
     prefix = "uav_mpc.layouts, kind "
     return s.source[len(prefix) :] if s.source.startswith(prefix) else ""
+
+
+def abreast(scenario: Scenario, n: int, spacing: float = FLEET_SPACING,
+            separation_m: float = FLEET_SEPARATION, arrival: str = "together",
+            window_s: float = FLEET_ARRIVAL_WINDOW_S) -> Scenario:
+    """``scenario`` flown by ``n`` UAVs abreast (ids uav1..uavN), one shared target.
+
+    The UAVs stand on the line through the scenario's start across the direction to the target,
+    ``spacing`` m apart and centred on the start, each with the scenario's UAV velocity and
+    limits; the fleet keeps ``separation_m`` and arrives ``arrival`` within ``window_s``. Where
+    a start would lie within a corridor (250 m) of a range (+buffer), the whole line moves back
+    from the target by FLEET_SETBACK until every start is clear (a layout guarantees that only
+    for its own start). The name gets ``-fleet<n>``.
+
+    Raises
+    ------
+    ValueError
+        If n < 1, or no setback within FLEET_SETBACK_TRIES clears every start.
+    """
+    if n < 1:
+        raise ValueError(f"fleet: expected an integer >= 1, got {n}")
+    u = scenario.uav
+    heading = scenario.target.position - u.position
+    heading = heading / np.linalg.norm(heading)
+    across = np.array([-heading[1], heading[0]])
+    offsets = (np.arange(n) - (n - 1) / 2) * spacing
+    clearance = KINDS["moderate"].corridor
+    for back in range(FLEET_SETBACK_TRIES):
+        starts = np.round(u.position - back * FLEET_SETBACK * heading
+                          + offsets[:, None] * across, 1)
+        if all(np.linalg.norm(p - e.position) > e.range + e.buffer + clearance
+               for p in starts for e in scenario.enemies):
+            break
+    else:
+        raise ValueError(f"{scenario.name}: no line of {n} UAVs {spacing:g} m apart starts clear "
+                         "of the ranges")
+    uavs = tuple(UavConfig(p, u.velocity.copy(), u.speed_max, u.accel_max, id=f"uav{i + 1}")
+                 for i, p in enumerate(starts))
+    fleet = replace(scenario, name=f"{scenario.name}-fleet{n}", uav=uavs[0], uavs=uavs,
+                    fleet=FleetConfig(separation_m, arrival, window_s))
+    return parse_scenario(scenario_dict(fleet), fleet.name)  # checked as a file would be

@@ -5,6 +5,10 @@
 - ``enemies.csv``: one row per step per platform, true position and true range (``ENEMY_COLUMNS``);
 - ``summary.json``: the keys of :func:`uav_mpc.mission.summarise`;
 - ``mission.png``: track with ranges and target, clearance over time, inputs.
+
+A fleet mission (:func:`write_fleet_outputs`) writes ``<id>/trajectory.csv`` per UAV, one
+``enemies.csv``, ``summary.json`` (:func:`uav_mpc.fleet.summarise_fleet`) and ``mission.png``
+with every track.
 """
 
 from __future__ import annotations
@@ -44,14 +48,39 @@ def write_outputs(log: MissionLog, out: str | Path, scenario=None, plot: bool = 
 
     Returns the summary (the content of summary.json).
     """
+    return _write(out, {"trajectory.csv": log.trajectory}, log.enemies, summarise(log),
+                  plot and (lambda path: _plotting().plot_mission(log, path, scenario)))
+
+
+def write_fleet_outputs(log, out: str | Path, scenario=None, plot: bool = True) -> dict:
+    """Write a fleet's ``<id>/trajectory.csv``, enemies.csv, summary.json and mission.png.
+
+    ``log`` is a :class:`uav_mpc.fleet.FleetLog`; returns the summary (summary.json).
+    """
+    from .fleet import summarise_fleet
+
+    tracks = {f"{uav_id}/trajectory.csv": m.trajectory for uav_id, m in log.uavs.items()}
+    return _write(out, tracks, log.enemies, summarise_fleet(log),
+                  plot and (lambda path: _plotting().plot_fleet(log, path, scenario)))
+
+
+def _plotting():
+    """The plotting module, imported only when a plot is drawn (matplotlib is slow to load)."""
+    from . import plotting
+
+    return plotting
+
+
+def _write(out: str | Path, tracks: dict[str, list[dict]], enemies: list[dict], summary: dict,
+           plot) -> dict:
+    """The files of a mission: each track's CSV, enemies.csv, summary.json, mission.png (plot)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    _write_csv(out / "trajectory.csv", TRAJECTORY_COLUMNS, log.trajectory)
-    _write_csv(out / "enemies.csv", ENEMY_COLUMNS, log.enemies)
-    summary = summarise(log)
+    for name, rows in tracks.items():
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / name, TRAJECTORY_COLUMNS, rows)
+    _write_csv(out / "enemies.csv", ENEMY_COLUMNS, enemies)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if plot:
-        from .plotting import plot_mission
-
-        plot_mission(log, out / "mission.png", scenario)
+        plot(out / "mission.png")
     return summary

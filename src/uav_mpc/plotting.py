@@ -99,3 +99,38 @@ def plot_mission(log: MissionLog, path: Path, scenario=None) -> None:
     ax.set_ylabel("airspeed (m/s)")
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_fleet(log, path: Path, scenario=None) -> None:
+    """Three panels of a fleet (:class:`uav_mpc.fleet.FleetLog`).
+
+    Every track with the ranges, the distance between each pair of UAVs, and each UAV's least
+    clearance over time.
+    """
+    from .fleet import pair_distances
+
+    fig = plt.figure(figsize=(12, 5.5), constrained_layout=True)
+    gs = fig.add_gridspec(2, 2, width_ratios=[1.1, 1])
+    ax = fig.add_subplot(gs[:, 0])
+    for i, (uav_id, mlog) in enumerate(log.uavs.items()):
+        draw_track(ax, mlog, scenario if i == 0 else None, label=uav_id, ranges=i == 0)
+    ax.set_title(f"{log.scenario} - {log.mode} fleet (seed {log.seed})")
+    ax.legend(loc="lower right", fontsize=8)
+    ax = fig.add_subplot(gs[0, 1])
+    for (a, b), (t, d) in pair_distances(log).items():
+        ax.plot(t, d, lw=0.9, label=f"{a}-{b}")
+    ax.axhline(log.separation_m, color="k", lw=0.8, ls="--", label="separation_m")
+    ax.set_ylabel("distance (m)")
+    ax.set_title("distance between UAVs")
+    ax.legend(fontsize=6, ncol=3)
+    ax = fig.add_subplot(gs[1, 1], sharex=ax)
+    for uav_id, mlog in log.uavs.items():
+        t, c = mlog.clearances()
+        if c.size:
+            ax.plot(t, np.minimum(c.min(axis=1), 1500.0), lw=0.9, label=uav_id)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("least clearance (m)")
+    ax.legend(fontsize=6)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

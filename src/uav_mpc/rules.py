@@ -74,3 +74,9 @@ TRIGGER = Rule("degrees in [0, 180]", lambda v: _number(v) and 0 <= v <= 180)
 HORIZON = Rule(f"an integer in [1, {MAX_HORIZON}]",
                lambda v: _number(v) and int(v) == v and 1 <= v <= MAX_HORIZON)
 MODE = one_of(MODES)
+#: How a fleet arrives: paced to one agreed time (docs/fleet.md), or each UAV as fast as it can.
+FLEET_ARRIVALS = ("together", "any")
+#: A fleet UAV's id names its ROS namespace /<id> and its output folder.
+FLEET_ID = Rule("a name of letters, digits and _, starting with a letter (a ROS namespace)",
+                lambda v: isinstance(v, str) and v[:1].isalpha() and v.isascii()
+                and v.replace("_", "").isalnum())

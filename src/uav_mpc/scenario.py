@@ -17,11 +17,13 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from .assumptions import DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA
+from .assumptions import DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA, FLEET_ARRIVAL_WINDOW_S
 from .rules import (
     CONSTRAINT_CONSTRUCTIONS,
     DEFLECTION,
     DEFLECTION_TRIGGER_DEG,
+    FLEET_ARRIVALS,
+    FLEET_ID,
     INFEASIBLE_POLICIES,
     MODES,
     NONNEGATIVE,
@@ -69,7 +71,7 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class UavConfig:
-    """The UAV at t = 0 and its limits."""
+    """The UAV at t = 0 and its limits; in a fleet also its name and its own target, if any."""
 
     position: np.ndarray  # (2,) m
     velocity: np.ndarray  # (2,) m/s
@@ -81,6 +83,8 @@ class UavConfig:
     accel_forward_max: float | None = None  # m/s^2 along the track (full thrust)
     accel_brake_max: float | None = None  # m/s^2 against the track (idle and drag)
     jerk_max: float | None = None  # m/s^3 per axis, the rate limit of the command
+    id: str = "uav"  # in a fleet: the UAV's name, its namespace /<id> and its output folder
+    target: Target | None = None  # in a fleet: its own target (None: the scenario's)
 
     def envelope(self) -> dict:
         """The envelope fields as :class:`~uav_mpc.planners.PlannerSetup` takes them."""
@@ -130,6 +134,15 @@ class Target:
 
 
 @dataclass(frozen=True)
+class FleetConfig:
+    """How the UAVs of a fleet fly together (docs/fleet.md)."""
+
+    separation_m: float  # least distance between two UAVs (m)
+    arrival: str = "together"  # FLEET_ARRIVALS: together (paced to one time) | any
+    arrival_window_s: float = FLEET_ARRIVAL_WINDOW_S  # the spread "together" aims within (s)
+
+
+@dataclass(frozen=True)
 class EnemyConfig:
     """One defence platform as the scenario file gives it."""
 
@@ -168,6 +181,24 @@ class Scenario:
     path: str = field(default="<memory>", compare=False)
     plant: PlantConfig = field(default_factory=PlantConfig)
     wind: Wind = field(default_factory=Wind)
+    #: Every UAV, ``uav`` first; a file with ``uav:`` has that one. The order is the priority.
+    uavs: tuple[UavConfig, ...] = ()
+    fleet: FleetConfig | None = None  # a file with ``uavs:``: how they fly together
+
+    @property
+    def members(self) -> tuple[UavConfig, ...]:
+        """The UAVs of the mission in priority order: ``uavs``, or the one ``uav``."""
+        return self.uavs or (self.uav,)
+
+    @property
+    def is_fleet(self) -> bool:
+        """Whether the file gave ``uavs:`` (a fleet, even of one) rather than ``uav:``."""
+        return self.fleet is not None
+
+    def member(self, i: int) -> "Scenario":
+        """The mission of UAV i alone: its UAV, its target, no fleet (what one planner flies)."""
+        u = self.members[i]
+        return replace(self, uav=u, target=u.target or self.target, uavs=(), fleet=None)
 
     @property
     def disturbance_bound(self) -> float:
@@ -289,9 +320,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         Listing every problem found, one per bad field, each naming the key and what was expected.
     """
     c = _Checker(source)
-    top = c.mapping(data, "", {"name", "planner", "uav", "target", "defence_layers", "enemies",
+    top = c.mapping(data, "", {"name", "planner", "target", "defence_layers", "enemies",
                                "noise", "max_time"},
-                    {"source", "seed", "plant", "wind"})
+                    {"source", "seed", "plant", "wind", "uav", "uavs", "fleet"})
     p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
                   {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget",
                    "estimation_kappa", "constraints", "on_infeasible", "route",
@@ -320,23 +351,12 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         route=c.string(p, "route", "planner.route", ROUTES) or "graph",
         terminal=c.string(p, "terminal", "planner.terminal", TERMINALS) or "none",
     )
-    u = c.section(top, "uav", {"position", "velocity", "speed_max", "accel_max"},
-                  set(ENVELOPE_KEYS))
-    uav = UavConfig(c.point(u, "position", "uav.position"), c.point(u, "velocity", "uav.velocity"),
-                    c.number(u, "speed_max", "uav.speed_max", **_POSITIVE),
-                    c.number(u, "accel_max", "uav.accel_max", **_POSITIVE),
-                    c.number(u, "speed_min", "uav.speed_min", **_NONNEG, default=0.0),
-                    *(c.number(u, k, f"uav.{k}", **_POSITIVE) if k in u else None
-                      for k in ENVELOPE_KEYS[1:]))
-    if uav.speed_min >= uav.speed_max:  # False when either is NaN (already reported)
-        c.fail("uav.speed_min", f"a speed < uav.speed_max ({uav.speed_max} m/s)", uav.speed_min)
-    # False when either is NaN (already reported)
-    if np.hypot(*uav.velocity) > uav.speed_max + 1e-9:
-        c.fail("uav.velocity", f"a speed <= uav.speed_max ({uav.speed_max} m/s)",
-               u.get("velocity"))
-    t = c.section(top, "target", {"position", "radius"}, set())
-    target = Target(c.point(t, "position", "target.position"),
-                    c.number(t, "radius", "target.radius", **_POSITIVE))
+    uavs = _parse_uavs(c, top)
+    fleet = None
+    if "uavs" in top:  # a missing fleet: section was reported with the uavs
+        fleet = _parse_fleet(c, top["fleet"]) if "fleet" in top else FleetConfig(math.nan)
+    target = (_parse_target(c, top["target"], "target") if "target" in top
+              else Target(_NAN_POINT.copy(), math.nan))
     layers = c.radii(top, "defence_layers")
     enemies = _parse_enemies(c, top.get("enemies", []),
                              len(layers) if "defence_layers" in top else None)
@@ -360,15 +380,95 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         c.fail("source", "a string", top["source"])
     scenario = Scenario(
         name=c.string(top, "name", "name"), source=str(top.get("source", "")),
-        planner=planner, uav=uav, target=target, defence_layers=layers, enemies=enemies,
+        planner=planner, uav=uavs[0], target=target, defence_layers=layers, enemies=enemies,
         noise=noise,
         seed=c.integer(top, "seed", "seed", 0),
         max_time=c.number(top, "max_time", "max_time", **_POSITIVE), path=source,
-        plant=plant, wind=wind)
+        plant=plant, wind=wind, uavs=uavs if fleet else (), fleet=fleet)
     _check_geometry(c, scenario)
     if c.problems:
         raise ScenarioError(source, c.problems)
     return scenario
+
+
+_UAV_KEYS = {"position", "velocity", "speed_max", "accel_max"}
+
+
+def _parse_target(c: _Checker, data: Any, key: str) -> Target:
+    """The target disc ``data`` (reported as ``key``)."""
+    t = c.mapping(data, key, {"position", "radius"}, set())
+    return Target(c.point(t, "position", f"{key}.position"),
+                  c.number(t, "radius", f"{key}.radius", **_POSITIVE))
+
+
+def _parse_uav(c: _Checker, data: Any, key: str, fleet: bool) -> UavConfig:
+    """One UAV at ``key`` (``uav``, or ``uavs[i]`` with its id and optional target)."""
+    u = c.mapping(data, key, _UAV_KEYS | ({"id"} if fleet else set()),
+                  set(ENVELOPE_KEYS) | ({"target"} if fleet else set()))
+    uav = UavConfig(c.point(u, "position", f"{key}.position"),
+                    c.point(u, "velocity", f"{key}.velocity"),
+                    c.number(u, "speed_max", f"{key}.speed_max", **_POSITIVE),
+                    c.number(u, "accel_max", f"{key}.accel_max", **_POSITIVE),
+                    c.number(u, "speed_min", f"{key}.speed_min", **_NONNEG, default=0.0))
+    envelope: dict[str, Any] = {k: c.number(u, k, f"{key}.{k}", **_POSITIVE) if k in u else None
+                                for k in ENVELOPE_KEYS[1:]}
+    uav = replace(uav, **envelope)
+    if fleet:
+        uav = replace(uav, id=c.string(u, "id", f"{key}.id") or "uav",
+                      target=(_parse_target(c, u["target"], f"{key}.target") if "target" in u
+                              else None))
+    if uav.speed_min >= uav.speed_max:  # False when either is NaN (already reported)
+        c.fail(f"{key}.speed_min", f"a speed < {key}.speed_max ({uav.speed_max} m/s)",
+               uav.speed_min)
+    # False when either is NaN (already reported)
+    if np.hypot(*uav.velocity) > uav.speed_max + 1e-9:
+        c.fail(f"{key}.velocity", f"a speed <= {key}.speed_max ({uav.speed_max} m/s)",
+               u.get("velocity"))
+    return uav
+
+
+def _parse_uavs(c: _Checker, top: dict) -> tuple[UavConfig, ...]:
+    """``uav:`` (one UAV) or ``uavs:`` (a fleet, unique ids usable as ROS namespaces)."""
+    if "uav" in top and "uavs" in top:
+        c.problems.append("uavs: expected either uav (one UAV) or uavs (a fleet), not both")
+    if "uavs" not in top:
+        if "uav" not in top:  # (a top level that is no mapping was reported as such)
+            if top:
+                c.problems.append("uav: missing required key (or uavs: a fleet)")
+            return (UavConfig(_NAN_POINT.copy(), _NAN_POINT.copy(), math.nan, math.nan),)
+        if "fleet" in top:
+            c.problems.append("fleet: only with uavs (a list of UAVs), not with uav")
+        return (_parse_uav(c, top["uav"], "uav", False),)
+    raw = top["uavs"]
+    if not isinstance(raw, list) or not raw:
+        c.fail("uavs", "a non-empty list of UAVs (id, position, velocity, speed_max, accel_max)",
+               raw)
+        return (UavConfig(_NAN_POINT.copy(), _NAN_POINT.copy(), math.nan, math.nan),)
+    if "fleet" not in top:
+        c.problems.append("fleet: missing required key with uavs (separation_m, arrival, "
+                          "arrival_window_s)")
+    out, seen = [], set()
+    for i, u in enumerate(raw):
+        uav = _parse_uav(c, u, f"uavs[{i}]", True)
+        if isinstance(u, dict) and isinstance(u.get("id"), str) and u["id"]:
+            if not FLEET_ID.holds(uav.id):
+                c.fail(f"uavs[{i}].id", FLEET_ID.expected, uav.id)
+            elif uav.id in seen:
+                c.problems.append(f"uavs[{i}].id: duplicate id {uav.id!r} (ids must be unique)")
+            seen.add(uav.id)
+        out.append(uav)
+    return tuple(out)
+
+
+def _parse_fleet(c: _Checker, raw: Any) -> FleetConfig:
+    """The ``fleet:`` section (required with ``uavs:``, refused with ``uav:``)."""
+    f = c.mapping(raw, "fleet", {"separation_m"},
+                  {"arrival", "arrival_window_s"})
+    return FleetConfig(
+        separation_m=c.number(f, "separation_m", "fleet.separation_m", **_POSITIVE),
+        arrival=c.string(f, "arrival", "fleet.arrival", FLEET_ARRIVALS) or "together",
+        arrival_window_s=c.number(f, "arrival_window_s", "fleet.arrival_window_s", **_POSITIVE,
+                                  default=FLEET_ARRIVAL_WINDOW_S))
 
 
 def _parse_enemies(c: _Checker, raw: Any, n_layers: int | None) -> tuple[EnemyConfig, ...]:
@@ -412,16 +512,21 @@ def _parse_enemies(c: _Checker, raw: Any, n_layers: int | None) -> tuple[EnemyCo
 
 def _check_geometry(c: _Checker, s: Scenario) -> None:
     """Start and target against the ranges; NaN fields (already reported) compare False."""
+    keys = [f"uavs[{j}]" for j in range(len(s.uavs))] if s.is_fleet else ["uav"]
+    targets = [("target", s.target)] + [(f"{k}.target", u.target)
+                                        for k, u in zip(keys, s.members) if u.target]
     for i, e in enumerate(s.enemies):
         radius = e.range + e.buffer
-        if np.linalg.norm(s.uav.position - e.position) <= radius:
-            c.problems.append(f"uav.position: starts inside the range (+buffer) of "
-                              f"enemies[{i}] {e.id!r} ({radius:g} m around "
-                              f"{e.position.tolist()})")
-        if e.speed_max == 0 and np.linalg.norm(s.target.position - e.position) <= radius:
-            c.problems.append(f"target.position: lies inside the range (+buffer) of static "
-                              f"enemies[{i}] {e.id!r} ({radius:g} m around "
-                              f"{e.position.tolist()}; the mission cannot be completed)")
+        for key, u in zip(keys, s.members):
+            if np.linalg.norm(u.position - e.position) <= radius:
+                c.problems.append(f"{key}.position: starts inside the range (+buffer) of "
+                                  f"enemies[{i}] {e.id!r} ({radius:g} m around "
+                                  f"{e.position.tolist()})")
+        for key, t in targets:
+            if e.speed_max == 0 and np.linalg.norm(t.position - e.position) <= radius:
+                c.problems.append(f"{key}.position: lies inside the range (+buffer) of static "
+                                  f"enemies[{i}] {e.id!r} ({radius:g} m around "
+                                  f"{e.position.tolist()}; the mission cannot be completed)")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -467,18 +572,22 @@ def scenario_dict(s: Scenario) -> dict:
                    on_infeasible=p.on_infeasible, route=p.route)
     if p.terminal != "none":
         planner["terminal"] = p.terminal
-    uav = dict(position=s.uav.position.tolist(), velocity=s.uav.velocity.tolist(),
-               speed_max=s.uav.speed_max, accel_max=s.uav.accel_max)
-    uav.update({k: v for k, v in s.uav.envelope().items() if v})  # the set limits only
     extra: dict[str, dict[str, Any]] = {}
     if s.plant != PlantConfig():
         extra["plant"] = dict(model=s.plant.model, aircraft=s.plant.aircraft)
     if s.wind != Wind():
         extra["wind"] = dict(speed_mps=s.wind.speed_mps, from_deg=s.wind.from_deg,
                              turbulence=s.wind.turbulence)
+    f = s.fleet
+    if f is not None:
+        aircraft = dict(uavs=[_uav_dict(u, fleet=True) for u in s.members],
+                        fleet=dict(separation_m=f.separation_m, arrival=f.arrival,
+                                   arrival_window_s=f.arrival_window_s))
+    else:
+        aircraft = dict(uav=_uav_dict(s.uav, fleet=False))
     return dict(
-        name=s.name, source=s.source, planner=planner, uav=uav,
-        target=dict(position=s.target.position.tolist(), radius=s.target.radius),
+        name=s.name, source=s.source, planner=planner, **aircraft,
+        target=_target_dict(s.target),
         defence_layers=list(s.defence_layers),
         enemies=[dict(id=e.id, position=e.position.tolist(), range=e.range, layer=e.layer,
                       speed_max=e.speed_max, buffer=e.buffer, pursuit_gain=e.pursuit_gain)
@@ -510,6 +619,20 @@ def with_plant(s: Scenario, model: str | None = None, aircraft: str | None = Non
                                             from_deg=float(wind[1]))
     w = w if turbulence is None else replace(w, turbulence=turbulence)
     return replace(s, plant=plant, wind=w)
+
+
+def _target_dict(t: Target) -> dict:
+    return dict(position=t.position.tolist(), radius=t.radius)
+
+
+def _uav_dict(u: UavConfig, fleet: bool) -> dict:
+    """A UAV's mapping: ``uav:`` keys, and in a fleet its id (first) and own target if any."""
+    d = dict(position=u.position.tolist(), velocity=u.velocity.tolist(),
+             speed_max=u.speed_max, accel_max=u.accel_max)
+    d.update({k: v for k, v in u.envelope().items() if v})  # the set limits only
+    if not fleet:
+        return d
+    return dict(id=u.id, **d, **({"target": _target_dict(u.target)} if u.target else {}))
 
 
 def write_scenario(s: Scenario, path: str | Path) -> Path:

@@ -29,7 +29,7 @@ from .initial import initial_state
 from .mission import MissionLog, TrajectoryRow
 from .model import NU
 from .noise import NoiseSource
-from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
+from .planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from .planners.route import FLEE
 from .plant import Plant, mission_plant
 from .scenario import Scenario
@@ -130,19 +130,13 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
                 end = NO_SAFE_PATH if end != REACHED_TARGET and unsafe else end
                 log.reached_target, log.end_reason = end == REACHED_TARGET, end
                 log.trajectory.append(TrajectoryRow(
-                    **_state(t, plant, estimator), mode=mode).as_dict())
+                    **state_fields(t, plant, estimator), mode=mode).as_dict())
                 break
             plan = planner.plan(estimator.x, observe(defences), covariance=estimator.P)
             planner.prepare()  # the next step's preparation, once the command is out (route.py)
-            unsafe = unsafe or plan.status in ("relaxed", "escape") or plan.route == FLEE
+            unsafe = unsafe or unsafe_step(plan)
             w = clock.gate(noise.disturbance()) if drawn else np.zeros(NU)
-            g = plan.v[:NU] if plan.v.size else np.zeros(2)
-            log.trajectory.append(TrajectoryRow(
-                **_state(t, plant, estimator), mode=mode, ux=float(plan.u[0]), uy=float(plan.u[1]),
-                wx=float(w[0]), wy=float(w[1]), status=plan.status, solve_ms=float(plan.solve_ms),
-                cost=float(plan.cost), slack=float(plan.slack), g_x=float(g[0]), g_y=float(g[1]),
-                **_terminal(plan),
-            ).as_dict())
+            log.trajectory.append(step_row(t, plant, estimator, mode, plan, w))
             defences.step(p, dt)
             plant.step(plan.u + w, dt)
             estimator.predict(plan.du)
@@ -165,7 +159,24 @@ def _terminal(plan) -> dict:
     return dict(terminal=plan.terminal, terminal_x=float(centre[0]), terminal_y=float(centre[1]))
 
 
-def _state(t: float, plant: Plant, estimator: StateEstimator) -> dict:
+def unsafe_step(plan: Plan) -> bool:
+    """Whether a step's plan did not keep out by plan: relaxed, the escape, or a flight."""
+    return plan.status in ("relaxed", "escape") or plan.route == FLEE
+
+
+def step_row(t: float, plant: Plant, estimator: StateEstimator, mode: str, plan: Plan,
+             w: np.ndarray) -> dict:
+    """The trajectory row of step t: the state, the plan's command and report, disturbance w."""
+    g = plan.v[:NU] if plan.v.size else np.zeros(2)
+    return TrajectoryRow(
+        **state_fields(t, plant, estimator), mode=mode, ux=float(plan.u[0]), uy=float(plan.u[1]),
+        wx=float(w[0]), wy=float(w[1]), status=plan.status, solve_ms=float(plan.solve_ms),
+        cost=float(plan.cost), slack=float(plan.slack), g_x=float(g[0]), g_y=float(g[1]),
+        **_terminal(plan),
+    ).as_dict()
+
+
+def state_fields(t: float, plant: Plant, estimator: StateEstimator) -> dict:
     """The state fields of a TrajectoryRow: true state and estimate at t."""
     xh = estimator.x
     p, v = plant.position, plant.velocity

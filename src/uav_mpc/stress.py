@@ -22,7 +22,7 @@ import numpy as np
 from .batch import AIRCRAFT_KEYS, TERMINAL_KEYS, run_batch, write_rows
 from .campaign import mode_summary, plot_campaign
 from .flight_envelope import aircraft_layout
-from .layouts import draw_layouts, layout_kind
+from .layouts import abreast, draw_layouts, layout_kind
 from .scenario import Scenario, with_planner
 
 #: Columns of stress.csv; the first nine are an interface (README), more may follow.
@@ -30,19 +30,24 @@ STRESS_COLUMNS = ("layout", "mode", "reached_target", "min_clearance_m", "violat
                   "relaxed_steps", "fallback_steps", "end_reason", "solve_ms_p99",
                   "kind", "seed", "time_s", "steps", "solve_ms_median", "platforms", "pursuers",
                   "dt", "horizon", "process_std", "measurement_std", "error", "deadline_steps",
-                  "late_steps", "escape_steps", *AIRCRAFT_KEYS, *TERMINAL_KEYS)
+                  "late_steps", "escape_steps", *AIRCRAFT_KEYS, *TERMINAL_KEYS, "uavs",
+                  "min_separation_m", "arrival_spread_s")
 
 
 def stress_layouts(
     count: int, seed: int, kind: str, max_time: float | None = None,
     budget_fraction: float | None = None, terminal: str | None = None,
+    fleet: int | None = None,
 ) -> list[Scenario]:
-    """:func:`~uav_mpc.layouts.draw_layouts`, optionally cut and time-budgeted.
+    """:func:`~uav_mpc.layouts.draw_layouts`, optionally cut, time-budgeted, flown by a fleet.
 
     Every mission is cut at ``max_time`` s if given and, with ``budget_fraction``, gets a
-    planning time budget of that fraction of its dt; ``terminal`` sets planner.terminal.
+    planning time budget of that fraction of its dt; ``terminal`` sets planner.terminal. With
+    ``fleet`` N it is flown by N UAVs abreast (:func:`~uav_mpc.layouts.abreast`).
     """
     layouts = draw_layouts(count, seed, kind)
+    if fleet:
+        layouts = [abreast(s, fleet) for s in layouts]
     if max_time:
         layouts = [replace(s, max_time=max_time) for s in layouts]
     if budget_fraction:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..batch import CsvAppender
 from ..campaign import CAMPAIGN_COLUMNS, campaign_seeds, run_campaign, write_campaign
+from ..layouts import abreast
 from ..planners import PlannerSetup
 from ..planners.minmax import MINMAX_METHODS
 from ..planners.qp import QP_SOLVERS
@@ -47,6 +48,7 @@ def register(sub) -> None:
                         "bound before it runs out (status deadline); default: "
                         "planner.time_budget, else half of dt")
     add_plant_arguments(p)
+    add_fleet_argument(p)
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip campaign.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -58,6 +60,8 @@ def run(args) -> int:
     from ..cli import plant_of
 
     scenario = plant_of(load_scenario(args.scenario), args)
+    if args.fleet:
+        scenario = abreast(scenario, args.fleet)
     seeds = campaign_seeds(args.seeds, args.first_seed)
     given = dict(horizon=args.horizon, solver=args.solver, minmax_method=args.minmax_method,
                  time_budget=args.time_budget)
@@ -80,6 +84,15 @@ def run(args) -> int:
     return 1 if failed else 0
 
 
+def add_fleet_argument(p: argparse.ArgumentParser) -> None:
+    """``--fleet N``: every mission flown by N UAVs abreast (:func:`uav_mpc.layouts.abreast`)."""
+    from ..cli import positive_int
+
+    p.add_argument("--fleet", type=positive_int, metavar="N",
+                   help="fly every mission with N UAVs abreast, 150 m apart, one target, "
+                        "separation_m 60, arrival together within 15 s (docs/fleet.md)")
+
+
 def add_engine_arguments(p: argparse.ArgumentParser) -> None:
     """--jobs and --scheduler: where the runs go (uav_mpc.batch)."""
     from ..cli import positive_int
@@ -100,7 +113,9 @@ def print_summary(summary: dict[str, dict], label: str = "mode", width: int = 12
               f"{s['runs_with_violation']:>9} {s['violation_steps']:>10} "
               f"{_num(s['min_clearance_m']):>10} {_num(s['median_min_clearance_m']):>12} "
               f"{s['relaxed_steps']:>8} {s['fallback_steps']:>8} "
-              f"{_num(s['solve_ms_median'], 3):>9}")
+              f"{_num(s['solve_ms_median'], 3):>9}"
+              + (f"  min sep m {_num(s['min_separation_m'])}, max spread s "
+                 f"{_num(s['max_arrival_spread_s'])}" if "min_separation_m" in s else ""))
 
 
 def _num(v: float | None, digits: int = 2) -> str:

@@ -1,13 +1,14 @@
 """``uav-mpc simulate SCENARIO.yaml [--mode M] [--horizon N] [--seed S] --out DIR``.
 
-One headless mission.
+One headless mission; a fleet scenario (``uavs:``) writes DIR/<id>/trajectory.csv per UAV.
 """
 
 from __future__ import annotations
 
 import json
 
-from ..outputs import write_outputs
+from ..fleet import simulate_fleet
+from ..outputs import write_fleet_outputs, write_outputs
 from ..planners.qp import QP_SOLVERS
 from ..scenario import (
     CONSTRAINT_CONSTRUCTIONS,
@@ -67,10 +68,19 @@ def run(args) -> int:
     from ..cli import plant_of
 
     scenario = with_planner(plant_of(load_scenario(args.scenario), args), terminal=args.terminal)
-    log = simulate(scenario, mode=args.mode, horizon=args.horizon, seed=args.seed,
-                   solver=args.solver, time_budget=args.time_budget,
-                   on_infeasible=args.on_infeasible, constraints=args.constraints,
-                   route=args.route)
+    overrides = dict(mode=args.mode, horizon=args.horizon, seed=args.seed, solver=args.solver,
+                     time_budget=args.time_budget, on_infeasible=args.on_infeasible,
+                     constraints=args.constraints, route=args.route)
+    if scenario.is_fleet:
+        fleet = simulate_fleet(scenario, **overrides)
+        summary = write_fleet_outputs(fleet, args.out, scenario, plot=not args.no_plot)
+        shown = ("scenario", "mode", "seed", "all_reached", "min_separation_m",
+                 "arrival_spread_s", "min_clearance_m", "violation_steps")
+        print(json.dumps({k: summary[k] for k in shown}))
+        print(f"wrote {args.out}/<id>/trajectory.csv for {', '.join(fleet.uavs)}, enemies.csv, "
+              "summary.json" + ("" if args.no_plot else ", mission.png"))
+        return 0
+    log = simulate(scenario, **overrides)
     summary = write_outputs(log, args.out, scenario, plot=not args.no_plot)
     keys = ("scenario", "mode", "seed", "reached_target", "time_s", "min_clearance_m",
             "violation_steps", "infeasible_steps", "deadline_steps", "late_steps", "end_reason",

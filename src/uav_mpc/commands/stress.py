@@ -9,7 +9,7 @@ from ..batch import CsvAppender
 from ..layouts import LAYOUT_KINDS, write_layouts
 from ..scenario import DEFAULT_AIRCRAFT, MODES, TERMINALS
 from ..stress import STRESS_COLUMNS, aircraft_layouts, run_stress, stress_layouts, write_stress
-from .campaign import add_engine_arguments, print_summary
+from .campaign import add_engine_arguments, add_fleet_argument, print_summary
 
 
 def register(sub) -> None:
@@ -81,6 +81,7 @@ def register(sub) -> None:
                         "error in the robustly invariant set E_P once the target is within reach; "
                         "docs/terminal-set.md) or none (default: the layouts' "
                         "planner.terminal, else none)")
+    add_fleet_argument(p)
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip stress.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -224,6 +224,11 @@ class MpcPlanner:
             raise RuntimeError(f"{self.name} planner: no stage of the pipeline set the plan")
         return replace(step.plan, solve_ms=1e3 * (time.perf_counter() - t0))
 
+    @property
+    def has_plan(self) -> bool:
+        """Whether a solved plan exists, whose tail a fallback flies."""
+        return self._tail is not None
+
     def prepare(self, x_next: np.ndarray | None = None,
                 enemies: list[EnemyObservation] | None = None) -> None:
         """The preparation phase of the next step: call it once the command of :meth:`plan` went out.

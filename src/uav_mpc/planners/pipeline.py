@@ -24,7 +24,9 @@ others (see :class:`.stages.escape.Escape`).
 from __future__ import annotations
 
 from .rows.envelope import EnvelopeRows
+from .rows.pace import PaceRows
 from .rows.ranges import RangeRows
+from .rows.separation import SeparationRows
 from .rows.static import StaticRows
 from .rows.terminal import TerminalRows
 from .stages.escape import Escape
@@ -39,6 +41,8 @@ from .stages.terminal import TerminalGoal, TerminalRelease
 ROW_BUILDERS = (
     StaticRows,  # speed polygon and acceleration box (5.9-5.10), hard
     EnvelopeRows,  # a fixed-wing aircraft's airspeed, bank, thrust and rate limits, hard
+    SeparationRows,  # a fleet: the other UAVs' plans as moving discs, hard (none alone)
+    PaceRows,  # a fleet arriving together: the speed towards the goal capped, hard (none alone)
     TerminalRows,  # the last predicted error in the terminal set (chapter 8), hard, when due
     RangeRows,  # the platforms' planning radii (5.14-5.16 or along the plan), soft
 )

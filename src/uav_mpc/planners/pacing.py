@@ -1,0 +1,92 @@
+"""Arrival together: the fleet's agreed arrival time, and the speed cap each UAV paces itself by.
+
+Agreement (every step, from what every planner is told: the UAVs' latest plans): UAV j could
+arrive at the earliest at
+
+    T_j = t_j + L_j / v_max,j,   L_j = the length of its plan p_0..p_N + |p_N - target_j|,
+
+t_j the time of its plan, or The fleet's arrival time is T* = max_j T_j over the UAVs still flying:
+L_j the rest of its route (the route layer's path, planners/route.py) where
+that is longer (:func:`own_remaining`). The one that needs longest flies flat out, and a delay of any UAV (a detour, a UAV that yields)
+moves T* for all. Pacing: UAV i caps its speed towards its step's goal at L_i / (T* - t), never
+below its floor max(FLEET_PACE_MIN_FRACTION v_max, FLEET_PACE_PURSUER_FACTOR x the fastest
+active pursuer's top speed) (a paced UAV still outruns every pursuer that chases) nor above
+v_max. The cap is a
+row per prediction step on the velocity, n . v_k <= cap_k with n the unit vector to the step's
+goal, relaxed to what braking at accel_max allows from the current speed (always feasible):
+:class:`.rows.pace.PaceRows`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..assumptions import FLEET_PACE_MIN_FRACTION, FLEET_PACE_PURSUER_FACTOR
+
+
+def remaining_length(path: np.ndarray, target: np.ndarray) -> float:
+    """L (m): the length of the plan ``path`` (M + 1, 2) m from its first point, then straight to ``target`` (2,)."""
+    path = np.asarray(path, float)
+    legs = np.diff(path, axis=0)
+    return float(np.sum(np.hypot(legs[:, 0], legs[:, 1])) + np.hypot(*(path[-1] - target)))
+
+
+def route_remaining(route: np.ndarray | None, p: np.ndarray) -> float:
+    """How far (m) the polyline ``route`` (K, 2) m goes on from the point of it nearest ``p`` (2,).
+
+    0 without a route (None or a single point).
+    """
+    if route is None or len(route) < 2:
+        return 0.0
+    a, b = route[:-1], route[1:]
+    seg = b - a
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    f = np.clip(np.einsum("kd,kd->k", np.asarray(p, float) - a, seg) / np.maximum(length, 1e-12) ** 2,
+                0.0, 1.0)
+    nearest = a + f[:, None] * seg
+    i = int(np.argmin(np.hypot(*(nearest - p).T)))
+    return float((1.0 - f[i]) * length[i] + length[i + 1:].sum())
+
+
+def own_remaining(path: np.ndarray, target: np.ndarray, route: np.ndarray | None) -> float:
+    """L_i (m): its plan, then the rest of its route if that is longer than straight on.
+
+    ``path`` (M + 1, 2) m its plan from its estimate, ``target`` (2,) m, ``route`` (K, 2) m the
+    route layer's path to the target (None: fleeing, or no route layer).
+    """
+    straight = remaining_length(path, target)
+    if route is None:
+        return straight
+    legs = np.diff(np.asarray(path, float), axis=0)
+    planned = float(np.sum(np.hypot(legs[:, 0], legs[:, 1])))
+    return max(straight, planned + route_remaining(route, path[-1]))
+
+
+def earliest_arrival(t: float, remaining: float, speed_max: float) -> float:
+    """T_j (s): from the plan's time ``t`` (s), ``remaining`` (m) at ``speed_max`` (m/s)."""
+    return t + remaining / speed_max
+
+
+def pace_floor(speed_max: float, pursuer_speeds: np.ndarray) -> float:
+    """The least speed (m/s) pacing may cap at: FLEET_PACE_MIN_FRACTION v_max, outrunning pursuers.
+
+    ``pursuer_speeds`` (nE,) m/s: how fast each platform closes in now (its top speed while it
+    pursues, 0 while dormant or static).
+    """
+    fastest = float(np.max(pursuer_speeds, initial=0.0))
+    return min(speed_max, max(FLEET_PACE_MIN_FRACTION * speed_max, FLEET_PACE_PURSUER_FACTOR * fastest))
+
+
+def pace_cap(now: float, remaining: float, agreed: float, speed_max: float,
+             floor: float) -> float | None:
+    """The speed cap (m/s) that arrives at ``agreed`` (s) from ``remaining`` (m) at ``now`` (s).
+
+    None when no cap is needed (it would be v_max or more: the UAV is the one that sets T*).
+    """
+    left = agreed - now
+    if left <= 0 or not math.isfinite(left):
+        return None
+    cap = remaining / left
+    return None if cap >= speed_max else max(cap, floor)

@@ -1,0 +1,169 @@
+"""Separation from the other UAVs of a fleet: their plans as moving discs, one row per step.
+
+Every planner of a fleet is told the other UAVs' latest plans (:class:`NeighbourPlan`). At its
+own prediction step k (time t + k dt) the other UAV j is expected at c_jk, its plan
+interpolated to that time (held at its last velocity past the plan's end), and may be anywhere
+within a tube rho_jk of it: its reach since the plan's committed first step,
+sqrt(2) a_max s^2 capped at 2 v_max s (what a UAV with those limits can do differently from the
+plan after s seconds), itself capped at ``FLEET_PLAN_TUBE_M`` while the plan is fresh
+(``FLEET_FRESH_STEPS``). A late plan (a planner that restarted, fell back or went quiet) keeps
+its full reach, so the margin grows with its age. The disc of radius
+
+    r_jk = separation_m + rho_jk + own deviation + estimation error (+ yield margin)
+
+is kept out by the tangent half-plane at the own reference path (the previous plan shifted):
+n_jk . p_k >= n_jk . c_jk + r_jk, n_jk the unit vector from c_jk to the reference point, a
+convex inner approximation of the outside of the disc, as the along-plan enemy rows are. The
+rows are hard: a plan that keeps them keeps separation_m at every sample.
+
+Priority rule: the UAVs are ranked by their order in the scenario's ``uavs``. Every UAV keeps
+its rows from every other one; a UAV widens the discs of the UAVs ranked before it by up to
+``FLEET_YIELD_MARGIN_M`` (0 at the next sample, growing over the horizon), so that where two
+plans conflict the later one gives way first. A UAV whose problem had no solution with every
+disc (it flew its fallback, the tail of its last plan) keeps, until it solves again, only the
+discs of the UAVs ranked before it: the later ones, which still keep their discs of it, yield.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...assumptions import FLEET_FRESH_STEPS, FLEET_PLAN_TUBE_M, FLEET_YIELD_MARGIN_M
+from ...model import NU, POS, VEL
+from ..screening import SCREEN_MARGIN_M, reach_distances
+from ..step import RowBlock, StepData
+
+
+@dataclass(frozen=True)
+class NeighbourPlan:
+    """Another UAV's latest plan as a planner of the fleet is told it.
+
+    Attributes
+    ----------
+    id : the UAV's name.
+    t : mission time of ``path[0]`` (s): the step at which it planned.
+    dt : its sample period (s).
+    path : (M + 1, 2) m, its position at t (its estimate) and the planned p_1..p_M.
+    speed_max, accel_max : its limits (m/s, m/s^2 per axis): its reach.
+    ahead : whether it ranks before this UAV (its disc is widened: this UAV yields).
+    """
+
+    id: str
+    t: float
+    dt: float
+    path: np.ndarray
+    speed_max: float
+    accel_max: float
+    ahead: bool = False
+
+    def positions(self, times: np.ndarray) -> np.ndarray:
+        """Where the plan has the UAV at ``times`` (K,) s: (K, 2) m, linear between samples.
+
+        Before ``t`` the first point; past the end the last point moved on at the last
+        segment's velocity.
+        """
+        path = np.asarray(self.path, float)
+        s = (np.asarray(times, float) - self.t) / self.dt
+        if len(path) == 1:
+            return np.repeat(path, len(s), axis=0)
+        i = np.clip(np.floor(s).astype(int), 0, len(path) - 2)
+        f = np.maximum(s - i, 0.0)[:, None]  # past the end: > 1, the last segment extended
+        return path[i] + f * (path[i + 1] - path[i])
+
+    def tube(self, times: np.ndarray, now: float) -> np.ndarray:
+        """How far (K,) m the UAV may be from :meth:`positions` at ``times`` (K,) s.
+
+        Its reach since its plan's first step, capped at FLEET_PLAN_TUBE_M while the plan is
+        at most FLEET_FRESH_STEPS periods old at ``now``.
+        """
+        s = np.maximum(np.asarray(times, float) - self.t - self.dt, 0.0)
+        reach = np.minimum(math.sqrt(2.0) * self.accel_max * s ** 2, 2.0 * self.speed_max * s)
+        if now - self.t <= FLEET_FRESH_STEPS * self.dt + 1e-9:
+            reach = np.minimum(reach, FLEET_PLAN_TUBE_M)
+        return reach
+
+    @property
+    def usable(self) -> bool:
+        """Finite times, limits and a finite (M + 1, 2) path: else the plan is ignored."""
+        p = np.asarray(self.path, float)
+        return (p.ndim == 2 and p.shape[1:] == (2,) and len(p) >= 1 and bool(np.all(np.isfinite(p)))
+                and all(math.isfinite(v) for v in (self.t, self.dt, self.speed_max, self.accel_max))
+                and self.dt > 0 and self.speed_max >= 0 and self.accel_max >= 0)
+
+
+class SeparationRows:
+    """The separation rows of one planner (module docstring): hard, none outside a fleet.
+
+    A row builder of :data:`..pipeline.ROW_BUILDERS`. A fleet sets, before each step,
+    :attr:`separation_m` (m; None: no rows), :attr:`neighbours` (the other UAVs' latest plans),
+    :attr:`now` (the step's mission time, s) and :attr:`yielding` (keep only the discs of the
+    UAVs ranked before this one: the priority rule's second half, after a step whose problem
+    had no solution). The own disturbance's open-loop displacement, sqrt(2)/2 w (k dt)^2
+    capped at FLEET_PLAN_TUBE_M, w the planner's disturbance bound, widens the discs.
+    """
+
+    name = "separation"
+
+    def __init__(self, planner):
+        self.planner = planner
+        self.separation_m: float | None = None
+        self.neighbours: list[NeighbourPlan] = []
+        self.now = 0.0
+        self.yielding = False
+
+    def radii(self, neighbours: list[NeighbourPlan], times: np.ndarray,
+              covariance: np.ndarray | None) -> np.ndarray:
+        """The disc radii (nJ, N) m of ``neighbours`` at the planner's steps ``times`` (N,)."""
+        assert self.separation_m is not None
+        p = self.planner
+        k_dt = times - self.now
+        own = np.minimum(0.5 * math.sqrt(2.0) * p.setup.disturbance_bound * k_dt ** 2,
+                         FLEET_PLAN_TUBE_M)
+        # the estimation error, own and (as large, the same sensors) the other UAV's
+        ranges = p.rows["ranges"]
+        est = 2.0 * ranges.estimation_bound(covariance, ranges.Tcov_pos)
+        # the yield margin grows from 0 at step 1 to its full width at the last step: a margin
+        # on the next sample itself would refuse states that keep separation_m
+        ramp = (np.arange(len(times)) / max(len(times) - 1, 1)) * FLEET_YIELD_MARGIN_M
+        return np.array([self.separation_m + n.tube(times, self.now) + own + est
+                         + (ramp if n.ahead else 0.0) for n in neighbours])
+
+    def rows(self, step: StepData) -> RowBlock:
+        """Rows A v <= b (m, 2N) keeping p_1..p_N out of every neighbour's disc: hard.
+
+        About the step's reference path (default: the planner's), only the rows of discs the
+        UAV can reach within the horizon.
+        """
+        p = self.planner
+        s, N = p.setup, p.setup.horizon
+        usable = [n for n in self.neighbours if n.usable and (n.ahead or not self.yielding)]
+        if self.separation_m is None or not usable:
+            return RowBlock(np.zeros((0, NU * N)), np.zeros(0))
+        x = step.x
+        ref = p.reference_path(x) if step.ref is None else step.ref
+        times = self.now + s.dt * np.arange(1, N + 1)
+        centres = np.array([n.positions(times) for n in usable])  # (nJ, N, 2)
+        radii = self.radii(usable, times, step.covariance)
+        away = ref[None] - centres
+        norm = np.hypot(away[..., 0], away[..., 1])
+        own = x[POS][None, None] - centres  # a reference point on the centre: aim from p_0
+        own_norm = np.hypot(own[..., 0], own[..., 1])
+        normal = np.where((norm > 1e-6)[..., None], away / np.maximum(norm, 1e-12)[..., None],
+                          np.where((own_norm > 1e-6)[..., None],
+                                   own / np.maximum(own_norm, 1e-12)[..., None], [1.0, 0.0]))
+        D = reach_distances(x[VEL], s.speed_max, s.dt, N)
+        # reachable: the half-plane's edge lies within D_k of p_0
+        gap = np.einsum("jkd,jkd->jk", normal, own) - radii
+        keep = (gap - D[None] < SCREEN_MARGIN_M).ravel()
+        n = normal.reshape(-1, 2)[keep]
+        k = np.tile(np.arange(N), len(usable))[keep]
+        A = -np.einsum("md,mdv->mv", n, p.Se_pos[k])
+        free = np.einsum("md,mdv,v->m", n, p.Te_pos[k], step.e0)
+        bound = np.einsum("md,md->m", n, centres.reshape(-1, 2)[keep]) + radii.ravel()[keep]
+        b = free + n @ p.x_ref[:2] - bound
+        if p.tightens:
+            b = b - p.tightening_rows(-np.einsum("md,mdw->mw", n, p.We_pos[k]))
+        return RowBlock(A, b)
