@@ -185,3 +185,11 @@ def test_a_layout_flown_abreast_puts_n_uavs_150_m_apart_across_the_approach():
     heading = layout.target.position - layout.uav.position
     assert np.allclose(np.diff(starts, axis=0) @ heading, 0.0, atol=0.2 * np.linalg.norm(heading))
     assert fleet.fleet.separation_m == 60.0 and fleet.name.endswith("-fleet3")
+
+
+def test_the_ros_stack_refuses_a_fleet_file_naming_why():
+    done = subprocess.run([sys.executable, "-m", "uav_mpc.cli", "launch",
+                           str(SCENARIOS / "fleet-3.yaml")], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2
+    assert "a fleet flies headless only (uav-mpc simulate" in done.stderr

@@ -67,10 +67,13 @@ def run(args) -> int:
     """Fly the mission of ``args`` through the stack; the launcher's exit status."""
     from uav_mpc.cli import plant_of
     from uav_mpc.scenario import load_scenario, with_planner, write_scenario
+    from uav_mpc_ros.interfaces import fleet_refusal
 
     from .launcher import run_mission
 
     given = load_scenario(args.scenario)
+    if given.is_fleet:
+        raise ValueError(fleet_refusal(args.scenario))
     scenario = with_planner(plant_of(given, args), terminal=args.terminal)
     mode = args.mode or scenario.planner.mode
     suffix = "-realtime" if args.realtime else ""

@@ -382,10 +382,16 @@ def check_scenario(path: str) -> str | None:
     if path == "":
         return None  # the simulator's (mission_scenario)
     try:
-        load_scenario(path)
+        s = load_scenario(path)
     except ScenarioError as exc:
         return str(exc)
-    return None
+    return fleet_refusal(path) if s.is_fleet else None
+
+
+def fleet_refusal(path: str) -> str:
+    """Why the stack does not fly the fleet file at ``path``: it flies one UAV."""
+    return (f"{path}: uavs: a fleet flies headless only (uav-mpc simulate, docs/fleet.md); "
+            "the ROS stack flies one UAV (uav:)")
 
 
 def scenario_param(owner: bool) -> Param:
