@@ -94,6 +94,11 @@ class NeighbourPlan:
                 and self.dt > 0 and self.speed_max >= 0 and self.accel_max >= 0)
 
 
+#: The part of the acceleration and speed limits a UAV inside a disc is asked to open the
+#: distance with (the rest keeps the problem feasible with the other rows).
+REACH_FRACTION = 0.8
+
+
 class SeparationRows:
     """The separation rows of one planner (module docstring): hard, none outside a fleet.
 
@@ -131,6 +136,19 @@ class SeparationRows:
         return np.array([self.separation_m + n.tube(times, self.now) + own + est
                          + (ramp if n.ahead else 0.0) for n in neighbours])
 
+    def _reach_along(self, n: np.ndarray, v0: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """How far (m,) m the UAV can move along each unit n (m, 2) by step k (m,) from v0 (2,).
+
+        Accelerating at REACH_FRACTION of accel_max along n up to REACH_FRACTION of speed_max.
+        """
+        s = self.planner.setup
+        vn = n @ v0
+        j = np.arange(1, int(k.max(initial=0)) + 1)
+        speed = np.minimum(vn[:, None] + REACH_FRACTION * s.accel_max * s.dt * j[None],
+                           REACH_FRACTION * s.speed_max)
+        travelled = np.cumsum(s.dt * speed, axis=1)
+        return travelled[np.arange(len(k)), k - 1] if len(k) else np.zeros(0)
+
     def rows(self, step: StepData) -> RowBlock:
         """Rows A v <= b (m, 2N) keeping p_1..p_N out of every neighbour's disc: hard.
 
@@ -163,6 +181,10 @@ class SeparationRows:
         A = -np.einsum("md,mdv->mv", n, p.Se_pos[k])
         free = np.einsum("md,mdv,v->m", n, p.Te_pos[k], step.e0)
         bound = np.einsum("md,md->m", n, centres.reshape(-1, 2)[keep]) + radii.ravel()[keep]
+        # never more than the UAV can reach along n: a UAV already inside a disc (a conflict the
+        # plans did not foresee) is asked to open the distance as fast as it can, not to be
+        # outside at once, so the rows stay feasible and separation is regained
+        bound = np.minimum(bound, n @ x[POS] + self._reach_along(n, x[VEL], k + 1) - 1.0)
         b = free + n @ p.x_ref[:2] - bound
         if p.tightens:
             b = b - p.tightening_rows(-np.einsum("md,mdw->mw", n, p.We_pos[k]))
