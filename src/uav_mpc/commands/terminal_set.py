@@ -48,6 +48,7 @@ def run(args) -> int:
     for note in ts.notes:
         print(note)
     if ts.certificate is not None:
-        print(ts.certificate.line())
+        scope = "" if ts.Pi is not None else f"the set of {ts.w_scale_max:.4f} W: "
+        print(scope + ts.certificate.line())
     print(f"wrote {out}, {figure}")
     return 0
