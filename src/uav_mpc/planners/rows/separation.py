@@ -14,7 +14,10 @@ its full reach, so the margin grows with its age. The disc of radius
 is kept out by the tangent half-plane at the own reference path (the previous plan shifted):
 n_jk . p_k >= n_jk . c_jk + r_jk, n_jk the unit vector from c_jk to the reference point, a
 convex inner approximation of the outside of the disc, as the along-plan enemy rows are. The
-rows are hard: a plan that keeps them keeps separation_m at every sample.
+rows are hard: a plan that keeps them keeps separation_m at every sample. No row asks more than
+the UAV can reach along its normal (REACH_FRACTION of its limits): a UAV found inside a disc (a
+conflict the plans did not foresee, a planner that restarted) opens the distance as fast as that
+allows, and the rows alone never make its problem infeasible.
 
 Priority rule: the UAVs are ranked by their order in the scenario's ``uavs``. Every UAV keeps
 its rows from every other one; a UAV widens the discs of the UAVs ranked before it by up to
