@@ -70,13 +70,26 @@ def test_a_node_package_depends_on_the_contract_and_the_core_not_on_another_node
     assert not ours & ({*NODE_PACKAGES, "uav_mpc_bringup"} - {package})
 
 
+def test_the_core_names_no_module_of_a_ros_package_even_in_a_string():
+    ros = ("uav_mpc_ros", "uav_mpc_bringup", *NODE_PACKAGES)
+    named = {(p.name, node.value) for p in CORE.rglob("*.py")
+             for node in ast.walk(ast.parse(p.read_text()))
+             if isinstance(node, ast.Constant) and isinstance(node.value, str)
+             and re.match(rf"^({'|'.join(ros)})\.\w", node.value)}
+    assert not named  # a module run by name (python -m ...) belongs to the ROS side
+
+
 def test_the_contract_depends_on_the_core_only():
     ours = top_level(REPO / "uav_mpc_ros", "uav_mpc_ros")
     assert not ours & {*NODE_PACKAGES, "uav_mpc_bringup"}
 
 
-@pytest.mark.parametrize("root, package", [(REPO / "src", "uav_mpc"),
-                                           (REPO / "uav_mpc_bringup", "uav_mpc_bringup")])
+#: Every package of the repository: (where its source is, its import name).
+PACKAGES = [(REPO / "src", "uav_mpc"), (REPO / "uav_mpc_ros", "uav_mpc_ros"),
+            *((REPO / p, p) for p in NODE_PACKAGES), (REPO / "uav_mpc_bringup", "uav_mpc_bringup")]
+
+
+@pytest.mark.parametrize("root, package", PACKAGES, ids=[p for _, p in PACKAGES])
 def test_no_two_modules_import_each_other_directly_or_through_others(root, package):
     edges = graph(root, package)
     done: set[str] = set()

@@ -113,3 +113,14 @@ def test_figures_writes_one_png_per_thesis_figure_named_by_number(tmp_path):
     r = run("figures", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     assert {p.name for p in tmp_path.iterdir()} == EXPECTED_FIGURES
+
+
+def test_a_horizon_beyond_the_planners_limit_is_refused_when_the_file_is_read(tmp_path):
+    bad = tmp_path / "long.yaml"
+    bad.write_text(
+        (SCENARIOS / "thesis-5.1.yaml").read_text().replace("horizon: 10", "horizon: 500")
+    )
+    r = run("simulate", bad, "--out", tmp_path / "o")
+    assert r.returncode == 2
+    assert f"{bad}: planner.horizon: expected an integer in [1, " in r.stderr
+    assert not (tmp_path / "o").exists()

@@ -8,9 +8,9 @@ import yaml
 
 from uav_mpc.assumptions import MAX_HORIZON
 from uav_mpc.planners import PLANNERS, PlannerSetup
-from uav_mpc.planners.setup import FIELD_RULES
-from uav_mpc.rules import MODES
-from uav_mpc.scenario import ScenarioError, parse_scenario
+from uav_mpc.planners.setup import FIELD_RULES, FROM_FILE
+from uav_mpc.rules import MODES, PLANNER_KEYS
+from uav_mpc.scenario import PlannerConfig, ScenarioError, parse_scenario
 from uav_mpc.scenarios import scenario_file
 
 BAD = [
@@ -53,3 +53,19 @@ def test_the_scenario_file_and_the_planner_setup_share_the_deflection_range():
 def test_the_planner_registry_implements_exactly_the_modes():
     assert tuple(PLANNERS) == MODES
     assert all(PLANNERS[m].name == m for m in MODES)
+
+
+def test_the_scenario_keys_and_the_planner_setup_share_one_table_of_rules_and_defaults():
+    for name in FROM_FILE:
+        key = PLANNER_KEYS[name]
+        assert FIELD_RULES[name] is key.rule
+        if not key.required:
+            assert PlannerSetup.__dataclass_fields__[name].default == key.default
+            assert PlannerConfig.__dataclass_fields__[name].default == key.default
+
+
+def test_a_planner_key_out_of_the_planners_range_is_refused_when_the_file_is_read():
+    raw = yaml.safe_load(scenario_file("thesis-7.1").read_text())
+    raw["planner"]["horizon"] = MAX_HORIZON + 1
+    with pytest.raises(ScenarioError, match=r"f\.yaml: planner\.horizon: expected an integer in"):
+        parse_scenario(raw, "f.yaml")

@@ -1,8 +1,9 @@
 """uav_mpc_bringup: launcher, recorder, recording reader, mission launch file and its config.
 
 ``pip install ./uav_mpc_bringup`` (or colcon) installs the ament layout ``ros2 launch`` uses
-(share/uav_mpc_bringup/{package.xml, launch, config, views}) and registers ``uav-mpc launch``
-and ``uav-mpc replay`` with the core's command line (entry point group ``uav_mpc.commands``).
+(share/uav_mpc_bringup/{package.xml, launch, config, views}) and registers ``uav-mpc launch``,
+``uav-mpc replay`` and ``uav-mpc soak`` with the core's command line (entry point group
+``uav_mpc.commands``).
 """
 
 from glob import glob
@@ -25,5 +26,6 @@ setup(
         (f"share/{PKG}/views", glob("views/*")),  # RViz2 config and Foxglove layout
     ],
     entry_points={"uav_mpc.commands": [f"launch = {PKG}.command:register",
-                                       f"replay = {PKG}.command:register_replay"]},
+                                       f"replay = {PKG}.command:register_replay",
+                                       f"soak = {PKG}.soak_command:register"]},
 )

@@ -7,7 +7,7 @@ a message field, a scenario key's rule) changes the page.
 - ``run``: runs a shell command from the project root (``.venv/bin`` first on PATH) and shows
   it with its real output; a non-zero exit fails the build. The tutorials use it.
 - ``ros-topics``: the stack's topics from the contract (``uav_mpc_ros.interfaces.TOPICS``,
-  ``qos_of``) with their publishers (``uav_mpc_ros.guarded.PUBLISHERS``).
+  ``qos_of``) with their publishers (``uav_mpc_ros.interfaces.PUBLISHERS``).
 - ``ros-parameters``: every node's parameters as the running nodes declare them (the four nodes
   are started, asked through rclpy's parameter services, and stopped).
 - ``ros-messages``: the fields and comments of ``msgs/msg/*.msg`` and ``msgs/action/*.action``.
@@ -154,11 +154,10 @@ class RosTopicsDirective(Generated):
     """The stack's topics: name, type, QoS, publishing nodes."""
 
     def rst(self) -> list[str]:
-        from uav_mpc_ros import guarded
         from uav_mpc_ros import interfaces as ifc
 
         rows = [[f"``{topic}``", f"``{typename}``", _qos_text(ifc.qos_of(topic)),
-                 ", ".join(f"/{n}" for n in guarded.PUBLISHERS.get(topic, ())) or "(see below)"]
+                 ", ".join(f"/{n}" for n in ifc.PUBLISHERS.get(topic, ())) or "(see below)"]
                 for topic, typename in ifc.TOPICS.items()]
         return list_table(["topic", "type", "QoS", "published by"], rows)
 

@@ -22,7 +22,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_mpc.enemies import DefenceSystem, Platform
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros.guarded import Guard, guard_params
+from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 
 #: Marker colours (r, g, b, a): a platform pursuing the UAV, and one not (yet) active.

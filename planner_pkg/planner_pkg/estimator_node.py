@@ -50,7 +50,7 @@ from uav_mpc.gate import bounded_put
 from uav_mpc.initial import initial_state
 from uav_mpc.model import NU
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros.guarded import Guard, guard_params
+from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 
 PENDING = "beyond the waiting limit"  # drop reason of the estimator's own

@@ -80,7 +80,7 @@ from uav_mpc.plant import mission_plant
 from uav_mpc.scenario import PLANT_MODELS, load_scenario, with_plant
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario, spinning
-from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
+from uav_mpc_ros.guard import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
 
 ZERO_ACCEL = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
 EXIT_GRACE_S = 2.0  # exit_at_end: time for the other nodes and a recorder to take the last step

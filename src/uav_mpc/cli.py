@@ -27,14 +27,14 @@ COMMANDS = (
     "uav_mpc.commands.stress",
     "uav_mpc.commands.bench",
     "uav_mpc.commands.figures",
-    "uav_mpc.commands.soak",
+    "soak",
     "uav_mpc.commands.terminal_set",
     "uav_mpc.commands.envelope",
 )
 #: Entry point group of sub-commands registered by other packages.
 PLUGIN_GROUP = "uav_mpc.commands"
 #: Plugin sub-commands ``uav-mpc`` always lists -> the package that provides them.
-PLUGINS = {name: "uav_mpc_bringup (the ROS 2 side)" for name in ("launch", "replay")}
+PLUGINS = {name: "uav_mpc_bringup (the ROS 2 side)" for name in ("launch", "replay", "soak")}
 
 
 def positive_int(text: str) -> int:

@@ -38,8 +38,9 @@ from .planners.rows.pace import PaceRows
 from .planners.rows.separation import NeighbourPlan, SeparationRows
 from .plant import make_plant
 from .scenario import FleetConfig, Scenario
-from .simulation import NO_SAFE_PATH, enemy_rows, observe, state_fields, step_row, unsafe_step
+from .simulation import enemy_rows, observe, state_fields, step_row
 from .threads import blas_threads
+from .verdict import end_reason, unsafe_step
 
 
 @dataclass
@@ -173,7 +174,7 @@ def _check_end(m: FleetMember, k: int, t: float, log: MissionLog, mode: str) -> 
     end = m.clock.end(k, m.plant.position)
     if not end:
         return
-    end = NO_SAFE_PATH if end != REACHED_TARGET and m.unsafe else end
+    end = end_reason(end, m.unsafe)
     log.reached_target, log.end_reason = end == REACHED_TARGET, end
     state = state_fields(t, m.plant, m.estimator)
     log.trajectory.append(TrajectoryRow(**state, mode=mode).as_dict())

@@ -17,20 +17,15 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from .assumptions import DEFAULT_PURSUIT_GAIN, ESTIMATION_KAPPA, FLEET_ARRIVAL_WINDOW_S
+from .assumptions import DEFAULT_PURSUIT_GAIN, FLEET_ARRIVAL_WINDOW_S
 from .rules import (
-    CONSTRAINT_CONSTRUCTIONS,
-    DEFLECTION,
-    DEFLECTION_TRIGGER_DEG,
     FLEET_ARRIVALS,
     FLEET_ID,
-    INFEASIBLE_POLICIES,
-    MODES,
+    MODES,  # noqa: F401  (re-exported: the modes a scenario names)
     NONNEGATIVE,
+    PLANNER_KEYS,
     POSITIVE,
-    ROUTES,
-    TERMINALS,
-    TRIGGER,
+    Key,
 )
 
 
@@ -49,24 +44,34 @@ class ScenarioError(ValueError):
                          + "\n".join(f"  {source}: {p}" for p in problems))
 
 
+def _default(name: str) -> Any:
+    return PLANNER_KEYS[name].default
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Planner settings. ``q``, ``r`` are the weights on position error and input increments."""
+    """Planner settings, the ``planner:`` keys of :data:`~uav_mpc.rules.PLANNER_KEYS`.
+
+    ``q``, ``r`` are the weights on position error and input increments; ``dt`` s;
+    ``deflection_deg`` degrees; ``disturbance_bound`` m/s^2 per axis (None:
+    noise.process_bound); ``time_budget`` s per step (None: assumptions.TIME_BUDGET_FRACTION
+    dt); ``estimation_kappa`` standard deviations of estimation-error tightening.
+    """
 
     mode: str
     horizon: int
     dt: float
     q: float
     r: float
-    deflection_deg: float
-    deflection_trigger_deg: float
-    disturbance_bound: float | None = None  # m/s^2 per axis; None: noise.process_bound
-    time_budget: float | None = None  # s per step; None: assumptions.TIME_BUDGET_FRACTION dt
-    estimation_kappa: float = ESTIMATION_KAPPA  # estimation-error tightening, standard deviations
-    constraints: str = "along_plan"  # CONSTRAINT_CONSTRUCTIONS
-    on_infeasible: str = "keep_out"  # INFEASIBLE_POLICIES
-    route: str = "graph"  # ROUTES
-    terminal: str = "none"  # TERMINALS
+    deflection_deg: float = _default("deflection_deg")
+    deflection_trigger_deg: float = _default("deflection_trigger_deg")
+    disturbance_bound: float | None = _default("disturbance_bound")
+    time_budget: float | None = _default("time_budget")
+    estimation_kappa: float = _default("estimation_kappa")
+    constraints: str = _default("constraints")
+    on_infeasible: str = _default("on_infeasible")
+    route: str = _default("route")
+    terminal: str = _default("terminal")
 
 
 @dataclass(frozen=True)
@@ -275,6 +280,16 @@ class _Checker:
             return minimum
         return v
 
+    def key(self, data: dict, name: str, path: str, key: Key) -> Any:
+        """The value of ``name``, read by its ``key`` of :data:`~uav_mpc.rules.PLANNER_KEYS`."""
+        if name not in data:
+            return key.neutral if key.required else key.default
+        v = data[name]
+        if key.rule.reason(v) is not None:
+            self.fail(path, key.rule.expected, v)
+            return key.neutral
+        return key.kind(v)
+
     def string(self, data: dict, key: str, path: str,
                choices: tuple[str, ...] | None = None) -> str:
         if key not in data:
@@ -323,34 +338,10 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     top = c.mapping(data, "", {"name", "planner", "target", "defence_layers", "enemies",
                                "noise", "max_time"},
                     {"source", "seed", "plant", "wind", "uav", "uavs", "fleet"})
-    p = c.section(top, "planner", {"mode", "horizon", "dt", "q", "r"},
-                  {"deflection_deg", "deflection_trigger_deg", "disturbance_bound", "time_budget",
-                   "estimation_kappa", "constraints", "on_infeasible", "route",
-                   "terminal"})
-    planner = PlannerConfig(
-        mode=c.string(p, "mode", "planner.mode", MODES) or "nominal",
-        horizon=c.integer(p, "horizon", "planner.horizon", 1),
-        dt=c.number(p, "dt", "planner.dt", **_POSITIVE),
-        q=c.number(p, "q", "planner.q", **_POSITIVE),
-        r=c.number(p, "r", "planner.r", **_POSITIVE),
-        deflection_deg=c.number(p, "deflection_deg", "planner.deflection_deg",
-                                DEFLECTION.holds, DEFLECTION.expected, 0.0),
-        deflection_trigger_deg=c.number(p, "deflection_trigger_deg",
-                                        "planner.deflection_trigger_deg",
-                                        TRIGGER.holds, TRIGGER.expected, DEFLECTION_TRIGGER_DEG),
-        disturbance_bound=(c.number(p, "disturbance_bound", "planner.disturbance_bound", **_NONNEG)
-                           if "disturbance_bound" in p else None),
-        time_budget=(c.number(p, "time_budget", "planner.time_budget", **_POSITIVE)
-                     if "time_budget" in p else None),
-        estimation_kappa=c.number(p, "estimation_kappa", "planner.estimation_kappa", **_NONNEG,
-                                  default=ESTIMATION_KAPPA),
-        constraints=(c.string(p, "constraints", "planner.constraints", CONSTRAINT_CONSTRUCTIONS)
-                     or "along_plan"),
-        on_infeasible=(c.string(p, "on_infeasible", "planner.on_infeasible", INFEASIBLE_POLICIES)
-                       or "keep_out"),
-        route=c.string(p, "route", "planner.route", ROUTES) or "graph",
-        terminal=c.string(p, "terminal", "planner.terminal", TERMINALS) or "none",
-    )
+    p = c.section(top, "planner", {k for k, key in PLANNER_KEYS.items() if key.required},
+                  {k for k, key in PLANNER_KEYS.items() if not key.required})
+    planner = PlannerConfig(**{k: c.key(p, k, f"planner.{k}", key)
+                               for k, key in PLANNER_KEYS.items()})
     uavs = _parse_uavs(c, top)
     fleet = None
     if "uavs" in top:  # a missing fleet: section was reported with the uavs
@@ -560,18 +551,8 @@ def with_planner(s: Scenario, **changes) -> Scenario:
 
 def scenario_dict(s: Scenario) -> dict:
     """The YAML document of a scenario: ``parse_scenario(scenario_dict(s))`` rebuilds ``s``."""
-    p = s.planner
-    planner = dict(mode=p.mode, horizon=p.horizon, dt=p.dt, q=p.q, r=p.r,
-                   deflection_deg=p.deflection_deg,
-                   deflection_trigger_deg=p.deflection_trigger_deg)
-    if p.disturbance_bound is not None:
-        planner["disturbance_bound"] = p.disturbance_bound
-    if p.time_budget is not None:
-        planner["time_budget"] = p.time_budget
-    planner.update(estimation_kappa=p.estimation_kappa, constraints=p.constraints,
-                   on_infeasible=p.on_infeasible, route=p.route)
-    if p.terminal != "none":
-        planner["terminal"] = p.terminal
+    planner = {k: v for k, key in PLANNER_KEYS.items() if (v := getattr(s.planner, k)) is not None
+               and (key.always_written or v != key.default)}  # None: unset
     extra: dict[str, dict[str, Any]] = {}
     if s.plant != PlantConfig():
         extra["plant"] = dict(model=s.plant.model, aircraft=s.plant.aircraft)

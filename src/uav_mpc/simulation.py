@@ -9,11 +9,9 @@ Each sample step k (t = k dt):
      turbulence are its disturbance); the platforms move; the estimator predicts with the
      applied increment and fuses a noisy position fix.
 
-The run ends at the target or when t reaches ``max_time``; ``end_reason`` is then
-``no_safe_path`` if some step's hard problem had no solution (the planner flew the least-exposed
-plan instead of pushing through), the safety filter flew its escape (planners/safety.py), or
-its route found no way to the target and fled from the
-platforms (planners/route.py), else ``max_time``.
+The run ends at the target or when t reaches ``max_time``; :func:`.verdict.end_reason` then
+reports ``no_safe_path`` instead of ``max_time`` if some step had no safe plan
+(:func:`.verdict.unsafe_step`: relaxed, the safety filter's escape, or a route that fled).
 """
 
 from __future__ import annotations
@@ -30,12 +28,10 @@ from .mission import MissionLog, TrajectoryRow
 from .model import NU
 from .noise import NoiseSource
 from .planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
-from .planners.route import FLEE
 from .plant import Plant, mission_plant
 from .scenario import Scenario
 from .threads import blas_threads
-
-NO_SAFE_PATH = "no_safe_path"
+from .verdict import NO_SAFE_PATH, end_reason, unsafe_step  # noqa: F401  (NO_SAFE_PATH: re-exported)
 
 
 def observe(defences: DefenceSystem) -> list[EnemyObservation]:
@@ -127,7 +123,7 @@ def simulate(scenario: Scenario, mode: str | None = None, horizon: int | None = 
             log.enemies.extend(enemy_rows(t, defences))
             end = clock.end(k, p)
             if end:
-                end = NO_SAFE_PATH if end != REACHED_TARGET and unsafe else end
+                end = end_reason(end, unsafe)
                 log.reached_target, log.end_reason = end == REACHED_TARGET, end
                 log.trajectory.append(TrajectoryRow(
                     **state_fields(t, plant, estimator), mode=mode).as_dict())
@@ -157,11 +153,6 @@ def _terminal(plan) -> dict:
     if centre is None:
         return {}
     return dict(terminal=plan.terminal, terminal_x=float(centre[0]), terminal_y=float(centre[1]))
-
-
-def unsafe_step(plan: Plan) -> bool:
-    """Whether a step's plan did not keep out by plan: relaxed, the escape, or a flight."""
-    return plan.status in ("relaxed", "escape") or plan.route == FLEE
 
 
 def step_row(t: float, plant: Plant, estimator: StateEstimator, mode: str, plan: Plan,

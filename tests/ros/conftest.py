@@ -22,14 +22,14 @@ import pytest
 import yaml
 
 from uav_mpc.scenarios import scenario_dir
-from uav_mpc.soak import processes_with
+from uav_mpc_bringup.soak import processes_with
+from uav_mpc_ros.stack import LAUNCHER_PID_ENV
 
 from .domains import held_domain
 
 SCENARIOS = scenario_dir()
 DATA = Path(__file__).resolve().parent / "data"
 UAV_MPC = Path(sys.prefix) / "bin" / "uav-mpc"
-LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
 
 
 #: A ROS test that fails is run once more before it counts as failed: these tests fly real

@@ -29,7 +29,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from uav_mpc.soak import processes_with
+from uav_mpc_bringup.soak import processes_with
 
 #: Fast DDS's ports for domain d are 7400 + 250 d + offset (offset < 250, RTPS well-known ports:
 #: PB 7400, DG 250); the highest domain whose ports fit below 65536 is 232. Domain 0 is the

@@ -17,7 +17,10 @@ from uav_mpc_msgs.msg import EnemyArray, EnemyState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from enemy_pkg.enemy_node import ACTIVE_RGBA, IDLE_RGBA, _markers, _picture, _update
-from planner_pkg.planner_node import _marker_array, _path, _path_markers, _points
+from planner_pkg.messages import marker_array as _marker_array
+from planner_pkg.messages import path as _path
+from planner_pkg.messages import path_markers as _path_markers
+from planner_pkg.messages import points as _points
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc

@@ -18,8 +18,9 @@ Ends: when the mission ends the simulator exits (exit_at_end, default true) and 
 everything down. A node that cannot start (a bad parameter, a conflicting scenario: exit code 2,
 the reason printed above) shuts the whole launch down with a non-zero status, without
 respawning it; so does a simulator or enemy node that dies. A dead estimator or planner is
-started again (at most 3 times, as in uav_mpc_bringup.launcher); the simulator flies on its
-safe command meanwhile.
+started again (at most MAX_RESTARTS times: the node graph and its restart policy are
+uav_mpc_ros.stack's, as for uav_mpc_bringup.launcher); the simulator flies on its safe command
+meanwhile.
 """
 
 from launch import LaunchDescription
@@ -37,9 +38,9 @@ from launch_ros.substitutions import FindPackageShare
 
 from uav_mpc.scenarios import scenario_file
 from uav_mpc_ros.interfaces import CLOCK_REMAP
+from uav_mpc_ros.stack import ESSENTIAL, MAX_RESTARTS, NODES, RESTART_DELAY_S
 
 STARTUP_FAILURE = 2  # uav_mpc_ros.interfaces.run_node's exit status for a node that cannot start
-ESSENTIAL = ("sim", "enemy")  # their state cannot be rebuilt from the topics
 
 
 def on_exit(name: str):
@@ -70,19 +71,20 @@ def generate_launch_description():
     lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
     config = PathJoinSubstitution([FindPackageShare("uav_mpc_bringup"), "config", "mission.yaml"])
     on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone
-    restart = {"respawn": True, "respawn_max_retries": 3, "respawn_delay": 1.0}
-    remap = {"remappings": [CLOCK_REMAP]}
+    restart = {"respawn": True, "respawn_max_retries": MAX_RESTARTS,
+               "respawn_delay": RESTART_DELAY_S}
+    params = {
+        "sim": {"scenario": scenario, "realtime": realtime, "exit_at_end": exit_at_end,
+                "plant": plant, "aircraft": aircraft},
+        "enemy": on_clock,
+        "estimator": on_clock,
+        "planner": {**on_clock, "mode": mode},
+    }
     nodes = {
-        "sim": Node(package="sim_pkg", executable="sim_node", name="sim",
-                    parameters=[config, {"scenario": scenario, "realtime": realtime,
-                                         "exit_at_end": exit_at_end, "plant": plant,
-                                         "aircraft": aircraft}], **remap),
-        "enemy": Node(package="enemy_pkg", executable="enemy_node", name="enemy",
-                      parameters=[config, on_clock], **remap),
-        "estimator": Node(package="planner_pkg", executable="estimator_node", name="estimator",
-                          parameters=[config, on_clock], **restart, **remap),
-        "planner": Node(package="planner_pkg", executable="planner_node", name="planner",
-                        parameters=[config, {**on_clock, "mode": mode}], **restart, **remap),
+        n.name: Node(package=n.package, executable=n.executable, name=n.name,
+                     parameters=[config, params[n.name]], remappings=[CLOCK_REMAP],
+                     **(restart if n.restartable else {}))
+        for n in NODES
     }
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value=str(scenario_file()),

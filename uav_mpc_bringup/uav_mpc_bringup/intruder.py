@@ -38,8 +38,7 @@ import time
 import numpy as np
 
 from uav_mpc_ros import interfaces as ifc
-
-ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
+from uav_mpc_ros.stack import ATTACKS
 
 
 def _messages(

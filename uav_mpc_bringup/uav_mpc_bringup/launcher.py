@@ -16,7 +16,8 @@ different namespaces fly side by side in one ROS domain, each recording only its
 
 Faults: an estimator or planner that dies mid-mission is started again (a fresh process of the
 same executable with the same arguments, as ``ros2 run`` would; log ``<name>.<n>.log``), at
-most MAX_RESTARTS times each: both rebuild their state from the latched topics (planner_pkg),
+most MAX_RESTARTS times each (uav_mpc_ros.stack, the node graph and its restart policy):
+both rebuild their state from the latched topics (planner_pkg),
 and the simulator flies the steps without a command on its safe command meanwhile
 (sim_pkg.sim_node).
 A parameter set at run time (``ros2 param set``) is not carried over to the new process. The
@@ -52,24 +53,16 @@ from uav_mpc.scenario import Scenario
 from uav_mpc.simulation import plant_name, true_enemy_rows
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import spinning
+from uav_mpc_ros.stack import LAUNCHER_PID_ENV, MAX_RESTARTS, NODES, RESTARTABLE
 
 from . import security
 
-#: (package, executable, node name) of the stack, in start order.
-NODES = (
-    ("sim_pkg", "sim_node", "sim"),
-    ("enemy_pkg", "enemy_node", "enemy"),
-    ("planner_pkg", "estimator_node", "estimator"),
-    ("planner_pkg", "planner_node", "planner"),
-)
 STARTUP_TIMEOUT_S = 120.0  # nodes up and heard by the recorder
 FINAL_GRACE_S = 5.0  # after the end status: wait this long at most for the last step's messages
 STOP_GRACE_S = (5.0, 3.0)  # after SIGINT, then after SIGTERM, before the next signal
 PROGRESS_PERIOD_S = 5.0
 WATCH_PERIOD_S = 0.05
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
-RESTARTABLE = ("estimator", "planner")  # module docstring
-MAX_RESTARTS = 3
 #: Participant id of the first restarted node, counting down: the top of the range 0-31 that
 #: rmw_fastrtps announces to on localhost, clear of the ids taken in start order from 0.
 #: RESTART_PROFILE: that id, and UDP on 127.0.0.1 only (no shared memory, no multicast).
@@ -122,7 +115,7 @@ def ros_environment(log_dir: Path) -> dict[str, str]:
     env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "PYTHONUNBUFFERED": "1",
            "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
            "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(log_dir / "ros"),
-           ifc.LAUNCHER_PID_ENV: str(os.getpid())}
+           LAUNCHER_PID_ENV: str(os.getpid())}
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(
         prefixes if sys.prefix in prefixes else [sys.prefix, *prefixes]
@@ -439,9 +432,10 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
             "estimator": sim_time,
             "planner": {**sim_time, "mode": mode},
         }
-        for package, exe, name in NODES:
-            nodes.append(start_node(package, exe, name, params[name], log_dir, env, namespace))
-            print(f"  {ifc.resolve(name, namespace):<14} pid {nodes[-1].popen.pid:<7} "
+        for spec in NODES:
+            nodes.append(start_node(spec.package, spec.executable, spec.name, params[spec.name],
+                                    log_dir, env, namespace))
+            print(f"  {ifc.resolve(spec.name, namespace):<14} pid {nodes[-1].popen.pid:<7} "
                   f"log {nodes[-1].log}", flush=True)
         return _watch(nodes, recorder, start, watch, interrupted)
     finally:

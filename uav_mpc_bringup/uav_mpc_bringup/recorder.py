@@ -10,7 +10,7 @@ with its publishers. Channels carry the names the graph uses (``/uav1/uav/odom``
 pushed into ``/uav1``). A recorder node in a namespace records that stack alone: the topics
 inside its namespace and /diagnostics (its own nodes' messages only, as below), not the
 domain-wide /rosout and /parameter_events (the nodes' logs are in the launcher's logs/). On a
-stack topic only the messages of the node that publishes it (uav_mpc_ros.guarded.PUBLISHERS)
+stack topic only the messages of the node that publishes it (uav_mpc_ros.interfaces.PUBLISHERS)
 are recorded: an intruder's are counted (:meth:`Recorder.foreign`), not written, so that the
 mission read back is the one the stack flew. The stack's topics are read with the nodes' deep
 history (uav_mpc_ros.guarded.GUARDED_DEPTH): DDS keeps the last ``depth`` samples of a topic
@@ -46,7 +46,6 @@ from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guarded import (
     ANY,
     GUARDED_DEPTH,
-    PUBLISHERS,
     UNIDENTIFIED_WAIT_S,
     GuardedSubscription,
     Limits,
@@ -232,7 +231,7 @@ class Recorder:
         )
         name = ifc.stack_name(topic, self.namespace)
         listener = self.listeners.get(name)
-        stack = name in PUBLISHERS  # a stack topic
+        stack = name in ifc.PUBLISHERS  # a stack topic
 
         def write(data: bytes, info) -> None:
             # publish_time: when the publisher sent it (DDS source timestamp, this machine's
@@ -251,7 +250,7 @@ class Recorder:
             self.stack.add(topic)
         # a waitable, not a subscription with a callback(msg, info) (uav_mpc_ros.spinning)
         self.subscriptions[topic] = GuardedSubscription(
-            self.node, cls, topic, qos, write, PUBLISHERS.get(name, (ANY,)), RECORDER_LIMITS,
+            self.node, cls, topic, qos, write, ifc.PUBLISHERS.get(name, (ANY,)), RECORDER_LIMITS,
             raw=True)
 
     def call_listener(self, listener: Callable[[bytes], None], topic: str, data: bytes) -> None:

@@ -13,9 +13,10 @@ import numpy as np
 from mcap.records import Channel, Message, Metadata, Schema
 from rclpy.serialization import deserialize_message
 
+from uav_mpc import verdict
 from uav_mpc.mission import MissionLog, TrajectoryRow
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros.guarded import REJECTED_DIAGNOSTICS
+from uav_mpc_ros.guard import REJECTED_DIAGNOSTICS
 
 from .bag import records
 from .recorder import GAPS_METADATA, message_class
@@ -87,8 +88,10 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     One trajectory row per step the simulator announced on /mission/status: the true state at
     t_k, the command applied from t_k with its disturbance, the estimate at t_k, and the planner's
     status for t_k (``held`` if the simulator flew the step on its safe command). The last row is
-    the state where the mission ended (status ``done``, no command). ``end_reason`` overrides
-    the simulator's (the launcher passes why it stopped a mission early).
+    the state where the mission ended (status ``done``, no command). The end reason is the
+    simulator's, reported by :func:`uav_mpc.verdict.end_reason` as ``uav-mpc simulate`` does
+    (``no_safe_path`` for a mission out of time after a step without a safe plan);
+    ``end_reason`` overrides it (the launcher passes why it stopped a mission early).
     """
     meta, messages = read(path, publish_time=True)
     missing = [k for k in ("scenario", "mode", "seed", "dt") if k not in meta]
@@ -126,6 +129,7 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
         else:
             command.update(status=HELD_STATUS)
         log.trajectory.append(TrajectoryRow(**state, **command, mode=mode).as_dict())
+    log.end_reason = verdict.end_reason(log.end_reason, _unsafe(messages, log.trajectory))
     if end_reason:
         log.end_reason = end_reason
     log.stack = stack_timing(messages, float(meta["dt"]), meta.get("realtime") == "true")
@@ -133,6 +137,15 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     log.time_s = log.trajectory[-1]["t"] if log.trajectory else 0.0
     log.rejected_commands = rejected_commands(messages)
     return log
+
+
+def _unsafe(messages, trajectory: list[dict]) -> bool:
+    """Whether some step had no safe plan: a planner said so in its diagnostics (its running
+    verdict, uav_mpc.verdict), or a recorded planner status is one of no safe plan."""
+    said = any(kv.key == verdict.DIAGNOSTIC_KEY and kv.value == "true"
+               for arr in decode(messages, ifc.DIAGNOSTICS) for st in arr.status
+               if st.name == "planner" for kv in st.values)
+    return said or any(r["status"] in verdict.UNSAFE_STATUSES for r in trajectory)
 
 
 def rejected_commands(messages) -> dict[str, int]:

@@ -5,7 +5,7 @@ holds ``source_timestamp``, ``received_timestamp`` and the two sequence numbers,
 ``publisher_gid`` that rcl's ``rmw_message_info_t`` carries. :class:`GuardedSubscription` is an
 rclpy Waitable (the executor's extension point, as for actions and QoS events) around an
 ordinary rcl subscription: when the executor finds it ready, it takes every queued sample with
-``rcl_take_serialized_message`` (through ctypes, from the librcl this rclpy runs on), which
+``rcl_take_serialized_message`` (through ctypes, :mod:`.rcl_take`, with the ABI it assumes), which
 fills the publisher GID, and decides from the bytes and the GID alone, before deserialising:
 
 - a sample from a publisher other than the trusted one of the expected node
@@ -20,15 +20,15 @@ fills the publisher GID, and decides from the bytes and the GID alone, before de
   dict that adds ``publisher_gid`` (bytes) to rclpy's keys; bytes that do not deserialise as
   the topic's type (a publisher of another layout under the same type name) are dropped.
 
-Every drop is counted by reason in ``rejections``; :class:`DropReport` turns the counts of a
-node's guarded subscriptions into a diagnostics WARN naming the topic and the limit, at most
-once per ``REPORT_PERIOD_S``. The GID is what DDS says: a participant that forges its GUID or
-its node name is not detected here (docs, threat model); SROS2 authenticates both.
+Every drop is counted by reason in ``rejections``; :class:`.guard.DropReport` turns the counts
+of a node's guarded subscriptions into a diagnostics WARN naming the topic and the limit, at
+most once per ``REPORT_PERIOD_S`` (:mod:`.guard`, with the node's guard parameters). The GID is
+what DDS says: a participant that forges its GUID or its node name is not detected here (docs,
+threat model); SROS2 authenticates both.
 """
 
 from __future__ import annotations
 
-import copy
 import ctypes
 import time
 from dataclasses import dataclass, field
@@ -43,7 +43,6 @@ from uav_mpc.assumptions import (
     MAX_INPUT_BURST,
     MAX_INPUT_RATE_HZ,
     MAX_MESSAGE_BYTES,
-    MAX_PENDING_STAMPS,
 )
 from uav_mpc.gate import (
     ANY,
@@ -58,24 +57,15 @@ from uav_mpc.gate import (
 )
 
 from . import interfaces as ifc
+from .rcl_take import (
+    RCL_RET_OK,
+    RMW_GID_STORAGE_SIZE,
+    MessageInfo,
+    SerializedMessage,
+    info_dict,
+    libraries,
+)
 
-#: Who publishes each stack topic (node names, relative to the stack's namespace).
-PUBLISHERS: dict[str, tuple[str, ...]] = {
-    ifc.CLOCK: ("sim",),
-    ifc.ODOM: ("sim",),
-    ifc.POSITION: ("sim",),
-    ifc.APPLIED: ("sim",),
-    ifc.DISTURBANCE: ("sim",),
-    ifc.MISSION: ("sim",),
-    ifc.ENEMIES: ("enemy",),
-    ifc.ENEMY_MARKERS: ("enemy",),
-    ifc.ESTIMATE: ("estimator",),
-    ifc.COMMAND: ("planner",),
-    ifc.PLANNER_STATUS: ("planner",),
-    ifc.PATH: ("planner",),
-    ifc.PLANNER_MARKERS: ("planner",),
-    ifc.DIAGNOSTICS: ("sim", "enemy", "estimator", "planner"),
-}
 #: Reader history of a guarded input (samples). DDS keeps the last ``depth`` samples of a topic
 #: whoever wrote them, so a flood pushes the trusted writer's sample out of a shallow history
 #: before the node takes it: with a depth of 1000 or less, a flood of 3-4 kHz on a loaded
@@ -94,75 +84,6 @@ UNIDENTIFIED_WAIT_S = 5.0
 #: node receives the latched history (depth 100 per topic) before discovery names its writers,
 #: and with 16 it lost most of it (the restarted estimator never caught up, on a loaded machine).
 UNIDENTIFIED_MAX = 4 * ifc.STACK_QOS.depth
-REPORT_PERIOD_S = 1.0
-#: Name of the simulator's diagnostics status that counts the commands it refused.
-REJECTED_DIAGNOSTICS = "sim: rejected commands"
-RCL_RET_OK = 0
-RMW_GID_STORAGE_SIZE = 16  # rmw/types.h (Jazzy)
-
-
-class _Gid(ctypes.Structure):
-    _fields_ = [
-        ("implementation_identifier", ctypes.c_char_p),
-        ("data", ctypes.c_uint8 * RMW_GID_STORAGE_SIZE),
-    ]
-
-
-class _MessageInfo(ctypes.Structure):  # rmw_message_info_t
-    _fields_ = [
-        ("source_timestamp", ctypes.c_int64),
-        ("received_timestamp", ctypes.c_int64),
-        ("publication_sequence_number", ctypes.c_uint64),
-        ("reception_sequence_number", ctypes.c_uint64),
-        ("publisher_gid", _Gid),
-        ("from_intra_process", ctypes.c_bool),
-    ]
-
-
-class _Allocator(ctypes.Structure):  # rcutils_allocator_t
-    _fields_ = [
-        ("allocate", ctypes.c_void_p),
-        ("deallocate", ctypes.c_void_p),
-        ("reallocate", ctypes.c_void_p),
-        ("zero_allocate", ctypes.c_void_p),
-        ("state", ctypes.c_void_p),
-    ]
-
-
-class _Bytes(ctypes.Structure):  # rcutils_uint8_array_t = rcl_serialized_message_t
-    _fields_ = [
-        ("buffer", ctypes.POINTER(ctypes.c_uint8)),
-        ("buffer_length", ctypes.c_size_t),
-        ("buffer_capacity", ctypes.c_size_t),
-        ("allocator", _Allocator),
-    ]
-
-
-_libs: tuple | None = None
-
-
-def _rcl():
-    """librcl and librcutils (those this process's rclpy loaded), their signatures set."""
-    global _libs
-    if _libs is None:
-        rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
-        rcutils.rcutils_get_default_allocator.restype = _Allocator
-        rcutils.rcutils_uint8_array_init.argtypes = [
-            ctypes.POINTER(_Bytes),
-            ctypes.c_size_t,
-            ctypes.POINTER(_Allocator),
-        ]
-        rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(_Bytes)]
-        rcl.rcl_take_serialized_message.argtypes = [
-            ctypes.c_void_p,
-            ctypes.POINTER(_Bytes),
-            ctypes.POINTER(_MessageInfo),
-            ctypes.c_void_p,
-        ]
-        _libs = rcl, rcutils
-    return _libs
-
-
 def qualified(node, name: str) -> str:
     """A node name as the graph spells it: absolute, or relative to ``node``'s namespace; ``*``."""
     if name == ANY or name.startswith("/"):
@@ -203,7 +124,7 @@ class GuardedSubscription(Waitable):
         rejections: Rejections | None = None,
     ):
         super().__init__(node.default_callback_group)
-        rcl, rcutils = _rcl()
+        rcl, rcutils = libraries()
         check_is_valid_msg_type(msg_type)
         with node.handle:
             self.handle = _rclpy.Subscription(
@@ -226,7 +147,7 @@ class GuardedSubscription(Waitable):
         self.named: set[bytes] = set()  # GIDs the graph named at the last refresh
         self.refreshed = -float("inf")
         self.waiting: dict[bytes, _Waiting] = {}
-        self.buffer, self.info = _Bytes(), _MessageInfo()
+        self.buffer, self.info = SerializedMessage(), MessageInfo()
         if (
             rcutils.rcutils_uint8_array_init(
                 ctypes.byref(self.buffer),
@@ -291,7 +212,7 @@ class GuardedSubscription(Waitable):
 
     def take_data(self) -> list:
         """Take up to TAKE_BATCH samples; keep the accepted as (bytes, info), count the rest."""
-        rcl, _ = _rcl()
+        rcl, _ = libraries()
         now = time.monotonic()
         accepted = self.release_waiting(now)
         with self.handle:
@@ -358,7 +279,7 @@ class GuardedSubscription(Waitable):
         w.samples.append(
             (
                 ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length),
-                _copy_info(self.info),
+                info_dict(self.info),
             )
         )
 
@@ -426,7 +347,7 @@ class GuardedSubscription(Waitable):
         }.get(reason, "")
 
     def destroy(self) -> None:
-        _, rcutils = _rcl()
+        _, rcutils = libraries()
         self.node.remove_waitable(self)
         if self.timer is not None:
             self.node.destroy_timer(self.timer)
@@ -449,170 +370,3 @@ def qualified_name(info) -> str:
     """Fully qualified node name of a TopicEndpointInfo."""
     ns = info.node_namespace.rstrip("/")
     return f"{ns}/{info.node_name}"
-
-
-def _copy_info(info: _MessageInfo) -> dict:
-    return {
-        "source_timestamp": info.source_timestamp,
-        "received_timestamp": info.received_timestamp,
-        "publication_sequence_number": info.publication_sequence_number,
-        "reception_sequence_number": info.reception_sequence_number,
-    }
-
-
-class DropReport:
-    """A node's drops on its guarded subscriptions: one diagnostics WARN per REPORT_PERIOD_S."""
-
-    def __init__(self, node, publisher, name: str):
-        self.node, self.publisher, self.name = node, publisher, name
-        self.subscriptions: list[GuardedSubscription] = []
-        self.reported: dict[str, int] = {}
-        self.last = -float("inf")
-
-    def add(self, sub: GuardedSubscription) -> GuardedSubscription:
-        self.subscriptions.append(sub)
-        return sub
-
-    def text(self) -> list[str]:
-        """One sentence per topic with drops: counts by reason and the limits."""
-        out = []
-        for s in self.subscriptions:
-            if s.dropped.total:
-                out.append(
-                    f"{s.topic_name}: dropped "
-                    + "; ".join(
-                        f"{n} {r} ({s.limit_text(r)})" for r, n in s.dropped.counts.items()
-                    )
-                )
-        return out
-
-    def check(self, stamp_ns: int) -> None:
-        """Publish the WARN if anything was dropped since the last one, once the period passed."""
-        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-
-        now = time.monotonic()
-        counts = {s.topic_name: s.dropped.total for s in self.subscriptions}
-        grown = any(n > self.reported.get(t, 0) for t, n in counts.items())
-        if not grown or now - self.last < REPORT_PERIOD_S:
-            return
-        self.reported, self.last = counts, now
-        lines = self.text()
-        text = " | ".join(lines)
-        self.node.get_logger().warning(text)
-        values = [
-            KeyValue(key=f"{s.topic_name}: {r}", value=str(n))
-            for s in self.subscriptions
-            for r, n in s.dropped.counts.items()
-        ]
-        status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN,
-            name=f"{self.name}: inputs",
-            message=text,
-            hardware_id=self.node.get_fully_qualified_name(),
-            values=values,
-        )
-        self.publisher.publish(DiagnosticArray(header=ifc.header(stamp_ns), status=[status]))
-
-
-# --- a node's guarded inputs, configured by its parameters ----------------------------------
-
-ROLES = ("sim", "enemy", "estimator", "planner")
-
-
-def _node_name_check(v: str) -> str | None:
-    ok = v == ANY or (
-        v and all(part.replace("_", "a").isalnum() for part in v.strip("/").split("/"))
-    )
-    return None if ok else f"expected a node name (letters, digits, _ and /) or '*', got {v!r}"
-
-
-def guard_params(roles: tuple[str, ...]) -> list[ifc.Param]:
-    """The parameters of a node's input guard: whose messages it takes (per role), its limits."""
-    big = 2**31 - 1
-    return [
-        ifc.Param(
-            f"source_{r}",
-            r,
-            f"node whose messages on the {r} node's topics are accepted "
-            "(relative to this node's namespace, or absolute; '*': any publisher)",
-            _node_name_check,
-            read_only=True,
-        )
-        for r in roles
-    ] + [
-        ifc.Param(
-            "max_message_bytes",
-            MAX_MESSAGE_BYTES,
-            "larger serialized messages are dropped unread",
-            range=(1, big),
-            read_only=True,
-        ),
-        ifc.Param(
-            "max_input_rate",
-            MAX_INPUT_RATE_HZ,
-            "messages per second (wall) accepted per input topic",
-            ifc.positive,
-            (1e-3, 1e9),
-            True,
-        ),
-        ifc.Param(
-            "max_input_burst",
-            MAX_INPUT_BURST,
-            "messages accepted at once above the rate",
-            range=(1, big),
-            read_only=True,
-        ),
-        ifc.Param(
-            "max_pending",
-            MAX_PENDING_STAMPS,
-            "messages held per input waiting for their partners",
-            range=(1, big),
-            read_only=True,
-        ),
-    ]
-
-
-class Guard:
-    """A node's guarded inputs: subscriptions limited by its guard parameters, one drop report.
-
-    ``stamp()`` gives the stamp (ns) of the diagnostics the report publishes (default: the node's
-    clock, which is t_k on /clock in lockstep).
-    """
-
-    def __init__(
-        self, node, diagnostics_publisher, name: str, stamp: Callable[[], int] | None = None
-    ):
-        value = lambda n: node.get_parameter(n).value  # noqa: E731
-        self.node = node
-        self.limits = Limits(
-            value("max_message_bytes"), value("max_input_rate"), value("max_input_burst")
-        )
-        self.max_pending = value("max_pending")
-        self.report = DropReport(node, diagnostics_publisher, name)
-        self.stamp = stamp or (lambda: node.get_clock().now().nanoseconds)
-        from rclpy.clock import Clock, ClockType
-
-        node.create_timer(
-            REPORT_PERIOD_S,
-            lambda: self.report.check(self.stamp()),
-            clock=Clock(clock_type=ClockType.STEADY_TIME),
-        )
-
-    def subscribe(
-        self,
-        msg_type,
-        topic: str,
-        callback: Callable,
-        rejections: Rejections | None = None,
-        raw: bool = False,
-        qos=None,
-    ) -> GuardedSubscription:
-        sources = tuple(self.node.get_parameter(f"source_{r}").value for r in PUBLISHERS[topic])
-        if qos is None:
-            qos = copy.copy(ifc.qos_of(topic))
-            qos.depth = max(qos.depth, GUARDED_DEPTH)
-        return self.report.add(
-            GuardedSubscription(
-                self.node, msg_type, topic, qos, callback, sources, self.limits, raw, rejections
-            )
-        )

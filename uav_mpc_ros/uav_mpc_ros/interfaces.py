@@ -28,6 +28,8 @@ from std_msgs.msg import Header
 from uav_mpc.clock import step_ns  # noqa: F401  (part of the contract: the stamp of step k)
 from uav_mpc.rules import POSITIVE
 
+from .stack import LAUNCHER_PID_ENV
+
 FRAME = "map"
 BODY_FRAME = "base_link"
 
@@ -81,6 +83,24 @@ TOPICS: dict[str, str] = {
     PLANNER_MARKERS: "visualization_msgs/msg/MarkerArray",
     MISSION: "uav_mpc_msgs/msg/MissionStatus",
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+}
+
+#: Who publishes each stack topic (node names, relative to the stack's namespace).
+PUBLISHERS: dict[str, tuple[str, ...]] = {
+    CLOCK: ("sim",),
+    ODOM: ("sim",),
+    POSITION: ("sim",),
+    APPLIED: ("sim",),
+    DISTURBANCE: ("sim",),
+    MISSION: ("sim",),
+    ENEMIES: ("enemy",),
+    ENEMY_MARKERS: ("enemy",),
+    ESTIMATE: ("estimator",),
+    COMMAND: ("planner",),
+    PLANNER_STATUS: ("planner",),
+    PATH: ("planner",),
+    PLANNER_MARKERS: ("planner",),
+    DIAGNOSTICS: ("sim", "enemy", "estimator", "planner"),
 }
 
 #: Every stack topic but /clock: reliable, and transient-local so that a node (or the recorder)
@@ -423,12 +443,8 @@ def positive(v: float) -> str | None:
 
 # --- running a node -------------------------------------------------------------------------
 
-#: Set by the launcher in its children's environment: the launcher's pid. A node started with it
-#: asks the kernel for SIGTERM when its parent dies, so a killed launcher leaves no node behind.
-LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
-
-
 def _die_with_launcher() -> None:
+    """With LAUNCHER_PID_ENV set (uav_mpc_ros.stack), die with the launcher (SIGTERM)."""
     pid = os.environ.get(LAUNCHER_PID_ENV)
     if not pid or not sys.platform.startswith("linux"):
         return
@@ -485,7 +501,6 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     from rclpy._rclpy_pybind11 import RCLError
     from rclpy.executors import ExternalShutdownException
 
-    from .mission_scenario import ScenarioConflict
     from .spinning import spin
 
     _die_with_launcher()
@@ -503,7 +518,7 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     except RCLError:
         if rclpy.ok():  # the context is still valid: a real failure of the node
             raise
-    except (StartupError, ScenarioConflict) as exc:
+    except StartupError as exc:  # a ScenarioConflict (mission_scenario) is one too
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = 2
     finally:

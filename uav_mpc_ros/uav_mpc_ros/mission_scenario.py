@@ -18,7 +18,7 @@ from pathlib import Path
 import yaml
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .interfaces import SCENARIO
+from .interfaces import SCENARIO, StartupError
 
 #: The simulator publishes ``~/scenario``; the others subscribe to ``sim/scenario``.
 TOPIC = SCENARIO
@@ -34,7 +34,7 @@ WAIT_QUIET_S = (
 WAIT_LOG_PERIOD_S = 10.0  # and then this often
 
 
-class ScenarioConflict(RuntimeError):
+class ScenarioConflict(StartupError):
     """A node was given a scenario other than the one the simulator flies."""
 
 

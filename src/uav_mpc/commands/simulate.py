@@ -10,14 +10,14 @@ import json
 from ..fleet import simulate_fleet
 from ..outputs import write_fleet_outputs, write_outputs
 from ..planners.qp import QP_SOLVERS
-from ..scenario import (
+from ..rules import (
     CONSTRAINT_CONSTRUCTIONS,
     INFEASIBLE_POLICIES,
+    PLANNER_KEYS,
     ROUTES,
     TERMINALS,
-    load_scenario,
-    with_planner,
 )
+from ..scenario import load_scenario, with_planner
 from ..simulation import simulate
 
 
@@ -43,15 +43,15 @@ def register(sub) -> None:
                    help="when no plan keeps out of the ranges: keep_out flies the least-exposed "
                         "plan (may end with end_reason no_safe_path), push_through relaxes "
                         "towards the target as the thesis does (default: the scenario's "
-                        "planner.on_infeasible, else keep_out)")
+                        f"planner.on_infeasible, else {PLANNER_KEYS['on_infeasible'].default})")
     p.add_argument("--constraints", choices=CONSTRAINT_CONSTRUCTIONS,
                    help="enemy half-planes: along_plan (predicted pursuers, per-step tangents) "
                         "or thesis (5.14-5.16) (default: the scenario's planner.constraints, "
-                        "else along_plan)")
+                        f"else {PLANNER_KEYS['constraints'].default})")
     p.add_argument("--route", choices=ROUTES,
                    help="goal of the MPC: graph (a route around the platforms, fleeing pursuers "
                         "that close in) or none (the target, as the thesis) (default: the "
-                        "scenario's planner.route, else graph)")
+                        f"scenario's planner.route, else {PLANNER_KEYS['route'].default})")
     add_plant_arguments(p)
     p.add_argument("--terminal", choices=TERMINALS,
                    help="terminal constraint of chapter 8: ellipsoid (the last predicted "

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from ..batch import CsvAppender
 from ..layouts import LAYOUT_KINDS, write_layouts
-from ..scenario import DEFAULT_AIRCRAFT, MODES, TERMINALS
+from ..rules import TERMINALS
+from ..scenario import DEFAULT_AIRCRAFT, MODES
 from ..stress import STRESS_COLUMNS, aircraft_layouts, run_stress, stress_layouts, write_stress
 from .campaign import add_engine_arguments, add_fleet_argument, print_summary
 

@@ -1,13 +1,14 @@
 """Load and soak: real-time missions through the ROS stack under attack and faults.
 
-Each mission: a random layout (uav_mpc.layouts when installed, else the thesis scenarios in
-turn), ``uav-mpc launch LAYOUT --realtime`` as a child process, one intruder flooding the domain
-(``python -m uav_mpc_bringup.intruder``, the attack cycling through commands, enemies, status,
-fixes and junk), and one SIGKILL of the planner or the estimator at a random moment, which the
-launcher restarts. While it flies the soak samples every process the launcher started (its pid
-is in their environment) for resident memory and the Fast DDS shared-memory segments they map;
-afterwards it checks that no process of it is left and counts those segments still in /dev/shm
-(a SIGKILLed process cannot remove its own). Rows go to ``soak.json``; the totals are printed.
+Each mission: a random layout (uav_mpc.layouts), ``uav-mpc launch LAYOUT --realtime`` as a
+child process, one intruder flooding the domain (``python -m uav_mpc_bringup.intruder``, the
+attack cycling through uav_mpc_ros.stack.ATTACKS: commands, enemies, status, fixes and junk),
+and one SIGKILL of the planner or the estimator at a random moment, which the launcher
+restarts. While it flies the soak samples every process the launcher started (its pid is in
+their environment, uav_mpc_ros.stack.LAUNCHER_PID_ENV) for resident memory and the Fast DDS
+shared-memory segments they map; afterwards it checks that no process of it is left and counts
+those segments still in /dev/shm (a SIGKILLed process cannot remove its own). Rows go to
+``soak.json``; the totals are printed.
 
 No rclpy here: the stack and the intruder are other processes.
 """
@@ -27,15 +28,17 @@ from pathlib import Path
 
 import numpy as np
 
-LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"  # set by the launcher in its nodes' environment
-INTRUDER_MODULE = "uav_mpc_bringup.intruder"
-ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
+from uav_mpc.layouts import draw_layouts, write_layouts
+from uav_mpc_ros.stack import ATTACKS, LAUNCHER_PID_ENV
+
+from . import intruder
+
+INTRUDER_MODULE = intruder.__name__
 INTRUDER_RATE_HZ = 2000.0
 SAMPLE_PERIOD_S = 0.25
 KILLABLE = ("planner", "estimator")
 LAUNCH_GRACE_S = 120.0  # beyond the mission's own max_time
 SHM = Path("/dev/shm")
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 @dataclass
@@ -109,12 +112,7 @@ def shm_segments(pid: int) -> set[str]:
 
 
 def scenarios(seed: int, count: int, folder: Path) -> list[Path]:
-    """``count`` scenario files for the missions: random layouts if uav_mpc.layouts exists."""
-    try:
-        from .layouts import draw_layouts, write_layouts
-    except ImportError:
-        files = sorted(SCENARIOS.glob("*.yaml"))
-        return [files[i % len(files)] for i in range(count)]
+    """``count`` scenario files for the missions: random moderate layouts, in ``folder``."""
     return write_layouts(draw_layouts(count, seed, "moderate"), folder)
 
 

@@ -1,6 +1,7 @@
 """``uav-mpc soak --minutes M [--out DIR] [--seed S] [--mission-time S]``.
 
-Missions under attack.
+Missions under attack (:mod:`uav_mpc_bringup.soak`), registered with the ``uav-mpc`` command
+line through the entry point ``soak`` of the group ``uav_mpc.commands`` (setup.py).
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run the soak; exit status 0 if every mission ran to its end and no process was left."""
-    from ..soak import soak
+    from .soak import soak
 
     report = soak(args.minutes, Path(args.out), seed=args.seed, mission_time=args.mission_time)
     print(json.dumps({k: v for k, v in report.items() if k != "runs"}))
