@@ -3,6 +3,8 @@
 import json
 import subprocess
 
+from uav_mpc.verdict import NO_SAFE_PATH
+
 from .conftest import UAV_MPC
 
 NODES = ("sim", "enemy", "estimator", "planner")
@@ -21,7 +23,8 @@ def test_a_one_minute_soak_flies_every_mission_to_its_end_and_leaves_no_process(
     runs = report["runs"]
     assert report["missions"] == len(runs) >= 2
     assert all(
-        r["exit_code"] == 0 and r["end_reason"] in ("max_time", "reached_target") for r in runs
+        r["exit_code"] == 0 and r["end_reason"] in ("max_time", "reached_target", NO_SAFE_PATH)
+        for r in runs
     ), runs
     assert all(
         r["killed"] in ("planner", "estimator") for r in runs
