@@ -70,40 +70,43 @@ step and its last message (uav_mpc.collector): a full collection takes tens of m
 
 from __future__ import annotations
 
+import array
 import time
 from dataclasses import replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import AccelStamped, Point
+from geometry_msgs.msg import AccelStamped, Point, PoseStamped
 from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from threadpoolctl import threadpool_info
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerStatus
-from visualization_msgs.msg import MarkerArray
+from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
 from uav_mpc.collector import collector_paused
 from uav_mpc.gate import nearest
 from uav_mpc.goals import clearance, goal_rejection
+from uav_mpc.model import NU
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.rules import MODE, MODES
 from uav_mpc.scenario import Scenario
 from uav_mpc.scheduler import InputScheduler
 from uav_mpc.simulation import observed_at_start
 from uav_mpc.threads import pin_blas
-from uav_mpc.verdict import unsafe_step
+from uav_mpc.verdict import DIAGNOSTIC_KEY, unsafe_step
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 
-from . import messages
 from .goals import GoalServer
 
 PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
+LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
+         "relaxed": DiagnosticStatus.WARN, "escape": DiagnosticStatus.WARN}  # else: ERROR
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
 PENDING = "beyond the waiting limit"
 
@@ -188,7 +191,7 @@ class PlannerNode(Node):
         self.pub_path = pub(PathMsg, ifc.PATH)
         self.path = PathMsg()  # reused from step to step (_path)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
-        self.marker_array = messages.marker_array()  # reused from step to step (markers)
+        self.marker_array = _marker_array()  # reused from step to step (markers)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
         self.goals = GoalServer(self, self.goal_check, self.set_goal, s.target.radius)
@@ -254,8 +257,8 @@ class PlannerNode(Node):
     def on_estimate(self, msg: Odometry, info) -> None:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
-        held = self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live, messages.covariance(msg))
-        self.held(ifc.ESTIMATE, held)
+        self.held(ifc.ESTIMATE,
+                  self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live, _covariance(msg)))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
@@ -396,26 +399,127 @@ class PlannerNode(Node):
         self.relaxed_steps += plan.status == "relaxed"
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
+        g = plan.v[:NU] if plan.v.size else np.zeros(NU)
         newest = max((t for t in self.ranges if t <= stamp), default=None)
         clear = clearance(position, *self.ranges[newest]) if newest is not None else float("inf")
-        counts = (self.steps, self.relaxed_steps, self.fallback_steps)
-        self.pub_status.publish(messages.status(h, mode, plan, counts, clear, stale))
+        self.pub_status.publish(
+            PlannerStatus(
+                header=h,
+                mode=mode,
+                solver_status=plan.status,
+                solve_time_ms=float(plan.solve_ms),
+                cost=float(plan.cost),
+                relaxed=plan.status == "relaxed",
+                infeasible=plan.status in ("relaxed", "fallback") and not stale,
+                fallback=plan.status == "fallback",
+                step=self.steps,
+                relaxed_steps=self.relaxed_steps,
+                fallback_steps=self.fallback_steps,
+                first_input=[float(u) for u in plan.u],
+                slack=float(plan.slack),
+                first_decision=[float(v) for v in g],
+                clearance=clear,
+                planned_inputs=_doubles(plan.inputs),
+            )
+        )
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
-        self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
+        dt = self.planner.setup.dt
+        self.pub_path.publish(_path(self.path, h, plan.path, dt))
         self.pub_markers.publish(self.markers(stamp, plan))
         self.unsafe = self.unsafe or unsafe_step(plan)
         if (mode, plan.status, self.unsafe) != self.reported and not stale:
             self.reported = (mode, plan.status, self.unsafe)
-            status = messages.diagnostic(mode, plan, self.steps - 1, self.unsafe,
-                                         self.get_fully_qualified_name())
+            level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
+            status = DiagnosticStatus(
+                level=level,
+                name="planner",
+                hardware_id=self.get_fully_qualified_name(),
+                message=f"{mode}: {plan.status} from step {self.steps - 1}",
+                values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}"),
+                        KeyValue(key=DIAGNOSTIC_KEY, value=str(self.unsafe).lower())],
+            )
             self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
 
     def markers(self, stamp: int, plan: Plan) -> MarkerArray:
         """The predicted path as a line and the target as a disc, at ``stamp``."""
-        return messages.path_markers(self.marker_array, stamp, plan.path,
-                                     self.planner.setup.target, self.goal_radius)
+        return _path_markers(self.marker_array, stamp, plan.path, self.planner.setup.target,
+                             self.goal_radius)
+
+
+def _path_markers(msg: MarkerArray, stamp: int, path: np.ndarray, target: np.ndarray,
+                  radius: float) -> MarkerArray:
+    """``msg`` (from _marker_array) set to the ``path`` (N, 2) m as a line and the ``target``
+    (2,) m as a disc of ``radius`` m, at ``stamp``; reused from step to step, as the path is
+    (_path)."""
+    line, disc = msg.markers
+    line.header = disc.header = ifc.header(stamp)
+    _points(line.points, path)
+    disc.pose.position.x, disc.pose.position.y = (float(c) for c in target)
+    disc.scale.x = disc.scale.y = 2 * float(radius)
+    return msg
+
+
+def _marker_array() -> MarkerArray:
+    """The planner's markers: a green line (the path) and a blue disc (the target)."""
+    line = Marker(ns="path", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
+    line.pose.orientation.w = 1.0
+    line.scale.x = 8.0
+    line.color.g = line.color.a = 1.0
+    target = Marker(ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD)
+    target.pose.orientation.w = 1.0
+    target.scale.z = 1.0
+    target.color.b = target.color.a = 1.0
+    return MarkerArray(markers=[line, target])
+
+
+def _points(points: list, path: np.ndarray) -> None:
+    """Set the list of geometry_msgs/Point ``points`` to the (n, 2) m ``path`` (z = 0), in
+    place: as many points as the path has, the existing ones reused."""
+    while len(points) < len(path):
+        points.append(Point())
+    del points[len(path):]
+    for q, p in zip(points, path.tolist()):
+        q.x, q.y = p[0], p[1]
+
+
+def _covariance(msg: Odometry) -> np.ndarray:
+    """The (6, 6) covariance of the planner's state [p, v, u_prev] from an estimate's Odometry.
+
+    Position and velocity blocks from the (x, y) corners of the pose and twist covariances;
+    Odometry carries no position-velocity cross terms, and u_prev is known (zero blocks).
+    """
+    P = np.zeros((6, 6))
+    P[0:2, 0:2] = np.reshape(msg.pose.covariance, (6, 6))[:2, :2]
+    P[2:4, 2:4] = np.reshape(msg.twist.covariance, (6, 6))[:2, :2]
+    return P
+
+
+def _doubles(a) -> array.array:
+    """An array of numbers as a float64[] field (rosidl keeps array.array('d') as it is)."""
+    return array.array("d", np.ascontiguousarray(a, float).tobytes())
+
+
+def _path(msg: PathMsg, header, path: np.ndarray, dt: float) -> PathMsg:
+    """``msg`` set to the predicted ``path`` (N, 2) m, pose i stamped header + (i + 1) dt.
+
+    The poses are reused from step to step (publish serialises the message at once), as many
+    as the path has, and set in place: building N PoseStamped afresh each step was the node's
+    largest message cost.
+    """
+    stamp = ifc.stamp_ns(header.stamp)
+    while len(msg.poses) < len(path):
+        pose = PoseStamped(header=ifc.header(0))
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    del msg.poses[len(path):]
+    msg.header = header
+    for i, (pose, p) in enumerate(zip(msg.poses, path.tolist())):
+        t = pose.header.stamp
+        t.sec, t.nanosec = ifc.sec_nanosec(stamp + ifc.step_ns(i + 1, dt))
+        pose.pose.position.x, pose.pose.position.y = p[0], p[1]
+    return msg
 
 
 def main() -> None:

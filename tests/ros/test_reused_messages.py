@@ -17,10 +17,7 @@ from uav_mpc_msgs.msg import EnemyArray, EnemyState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from enemy_pkg.enemy_node import ACTIVE_RGBA, IDLE_RGBA, _markers, _picture, _update
-from planner_pkg.messages import marker_array as _marker_array
-from planner_pkg.messages import path as _path
-from planner_pkg.messages import path_markers as _path_markers
-from planner_pkg.messages import points as _points
+from planner_pkg.planner_node import _marker_array, _path, _path_markers, _points
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
@@ -89,8 +86,12 @@ def test_reused_planner_markers_serialise_like_fresh_ones_as_the_path_and_the_go
     for k, n in enumerate((20, 30, 10, 0, 5)):
         stamp, path = ifc.step_ns(k, DT), rng.uniform(-500, 500, (n, 2))
         target, radius = rng.uniform(-500, 500, 2), float(rng.uniform(10, 60))
-        assert serialize_message(_path_markers(msg, stamp, path, target, radius)) == (
-            serialize_message(fresh_planner_markers(stamp, path, target, radius)))
+        reused, fresh = (_path_markers(msg, stamp, path, target, radius),
+                         fresh_planner_markers(stamp, path, target, radius))
+        # Field for field, and as long serialised: the CDR padding after a string (a marker's
+        # ns) is not initialised by the serialiser, so its bytes differ from run to run.
+        assert reused == fresh
+        assert len(serialize_message(reused)) == len(serialize_message(fresh))
 
 
 def test_a_reused_enemy_picture_serialises_exactly_like_a_fresh_one_along_a_flight():
