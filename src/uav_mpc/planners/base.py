@@ -96,7 +96,8 @@ class MpcPlanner:
         self._tail: np.ndarray | None = None
         self._age = 0
         pr = self.pred
-        self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M) for M in (pr.Se, pr.Te, pr.We))
+        self.Se_pos, self.Te_pos, self.We_pos = (pr.position_rows(M)
+                                                 for M in (pr.Se, pr.Te, pr.We))
         bearings = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
         rows = np.einsum("sd,kdw->skw", np.column_stack([np.cos(bearings), np.sin(bearings)]),
                          self.We_pos).reshape(-1, self.We_pos.shape[-1])
@@ -115,7 +116,7 @@ class MpcPlanner:
 
     def _optimise(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None
                   ) -> tuple[QpResult, float]:
-        """Minimise the nominal cost |Z0 e0 + Zv v|^2 subject to A v <= b. Returns (result, cost)."""
+        """Minimise the nominal cost |Z0 e0 + Zv v|^2 subject to A v <= b: (result, cost)."""
         z0 = self.Z0 @ e0
         res = self._qp.solve(self.H, 2 * self.Zv.T @ z0, A, b, soft)
         cost = float(np.sum((z0 + self.Zv @ res.x) ** 2)) if res.x is not None else np.nan
@@ -137,7 +138,7 @@ class MpcPlanner:
         return x[POS] + np.outer(self.setup.dt * np.arange(1, self.setup.horizon + 1), x[VEL])
 
     def problem(self, step: StepData) -> Problem:
-        """The rows of every row builder at ``step``, stacked in order (:data:`.pipeline.ROW_BUILDERS`)."""
+        """The rows of every row builder at ``step``, stacked (:data:`.pipeline.ROW_BUILDERS`)."""
         return Problem.stack([builder.rows(step) for builder in self.rows.values()])
 
     def constraints(self, x: np.ndarray, enemies: list[EnemyObservation],
@@ -155,8 +156,9 @@ class MpcPlanner:
         return p.A, p.b, int(p.soft.sum())
 
     def enemy_halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation],
-                         ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`.rows.ranges.RangeRows.halfplanes`: normals (nE, N, 2), offsets and margins (nE, N) m."""
+                         ref: np.ndarray | None = None
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`.rows.ranges.RangeRows.halfplanes`: normals (nE, N, 2), offsets, margins (m)."""
         return self._ranges.halfplanes(x, enemies, ref)
 
     def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation],
@@ -175,7 +177,8 @@ class MpcPlanner:
 
     @paused
     @blas_limited
-    def plan(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None) -> Plan:
+    def plan(self, x: np.ndarray, enemies: list[EnemyObservation],
+             covariance: np.ndarray | None = None) -> Plan:
         """Plan from the state estimate x (6,) = [p, v, u_prev] against the observed platforms.
 
         ``covariance`` (6, 6) is the estimate's covariance (the Kalman P, m^2 and (m/s)^2 blocks);
@@ -203,14 +206,16 @@ class MpcPlanner:
         give the fallback (:meth:`fallback`).
         """
         t0 = time.perf_counter()
-        self.deadline = t0 + (1 - TIME_BUDGET_RESERVE) * self.setup.budget_s  # the robust planner stops before it
+        # the robust planner stops before the deadline
+        self.deadline = t0 + (1 - TIME_BUDGET_RESERVE) * self.setup.budget_s
         self._longest_solve = 0.0
         x = np.asarray(x, float)
         self._age += 1
         self._time += self.setup.dt
         if covariance is not None:
             covariance = np.asarray(covariance, float)
-        if not np.all(np.isfinite(x)) or not all(e.usable for e in enemies) or not _usable_covariance(covariance):
+        if (not np.all(np.isfinite(x)) or not all(e.usable for e in enemies)
+                or not _usable_covariance(covariance)):
             return self._fallback(x, x - self.x_ref, t0)
         self._steer(x, enemies)
         # the first linearisation's reference, found once
@@ -231,7 +236,7 @@ class MpcPlanner:
 
     def prepare(self, x_next: np.ndarray | None = None,
                 enemies: list[EnemyObservation] | None = None) -> None:
-        """The preparation phase of the next step: call it once the command of :meth:`plan` went out.
+        """The preparation phase of the next step, once the command of :meth:`plan` went out.
 
         The route's goal for the next step (:meth:`.route.Route.prepare`) from ``x_next`` (6,),
         by default the state the last plan predicts for it (x_1), against ``enemies`` as they
@@ -257,7 +262,7 @@ class MpcPlanner:
                            tuple(e.id for e in seen))
 
     def _steer(self, x: np.ndarray, enemies: list[EnemyObservation]) -> None:
-        """Set this step's goal (the position part of :attr:`x_ref`): the route's, else the target."""
+        """Set this step's goal (the position part of :attr:`x_ref`): the route's or the target."""
         self._seen, self._seen_from = enemies, x[POS].copy()
         if self.route is None or not enemies:
             self.x_ref[:2] = self.setup.target
@@ -288,7 +293,8 @@ class MpcPlanner:
         A solve is expected to take as long as the longest one of this step so far: a stage
         is skipped before it starts, not found late once it has run.
         """
-        return self.deadline is not None and time.perf_counter() + self._longest_solve >= self.deadline
+        return (self.deadline is not None
+                and time.perf_counter() + self._longest_solve >= self.deadline)
 
 
     def fallback(self, x: np.ndarray, steps: int | None = None) -> Plan:
@@ -302,14 +308,16 @@ class MpcPlanner:
         self._time += self.setup.dt * (1 if steps is None else int(steps))
         return self._fallback(x, x - self.x_ref, time.perf_counter())
 
-    def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None) -> tuple[QpResult, float]:
-        """:meth:`_optimise`; a solver that raises or returns a non-finite point counts as failed."""
+    def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None
+               ) -> tuple[QpResult, float]:
+        """:meth:`_optimise`; a solver that raises or returns a non-finite point has failed."""
         start = time.perf_counter()
         try:
             res, cost = self._optimise(e0, A, b, soft)
         except (KeyboardInterrupt, SystemExit):
             raise
-        except BaseException as exc:  # Clarabel's Rust panics arrive as pyo3 PanicException(BaseException)
+        # Clarabel's Rust panics arrive as pyo3 PanicException(BaseException)
+        except BaseException as exc:
             log.warning("%s planner: the solver raised %s: %s", self.name, type(exc).__name__, exc)
             return QpResult(None, "failed"), np.nan
         finally:
@@ -333,7 +341,8 @@ class MpcPlanner:
         tail = None if self._tail is None else self._tail_states(self._age)
         plan = fallback_plan(self.setup, self.K, tail, x, e0, t0)
         envelope = self.rows.get("envelope")
-        if not isinstance(envelope, EnvelopeRows) or not envelope.active or not np.all(np.isfinite(x)):
+        if (not isinstance(envelope, EnvelopeRows) or not envelope.active
+                or not np.all(np.isfinite(x))):
             return plan
         a = self.setup.accel_max
         u = np.clip(envelope.project(x, plan.u), -a, a)
@@ -342,4 +351,5 @@ class MpcPlanner:
 
 def _usable_covariance(P: np.ndarray | None) -> bool:
     """None (no tightening) or a finite (6, 6) matrix with a non-negative diagonal."""
-    return P is None or (P.shape == (NX, NX) and bool(np.all(np.isfinite(P))) and bool(np.all(np.diag(P) >= 0)))
+    return P is None or (P.shape == (NX, NX) and bool(np.all(np.isfinite(P)))
+                         and bool(np.all(np.diag(P) >= 0)))

@@ -37,12 +37,12 @@ class EnemyObservation:
 
     @property
     def threat_speed(self) -> float:
-        """The speed (m/s) at which it may close in within a horizon: max(reach_speed, speed_max)."""
+        """The speed (m/s) at which it may close in within a horizon: max(reach, top speed)."""
         return max(self.reach_speed, self.speed_max)
 
     @property
     def usable(self) -> bool:
-        """Finite (2,) position, finite radius, reach speed >= 0 and gain > 0: else the picture is corrupt."""
+        """Finite (2,) position and radius, reach speed >= 0, gain > 0: else a corrupt picture."""
         p = np.asarray(self.position, float)
         # math.isfinite on the scalars: numpy's costs ~1 us each, for every platform every step
         return (p.shape == (2,) and math.isfinite(p[0]) and math.isfinite(p[1])

@@ -36,7 +36,7 @@ class Escape:
         step.cut = res.status == "deadline"
 
     def reference(self, x: np.ndarray, enemies: list[EnemyObservation]) -> np.ndarray | None:
-        """The way out (N, 2) m with most clearance (:func:`..escape.best_escape`), None if none."""
+        """The way out (N, 2) m with most clearance (:func:`..escape.best_escape`), or None."""
         s = self.planner.setup
         path, _ = best_escape(x[POS], x[VEL], s.dt, s.speed_max, s.accel_max,
                               np.array([e.position for e in enemies], float),

@@ -39,7 +39,8 @@ class KeepOut:
         step.solves += stages
         step.relaxed = True
 
-    def least_exposed(self, e0: np.ndarray, problem: Problem) -> tuple[tuple[QpResult, float], int]:
+    def least_exposed(self, e0: np.ndarray, problem: Problem
+                      ) -> tuple[tuple[QpResult, float], int]:
         """((result, cost), QPs solved) of the module docstring's two stages, e0 (6,)."""
         p = self.planner
         A, b, soft = problem.A, problem.b, problem.soft
