@@ -193,3 +193,17 @@ def test_the_ros_stack_refuses_a_fleet_file_naming_why():
                           timeout=120)
     assert done.returncode == 2
     assert "a fleet flies headless only (uav-mpc simulate" in done.stderr
+
+
+def test_stress_with_fleet_flies_every_layout_with_n_uavs_abreast(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "uav_mpc.cli", "stress", "--layouts", "1",
+                           "--seed", "5", "--kind", "moderate", "--fleet", "2", "--modes",
+                           "nominal", "--max-time", "4", "--jobs", "1", "--quiet", "--no-plot",
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    with (tmp_path / "stress.csv").open() as fh:
+        [row] = list(csv.DictReader(fh))
+    assert row["layout"].endswith("-fleet2") and row["uavs"] == "2"
+    assert float(row["min_separation_m"]) > 0
+    assert [u.id for u in load_scenario(tmp_path / "layouts" / f"{row['layout']}.yaml").members] \
+        == ["uav1", "uav2"]

@@ -94,7 +94,7 @@ def run(args) -> int:
     from ..cli import plant_of
 
     layouts = stress_layouts(args.layouts, args.seed, args.kind, args.max_time,
-                             args.time_budget_fraction, args.terminal)
+                             args.time_budget_fraction, args.terminal, args.fleet)
     if args.plant == "jsbsim":  # fitted to the aircraft: its speeds, pursuers slower than it
         layouts = aircraft_layouts(layouts, args.aircraft or DEFAULT_AIRCRAFT, args.wind,
                                    args.turbulence or "none", args.wind_max, args.seed)
