@@ -26,7 +26,7 @@ COPY . .
 # The core library and the recorder's readers/writers from the package index, keeping apt's numpy.
 RUN echo "numpy<2" > /tmp/constraints.txt \
     && pip3 install --break-system-packages --no-cache-dir -c /tmp/constraints.txt \
-         cvxpy clarabel daqp filterpy tqdm threadpoolctl dask distributed mcap mcap-ros2-support \
+         cvxpy clarabel daqp filterpy tqdm threadpoolctl dask distributed jsbsim mcap mcap-ros2-support \
          rosbags \
     && pip3 install --break-system-packages --no-cache-dir --no-deps .
 
