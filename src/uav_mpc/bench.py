@@ -98,7 +98,8 @@ class ModeRun:
     setup_ms: float
     states: list[int] = field(default_factory=list)
     times_ms: list[float] = field(default_factory=list)
-    cpu_ms: list[float] = field(default_factory=list)  # the thread's CPU time: robust to a loaded machine
+    # the thread's CPU time: robust to a loaded machine
+    cpu_ms: list[float] = field(default_factory=list)
     #: The preparation phase after each step (``prepare``, the next state's route goal; ms, CPU).
     prepare_cpu_ms: list[float] = field(default_factory=list)
     statuses: list[str] = field(default_factory=list)
@@ -158,14 +159,16 @@ def record_states(scenario: Scenario, count: int = 75) -> list[State]:
     """Fly the scenario in its own mode and horizon; ``count`` evenly spaced planner inputs."""
     recorder = _Recorder(make_planner(scenario.planner.mode, PlannerSetup.from_scenario(scenario)))
     simulate(scenario, planner=cast(MpcPlanner, recorder))  # duck-typed: plan, prepare, name
-    idx = np.unique(np.linspace(0, len(recorder.calls) - 1, min(count, len(recorder.calls))).round().astype(int))
+    total = len(recorder.calls)
+    idx = np.unique(np.linspace(0, total - 1, min(count, total)).round().astype(int))
     return [recorder.calls[i] for i in idx]
 
 
 def layout_state_sets(layouts: int, seed: int, kind: str = "moderate",
                       per_layout: int = STATES_PER_LAYOUT) -> list[StateSet]:
     """``per_layout`` states from a minmax flight of each of ``layouts`` random layouts."""
-    return [StateSet(s, record_states(replace(s, planner=replace(s.planner, mode="minmax")), per_layout))
+    return [StateSet(s, record_states(replace(s, planner=replace(s.planner, mode="minmax")),
+                                      per_layout))
             for s in draw_layouts(layouts, seed, kind)]
 
 
@@ -184,16 +187,19 @@ def pad_platforms(sets: list[StateSet], platforms: int, seed: int = 0) -> list[S
         track = np.array([x[:2] for x, _ in group.states])
         have = max(len(e) for _, e in group.states)
         t_turn = (s.uav.speed_max + DECOY_REACH_SPEED) / s.uav.accel_max
-        pts = np.vstack([track, s.target.position, s.uav.position] + [e.position for e in s.enemies])
+        pts = np.vstack([track, s.target.position, s.uav.position]
+                        + [e.position for e in s.enemies])
         lo, hi = pts.min(axis=0) - DECOY_AREA_MARGIN, pts.max(axis=0) + DECOY_AREA_MARGIN
         keep_clear = np.vstack([track, s.target.position])
         decoys: list[EnemyObservation] = []
         while len(decoys) < platforms - have:
             c, r = rng.uniform(lo, hi), float(rng.uniform(*DECOY_RANGE))
             reach = DECOY_REACH_SPEED if rng.random() < DECOY_PURSUER_SHARE else 0.0
-            if np.min(np.linalg.norm(keep_clear - c, axis=1)) > r + reach * t_turn + DECOY_CLEARANCE:
+            clear = np.min(np.linalg.norm(keep_clear - c, axis=1))
+            if clear > r + reach * t_turn + DECOY_CLEARANCE:
                 decoys.append(EnemyObservation(f"decoy-{len(decoys)}", c, r, reach))
-        out.append(StateSet(s, [(x, list(e) + decoys[:max(platforms - len(e), 0)]) for x, e in group.states]))
+        out.append(StateSet(s, [(x, list(e) + decoys[:max(platforms - len(e), 0)])
+                                for x, e in group.states]))
     return out
 
 
@@ -219,7 +225,8 @@ def reference_pair(scenario: Scenario, horizon: int) -> tuple:
     bounds compare (:func:`bound_ratios`), as in tests/test_realtime.py.
     """
     setup = PlannerSetup.from_scenario(scenario, horizon=horizon, scp_max_solves=1)
-    return (make_planner("minmax", replace(setup, minmax_method="sdp", time_budget=REFERENCE_BUDGET_S)),
+    return (make_planner("minmax", replace(setup, minmax_method="sdp",
+                                           time_budget=REFERENCE_BUDGET_S)),
             make_planner("minmax", replace(setup, minmax_method="tau_qp")))
 
 
@@ -237,7 +244,8 @@ def run_mode(mode: str, sets: list[StateSet], horizon: int) -> ModeRun:
     if mode in SLOW_MODES:  # pace from a second, compiled call
         t1 = time.perf_counter()
         runners[0].plan(*flat[0][2])
-        n = int(np.clip(SLOW_BUDGET_S / max(time.perf_counter() - t1, 1e-6), SLOW_MIN_STATES, len(flat)))
+        n = int(np.clip(SLOW_BUDGET_S / max(time.perf_counter() - t1, 1e-6),
+                        SLOW_MIN_STATES, len(flat)))
         idx = np.unique(np.linspace(0, len(flat) - 1, n).round().astype(int))
     run = ModeRun(mode, horizon, setup_ms)
     for i in idx:
@@ -284,11 +292,15 @@ def speed_ratio(ours: ModeRun, base: ModeRun) -> float:
     """Median step time of ``base`` over ours, on the states both ran."""
     mine = {i: t for i, t in zip(ours.states, ours.times_ms)}
     common = [i for i in base.states if i in mine]
-    return float(np.median([base.by_state()[i][2] for i in common]) / np.median([mine[i] for i in common]))
+    return float(np.median([base.by_state()[i][2] for i in common])
+                 / np.median([mine[i] for i in common]))
 
 
 def growth_exponent(runs: list[ModeRun]) -> float:
-    """K of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON (all if < 2)."""
+    """K of median_ms ~ N^k, least squares in log-log over horizons >= FIT_FROM_HORIZON.
+
+    All horizons are used when fewer than two reach FIT_FROM_HORIZON.
+    """
     pts = [(r.horizon, r.median_ms) for r in runs if r.horizon >= FIT_FROM_HORIZON]
     if len(pts) < 2:
         pts = [(r.horizon, r.median_ms) for r in runs]
@@ -311,7 +323,8 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
     took 38-55 ms, and one that fell due during a step ran inside its timing.
 
     The slow references and the baselines run only at the smallest platform count of a source
-    (their ratios are about the method, not the threat picture). ``progress`` gets one line per run.
+    (their ratios are about the method, not the threat picture). ``progress`` gets one line per
+    run.
     """
     first: dict[str, int] = {}
     for source, P in blocks:
@@ -325,15 +338,20 @@ def run_bench(blocks: dict[Block, list[StateSet]], modes: list[str], horizons: l
                     if mode not in _PLANNERS and P != first[source]:
                         continue
                     run = runs[mode, N] = run_mode(mode, sets, N)
-                    progress(f"  {source:7s} {P:3d} platforms  {mode:21s} N={N:<3d} {len(run.states):4d} states  "
-                             f"median {run.median_ms:9.2f}  p99 {run.p99_ms:9.2f}  max {run.max_ms:9.2f} ms  "
+                    progress(f"  {source:7s} {P:3d} platforms  {mode:21s} N={N:<3d} "
+                             f"{len(run.states):4d} states  "
+                             f"median {run.median_ms:9.2f}  p99 {run.p99_ms:9.2f}  "
+                             f"max {run.max_ms:9.2f} ms  "
                              f"(CPU {run.cpu_percentile(50):.2f} / {run.cpu_percentile(99):.2f} / "
                              f"{run.cpu_percentile(100):.2f})")
     return out
 
 
 def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
-    """The ``results`` rows of the JSON: the original keys in their order, then p99_ms, max_ms, platforms, layouts and ``source``."""
+    """The ``results`` rows of the JSON.
+
+    The original keys in their order, then p99_ms, max_ms, platforms, layouts and ``source``.
+    """
     rows = []
     for (source, P), runs in bench.items():
         for (mode, N), run in runs.items():
@@ -344,9 +362,12 @@ def results(bench: dict[Block, Runs], layouts: int | None = None) -> list[dict]:
             rows.append(dict(mode=mode, horizon=N, median_ms=run.median_ms, p95_ms=run.p95_ms,
                              setup_ms=run.setup_ms, feasible_fraction=run.feasible_fraction,
                              worst_case_bound_ratio=ratio, p99_ms=run.p99_ms, max_ms=run.max_ms,
-                             platforms=P, layouts=layouts if source == "layouts" else None, source=source,
-                             deadline_fraction=float(np.mean([s == "deadline" for s in run.statuses])),
-                             cpu_median_ms=run.cpu_percentile(50), cpu_p99_ms=run.cpu_percentile(99),
+                             platforms=P, layouts=layouts if source == "layouts" else None,
+                             source=source,
+                             deadline_fraction=float(np.mean([s == "deadline"
+                                                              for s in run.statuses])),
+                             cpu_median_ms=run.cpu_percentile(50),
+                             cpu_p99_ms=run.cpu_percentile(99),
                              cpu_max_ms=run.cpu_percentile(100),
                              prepare_cpu_p99_ms=_percentile(run.prepare_cpu_ms, 99),
                              prepare_cpu_max_ms=_percentile(run.prepare_cpu_ms, 100)))
@@ -368,37 +389,45 @@ def report(bench: dict[Block, Runs], titles: dict[str, str]) -> str:
 def report_block(runs: Runs, title: str) -> str:
     """Per mode and horizon, growth exponents, speed ratios, bound and feasibility."""
     lines = [title + "; BLAS single-threaded",
-             f"slow modes ({', '.join(SLOW_MODES)}) replay at most {SLOW_BUDGET_S:.0f} s of states per horizon "
+             f"slow modes ({', '.join(SLOW_MODES)}) replay at most {SLOW_BUDGET_S:.0f} s "
+             "of states per horizon "
              f"(at least {SLOW_MIN_STATES}): see the states column", "",
-             f"{'mode':21s} {'N':>3s} {'states':>6s} {'median ms':>10s} {'p95 ms':>10s} {'p99 ms':>10s} "
-             f"{'max ms':>10s} {'setup ms':>10s} {'feasible':>8s} {'bound/SDP':>10s} {'CPU p50/p99/max ms':>22s} "
+             f"{'mode':21s} {'N':>3s} {'states':>6s} {'median ms':>10s} {'p95 ms':>10s} "
+             f"{'p99 ms':>10s} {'max ms':>10s} {'setup ms':>10s} {'feasible':>8s} "
+             f"{'bound/SDP':>10s} {'CPU p50/p99/max ms':>22s} "
              f"{'prepare p99/max':>16s}"]
     for row, run in zip(results({("", 0): runs}), runs.values()):
-        ratio = "" if row["worst_case_bound_ratio"] is None else f"{row['worst_case_bound_ratio']:.6f}"
-        lines.append(f"{row['mode']:21s} {row['horizon']:3d} {len(run.states):6d} {row['median_ms']:10.3f} "
-                     f"{row['p95_ms']:10.3f} {row['p99_ms']:10.3f} {row['max_ms']:10.3f} {row['setup_ms']:10.1f} "
+        bound = row["worst_case_bound_ratio"]
+        ratio = "" if bound is None else f"{bound:.6f}"
+        lines.append(f"{row['mode']:21s} {row['horizon']:3d} {len(run.states):6d} "
+                     f"{row['median_ms']:10.3f} {row['p95_ms']:10.3f} {row['p99_ms']:10.3f} "
+                     f"{row['max_ms']:10.3f} {row['setup_ms']:10.1f} "
                      f"{row['feasible_fraction']:8.2f} {ratio:>10s} {row['cpu_median_ms']:7.2f}/"
                      f"{row['cpu_p99_ms']:.2f}/{row['cpu_max_ms']:.2f} " + _prepared(row))
     lines += ["", f"growth exponent k (median ~ N^k, least squares over N >= {FIT_FROM_HORIZON}, "
                   "all N if fewer than two):"]
     lines += [f"  {m:21s} {k:5.2f}" for m, k in exponents(runs).items()]
     horizons = sorted({N for _, N in runs})
-    pairs = [(o, b) for o in ("nominal", "closed_loop") for b in BASELINE_MODES] + [("minmax", "reference_sdp")]
+    pairs = ([(o, b) for o in ("nominal", "closed_loop") for b in BASELINE_MODES]
+             + [("minmax", "reference_sdp")])
     pairs = [(o, b) for o, b in pairs if any((o, N) in runs and (b, N) in runs for N in horizons)]
     if pairs:
         lines += ["", "speed ratio, baseline median / ours (same states, same run):",
-                  f"{'ours':12s} {'baseline':21s} " + " ".join(f"{'N=' + str(N):>8s}" for N in horizons)]
+                  f"{'ours':12s} {'baseline':21s} "
+                  + " ".join(f"{'N=' + str(N):>8s}" for N in horizons)]
         for o, b in pairs:
-            cells = [f"{speed_ratio(runs[o, N], runs[b, N]):7.1f}x" if (o, N) in runs and (b, N) in runs
-                     else f"{'-':>8s}" for N in horizons]
+            cells = [f"{speed_ratio(runs[o, N], runs[b, N]):7.1f}x"
+                     if (o, N) in runs and (b, N) in runs else f"{'-':>8s}" for N in horizons]
             lines.append(f"{o:12s} {b:21s} " + " ".join(cells))
     if any(m == "minmax" for m, _ in runs) and any(m == "reference_sdp" for m, _ in runs):
-        lines += ["", "minmax (tau_qp) worst-case bound / reference SDP's, same problems (fresh planners):"]
+        lines += ["", "minmax (tau_qp) worst-case bound / reference SDP's, "
+                  "same problems (fresh planners):"]
         for N in horizons:
             if ("minmax", N) in runs and ("reference_sdp", N) in runs:
                 r = bound_ratios(runs["reference_sdp", N])
                 if r.size:
-                    lines.append(f"  N={N:<3d} median {np.median(r):.6f}  min {r.min():.6f}  max {r.max():.6f}  "
+                    lines.append(f"  N={N:<3d} median {np.median(r):.6f}  "
+                                 f"min {r.min():.6f}  max {r.max():.6f}  "
                                  f"({r.size} states)")
     if any(m == "minmax" for m, _ in runs) and any(m == "nominal" for m, _ in runs):
         lines += ["", "minmax feasible (optimal or deadline) where nominal is:"]
@@ -426,7 +455,8 @@ def write_json(bench: dict[Block, Runs], path: str | Path, info: dict) -> None:
     blocks = list(bench)
     doc = {"results": results(bench, info.get("layouts")),
            "growth_exponents": exponents(bench[blocks[0]]) if blocks else {},
-           "growth_exponents_by_block": {f"{src}/{P}": exponents(r) for (src, P), r in bench.items()},
+           "growth_exponents_by_block": {f"{src}/{P}": exponents(r)
+                                         for (src, P), r in bench.items()},
            **info,
            "states_per_run": {f"{src}/{P}/{m}/{N}": len(r.states)
                               for (src, P), runs in bench.items() for (m, N), r in runs.items()}}
@@ -446,14 +476,16 @@ def plot(bench: dict[Block, Runs], path: str | Path) -> None:
 
     labels = {"minmax": "minmax (tau_qp)", "reference_sdp": "reference SDP (Clarabel)"}
     style = {"nominal": ("C0", "-o"), "closed_loop": ("C1", "-s"), "minmax": ("C2", "-^"),
-             "reference_sdp": ("C3", "--v"), "baseline_cvxpy_fresh": ("C7", ":x"), "baseline_cvxpy_loops": ("C5", ":+")}
+             "reference_sdp": ("C3", "--v"), "baseline_cvxpy_fresh": ("C7", ":x"),
+             "baseline_cvxpy_loops": ("C5", ":+")}
     blocks = list(bench)
     layout_blocks = [b for b in blocks if b[0] == "layouts"]
-    fig, axes = plt.subplots(2 if layout_blocks else 1, 2, figsize=(12, 9.6 if layout_blocks else 4.8),
-                             squeeze=False)
+    fig, axes = plt.subplots(2 if layout_blocks else 1, 2,
+                             figsize=(12, 9.6 if layout_blocks else 4.8), squeeze=False)
     runs = bench[blocks[0]]
-    for ax, modes, title, log in ((axes[0, 0], MODES, "Fig. 7.6: robust vs nominal planners (log scale)", True),
-                                  (axes[0, 1], ("nominal", "closed_loop"), "Fig. 7.7: nominal vs closed-loop", False)):
+    panels = ((axes[0, 0], MODES, "Fig. 7.6: robust vs nominal planners (log scale)", True),
+              (axes[0, 1], ("nominal", "closed_loop"), "Fig. 7.7: nominal vs closed-loop", False))
+    for ax, modes, title, log in panels:
         for m in modes:
             rr = sorted((r for (mm, _), r in runs.items() if mm == m), key=lambda r: r.horizon)
             if not rr:
@@ -463,8 +495,10 @@ def plot(bench: dict[Block, Runs], path: str | Path) -> None:
             lo = med - np.array([np.percentile(r.times_ms, 5) for r in rr])
             hi = np.array([r.p95_ms for r in rr]) - med
             c, fmt = style[m]
-            ax.errorbar(horizon_values, med, yerr=[lo, hi], fmt=fmt, color=c, capsize=3, label=labels.get(m, m))
-        _axes(ax, "prediction horizon N", f"{title}\n({blocks[0][0]} states, {blocks[0][1]} platforms)", log)
+            ax.errorbar(horizon_values, med, yerr=[lo, hi], fmt=fmt, color=c, capsize=3,
+                        label=labels.get(m, m))
+        _axes(ax, "prediction horizon N",
+              f"{title}\n({blocks[0][0]} states, {blocks[0][1]} platforms)", log)
     if layout_blocks:
         ax = axes[1, 0]
         lruns = bench[layout_blocks[0]]
@@ -472,10 +506,13 @@ def plot(bench: dict[Block, Runs], path: str | Path) -> None:
             rr = sorted((r for (mm, _), r in lruns.items() if mm == m), key=lambda r: r.horizon)
             if rr:
                 c, fmt = style[m]
-                ax.plot([r.horizon for r in rr], [r.median_ms for r in rr], fmt, color=c, label=f"{labels.get(m, m)} median")
-                ax.plot([r.horizon for r in rr], [r.p99_ms for r in rr], fmt.replace("-", ":"), color=c, label="p99")
+                ax.plot([r.horizon for r in rr], [r.median_ms for r in rr], fmt, color=c,
+                        label=f"{labels.get(m, m)} median")
+                ax.plot([r.horizon for r in rr], [r.p99_ms for r in rr], fmt.replace("-", ":"),
+                        color=c, label="p99")
                 ax.plot([r.horizon for r in rr], [r.max_ms for r in rr], "x", color=c, label="max")
-        _axes(ax, "prediction horizon N", f"random layouts ({layout_blocks[0][1]} platforms): median, p99, max", True)
+        _axes(ax, "prediction horizon N",
+              f"random layouts ({layout_blocks[0][1]} platforms): median, p99, max", True)
         ax = axes[1, 1]
         for src in dict.fromkeys(b[0] for b in blocks):
             sb = sorted(b for b in blocks if b[0] == src)
@@ -486,9 +523,11 @@ def plot(bench: dict[Block, Runs], path: str | Path) -> None:
                 if pts:
                     c, fmt = style[m]
                     ls = "-" if src == "layouts" else "--"
-                    ax.plot([P for P, _ in pts], [r.median_ms for _, r in pts], ls + fmt[-1], color=c,
+                    ax.plot([P for P, _ in pts], [r.median_ms for _, r in pts], ls + fmt[-1],
+                            color=c,
                             label=f"{m} {src} N={N} median")
-                    ax.plot([P for P, _ in pts], [r.p99_ms for _, r in pts], ":" + fmt[-1], color=c, alpha=0.6)
+                    ax.plot([P for P, _ in pts], [r.p99_ms for _, r in pts], ":" + fmt[-1],
+                            color=c, alpha=0.6)
         _axes(ax, "platforms per state", "step time vs platforms (dotted: p99)", True)
         ax.set_xscale("log")
     fig.tight_layout()

@@ -1,4 +1,6 @@
-"""Linear constraints of the planners: enemy half-planes (5.11-5.17), speed polygon, acceleration box.
+"""Linear constraints of the planners.
+
+Enemy half-planes (5.11-5.17), the speed polygon and the acceleration box.
 
 Every constraint is a half-plane on one part of the extended state, ``a . s <= b`` with ``a``
 a unit vector (no slopes, so any geometry, vertical lines included, is well defined).
@@ -31,7 +33,8 @@ def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
-def tangent_halfplane(uav: np.ndarray, centre: np.ndarray, radius: float, deflection: float = 0.0) -> HalfPlane:
+def tangent_halfplane(uav: np.ndarray, centre: np.ndarray, radius: float,
+                      deflection: float = 0.0) -> HalfPlane:
     """Half-plane tangent to the circle (centre, radius) at the point nearest the UAV (5.12-5.14).
 
     The outward unit normal n = (uav - centre) / |uav - centre| replaces the slope m_e' of
@@ -67,8 +70,9 @@ class EnemyConstraintBuilder:
     trigger: float = np.deg2rad(DEFLECTION_TRIGGER_DEG)
     sides: dict[str, int] = field(default_factory=dict)
 
-    def angle(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str, centre: np.ndarray) -> float:
-        """The deflection (rad, signed by the platform's side) the UAV's motion triggers, else 0."""
+    def angle(self, uav: np.ndarray, velocity: np.ndarray, enemy_id: str,
+              centre: np.ndarray) -> float:
+        """The deflection (rad, signed by the platform's side) the UAV's motion triggers, or 0."""
         return float(self.angles(uav, velocity, [enemy_id], np.asarray(centre, float)[None])[0])
 
     def angles(self, uav: np.ndarray, velocity: np.ndarray, enemy_ids: list[str],
@@ -133,7 +137,8 @@ def along_plan_normals(uav: np.ndarray, ref: np.ndarray, centres: np.ndarray, ra
     # Steps up to the first reference point inside its disc follow the reference; later ones hold.
     held = np.logical_or.accumulate(~(dist > radii), axis=1)
     last = np.maximum.accumulate(np.where(held, -1, np.arange(N)), axis=1)  # (nE, N)
-    n = unit[np.arange(nE)[:, None], np.maximum(last, 0)]  # (nE, N, 2): n[j, k] = unit[j, last[j, k]]
+    # (nE, N, 2): n[j, k] = unit[j, last[j, k]]
+    n = unit[np.arange(nE)[:, None], np.maximum(last, 0)]
     n = np.where((last >= 0)[..., None], n, start[:, None, :])
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
     rot = np.stack([c * n[..., 0] - s * n[..., 1], s * n[..., 0] + c * n[..., 1]], axis=-1)
@@ -142,7 +147,8 @@ def along_plan_normals(uav: np.ndarray, ref: np.ndarray, centres: np.ndarray, ra
     return np.where(((angles != 0)[:, None] & keeps)[..., None], rot, n)
 
 
-def speed_polygon(speed_max: float, sides: int = SPEED_POLYGON_SIDES) -> tuple[np.ndarray, np.ndarray]:
+def speed_polygon(speed_max: float,
+                  sides: int = SPEED_POLYGON_SIDES) -> tuple[np.ndarray, np.ndarray]:
     """Polygon inscribed in the speed circle |v| <= speed_max: rows a_i . v <= b_i.
 
     Returns normals (sides, 2) and offsets (sides,); vertices lie on the circle, so every

@@ -64,4 +64,5 @@ def predict_platforms(
 def reach_margins(threat_speeds: np.ndarray, dt: float, horizon: int) -> np.ndarray:
     """Reach margins (nE, N) m at steps 1..N: threat speed x min(k dt, PURSUIT_MARGIN_TIME_S)."""
     t = dt * np.arange(1, horizon + 1)
-    return np.asarray(threat_speeds, float)[:, None] * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :]
+    return (np.asarray(threat_speeds, float)[:, None]
+            * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :])

@@ -73,7 +73,8 @@ def best_escape(
     coast = paths[:, -1] + ESCAPE_TIME_S * (paths[:, -1] - before) / dt  # (H, 2)
     coast_clear = (np.hypot(*np.moveaxis(coast[:, None] - centres[:, :, -1], -1, 0))
                    - radii - margins[:, -1] - threat_speeds * ESCAPE_TIME_S)  # (H, nE)
-    worst = np.minimum(clear.min(axis=(1, 2), initial=np.inf), coast_clear.min(axis=1, initial=np.inf))
+    worst = np.minimum(clear.min(axis=(1, 2), initial=np.inf),
+                       coast_clear.min(axis=1, initial=np.inf))
     worst = np.where(np.isnan(worst), -np.inf, worst)
     best = int(np.argmax(worst))  # the first of the best
     if not worst[best] > -np.inf:

@@ -54,7 +54,8 @@ class _Sdp:
         self.b = cp.Parameter(m)
         z = cp.reshape(self.z0 + Zv @ self.g, (nz, 1), order="F")
         lmi = cp.bmat([
-            [cp.reshape(self.t - self.inv_s * cp.sum(self.tau), (1, 1), order="F"), z.T, np.zeros((1, nw))],
+            [cp.reshape(self.t - self.inv_s * cp.sum(self.tau), (1, 1), order="F"), z.T,
+             np.zeros((1, nw))],
             [z, np.eye(nz), self.zw],
             [np.zeros((nw, 1)), self.zw.T, cp.diag(self.tau)],
         ])
@@ -72,7 +73,8 @@ class _Sdp:
         self.problem = cp.Problem(cp.Minimize(objective), cons)
         assert self.problem.is_dpp()
 
-    def solve(self, z0: np.ndarray, Zw: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[QpResult, float]:
+    def solve(self, z0: np.ndarray, Zw: np.ndarray, A: np.ndarray,
+              b: np.ndarray) -> tuple[QpResult, float]:
         s = max(1.0, float(np.linalg.norm(z0)))
         self.z0.value, self.zw.value, self.inv_s.value = z0 / s, Zw / np.sqrt(s), 1.0 / s
         self.A.value, self.b.value = A, b / s
@@ -85,7 +87,8 @@ class _Sdp:
             return QpResult(None, "infeasible" if infeasible else "failed"), np.nan
         slack = 0.0 if self.slack is None else s * float(np.max(np.asarray(self.slack.value),
                                                                  initial=0.0))
-        return QpResult(s * self.g.value, "optimal", slack), s * s * float(np.asarray(self.t.value))
+        bound = s * s * float(np.asarray(self.t.value))
+        return QpResult(s * self.g.value, "optimal", slack), bound
 
 
 class MinMaxPlanner(MpcPlanner):
@@ -97,7 +100,8 @@ class MinMaxPlanner(MpcPlanner):
     def __init__(self, setup):
         self._sdps: dict[tuple[int, bool], _Sdp] = {}
         super().__init__(setup)
-        self._tau_qp = TauQp(self.Zv, self.Zw, setup.solver) if setup.minmax_method == "tau_qp" else None
+        self._tau_qp = (TauQp(self.Zv, self.Zw, setup.solver)
+                        if setup.minmax_method == "tau_qp" else None)
 
     def _predictions(self) -> Predictions:
         return closed_loop_predictions(self.model, self.K, self.setup.horizon,

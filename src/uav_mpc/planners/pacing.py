@@ -5,16 +5,15 @@ arrive at the earliest at
 
     T_j = t_j + L_j / v_max,j,   L_j = the length of its plan p_0..p_N + |p_N - target_j|,
 
-t_j the time of its plan, or The fleet's arrival time is T* = max_j T_j over the UAVs still flying:
-L_j the rest of its route (the route layer's path, planners/route.py) where
-that is longer (:func:`own_remaining`). The one that needs longest flies flat out, and a delay of any UAV (a detour, a UAV that yields)
-moves T* for all. Pacing: UAV i caps its speed towards its step's goal at L_i / (T* - t), never
-below its floor max(FLEET_PACE_MIN_FRACTION v_max, FLEET_PACE_PURSUER_FACTOR x the fastest
-active pursuer's top speed) (a paced UAV still outruns every pursuer that chases) nor above
-v_max. The cap is a
-row per prediction step on the velocity, n . v_k <= cap_k with n the unit vector to the step's
-goal, relaxed to what braking at accel_max allows from the current speed (always feasible):
-:class:`.rows.pace.PaceRows`.
+t_j the time of its plan, or L_j the rest of its route (the route layer's path, planners/route.py)
+where that is longer (:func:`own_remaining`). The fleet's arrival time is T* = max_j T_j over the
+UAVs still flying: the one that needs longest flies flat out, and a delay of any UAV (a detour, a
+UAV that yields) moves T* for all. Pacing: UAV i caps its speed towards its step's goal at L_i /
+(T* - t), never below its floor max(FLEET_PACE_MIN_FRACTION v_max, FLEET_PACE_PURSUER_FACTOR x the
+fastest active pursuer's top speed) (a paced UAV still outruns every pursuer that chases) nor above
+v_max. The cap is a row per prediction step on the velocity, n . v_k <= cap_k with n the unit
+vector to the step's goal, relaxed to what braking at accel_max allows from the current speed
+(always feasible): :class:`.rows.pace.PaceRows`.
 """
 
 from __future__ import annotations
@@ -27,7 +26,10 @@ from ..assumptions import FLEET_PACE_MIN_FRACTION, FLEET_PACE_PURSUER_FACTOR
 
 
 def remaining_length(path: np.ndarray, target: np.ndarray) -> float:
-    """L (m): the length of the plan ``path`` (M + 1, 2) m from its first point, then straight to ``target`` (2,)."""
+    """L (m): the length of the plan ``path`` (M + 1, 2) m, then straight to ``target`` (2,).
+
+    Measured from the path's first point.
+    """
     path = np.asarray(path, float)
     legs = np.diff(path, axis=0)
     return float(np.sum(np.hypot(legs[:, 0], legs[:, 1])) + np.hypot(*(path[-1] - target)))
@@ -43,8 +45,8 @@ def route_remaining(route: np.ndarray | None, p: np.ndarray) -> float:
     a, b = route[:-1], route[1:]
     seg = b - a
     length = np.hypot(seg[:, 0], seg[:, 1])
-    f = np.clip(np.einsum("kd,kd->k", np.asarray(p, float) - a, seg) / np.maximum(length, 1e-12) ** 2,
-                0.0, 1.0)
+    f = np.clip(np.einsum("kd,kd->k", np.asarray(p, float) - a, seg)
+                / np.maximum(length, 1e-12) ** 2, 0.0, 1.0)
     nearest = a + f[:, None] * seg
     i = int(np.argmin(np.hypot(*(nearest - p).T)))
     return float((1.0 - f[i]) * length[i] + length[i + 1:].sum())
@@ -76,7 +78,8 @@ def pace_floor(speed_max: float, pursuer_speeds: np.ndarray) -> float:
     pursues, 0 while dormant or static).
     """
     fastest = float(np.max(pursuer_speeds, initial=0.0))
-    return min(speed_max, max(FLEET_PACE_MIN_FRACTION * speed_max, FLEET_PACE_PURSUER_FACTOR * fastest))
+    return min(speed_max, max(FLEET_PACE_MIN_FRACTION * speed_max,
+                              FLEET_PACE_PURSUER_FACTOR * fastest))
 
 
 def pace_cap(now: float, remaining: float, agreed: float, speed_max: float,

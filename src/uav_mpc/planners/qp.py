@@ -33,7 +33,7 @@ CLARABEL_TOL = 1.0e-14
 
 @dataclass(frozen=True)
 class QpResult:
-    """Solution ``x`` (n,) or None, ``status`` in optimal|infeasible|failed, and the max slack (m)."""
+    """Solution ``x`` (n,) or None, ``status`` optimal|infeasible|failed, the max slack (m)."""
 
     x: np.ndarray | None
     status: str
@@ -45,8 +45,9 @@ def _solve_daqp(H, f, A, b) -> tuple[np.ndarray | None, str]:
         A = np.zeros((1, H.shape[0]))
         b = np.ones(1)
     blower = np.full_like(b, -1e30)
-    x, _, flag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(f), np.ascontiguousarray(A),
-                               np.ascontiguousarray(b), blower, np.zeros(len(b), dtype=np.int32))
+    x, _, flag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(f),
+                               np.ascontiguousarray(A), np.ascontiguousarray(b), blower,
+                               np.zeros(len(b), dtype=np.int32))
     if flag in (1, 2):
         return np.asarray(x), "optimal"
     return None, "infeasible" if flag == -1 else "failed"
@@ -60,7 +61,8 @@ def _solve_clarabel(H, f, A, b) -> tuple[np.ndarray | None, str]:
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CLARABEL_TOL
-    solver = clarabel.DefaultSolver(P, f, sp.csc_matrix(A), b, [clarabel.NonnegativeConeT(len(b))], settings)
+    solver = clarabel.DefaultSolver(P, f, sp.csc_matrix(A), b,
+                                    [clarabel.NonnegativeConeT(len(b))], settings)
     sol = solver.solve()
     status = str(sol.status)
     if status == "Solved":
@@ -124,14 +126,14 @@ class QpWorkspace:
     """Repeated QPs of one solver, warm-started where the solver allows it.
 
     With DAQP one workspace (``daqp.Model``) is kept per row count (and per number of soft rows;
-    the MODELS_KEPT most recent); each solve updates its data and starts from the active set of the previous solve, which
-    along a mission is usually the optimal one (1-2 active-set iterations instead of tens). The
-    Hessian is compared by identity: pass the same array for an unchanged H (its factorisation
-    is reused) and never modify it in place. Soft rows are solved in the slack form of
-    :func:`solve_qp` with the slacks first and s >= 0 as DAQP's simple bounds, warm-started like
-    the hard problems. An infeasible verdict of a warm solve stands (DAQP proves it with a dual
-    ray); a warm solve that fails otherwise is repeated from scratch by :func:`solve_qp`, whose
-    verdict stands. Clarabel, an interior-point method without warm starts, always goes
+    the MODELS_KEPT most recent); each solve updates its data and starts from the active set of the
+    previous solve, which along a mission is usually the optimal one (1-2 active-set iterations
+    instead of tens). The Hessian is compared by identity: pass the same array for an unchanged H
+    (its factorisation is reused) and never modify it in place. Soft rows are solved in the slack
+    form of :func:`solve_qp` with the slacks first and s >= 0 as DAQP's simple bounds, warm-started
+    like the hard problems. An infeasible verdict of a warm solve stands (DAQP proves it with a
+    dual ray); a warm solve that fails otherwise is repeated from scratch by :func:`solve_qp`,
+    whose verdict stands. Clarabel, an interior-point method without warm starts, always goes
     through :func:`solve_qp`.
     """
 
@@ -142,7 +144,8 @@ class QpWorkspace:
         # (rows, soft) -> model, H; the MODELS_KEPT most recently used
         self._models: OrderedDict[tuple[int, int], tuple[daqp.Model, np.ndarray]] = OrderedDict()
         # (rows, soft) -> (H, slack penalties, slack-form H), as many
-        self._soft_H: OrderedDict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
+        self._soft_H: OrderedDict[tuple[int, int],
+                                  tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
 
     def solve(self, H: np.ndarray, f: np.ndarray, A: np.ndarray, b: np.ndarray,
               soft_rows: np.ndarray | None = None, penalty: float | np.ndarray = SLACK_PENALTY,
@@ -160,7 +163,7 @@ class QpWorkspace:
         return solve_qp(H, f, A, b, self.solver)
 
     def _solve_soft(self, H, f, A, b, soft_rows, penalty, groups) -> QpResult:
-        """The slack form of :func:`solve_qp`, variables [s (k), v (n)], s >= 0 as simple bounds."""
+        """The slack form of :func:`solve_qp`: variables [s (k), v (n)], s >= 0 simple bounds."""
         S = slack_map(A.shape[0], soft_rows, groups)
         n, m, k = H.shape[0], A.shape[0], S.shape[1]
         key = (m, k)
@@ -195,7 +198,8 @@ class QpWorkspace:
             ok = model.setup(Hm, f, A, bupper, blower)[0] >= 0
         else:
             model, H_prev = self._models[key]
-            ok = model.update(H=None if H is H_prev else Hm, f=f, A=A, bupper=bupper, blower=blower) >= 0
+            ok = model.update(H=None if H is H_prev else Hm, f=f, A=A, bupper=bupper,
+                              blower=blower) >= 0
         _keep(self._models, key, (model, H))
         if ok:
             x, _, flag, _ = model.solve()

@@ -169,7 +169,9 @@ def _symmetric_graph(i: np.ndarray, j: np.ndarray, w: np.ndarray, n: int) -> csr
 def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
                    radii: np.ndarray, sides: int = ROUTE_SIDES,
                    max_discs: int = ROUTE_MAX_DISCS) -> np.ndarray | None:
-    """The shortest polyline (K, 2) m from ``p`` to ``target`` outside the discs in its way, or None.
+    """The shortest polyline (K, 2) m from ``p`` to ``target`` outside the discs in its way.
+
+    None when there is no such polyline.
 
     The graph (:func:`visibility_route`) is built over the discs the path meets only: first
     those the straight line crosses, then every disc the last path crossed, until a path is
@@ -205,7 +207,7 @@ def shortest_route(p: np.ndarray, target: np.ndarray, centres: np.ndarray,
 
 
 def _nearest(chosen: np.ndarray, clearance: np.ndarray, count: int) -> np.ndarray:
-    """The ``count`` entries of the mask ``chosen`` (n,) of least ``clearance`` (n,) m, as a mask."""
+    """The ``count`` entries of the mask ``chosen`` (n,) of least ``clearance`` (n,) m: a mask."""
     if chosen.sum() <= count:
         return chosen
     index = np.flatnonzero(chosen)

@@ -85,13 +85,16 @@ def far_platforms(position: np.ndarray, centres: np.ndarray, drift: np.ndarray, 
     d = np.hypot(*(position - centres).T)[:, None] - drift  # (nE, N), a lower bound of |p_0 - c_k|
     with np.errstate(invalid="ignore", divide="ignore"):
         turn = np.arcsin(np.clip(spread / d, 0.0, 1.0)) + np.abs(angles)[:, None]
-        low = np.where((d > 0) & (turn < np.pi / 2), d * np.cos(np.minimum(turn, np.pi / 2)), -np.inf)
+        low = np.where((d > 0) & (turn < np.pi / 2), d * np.cos(np.minimum(turn, np.pi / 2)),
+                       -np.inf)
     return np.all((low >= need + PLATFORM_SCREEN_MARGIN_M) & (d - spread > radii), axis=1)
 
 
 def reachable_speed_rows(normals: np.ndarray, steps: np.ndarray, bounds: np.ndarray,
                          velocity: np.ndarray, dt: float, accel_max: float) -> np.ndarray:
-    """Mask (R,) of the static rows to keep: speed rows a . v_k <= b the UAV can touch, and all others.
+    """Mask (R,) of the static rows to keep: the speed rows a . v_k <= b the UAV can touch.
+
+    Every row that is not a speed row is kept.
 
     normals (R, 2) the rows' velocity normals a, steps (R,) their step k (0: not a speed row,
     kept), bounds (R,) their b (m/s, tightened), velocity (2,) v_0 m/s, dt s, accel_max m/s^2.

@@ -62,12 +62,16 @@ class PlannerSetup:
     deflection_trigger_deg: float = _default("deflection_trigger_deg")
     disturbance_bound: float = 0.0
     solver: str = "daqp"
-    minmax_method: str = "tau_qp"  # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
+    # how minmax solves its relaxation: tau_qp (fast) | sdp (exact reference); minmax.py
+    minmax_method: str = "tau_qp"
     propagation: str = "closed_loop"  # disturbance propagation of minmax: closed_loop | open_loop
-    time_budget: float | None = _default("time_budget")  # s per step; None: TIME_BUDGET_FRACTION dt
-    blas_threads: int | None = 1  # BLAS threads while planning (None: leave BLAS alone); threads.py
+    # s per step; None: TIME_BUDGET_FRACTION dt
+    time_budget: float | None = _default("time_budget")
+    # BLAS threads while planning (None: leave BLAS alone); threads.py
+    blas_threads: int | None = 1
     estimation_kappa: float = _default("estimation_kappa")  # kappa of the estimation tightening
-    constraints: str = _default("constraints")  # enemy half-planes: along_plan | thesis (5.14-5.16)
+    # enemy half-planes: along_plan | thesis (5.14-5.16)
+    constraints: str = _default("constraints")
     on_infeasible: str = _default("on_infeasible")  # no plan keeps out: keep_out | push_through
     scp_max_solves: int = SCP_MAX_SOLVES  # solves per step of the along-plan linearisation
     route: str = _default("route")  # goal layer above the horizon: graph (route.py) | none
@@ -78,7 +82,8 @@ class PlannerSetup:
     accel_forward_max: float | None = None  # m/s^2, along the track (full thrust)
     accel_brake_max: float | None = None  # m/s^2, against the track (idle and drag)
     jerk_max: float | None = None  # m/s^3 per axis: |du| <= jerk_max dt (the roll rate)
-    wind: np.ndarray = field(default_factory=lambda: np.zeros(2))  # (2,) m/s ENU, steady, air moves to
+    # (2,) m/s ENU, steady, air moves to
+    wind: np.ndarray = field(default_factory=lambda: np.zeros(2))
     # safety filter: reachable (safety.py) | none (the plan as solved); None: reachable with a
     # route, none without one (the thesis's planner flies as the thesis's)
     safety: str | None = None
@@ -93,7 +98,10 @@ class PlannerSetup:
 
     @staticmethod
     def problem(name: str, value) -> str | None:
-        """Why ``value`` is not valid for the field ``name`` (``expected ..., got ...``), or None."""
+        """Why ``value`` is not valid for the field ``name`` (``expected ..., got ...``).
+
+        None when it is valid.
+        """
         return FIELD_RULES[name].reason(value)
 
     @property
@@ -103,7 +111,7 @@ class PlannerSetup:
 
     @classmethod
     def from_scenario(cls, s: Scenario, **overrides) -> "PlannerSetup":
-        """The set-up of scenario ``s``, with ``overrides`` (None values ignored) replacing fields."""
+        """The set-up of scenario ``s``, ``overrides`` (None values ignored) replacing fields."""
         fields = {k: getattr(s.planner, k) for k in FROM_FILE}
         # uav.speed_max is the airspeed limit: in wind the ground speed reaches it plus the wind
         wind = float(np.hypot(*s.wind.velocity))

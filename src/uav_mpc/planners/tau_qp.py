@@ -217,7 +217,8 @@ class TauQp:
         # Start from the warm start or the diagonal closed form at this z, whichever bounds lower.
         starts = (self.tau, self.initial(self.Zw.T @ z))
         tau, F = min(zip(starts, (self.bound(z, t) for t in starts)), key=lambda start: start[1])
-        if soft is not None and np.any(soft):  # relaxed: the slack cost (1e8 per m) drives G, keep the first QP's
+        # relaxed: the slack cost (1e8 per m) drives G, keep the first QP's
+        if soft is not None and np.any(soft):
             self.tau = tau
             return QpResult(G, "optimal", first.slack), F
         mu = self._fitted_mu(z, tau, F)
@@ -232,14 +233,16 @@ class TauQp:
             # Certified: F is within GAP_TOL F of the relaxation's optimum. The barrier's dual
             # point is nw mu from F even when centred, so with nw mu > GAP_TOL F it is not tried.
             if self.nw * mu <= GAP_TOL * F and \
-                    F + penalty(G) - self.lower_bound(z0, G, tau, mu, A, b, soft, penalty) <= GAP_TOL * F:
+                    F + penalty(G) - self.lower_bound(z0, G, tau, mu, A, b, soft, penalty) \
+                    <= GAP_TOL * F:
                 break
             step = self._newton(z0, G, tau, mu, A, b, soft, penalty)
             if step is None:  # the QP failed: keep the last (valid) iterate
                 break
             dG, dtau, decrease = step
             if k == 0 and mu < mu_start and decrease > self.nw * mu:
-                mu = mu_start  # far from centred for the fitted mu: centre from the largest instead
+                # far from centred for the fitted mu: centre from the largest instead
+                mu = mu_start
                 longest = max(longest, time.perf_counter() - t_start)
                 continue
             if decrease <= mu:  # centred for this mu
@@ -250,7 +253,8 @@ class TauQp:
                 continue
             a = self._max_step(tau, dtau)
             m0 = self._merit(z0, G, tau, mu, penalty)
-            while a > 1e-10 and self._merit(z0, G + a * dG, tau + a * dtau, mu, penalty) > m0 - 0.25 * a * decrease:
+            while a > 1e-10 and (self._merit(z0, G + a * dG, tau + a * dtau, mu, penalty)
+                                 > m0 - 0.25 * a * decrease):
                 a *= 0.5
             if a <= 1e-10:
                 break
@@ -258,7 +262,8 @@ class TauQp:
             F = self.bound(z0 + self.Zv @ G, tau)
             longest = max(longest, time.perf_counter() - t_start)
         self.tau = tau
-        slack = 0.0 if soft is None else float(np.max(np.maximum(A[soft] @ G - b[soft], 0.0), initial=0.0))
+        slack = (0.0 if soft is None
+                 else float(np.max(np.maximum(A[soft] @ G - b[soft], 0.0), initial=0.0)))
         return QpResult(G, status, slack), F
 
     def lower_bound(self, z0, G, tau, mu, A, b, soft, penalty) -> float:
@@ -306,7 +311,7 @@ class TauQp:
         return self.qp.solve(H, f, A, b, soft)
 
     def _newton(self, z0, G, tau, mu, A, b, soft, penalty):
-        """Joint Newton step (dG, dtau) on F_mu under A (G + dG) <= b, and its predicted decrease."""
+        """Joint Newton step (dG, dtau) on F_mu under A (G + dG) <= b, its predicted decrease."""
         z = z0 + self.Zv @ G
         y = self.Zw.T @ z
         Lc = (self._factor(tau), True)

@@ -74,8 +74,10 @@ class EnvelopeRows:
                               ("accel_normal_max", "accel_forward_max", "accel_brake_max"))
         self.rate_rows = setup.jerk_max is not None
         # the tangential limits (m/s^2) the reachability relaxation uses: the box's without rows
-        self._forward = setup.accel_max if setup.accel_forward_max is None else setup.accel_forward_max
-        self._brake = setup.accel_max if setup.accel_brake_max is None else setup.accel_brake_max
+        self._forward = (setup.accel_max if setup.accel_forward_max is None
+                         else setup.accel_forward_max)
+        self._brake = (setup.accel_max if setup.accel_brake_max is None
+                       else setup.accel_brake_max)
 
     @property
     def active(self) -> bool:
@@ -124,7 +126,10 @@ class EnvelopeRows:
         return np.column_stack([np.cos(psi), np.sin(psi)])
 
     def rows(self, step: StepData) -> RowBlock:
-        """The rows at ``step`` along its reference path (default: the planner's), none if inactive."""
+        """The rows at ``step`` along its reference path (default: the planner's).
+
+        No rows when the envelope is inactive.
+        """
         if not self.active:
             return RowBlock(np.zeros((0, 2 * self.setup.horizon)), np.zeros(0))
         p = self.planner
@@ -133,7 +138,10 @@ class EnvelopeRows:
 
     def rows_at(self, x: np.ndarray, e0: np.ndarray, ref: np.ndarray, goal: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
-        """The rows A (m, 2N), b (m,) at the estimate x (6,), error e0 (6,), reference ref (N, 2)."""
+        """The rows A (m, 2N), b (m,).
+
+        At the estimate x (6,), error e0 (6,), along the reference ref (N, 2).
+        """
         s, N = self.setup, self.setup.horizon
         t = self.tracks(x, ref, goal)
         normal = np.column_stack([-t[:, 1], t[:, 0]])
@@ -182,7 +190,9 @@ class EnvelopeRows:
         return np.vstack(A), np.concatenate(b)
 
     def project(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The command u (2,) m/s^2 moved into the acceleration and rate rows at the estimate x (6,).
+        """The command u (2,) m/s^2 moved into the acceleration and rate rows.
+
+        At the estimate x (6,).
 
         The fallback's feedback knows no envelope: its tangential and normal parts on the current
         track are clipped to the limits, then its increment to jerk_max dt (plus the way back
@@ -203,7 +213,7 @@ class EnvelopeRows:
         return u
 
     def _outside(self, u: np.ndarray, t: np.ndarray, n: np.ndarray) -> np.ndarray:
-        """How far (2,) per axis, m/s^2, the previous command u lies outside the acceleration rows."""
+        """How far (2,) per axis, m/s^2, the previous command u lies outside the accel rows."""
         s = self.setup
         ut = float(np.clip(t @ u, -(s.accel_brake_max or np.inf), s.accel_forward_max or np.inf))
         un = float(np.clip(n @ u, -(s.accel_normal_max or np.inf), s.accel_normal_max or np.inf))

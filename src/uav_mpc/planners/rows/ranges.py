@@ -5,7 +5,8 @@ Each platform j adds half-planes a_jk . p_k <= c_jk (a unit normal, c in m), one
 the predicted discs of :mod:`..enemy_motion`), written in the decision vector v through the
 position predictions p_k = x_ref + Te_pos e0 + Se_pos v + We_pos W:
 
-    a_jk' Se_pos,k v <= c_jk - a_jk . x_ref - a_jk' Te_pos,k e0 - zeta_jk - kappa sqrt(a' Sigma_k a),
+    a_jk' Se_pos,k v <= c_jk - a_jk . x_ref - a_jk' Te_pos,k e0 - zeta_jk
+                        - kappa sqrt(a' Sigma_k a),
 
 zeta the mode's disturbance tightening (7.28) and the last term the estimation tightening.
 These are the soft rows: on relaxation the keep-out stage enters them least (:mod:`..keep_out`).
@@ -65,7 +66,8 @@ class RangeRows:
         return RowBlock(A, b, True, margins, steps, owners)
 
     def halfplanes(self, x: np.ndarray, enemies: list[EnemyObservation],
-                         ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   ref: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Enemy half-planes a_jk . p_k <= c_jk on p_1..p_N, and their margins.
 
         Returns normals (nE, N, 2), offsets (nE, N) m, and the reach margins (nE, N) m included
@@ -74,11 +76,13 @@ class RangeRows:
         ``thesis``: one tangent per platform at the current position (5.14), held over the
         horizon, the platform held still and its half-plane shifted out by what it can reach
         (5.15). ``along_plan``: per step, the tangent at the reference path ``ref`` (N, 2)
-        (default :meth:`..base.MpcPlanner.reference_path`) to the predicted disc (:mod:`..enemy_motion`).
+        (default :meth:`..base.MpcPlanner.reference_path`) to the predicted disc
+        (:mod:`..enemy_motion`).
         """
         N = self.setup.horizon
         if self.setup.constraints == "thesis":
-            planes = [self.deflection.build(x[POS], x[VEL], e.id, np.asarray(e.position, float), e.radius)
+            planes = [self.deflection.build(x[POS], x[VEL], e.id, np.asarray(e.position, float),
+                                            e.radius)
                       for e in enemies]
             normals = np.array([h.normal for h in planes]).reshape(-1, 1, 2)
             # A pursuer closes in by up to reach_speed per second; the UAV needs at most
@@ -93,7 +97,8 @@ class RangeRows:
         positions = np.array([e.position for e in enemies], float).reshape(-1, 2)
         centres, margins = predict_platforms(
             positions,
-            np.array([e.reach_speed for e in enemies], float), np.array([e.threat_speed for e in enemies], float),
+            np.array([e.reach_speed for e in enemies], float),
+            np.array([e.threat_speed for e in enemies], float),
             np.array([e.pursuit_gain for e in enemies], float),
             np.vstack([x[POS], ref[:-1]]), self.setup.dt)
         radii = np.array([e.radius for e in enemies], float)[:, None] + margins
@@ -101,8 +106,8 @@ class RangeRows:
         n = along_plan_normals(x[POS], ref, centres, radii, angles)
         return -n, -(np.einsum("jkd,jkd->jk", n, centres) + radii), margins
 
-    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None = None,
-                   ref: np.ndarray | None = None
+    def enemy_rows(self, x: np.ndarray, enemies: list[EnemyObservation],
+                   covariance: np.ndarray | None = None, ref: np.ndarray | None = None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Enemy half-planes (:meth:`halfplanes`) as rows in v, with their margins.
 
@@ -119,9 +124,9 @@ class RangeRows:
         feasible set but changes the solver's path by its tolerance, and that tipped the
         head-on-0 mission's symmetric stall (the thesis's Fig. 5.6) into a pass.
 
-        Each row is tightened by the disturbance (the mode's ``tightening_rows``) and by the estimation
-        error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance ``covariance`` (6, 6)
-        of the estimate carried to p_k open loop, T_k = A^k.
+        Each row is tightened by the disturbance (the mode's ``tightening_rows``) and by the
+        estimation error: kappa sqrt(a' Sigma_k a), Sigma_k = T_k P T_k' the covariance
+        ``covariance`` (6, 6) of the estimate carried to p_k open loop, T_k = A^k.
 
         With ``along_plan`` each mobile platform adds an escape row after the nE N step rows:
         coasting on from p_N at v_N for ESCAPE_TIME_S must stay outside its step-N half-plane
@@ -134,18 +139,23 @@ class RangeRows:
             ref = self.planner.reference_path(x) if ref is None else ref
             near = self.near_platforms(x, enemies, covariance, ref)
             if len(near) < len(enemies):
-                A, b, margins, steps, owners = self.all_rows(x, [enemies[j] for j in near], covariance, ref)
+                A, b, margins, steps, owners = self.all_rows(x, [enemies[j] for j in near],
+                                                             covariance, ref)
                 return A, b, margins, steps, near[owners]
         return self.all_rows(x, enemies, covariance, ref)
 
-    def near_platforms(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None,
-                        ref: np.ndarray) -> np.ndarray:
-        """Indices of the platforms :func:`..screening.far_platforms` keeps, the reference ref (N, 2)."""
+    def near_platforms(self, x: np.ndarray, enemies: list[EnemyObservation],
+                       covariance: np.ndarray | None, ref: np.ndarray) -> np.ndarray:
+        """Indices of the platforms :func:`..screening.far_platforms` keeps.
+
+        About the reference ref (N, 2).
+        """
         s, N = self.setup, self.setup.horizon
         positions = np.array([e.position for e in enemies], float).reshape(-1, 2)
         reach = np.array([e.reach_speed for e in enemies], float)
         threat = np.array([e.threat_speed for e in enemies], float)
-        radii = np.array([e.radius for e in enemies], float)[:, None] + reach_margins(threat, s.dt, N)
+        radii = (np.array([e.radius for e in enemies], float)[:, None]
+                 + reach_margins(threat, s.dt, N))
         angles = self.deflection.angles(x[POS], x[VEL], [e.id for e in enemies], positions)
         est = self.estimation_bound(covariance, self.Tcov_pos)
         est_esc = self.estimation_bound(covariance, self.Tcov_esc[None])[0]
@@ -156,7 +166,8 @@ class RangeRows:
         need[:, -1] = np.where(threat > 0, np.maximum(need[:, -1], escape), need[:, -1])
         drift = reach[:, None] * (s.dt * np.arange(1, N + 1))
         spread = float(np.max(np.hypot(*(ref - x[POS]).T)))
-        return np.flatnonzero(~far_platforms(x[POS], positions, drift, spread, angles, radii, need))
+        return np.flatnonzero(~far_platforms(x[POS], positions, drift, spread, angles, radii,
+                                             need))
 
     def _coast_reach(self, x: np.ndarray, D: np.ndarray) -> float:
         """How far p_N + ESCAPE_TIME_S v_N can be from p_0 (m), D the reach D_1..D_N (N,)."""
@@ -164,28 +175,36 @@ class RangeRows:
 
     @staticmethod
     def _carried(covariance: np.ndarray, T: np.ndarray) -> np.ndarray:
-        """Sigma_k = T_k P T_k' (K, 2, 2): the estimate's covariance P (6, 6) carried by each T (K, 2, 6)."""
+        """Sigma_k = T_k P T_k' (K, 2, 2): the covariance P (6, 6) carried by each T (K, 2, 6)."""
         return np.einsum("kdv,vw,kew->kde", T, covariance, T)
 
     def estimation_bound(self, covariance: np.ndarray | None, T: np.ndarray) -> np.ndarray:
-        """The largest estimation tightening kappa sqrt(a' T P T' a) of a unit row a, each T (K, 2, 6): (K,) m."""
+        """The largest estimation tightening kappa sqrt(a' T P T' a) of a unit row a: (K,) m.
+
+        One per T (K, 2, 6).
+        """
         if covariance is None or self.setup.estimation_kappa <= 0:
             return np.zeros(len(T))
         sigma = self._carried(covariance, T)
         a, c, off = sigma[:, 0, 0], sigma[:, 1, 1], 0.5 * (sigma[:, 0, 1] + sigma[:, 1, 0])
-        top = 0.5 * (a + c) + np.hypot(0.5 * (a - c), off)  # the largest eigenvalue, symmetric part
+        # the largest eigenvalue of the symmetric part
+        top = 0.5 * (a + c) + np.hypot(0.5 * (a - c), off)
         return self.setup.estimation_kappa * np.sqrt(np.maximum(top, 0.0))
 
-    def all_rows(self, x: np.ndarray, enemies: list[EnemyObservation], covariance: np.ndarray | None,
-                    ref: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def all_rows(self, x: np.ndarray, enemies: list[EnemyObservation],
+                 covariance: np.ndarray | None, ref: np.ndarray | None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`enemy_rows` of every platform in ``enemies``."""
         N = self.setup.horizon
         if not enemies:
-            return np.zeros((0, NU * N)), np.zeros(0), np.zeros(0), np.zeros(0, int), np.zeros(0, int)
+            return (np.zeros((0, NU * N)), np.zeros(0), np.zeros(0), np.zeros(0, int),
+                    np.zeros(0, int))
         normals, offsets, margins = self.halfplanes(x, enemies, ref)
-        to_abs = _dot2(normals, self.planner.x_ref[:2])  # (nE, N): absolute bound = error-coords bound + this
+        # (nE, N): absolute bound = error-coords bound + this
+        to_abs = _dot2(normals, self.planner.x_ref[:2])
         offsets = offsets - to_abs  # error coords
-        Se, Te, We = self.planner.Se_pos, self.planner.Te_pos, self.planner.We_pos  # (N, 2, .) maps to p_1..p_N
+        # (N, 2, .) maps to p_1..p_N
+        Se, Te, We = self.planner.Se_pos, self.planner.Te_pos, self.planner.We_pos
         if self.setup.constraints == "along_plan":
             vr = np.array([e.threat_speed for e in enemies])
             chasing = np.flatnonzero(vr > 0)
@@ -194,7 +213,8 @@ class RangeRows:
         e0 = x - self.planner.x_ref
         A = np.einsum("jkd,kdv->jkv", normals, Se).reshape(-1, NU * N)
         free = _dot2(normals, np.einsum("kdv,v->kd", Te, e0))
-        zeta = (self.planner.tightening_rows(np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
+        zeta = (self.planner.tightening_rows(
+                    np.einsum("jkd,kdw->jkw", normals, We).reshape(len(enemies) * N, -1))
                 if self.planner.tightens else np.zeros(len(enemies) * N))
         b = offsets - free
         if covariance is not None and self.setup.estimation_kappa > 0:
@@ -214,7 +234,8 @@ class RangeRows:
         if self.setup.constraints == "along_plan" and len(chasing):
             A_esc = np.einsum("jd,dv->jv", esc_n, self.Se_esc)
             free_esc = _dot2(esc_n, self.Te_esc @ e0)
-            b_esc = esc_b - free_esc - self.planner.tightening_rows(np.einsum("jd,dw->jw", esc_n, self.We_esc))
+            b_esc = esc_b - free_esc - self.planner.tightening_rows(
+                np.einsum("jd,dw->jw", esc_n, self.We_esc))
             if covariance is not None and self.setup.estimation_kappa > 0:
                 sigma_esc = self._carried(covariance, self.Tcov_esc[None])[0]
                 spread = _dot2(esc_n, np.einsum("de,je->jd", sigma_esc, esc_n))
@@ -230,7 +251,9 @@ class RangeRows:
 
 
 def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The dot product a . b over the last axis, of length 2 (broadcast): the same bits whatever the batch.
+    """The dot product a . b over the last axis, of length 2 (broadcast).
+
+    The same bits whatever the batch.
 
     A platform's rows must not depend on which other platforms are in the batch (platform
     screening); a matrix product may round differently with the number of rows.

@@ -92,8 +92,10 @@ class NeighbourPlan:
     def usable(self) -> bool:
         """Finite times, limits and a finite (M + 1, 2) path: else the plan is ignored."""
         p = np.asarray(self.path, float)
-        return (p.ndim == 2 and p.shape[1:] == (2,) and len(p) >= 1 and bool(np.all(np.isfinite(p)))
-                and all(math.isfinite(v) for v in (self.t, self.dt, self.speed_max, self.accel_max))
+        limits = (self.t, self.dt, self.speed_max, self.accel_max)
+        return (p.ndim == 2 and p.shape[1:] == (2,) and len(p) >= 1
+                and bool(np.all(np.isfinite(p)))
+                and all(math.isfinite(v) for v in limits)
                 and self.dt > 0 and self.speed_max >= 0 and self.accel_max >= 0)
 
 

@@ -51,7 +51,8 @@ def invariant_polytope(Pi: np.ndarray, Phi: np.ndarray, D: np.ndarray, w_bound: 
     Parameters
     ----------
     Pi : (6, 6) the ellipsoid, robustly invariant for (Phi, D, w_bound).
-    Phi : (6, 6), D : (6, m), w_bound : (m,) the error dynamics e+ = Phi e + D w, abs(w) <= w_bound.
+    Phi : (6, 6), D : (6, m), w_bound : (m,)
+        The error dynamics e+ = Phi e + D w, abs(w) <= w_bound.
     steps : the most powers of Phi tried before giving up (None).
     """
     mu, V = np.linalg.eigh(0.5 * (Pi + Pi.T))
@@ -149,7 +150,7 @@ class TerminalRows:
         self.Q_pos = free_set(*structure).ellipsoid.Q[POS, POS]
 
     def centre(self, target: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
-        """The set's centre (2,) m: the target, or the nearest point where the set fits (ch. 10)."""
+        """The set's centre (2,) m: the target, or the nearest point where it fits (ch. 10)."""
         return terminal_centre(target, self.Q_pos, centres, radii)
 
     def within_reach(self, p: np.ndarray, v: np.ndarray, centre: np.ndarray) -> bool:
