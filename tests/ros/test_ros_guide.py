@@ -255,8 +255,17 @@ def _tails(nodes) -> str:
 
 
 def launch_arguments(path: Path) -> tuple[set[str], list[tuple[str, str]]]:
-    """The arguments a launch file declares and the (package, executable) of its Node actions."""
+    """The arguments a launch file declares and the (package, executable) of its Node actions.
+
+    Read from the file's syntax (the ``launch`` packages are not among the wheels): a Node whose
+    package and executable are attributes of a loop over the contract's ``NODES`` (imported
+    from ``uav_mpc_ros.stack``) starts every node of that table.
+    """
+    from uav_mpc_ros.stack import NODES
+
     tree = ast.parse(path.read_text())
+    from_contract = any(isinstance(n, ast.ImportFrom) and n.module == "uav_mpc_ros.stack"
+                        and any(a.name == "NODES" for a in n.names) for n in ast.walk(tree))
     declared, nodes = set(), []
     for call in (n for n in ast.walk(tree) if isinstance(n, ast.Call)):
         name = getattr(call.func, "id", getattr(call.func, "attr", ""))
@@ -264,7 +273,13 @@ def launch_arguments(path: Path) -> tuple[set[str], list[tuple[str, str]]]:
             declared.add(ast.literal_eval(call.args[0]))
         elif name == "Node":
             kw = {k.arg: k.value for k in call.keywords}
-            nodes.append((ast.literal_eval(kw["package"]), ast.literal_eval(kw["executable"])))
+            if all(isinstance(kw[k], ast.Constant) for k in ("package", "executable")):
+                nodes.append((ast.literal_eval(kw["package"]), ast.literal_eval(kw["executable"])))
+            else:
+                assert from_contract, f"{path}: a Node's package is neither literal nor NODES'"
+                assert [ast.unparse(kw[k]) for k in ("package", "executable")] == [
+                    "n.package", "n.executable"], ast.unparse(call)
+                nodes += [(n.package, n.executable) for n in NODES]
     return declared, nodes
 
 
