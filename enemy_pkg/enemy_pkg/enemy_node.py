@@ -28,19 +28,20 @@ from uav_mpc_ros.mission_scenario import ScenarioSource
 #: Marker colours (r, g, b, a): a platform pursuing the UAV, and one not (yet) active.
 ACTIVE_RGBA = (0.9, 0.1, 0.1, 0.35)
 IDLE_RGBA = (0.9, 0.6, 0.1, 0.25)
+#: The node's parameters (uav_mpc_ros.interfaces.Param), declared in this order.
+PARAMETERS = (ifc.scenario_param(owner=False), *guard_params(("sim",)))
 
 
 class EnemyNode(Node):
     def __init__(self):
         super().__init__("enemy")
-        ifc.Parameters(self).declare(ifc.scenario_param(owner=False), *guard_params(("sim",)))
+        ifc.Parameters(self).declare(*PARAMETERS)
         self.source = ScenarioSource(self, self.get_parameter("scenario").value)
         s, _ = self.source.scenario()
         self.dt = s.planner.dt
         self.defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
-        self.last: tuple[int, np.ndarray] | None = (
-            None  # stamp (ns) and UAV position (2,) of the last state
-        )
+        # stamp (ns) and UAV position (2,) of the last state
+        self.last: tuple[int, np.ndarray] | None = None
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
         self.picture = EnemyArray(enemies=[EnemyState() for _ in self.defences.platforms])

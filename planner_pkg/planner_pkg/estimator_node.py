@@ -54,12 +54,14 @@ from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 
 PENDING = "beyond the waiting limit"  # drop reason of the estimator's own
+#: The node's parameters (uav_mpc_ros.interfaces.Param), declared in this order.
+PARAMETERS = (ifc.scenario_param(owner=False), *guard_params(("sim",)))
 
 
 class EstimatorNode(Node):
     def __init__(self):
         super().__init__("estimator")
-        ifc.Parameters(self).declare(ifc.scenario_param(owner=False), *guard_params(("sim",)))
+        ifc.Parameters(self).declare(*PARAMETERS)
         self.source = ScenarioSource(self, self.get_parameter("scenario").value)
         self.scenario, _ = self.source.scenario()
         self.dt = self.scenario.planner.dt
@@ -69,9 +71,8 @@ class EstimatorNode(Node):
         self.stamp = 0  # stamp (ns) of the current estimate
         self.u = np.zeros(NU)  # the command applied before self.stamp
         self.fixes: dict[int, np.ndarray] = {}  # stamp -> position fix (2,) m, not yet fused
-        self.applied: dict[
-            int, np.ndarray
-        ] = {}  # stamp -> command (2,) m/s^2 applied from that stamp
+        # stamp -> command (2,) m/s^2 applied from that stamp
+        self.applied: dict[int, np.ndarray] = {}
         self.pub = self.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
         self.msg = Odometry(child_frame_id=ifc.FRAME)  # the estimate, reused (publish)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)

@@ -73,6 +73,7 @@ from __future__ import annotations
 import array
 import time
 from dataclasses import replace
+from typing import Any, Callable
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -104,7 +105,6 @@ from uav_mpc_ros.mission_scenario import ScenarioSource
 
 from .goals import GoalServer
 
-PARAMETERS = ("scenario", "mode", "horizon", "q", "r", "deflection_deg", "disturbance_bound")
 LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
          "relaxed": DiagnosticStatus.WARN, "escape": DiagnosticStatus.WARN}  # else: ERROR
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
@@ -116,6 +116,12 @@ def _field_check(name: str):
     return lambda v: PlannerSetup.problem(name, v)
 
 
+def _blas_threads() -> str:
+    """The BLAS libraries loaded and their thread counts, for the log."""
+    return ", ".join(f"{i['internal_api']} {i['num_threads']}" for i in threadpool_info()
+                     if i["user_api"] == "blas")
+
+
 def planner_setup(s: Scenario, values: dict) -> PlannerSetup:
     """The planner set-up of scenario ``s`` with the parameter ``values`` (raises ValueError)."""
     return PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
@@ -123,51 +129,48 @@ def planner_setup(s: Scenario, values: dict) -> PlannerSetup:
                                       disturbance_bound=values["disturbance_bound"])
 
 
+#: The parameters declared before the scenario is known (it may come from the simulator).
+FIRST_PARAMETERS = (
+    ifc.scenario_param(owner=False),
+    ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", MODE.reason),
+)
+#: The parameters that are PlannerSetup fields, checked by the set-up's own rule: name, the
+#: scenario's value (the default), description, numeric range.
+SETUP_PARAMETERS: tuple[tuple[str, Callable[[Scenario], Any], str, tuple[float, float]], ...] = (
+    ("horizon", lambda s: s.planner.horizon, "prediction horizon N (steps)", (1, MAX_HORIZON)),
+    ("q", lambda s: s.planner.q, "weight on the position error (> 0)", (1e-9, 1e9)),
+    ("r", lambda s: s.planner.r, "weight on the input increments (> 0)", (1e-9, 1e9)),
+    ("deflection_deg", lambda s: s.planner.deflection_deg,
+     "head-on deflection angle (deg, 0 = off)", (0.0, 90.0)),
+    ("disturbance_bound", lambda s: s.disturbance_bound,
+     "per-axis disturbance bound minmax assumes (m/s^2)", (0.0, 1e3)),
+)
+#: The parameters declared after the set-up's: the picture's limit and the input guard's.
+LAST_PARAMETERS = (
+    ifc.Param("max_platforms", MAX_PLATFORMS, "most platforms planned against; a bigger "
+              "picture keeps the nearest", range=(1, 2**31 - 1), read_only=True),
+    *guard_params(("sim", "estimator", "enemy")),
+)
+#: The parameters a planner set-up is built from (``setup_check``).
+PARAMETERS = tuple(p.name for p in FIRST_PARAMETERS) + tuple(row[0] for row in SETUP_PARAMETERS)
+
+
+def scenario_parameters(s: Scenario) -> list[ifc.Param]:
+    """The parameters declared once scenario ``s`` is known, the set-up's defaulting to its."""
+    return [ifc.Param(name, default(s), text, _field_check(name), limits)
+            for name, default, text, limits in SETUP_PARAMETERS] + list(LAST_PARAMETERS)
+
+
 class PlannerNode(Node):
     def __init__(self):
         super().__init__("planner")
         self.params = ifc.Parameters(self, extra_check=self.setup_check)
-        self.params.declare(
-            ifc.scenario_param(owner=False),
-            ifc.Param("mode", "nominal", f"planner: {' | '.join(MODES)}", MODE.reason),
-        )
+        self.params.declare(*FIRST_PARAMETERS)
         # The scenario: the given one, or the simulator's (waits for it).
         self.source = ScenarioSource(self, self.get_parameter("scenario").value)
         s, _ = self.source.scenario()
         self.scenario = s  # the mission's; a runtime goal moves the target of the set-up
-        p = s.planner
-        self.params.declare(
-            ifc.Param(
-                "horizon",
-                p.horizon,
-                "prediction horizon N (steps)",
-                _field_check("horizon"),
-                (1, MAX_HORIZON),
-            ),
-            ifc.Param(
-                "q", p.q, "weight on the position error (> 0)", _field_check("q"), (1e-9, 1e9)
-            ),
-            ifc.Param(
-                "r", p.r, "weight on the input increments (> 0)", _field_check("r"), (1e-9, 1e9)
-            ),
-            ifc.Param(
-                "deflection_deg",
-                p.deflection_deg,
-                "head-on deflection angle (deg, 0 = off)",
-                _field_check("deflection_deg"),
-                (0.0, 90.0),
-            ),
-            ifc.Param(
-                "disturbance_bound",
-                s.disturbance_bound,
-                "per-axis disturbance bound minmax assumes (m/s^2)",
-                _field_check("disturbance_bound"),
-                (0.0, 1e3),
-            ),
-            ifc.Param("max_platforms", MAX_PLATFORMS, "most platforms planned against; a bigger "
-                      "picture keeps the nearest", range=(1, 2**31 - 1), read_only=True),
-            *guard_params(("sim", "estimator", "enemy")),
-        )
+        self.params.declare(*scenario_parameters(s))
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.planner: MpcPlanner | None = None
         self.goal: np.ndarray | None = None  # target (2,) m of the last accepted runtime goal
@@ -178,13 +181,20 @@ class PlannerNode(Node):
         self.rebuild = True  # build the planner at the next control step
         # messages published before this (wall time) are the mission's past
         self.started_ns = time.time_ns()
-        self.inputs = InputScheduler(p.dt, self.get_parameter("max_pending").value)
+        self.inputs = InputScheduler(s.planner.dt, self.get_parameter("max_pending").value)
         self.max_platforms = self.get_parameter("max_platforms").value
         self.planned: int | None = None  # stamp of the last plan() (the fallback flies its tail)
         self.steps = self.relaxed_steps = self.fallback_steps = 0
         self.reported: tuple[str, str, bool] | None = None
         self.unsafe = False  # some step of this process had no safe plan (uav_mpc.verdict)
         self.stale: list[str] = []  # what was stale at the last step
+        self.open_topics()
+        self.create_timer(s.planner.dt, self.check_stale,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f"BLAS threads: {_blas_threads() or 'none'}")
+
+    def open_topics(self) -> None:
+        """The publishers (path and markers reused), the goal server, the guarded inputs."""
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.STACK_QOS)  # noqa: E731
         self.pub_cmd = pub(AccelStamped, ifc.COMMAND)
         self.pub_status = pub(PlannerStatus, ifc.PLANNER_STATUS)
@@ -194,7 +204,7 @@ class PlannerNode(Node):
         self.marker_array = _marker_array()  # reused from step to step (markers)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
-        self.goals = GoalServer(self, self.goal_check, self.set_goal, s.target.radius)
+        self.goals = GoalServer(self, self.goal_check, self.set_goal, self.scenario.target.radius)
         self.guard = Guard(self, self.pub_diag, "planner")
         self.subs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
             (ifc.ESTIMATE, Odometry, self.on_estimate), (ifc.ENEMIES, EnemyArray, self.on_enemies),
@@ -204,13 +214,6 @@ class PlannerNode(Node):
             f"limit {self.max_platforms} platforms, the nearest kept")
         for sub in self.subs.values():
             sub.limit_texts[PENDING] = f"limit {self.inputs.max_pending} waiting"
-        self.create_timer(p.dt, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        blas = ", ".join(
-            f"{i['internal_api']} {i['num_threads']}"
-            for i in threadpool_info()
-            if i["user_api"] == "blas"
-        )
-        self.get_logger().info(f"BLAS threads: {blas or 'none'}")
 
     def setup_check(self, values: dict) -> str | None:
         """Why parameter ``values`` give no valid planner set-up, or None."""
@@ -263,25 +266,24 @@ class PlannerNode(Node):
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
-        enemies = [
-            EnemyObservation(
-                e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
-            )
-            for e in msg.enemies
-        ]
-        ranges = [e.range for e in msg.enemies]
-        if len(enemies) > self.max_platforms:
-            at = self.inputs.position_near(stamp)
-            at = self.scenario.uav.position if at is None else at
-            keep = nearest(np.array([e.position for e in enemies]), at, self.max_platforms)
-            enemies, ranges = [enemies[i] for i in keep], [ranges[i] for i in keep]
-            self.subs[ifc.ENEMIES].drop(TRUNCATED)
+        enemies, ranges = self.truncated(stamp, *_observations(msg))
         if stamp >= max(self.ranges, default=-1):
             self.newest_platforms = enemies
         self.ranges[stamp] = (
             np.array([e.position for e in enemies]).reshape(-1, 2), np.array(ranges))
         self.held(ifc.ENEMIES, self.inputs.platforms(stamp, enemies, self.live(info)))
         self.step()
+
+    def truncated(self, stamp: int, enemies: list[EnemyObservation], ranges: list[float]
+                  ) -> tuple[list[EnemyObservation], list[float]]:
+        """The ``max_platforms`` platforms nearest the estimate at ``stamp`` (the picture's)."""
+        if len(enemies) <= self.max_platforms:
+            return enemies, ranges
+        at = self.inputs.position_near(stamp)
+        at = self.scenario.uav.position if at is None else at
+        keep = nearest(np.array([e.position for e in enemies]), at, self.max_platforms)
+        self.subs[ifc.ENEMIES].drop(TRUNCATED)
+        return [enemies[i] for i in keep], [ranges[i] for i in keep]
 
     def on_mission(self, msg: MissionStatus, info) -> None:
         running = msg.state == MissionStatus.RUNNING
@@ -329,16 +331,7 @@ class PlannerNode(Node):
         t, newest = stale.t, stale.newest
         self.take(t)
         x = self.inputs.predicted(t, self.planner.model)
-        what = " and ".join(
-            f"{name} (newest "
-            + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0 else "none)")
-            for name in stale.names
-        )
-        text = f"no fresh {what} at t = {self.time(t)} s: " + (
-            "fallback (the last plan's tail)"
-            if x is not None
-            else "no estimate to fall back from"
-        )
+        text = self.stale_text(t, stale.names, newest, x is not None)
         if stale.names != self.stale:
             self.get_logger().error(text)
         self.stale = stale.names
@@ -354,6 +347,20 @@ class PlannerNode(Node):
             values=[KeyValue(key="stale", value=", ".join(stale.names))],
         )
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))
+
+    def stale_text(self, t: int, names: list[str], newest: dict[str, int],
+                   fallback: bool) -> str:
+        """What is stale at stamp t (``names``, each newest stamp or -1) and what is flown."""
+        what = " and ".join(
+            f"{name} (newest "
+            + (f"t = {self.time(newest[name])} s)" if newest[name] >= 0 else "none)")
+            for name in names
+        )
+        return f"no fresh {what} at t = {self.time(t)} s: " + (
+            "fallback (the last plan's tail)"
+            if fallback
+            else "no estimate to fall back from"
+        )
 
     def take(self, stamp: int) -> None:
         """Make stamp the step being planned (older inputs are dropped); rebuild if due."""
@@ -400,8 +407,7 @@ class PlannerNode(Node):
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
         g = plan.v[:NU] if plan.v.size else np.zeros(NU)
-        newest = max((t for t in self.ranges if t <= stamp), default=None)
-        clear = clearance(position, *self.ranges[newest]) if newest is not None else float("inf")
+        clear = self.clearance_at(stamp, position)
         self.pub_status.publish(
             PlannerStatus(
                 header=h,
@@ -430,17 +436,26 @@ class PlannerNode(Node):
         self.pub_markers.publish(self.markers(stamp, plan))
         self.unsafe = self.unsafe or unsafe_step(plan)
         if (mode, plan.status, self.unsafe) != self.reported and not stale:
-            self.reported = (mode, plan.status, self.unsafe)
-            level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
-            status = DiagnosticStatus(
-                level=level,
-                name="planner",
-                hardware_id=self.get_fully_qualified_name(),
-                message=f"{mode}: {plan.status} from step {self.steps - 1}",
-                values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}"),
-                        KeyValue(key=DIAGNOSTIC_KEY, value=str(self.unsafe).lower())],
-            )
-            self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
+            self.report(h, mode, plan)
+
+    def clearance_at(self, stamp: int, position: np.ndarray) -> float:
+        """Distance (m) from ``position`` (2,) m to the nearest true range heard by ``stamp``."""
+        newest = max((t for t in self.ranges if t <= stamp), default=None)
+        return clearance(position, *self.ranges[newest]) if newest is not None else float("inf")
+
+    def report(self, h, mode: str, plan: Plan) -> None:
+        """Diagnostics of a new (mode, solver status, no safe path yet) of the plan's step."""
+        self.reported = (mode, plan.status, self.unsafe)
+        level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
+        status = DiagnosticStatus(
+            level=level,
+            name="planner",
+            hardware_id=self.get_fully_qualified_name(),
+            message=f"{mode}: {plan.status} from step {self.steps - 1}",
+            values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}"),
+                    KeyValue(key=DIAGNOSTIC_KEY, value=str(self.unsafe).lower())],
+        )
+        self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
 
     def markers(self, stamp: int, plan: Plan) -> MarkerArray:
         """The predicted path as a line and the target as a disc, at ``stamp``."""
@@ -482,6 +497,18 @@ def _points(points: list, path: np.ndarray) -> None:
     del points[len(path):]
     for q, p in zip(points, path.tolist()):
         q.x, q.y = p[0], p[1]
+
+
+def _observations(msg: EnemyArray) -> tuple[list[EnemyObservation], list[float]]:
+    """The platforms of an enemy picture as the planner sees them (the planning radius: range
+    plus buffer), and their true ranges (m)."""
+    enemies = [
+        EnemyObservation(
+            e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
+        )
+        for e in msg.enemies
+    ]
+    return enemies, [e.range for e in msg.enemies]
 
 
 def _covariance(msg: Odometry) -> np.ndarray:

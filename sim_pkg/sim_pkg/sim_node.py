@@ -77,7 +77,7 @@ from uav_mpc.flight_envelope import flown_scenario
 from uav_mpc.gate import Rejections, command_rejection
 from uav_mpc.noise import NoiseSource
 from uav_mpc.plant import mission_plant
-from uav_mpc.scenario import PLANT_MODELS, load_scenario, with_plant
+from uav_mpc.scenario import PLANT_MODELS, Scenario, load_scenario, with_plant
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario, spinning
 from uav_mpc_ros.guard import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
@@ -99,81 +99,78 @@ def _seed_check(v: int) -> str | None:
     return None if v >= -1 else f"expected -1 (the scenario's seed) or a seed >= 0, got {v}"
 
 
+#: The node's parameters, declared in this order: name, default (its type is the parameter's),
+#: description, check, numeric range, read-only. The docs' parameter reference is read from the
+#: running node's parameter services, so these are what ``ros2 param describe`` shows.
+PARAMETERS = (
+    ifc.scenario_param(owner=True),
+    ifc.Param("seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True),
+    ifc.Param("realtime", False,
+              "advance on the wall clock at the scenario's sample rate instead of "
+              "in lockstep with the planner (and publish no /clock)", read_only=True),
+    ifc.Param("step_timeout", 1.0,
+              "lockstep: seconds of wall time to wait for a step's command before "
+              "flying the step on the safe command (zero acceleration)",
+              ifc.positive, (0.001, 3600.0), True),
+    ifc.Param("autostart", True,
+              "start the mission at once; false: wait for a call to /sim/start", read_only=True),
+    ifc.Param("exit_at_end", False,
+              f"exit (status 0) {EXIT_GRACE_S:g} s of wall time after the mission ends "
+              "(a launch file then shuts the stack down)", read_only=True),
+    ifc.Param("plant", "",
+              f"the true aircraft, one of {', '.join(PLANT_MODELS)}; empty: the scenario's "
+              "plant.model (the other nodes take it from ~/scenario)",
+              _plant_check, read_only=True),
+    ifc.Param("aircraft", "",
+              "the JSBSim aircraft by name (J3Cub, c172x, ...); empty: the scenario's "
+              "plant.aircraft", read_only=True),
+    *guard_params(("planner",)),
+)
+
+
 class SimNode(Node):
     def __init__(self):
         super().__init__("sim")
-        ifc.Parameters(self).declare(
-            ifc.scenario_param(owner=True),
-            ifc.Param(
-                "seed", -1, "noise seed; -1: the scenario's", _seed_check, (-1, 2**31 - 1), True
-            ),
-            ifc.Param(
-                "realtime",
-                False,
-                "advance on the wall clock at the scenario's sample rate instead of "
-                "in lockstep with the planner (and publish no /clock)",
-                read_only=True,
-            ),
-            ifc.Param(
-                "step_timeout",
-                1.0,
-                "lockstep: seconds of wall time to wait for a step's command before "
-                "flying the step on the safe command (zero acceleration)",
-                ifc.positive,
-                (0.001, 3600.0),
-                True,
-            ),
-            ifc.Param(
-                "autostart",
-                True,
-                "start the mission at once; false: wait for a call to /sim/start",
-                read_only=True,
-            ),
-            ifc.Param(
-                "exit_at_end",
-                False,
-                f"exit (status 0) {EXIT_GRACE_S:g} s of wall time after the mission ends "
-                "(a launch file then shuts the stack down)",
-                read_only=True,
-            ),
-            ifc.Param(
-                "plant",
-                "",
-                f"the true aircraft, one of {', '.join(PLANT_MODELS)}; empty: the scenario's "
-                "plant.model (the other nodes take it from ~/scenario)",
-                _plant_check,
-                read_only=True,
-            ),
-            ifc.Param(
-                "aircraft",
-                "",
-                "the JSBSim aircraft by name (J3Cub, c172x, ...); empty: the scenario's "
-                "plant.aircraft",
-                read_only=True,
-            ),
-            *guard_params(("planner",)),
-        )
+        ifc.Parameters(self).declare(*PARAMETERS)
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         given = load_scenario(value("scenario"))
         s = with_plant(given, value("plant") or None, value("aircraft") or None)
-        flown = flown_scenario(s)  # with the JSBSim plant: fitted to the aircraft (measured)
-        self.scenario_name = s.name
-        self.accel_max = flown.uav.accel_max  # m/s^2 per axis: the box commands must be in
-        self.clock = MissionClock.of(flown)
-        self.dt = self.clock.dt
         seed = s.seed if value("seed") < 0 else value("seed")
-        self.plant = mission_plant(flown, seed)
-        self.wind = flown.wind.velocity  # (2,) m/s: the odometry's airspeed is relative to it
-        self.drawn = flown.plant.model == "unicycle"  # an aircraft's disturbance is its own
-        self.noise = NoiseSource(flown, seed)
+        self.fly(s, seed)
         self.realtime = value("realtime")
         self.step_timeout = value("step_timeout")
+        self.exit_at_end = value("exit_at_end")
         self.k = 0
         self.t0_ns = 0
         self.started = self.ended = False
         self.pending: np.ndarray | None = None  # real time: the command for the current step
         self.silent = 0  # consecutive steps flown on the safe command
         self.plan: tuple[int, np.ndarray] | None = None  # newest plan: stamp, inputs (N, 2) m/s^2
+        self.rejected = Rejections()  # commands refused, by reason (module docstring)
+        self.rejections_reported = -math.inf  # when (monotonic s)
+        self.open_topics()
+        self.pub_scenario.publish(mission_scenario.message(
+            value("scenario"), seed, None if s.plant == given.plant else s))
+        self.open_timers()
+        self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
+                               f"{'real time' if self.realtime else 'lockstep'}")
+        if value("autostart"):
+            self.start()
+
+    def fly(self, s: Scenario, seed: int) -> None:
+        """The true aircraft of scenario ``s``, its mission clock, the noise drawn by ``seed``."""
+        flown = flown_scenario(s)  # with the JSBSim plant: fitted to the aircraft (measured)
+        self.scenario_name = s.name
+        self.accel_max = flown.uav.accel_max  # m/s^2 per axis: the box commands must be in
+        self.clock = MissionClock.of(flown)
+        self.dt = self.clock.dt
+        self.plant = mission_plant(flown, seed)
+        self.wind = flown.wind.velocity  # (2,) m/s: the odometry's airspeed is relative to it
+        self.drawn = flown.plant.model == "unicycle"  # an aircraft's disturbance is its own
+        self.noise = NoiseSource(flown, seed)
+
+    def open_topics(self) -> None:
+        """The publishers, the guarded command and plan inputs, the runtime target, ~/start."""
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
         self.pub_clock = pub(ClockMsg, ifc.CLOCK)
         self.pub_odom = pub(Odometry, ifc.ODOM)
@@ -185,10 +182,6 @@ class SimNode(Node):
         self.pub_scenario = self.create_publisher(
             MissionScenario, "~/scenario", mission_scenario.QOS
         )
-        self.pub_scenario.publish(mission_scenario.message(
-            value("scenario"), seed, None if s.plant == given.plant else s))
-        self.rejected = Rejections()  # commands refused, by reason (module docstring)
-        self.rejections_reported = -math.inf  # when (monotonic s)
         self.guard = Guard(self, self.pub_diag, "sim", stamp=self.stamp)
         self.guard.subscribe(AccelStamped, ifc.COMMAND, self.on_command, rejections=self.rejected)
         self.guard.subscribe(PlannerStatus, ifc.PLANNER_STATUS, self.on_plan)
@@ -196,6 +189,13 @@ class SimNode(Node):
             MissionTarget, ifc.TARGET, self.on_target, mission_scenario.QOS
         )
         self.create_service(Trigger, "~/start", self.on_start)
+
+    def open_timers(self) -> None:
+        """Real time: the sample tick (started with the first command). Lockstep: the watchdog.
+
+        The watchdog fires step_timeout after the newest step was published (reset with each
+        step), so the step's command is waited for without polling.
+        """
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.ticker = (
@@ -203,18 +203,11 @@ class SimNode(Node):
             if not self.realtime
             else self.create_timer(self.dt, self.on_tick, clock=steady, autostart=False)
         )
-        # lockstep: fires step_timeout after the newest step was published (reset with each
-        # step), so the step's command is waited for without polling
         self.watchdog = (
             None
             if self.realtime
             else self.create_timer(self.step_timeout, self.on_watchdog, clock=steady)
         )
-        self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
-                               f"{'real time' if self.realtime else 'lockstep'}")
-        self.exit_at_end = value("exit_at_end")
-        if value("autostart"):
-            self.start()
 
     # --- events ---------------------------------------------------------------------------
 
@@ -325,17 +318,21 @@ class SimNode(Node):
             )
         )
         if state != MissionStatus.RUNNING:
-            self.ended = True
-            self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
-            if self.exit_at_end:
-                steady = Clock(clock_type=ClockType.STEADY_TIME)
-                self.create_timer(EXIT_GRACE_S, self.finish, clock=steady)
+            self.end(t, text)
         due = time.monotonic() - self.rejections_reported > REPORT_PERIOD_S or self.ended
         if due and self.rejected.changed():
             self.rejections_reported = time.monotonic()
             self.report_rejections()
         if self.watchdog is not None:
             self.watchdog.reset()
+
+    def end(self, t: float, text: str) -> None:
+        """The mission ended at t s, for the reason ``text``: log it, exit soon (exit_at_end)."""
+        self.ended = True
+        self.get_logger().info(f"mission ended at t = {t} s (step {self.k}): {text}")
+        if self.exit_at_end:
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(EXIT_GRACE_S, self.finish, clock=steady)
 
     def finish(self) -> None:
         """End the node after the mission (``exit_at_end``)."""
@@ -373,31 +370,7 @@ class SimNode(Node):
 
     def report(self, late: bool, u: np.ndarray) -> None:
         """Log and diagnose each step flown on the safe command u, and the first in time again."""
-        if late:
-            self.silent += 1
-            what = ("zero acceleration" if not np.any(u)
-                    else f"the last plan's input ({u[0]:.3g}, {u[1]:.3g}) m/s^2")
-            text = (
-                f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: "
-                f"flying it on the safe command, {what} "
-                f"({self.silent} step{'s' * (self.silent > 1)} in a row)"
-            )
-            # one logging call site per severity (rclpy requires it)
-            if self.silent < SILENT_STEPS_ERROR:
-                level = DiagnosticStatus.WARN
-                self.get_logger().warning(text)
-            else:
-                level = DiagnosticStatus.ERROR
-                self.get_logger().error(text)
-        else:
-            level, text = (
-                DiagnosticStatus.OK,
-                f"commands arriving in time again from step {self.k}",
-            )
-            self.get_logger().info(
-                f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command"
-            )
-            self.silent = 0
+        level, text = self.late(u) if late else self.in_time()
         status = DiagnosticStatus(
             level=level,
             name="sim: commands",
@@ -407,6 +380,33 @@ class SimNode(Node):
                     KeyValue(key="command", value=f"{u[0]:.17g} {u[1]:.17g}")],
         )
         self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
+
+
+    def late(self, u: np.ndarray) -> tuple[bytes, str]:
+        """Log a step flown on the safe command u: a warning, an error from the third in a row."""
+        self.silent += 1
+        what = ("zero acceleration" if not np.any(u)
+                else f"the last plan's input ({u[0]:.3g}, {u[1]:.3g}) m/s^2")
+        text = (
+            f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: "
+            f"flying it on the safe command, {what} "
+            f"({self.silent} step{'s' * (self.silent > 1)} in a row)"
+        )
+        # one logging call site per severity (rclpy requires it)
+        if self.silent < SILENT_STEPS_ERROR:
+            self.get_logger().warning(text)
+            return DiagnosticStatus.WARN, text
+        self.get_logger().error(text)
+        return DiagnosticStatus.ERROR, text
+
+    def in_time(self) -> tuple[bytes, str]:
+        """Log the first step commanded in time after steps on the safe command."""
+        text = f"commands arriving in time again from step {self.k}"
+        self.get_logger().info(
+            f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command"
+        )
+        self.silent = 0
+        return DiagnosticStatus.OK, text
 
 
 def _point(p):
