@@ -30,16 +30,16 @@ from ..model import (
 )
 from ..threads import blas_limited
 from .costs import cost_stacks
-from .enemy_motion import predict_platforms
 from .fallback import fallback_plan, tail_states
 from .observation import EnemyObservation
 from .pipeline import ROW_BUILDERS, STAGES
 from .plan import Plan
 from .qp import QpResult, QpWorkspace
-from .route import Discs, Route
+from .route import Route
 from .rows.envelope import EnvelopeRows
 from .rows.ranges import RangeRows
 from .setup import PlannerSetup
+from .steering import Steering
 from .step import Problem, StepData
 
 log = logging.getLogger(__name__)
@@ -60,7 +60,8 @@ class MpcPlanner:
     rows : the row builders by name (:attr:`row_builders`, :data:`.pipeline.ROW_BUILDERS`).
     stages : the stages in order (:attr:`stage_classes`, :data:`.pipeline.STAGES`).
     x_ref : (6,) the step's reference state: its position the goal, the rest zero.
-    route : the goal layer above the horizon (:class:`.route.Route`), or None.
+    steering : the goal layer above the horizon (:class:`.steering.Steering`), and ``route``
+        its route (:class:`.route.Route`), or None.
     route_tube : m, the widest worst-case position deviation over the horizon, zeta (7.28) of
         the position rows in 16 bearings (0 for the planners that do not tighten): the route
         keeps the robust planner's tube out of the ranges too.
@@ -81,12 +82,7 @@ class MpcPlanner:
         self.K, self.P = riccati(self.model, setup.q, setup.r)
         self.pred: Predictions = self._predictions()
         self.x_ref = np.concatenate([setup.target, np.zeros(NX - 2)])  # its position: the goal
-        self.route = (None if setup.route == "none"
-                      else Route(setup.target, setup.speed_max, setup.accel_max))
         self._time = -setup.dt  # mission time of the step being planned (s), counted by plan()
-        # the platforms of the last plan, and the UAV's position (2,) m then (prepare's default)
-        self._seen: list[EnemyObservation] = []
-        self._seen_from = np.zeros(2)
         self.Z0, self.Zv, self.Zw = cost_stacks(self.pred, self.P, setup.q, setup.r,
                                                 setup.horizon)
         self.H = 2 * self.Zv.T @ self.Zv
@@ -102,6 +98,7 @@ class MpcPlanner:
         rows = np.einsum("sd,kdw->skw", np.column_stack([np.cos(bearings), np.sin(bearings)]),
                          self.We_pos).reshape(-1, self.We_pos.shape[-1])
         self.route_tube = float(self.tightening_rows(rows).max(initial=0.0))
+        self.steering = Steering(setup, self.route_tube)
         self.rows = {cls.name: cls(self) for cls in self.row_builders}
         self.stages = tuple(cls(self) for cls in self.stage_classes)
 
@@ -217,7 +214,7 @@ class MpcPlanner:
         if (not np.all(np.isfinite(x)) or not all(e.usable for e in enemies)
                 or not _usable_covariance(covariance)):
             return self._fallback(x, x - self.x_ref, t0)
-        self._steer(x, enemies)
+        self.x_ref[:2] = self.steering.goal(x, enemies, self._time)
         # the first linearisation's reference, found once
         step = StepData(x, enemies, covariance, t0, x - self.x_ref,
                         self.reference_path(x) if enemies else None)
@@ -228,6 +225,11 @@ class MpcPlanner:
         if step.plan is None:
             raise RuntimeError(f"{self.name} planner: no stage of the pipeline set the plan")
         return replace(step.plan, solve_ms=1e3 * (time.perf_counter() - t0))
+
+    @property
+    def route(self) -> Route | None:
+        """The route above the horizon (:attr:`steering`'s), or None."""
+        return self.steering.route
 
     @property
     def has_plan(self) -> bool:
@@ -244,43 +246,12 @@ class MpcPlanner:
         one step by its pursuit law (4.2) towards the UAV's last estimate, as the defences move;
         the next :meth:`plan` keeps that choice and aims from its own estimate if it still
         holds (:meth:`.route.Route.steer`), so the route's search is not part of the command's
-        delay. Without a route, platforms or
-        a plan made this step (a fallback), nothing is prepared.
+        delay (:meth:`.steering.Steering.prepare`). Without a route, platforms or a plan made
+        this step (a fallback), nothing is prepared.
         """
         if x_next is None and self._tail is not None and self._age == 0:
             x_next = self._tail[1]
-        seen = self._seen if enemies is None else enemies
-        if self.route is None or not seen or x_next is None:
-            return
-        discs = self._discs(seen)
-        if enemies is None:  # where the pursuers will be at the next step
-            centres, _ = predict_platforms(discs.centres, discs.chasing, discs.speeds, discs.gains,
-                                           self._seen_from[None], self.setup.dt)
-            discs = replace(discs, centres=centres[:, 0])
-        x_next = np.asarray(x_next, float)
-        self.route.prepare(x_next[POS], x_next[VEL], discs, self._time + self.setup.dt,
-                           tuple(e.id for e in seen))
-
-    def _steer(self, x: np.ndarray, enemies: list[EnemyObservation]) -> None:
-        """Set this step's goal (the position part of :attr:`x_ref`): the route's or the target."""
-        self._seen, self._seen_from = enemies, x[POS].copy()
-        if self.route is None or not enemies:
-            self.x_ref[:2] = self.setup.target
-            return
-        self.x_ref[:2] = self.route.steer(x[POS], x[VEL], self._discs(enemies), self._time,
-                                          tuple(e.id for e in enemies))
-
-    def _discs(self, enemies: list[EnemyObservation]) -> Discs:
-        """The platforms as the route sees them (planning radii widened by the route's tube)."""
-        return Discs(np.array([e.position for e in enemies], float),
-                     np.array([e.radius for e in enemies], float) + self.route_tube,
-                     np.array([e.threat_speed for e in enemies], float),
-                     np.array([e.reach_speed for e in enemies], float),
-                     np.array([e.pursuit_gain for e in enemies], float))
-
-    def _route_kind(self) -> str:
-        return "" if self.route is None else self.route.kind
-
+        self.steering.prepare(x_next, enemies, self._time + self.setup.dt)
 
     def _states(self, e0: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Predicted extended states x_0..x_N (N+1, 6) of the decision vector v (absolute, ENU)."""

@@ -44,5 +44,5 @@ class Extract:
         step.plan = Plan(u=u, du=u - step.x[UPREV], path=states[1:, POS], cost=cost,
                          status=status, solve_ms=0.0, slack=res.slack, v=res.x,
                          inputs=states[1:, UPREV], solves=step.solves, goal=p.x_ref[:2].copy(),
-                         route=p._route_kind(), terminal=step.terminal,
+                         route=p.steering.kind, terminal=step.terminal,
                          terminal_centre=step.terminal_centre)

@@ -52,4 +52,4 @@ class Safety:
             p.route.alarm()
         step.plan = Plan(u=u, du=u - x[UPREV], path=tail[1:, POS], cost=np.nan, status="escape",
                          solve_ms=0.0, inputs=tail[1:, UPREV], solves=step.solves,
-                         goal=p.x_ref[:2].copy(), route=p._route_kind())
+                         goal=p.x_ref[:2].copy(), route=p.steering.kind)
