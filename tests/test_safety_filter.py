@@ -27,6 +27,9 @@ ESCAPES = Escapes(60.0, 20.0)
 #: An aircraft's envelope: 25-46 m/s, a 45 deg bank (9.8 m/s^2), 2 m/s^2 of thrust, in wind.
 AIRCRAFT = Escapes(46.0, 20.0, speed_min=25.0, accel_normal_max=9.8, accel_forward_max=2.0,
                    wind=np.array([5.0, -3.0]))
+#: The same aircraft whose command changes by at most 2.5 m/s^3 (its roll rate), flown at 0.2 s.
+RAMPED = Escapes(46.0, 20.0, speed_min=25.0, accel_normal_max=9.8, accel_forward_max=2.0,
+                 wind=np.array([5.0, -3.0]), jerk_max=2.5, dt=0.2)
 
 
 @settings(max_examples=200, deadline=None)
@@ -67,12 +70,42 @@ def test_the_escapes_checked_are_the_manoeuvres_flown_step_by_step(escapes):
         assert np.abs(flown - pos[h]).max() < 3.0 and np.allclose(u, w[h], atol=1e-6)
 
 
+@pytest.mark.parametrize("dt", [0.2, 0.5])
+def test_a_rate_limited_escape_checked_is_the_one_flown_and_banks_no_faster_than_the_limit(dt):
+    escapes = Escapes(46.0, 20.0, speed_min=25.0, accel_normal_max=9.8, accel_forward_max=2.0,
+                      wind=np.array([5.0, -3.0]), jerk_max=2.5, dt=dt)
+    p, v, u0 = np.array([100.0, -50.0]), np.array([-20.0, 30.0]), np.array([3.0, -6.0])
+    pos, w, heads = escapes.at(p, v, u0)
+    steps = int(round(escapes.times[-1] / dt))
+    common = [k for k in range(1, steps + 1) if np.isclose(k * dt / 0.2, round(k * dt / 0.2))]
+    for h in range(len(heads)):
+        q, u, a, flown = p.copy(), v.copy(), u0.copy(), {}
+        for k in range(1, steps + 1):
+            air = u - escapes.wind
+            normal = np.array([-air[1], air[0]]) / np.hypot(*air)
+            new = escape_command(u, heads[h], dt, escapes, a)
+            assert abs(normal @ (new - a)) <= 2.5 * dt * 1.001  # rolls at the rate limit
+            assert abs(normal @ new) <= 9.8 + 1e-9  # within the bank limit
+            a, u_new = new, u + dt * new
+            q, u = q + 0.5 * dt * (u + u_new), u_new
+            flown[k] = q
+        # the same steps, up to the last partial speed-up taken as continuous (a_f dt^2 / 8)
+        gap = max(np.abs(flown[k] - pos[h, round(k * dt / 0.2) - 1]).max() for k in common)
+        assert gap <= 2.0 * dt**2 / 8 + 1e-3
+        assert np.allclose(u, w[h], atol=1e-6)
+    # the instant bank's turn is tighter: the ramp's escapes are not the old ones
+    instant = AIRCRAFT.at(p, v)[0]
+    assert np.abs(pos[:, : instant.shape[1]] - instant).max() > 10.0
+
+
 def fly_against_interceptors(p, v, heading, reach, escapes, dt=0.05, seconds=90.0):
     """The escape flown against pursuers that head, at top speed, for where it will be."""
     c = reach.centres.copy()
     worst = np.inf
+    dt = escapes.dt or dt  # a rate-limited escape is flown at its own step
+    u = np.zeros(2)
     for _ in range(int(seconds / dt)):
-        u = escape_command(v, heading, dt, escapes)
+        u = escape_command(v, heading, dt, escapes, u)
         v_new = v + dt * u
         p = p + 0.5 * dt * (v + v_new)
         v = v_new
@@ -84,7 +117,8 @@ def fly_against_interceptors(p, v, heading, reach, escapes, dt=0.05, seconds=90.
     return worst
 
 
-@pytest.mark.parametrize("escapes", [ESCAPES, AIRCRAFT], ids=["unicycle", "aircraft"])
+@pytest.mark.parametrize("escapes", [ESCAPES, AIRCRAFT, RAMPED],
+                         ids=["unicycle", "aircraft", "rate-limited aircraft"])
 def test_a_certified_escape_keeps_out_of_pursuers_that_do_not_follow_the_pursuit_law(escapes):
     rng = np.random.default_rng(3)
     checked = 0

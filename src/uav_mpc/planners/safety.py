@@ -14,10 +14,10 @@ platform's, pursuing or dormant; 0 for a static one): the disc every motion of p
 within its top speed stays in, whatever law it follows. The escape (:class:`Escapes`) is a
 turn within the UAV's envelope towards one of ESCAPE_HEADINGS headings (the first straight
 on; the unicycle's full-acceleration change of velocity, an aircraft's banked turn at its
-airspeed), then a dash at speed_max; the dash is checked in closed form to t = infinity
-(:func:`dash_clear`: the quadratic |a + w t|^2 - (rho + s t)^2 >= 0 for all t >= 0), the
-turn and the plan's prefix every SAFETY_CHECK_DT with the distance either can cover between
-two samples added to the margin.
+airspeed, rolled in and out at its command rate limit), then a dash at speed_max; the dash
+is checked in closed form to t = infinity (:func:`dash_clear`: the quadratic
+|a + w t|^2 - (rho + s t)^2 >= 0 for all t >= 0), the turn and the plan's prefix every
+SAFETY_CHECK_DT with the distance either can cover between two samples added to the margin.
 The largest k (the whole plan first: "the plan ends where an escape is known") is taken.
 
 When no k passes, the UAV flies the escape itself: a certified escape from the current state if
@@ -72,7 +72,11 @@ class Escapes:
       at its airspeed (clipped into [speed_min, speed_max]) with the normal acceleration
       a_n = min(accel_normal_max, accel_max) the shorter way round (an arc of radius s^2 / a_n),
       then speeds up along h at min(accel_forward_max, accel_max) to speed_max; the steady
-      wind carries it meanwhile.
+      wind carries it meanwhile;
+    - an aircraft with a command rate limit (``jerk_max`` and the planner's step ``dt``) does
+      not bank at once: the normal part of its command ramps from the last command's at
+      jerk_max (the roll rate) towards +-a_n and back to 0 in time to roll out on h
+      (:func:`_turn_step`), step by step at ``dt`` as it is flown.
 
     Each is the same law from every state along it (:func:`escape_command`), so flying on an
     escape is flying the one checked.
@@ -80,25 +84,34 @@ class Escapes:
 
     def __init__(self, speed_max: float, accel_max: float, speed_min: float = 0.0,
                  accel_normal_max: float | None = None, accel_forward_max: float | None = None,
-                 wind: np.ndarray | None = None, headings: int = ESCAPE_HEADINGS):
+                 wind: np.ndarray | None = None, headings: int = ESCAPE_HEADINGS,
+                 jerk_max: float | None = None, dt: float | None = None):
         self.speed_max, self.accel_max, self.speed_min = speed_max, accel_max, speed_min
         self.arc = speed_min > 0 or accel_normal_max is not None
         self.a_n = min(accel_normal_max or accel_max, accel_max)
         self.a_f = min(accel_forward_max or accel_max, accel_max)
         self.wind = np.zeros(2) if wind is None else np.asarray(wind, float)
+        self.jerk = jerk_max if self.arc and jerk_max is not None and dt else None
+        self.dt = float(dt or 0.0)
         ang = 2 * np.pi * np.arange(headings) / headings
         self.headings = np.column_stack([np.cos(ang), np.sin(ang)])  # (H, 2), frame of v
         if self.arc:  # the longest turn: half round at the top speed, then nothing to speed up
             longest = np.pi * speed_max / self.a_n + (speed_max - speed_min) / self.a_f
+            if self.jerk is not None:  # rolling in and out, and the steps that round it
+                self.turn_steps = int(np.ceil((np.pi * speed_max / self.a_n
+                                               + 4 * self.a_n / self.jerk) / self.dt)) + 4
+                longest += (self.turn_steps + 1) * self.dt
         else:
             longest = 2 * speed_max / accel_max
         self.times = SAFETY_CHECK_DT * np.arange(1, int(np.ceil(longest / SAFETY_CHECK_DT)) + 1)
 
-    def at(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The escapes from ``p``, ``v`` (2,): where each is, and how it dashes on.
+    def at(self, p: np.ndarray, v: np.ndarray, u: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The escapes from ``p``, ``v`` (2,) after the command ``u`` (2,): where each is.
 
         Returns positions (H, K, 2) m at ``times`` (K,) s, the dash velocities (H, 2) m/s
-        (reached by then) and the headings (H, 2) (unit, ENU).
+        (reached by then) and the headings (H, 2) (unit, ENU). ``u`` (m/s^2, the last command:
+        where a rate-limited turn ramps from; default 0) matters only with ``jerk_max``.
         """
         p, air = np.asarray(p, float), np.asarray(v, float) - self.wind
         speed = float(np.hypot(*air))
@@ -106,7 +119,10 @@ class Escapes:
         heads = self.headings @ np.array([[c, s], [-s, c]])  # the velocity's frame to ENU
         w = self.speed_max * heads
         t = self.times[None, :, None]
-        if self.arc:
+        if self.jerk is not None:
+            last = np.zeros(2) if u is None else np.asarray(u, float)
+            pos = self._ramped(air, last, heads, self.jerk)
+        elif self.arc:
             local = self._arcs(speed)
             pos = np.einsum("hkd,ed->hke", local, np.array([[c, -s], [s, c]]))
         else:
@@ -132,6 +148,80 @@ class Escapes:
         run = s0 * tau + 0.5 * self.a_f * tau**2 + self.speed_max * np.maximum(
             t - T1[:, None] - T2, 0.0)
         return np.stack([x, y], -1) + run[..., None] * self.headings[:, None]
+
+    def _ramped(self, air: np.ndarray, u: np.ndarray, heads: np.ndarray, jerk: float
+                ) -> np.ndarray:
+        """The rate-limited turns (H, K, 2) m from the origin, in ENU, the wind's drift aside.
+
+        Flies :func:`_turn_step` at ``dt`` from the air velocity ``air`` (2,) after the command
+        ``u`` (2,) (``jerk`` m/s^3 its rate limit) for every heading until each is on its
+        heading and rolled out, then runs each along its heading, speeding up at a_f to
+        speed_max (the steps' last, partial speed-up taken as continuous: a difference below
+        a_f dt^2 / 8). Between steps the command is constant: p(t) = p_k + v_k tau + u_k
+        tau^2 / 2.
+        """
+        dt, H = self.dt, len(heads)
+        vel = np.tile(air, (H, 1))
+        cmd = np.tile(u, (H, 1))
+        ps, vs, us = [np.zeros((H, 2))], [vel], []
+        for _ in range(self.turn_steps):
+            cmd, done = _turn_step(vel, cmd, heads, dt, self, jerk)
+            new = vel + dt * cmd
+            ps.append(ps[-1] + 0.5 * dt * (vel + new))
+            vel = new
+            vs.append(vel)
+            us.append(cmd)
+            if done.all():
+                break
+        P, V, U = np.stack(ps, 1), np.stack(vs, 1), np.stack(us, 1)  # (H, M+1 | M, 2)
+        M = U.shape[1]
+        t = self.times
+        m = np.minimum((t / dt).astype(int), M - 1)
+        tau = (t - m * dt)[None, :, None]
+        pos = P[:, m] + V[:, m] * tau + 0.5 * U[:, m] * tau**2
+        sigma = np.hypot(V[:, M, 0], V[:, M, 1])[:, None]  # (H, 1) speed on the heading
+        after = np.maximum(t - M * dt, 0.0)[None, :]
+        T2 = np.maximum(self.speed_max - sigma, 0.0) / self.a_f
+        tau = np.minimum(after, T2)
+        run = sigma * tau + 0.5 * self.a_f * tau**2 + self.speed_max * (after - tau)
+        straight = P[:, M, None] + run[..., None] * heads[:, None]
+        return np.where((t > M * dt)[None, :, None], straight, pos)
+
+
+def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: Escapes,
+               jerk: float) -> tuple[np.ndarray, np.ndarray]:
+    """One step of rate-limited escape turns: the commands (H, 2) m/s^2 and whether each is done.
+
+    From the air velocities ``air`` (H, 2) after the commands ``u`` (H, 2), towards the unit
+    headings ``heads`` (H, 2), ``jerk`` (m/s^3) the rate limit. At the airspeed s (clipped
+    into [speed_min, speed_max]) the normal command a moves from the last one's normal part
+    by at most jerk dt towards the largest value (within +-a_n, and no more than the turn
+    left in one step) from which a ramp down at jerk still rolls out on the heading: the
+    turn left psi bounds a dt / s + (a^2 / (2 jerk) - a dt / 2) / s (the turn while rolling
+    out). The tangential part is not rate-limited (the speed loop's, small on an aircraft).
+    The velocity turns by a dt / s; on the heading, it speeds up at a_f to speed_max.
+    Clipped to accel_max per axis. ``done``: on the heading with a normal command a
+    roll-out step takes to 0.
+    """
+    j = jerk * dt
+    speed = np.hypot(air[:, 0], air[:, 1])
+    unit = air / np.maximum(speed, 1e-9)[:, None]
+    s = np.clip(speed, max(e.speed_min, 1e-3), e.speed_max)
+    cross = unit[:, 0] * heads[:, 1] - unit[:, 1] * heads[:, 0]
+    psi = np.arctan2(cross, np.einsum("hd,hd->h", unit, heads))
+    left = np.abs(psi)
+    want = jerk * (np.sqrt(0.25 * dt**2 + 2 * left * s / jerk) - 0.5 * dt)
+    want = np.sign(psi) * np.minimum(np.minimum(want, left * s / dt), e.a_n)
+    last = unit[:, 0] * u[:, 1] - unit[:, 1] * u[:, 0]  # the last command's normal part
+    a = np.clip(np.clip(want, last - j, last + j), -e.a_n, e.a_n)
+    turn = a * dt / s
+    on = np.abs(psi - turn) <= 1e-9
+    c, n = np.cos(turn), np.sin(turn)
+    direction = np.column_stack([c * unit[:, 0] - n * unit[:, 1], n * unit[:, 0] + c * unit[:, 1]])
+    direction = np.where(on[:, None], heads, direction)
+    new = direction * np.where(on, np.minimum(s + e.a_f * dt, e.speed_max), s)[:, None]
+    cmd = np.clip((new - air) / dt, -e.accel_max, e.accel_max)
+    return cmd, on & (np.abs(a) <= j + 1e-9)
 
 
 def dash_clear(a: np.ndarray, w: np.ndarray, rho: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -169,18 +259,20 @@ def _within_reach(p: np.ndarray, t0: float, duration: float, reach: Reach, speed
 
 
 def escape_margins(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach,
-                   escapes: Escapes, margin: float) -> tuple[np.ndarray, np.ndarray]:
+                   escapes: Escapes, margin: float, u: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Each escape's score (H,) and heading (H, 2): its least clearance (m) if its dash is clear.
 
-    The escapes (:class:`Escapes`) from ``p``, ``v`` at ``t0`` s from now (the platforms'
-    discs have grown by s t0 then). The turn is sampled every SAFETY_CHECK_DT: each sample's
-    clearance counts less what the UAV and the disc can close between two samples; the dash
-    must outrun every disc grown by ``margin`` m (:func:`dash_clear`), else the score is the
-    clearance (at most CAUGHT) less 2 CAUGHT (an escape whose dash is clear ranks first). An escape is
-    certified when its score is >= ``margin``.
+    The escapes (:class:`Escapes`) from ``p``, ``v`` after the command ``u`` at ``t0`` s from
+    now (the platforms' discs have grown by s t0 then). The turn is sampled every
+    SAFETY_CHECK_DT: each sample's clearance counts less what the UAV and the disc can close
+    between two samples; the dash must outrun every disc grown by ``margin`` m
+    (:func:`dash_clear`), else the score is the clearance (at most CAUGHT) less 2 CAUGHT (an
+    escape whose dash is clear ranks first). An
+    escape is certified when its score is >= ``margin``.
     """
     dt = SAFETY_CHECK_DT
-    pos, w, heads = escapes.at(p, v)
+    pos, w, heads = escapes.at(p, v, u)
     times = t0 + escapes.times
     near = _within_reach(np.asarray(p, float), t0, times[-1] - t0 + dt, reach, escapes.speed_max)
     sampling = 0.5 * dt * (escapes.speed_max + near.speeds)
@@ -241,7 +333,7 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
     while k >= 1:
         tried.append(k)
         worst, heads = escape_margins(states[k, :2], states[k, 2:4], k * dt, reach, escapes,
-                                      margin)
+                                      margin, states[k, 4:6])
         best = int(np.argmax(worst))
         if worst[best] >= margin:
             return Verdict(True, k, heads[best])
@@ -250,13 +342,15 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
 
 
 def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, margin: float,
-                toward: np.ndarray) -> tuple[np.ndarray, bool]:
+                toward: np.ndarray, u: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
     """The escape to fly from ``p``, ``v`` now: its heading (2,) and whether it is certified.
+
+    ``u`` (2,) the last command (m/s^2; a rate-limited turn ramps from it).
 
     Among the certified escapes, the one whose heading is nearest ``toward`` (2,) m (the goal
     the MPC steered to); if none is certified, the one of best score (:func:`escape_margins`).
     """
-    worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin)
+    worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin, u)
     ok = worst >= margin
     if not ok.any():
         return heads[int(np.argmax(worst))], False
@@ -265,18 +359,22 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
     return heads[int(np.argmax(np.where(ok, score, -np.inf)))], True
 
 
-def escape_command(v: np.ndarray, heading: np.ndarray, dt: float, escapes: Escapes
-                   ) -> np.ndarray:
+def escape_command(v: np.ndarray, heading: np.ndarray, dt: float, escapes: Escapes,
+                   u: np.ndarray | None = None) -> np.ndarray:
     """The acceleration (2,) m/s^2 of one step of the escape towards ``heading`` from ``v``.
 
     The law of :class:`Escapes`: the unicycle's accel_max towards w = speed_max ``heading``
     (in the step that reaches it just what is left); the aircraft's turn of its air velocity
     by a_n / s per second at its airspeed s (in [speed_min, speed_max]) while the heading is
-    more than that step's turn away, then along the heading at a_f up to speed_max. Clipped
-    to accel_max per axis.
+    more than that step's turn away, then along the heading at a_f up to speed_max; with a
+    rate limit, :func:`_turn_step` from the last command ``u`` (2,) m/s^2 (default 0).
+    Clipped to accel_max per axis.
     """
     e, h = escapes, np.asarray(heading, float)
     air = np.asarray(v, float) - e.wind
+    if e.jerk is not None:
+        last = np.zeros(2) if u is None else np.asarray(u, float)
+        return _turn_step(air[None], last[None], h[None], dt, e, e.jerk)[0][0]
     if not e.arc:
         dv = e.speed_max * h - air
         gap = float(np.hypot(*dv))
@@ -304,7 +402,7 @@ def escape_states(x: np.ndarray, heading: np.ndarray, dt: float, steps: int, esc
     out[0] = x
     for k in range(steps):
         p, v = out[k, :2], out[k, 2:4]
-        u = escape_command(v, heading, dt, escapes)
+        u = escape_command(v, heading, dt, escapes, out[k, 4:6])
         v_new = v + dt * u
         out[k + 1, :2], out[k + 1, 2:4], out[k + 1, 4:] = p + 0.5 * dt * (v + v_new), v_new, u
     return out
@@ -338,15 +436,16 @@ class SafetyFilter:
         if states is not None:
             self.last = certify(states, self.dt, reach, self.escapes, margin)
             if self.last.accepted:
-                self._states, self._steps, self._heading = states, self.last.steps, self.last.heading
+                self._states, self._steps = states, self.last.steps
+                self._heading = self.last.heading
                 self._age = 0
                 return None
-        heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal)
+        heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal, x[4:6])
         if certified or self._heading is None:
             self._states, self._steps, self._heading, self._age = None, 0, heading, 0
             self.last = Verdict(False, 0 if certified else -1, heading)
-            return escape_command(x[2:4], heading, self.dt, self.escapes)
+            return escape_command(x[2:4], heading, self.dt, self.escapes, x[4:6])
         self.last = Verdict(False, max(self._steps - self._age, 0), self._heading)
         if self._states is not None and self._age < self._steps:
             return self._states[self._age + 1, 4:].copy()  # the committed plan's own input
-        return escape_command(x[2:4], self._heading, self.dt, self.escapes)
+        return escape_command(x[2:4], self._heading, self.dt, self.escapes, x[4:6])

@@ -20,36 +20,56 @@ from ..step import StepData
 
 
 class Safety:
-    """Runs after :class:`.extract.Extract` on a solved plan (not on a fallback)."""
+    """Runs after :class:`.extract.Extract` on a solved plan (a fallback: :meth:`on_fallback`)."""
 
     def __init__(self, planner):
         self.planner = planner
         s = planner.setup
         filtered = s.safety == "reachable" or (s.safety is None and planner.route is not None)
         escapes = Escapes(s.speed_max, s.accel_max, s.speed_min, s.accel_normal_max,
-                          s.accel_forward_max, s.wind)  # within the aircraft's envelope
+                          s.accel_forward_max, s.wind, jerk_max=s.jerk_max,
+                          dt=s.dt)  # within the aircraft's envelope and command rate
         self.filter = SafetyFilter(s.dt, escapes) if filtered else None
 
     def run(self, step: StepData) -> None:
         """Replace ``step.plan`` by the filter's escape when no prefix of it is certified."""
         if self.filter is None or not step.enemies or step.states is None:
             return
-        p, x, enemies = self.planner, step.x, step.enemies
+        u = self.filter.check(step.states, step.x, *self._reach(step), self.planner.x_ref[:2])
+        if u is not None:
+            step.plan = self._escape(step, u)
+
+    def on_fallback(self, step: StepData, plan: Plan) -> Plan:
+        """The fallback's ``plan``, or the filter's escape (status ``escape``) when it is on.
+
+        A fallback (no solution) flies no certified plan: the filter's escape, or the rest of
+        its last committed trajectory, is flown instead, so that an escape interrupted by
+        unsolved steps is still the one certified (an aircraft's escape rolls in and out over
+        many steps).
+        """
+        if self.filter is None or not step.enemies or not np.all(np.isfinite(step.x)):
+            return plan
+        u = self.filter.check(None, step.x, *self._reach(step), self.planner.x_ref[:2])
+        return self._escape(step, u)
+
+    def _reach(self, step: StepData) -> tuple[Reach, float]:
+        """The platforms' reachable discs now and the margin (m) the filter keeps from them."""
+        enemies = step.enemies
         reach = Reach(np.array([e.position for e in enemies], float),
                       np.array([e.radius for e in enemies], float),
                       np.array([e.threat_speed for e in enemies], float))
-        ranges = p.rows["ranges"]
+        ranges = self.planner.rows["ranges"]
         est = ranges.estimation_bound(step.covariance, ranges.Tcov_pos[:1])
-        margin = SAFETY_MARGIN_M + float(est[0])
-        u = self.filter.check(step.states, x, reach, margin, p.x_ref[:2])
-        if u is None:
-            return
-        s = p.setup
+        return reach, SAFETY_MARGIN_M + float(est[0])
+
+    def _escape(self, step: StepData, u: np.ndarray) -> Plan:
+        """The plan of the filter's escape whose first command is ``u`` (2,) m/s^2."""
+        p, x, s = self.planner, step.x, self.planner.setup
         tail = escape_states(x, self.filter.last.heading, s.dt, s.horizon, self.filter.escapes)
         tail[1, UPREV] = u
         p._tail, p._age = tail, 0
         if p.route is not None:
             p.route.alarm()
-        step.plan = Plan(u=u, du=u - x[UPREV], path=tail[1:, POS], cost=np.nan, status="escape",
-                         solve_ms=0.0, inputs=tail[1:, UPREV], solves=step.solves,
-                         goal=p.x_ref[:2].copy(), route=p.steering.kind)
+        return Plan(u=u, du=u - x[UPREV], path=tail[1:, POS], cost=np.nan, status="escape",
+                    solve_ms=0.0, inputs=tail[1:, UPREV], solves=step.solves,
+                    goal=p.x_ref[:2].copy(), route=p.steering.kind)
