@@ -15,6 +15,7 @@ import importlib
 import sys
 from importlib.metadata import entry_points
 
+from .rules import TERMINALS
 from .scenario import MODES, PLANT_MODELS, TURBULENCE_LEVELS, Scenario, ScenarioError, with_plant
 
 #: Sub-commands in help order: modules exposing ``register(subparsers)``, which sets ``func`` on
@@ -114,6 +115,15 @@ def add_plant_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --plant jsbsim: fit the mission to the aircraft as `stress --plant "
                         "jsbsim` fits its layouts: start at its cruise airspeed, pursuers at half "
                         "their speeds (docs/aircraft.md)")
+
+
+def add_terminal_argument(p: argparse.ArgumentParser, source: str = "scenario's") -> None:
+    """The ``--terminal`` option (chapter 8), defaulting to ``source``'s planner.terminal."""
+    p.add_argument("--terminal", choices=TERMINALS,
+                   help="terminal constraint of chapter 8: ellipsoid (the last predicted "
+                        "error in the robustly invariant set E_P once the target is within reach; "
+                        f"docs/terminal-set.md) or none (default: the {source} "
+                        "planner.terminal, else none)")
 
 
 def plant_of(scenario: Scenario, args: argparse.Namespace) -> Scenario:

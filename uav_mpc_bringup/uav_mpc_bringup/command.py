@@ -19,8 +19,7 @@ from .foxglove_bridge import DEFAULT_PORT
 
 def register(sub) -> None:
     """Add the ``launch`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from uav_mpc.cli import add_plant_arguments, mode_name, positive_seconds
-    from uav_mpc.rules import TERMINALS
+    from uav_mpc.cli import add_plant_arguments, add_terminal_argument, mode_name, positive_seconds
 
     p = sub.add_parser(
         "launch",
@@ -55,11 +54,7 @@ def register(sub) -> None:
                    help="lockstep: wall seconds to wait for a step's command before flying it "
                         "on the safe command (default: the simulator's, 1 s)")
     add_plant_arguments(p)
-    p.add_argument("--terminal", choices=TERMINALS,
-                   help="terminal constraint of chapter 8: ellipsoid (the last predicted "
-                        "error in the robustly invariant set E_P once the target is within reach; "
-                        "docs/terminal-set.md) or none (default: the scenario's "
-                        "planner.terminal, else none)")
+    add_terminal_argument(p)
     p.set_defaults(func=run)
 
 

@@ -15,7 +15,6 @@ from ..rules import (
     INFEASIBLE_POLICIES,
     PLANNER_KEYS,
     ROUTES,
-    TERMINALS,
 )
 from ..scenario import load_scenario, with_planner
 from ..simulation import simulate
@@ -23,7 +22,13 @@ from ..simulation import simulate
 
 def register(sub) -> None:
     """Add the ``simulate`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
-    from ..cli import add_plant_arguments, mode_name, positive_int, positive_seconds
+    from ..cli import (
+        add_plant_arguments,
+        add_terminal_argument,
+        mode_name,
+        positive_int,
+        positive_seconds,
+    )
 
     p = sub.add_parser("simulate", help="fly one mission headless and write its files",
                        description="Fly one mission headless; write trajectory.csv, enemies.csv, "
@@ -53,11 +58,7 @@ def register(sub) -> None:
                         "that close in) or none (the target, as the thesis) (default: the "
                         f"scenario's planner.route, else {PLANNER_KEYS['route'].default})")
     add_plant_arguments(p)
-    p.add_argument("--terminal", choices=TERMINALS,
-                   help="terminal constraint of chapter 8: ellipsoid (the last predicted "
-                        "error in the robustly invariant set E_P once the target is within reach; "
-                        "docs/terminal-set.md) or none (default: the scenario's "
-                        "planner.terminal, else none)")
+    add_terminal_argument(p)
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip mission.png")
     p.set_defaults(func=run)

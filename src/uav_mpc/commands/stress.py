@@ -7,7 +7,6 @@ from pathlib import Path
 
 from ..batch import CsvAppender
 from ..layouts import LAYOUT_KINDS, write_layouts
-from ..rules import TERMINALS
 from ..scenario import DEFAULT_AIRCRAFT, MODES
 from ..stress import STRESS_COLUMNS, aircraft_layouts, run_stress, stress_layouts, write_stress
 from .campaign import add_engine_arguments, add_fleet_argument, print_summary
@@ -17,6 +16,7 @@ def register(sub) -> None:
     """Add the ``stress`` sub-command to the ``uav-mpc`` sub-parsers ``sub``."""
     from ..cli import (
         add_plant_arguments,
+        add_terminal_argument,
         mode_list,
         positive_float,
         positive_int,
@@ -77,11 +77,7 @@ def register(sub) -> None:
     p.add_argument("--wind-max", type=positive_float, metavar="SPEED",
                    help="with --plant jsbsim: a random wind per layout, 0..SPEED m/s from any "
                         "direction (drawn from --seed), instead of --wind")
-    p.add_argument("--terminal", choices=TERMINALS,
-                   help="terminal constraint of chapter 8: ellipsoid (the last predicted "
-                        "error in the robustly invariant set E_P once the target is within reach; "
-                        "docs/terminal-set.md) or none (default: the layouts' "
-                        "planner.terminal, else none)")
+    add_terminal_argument(p, "layouts'")
     add_fleet_argument(p)
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--no-plot", action="store_true", help="skip stress.png")
