@@ -12,16 +12,15 @@ Each sample step k (t = k dt), as :mod:`uav_mpc.simulation` does for one UAV:
      inside it), every plant flies its command plus its own disturbance, every estimator fuses
      its own position fix.
 
-A fallback (no solution this step) flies the tail of the last solved plan and is passed on as
-that; without one it is not, and the others keep the margin from that UAV's last plan, whose
-tube then grows with its age (its full reach). UAV i
-flies the noise of seed + i. The mission ends when every UAV has arrived, or at ``max_time``.
+Each UAV's part of step 2 is its :class:`.fleet_pilot.FleetPilot` (the same call a ROS planner
+of a fleet makes). UAV i flies the noise of seed + i. The mission ends when every UAV has
+arrived, or at ``max_time``.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,15 +28,13 @@ from .clock import REACHED_TARGET, MissionClock
 from .collector import long_lived_frozen
 from .enemies import DefenceSystem
 from .estimator import StateEstimator
+from .fleet_pilot import FleetPilot
 from .initial import initial_heading, initial_state
 from .mission import MissionLog, TrajectoryRow, summarise
 from .noise import NoiseSource
-from .planners import MpcPlanner, PlannerSetup, make_planner
-from .planners.pacing import earliest_arrival, own_remaining, pace_cap, pace_floor
-from .planners.rows.pace import PaceRows
-from .planners.rows.separation import NeighbourPlan, SeparationRows
+from .planners import PlannerSetup, make_planner
 from .plant import make_plant
-from .scenario import FleetConfig, Scenario
+from .scenario import Scenario
 from .simulation import enemy_rows, observe, state_fields, step_row
 from .threads import blas_threads
 from .verdict import end_reason, unsafe_step
@@ -60,45 +57,33 @@ class FleetLog:
 
 @dataclass
 class FleetMember:
-    """One UAV of a fleet mission: its own scenario, planner, plant, estimator and noise."""
+    """One UAV of a fleet mission: its own scenario, pilot (planner), plant, estimator."""
 
     scenario: Scenario
-    planner: MpcPlanner
-    separation: SeparationRows
-    pace: PaceRows
+    pilot: FleetPilot
     index: int  # its rank in ``uavs``: the priority
 
     def __post_init__(self):
         s = self.scenario
         self.id = s.uav.id
+        self.planner = self.pilot.planner
         self.clock = MissionClock.of(s)
         self.plant = make_plant(s, initial_heading(s))
         self.estimator = StateEstimator(self.clock.dt, initial_state(s), s.noise.process_std,
                                         s.noise.measurement_std)
         self.flying = True
         self.unsafe = False
-        # its latest solved plan as the others are told it (at t = 0: where it starts)
-        self.plan = NeighbourPlan(self.id, 0.0, self.clock.dt, s.uav.position[None].copy(),
-                                  s.uav.speed_max, s.uav.accel_max)
-        self.remaining = own_remaining(self.plan.path, s.target.position, None)  # m, L_i
-
-    def earliest_arrival(self) -> float:
-        """T_j of its latest plan (:func:`.planners.pacing.earliest_arrival`)."""
-        return earliest_arrival(self.plan.t, self.remaining, self.scenario.uav.speed_max)
 
 
-def fleet_members(scenario: Scenario, fleet: FleetConfig, mode: str, horizon: int | None = None,
+def fleet_members(scenario: Scenario, mode: str, horizon: int | None = None,
                   **setup_overrides) -> list[FleetMember]:
-    """The UAVs of ``scenario`` with their planners, separation (``fleet``) and pacing rows."""
+    """The UAVs of ``scenario``, each with its planner and pilot (:mod:`.fleet_pilot`)."""
     members = []
     for i in range(len(scenario.members)):
         s = scenario.member(i)
         planner = make_planner(mode, PlannerSetup.from_scenario(s, horizon=horizon,
                                                                  **setup_overrides))
-        separation, pace = planner.rows["separation"], planner.rows["pace"]
-        assert isinstance(separation, SeparationRows) and isinstance(pace, PaceRows)
-        separation.separation_m = fleet.separation_m
-        members.append(FleetMember(s, planner, separation, pace, i))
+        members.append(FleetMember(s, FleetPilot(scenario, i, planner), i))
     return members
 
 
@@ -120,7 +105,7 @@ def simulate_fleet(scenario: Scenario, mode: str | None = None, horizon: int | N
                          f"got {scenario.plant.model!r}")
     mode = mode or scenario.planner.mode
     seed = scenario.seed if seed is None else seed
-    members = fleet_members(scenario, f, mode, horizon, **setup_overrides)
+    members = fleet_members(scenario, mode, horizon, **setup_overrides)
     mode = members[0].planner.name
     dt = members[0].clock.dt
     steps = max(m.clock.steps for m in members)
@@ -141,24 +126,16 @@ def simulate_fleet(scenario: Scenario, mode: str | None = None, horizon: int | N
             flying = [m for m in members if m.flying]
             if not flying:
                 break
-            agreed = max(m.earliest_arrival() for m in flying)
-            if f.arrival == "together":
-                log.agreed_arrival_s = agreed
             seen = observe(defences)
-            chasing = np.array([e.reach_speed for e in seen], float)  # the active pursuers
             plans = []
+            told = [m.pilot.latest for m in flying]  # the plans of step k - 1
             for m in flying:  # every planner sees the plans of step k - 1 only
-                m.separation.now = t
-                m.separation.neighbours = [replace(o.plan, ahead=o.index < m.index)
-                                           for o in flying if o is not m]
-                if f.arrival == "together":
-                    vmax = m.scenario.uav.speed_max
-                    m.pace.cap = pace_cap(m.plan.t, m.remaining, agreed, vmax,
-                                          pace_floor(vmax, chasing))
                 x = m.estimator.x.copy()
-                plan = m.planner.plan(x, seen, covariance=m.estimator.P)
+                plan = m.pilot.plan(t, x, seen, m.estimator.P, told)
                 m.planner.prepare()
                 plans.append((m, x, plan))
+            if f.arrival == "together":
+                log.agreed_arrival_s = flying[0].pilot.agreed
             positions = np.array([m.plant.position for m in flying])
             defences.step(positions, dt)
             for (m, x, plan), noise in zip(plans, [noises[m.index] for m in flying]):
@@ -183,20 +160,11 @@ def _check_end(m: FleetMember, k: int, t: float, log: MissionLog, mode: str) -> 
 
 def _fly(m: FleetMember, t: float, x: np.ndarray, plan, noise: NoiseSource, log: MissionLog,
          mode: str) -> None:
-    """Record UAV m's step, fly its command for dt, fuse its fix; pass on a solved plan."""
+    """Record UAV m's step, fly its command for dt, fuse its fix."""
     dt = m.clock.dt
     m.unsafe = m.unsafe or unsafe_step(plan)
     w = m.clock.gate(noise.disturbance())
     log.trajectory.append(step_row(t, m.plant, m.estimator, mode, plan, w))
-    # a fallback flies the tail of the last solved plan: passed on as that plan, shifted; one
-    # without a last plan is not (the others keep the margin from the last plan and its reach)
-    m.separation.yielding = plan.status == "fallback"
-    if plan.status != "fallback" or m.planner.has_plan:
-        m.plan = NeighbourPlan(m.id, t, dt, np.vstack([x[:2], plan.path]),
-                               m.scenario.uav.speed_max, m.scenario.uav.accel_max)
-        route = m.planner.route
-        m.remaining = own_remaining(m.plan.path, m.scenario.target.position,
-                                    None if route is None else route.path)
     m.plant.step(plan.u + w, dt)
     m.estimator.predict(plan.du)
     m.estimator.update(m.plant.position + noise.measurement(), t + dt)

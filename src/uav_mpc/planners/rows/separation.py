@@ -52,6 +52,8 @@ class NeighbourPlan:
     path : (M + 1, 2) m, its position at t (its estimate) and the planned p_1..p_M.
     speed_max, accel_max : its limits (m/s, m/s^2 per axis): its reach.
     ahead : whether it ranks before this UAV (its disc is widened: this UAV yields).
+    remaining : L_j (m), how far it has still to fly from ``path[0]`` to its target along its
+        plan and route (:func:`..pacing.own_remaining`), if it tells it; None: not told.
     """
 
     id: str
@@ -61,6 +63,7 @@ class NeighbourPlan:
     speed_max: float
     accel_max: float
     ahead: bool = False
+    remaining: float | None = None
 
     def positions(self, times: np.ndarray) -> np.ndarray:
         """Where the plan has the UAV at ``times`` (K,) s: (K, 2) m, linear between samples.
@@ -90,13 +93,15 @@ class NeighbourPlan:
 
     @property
     def usable(self) -> bool:
-        """Finite times, limits and a finite (M + 1, 2) path: else the plan is ignored."""
+        """Finite times, limits, remaining and a finite (M + 1, 2) path: else it is ignored."""
         p = np.asarray(self.path, float)
-        limits = (self.t, self.dt, self.speed_max, self.accel_max)
+        limits = (self.t, self.dt, self.speed_max, self.accel_max,
+                  0.0 if self.remaining is None else self.remaining)
         return (p.ndim == 2 and p.shape[1:] == (2,) and len(p) >= 1
                 and bool(np.all(np.isfinite(p)))
                 and all(math.isfinite(v) for v in limits)
-                and self.dt > 0 and self.speed_max >= 0 and self.accel_max >= 0)
+                and self.dt > 0 and self.speed_max >= 0 and self.accel_max >= 0
+                and (self.remaining is None or self.remaining >= 0))
 
 
 #: The part of the acceleration and speed limits a UAV inside a disc is asked to open the

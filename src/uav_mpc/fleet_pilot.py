@@ -1,0 +1,121 @@
+"""One UAV's planner in a fleet: what it takes from the others' plans each step, what it tells.
+
+The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call each step,
+:meth:`FleetPilot.plan`, with the latest plans the other UAVs still flying have told
+(:class:`~.planners.rows.separation.NeighbourPlan`, their mission time and path), and pass on
+:attr:`FleetPilot.latest` (this UAV's latest plan) to the others. Per step, in order:
+
+1. the other plans become the separation discs (:mod:`.planners.rows.separation`): ranked by
+   the scenario's ``uavs`` order (``ahead``: a UAV listed before this one), a plan that is
+   late keeps its full reach;
+2. ``arrival: together``: the fleet's arrival time T* = max_j T_j over this UAV's own latest
+   plan and the others' (:mod:`.planners.pacing`; L_j a plan's ``remaining`` if it tells it,
+   else its length plus the straight line to that UAV's target), and the speed cap this UAV
+   paces itself by (:mod:`.planners.rows.pace`);
+3. the planner plans (:meth:`.planners.base.MpcPlanner.plan`);
+4. a plan with no solution (a fallback) makes this UAV keep, next step, only the discs of the
+   UAVs ranked before it (the priority rule); a fallback without a last solved plan is not
+   passed on (the others keep the margin from the last one it told, and its reach).
+
+Every UAV that computes T* from the same plans agrees on it: the headless loop hands every
+planner the plans of the previous step, a ROS planner the latest it heard.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import replace
+
+import numpy as np
+
+from .planners import MpcPlanner
+from .planners.observation import EnemyObservation
+from .planners.pacing import earliest_arrival, own_remaining, pace_cap, pace_floor
+from .planners.plan import Plan
+from .planners.rows.pace import PaceRows
+from .planners.rows.separation import NeighbourPlan, SeparationRows
+from .scenario import Scenario
+
+
+class FleetPilot:
+    """The fleet's part of UAV ``index``'s planner (module docstring).
+
+    Parameters
+    ----------
+    scenario : the fleet mission (``uavs:`` and ``fleet:``): every UAV's id, rank, limits and
+        target.
+    index : this UAV's rank in ``scenario.uavs`` (0: the highest priority).
+    planner : its planner, made for ``scenario.member(index)``; its separation rows get the
+        fleet's ``separation_m``.
+
+    Attributes
+    ----------
+    latest : this UAV's latest plan as the others are to be told it (at first: where it starts,
+        at t = 0), with its ``remaining`` L_i (m).
+    agreed : the last T* (s) it computed (``arrival: together``), else None.
+    """
+
+    def __init__(self, scenario: Scenario, index: int, planner: MpcPlanner):
+        fleet = scenario.fleet
+        if fleet is None:
+            raise ValueError(f"{scenario.path}: not a fleet scenario (uavs: and fleet: expected)")
+        self.fleet = fleet
+        self.index = index
+        self.planner = planner
+        members = scenario.members
+        u = members[index]
+        self.id = u.id
+        self.ranks = {m.id: j for j, m in enumerate(members)}
+        self.targets = {m.id: (m.target or scenario.target).position for m in members}
+        separation, pace = planner.rows["separation"], planner.rows["pace"]
+        assert isinstance(separation, SeparationRows) and isinstance(pace, PaceRows)
+        self.separation, self.pace = separation, pace
+        separation.separation_m = fleet.separation_m
+        start = u.position[None].copy()
+        self.latest = NeighbourPlan(self.id, 0.0, planner.setup.dt, start, u.speed_max,
+                                    u.accel_max, remaining=own_remaining(
+                                        start, self.targets[self.id], None))
+        self.agreed: float | None = None
+
+    def remaining(self, plan: NeighbourPlan) -> float:
+        """L_j (m) of a UAV's plan: what it told, else its path and the line to its target."""
+        if plan.remaining is not None:
+            return plan.remaining
+        return own_remaining(plan.path, self.targets[plan.id], None)
+
+    def arrival(self, others: list[NeighbourPlan]) -> float:
+        """T* (s): the latest earliest arrival of this UAV and ``others`` (that can move)."""
+        return max(earliest_arrival(p.t, self.remaining(p), p.speed_max)
+                   for p in [self.latest, *others] if p.speed_max > 0)
+
+    def plan(self, t: float, x: np.ndarray, enemies: list[EnemyObservation],
+             covariance: np.ndarray | None, others: Iterable[NeighbourPlan]) -> Plan:
+        """Plan this UAV's step at mission time ``t`` (s) against the others' plans.
+
+        ``x`` (6,) its estimate, ``enemies`` the platforms as it observes them, ``covariance``
+        (6, 6) or None, ``others`` the latest plan of every other UAV still flying (its own id
+        and unusable plans are ignored; ids not in the scenario raise ValueError). Returns the
+        planner's plan; :attr:`latest` is then the plan to tell the others.
+        """
+        told = [p for p in others if p.id != self.id and p.usable]
+        unknown = sorted({p.id for p in told} - self.ranks.keys())
+        if unknown:
+            raise ValueError(f"fleet: plans of UAVs not in the scenario: {', '.join(unknown)}")
+        sep = self.separation
+        sep.now = float(t)
+        sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index) for p in told]
+        if self.fleet.arrival == "together":
+            self.agreed = self.arrival(told)
+            vmax = self.latest.speed_max
+            chasing = np.array([e.reach_speed for e in enemies], float)  # active pursuers
+            self.pace.cap = pace_cap(self.latest.t, self.latest.remaining or 0.0, self.agreed,
+                                     vmax, pace_floor(vmax, chasing))
+        plan = self.planner.plan(x, enemies, covariance=covariance)
+        fallback = plan.status == "fallback"
+        sep.yielding = fallback
+        if not fallback or self.planner.has_plan:
+            route = self.planner.route
+            path = np.vstack([np.asarray(x, float)[:2], plan.path])
+            self.latest = replace(self.latest, t=float(t), path=path, remaining=own_remaining(
+                path, self.targets[self.id], None if route is None else route.path))
+        return plan
