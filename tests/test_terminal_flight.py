@@ -4,8 +4,9 @@ the cost decreasing inside the set, and flights that reach the target as they do
 import numpy as np
 import pytest
 
-from uav_mpc.model import POS, UPREV, VEL, extended_model
+from uav_mpc.model import NX, POS, UPREV, VEL, extended_model
 from uav_mpc.planners import PlannerSetup, make_planner
+from uav_mpc.planners.rows.terminal import terminal_polytope
 from uav_mpc.terminal import free_set
 
 TARGET = np.array([3000.0, 3000.0])
@@ -15,6 +16,21 @@ def setup(mode, w=3.0, dt=0.2, r=10.0, N=10, **kw):
     return PlannerSetup(dt=dt, horizon=N, q=1.0, r=r, speed_max=60.0, accel_max=20.0,
                         target=TARGET, disturbance_bound=w, route="none", terminal="ellipsoid",
                         time_budget=10.0, **kw)
+
+
+def outside_the_set(planner, x, plan):
+    """How far (> 0: outside) the plan's last predicted error e_N lies beyond O's rows.
+
+    e_N from the plan's decision vector about the set's centre; for minmax at its worst over the
+    horizon's disturbances, |G Omega_N| 1 (7.28), since O must hold e_N(W) for every W.
+    """
+    s, pred = planner.setup, planner.pred
+    poly = terminal_polytope(s.dt, s.q, s.r, s.disturbance_bound, s.speed_max, s.accel_max)
+    e0 = x - np.concatenate([plan.terminal_centre, np.zeros(NX - 2)])
+    last = slice((s.horizon - 1) * NX, s.horizon * NX)
+    e_N = pred.Te[last] @ e0 + pred.Se[last] @ plan.v
+    worst = np.abs(poly.G @ pred.We[last]).sum(axis=1) if planner.name == "minmax" else 0.0
+    return float(np.max(poly.G @ e_N + worst - poly.g))
 
 
 def vertex_sequences(w, steps, rng):
@@ -54,6 +70,8 @@ def test_once_met_the_terminal_constraint_stays_feasible_under_vertex_disturbanc
             plan = planner.plan(x, [])
             if met:
                 assert plan.terminal == "met" and plan.status == "optimal", (name, k, plan.status)
+            if plan.terminal == "met":  # and met means the plan really ends in O
+                assert outside_the_set(planner, x, plan) <= 1e-6, (name, k)
             met = met or plan.terminal == "met"
             if name == "greedy":  # the vertex that takes the error farthest out of the set
                 nxt = [model.A @ x + model.B @ (plan.u - x[UPREV]) + model.D @ c for c in corners]
@@ -73,6 +91,7 @@ def test_the_optimal_cost_decreases_once_the_plan_ends_in_the_set():
     for _ in range(40):
         plan = planner.plan(x, [])
         if plan.terminal == "met":
+            assert outside_the_set(planner, x, plan) <= 1e-6
             costs.append(plan.cost)
         x = model.A @ x + model.B @ (plan.u - x[UPREV])
     assert len(costs) > 20

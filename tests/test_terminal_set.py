@@ -12,6 +12,7 @@ import pytest
 
 from uav_mpc.cli import main
 from uav_mpc.layouts import draw_layouts
+from uav_mpc.model import UPREV, VEL, extended_model, riccati
 from uav_mpc.scenario import load_scenario
 from uav_mpc.scenarios import scenario_dir
 from uav_mpc.terminal import (
@@ -42,6 +43,21 @@ def sampled_worst(Pi, Phi, D, w_bound, samples=20000, seed=0):
     w = w_bound * rng.choice([-1.0, 1.0], size=(samples, len(w_bound)))
     nxt = e @ Phi.T + w @ D.T
     return float(np.max(np.einsum("si,ij,sj->s", nxt, Pi, nxt)))
+
+
+def widest_on_the_set(Pi, s):
+    """Largest |u_prev|, |u| of the feedback and norm(v) over E_P = {e' Pi e <= 1} for scenario s.
+
+    From the thesis's model and its DARE gain (u = u_prev - K_cl e = (Phi e)[4:6], Theorem 5), not
+    from the rows the set was built with: max over E_P of c' e is sqrt(c' Pi^-1 c).
+    """
+    model = extended_model(s.planner.dt, s.disturbance_bound)
+    K, _ = riccati(model, s.planner.q, s.planner.r)
+    Phi, Q = model.A - model.B @ K, np.linalg.inv(Pi)
+    u_prev = np.sqrt(np.diag(Q)[UPREV]).max()
+    u_next = np.sqrt(np.einsum("ui,ij,uj->u", Phi[UPREV], Q, Phi[UPREV])).max()
+    speed = np.sqrt(np.linalg.eigvalsh(Q[VEL, VEL]).max())
+    return u_prev, u_next, speed
 
 
 def test_the_trust_region_maximum_is_an_upper_bound_that_sampling_reaches():
@@ -85,6 +101,10 @@ def test_the_thesis_sets_are_robustly_invariant_and_inside_their_rows(path, tmp_
         assert data["w_bound"] == pytest.approx(data["w_scale_max"] * scenario_w)
     Pi, Phi, D, w = (np.asarray(data[k], float) for k in ("Pi", "Phi", "D", "w_bound"))
     assert sampled_worst(Pi, Phi, D, w) <= cert.level
+    # on the whole set the UAV's inputs, and the feedback's, are in the box, its speed in the limit
+    s = load_scenario(path)
+    u_prev, u_next, speed = widest_on_the_set(Pi, s)
+    assert max(u_prev, u_next) <= s.uav.accel_max * (1 + 1e-6) and speed <= s.uav.speed_max
     assert (tmp_path / "set.png").stat().st_size > 10_000
 
 
@@ -98,6 +118,8 @@ def test_random_layouts_have_certified_sets():
         H = np.vstack([ts.inputs.H, ts.speeds.H, ts.ranges.H])
         h = np.concatenate([ts.inputs.h, ts.speeds.h, ts.ranges.h])
         assert np.all(row_maxima(ts.Pi, H) <= h)
+        u_prev, u_next, speed = widest_on_the_set(ts.Pi, s)
+        assert max(u_prev, u_next) <= s.uav.accel_max * (1 + 1e-6) and speed <= s.uav.speed_max
 
 
 def test_the_terminal_cost_decreases_inside_the_set():
