@@ -46,11 +46,14 @@ def test_pilots_told_the_same_plans_agree_on_the_arrival_time_and_the_early_ones
     told = [pilots[0].latest, pilots[1].latest, far]
     for i in (0, 1):
         pilots[i].plan(0.0, state(s, i), [], None, told)
+    slot = pilots[0].slot
+    assert slot == pytest.approx(2.0)  # 2 x 60 m at 60 m/s, within half the 15 s window
     assert pilots[0].agreed == pytest.approx(pilots[1].agreed)
-    assert pilots[0].agreed == pytest.approx(far.remaining / 60.0)
-    cap = pilots[0].pace.cap
-    assert cap is not None and cap < 60.0
-    assert cap == pytest.approx(max(pilots[0].remaining(told[0]) / pilots[0].agreed, 12.0))
+    assert pilots[0].agreed == pytest.approx(far.remaining / 60.0 - 2 * slot)  # uav3's slot
+    for i in (0, 1):  # each paces to its own slot, T* + rank x slot
+        cap = pilots[i].pace.cap
+        assert cap is not None and cap < 60.0
+        assert cap == pytest.approx(pilots[i].remaining(told[i]) / (pilots[i].agreed + i * slot))
 
 
 def test_a_pilot_refuses_plans_of_uavs_the_scenario_does_not_have():
@@ -58,3 +61,25 @@ def test_a_pilot_refuses_plans_of_uavs_the_scenario_does_not_have():
     rogue = NeighbourPlan("uav9", 0.0, s.planner.dt, np.zeros((1, 2)), 60.0, 20.0)
     with pytest.raises(ValueError, match="uav9"):
         p.plan(0.0, state(s, 1), [], None, [rogue])
+
+
+def test_a_disc_ends_where_the_plan_has_its_uav_surely_inside_its_target():
+    # straight at 50 m/s through a target of radius 25 m centred 300 m ahead, dt 0.5 s
+    path = np.column_stack([50.0 * 0.5 * np.arange(15), np.zeros(15)])
+    plan = NeighbourPlan("uav1", 10.0, 0.5, path, 60.0, 20.0)
+    # fresh: its tube is <= 10 m, so the first sample more than 10 m inside (x = 300 m, step 12)
+    assert plan.arrival(np.array([300.0, 0.0]), 25.0, 10.0) == pytest.approx(16.0)
+    assert plan.arrival(np.array([300.0, 100.0]), 25.0, 10.0) == np.inf  # passes it by
+    # late by 3 s: its full reach is far larger than the target, it is nowhere surely inside
+    assert plan.arrival(np.array([300.0, 0.0]), 25.0, 13.0) == np.inf
+
+
+def test_a_uav_paces_only_outside_the_defences():
+    from uav_mpc.planners.observation import EnemyObservation
+    from uav_mpc.planners.pacing import outside_defences
+
+    site = EnemyObservation("sam", np.array([1000.0, 0.0]), 300.0, speed_max=20.0)
+    # 150 m clear of the range grown by 5 s at its top speed: 1000 - 300 - 100 - 150 = 450 m
+    assert outside_defences(np.array([449.0, 0.0]), [site])
+    assert not outside_defences(np.array([451.0, 0.0]), [site])
+    assert outside_defences(np.array([451.0, 0.0]), [])

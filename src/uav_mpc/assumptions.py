@@ -333,8 +333,16 @@ FLEET_FRESH_STEPS = 2
 #: Priority: a UAV yields to every UAV listed before it in ``uavs`` by widening their discs by
 #: this much (m), so that in a conflict the later one moves out of the way first.
 FLEET_YIELD_MARGIN_M = 10.0
-#: Pacing never slows a UAV below this fraction of its top speed (12 m/s of the layouts' 60: a
-#: UAV ahead of the fleet waits for the others near the target by flying slowly)...
-FLEET_PACE_MIN_FRACTION = 0.2
+#: Pacing never slows a UAV below this fraction of its top speed. 0: a UAV ahead of the fleet
+#: may come to a hold (the thesis's UAV has no least speed; one with ``speed_min`` keeps that,
+#: the envelope rows, and turns aside instead) - it paces only outside the defences
+#: (FLEET_PACE_CLEARANCE_M), where waiting is safe, and flies flat out once inside them.
+FLEET_PACE_MIN_FRACTION = 0.0
+#: A UAV paces itself only while every platform's planning radius, grown by the platform's top
+#: speed times FLEET_PACE_LOOK_S (a dormant pursuer may wake), is at least this far (m) from it:
+#: the fleet waits outside the defences (the abreast starts are >= 250 m from every range), and
+#: a UAV inside them (threading a gap, turning from a pursuer) is never slowed by the others.
+FLEET_PACE_CLEARANCE_M = 150.0
+FLEET_PACE_LOOK_S = 5.0
 #: ...nor below this factor times the fastest active pursuer's top speed (outrunning first).
 FLEET_PACE_PURSUER_FACTOR = 1.3

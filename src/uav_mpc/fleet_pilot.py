@@ -7,7 +7,8 @@ The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call
 
 1. the other plans become the separation discs (:mod:`.planners.rows.separation`): ranked by
    the scenario's ``uavs`` order (``ahead``: a UAV listed before this one), a plan that is
-   late keeps its full reach;
+   late keeps its full reach; a disc ends where a plan has its UAV surely inside its target
+   (it has arrived and leaves the mission);
 2. ``arrival: together``: the fleet's arrival time T* = max_j T_j over this UAV's own latest
    plan and the others' (:mod:`.planners.pacing`; L_j a plan's ``remaining`` if it tells it,
    else its length plus the straight line to that UAV's target), and the speed cap this UAV
@@ -23,6 +24,7 @@ planner the plans of the previous step, a ROS planner the latest it heard.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import replace
 
@@ -30,11 +32,17 @@ import numpy as np
 
 from .planners import MpcPlanner
 from .planners.observation import EnemyObservation
-from .planners.pacing import earliest_arrival, own_remaining, pace_cap, pace_floor
+from .planners.pacing import (
+    earliest_arrival,
+    outside_defences,
+    own_remaining,
+    pace_cap,
+    pace_floor,
+)
 from .planners.plan import Plan
 from .planners.rows.pace import PaceRows
 from .planners.rows.separation import NeighbourPlan, SeparationRows
-from .scenario import Scenario
+from .scenario import FleetConfig, Scenario, UavConfig
 
 
 class FleetPilot:
@@ -66,7 +74,9 @@ class FleetPilot:
         u = members[index]
         self.id = u.id
         self.ranks = {m.id: j for j, m in enumerate(members)}
-        self.targets = {m.id: (m.target or scenario.target).position for m in members}
+        self.discs = {m.id: m.target or scenario.target for m in members}
+        self.targets = {i: d.position for i, d in self.discs.items()}
+        self.slot = arrival_slot(fleet, members)
         separation, pace = planner.rows["separation"], planner.rows["pace"]
         assert isinstance(separation, SeparationRows) and isinstance(pace, PaceRows)
         self.separation, self.pace = separation, pace
@@ -84,8 +94,13 @@ class FleetPilot:
         return own_remaining(plan.path, self.targets[plan.id], None)
 
     def arrival(self, others: list[NeighbourPlan]) -> float:
-        """T* (s): the latest earliest arrival of this UAV and ``others`` (that can move)."""
+        """T* (s): the fleet's arrival time, its first slot, from this UAV's plan and ``others``.
+
+        max_j (T_j - rank_j slot) over the UAVs that can move: UAV j arrives in the slot
+        T* + rank_j slot, and the one that needs longest for its slot flies flat out.
+        """
         return max(earliest_arrival(p.t, self.remaining(p), p.speed_max)
+                   - self.ranks[p.id] * self.slot
                    for p in [self.latest, *others] if p.speed_max > 0)
 
     def plan(self, t: float, x: np.ndarray, enemies: list[EnemyObservation],
@@ -103,13 +118,16 @@ class FleetPilot:
             raise ValueError(f"fleet: plans of UAVs not in the scenario: {', '.join(unknown)}")
         sep = self.separation
         sep.now = float(t)
-        sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index) for p in told]
+        sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index, until=p.arrival(
+            self.targets[p.id], self.discs[p.id].radius, sep.now)) for p in told]
         if self.fleet.arrival == "together":
             self.agreed = self.arrival(told)
             vmax = self.latest.speed_max
             chasing = np.array([e.reach_speed for e in enemies], float)  # active pursuers
-            self.pace.cap = pace_cap(self.latest.t, self.latest.remaining or 0.0, self.agreed,
-                                     vmax, pace_floor(vmax, chasing))
+            mine = self.agreed + self.index * self.slot  # this UAV's slot
+            paced = outside_defences(x[:2], enemies)
+            self.pace.cap = pace_cap(self.latest.t, self.latest.remaining or 0.0, mine, vmax,
+                                     pace_floor(vmax, chasing)) if paced else None
         plan = self.planner.plan(x, enemies, covariance=covariance)
         fallback = plan.status == "fallback"
         sep.yielding = fallback
@@ -119,3 +137,18 @@ class FleetPilot:
             self.latest = replace(self.latest, t=float(t), path=path, remaining=own_remaining(
                 path, self.targets[self.id], None if route is None else route.path))
         return plan
+
+
+def arrival_slot(fleet: FleetConfig, members: tuple[UavConfig, ...]) -> float:
+    """The spacing (s) of the fleet's arrival slots: UAV j aims at T* + j slot.
+
+    A UAV needs 2 separation_m / v_max to let one ahead of it clear the shared target by
+    separation_m (both at top speed, the slowest top speed counted), and the slots of n UAVs
+    take at most half the arrival window: min(2 separation_m / v_max, window / (2 (n - 1))).
+    0 for one UAV or ``arrival: any``.
+    """
+    if len(members) < 2 or fleet.arrival != "together":
+        return 0.0
+    vmax = min(u.speed_max for u in members)
+    clear = 2.0 * fleet.separation_m / vmax if vmax > 0 else math.inf
+    return min(clear, fleet.arrival_window_s / (2.0 * (len(members) - 1)))

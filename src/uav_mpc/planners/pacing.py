@@ -22,7 +22,13 @@ import math
 
 import numpy as np
 
-from ..assumptions import FLEET_PACE_MIN_FRACTION, FLEET_PACE_PURSUER_FACTOR
+from ..assumptions import (
+    FLEET_PACE_CLEARANCE_M,
+    FLEET_PACE_LOOK_S,
+    FLEET_PACE_MIN_FRACTION,
+    FLEET_PACE_PURSUER_FACTOR,
+)
+from .observation import EnemyObservation
 
 
 def remaining_length(path: np.ndarray, target: np.ndarray) -> float:
@@ -93,3 +99,13 @@ def pace_cap(now: float, remaining: float, agreed: float, speed_max: float,
         return None
     cap = remaining / left
     return None if cap >= speed_max else max(cap, floor)
+
+
+def outside_defences(p: np.ndarray, enemies: list[EnemyObservation]) -> bool:
+    """Whether a UAV at ``p`` (2,) m may pace itself: clear of every platform's defences.
+
+    Every planning radius, grown by the platform's top speed (pursuing or dormant) times
+    FLEET_PACE_LOOK_S, at least FLEET_PACE_CLEARANCE_M away.
+    """
+    return all(float(np.hypot(*(np.asarray(p, float) - e.position))) - e.radius
+               - FLEET_PACE_LOOK_S * e.threat_speed >= FLEET_PACE_CLEARANCE_M for e in enemies)

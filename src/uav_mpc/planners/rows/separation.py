@@ -54,6 +54,8 @@ class NeighbourPlan:
     ahead : whether it ranks before this UAV (its disc is widened: this UAV yields).
     remaining : L_j (m), how far it has still to fly from ``path[0]`` to its target along its
         plan and route (:func:`..pacing.own_remaining`), if it tells it; None: not told.
+    until : mission time (s) from which it has arrived and left the mission (:meth:`arrival`):
+        its disc ends there. inf: it has not.
     """
 
     id: str
@@ -64,6 +66,7 @@ class NeighbourPlan:
     accel_max: float
     ahead: bool = False
     remaining: float | None = None
+    until: float = math.inf
 
     def positions(self, times: np.ndarray) -> np.ndarray:
         """Where the plan has the UAV at ``times`` (K,) s: (K, 2) m, linear between samples.
@@ -90,6 +93,19 @@ class NeighbourPlan:
         if now - self.t <= FLEET_FRESH_STEPS * self.dt + 1e-9:
             reach = np.minimum(reach, FLEET_PLAN_TUBE_M)
         return reach
+
+    def arrival(self, target: np.ndarray, radius: float, now: float) -> float:
+        """When (s) the plan has the UAV surely inside the disc ``target`` (2,) m, ``radius`` m.
+
+        The time of the first plan sample deeper inside than its tube (:meth:`tube` at
+        ``now``): a UAV there has arrived and leaves the mission whatever it does within the
+        tube. inf if no sample is.
+        """
+        path = np.asarray(self.path, float)
+        times = self.t + self.dt * np.arange(len(path))
+        depth = radius - np.hypot(*(path - np.asarray(target, float)).T)
+        inside = np.flatnonzero(depth > self.tube(times, now))
+        return float(times[inside[0]]) if inside.size else math.inf
 
     @property
     def usable(self) -> bool:
@@ -183,9 +199,10 @@ class SeparationRows:
                           np.where((own_norm > 1e-6)[..., None],
                                    own / np.maximum(own_norm, 1e-12)[..., None], [1.0, 0.0]))
         D = reach_distances(x[VEL], s.speed_max, s.dt, N)
-        # reachable: the half-plane's edge lies within D_k of p_0
+        # reachable: the half-plane's edge lies within D_k of p_0; a UAV that has arrived is gone
         gap = np.einsum("jkd,jkd->jk", normal, own) - radii
-        keep = (gap - D[None] < SCREEN_MARGIN_M).ravel()
+        flying = times[None] < np.array([n.until for n in usable])[:, None]
+        keep = ((gap - D[None] < SCREEN_MARGIN_M) & flying).ravel()
         n = normal.reshape(-1, 2)[keep]
         k = np.tile(np.arange(N), len(usable))[keep]
         A = -np.einsum("md,mdv->mv", n, p.Se_pos[k])
