@@ -45,6 +45,7 @@ LONG = (
     "tests/test_performance_bench.py::test_bench_replays_random_layouts_padded_to_each_platform_count",
     "tests/test_terminal_set.py::test_random_layouts_have_certified_sets",
     "tests/test_terminal_flight.py::test_a_planner_without_a_set_for_its_box_flies_without_the_constraint",
+    "tests/test_aircraft.py::test_a_committed_turn_the_aircraft_lags_behind_is_flown_back_onto_the_states_certified",
 )
 
 

@@ -12,6 +12,7 @@ from uav_mpc.mission import TRAJECTORY_COLUMNS, summarise
 from uav_mpc.plant import UnicyclePlant, make_plant
 from uav_mpc.scenario import with_plant
 from uav_mpc.simulation import simulate
+from uav_mpc.stress import aircraft_layouts, stress_layouts
 
 
 @pytest.mark.parametrize("aircraft, speed", [("J3Cub", 33.0), ("c172x", 45.0)])
@@ -96,3 +97,17 @@ def test_a_short_mission_on_a_j3cub_in_wind_and_turbulence_banks_and_keeps_out(s
     assert np.corrcoef(asked, roll[1:])[0, 1] > 0.9  # at the end of each command's step
     assert airspeed.min() >= 20.0  # above the Cub's slowest level flight
     assert np.abs(altitude - FLIGHT_ALTITUDE_M).max() <= 25.0
+
+
+def test_a_committed_turn_the_aircraft_lags_behind_is_flown_back_onto_the_states_certified():
+    # mixed-s23-004 on a J3Cub (wind 2.3 m/s, light turbulence): nothing new certified, the
+    # filter flew its committed plan and escape open loop, and its roll lag carried it 45 m
+    # off them into a 12 m/s pursuer's range (34 m deep, 9 steps)
+    layouts = aircraft_layouts(stress_layouts(12, 23, "mixed"), "J3Cub", turbulence="light",
+                               wind_max=8.0, seed=23)
+    s = layouts[4]
+    assert s.name == "mixed-s23-004"
+    summary = summarise(simulate(s, mode="nominal"))
+    assert summary["escape_steps"] > 0  # the filter flew what it had committed to
+    assert summary["violation_steps"] == 0
+    assert summary["reached_target"]

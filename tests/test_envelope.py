@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from uav_mpc.assumptions import SAFETY_ENVELOPE_DRIFT_M
 from uav_mpc.model import NX, UPREV, VEL
 from uav_mpc.planners import EnemyObservation, PlannerSetup, make_planner
 from uav_mpc.planners.step import StepData
@@ -93,3 +94,30 @@ def test_the_uav_block_takes_the_envelope_keys_and_writes_them_back(scenario):
     doc["uav"]["speed_min"], doc["uav"]["jerk_max"] = 10.0, -1.0
     with pytest.raises(ScenarioError, match=r"uav.jerk_max: expected a finite number > 0"):
         parse_scenario(doc)
+
+
+def test_a_plan_is_flyable_only_up_to_the_step_its_inputs_leave_the_envelope_on_its_own_track(
+        scenario):
+    s = aircraft(scenario("thesis-7.1"))
+    rows = make_planner("nominal", PlannerSetup.from_scenario(s)).rows["envelope"]
+    N, dt, a_n, brake = 15, s.planner.dt, LIMITS["accel_normal_max"], LIMITS["accel_brake_max"]
+
+    def turning(braking):
+        """A plan turning left at the bank limit from 30 m/s east, braking at ``braking``."""
+        x = np.zeros((N + 1, NX))
+        x[0, VEL] = (30.0, 0.0)
+        for k in range(N):
+            t = x[k, VEL] / np.hypot(*x[k, VEL])
+            u = a_n * np.array([-t[1], t[0]]) - braking * t
+            x[k + 1, VEL], x[k + 1, UPREV] = x[k, VEL] + dt * u, u
+            x[k + 1, :2] = x[k, :2] + 0.5 * dt * (x[k, VEL] + x[k + 1, VEL])
+        return x
+
+    assert rows.flyable(turning(brake)) == N  # at the limits: all of it
+    cut = rows.flyable(turning(3 * brake))  # braking at three times the drag
+    assert 1 <= cut < N
+    # the steps kept drift by at most SAFETY_ENVELOPE_DRIFT_M, the excess 2 brake integrated twice
+    def drift(k):
+        return 0.5 * (2 * brake) * (k * dt) ** 2
+
+    assert drift(cut) <= SAFETY_ENVELOPE_DRIFT_M + 1e-9 < drift(cut + 1)

@@ -313,6 +313,22 @@ SAFETY_CHECK_DT = 0.2
 #: error's kappa sigma: the drift of one step's bounded disturbance (under 1 m) and the
 #: difference between the escape flown at the planner's dt and the one checked (a few m).
 SAFETY_MARGIN_M = 10.0
+#: ... and flies the rest of a committed plan with state feedback (1/s^2 per m, 1/s per m/s):
+#: u = u_k + Kp (p_k - p) + Kv (v_k - v) about the plan's state now. Open loop, an aircraft's
+#: tracking error (its roll lag) carried a J3Cub 50 m and 14 m/s off a 7.5 s committed turn;
+#: 0.25 / 0.8 (a double integrator at 0.5 rad/s, damping 0.8) stays slow beside the roll lag.
+SAFETY_TRACKING_GAINS = (0.25, 0.8)
+#: ... and commits to a plan's steps only while the part of their inputs outside the
+#: aircraft's envelope on the plan's own track (the rows bound it along the reference's) would
+#: have moved it less than this (m): beyond, the plan asks for what the aircraft cannot fly (a
+#: J3Cub's plan braked at 2 m/s^2 in a turn, three times its drag) and it leaves the states
+#: certified (45 m off in 9.5 s).
+SAFETY_ENVELOPE_DRIFT_M = 2.0
+#: An aircraft whose roll lag is known (uav.roll_lag_s) turns its escapes at this fraction of
+#: its normal limit and flies them with the feedback above towards the path certified, using
+#: the rest: at the bank limit itself the autopilot's lag and the height a turn trades for
+#: speed (a J3Cub gained 3 m/s in a 45 deg turn) widened a certified 180 deg escape by 45 m.
+ESCAPE_NORMAL_FRACTION = 0.8
 #: Most powers of Phi in the terminal polytope O (planners/rows/terminal.py) before it is given
 #: up: O is complete at the first power whose rows E_P implies (10-40 on the thesis's files).
 TERMINAL_POLYTOPE_STEPS = 200

@@ -88,6 +88,7 @@ class UavConfig:
     accel_forward_max: float | None = None  # m/s^2 along the track (full thrust)
     accel_brake_max: float | None = None  # m/s^2 against the track (idle and drag)
     jerk_max: float | None = None  # m/s^3 per axis, the rate limit of the command
+    roll_lag_s: float | None = None  # s: how late the aircraft answers a command (its roll lag)
     id: str = "uav"  # in a fleet: the UAV's name, its namespace /<id> and its output folder
     target: Target | None = None  # in a fleet: its own target (None: the scenario's)
 
@@ -98,7 +99,7 @@ class UavConfig:
 
 #: The optional envelope keys of the ``uav`` block (UavConfig fields, PlannerSetup fields).
 ENVELOPE_KEYS = ("speed_min", "accel_normal_max", "accel_forward_max", "accel_brake_max",
-                 "jerk_max")
+                 "jerk_max", "roll_lag_s")
 #: Plant models (``plant.model``): the thesis's unicycle, or a JSBSim aircraft by name.
 PLANT_MODELS = ("unicycle", "jsbsim")
 #: JSBSim's turbulence levels (``wind.turbulence``).

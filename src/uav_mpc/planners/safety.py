@@ -40,7 +40,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..assumptions import ESCAPE_HEADINGS, SAFETY_CHECK_DT
+from ..assumptions import (
+    ESCAPE_HEADINGS,
+    ESCAPE_NORMAL_FRACTION,
+    SAFETY_CHECK_DT,
+    SAFETY_TRACKING_GAINS,
+)
 
 #: What an escape whose dash a disc catches loses in its score (m): more than any clearance.
 CAUGHT = 1e7
@@ -85,10 +90,14 @@ class Escapes:
     def __init__(self, speed_max: float, accel_max: float, speed_min: float = 0.0,
                  accel_normal_max: float | None = None, accel_forward_max: float | None = None,
                  wind: np.ndarray | None = None, headings: int = ESCAPE_HEADINGS,
-                 jerk_max: float | None = None, dt: float | None = None):
+                 jerk_max: float | None = None, dt: float | None = None, lag: float = 0.0):
         self.speed_max, self.accel_max, self.speed_min = speed_max, accel_max, speed_min
         self.arc = speed_min > 0 or accel_normal_max is not None
         self.a_n = min(accel_normal_max or accel_max, accel_max)
+        self.lag = float(lag) if self.arc else 0.0
+        self.a_n_flown = self.a_n  # the normal limit a command may take (the feedback's)
+        if self.lag > 0:  # a known lag: the turn keeps headroom for the feedback
+            self.a_n = ESCAPE_NORMAL_FRACTION * self.a_n
         self.a_f = min(accel_forward_max or accel_max, accel_max)
         self.wind = np.zeros(2) if wind is None else np.asarray(wind, float)
         self.jerk = jerk_max if self.arc and jerk_max is not None and dt else None
@@ -103,6 +112,7 @@ class Escapes:
                 longest += (self.turn_steps + 1) * self.dt
         else:
             longest = 2 * speed_max / accel_max
+        longest += self.lag
         self.times = SAFETY_CHECK_DT * np.arange(1, int(np.ceil(longest / SAFETY_CHECK_DT)) + 1)
 
     def at(self, p: np.ndarray, v: np.ndarray, u: np.ndarray | None = None
@@ -113,34 +123,47 @@ class Escapes:
         (reached by then) and the headings (H, 2) (unit, ENU). ``u`` (m/s^2, the last command:
         where a rate-limited turn ramps from; default 0) matters only with ``jerk_max``.
         """
+        if self.lag > 0:  # the aircraft answers after its roll lag: the last command held
+            last = np.zeros(2) if u is None else np.asarray(u, float)
+            p, v = np.asarray(p, float), np.asarray(v, float)
+            t = np.minimum(self.times, self.lag)[:, None]
+            held = p + v * t + 0.5 * last * t**2  # (K, 2)
+            pos, w, heads = self._after(p + v * self.lag + 0.5 * last * self.lag**2,
+                                        v + last * self.lag, last, self.times - self.lag)
+            return np.where((self.times <= self.lag)[None, :, None], held, pos), w, heads
+        return self._after(p, v, u, self.times)
+
+    def _after(self, p: np.ndarray, v: np.ndarray, u: np.ndarray | None, times: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`at` without the lag, at ``times`` (K,) s (those < 0 are any positions)."""
         p, air = np.asarray(p, float), np.asarray(v, float) - self.wind
         speed = float(np.hypot(*air))
         c, s = (air / speed) if speed > 1e-9 else (1.0, 0.0)
         heads = self.headings @ np.array([[c, s], [-s, c]])  # the velocity's frame to ENU
         w = self.speed_max * heads
-        t = self.times[None, :, None]
+        t = times[None, :, None]
         if self.jerk is not None:
             last = np.zeros(2) if u is None else np.asarray(u, float)
-            pos = self._ramped(air, last, heads, self.jerk)
+            pos = self._ramped(air, last, heads, self.jerk, times)
         elif self.arc:
-            local = self._arcs(speed)
+            local = self._arcs(speed, times)
             pos = np.einsum("hkd,ed->hke", local, np.array([[c, -s], [s, c]]))
         else:
             dv = w - air
             T = np.hypot(dv[:, 0], dv[:, 1]) / self.accel_max  # (H,) s
             accel = dv / np.maximum(T, 1e-12)[:, None]  # accel_max towards w
-            t_a = np.minimum(self.times[None, :], T[:, None])[..., None]  # accelerating
+            t_a = np.minimum(times[None, :], T[:, None])[..., None]  # accelerating
             pos = air * t_a + 0.5 * accel[:, None] * t_a**2 + w[:, None] * (t - t_a)
         return p + pos + self.wind * t, w + self.wind, heads
 
-    def _arcs(self, speed: float) -> np.ndarray:
-        """The aircraft's escapes (H, K, 2) m in the frame of its air velocity, from the origin."""
+    def _arcs(self, speed: float, times: np.ndarray) -> np.ndarray:
+        """The aircraft's escapes (H, K, 2) m at ``times`` (K,) s, in its air velocity's frame."""
         s0 = float(np.clip(speed, max(self.speed_min, 1e-3), self.speed_max))
         omega = self.a_n / s0
         turn = np.arctan2(self.headings[:, 1], self.headings[:, 0])  # (H,) signed, <= pi
         T1 = np.abs(turn) / omega
         T2 = (self.speed_max - s0) / self.a_f
-        t = self.times[None, :]
+        t = times[None, :]
         tt = np.minimum(t, T1[:, None])
         side = np.sign(turn)[:, None]
         x, y = s0 / omega * np.sin(omega * tt), side * s0 / omega * (1 - np.cos(omega * tt))
@@ -149,9 +172,11 @@ class Escapes:
             t - T1[:, None] - T2, 0.0)
         return np.stack([x, y], -1) + run[..., None] * self.headings[:, None]
 
-    def _ramped(self, air: np.ndarray, u: np.ndarray, heads: np.ndarray, jerk: float
-                ) -> np.ndarray:
-        """The rate-limited turns (H, K, 2) m from the origin, in ENU, the wind's drift aside.
+    def _ramped(self, air: np.ndarray, u: np.ndarray, heads: np.ndarray, jerk: float,
+                times: np.ndarray) -> np.ndarray:
+        """The rate-limited turns (H, K, 2) m at ``times`` (K,) s from the origin, in ENU.
+
+        The wind's drift aside.
 
         Flies :func:`_turn_step` at ``dt`` from the air velocity ``air`` (2,) after the command
         ``u`` (2,) (``jerk`` m/s^3 its rate limit) for every heading until each is on its
@@ -175,8 +200,8 @@ class Escapes:
                 break
         P, V, U = np.stack(ps, 1), np.stack(vs, 1), np.stack(us, 1)  # (H, M+1 | M, 2)
         M = U.shape[1]
-        t = self.times
-        m = np.minimum((t / dt).astype(int), M - 1)
+        t = times
+        m = np.clip((t / dt).astype(int), 0, M - 1)
         tau = (t - m * dt)[None, :, None]
         pos = P[:, m] + V[:, m] * tau + 0.5 * U[:, m] * tau**2
         sigma = np.hypot(V[:, M, 0], V[:, M, 1])[:, None]  # (H, 1) speed on the heading
@@ -408,12 +433,69 @@ def escape_states(x: np.ndarray, heading: np.ndarray, dt: float, steps: int, esc
     return out
 
 
+def follow_command(states: np.ndarray, k: int, x: np.ndarray, escapes: Escapes,
+                   gains: tuple[float, float] = SAFETY_TRACKING_GAINS) -> np.ndarray:
+    """The command (2,) m/s^2 that flies step k of a committed plan from the estimate ``x``.
+
+    The plan's own input u_k (``states`` (N+1, 6) x_0..x_N, u_k on x_{k+1}) plus a state
+    feedback towards its state x_k now: u = u_k + Kp (p_k - p) + Kv (v_k - v) (``gains``
+    (Kp 1/s^2, Kv 1/s)), so that the aircraft's tracking error (its roll lag, the wind's
+    gusts) does not carry it away from the states certified. The normal part (on the air
+    velocity) is clipped to the aircraft's normal limit (the bank limit: beyond it the aircraft
+    only lags), then each axis to accel_max.
+    """
+    ref = states[k]
+    return _feedback(states[k + 1, 4:6], ref[:2], ref[2:4], x, escapes, gains)
+
+
+def _feedback(u: np.ndarray, p: np.ndarray, v: np.ndarray, x: np.ndarray, escapes: Escapes,
+              gains: tuple[float, float] = SAFETY_TRACKING_GAINS) -> np.ndarray:
+    """The command ``u`` (2,) m/s^2 plus :func:`follow_command`'s feedback towards p, v (2,)."""
+    kp, kv = gains
+    u = u + kp * (p - x[:2]) + kv * (v - x[2:4])
+    air = np.asarray(x[2:4], float) - escapes.wind
+    speed = float(np.hypot(*air))
+    if escapes.arc and speed > 1e-9:
+        t = air / speed
+        n = np.array([-t[1], t[0]])
+        u = t * float(t @ u) + n * float(np.clip(n @ u, -escapes.a_n_flown, escapes.a_n_flown))
+    return np.clip(u, -escapes.accel_max, escapes.accel_max)
+
+
+class EscapePath:
+    """A certified escape as a path to fly along: ``at(t)``, where it is t s after its start.
+
+    The escape of ``escapes`` towards ``heading`` (2,) from the state x (6,) [p, v, u], as
+    :meth:`Escapes.at` certified it (the roll lag's hold, the turn, the dash to infinity).
+    """
+
+    def __init__(self, escapes: Escapes, x: np.ndarray, heading: np.ndarray):
+        pos, w, heads = escapes.at(x[:2], x[2:4], x[4:6])
+        h = int(np.argmax(heads @ np.asarray(heading, float)))
+        self.times = np.concatenate([[0.0], escapes.times])  # (K+1,) s
+        self.pos = np.vstack([x[:2], pos[h]])  # (K+1, 2) m
+        self.vel = np.gradient(self.pos, self.times, axis=0)  # (K+1, 2) m/s
+        self.vel[0] = x[2:4]
+        self.w = w[h]  # (2,) m/s, the dash
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position (2,) m and velocity (2,) m/s of the escape ``t`` s after its start."""
+        end = float(self.times[-1])
+        if t >= end:
+            return self.pos[-1] + self.w * (t - end), self.w
+        p = np.array([np.interp(t, self.times, self.pos[:, i]) for i in range(2)])
+        v = np.array([np.interp(t, self.times, self.vel[:, i]) for i in range(2)])
+        return p, v
+
+
 class SafetyFilter:
     """The filter of one mission: :meth:`check` every plan, before its command goes out.
 
     It remembers the last committed trajectory (the accepted plan's states and how many of its
     steps come before the escape, with the escape's heading) to fly it when a later step
-    certifies nothing.
+    certifies nothing: the plan, then the escape's law; for an aircraft whose roll lag is known
+    (``escapes.lag``) both with state feedback, the plan's with :func:`follow_command`, the
+    escape's towards its certified path (:class:`EscapePath`).
     """
 
     def __init__(self, dt: float, escapes: Escapes):
@@ -422,6 +504,8 @@ class SafetyFilter:
         self._steps = 0  # how many of them before the escape
         self._heading: np.ndarray | None = None  # the committed escape's heading (2,)
         self._age = 0  # steps since the commitment was made
+        self._origin: np.ndarray | None = None  # the certified escape's start state (6,)
+        self._path: EscapePath | None = None  # its path, once flown
         self.last: Verdict | None = None  # the last step's verdict
 
     def check(self, states: np.ndarray | None, x: np.ndarray, reach: Reach, margin: float,
@@ -438,14 +522,22 @@ class SafetyFilter:
             if self.last.accepted:
                 self._states, self._steps = states, self.last.steps
                 self._heading = self.last.heading
-                self._age = 0
+                self._age, self._origin, self._path = 0, states[self._steps], None
                 return None
         heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal, x[4:6])
         if certified or self._heading is None:
             self._states, self._steps, self._heading, self._age = None, 0, heading, 0
+            self._origin, self._path = (np.asarray(x, float) if certified else None), None
             self.last = Verdict(False, 0 if certified else -1, heading)
             return escape_command(x[2:4], heading, self.dt, self.escapes, x[4:6])
         self.last = Verdict(False, max(self._steps - self._age, 0), self._heading)
         if self._states is not None and self._age < self._steps:
-            return self._states[self._age + 1, 4:].copy()  # the committed plan's own input
-        return escape_command(x[2:4], self._heading, self.dt, self.escapes, x[4:6])
+            if self.escapes.lag <= 0:  # the unicycle: the plan's own input, as it flies it
+                return self._states[self._age + 1, 4:].copy()
+            return follow_command(self._states, self._age, x, self.escapes)
+        u = escape_command(x[2:4], self._heading, self.dt, self.escapes, x[4:6])
+        if self._origin is None or self.escapes.lag <= 0:
+            return u
+        if self._path is None:
+            self._path = EscapePath(self.escapes, self._origin, self._heading)
+        return _feedback(u, *self._path.at((self._age - self._steps) * self.dt), x, self.escapes)

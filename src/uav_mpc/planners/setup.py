@@ -82,6 +82,7 @@ class PlannerSetup:
     accel_forward_max: float | None = None  # m/s^2, along the track (full thrust)
     accel_brake_max: float | None = None  # m/s^2, against the track (idle and drag)
     jerk_max: float | None = None  # m/s^3 per axis: |du| <= jerk_max dt (the roll rate)
+    roll_lag_s: float | None = None  # s: the aircraft's roll lag (the safety filter's escapes)
     # (2,) m/s ENU, steady, air moves to
     wind: np.ndarray = field(default_factory=lambda: np.zeros(2))
     # safety filter: reachable (safety.py) | none (the plan as solved); None: reachable with a
@@ -135,6 +136,7 @@ FIELD_RULES: dict[str, Rule] = {
     "speed_min": NONNEGATIVE, "air_speed_max": OPTIONAL_POSITIVE,
     "accel_normal_max": OPTIONAL_POSITIVE, "accel_forward_max": OPTIONAL_POSITIVE,
     "accel_brake_max": OPTIONAL_POSITIVE, "jerk_max": OPTIONAL_POSITIVE,
+    "roll_lag_s": OPTIONAL_POSITIVE,
     "wind": Rule("two finite numbers (m/s)", _point), "safety": Rule(
         f"None or one of {', '.join(SAFETY_FILTERS)}", lambda v: v is None or v in SAFETY_FILTERS),
 }

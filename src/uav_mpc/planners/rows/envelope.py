@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...assumptions import SAFETY_ENVELOPE_DRIFT_M
 from ...model import NX, POS, UPREV, VEL
 from ..step import RowBlock, StepData
 
@@ -211,6 +212,33 @@ class EnvelopeRows:
             step = s.jerk_max * s.dt + self._outside(x[UPREV], t, n)
             u = x[UPREV] + np.clip(u - x[UPREV], -step, step)
         return u
+
+    def flyable(self, states: np.ndarray, drift: float = SAFETY_ENVELOPE_DRIFT_M) -> int:
+        """How many leading steps of a plan the aircraft can fly: states (N+1, 6) x_0..x_N.
+
+        The excess e_i (m/s^2) of each input u_i (on x_{i+1}) outside the acceleration rows on
+        the plan's own track (its air velocity at x_i: the rows hold it on the reference's),
+        integrated twice, is the drift by step k, dt^2 sum_{i<k} (k - i - 1/2) e_i (m); the
+        steps whose drift stays within ``drift`` m count. N when no acceleration row is set.
+        """
+        s = self.setup
+        N = len(states) - 1
+        if not self.accel_rows or N < 1:
+            return N
+        inf = np.inf
+        air = states[:-1, VEL] - self.wind
+        speed = np.maximum(np.hypot(air[:, 0], air[:, 1]), _TRACK_SPEED_FLOOR)
+        t = air / speed[:, None]
+        n = np.column_stack([-t[:, 1], t[:, 0]])
+        u = states[1:, UPREV]
+        ut, un = np.einsum("kd,kd->k", t, u), np.einsum("kd,kd->k", n, u)
+        et = ut - np.clip(ut, -(s.accel_brake_max or inf), s.accel_forward_max or inf)
+        en = un - np.clip(un, -(s.accel_normal_max or inf), s.accel_normal_max or inf)
+        excess = np.hypot(et, en)
+        k = np.arange(1, N + 1)
+        moved = s.dt**2 * ((k - 0.5) * np.cumsum(excess) - np.cumsum(np.arange(N) * excess))
+        ok = moved <= drift
+        return N if ok.all() else int(np.argmin(ok))
 
     def _outside(self, u: np.ndarray, t: np.ndarray, n: np.ndarray) -> np.ndarray:
         """How far (2,) per axis, m/s^2, the previous command u lies outside the accel rows."""

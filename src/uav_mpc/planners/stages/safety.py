@@ -27,15 +27,19 @@ class Safety:
         s = planner.setup
         filtered = s.safety == "reachable" or (s.safety is None and planner.route is not None)
         escapes = Escapes(s.speed_max, s.accel_max, s.speed_min, s.accel_normal_max,
-                          s.accel_forward_max, s.wind, jerk_max=s.jerk_max,
-                          dt=s.dt)  # within the aircraft's envelope and command rate
+                          s.accel_forward_max, s.wind, jerk_max=s.jerk_max, dt=s.dt,
+                          lag=s.roll_lag_s or 0.0)  # the aircraft's envelope, rate and lag
         self.filter = SafetyFilter(s.dt, escapes) if filtered else None
 
     def run(self, step: StepData) -> None:
         """Replace ``step.plan`` by the filter's escape when no prefix of it is certified."""
         if self.filter is None or not step.enemies or step.states is None:
             return
-        u = self.filter.check(step.states, step.x, *self._reach(step), self.planner.x_ref[:2])
+        states = step.states  # the steps the aircraft can fly: the plan it commits to
+        envelope = self.planner.rows.get("envelope")
+        if envelope is not None:
+            states = states[:envelope.flyable(states) + 1]
+        u = self.filter.check(states, step.x, *self._reach(step), self.planner.x_ref[:2])
         if u is not None:
             step.plan = self._escape(step, u)
 
