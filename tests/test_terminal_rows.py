@@ -50,9 +50,15 @@ def test_no_polytope_when_the_minimal_invariant_set_does_not_fit_the_box():
 
 
 def test_the_polytope_rows_reach_the_ellipsoid_where_it_is_widest():
-    """poly is not a sliver: along each base direction it reaches a good part of the box."""
+    """poly is not a sliver: without disturbance it reaches the base box's every face (the box
+    touches the ellipsoid at its vertices), and with one a good part of the way along each row."""
     fs = free_set(0.5, 1.0, 1.0, 0.0, 60.0, 20.0)
     poly = terminal_polytope(0.5, 1.0, 1.0, 0.0, 60.0, 20.0)
     reach = [lp_max(-poly.G[i], poly.G, poly.g) for i in range(len(poly.g))]
     assert max(reach) > 0.1 / np.sqrt(6)
+    assert min(reach) >= (1 - 1e-6) / np.sqrt(6)
+    for structure in STRUCTURES:
+        poly = terminal_polytope(*structure)
+        reach = [lp_max(-gi, poly.G, poly.g) for gi in poly.G]
+        assert min(reach) >= 0.3 / np.sqrt(6), structure
     assert np.all(row_maxima(fs.ellipsoid.Pi, poly.G) > 0)
