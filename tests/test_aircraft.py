@@ -56,6 +56,9 @@ def test_the_envelope_is_measured_by_flying_the_aircraft():
     assert env.roll_time_constant_s <= 1.0
     # the bound covers every tracking error flown with random admissible commands
     assert env.tracking_p99 <= env.tracking_max < env.disturbance_bound
+    # and the errors of random commands it was not measured on (the bound is made from the max)
+    for seed in (1, 2, 3):
+        assert measure_envelope("J3Cub", seed=seed).tracking_max <= env.disturbance_bound
     block = env.uav_block()
     assert block["accel_max"] == pytest.approx(env.accel_normal_max + env.disturbance_bound)
     assert block["jerk_max"] == env.jerk_max
