@@ -162,6 +162,7 @@ def test_simulate_writes_a_trajectory_per_uav_one_enemies_file_and_the_fleet_sum
     assert summary["all_reached"] and summary["min_separation_m"] >= 60.0
     arrivals = [u["time_s"] for u in summary["uavs"]]
     assert summary["arrival_spread_s"] == pytest.approx(max(arrivals) - min(arrivals))
+    assert summary["arrival_spread_s"] <= FLEET["fleet"]["arrival_window_s"]  # together
     assert all(u["violation_steps"] == 0 for u in summary["uavs"])
 
 
