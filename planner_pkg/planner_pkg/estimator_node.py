@@ -36,8 +36,6 @@ dropped). Drops are reported as a diagnostics WARN naming the topic and the limi
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, PointStamped
@@ -52,6 +50,8 @@ from uav_mpc.model import NU
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
+
+from . import messages
 
 PENDING = "beyond the waiting limit"  # drop reason of the estimator's own
 #: The node's parameters (uav_mpc_ros.interfaces.Param), declared in this order.
@@ -120,11 +120,11 @@ class EstimatorNode(Node):
                 f"a second fix for t = {self.time(stamp)} s: dropped (the first one counts)"
             )
             return
-        self.hold(ifc.POSITION, self.fixes, stamp, np.array([msg.point.x, msg.point.y]))
+        self.hold(ifc.POSITION, self.fixes, stamp, messages.fix(msg))
         self.fuse()
 
     def on_applied(self, msg: AccelStamped, info) -> None:
-        u = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        u = np.array(messages.acceleration(msg))
         self.hold(ifc.APPLIED, self.applied, ifc.stamp_ns(msg.header.stamp), u)
         self.fuse()
 
@@ -192,29 +192,8 @@ class EstimatorNode(Node):
 
     def publish(self) -> None:
         """The current estimate on /uav/estimate (the message is reused from step to step)."""
-        x, P = self.filter.x.tolist(), self.filter.P
-        msg = self.msg
-        msg.header = ifc.header(self.stamp)
-        pose, twist = msg.pose, msg.twist
-        pose.pose.position.x, pose.pose.position.y = x[0], x[1]
-        # heading of the estimated velocity, for display only
-        yaw = math.atan2(x[3], x[2]) if math.hypot(x[2], x[3]) > 0 else 0.0
-        pose.pose.orientation = ifc.yaw_quaternion(yaw)
-        twist.twist.linear.x, twist.twist.linear.y = x[2], x[3]
-        _set_covariances(msg, P)
-        self.pub.publish(msg)
-
-
-#: Row-major indices of the (x, y) block in the 6x6 covariance of geometry_msgs *WithCovariance.
-XY_OF_6X6 = [0, 1, 6, 7]
-
-
-def _set_covariances(msg: Odometry, P: np.ndarray) -> None:
-    """Set the (x, y) corners of ``msg``'s pose and twist covariances (row-major 6x6, in place)
-    to the position and velocity blocks of the estimate's covariance ``P`` (4, 4) or larger,
-    [p, v] first (m^2, (m/s)^2)."""
-    msg.pose.covariance[XY_OF_6X6] = P[0:2, 0:2].ravel()
-    msg.twist.covariance[XY_OF_6X6] = P[2:4, 2:4].ravel()
+        self.pub.publish(messages.set_estimate(self.msg, self.stamp, self.filter.x.tolist(),
+                                               self.filter.P))
 
 
 def main() -> None:

@@ -70,43 +70,40 @@ step and its last message (uav_mpc.collector): a full collection takes tens of m
 
 from __future__ import annotations
 
-import array
 import time
 from dataclasses import replace
 from typing import Any, Callable
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import AccelStamped, Point, PoseStamped
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from threadpoolctl import threadpool_info
 from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerStatus
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
 from uav_mpc.collector import collector_paused
 from uav_mpc.gate import nearest
 from uav_mpc.goals import clearance, goal_rejection
-from uav_mpc.model import NU
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan, PlannerSetup, make_planner
 from uav_mpc.rules import MODE, MODES
 from uav_mpc.scenario import Scenario
 from uav_mpc.scheduler import InputScheduler
 from uav_mpc.simulation import observed_at_start
 from uav_mpc.threads import pin_blas
-from uav_mpc.verdict import DIAGNOSTIC_KEY, unsafe_step
+from uav_mpc.verdict import unsafe_step
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 
+from . import messages
 from .goals import GoalServer
 
-LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
-         "relaxed": DiagnosticStatus.WARN, "escape": DiagnosticStatus.WARN}  # else: ERROR
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
 PENDING = "beyond the waiting limit"
 
@@ -199,9 +196,9 @@ class PlannerNode(Node):
         self.pub_cmd = pub(AccelStamped, ifc.COMMAND)
         self.pub_status = pub(PlannerStatus, ifc.PLANNER_STATUS)
         self.pub_path = pub(PathMsg, ifc.PATH)
-        self.path = PathMsg()  # reused from step to step (_path)
+        self.path = PathMsg()  # reused from step to step (messages.path)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
-        self.marker_array = _marker_array()  # reused from step to step (markers)
+        self.marker_array = messages.marker_array()  # reused (messages.path_markers)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
         self.goals = GoalServer(self, self.goal_check, self.set_goal, self.scenario.target.radius)
@@ -237,9 +234,7 @@ class PlannerNode(Node):
         """Fly to ``target`` from the next control step; the mission ends within ``radius``."""
         self.goal, self.goal_radius = target, radius
         self.rebuild = True
-        self.pub_target.publish(MissionTarget(
-            header=ifc.header(max(self.ranges, default=0)),
-            position=Point(x=float(target[0]), y=float(target[1])), radius=float(radius)))
+        self.pub_target.publish(messages.target(max(self.ranges, default=0), target, radius))
 
     def on_parameters_set(self, params) -> None:
         self.rebuild = True
@@ -258,15 +253,14 @@ class PlannerNode(Node):
             self.subs[topic].drop(PENDING)
 
     def on_estimate(self, msg: Odometry, info) -> None:
-        p, v = msg.pose.pose.position, msg.twist.twist.linear
         stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
-        self.held(ifc.ESTIMATE,
-                  self.inputs.estimate(stamp, [p.x, p.y, v.x, v.y], live, _covariance(msg)))
+        self.held(ifc.ESTIMATE, self.inputs.estimate(
+            stamp, messages.estimate_state(msg), live, messages.covariance(msg)))
         self.step()
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
-        enemies, ranges = self.truncated(stamp, *_observations(msg))
+        enemies, ranges = self.truncated(stamp, *messages.observations(msg))
         if stamp >= max(self.ranges, default=-1):
             self.newest_platforms = enemies
         self.ranges[stamp] = (
@@ -295,8 +289,8 @@ class PlannerNode(Node):
             self.step()
 
     def on_applied(self, msg: AccelStamped, info) -> None:
-        u = [msg.accel.linear.x, msg.accel.linear.y]
-        self.held(ifc.APPLIED, self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp), u))
+        self.held(ifc.APPLIED, self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp),
+                                                           messages.acceleration(msg)))
         self.step()
 
     # --- the control step -----------------------------------------------------------------
@@ -339,14 +333,8 @@ class PlannerNode(Node):
             dt_ns = ifc.step_ns(1, self.scenario.planner.dt)
             since = None if self.planned is None else round((t - self.planned) / dt_ns)
             self.publish(t, self.planner.fallback(x, since), x[:2], stale=True)
-        status = DiagnosticStatus(
-            level=DiagnosticStatus.ERROR,
-            name="planner",
-            hardware_id=self.get_fully_qualified_name(),
-            message=text,
-            values=[KeyValue(key="stale", value=", ".join(stale.names))],
-        )
-        self.pub_diag.publish(DiagnosticArray(header=ifc.header(t), status=[status]))
+        self.pub_diag.publish(messages.stale_report(
+            ifc.header(t), self.get_fully_qualified_name(), text, stale.names))
 
     def stale_text(self, t: int, names: list[str], newest: dict[str, int],
                    fallback: bool) -> str:
@@ -399,154 +387,30 @@ class PlannerNode(Node):
         ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
         """
         h = ifc.header(stamp)
-        cmd = AccelStamped(header=h)
-        cmd.accel.linear.x, cmd.accel.linear.y = float(plan.u[0]), float(plan.u[1])
-        self.pub_cmd.publish(cmd)
+        self.pub_cmd.publish(messages.command(h, plan.u))
         self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
         self.relaxed_steps += plan.status == "relaxed"
         self.fallback_steps += plan.status == "fallback"
         mode = self.planner.name
-        g = plan.v[:NU] if plan.v.size else np.zeros(NU)
         clear = self.clearance_at(stamp, position)
-        self.pub_status.publish(
-            PlannerStatus(
-                header=h,
-                mode=mode,
-                solver_status=plan.status,
-                solve_time_ms=float(plan.solve_ms),
-                cost=float(plan.cost),
-                relaxed=plan.status == "relaxed",
-                infeasible=plan.status in ("relaxed", "fallback") and not stale,
-                fallback=plan.status == "fallback",
-                step=self.steps,
-                relaxed_steps=self.relaxed_steps,
-                fallback_steps=self.fallback_steps,
-                first_input=[float(u) for u in plan.u],
-                slack=float(plan.slack),
-                first_decision=[float(v) for v in g],
-                clearance=clear,
-                planned_inputs=_doubles(plan.inputs),
-            )
-        )
+        counts = (self.steps, self.relaxed_steps, self.fallback_steps)
+        self.pub_status.publish(messages.status(h, mode, plan, counts, clear, stale))
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
-        dt = self.planner.setup.dt
-        self.pub_path.publish(_path(self.path, h, plan.path, dt))
-        self.pub_markers.publish(self.markers(stamp, plan))
+        self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
+        self.pub_markers.publish(messages.path_markers(
+            self.marker_array, stamp, plan.path, self.planner.setup.target, self.goal_radius))
         self.unsafe = self.unsafe or unsafe_step(plan)
         if (mode, plan.status, self.unsafe) != self.reported and not stale:
-            self.report(h, mode, plan)
+            self.reported = (mode, plan.status, self.unsafe)
+            self.pub_diag.publish(messages.plan_report(
+                h, self.get_fully_qualified_name(), mode, plan, self.steps - 1, self.unsafe))
 
     def clearance_at(self, stamp: int, position: np.ndarray) -> float:
         """Distance (m) from ``position`` (2,) m to the nearest true range heard by ``stamp``."""
         newest = max((t for t in self.ranges if t <= stamp), default=None)
         return clearance(position, *self.ranges[newest]) if newest is not None else float("inf")
-
-    def report(self, h, mode: str, plan: Plan) -> None:
-        """Diagnostics of a new (mode, solver status, no safe path yet) of the plan's step."""
-        self.reported = (mode, plan.status, self.unsafe)
-        level = LEVEL.get(plan.status, DiagnosticStatus.ERROR)
-        status = DiagnosticStatus(
-            level=level,
-            name="planner",
-            hardware_id=self.get_fully_qualified_name(),
-            message=f"{mode}: {plan.status} from step {self.steps - 1}",
-            values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}"),
-                    KeyValue(key=DIAGNOSTIC_KEY, value=str(self.unsafe).lower())],
-        )
-        self.pub_diag.publish(DiagnosticArray(header=h, status=[status]))
-
-    def markers(self, stamp: int, plan: Plan) -> MarkerArray:
-        """The predicted path as a line and the target as a disc, at ``stamp``."""
-        return _path_markers(self.marker_array, stamp, plan.path, self.planner.setup.target,
-                             self.goal_radius)
-
-
-def _path_markers(msg: MarkerArray, stamp: int, path: np.ndarray, target: np.ndarray,
-                  radius: float) -> MarkerArray:
-    """``msg`` (from _marker_array) set to the ``path`` (N, 2) m as a line and the ``target``
-    (2,) m as a disc of ``radius`` m, at ``stamp``; reused from step to step, as the path is
-    (_path)."""
-    line, disc = msg.markers
-    line.header = disc.header = ifc.header(stamp)
-    _points(line.points, path)
-    disc.pose.position.x, disc.pose.position.y = (float(c) for c in target)
-    disc.scale.x = disc.scale.y = 2 * float(radius)
-    return msg
-
-
-def _marker_array() -> MarkerArray:
-    """The planner's markers: a green line (the path) and a blue disc (the target)."""
-    line = Marker(ns="path", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
-    line.pose.orientation.w = 1.0
-    line.scale.x = 8.0
-    line.color.g = line.color.a = 1.0
-    target = Marker(ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD)
-    target.pose.orientation.w = 1.0
-    target.scale.z = 1.0
-    target.color.b = target.color.a = 1.0
-    return MarkerArray(markers=[line, target])
-
-
-def _points(points: list, path: np.ndarray) -> None:
-    """Set the list of geometry_msgs/Point ``points`` to the (n, 2) m ``path`` (z = 0), in
-    place: as many points as the path has, the existing ones reused."""
-    while len(points) < len(path):
-        points.append(Point())
-    del points[len(path):]
-    for q, p in zip(points, path.tolist()):
-        q.x, q.y = p[0], p[1]
-
-
-def _observations(msg: EnemyArray) -> tuple[list[EnemyObservation], list[float]]:
-    """The platforms of an enemy picture as the planner sees them (the planning radius: range
-    plus buffer), and their true ranges (m)."""
-    enemies = [
-        EnemyObservation(
-            e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
-        )
-        for e in msg.enemies
-    ]
-    return enemies, [e.range for e in msg.enemies]
-
-
-def _covariance(msg: Odometry) -> np.ndarray:
-    """The (6, 6) covariance of the planner's state [p, v, u_prev] from an estimate's Odometry.
-
-    Position and velocity blocks from the (x, y) corners of the pose and twist covariances;
-    Odometry carries no position-velocity cross terms, and u_prev is known (zero blocks).
-    """
-    P = np.zeros((6, 6))
-    P[0:2, 0:2] = np.reshape(msg.pose.covariance, (6, 6))[:2, :2]
-    P[2:4, 2:4] = np.reshape(msg.twist.covariance, (6, 6))[:2, :2]
-    return P
-
-
-def _doubles(a) -> array.array:
-    """An array of numbers as a float64[] field (rosidl keeps array.array('d') as it is)."""
-    return array.array("d", np.ascontiguousarray(a, float).tobytes())
-
-
-def _path(msg: PathMsg, header, path: np.ndarray, dt: float) -> PathMsg:
-    """``msg`` set to the predicted ``path`` (N, 2) m, pose i stamped header + (i + 1) dt.
-
-    The poses are reused from step to step (publish serialises the message at once), as many
-    as the path has, and set in place: building N PoseStamped afresh each step was the node's
-    largest message cost.
-    """
-    stamp = ifc.stamp_ns(header.stamp)
-    while len(msg.poses) < len(path):
-        pose = PoseStamped(header=ifc.header(0))
-        pose.pose.orientation.w = 1.0
-        msg.poses.append(pose)
-    del msg.poses[len(path):]
-    msg.header = header
-    for i, (pose, p) in enumerate(zip(msg.poses, path.tolist())):
-        t = pose.header.stamp
-        t.sec, t.nanosec = ifc.sec_nanosec(stamp + ifc.step_ns(i + 1, dt))
-        pose.pose.position.x, pose.pose.position.y = p[0], p[1]
-    return msg
 
 
 def main() -> None:

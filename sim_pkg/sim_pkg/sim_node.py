@@ -63,7 +63,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -80,7 +80,9 @@ from uav_mpc.plant import mission_plant
 from uav_mpc.scenario import PLANT_MODELS, Scenario, load_scenario, with_plant
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario, spinning
-from uav_mpc_ros.guard import REJECTED_DIAGNOSTICS, REPORT_PERIOD_S, Guard, guard_params
+from uav_mpc_ros.guard import REPORT_PERIOD_S, Guard, guard_params
+
+from . import messages
 
 ZERO_ACCEL = np.zeros(2)  # m/s^2: keep the velocity (module docstring)
 EXIT_GRACE_S = 2.0  # exit_at_end: time for the other nodes and a recorder to take the last step
@@ -237,7 +239,7 @@ class SimNode(Node):
         """A command of the matched planner (the guard dropped everyone else's)."""
         if not self.started or self.ended:
             return  # before the start, or after the end: nothing to steer
-        u = np.array([msg.accel.linear.x, msg.accel.linear.y])
+        u = messages.acceleration(msg)
         reason = command_rejection(True, ifc.stamp_ns(msg.header.stamp), self.stamp(), u,
                                    self.accel_max)
         if reason:
@@ -294,8 +296,8 @@ class SimNode(Node):
         """Fly step k -> k + 1 with command u (2,) m/s^2 plus the disturbance; publish k + 1."""
         stamp = self.stamp()
         w = self.clock.gate(self.noise.disturbance()) if self.drawn else ZERO_ACCEL
-        self.pub_applied.publish(_accel(stamp, u))
-        self.pub_disturbance.publish(_accel(stamp, w))
+        self.pub_applied.publish(messages.accel(stamp, u))
+        self.pub_disturbance.publish(messages.accel(stamp, w))
         if late or self.silent:
             self.report(late, u)
         self.plant.step(u + w, self.dt)
@@ -306,17 +308,14 @@ class SimNode(Node):
         stamp = self.stamp()
         t = self.clock.time(self.k)
         if not self.realtime:
-            self.pub_clock.publish(ClockMsg(clock=ifc.to_stamp(stamp)))
-        self.pub_odom.publish(self.odometry(stamp))
+            self.pub_clock.publish(messages.clock(stamp))
+        still_air = self.drawn and not np.any(self.wind)  # the unicycle: along its heading
+        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air))
         if fix is not None:
-            self.pub_fix.publish(PointStamped(header=ifc.header(stamp), point=_point(fix)))
+            self.pub_fix.publish(messages.fix(stamp, fix))
         text = self.clock.end(self.k, self.plant.position) or ""
         state = END_STATES[text]
-        self.pub_mission.publish(
-            MissionStatus(
-                header=ifc.header(stamp), state=state, time_s=t, step=self.k, message=text
-            )
-        )
+        self.pub_mission.publish(messages.mission_status(stamp, state, t, self.k, text))
         if state != MissionStatus.RUNNING:
             self.end(t, text)
         due = time.monotonic() - self.rejections_reported > REPORT_PERIOD_S or self.ended
@@ -342,45 +341,14 @@ class SimNode(Node):
         """The commands refused so far, by reason (a WARN on /diagnostics and in the log)."""
         text = f"commands rejected up to step {self.k}: {self.rejected.text()}"
         self.get_logger().warning(text)
-        values = [KeyValue(key="total", value=str(self.rejected.total))] + [
-            KeyValue(key=r, value=str(n)) for r, n in self.rejected.counts.items()]
-        status = DiagnosticStatus(level=DiagnosticStatus.WARN, name=REJECTED_DIAGNOSTICS,
-                                  message=text, hardware_id=self.get_fully_qualified_name(),
-                                  values=values)
-        self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
-
-    def odometry(self, stamp: int) -> Odometry:
-        """True state: pose in map (z the altitude, the orientation yaw then roll: RViz shows
-        the bank), twist in base_link (linear.x the signed forward speed, linear.y the sideways
-        ground speed of a crab in wind).
-        """
-        p, v, heading = self.plant.position, self.plant.velocity, self.plant.heading
-        msg = Odometry(header=ifc.header(stamp), child_frame_id=ifc.BODY_FRAME)
-        msg.pose.pose.position = _point((p[0], p[1]))
-        msg.pose.pose.position.z = float(self.plant.altitude_m)
-        msg.pose.pose.orientation = ifc.yaw_roll_quaternion(
-            float(heading), math.radians(self.plant.roll_deg))
-        if self.drawn and not np.any(self.wind):  # the unicycle in still air: along its heading
-            msg.twist.twist.linear.x = float(self.plant.speed)
-        else:
-            c, sn = math.cos(heading), math.sin(heading)
-            msg.twist.twist.linear.x = float(c * v[0] + sn * v[1])
-            msg.twist.twist.linear.y = float(-sn * v[0] + c * v[1])
-        return msg
+        self.pub_diag.publish(messages.rejections_report(
+            self.stamp(), self.get_fully_qualified_name(), text, self.rejected))
 
     def report(self, late: bool, u: np.ndarray) -> None:
         """Log and diagnose each step flown on the safe command u, and the first in time again."""
         level, text = self.late(u) if late else self.in_time()
-        status = DiagnosticStatus(
-            level=level,
-            name="sim: commands",
-            message=text,
-            hardware_id=self.get_fully_qualified_name(),
-            values=[KeyValue(key="step", value=str(self.k)),
-                    KeyValue(key="command", value=f"{u[0]:.17g} {u[1]:.17g}")],
-        )
-        self.pub_diag.publish(DiagnosticArray(header=ifc.header(self.stamp()), status=[status]))
-
+        self.pub_diag.publish(messages.commands_report(
+            self.stamp(), self.get_fully_qualified_name(), level, text, self.k, u))
 
     def late(self, u: np.ndarray) -> tuple[bytes, str]:
         """Log a step flown on the safe command u: a warning, an error from the third in a row."""
@@ -407,18 +375,6 @@ class SimNode(Node):
         )
         self.silent = 0
         return DiagnosticStatus.OK, text
-
-
-def _point(p):
-    from geometry_msgs.msg import Point
-
-    return Point(x=float(p[0]), y=float(p[1]), z=0.0)
-
-
-def _accel(stamp: int, a: np.ndarray) -> AccelStamped:
-    msg = AccelStamped(header=ifc.header(stamp))
-    msg.accel.linear.x, msg.accel.linear.y = float(a[0]), float(a[1])
-    return msg
 
 
 def main() -> None:

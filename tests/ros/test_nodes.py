@@ -98,8 +98,8 @@ def test_the_planner_reads_the_estimators_covariance_blocks_into_its_state_covar
     import numpy as np
     from nav_msgs.msg import Odometry
 
-    from planner_pkg.estimator_node import _set_covariances
-    from planner_pkg.planner_node import _covariance
+    from planner_pkg.messages import covariance as _covariance
+    from planner_pkg.messages import set_covariances as _set_covariances
 
     P = np.arange(36.0).reshape(6, 6)
     msg = Odometry()

@@ -4,6 +4,9 @@ The planner's path and markers, the enemy node's picture and markers are filled 
 step instead of being built afresh (uav_mpc_ros: the nodes' per-step message cost); nodes have
 their QoS event handlers removed (uav_mpc_ros.interfaces.without_event_handlers); the launcher
 reads the stamps it follows from the bytes (uav_mpc_ros.interfaces.header_stamp_ns).
+
+Bytes are compared as :func:`.cdr.cdr` serialises them: ``serialize_message`` leaves the CDR
+alignment gaps as the heap had them (the first test shows it), ``cdr`` zeroes them.
 """
 
 import numpy as np
@@ -16,12 +19,19 @@ from std_msgs.msg import String
 from uav_mpc_msgs.msg import EnemyArray, EnemyState
 from visualization_msgs.msg import Marker, MarkerArray
 
-from enemy_pkg.enemy_node import ACTIVE_RGBA, IDLE_RGBA, _markers, _picture, _update
-from planner_pkg.planner_node import _marker_array, _path, _path_markers, _points
+from enemy_pkg.messages import ACTIVE_RGBA, IDLE_RGBA
+from enemy_pkg.messages import markers as _markers
+from enemy_pkg.messages import picture as _picture
+from enemy_pkg.messages import update as _update
+from planner_pkg.messages import marker_array as _marker_array
+from planner_pkg.messages import path as _path
+from planner_pkg.messages import path_markers as _path_markers
+from planner_pkg.messages import points as _points
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
 
+from .cdr import cdr
 from .conftest import SCENARIOS
 
 DT = 0.2
@@ -47,14 +57,36 @@ def fresh_picture(stamp: int, platforms) -> EnemyArray:
         mobile=bool(p.mobile), reach_speed=float(p.reach_speed)) for p in platforms])
 
 
+def test_serialize_message_leaves_the_alignment_gaps_as_the_heap_had_them_cdr_zeroes_them():
+    import ctypes
+
+    libc = ctypes.CDLL(None)
+    libc.malloc.restype, libc.free.argtypes = ctypes.c_void_p, [ctypes.c_void_p]
+    markers = fresh_planner_markers(ifc.step_ns(3, DT), np.ones((4, 2)), (1.0, 2.0), 30.0)
+    zeroed = cdr(markers)
+    n = len(zeroed)
+    gaps = {i for i, b in enumerate(zeroed) if b == 0}
+    dirty = []
+    for _ in range(20):  # heap chunks of the buffer's size, filled with 0xAB and freed
+        chunks = [libc.malloc(n) for _ in range(16)]
+        for c in chunks:
+            ctypes.memset(c, 0xAB, n)
+        for c in chunks:
+            libc.free(c)
+        heap = serialize_message(markers)
+        assert len(heap) == n and cdr(markers) == zeroed
+        assert all(heap[i] == zeroed[i] for i in range(n) if i not in gaps)
+        dirty += [i for i in gaps if heap[i] == 0xAB]
+    assert dirty, "serialize_message should have left some alignment gap as the heap had it"
+
+
 def test_a_reused_path_serialises_exactly_like_a_fresh_one_as_the_horizon_grows_and_shrinks():
     rng = np.random.default_rng(1)
     msg = PathMsg()
     for k, n in enumerate((20, 20, 30, 10, 0, 5)):
         stamp = ifc.step_ns(k, DT)
         path = rng.uniform(-500, 500, (n, 2))
-        assert serialize_message(_path(msg, ifc.header(stamp), path, DT)) == serialize_message(
-            fresh_path(stamp, path))
+        assert cdr(_path(msg, ifc.header(stamp), path, DT)) == cdr(fresh_path(stamp, path))
 
 
 def test_reused_path_points_are_the_path_as_it_grows_and_shrinks():
@@ -86,12 +118,8 @@ def test_reused_planner_markers_serialise_like_fresh_ones_as_the_path_and_the_go
     for k, n in enumerate((20, 30, 10, 0, 5)):
         stamp, path = ifc.step_ns(k, DT), rng.uniform(-500, 500, (n, 2))
         target, radius = rng.uniform(-500, 500, 2), float(rng.uniform(10, 60))
-        reused, fresh = (_path_markers(msg, stamp, path, target, radius),
-                         fresh_planner_markers(stamp, path, target, radius))
-        # Field for field, and as long serialised: the CDR padding after a string (a marker's
-        # ns) is not initialised by the serialiser, so its bytes differ from run to run.
-        assert reused == fresh
-        assert len(serialize_message(reused)) == len(serialize_message(fresh))
+        assert cdr(_path_markers(msg, stamp, path, target, radius)) == (
+            cdr(fresh_planner_markers(stamp, path, target, radius)))
 
 
 def test_a_reused_enemy_picture_serialises_exactly_like_a_fresh_one_along_a_flight():
@@ -102,7 +130,7 @@ def test_a_reused_enemy_picture_serialises_exactly_like_a_fresh_one_along_a_flig
     seen = set()
     for k in range(40):
         stamp = ifc.step_ns(k, DT)
-        assert serialize_message(_picture(msg, stamp, defences.platforms)) == serialize_message(
+        assert cdr(_picture(msg, stamp, defences.platforms)) == cdr(
             fresh_picture(stamp, defences.platforms))
         seen |= {bool(p.active) for p in defences.platforms}
         defences.step(uav, DT)

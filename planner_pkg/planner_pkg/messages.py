@@ -1,0 +1,230 @@
+"""Messages of the planner and the estimator: core types to ROS messages and back.
+
+Pure functions of their arguments (no node). Positions in m, velocities in m/s, accelerations
+in m/s^2, all in ``map`` (ENU); stamps in ns of ROS time. The path, the markers and the
+estimate are set in place on a message kept from step to step (the node publishes it at once,
+which serialises it): building N PoseStamped afresh each step was the planner's largest
+message cost.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, Point, PoseStamped
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
+from uav_mpc_msgs.msg import EnemyArray, MissionTarget, PlannerStatus
+from visualization_msgs.msg import Marker, MarkerArray
+
+from uav_mpc.model import NU
+from uav_mpc.planners import EnemyObservation, Plan
+from uav_mpc.verdict import DIAGNOSTIC_KEY
+from uav_mpc_ros import interfaces as ifc
+
+#: Diagnostics level of a plan's status (any other: ERROR).
+LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
+         "relaxed": DiagnosticStatus.WARN, "escape": DiagnosticStatus.WARN}
+#: Row-major indices of the (x, y) block in the 6x6 covariance of geometry_msgs *WithCovariance.
+XY_OF_6X6 = [0, 1, 6, 7]
+
+# --- the planner's inputs -------------------------------------------------------------------
+
+
+def estimate_state(msg: Odometry) -> list[float]:
+    """The planner's measured state [p_x, p_y, v_x, v_y] of an estimate (m, m/s)."""
+    p, v = msg.pose.pose.position, msg.twist.twist.linear
+    return [p.x, p.y, v.x, v.y]
+
+
+def covariance(msg: Odometry) -> np.ndarray:
+    """The (6, 6) covariance of the planner's state [p, v, u_prev] from an estimate's Odometry.
+
+    Position and velocity blocks from the (x, y) corners of the pose and twist covariances;
+    Odometry carries no position-velocity cross terms, and u_prev is known (zero blocks).
+    """
+    P = np.zeros((6, 6))
+    P[0:2, 0:2] = np.reshape(msg.pose.covariance, (6, 6))[:2, :2]
+    P[2:4, 2:4] = np.reshape(msg.twist.covariance, (6, 6))[:2, :2]
+    return P
+
+
+def observations(msg: EnemyArray) -> tuple[list[EnemyObservation], list[float]]:
+    """The platforms of an enemy picture as the planner sees them (the planning radius: range
+    plus buffer), and their true ranges (m)."""
+    enemies = [
+        EnemyObservation(
+            e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
+        )
+        for e in msg.enemies
+    ]
+    return enemies, [e.range for e in msg.enemies]
+
+
+def acceleration(msg: AccelStamped) -> list[float]:
+    """The (x, y) acceleration (m/s^2) of a command."""
+    return [msg.accel.linear.x, msg.accel.linear.y]
+
+
+# --- the planner's outputs ------------------------------------------------------------------
+
+
+def command(header, u) -> AccelStamped:
+    """The acceleration command u (2,) m/s^2."""
+    msg = AccelStamped(header=header)
+    msg.accel.linear.x, msg.accel.linear.y = float(u[0]), float(u[1])
+    return msg
+
+
+def status(header, mode: str, plan: Plan, counts: tuple[int, int, int], clearance: float,
+           stale: bool) -> PlannerStatus:
+    """The PlannerStatus of ``plan`` (its command u (2,) m/s^2, status, cost, inputs (N, 2)).
+
+    ``counts``: this process's (step, relaxed steps, fallback steps) so far; ``clearance`` m to
+    the nearest true range; ``stale``: the fallback for stale inputs (no problem was posed: not
+    ``infeasible``).
+    """
+    g = plan.v[:NU] if plan.v.size else np.zeros(NU)
+    step, relaxed_steps, fallback_steps = counts
+    return PlannerStatus(
+        header=header,
+        mode=mode,
+        solver_status=plan.status,
+        solve_time_ms=float(plan.solve_ms),
+        cost=float(plan.cost),
+        relaxed=plan.status == "relaxed",
+        infeasible=plan.status in ("relaxed", "fallback") and not stale,
+        fallback=plan.status == "fallback",
+        step=step,
+        relaxed_steps=relaxed_steps,
+        fallback_steps=fallback_steps,
+        first_input=[float(u) for u in plan.u],
+        slack=float(plan.slack),
+        first_decision=[float(v) for v in g],
+        clearance=clearance,
+        planned_inputs=doubles(plan.inputs),
+    )
+
+
+def doubles(a) -> array.array:
+    """An array of numbers as a float64[] field (rosidl keeps array.array('d') as it is)."""
+    return array.array("d", np.ascontiguousarray(a, float).tobytes())
+
+
+def plan_report(header, node: str, mode: str, plan: Plan, step: int,
+                unsafe: bool) -> DiagnosticArray:
+    """Diagnostics of a plan's (mode, solver status) from ``step``, and whether some step so
+    far had no safe plan (``unsafe``, uav_mpc.verdict), from the node named ``node``."""
+    return DiagnosticArray(header=header, status=[DiagnosticStatus(
+        level=LEVEL.get(plan.status, DiagnosticStatus.ERROR),
+        name="planner",
+        hardware_id=node,
+        message=f"{mode}: {plan.status} from step {step}",
+        values=[KeyValue(key="solve_ms", value=f"{plan.solve_ms:.3f}"),
+                KeyValue(key=DIAGNOSTIC_KEY, value=str(unsafe).lower())],
+    )])
+
+
+def stale_report(header, node: str, text: str, names: list[str]) -> DiagnosticArray:
+    """The ERROR of stale inputs ``names`` (described by ``text``) from the node ``node``."""
+    return DiagnosticArray(header=header, status=[DiagnosticStatus(
+        level=DiagnosticStatus.ERROR,
+        name="planner",
+        hardware_id=node,
+        message=text,
+        values=[KeyValue(key="stale", value=", ".join(names))],
+    )])
+
+
+def target(stamp: int, position: np.ndarray, radius: float) -> MissionTarget:
+    """A runtime goal: the target ``position`` (2,) m and its ``radius`` m, at ``stamp``."""
+    return MissionTarget(header=ifc.header(stamp),
+                         position=Point(x=float(position[0]), y=float(position[1])),
+                         radius=float(radius))
+
+
+def path(msg: PathMsg, header, path: np.ndarray, dt: float) -> PathMsg:
+    """``msg`` set to the predicted ``path`` (N, 2) m, pose i stamped header + (i + 1) dt s.
+
+    The poses are reused from step to step, as many as the path has, and set in place.
+    """
+    stamp = ifc.stamp_ns(header.stamp)
+    while len(msg.poses) < len(path):
+        pose = PoseStamped(header=ifc.header(0))
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    del msg.poses[len(path):]
+    msg.header = header
+    for i, (pose, p) in enumerate(zip(msg.poses, path.tolist())):
+        t = pose.header.stamp
+        t.sec, t.nanosec = ifc.sec_nanosec(stamp + ifc.step_ns(i + 1, dt))
+        pose.pose.position.x, pose.pose.position.y = p[0], p[1]
+    return msg
+
+
+def marker_array() -> MarkerArray:
+    """The planner's markers: a green line (the path) and a blue disc (the target)."""
+    line = Marker(ns="path", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
+    line.pose.orientation.w = 1.0
+    line.scale.x = 8.0
+    line.color.g = line.color.a = 1.0
+    disc = Marker(ns="target", id=0, type=Marker.CYLINDER, action=Marker.ADD)
+    disc.pose.orientation.w = 1.0
+    disc.scale.z = 1.0
+    disc.color.b = disc.color.a = 1.0
+    return MarkerArray(markers=[line, disc])
+
+
+def path_markers(msg: MarkerArray, stamp: int, path: np.ndarray, target: np.ndarray,
+                 radius: float) -> MarkerArray:
+    """``msg`` (from :func:`marker_array`) set to the ``path`` (N, 2) m as a line and the
+    ``target`` (2,) m as a disc of ``radius`` m, at ``stamp``, in place."""
+    line, disc = msg.markers
+    line.header = disc.header = ifc.header(stamp)
+    points(line.points, path)
+    disc.pose.position.x, disc.pose.position.y = (float(c) for c in target)
+    disc.scale.x = disc.scale.y = 2 * float(radius)
+    return msg
+
+
+def points(points: list, path: np.ndarray) -> None:
+    """Set the list of geometry_msgs/Point ``points`` to the (n, 2) m ``path`` (z = 0), in
+    place: as many points as the path has, the existing ones reused."""
+    while len(points) < len(path):
+        points.append(Point())
+    del points[len(path):]
+    for q, p in zip(points, path.tolist()):
+        q.x, q.y = p[0], p[1]
+
+
+# --- the estimator --------------------------------------------------------------------------
+
+
+def fix(msg) -> np.ndarray:
+    """The position fix (2,) m of a geometry_msgs/PointStamped."""
+    return np.array([msg.point.x, msg.point.y])
+
+
+def set_estimate(msg: Odometry, stamp: int, x: list[float], P: np.ndarray) -> Odometry:
+    """``msg`` set, in place, to the estimate ``x`` = [p (2,) m, v (2,) m/s, ...] with
+    covariance ``P`` at ``stamp``: pose and twist in ``map``, the orientation the heading of
+    the estimated velocity (for display only; 0 at rest)."""
+    msg.header = ifc.header(stamp)
+    pose, twist = msg.pose, msg.twist
+    pose.pose.position.x, pose.pose.position.y = x[0], x[1]
+    yaw = math.atan2(x[3], x[2]) if math.hypot(x[2], x[3]) > 0 else 0.0
+    pose.pose.orientation = ifc.yaw_quaternion(yaw)
+    twist.twist.linear.x, twist.twist.linear.y = x[2], x[3]
+    set_covariances(msg, P)
+    return msg
+
+
+def set_covariances(msg: Odometry, P: np.ndarray) -> None:
+    """Set the (x, y) corners of ``msg``'s pose and twist covariances (row-major 6x6, in place)
+    to the position and velocity blocks of the estimate's covariance ``P`` (4, 4) or larger,
+    [p, v] first (m^2, (m/s)^2)."""
+    msg.pose.covariance[XY_OF_6X6] = P[0:2, 0:2].ravel()
+    msg.twist.covariance[XY_OF_6X6] = P[2:4, 2:4].ravel()
