@@ -74,12 +74,49 @@ def test_a_disc_ends_where_the_plan_has_its_uav_surely_inside_its_target():
     assert plan.arrival(np.array([300.0, 0.0]), 25.0, 13.0) == np.inf
 
 
-def test_a_uav_paces_only_outside_the_defences():
+def test_a_uav_paces_only_out_of_the_pursuers_reach_and_outside_the_ranges():
     from uav_mpc.planners.observation import EnemyObservation
     from uav_mpc.planners.pacing import outside_defences
 
     site = EnemyObservation("sam", np.array([1000.0, 0.0]), 300.0, speed_max=20.0)
+    static = EnemyObservation("static", np.array([1000.0, 0.0]), 300.0)
     # 150 m clear of the range grown by 5 s at its top speed: 1000 - 300 - 100 - 150 = 450 m
     assert outside_defences(np.array([449.0, 0.0]), [site])
     assert not outside_defences(np.array([451.0, 0.0]), [site])
     assert outside_defences(np.array([451.0, 0.0]), [])
+    assert outside_defences(np.array([699.0, 0.0]), [static])  # outside its range: paced
+
+
+def test_the_safety_filter_escapes_clear_of_the_uav_ranked_before_and_that_one_keeps_its_choice():
+    from uav_mpc.planners.apart import escape_apart
+    from uav_mpc.planners.safety import Escapes, Reach, best_escape
+
+    _, fp = pilot(1)
+    rows = fp.separation  # of uav2, separation_m 60
+    rows.now = 0.0
+    escapes = Escapes(60.0, 20.0)
+    p, v = np.zeros(2), np.array([50.0, 0.0])
+    reach = Reach(np.array([[600.0, 0.0]]), np.array([100.0]), np.array([0.0]))
+    goal = np.array([1000.0, 500.0])
+    alone, certified = best_escape(p, v, reach, escapes, 10.0, goal)
+    assert certified and alone[1] > 0.3  # turns left, towards the goal
+    # uav1 (ranked before) flies 150 m to the left, along the same line: the left turn runs
+    # into it within a few seconds
+    path = np.array([[0.0, 150.0]]) + np.outer(np.arange(21), [25.0, 0.0])
+    rows.neighbours = [NeighbourPlan("uav1", 0.0, 0.5, path, 60.0, 20.0, ahead=True)]
+    apart = escape_apart(rows)
+    heading, certified = best_escape(p, v, reach, escapes, 10.0, goal, apart=apart)
+    assert certified and heading[1] < alone[1]
+    pos, w, _ = escapes.at(p, v)
+    level, _ = apart(pos, w, escapes.times)
+    chosen = int(np.argmax(escapes.at(p, v)[2] @ heading))  # the escape of that heading
+    assert level[chosen] >= 1 and level.min() == 0  # some escapes would have run into it
+    heads = escapes.at(p, v)[2]
+    assert level[int(np.argmax(heads @ alone))] == 0
+    # the same UAV ranked after uav2: uav2 still keeps clear of it while it can
+    rows.neighbours = [NeighbourPlan("uav3", 0.0, 0.5, path, 60.0, 20.0, ahead=False)]
+    apart = escape_apart(rows)
+    level, _ = apart(pos, w, escapes.times)
+    assert level[int(np.argmax(heads @ alone))] == 1  # clear of every UAV before it (none)
+    later, _ = best_escape(p, v, reach, escapes, 10.0, goal, apart=apart)
+    assert level[int(np.argmax(heads @ later))] == 2

@@ -354,11 +354,17 @@ FLEET_YIELD_MARGIN_M = 10.0
 #: the envelope rows, and turns aside instead) - it paces only outside the defences
 #: (FLEET_PACE_CLEARANCE_M), where waiting is safe, and flies flat out once inside them.
 FLEET_PACE_MIN_FRACTION = 0.0
-#: A UAV paces itself only while every platform's planning radius, grown by the platform's top
-#: speed times FLEET_PACE_LOOK_S (a dormant pursuer may wake), is at least this far (m) from it:
-#: the fleet waits outside the defences (the abreast starts are >= 250 m from every range), and
-#: a UAV inside them (threading a gap, turning from a pursuer) is never slowed by the others.
+#: A UAV paces itself only while every mobile platform's planning radius, grown by its top speed
+#: times FLEET_PACE_LOOK_S (a dormant pursuer may wake), is at least this far (m) from it: the
+#: fleet waits out of the pursuers' reach (the abreast starts are >= 250 m from every range),
+#: and a UAV near one (threading a gap, turning from it) is never slowed by the others. A static
+#: range does not stop pacing: the range rows keep a slow UAV out of it as well as a fast one.
 FLEET_PACE_CLEARANCE_M = 150.0
 FLEET_PACE_LOOK_S = 5.0
+#: The safety filter's escapes in a fleet (planners/apart.py) are checked against the other
+#: UAVs' plans over their turn and their dash up to this long from now (s: a horizon and more of
+#: the layouts' plans), every FLEET_ESCAPE_LOOK_DT (s: at 2 x 60 m/s two UAVs close 12 m).
+FLEET_ESCAPE_LOOK_S = 8.0
+FLEET_ESCAPE_LOOK_DT = 0.1
 #: ...nor below this factor times the fastest active pursuer's top speed (outrunning first).
 FLEET_PACE_PURSUER_FACTOR = 1.3

@@ -34,9 +34,9 @@ from .planners import MpcPlanner
 from .planners.observation import EnemyObservation
 from .planners.pacing import (
     earliest_arrival,
+    hold_cap,
     outside_defences,
     own_remaining,
-    pace_cap,
     pace_floor,
 )
 from .planners.plan import Plan
@@ -126,7 +126,7 @@ class FleetPilot:
             chasing = np.array([e.reach_speed for e in enemies], float)  # active pursuers
             mine = self.agreed + self.index * self.slot  # this UAV's slot
             paced = outside_defences(x[:2], enemies)
-            self.pace.cap = pace_cap(self.latest.t, self.latest.remaining or 0.0, mine, vmax,
+            self.pace.cap = hold_cap(self.latest.t, self.latest.remaining or 0.0, mine, vmax,
                                      pace_floor(vmax, chasing)) if paced else None
         plan = self.planner.plan(x, enemies, covariance=covariance)
         fallback = plan.status == "fallback"

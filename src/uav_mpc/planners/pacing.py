@@ -7,13 +7,18 @@ arrive at the earliest at
 
 t_j the time of its plan, or L_j the rest of its route (the route layer's path, planners/route.py)
 where that is longer (:func:`own_remaining`). The fleet's arrival time is T* = max_j T_j over the
-UAVs still flying: the one that needs longest flies flat out, and a delay of any UAV (a detour, a
-UAV that yields) moves T* for all. Pacing: UAV i caps its speed towards its step's goal at L_i /
-(T* - t), never below its floor max(FLEET_PACE_MIN_FRACTION v_max, FLEET_PACE_PURSUER_FACTOR x the
-fastest active pursuer's top speed) (a paced UAV still outruns every pursuer that chases) nor above
-v_max. The cap is a row per prediction step on the velocity, n . v_k <= cap_k with n the unit
-vector to the step's goal, relaxed to what braking at accel_max allows from the current speed
-(always feasible): :class:`.rows.pace.PaceRows`.
+UAVs still flying, less rank_j slot (:func:`..fleet_pilot.arrival_slot`): UAV j aims at its slot
+T* + rank_j slot, the one that needs longest for its slot flies flat out, and a delay of any UAV
+(a detour, a UAV that yields) moves T* for all.
+
+Pacing: only out of the pursuers' reach (:func:`outside_defences`), UAV i caps its speed towards
+its step's goal at L_i / (T_i* - t), T_i* its slot, never above v_max nor below its floor
+max(FLEET_PACE_MIN_FRACTION v_max, FLEET_PACE_PURSUER_FACTOR x the fastest active pursuer's top
+speed) (a paced UAV still outruns every pursuer that chases); one that would have to fly slower
+than its floor holds instead, its speed towards the goal down to -floor (back along its way,
+:func:`hold_cap`). The cap is a row per prediction step on the velocity, n . v_k <= cap_k with n
+the unit vector to the step's goal, relaxed to what braking at accel_max allows from the current
+speed (always feasible): :class:`.rows.pace.PaceRows`. Near a pursuer no UAV is paced.
 """
 
 from __future__ import annotations
@@ -102,10 +107,30 @@ def pace_cap(now: float, remaining: float, agreed: float, speed_max: float,
 
 
 def outside_defences(p: np.ndarray, enemies: list[EnemyObservation]) -> bool:
-    """Whether a UAV at ``p`` (2,) m may pace itself: clear of every platform's defences.
+    """Whether a UAV at ``p`` (2,) m may pace itself: clear of every mobile platform's reach.
 
-    Every planning radius, grown by the platform's top speed (pursuing or dormant) times
-    FLEET_PACE_LOOK_S, at least FLEET_PACE_CLEARANCE_M away.
+    Every mobile platform's planning radius, grown by its top speed (pursuing or dormant) times
+    FLEET_PACE_LOOK_S, at least FLEET_PACE_CLEARANCE_M away; a static range only outside it
+    (the range rows keep a slow UAV out as well as a fast one).
     """
-    return all(float(np.hypot(*(np.asarray(p, float) - e.position))) - e.radius
-               - FLEET_PACE_LOOK_S * e.threat_speed >= FLEET_PACE_CLEARANCE_M for e in enemies)
+    p = np.asarray(p, float)
+    return all(float(np.hypot(*(p - e.position))) - e.radius - FLEET_PACE_LOOK_S * e.threat_speed
+               >= (FLEET_PACE_CLEARANCE_M if e.threat_speed > 0 else 0.0) for e in enemies)
+
+
+def hold_cap(now: float, remaining: float, agreed: float, speed_max: float,
+             floor: float) -> float | None:
+    """The pace (m/s) towards the goal that arrives at ``agreed`` (s), holding if need be.
+
+    :func:`pace_cap`, except where the speed that arrives at ``agreed`` from ``remaining`` m
+    at ``now`` s, c = remaining / (agreed - now), is below ``floor``: the UAV cannot wait by
+    flying slower and holds, its speed towards the goal 2 c - floor >= -floor (negative: back
+    along its way, as on a racetrack's outbound leg), so that c grows back to the floor (as
+    it moves away c rises, and as time passes it shrinks towards it) and the UAV comes in at
+    the floor speed. None when no cap is needed.
+    """
+    cap = pace_cap(now, remaining, agreed, speed_max, floor)
+    left = agreed - now
+    if cap is None or floor <= 0.0 or remaining / left >= floor:
+        return cap
+    return max(2.0 * remaining / left - floor, -floor)

@@ -46,6 +46,7 @@ from ..assumptions import (
     SAFETY_CHECK_DT,
     SAFETY_TRACKING_GAINS,
 )
+from .apart import Apart
 
 #: What an escape whose dash a disc catches loses in its score (m): more than any clearance.
 CAUGHT = 1e7
@@ -367,13 +368,16 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
 
 
 def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, margin: float,
-                toward: np.ndarray, u: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
+                toward: np.ndarray, u: np.ndarray | None = None, apart: Apart | None = None
+                ) -> tuple[np.ndarray, bool]:
     """The escape to fly from ``p``, ``v`` now: its heading (2,) and whether it is certified.
 
     ``u`` (2,) the last command (m/s^2; a rate-limited turn ramps from it).
 
     Among the certified escapes, the one whose heading is nearest ``toward`` (2,) m (the goal
     the MPC steered to); if none is certified, the one of best score (:func:`escape_margins`).
+    In a fleet, ``apart`` (:func:`.apart.escape_apart`) ranks the certified escapes first by
+    how clear they keep of the other UAVs, then by that heading.
     """
     worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin, u)
     ok = worst >= margin
@@ -381,6 +385,10 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
         return heads[int(np.argmax(worst))], False
     to = np.asarray(toward, float) - p
     score = heads @ (to / max(float(np.hypot(*to)), 1e-9))
+    if apart is not None:
+        pos, w, _ = escapes.at(p, v, u)
+        level, gap = apart(pos, w, escapes.times)
+        score = score + 1e4 * level + np.where(level < 2, np.clip(gap, -1e3, 1e3), 0.0)
     return heads[int(np.argmax(np.where(ok, score, -np.inf)))], True
 
 
@@ -507,6 +515,7 @@ class SafetyFilter:
         self._origin: np.ndarray | None = None  # the certified escape's start state (6,)
         self._path: EscapePath | None = None  # its path, once flown
         self.last: Verdict | None = None  # the last step's verdict
+        self.apart: Apart | None = None  # in a fleet: the other UAVs' plans (.apart)
 
     def check(self, states: np.ndarray | None, x: np.ndarray, reach: Reach, margin: float,
               goal: np.ndarray) -> np.ndarray | None:
@@ -524,7 +533,8 @@ class SafetyFilter:
                 self._heading = self.last.heading
                 self._age, self._origin, self._path = 0, states[self._steps], None
                 return None
-        heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal, x[4:6])
+        heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal, x[4:6],
+                                         self.apart)
         if certified or self._heading is None:
             self._states, self._steps, self._heading, self._age = None, 0, heading, 0
             self._origin, self._path = (np.asarray(x, float) if certified else None), None

@@ -14,6 +14,7 @@ import numpy as np
 
 from ...assumptions import SAFETY_MARGIN_M
 from ...model import POS, UPREV
+from ..apart import escape_apart
 from ..plan import Plan
 from ..safety import Escapes, Reach, SafetyFilter, escape_states
 from ..step import StepData
@@ -39,6 +40,7 @@ class Safety:
         envelope = self.planner.rows.get("envelope")
         if envelope is not None:
             states = states[:envelope.flyable(states) + 1]
+        self.filter.apart = escape_apart(self.planner.rows.get("separation"))
         u = self.filter.check(states, step.x, *self._reach(step), self.planner.x_ref[:2])
         if u is not None:
             step.plan = self._escape(step, u)
@@ -53,6 +55,7 @@ class Safety:
         """
         if self.filter is None or not step.enemies or not np.all(np.isfinite(step.x)):
             return plan
+        self.filter.apart = escape_apart(self.planner.rows.get("separation"))
         u = self.filter.check(None, step.x, *self._reach(step), self.planner.x_ref[:2])
         return self._escape(step, u)
 
