@@ -171,6 +171,35 @@ def test_once_a_step_is_certified_the_next_one_is_whatever_the_pursuers_did_mean
         assert best_escape(p, v, later, ESCAPES, 9.0, np.zeros(2))[1]
 
 
+@pytest.mark.parametrize("escapes", [ESCAPES, RAMPED], ids=["unicycle", "rate-limited aircraft"])
+def test_near_the_pocket_a_step_certified_with_little_room_is_followed_by_a_certified_one(escapes):
+    """The same claim where it binds: escapes whose least clearance is within 150 m of the 10 m
+    margin (far from the pocket every escape is clear by millions of metres), flown one step of
+    the planner, the pursuers moved anywhere within their top speed meanwhile."""
+    rng = np.random.default_rng(11)
+    dt = escapes.dt or 0.5
+    tight = 0
+    for _ in range(300):
+        reach = pocket()
+        p = np.array([rng.uniform(-700, -200), rng.uniform(-150, 150)])
+        heading = rng.uniform(0, 2 * np.pi)
+        v = escapes.wind + rng.uniform(max(escapes.speed_min, 1.0), escapes.speed_max) * np.array(
+            [np.cos(heading), np.sin(heading)])
+        u = np.zeros(2)
+        worst, heads = escape_margins(p, v, 0.0, reach, escapes, 10.0, u)
+        ok = np.flatnonzero((worst >= 10.0) & (worst < 160.0))
+        if not len(ok):
+            continue
+        tight += 1
+        u = escape_command(v, heads[ok[0]], dt, escapes, u)
+        p, v = p + 0.5 * dt * (2 * v + dt * u), v + dt * u
+        move = rng.normal(size=(3, 2))
+        move *= (reach.speeds * dt * rng.uniform(0, 1, 3) / np.hypot(*move.T))[:, None]
+        later = Reach(reach.centres + move, reach.radii, reach.speeds)
+        assert best_escape(p, v, later, escapes, 9.0, np.zeros(2), u)[1]
+    assert tight >= 100
+
+
 def test_the_filter_flies_the_escape_when_no_plan_is_certified():
     f = SafetyFilter(0.5, ESCAPES)
     x = np.array([-600.0, 0.0, -40.0, 0.0, 0.0, 0.0])
