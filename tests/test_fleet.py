@@ -206,5 +206,9 @@ def test_stress_with_fleet_flies_every_layout_with_n_uavs_abreast(tmp_path):
         [row] = list(csv.DictReader(fh))
     assert row["layout"].endswith("-fleet2") and row["uavs"] == "2"
     assert float(row["min_separation_m"]) > 0
-    assert [u.id for u in load_scenario(tmp_path / "layouts" / f"{row['layout']}.yaml").members] \
-        == ["uav1", "uav2"]
+    fleet = load_scenario(tmp_path / "layouts" / f"{row['layout']}.yaml")
+    assert [u.id for u in fleet.members] == ["uav1", "uav2"]
+    # abreast, 150 m apart, and flown no closer than the fleet's separation
+    start = np.hypot(*(fleet.members[1].position - fleet.members[0].position))
+    assert start == pytest.approx(150.0, abs=0.2)
+    assert fleet.fleet.separation_m <= float(row["min_separation_m"]) <= start + 1e-6
