@@ -94,7 +94,7 @@ class AircraftEnvelope:
                     accel_normal_max=self.accel_normal_max,
                     accel_forward_max=self.accel_forward_max,
                     accel_brake_max=self.accel_brake_max, jerk_max=self.jerk_max,
-                    roll_lag_s=self.roll_time_constant_s)
+                    roll_lag_s=round(self.roll_time_constant_s, 2))
 
     def plant_arguments(self) -> dict:
         """The :class:`~uav_mpc.jsbsim_plant.JsbsimPlant` arguments the envelope fixes."""
@@ -282,7 +282,7 @@ def fit_to_aircraft(s: Scenario, env: AircraftEnvelope) -> Scenario:
         accel_forward_max=_lower(u.accel_forward_max, env.accel_forward_max),
         accel_brake_max=_lower(u.accel_brake_max, env.accel_brake_max),
         jerk_max=_lower(u.jerk_max, env.jerk_max),
-        roll_lag_s=max(u.roll_lag_s or 0.0, env.roll_time_constant_s))  # the longer lag
+        roll_lag_s=max(u.roll_lag_s or 0.0, env.uav_block()["roll_lag_s"]))  # the longer lag
     bound = s.planner.disturbance_bound
     planner = dataclasses.replace(
         s.planner, disturbance_bound=env.disturbance_bound if bound is None else bound)
