@@ -113,3 +113,4 @@ def test_a_committed_turn_the_aircraft_lags_behind_is_flown_back_onto_the_states
     summary = summarise(simulate(s, mode="nominal"))
     assert summary["escape_steps"] > 0  # the filter flew what it had committed to
     assert summary["violation_steps"] == 0
+    assert summary["reached_target"]

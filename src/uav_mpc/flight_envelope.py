@@ -257,14 +257,9 @@ def fit_to_aircraft(s: Scenario, env: AircraftEnvelope) -> Scenario:
     Limits: the larger speed floor, the smaller of every other limit. The start's airspeed is
     clipped into [speed_min, speed_max] along its heading (the ground velocity is the airspeed
     plus the wind). The robust planner's bound is the measured one unless the file sets
-    ``planner.disturbance_bound``. The process noise becomes the measured tracking error (its
-    99th percentile as the estimator's standard deviation, the bound as its clip): the error is
-    correlated over a turn (the roll lag, the induced drag), and a white acceleration of its RMS
-    left the velocity estimate 4-5 m/s behind a J3Cub turning at its bank limit, so commands
-    made on the estimated track asked the aircraft for thrust it does not have (minmax's
-    tracking p99 3.5 m/s^2 against the bound 3.1 on mixed-s22-028; 2.8 with it). The simulation
-    draws none for the JSBSim plant (the aircraft's own tracking error is the disturbance); the
-    measurement noise stays.
+    ``planner.disturbance_bound``. The process noise becomes the measured tracking error (RMS
+    and bound: what the estimator's model assumes); the simulation draws none for the JSBSim
+    plant (the aircraft's own tracking error is the disturbance); the measurement noise stays.
     """
     u = s.uav
     wind = s.wind.velocity
@@ -286,7 +281,7 @@ def fit_to_aircraft(s: Scenario, env: AircraftEnvelope) -> Scenario:
     bound = s.planner.disturbance_bound
     planner = dataclasses.replace(
         s.planner, disturbance_bound=env.disturbance_bound if bound is None else bound)
-    noise = dataclasses.replace(s.noise, process_std=round(env.tracking_p99, 3),
+    noise = dataclasses.replace(s.noise, process_std=round(env.tracking_rms, 3),
                                 process_bound=env.disturbance_bound)
     return dataclasses.replace(s, uav=uav, planner=planner, noise=noise)
 
