@@ -120,3 +120,20 @@ def test_the_safety_filter_escapes_clear_of_the_uav_ranked_before_and_that_one_k
     assert level[int(np.argmax(heads @ alone))] == 1  # clear of every UAV before it (none)
     later, _ = best_escape(p, v, reach, escapes, 10.0, goal, apart=apart)
     assert level[int(np.argmax(heads @ later))] == 2
+
+
+def test_near_a_pursuer_only_a_uav_far_too_early_is_paced_and_it_turns_back():
+    from uav_mpc.planners.observation import EnemyObservation
+
+    s, p = pilot(1)
+    x = state(s, 1)
+    pursuer = EnemyObservation("p", x[:2] + [400.0, 0.0], 200.0, speed_max=20.0)  # dormant
+    L = p.latest.remaining
+    on_time = L / 60.0
+    assert p.pace_cap(x, [pursuer], on_time + 5.0) is None  # 5 s early: flat out through
+    slow = p.pace_cap(x, [pursuer], on_time + 60.0)  # a minute early: slower, above the floor
+    assert slow == pytest.approx(max(L / (on_time + 60.0), 1.3 * 20.0))
+    back = p.pace_cap(x, [pursuer], on_time + 600.0)  # ten minutes early: turns back
+    assert back is not None and -1.3 * 20.0 <= back < 0.0
+    far = EnemyObservation("p", x[:2] + [4000.0, 0.0], 200.0, speed_max=20.0)
+    assert p.pace_cap(x, [far], on_time + 5.0) == pytest.approx(L / (on_time + 5.0))

@@ -7,6 +7,9 @@ p99 and max in ms. CPU time is what one core spends on the step, so the numbers 
 machine shared with other jobs (the wall times then include waiting for a core):
 
     .venv/bin/python tools/step_cost.py --kind ringed --layouts 10 --seed 7 --mode minmax -N 20
+
+With ``--fleet N`` every layout is flown by N UAVs abreast (`uav_mpc.layouts.abreast`, the
+missions of `uav-mpc stress --fleet N`), and every UAV's planning steps are timed.
 """
 
 import argparse
@@ -14,7 +17,8 @@ import time
 
 import numpy as np
 
-from uav_mpc.layouts import LAYOUT_KINDS, draw_layouts
+from uav_mpc.fleet import simulate_fleet
+from uav_mpc.layouts import LAYOUT_KINDS, abreast, draw_layouts
 from uav_mpc.planners import base, safety
 from uav_mpc.simulation import simulate
 
@@ -40,13 +44,19 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=7, help="seed of the layout generator")
     parser.add_argument("--mode", default="minmax")
     parser.add_argument("-N", "--horizon", type=int, default=20)
+    parser.add_argument("--fleet", type=int, default=0, help="UAVs abreast (0: one UAV)")
     args = parser.parse_args()
     times: dict[str, tuple[list[float], list[float]]] = {"step": ([], []), "filter": ([], [])}
     timed(base.MpcPlanner, "plan", *times["step"])
     timed(safety.SafetyFilter, "check", *times["filter"])
     for s in draw_layouts(args.layouts, args.seed, args.kind):
-        simulate(s, mode=args.mode, horizon=args.horizon)
-    print(f"{args.mode} N={args.horizon}, {args.layouts} {args.kind} layouts (seed {args.seed}):"
+        if args.fleet:
+            simulate_fleet(abreast(s, args.fleet), mode=args.mode, horizon=args.horizon)
+        else:
+            simulate(s, mode=args.mode, horizon=args.horizon)
+    fleet = f", {args.fleet} UAVs abreast" if args.fleet else ""
+    print(f"{args.mode} N={args.horizon}, {args.layouts} {args.kind} layouts (seed {args.seed})"
+          f"{fleet}:"
           f" {len(times['step'][0])} steps")
     for name, (cpu, wall) in times.items():
         for clock, values in (("cpu", cpu), ("wall", wall)):

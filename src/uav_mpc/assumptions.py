@@ -361,6 +361,12 @@ FLEET_PACE_MIN_FRACTION = 0.0
 #: range does not stop pacing: the range rows keep a slow UAV out of it as well as a fast one.
 FLEET_PACE_CLEARANCE_M = 150.0
 FLEET_PACE_LOOK_S = 5.0
+#: ...except a UAV that would arrive earlier than its slot by more than this fraction of the
+#: arrival window (it would spoil the window, typically because another UAV was turned away
+#: late): it is paced, and turns back (hold_cap), no slower than FLEET_PACE_PURSUER_FACTOR x
+#: every mobile platform's top speed, dormant or not. Half the window: a UAV that is a few
+#: seconds early keeps flying through the pursuers' reach at full speed.
+FLEET_BACK_OUT_FRACTION = 0.5
 #: The safety filter's escapes in a fleet (planners/apart.py) are checked against the other
 #: UAVs' plans over their turn and their dash up to this long from now (s: a horizon and more of
 #: the layouts' plans), every FLEET_ESCAPE_LOOK_DT (s: at 2 x 60 m/s two UAVs close 12 m).

@@ -9,10 +9,15 @@ The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call
    the scenario's ``uavs`` order (``ahead``: a UAV listed before this one), a plan that is
    late keeps its full reach; a disc ends where a plan has its UAV surely inside its target
    (it has arrived and leaves the mission);
-2. ``arrival: together``: the fleet's arrival time T* = max_j T_j over this UAV's own latest
-   plan and the others' (:mod:`.planners.pacing`; L_j a plan's ``remaining`` if it tells it,
-   else its length plus the straight line to that UAV's target), and the speed cap this UAV
-   paces itself by (:mod:`.planners.rows.pace`);
+2. ``arrival: together``: the fleet's arrival time T* = max_j (T_j - rank_j slot) over this
+   UAV's own latest plan and the others' (:mod:`.planners.pacing`; L_j a plan's ``remaining``
+   if it tells it, else its length plus the straight line to that UAV's target; the slot
+   :func:`arrival_slot`), and the speed cap this UAV paces itself by towards its slot
+   T* + rank slot (:mod:`.planners.rows.pace`): out of every pursuer's reach
+   (:func:`.planners.pacing.outside_defences`) down to a hold (:func:`.planners.pacing.
+   hold_cap`); within a pursuer's reach only when it would arrive earlier than its slot by
+   more than FLEET_BACK_OUT_FRACTION of the window (it turns back, never slower than 1.3 x
+   every mobile platform's top speed), else not at all;
 3. the planner plans (:meth:`.planners.base.MpcPlanner.plan`);
 4. a plan with no solution (a fallback) makes this UAV keep, next step, only the discs of the
    UAVs ranked before it (the priority rule); a fallback without a last solved plan is not
@@ -30,6 +35,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .assumptions import FLEET_BACK_OUT_FRACTION
 from .planners import MpcPlanner
 from .planners.observation import EnemyObservation
 from .planners.pacing import (
@@ -103,6 +109,26 @@ class FleetPilot:
                    - self.ranks[p.id] * self.slot
                    for p in [self.latest, *others] if p.speed_max > 0)
 
+    def pace_cap(self, x: np.ndarray, enemies: list[EnemyObservation], slot: float
+                 ) -> float | None:
+        """The speed cap (m/s) towards the goal that arrives at ``slot`` (s), or None.
+
+        From the estimate ``x`` (6,), this UAV's latest plan and the platforms ``enemies``: out
+        of every pursuer's reach paced or holding (floor: 1.3 x the active pursuers' speed);
+        within one only when more than FLEET_BACK_OUT_FRACTION of the window early (floor:
+        1.3 x every mobile platform's top speed), else not paced.
+        """
+        latest, vmax = self.latest, self.latest.speed_max
+        remaining = latest.remaining or 0.0
+        if outside_defences(x[:2], enemies):
+            speeds = [e.reach_speed for e in enemies]  # the active pursuers
+        elif slot - latest.t - remaining / vmax > (FLEET_BACK_OUT_FRACTION
+                                                   * self.fleet.arrival_window_s):
+            speeds = [e.threat_speed for e in enemies]  # turning back: dormant ones too
+        else:
+            return None
+        return hold_cap(latest.t, remaining, slot, vmax, pace_floor(vmax, np.array(speeds)))
+
     def plan(self, t: float, x: np.ndarray, enemies: list[EnemyObservation],
              covariance: np.ndarray | None, others: Iterable[NeighbourPlan]) -> Plan:
         """Plan this UAV's step at mission time ``t`` (s) against the others' plans.
@@ -122,12 +148,7 @@ class FleetPilot:
             self.targets[p.id], self.discs[p.id].radius, sep.now)) for p in told]
         if self.fleet.arrival == "together":
             self.agreed = self.arrival(told)
-            vmax = self.latest.speed_max
-            chasing = np.array([e.reach_speed for e in enemies], float)  # active pursuers
-            mine = self.agreed + self.index * self.slot  # this UAV's slot
-            paced = outside_defences(x[:2], enemies)
-            self.pace.cap = hold_cap(self.latest.t, self.latest.remaining or 0.0, mine, vmax,
-                                     pace_floor(vmax, chasing)) if paced else None
+            self.pace.cap = self.pace_cap(x, enemies, self.agreed + self.index * self.slot)
         plan = self.planner.plan(x, enemies, covariance=covariance)
         fallback = plan.status == "fallback"
         sep.yielding = fallback
