@@ -188,12 +188,12 @@ def test_a_layout_flown_abreast_puts_n_uavs_150_m_apart_across_the_approach():
     assert fleet.fleet.separation_m == 60.0 and fleet.name.endswith("-fleet3")
 
 
-def test_the_ros_stack_refuses_a_fleet_file_naming_why():
+def test_the_ros_stack_refuses_a_fleet_on_an_aircraft_plant_naming_why():
     done = subprocess.run([sys.executable, "-m", "uav_mpc.cli", "launch",
-                           str(SCENARIOS / "fleet-3.yaml")], capture_output=True, text=True,
-                          timeout=120)
+                           str(SCENARIOS / "fleet-3.yaml"), "--plant", "jsbsim"],
+                          capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
-    assert "a fleet flies headless only (uav-mpc simulate" in done.stderr
+    assert "a fleet (uavs:) flies the unicycle plant" in done.stderr
 
 
 def test_stress_with_fleet_flies_every_layout_with_n_uavs_abreast(tmp_path):

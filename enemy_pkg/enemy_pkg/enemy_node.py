@@ -7,7 +7,14 @@ previous state's stamp to t_k, pursuing the UAV position of that previous state 
 activation and pursuit as in uav_mpc.enemies), then publishes the platforms at t_k on
 ``/enemies`` (uav_mpc_msgs/EnemyArray) and as range discs on ``/enemies/markers``. This is the
 order of uav_mpc.simulation.simulate: the platforms seen at step k moved with the UAV positions
-of steps 0..k-1. Only the simulator's states count (a guarded subscription, uav_mpc_ros.guarded:
+of steps 0..k-1.
+
+A fleet (``uavs:``): it follows every UAV's ``<id>/uav/odom`` and ``<id>/mission/status``, and
+publishes the picture at t_k once it has both for every UAV that was flying at t_{k-1}, the
+platforms advanced with the positions at t_{k-1} of the UAVs flying then (uav_mpc.fleet's
+order: a layer activates on the first UAV inside it, each pursuer pursues the UAV nearest to
+it, DefenceSystem.step). A UAV whose status ends its mission leaves the picture's inputs from
+the next step. Only the simulator's states count (a guarded subscription, uav_mpc_ros.guarded:
 node ``source_sim``, within the guard's size and rate limits; drops reported on /diagnostics).
 """
 
@@ -17,7 +24,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from uav_mpc_msgs.msg import EnemyArray, EnemyState
+from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus
 from visualization_msgs.msg import MarkerArray
 
 from uav_mpc.enemies import DefenceSystem
@@ -35,7 +42,7 @@ class EnemyNode(Node):
     def __init__(self):
         super().__init__("enemy")
         ifc.Parameters(self).declare(*PARAMETERS)
-        self.source = ScenarioSource(self, self.get_parameter("scenario").value)
+        self.source = ScenarioSource(self, self.get_parameter("scenario").value, whole=True)
         s, _ = self.source.scenario()
         self.dt = s.planner.dt
         self.defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
@@ -46,26 +53,90 @@ class EnemyNode(Node):
         self.picture = EnemyArray(enemies=[EnemyState() for _ in self.defences.platforms])
         self.markers = messages.markers(self.defences.platforms)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
-        Guard(self, diagnostics, "enemy").subscribe(Odometry, ifc.ODOM, self.on_odom)
+        guard = Guard(self, diagnostics, "enemy")
+        if s.is_fleet:
+            self.fleet = FleetStates([u.id for u in s.members])
+            for u in s.members:
+                guard.subscribe(Odometry, f"{u.id}/{ifc.ODOM}", self.fleet_odom(u.id),
+                                contract=ifc.ODOM)
+                guard.subscribe(MissionStatus, f"{u.id}/{ifc.MISSION}", self.fleet_status(u.id),
+                                contract=ifc.MISSION)
+        else:
+            guard.subscribe(Odometry, ifc.ODOM, self.on_odom)
         self.get_logger().info(
             f"scenario {s.name}: {len(s.enemies)} platforms in {len(s.defence_layers)} layers"
         )
 
     def on_odom(self, msg: Odometry, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
-        p = messages.position(msg)
+        if self.last is not None and stamp <= self.last[0]:
+            return  # a repeated or out-of-order state
+        self.advance(stamp, messages.position(msg))
+
+    def fleet_odom(self, uav_id: str):
+        """The callback of UAV ``uav_id``'s odometry (a fleet)."""
+        def on_odom(msg: Odometry, info) -> None:
+            step = self.fleet.put(ifc.stamp_ns(msg.header.stamp), uav_id,
+                                  position=messages.position(msg))
+            if step is not None:
+                self.advance(*step)
+        return on_odom
+
+    def fleet_status(self, uav_id: str):
+        """The callback of UAV ``uav_id``'s mission status (a fleet)."""
+        def on_status(msg: MissionStatus, info) -> None:
+            step = self.fleet.put(ifc.stamp_ns(msg.header.stamp), uav_id,
+                                  running=msg.state == MissionStatus.RUNNING)
+            if step is not None:
+                self.advance(*step)
+        return on_status
+
+    def advance(self, stamp: int, uavs: np.ndarray) -> None:
+        """The platforms from the last state's stamp to ``stamp``, pursuing the UAV positions of
+        that state; ``uavs`` (2,) or (M, 2) m: the positions at ``stamp``, for the next step."""
         if self.last is not None:
             last_stamp, last_p = self.last
-            if stamp <= last_stamp:
-                return  # a repeated or out-of-order state
             dt = (stamp - last_stamp) * 1e-9
             # Stamps are whole nanoseconds: a gap of one sample period is exactly dt.
             self.defences.step(last_p, self.dt if abs(dt - self.dt) < 1e-6 else dt)
-        self.last = (stamp, p)
+        self.last = (stamp, uavs)
+        self.publish(stamp)
+
+    def publish(self, stamp: int) -> None:
+        """The platforms at ``stamp`` on the picture and the markers."""
         platforms = self.defences.platforms
         self.pub.publish(messages.picture(self.picture, stamp, platforms))
         self.pub_markers.publish(
             MarkerArray(markers=messages.update(self.markers, stamp, platforms)))
+
+
+class FleetStates:
+    """A fleet's states by stamp, until a step is complete (the module docstring's rule).
+
+    :meth:`put` takes a UAV's position or mission status of a stamp; a stamp is complete when
+    every UAV flying at the previous complete step has given both. It then returns the stamp
+    and the positions (M, 2) m of the UAVs still flying at it, in the scenario's order, and
+    forgets that stamp and the older ones.
+    """
+
+    def __init__(self, ids: list[str]):
+        self.ids = ids
+        self.expected = set(ids)  # the UAVs flying at the last complete step
+        self.done = -1  # the last complete stamp
+        self.states: dict[int, dict[str, dict]] = {}
+
+    def put(self, stamp: int, uav_id: str, **state) -> tuple[int, np.ndarray] | None:
+        if stamp <= self.done:
+            return None  # a repeated or out-of-order state
+        self.states.setdefault(stamp, {}).setdefault(uav_id, {}).update(state)
+        got = self.states[stamp]
+        if not all(len(got.get(i, ())) == 2 for i in self.expected):
+            return None
+        self.done = stamp
+        self.states = {t: v for t, v in self.states.items() if t > stamp}
+        self.expected = {i for i in self.expected if got[i]["running"]}
+        flying = [got[i]["position"] for i in self.ids if i in self.expected]
+        return stamp, np.array(flying, float).reshape(-1, 2)
 
 
 def main() -> None:

@@ -38,6 +38,11 @@ announces, and waits two live periods before it falls back. In real time,
 steps keep coming while DDS discovery completes (about a second after a start): an input whose
 publisher is not matched by then counts as stale for those steps and is reported so.
 
+A fleet's UAV (its planner in ``/<id>``): each step it plans through uav_mpc.fleet_pilot's
+FleetPilot with the other UAVs' plans from their ``<id>/planner/path`` (planner_pkg.fleet_link);
+its path goes out before its command, and at its mission's end it publishes an empty path (it
+has left the mission).
+
 Counters: ``step``, ``relaxed_steps`` and ``fallback_steps`` of PlannerStatus count what this
 process planned; the recording's summary.json counts the whole mission across restarts.
 
@@ -102,6 +107,7 @@ from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 
 from . import messages
+from .fleet_link import FleetLink
 from .goals import GoalServer
 
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
@@ -186,6 +192,8 @@ class PlannerNode(Node):
         self.unsafe = False  # some step of this process had no safe plan (uav_mpc.verdict)
         self.stale: list[str] = []  # what was stale at the last step
         self.open_topics()
+        self.fleet = (None if self.source.fleet is None else FleetLink(
+            self, self.guard, self.source.fleet, self.source.index, self.inputs.mission_time))
         self.create_timer(s.planner.dt, self.check_stale,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"BLAS threads: {_blas_threads() or 'none'}")
@@ -284,6 +292,8 @@ class PlannerNode(Node):
         stamp = ifc.stamp_ns(msg.header.stamp)
         if not running:
             self.goals.end(msg.message, reached=msg.state == MissionStatus.REACHED_TARGET)
+            if self.fleet is not None:  # an empty path: this UAV has left the fleet's mission
+                self.pub_path.publish(PathMsg(header=msg.header))
         self.held(ifc.MISSION, self.inputs.status(stamp, msg.step, running, self.live(info)))
         if running:
             self.step()
@@ -313,7 +323,9 @@ class PlannerNode(Node):
             self.stale, self.reported = [], None
         self.planned = stamp
         with collector_paused():  # a collection due meanwhile runs after the messages went out
-            plan = self.planner.plan(x, enemies, covariance=self.inputs.covariances.get(stamp))
+            covariance = self.inputs.covariances.get(stamp)
+            plan = (self.planner.plan(x, enemies, covariance=covariance) if self.fleet is None
+                    else self.fleet.plan(self.planner, stamp, x, enemies, covariance))
             self.publish(stamp, plan, x[:2])
             self.planner.prepare()  # the next step's route goal, after the command went out
 
@@ -387,6 +399,8 @@ class PlannerNode(Node):
         ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
         """
         h = ifc.header(stamp)
+        # the path first: a fleet's other planners take it for their next step (fleet_link)
+        self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
         self.pub_cmd.publish(messages.command(h, plan.u))
         self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
         self.relaxed_steps += plan.status == "relaxed"
@@ -398,7 +412,6 @@ class PlannerNode(Node):
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
-        self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
         self.pub_markers.publish(messages.path_markers(
             self.marker_array, stamp, plan.path, self.planner.setup.target, self.goal_radius))
         self.unsafe = self.unsafe or unsafe_step(plan)

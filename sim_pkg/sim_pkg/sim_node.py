@@ -47,6 +47,18 @@ after the mission ends, and the launch file shuts the stack down.
 The mission starts at once, or, with ``autostart`` false, when ``/sim/start`` (std_srvs/Trigger)
 is called: the launcher does that once its recorder is connected.
 
+A fleet file (``uavs:``) flies every UAV (uav_mpc.fleet's step, through the stack): one plant,
+clock, noise stream (seed + i for UAV i) and safe command per UAV, each UAV's topics in its
+namespace ``<id>/`` (``<id>/uav/odom``, ``<id>/uav/position``, ``<id>/mission/status``,
+``<id>/uav/accel_applied``, ``<id>/sim/disturbance``; commands on ``<id>/uav/accel_cmd`` from
+node ``<id>/planner`` only, its plans on ``<id>/planner/status``, its runtime target on
+``<id>/planner/target``), one ``/clock``, and the fleet's ``mission/status`` (RUNNING while any
+UAV flies; then REACHED_TARGET if every UAV reached its target, else TIMEOUT). A UAV within its
+target's radius has arrived: its last status says so and it is published no more. Lockstep
+advances once every flying UAV's command for the step is in; at step_timeout the UAVs without
+one fly the step on their own safe command (the others their commands), so a late or dead
+planner holds the fleet one step_timeout per step, no longer.
+
 Only the planner steers: commands are taken through a guarded subscription
 (uav_mpc_ros.guarded) that drops, unread, those of any publisher other than the one of node
 ``source_planner`` (default ``planner``) matched for this mission; of the planner's, a command
@@ -130,6 +142,149 @@ PARAMETERS = (
 )
 
 
+class Vehicle:
+    """One UAV the simulator flies: its true aircraft, clock, noise, topics and safe command.
+
+    ``prefix``: its topics' namespace within the node's (``""`` for a single UAV: the stack's
+    names as they are; ``"<id>/"`` for a fleet's UAV); ``seed``: its noise stream.
+    """
+
+    def __init__(self, node: "SimNode", s: Scenario, seed: int, prefix: str):
+        flown = flown_scenario(s)  # with the JSBSim plant: fitted to the aircraft (measured)
+        self.node, self.id, self.prefix = node, s.uav.id, prefix
+        self.accel_max = flown.uav.accel_max  # m/s^2 per axis: the box commands must be in
+        self.clock = MissionClock.of(flown)
+        self.plant = mission_plant(flown, seed)
+        self.wind = flown.wind.velocity  # (2,) m/s: the odometry's airspeed is relative to it
+        self.drawn = flown.plant.model == "unicycle"  # an aircraft's disturbance is its own
+        self.noise = NoiseSource(flown, seed)
+        self.flying = True
+        self.end_text = ""  # why its mission ended (the core's end reason), once it has
+        self.pending: np.ndarray | None = None  # the command for the current step
+        self.silent = 0  # consecutive steps flown on the safe command
+        self.plan: tuple[int, np.ndarray] | None = None  # newest plan: stamp, inputs (N, 2) m/s^2
+        pub = lambda typ, topic: node.create_publisher(  # noqa: E731
+            typ, prefix + topic, ifc.qos_of(topic))
+        self.pub_odom = pub(Odometry, ifc.ODOM)
+        self.pub_fix = pub(PointStamped, ifc.POSITION)
+        self.pub_applied = pub(AccelStamped, ifc.APPLIED)
+        self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
+        self.pub_mission = pub(MissionStatus, ifc.MISSION)
+        sources = None if not prefix else (prefix + "planner",)
+        node.guard.subscribe(AccelStamped, prefix + ifc.COMMAND, self.on_command,
+                             rejections=node.rejected, sources=sources, contract=ifc.COMMAND)
+        node.guard.subscribe(PlannerStatus, prefix + ifc.PLANNER_STATUS, self.on_plan,
+                             sources=sources, contract=ifc.PLANNER_STATUS)
+        node.create_subscription(MissionTarget, prefix + ifc.TARGET, self.on_target,
+                                 mission_scenario.QOS)
+
+    def name(self, text: str) -> str:
+        """``text`` about this UAV, for a fleet's log: prefixed by its id."""
+        return f"{self.id}: {text}" if self.prefix else text
+
+    def on_target(self, msg: MissionTarget) -> None:
+        """A runtime goal the planner accepted: the mission now ends within its radius."""
+        target = np.array([msg.position.x, msg.position.y])
+        self.clock = replace(self.clock, target=target, radius=msg.radius)
+        self.node.get_logger().info(self.name(
+            f"target moved to ({target[0]:.1f}, {target[1]:.1f}) m, radius {msg.radius:g} m"))
+
+    def on_command(self, msg: AccelStamped, info) -> None:
+        """A command of the matched planner (the guard dropped everyone else's)."""
+        node = self.node
+        if not node.started or node.ended or not self.flying:
+            return  # before the start, or after the end: nothing to steer
+        u = messages.acceleration(msg)
+        reason = command_rejection(True, ifc.stamp_ns(msg.header.stamp), node.stamp(), u,
+                                   self.accel_max)
+        if reason:
+            node.rejected.add(reason)
+            return
+        self.pending = u
+        node.commanded()
+
+    def on_plan(self, msg: PlannerStatus, info) -> None:
+        """Keep the newest plan's inputs (the safe command's tail, module docstring).
+
+        Only the matched planner's (guarded like the commands). A newer plan without usable
+        inputs (none, an odd count, NaN/inf, outside the acceleration box) ends the older tail:
+        the UAV no longer flies that plan.
+        """
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        if self.plan is not None and stamp <= self.plan[0]:
+            return
+        u = np.asarray(msg.planned_inputs, float)
+        usable = (u.size % 2 == 0 and bool(np.all(np.isfinite(u)))
+                  and bool(np.all(np.abs(u) <= self.accel_max)))
+        self.plan = (stamp, u.reshape(-1, 2) if usable else np.zeros((0, 2)))
+
+    def safe_command(self) -> np.ndarray:
+        """The command (2,) m/s^2 for the current step without one: the plan's tail, else zero."""
+        if self.plan is None:
+            return ZERO_ACCEL
+        stamp, inputs = self.plan
+        j = round((self.node.stamp() - stamp) / ifc.step_ns(1, self.node.dt))
+        return inputs[j] if 0 <= j < len(inputs) else ZERO_ACCEL
+
+    def fly(self, stamp: int, dt: float) -> None:
+        """Fly this step with its command (or the safe command if none came) plus disturbance."""
+        u, self.pending = self.pending, None
+        late = u is None
+        u = self.safe_command() if late else u
+        w = self.clock.gate(self.noise.disturbance()) if self.drawn else ZERO_ACCEL
+        self.pub_applied.publish(messages.accel(stamp, u))
+        self.pub_disturbance.publish(messages.accel(stamp, w))
+        if late or self.silent:
+            self.report(late, u)
+        self.plant.step(u + w, dt)
+
+    def publish_state(self, k: int, stamp: int, fix: bool) -> None:
+        """Its true state at step k (and the fix drawn after the step), its mission status."""
+        still_air = self.drawn and not np.any(self.wind)  # the unicycle: along its heading
+        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air))
+        if fix:
+            self.pub_fix.publish(messages.fix(stamp, self.plant.position
+                                              + self.noise.measurement()))
+        self.end_text = self.clock.end(k, self.plant.position) or ""
+        self.pub_mission.publish(messages.mission_status(
+            stamp, END_STATES[self.end_text], self.clock.time(k), k, self.end_text))
+        self.flying = not self.end_text
+
+    def report(self, late: bool, u: np.ndarray) -> None:
+        """Log and diagnose each step flown on the safe command u, and the first in time again."""
+        node = self.node
+        level, text = self.late(u) if late else self.in_time()
+        node.pub_diag.publish(messages.commands_report(
+            node.stamp(), node.get_fully_qualified_name(), level, text, node.k, u))
+
+    def late(self, u: np.ndarray) -> tuple[bytes, str]:
+        """Log a step flown on the safe command u: a warning, an error from the third in a row."""
+        self.silent += 1
+        k = self.node.k
+        what = ("zero acceleration" if not np.any(u)
+                else f"the last plan's input ({u[0]:.3g}, {u[1]:.3g}) m/s^2")
+        text = self.name(
+            f"no command for step {k} (t = {self.clock.time(k)} s) in time: "
+            f"flying it on the safe command, {what} "
+            f"({self.silent} step{'s' * (self.silent > 1)} in a row)"
+        )
+        # one logging call site per severity (rclpy requires it)
+        if self.silent < SILENT_STEPS_ERROR:
+            self.node.get_logger().warning(text)
+            return DiagnosticStatus.WARN, text
+        self.node.get_logger().error(text)
+        return DiagnosticStatus.ERROR, text
+
+    def in_time(self) -> tuple[bytes, str]:
+        """Log the first step commanded in time after steps on the safe command."""
+        text = self.name(f"commands arriving in time again from step {self.node.k}")
+        self.node.get_logger().info(
+            f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command"
+        )
+        self.silent = 0
+        return DiagnosticStatus.OK, text
+
+
 class SimNode(Node):
     def __init__(self):
         super().__init__("sim")
@@ -137,67 +292,55 @@ class SimNode(Node):
         value = lambda name: self.get_parameter(name).value  # noqa: E731
         given = load_scenario(value("scenario"))
         s = with_plant(given, value("plant") or None, value("aircraft") or None)
+        if ifc.fleet_refusal(s, value("scenario")):
+            raise ifc.StartupError(ifc.fleet_refusal(s, value("scenario")))
         seed = s.seed if value("seed") < 0 else value("seed")
-        self.fly(s, seed)
+        self.scenario_name = s.name
         self.realtime = value("realtime")
         self.step_timeout = value("step_timeout")
         self.exit_at_end = value("exit_at_end")
         self.k = 0
         self.t0_ns = 0
         self.started = self.ended = False
-        self.pending: np.ndarray | None = None  # real time: the command for the current step
-        self.silent = 0  # consecutive steps flown on the safe command
-        self.plan: tuple[int, np.ndarray] | None = None  # newest plan: stamp, inputs (N, 2) m/s^2
         self.rejected = Rejections()  # commands refused, by reason (module docstring)
         self.rejections_reported = -math.inf  # when (monotonic s)
         self.open_topics()
+        self.vehicles = ([Vehicle(self, s.member(i), seed + i, f"{u.id}/")
+                          for i, u in enumerate(s.members)] if s.is_fleet
+                         else [Vehicle(self, s, seed, "")])
+        self.dt = self.vehicles[0].clock.dt
         self.pub_scenario.publish(mission_scenario.message(
             value("scenario"), seed, None if s.plant == given.plant else s))
         self.open_timers()
-        self.get_logger().info(f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
-                               f"{'real time' if self.realtime else 'lockstep'}")
+        self.get_logger().info(
+            f"scenario {s.name} ({value('scenario')}), dt {self.dt} s, "
+            + (f"a fleet of {len(self.vehicles)}, " if s.is_fleet else "")
+            + ("real time" if self.realtime else "lockstep"))
         if value("autostart"):
             self.start()
 
-    def fly(self, s: Scenario, seed: int) -> None:
-        """The true aircraft of scenario ``s``, its mission clock, the noise drawn by ``seed``."""
-        flown = flown_scenario(s)  # with the JSBSim plant: fitted to the aircraft (measured)
-        self.scenario_name = s.name
-        self.accel_max = flown.uav.accel_max  # m/s^2 per axis: the box commands must be in
-        self.clock = MissionClock.of(flown)
-        self.dt = self.clock.dt
-        self.plant = mission_plant(flown, seed)
-        self.wind = flown.wind.velocity  # (2,) m/s: the odometry's airspeed is relative to it
-        self.drawn = flown.plant.model == "unicycle"  # an aircraft's disturbance is its own
-        self.noise = NoiseSource(flown, seed)
-
     def open_topics(self) -> None:
-        """The publishers, the guarded command and plan inputs, the runtime target, ~/start."""
+        """The node's publishers (the UAVs': :class:`Vehicle`), the input guard, ~/start."""
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
         self.pub_clock = pub(ClockMsg, ifc.CLOCK)
-        self.pub_odom = pub(Odometry, ifc.ODOM)
-        self.pub_fix = pub(PointStamped, ifc.POSITION)
-        self.pub_applied = pub(AccelStamped, ifc.APPLIED)
-        self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
-        self.pub_mission = pub(MissionStatus, ifc.MISSION)
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
+        self.pub_fleet = None  # a fleet's own mission/status (set by open_timers for a fleet)
         self.pub_scenario = self.create_publisher(
             MissionScenario, "~/scenario", mission_scenario.QOS
         )
         self.guard = Guard(self, self.pub_diag, "sim", stamp=self.stamp)
-        self.guard.subscribe(AccelStamped, ifc.COMMAND, self.on_command, rejections=self.rejected)
-        self.guard.subscribe(PlannerStatus, ifc.PLANNER_STATUS, self.on_plan)
-        self.create_subscription(
-            MissionTarget, ifc.TARGET, self.on_target, mission_scenario.QOS
-        )
         self.create_service(Trigger, "~/start", self.on_start)
 
     def open_timers(self) -> None:
         """Real time: the sample tick (started with the first command). Lockstep: the watchdog.
 
         The watchdog fires step_timeout after the newest step was published (reset with each
-        step), so the step's command is waited for without polling.
+        step), so the step's command is waited for without polling. A fleet also publishes its
+        own mission/status.
         """
+        if self.vehicles[0].prefix:
+            self.pub_fleet = self.create_publisher(MissionStatus, ifc.MISSION,
+                                                   ifc.qos_of(ifc.MISSION))
         self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.ticker = (
@@ -221,109 +364,79 @@ class SimNode(Node):
         self.start()
         return response
 
-    def on_target(self, msg: MissionTarget) -> None:
-        """A runtime goal the planner accepted: the mission now ends within its radius."""
-        target = np.array([msg.position.x, msg.position.y])
-        self.clock = replace(self.clock, target=target, radius=msg.radius)
-        self.get_logger().info(f"target moved to ({target[0]:.1f}, {target[1]:.1f}) m, "
-                               f"radius {msg.radius:g} m")
-
     def start(self) -> None:
         if self.started:
             return
         self.started = True
         self.t0_ns = self.wall.now().nanoseconds if self.realtime else 0
-        self.publish_step(None)
+        self.publish_step(fix=False)
 
-    def on_command(self, msg: AccelStamped, info) -> None:
-        """A command of the matched planner (the guard dropped everyone else's)."""
-        if not self.started or self.ended:
-            return  # before the start, or after the end: nothing to steer
-        u = messages.acceleration(msg)
-        reason = command_rejection(True, ifc.stamp_ns(msg.header.stamp), self.stamp(), u,
-                                   self.accel_max)
-        if reason:
-            self.rejected.add(reason)
-            return
+    def flying(self) -> list[Vehicle]:
+        return [v for v in self.vehicles if v.flying]
+
+    def commanded(self) -> None:
+        """A UAV's command for the current step came: lockstep advances once every flying UAV's
+        has; real time starts its clock with the first."""
         if not self.realtime:
-            self.advance(u, late=False)
-        else:
-            self.pending = u
-            if self.ticker.is_canceled():
-                self.ticker.reset()  # the mission clock starts with the first command
-
-    def on_plan(self, msg: PlannerStatus, info) -> None:
-        """Keep the newest plan's inputs (the safe command's tail, module docstring).
-
-        Only the matched planner's (guarded like the commands). A newer plan without usable
-        inputs (none, an odd count, NaN/inf, outside the acceleration box) ends the older tail:
-        the UAV no longer flies that plan.
-        """
-        stamp = ifc.stamp_ns(msg.header.stamp)
-        if self.plan is not None and stamp <= self.plan[0]:
-            return
-        u = np.asarray(msg.planned_inputs, float)
-        usable = (u.size % 2 == 0 and bool(np.all(np.isfinite(u)))
-                  and bool(np.all(np.abs(u) <= self.accel_max)))
-        self.plan = (stamp, u.reshape(-1, 2) if usable else np.zeros((0, 2)))
-
-    def safe_command(self) -> np.ndarray:
-        """The command (2,) m/s^2 for the current step without one: the plan's tail, else zero."""
-        if self.plan is None:
-            return ZERO_ACCEL
-        stamp, inputs = self.plan
-        j = round((self.stamp() - stamp) / ifc.step_ns(1, self.dt))
-        return inputs[j] if 0 <= j < len(inputs) else ZERO_ACCEL
+            if all(v.pending is not None for v in self.flying()):
+                self.advance()
+        elif self.ticker.is_canceled():
+            self.ticker.reset()  # the mission clock starts with the first command
 
     def on_tick(self) -> None:
         if self.ended:
             self.ticker.cancel()
             return
-        u, self.pending = self.pending, None
-        self.advance(self.safe_command() if u is None else u, late=u is None)
+        self.advance()
 
     def on_watchdog(self) -> None:
-        """Lockstep: no command for step k within step_timeout of its publication (k >= 1)."""
+        """Lockstep: some command for step k not in within step_timeout of its publication."""
         if self.started and not self.ended and self.k > 0:
-            self.advance(self.safe_command(), late=True)
+            self.advance()
 
     # --- the step -------------------------------------------------------------------------
 
     def stamp(self, k: int | None = None) -> int:
         return self.t0_ns + ifc.step_ns(self.k if k is None else k, self.dt)
 
-    def advance(self, u: np.ndarray, late: bool) -> None:
-        """Fly step k -> k + 1 with command u (2,) m/s^2 plus the disturbance; publish k + 1."""
+    def advance(self) -> None:
+        """Fly step k -> k + 1: every flying UAV its command (or its safe command) plus its
+        disturbance; publish step k + 1."""
         stamp = self.stamp()
-        w = self.clock.gate(self.noise.disturbance()) if self.drawn else ZERO_ACCEL
-        self.pub_applied.publish(messages.accel(stamp, u))
-        self.pub_disturbance.publish(messages.accel(stamp, w))
-        if late or self.silent:
-            self.report(late, u)
-        self.plant.step(u + w, self.dt)
+        for v in self.flying():
+            v.fly(stamp, self.dt)
         self.k += 1
-        self.publish_step(self.plant.position + self.noise.measurement())
+        self.publish_step(fix=True)
 
-    def publish_step(self, fix: np.ndarray | None) -> None:
+    def publish_step(self, fix: bool) -> None:
         stamp = self.stamp()
-        t = self.clock.time(self.k)
         if not self.realtime:
             self.pub_clock.publish(messages.clock(stamp))
-        still_air = self.drawn and not np.any(self.wind)  # the unicycle: along its heading
-        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air))
-        if fix is not None:
-            self.pub_fix.publish(messages.fix(stamp, fix))
-        text = self.clock.end(self.k, self.plant.position) or ""
-        state = END_STATES[text]
-        self.pub_mission.publish(messages.mission_status(stamp, state, t, self.k, text))
-        if state != MissionStatus.RUNNING:
-            self.end(t, text)
+        flying = self.flying()
+        for v in flying:
+            v.publish_state(self.k, stamp, fix)
+        if self.pub_fleet is not None:
+            self.publish_fleet_status(stamp)
+        if not self.flying():
+            self.end(self.vehicles[0].clock.time(self.k),
+                     flying[-1].end_text if self.pub_fleet is None else self.fleet_end())
         due = time.monotonic() - self.rejections_reported > REPORT_PERIOD_S or self.ended
         if due and self.rejected.changed():
             self.rejections_reported = time.monotonic()
             self.report_rejections()
         if self.watchdog is not None:
             self.watchdog.reset()
+
+    def fleet_end(self) -> str:
+        """A fleet's end: reached_target if every UAV reached its target, else max_time."""
+        reached = all(v.end_text == REACHED_TARGET for v in self.vehicles)
+        return REACHED_TARGET if reached else MAX_TIME
+
+    def publish_fleet_status(self, stamp: int) -> None:
+        """The fleet's mission/status: RUNNING while any UAV flies, then how it ended."""
+        text = "" if self.flying() else self.fleet_end()
+        self.pub_fleet.publish(messages.mission_status(
+            stamp, END_STATES[text], self.vehicles[0].clock.time(self.k), self.k, text))
 
     def end(self, t: float, text: str) -> None:
         """The mission ended at t s, for the reason ``text``: log it, exit soon (exit_at_end)."""
@@ -343,38 +456,6 @@ class SimNode(Node):
         self.get_logger().warning(text)
         self.pub_diag.publish(messages.rejections_report(
             self.stamp(), self.get_fully_qualified_name(), text, self.rejected))
-
-    def report(self, late: bool, u: np.ndarray) -> None:
-        """Log and diagnose each step flown on the safe command u, and the first in time again."""
-        level, text = self.late(u) if late else self.in_time()
-        self.pub_diag.publish(messages.commands_report(
-            self.stamp(), self.get_fully_qualified_name(), level, text, self.k, u))
-
-    def late(self, u: np.ndarray) -> tuple[bytes, str]:
-        """Log a step flown on the safe command u: a warning, an error from the third in a row."""
-        self.silent += 1
-        what = ("zero acceleration" if not np.any(u)
-                else f"the last plan's input ({u[0]:.3g}, {u[1]:.3g}) m/s^2")
-        text = (
-            f"no command for step {self.k} (t = {self.clock.time(self.k)} s) in time: "
-            f"flying it on the safe command, {what} "
-            f"({self.silent} step{'s' * (self.silent > 1)} in a row)"
-        )
-        # one logging call site per severity (rclpy requires it)
-        if self.silent < SILENT_STEPS_ERROR:
-            self.get_logger().warning(text)
-            return DiagnosticStatus.WARN, text
-        self.get_logger().error(text)
-        return DiagnosticStatus.ERROR, text
-
-    def in_time(self) -> tuple[bytes, str]:
-        """Log the first step commanded in time after steps on the safe command."""
-        text = f"commands arriving in time again from step {self.k}"
-        self.get_logger().info(
-            f"{text} after {self.silent} step{'s' * (self.silent > 1)} on the safe command"
-        )
-        self.silent = 0
-        return DiagnosticStatus.OK, text
 
 
 def main() -> None:

@@ -14,6 +14,10 @@ PushRosNamespace): its topics are /uav1/uav/odom, ..., its clock /uav1/clock (ea
 /clock to its namespace's ``clock``: uav_mpc_ros.interfaces.CLOCK_REMAP), so stacks in different
 namespaces fly side by side in one ROS domain; /diagnostics stays global.
 
+A fleet file (``uavs:``) starts one /sim and one /enemy for the world and, per UAV, an
+estimator and a planner in ``<id>`` (under the namespace, if any) on the world's clock, scenario
+and enemy picture (uav_mpc_ros.interfaces.fleet_remappings), as ``uav-mpc launch`` does.
+
 Ends: when the mission ends the simulator exits (exit_at_end, default true) and launch shuts
 everything down. A node that cannot start (a bad parameter, a conflicting scenario: exit code 2,
 the reason printed above) shuts the whole launch down with a non-zero status, without
@@ -28,6 +32,7 @@ from launch.actions import (
     DeclareLaunchArgument,
     GroupAction,
     LogInfo,
+    OpaqueFunction,
     RegisterEventHandler,
     Shutdown,
 )
@@ -36,8 +41,9 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, Pyth
 from launch_ros.actions import Node, PushRosNamespace
 from launch_ros.substitutions import FindPackageShare
 
+from uav_mpc.scenario import load_scenario
 from uav_mpc.scenarios import scenario_file
-from uav_mpc_ros.interfaces import CLOCK_REMAP
+from uav_mpc_ros.interfaces import CLOCK_REMAP, UAV_NODES, fleet_remappings, resolve
 from uav_mpc_ros.stack import ESSENTIAL, MAX_RESTARTS, NODES, RESTART_DELAY_S
 
 STARTUP_FAILURE = 2  # uav_mpc_ros.interfaces.run_node's exit status for a node that cannot start
@@ -63,29 +69,47 @@ def on_exit(name: str):
     return handle
 
 
-def generate_launch_description():
-    """The four nodes with the bring-up's config, the scenario, the mode and the time mode."""
+def stack(context):
+    """The nodes of the scenario's stack with the bring-up's config, the mode and the time mode,
+    and what happens when each exits; a fleet's UAVs' estimators and planners in ``<id>``."""
     scenario, mode, realtime, exit_at_end, plant, aircraft = (
         LaunchConfiguration(n) for n in ("scenario", "mode", "realtime", "exit_at_end", "plant",
                                          "aircraft"))
+    # the world's names: under this file's namespace, itself under any PushRosNamespace around it
+    outer = context.launch_configurations.get("ros_namespace", "")
+    namespace = f"{outer}/{context.launch_configurations['namespace']}".strip("/") or "/"
+    s = load_scenario(context.launch_configurations["scenario"])
+    uavs = [u.id for u in s.members] if s.is_fleet else []
     lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
     config = PathJoinSubstitution([FindPackageShare("uav_mpc_bringup"), "config", "mission.yaml"])
     on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone
+    world = {f"source_{r}": resolve(r, namespace) for r in ("sim", "enemy")} if uavs else {}
     restart = {"respawn": True, "respawn_max_retries": MAX_RESTARTS,
                "respawn_delay": RESTART_DELAY_S}
     params = {
         "sim": {"scenario": scenario, "realtime": realtime, "exit_at_end": exit_at_end,
                 "plant": plant, "aircraft": aircraft},
         "enemy": on_clock,
-        "estimator": on_clock,
-        "planner": {**on_clock, "mode": mode},
+        "estimator": {**on_clock, **{k: v for k, v in world.items() if k == "source_sim"}},
+        "planner": {**on_clock, **world, "mode": mode},
     }
-    nodes = {
-        n.name: Node(package=n.package, executable=n.executable, name=n.name,
-                     parameters=[config, params[n.name]], remappings=[CLOCK_REMAP],
-                     **(restart if n.restartable else {}))
-        for n in NODES
-    }
+    nodes = {}
+    for n in NODES:
+        for uav in (uavs if uavs and n.name in UAV_NODES else [None]):
+            nodes[n.name if uav is None else f"{uav}/{n.name}"] = Node(
+                package=n.package, executable=n.executable, name=n.name, namespace=uav,
+                parameters=[config, params[n.name]],
+                remappings=[CLOCK_REMAP] if uav is None else fleet_remappings(namespace),
+                **(restart if n.restartable else {}))
+    return [
+        GroupAction([PushRosNamespace(LaunchConfiguration("namespace")), *nodes.values()]),
+        *(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))
+          for name, node in nodes.items()),
+    ]
+
+
+def generate_launch_description():
+    """The launch arguments, then the scenario's stack (:func:`stack`)."""
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value=str(scenario_file()),
                               description="mission scenario YAML file"),
@@ -103,7 +127,5 @@ def generate_launch_description():
                                           "scenario's plant.aircraft)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="ROS namespace of the whole stack (default: none)"),
-        GroupAction([PushRosNamespace(LaunchConfiguration("namespace")), *nodes.values()]),
-        *(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))
-          for name, node in nodes.items()),
+        OpaqueFunction(function=stack),
     ])

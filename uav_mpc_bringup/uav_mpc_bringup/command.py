@@ -27,7 +27,8 @@ def register(sub) -> None:
         description="Start the sim, enemy, estimator and planner nodes as separate "
         "processes, record every topic to DIR/recording.mcap, and write "
         "trajectory.csv, enemies.csv, summary.json and mission.png into "
-        "DIR from the recording.",
+        "DIR from the recording. A fleet file (uavs:) starts one sim and enemy node and an "
+        "estimator and planner per UAV in /<id>, and writes DIR/<id>/trajectory.csv.",
     )
     p.add_argument("scenario", help="scenario YAML file (format: scenarios/README.md)")
     p.add_argument("--mode", type=mode_name, help="planner (default: the scenario's planner.mode)")
@@ -67,9 +68,9 @@ def run(args) -> int:
     from .launcher import run_mission
 
     given = load_scenario(args.scenario)
-    if given.is_fleet:
-        raise ValueError(fleet_refusal(args.scenario))
     scenario = with_planner(plant_of(given, args), terminal=args.terminal)
+    if fleet_refusal(scenario, args.scenario):
+        raise ValueError(fleet_refusal(scenario, args.scenario))
     mode = args.mode or scenario.planner.mode
     suffix = "-realtime" if args.realtime else ""
     if args.namespace != "/":

@@ -60,10 +60,12 @@ class FoxgloveBridge:
     """The WebSocket server on ``host:port`` (port 0: any free one) with a channel per stack topic.
 
     ``store``: a rosbags type store that knows every stack message
-    (uav_mpc_bringup.recorder.typestore).
+    (uav_mpc_bringup.recorder.typestore); ``topics``: the stack's topics -> type (default the
+    single stack's, uav_mpc_ros.interfaces.TOPICS; a fleet's: every UAV's too).
     """
 
-    def __init__(self, node, store, host: str = "127.0.0.1", port: int = DEFAULT_PORT):
+    def __init__(self, node, store, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
+                 topics: dict[str, str] | None = None):
         import foxglove
 
         from uav_mpc_ros import interfaces as ifc
@@ -89,7 +91,7 @@ class FoxgloveBridge:
                     data=schema_text(store, typename).encode(),
                 ),
             )
-            for topic, typename in ifc.TOPICS.items()
+            for topic, typename in (topics or ifc.TOPICS).items()
         }
 
     def listeners(self) -> dict[str, Callable[[bytes], None]]:

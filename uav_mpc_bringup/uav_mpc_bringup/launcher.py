@@ -14,6 +14,14 @@ Namespaces: ``namespace`` pushes every node and the recorder into it (``-r __ns:
 different namespaces fly side by side in one ROS domain, each recording only its own topics
 (uav_mpc_bringup.recorder).
 
+A fleet (``uavs:``): one simulator and one enemy node for the world, and per UAV an estimator
+and a planner in ``/<id>`` (uav_mpc_ros.interfaces.fleet_arguments: the UAV's own names in its
+namespace, /clock, the scenario and the enemy picture the world's), each planner listening to
+the others' ``<id>/planner/path``; the recorder subscribes to every UAV's topics; the outputs
+are the headless fleet's (``<id>/trajectory.csv``, enemies.csv, summary.json, mission.png:
+uav_mpc.outputs.write_fleet_outputs), and the launcher prints the fleet's real-time factor and
+each planner's step time (p50, p99 of its solve_ms).
+
 Faults: an estimator or planner that dies mid-mission is started again (a fresh process of the
 same executable with the same arguments, as ``ros2 run`` would; log ``<name>.<n>.log``), at
 most MAX_RESTARTS times each (uav_mpc_ros.stack, the node graph and its restart policy):
@@ -48,7 +56,7 @@ import numpy as np
 
 from uav_mpc.flight_envelope import flown_scenario
 from uav_mpc.mission import MissionLog
-from uav_mpc.outputs import write_outputs
+from uav_mpc.outputs import write_fleet_outputs, write_outputs
 from uav_mpc.scenario import Scenario
 from uav_mpc.simulation import plant_name, true_enemy_rows
 from uav_mpc_ros import interfaces as ifc
@@ -169,19 +177,25 @@ def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
 
 def start_node(
     package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict,
-    namespace: str = "/",
+    namespace: str = "/", uav: str | None = None,
 ) -> NodeProcess:
-    """Start one node in its own session in ``namespace``, output into log_dir/<name>.log."""
-    args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}",
-            *ifc.namespace_arguments(namespace)]
+    """Start one node in its own session in ``namespace``, output into log_dir/<name>.log.
+
+    ``uav``: a fleet UAV's node, in ``/<namespace>/<uav>`` on the world's clock, scenario and
+    enemy picture (uav_mpc_ros.interfaces.fleet_arguments), logging into <uav>.<name>.log.
+    """
+    where = (ifc.namespace_arguments(namespace) if uav is None
+             else ifc.fleet_arguments(uav, namespace))
+    args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}", *where]
     if "ROS_SECURITY_KEYSTORE" in env:
         args += ["--enclave", security.enclave(name)]
     config = ifc.package_share("uav_mpc_bringup") / "config" / "mission.yaml"
     args += ["--params-file", str(config)]
     for key, value in params.items():
         args += ["-p", f"{key}:={json.dumps(value) if isinstance(value, bool) else value}"]
-    log = log_dir / f"{name}.log"
-    return NodeProcess(name, _spawn(args, env, log), log, args, env)
+    label = name if uav is None else f"{uav}/{name}"
+    log = log_dir / f"{label.replace('/', '.')}.log"
+    return NodeProcess(label, _spawn(args, env, log), log, args, env)
 
 
 def stop_nodes(nodes: list[NodeProcess]) -> None:
@@ -217,6 +231,13 @@ class MissionWatch:
     status: object = None
     end_stamp: int | None = None
     latest: dict[str, int] = field(default_factory=dict)
+    uavs: tuple[str, ...] = ()  # a fleet's ids: each UAV's last estimate is waited for too
+
+    def followed(self) -> tuple[str, ...]:
+        """The topics whose last stamps tell that the last step is recorded."""
+        if not self.uavs:
+            return (ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES)
+        return (ifc.ENEMIES, *(f"{i}/{t}" for i in self.uavs for t in (ifc.MISSION, ifc.ESTIMATE)))
 
     def listeners(self) -> dict:
         from rclpy.serialization import deserialize_message
@@ -235,13 +256,17 @@ class MissionWatch:
                         self.end_stamp = stamp
             return on_message
 
-        return {t: follow(t) for t in (ifc.MISSION, ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES)}
+        return {t: follow(t) for t in (ifc.MISSION, *self.followed())}
 
     def complete(self) -> bool:
-        """The end was announced and the last step's state, estimate and platforms recorded."""
-        return self.end_stamp is not None and all(
-            self.latest.get(t, -1) >= self.end_stamp for t in (ifc.ODOM, ifc.ESTIMATE, ifc.ENEMIES)
-        )
+        """The end was announced and the last step's state, estimate and platforms recorded
+        (a fleet: every UAV's estimate of its last status)."""
+        if self.end_stamp is None or self.latest.get(ifc.ENEMIES, -1) < self.end_stamp:
+            return False
+        if not self.uavs:
+            return all(self.latest.get(t, -1) >= self.end_stamp for t in (ifc.ODOM, ifc.ESTIMATE))
+        return all(self.latest.get(f"{i}/{ifc.ESTIMATE}", -1)
+                   >= self.latest.get(f"{i}/{ifc.MISSION}", 0) for i in self.uavs)
 
 
 class Interrupted:
@@ -291,8 +316,9 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     ``keystore`` (the SROS2 policy grants the root namespace's names only).
     """
     namespace = ifc.namespace_of(namespace)
-    if keystore and namespace != "/":
-        raise ValueError(f"--secure with --namespace {namespace}: the SROS2 policy "
+    if keystore and (namespace != "/" or scenario.is_fleet):
+        what = f"--namespace {namespace}" if namespace != "/" else "a fleet (its UAVs' /<id>)"
+        raise ValueError(f"--secure with {what}: the SROS2 policy "
                          "(docker/sros2_policy.xml) grants the root namespace's names only")
     secure = security.prepare(keystore) if keystore else {}
     out = Path(out)
@@ -311,6 +337,8 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     with Interrupted() as interrupted:
         reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted,
                             foxglove_port, foreign, step_timeout, namespace)
+    if scenario.is_fleet:
+        return _fleet_outputs(scenario, bag, out, reason, code, foreign, log_dir)
     from .recording import mission_log
 
     log = mission_log(bag, end_reason=reason)
@@ -349,6 +377,49 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
         flush=True,
     )
     return code
+
+
+def _fleet_outputs(scenario: Scenario, bag: Path, out: Path, reason: str | None, code: int,
+                   foreign: dict, log_dir: Path) -> int:
+    """Write a fleet's outputs from its recording; print its summary, real-time factor and
+    each planner's step time. Returns the exit status."""
+    from .recording import fleet_log
+
+    log = fleet_log(bag, scenario, end_reason=reason)
+    if not any(u.trajectory for u in log.uavs.values()):
+        print(f"no mission step was recorded ({reason}); recording: {bag}", file=sys.stderr)
+        return code or 1
+    for i, uav in enumerate(log.uavs.values()):
+        uav.foreign_messages = foreign if i == 0 else {}
+        aircraft(uav, scenario.member(i))
+    if foreign or any(u.rejected_commands for u in log.uavs.values()):
+        print(f"refused commands: {log.uavs[scenario.members[0].id].rejected_commands}; "
+              f"not recorded, from outside the stack: {foreign}", file=sys.stderr, flush=True)
+    summary = write_fleet_outputs(log, out, scenario)
+    print(json.dumps({k: summary[k] for k in ("scenario", "mode", "seed", "all_reached",
+                                              "min_separation_m", "arrival_spread_s",
+                                              "separation_violations", "min_clearance_m",
+                                              "violation_steps")}))
+    print(fleet_timing(log), flush=True)
+    print(f"recording: {bag}\nsummary:   {out / 'summary.json'}\n"
+          f"plot:      {out / 'mission.png'}\nlogs:      {log_dir}", flush=True)
+    return code
+
+
+def fleet_timing(log) -> str:
+    """The fleet's real-time factor (the longest UAV's mission time over its wall time) and each
+    planner's step time p50 / p99 (ms, of the solve_ms it recorded), as lines of text."""
+    longest = max(log.uavs.values(), key=lambda u: u.time_s)
+    lines = [f"fleet of {len(log.uavs)}: real-time factor "
+             f"{longest.stack.get('real_time_factor')} (mission {longest.time_s:g} s in "
+             f"{longest.stack.get('wall_time_s')} s of wall time)"]
+    for uav_id, uav in log.uavs.items():
+        ms = np.array([r["solve_ms"] for r in uav.trajectory
+                       if np.isfinite(r.get("solve_ms", np.nan))], float)
+        p50, p99 = (np.percentile(ms, (50, 99)) if ms.size else (np.nan, np.nan))
+        lines.append(f"  {uav_id}: planner step p50 {p50:.2f} ms, p99 {p99:.2f} ms, "
+                     f"{ms.size} steps, {uav.stack.get('safe_command_steps')} on the safe command")
+    return "\n".join(lines)
 
 
 def _chained(*listeners: dict) -> dict:
@@ -398,7 +469,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     rclpy.init(args=["--ros-args", *ifc.namespace_arguments(namespace), *enclave],
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")
-    watch = MissionWatch()
+    uavs = tuple(u.id for u in scenario.members) if scenario.is_fleet else ()
+    watch = MissionWatch(uavs=uavs)
     meta = {
         "scenario": scenario.name,
         "scenario_path": str(Path(scenario.path).resolve()),
@@ -413,11 +485,12 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     if foxglove_port is not None:
         from .foxglove_bridge import FoxgloveBridge
 
-        bridge = FoxgloveBridge(node, typestore(), port=foxglove_port)
+        bridge = FoxgloveBridge(node, typestore(), port=foxglove_port,
+                                topics=ifc.fleet_topics(list(uavs)) if uavs else None)
         print(f"  Foxglove live view: {bridge.url} (Open connection -> Foxglove WebSocket)",
               flush=True)
     listeners = _chained(watch.listeners(), bridge.listeners() if bridge else {})
-    recorder = Recorder(node, bag, METADATA, meta, listeners)
+    recorder = Recorder(node, bag, METADATA, meta, listeners, uavs=uavs)
     start = node.create_client(Trigger, ifc.START)
     ifc.without_event_handlers(node)
     stop_spinning = spinning.spin_in_thread(node, "recorder")
@@ -432,11 +505,16 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
             "estimator": sim_time,
             "planner": {**sim_time, "mode": mode},
         }
+        if uavs:  # a UAV's nodes trust the world's simulator and enemy node
+            world = {f"source_{r}": ifc.resolve(r, namespace) for r in ("sim", "enemy")}
+            params["estimator"] = {**params["estimator"], "source_sim": world["source_sim"]}
+            params["planner"] = {**params["planner"], **world}
         for spec in NODES:
-            nodes.append(start_node(spec.package, spec.executable, spec.name, params[spec.name],
-                                    log_dir, env, namespace))
-            print(f"  {ifc.resolve(spec.name, namespace):<14} pid {nodes[-1].popen.pid:<7} "
-                  f"log {nodes[-1].log}", flush=True)
+            for uav in ((None,) if not uavs or spec.name not in ifc.UAV_NODES else uavs):
+                nodes.append(start_node(spec.package, spec.executable, spec.name,
+                                        params[spec.name], log_dir, env, namespace, uav))
+                print(f"  {ifc.resolve(nodes[-1].name, namespace):<20} "
+                      f"pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
         return _watch(nodes, recorder, start, watch, interrupted)
     finally:
         # Let the recorder take what the nodes sent before they go (a sample in a dead writer's
@@ -478,7 +556,8 @@ def _watch(nodes: list[NodeProcess], recorder, start, watch: MissionWatch,
             if n.popen.poll() is None or watch.complete():
                 continue
             reason = f"/{n.name} exited with code {n.popen.returncode}"
-            if start_call is None or n.name not in RESTARTABLE or n.restarts >= MAX_RESTARTS:
+            role = n.name.rsplit("/", 1)[-1]  # a fleet UAV's node: <id>/<name>
+            if start_call is None or role not in RESTARTABLE or n.restarts >= MAX_RESTARTS:
                 print(
                     f"aborted: {reason}; last lines of {n.log}:\n{n.tail()}",
                     file=sys.stderr,

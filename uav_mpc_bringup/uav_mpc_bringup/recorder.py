@@ -134,8 +134,15 @@ class Recorder:
         name: str,
         metadata: dict[str, str],
         listeners: dict[str, Callable[[bytes], None]] | None = None,
+        uavs: tuple[str, ...] = (),
     ):
         self.node = node
+        #: the stack's topics -> type and -> their publishers: a fleet's (``uavs``, its ids:
+        #: each UAV's topics in ``<id>/``) or the single stack's
+        self.topics = ifc.fleet_topics(list(uavs)) if uavs else ifc.TOPICS
+        self.publishers = ifc.fleet_publishers(list(uavs)) if uavs else ifc.PUBLISHERS
+        self.action_topics = {f"{i}/{t}": typ for i in uavs for t, typ in ACTION_TOPICS.items()
+                              } if uavs else ACTION_TOPICS
         self.listeners = listeners or {}
         self.store = typestore()
         self.file = open(path, "wb")
@@ -154,7 +161,7 @@ class Recorder:
         self.sequence: dict[tuple[str, bytes], int] = {}  # (topic, publisher GID): last number
         self.gaps: dict[str, int] = {}
         self._listener_faults: dict[str, int] = {}  # by topic: listener calls that raised
-        for topic, typename in ifc.TOPICS.items():
+        for topic, typename in self.topics.items():
             qos = ifc.qos_of(topic)
             self.subscribe(
                 topic,
@@ -163,7 +170,8 @@ class Recorder:
                            durability=qos.durability),
                 [qos],
             )
-        for topic, typename in ACTION_TOPICS.items():  # reliable, volatile: any publisher serves
+        # reliable, volatile: any publisher serves
+        for topic, typename in self.action_topics.items():
             self.subscribe(topic, typename, QoSProfile(depth=1000), [QoSProfile(depth=10)])
         node.create_timer(DISCOVERY_PERIOD_S, self.discover)
         node.create_timer(IDENTIFY_PERIOD_S, self.identify)
@@ -172,7 +180,7 @@ class Recorder:
     def ready(self) -> bool:
         """Whether every stack topic and the action's have a publisher matched, and the graph
         names each stack topic's: the mission may start with nothing of it unrecorded."""
-        return self.connected([*ifc.TOPICS, *ACTION_TOPICS]) and all(
+        return self.connected([*self.topics, *self.action_topics]) and all(
             s.identified() for s in self.guarded())
 
     def guarded(self) -> list[GuardedSubscription]:
@@ -231,7 +239,7 @@ class Recorder:
         )
         name = ifc.stack_name(topic, self.namespace)
         listener = self.listeners.get(name)
-        stack = name in ifc.PUBLISHERS  # a stack topic
+        stack = name in self.publishers  # a stack topic
 
         def write(data: bytes, info) -> None:
             # publish_time: when the publisher sent it (DDS source timestamp, this machine's
@@ -250,7 +258,7 @@ class Recorder:
             self.stack.add(topic)
         # a waitable, not a subscription with a callback(msg, info) (uav_mpc_ros.spinning)
         self.subscriptions[topic] = GuardedSubscription(
-            self.node, cls, topic, qos, write, ifc.PUBLISHERS.get(name, (ANY,)), RECORDER_LIMITS,
+            self.node, cls, topic, qos, write, self.publishers.get(name, (ANY,)), RECORDER_LIMITS,
             raw=True)
 
     def call_listener(self, listener: Callable[[bytes], None], topic: str, data: bytes) -> None:

@@ -93,13 +93,56 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     (``no_safe_path`` for a mission out of time after a step without a safe plan);
     ``end_reason`` overrides it (the launcher passes why it stopped a mission early).
     """
+    meta, messages = _read_mission(path)
+    return _mission(meta, messages, int(meta["seed"]), end_reason)
+
+
+def _read_mission(path: str | Path) -> tuple[dict[str, str], list]:
+    """The metadata and messages (publish times) of a launcher's recording, else ValueError."""
     meta, messages = read(path, publish_time=True)
     missing = [k for k in ("scenario", "mode", "seed", "dt") if k not in meta]
     if missing:
         raise ValueError(
             f"{path}: not a uav-mpc recording (metadata {METADATA!r} lacks {', '.join(missing)})"
         )
-    log = MissionLog(meta["scenario"], meta["mode"], int(meta["seed"]), float(meta["dt"]))
+    return meta, messages
+
+
+def fleet_log(path: str | Path, scenario, end_reason: str | None = None):
+    """A fleet's mission in a recording as the FleetLog ``uav-mpc simulate`` would have made.
+
+    One :func:`mission_log` per UAV from its topics (``<id>/...``; its planner's diagnostics;
+    the simulator's refused commands are the fleet's, on the first UAV's log), the platforms
+    from the enemy node's pictures at the fleet's steps. ``scenario``: the fleet file's.
+    """
+    from uav_mpc.fleet import FleetLog
+
+    meta, messages = _read_mission(path)
+    f = scenario.fleet
+    log = FleetLog(meta["scenario"], meta["mode"], int(meta["seed"]), float(meta["dt"]),
+                   f.separation_m, f.arrival)
+    times = {stamp: round(st.time_s, 9)
+             for stamp, st in by_stamp(decode(messages, ifc.MISSION)).items()}
+    for stamp, msg in sorted(by_stamp(decode(messages, ifc.ENEMIES)).items()):
+        if stamp in times:
+            log.enemies.extend(_enemy_rows(times[stamp], msg))
+    for i, u in enumerate(scenario.members):
+        prefix = f"{u.id}/"
+        own = [(t[len(prefix):], *rest) for t, *rest in messages if t.startswith(prefix)]
+        own += [m for m in messages if m[0] == ifc.DIAGNOSTICS]
+        uav = _mission(meta, own, int(meta["seed"]) + i, end_reason, planner=f"/{u.id}/planner")
+        uav.enemies = log.enemies
+        if i:
+            uav.rejected_commands = {}
+        log.uavs[u.id] = uav
+    return log
+
+
+def _mission(meta: dict[str, str], messages: list, seed: int, end_reason: str | None,
+             planner: str | None = None) -> MissionLog:
+    """The MissionLog of one UAV's ``messages`` (stack names); ``planner``: whose diagnostics
+    say whether a step had no safe plan (None: any planner's)."""
+    log = MissionLog(meta["scenario"], meta["mode"], seed, float(meta["dt"]))
     steps = sorted(by_stamp(decode(messages, ifc.MISSION)).items(), key=lambda kv: kv[1].step)
     odom, applied, dist, est, status, enemies = (
         by_stamp(decode(messages, t)) for t in
@@ -129,7 +172,7 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
         else:
             command.update(status=HELD_STATUS)
         log.trajectory.append(TrajectoryRow(**state, **command, mode=mode).as_dict())
-    log.end_reason = verdict.end_reason(log.end_reason, _unsafe(messages, log.trajectory))
+    log.end_reason = verdict.end_reason(log.end_reason, _unsafe(messages, log.trajectory, planner))
     if end_reason:
         log.end_reason = end_reason
     log.stack = stack_timing(messages, float(meta["dt"]), meta.get("realtime") == "true")
@@ -139,12 +182,14 @@ def mission_log(path: str | Path, end_reason: str | None = None) -> MissionLog:
     return log
 
 
-def _unsafe(messages, trajectory: list[dict]) -> bool:
-    """Whether some step had no safe plan: a planner said so in its diagnostics (its running
-    verdict, uav_mpc.verdict), or a recorded planner status is one of no safe plan."""
+def _unsafe(messages, trajectory: list[dict], planner: str | None = None) -> bool:
+    """Whether some step had no safe plan: a planner (``planner``'s node, if given: its name
+    ends so) said so in its diagnostics (its running verdict, uav_mpc.verdict), or a recorded
+    planner status is one of no safe plan."""
     said = any(kv.key == verdict.DIAGNOSTIC_KEY and kv.value == "true"
                for arr in decode(messages, ifc.DIAGNOSTICS) for st in arr.status
-               if st.name == "planner" for kv in st.values)
+               if st.name == "planner" and (planner is None or st.hardware_id.endswith(planner))
+               for kv in st.values)
     return said or any(r["status"] in verdict.UNSAFE_STATUSES for r in trajectory)
 
 

@@ -176,11 +176,21 @@ class Guard:
         rejections: Rejections | None = None,
         raw: bool = False,
         qos=None,
+        sources: tuple[str, ...] | None = None,
+        contract: str | None = None,
     ) -> GuardedSubscription:
-        sources = tuple(self.node.get_parameter(f"source_{r}").value
-                        for r in ifc.PUBLISHERS[topic])
+        """A guarded subscription to ``topic`` (the graph's name, or relative to the node).
+
+        ``contract``: the stack topic it is (:data:`.interfaces.PUBLISHERS`, default ``topic``):
+        whose role's ``source_<role>`` parameters are trusted and its QoS; ``sources``: trust
+        these node names instead (a fleet's per-UAV topics: the node of that UAV).
+        """
+        contract = contract or topic
+        if sources is None:
+            sources = tuple(self.node.get_parameter(f"source_{r}").value
+                            for r in ifc.PUBLISHERS[contract])
         if qos is None:
-            qos = copy.copy(ifc.qos_of(topic))
+            qos = copy.copy(ifc.qos_of(contract))
             qos.depth = max(qos.depth, GUARDED_DEPTH)
         return self.report.add(
             GuardedSubscription(

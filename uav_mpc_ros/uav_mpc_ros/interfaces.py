@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Quaternion
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -165,6 +166,59 @@ def namespace_arguments(namespace: str) -> list[str]:
     return ["-r", f"__ns:={ns}", "-r", ":=".join(CLOCK_REMAP)]
 
 
+#: The world's topics every UAV's nodes of a fleet take from the world's nodes (the simulator's
+#: scenario, the enemy picture): remapped out of the UAV's namespace (:func:`fleet_arguments`).
+FLEET_WORLD = (SCENARIO, ENEMIES)
+
+
+#: The stack topics each UAV of a fleet has in its namespace ``<id>/``; the rest (/clock, the
+#: enemy picture, the fleet's mission/status, /diagnostics) are the world's.
+UAV_TOPICS = (ODOM, POSITION, COMMAND, APPLIED, DISTURBANCE, ESTIMATE, PLANNER_STATUS, PATH,
+              PLANNER_MARKERS, MISSION)
+#: The nodes of each UAV of a fleet, in its namespace (the simulator and the enemy node: the
+#: world's).
+UAV_NODES = ("estimator", "planner")
+
+
+def fleet_topics(ids: list[str]) -> dict[str, str]:
+    """A fleet's stack topics (names relative to its namespace) -> message type."""
+    world = {t: typ for t, typ in TOPICS.items() if t not in UAV_TOPICS or t == MISSION}
+    return {**world, **{f"{i}/{t}": TOPICS[t] for i in ids for t in UAV_TOPICS}}
+
+
+def fleet_publishers(ids: list[str]) -> dict[str, tuple[str, ...]]:
+    """Who publishes each of a fleet's stack topics (node names relative to its namespace)."""
+    of = lambda i, role: role if role not in UAV_NODES else f"{i}/{role}"  # noqa: E731
+    out = {t: PUBLISHERS[t] for t in fleet_topics([]) if t != DIAGNOSTICS}
+    out.update({f"{i}/{t}": tuple(of(i, r) for r in PUBLISHERS[t])
+                for i in ids for t in UAV_TOPICS})
+    out[DIAGNOSTICS] = ("sim", "enemy", *(f"{i}/{r}" for i in ids for r in UAV_NODES))
+    return out
+
+
+def uav_namespace(uav_id: str, namespace: str = "/") -> str:
+    """The namespace of UAV ``uav_id``'s estimator and planner, a fleet flown in ``namespace``."""
+    return namespace_of(f"{namespace_of(namespace).rstrip('/')}/{uav_id}")
+
+
+def fleet_arguments(uav_id: str, namespace: str = "/") -> list[str]:
+    """The ``--ros-args`` of a fleet UAV's node: into ``/<namespace>/<id>``, on the world's clock.
+
+    Its own names (``uav/odom``, ``planner/path``, ...) go into the UAV's namespace; /clock and
+    :data:`FLEET_WORLD` are the fleet's (the one simulator's and enemy node's, in ``namespace``).
+    """
+    args = ["-r", f"__ns:={uav_namespace(uav_id, namespace)}"]
+    for rule in fleet_remappings(namespace):
+        args += ["-r", ":=".join(rule)]
+    return args
+
+
+def fleet_remappings(namespace: str = "/") -> list[tuple[str, str]]:
+    """The remappings (from, to) of a fleet UAV's node: /clock and :data:`FLEET_WORLD` to the
+    world's names in ``namespace``."""
+    return [(name, resolve(name, namespace)) for name in (CLOCK, *FLEET_WORLD)]
+
+
 def resolve(name: str, namespace: str = "/") -> str:
     """The graph's name of stack name ``name`` in a stack pushed into ``namespace``.
 
@@ -217,6 +271,43 @@ def header_stamp_ns(cdr: bytes) -> int:
         raise ValueError(f"encapsulation {cdr[:2].hex()}: not plain CDR (0000 or 0001)")
     sec, nanosec = struct.unpack_from("<iI" if cdr[1] else ">iI", cdr, 4)
     return sec * NS_PER_S + nanosec
+
+
+def path_positions(cdr: bytes) -> tuple[int, np.ndarray]:
+    """The header stamp (ns) and the pose positions (N, 2) m (x, y) of a serialised nav_msgs/Path.
+
+    Read from its CDR bytes (:func:`header_stamp_ns`): a fleet's planner takes the other UAVs'
+    paths every step, and deserialising a Path of 10 poses into Python objects took some 20
+    times as long. Each field is aligned to its size from the data's start (the byte after the
+    encapsulation): the header's string frame_id, the uint32 pose count, then per PoseStamped
+    its header and seven float64 (position x, y, z, orientation x, y, z, w).
+
+    Raises:
+        ValueError: not plain CDR, or fewer bytes than the message's fields need.
+    """
+    stamp = header_stamp_ns(cdr)
+    e = "<" if cdr[1] else ">"
+
+    def aligned(o: int, size: int) -> int:
+        return o + (-(o - 4)) % size
+
+    try:
+        o = 12 + 4 + struct.unpack_from(e + "I", cdr, 12)[0]  # frame_id
+        o = aligned(o, 4)
+        (count,) = struct.unpack_from(e + "I", cdr, o)
+        if count * 72 > len(cdr):
+            raise ValueError(f"{len(cdr)} bytes: too short for {count} poses")
+        o += 4
+        points = np.empty((count, 2))
+        for i in range(count):
+            o = aligned(o, 4) + 8  # the pose's stamp
+            o += 4 + struct.unpack_from(e + "I", cdr, o)[0]  # its frame_id
+            o = aligned(o, 8)
+            points[i] = struct.unpack_from(e + "dd", cdr, o)
+            o += 56
+    except struct.error as exc:
+        raise ValueError(f"{len(cdr)} bytes: too short for the Path's fields ({exc})") from None
+    return stamp, points
 
 
 def stamp_ns(stamp) -> int:
@@ -405,13 +496,18 @@ def check_scenario(path: str) -> str | None:
         s = load_scenario(path)
     except ScenarioError as exc:
         return str(exc)
-    return fleet_refusal(path) if s.is_fleet else None
+    return fleet_refusal(s, path)
 
 
-def fleet_refusal(path: str) -> str:
-    """Why the stack does not fly the fleet file at ``path``: it flies one UAV."""
-    return (f"{path}: uavs: a fleet flies headless only (uav-mpc simulate, docs/fleet.md); "
-            "the ROS stack flies one UAV (uav:)")
+def fleet_refusal(s, path: str) -> str | None:
+    """Why the stack does not fly scenario ``s`` (the file at ``path``) as a fleet, or None.
+
+    A fleet flies the unicycle plant (uav_mpc.fleet), through the stack as headless.
+    """
+    if not s.is_fleet or s.plant.model == "unicycle":
+        return None
+    return (f"{path}: plant.model {s.plant.model}: a fleet (uavs:) flies the unicycle plant "
+            "(docs/fleet.md)")
 
 
 def scenario_param(owner: bool) -> Param:

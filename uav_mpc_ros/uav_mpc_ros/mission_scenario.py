@@ -72,13 +72,17 @@ class ScenarioSource:
     of the node's spin.
     """
 
-    def __init__(self, node, given: str):
+    def __init__(self, node, given: str, whole: bool = False):
         from uav_mpc_msgs.msg import MissionScenario
 
         self.node = node
         self.given = given
+        self.whole = whole  # a fleet's whole scenario (the enemy node), not one UAV's (own)
         self.flown: tuple[str, str] | None = None  # (where it came from, text) once chosen
         self.received = None
+        #: A fleet's whole scenario and this node's UAV's rank in it (None, 0: one UAV)
+        self.fleet = None
+        self.index = 0
         node.create_subscription(MissionScenario, TOPIC, self.on_scenario, QOS)
 
     def on_scenario(self, msg) -> None:
@@ -103,7 +107,7 @@ class ScenarioSource:
             self.flown = (f"{s.name} ({self.given})", Path(self.given).read_text())
             if self.received is not None:
                 self.on_scenario(self.received)
-            return flown_scenario(s), self.given
+            return flown_scenario(self.own(s)), self.given
         topic = self.node.resolve_topic_name(TOPIC)
         next_log = time.monotonic() + WAIT_QUIET_S
         while self.received is None:
@@ -116,7 +120,24 @@ class ScenarioSource:
             rclpy.spin_once(self.node, timeout_sec=0.1)
         msg = self.received
         self.flown = (f"{msg.name} ({msg.path})", msg.text)
-        return (
-            flown_scenario(parse_scenario(yaml.safe_load(msg.text), f"{msg.path} (from {topic})")),
-            f"{msg.path} (from {topic})",
-        )
+        s = parse_scenario(yaml.safe_load(msg.text), f"{msg.path} (from {topic})")
+        return flown_scenario(self.own(s)), f"{msg.path} (from {topic})"
+
+    def own(self, s):
+        """This node's mission of scenario ``s``: a fleet's UAV named by the node's namespace.
+
+        A fleet UAV's estimator and planner run in ``/<id>`` (uav_mpc_ros.interfaces.
+        fleet_arguments): they fly that member (:meth:`uav_mpc.scenario.Scenario.member`), and
+        :attr:`fleet` keeps the whole fleet. StartupError if no UAV has that id.
+        """
+        if not s.is_fleet or self.whole:
+            return s
+        uav_id = self.node.get_namespace().rstrip("/").rsplit("/", 1)[-1]
+        ids = [u.id for u in s.members]
+        if uav_id not in ids:
+            raise StartupError(
+                f"{self.node.get_fully_qualified_name()}: {s.name} is a fleet of "
+                f"{', '.join(ids)}; run this node in the namespace of one of them "
+                f"(--ros-args -r __ns:=/{ids[0]})")
+        self.fleet, self.index = s, ids.index(uav_id)
+        return s.member(self.index)

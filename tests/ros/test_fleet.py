@@ -1,0 +1,123 @@
+"""A fleet through the stack: one simulator and enemy node, an estimator and a planner per UAV.
+
+``uav-mpc launch`` of a three-UAV fleet file (tests/ros/data/fleet-converge.yaml: abreast 150 m
+apart, one shared target past a static site, a pursuer; noise on) in lockstep: every node a
+process of its own over DDS, the planners exchanging their paths. The fleet keeps its
+separation (the same file flown headless with separation_m 1 m brings two UAVs within 22 m),
+enters no range, reaches the target within the arrival window, and the launcher writes the
+headless fleet's files; every UAV's nodes and topics are in its namespace.
+"""
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from uav_mpc.fleet import simulate_fleet, summarise_fleet
+from uav_mpc.outputs import read_csv
+from uav_mpc.scenario import load_scenario
+from uav_mpc_bringup.recording import read
+from uav_mpc_ros import interfaces as ifc
+
+from .conftest import DATA, Launch, descendants
+
+FLEET = DATA / "fleet-converge.yaml"
+IDS = ("uav1", "uav2", "uav3")
+WAIT_S = 240.0
+
+
+@pytest.fixture(scope="module")
+def flown(module_ros_env, tmp_path_factory):
+    """The fleet launched once in lockstep (nominal): its output directory and printout."""
+    out = tmp_path_factory.mktemp("fleet") / "run"
+    run = Launch(str(FLEET), "--mode", "nominal", "--record", str(out))
+    try:
+        code = run.wait(WAIT_S)
+    finally:
+        if run.popen.poll() is None or descendants(run.popen.pid):
+            run.kill()
+    assert code == 0, run.output
+    return out, run.output
+
+
+def tracks(out) -> dict[str, dict[float, np.ndarray]]:
+    """Each UAV's true position by sample time, from its trajectory.csv."""
+    return {i: {round(r["t"], 6): np.array([r["x"], r["y"]])
+                for r in read_csv(out / i / "trajectory.csv")} for i in IDS}
+
+
+def test_the_launcher_writes_the_headless_fleet_outputs(flown, tmp_path):
+    out, _ = flown
+    headless = summarise_fleet(simulate_fleet(load_scenario(FLEET), mode="nominal"))
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == set(headless)
+    assert [u["id"] for u in summary["uavs"]] == list(IDS)
+    assert (out / "enemies.csv").stat().st_size > 0 and (out / "mission.png").stat().st_size > 0
+    columns = (out / "uav1" / "trajectory.csv").read_text().splitlines()[0]
+    for i in IDS:
+        assert (out / i / "trajectory.csv").read_text().splitlines()[0] == columns
+    enemies = read_csv(out / "enemies.csv")
+    assert {e["id"] for e in enemies} == {"site", "chaser"}
+
+
+def test_no_two_uavs_come_closer_than_the_separation_and_none_enters_a_range(flown):
+    out, _ = flown
+    summary = json.loads((out / "summary.json").read_text())
+    separation = yaml.safe_load(FLEET.read_text())["fleet"]["separation_m"]
+    by_time = tracks(out)
+    closest = min(np.hypot(*(by_time[a][t] - by_time[b][t]))
+                  for a, b in itertools.combinations(IDS, 2)
+                  for t in by_time[a].keys() & by_time[b].keys())
+    assert closest >= separation
+    assert summary["min_separation_m"] == pytest.approx(closest, abs=1e-3)
+    assert summary["separation_violations"] == 0
+    assert summary["min_clearance_m"] > 0 and summary["violation_steps"] == 0
+
+
+def test_every_uav_reaches_the_target_within_the_arrival_window(flown):
+    out, _ = flown
+    summary = json.loads((out / "summary.json").read_text())
+    window = yaml.safe_load(FLEET.read_text())["fleet"]["arrival_window_s"]
+    assert summary["all_reached"]
+    assert summary["arrival_spread_s"] <= window
+    arrivals = [u["time_s"] for u in summary["uavs"]]
+    assert max(arrivals) - min(arrivals) == pytest.approx(summary["arrival_spread_s"])
+
+
+def test_each_uav_flies_its_own_nodes_in_its_namespace_on_the_worlds_clock(flown):
+    out, printed = flown
+    started = {line.split()[0] for line in printed.splitlines()
+               if line.startswith("  /") and " pid " in line}
+    assert started == {"/sim", "/enemy", *(f"/{i}/{n}" for i in IDS
+                                           for n in ("estimator", "planner"))}
+    _, messages = read(out / "recording.mcap")
+    channels = {t for t, *_ in messages}
+    for i in IDS:
+        for topic in ifc.UAV_TOPICS:
+            assert f"{i}/{topic}" in channels, (i, topic)
+    assert {ifc.CLOCK, ifc.ENEMIES, ifc.MISSION} <= channels
+    assert not {ifc.ODOM, ifc.COMMAND, ifc.PATH, "uav1/clock"} & channels
+
+
+@pytest.mark.parametrize("frame_ids", [("map", "map"), ("", "a"), ("odom_long_name", "")])
+def test_a_planners_path_read_from_its_bytes_is_the_deserialised_one(frame_ids):
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    from rclpy.serialization import serialize_message
+
+    msg = Path(header=ifc.header(12_345_678_901))
+    msg.header.frame_id = frame_ids[0]
+    for i in range(7):
+        pose = PoseStamped(header=ifc.header(i * 500_000_000))
+        pose.header.frame_id = frame_ids[i % 2]
+        pose.pose.position.x, pose.pose.position.y = 1000.0 + 3.25 * i, -7.5 * i
+        msg.poses.append(pose)
+    data = serialize_message(msg)
+    stamp, points = ifc.path_positions(data)
+    assert stamp == 12_345_678_901
+    assert points.tolist() == [[p.pose.position.x, p.pose.position.y] for p in msg.poses]
+    assert ifc.path_positions(serialize_message(Path()))[1].shape == (0, 2)
+    with pytest.raises(ValueError, match="too short"):
+        ifc.path_positions(data[:-60])
