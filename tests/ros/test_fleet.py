@@ -5,11 +5,15 @@ apart, one shared target past a static site, a pursuer; noise on) in lockstep: e
 process of its own over DDS, the planners exchanging their paths. The fleet keeps its
 separation (the same file flown headless with separation_m 1 m brings two UAVs within 22 m),
 enters no range, reaches the target within the arrival window, and the launcher writes the
-headless fleet's files; every UAV's nodes and topics are in its namespace.
+headless fleet's files; every UAV's nodes and topics are in its namespace. One UAV's planner
+killed mid-mission is restarted, its UAV flies its safe command meanwhile, and the others keep
+their distance from it.
 """
 
 import itertools
 import json
+import os
+import signal
 
 import numpy as np
 import pytest
@@ -21,7 +25,7 @@ from uav_mpc.scenario import load_scenario
 from uav_mpc_bringup.recording import read
 from uav_mpc_ros import interfaces as ifc
 
-from .conftest import DATA, Launch, descendants
+from .conftest import DATA, Launch, descendants, flying
 
 FLEET = DATA / "fleet-converge.yaml"
 IDS = ("uav1", "uav2", "uav3")
@@ -66,10 +70,7 @@ def test_no_two_uavs_come_closer_than_the_separation_and_none_enters_a_range(flo
     out, _ = flown
     summary = json.loads((out / "summary.json").read_text())
     separation = yaml.safe_load(FLEET.read_text())["fleet"]["separation_m"]
-    by_time = tracks(out)
-    closest = min(np.hypot(*(by_time[a][t] - by_time[b][t]))
-                  for a, b in itertools.combinations(IDS, 2)
-                  for t in by_time[a].keys() & by_time[b].keys())
+    closest = separation_kept(out)
     assert closest >= separation
     assert summary["min_separation_m"] == pytest.approx(closest, abs=1e-3)
     assert summary["separation_violations"] == 0
@@ -84,6 +85,36 @@ def test_every_uav_reaches_the_target_within_the_arrival_window(flown):
     assert summary["arrival_spread_s"] <= window
     arrivals = [u["time_s"] for u in summary["uavs"]]
     assert max(arrivals) - min(arrivals) == pytest.approx(summary["arrival_spread_s"])
+
+
+def separation_kept(out) -> float:
+    """The least distance (m) of two UAVs at a sample both fly, from their trajectory.csv."""
+    by_time = tracks(out)
+    return min(np.hypot(*(by_time[a][t] - by_time[b][t]))
+               for a, b in itertools.combinations(IDS, 2)
+               for t in by_time[a].keys() & by_time[b].keys())
+
+
+KILL_AT_STEP = 16  # 8 s into the mission: the UAVs are converging on the target
+
+
+def test_a_killed_planner_of_one_uav_is_restarted_and_the_others_keep_their_distance(
+        probe, tmp_path):
+    out = tmp_path / "run"
+    with flying(probe, FLEET, out, KILL_AT_STEP) as (run, steps):
+        pid = next(int(line.split()[2]) for line in run.lines
+                   if line.startswith("  /uav2/planner "))
+        os.kill(pid, signal.SIGKILL)
+        probe.spin_until(lambda: run.popen.poll() is not None, WAIT_S,
+                         f"the end of the mission\n{run.output}")
+        assert run.wait() == 0, run.output
+    assert "/uav2/planner exited with code -9: restarted it (1 of at most" in run.output
+    summary = json.loads((out / "summary.json").read_text())
+    held = {i: sum(r["status"] == "held" for r in read_csv(out / i / "trajectory.csv"))
+            for i in IDS}
+    assert held["uav2"] > 0, held  # flown on its safe command while its planner restarted
+    assert separation_kept(out) >= yaml.safe_load(FLEET.read_text())["fleet"]["separation_m"]
+    assert summary["min_clearance_m"] > 0 and summary["all_reached"], summary
 
 
 def test_each_uav_flies_its_own_nodes_in_its_namespace_on_the_worlds_clock(flown):

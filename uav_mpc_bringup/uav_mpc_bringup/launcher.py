@@ -150,7 +150,7 @@ class NodeProcess:
         It logs into <name>.<restarts>.log.
         """
         n = self.restarts + 1
-        log = self.log.with_name(f"{self.name}.{n}.log")
+        log = self.log.with_name(f"{self.log.stem}.{n}.log")  # a fleet UAV's: <id>.<name>
         profile = log.with_suffix(".fastdds.xml")
         profile.write_text(restart_profile(participant_id))
         env = {
