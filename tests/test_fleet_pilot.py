@@ -137,3 +137,12 @@ def test_near_a_pursuer_only_a_uav_far_too_early_is_paced_and_it_turns_back():
     assert back is not None and -1.3 * 20.0 <= back < 0.0
     far = EnemyObservation("p", x[:2] + [4000.0, 0.0], 200.0, speed_max=20.0)
     assert p.pace_cap(x, [far], on_time + 5.0) == pytest.approx(L / (on_time + 5.0))
+
+
+def test_a_uav_near_its_target_is_never_paced_so_it_keeps_no_other_out_of_it():
+    s, p = pilot(1)
+    target = s.target.position
+    for d, paced in ((140.0, False), (150.0, True)):  # radius 25 m + 2 x 60 m = 145 m
+        x = np.concatenate([target + [0.0, -d], [0.0, 30.0], np.zeros(2)])
+        p.latest = NeighbourPlan("uav2", 0.0, 0.5, x[None, :2], 60.0, 20.0, remaining=d)
+        assert (p.pace_cap(x, [], 100.0) is not None) == paced

@@ -14,10 +14,10 @@ The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call
    if it tells it, else its length plus the straight line to that UAV's target; the slot
    :func:`arrival_slot`), and the speed cap this UAV paces itself by towards its slot
    T* + rank slot (:mod:`.planners.rows.pace`): out of every pursuer's reach
-   (:func:`.planners.pacing.outside_defences`) down to a hold (:func:`.planners.pacing.
-   hold_cap`); within a pursuer's reach only when it would arrive earlier than its slot by
-   more than FLEET_BACK_OUT_FRACTION of the window (it turns back, never slower than 1.3 x
-   every mobile platform's top speed), else not at all;
+   (:func:`.planners.pacing.outside_defences`) but not near its target, down to a hold
+   (:func:`.planners.pacing.hold_cap`); within a pursuer's reach only when it would arrive
+   earlier than its slot by more than FLEET_BACK_OUT_FRACTION of the window (it turns back,
+   never slower than 1.3 x every mobile platform's top speed), else not at all;
 3. the planner plans (:meth:`.planners.base.MpcPlanner.plan`);
 4. a plan with no solution (a fallback) makes this UAV keep, next step, only the discs of the
    UAVs ranked before it (the priority rule); a fallback without a last solved plan is not
@@ -116,10 +116,15 @@ class FleetPilot:
         From the estimate ``x`` (6,), this UAV's latest plan and the platforms ``enemies``: out
         of every pursuer's reach paced or holding (floor: 1.3 x the active pursuers' speed);
         within one only when more than FLEET_BACK_OUT_FRACTION of the window early (floor:
-        1.3 x every mobile platform's top speed), else not paced.
+        1.3 x every mobile platform's top speed), else not paced. Never within its target's
+        radius + 2 separation_m of the target: a UAV slowed or holding there keeps the others,
+        which keep its disc, out of a shared target (two such UAVs wait for each other).
         """
         latest, vmax = self.latest, self.latest.speed_max
         remaining = latest.remaining or 0.0
+        target = self.discs[self.id]
+        if np.hypot(*(x[:2] - target.position)) < target.radius + 2.0 * self.fleet.separation_m:
+            return None  # holding there would keep the others out of the target
         if outside_defences(x[:2], enemies):
             speeds = [e.reach_speed for e in enemies]  # the active pursuers
         elif slot - latest.t - remaining / vmax > (FLEET_BACK_OUT_FRACTION
