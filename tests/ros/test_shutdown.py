@@ -96,6 +96,29 @@ def test_a_killed_launcher_takes_its_nodes_along_and_leaves_a_readable_recording
     assert recorded_steps(out) > flushed
 
 
+#: Missions whose launcher is killed in test_nodes_killed_with_their_launcher_stop_without_a_crash
+#: (before the nodes handled their signals themselves, some node crashed in 5 of 10).
+KILLED_MISSIONS = 3
+
+
+def test_nodes_killed_with_their_launcher_stop_without_a_crash(probe, tmp_path):
+    """The parent-death SIGTERM reaches the four nodes at once while they pass lockstep steps
+    along: each ends its spin after the running callback and exits without a fault or a
+    traceback (uav_mpc_ros.spinning: rclpy's own handler shut the context down under that
+    callback, and the executor segfaulted)."""
+    for k in range(KILLED_MISSIONS):
+        out = tmp_path / f"run{k}"
+        with launched(probe, SCENARIOS / "thesis-7.1.yaml", out, STRIKE_AT_STEP) as (run, _):
+            run.popen.send_signal(signal.SIGKILL)
+            run.wait(10)
+            assert not wait_until_gone(run.popen.pid), "nodes outlived their launcher"
+        logs = {log.stem: log.read_text() for log in (out / "logs").glob("*.log")}
+        assert {"sim", "enemy", "estimator", "planner"} <= set(logs)
+        crashed = {name: text[-800:] for name, text in logs.items()
+                   if "Fatal Python error" in text or "Traceback" in text}
+        assert not crashed, f"mission {k}: {crashed}"
+
+
 def test_a_bad_scenario_is_refused_before_anything_starts(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nplanner: {mode: nominal}\n")

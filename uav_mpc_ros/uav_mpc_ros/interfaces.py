@@ -576,13 +576,18 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     """Init rclpy, build the node, spin it (uav_mpc_ros.spinning) until SIGINT/SIGTERM or its
     ``finish`` (the text is printed); exit 0, or 2 if it cannot start.
 
+    The signals are this function's, not rclpy's (``SignalHandlerOptions.NO``; why: the
+    spinning module): while the node is being built, SIGINT or SIGTERM raise KeyboardInterrupt;
+    once it spins, they end the spin after the running callback (also in a process started
+    with SIGINT ignored, e.g. in the background of a non-interactive shell). Then, in this
+    order, the executor lets go of the node, the node is destroyed and rclpy shut down. Once
+    stopping, further SIGINT/SIGTERM (``ros2 launch`` and the terminal both send one) are
+    ignored, so cleanup never ends in a traceback.
+
     A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
-    prints ``error: <reason>`` and exits 2, at start-up or later. Once stopping, further
-    SIGINT/SIGTERM (``ros2 launch`` and the terminal both send one) are ignored, so cleanup
-    never ends in a traceback. A callback that was running when SIGINT shut the context down
-    (rclpy's handler does that itself when the process started with SIGINT ignored, e.g. in the
-    background of a non-interactive shell) fails on its next publish: that is the shutdown, not
-    a failure of the node, and it exits 0.
+    prints ``error: <reason>`` and exits 2, at start-up or later. A callback that finds the
+    context shut down under it (someone called ``rclpy.shutdown()``) fails on its next publish:
+    that is the shutdown, not a failure of the node, and it exits 0.
 
     Once the node is built, everything made so far (modules, the scenario, the planner) is
     moved out of the garbage collector's reach (``gc.freeze``): it lives as long as the
@@ -596,19 +601,32 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     import rclpy
     from rclpy._rclpy_pybind11 import RCLError
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
-    from .spinning import spin
+    from .spinning import finish, spin
 
+    node = spinning = None  # the node once built; once it may spin
+
+    def on_signal(signum: int, frame) -> None:
+        if spinning is None:
+            raise KeyboardInterrupt  # still building the node: none of its callbacks runs yet
+        finish(spinning, None)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
     _die_with_launcher()
     use_dds_profile()
-    rclpy.init(args=sys.argv if argv is None else argv)
-    node = None
+    rclpy.init(args=sys.argv if argv is None else argv,
+               signal_handler_options=SignalHandlerOptions.NO)
     code = 0
     try:
         node = factory()
         without_event_handlers(node)
         gc.freeze()  # the start-up's objects (docstring)
-        print(spin(node), flush=True)
+        spinning = node
+        text = spin(node)
+        if text is not None:
+            print(text, flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:

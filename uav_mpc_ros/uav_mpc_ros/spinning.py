@@ -20,6 +20,15 @@ node of nothing of ours, and each avoided here:
   alone.
 - An exception raised from a callback is logged FATAL before it propagates. A node that ends
   normally calls :func:`finish` instead of raising.
+
+A fourth fault is the signal handler's: rclpy's own (``rclpy.init``'s default) shuts the context
+down from a thread of its own at SIGINT/SIGTERM, while the executor may be running a callback.
+That callback then fails on its next publish, and the executor's handling of that exception
+segfaults now and then (in ``spin_once``, under load: the stack's nodes when their launcher was
+killed, 5 of 6 missions). A node process therefore handles the signals itself
+(uav_mpc_ros.interfaces.run_node): the handler only asks :func:`spin` to stop (:func:`finish`),
+the running callback completes, the executor's callbacks are taken off the node's entities,
+and then the node is destroyed and rclpy shut down, all in the main thread.
 """
 
 from __future__ import annotations
@@ -29,8 +38,10 @@ import weakref
 from typing import Callable
 
 #: spin_once's timeout (s): how long a turn may wait for an event. Events and shutdown end a
-#: turn at once; the timeout only avoids the blocking call that runs no callback (above).
-TURN_TIMEOUT_S = 3600.0
+#: turn at once; the timeout avoids the blocking call that runs no callback (above), and bounds
+#: how long a stop request waits on an idle node: Python runs a signal's handler in the main
+#: thread between two bytecodes, so not before the turn blocked in C++ ends.
+TURN_TIMEOUT_S = 0.1
 
 _finished: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # node -> finish text
 
@@ -44,26 +55,29 @@ def _executor(node):
     return executor
 
 
-def finish(node, text: str) -> None:
+def finish(node, text: str | None) -> None:
     """End :func:`spin` of ``node`` normally once the running callback returns (it returns
-    ``text``)."""
+    ``text``); safe to call from a signal handler."""
     _finished[node] = text
 
 
-def spin(node) -> str:
-    """Run ``node``'s callbacks on an EventsExecutor until a callback calls :func:`finish`, or
-    the context shuts down (SIGINT, SIGTERM), as ``rclpy.spin`` would.
+def spin(node) -> str | None:
+    """Run ``node``'s callbacks on an EventsExecutor until a callback (or a signal handler)
+    calls :func:`finish`, or the context shuts down, as ``rclpy.spin`` would; then take the
+    executor's callbacks off the node's entities (``executor.shutdown()``), while they live.
 
     Returns:
         The text given to :func:`finish`.
 
     Raises:
-        ExternalShutdownException: the context was shut down (KeyboardInterrupt at SIGINT,
-            from rclpy's handler); whatever a callback raised.
+        ExternalShutdownException: the context was shut down; whatever a callback raised.
     """
     executor = _executor(node)
-    while node not in _finished:
-        executor.spin_once(timeout_sec=TURN_TIMEOUT_S)
+    try:
+        while node not in _finished:
+            executor.spin_once(timeout_sec=TURN_TIMEOUT_S)
+    finally:
+        executor.shutdown()
     return _finished.pop(node)
 
 
