@@ -1,4 +1,4 @@
-"""uav_mpc_ros: the stack's contract (topics, QoS, parameters, run_node).
+"""uav_mpc_ros: the stack's contract (topics, QoS, parameters) and how its nodes run.
 
 ``pip install ./uav_mpc_ros`` (or colcon).
 
@@ -14,8 +14,8 @@ setup(
     version="0.1.0",
     license="MIT",
     packages=[PKG],
-    description="The uav-mpc stack's contract: topic names, QoS, time stamps, parameters, "
-                "run_node",
+    description="The uav-mpc stack's contract: topic names, QoS, time stamps, parameters; "
+                "how its nodes run (run_node)",
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PKG}"]),
         (f"share/{PKG}", ["package.xml", "fastdds.xml"]),

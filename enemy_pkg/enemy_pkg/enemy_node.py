@@ -31,6 +31,7 @@ from uav_mpc.enemies import DefenceSystem
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
+from uav_mpc_ros.spinning import run_node
 
 from . import messages
 
@@ -140,7 +141,7 @@ class FleetStates:
 
 
 def main() -> None:
-    raise SystemExit(ifc.run_node(EnemyNode))
+    raise SystemExit(run_node(EnemyNode))
 
 
 if __name__ == "__main__":

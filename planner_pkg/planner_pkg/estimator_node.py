@@ -50,6 +50,7 @@ from uav_mpc.model import NU
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
+from uav_mpc_ros.spinning import run_node
 
 from . import messages
 
@@ -197,7 +198,7 @@ class EstimatorNode(Node):
 
 
 def main() -> None:
-    raise SystemExit(ifc.run_node(EstimatorNode))
+    raise SystemExit(run_node(EstimatorNode))
 
 
 if __name__ == "__main__":

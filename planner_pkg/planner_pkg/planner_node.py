@@ -105,6 +105,7 @@ from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import mission_scenario
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
+from uav_mpc_ros.spinning import run_node
 
 from . import messages
 from .fleet_link import FleetLink
@@ -428,7 +429,7 @@ class PlannerNode(Node):
 
 def main() -> None:
     pin_blas(1)  # module docstring
-    raise SystemExit(ifc.run_node(PlannerNode))
+    raise SystemExit(run_node(PlannerNode))
 
 
 if __name__ == "__main__":

@@ -459,7 +459,7 @@ class SimNode(Node):
 
 
 def main() -> None:
-    raise SystemExit(ifc.run_node(SimNode))
+    raise SystemExit(spinning.run_node(SimNode))
 
 
 if __name__ == "__main__":

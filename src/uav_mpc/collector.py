@@ -15,7 +15,7 @@ or, in a caller's timing, right after one: in ``uav-mpc bench`` (about 90,000 ob
 cvxpy, the recorded flights) a full collection takes 38-55 ms and would land in the step time
 of whichever state was being timed. :func:`long_lived_frozen` leaves out of every collection
 what is alive when a mission (``simulate``) or a bench starts, as the ROS nodes do for their
-start-up (``uav_mpc_ros.interfaces.run_node``).
+start-up (``uav_mpc_ros.spinning.run_node``).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The planner's path and markers, the enemy node's picture and markers are filled in place each
 step instead of being built afresh (uav_mpc_ros: the nodes' per-step message cost); nodes have
-their QoS event handlers removed (uav_mpc_ros.interfaces.without_event_handlers); the launcher
+their QoS event handlers removed (uav_mpc_ros.spinning.without_event_handlers); the launcher
 reads the stamps it follows from the bytes (uav_mpc_ros.interfaces.header_stamp_ns).
 
 Bytes are compared as :func:`.cdr.cdr` serialises them: ``serialize_message`` leaves the CDR
@@ -30,6 +30,7 @@ from planner_pkg.messages import points as _points
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.scenario import load_scenario
 from uav_mpc_ros import interfaces as ifc
+from uav_mpc_ros.spinning import without_event_handlers
 
 from .cdr import cdr
 from .conftest import SCENARIOS
@@ -169,7 +170,7 @@ def test_a_node_without_event_handlers_keeps_its_endpoints_and_is_destroyed_clea
         pub = node.create_publisher(String, "/reused/chatter", 10)
         sub = node.create_subscription(String, "/reused/chatter", lambda m: None, 10)
         assert any(isinstance(w, EventHandler) for w in node.waitables)
-        ifc.without_event_handlers(node)
+        without_event_handlers(node)
         assert not any(isinstance(w, EventHandler) for w in node.waitables)
         assert pub in node.publishers and sub in node.subscriptions
         assert node.destroy_publisher(pub) and node.destroy_subscription(sub)

@@ -97,7 +97,7 @@ def test_a_killed_launcher_takes_its_nodes_along_and_leaves_a_readable_recording
 
 
 #: Missions whose launcher is killed in test_nodes_killed_with_their_launcher_stop_without_a_crash
-#: (before the nodes handled their signals themselves, some node crashed in 5 of 10).
+#: (with rclpy's own signal handler, some node crashes in about half of such missions).
 KILLED_MISSIONS = 3
 
 
@@ -135,7 +135,7 @@ import sys
 import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Empty
-from uav_mpc_ros.interfaces import run_node
+from uav_mpc_ros.spinning import run_node
 
 class Racing(Node):
     def __init__(self):

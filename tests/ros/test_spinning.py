@@ -19,8 +19,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from uav_mpc_ros.guarded import GuardedSubscription, destroy_guarded
-from uav_mpc_ros.interfaces import DDS_PROFILE_ENV, run_node
-from uav_mpc_ros.spinning import finish, spin
+from uav_mpc_ros.interfaces import DDS_PROFILE_ENV
+from uav_mpc_ros.spinning import finish, run_node, spin
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 WAIT_S = 30.0

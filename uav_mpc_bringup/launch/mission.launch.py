@@ -46,7 +46,7 @@ from uav_mpc.scenarios import scenario_file
 from uav_mpc_ros.interfaces import CLOCK_REMAP, UAV_NODES, fleet_remappings, resolve
 from uav_mpc_ros.stack import ESSENTIAL, MAX_RESTARTS, NODES, RESTART_DELAY_S
 
-STARTUP_FAILURE = 2  # uav_mpc_ros.interfaces.run_node's exit status for a node that cannot start
+STARTUP_FAILURE = 2  # uav_mpc_ros.spinning.run_node's exit status for a node that cannot start
 
 
 def on_exit(name: str):

@@ -492,7 +492,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     listeners = _chained(watch.listeners(), bridge.listeners() if bridge else {})
     recorder = Recorder(node, bag, METADATA, meta, listeners, uavs=uavs)
     start = node.create_client(Trigger, ifc.START)
-    ifc.without_event_handlers(node)
+    spinning.without_event_handlers(node)
     stop_spinning = spinning.spin_in_thread(node, "recorder")
     nodes: list[NodeProcess] = []
     try:

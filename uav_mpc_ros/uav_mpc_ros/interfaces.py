@@ -1,4 +1,4 @@
-"""The stack's contract: topics, QoS, time stamps, parameters, the default scenario, run_node.
+"""The stack's contract: topics, QoS, time stamps, parameters, the default scenario.
 
 Every node package (sim_pkg, enemy_pkg, planner_pkg) and the bring-up (uav_mpc_bringup) import
 this module, so a topic name or a QoS setting is written once. Frame ``map``, ENU, SI units
@@ -28,8 +28,6 @@ from std_msgs.msg import Header
 
 from uav_mpc.clock import step_ns  # noqa: F401  (part of the contract: the stamp of step k)
 from uav_mpc.rules import POSITIVE
-
-from .stack import LAUNCHER_PID_ENV
 
 FRAME = "map"
 BODY_FRAME = "base_link"
@@ -535,110 +533,3 @@ def scenario_param(owner: bool) -> Param:
 def positive(v: float) -> str | None:
     """Parameter check: None if ``v`` is a finite number > 0, else the reason (uav_mpc.rules)."""
     return POSITIVE.reason(v)
-
-
-# --- running a node -------------------------------------------------------------------------
-
-def _die_with_launcher() -> None:
-    """With LAUNCHER_PID_ENV set (uav_mpc_ros.stack), die with the launcher (SIGTERM)."""
-    pid = os.environ.get(LAUNCHER_PID_ENV)
-    if not pid or not sys.platform.startswith("linux"):
-        return
-    import ctypes
-    import signal
-
-    PR_SET_PDEATHSIG = 1
-    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    if os.getppid() != int(pid):  # the launcher died before prctl took effect
-        sys.exit(1)
-
-
-def without_event_handlers(node) -> None:
-    """Remove the QoS event handlers rclpy gives each of ``node``'s publishers and subscriptions.
-
-    rclpy attaches two by default to every endpoint (they log an incompatible QoS or type of a
-    peer): waitables the default executor visits at every wake-up. A node of the stack has 10-20
-    endpoints and wakes several times per lockstep step; these visits are the largest part of
-    the default executor's overhead (the events executor, uav_mpc_ros.spinning, serves a
-    waitable only when it has an event, but a node spun otherwise still pays them). The stack's
-    inputs (uav_mpc_ros.guarded) never had them; a peer with an incompatible QoS is still
-    reported by its own side (``ros2 topic echo`` warns). Call it once the node has made its
-    endpoints; endpoints made later keep theirs.
-    """
-    for endpoint in (*node.publishers, *node.subscriptions):
-        for handler in endpoint.event_handlers:
-            node.remove_waitable(handler)
-            handler.destroy()
-        endpoint.event_handlers = []
-
-
-def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
-    """Init rclpy, build the node, spin it (uav_mpc_ros.spinning) until SIGINT/SIGTERM or its
-    ``finish`` (the text is printed); exit 0, or 2 if it cannot start.
-
-    The signals are this function's, not rclpy's (``SignalHandlerOptions.NO``; why: the
-    spinning module): while the node is being built, SIGINT or SIGTERM raise KeyboardInterrupt;
-    once it spins, they end the spin after the running callback (also in a process started
-    with SIGINT ignored, e.g. in the background of a non-interactive shell). Then, in this
-    order, the executor lets go of the node, the node is destroyed and rclpy shut down. Once
-    stopping, further SIGINT/SIGTERM (``ros2 launch`` and the terminal both send one) are
-    ignored, so cleanup never ends in a traceback.
-
-    A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
-    prints ``error: <reason>`` and exits 2, at start-up or later. A callback that finds the
-    context shut down under it (someone called ``rclpy.shutdown()``) fails on its next publish:
-    that is the shutdown, not a failure of the node, and it exits 0.
-
-    Once the node is built, everything made so far (modules, the scenario, the planner) is
-    moved out of the garbage collector's reach (``gc.freeze``): it lives as long as the
-    process, and a full collection no longer walks it. In a planner node, the full collection
-    at the end of thesis-7.1 took 56.5 ms before and 0.25 ms after; one that falls due during a
-    long mission would have held a lockstep step that long.
-    """
-    import gc
-    import signal
-
-    import rclpy
-    from rclpy._rclpy_pybind11 import RCLError
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
-
-    from .spinning import finish, spin
-
-    node = spinning = None  # the node once built; once it may spin
-
-    def on_signal(signum: int, frame) -> None:
-        if spinning is None:
-            raise KeyboardInterrupt  # still building the node: none of its callbacks runs yet
-        finish(spinning, None)
-
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, on_signal)
-    _die_with_launcher()
-    use_dds_profile()
-    rclpy.init(args=sys.argv if argv is None else argv,
-               signal_handler_options=SignalHandlerOptions.NO)
-    code = 0
-    try:
-        node = factory()
-        without_event_handlers(node)
-        gc.freeze()  # the start-up's objects (docstring)
-        spinning = node
-        text = spin(node)
-        if text is not None:
-            print(text, flush=True)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():  # the context is still valid: a real failure of the node
-            raise
-    except StartupError as exc:  # a ScenarioConflict (mission_scenario) is one too
-        print(f"error: {exc}", file=sys.stderr, flush=True)
-        code = 2
-    finally:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code

@@ -1,4 +1,5 @@
-"""How the stack's nodes run their callbacks: rclpy's EventsExecutor, around its faults.
+"""How a node of the stack runs: its process (:func:`run_node`) and its callbacks (:func:`spin`,
+rclpy's EventsExecutor, around its faults).
 
 A lockstep step is a chain of wake-ups: simulator -> estimator -> planner -> simulator, with
 the enemy node and the recorder beside them. rclpy's default SingleThreadedExecutor rebuilds
@@ -11,8 +12,8 @@ rclpy 7.1.5's EventsExecutor (the Jazzy wheels) has three faults, each shown wit
 node of nothing of ours, and each avoided here:
 
 - ``spin()``, and ``spin_until_future_complete`` without a timeout, run no callback at all
-  (timers, subscriptions, services) and ignore SIGTERM. ``spin_once`` with a timeout runs them,
-  and returns at SIGINT/SIGTERM: :func:`spin` calls it in a loop.
+  (timers, subscriptions, services) and ignore SIGTERM. ``spin_once`` with a timeout runs them:
+  :func:`spin` calls it in a loop.
 - A subscription whose callback takes the message info, ``callback(msg, info)``, fails with
   ``SystemError: null argument to internal routine`` at every sample. The stack's inputs are
   uav_mpc_ros.guarded waitables, which take their own samples with their info (the
@@ -21,21 +22,25 @@ node of nothing of ours, and each avoided here:
 - An exception raised from a callback is logged FATAL before it propagates. A node that ends
   normally calls :func:`finish` instead of raising.
 
-A fourth fault is the signal handler's: rclpy's own (``rclpy.init``'s default) shuts the context
-down from a thread of its own at SIGINT/SIGTERM, while the executor may be running a callback.
-That callback then fails on its next publish, and the executor's handling of that exception
-segfaults now and then (in ``spin_once``, under load: the stack's nodes when their launcher was
-killed, 5 of 6 missions). A node process therefore handles the signals itself
-(uav_mpc_ros.interfaces.run_node): the handler only asks :func:`spin` to stop (:func:`finish`),
-the running callback completes, the executor's callbacks are taken off the node's entities,
-and then the node is destroyed and rclpy shut down, all in the main thread.
+A fourth fault is the signal handler's: rclpy's own (``rclpy.init``'s default) shuts the
+context down from a thread of its own at SIGINT/SIGTERM, while the executor may be running a
+callback. That callback then fails on its next publish, and the executor's handling of that
+exception segfaults now and then (in ``spin_once``, under load). A node process therefore
+handles the signals itself (:func:`run_node`): the handler only asks :func:`spin` to stop
+(:func:`finish`), the running callback completes, the executor's callbacks are taken off the
+node's entities, and then the node is destroyed and rclpy shut down, all in the main thread.
 """
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 import weakref
-from typing import Callable
+from typing import Any, Callable
+
+from .interfaces import StartupError, use_dds_profile
+from .stack import LAUNCHER_PID_ENV
 
 #: spin_once's timeout (s): how long a turn may wait for an event. Events and shutdown end a
 #: turn at once; the timeout avoids the blocking call that runs no callback (above), and bounds
@@ -105,3 +110,108 @@ def spin_in_thread(node, name: str) -> Callable[[], None]:
         thread.join()
 
     return stop_and_join
+
+
+# --- a node's process -----------------------------------------------------------------------
+
+def _die_with_launcher() -> None:
+    """With LAUNCHER_PID_ENV set (uav_mpc_ros.stack), die with the launcher (SIGTERM)."""
+    pid = os.environ.get(LAUNCHER_PID_ENV)
+    if not pid or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != int(pid):  # the launcher died before prctl took effect
+        sys.exit(1)
+
+
+def without_event_handlers(node) -> None:
+    """Remove the QoS event handlers rclpy gives each of ``node``'s publishers and subscriptions.
+
+    rclpy attaches two by default to every endpoint (they log an incompatible QoS or type of a
+    peer): waitables the default executor visits at every wake-up. A node of the stack has 10-20
+    endpoints and wakes several times per lockstep step; these visits are the largest part of
+    the default executor's overhead (the events executor, uav_mpc_ros.spinning, serves a
+    waitable only when it has an event, but a node spun otherwise still pays them). The stack's
+    inputs (uav_mpc_ros.guarded) never had them; a peer with an incompatible QoS is still
+    reported by its own side (``ros2 topic echo`` warns). Call it once the node has made its
+    endpoints; endpoints made later keep theirs.
+    """
+    for endpoint in (*node.publishers, *node.subscriptions):
+        for handler in endpoint.event_handlers:
+            node.remove_waitable(handler)
+            handler.destroy()
+        endpoint.event_handlers = []
+
+
+def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
+    """Init rclpy, build the node, spin it (uav_mpc_ros.spinning) until SIGINT/SIGTERM or its
+    ``finish`` (the text is printed); exit 0, or 2 if it cannot start.
+
+    The signals are this function's, not rclpy's (``SignalHandlerOptions.NO``; why: the
+    spinning module): while the node is being built, SIGINT or SIGTERM raise KeyboardInterrupt;
+    once it spins, they end the spin after the running callback (also in a process started
+    with SIGINT ignored, e.g. in the background of a non-interactive shell). Then, in this
+    order, the executor lets go of the node, the node is destroyed and rclpy shut down. Once
+    stopping, further SIGINT/SIGTERM (``ros2 launch`` and the terminal both send one) are
+    ignored, so cleanup never ends in a traceback.
+
+    A bad parameter or a conflicting scenario (StartupError, mission_scenario.ScenarioConflict)
+    prints ``error: <reason>`` and exits 2, at start-up or later. A callback that finds the
+    context shut down under it (someone called ``rclpy.shutdown()``) fails on its next publish:
+    that is the shutdown, not a failure of the node, and it exits 0.
+
+    Once the node is built, everything made so far (modules, the scenario, the planner) is
+    moved out of the garbage collector's reach (``gc.freeze``): it lives as long as the
+    process, and a full collection no longer walks it. In a planner node, the full collection
+    at the end of thesis-7.1 took 56.5 ms before and 0.25 ms after; one that falls due during a
+    long mission would have held a lockstep step that long.
+    """
+    import gc
+    import signal
+
+    import rclpy
+    from rclpy._rclpy_pybind11 import RCLError
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
+
+    node = spinning = None  # the node once built; once it may spin
+
+    def on_signal(signum: int, frame) -> None:
+        if spinning is None:
+            raise KeyboardInterrupt  # still building the node: none of its callbacks runs yet
+        finish(spinning, None)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
+    _die_with_launcher()
+    use_dds_profile()
+    rclpy.init(args=sys.argv if argv is None else argv,
+               signal_handler_options=SignalHandlerOptions.NO)
+    code = 0
+    try:
+        node = factory()
+        without_event_handlers(node)
+        gc.freeze()  # the start-up's objects (docstring)
+        spinning = node
+        text = spin(node)
+        if text is not None:
+            print(text, flush=True)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RCLError:
+        if rclpy.ok():  # the context is still valid: a real failure of the node
+            raise
+    except StartupError as exc:  # a ScenarioConflict (mission_scenario) is one too
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 2
+    finally:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
