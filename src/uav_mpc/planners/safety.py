@@ -14,14 +14,17 @@ platform's, pursuing or dormant; 0 for a static one): the disc every motion of p
 within its top speed stays in, whatever law it follows. The escape (:class:`Escapes`) is a
 turn within the UAV's envelope towards one of ESCAPE_HEADINGS headings (the first straight
 on; the unicycle's full-acceleration change of velocity, an aircraft's banked turn at its
-airspeed, rolled in and out at its command rate limit), then a dash at speed_max; the dash
-is checked in closed form to t = infinity (:func:`dash_clear`: the quadratic
-|a + w t|^2 - (rho + s t)^2 >= 0 for all t >= 0), the turn and the plan's prefix every
-SAFETY_CHECK_DT with the distance either can cover between two samples added to the margin.
+airspeed, rolled in and out at its command rate limit after its roll lag), then a dash at
+speed_max; the dash is checked in closed form to t = infinity (:func:`dash_clear`: the
+quadratic |a + w t|^2 - (rho + s t)^2 >= 0 for all t >= 0), the turn and the plan's prefix
+every SAFETY_CHECK_DT with the distance either can cover between two samples added to the
+margin.
 The largest k (the whole plan first: "the plan ends where an escape is known") is taken.
 
 When no k passes, the UAV flies the escape itself: a certified escape from the current state if
-there is one, else the rest of the last committed trajectory (its plan, then its escape). Every
+there is one, else the rest of the last committed trajectory (its plan, then its escape; an
+aircraft flies both with state feedback towards the states certified, :func:`follow_command`,
+:class:`EscapePath`, and commits to a plan only as far as it can fly it). Every
 committed trajectory stays certified at the next step, because each platform is then inside
 the disc it could reach in one step, so its reachable discs from there lie inside the ones
 checked (up to one step's disturbance and estimation error, which the margin covers):
@@ -229,24 +232,28 @@ def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: 
     Clipped to accel_max per axis. ``done``: on the heading with a normal command a
     roll-out step takes to 0.
     """
+    # np.minimum / np.maximum for np.clip, the products written out: the same numbers, a
+    # third of the time on these (H,) arrays (the escapes fly ~100 of these steps per check)
     j = jerk * dt
-    speed = np.hypot(air[:, 0], air[:, 1])
-    unit = air / np.maximum(speed, 1e-9)[:, None]
-    s = np.clip(speed, max(e.speed_min, 1e-3), e.speed_max)
-    cross = unit[:, 0] * heads[:, 1] - unit[:, 1] * heads[:, 0]
-    psi = np.arctan2(cross, np.einsum("hd,hd->h", unit, heads))
+    ax, ay, hx, hy = air[:, 0], air[:, 1], heads[:, 0], heads[:, 1]
+    speed = np.hypot(ax, ay)
+    r = np.maximum(speed, 1e-9)
+    ux, uy = ax / r, ay / r
+    s = np.minimum(np.maximum(speed, max(e.speed_min, 1e-3)), e.speed_max)
+    psi = np.arctan2(ux * hy - uy * hx, ux * hx + uy * hy)
     left = np.abs(psi)
     want = jerk * (np.sqrt(0.25 * dt**2 + 2 * left * s / jerk) - 0.5 * dt)
     want = np.sign(psi) * np.minimum(np.minimum(want, left * s / dt), e.a_n)
-    last = unit[:, 0] * u[:, 1] - unit[:, 1] * u[:, 0]  # the last command's normal part
-    a = np.clip(np.clip(want, last - j, last + j), -e.a_n, e.a_n)
+    last = ux * u[:, 1] - uy * u[:, 0]  # the last command's normal part
+    a = np.minimum(np.maximum(np.minimum(np.maximum(want, last - j), last + j), -e.a_n), e.a_n)
     turn = a * dt / s
     on = np.abs(psi - turn) <= 1e-9
     c, n = np.cos(turn), np.sin(turn)
-    direction = np.column_stack([c * unit[:, 0] - n * unit[:, 1], n * unit[:, 0] + c * unit[:, 1]])
-    direction = np.where(on[:, None], heads, direction)
-    new = direction * np.where(on, np.minimum(s + e.a_f * dt, e.speed_max), s)[:, None]
-    cmd = np.clip((new - air) / dt, -e.accel_max, e.accel_max)
+    size = np.where(on, np.minimum(s + e.a_f * dt, e.speed_max), s)
+    new = np.empty_like(air)
+    new[:, 0] = np.where(on, hx, c * ux - n * uy) * size
+    new[:, 1] = np.where(on, hy, n * ux + c * uy) * size
+    cmd = np.minimum(np.maximum((new - air) / dt, -e.accel_max), e.accel_max)
     return cmd, on & (np.abs(a) <= j + 1e-9)
 
 
