@@ -190,6 +190,25 @@ ROUTE_DASH_CLEARANCE_M = 10.0
 #: metres. Farther off, the choice is made anew.
 ROUTE_PREPARED_TOLERANCE_M = 30.0
 
+#: Lure and dash (planners/lure.py): when pursuers turn the UAV away, headings tried for each
+#: of the lure's two legs (every 22.5 deg), how long the first is flown (s: 0 is no first leg;
+#: up to 1.9 km at 60 m/s, more than the ring's radius, so the pursuers can be drawn off a
+#: ringed target), the second at most (s), and how often along it (s) the dash through the
+#: target is checked ...
+LURE_HEADINGS = 16
+LURE_FIRST_S = (0.0, 4.0, 8.0, 16.0, 24.0, 32.0)
+LURE_LOOK_S = 24.0
+LURE_STEP_S = 2.0
+#: ... against the reachable discs with this margin (m): the safety filter's SAFETY_MARGIN_M
+#: plus its 3 sigma at 3 m GPS noise, and as much again for the pursuit law's prediction of
+#: where the pursuers will be when the dash starts ...
+LURE_MARGIN_M = 20.0
+#: ... while the lure itself keeps this clearance (m) outside every planning disc, pursuers
+#: predicted with their law and reach margin: half of ROUTE_CLEARANCE_M, the route's own.
+LURE_CLEARANCE_M = 20.0
+#: A lure is searched again this often (s) while none is found (a search costs 5-40 ms).
+LURE_REPLAN_S = 2.0
+
 # --- a fixed-wing aircraft: the JSBSim plant, its autopilot and its envelope --------------
 
 #: Standard gravity (m/s^2): a level turn at bank phi accelerates by GRAVITY tan(phi).

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from .clock import MAX_TIME
 from .planners.plan import Plan
-from .planners.route import FLEE
+from .planners.route import FLEE, LURE
 
 NO_SAFE_PATH = "no_safe_path"
 #: Plan statuses of a step that had no safe plan to the target.
@@ -25,7 +25,7 @@ DIAGNOSTIC_KEY = "no_safe_path"
 
 def unsafe_step(plan: Plan) -> bool:
     """Whether ``plan`` was no safe plan: its status relaxed or escape, or its route fled."""
-    return plan.status in UNSAFE_STATUSES or plan.route == FLEE
+    return plan.status in UNSAFE_STATUSES or plan.route in (FLEE, LURE)
 
 
 def end_reason(end: str, unsafe: bool) -> str:

@@ -65,9 +65,10 @@ from ..assumptions import (
 )
 from .enemy_motion import predict_platforms
 from .escape import candidate_paths
+from .lure import Lure, LureSearch
 
 #: How a goal was chosen (:attr:`Route.kind`).
-DIRECT, ROUTED, FLEE, DASH = "direct", "route", "flee", "dash"
+DIRECT, ROUTED, FLEE, DASH, LURE = "direct", "route", "flee", "dash", "lure"
 
 
 @dataclass(frozen=True)
@@ -375,6 +376,7 @@ class Route:
         self._planned = -np.inf  # mission time (s) of the last route search
         self._time = 0.0
         self._prepared: _Prepared | None = None
+        self._lure = LureSearch(self.target, speed_max, accel_max)
 
     def prepare(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float,
                 ids: tuple[str, ...]) -> None:
@@ -434,7 +436,14 @@ class Route:
             self.kind, self.path = DIRECT, np.vstack([p, self.target])
             return self.target.copy()
         v = np.asarray(v, float)
-        if t < self._flee_until or must_turn_away(p, v, discs, self.accel_max):
+        if self._lure.dashing(p, v, discs):
+            self.kind, self.path = DASH, np.vstack([p, self.target])
+            return self.target.copy()
+        if (self.kind == LURE or t < self._flee_until
+                or must_turn_away(p, v, discs, self.accel_max)):
+            lure = self._lure.find(p, v, discs, t)
+            if lure is not None:
+                return self._lured(p, v, discs, t, lure)
             dashing = self.kind == DASH  # once on its way, a dash goes on while it keeps out
             if dash_is_safe(p, v, self.target, discs, self.speed_max, self.accel_max,
                             0.0 if dashing else ROUTE_DASH_CLEARANCE_M):
@@ -452,12 +461,22 @@ class Route:
             return self._flee(p, v, discs)
         return self._aim(p)
 
+    def _lured(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float, lure: Lure
+               ) -> np.ndarray:
+        """The goal of the lure found (:mod:`.lure`): its heading now, or the target to dash."""
+        if self._lure.start(p, v, discs, t):
+            self.kind, self.path = DASH, np.vstack([p, self.target])
+            return self.target.copy()
+        self.kind, self.path = LURE, None
+        self._heading = lure.heading(t - self._lure.found)
+        return self._aim(p)
+
     def _aim(self, p: np.ndarray) -> np.ndarray:
         """The goal (2,) m of the choice made (:attr:`kind`), seen from ``p`` (2,) m.
 
         The target, the carrot on the route, or the point ahead along the flee heading.
         """
-        if self.kind == FLEE:
+        if self.kind in (FLEE, LURE):
             return p + ROUTE_LOOKAHEAD_S * self.speed_max * self._heading
         if self.kind in (DIRECT, DASH):
             return self.target.copy()

@@ -1,0 +1,260 @@
+"""Lure and dash: lead the pursuers away from a ringed target, then dash through it.
+
+Pursuers that follow the UAV by their law (4.2) gather where it has been. A UAV that circles a
+ringed target at the distance the pursuers turn it away from draws them onto the target (a
+slower pursuer chasing a circling UAV settles on a circle s / speed_max as large, about the
+same centre), and then no way in is certified. This layer looks for a better way: fly one
+heading for a while (the *lure*: the pursuers follow it), then turn to the target and dash
+through it and on, for ever. The dash is taken only when it is certified against every
+platform's **reachable disc** (radius r + s t whatever the platform does, as the safety filter
+of :mod:`.safety` checks), so that the way back out beyond the target is open.
+
+:func:`lure_plan` searches LURE_HEADINGS headings, flown at full acceleration
+(:func:`.escape.candidate_paths`) for up to LURE_LOOK_S, with the active pursuers predicted by
+their pursuit law along each; at every LURE_STEP_S of each lure it asks whether, from where the
+UAV and the pursuers would then be, the dash is certified (:func:`dash_certified`: the
+unicycle's turn towards the target at accel_max sampled every SAFETY_CHECK_DT, then the
+straight dash checked in closed form, :func:`.safety.dash_clear`). It keeps the lure whose dash
+comes first. The pursuit law makes the lure a prediction, not a guarantee: the route only
+steers by it, and the safety filter still checks every plan against the reachable discs.
+
+Units m, s, m/s; positions (2,) ENU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..assumptions import (
+    LURE_CLEARANCE_M,
+    LURE_FIRST_S,
+    LURE_HEADINGS,
+    LURE_LOOK_S,
+    LURE_MARGIN_M,
+    LURE_REPLAN_S,
+    LURE_STEP_S,
+    SAFETY_CHECK_DT,
+    SAFETY_MARGIN_M,
+)
+from .enemy_motion import reach_margins
+from .safety import dash_clear
+
+#: Sample time (s) of the lures' prediction.
+LURE_DT = 0.5
+
+
+@dataclass(frozen=True)
+class Lure:
+    """A lure found: fly ``first`` (2,) for ``turn`` s, then ``second`` (2,) until ``dash`` s.
+
+    Headings unit, ENU; times from when the lure was found. At ``dash`` the UAV turns to the
+    target and dashes through it (``dash`` 0: certified now). ``clearance`` m: the least
+    clearance of the lure's flight to the platforms' planning discs, pursuers predicted by
+    their law.
+    """
+
+    first: np.ndarray
+    turn: float
+    second: np.ndarray
+    dash: float
+    clearance: float
+
+    def heading(self, elapsed: float) -> np.ndarray:
+        """The heading (2,) to fly ``elapsed`` s after the lure was found."""
+        return self.first if elapsed < self.turn else self.second
+
+
+def dash_certified(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndarray,
+                   radii: np.ndarray, speeds: np.ndarray, speed_max: float, accel_max: float,
+                   margin: float = LURE_MARGIN_M) -> np.ndarray:
+    """Whether the dash through ``target`` from each state keeps out of every reachable disc.
+
+    ``p``, ``v`` (..., 2) the UAV's states, ``centres`` (..., n, 2), ``radii`` (n,) and
+    ``speeds`` (n,) the platforms then (their discs grow at ``speeds`` from then on, whatever
+    they do). The dash turns the velocity straight to speed_max towards the target at
+    ``accel_max`` (the unicycle's escape of :class:`.safety.Escapes`), sampled every
+    SAFETY_CHECK_DT with the distance the UAV and a disc can close between two samples added to
+    ``margin`` m, then flies on along that line for ever (:func:`.safety.dash_clear`).
+    Returns (...) bool.
+    """
+    to = np.asarray(target, float) - p
+    w = speed_max * to / np.maximum(np.hypot(to[..., 0], to[..., 1]), 1e-9)[..., None]
+    dv = w - v
+    T = np.hypot(dv[..., 0], dv[..., 1]) / accel_max  # (...) s to turn
+    acc = dv / np.maximum(T, 1e-12)[..., None]
+    times = SAFETY_CHECK_DT * np.arange(0, int(np.ceil(2 * speed_max / accel_max
+                                                      / SAFETY_CHECK_DT)) + 1)
+    t = times[:, None]  # (K, 1), broadcast against (..., 1) below
+    ta = np.minimum(t, T[..., None, None])  # (..., K, 1)
+    pos = (p[..., None, :] + v[..., None, :] * ta + 0.5 * acc[..., None, :] * ta**2
+           + w[..., None, :] * (t - ta))  # (..., K, 2)
+    gap = (np.hypot(pos[..., None, 0] - centres[..., None, :, 0],
+                    pos[..., None, 1] - centres[..., None, :, 1])
+           - radii - speeds * t - 0.5 * SAFETY_CHECK_DT * (speed_max + speeds))  # (..., K, n)
+    turn = gap.min(axis=(-2, -1), initial=np.inf) >= margin
+    a = pos[..., -1, None, :] - centres  # (..., n, 2) from the turn's end
+    rho = radii + speeds * times[-1] + margin
+    dash = dash_clear(a, w[..., None, :], rho, speeds).all(axis=-1)
+    return turn & dash
+
+
+def _race_won(p: np.ndarray, target: np.ndarray, centres: np.ndarray, radii: np.ndarray,
+              speeds: np.ndarray, speed_max: float, margin: float) -> np.ndarray:
+    """A necessary condition of :func:`dash_certified`, cheap: (...) bool.
+
+    No mobile platform's reachable disc covers the target before the UAV, flying straight
+    at speed_max, gets there, and the straight line through the target clears every static
+    disc.
+    """
+    to = np.asarray(target, float) - p
+    dist = np.hypot(to[..., 0], to[..., 1])
+    c = centres - target
+    ahead = np.hypot(c[..., 0], c[..., 1]) - radii - margin >= speeds * (dist / speed_max)[
+        ..., None]
+    w = speed_max * to / np.maximum(dist, 1e-9)[..., None]
+    line = dash_clear(p[..., None, :] - centres, w[..., None, :], radii + margin, 0.0 * speeds)
+    return (ahead & (line | (speeds > 0))).all(axis=-1)
+
+
+def _fly(p: np.ndarray, v: np.ndarray, heads: np.ndarray, steps: int, speed_max: float,
+         accel_max: float, centres: np.ndarray, chasing: np.ndarray, gains: np.ndarray
+         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Full-acceleration turns towards each heading from each state, the pursuers chasing.
+
+    From ``p``, ``v`` (B, 2) with the platforms at ``centres`` (B, n, 2), towards ``heads``
+    (H, 2), ``steps`` of LURE_DT: the UAV as :func:`.escape.candidate_paths` flies it, each
+    active pursuer (``chasing`` (n,) its speed limit, 0 for the others) by its law (4.2) from
+    the UAV's position at the step's start. Returns positions and velocities (B, H, K, 2) and
+    the platforms' centres (B, H, K, n, 2) at steps 1..K.
+    """
+    B, H, dt = len(p), len(heads), LURE_DT
+    a = accel_max * heads[None]
+    pos = np.broadcast_to(p[:, None], (B, H, 2)).copy()
+    vel = np.broadcast_to(v[:, None], (B, H, 2)).copy()
+    cen = np.broadcast_to(centres[:, None], (B, H, *centres.shape[1:])).copy()
+    out_p, out_v, out_c = (np.empty((B, H, steps, 2)), np.empty((B, H, steps, 2)),
+                           np.empty((B, H, steps, *centres.shape[1:])))
+    moving = chasing > 0
+    for k in range(steps):
+        if moving.any():
+            d = gains[moving, None] * (pos[:, :, None] - cen[:, :, moving])
+            norm = np.maximum(np.hypot(d[..., 0], d[..., 1]), 1e-12)
+            cen[:, :, moving] += dt * d * np.minimum(chasing[moving] / norm, 1.0)[..., None]
+        new = vel + dt * a
+        speed = np.hypot(new[..., 0], new[..., 1])
+        new *= np.minimum(1.0, speed_max / np.maximum(speed, 1e-12))[..., None]
+        pos = pos + 0.5 * dt * (vel + new)
+        vel = new
+        out_p[:, :, k], out_v[:, :, k], out_c[:, :, k] = pos, vel, cen
+    return out_p, out_v, out_c
+
+
+def lure_plan(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndarray,
+              radii: np.ndarray, speeds: np.ndarray, chasing: np.ndarray, gains: np.ndarray,
+              speed_max: float, accel_max: float) -> Lure | None:
+    """The lure of up to two legs whose certified dash through ``target`` comes first, or None.
+
+    From the UAV at ``p``, ``v`` (2,), against the platforms at ``centres`` (n, 2) with
+    planning radii ``radii`` (n,), top speeds ``speeds`` (n,) (0: static), the active
+    pursuers' speed limits ``chasing`` (n,) (0: not pursuing) and pursuit gains ``gains``
+    (n,). A lure flies one of LURE_HEADINGS headings for one of LURE_FIRST_S, then another
+    for up to LURE_LOOK_S, each at full acceleration, the pursuers chasing by their law
+    (:func:`_fly`); every LURE_STEP_S along the second leg the dash is checked from the
+    predicted state (:func:`dash_certified`, after the cheap :func:`_race_won`). A lure
+    counts only while its flight keeps LURE_CLEARANCE_M outside every planning disc (the
+    pursuers' reach margins of :func:`.enemy_motion.reach_margins` added). The first dash
+    wins; among lures as early, the clearer flight.
+    """
+    p, v = np.asarray(p, float), np.asarray(v, float)
+    if dash_certified(p, v, target, centres, radii, speeds, speed_max, accel_max):
+        return Lure(np.zeros(2), 0.0, np.zeros(2), 0.0, np.inf)
+    ang = 2 * np.pi * np.arange(LURE_HEADINGS) / LURE_HEADINGS
+    heads = np.column_stack([np.cos(ang), np.sin(ang)])
+    H, dt = len(heads), LURE_DT
+    first = [int(round(t / dt)) for t in LURE_FIRST_S]
+    p1, v1, c1 = _fly(p[None], v[None], heads, max(first), speed_max, accel_max,
+                      centres[None], chasing, gains)
+    margin1 = reach_margins(speeds, dt, max(first))  # (n, K)
+    gap1 = np.minimum.accumulate((np.hypot(*np.moveaxis(p1[0, :, :, None] - c1[0], -1, 0))
+                                  - radii - margin1.T).min(axis=-1, initial=np.inf), axis=1)
+    # the second legs' starts: the UAV now, and each first leg after each of LURE_FIRST_S
+    ks = [k - 1 for k in first if k > 0]
+    P = np.vstack([p[None], p1[0][:, ks].reshape(-1, 2)])
+    Vv = np.vstack([v[None], v1[0][:, ks].reshape(-1, 2)])
+    C = np.concatenate([centres[None], c1[0][:, ks].reshape(-1, *centres.shape)])
+    flown = np.concatenate([[np.inf], gap1[:, ks].reshape(-1)])  # (B,)
+    leg1 = np.concatenate([[-1], np.repeat(np.arange(H), len(ks))])  # its heading (-1: none)
+    t1 = np.concatenate([[0.0], np.tile((np.array(ks) + 1) * dt, H)])
+    keep = flown >= LURE_CLEARANCE_M
+    P, Vv, C, flown, leg1, t1 = P[keep], Vv[keep], C[keep], flown[keep], leg1[keep], t1[keep]
+    steps = int(round(LURE_LOOK_S / dt))
+    p2, v2, c2 = _fly(P, Vv, heads, steps, speed_max, accel_max, C, chasing, gains)
+    margin2 = reach_margins(speeds, dt, steps)
+    gap2 = np.minimum.accumulate((np.hypot(*np.moveaxis(p2[..., None, :] - c2, -1, 0))
+                                  - radii - margin2.T).min(axis=-1, initial=np.inf), axis=2)
+    every = int(round(LURE_STEP_S / dt))
+    check = np.arange(every - 1, steps, every)  # (J,) the second legs' checked steps
+    clear = np.minimum(gap2[:, :, check], flown[:, None, None])  # (B, H, J)
+    at = (p2[:, :, check], v2[:, :, check], c2[:, :, check])
+    t = np.broadcast_to(t1[:, None, None] + (check + 1)[None, None] * dt, clear.shape)  # s
+    ok = (clear >= LURE_CLEARANCE_M) & _race_won(at[0], target, at[2], radii, speeds,
+                                                 speed_max, LURE_MARGIN_M)
+    for when in np.unique(t[ok]):  # the earliest first
+        idx = np.flatnonzero((ok & (t == when)).reshape(-1))
+        b, h, j = np.unravel_index(idx, ok.shape)
+        good = dash_certified(at[0][b, h, j], at[1][b, h, j], target, at[2][b, h, j], radii,
+                              speeds, speed_max, accel_max)
+        if good.any():
+            best = int(np.argmax(np.where(good, clear[b, h, j], -np.inf)))
+            b0, h0 = int(b[best]), int(h[best])
+            one = heads[leg1[b0]] if leg1[b0] >= 0 else heads[h0]
+            return Lure(one, float(t1[b0]), heads[h0], float(when), float(clear[b0, h0,
+                                                                                 j[best]]))
+    return None
+
+
+class LureSearch:
+    """The lure of one mission: searched at most every LURE_REPLAN_S, then followed.
+
+    Shared by the copies a :class:`.route.Route` makes of itself to prepare a step, so a search
+    made while preparing a step is not made again when the step comes.
+    """
+
+    def __init__(self, target: np.ndarray, speed_max: float, accel_max: float):
+        self.target, self.speed_max, self.accel_max = target, speed_max, accel_max
+        self.lure: Lure | None = None
+        self.found = -np.inf  # mission time (s) of the last search
+        self.dash = False  # whether a certified dash through the target is being flown
+
+    def find(self, p: np.ndarray, v: np.ndarray, discs, t: float) -> Lure | None:
+        """The lure to follow at mission time ``t`` s from ``p``, ``v`` (2,) (``discs``: route's).
+
+        The last one found while it lasts (until its dash, LURE_REPLAN_S at least), else a
+        new search (:func:`lure_plan`) if the last was LURE_REPLAN_S ago, else None.
+        """
+        if self.lure is not None and t - self.found <= max(self.lure.dash, LURE_REPLAN_S):
+            return self.lure
+        if t - self.found < LURE_REPLAN_S and self.lure is None:
+            return None
+        self.found = t
+        self.lure = lure_plan(p, v, self.target, discs.centres, discs.radii, discs.speeds,
+                              discs.chasing, discs.gains, self.speed_max, self.accel_max)
+        return self.lure
+
+    def start(self, p: np.ndarray, v: np.ndarray, discs, t: float) -> bool:
+        """Whether the dash through the target is certified now: it is then flown."""
+        self.dash = bool(dash_certified(p, v, self.target, discs.centres, discs.radii,
+                                        discs.speeds, self.speed_max, self.accel_max))
+        if self.dash:
+            self.lure = None
+        return self.dash
+
+    def dashing(self, p: np.ndarray, v: np.ndarray, discs) -> bool:
+        """Whether a dash taken goes on: certified still, with SAFETY_MARGIN_M."""
+        if self.dash:
+            self.dash = bool(dash_certified(p, v, self.target, discs.centres, discs.radii,
+                                            discs.speeds, self.speed_max, self.accel_max,
+                                            SAFETY_MARGIN_M))
+        return self.dash
