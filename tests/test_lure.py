@@ -5,7 +5,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uav_mpc.assumptions import SAFETY_MARGIN_M
+from uav_mpc.assumptions import ROUTE_LOOKAHEAD_S, SAFETY_MARGIN_M
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.planners.lure import dash_certified, lure_plan
 from uav_mpc.planners.plan import Plan
@@ -102,5 +102,6 @@ def test_the_route_lures_after_an_alarm_then_dashes_and_a_lure_counts_as_unsafe(
     assert unsafe_step(plan)  # a lure is flown because no safe way in was known
     behind = Discs(np.array([[-1700.0, 0.0]]), np.array([250.0]), np.array([15.0]),
                    np.array([15.0]), np.array([0.1]))
-    np.testing.assert_array_equal(route.goal(p, v, behind, 0.4), TARGET)
-    assert route.kind == DASH
+    goal = route.goal(p, v, behind, 0.4)
+    assert route.kind == DASH  # through the target and on, at speed
+    np.testing.assert_allclose(goal, [ROUTE_LOOKAHEAD_S * 60.0, 0.0])

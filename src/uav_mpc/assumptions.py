@@ -208,6 +208,9 @@ LURE_MARGIN_M = 20.0
 LURE_CLEARANCE_M = 20.0
 #: A lure is searched again this often (s) while none is found (a search costs 5-40 ms).
 LURE_REPLAN_S = 2.0
+#: ... and looked for, pursuers turning the UAV away or not, once it has come no nearer the
+#: target for this long (s): half a circle round a ringed target at 1 km, at 60 m/s.
+LURE_STALL_S = 50.0
 
 # --- a fixed-wing aircraft: the JSBSim plant, its autopilot and its envelope --------------
 

@@ -34,9 +34,9 @@ from ..assumptions import (
     LURE_LOOK_S,
     LURE_MARGIN_M,
     LURE_REPLAN_S,
+    LURE_STALL_S,
     LURE_STEP_S,
     SAFETY_CHECK_DT,
-    SAFETY_MARGIN_M,
 )
 from .enemy_motion import reach_margins
 from .safety import dash_clear
@@ -227,6 +227,15 @@ class LureSearch:
         self.lure: Lure | None = None
         self.found = -np.inf  # mission time (s) of the last search
         self.dash = False  # whether a certified dash through the target is being flown
+        self.until = -np.inf  # mission time (s) by which that dash is through the target
+        self.closest, self.closer = np.inf, 0.0  # the least distance (m) to the target, when
+
+    def stalled(self, p: np.ndarray, t: float) -> bool:
+        """Whether the UAV at ``p`` (2,) has come no nearer the target for LURE_STALL_S at ``t``."""
+        d = float(np.hypot(*(np.asarray(p, float) - self.target)))
+        if d < self.closest - 1.0:
+            self.closest, self.closer = d, t
+        return t - self.closer > LURE_STALL_S
 
     def find(self, p: np.ndarray, v: np.ndarray, discs, t: float) -> Lure | None:
         """The lure to follow at mission time ``t`` s from ``p``, ``v`` (2,) (``discs``: route's).
@@ -249,12 +258,17 @@ class LureSearch:
                                         discs.speeds, self.speed_max, self.accel_max))
         if self.dash:
             self.lure = None
+            self.until = t + (float(np.hypot(*(np.asarray(p, float) - self.target)))
+                              + 2 * self.speed_max**2 / self.accel_max) / self.speed_max
         return self.dash
 
-    def dashing(self, p: np.ndarray, v: np.ndarray, discs) -> bool:
-        """Whether a dash taken goes on: certified still, with SAFETY_MARGIN_M."""
-        if self.dash:
-            self.dash = bool(dash_certified(p, v, self.target, discs.centres, discs.radii,
-                                            discs.speeds, self.speed_max, self.accel_max,
-                                            SAFETY_MARGIN_M))
+    def dashing(self, t: float) -> bool:
+        """Whether a dash taken goes on at ``t`` s: until :meth:`stop` (the safety filter, not
+        the route, keeps the UAV out of the discs meanwhile), or until the time the dash was
+        to take (the turn to the target, then the straight line) has run out."""
+        self.dash = self.dash and t <= self.until
         return self.dash
+
+    def stop(self) -> None:
+        """The safety filter flew its escape: the dash is over."""
+        self.dash = False

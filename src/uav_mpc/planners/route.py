@@ -427,6 +427,7 @@ class Route:
     def alarm(self) -> None:
         """The plan just flown had no way to keep out: flee for ROUTE_FLEE_HOLD_S."""
         self._flee_until = self._time + ROUTE_FLEE_HOLD_S
+        self._lure.stop()
 
     def goal(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float) -> np.ndarray:
         """The point (2,) m the MPC steers to at mission time ``t`` s, from ``p``, ``v``."""
@@ -436,10 +437,9 @@ class Route:
             self.kind, self.path = DIRECT, np.vstack([p, self.target])
             return self.target.copy()
         v = np.asarray(v, float)
-        if self._lure.dashing(p, v, discs):
-            self.kind, self.path = DASH, np.vstack([p, self.target])
-            return self.target.copy()
-        if (self.kind == LURE or t < self._flee_until
+        if self._lure.dashing(t):
+            return self._through(p)
+        if (self.kind == LURE or self._lure.stalled(p, t) or t < self._flee_until
                 or must_turn_away(p, v, discs, self.accel_max)):
             lure = self._lure.find(p, v, discs, t)
             if lure is not None:
@@ -465,11 +465,20 @@ class Route:
                ) -> np.ndarray:
         """The goal of the lure found (:mod:`.lure`): its heading now, or the target to dash."""
         if self._lure.start(p, v, discs, t):
-            self.kind, self.path = DASH, np.vstack([p, self.target])
-            return self.target.copy()
+            return self._through(p)
         self.kind, self.path = LURE, None
         self._heading = lure.heading(t - self._lure.found)
         return self._aim(p)
+
+    def _through(self, p: np.ndarray) -> np.ndarray:
+        """The goal (2,) m of a certified dash from ``p``: ROUTE_LOOKAHEAD_S speed_max beyond
+        the target on the line through it, so the MPC flies through the target at speed, as
+        the dash was certified, rather than braking to stop on it."""
+        to = self.target - p
+        beyond = self.target + ROUTE_LOOKAHEAD_S * self.speed_max * to / max(
+            float(np.hypot(*to)), 1e-9)
+        self.kind, self.path = DASH, np.vstack([p, self.target, beyond])
+        return beyond
 
     def _aim(self, p: np.ndarray) -> np.ndarray:
         """The goal (2,) m of the choice made (:attr:`kind`), seen from ``p`` (2,) m.
@@ -478,6 +487,8 @@ class Route:
         """
         if self.kind in (FLEE, LURE):
             return p + ROUTE_LOOKAHEAD_S * self.speed_max * self._heading
+        if self.kind == DASH and self._lure.dash:
+            return self._through(p)
         if self.kind in (DIRECT, DASH):
             return self.target.copy()
         assert self.path is not None  # ROUTED: a route was found
