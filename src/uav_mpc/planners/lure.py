@@ -216,11 +216,7 @@ def lure_plan(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndar
 
 
 class LureSearch:
-    """The lure of one mission: searched at most every LURE_REPLAN_S, then followed.
-
-    Shared by the copies a :class:`.route.Route` makes of itself to prepare a step, so a search
-    made while preparing a step is not made again when the step comes.
-    """
+    """The lure of one mission: searched at most every LURE_REPLAN_S, then followed."""
 
     def __init__(self, target: np.ndarray, speed_max: float, accel_max: float):
         self.target, self.speed_max, self.accel_max = target, speed_max, accel_max
@@ -229,6 +225,18 @@ class LureSearch:
         self.dash = False  # whether a certified dash through the target is being flown
         self.until = -np.inf  # mission time (s) by which that dash is through the target
         self.closest, self.closer = np.inf, 0.0  # the least distance (m) to the target, when
+
+    def __eq__(self, other: object) -> bool:
+        """Two searches are equal when they would steer alike (the same memory of the flight)."""
+        if not isinstance(other, LureSearch):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def _key(self) -> tuple:
+        lure = self.lure and (tuple(self.lure.first), self.lure.turn, tuple(self.lure.second),
+                              self.lure.dash)
+        return (tuple(self.target), lure, self.found, self.dash, self.until, self.closest,
+                self.closer)
 
     def stalled(self, p: np.ndarray, t: float) -> bool:
         """Whether the UAV at ``p`` (2,) has come no nearer the target for LURE_STALL_S at ``t``."""

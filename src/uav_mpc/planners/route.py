@@ -389,6 +389,7 @@ class Route:
         if self._prepared is not None:
             self._restore(self._prepared)
         before = copy.copy(self)
+        before._lure = copy.copy(self._lure)  # the lure's memory too, as it was
         p, v = np.array(p, float), np.asarray(v, float)
         turn = must_turn_away(p, v, discs, self.accel_max)
         self.goal(p, v, discs, t)
@@ -439,16 +440,19 @@ class Route:
         v = np.asarray(v, float)
         if self._lure.dashing(t):
             return self._through(p)
-        if (self.kind == LURE or self._lure.stalled(p, t) or t < self._flee_until
-                or must_turn_away(p, v, discs, self.accel_max)):
-            lure = self._lure.find(p, v, discs, t)
-            if lure is not None:
-                return self._lured(p, v, discs, t, lure)
+        stalled = self._lure.stalled(p, t)
+        fleeing = t < self._flee_until or must_turn_away(p, v, discs, self.accel_max)
+        if fleeing:
             dashing = self.kind == DASH  # once on its way, a dash goes on while it keeps out
             if dash_is_safe(p, v, self.target, discs, self.speed_max, self.accel_max,
                             0.0 if dashing else ROUTE_DASH_CLEARANCE_M):
                 self.kind, self.path = DASH, np.vstack([p, self.target])
                 return self.target.copy()
+        if np.any(discs.chasing > 0) and (self.kind == LURE or stalled or fleeing):
+            lure = self._lure.find(p, v, discs, t)  # draw the pursuers off (planners/lure.py)
+            if lure is not None:
+                return self._lured(p, v, discs, t, lure)
+        if fleeing:
             return self._flee(p, v, discs)
         if self.kind in (FLEE, DASH) or t >= self._planned + ROUTE_REPLAN_S - 1e-9:
             self._planned, self.path = t, None
