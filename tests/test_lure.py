@@ -5,7 +5,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uav_mpc.assumptions import ROUTE_LOOKAHEAD_S, SAFETY_MARGIN_M
+from uav_mpc.assumptions import LURE_STALL_S, ROUTE_LOOKAHEAD_S, SAFETY_MARGIN_M
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.planners.lure import dash_certified, lure_plan
 from uav_mpc.planners.plan import Plan
@@ -87,14 +87,15 @@ def test_a_pursuer_parked_on_the_target_is_drawn_off_and_the_dash_then_certified
     assert dash_certified(p, v, TARGET, at, r, speeds, 60.0, 20.0, margin=SAFETY_MARGIN_M)
 
 
-def test_the_route_lures_after_an_alarm_then_dashes_and_a_lure_counts_as_unsafe():
+def test_the_route_lures_once_the_uav_makes_no_progress_then_dashes_and_it_counts_as_unsafe():
     p, v = np.array([-1200.0, 0.0]), np.array([60.0, 0.0])
     parked = Discs(np.array([[-100.0, 0.0]]), np.array([250.0]), np.array([15.0]),
                    np.array([15.0]), np.array([0.1]))
     route = Route(TARGET, 60.0, 20.0)
     route.goal(p, v, parked, 0.0)
-    route.alarm()  # the filter flew its escape
-    goal = route.goal(p, v, parked, 0.2)
+    route.goal(p, v, parked, LURE_STALL_S)
+    assert route.kind != LURE  # not yet
+    goal = route.goal(p, v, parked, LURE_STALL_S + 0.2)  # no nearer the target for so long
     assert route.kind == LURE
     assert np.hypot(*(goal - p)) > 100.0
     plan = Plan(u=np.zeros(2), du=np.zeros(2), path=np.zeros((1, 2)), cost=0.0,
@@ -102,6 +103,6 @@ def test_the_route_lures_after_an_alarm_then_dashes_and_a_lure_counts_as_unsafe(
     assert unsafe_step(plan)  # a lure is flown because no safe way in was known
     behind = Discs(np.array([[-1700.0, 0.0]]), np.array([250.0]), np.array([15.0]),
                    np.array([15.0]), np.array([0.1]))
-    goal = route.goal(p, v, behind, 0.4)
+    goal = route.goal(p, v, behind, LURE_STALL_S + 0.4)
     assert route.kind == DASH  # through the target and on, at speed
     np.testing.assert_allclose(goal, [ROUTE_LOOKAHEAD_S * 60.0, 0.0])

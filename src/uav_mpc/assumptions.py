@@ -206,11 +206,12 @@ LURE_MARGIN_M = 20.0
 #: ... while the lure itself keeps this clearance (m) outside every planning disc, pursuers
 #: predicted with their law and reach margin: half of ROUTE_CLEARANCE_M, the route's own.
 LURE_CLEARANCE_M = 20.0
-#: A lure is searched again this often (s) while none is found (a search costs 5-40 ms).
+#: A lure is looked for once the UAV, pursuers chasing it, has come no nearer the target for
+#: this long (s: a quarter circle round a ringed target at 1 km, at 60 m/s; a mission that
+#: makes progress, as the thesis's do, never lures), and then again this often (s) while
+#: none is found (a search costs 5-40 ms).
+LURE_STALL_S = 30.0
 LURE_REPLAN_S = 2.0
-#: ... and looked for, pursuers turning the UAV away or not, once it has come no nearer the
-#: target for this long (s): half a circle round a ringed target at 1 km, at 60 m/s.
-LURE_STALL_S = 50.0
 
 # --- a fixed-wing aircraft: the JSBSim plant, its autopilot and its envelope --------------
 

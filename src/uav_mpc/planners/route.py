@@ -448,7 +448,7 @@ class Route:
                             0.0 if dashing else ROUTE_DASH_CLEARANCE_M):
                 self.kind, self.path = DASH, np.vstack([p, self.target])
                 return self.target.copy()
-        if np.any(discs.chasing > 0) and (self.kind == LURE or stalled or fleeing):
+        if np.any(discs.chasing > 0) and (self.kind == LURE or stalled):
             lure = self._lure.find(p, v, discs, t)  # draw the pursuers off (planners/lure.py)
             if lure is not None:
                 return self._lured(p, v, discs, t, lure)
