@@ -3,8 +3,10 @@
 Flies K layouts of one kind of `uav_mpc.layouts` (seed S) with one mode at horizon N (the
 layouts' own N replaced) and times every planning step (`MpcPlanner.plan`) and every safety
 check (`SafetyFilter.check`) with the thread's CPU clock and the wall clock; prints median,
-p99 and max in ms. CPU time is what one core spends on the step, so the numbers hold on a
-machine shared with other jobs (the wall times then include waiting for a core):
+p99 and max in ms; and the preparation of the next step (`MpcPlanner.prepare`: the route's
+search and the lure's, after the command went out). CPU time is what one core spends on the
+step, so the numbers hold on a machine shared with other jobs (the wall times then include
+waiting for a core):
 
     .venv/bin/python tools/step_cost.py --kind ringed --layouts 10 --seed 7 --mode minmax -N 20
 
@@ -46,9 +48,11 @@ def main() -> None:
     parser.add_argument("-N", "--horizon", type=int, default=20)
     parser.add_argument("--fleet", type=int, default=0, help="UAVs abreast (0: one UAV)")
     args = parser.parse_args()
-    times: dict[str, tuple[list[float], list[float]]] = {"step": ([], []), "filter": ([], [])}
+    times: dict[str, tuple[list[float], list[float]]] = {
+        "step": ([], []), "filter": ([], []), "prepare": ([], [])}
     timed(base.MpcPlanner, "plan", *times["step"])
     timed(safety.SafetyFilter, "check", *times["filter"])
+    timed(base.MpcPlanner, "prepare", *times["prepare"])
     for s in draw_layouts(args.layouts, args.seed, args.kind):
         if args.fleet:
             simulate_fleet(abreast(s, args.fleet), mode=args.mode, horizon=args.horizon)

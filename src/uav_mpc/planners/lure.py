@@ -3,15 +3,16 @@
 Pursuers that follow the UAV by their law (4.2) gather where it has been. A UAV that circles a
 ringed target at the distance the pursuers turn it away from draws them onto the target (a
 slower pursuer chasing a circling UAV settles on a circle s / speed_max as large, about the
-same centre), and then no way in is certified. This layer looks for a better way: fly one
-heading for a while (the *lure*: the pursuers follow it), then turn to the target and dash
-through it and on, for ever. The dash is taken only when it is certified against every
-platform's **reachable disc** (radius r + s t whatever the platform does, as the safety filter
-of :mod:`.safety` checks), so that the way back out beyond the target is open.
+same centre), and then no way in is certified. This layer looks for a better way once the UAV
+has stalled (:class:`LureSearch`): fly one heading, then another (the *lure*: the pursuers
+follow it), then turn to the target and dash through it and on, for ever. The dash is taken
+only when it is certified against every platform's **reachable disc** (radius r + s t whatever
+the platform does, as the safety filter of :mod:`.safety` checks), so that the way back out
+beyond the target is open.
 
-:func:`lure_plan` searches LURE_HEADINGS headings, flown at full acceleration
-(:func:`.escape.candidate_paths`) for up to LURE_LOOK_S, with the active pursuers predicted by
-their pursuit law along each; at every LURE_STEP_S of each lure it asks whether, from where the
+:func:`lure_plan` searches two legs of LURE_HEADINGS headings each, flown at full acceleration
+as :func:`.escape.candidate_paths` flies them, with the active pursuers predicted by their
+pursuit law along each; at every LURE_STEP_S of the second leg it asks whether, from where the
 UAV and the pursuers would then be, the dash is certified (:func:`dash_certified`: the
 unicycle's turn towards the target at accel_max sampled every SAFETY_CHECK_DT, then the
 straight dash checked in closed form, :func:`.safety.dash_clear`). It keeps the lure whose dash
@@ -239,7 +240,7 @@ class LureSearch:
                 self.closer)
 
     def stalled(self, p: np.ndarray, t: float) -> bool:
-        """Whether the UAV at ``p`` (2,) has come no nearer the target for LURE_STALL_S at ``t``."""
+        """Whether the UAV at ``p`` (2,) has come no nearer the target for LURE_STALL_S, at t s."""
         d = float(np.hypot(*(np.asarray(p, float) - self.target)))
         if d < self.closest - 1.0:
             self.closest, self.closer = d, t
@@ -271,9 +272,12 @@ class LureSearch:
         return self.dash
 
     def dashing(self, t: float) -> bool:
-        """Whether a dash taken goes on at ``t`` s: until :meth:`stop` (the safety filter, not
-        the route, keeps the UAV out of the discs meanwhile), or until the time the dash was
-        to take (the turn to the target, then the straight line) has run out."""
+        """Whether a dash taken goes on at ``t`` s.
+
+        Until :meth:`stop` (the safety filter, not the route, keeps the UAV out of the discs
+        meanwhile), or until the time the dash was to take (the turn to the target, then the
+        straight line) has run out.
+        """
         self.dash = self.dash and t <= self.until
         return self.dash
 

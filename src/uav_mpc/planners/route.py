@@ -24,6 +24,10 @@ of the target:
   UAV are outrun this way.
 - **Dash**: while it would flee, the goal is the target itself if a dash at it gets there
   first, keeping out of every platform (:func:`dash_is_safe`).
+- **Lure**: once pursuers chasing the UAV have kept it from coming nearer the target for
+  LURE_STALL_S, the goal follows a lure that draws them off (:mod:`.lure`), then lies beyond
+  the target on the line through it while a dash certified against every reachable disc is
+  flown (kinds ``lure`` and ``dash``).
 
 The safety itself stays with the MPC's constraints: a goal is only a cost.
 
@@ -475,9 +479,11 @@ class Route:
         return self._aim(p)
 
     def _through(self, p: np.ndarray) -> np.ndarray:
-        """The goal (2,) m of a certified dash from ``p``: ROUTE_LOOKAHEAD_S speed_max beyond
-        the target on the line through it, so the MPC flies through the target at speed, as
-        the dash was certified, rather than braking to stop on it."""
+        """The goal (2,) m of a certified dash from ``p``: beyond the target, on the line.
+
+        ROUTE_LOOKAHEAD_S speed_max beyond it, so the MPC flies through the target at speed,
+        as the dash was certified, rather than braking to stop on it.
+        """
         to = self.target - p
         beyond = self.target + ROUTE_LOOKAHEAD_S * self.speed_max * to / max(
             float(np.hypot(*to)), 1e-9)
