@@ -5,9 +5,10 @@ The clock ends a mission at the target (``reached_target``) or at ``max_time``
 step had no safe plan to the target (:func:`unsafe_step`): its hard problem had no solution
 and the planner flew the least-exposed plan (``relaxed``), the safety filter flew its escape
 (``escape``), or the route found no way to the target and fled from the platforms
-(``flee``, :mod:`.planners.route`). :func:`uav_mpc.simulation.simulate` applies it to the plans
-it flies; the planner node tracks it over its plans and reports it in its diagnostics, from
-which the recording's mission log (``uav-mpc launch``) applies it to the simulator's end.
+(``flee``, :mod:`.planners.route`) or led the pursuers off it (``lure``).
+:func:`uav_mpc.simulation.simulate` applies it to the plans it flies; the planner node tracks
+it over its plans and reports it in its diagnostics, from which the recording's mission log
+(``uav-mpc launch``) applies it to the simulator's end.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ DIAGNOSTIC_KEY = "no_safe_path"
 
 
 def unsafe_step(plan: Plan) -> bool:
-    """Whether ``plan`` was no safe plan: its status relaxed or escape, or its route fled."""
+    """Whether ``plan`` was no safe plan: its status relaxed or escape, its route fled or lured."""
     return plan.status in UNSAFE_STATUSES or plan.route in (FLEE, LURE)
 
 

@@ -31,7 +31,8 @@ class Plan:
     inputs : (N, 2) planned accelerations u_0..u_{N-1} (m/s^2, ENU), u_0 = ``u`` before clamping.
     solves : QP problems solved this step (along-plan re-linearisations, keep-out stages).
     goal : (2,) the point the step steered to (m, ENU): the target, or the route's goal.
-    route : how that goal was chosen (:mod:`.route`: direct | route | flee), "" without a route.
+    route : how that goal was chosen (:mod:`.route`: direct | route | flee | dash | lure), ""
+        without a route.
     terminal : the terminal constraint this step (:mod:`.stages.terminal`): met (the plan ends in
         the terminal set about ``goal``, the set's centre), dropped (due, but no plan met it:
         flown without), "" (not due, or off).

@@ -47,7 +47,10 @@ class Steering:
 
     @property
     def kind(self) -> str:
-        """How the last goal was chosen (:mod:`.route`: direct | route | flee), "" without."""
+        """How the last goal was chosen (:mod:`.route`: direct | route | flee | dash | lure).
+
+        "" without a route.
+        """
         return "" if self.route is None else self.route.kind
 
     def goal(self, x: np.ndarray, enemies: list[EnemyObservation], t: float) -> np.ndarray:
