@@ -226,6 +226,7 @@ class LureSearch:
         self.dash = False  # whether a certified dash through the target is being flown
         self.until = -np.inf  # mission time (s) by which that dash is through the target
         self.closest, self.closer = np.inf, 0.0  # the least distance (m) to the target, when
+        self.defer = False  # a search due waits (the step is flown without one)
 
     def __eq__(self, other: object) -> bool:
         """Two searches are equal when they would steer alike (the same memory of the flight)."""
@@ -250,11 +251,13 @@ class LureSearch:
         """The lure to follow at mission time ``t`` s from ``p``, ``v`` (2,) (``discs``: route's).
 
         The last one found while it lasts (until its dash, LURE_REPLAN_S at least), else a
-        new search (:func:`lure_plan`) if the last was LURE_REPLAN_S ago, else None.
+        new search (:func:`lure_plan`) if the last was LURE_REPLAN_S ago and searches are not
+        deferred (:attr:`defer`: a step flown from its own estimate, not its preparation),
+        else None.
         """
         if self.lure is not None and t - self.found <= max(self.lure.dash, LURE_REPLAN_S):
             return self.lure
-        if t - self.found < LURE_REPLAN_S and self.lure is None:
+        if (t - self.found < LURE_REPLAN_S and self.lure is None) or self.defer:
             return None
         self.found = t
         self.lure = lure_plan(p, v, self.target, discs.centres, discs.radii, discs.speeds,

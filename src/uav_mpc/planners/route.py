@@ -411,7 +411,8 @@ class Route:
         position within ROUTE_PREPARED_TOLERANCE_M of ``p``, and an active pursuer makes the UAV
         turn away at ``p``, ``v``, ``discs`` (:func:`must_turn_away`) if and only if one did
         where it was prepared: the turn-away is decided on the step's own estimate. Otherwise
-        the route goes back to how it was before :meth:`prepare` and chooses anew.
+        the route goes back to how it was before :meth:`prepare` and chooses anew, but for a
+        lure search due (:mod:`.lure`, 5-40 ms): that waits for the next preparation.
         """
         ready, self._prepared = self._prepared, None
         if ready is None:
@@ -422,7 +423,11 @@ class Route:
                 and must_turn_away(p, v, discs, self.accel_max) == ready.turn):
             return self._aim(p)
         self._restore(ready)
-        return self.goal(p, v, discs, t)
+        self._lure.defer = True  # a lure search waits for the next preparation
+        try:
+            return self.goal(p, v, discs, t)
+        finally:
+            self._lure.defer = False
 
     def _restore(self, prepared: _Prepared) -> None:
         """Back to the route as it was before ``prepared`` was made, nothing prepared."""
