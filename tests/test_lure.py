@@ -2,7 +2,7 @@
 platform's reachable disc, and the lure that leads the pursuers off the target gets there."""
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from uav_mpc.assumptions import LURE_STALL_S, ROUTE_LOOKAHEAD_S, SAFETY_MARGIN_M
@@ -37,6 +37,7 @@ def dash_flown(p, v, seconds=120.0, dt=0.01):
                                             st.floats(100, 400), st.sampled_from([0.0, 15, 45])),
                                   min_size=1, max_size=4))
 def test_a_certified_dash_keeps_out_of_every_reachable_disc_for_two_minutes(x, y, a, s, platforms):
+    assume(np.hypot(x, y) > 25.0)  # not at the target already (its radius in the layouts)
     p, v = np.array([x, y]), s * np.array([np.cos(a), np.sin(a)])
     c = np.array([q[:2] for q in platforms])
     r, speeds = np.array([q[2] for q in platforms]), np.array([q[3] for q in platforms])
