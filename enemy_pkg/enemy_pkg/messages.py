@@ -3,7 +3,7 @@
 Pure functions of their arguments (no node). Positions and ranges in m, velocities in m/s, in
 ``map`` (ENU); stamps in ns of ROS time. The picture and the markers are set in place on
 messages kept from step to step (the node publishes them at once, which serialises them):
-building two markers per platform afresh was most of the node's work per step.
+building two markers per platform afresh is most of the node's work per step.
 """
 
 from __future__ import annotations

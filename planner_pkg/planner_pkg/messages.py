@@ -3,8 +3,8 @@
 Pure functions of their arguments (no node). Positions in m, velocities in m/s, accelerations
 in m/s^2, all in ``map`` (ENU); stamps in ns of ROS time. The path, the markers and the
 estimate are set in place on a message kept from step to step (the node publishes it at once,
-which serialises it): building N PoseStamped afresh each step was the planner's largest
-message cost.
+which serialises it): building N PoseStamped afresh each step is the largest message cost
+of the planner's step.
 """
 
 from __future__ import annotations

@@ -166,9 +166,9 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
 
     Once the node is built, everything made so far (modules, the scenario, the planner) is
     moved out of the garbage collector's reach (``gc.freeze``): it lives as long as the
-    process, and a full collection no longer walks it. In a planner node, the full collection
-    at the end of thesis-7.1 took 56.5 ms before and 0.25 ms after; one that falls due during a
-    long mission would have held a lockstep step that long.
+    process, and a full collection does not walk it. In a planner node at the end of
+    thesis-7.1, a full collection takes 56.5 ms without the freeze and 0.25 ms with it; one
+    that falls due during a mission holds a lockstep step that long.
     """
     import gc
     import signal
