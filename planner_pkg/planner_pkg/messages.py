@@ -52,12 +52,21 @@ def covariance(msg: Odometry) -> np.ndarray:
     return P
 
 
-def observations(msg: EnemyArray) -> tuple[list[EnemyObservation], list[float]]:
+def observations(msg: EnemyArray, known=()) -> tuple[list[EnemyObservation], list[float]]:
     """The platforms of an enemy picture as the planner sees them (the planning radius: range
-    plus buffer), and their true ranges (m)."""
+    plus buffer), and their true ranges (m).
+
+    ``known``: the scenario's platforms (uav_mpc.scenario.EnemyConfig); one of them (by id)
+    is seen with its pursuit gain and top speed, which the picture does not carry, as
+    uav_mpc.simulation.observe tells the headless planner (``along_plan`` keeps a dormant
+    mobile platform's margins at its top speed). Without them a dormant pursuer counted as
+    still, and the stack planned otherwise than headless from step 0.
+    """
+    by_id = {c.id: c for c in known}
     enemies = [
         EnemyObservation(
-            e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed
+            e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed,
+            *((by_id[e.id].pursuit_gain, by_id[e.id].speed_max) if e.id in by_id else ())
         )
         for e in msg.enemies
     ]

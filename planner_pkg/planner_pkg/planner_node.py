@@ -269,7 +269,8 @@ class PlannerNode(Node):
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
-        enemies, ranges = self.truncated(stamp, *messages.observations(msg))
+        enemies, ranges = self.truncated(
+            stamp, *messages.observations(msg, self.scenario.enemies))
         if stamp >= max(self.ranges, default=-1):
             self.newest_platforms = enemies
         self.ranges[stamp] = (
