@@ -412,17 +412,17 @@ class Route:
         turn away at ``p``, ``v``, ``discs`` (:func:`must_turn_away`) if and only if one did
         where it was prepared: the turn-away is decided on the step's own estimate. Otherwise
         the route goes back to how it was before :meth:`prepare` and chooses anew, but for a
-        lure search due (:mod:`.lure`, 5-40 ms): that waits for the next preparation.
+        lure search due (:mod:`.lure`, 5-40 ms): that waits for the next preparation, here as
+        in a step nothing was prepared for.
         """
         ready, self._prepared = self._prepared, None
-        if ready is None:
-            return self.goal(p, v, discs, t)
-        p, v = np.asarray(p, float), np.asarray(v, float)
-        if (ready.t == t and ready.ids == tuple(ids)
-                and np.hypot(*(p - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
-                and must_turn_away(p, v, discs, self.accel_max) == ready.turn):
-            return self._aim(p)
-        self._restore(ready)
+        if ready is not None:
+            p, v = np.asarray(p, float), np.asarray(v, float)
+            if (ready.t == t and ready.ids == tuple(ids)
+                    and np.hypot(*(p - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
+                    and must_turn_away(p, v, discs, self.accel_max) == ready.turn):
+                return self._aim(p)
+            self._restore(ready)
         self._lure.defer = True  # a lure search waits for the next preparation
         try:
             return self.goal(p, v, discs, t)
