@@ -39,6 +39,7 @@ Units m, s, m/s; positions (2,) ENU.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -188,22 +189,31 @@ class Escapes:
         speed_max (the steps' last, partial speed-up taken as continuous: a difference below
         a_f dt^2 / 8). Between steps the command is constant: p(t) = p_k + v_k tau + u_k
         tau^2 / 2.
+
+        Each heading is flown on its own (:func:`_turn_one`: its banked arc in closed form,
+        and only until it is settled); the M steps are those of all the headings together,
+        up to the first step where every one is done, a settled heading speeding up along
+        itself meanwhile as :func:`_turn_step` flies it there.
         """
         dt, H = self.dt, len(heads)
-        vel = np.tile(air, (H, 1))
-        cmd = np.tile(u, (H, 1))
-        ps, vs, us = [np.zeros((H, 2))], [vel], []
-        for _ in range(self.turn_steps):
-            cmd, done = _turn_step(vel, cmd, heads, dt, self, jerk)
-            new = vel + dt * cmd
-            ps.append(ps[-1] + 0.5 * dt * (vel + new))
-            vel = new
-            vs.append(vel)
-            us.append(cmd)
-            if done.all():
-                break
-        P, V, U = np.stack(ps, 1), np.stack(vs, 1), np.stack(us, 1)  # (H, M+1 | M, 2)
-        M = U.shape[1]
+        flown = [_turn_one(air, u, h, dt, self, jerk) for h in heads]
+        length = max(len(steps) for _, _, steps in flown)
+        done = np.ones((H, length), bool)
+        for i, (_, _, steps) in enumerate(flown):
+            done[i, :len(steps)] = steps
+        every = done.all(axis=0)
+        M = int(np.argmax(every)) + 1 if every.any() else self.turn_steps
+        V, U = np.empty((H, M + 1, 2)), np.empty((H, M, 2))
+        for i, (vs, us, _) in enumerate(flown):
+            d = min(len(us), M)
+            V[i, :d + 1], U[i, :d] = vs[:d + 1], us[:d]
+            if d < M:  # settled on its heading: speeding up at a_f to speed_max
+                s = min(max(float(np.hypot(*vs[d])), self.speed_min, 1e-3), self.speed_max)
+                grow = np.minimum(s + self.a_f * dt * np.arange(1, M - d + 1), self.speed_max)
+                V[i, d + 1:] = grow[:, None] * heads[i]
+                U[i, d:] = np.diff(V[i, d:], axis=0) / dt
+        P = np.zeros((H, M + 1, 2))
+        np.cumsum(0.5 * dt * (V[:, :-1] + V[:, 1:]), axis=1, out=P[:, 1:])
         t = times
         m = np.clip((t / dt).astype(int), 0, M - 1)
         tau = (t - m * dt)[None, :, None]
@@ -255,6 +265,89 @@ def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: 
     new[:, 1] = np.where(on, hy, n * ux + c * uy) * size
     cmd = np.minimum(np.maximum((new - air) / dt, -e.accel_max), e.accel_max)
     return cmd, on & (np.abs(a) <= j + 1e-9)
+
+
+def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Escapes,
+              jerk: float) -> tuple[np.ndarray, np.ndarray, list[bool]]:
+    """One rate-limited escape turn, flown until it is settled on its heading.
+
+    :func:`_turn_step` for the one heading ``head`` (2,) from the air velocity ``air`` (2,)
+    after the command ``u`` (2,), on Python floats, step by step at ``dt``, at most
+    e.turn_steps steps. The steps of the banked arc (the normal command held at +-a_n, the
+    airspeed s in its bounds, no axis clipped) are a constant-rate turn: they are taken in
+    one go, the velocity turned by a_n dt / s a step (every one of them as :func:`_turn_step`
+    flies it, which the arc's turn left and last command show: they stop short of the roll-out).
+    (The arc: the turn asked is +-a_n towards the heading and granted.) It stops at a done step
+    from which every later one is done on the heading (its command not clipped, the next last
+    command's normal part within the rate's step): from there the velocity is the heading's
+    times a speed that grows at a_f.
+
+    Returns the velocities v_0..v_d (d+1, 2) m/s, the commands u_1..u_d (d, 2) m/s^2 (u_k
+    flown from v_{k-1} to v_k = v_{k-1} + dt u_k) and whether each step is done (d,).
+    """
+    j, a_n, top, cap = jerk * dt, e.a_n, e.speed_max, e.accel_max
+    low, grow = max(e.speed_min, 1e-3), e.a_f * dt
+    hx, hy = float(head[0]), float(head[1])
+    ax, ay = float(air[0]), float(air[1])
+    cx, cy = float(u[0]), float(u[1])
+    vs: list[tuple[float, float]] = [(ax, ay)]
+    us: list[tuple[float, float]] = []
+    dones: list[bool] = []
+    while len(us) < e.turn_steps:
+        speed = math.hypot(ax, ay)
+        r = max(speed, 1e-9)
+        ux, uy = ax / r, ay / r
+        s = min(max(speed, low), top)
+        psi = math.atan2(ux * hy - uy * hx, ux * hx + uy * hy)
+        left = abs(psi)
+        want = jerk * (math.sqrt(0.25 * dt**2 + 2 * left * s / jerk) - 0.5 * dt)
+        want = math.copysign(min(want, left * s / dt, a_n), psi)
+        last = ux * cy - uy * cx  # the last command's normal part
+        a = min(max(min(max(want, last - j), last + j), -a_n), a_n)
+        turn = a * dt / s
+        on = abs(psi - turn) <= 1e-9
+        if on:
+            size = min(s + grow, top)
+            nx, ny = hx * size, hy * size
+        else:
+            c, n = math.cos(turn), math.sin(turn)
+            nx, ny = (c * ux - n * uy) * s, (n * ux + c * uy) * s
+        free = abs(nx - ax) < cap * dt and abs(ny - ay) < cap * dt  # no axis clipped
+        cx = min(max((nx - ax) / dt, -cap), cap)
+        cy = min(max((ny - ay) / dt, -cap), cap)
+        ax, ay = ax + dt * cx, ay + dt * cy
+        vs.append((ax, ay))
+        us.append((cx, cy))
+        done = on and abs(a) <= j + 1e-9
+        dones.append(done)
+        size = math.hypot(ax, ay)
+        if done and free and abs(ax * cy - ay * cx) <= j * size:
+            break  # settled: every later step on the heading, done
+        if want == a and abs(a) == a_n and not on and free and low < speed < top:
+            # the banked arc: while the turn left stays above its roll-out's (the heading's
+            # want at a_n) and the next last command keeps a_n within its rate's step
+            skip = int((left - _arc_left(a_n, jerk, dt, s) - 1e-7) / abs(turn)) - 1
+            skip = min(skip, e.turn_steps - len(us))
+            held = math.copysign(1.0, a) * (ax * cy - ay * cx) / size + j >= a_n + 1e-9
+            if skip >= 2 and held and 2 * s * abs(math.sin(0.5 * turn)) < cap * dt * (1 - 1e-9):
+                theta = math.atan2(ay, ax) + turn * np.arange(1, skip + 1)
+                arc = np.column_stack([np.cos(theta), np.sin(theta)]) * size
+                prev = np.vstack([[ax, ay], arc[:-1]])
+                vs.extend(map(tuple, arc))
+                us.extend(map(tuple, (arc - prev) / dt))
+                dones.extend([False] * skip)
+                ax, ay = float(arc[-1, 0]), float(arc[-1, 1])
+                cx, cy = us[-1]
+    return np.array(vs), np.array(us).reshape(-1, 2), dones
+
+
+def _arc_left(a_n: float, jerk: float, dt: float, s: float) -> float:
+    """The turn left (rad) below which :func:`_turn_step` asks less than a_n at airspeed s.
+
+    Its want, min(jerk (sqrt(dt^2 / 4 + 2 psi s / jerk) - dt / 2), psi s / dt), is >= a_n
+    exactly when psi >= max((a_n^2 / jerk + a_n dt) / (2 s), a_n dt / s).
+    """
+    return max((a_n**2 / jerk + a_n * dt) / (2 * s), a_n * dt / s)
 
 
 def dash_clear(a: np.ndarray, w: np.ndarray, rho: np.ndarray, s: np.ndarray) -> np.ndarray:

@@ -1,0 +1,111 @@
+"""The rate-limited escape turns, flown heading by heading with their banked arcs in closed
+form, are the turns :func:`_turn_step` flies for all the headings at once, step by step: the
+same positions (to float tolerance), so the filter certifies, refuses and chooses the same."""
+
+import numpy as np
+import pytest
+
+from uav_mpc.planners import safety
+from uav_mpc.planners.safety import Escapes, Reach, best_escape, certify, escape_states
+
+#: An aircraft whose command changes by at most 2.5 m/s^3, flown at 0.2 s, with and without
+#: its roll lag; and a J3Cub-like one (slower, a gentler bank and roll).
+AIRCRAFT = [
+    dict(speed_max=46.0, accel_max=20.0, speed_min=25.0, accel_normal_max=9.8,
+         accel_forward_max=2.0, wind=np.array([5.0, -3.0]), jerk_max=2.5, dt=0.2),
+    dict(speed_max=46.0, accel_max=20.0, speed_min=25.0, accel_normal_max=9.8,
+         accel_forward_max=2.0, wind=np.array([5.0, -3.0]), jerk_max=2.5, dt=0.2, lag=0.4),
+    dict(speed_max=30.0, accel_max=6.0, speed_min=16.0, accel_normal_max=5.5,
+         accel_forward_max=1.2, wind=np.array([-5.7, 5.7]), jerk_max=4.0, dt=0.2, lag=0.3),
+]
+
+
+def stepwise(self: Escapes, air, u, heads, jerk, times):
+    """The turns as :func:`_turn_step` flies them: every heading each step, until all are done."""
+    dt, H = self.dt, len(heads)
+    vel, cmd = np.tile(air, (H, 1)), np.tile(u, (H, 1))
+    ps, vs, us = [np.zeros((H, 2))], [vel], []
+    for _ in range(self.turn_steps):
+        cmd, done = safety._turn_step(vel, cmd, heads, dt, self, jerk)
+        new = vel + dt * cmd
+        ps.append(ps[-1] + 0.5 * dt * (vel + new))
+        vel = new
+        vs.append(vel)
+        us.append(cmd)
+        if done.all():
+            break
+    P, V, U = np.stack(ps, 1), np.stack(vs, 1), np.stack(us, 1)
+    M = U.shape[1]
+    m = np.clip((times / dt).astype(int), 0, M - 1)
+    tau = (times - m * dt)[None, :, None]
+    pos = P[:, m] + V[:, m] * tau + 0.5 * U[:, m] * tau**2
+    sigma = np.hypot(V[:, M, 0], V[:, M, 1])[:, None]
+    after = np.maximum(times - M * dt, 0.0)[None, :]
+    tau = np.minimum(after, np.maximum(self.speed_max - sigma, 0.0) / self.a_f)
+    run = sigma * tau + 0.5 * self.a_f * tau**2 + self.speed_max * (after - tau)
+    straight = P[:, M, None] + run[..., None] * heads[:, None]
+    return np.where((times > M * dt)[None, :, None], straight, pos)
+
+
+def states(escapes: Escapes, rng: np.random.Generator, n: int) -> list[np.ndarray]:
+    """States x (6,) [p, v, u]: random ones (airspeeds within and beyond the envelope, commands
+    within and beyond the limits) and ones recorded along escapes flown from them."""
+    out = []
+    for i in range(n):
+        speed = rng.uniform(0.5, 1.6) * escapes.speed_max if i % 4 == 0 else rng.uniform(
+            escapes.speed_min, escapes.speed_max)
+        ang = rng.uniform(-np.pi, np.pi)
+        v = speed * np.array([np.cos(ang), np.sin(ang)]) + escapes.wind
+        u = rng.normal(0, 0.5 * escapes.a_n, 2) * (4 if i % 5 == 0 else 1)
+        x = np.concatenate([rng.normal(0, 500, 2), v, u])
+        out.append(x)
+        if i % 3 == 0:  # recorded: a few steps into an escape towards some heading
+            h = rng.normal(size=2)
+            out.append(escape_states(x, h / np.hypot(*h), escapes.dt, int(rng.integers(3, 40)),
+                                     escapes)[-1])
+    return out
+
+
+@pytest.mark.parametrize("kind", AIRCRAFT)
+def test_the_turns_flown_heading_by_heading_are_the_turns_flown_together(kind, monkeypatch):
+    escapes = Escapes(**kind)
+    xs = states(escapes, np.random.default_rng(7), 60)
+    new = [escapes.at(x[:2], x[2:4], x[4:6]) for x in xs]
+    monkeypatch.setattr(Escapes, "_ramped", stepwise)
+    old = [escapes.at(x[:2], x[2:4], x[4:6]) for x in xs]
+    for (p_new, w_new, h_new), (p_old, w_old, h_old) in zip(new, old):
+        np.testing.assert_allclose(p_new, p_old, rtol=0, atol=1e-7)
+        np.testing.assert_allclose(w_new, w_old, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(h_new, h_old)
+
+
+@pytest.mark.parametrize("kind", AIRCRAFT)
+def test_the_filter_certifies_and_chooses_the_same_escapes(kind, monkeypatch):
+    escapes = Escapes(**kind)
+    rng = np.random.default_rng(11)
+    cases = []
+    for x in states(escapes, rng, 40):
+        n = int(rng.integers(1, 8))  # platforms around, static and mobile
+        reach = Reach(x[:2] + rng.normal(0, 900, (n, 2)), rng.uniform(100, 600, n),
+                      np.where(rng.random(n) < 0.5, 0.0, rng.uniform(5, 25, n)))
+        h = rng.normal(size=2)
+        plan = escape_states(x, h / np.hypot(*h), escapes.dt, 10, escapes)  # a plan to check
+        cases.append((x, plan, reach, x[:2] + rng.normal(0, 2000, 2)))
+
+    def decide():
+        out = []
+        for x, plan, reach, goal in cases:
+            v = certify(plan, escapes.dt, reach, escapes, 30.0)
+            out.append((v.accepted, v.steps, v.heading,
+                        *best_escape(x[:2], x[2:4], reach, escapes, 30.0, goal, x[4:6])))
+        return out
+
+    new = decide()
+    monkeypatch.setattr(Escapes, "_ramped", stepwise)
+    old = decide()
+    assert {a for a, *_ in old} == {True, False}  # both verdicts are among the cases
+    assert {c for *_, c in old} == {True, False}
+    for (acc, k, head, esc, ok), (acc0, k0, head0, esc0, ok0) in zip(new, old):
+        assert (acc, k, ok) == (acc0, k0, ok0)
+        np.testing.assert_allclose(head, head0, atol=1e-12)
+        np.testing.assert_allclose(esc, esc0, atol=1e-12)
