@@ -1,6 +1,7 @@
-"""The rate-limited escape turns, flown heading by heading with their banked arcs in closed
-form, are the turns :func:`_turn_step` flies for all the headings at once, step by step: the
-same positions (to float tolerance), so the filter certifies, refuses and chooses the same."""
+"""The rate-limited escape turns, flown heading by heading (their banked arcs in closed form,
+the first steps the headings share flown once) are the turns :func:`_turn_step` flies for all
+the headings at once, step by step: the same positions (to float tolerance), so the filter
+certifies, refuses and chooses the same."""
 
 import numpy as np
 import pytest
@@ -69,7 +70,7 @@ def states(escapes: Escapes, rng: np.random.Generator, n: int) -> list[np.ndarra
 @pytest.mark.parametrize("kind", AIRCRAFT)
 def test_the_turns_flown_heading_by_heading_are_the_turns_flown_together(kind, monkeypatch):
     escapes = Escapes(**kind)
-    xs = states(escapes, np.random.default_rng(7), 60)
+    xs = states(escapes, np.random.default_rng(7), 150)
     new = [escapes.at(x[:2], x[2:4], x[4:6]) for x in xs]
     monkeypatch.setattr(Escapes, "_ramped", stepwise)
     old = [escapes.at(x[:2], x[2:4], x[4:6]) for x in xs]

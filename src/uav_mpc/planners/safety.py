@@ -196,17 +196,30 @@ class Escapes:
         itself meanwhile as :func:`_turn_step` flies it there.
         """
         dt, H = self.dt, len(heads)
-        flown = [_turn_one(air, u, h, dt, self, jerk) for h in heads]
-        length = max(len(steps) for _, _, steps in flown)
+        flown: list[_Turn] = [_turn_one(air, u, heads[0], dt, self, jerk)] * H
+        # left, then right, the nearest first: each shares the first steps of the one before
+        # (the one straight behind, H even, last on the side the turn starts to: where its
+        # steps are those of the others, they are the same numbers)
+        left, right = list(range(1, (H + 1) // 2)), list(range(H - 1, H // 2, -1))
+        if H % 2 == 0 and H > 1:
+            unit = air / max(float(np.hypot(*air)), 1e-9)
+            behind = float(unit[0] * heads[H // 2, 1] - unit[1] * heads[H // 2, 0])
+            (left if math.copysign(1.0, behind) > 0 else right).append(H // 2)
+        for side in (left, right):
+            turn: _Turn | None = None
+            for i in side:
+                flown[i] = turn = _turn_one(air, u, heads[i], dt, self, jerk, turn)
+        length = max(len(f.dones) for f in flown)
         done = np.ones((H, length), bool)
-        for i, (_, _, steps) in enumerate(flown):
-            done[i, :len(steps)] = steps
+        for i, f in enumerate(flown):
+            done[i, :len(f.dones)] = f.dones
         every = done.all(axis=0)
         M = int(np.argmax(every)) + 1 if every.any() else self.turn_steps
         V, U = np.empty((H, M + 1, 2)), np.empty((H, M, 2))
-        for i, (vs, us, _) in enumerate(flown):
-            d = min(len(us), M)
-            V[i, :d + 1], U[i, :d] = vs[:d + 1], us[:d]
+        for i, f in enumerate(flown):
+            d = min(len(f.us), M)
+            vs = np.asarray(f.vs)
+            V[i, :d + 1], U[i, :d] = vs[:d + 1], np.asarray(f.us).reshape(-1, 2)[:d]
             if d < M:  # settled on its heading: speeding up at a_f to speed_max
                 s = min(max(float(np.hypot(*vs[d])), self.speed_min, 1e-3), self.speed_max)
                 grow = np.minimum(s + self.a_f * dt * np.arange(1, M - d + 1), self.speed_max)
@@ -267,43 +280,66 @@ def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: 
     return cmd, on & (np.abs(a) <= j + 1e-9)
 
 
+@dataclass
+class _Turn:
+    """One heading's rate-limited turn (:func:`_turn_one`), as far as it was flown.
+
+    ``vs`` the air velocities v_0..v_d (m/s), ``us`` the commands u_1..u_d (m/s^2; u_k flown
+    from v_{k-1} to v_k = v_{k-1} + dt u_k), ``dones`` whether each step is done, ``lead``
+    how many first steps are those of every heading farther round on the same side (each
+    asks more than the rate and the bank grant, so all are granted the same).
+    """
+
+    vs: list[tuple[float, float]]
+    us: list[tuple[float, float]]
+    dones: list[bool]
+    lead: int
+
+
 def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Escapes,
-              jerk: float) -> tuple[np.ndarray, np.ndarray, list[bool]]:
+              jerk: float, after: _Turn | None = None) -> _Turn:
     """One rate-limited escape turn, flown until it is settled on its heading.
 
     :func:`_turn_step` for the one heading ``head`` (2,) from the air velocity ``air`` (2,)
     after the command ``u`` (2,), on Python floats, step by step at ``dt``, at most
-    e.turn_steps steps. The steps of the banked arc (the normal command held at +-a_n, the
-    airspeed s in its bounds, no axis clipped) are a constant-rate turn: they are taken in
-    one go, the velocity turned by a_n dt / s a step (every one of them as :func:`_turn_step`
-    flies it, which the arc's turn left and last command show: they stop short of the roll-out).
-    (The arc: the turn asked is +-a_n towards the heading and granted.) It stops at a done step
-    from which every later one is done on the heading (its command not clipped, the next last
-    command's normal part within the rate's step): from there the velocity is the heading's
-    times a speed that grows at a_f.
-
-    Returns the velocities v_0..v_d (d+1, 2) m/s, the commands u_1..u_d (d, 2) m/s^2 (u_k
-    flown from v_{k-1} to v_k = v_{k-1} + dt u_k) and whether each step is done (d,).
+    e.turn_steps steps; ``after``: the turn of a heading nearer on the same side, whose
+    ``lead`` first steps this one shares (it starts from there). The steps of the banked arc
+    (the turn asked is +-a_n towards the heading and granted, the airspeed s in its bounds, no
+    axis clipped) are a constant-rate turn: they are taken in one go, the velocity turned by
+    a_n dt / s a step (each as :func:`_turn_step` flies it, which the arc's turn left and last
+    command show: they stop short of the roll-out). It stops at a done step from which every
+    later one is done on the heading (its command not clipped, the next last command's normal
+    part within the rate's step): from there the velocity is the heading's times a speed that
+    grows at a_f.
     """
     j, a_n, top, cap = jerk * dt, e.a_n, e.speed_max, e.accel_max
     low, grow = max(e.speed_min, 1e-3), e.a_f * dt
     hx, hy = float(head[0]), float(head[1])
-    ax, ay = float(air[0]), float(air[1])
-    cx, cy = float(u[0]), float(u[1])
-    vs: list[tuple[float, float]] = [(ax, ay)]
-    us: list[tuple[float, float]] = []
-    dones: list[bool] = []
+    if after is None:
+        vs, us, lead = [(float(air[0]), float(air[1]))], [], 0
+    else:
+        lead = after.lead
+        vs, us = after.vs[:lead + 1], after.us[:lead]
+    dones = [False] * lead
+    ax, ay = vs[-1]
+    cx, cy = us[-1] if us else (float(u[0]), float(u[1]))
+    shared = True
+    # conditional expressions for min / max: the same numbers, faster on floats
     while len(us) < e.turn_steps:
         speed = math.hypot(ax, ay)
-        r = max(speed, 1e-9)
+        r = speed if speed > 1e-9 else 1e-9
         ux, uy = ax / r, ay / r
-        s = min(max(speed, low), top)
+        s = low if speed < low else (top if speed > top else speed)
         psi = math.atan2(ux * hy - uy * hx, ux * hx + uy * hy)
         left = abs(psi)
-        want = jerk * (math.sqrt(0.25 * dt**2 + 2 * left * s / jerk) - 0.5 * dt)
-        want = math.copysign(min(want, left * s / dt, a_n), psi)
+        asked = jerk * (math.sqrt(0.25 * dt**2 + 2 * left * s / jerk) - 0.5 * dt)
+        if left * s / dt < asked:
+            asked = left * s / dt
+        want = math.copysign(asked if asked < a_n else a_n, psi)
         last = ux * cy - uy * cx  # the last command's normal part
-        a = min(max(min(max(want, last - j), last + j), -a_n), a_n)
+        a = want if want > last - j else last - j
+        a = a if a < last + j else last + j
+        a = -a_n if a < -a_n else (a_n if a > a_n else a)
         turn = a * dt / s
         on = abs(psi - turn) <= 1e-9
         if on:
@@ -313,20 +349,27 @@ def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Es
             c, n = math.cos(turn), math.sin(turn)
             nx, ny = (c * ux - n * uy) * s, (n * ux + c * uy) * s
         free = abs(nx - ax) < cap * dt and abs(ny - ay) < cap * dt  # no axis clipped
-        cx = min(max((nx - ax) / dt, -cap), cap)
-        cy = min(max((ny - ay) / dt, -cap), cap)
+        # every heading farther round on this side asks at least as much: granted the same a,
+        # and turned as much towards it (no axis clipped: the turn is a's)
+        shared = shared and free and a * psi > 0 and asked >= min(
+            math.copysign(1.0, psi) * last + j, a_n) + 1e-5
+        cx, cy = (nx - ax) / dt, (ny - ay) / dt
+        cx = -cap if cx < -cap else (cap if cx > cap else cx)
+        cy = -cap if cy < -cap else (cap if cy > cap else cy)
         ax, ay = ax + dt * cx, ay + dt * cy
         vs.append((ax, ay))
         us.append((cx, cy))
         done = on and abs(a) <= j + 1e-9
         dones.append(done)
+        lead += shared
         size = math.hypot(ax, ay)
         if done and free and abs(ax * cy - ay * cx) <= j * size:
             break  # settled: every later step on the heading, done
         if want == a and abs(a) == a_n and not on and free and low < speed < top:
-            # the banked arc: while the turn left stays above its roll-out's (the heading's
-            # want at a_n) and the next last command keeps a_n within its rate's step
-            skip = int((left - _arc_left(a_n, jerk, dt, s) - 1e-7) / abs(turn)) - 1
+            # the banked arc: while the turn left keeps the heading's want above a_n (and
+            # 1e-5 m/s^2 more, so that the headings farther round share it) and the next
+            # last command keeps a_n within its rate's step
+            skip = int((left - _arc_left(a_n + 1e-5, jerk, dt, s)) / abs(turn)) - 1
             skip = min(skip, e.turn_steps - len(us))
             held = math.copysign(1.0, a) * (ax * cy - ay * cx) / size + j >= a_n + 1e-9
             if skip >= 2 and held and 2 * s * abs(math.sin(0.5 * turn)) < cap * dt * (1 - 1e-9):
@@ -336,9 +379,10 @@ def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Es
                 vs.extend(map(tuple, arc))
                 us.extend(map(tuple, (arc - prev) / dt))
                 dones.extend([False] * skip)
+                lead += skip if shared else 0
                 ax, ay = float(arc[-1, 0]), float(arc[-1, 1])
                 cx, cy = us[-1]
-    return np.array(vs), np.array(us).reshape(-1, 2), dones
+    return _Turn(vs, us, dones, lead)
 
 
 def _arc_left(a_n: float, jerk: float, dt: float, s: float) -> float:
