@@ -216,15 +216,17 @@ class Escapes:
         every = done.all(axis=0)
         M = int(np.argmax(every)) + 1 if every.any() else self.turn_steps
         V, U = np.empty((H, M + 1, 2)), np.empty((H, M, 2))
-        for i, f in enumerate(flown):
-            d = min(len(f.us), M)
-            vs = np.asarray(f.vs)
-            V[i, :d + 1], U[i, :d] = vs[:d + 1], np.asarray(f.us).reshape(-1, 2)[:d]
-            if d < M:  # settled on its heading: speeding up at a_f to speed_max
-                s = min(max(float(np.hypot(*vs[d])), self.speed_min, 1e-3), self.speed_max)
-                grow = np.minimum(s + self.a_f * dt * np.arange(1, M - d + 1), self.speed_max)
-                V[i, d + 1:] = grow[:, None] * heads[i]
-                U[i, d:] = np.diff(V[i, d:], axis=0) / dt
+        ds = np.array([min(len(f.dones), M) for f in flown])  # (H,) steps flown of the M
+        for i, (f, d) in enumerate(zip(flown, ds)):
+            V[i, :d + 1] = np.reshape(f.vs[:2 * d + 2], (-1, 2))
+            U[i, :d] = np.reshape(f.us[:2 * d], (-1, 2))
+        # settled on its heading: speeding up at a_f to speed_max
+        s = np.clip(np.hypot(*V[np.arange(H), ds].T), max(self.speed_min, 1e-3), self.speed_max)
+        k = np.arange(1, M + 1)
+        later = k > ds[:, None]  # (H, M) the steps after
+        grow = np.minimum(s[:, None] + self.a_f * dt * (k - ds[:, None]), self.speed_max)
+        V[:, 1:] = np.where(later[..., None], grow[..., None] * heads[:, None], V[:, 1:])
+        U[:] = np.where(later[..., None], np.diff(V, axis=1) / dt, U)
         P = np.zeros((H, M + 1, 2))
         np.cumsum(0.5 * dt * (V[:, :-1] + V[:, 1:]), axis=1, out=P[:, 1:])
         t = times
@@ -284,14 +286,15 @@ def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: 
 class _Turn:
     """One heading's rate-limited turn (:func:`_turn_one`), as far as it was flown.
 
-    ``vs`` the air velocities v_0..v_d (m/s), ``us`` the commands u_1..u_d (m/s^2; u_k flown
+    ``vs`` the air velocities v_0..v_d (m/s, flat: x, y, x, ...), ``us`` the commands u_1..u_d
+    (m/s^2, flat; u_k flown
     from v_{k-1} to v_k = v_{k-1} + dt u_k), ``dones`` whether each step is done, ``lead``
     how many first steps are those of every heading farther round on the same side (each
     asks more than the rate and the bank grant, so all are granted the same).
     """
 
-    vs: list[tuple[float, float]]
-    us: list[tuple[float, float]]
+    vs: list[float]
+    us: list[float]
     dones: list[bool]
     lead: int
 
@@ -316,16 +319,16 @@ def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Es
     low, grow = max(e.speed_min, 1e-3), e.a_f * dt
     hx, hy = float(head[0]), float(head[1])
     if after is None:
-        vs, us, lead = [(float(air[0]), float(air[1]))], [], 0
+        vs, us, lead = [float(air[0]), float(air[1])], [], 0
     else:
         lead = after.lead
-        vs, us = after.vs[:lead + 1], after.us[:lead]
+        vs, us = after.vs[:2 * lead + 2], after.us[:2 * lead]
     dones = [False] * lead
-    ax, ay = vs[-1]
-    cx, cy = us[-1] if us else (float(u[0]), float(u[1]))
+    ax, ay = vs[-2], vs[-1]
+    cx, cy = (us[-2], us[-1]) if us else (float(u[0]), float(u[1]))
     shared = True
     # conditional expressions for min / max: the same numbers, faster on floats
-    while len(us) < e.turn_steps:
+    while len(dones) < e.turn_steps:
         speed = math.hypot(ax, ay)
         r = speed if speed > 1e-9 else 1e-9
         ux, uy = ax / r, ay / r
@@ -357,8 +360,8 @@ def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Es
         cx = -cap if cx < -cap else (cap if cx > cap else cx)
         cy = -cap if cy < -cap else (cap if cy > cap else cy)
         ax, ay = ax + dt * cx, ay + dt * cy
-        vs.append((ax, ay))
-        us.append((cx, cy))
+        vs += ax, ay
+        us += cx, cy
         done = on and abs(a) <= j + 1e-9
         dones.append(done)
         lead += shared
@@ -370,18 +373,18 @@ def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Es
             # 1e-5 m/s^2 more, so that the headings farther round share it) and the next
             # last command keeps a_n within its rate's step
             skip = int((left - _arc_left(a_n + 1e-5, jerk, dt, s)) / abs(turn)) - 1
-            skip = min(skip, e.turn_steps - len(us))
+            skip = min(skip, e.turn_steps - len(dones))
             held = math.copysign(1.0, a) * (ax * cy - ay * cx) / size + j >= a_n + 1e-9
             if skip >= 2 and held and 2 * s * abs(math.sin(0.5 * turn)) < cap * dt * (1 - 1e-9):
                 theta = math.atan2(ay, ax) + turn * np.arange(1, skip + 1)
                 arc = np.column_stack([np.cos(theta), np.sin(theta)]) * size
                 prev = np.vstack([[ax, ay], arc[:-1]])
-                vs.extend(map(tuple, arc))
-                us.extend(map(tuple, (arc - prev) / dt))
+                vs.extend(arc.ravel().tolist())
+                us.extend(((arc - prev) / dt).ravel().tolist())
                 dones.extend([False] * skip)
                 lead += skip if shared else 0
                 ax, ay = float(arc[-1, 0]), float(arc[-1, 1])
-                cx, cy = us[-1]
+                cx, cy = us[-2], us[-1]
     return _Turn(vs, us, dones, lead)
 
 
