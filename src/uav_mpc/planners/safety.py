@@ -218,8 +218,8 @@ class Escapes:
         V, U = np.empty((H, M + 1, 2)), np.empty((H, M, 2))
         ds = np.array([min(len(f.dones), M) for f in flown])  # (H,) steps flown of the M
         for i, (f, d) in enumerate(zip(flown, ds)):
-            V[i, :d + 1] = np.reshape(f.vs[:2 * d + 2], (-1, 2))
-            U[i, :d] = np.reshape(f.us[:2 * d], (-1, 2))
+            V[i, :d + 1] = np.array(f.vs[:2 * d + 2]).reshape(-1, 2)
+            U[i, :d] = np.array(f.us[:2 * d]).reshape(-1, 2)
         # settled on its heading: speeding up at a_f to speed_max
         s = np.clip(np.hypot(*V[np.arange(H), ds].T), max(self.speed_min, 1e-3), self.speed_max)
         k = np.arange(1, M + 1)
@@ -326,10 +326,10 @@ def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Es
     dones = [False] * lead
     ax, ay = vs[-2], vs[-1]
     cx, cy = (us[-2], us[-1]) if us else (float(u[0]), float(u[1]))
-    shared = True
+    shared, size = True, math.hypot(ax, ay)
     # conditional expressions for min / max: the same numbers, faster on floats
     while len(dones) < e.turn_steps:
-        speed = math.hypot(ax, ay)
+        speed = size  # |(ax, ay)|
         r = speed if speed > 1e-9 else 1e-9
         ux, uy = ax / r, ay / r
         s = low if speed < low else (top if speed > top else speed)
@@ -385,6 +385,7 @@ def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Es
                 lead += skip if shared else 0
                 ax, ay = float(arc[-1, 0]), float(arc[-1, 1])
                 cx, cy = us[-2], us[-1]
+                size = math.hypot(ax, ay)
     return _Turn(vs, us, dones, lead)
 
 
