@@ -31,7 +31,7 @@ these quantities.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,9 +51,11 @@ from .assumptions import (
 )
 
 
-@dataclass(frozen=True)
-class AircraftState:
+class AircraftState(NamedTuple):
     """What the autopilot reads, each flight-model step (SI, ENU horizontal, angles in rad).
+
+    A named tuple, not a frozen dataclass: one is made every flight-model step, and a frozen
+    dataclass costs several times as much to make.
 
     air_velocity : (2,) m/s, horizontal velocity relative to the air (ground velocity - wind).
     airspeed : true airspeed (m/s).  altitude, climb_rate : m, m/s (up).
@@ -73,8 +75,7 @@ class AircraftState:
     sideslip: float
 
 
-@dataclass(frozen=True)
-class Controls:
+class Controls(NamedTuple):
     """Normalised control commands: aileron, elevator, rudder in [-1, 1], throttle in [0, 1]."""
 
     aileron: float
@@ -83,8 +84,7 @@ class Controls:
     throttle: float
 
 
-@dataclass(frozen=True)
-class Trim:
+class Trim(NamedTuple):
     """The trimmed flight the loops hold about: pitch (rad), throttle, elevator, altitude (m)."""
 
     pitch: float

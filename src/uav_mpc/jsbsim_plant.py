@@ -40,6 +40,15 @@ FT = 0.3048  # m per ft
 _LIBC = ctypes.CDLL(None)  # fflush: JSBSim's prints go through C's stdout buffer
 #: WGS-84 meridian and prime-vertical radii on the equator (m), the flat-earth conversion's.
 _R_NORTH, _R_EAST = 6335439.327, 6378137.0
+#: What :meth:`JsbsimPlant.state` reads, in :class:`.autopilot.AircraftState`'s order (after
+#: the ground and wind velocities east and north), and the controls the autopilot sets.
+_STATE = ("velocities/v-east-fps", "velocities/v-north-fps", "atmosphere/total-wind-east-fps",
+          "atmosphere/total-wind-north-fps", "velocities/vtrue-fps", "position/h-sl-ft",
+          "velocities/h-dot-fps", "attitude/phi-rad", "attitude/theta-rad",
+          "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+          "aero/beta-rad")
+_CONTROLS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
+             "fcs/throttle-cmd-norm")
 
 
 class AircraftError(ValueError):
@@ -157,6 +166,11 @@ class JsbsimPlant:
             fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20_kt * 1.68781
         self.trim = Trim(fdm["attitude/theta-rad"], fdm["fcs/throttle-cmd-norm"],
                          fdm["fcs/elevator-cmd-norm"], fdm["position/h-sl-ft"] * FT)
+        # the properties read and set every flight-model step, by their nodes: setting one by
+        # its name looks the name up each time, twenty times the cost of the node's setter
+        nodes = fdm.get_property_manager()
+        self._reads = tuple(nodes.get_node(name).get_double_value for name in _STATE)
+        self._writes = tuple(nodes.get_node(name).set_double_value for name in _CONTROLS)
         lo, hi = speed_range
         self.autopilot = Autopilot(self.trim, math.radians(bank_limit_deg), lo, hi, authority,
                                    stall_speed)
@@ -206,24 +220,23 @@ class JsbsimPlant:
 
     def state(self) -> AircraftState:
         """What the autopilot reads now."""
-        f = self.fdm
-        air = np.array([f["velocities/v-east-fps"] - f["atmosphere/total-wind-east-fps"],
-                        f["velocities/v-north-fps"] - f["atmosphere/total-wind-north-fps"]]) * FT
-        return AircraftState(air, f["velocities/vtrue-fps"] * FT, f["position/h-sl-ft"] * FT,
-                             f["velocities/h-dot-fps"] * FT, f["attitude/phi-rad"],
-                             f["attitude/theta-rad"], f["velocities/p-rad_sec"],
-                             f["velocities/q-rad_sec"], f["velocities/r-rad_sec"],
-                             f["aero/beta-rad"])
+        (ve, vn, we, wn, vt, h, hdot, phi, theta, p, q, r, beta) = [get() for get in self._reads]
+        return AircraftState(np.array([ve - we, vn - wn]) * FT, vt * FT, h * FT, hdot * FT,
+                             phi, theta, p, q, r, beta)
 
     def step(self, accel: np.ndarray, dt: float) -> None:
         """Hold the acceleration command (2,) m/s^2 for dt seconds through the autopilot."""
-        f, ap = self.fdm, self.autopilot
+        f, ap, h = self.fdm, self.autopilot, self.h
+        aileron, elevator, rudder, throttle = self._writes
         s = self.state()
         ap.command(np.asarray(accel, float), s.air_velocity, s.airspeed)
-        for _ in range(max(1, round(dt / self.h))):
-            c = ap.controls(s, self.h)
-            f["fcs/aileron-cmd-norm"], f["fcs/elevator-cmd-norm"] = c.aileron, c.elevator
-            f["fcs/rudder-cmd-norm"], f["fcs/throttle-cmd-norm"] = c.rudder, c.throttle
+        for k in range(max(1, round(dt / h))):
+            if k:
+                s = self.state()
+            c = ap.controls(s, h)
+            aileron(c.aileron)
+            elevator(c.elevator)
+            rudder(c.rudder)
+            throttle(c.throttle)
             if not f.run():
                 raise AircraftError(f"{self.aircraft}: JSBSim stopped")
-            s = self.state()

@@ -119,6 +119,9 @@ class Escapes:
             longest = 2 * speed_max / accel_max
         longest += self.lag
         self.times = SAFETY_CHECK_DT * np.arange(1, int(np.ceil(longest / SAFETY_CHECK_DT)) + 1)
+        if self.jerk is not None:  # compiled once per install, loaded now: not at a first check
+            self._ramped(np.array([speed_max, 0.0]), np.zeros(2), self.headings, self.jerk,
+                         self.times[:1])
 
     def at(self, p: np.ndarray, v: np.ndarray, u: np.ndarray | None = None
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -131,11 +134,11 @@ class Escapes:
         if self.lag > 0:  # the aircraft answers after its roll lag: the last command held
             last = np.zeros(2) if u is None else np.asarray(u, float)
             p, v = np.asarray(p, float), np.asarray(v, float)
-            t = np.minimum(self.times, self.lag)[:, None]
-            held = p + v * t + 0.5 * last * t**2  # (K, 2)
             pos, w, heads = self._after(p + v * self.lag + 0.5 * last * self.lag**2,
                                         v + last * self.lag, last, self.times - self.lag)
-            return np.where((self.times <= self.lag)[None, :, None], held, pos), w, heads
+            t = self.times[:int(np.searchsorted(self.times, self.lag, side="right"))]
+            pos[:, :len(t)] = p + v * t[:, None] + 0.5 * last * t[:, None]**2  # held (K', 2)
+            return pos, w, heads
         return self._after(p, v, u, self.times)
 
     def _after(self, p: np.ndarray, v: np.ndarray, u: np.ndarray | None, times: np.ndarray
@@ -159,7 +162,9 @@ class Escapes:
             accel = dv / np.maximum(T, 1e-12)[:, None]  # accel_max towards w
             t_a = np.minimum(times[None, :], T[:, None])[..., None]  # accelerating
             pos = air * t_a + 0.5 * accel[:, None] * t_a**2 + w[:, None] * (t - t_a)
-        return p + pos + self.wind * t, w + self.wind, heads
+        pos = p + pos
+        pos += self.wind * t
+        return pos, w + self.wind, heads
 
     def _arcs(self, speed: float, times: np.ndarray) -> np.ndarray:
         """The aircraft's escapes (H, K, 2) m at ``times`` (K,) s, in its air velocity's frame."""
@@ -190,13 +195,12 @@ class Escapes:
         a_f dt^2 / 8). Between steps the command is constant: p(t) = p_k + v_k tau + u_k
         tau^2 / 2.
 
-        Each heading is flown on its own (:func:`_turn_one`: its banked arc in closed form,
-        and only until it is settled); the M steps are those of all the headings together,
-        up to the first step where every one is done, a settled heading speeding up along
-        itself meanwhile as :func:`_turn_step` flies it there.
+        The headings are flown by :func:`.turns.fly_turns` (compiled: each heading on its own,
+        its banked arc in closed form, only until it is settled); the M steps are those of all
+        the headings together, up to the first step where every one is done, a settled heading
+        speeding up along itself meanwhile as :func:`_turn_step` flies it there.
         """
         dt, H = self.dt, len(heads)
-        flown: list[_Turn] = [_turn_one(air, u, heads[0], dt, self, jerk)] * H
         # left, then right, the nearest first: each shares the first steps of the one before
         # (the one straight behind, H even, last on the side the turn starts to: where its
         # steps are those of the others, they are the same numbers)
@@ -205,21 +209,19 @@ class Escapes:
             unit = air / max(float(np.hypot(*air)), 1e-9)
             behind = float(unit[0] * heads[H // 2, 1] - unit[1] * heads[H // 2, 0])
             (left if math.copysign(1.0, behind) > 0 else right).append(H // 2)
-        for side in (left, right):
-            turn: _Turn | None = None
-            for i in side:
-                flown[i] = turn = _turn_one(air, u, heads[i], dt, self, jerk, turn)
-        length = max(len(f.dones) for f in flown)
-        done = np.ones((H, length), bool)
-        for i, f in enumerate(flown):
-            done[i, :len(f.dones)] = f.dones
+        from .turns import fly_turns  # numba, imported only by a rate-limited aircraft
+
+        Vs, Us, dones, ds = fly_turns(
+            np.asarray(air, float), np.asarray(u, float), np.ascontiguousarray(heads),
+            np.array(left, np.int64), np.array(right, np.int64), dt, float(jerk),
+            float(self.a_n), float(self.speed_max), float(self.accel_max),
+            float(max(self.speed_min, 1e-3)), float(self.a_f * dt), int(self.turn_steps))
+        length = int(ds.max())
+        done = dones[:, :length] | (np.arange(length) >= ds[:, None])  # settled: done after
         every = done.all(axis=0)
         M = int(np.argmax(every)) + 1 if every.any() else self.turn_steps
-        V, U = np.empty((H, M + 1, 2)), np.empty((H, M, 2))
-        ds = np.array([min(len(f.dones), M) for f in flown])  # (H,) steps flown of the M
-        for i, (f, d) in enumerate(zip(flown, ds)):
-            V[i, :d + 1] = np.array(f.vs[:2 * d + 2]).reshape(-1, 2)
-            U[i, :d] = np.array(f.us[:2 * d]).reshape(-1, 2)
+        ds = np.minimum(ds, M)  # (H,) steps flown of the M
+        V, U = Vs[:, :M + 1].copy(), Us[:, :M].copy()
         # settled on its heading: speeding up at a_f to speed_max
         s = np.clip(np.hypot(*V[np.arange(H), ds].T), max(self.speed_min, 1e-3), self.speed_max)
         k = np.arange(1, M + 1)
@@ -229,17 +231,20 @@ class Escapes:
         U[:] = np.where(later[..., None], np.diff(V, axis=1) / dt, U)
         P = np.zeros((H, M + 1, 2))
         np.cumsum(0.5 * dt * (V[:, :-1] + V[:, 1:]), axis=1, out=P[:, 1:])
-        t = times
+        # the times sorted: those of the turn (t <= M dt), then those of the run along h
+        split = int(np.searchsorted(times, M * dt, side="right"))
+        pos = np.empty((H, len(times), 2))
+        t = times[:split]
         m = np.clip((t / dt).astype(int), 0, M - 1)
         tau = (t - m * dt)[None, :, None]
-        pos = P[:, m] + V[:, m] * tau + 0.5 * U[:, m] * tau**2
+        pos[:, :split] = P[:, m] + V[:, m] * tau + 0.5 * U[:, m] * tau**2
         sigma = np.hypot(V[:, M, 0], V[:, M, 1])[:, None]  # (H, 1) speed on the heading
-        after = np.maximum(t - M * dt, 0.0)[None, :]
+        after = (times[split:] - M * dt)[None, :]
         T2 = np.maximum(self.speed_max - sigma, 0.0) / self.a_f
         tau = np.minimum(after, T2)
         run = sigma * tau + 0.5 * self.a_f * tau**2 + self.speed_max * (after - tau)
-        straight = P[:, M, None] + run[..., None] * heads[:, None]
-        return np.where((t > M * dt)[None, :, None], straight, pos)
+        pos[:, split:] = P[:, M, None] + run[..., None] * heads[:, None]
+        return pos
 
 
 def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: Escapes,
@@ -282,122 +287,6 @@ def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: 
     return cmd, on & (np.abs(a) <= j + 1e-9)
 
 
-@dataclass
-class _Turn:
-    """One heading's rate-limited turn (:func:`_turn_one`), as far as it was flown.
-
-    ``vs`` the air velocities v_0..v_d (m/s, flat: x, y, x, ...), ``us`` the commands u_1..u_d
-    (m/s^2, flat; u_k flown
-    from v_{k-1} to v_k = v_{k-1} + dt u_k), ``dones`` whether each step is done, ``lead``
-    how many first steps are those of every heading farther round on the same side (each
-    asks more than the rate and the bank grant, so all are granted the same).
-    """
-
-    vs: list[float]
-    us: list[float]
-    dones: list[bool]
-    lead: int
-
-
-def _turn_one(air: np.ndarray, u: np.ndarray, head: np.ndarray, dt: float, e: Escapes,
-              jerk: float, after: _Turn | None = None) -> _Turn:
-    """One rate-limited escape turn, flown until it is settled on its heading.
-
-    :func:`_turn_step` for the one heading ``head`` (2,) from the air velocity ``air`` (2,)
-    after the command ``u`` (2,), on Python floats, step by step at ``dt``, at most
-    e.turn_steps steps; ``after``: the turn of a heading nearer on the same side, whose
-    ``lead`` first steps this one shares (it starts from there). The steps of the banked arc
-    (the turn asked is +-a_n towards the heading and granted, the airspeed s in its bounds, no
-    axis clipped) are a constant-rate turn: they are taken in one go, the velocity turned by
-    a_n dt / s a step (each as :func:`_turn_step` flies it, which the arc's turn left and last
-    command show: they stop short of the roll-out). It stops at a done step from which every
-    later one is done on the heading (its command not clipped, the next last command's normal
-    part within the rate's step): from there the velocity is the heading's times a speed that
-    grows at a_f.
-    """
-    j, a_n, top, cap = jerk * dt, e.a_n, e.speed_max, e.accel_max
-    low, grow = max(e.speed_min, 1e-3), e.a_f * dt
-    hx, hy = float(head[0]), float(head[1])
-    if after is None:
-        vs, us, lead = [float(air[0]), float(air[1])], [], 0
-    else:
-        lead = after.lead
-        vs, us = after.vs[:2 * lead + 2], after.us[:2 * lead]
-    dones = [False] * lead
-    ax, ay = vs[-2], vs[-1]
-    cx, cy = (us[-2], us[-1]) if us else (float(u[0]), float(u[1]))
-    shared, size = True, math.hypot(ax, ay)
-    # conditional expressions for min / max: the same numbers, faster on floats
-    while len(dones) < e.turn_steps:
-        speed = size  # |(ax, ay)|
-        r = speed if speed > 1e-9 else 1e-9
-        ux, uy = ax / r, ay / r
-        s = low if speed < low else (top if speed > top else speed)
-        psi = math.atan2(ux * hy - uy * hx, ux * hx + uy * hy)
-        left = abs(psi)
-        asked = jerk * (math.sqrt(0.25 * dt**2 + 2 * left * s / jerk) - 0.5 * dt)
-        if left * s / dt < asked:
-            asked = left * s / dt
-        want = math.copysign(asked if asked < a_n else a_n, psi)
-        last = ux * cy - uy * cx  # the last command's normal part
-        a = want if want > last - j else last - j
-        a = a if a < last + j else last + j
-        a = -a_n if a < -a_n else (a_n if a > a_n else a)
-        turn = a * dt / s
-        on = abs(psi - turn) <= 1e-9
-        if on:
-            size = min(s + grow, top)
-            nx, ny = hx * size, hy * size
-        else:
-            c, n = math.cos(turn), math.sin(turn)
-            nx, ny = (c * ux - n * uy) * s, (n * ux + c * uy) * s
-        free = abs(nx - ax) < cap * dt and abs(ny - ay) < cap * dt  # no axis clipped
-        # every heading farther round on this side asks at least as much: granted the same a,
-        # and turned as much towards it (no axis clipped: the turn is a's)
-        shared = shared and free and a * psi > 0 and asked >= min(
-            math.copysign(1.0, psi) * last + j, a_n) + 1e-5
-        cx, cy = (nx - ax) / dt, (ny - ay) / dt
-        cx = -cap if cx < -cap else (cap if cx > cap else cx)
-        cy = -cap if cy < -cap else (cap if cy > cap else cy)
-        ax, ay = ax + dt * cx, ay + dt * cy
-        vs += ax, ay
-        us += cx, cy
-        done = on and abs(a) <= j + 1e-9
-        dones.append(done)
-        lead += shared
-        size = math.hypot(ax, ay)
-        if done and free and abs(ax * cy - ay * cx) <= j * size:
-            break  # settled: every later step on the heading, done
-        if want == a and abs(a) == a_n and not on and free and low < speed < top:
-            # the banked arc: while the turn left keeps the heading's want above a_n (and
-            # 1e-5 m/s^2 more, so that the headings farther round share it) and the next
-            # last command keeps a_n within its rate's step
-            skip = int((left - _arc_left(a_n + 1e-5, jerk, dt, s)) / abs(turn)) - 1
-            skip = min(skip, e.turn_steps - len(dones))
-            held = math.copysign(1.0, a) * (ax * cy - ay * cx) / size + j >= a_n + 1e-9
-            if skip >= 2 and held and 2 * s * abs(math.sin(0.5 * turn)) < cap * dt * (1 - 1e-9):
-                theta = math.atan2(ay, ax) + turn * np.arange(1, skip + 1)
-                arc = np.column_stack([np.cos(theta), np.sin(theta)]) * size
-                prev = np.vstack([[ax, ay], arc[:-1]])
-                vs.extend(arc.ravel().tolist())
-                us.extend(((arc - prev) / dt).ravel().tolist())
-                dones.extend([False] * skip)
-                lead += skip if shared else 0
-                ax, ay = float(arc[-1, 0]), float(arc[-1, 1])
-                cx, cy = us[-2], us[-1]
-                size = math.hypot(ax, ay)
-    return _Turn(vs, us, dones, lead)
-
-
-def _arc_left(a_n: float, jerk: float, dt: float, s: float) -> float:
-    """The turn left (rad) below which :func:`_turn_step` asks less than a_n at airspeed s.
-
-    Its want, min(jerk (sqrt(dt^2 / 4 + 2 psi s / jerk) - dt / 2), psi s / dt), is >= a_n
-    exactly when psi >= max((a_n^2 / jerk + a_n dt) / (2 s), a_n dt / s).
-    """
-    return max((a_n**2 / jerk + a_n * dt) / (2 * s), a_n * dt / s)
-
-
 def dash_clear(a: np.ndarray, w: np.ndarray, rho: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Whether |a + w t| >= rho + s t for all t >= 0: a straight dash outruns a growing disc.
 
@@ -418,7 +307,12 @@ def _gaps(points: np.ndarray, times: np.ndarray, reach: Reach) -> np.ndarray:
     """Clearance (..., K, n) m of points (..., K, 2) at times (K,) s to each reachable disc."""
     dx = points[..., 0, None] - reach.centres[:, 0]
     dy = points[..., 1, None] - reach.centres[:, 1]
-    return np.sqrt(dx * dx + dy * dy) - (reach.radii + reach.speeds * times[:, None])
+    dx *= dx  # in place: the same numbers as sqrt(dx * dx + dy * dy), fewer arrays made
+    dy *= dy
+    dx += dy
+    np.sqrt(dx, out=dx)
+    dx -= reach.radii + reach.speeds * times[:, None]
+    return dx
 
 
 def _within_reach(p: np.ndarray, t0: float, duration: float, reach: Reach, speed: float

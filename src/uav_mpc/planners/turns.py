@@ -1,0 +1,167 @@
+"""The rate-limited escape turns of :class:`.safety.Escapes`, compiled (numba).
+
+The safety filter flies, for each of its 16 escape headings, a turn whose normal command ramps
+at the roll rate towards the bank limit, holds it and ramps back to roll out on the heading
+(:func:`.safety._turn_step` is its law, on arrays). Flown on Python floats this loop was most
+of an aircraft's planning step (about 58 steps of 16 headings, one to two checks a step);
+compiled it is the same arithmetic, in the same order, on machine floats: the same numbers.
+
+:func:`fly_turns` flies every heading until it is settled on its heading (each step as
+:func:`.safety._turn_step` flies it): the headings on one side share the first steps of the
+nearer one (a heading farther round asks at least as much, so the rate and the bank grant it
+the same command), and the steps of the banked arc (the turn asked is +-a_n and granted, the
+airspeed within its bounds, no axis clipped) are a constant-rate turn, taken in one go with
+the velocity turned by a_n dt / s a step. It stops at a done step from which every later one
+is done on the heading (its command not clipped, the next last command's normal part within
+the rate's step): from there the velocity is the heading's times a speed that grows at a_f.
+
+numba compiles this module on its first import in a fresh install (a few seconds) and caches
+the machine code beside it (``__pycache__``); :class:`.safety.Escapes` imports it when it is
+made, so a mission's first step does not wait for it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def fly_turns(air: np.ndarray, u: np.ndarray, heads: np.ndarray, left: np.ndarray,
+              right: np.ndarray, dt: float, jerk: float, a_n: float, top: float, cap: float,
+              low: float, grow: float, steps: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every heading's rate-limited turn from the air velocity ``air`` (2,) after ``u`` (2,).
+
+    Parameters
+    ----------
+    air : (2,) m/s, the air velocity.  u : (2,) m/s^2, the last command.
+    heads : (H, 2) unit headings, ENU; heading 0 is flown alone, then ``left`` and ``right``
+        (index arrays, each the nearest first), each heading from the shared steps of the one
+        before it on its side.
+    dt : s, the step.  jerk : m/s^3, the rate limit.  a_n : m/s^2, the normal limit.
+    top : m/s, speed_max.  cap : m/s^2, accel_max per axis.  low : m/s, the least airspeed of
+    the law (speed_min, at least 1e-3).  grow : m/s, a_f dt.  steps : the most steps flown.
+
+    Returns
+    -------
+    V : (H, steps + 1, 2) m/s, the air velocities v_0..v_d of each heading.
+    U : (H, steps, 2) m/s^2, the commands u_1..u_d (u_k flown from v_{k-1} to
+        v_k = v_{k-1} + dt u_k).
+    done : (H, steps) bool, whether each step is done (on the heading, rolled out).
+    flown : (H,) int, how many steps d each heading flew (the rest of its rows are zeros).
+    """
+    H = heads.shape[0]
+    V = np.zeros((H, steps + 1, 2))
+    U = np.zeros((H, steps, 2))
+    done = np.zeros((H, steps), np.bool_)
+    flown = np.zeros(H, np.int64)
+    _fly(V, U, done, flown, 0, -1, 0, air, u, heads[0, 0], heads[0, 1], dt, jerk, a_n, top,
+         cap, low, grow, steps)
+    for side in (left, right):
+        prev, lead = -1, 0
+        for i in side:
+            lead = _fly(V, U, done, flown, i, prev, lead, air, u, heads[i, 0], heads[i, 1], dt,
+                        jerk, a_n, top, cap, low, grow, steps)
+            prev = i
+    return V, U, done, flown
+
+
+@njit(cache=True)
+def _fly(V, U, done, flown, i, prev, lead, air, u, hx, hy, dt, jerk, a_n, top, cap, low, grow,
+         steps):
+    """Heading i's turn into row i of V, U, done (flown[i] its steps); returns its ``lead``.
+
+    ``prev`` >= 0: the heading nearer on the same side, whose ``lead`` first steps this one
+    shares (copied, then flown on from there); -1: flown from ``air``, ``u``. ``lead`` returned:
+    how many first steps every heading farther round on this side shares with this one.
+    """
+    j = jerk * dt
+    if prev < 0:
+        lead = 0
+        V[i, 0, 0], V[i, 0, 1] = air[0], air[1]
+        cx, cy = u[0], u[1]
+    else:
+        for k in range(lead + 1):
+            V[i, k, 0], V[i, k, 1] = V[prev, k, 0], V[prev, k, 1]
+        for k in range(lead):
+            U[i, k, 0], U[i, k, 1] = U[prev, k, 0], U[prev, k, 1]
+        cx, cy = (U[i, lead - 1, 0], U[i, lead - 1, 1]) if lead > 0 else (u[0], u[1])
+    d = lead
+    ax, ay = V[i, d, 0], V[i, d, 1]
+    shared, size = True, math.hypot(ax, ay)
+    while d < steps:
+        speed = size  # |(ax, ay)|
+        r = speed if speed > 1e-9 else 1e-9
+        ux, uy = ax / r, ay / r
+        s = low if speed < low else (top if speed > top else speed)
+        psi = math.atan2(ux * hy - uy * hx, ux * hx + uy * hy)
+        turn_left = abs(psi)
+        asked = jerk * (math.sqrt(0.25 * dt**2 + 2 * turn_left * s / jerk) - 0.5 * dt)
+        if turn_left * s / dt < asked:
+            asked = turn_left * s / dt
+        want = math.copysign(asked if asked < a_n else a_n, psi)
+        last = ux * cy - uy * cx  # the last command's normal part
+        a = want if want > last - j else last - j
+        a = a if a < last + j else last + j
+        a = -a_n if a < -a_n else (a_n if a > a_n else a)
+        turn = a * dt / s
+        on = abs(psi - turn) <= 1e-9
+        if on:
+            size = min(s + grow, top)
+            nx, ny = hx * size, hy * size
+        else:
+            c, n = math.cos(turn), math.sin(turn)
+            nx, ny = (c * ux - n * uy) * s, (n * ux + c * uy) * s
+        free = abs(nx - ax) < cap * dt and abs(ny - ay) < cap * dt  # no axis clipped
+        # every heading farther round on this side asks at least as much: granted the same a,
+        # and turned as much towards it (no axis clipped: the turn is a's)
+        shared = shared and free and a * psi > 0 and asked >= min(
+            math.copysign(1.0, psi) * last + j, a_n) + 1e-5
+        cx, cy = (nx - ax) / dt, (ny - ay) / dt
+        cx = -cap if cx < -cap else (cap if cx > cap else cx)
+        cy = -cap if cy < -cap else (cap if cy > cap else cy)
+        ax, ay = ax + dt * cx, ay + dt * cy
+        V[i, d + 1, 0], V[i, d + 1, 1] = ax, ay
+        U[i, d, 0], U[i, d, 1] = cx, cy
+        settled = on and abs(a) <= j + 1e-9
+        done[i, d] = settled
+        d += 1
+        lead += 1 if shared else 0
+        size = math.hypot(ax, ay)
+        if settled and free and abs(ax * cy - ay * cx) <= j * size:
+            break  # settled: every later step on the heading, done
+        if want == a and abs(a) == a_n and not on and free and low < speed < top:
+            # the banked arc: while the turn left keeps the heading's want above a_n (and
+            # 1e-5 m/s^2 more, so that the headings farther round share it) and the next
+            # last command keeps a_n within its rate's step
+            skip = int((turn_left - arc_left(a_n + 1e-5, jerk, dt, s)) / abs(turn)) - 1
+            skip = min(skip, steps - d)
+            held = math.copysign(1.0, a) * (ax * cy - ay * cx) / size + j >= a_n + 1e-9
+            if skip >= 2 and held and 2 * s * abs(math.sin(0.5 * turn)) < cap * dt * (1 - 1e-9):
+                base, px, py = math.atan2(ay, ax), ax, ay
+                for m in range(1, skip + 1):
+                    theta = base + turn * m
+                    vx, vy = math.cos(theta) * size, math.sin(theta) * size
+                    V[i, d + 1, 0], V[i, d + 1, 1] = vx, vy
+                    U[i, d, 0], U[i, d, 1] = (vx - px) / dt, (vy - py) / dt
+                    d += 1
+                    px, py = vx, vy
+                lead += skip if shared else 0
+                ax, ay = px, py
+                cx, cy = U[i, d - 1, 0], U[i, d - 1, 1]
+                size = math.hypot(ax, ay)
+    flown[i] = d
+    return lead
+
+
+@njit(cache=True)
+def arc_left(a_n: float, jerk: float, dt: float, s: float) -> float:
+    """The turn left (rad) below which :func:`.safety._turn_step` asks less than a_n at speed s.
+
+    Its want, min(jerk (sqrt(dt^2 / 4 + 2 psi s / jerk) - dt / 2), psi s / dt), is >= a_n
+    exactly when psi >= max((a_n^2 / jerk + a_n dt) / (2 s), a_n dt / s).
+    """
+    return max((a_n**2 / jerk + a_n * dt) / (2 * s), a_n * dt / s)
