@@ -1,13 +1,19 @@
 """The whole stack on a ROS 2 Jazzy install: /sim, /enemy, /estimator and /planner.
 
     ros2 launch uav_mpc_bringup mission.launch.py [scenario:=FILE.yaml] [mode:=minmax] \
-        [realtime:=true] [exit_at_end:=false] [namespace:=uav1]
+        [realtime:=true] [exit_at_end:=false] [namespace:=uav1] [out:=DIR]
 
 The scenario goes to /sim alone; the other nodes take it from its latched sim/scenario
 (uav_mpc_ros.mission_scenario). Lockstep on the simulator's /clock unless realtime:=true.
-Record with ``ros2 bag record -a -s mcap`` (transient-local topics: see the QoS in
-uav_mpc_ros/interfaces.py). ``uav-mpc launch`` does the same with its own recorder and writes
-the mission files.
+``out:=DIR`` also starts ``/recorder`` (uav_mpc_bringup.recorder_node, the recorder and the
+outputs of ``uav-mpc launch``): it records every topic into DIR/recording.mcap, starts the
+mission once it records them all (the simulator then waits for it: autostart false), writes the
+views of the scenario's UAVs (DIR/uav_mpc.rviz, DIR/foxglove-layout.json) before and the
+headless outputs (trajectory.csv or a fleet's DIR/<id>/trajectory.csv, enemies.csv,
+summary.json, mission.png) after the flight, and exits; the launch ends with it (with
+exit_at_end; the simulator stays up for it). A Ctrl-C writes the outputs of what was recorded.
+Without ``out`` nothing is written: record with ``ros2 bag record -a -s mcap`` (transient-local
+topics: see the QoS in uav_mpc_ros/interfaces.py).
 
 ``namespace:=uav1`` pushes every node into /uav1 (as does including this file under
 PushRosNamespace): its topics are /uav1/uav/odom, ..., its clock /uav1/clock (each node remaps
@@ -26,6 +32,8 @@ started again (at most MAX_RESTARTS times: the node graph and its restart policy
 uav_mpc_ros.stack's, as for uav_mpc_bringup.launcher); the simulator flies on its safe command
 meanwhile.
 """
+
+from pathlib import Path
 
 from launch import LaunchDescription
 from launch.actions import (
@@ -47,6 +55,9 @@ from uav_mpc_ros.interfaces import CLOCK_REMAP, UAV_NODES, fleet_remappings, res
 from uav_mpc_ros.stack import ESSENTIAL, MAX_RESTARTS, NODES, RESTART_DELAY_S
 
 STARTUP_FAILURE = 2  # uav_mpc_ros.spinning.run_node's exit status for a node that cannot start
+#: Seconds launch waits after its SIGINT before it sends the recorder SIGTERM (its default is 5):
+#: time to close the recording and write the outputs (mission.png) on a loaded machine.
+RECORDER_STOP_S = "60"
 
 
 def on_exit(name: str):
@@ -57,16 +68,23 @@ def on_exit(name: str):
         if context.is_shutdown:
             return None
         if code == 0:  # the simulator at the mission's end; a node stopped by a signal of its own
-            why = "the mission ended" if name == "sim" else f"/{name} was stopped"
+            why = {"sim": "the mission ended", "recorder": "the outputs are written"}.get(
+                name, f"/{name} was stopped")
+            if name == "recorder" and not _true(context.launch_configurations["exit_at_end"]):
+                return [LogInfo(msg=why)]
             return [LogInfo(msg=f"{why}: shutting down"), Shutdown(reason=why)]
         if code == STARTUP_FAILURE:
             # An exception here ends `ros2 launch` with status 1 and stops every node.
             raise RuntimeError(f"/{name} could not start (exit code 2, its error is above)")
-        if name in ESSENTIAL:
+        if name in ESSENTIAL or name == "recorder":
             raise RuntimeError(f"/{name} exited with code {code}: the mission cannot go on")
         return None  # the estimator and planner are respawned
 
     return handle
+
+
+def _true(text: str) -> bool:
+    return text.strip().lower() == "true"
 
 
 def stack(context):
@@ -84,11 +102,13 @@ def stack(context):
     config = PathJoinSubstitution([FindPackageShare("uav_mpc_bringup"), "config", "mission.yaml"])
     on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone
     world = {f"source_{r}": resolve(r, namespace) for r in ("sim", "enemy")} if uavs else {}
+    out = context.launch_configurations["out"]
+    recorded = {"autostart": False, "exit_at_end": False} if out else {}  # /recorder's call
     restart = {"respawn": True, "respawn_max_retries": MAX_RESTARTS,
                "respawn_delay": RESTART_DELAY_S}
     params = {
         "sim": {"scenario": scenario, "realtime": realtime, "exit_at_end": exit_at_end,
-                "plant": plant, "aircraft": aircraft},
+                "plant": plant, "aircraft": aircraft, **recorded},
         "enemy": on_clock,
         "estimator": {**on_clock, **{k: v for k, v in world.items() if k == "source_sim"}},
         "planner": {**on_clock, **world, "mode": mode},
@@ -101,6 +121,13 @@ def stack(context):
                 parameters=[config, params[n.name]],
                 remappings=[CLOCK_REMAP] if uav is None else fleet_remappings(namespace),
                 **(restart if n.restartable else {}))
+    if out:
+        nodes["recorder"] = Node(
+            package="uav_mpc_bringup", executable="recorder_node", name="recorder",
+            parameters=[{"scenario": scenario, "out": str(Path(out).resolve()), "mode": mode,
+                         "realtime": realtime,
+                         "plant": plant, "aircraft": aircraft}],
+            remappings=[CLOCK_REMAP], sigterm_timeout=RECORDER_STOP_S)
     return [
         GroupAction([PushRosNamespace(LaunchConfiguration("namespace")), *nodes.values()]),
         *(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))
@@ -127,5 +154,8 @@ def generate_launch_description():
                                           "scenario's plant.aircraft)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="ROS namespace of the whole stack (default: none)"),
+        DeclareLaunchArgument("out", default_value="",
+                              description="record into DIR and write the mission's outputs "
+                                          "there, as uav-mpc launch --record DIR (default: none)"),
         OpaqueFunction(function=stack),
     ])

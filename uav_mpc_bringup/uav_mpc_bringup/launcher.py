@@ -7,7 +7,10 @@ own session with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, one ``ROS_DOMAIN_I
 ``metadata.yaml`` beside it (uav_mpc_bringup.bag) once the recording is closed; starts the
 mission (``sim/start``) once the recorder hears every stack topic; waits for the end on
 ``mission/status``; stops every node (SIGINT, then SIGTERM, then SIGKILL to its process group);
-and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording.
+and writes trajectory.csv, enemies.csv, summary.json and mission.png from the recording, and
+before the flight the views of the scenario's UAVs (uav_mpc_bringup.views). The recording
+(:func:`record`) and the outputs (:func:`write_mission_files`) are also those of the launch
+file's recorder node (uav_mpc_bringup.recorder_node), which owns no node.
 
 Namespaces: ``namespace`` pushes every node and the recorder into it (``-r __ns:=/uav1``, and
 /clock remapped to ``/uav1/clock``: uav_mpc_ros.interfaces.namespace_arguments), so stacks in
@@ -63,7 +66,7 @@ from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import spinning
 from uav_mpc_ros.stack import LAUNCHER_PID_ENV, MAX_RESTARTS, NODES, RESTARTABLE
 
-from . import security
+from . import security, views
 
 STARTUP_TIMEOUT_S = 120.0  # nodes up and heard by the recorder
 FINAL_GRACE_S = 5.0  # after the end status: wait this long at most for the last step's messages
@@ -333,10 +336,24 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
         f"namespace {namespace}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
         flush=True,
     )
+    views.write_views(scenario, out, namespace)  # to open while it flies
     foreign: dict[str, int] = {}
     with Interrupted() as interrupted:
         reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted,
                             foxglove_port, foreign, step_timeout, namespace)
+    return write_mission_files(scenario, bag, out, reason, code, foreign, log_dir)
+
+
+def write_mission_files(scenario: Scenario, bag: Path, out: Path, reason: str | None, code: int,
+                        foreign: dict, log_dir: Path | None) -> int:
+    """Write the mission's outputs from its recording ``bag`` into ``out`` and print its summary:
+    trajectory.csv, enemies.csv, summary.json and mission.png (a fleet's: :func:`_fleet_outputs`).
+
+    ``reason``: the early end (None: the mission ran to its end), ``code`` the exit status so far,
+    ``foreign``: messages from outside the stack, by topic. Returns the exit status (1 if no step
+    was recorded). ``uav-mpc launch`` and the launch file's recorder node
+    (uav_mpc_bringup.recorder_node) both end this way.
+    """
     if scenario.is_fleet:
         return _fleet_outputs(scenario, bag, out, reason, code, foreign, log_dir)
     from .recording import mission_log
@@ -371,16 +388,19 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
             }
         )
     )
-    print(
-        f"recording: {bag}\nsummary:   {out / 'summary.json'}\nplot:      {out / 'mission.png'}\n"
-        f"logs:      {log_dir}",
-        flush=True,
-    )
+    print(_where(bag, out, log_dir), flush=True)
     return code
 
 
+def _where(bag: Path, out: Path, log_dir: Path | None) -> str:
+    """The lines naming the recording, the summary, the plot and the nodes' logs."""
+    logs = log_dir or os.environ.get("ROS_LOG_DIR") or "~/.ros/log"
+    return (f"recording: {bag}\nsummary:   {out / 'summary.json'}\n"
+            f"plot:      {out / 'mission.png'}\nlogs:      {logs}")
+
+
 def _fleet_outputs(scenario: Scenario, bag: Path, out: Path, reason: str | None, code: int,
-                   foreign: dict, log_dir: Path) -> int:
+                   foreign: dict, log_dir: Path | None) -> int:
     """Write a fleet's outputs from its recording; print its summary, real-time factor and
     each planner's step time. Returns the exit status."""
     from .recording import fleet_log
@@ -401,8 +421,7 @@ def _fleet_outputs(scenario: Scenario, bag: Path, out: Path, reason: str | None,
                                               "separation_violations", "min_clearance_m",
                                               "violation_steps")}))
     print(fleet_timing(log), flush=True)
-    print(f"recording: {bag}\nsummary:   {out / 'summary.json'}\n"
-          f"plot:      {out / 'mission.png'}\nlogs:      {log_dir}", flush=True)
+    print(_where(bag, out, log_dir), flush=True)
     return code
 
 
@@ -444,24 +463,49 @@ def _chained(*listeners: dict) -> dict:
     return {t: calling([ls[t] for ls in listeners if t in ls]) for t in topics}
 
 
+def stack_parameters(scenario: Scenario, mode: str, realtime: bool, namespace: str = "/",
+                     step_timeout: float | None = None) -> dict[str, dict]:
+    """The parameters of each node of ``scenario``'s stack (by node name) as the launcher starts
+    them: the mission waits for ``sim/start`` (the recorder's call); a fleet UAV's nodes trust
+    the world's simulator and enemy node."""
+    sim_time = {"use_sim_time": not realtime}  # the scenario goes to /sim alone
+    timeout = {} if step_timeout is None else {"step_timeout": step_timeout}
+    params = {
+        "sim": {"scenario": str(Path(scenario.path).resolve()), "realtime": realtime,
+                "autostart": False, **timeout},
+        "enemy": sim_time,
+        "estimator": sim_time,
+        "planner": {**sim_time, "mode": mode},
+    }
+    if scenario.is_fleet:
+        world = {f"source_{r}": ifc.resolve(r, namespace) for r in ("sim", "enemy")}
+        params["estimator"] = {**params["estimator"], "source_sim": world["source_sim"]}
+        params["planner"] = {**params["planner"], **world}
+    return params
+
+
+def start_nodes(scenario: Scenario, params: dict[str, dict], log_dir: Path, env: dict,
+                namespace: str = "/") -> list[NodeProcess]:
+    """Start the stack's nodes (uav_mpc_ros.stack.NODES; a fleet's estimator and planner once
+    per UAV) with ``params`` (:func:`stack_parameters`), printing each one's pid and log."""
+    uavs = tuple(u.id for u in scenario.members) if scenario.is_fleet else ()
+    nodes = []
+    for spec in NODES:
+        for uav in ((None,) if not uavs or spec.name not in ifc.UAV_NODES else uavs):
+            nodes.append(start_node(spec.package, spec.executable, spec.name,
+                                    params[spec.name], log_dir, env, namespace, uav))
+            print(f"  {ifc.resolve(nodes[-1].name, namespace):<20} "
+                  f"pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
+    return nodes
+
+
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
          interrupted: Interrupted, foxglove_port: int | None, foreign: dict,
          step_timeout: float | None, namespace: str) -> tuple[str | None, int]:
-    """Run the nodes and the recorder until the mission ends.
-
-    Returns (the early end reason or None, the exit status).
-
-    The recorder's node spins in a thread of its own; this thread watches the processes, the
-    signals and the mission, and in the end stops the nodes and closes the file once the
-    recorder has taken everything queued.
-    """
+    """Start the recorder's node, then the stack's nodes, and record until the mission ends
+    (:func:`record`). Returns (the early end reason or None, the exit status)."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    from std_srvs.srv import Trigger
-
-    from .bag import write_metadata
-    from .recorder import Recorder, typestore
-    from .recording import METADATA
 
     secure = "ROS_SECURITY_KEYSTORE" in env
     enclave = ["--enclave", security.enclave("recorder")] if secure else []
@@ -469,6 +513,36 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     rclpy.init(args=["--ros-args", *ifc.namespace_arguments(namespace), *enclave],
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("recorder")
+
+    def start_stack() -> list[NodeProcess]:
+        return start_nodes(scenario, stack_parameters(scenario, mode, realtime, namespace,
+                                                      step_timeout), log_dir, env, namespace)
+
+    return record(node, scenario, mode, realtime, bag, interrupted, foreign, foxglove_port,
+                  start_stack)
+
+
+def record(node, scenario: Scenario, mode: str, realtime: bool, bag: Path,
+           interrupted: Interrupted, foreign: dict, foxglove_port: int | None = None,
+           start_stack: Callable[[], list[NodeProcess]] = list) -> tuple[str | None, int]:
+    """Record the stack's topics into ``bag`` with ``node`` (named ``recorder``, in the stack's
+    namespace) until the mission ends, an owned node dies or a signal comes (``interrupted``).
+
+    Returns (the early end reason or None, the exit status); ``foreign`` gets the messages from
+    outside the stack, by topic. ``start_stack`` starts the nodes this process owns (stopped in
+    the end; the launch file's recorder node owns none: launch does). The node spins in a thread
+    of its own; this thread starts the mission (``sim/start``) once every stack topic is
+    recorded, watches the processes, the signals and the mission, and in the end stops the
+    nodes and closes the file once the recorder has taken everything queued. rclpy is shut
+    down on return.
+    """
+    import rclpy
+    from std_srvs.srv import Trigger
+
+    from .bag import write_metadata
+    from .recorder import Recorder, typestore
+    from .recording import METADATA
+
     uavs = tuple(u.id for u in scenario.members) if scenario.is_fleet else ()
     watch = MissionWatch(uavs=uavs)
     meta = {
@@ -479,7 +553,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
         "seed": str(scenario.seed),
         "dt": repr(scenario.planner.dt),
         "realtime": str(realtime).lower(),
-        "namespace": namespace,
+        "namespace": node.get_namespace(),
     }
     bridge = None
     if foxglove_port is not None:
@@ -496,25 +570,7 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
     stop_spinning = spinning.spin_in_thread(node, "recorder")
     nodes: list[NodeProcess] = []
     try:
-        sim_time = {"use_sim_time": not realtime}  # the scenario goes to /sim alone
-        timeout = {} if step_timeout is None else {"step_timeout": step_timeout}
-        params = {
-            "sim": {"scenario": meta["scenario_path"], "realtime": realtime, "autostart": False,
-                    **timeout},
-            "enemy": sim_time,
-            "estimator": sim_time,
-            "planner": {**sim_time, "mode": mode},
-        }
-        if uavs:  # a UAV's nodes trust the world's simulator and enemy node
-            world = {f"source_{r}": ifc.resolve(r, namespace) for r in ("sim", "enemy")}
-            params["estimator"] = {**params["estimator"], "source_sim": world["source_sim"]}
-            params["planner"] = {**params["planner"], **world}
-        for spec in NODES:
-            for uav in ((None,) if not uavs or spec.name not in ifc.UAV_NODES else uavs):
-                nodes.append(start_node(spec.package, spec.executable, spec.name,
-                                        params[spec.name], log_dir, env, namespace, uav))
-                print(f"  {ifc.resolve(nodes[-1].name, namespace):<20} "
-                      f"pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
+        nodes.extend(start_stack())
         return _watch(nodes, recorder, start, watch, interrupted)
     finally:
         # Let the recorder take what the nodes sent before they go (a sample in a dead writer's
