@@ -27,7 +27,8 @@ from uav_mpc_ros import interfaces as ifc
 
 #: Diagnostics level of a plan's status (any other: ERROR).
 LEVEL = {"optimal": DiagnosticStatus.OK, "deadline": DiagnosticStatus.WARN,
-         "relaxed": DiagnosticStatus.WARN, "escape": DiagnosticStatus.WARN}
+         "relaxed": DiagnosticStatus.WARN, "escape": DiagnosticStatus.WARN,
+         "dash": DiagnosticStatus.OK}
 #: Row-major indices of the (x, y) block in the 6x6 covariance of geometry_msgs *WithCovariance.
 XY_OF_6X6 = [0, 1, 6, 7]
 

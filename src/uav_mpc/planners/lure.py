@@ -5,18 +5,20 @@ ringed target at the distance the pursuers turn it away from draws them onto the
 slower pursuer chasing a circling UAV settles on a circle s / speed_max as large, about the
 same centre), and then no way in is certified. This layer looks for a better way once the UAV
 has stalled (:class:`LureSearch`): fly one heading, then another (the *lure*: the pursuers
-follow it), then turn to the target and dash through it and on, for ever. The dash is taken
-only when it is certified against every platform's **reachable disc** (radius r + s t whatever
-the platform does, as the safety filter of :mod:`.safety` checks), so that the way back out
-beyond the target is open.
+follow it), then turn to the target and dash to it. The dash is taken only when it is
+certified against every platform's **reachable disc** (radius r + s t whatever the platform
+does, as the safety filter of :mod:`.safety` checks), a way out after the target included:
+on along the line through it for ever, or one of the unicycle's escapes from where the dash
+passes it (:func:`dash_in_certified`). While it is flown, the plan is the dash itself
+(:mod:`.stages.dash`).
 
 :func:`lure_plan` searches two legs of LURE_HEADINGS headings each, flown at full acceleration
 as :func:`.escape.candidate_paths` flies them, with the active pursuers predicted by their
 pursuit law along each; at every LURE_STEP_S of the second leg it asks whether, from where the
-UAV and the pursuers would then be, the dash is certified (:func:`dash_certified`: the
+UAV and the pursuers would then be, the dash is certified (:func:`dash_in_certified`: the
 unicycle's turn towards the target at accel_max sampled every SAFETY_CHECK_DT, then the
-straight dash checked in closed form, :func:`.safety.dash_clear`). It keeps the lure whose dash
-comes first. The pursuit law makes the lure a prediction, not a guarantee: the route only
+straight legs checked in closed form, :func:`segment_clear` and :func:`.safety.dash_clear`).
+It keeps the lure whose dash comes first. The pursuit law makes the lure a prediction, not a guarantee: the route only
 steers by it, and the safety filter still checks every plan against the reachable discs.
 
 Units m, s, m/s; positions (2,) ENU.
@@ -40,7 +42,7 @@ from ..assumptions import (
     SAFETY_CHECK_DT,
 )
 from .enemy_motion import reach_margins
-from .safety import dash_clear
+from .safety import Escapes, dash_clear
 
 #: Sample time (s) of the lures' prediction.
 LURE_DT = 0.5
@@ -67,18 +69,34 @@ class Lure:
         return self.first if elapsed < self.turn else self.second
 
 
-def dash_certified(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndarray,
-                   radii: np.ndarray, speeds: np.ndarray, speed_max: float, accel_max: float,
-                   margin: float = LURE_MARGIN_M) -> np.ndarray:
-    """Whether the dash through ``target`` from each state keeps out of every reachable disc.
+def segment_clear(a: np.ndarray, w: np.ndarray, rho: np.ndarray, s: np.ndarray,
+                  T: np.ndarray) -> np.ndarray:
+    """Whether |a + w t| >= rho + s t for all t in [0, T]: a straight leg keeps out of a disc.
 
-    ``p``, ``v`` (..., 2) the UAV's states, ``centres`` (..., n, 2), ``radii`` (n,) and
-    ``speeds`` (n,) the platforms then (their discs grow at ``speeds`` from then on, whatever
-    they do). The dash turns the velocity straight to speed_max towards the target at
-    ``accel_max`` (the unicycle's escape of :class:`.safety.Escapes`), sampled every
-    SAFETY_CHECK_DT with the distance the UAV and a disc can close between two samples added to
-    ``margin`` m, then flies on along that line for ever (:func:`.safety.dash_clear`).
-    Returns (...) bool.
+    ``a`` (..., 2) m the leg's start minus the disc's centre, ``w`` (..., 2) m/s its velocity,
+    ``rho`` (...) m the disc's radius at the start, ``s`` (...) m/s how fast it grows, ``T``
+    (...) s the leg's length. The difference of squares f(t) = (|w|^2 - s^2) t^2
+    + 2 (a.w - rho s) t + |a|^2 - rho^2 must be >= 0 at both ends and, when its minimum lies
+    inside (0, T), there too (:func:`.safety.dash_clear` is the leg of T = infinity).
+    """
+    lead = w[..., 0] ** 2 + w[..., 1] ** 2 - s**2
+    slope = a[..., 0] * w[..., 0] + a[..., 1] * w[..., 1] - rho * s
+    const = a[..., 0] ** 2 + a[..., 1] ** 2 - rho**2
+    end = lead * T**2 + 2 * slope * T + const
+    inside = (lead > 0) & (slope < 0) & (-slope < lead * T)
+    return (const >= 0) & (end >= 0) & (~inside | (slope**2 <= lead * const))
+
+
+def _turn_to(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndarray,
+             radii: np.ndarray, speeds: np.ndarray, speed_max: float, accel_max: float,
+             margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The dash's turn to ``target``: whether it keeps out, where it ends, its velocity, when.
+
+    The unicycle's escape towards the target (:class:`.safety.Escapes`: the velocity turned
+    straight to speed_max towards it at ``accel_max``), sampled every SAFETY_CHECK_DT for
+    2 speed_max / accel_max s (the longest turn) against the reachable discs, the distance the
+    UAV and a disc can close between two samples added to ``margin`` m. Returns (...) bool,
+    the end (..., 2) m, the velocity w (..., 2) m/s and the end's time (s from now).
     """
     to = np.asarray(target, float) - p
     w = speed_max * to / np.maximum(np.hypot(to[..., 0], to[..., 1]), 1e-9)[..., None]
@@ -94,20 +112,83 @@ def dash_certified(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np
     gap = (np.hypot(pos[..., None, 0] - centres[..., None, :, 0],
                     pos[..., None, 1] - centres[..., None, :, 1])
            - radii - speeds * t - 0.5 * SAFETY_CHECK_DT * (speed_max + speeds))  # (..., K, n)
-    turn = gap.min(axis=(-2, -1), initial=np.inf) >= margin
-    a = pos[..., -1, None, :] - centres  # (..., n, 2) from the turn's end
-    rho = radii + speeds * times[-1] + margin
-    dash = dash_clear(a, w[..., None, :], rho, speeds).all(axis=-1)
-    return turn & dash
+    return gap.min(axis=(-2, -1), initial=np.inf) >= margin, pos[..., -1, :], w, times[-1]
+
+
+def dash_certified(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndarray,
+                   radii: np.ndarray, speeds: np.ndarray, speed_max: float, accel_max: float,
+                   margin: float = LURE_MARGIN_M) -> np.ndarray:
+    """Whether the dash through ``target`` from each state keeps out of every reachable disc.
+
+    ``p``, ``v`` (..., 2) the UAV's states, ``centres`` (..., n, 2), ``radii`` (n,) and
+    ``speeds`` (n,) the platforms then (their discs grow at ``speeds`` from then on, whatever
+    they do). The dash turns to the target (:func:`_turn_to`), then flies on along that line
+    through the target for ever (:func:`.safety.dash_clear`). Returns (...) bool.
+    """
+    turn, end, w, t_end = _turn_to(p, v, target, centres, radii, speeds, speed_max, accel_max,
+                                   margin)
+    rho = radii + speeds * t_end + margin
+    return turn & dash_clear(end[..., None, :] - centres, w[..., None, :], rho, speeds).all(-1)
+
+
+def dash_in_certified(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndarray,
+                      radii: np.ndarray, speeds: np.ndarray, speed_max: float,
+                      accel_max: float, margin: float = LURE_MARGIN_M) -> np.ndarray:
+    """Whether the dash to ``target`` from each state, then a way out, keeps out of every disc.
+
+    As :func:`dash_certified`, or: the turn to the target (:func:`_turn_to`), straight on
+    to the point of its line nearest the target (:func:`segment_clear`), and from there one
+    of the unicycle's escapes (:func:`arrival_escapes`), the discs grown by then. The way out
+    need not be the line through the target: a turn away from the pursuers after it counts.
+    Returns (...) bool.
+    """
+    through = dash_certified(p, v, target, centres, radii, speeds, speed_max, accel_max, margin)
+    turn, end, w, t_end = _turn_to(p, v, target, centres, radii, speeds, speed_max, accel_max,
+                                   margin)
+    rest = np.maximum(np.einsum("...d,...d->...", np.asarray(target, float) - end, w), 0.0
+                      ) / speed_max**2  # (...) s on to the point nearest the target
+    leg = segment_clear(end[..., None, :] - centres, w[..., None, :],
+                        radii + speeds * t_end + margin, speeds, rest[..., None]).all(-1)
+    out = arrival_escapes(end + w * rest[..., None], w, t_end + rest, centres, radii, speeds,
+                          speed_max, accel_max, margin)
+    return through | (turn & leg & out)
+
+
+def arrival_escapes(q: np.ndarray, w: np.ndarray, t0: np.ndarray, centres: np.ndarray,
+                    radii: np.ndarray, speeds: np.ndarray, speed_max: float, accel_max: float,
+                    margin: float) -> np.ndarray:
+    """Whether some escape from ``q`` (..., 2) m at velocity ``w`` (..., 2) keeps out, t0 s on.
+
+    The unicycle's ESCAPE_HEADINGS escapes of :class:`.safety.Escapes` from the velocity
+    ``w`` (speed_max along the dash), against the platforms' reachable discs grown by ``t0``
+    (...) s: the turn sampled every SAFETY_CHECK_DT (the distance the UAV and a disc can close
+    between two samples added to ``margin`` m), the dash after it for ever
+    (:func:`.safety.dash_clear`). Returns (...) bool.
+    """
+    escapes = Escapes(speed_max, accel_max)
+    local, w0, _ = escapes.at(np.zeros(2), np.array([speed_max, 0.0]))  # (H, K, 2), (H, 2)
+    c, s = (w / speed_max)[..., 0], (w / speed_max)[..., 1]
+    R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (..., 2, 2)
+    pos = q[..., None, None, :] + np.einsum("...ed,hkd->...hke", R, local)  # (..., H, K, 2)
+    vel = np.einsum("...ed,hd->...he", R, w0)  # (..., H, 2)
+    times = t0[..., None] + escapes.times  # (..., K)
+    cen = centres[..., None, None, :, :]  # (..., 1, 1, n, 2)
+    gap = (np.hypot(pos[..., None, 0] - cen[..., 0], pos[..., None, 1] - cen[..., 1])
+           - radii - speeds * times[..., None, :, None]
+           - 0.5 * SAFETY_CHECK_DT * (speed_max + speeds))  # (..., H, K, n)
+    turn = gap.min(axis=(-2, -1), initial=np.inf) >= margin  # (..., H)
+    rho = radii + speeds * times[..., -1, None] + margin  # (..., n)
+    dash = dash_clear(pos[..., -1, None, :] - centres[..., None, :, :], vel[..., None, :],
+                      rho[..., None, :], speeds).all(-1)  # (..., H)
+    return (turn & dash).any(-1)
 
 
 def _race_won(p: np.ndarray, target: np.ndarray, centres: np.ndarray, radii: np.ndarray,
               speeds: np.ndarray, speed_max: float, margin: float) -> np.ndarray:
-    """A necessary condition of :func:`dash_certified`, cheap: (...) bool.
+    """A necessary condition of :func:`dash_in_certified`, cheap: (...) bool.
 
     No mobile platform's reachable disc covers the target before the UAV, flying straight
-    at speed_max, gets there, and the straight line through the target clears every static
-    disc.
+    at speed_max, gets there, and the straight line to the target clears every static disc.
     """
     to = np.asarray(target, float) - p
     dist = np.hypot(to[..., 0], to[..., 1])
@@ -115,7 +196,8 @@ def _race_won(p: np.ndarray, target: np.ndarray, centres: np.ndarray, radii: np.
     ahead = np.hypot(c[..., 0], c[..., 1]) - radii - margin >= speeds * (dist / speed_max)[
         ..., None]
     w = speed_max * to / np.maximum(dist, 1e-9)[..., None]
-    line = dash_clear(p[..., None, :] - centres, w[..., None, :], radii + margin, 0.0 * speeds)
+    line = segment_clear(p[..., None, :] - centres, w[..., None, :], radii + margin,
+                         0.0 * speeds, (dist / speed_max)[..., None])
     return (ahead & (line | (speeds > 0))).all(axis=-1)
 
 
@@ -163,13 +245,13 @@ def lure_plan(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndar
     (n,). A lure flies one of LURE_HEADINGS headings for one of LURE_FIRST_S, then another
     for up to LURE_LOOK_S, each at full acceleration, the pursuers chasing by their law
     (:func:`_fly`); every LURE_STEP_S along the second leg the dash is checked from the
-    predicted state (:func:`dash_certified`, after the cheap :func:`_race_won`). A lure
+    predicted state (:func:`dash_in_certified`, after the cheap :func:`_race_won`). A lure
     counts only while its flight keeps LURE_CLEARANCE_M outside every planning disc (the
     pursuers' reach margins of :func:`.enemy_motion.reach_margins` added). The first dash
     wins; among lures as early, the clearer flight.
     """
     p, v = np.asarray(p, float), np.asarray(v, float)
-    if dash_certified(p, v, target, centres, radii, speeds, speed_max, accel_max):
+    if dash_in_certified(p, v, target, centres, radii, speeds, speed_max, accel_max):
         return Lure(np.zeros(2), 0.0, np.zeros(2), 0.0, np.inf)
     ang = 2 * np.pi * np.arange(LURE_HEADINGS) / LURE_HEADINGS
     heads = np.column_stack([np.cos(ang), np.sin(ang)])
@@ -205,8 +287,8 @@ def lure_plan(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndar
     for when in np.unique(t[ok]):  # the earliest first
         idx = np.flatnonzero((ok & (t == when)).reshape(-1))
         b, h, j = np.unravel_index(idx, ok.shape)
-        good = dash_certified(at[0][b, h, j], at[1][b, h, j], target, at[2][b, h, j], radii,
-                              speeds, speed_max, accel_max)
+        good = dash_in_certified(at[0][b, h, j], at[1][b, h, j], target, at[2][b, h, j],
+                                 radii, speeds, speed_max, accel_max)
         if good.any():
             best = int(np.argmax(np.where(good, clear[b, h, j], -np.inf)))
             b0, h0 = int(b[best]), int(h[best])
@@ -225,6 +307,7 @@ class LureSearch:
         self.found = -np.inf  # mission time (s) of the last search
         self.dash = False  # whether a certified dash through the target is being flown
         self.until = -np.inf  # mission time (s) by which that dash is through the target
+        self.line = np.zeros(2)  # that dash's direction (unit) when it was taken
         self.closest, self.closer = np.inf, 0.0  # the least distance (m) to the target, when
         self.defer = False  # a search due waits (the step is flown without one)
 
@@ -237,8 +320,8 @@ class LureSearch:
     def _key(self) -> tuple:
         lure = self.lure and (tuple(self.lure.first), self.lure.turn, tuple(self.lure.second),
                               self.lure.dash)
-        return (tuple(self.target), lure, self.found, self.dash, self.until, self.closest,
-                self.closer)
+        return (tuple(self.target), lure, self.found, self.dash, self.until, tuple(self.line),
+                self.closest, self.closer)
 
     def stalled(self, p: np.ndarray, t: float) -> bool:
         """Whether the UAV at ``p`` (2,) has come no nearer the target for LURE_STALL_S, at t s."""
@@ -266,10 +349,12 @@ class LureSearch:
 
     def start(self, p: np.ndarray, v: np.ndarray, discs, t: float) -> bool:
         """Whether the dash through the target is certified now: it is then flown."""
-        self.dash = bool(dash_certified(p, v, self.target, discs.centres, discs.radii,
-                                        discs.speeds, self.speed_max, self.accel_max))
+        self.dash = bool(dash_in_certified(p, v, self.target, discs.centres, discs.radii,
+                                           discs.speeds, self.speed_max, self.accel_max))
         if self.dash:
             self.lure = None
+            to = self.target - np.asarray(p, float)
+            self.line = to / max(float(np.hypot(*to)), 1e-9)
             self.until = t + (float(np.hypot(*(np.asarray(p, float) - self.target)))
                               + 2 * self.speed_max**2 / self.accel_max) / self.speed_max
         return self.dash

@@ -29,6 +29,7 @@ from .rows.ranges import RangeRows
 from .rows.separation import SeparationRows
 from .rows.static import StaticRows
 from .rows.terminal import TerminalRows
+from .stages.dash import Dash
 from .stages.escape import Escape
 from .stages.extract import Extract
 from .stages.keep_out import KeepOut
@@ -47,8 +48,9 @@ ROW_BUILDERS = (
     RangeRows,  # the platforms' planning radii (5.14-5.16 or along the plan), soft
 )
 
-#: The stages of a step, in the order they run; Extract always sets the plan.
+#: The stages of a step, in the order they run; Extract sets the plan (Dash, when it flies one).
 STAGES = (
+    Dash,  # a certified dash through the target is flown: the dash itself, checked by Safety
     TerminalGoal,  # planner.terminal: the goal the terminal set's centre, once within reach
     Solve,  # the hard problem, re-linearised about its solution
     TerminalRelease,  # the terminal constraint met, or dropped for this step and solved again

@@ -24,7 +24,9 @@ class Plan:
         problem had no solution: the least-exposed plan, or the thesis's push-through with
         ``on_infeasible='push_through'``) | fallback (the tail of the last solved plan, or the
         clamped K_cl feedback when there is none) | escape (the safety filter found no escape
-        certified from where the plan leads: the command is the filter's escape, :mod:`.safety`).
+        certified from where the plan leads: the command is the filter's escape, :mod:`.safety`)
+        | dash (the route's certified dash through the target, flown as the plan without a
+        solve and checked by the filter, :mod:`.stages.dash`).
     solve_ms : wall time of the whole step: constraint build, solve, extraction (ms).
     slack : largest enemy-constraint slack used (m), 0 unless relaxed.
     v : (2N,) the decision vector (dU for nominal, G for closed_loop and minmax).

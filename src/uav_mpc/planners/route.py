@@ -474,6 +474,19 @@ class Route:
             return self._flee(p, v, discs)
         return self._aim(p)
 
+    def dash_heading(self, p: np.ndarray) -> np.ndarray | None:
+        """The heading (2,) of the certified dash through the target now flown, from ``p``.
+
+        Straight at the target from ``p`` (2,) m while it lies ahead along the dash as taken;
+        None when no such dash is flown (:mod:`.lure`) or the target is behind.
+        """
+        if self.kind != DASH or not self._lure.dash:
+            return None
+        to = self.target - np.asarray(p, float)
+        if float(to @ self._lure.line) <= 0.0:
+            return None
+        return to / max(float(np.hypot(*to)), 1e-9)
+
     def _lured(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float, lure: Lure
                ) -> np.ndarray:
         """The goal of the lure found (:mod:`.lure`): its heading now, or the target to dash."""
