@@ -18,8 +18,9 @@ pursuit law along each; at every LURE_STEP_S of the second leg it asks whether, 
 UAV and the pursuers would then be, the dash is certified (:func:`dash_in_certified`: the
 unicycle's turn towards the target at accel_max sampled every SAFETY_CHECK_DT, then the
 straight legs checked in closed form, :func:`segment_clear` and :func:`.safety.dash_clear`).
-It keeps the lure whose dash comes first. The pursuit law makes the lure a prediction, not a guarantee: the route only
-steers by it, and the safety filter still checks every plan against the reachable discs.
+It keeps the lure whose dash comes first. The pursuit law makes the lure a prediction, not a
+guarantee: the route only steers by it, and the safety filter still checks every plan against
+the reachable discs.
 
 Units m, s, m/s; positions (2,) ENU.
 """
