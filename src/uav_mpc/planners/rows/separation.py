@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -107,9 +108,12 @@ class NeighbourPlan:
         inside = np.flatnonzero(depth > self.tube(times, now))
         return float(times[inside[0]]) if inside.size else math.inf
 
-    @property
+    @cached_property
     def usable(self) -> bool:
-        """Finite times, limits, remaining and a finite (M + 1, 2) path: else it is ignored."""
+        """Finite times, limits, remaining and a finite (M + 1, 2) path: else it is ignored.
+
+        Checked once per plan (it is frozen): the pilot, every row build and the escapes ask.
+        """
         p = np.asarray(self.path, float)
         limits = (self.t, self.dt, self.speed_max, self.accel_max,
                   0.0 if self.remaining is None else self.remaining)
