@@ -6,11 +6,18 @@ import numpy as np
 import pytest
 
 from uav_mpc.assumptions import FLIGHT_ALTITUDE_M, GRAVITY
-from uav_mpc.flight_envelope import aircraft_layout, fit_to_aircraft, measure_envelope
+from uav_mpc.flight_envelope import (
+    _Estimate,
+    _plant,
+    aircraft_layout,
+    fit_to_aircraft,
+    measure_envelope,
+    start_certified,
+)
 from uav_mpc.jsbsim_plant import AircraftError, JsbsimPlant
 from uav_mpc.mission import TRAJECTORY_COLUMNS, summarise
 from uav_mpc.plant import UnicyclePlant, make_plant
-from uav_mpc.scenario import with_plant
+from uav_mpc.scenario import Wind, with_plant
 from uav_mpc.simulation import simulate
 from uav_mpc.stress import aircraft_layouts, stress_layouts
 
@@ -64,6 +71,33 @@ def test_the_envelope_is_measured_by_flying_the_aircraft():
     assert block["jerk_max"] == env.jerk_max
 
 
+def test_the_bound_covers_turns_at_the_bank_limit_commanded_on_an_estimated_track():
+    env = measure_envelope("J3Cub", 0.5, 8.0, "light", measurement_std=2.0)
+    assert env.measurement_std == 2.0
+    # a mission's long turns at the bank limit and their reversals: 12 s each way, commands
+    # within the envelope split on the track of a Kalman estimate fed 2 m fixes, in the wind
+    dt, n = 0.5, np.array([[0.0, -1.0], [1.0, 0.0]])
+    for seed in (7, 8):
+        plant = _plant("J3Cub", env.cruise, Wind(8.0, 0.0).velocity, "light", seed,
+                       **env.plant_arguments())
+        estimate = _Estimate(plant, dt, env.tracking_rms, 2.0, np.random.default_rng(seed))
+        u, w = np.zeros(2), []
+        for k in range(240):
+            v = plant.velocity
+            air = estimate(plant, u) - plant.wind
+            t = air / np.hypot(*air)
+            slow = plant.airspeed_mps < env.speed_min + 2.0  # the rows' speed floor
+            goal = (env.accel_forward_max if slow else 0.0) * t + (
+                1.0 if (k // 24) % 2 else -1.0) * env.accel_normal_max * (n @ t)
+            u = u + np.clip(goal - u, -env.jerk_max * dt, env.jerk_max * dt)
+            a_t, a_n = float(t @ u), float((n @ t) @ u)
+            u = (np.clip(a_t, -env.accel_brake_max, env.accel_forward_max) * t
+                 + np.clip(a_n, -env.accel_normal_max, env.accel_normal_max) * (n @ t))
+            plant.step(u, dt)
+            w.append(np.abs((plant.velocity - v) / dt - u).max())
+        assert max(w) <= env.disturbance_bound
+
+
 def test_the_scenario_can_only_narrow_the_aircraft_envelope(scenario):
     env = measure_envelope("J3Cub")
     s = with_plant(scenario("thesis-7.1"), "jsbsim")
@@ -112,5 +146,26 @@ def test_a_committed_turn_the_aircraft_lags_behind_is_flown_back_onto_the_states
     assert s.name == "mixed-s23-004"
     summary = summarise(simulate(s, mode="nominal"))
     assert summary["escape_steps"] > 0  # the filter flew what it had committed to
+    assert summary["violation_steps"] == 0
+    assert summary["reached_target"]
+
+
+def test_a_start_the_aircraft_cannot_turn_away_from_moves_back_until_its_escape_is_certified():
+    # mixed-s5101-005 on a J3Cub (wind 6.8 m/s, light turbulence): the layout drawn for the
+    # thesis's UAV starts 171 m short of a pursuer's range, heading for it at 40 m/s over the
+    # ground; no escape was certified from the start and every mode entered the range by 13 m
+    drawn = stress_layouts(6, 5101, "mixed")
+    fitted = aircraft_layouts(drawn, "J3Cub", turbulence="light", wind_max=8.0, seed=5101)
+    s = fitted[5]
+    assert s.name == "mixed-s5101-005"
+    there = dataclasses.replace(s, uav=dataclasses.replace(s.uav, position=drawn[5].uav.position))
+    assert not start_certified(there)
+    assert start_certified(s)
+    back = s.uav.position - drawn[5].uav.position
+    assert np.hypot(*back) > 0 and back @ s.uav.velocity < 0  # moved back along its heading
+    for d, f in zip(drawn[:5], fitted[:5]):  # a start the aircraft can leave stays put
+        np.testing.assert_array_equal(f.uav.position, d.uav.position)
+    assert summarise(simulate(there, mode="nominal"))["violation_steps"] > 0
+    summary = summarise(simulate(s, mode="nominal"))
     assert summary["violation_steps"] == 0
     assert summary["reached_target"]

@@ -327,6 +327,16 @@ TERMINAL_W_BISECTIONS = 8
 #: (its 20 m/s pursuers become 10 m/s).
 PURSUER_SPEED_FACTOR = 0.5
 
+#: A layout fitted to an aircraft whose start has no certified escape (flight_envelope.
+#: certified_start) moves its start back along the start heading by this much (m) at a time,
+#: at most this many times. At a J3Cub's 33 m/s cruise (plus up to 8 m/s of wind) its
+#: rate-limited 45 deg escape turn needs about 300 m to turn away from a range it heads for;
+#: the thesis layouts keep their start only a 120-250 m corridor clear of every range
+#: (mixed-s5101-005 started 171 m short of a pursuer's range, heading for it, and entered it by
+#: 13 m in every mode).
+AIRCRAFT_START_SETBACK_M = 50.0
+AIRCRAFT_START_SETBACK_TRIES = 20
+
 #: Safety filter (planners/safety.py): the escape's turn and the plan it follows are checked
 #: against the platforms' reachable discs every SAFETY_CHECK_DT (s; the distance the UAV and a
 #: disc can close between two samples is added to the margin: 10.5 m at 60 + 45 m/s); the

@@ -40,6 +40,10 @@ def register(sub) -> None:
                    help=f"the autopilot's bank limit (default: {BANK_LIMIT_DEG:g})")
     p.add_argument("--flight", type=positive_seconds, default=ENVELOPE_FLIGHT_S, metavar="S",
                    help=f"seconds of random commands (default: {ENVELOPE_FLIGHT_S:g})")
+    p.add_argument("--measurement-std", type=float, default=0.0, metavar="M",
+                   help="noise of the position fixes (m) of the estimator on whose track the "
+                        "second random flight's commands are made, as a mission's noise."
+                        "measurement_std (default: 0)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random commands")
     p.add_argument("--json", metavar="FILE", help="also write the measurement as JSON")
     p.set_defaults(func=run)
@@ -73,7 +77,7 @@ def run(args) -> int:
     """Run ``uav-mpc envelope`` with the parsed ``args``; the exit status."""
     env = measure_envelope(args.aircraft, args.dt, args.wind[0], args.turbulence, args.seed,
                            bank_limit_deg=args.bank_limit, flight_s=args.flight,
-                           wind_from_deg=args.wind[1])
+                           wind_from_deg=args.wind[1], measurement_std=args.measurement_std)
     print(table(env))
     print()
     print("# scenario keys that fly this aircraft (plant: {model: jsbsim, aircraft: "
