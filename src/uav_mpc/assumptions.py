@@ -192,12 +192,13 @@ ROUTE_PREPARED_TOLERANCE_M = 30.0
 
 #: Lure and dash (planners/lure.py): when pursuers turn the UAV away, headings tried for each
 #: of the lure's two legs (every 22.5 deg), how long the first is flown (s: 0 is no first leg;
-#: up to 1.9 km at 60 m/s, more than the ring's radius, so the pursuers can be drawn off a
-#: ringed target), the second at most (s), and how often along it (s) the dash through the
-#: target is checked ...
+#: up to 3.8 km at 60 m/s, more than the ring's diameter, so that pursuers chasing from every
+#: side can be drawn off a ringed target together: the lures of 4-6 pursuers found with legs
+#: of at most 32 + 24 s were at that limit), the second at most (s), and how often along it
+#: (s) the dash to the target is checked ...
 LURE_HEADINGS = 16
-LURE_FIRST_S = (0.0, 4.0, 8.0, 16.0, 24.0, 32.0)
-LURE_LOOK_S = 24.0
+LURE_FIRST_S = (0.0, 4.0, 8.0, 16.0, 24.0, 32.0, 48.0, 64.0)
+LURE_LOOK_S = 32.0
 LURE_STEP_S = 2.0
 #: ... against the reachable discs with this margin (m): the safety filter's SAFETY_MARGIN_M
 #: plus its 3 sigma at 3 m GPS noise, and as much again for the pursuit law's prediction of
