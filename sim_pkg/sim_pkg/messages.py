@@ -1,7 +1,12 @@
 """Messages of the simulator: the true aircraft, the step's inputs and reports as ROS messages.
 
 Pure functions of their arguments (no node). Positions in m, velocities in m/s, accelerations
-in m/s^2, in ``map`` (ENU) unless said otherwise; stamps in ns of ROS time.
+in m/s^2, in ``map`` (ENU) unless said otherwise; stamps in ns of ROS time. The messages the
+simulator publishes every step (``accel``, ``fix``, ``odometry``, ``mission_status``,
+``clock``) can be given a message to set in place instead of building one (``msg``; the node
+keeps one per topic, published at once, which serialises it): a fleet's simulator publishes
+five per UAV and step, and a generated message's constructor builds its header, stamp and
+vectors afresh, each importing its types again.
 """
 
 from __future__ import annotations
@@ -10,7 +15,7 @@ import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import AccelStamped, Point, PointStamped
+from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_mpc_msgs.msg import MissionStatus
@@ -21,14 +26,17 @@ from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guard import REJECTED_DIAGNOSTICS
 
 
-def point(p) -> Point:
-    """The point (p_x, p_y, 0) m."""
-    return Point(x=float(p[0]), y=float(p[1]), z=0.0)
+def _stamped(msg, stamp: int):
+    """``msg``, whose first field is a std_msgs/Header, stamped ``stamp`` in ``map``."""
+    t = msg.header.stamp
+    t.sec, t.nanosec = ifc.sec_nanosec(stamp)
+    msg.header.frame_id = ifc.FRAME
+    return msg
 
 
-def accel(stamp: int, a) -> AccelStamped:
-    """The acceleration ``a`` (2,) m/s^2 at ``stamp``."""
-    msg = AccelStamped(header=ifc.header(stamp))
+def accel(stamp: int, a, msg: AccelStamped | None = None) -> AccelStamped:
+    """The acceleration ``a`` (2,) m/s^2 at ``stamp`` (``msg`` set in place, if given)."""
+    msg = _stamped(AccelStamped() if msg is None else msg, stamp)
     msg.accel.linear.x, msg.accel.linear.y = float(a[0]), float(a[1])
     return msg
 
@@ -38,39 +46,50 @@ def acceleration(msg: AccelStamped) -> np.ndarray:
     return np.array([msg.accel.linear.x, msg.accel.linear.y])
 
 
-def clock(stamp: int) -> ClockMsg:
-    """/clock at ``stamp``."""
-    return ClockMsg(clock=ifc.to_stamp(stamp))
+def clock(stamp: int, msg: ClockMsg | None = None) -> ClockMsg:
+    """/clock at ``stamp`` (``msg`` set in place, if given)."""
+    msg = ClockMsg() if msg is None else msg
+    msg.clock.sec, msg.clock.nanosec = ifc.sec_nanosec(stamp)
+    return msg
 
 
-def fix(stamp: int, p) -> PointStamped:
-    """The position fix ``p`` (2,) m taken at ``stamp``."""
-    return PointStamped(header=ifc.header(stamp), point=point(p))
+def fix(stamp: int, p, msg: PointStamped | None = None) -> PointStamped:
+    """The position fix ``p`` (2,) m taken at ``stamp`` (``msg`` set in place, if given)."""
+    msg = _stamped(PointStamped() if msg is None else msg, stamp)
+    msg.point.x, msg.point.y, msg.point.z = float(p[0]), float(p[1]), 0.0
+    return msg
 
 
-def mission_status(stamp: int, state: int, t: float, k: int, text: str) -> MissionStatus:
-    """The mission's state at step ``k`` (time ``t`` s), with the end reason ``text``."""
-    return MissionStatus(header=ifc.header(stamp), state=state, time_s=t, step=k, message=text)
+def mission_status(stamp: int, state: int, t: float, k: int, text: str,
+                   msg: MissionStatus | None = None) -> MissionStatus:
+    """The mission's state at step ``k`` (time ``t`` s), with the end reason ``text``
+    (``msg`` set in place, if given)."""
+    msg = _stamped(MissionStatus() if msg is None else msg, stamp)
+    msg.state, msg.time_s, msg.step, msg.message = state, t, k, text
+    return msg
 
 
-def odometry(stamp: int, plant: Plant, along_heading: bool) -> Odometry:
+def odometry(stamp: int, plant: Plant, along_heading: bool,
+             msg: Odometry | None = None) -> Odometry:
     """The true state of ``plant``: pose in map (z the altitude, the orientation yaw then roll:
     RViz shows the bank), twist in base_link (linear.x the signed forward speed, linear.y the
     sideways ground speed of a crab in wind; ``along_heading``: the forward speed alone, as for
-    the unicycle in still air).
+    the unicycle in still air). ``msg``: set in place, if given (its covariances stay zero).
     """
     p, v, heading = plant.position, plant.velocity, plant.heading
-    msg = Odometry(header=ifc.header(stamp), child_frame_id=ifc.BODY_FRAME)
-    msg.pose.pose.position = point((p[0], p[1]))
-    msg.pose.pose.position.z = float(plant.altitude_m)
+    msg = _stamped(Odometry() if msg is None else msg, stamp)
+    msg.child_frame_id = ifc.BODY_FRAME
+    position = msg.pose.pose.position
+    position.x, position.y, position.z = float(p[0]), float(p[1]), float(plant.altitude_m)
     msg.pose.pose.orientation = ifc.yaw_roll_quaternion(
         float(heading), math.radians(plant.roll_deg))
+    linear = msg.twist.twist.linear
     if along_heading:
-        msg.twist.twist.linear.x = float(plant.speed)
+        linear.x, linear.y = float(plant.speed), 0.0
     else:
         c, sn = math.cos(heading), math.sin(heading)
-        msg.twist.twist.linear.x = float(c * v[0] + sn * v[1])
-        msg.twist.twist.linear.y = float(-sn * v[0] + c * v[1])
+        linear.x = float(c * v[0] + sn * v[1])
+        linear.y = float(-sn * v[0] + c * v[1])
     return msg
 
 

@@ -170,6 +170,9 @@ class Vehicle:
         self.pub_applied = pub(AccelStamped, ifc.APPLIED)
         self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
         self.pub_mission = pub(MissionStatus, ifc.MISSION)
+        # the step's messages, set in place each step (sim_pkg.messages)
+        self.applied_msg, self.disturbance_msg = AccelStamped(), AccelStamped()
+        self.odom_msg, self.fix_msg, self.mission_msg = Odometry(), PointStamped(), MissionStatus()
         sources = None if not prefix else (prefix + "planner",)
         node.guard.subscribe(AccelStamped, prefix + ifc.COMMAND, self.on_command,
                              rejections=node.rejected, sources=sources, contract=ifc.COMMAND)
@@ -232,8 +235,8 @@ class Vehicle:
         late = u is None
         u = self.safe_command() if late else u
         w = self.clock.gate(self.noise.disturbance()) if self.drawn else ZERO_ACCEL
-        self.pub_applied.publish(messages.accel(stamp, u))
-        self.pub_disturbance.publish(messages.accel(stamp, w))
+        self.pub_applied.publish(messages.accel(stamp, u, self.applied_msg))
+        self.pub_disturbance.publish(messages.accel(stamp, w, self.disturbance_msg))
         if late or self.silent:
             self.report(late, u)
         self.plant.step(u + w, dt)
@@ -241,13 +244,14 @@ class Vehicle:
     def publish_state(self, k: int, stamp: int, fix: bool) -> None:
         """Its true state at step k (and the fix drawn after the step), its mission status."""
         still_air = self.drawn and not np.any(self.wind)  # the unicycle: along its heading
-        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air))
+        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air, self.odom_msg))
         if fix:
-            self.pub_fix.publish(messages.fix(stamp, self.plant.position
-                                              + self.noise.measurement()))
+            self.pub_fix.publish(messages.fix(
+                stamp, self.plant.position + self.noise.measurement(), self.fix_msg))
         self.end_text = self.clock.end(k, self.plant.position) or ""
         self.pub_mission.publish(messages.mission_status(
-            stamp, END_STATES[self.end_text], self.clock.time(k), k, self.end_text))
+            stamp, END_STATES[self.end_text], self.clock.time(k), k, self.end_text,
+            self.mission_msg))
         self.flying = not self.end_text
 
     def report(self, late: bool, u: np.ndarray) -> None:
@@ -323,6 +327,7 @@ class SimNode(Node):
         """The node's publishers (the UAVs': :class:`Vehicle`), the input guard, ~/start."""
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
         self.pub_clock = pub(ClockMsg, ifc.CLOCK)
+        self.clock_msg = ClockMsg()  # set in place each step
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_fleet = None  # a fleet's own mission/status (set by open_timers for a fleet)
         self.pub_scenario = self.create_publisher(
@@ -411,7 +416,7 @@ class SimNode(Node):
     def publish_step(self, fix: bool) -> None:
         stamp = self.stamp()
         if not self.realtime:
-            self.pub_clock.publish(messages.clock(stamp))
+            self.pub_clock.publish(messages.clock(stamp, self.clock_msg))
         flying = self.flying()
         for v in flying:
             v.publish_state(self.k, stamp, fix)

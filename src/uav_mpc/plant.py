@@ -150,19 +150,30 @@ class UnicyclePlant:
         return v if self.wind is None else v + self.wind
 
     def step(self, accel: np.ndarray, dt: float, substeps: int = PLANT_SUBSTEPS) -> None:
-        """Hold the Cartesian acceleration (2,) m/s^2 for dt seconds."""
+        """Hold the Cartesian acceleration (2,) m/s^2 for dt seconds.
+
+        Classic RK4 on :func:`_unicycle_rhs`, written out on Python floats: the same operations
+        in the same order as calling it (bit for bit), at a third of the calls' cost (a fleet's
+        simulator steps every UAV's plant in its step of the lockstep chain).
+        """
         h = dt / substeps
+        half, sixth = 0.5 * h, h / 6
         u0, u1 = float(accel[0]), float(accel[1])
         self._normal = -u0 * math.sin(self.s[2]) + u1 * math.cos(self.s[2])
-        s = tuple(self.s.tolist())
+        x, y, th, v = self.s.tolist()
         for _ in range(substeps):
-            k1 = _unicycle_rhs(s, u0, u1)
-            k2 = _unicycle_rhs(tuple(a + 0.5 * h * b for a, b in zip(s, k1)), u0, u1)
-            k3 = _unicycle_rhs(tuple(a + 0.5 * h * b for a, b in zip(s, k2)), u0, u1)
-            k4 = _unicycle_rhs(tuple(a + h * b for a, b in zip(s, k3)), u0, u1)
-            s = tuple(a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
-                      for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
-        state = np.array(s)
+            x1, y1, th1, v1 = _unicycle_rhs((x, y, th, v), u0, u1)
+            x2, y2, th2, v2 = _unicycle_rhs(
+                (x + half * x1, y + half * y1, th + half * th1, v + half * v1), u0, u1)
+            x3, y3, th3, v3 = _unicycle_rhs(
+                (x + half * x2, y + half * y2, th + half * th2, v + half * v2), u0, u1)
+            x4, y4, th4, v4 = _unicycle_rhs(
+                (x + h * x3, y + h * y3, th + h * th3, v + h * v3), u0, u1)
+            x = x + sixth * (x1 + 2 * x2 + 2 * x3 + x4)
+            y = y + sixth * (y1 + 2 * y2 + 2 * y3 + y4)
+            th = th + sixth * (th1 + 2 * th2 + 2 * th3 + th4)
+            v = v + sixth * (v1 + 2 * v2 + 2 * v3 + v4)
+        state = np.array((x, y, th, v))
         state[2] = (state[2] + np.pi) % (2 * np.pi) - np.pi
         if self.wind is not None:
             state[:2] += self.wind * dt

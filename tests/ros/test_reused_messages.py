@@ -196,3 +196,51 @@ def test_the_launcher_reads_a_header_stamp_from_the_bytes_as_deserialising_would
     for bad in (b"\x00\x01\x00\x00\x01", b"\x00\x07\x00\x00" + bytes(8)):  # short; XCDR2
         with pytest.raises(ValueError):
             ifc.header_stamp_ns(bad)
+
+
+
+def fresh_odometry(stamp: int, plant, along_heading: bool):
+    from geometry_msgs.msg import Point
+    from nav_msgs.msg import Odometry
+
+    msg = Odometry(header=ifc.header(stamp), child_frame_id=ifc.BODY_FRAME)
+    msg.pose.pose.position = Point(x=float(plant.position[0]), y=float(plant.position[1]),
+                                   z=float(plant.altitude_m))
+    msg.pose.pose.orientation = ifc.yaw_roll_quaternion(plant.heading,
+                                                        np.radians(plant.roll_deg))
+    v, c, sn = plant.velocity, np.cos(plant.heading), np.sin(plant.heading)
+    msg.twist.twist.linear = (
+        Vector3(x=plant.speed) if along_heading
+        else Vector3(x=float(c * v[0] + sn * v[1]), y=float(-sn * v[0] + c * v[1])))
+    return msg
+
+
+def test_the_simulators_reused_step_messages_serialise_like_fresh_ones_along_a_flight():
+    from geometry_msgs.msg import Accel, AccelStamped, PointStamped
+    from rosgraph_msgs.msg import Clock
+    from uav_mpc_msgs.msg import MissionStatus
+
+    from sim_pkg import messages as sim
+    from uav_mpc.plant import UnicyclePlant
+
+    plant = UnicyclePlant(np.array([10.0, -5.0]), np.array([11.1, 16.6]), wind=np.array([3, 1]))
+    kept: list = [None] * 5  # the simulator's own, from the first step on
+    rng = np.random.default_rng(4)
+    for k in range(12):
+        stamp, u, p = ifc.step_ns(k, DT), rng.uniform(-20, 20, 2), rng.uniform(-900, 900, 2)
+        along = k % 2 == 0  # the forward speed alone, then a crab's sideways speed too
+        state, text = (0, "") if k < 11 else (1, "reached_target")
+        fresh = (
+            AccelStamped(header=ifc.header(stamp), accel=Accel(linear=Vector3(x=u[0], y=u[1]))),
+            PointStamped(header=ifc.header(stamp), point=Point(x=p[0], y=p[1])),
+            fresh_odometry(stamp, plant, along),
+            MissionStatus(header=ifc.header(stamp), state=state, time_s=0.2 * k, step=k,
+                          message=text),
+            Clock(clock=ifc.to_stamp(stamp)))
+        kept = [sim.accel(stamp, u, kept[0]), sim.fix(stamp, p, kept[1]),
+                sim.odometry(stamp, plant, along, kept[2]),
+                sim.mission_status(stamp, state, 0.2 * k, k, text, kept[3]),
+                sim.clock(stamp, kept[4])]
+        for reused, built in zip(kept, fresh):
+            assert cdr(reused) == cdr(built), type(built).__name__
+        plant.step(u, DT)

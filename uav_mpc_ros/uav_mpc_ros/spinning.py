@@ -114,6 +114,26 @@ def spin_in_thread(node, name: str) -> Callable[[], None]:
 
 # --- a node's process -----------------------------------------------------------------------
 
+#: A directory: each node run by :func:`run_node` profiles its spin (cProfile on the main
+#: thread's CPU time, ``time.thread_time``) and writes ``<namespace>.<node>.<pid>.prof`` there.
+PROFILE_ENV = "UAV_MPC_PROFILE"
+
+
+def profiled(node) -> str | None:
+    """:func:`spin` under cProfile, counting the CPU time of this thread (PROFILE_ENV)."""
+    import cProfile
+    import time
+    from pathlib import Path
+
+    out = Path(os.environ[PROFILE_ENV])
+    out.mkdir(parents=True, exist_ok=True)
+    name = node.get_fully_qualified_name().strip("/").replace("/", ".")
+    profile = cProfile.Profile(time.thread_time)
+    try:
+        return profile.runcall(spin, node)
+    finally:
+        profile.dump_stats(out / f"{name}.{os.getpid()}.prof")
+
 def _die_with_launcher() -> None:
     """With LAUNCHER_PID_ENV set (uav_mpc_ros.stack), die with the launcher (SIGTERM)."""
     pid = os.environ.get(LAUNCHER_PID_ENV)
@@ -197,7 +217,7 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
         without_event_handlers(node)
         gc.freeze()  # the start-up's objects (docstring)
         spinning = node
-        text = spin(node)
+        text = profiled(node) if os.environ.get(PROFILE_ENV) else spin(node)
         if text is not None:
             print(text, flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
