@@ -110,3 +110,28 @@ def test_the_filter_certifies_and_chooses_the_same_escapes(kind, monkeypatch):
         assert (acc, k, ok) == (acc0, k0, ok0)
         np.testing.assert_allclose(head, head0, atol=1e-12)
         np.testing.assert_allclose(esc, esc0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", AIRCRAFT)
+def test_the_compiled_least_clearance_is_the_least_of_every_sample(kind):
+    """It skips samples that cannot be the least: the least it finds is numpy's over them all,
+    on escapes flown from random states among random discs (the least often on a disc's edge
+    near where the turn passes), and a NaN on a path makes its least NaN as numpy's min does."""
+    from uav_mpc.planners.turns import least_clearance
+
+    escapes = Escapes(**kind)
+    rng = np.random.default_rng(5)
+    for x in states(escapes, rng, 60):
+        pos, _, _ = escapes.at(x[:2], x[2:4], x[4:6])
+        n = int(rng.integers(1, 9))
+        # discs around the escapes' paths: some centred on a path point, some far
+        near = pos[rng.integers(0, len(pos), n), rng.integers(0, pos.shape[1], n)]
+        reach = Reach(near + rng.normal(0, 300, (n, 2)), rng.uniform(50, 400, n),
+                      np.where(rng.random(n) < 0.4, 0.0, rng.uniform(5, 30, n)))
+        times = rng.uniform(0, 3) + escapes.times
+        sampling = rng.uniform(0, 6, n)
+        if rng.random() < 0.1:
+            pos[int(rng.integers(len(pos))), int(rng.integers(pos.shape[1]))] = np.nan
+        every = (safety._gaps(pos, times, reach) - sampling).min(axis=(1, 2), initial=np.inf)
+        least = least_clearance(pos, times, reach.centres, reach.radii, reach.speeds, sampling)
+        np.testing.assert_array_equal(least, every)

@@ -209,7 +209,7 @@ class Escapes:
             unit = air / max(float(np.hypot(*air)), 1e-9)
             behind = float(unit[0] * heads[H // 2, 1] - unit[1] * heads[H // 2, 0])
             (left if math.copysign(1.0, behind) > 0 else right).append(H // 2)
-        from .turns import fly_turns  # numba, imported only by a rate-limited aircraft
+        from .turns import fly_turns, positions  # numba: imported by an aircraft's filter only
 
         Vs, Us, dones, ds = fly_turns(
             np.asarray(air, float), np.asarray(u, float), np.ascontiguousarray(heads),
@@ -231,20 +231,7 @@ class Escapes:
         U[:] = np.where(later[..., None], np.diff(V, axis=1) / dt, U)
         P = np.zeros((H, M + 1, 2))
         np.cumsum(0.5 * dt * (V[:, :-1] + V[:, 1:]), axis=1, out=P[:, 1:])
-        # the times sorted: those of the turn (t <= M dt), then those of the run along h
-        split = int(np.searchsorted(times, M * dt, side="right"))
-        pos = np.empty((H, len(times), 2))
-        t = times[:split]
-        m = np.clip((t / dt).astype(int), 0, M - 1)
-        tau = (t - m * dt)[None, :, None]
-        pos[:, :split] = P[:, m] + V[:, m] * tau + 0.5 * U[:, m] * tau**2
-        sigma = np.hypot(V[:, M, 0], V[:, M, 1])[:, None]  # (H, 1) speed on the heading
-        after = (times[split:] - M * dt)[None, :]
-        T2 = np.maximum(self.speed_max - sigma, 0.0) / self.a_f
-        tau = np.minimum(after, T2)
-        run = sigma * tau + 0.5 * self.a_f * tau**2 + self.speed_max * (after - tau)
-        pos[:, split:] = P[:, M, None] + run[..., None] * heads[:, None]
-        return pos
+        return positions(P, V, U, heads, times, M, dt, float(self.a_f), float(self.speed_max))
 
 
 def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: Escapes,
@@ -344,7 +331,12 @@ def escape_margins(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach,
     times = t0 + escapes.times
     near = _within_reach(np.asarray(p, float), t0, times[-1] - t0 + dt, reach, escapes.speed_max)
     sampling = 0.5 * dt * (escapes.speed_max + near.speeds)
-    turn = (_gaps(pos, times, near) - sampling).min(axis=(1, 2), initial=np.inf)
+    if escapes.jerk is not None:  # an aircraft's long turns: compiled, the same numbers
+        from .turns import least_clearance
+
+        turn = least_clearance(pos, times, near.centres, near.radii, near.speeds, sampling)
+    else:
+        turn = (_gaps(pos, times, near) - sampling).min(axis=(1, 2), initial=np.inf)
     start = (_gaps(np.asarray(p, float)[None, None], np.array([t0]), near)[0, 0]
              - sampling).min(initial=np.inf)
     a = pos[:, -1, None, :] - reach.centres  # (H, n, 2)

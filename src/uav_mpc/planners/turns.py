@@ -165,3 +165,83 @@ def arc_left(a_n: float, jerk: float, dt: float, s: float) -> float:
     exactly when psi >= max((a_n^2 / jerk + a_n dt) / (2 s), a_n dt / s).
     """
     return max((a_n**2 / jerk + a_n * dt) / (2 * s), a_n * dt / s)
+
+
+@njit(cache=True)
+def positions(P: np.ndarray, V: np.ndarray, U: np.ndarray, heads: np.ndarray,
+              times: np.ndarray, M: int, dt: float, a_f: float, top: float) -> np.ndarray:
+    """Where the turns (H, K, 2) m are at ``times`` (K,) s, sorted, from the origin.
+
+    P, V (H, M + 1, 2) the positions (m) and velocities (m/s) at the M steps, U (H, M, 2) the
+    commands (m/s^2) between them; ``heads`` (H, 2) the headings. Within the steps (t <= M dt)
+    p(t) = P_m + V_m tau + U_m tau^2 / 2 (m = floor(t / dt) within 0..M-1, tau = t - m dt);
+    after them each runs along its heading from its speed sigma, speeding up at ``a_f`` to
+    ``top``: p(t) = P_M + (sigma tau + a_f tau^2 / 2 + top (t' - tau)) h with t' = t - M dt
+    and tau = min(t', (top - sigma) / a_f). numpy's arithmetic in numpy's order, per element.
+    """
+    H, K = heads.shape[0], times.shape[0]
+    pos = np.empty((H, K, 2))
+    end = M * dt
+    half = 0.5 * a_f
+    for i in range(H):
+        sigma = math.hypot(V[i, M, 0], V[i, M, 1])
+        T2 = max(top - sigma, 0.0) / a_f
+        for k in range(K):
+            t = times[k]
+            if t <= end:
+                m = min(max(int(t / dt), 0), M - 1)
+                tau = t - m * dt
+                for d in range(2):
+                    pos[i, k, d] = P[i, m, d] + V[i, m, d] * tau + 0.5 * U[i, m, d] * (tau * tau)
+            else:
+                after = t - end
+                tau = min(after, T2)
+                run = sigma * tau + half * (tau * tau) + top * (after - tau)
+                for d in range(2):
+                    pos[i, k, d] = P[i, M, d] + run * heads[i, d]
+    return pos
+
+
+@njit(cache=True)
+def least_clearance(points: np.ndarray, times: np.ndarray, centres: np.ndarray,
+                    radii: np.ndarray, speeds: np.ndarray, sampling: np.ndarray) -> np.ndarray:
+    """Each path's least clearance (B,) m to the reachable discs, less the sampling allowance.
+
+    min over k, j of |points[b, k] - c_j| - (r_j + s_j times[k]) - sampling_j for points
+    (B, K, 2) m at ``times`` (K,) s (sorted), the discs' centres (n, 2) m, radii (n,) m and
+    speeds (n,) m/s, ``sampling`` (n,) m: ``(_gaps(points, times, reach) - sampling).min(axis=
+    (1, 2))`` of :mod:`.safety`, the same numbers. Samples that cannot be the least are
+    skipped: from one sample to the next a clearance falls by at most the path's step
+    (its longest, each path's) plus the disc's growth s_j (t_{k+1} - t_k), so from a sample
+    q such steps above the least so far the next q - 1 samples are above it too (the bound is
+    taken 1 % and 1e-6 m larger against rounding).
+    """
+    B, K, n = points.shape[0], points.shape[1], centres.shape[0]
+    out = np.full(B, np.inf)
+    tick = 0.0
+    for k in range(K - 1):
+        tick = max(tick, times[k + 1] - times[k])
+    for b in range(B):
+        step, bad = 0.0, False
+        for k in range(K - 1):
+            d = math.hypot(points[b, k + 1, 0] - points[b, k, 0],
+                           points[b, k + 1, 1] - points[b, k, 1])
+            step = max(step, d)
+            bad = bad or not d >= 0.0  # a NaN point: its clearance is NaN, so is the least
+        least = np.inf
+        for j in range(n):
+            cx, cy, r, s = centres[j, 0], centres[j, 1], radii[j], speeds[j]
+            allowance = sampling[j]
+            fall = 1.01 * (step + s * tick) + 1e-6  # m, the most a clearance falls a sample
+            k = 0
+            while k < K:
+                dx, dy = points[b, k, 0] - cx, points[b, k, 1] - cy
+                gap = math.sqrt(dx * dx + dy * dy) - (r + s * times[k]) - allowance
+                if gap < least:
+                    least = gap
+                elif not gap >= least:
+                    bad = True  # NaN: so is the least, as numpy's min says
+                jump = (gap - least) / fall  # NaN (never a skip) on a path with a NaN or inf
+                k += int(jump) if 2.0 <= jump < K else (K if jump >= K else 1)
+        out[b] = np.nan if bad and n > 0 else least
+    return out
