@@ -146,3 +146,30 @@ def test_a_uav_near_its_target_is_never_paced_so_it_keeps_no_other_out_of_it():
         x = np.concatenate([target + [0.0, -d], [0.0, 30.0], np.zeros(2)])
         p.latest = NeighbourPlan("uav2", 0.0, 0.5, x[None, :2], 60.0, 20.0, remaining=d)
         assert (p.pace_cap(x, [], 100.0) is not None) == paced
+
+
+def test_a_dash_at_the_target_is_flown_in_a_fleet_only_while_it_keeps_clear_of_the_others():
+    from uav_mpc.planners.safety import Escapes
+    from uav_mpc.planners.stages.dash import dash_apart, dash_states
+
+    _, fp = pilot(1)
+    rows = fp.separation  # of uav2, separation_m 60
+    rows.now = 0.0
+    x = np.array([0.0, 0.0, 50.0, 0.0, 0.0, 0.0])
+    states, arrive = dash_states(x, np.array([1.0, 0.0]), np.array([1200.0, 0.0]), 0.5, 20,
+                                 Escapes(60.0, 20.0))
+    assert dash_apart(states, arrive, 0.5, None)  # one UAV: no other to keep clear of
+    rows.neighbours = []
+    assert dash_apart(states, arrive, 0.5, rows)
+    # uav3 (ranked after uav2) holds a point on the dash's line 600 m on: the dash would run
+    # into it, so the MPC plans the step with its separation rows instead
+    hold = np.tile([600.0, 0.0], (21, 1))
+    rows.neighbours = [NeighbourPlan("uav3", 0.0, 0.5, hold, 60.0, 20.0)]
+    assert not dash_apart(states, arrive, 0.5, rows)
+    # 100 m beside the line it is clear (60 m + its 10 m tube + the estimate's error)
+    rows.neighbours = [NeighbourPlan("uav3", 0.0, 0.5, hold + [0.0, 100.0], 60.0, 20.0)]
+    assert dash_apart(states, arrive, 0.5, rows)
+    # a UAV that has arrived (left the mission) before the dash gets there is no obstacle
+    gone = NeighbourPlan("uav3", 0.0, 0.5, hold, 60.0, 20.0, until=5.0)
+    rows.neighbours = [gone]
+    assert dash_apart(states, arrive, 0.5, rows)

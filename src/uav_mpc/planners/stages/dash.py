@@ -9,13 +9,19 @@ the step's estimate (:func:`dash_states`) up to the step nearest it, and the saf
 them as it checks every plan (:class:`.safety.Safety`: the states against the reachable discs,
 then an escape from the last), so what the filter covers is unchanged; when it certifies none
 of them, its escape is flown and the dash is over. The unicycle only (the lure's model).
+
+In a fleet the dash is no part of the MPC's separation rows: it is flown only while it keeps
+clear of every other UAV's plan as the rows would (:func:`dash_apart`); else the MPC plans the
+step, with its rows.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ...assumptions import FLEET_ESCAPE_LOOK_DT
 from ...model import POS, UPREV
+from ..apart import escape_apart
 from ..plan import Plan
 from ..safety import escape_states
 from ..step import StepData
@@ -46,6 +52,25 @@ def dash_states(x: np.ndarray, heading: np.ndarray, target: np.ndarray, dt: floa
     return np.vstack([head, tail]), arrive
 
 
+def dash_apart(states: np.ndarray, arrive: int, dt: float, rows) -> bool:
+    """Whether the dash ``states`` (M+1, 6) keeps clear of every other UAV of a fleet.
+
+    Its positions up to ``arrive`` (every FLEET_ESCAPE_LOOK_DT between the steps of ``dt`` s),
+    then on at its velocity there, scored as an escape is (:func:`..apart.escape_apart`: at
+    least separation_m + the other's tube from its plan, until it has arrived): clear of every
+    UAV. True outside a fleet (``rows`` None, or no other UAV).
+    """
+    apart = escape_apart(rows)
+    if apart is None:
+        return True
+    samples = max(int(np.floor(arrive * dt / FLEET_ESCAPE_LOOK_DT + 1e-9)), 1)
+    times = FLEET_ESCAPE_LOOK_DT * np.arange(1, samples + 1)
+    grid = dt * np.arange(arrive + 1)
+    pos = np.column_stack([np.interp(times, grid, states[:arrive + 1, i]) for i in (0, 1)])
+    level, _ = apart(pos[None], states[arrive, 2:4][None], times)
+    return bool(level[0] == 2)
+
+
 class Dash:
     """Runs first: flies the route's certified dash (:meth:`..route.Route.dash_heading`)."""
 
@@ -63,6 +88,8 @@ class Dash:
             return
         states, arrive = dash_states(step.x, heading, route.target, s.dt, s.horizon,
                                      safety.filter.escapes)
+        if not dash_apart(states, arrive, s.dt, p.rows.get("separation")):
+            return
         p._tail, p._age = states[:s.horizon + 1], 0
         u = states[1, UPREV]
         step.states = states[:arrive + 1]
