@@ -20,6 +20,6 @@ setup(
         (f"share/{PKG}", ["package.xml"]),
         (f"share/{PKG}/launch", glob("launch/*.launch.py")),
         (f"share/{PKG}/config", glob("config/*.yaml")),
-        (f"lib/{PKG}", ["scripts/estimator_node", "scripts/planner_node"]),
+        (f"lib/{PKG}", ["scripts/estimator_node", "scripts/planner_node", "scripts/uav_node"]),
     ],
 )

@@ -10,6 +10,9 @@ the wall time per step and the real-time factor over the same steps, and what 2 
 allow at most (the step period over the total CPU per step, times 2):
 
     nice -n 10 .venv/bin/python tools/fleet_cpu.py scenarios/fleet-10.yaml --max-time 60
+    nice -n 10 .venv/bin/python tools/fleet_cpu.py scenarios/fleet-10.yaml --max-time 60 --compose
+
+A composed UAV's process (``--compose``, planner_pkg.uav_node) counts as ``uav_node``.
 """
 
 from __future__ import annotations
@@ -104,6 +107,8 @@ def main() -> None:
     parser.add_argument("--mode", default="nominal")
     parser.add_argument("--max-time", type=float, default=60.0, help="mission cut to (s)")
     parser.add_argument("--out", type=Path, default=Path("out/fleet-cpu"))
+    parser.add_argument("--compose", action="store_true",
+                        help="each UAV's estimator and planner in one process (uav-mpc launch)")
     args = parser.parse_args()
 
     args.out.mkdir(parents=True, exist_ok=True)
@@ -112,7 +117,8 @@ def main() -> None:
     cut = args.out / f"{args.scenario.stem}-{args.max_time:g}s.yaml"
     cut.write_text(yaml.safe_dump(data, sort_keys=False))
     launch = [str(Path(sys.executable).with_name("uav-mpc")), "launch", str(cut),
-              "--mode", args.mode, "--record", str(args.out / "run")]
+              "--mode", args.mode, "--record", str(args.out / "run"),
+              *(["--compose"] if args.compose else [])]
     proc = subprocess.Popen(launch, stdout=subprocess.PIPE, text=True)
     sampler = Sampler(proc.pid)
     first = last = None  # (step, wall s, cpu by pid)

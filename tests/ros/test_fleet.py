@@ -7,7 +7,8 @@ separation (the same file flown headless with separation_m 1 m brings two UAVs w
 enters no range, reaches the target within the arrival window, and the launcher writes the
 headless fleet's files; every UAV's nodes and topics are in its namespace. One UAV's planner
 killed mid-mission is restarted, its UAV flies its safe command meanwhile, and the others keep
-their distance from it.
+their distance from it. With ``--compose`` each UAV's estimator and planner share one process
+and the fleet flies as well.
 """
 
 import itertools
@@ -36,14 +37,19 @@ WAIT_S = 240.0
 def flown(module_ros_env, tmp_path_factory):
     """The fleet launched once in lockstep (nominal): its output directory and printout."""
     out = tmp_path_factory.mktemp("fleet") / "run"
-    run = Launch(str(FLEET), "--mode", "nominal", "--record", str(out))
+    return out, launched(out)
+
+
+def launched(out, *options: str) -> str:
+    """The fleet flown to its end in lockstep (nominal) into ``out``; the launcher's printout."""
+    run = Launch(str(FLEET), "--mode", "nominal", "--record", str(out), *options)
     try:
         code = run.wait(WAIT_S)
     finally:
         if run.popen.poll() is None or descendants(run.popen.pid):
             run.kill()
     assert code == 0, run.output
-    return out, run.output
+    return run.output
 
 
 def tracks(out) -> dict[str, dict[float, np.ndarray]]:
@@ -130,6 +136,27 @@ def test_each_uav_flies_its_own_nodes_in_its_namespace_on_the_worlds_clock(flown
             assert f"{i}/{topic}" in channels, (i, topic)
     assert {ifc.CLOCK, ifc.ENEMIES, ifc.MISSION} <= channels
     assert not {ifc.ODOM, ifc.COMMAND, ifc.PATH, "uav1/clock"} & channels
+
+
+def test_a_composed_fleet_runs_each_uavs_two_nodes_in_one_process_and_flies_as_well(
+        module_ros_env, tmp_path):
+    out = tmp_path / "run"
+    printed = launched(out, "--compose")
+    started = {line.split()[0] for line in printed.splitlines()
+               if line.startswith("  /") and " pid " in line}
+    assert started == {"/sim", "/enemy", *(f"/{i}/uav" for i in IDS)}
+    for i in IDS:  # the recorder writes a topic's samples only from the node that owns it
+        assert (out / "logs" / f"{i}.uav.log").exists()
+        rows = read_csv(out / i / "trajectory.csv")
+        assert rows and all(np.isfinite(r["est_x"]) and r["mode"] == "nominal" for r in rows)
+    _, messages = read(out / "recording.mcap")
+    channels = {t for t, *_ in messages}
+    assert {f"{i}/{t}" for i in IDS for t in (ifc.ESTIMATE, ifc.PATH, ifc.COMMAND)} <= channels
+    summary = json.loads((out / "summary.json").read_text())
+    fleet = yaml.safe_load(FLEET.read_text())["fleet"]
+    assert separation_kept(out) >= fleet["separation_m"]
+    assert summary["min_clearance_m"] > 0 and summary["violation_steps"] == 0
+    assert summary["all_reached"] and summary["arrival_spread_s"] <= fleet["arrival_window_s"]
 
 
 @pytest.mark.parametrize("frame_ids", [("map", "map"), ("", "a"), ("odom_long_name", "")])

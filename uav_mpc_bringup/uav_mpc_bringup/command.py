@@ -1,5 +1,5 @@
 """``uav-mpc launch SCENARIO.yaml [--mode M] [--record DIR] [--realtime] [--foxglove]
-[--secure KEYSTORE] [--namespace NS]`` and
+[--secure KEYSTORE] [--namespace NS] [--compose]`` and
 ``uav-mpc replay DIR [--rate R] [--delay S] [--namespace NS]``.
 
 One mission through the ROS 2 stack; a recording published again onto a running graph.
@@ -54,6 +54,10 @@ def register(sub) -> None:
     p.add_argument("--step-timeout", type=positive_seconds, metavar="S",
                    help="lockstep: wall seconds to wait for a step's command before flying it "
                         "on the safe command (default: the simulator's, 1 s)")
+    p.add_argument("--compose", action="store_true",
+                   help="a fleet: run each UAV's estimator and planner as two nodes of one "
+                        "process (planner_pkg uav_node), as a component container would; "
+                        "less CPU per lockstep step (default: a process per node)")
     add_plant_arguments(p)
     add_terminal_argument(p)
     p.set_defaults(func=run)
@@ -85,7 +89,7 @@ def run(args) -> int:
     return run_mission(scenario, mode, Path(out), realtime=args.realtime,
                        foxglove_port=args.foxglove_port if args.foxglove else None,
                        step_timeout=args.step_timeout, keystore=args.secure,
-                       namespace=args.namespace)
+                       namespace=args.namespace, compose=args.compose)
 
 
 def namespace(text: str) -> str:

@@ -64,7 +64,7 @@ from uav_mpc.scenario import Scenario
 from uav_mpc.simulation import plant_name, true_enemy_rows
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import spinning
-from uav_mpc_ros.stack import LAUNCHER_PID_ENV, MAX_RESTARTS, NODES, RESTARTABLE
+from uav_mpc_ros.stack import COMPOSED, LAUNCHER_PID_ENV, MAX_RESTARTS, NODES, RESTARTABLE
 
 from . import security, views
 
@@ -180,16 +180,18 @@ def _spawn(command: list[str], env: dict, log: Path) -> subprocess.Popen:
 
 def start_node(
     package: str, exe: str, name: str, params: dict, log_dir: Path, env: dict,
-    namespace: str = "/", uav: str | None = None,
+    namespace: str = "/", uav: str | None = None, named: bool = True,
 ) -> NodeProcess:
     """Start one node in its own session in ``namespace``, output into log_dir/<name>.log.
 
     ``uav``: a fleet UAV's node, in ``/<namespace>/<uav>`` on the world's clock, scenario and
     enemy picture (uav_mpc_ros.interfaces.fleet_arguments), logging into <uav>.<name>.log.
+    ``named``: renamed ``name`` (``__node``); a process of several nodes keeps their names.
     """
     where = (ifc.namespace_arguments(namespace) if uav is None
              else ifc.fleet_arguments(uav, namespace))
-    args = [str(executable(package, exe)), "--ros-args", "-r", f"__node:={name}", *where]
+    rename = ["-r", f"__node:={name}"] if named else []  # not: a process of several nodes
+    args = [str(executable(package, exe)), "--ros-args", *rename, *where]
     if "ROS_SECURITY_KEYSTORE" in env:
         args += ["--enclave", security.enclave(name)]
     config = ifc.package_share("uav_mpc_bringup") / "config" / "mission.yaml"
@@ -305,7 +307,7 @@ def aircraft(log: MissionLog, scenario: Scenario) -> None:
 
 def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False,
                 foxglove_port: int | None = None, step_timeout: float | None = None,
-                keystore: str | None = None, namespace: str = "/") -> int:
+                keystore: str | None = None, namespace: str = "/", compose: bool = False) -> int:
     """Fly ``scenario`` through the stack with planner ``mode``; recording and outputs in ``out``.
 
     ``foxglove_port``: also serve the stack's topics live to Foxglove on that port
@@ -314,7 +316,8 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
     ``keystore``: run under SROS2 (:mod:`.security`); raises SecurityUnavailable, before anything
-    starts, where that cannot be honoured. ``namespace``: the stack's (module docstring);
+    starts, where that cannot be honoured. ``compose``: a fleet UAV's estimator and planner in
+    one process (:func:`start_nodes`). ``namespace``: the stack's (module docstring);
     raises ValueError naming the problem if it is not a valid ROS namespace, or if given with
     ``keystore`` (the SROS2 policy grants the root namespace's names only).
     """
@@ -340,7 +343,7 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     foreign: dict[str, int] = {}
     with Interrupted() as interrupted:
         reason, code = _fly(scenario, mode, realtime, bag, log_dir, env, interrupted,
-                            foxglove_port, foreign, step_timeout, namespace)
+                            foxglove_port, foreign, step_timeout, namespace, compose)
     return write_mission_files(scenario, bag, out, reason, code, foreign, log_dir)
 
 
@@ -485,15 +488,25 @@ def stack_parameters(scenario: Scenario, mode: str, realtime: bool, namespace: s
 
 
 def start_nodes(scenario: Scenario, params: dict[str, dict], log_dir: Path, env: dict,
-                namespace: str = "/") -> list[NodeProcess]:
+                namespace: str = "/", compose: bool = False) -> list[NodeProcess]:
     """Start the stack's nodes (uav_mpc_ros.stack.NODES; a fleet's estimator and planner once
-    per UAV) with ``params`` (:func:`stack_parameters`), printing each one's pid and log."""
+    per UAV) with ``params`` (:func:`stack_parameters`), printing each one's pid and log.
+
+    ``compose``: a fleet UAV's estimator and planner in one process (stack.COMPOSED, named
+    ``<id>/uav``), given both nodes' parameters (they agree on those they share)."""
     uavs = tuple(u.id for u in scenario.members) if scenario.is_fleet else ()
+    specs = [s for s in NODES if not (compose and uavs and s.name in ifc.UAV_NODES)]
+    if compose and uavs:
+        specs.append(COMPOSED)
+        params = {**params, COMPOSED.name: {k: v for n in ifc.UAV_NODES
+                                            for k, v in params[n].items()}}
     nodes = []
-    for spec in NODES:
-        for uav in ((None,) if not uavs or spec.name not in ifc.UAV_NODES else uavs):
+    for spec in specs:
+        per_uav = uavs and (spec.name in ifc.UAV_NODES or spec is COMPOSED)
+        for uav in (uavs if per_uav else (None,)):
             nodes.append(start_node(spec.package, spec.executable, spec.name,
-                                    params[spec.name], log_dir, env, namespace, uav))
+                                    params[spec.name], log_dir, env, namespace, uav,
+                                    named=spec is not COMPOSED))
             print(f"  {ifc.resolve(nodes[-1].name, namespace):<20} "
                   f"pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
     return nodes
@@ -501,7 +514,8 @@ def start_nodes(scenario: Scenario, params: dict[str, dict], log_dir: Path, env:
 
 def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path, env: dict,
          interrupted: Interrupted, foxglove_port: int | None, foreign: dict,
-         step_timeout: float | None, namespace: str) -> tuple[str | None, int]:
+         step_timeout: float | None, namespace: str, compose: bool = False
+         ) -> tuple[str | None, int]:
     """Start the recorder's node, then the stack's nodes, and record until the mission ends
     (:func:`record`). Returns (the early end reason or None, the exit status)."""
     import rclpy
@@ -516,7 +530,8 @@ def _fly(scenario: Scenario, mode: str, realtime: bool, bag: Path, log_dir: Path
 
     def start_stack() -> list[NodeProcess]:
         return start_nodes(scenario, stack_parameters(scenario, mode, realtime, namespace,
-                                                      step_timeout), log_dir, env, namespace)
+                                                      step_timeout), log_dir, env, namespace,
+                           compose)
 
     return record(node, scenario, mode, realtime, bag, interrupted, foreign, foxglove_port,
                   start_stack)

@@ -51,12 +51,14 @@ TURN_TIMEOUT_S = 0.1
 _finished: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # node -> finish text
 
 
-def _executor(node):
-    """An EventsExecutor on ``node``'s context, serving ``node``."""
+def _executor(node, *others):
+    """An EventsExecutor on ``node``'s context, serving ``node`` and ``others`` (of the same
+    context)."""
     from rclpy.experimental import EventsExecutor
 
     executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
+    for n in (node, *others):
+        executor.add_node(n)
     return executor
 
 
@@ -66,10 +68,13 @@ def finish(node, text: str | None) -> None:
     _finished[node] = text
 
 
-def spin(node) -> str | None:
+def spin(node, *others) -> str | None:
     """Run ``node``'s callbacks on an EventsExecutor until a callback (or a signal handler)
     calls :func:`finish`, or the context shuts down, as ``rclpy.spin`` would; then take the
     executor's callbacks off the node's entities (``executor.shutdown()``), while they live.
+
+    ``others``: further nodes of the same context served by the same executor (one process,
+    several nodes: a composed fleet UAV); :func:`finish` of any of them ends the spin.
 
     Returns:
         The text given to :func:`finish`.
@@ -77,13 +82,14 @@ def spin(node) -> str | None:
     Raises:
         ExternalShutdownException: the context was shut down; whatever a callback raised.
     """
-    executor = _executor(node)
+    nodes = (node, *others)
+    executor = _executor(*nodes)
     try:
-        while node not in _finished:
+        while not any(n in _finished for n in nodes):
             executor.spin_once(timeout_sec=TURN_TIMEOUT_S)
     finally:
         executor.shutdown()
-    return _finished.pop(node)
+    return next(_finished.pop(n) for n in nodes if n in _finished)
 
 
 def spin_in_thread(node, name: str) -> Callable[[], None]:
@@ -119,7 +125,7 @@ def spin_in_thread(node, name: str) -> Callable[[], None]:
 PROFILE_ENV = "UAV_MPC_PROFILE"
 
 
-def profiled(node) -> str | None:
+def profiled(node, *others) -> str | None:
     """:func:`spin` under cProfile, counting the CPU time of this thread (PROFILE_ENV)."""
     import cProfile
     import time
@@ -130,7 +136,7 @@ def profiled(node) -> str | None:
     name = node.get_fully_qualified_name().strip("/").replace("/", ".")
     profile = cProfile.Profile(time.thread_time)
     try:
-        return profile.runcall(spin, node)
+        return profile.runcall(spin, node, *others)
     finally:
         profile.dump_stats(out / f"{name}.{os.getpid()}.prof")
 
@@ -167,9 +173,13 @@ def without_event_handlers(node) -> None:
         endpoint.event_handlers = []
 
 
-def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
+def run_node(factory: Callable[[], Any], argv: list[str] | None = None,
+             *others: Callable[[], Any]) -> int:
     """Init rclpy, build the node, spin it (uav_mpc_ros.spinning) until SIGINT/SIGTERM or its
     ``finish`` (the text is printed); exit 0, or 2 if it cannot start.
+
+    ``others``: the factories of further nodes built after it in the same process and spun by
+    the same executor (:func:`spin`), destroyed in the reverse order.
 
     The signals are this function's, not rclpy's (``SignalHandlerOptions.NO``; why: the
     spinning module): while the node is being built, SIGINT or SIGTERM raise KeyboardInterrupt;
@@ -198,7 +208,8 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
-    node = spinning = None  # the node once built; once it may spin
+    spinning = None  # the first node, once they may spin
+    built: list = []  # every node built so far
 
     def on_signal(signum: int, frame) -> None:
         if spinning is None:
@@ -213,11 +224,12 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
                signal_handler_options=SignalHandlerOptions.NO)
     code = 0
     try:
-        node = factory()
-        without_event_handlers(node)
+        for make in (factory, *others):
+            built.append(make())
+            without_event_handlers(built[-1])
         gc.freeze()  # the start-up's objects (docstring)
-        spinning = node
-        text = profiled(node) if os.environ.get(PROFILE_ENV) else spin(node)
+        spinning = built[0]
+        text = (profiled if os.environ.get(PROFILE_ENV) else spin)(*built)
         if text is not None:
             print(text, flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -231,7 +243,7 @@ def run_node(factory: Callable[[], Any], argv: list[str] | None = None) -> int:
     finally:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
-        if node is not None:
-            node.destroy_node()
+        for n in reversed(built):
+            n.destroy_node()
         rclpy.try_shutdown()
     return code
