@@ -60,6 +60,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MissionStatus.msg"
   "msg/MissionScenario.msg"
   "msg/MissionTarget.msg"
+  "msg/FleetPlan.msg"
+  "msg/EstimateCovariance.msg"
   "action/FlyMission.action"
   DEPENDENCIES std_msgs geometry_msgs action_msgs
 )

@@ -9,13 +9,17 @@ least separation, the largest spread, and the launches' real-time factors:
 
     nice -n 10 .venv/bin/python tools/fleet_stack.py --layouts 10 --seed 77 --out out/fleet-stack
 
-Each launch's directory (outputs, recording, logs) is kept under OUT/<layout>-<mode>.
+Each launch's directory (outputs, recording, logs) is kept under OUT/<layout>-<mode>. Per run
+(on stderr) the stack's and the headless brief summaries side by side and how far apart they
+flew: the largest distance (m) between a UAV's true position through the stack and headless at
+the same sample time, over every UAV and every sample both flew (0: the same flight).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -23,6 +27,7 @@ from pathlib import Path
 
 from uav_mpc.fleet import simulate_fleet, summarise_fleet
 from uav_mpc.layouts import abreast, draw_layouts
+from uav_mpc.outputs import read_csv
 from uav_mpc.rules import MODES
 from uav_mpc.scenario import write_scenario
 
@@ -38,6 +43,22 @@ def launched(path: Path, mode: str, out: Path) -> tuple[dict | None, float | Non
                 for line in done.stdout.splitlines() if "real-time factor" in line), None)
     summary = out / "summary.json"
     return (json.loads(summary.read_text()) if summary.exists() else None), rtf
+
+
+def apart(out: Path, log) -> float:
+    """The largest distance (m) between a UAV's position in the launch's ``out/<id>/
+    trajectory.csv`` and in the headless FleetLog ``log`` at a sample time both have."""
+    worst = 0.0
+    for uav, mission in log.uavs.items():
+        csv = out / uav / "trajectory.csv"
+        if not csv.exists():
+            return float("nan")
+        flown = {round(r["t"], 6): (r["x"], r["y"]) for r in mission.trajectory}
+        for r in read_csv(csv):
+            at = flown.get(round(r["t"], 6))
+            if at is not None:
+                worst = max(worst, math.hypot(r["x"] - at[0], r["y"] - at[1]))
+    return worst
 
 
 def row(name: str, summaries: list[dict | None], window: float, separation: float) -> str:
@@ -76,9 +97,11 @@ def main() -> None:
             summary, rtf = launched(path, mode, args.out / f"{fleet.name}-{mode}")
             stack.append(summary)
             rtfs.append(rtf)
-            headless.append(summarise_fleet(simulate_fleet(fleet, mode=mode)))
+            log = simulate_fleet(fleet, mode=mode)
+            headless.append(summarise_fleet(log))
             print(f"  {fleet.name} {mode}: stack {json.dumps(_brief(summary))}, headless "
-                  f"{json.dumps(_brief(headless[-1]))}, real-time factor {rtf}",
+                  f"{json.dumps(_brief(headless[-1]))}, real-time factor {rtf}, apart "
+                  f"{apart(args.out / f'{fleet.name}-{mode}', log):.3f} m",
                   file=sys.stderr, flush=True)
         print(row(f"{mode}, stack", stack, f.arrival_window_s, f.separation_m))
         print(row(f"{mode}, headless", headless, f.arrival_window_s, f.separation_m))

@@ -8,8 +8,12 @@ for each position fix on ``/uav/position`` stamped t_{k+1}, it predicts with the
 the command the simulator applied from t_k (``/uav/accel_applied``, stamped t_k), fuses the fix
 and publishes the estimate at t_{k+1} on ``/uav/estimate``: nav_msgs/Odometry with pose and twist
 both in ``map`` (``child_frame_id`` map: the filter's states are map-frame position and velocity,
-it has no heading) and their covariance blocks. Messages are paired by stamp, so the two inputs
-may arrive in either order, as in uav_mpc.simulation.simulate (predict, then fuse).
+it has no heading) and their covariance blocks. A fleet UAV's estimator (in ``/<id>``) publishes
+the whole 6x6 covariance P just before, on ``uav/estimate_covariance``
+(uav_mpc_msgs/EstimateCovariance: the position-velocity and previous-input terms Odometry has
+no room for), which its planner plans with, as the headless fleet does. Messages are paired by
+stamp, so the two inputs may arrive in either order, as in uav_mpc.simulation.simulate
+(predict, then fuse).
 
 Bad fixes: a fix with NaN/inf coordinates is skipped by StateEstimator.update with a warning,
 and the estimate published for its stamp is the prediction alone (its covariance grows). A fix
@@ -41,7 +45,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from uav_mpc_msgs.msg import MissionStatus
+from uav_mpc_msgs.msg import EstimateCovariance, MissionStatus
 
 from uav_mpc.estimator import StateEstimator, two_fix_start
 from uav_mpc.gate import bounded_put
@@ -76,6 +80,9 @@ class EstimatorNode(Node):
         self.applied: dict[int, np.ndarray] = {}
         self.pub = self.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
         self.msg = Odometry(child_frame_id=ifc.FRAME)  # the estimate, reused (publish)
+        #: a fleet UAV's: the whole covariance, which its planner waits for (planner_node)
+        self.pub_cov = (None if self.source.fleet is None else self.create_publisher(
+            EstimateCovariance, ifc.ESTIMATE_COVARIANCE, ifc.STACK_QOS))
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
         self.guard = Guard(self, diagnostics, "estimator")
         self.inputs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
@@ -192,7 +199,11 @@ class EstimatorNode(Node):
             self.publish()
 
     def publish(self) -> None:
-        """The current estimate on /uav/estimate (the message is reused from step to step)."""
+        """The current estimate on /uav/estimate (the message is reused from step to step); a
+        fleet UAV's whole covariance on uav/estimate_covariance before it."""
+        if self.pub_cov is not None:
+            self.pub_cov.publish(EstimateCovariance(
+                header=ifc.header(self.stamp), covariance=self.filter.P.ravel().tolist()))
         self.pub.publish(messages.set_estimate(self.msg, self.stamp, self.filter.x.tolist(),
                                                self.filter.P))
 

@@ -1,23 +1,25 @@
-"""A fleet planner's link to the other UAVs: their ``<id>/planner/path`` into its FleetPilot.
+"""A fleet planner's link to the other UAVs: their ``<id>/planner/fleet_plan`` into its FleetPilot.
 
 The planner of UAV i of a fleet (its node in ``/<id>``, uav_mpc_ros.interfaces.fleet_arguments)
-subscribes to every other UAV's ``planner/path`` (guarded: only that UAV's planner node) and
-plans each step through uav_mpc.fleet_pilot.FleetPilot, the call the headless fleet makes, with
-the others' newest plans stamped before its step (the plans of step k - 1, as the headless
-planners see them: the planners plan at the same time). A path is nav_msgs/Path p_1..p_N, pose
-i stamped t + (i + 1) dt (planner_node's), read from its bytes
-(uav_mpc_ros.interfaces.path_positions); the other UAV's position at t is taken as
-p_1 - (p_2 - p_1), and its remaining length L_j is not on the wire (the pilot then takes its
-path and the straight line to its target). An empty path says that UAV has left the mission
-(it reached its target: its planner publishes one at its end status); the others then no longer
-keep separation from it, as the headless fleet does. Before a UAV's first plan it is where the
-scenario starts it.
+subscribes to every other UAV's ``planner/fleet_plan`` (uav_mpc_msgs/FleetPlan; guarded: only
+that UAV's planner node) and plans each step through uav_mpc.fleet_pilot.FleetPilot, the call
+the headless fleet makes, with the others' newest plans stamped before its step (the plans of
+step k - 1, as the headless planners see them: the planners plan at the same time). A
+FleetPlan is what the headless fleet hands the others (FleetPilot.latest): the plan's time,
+p_0..p_N with p_0 the estimate planned from, and the remaining length L_j
+(:func:`neighbour_plan`); each planner publishes its own (:func:`fleet_plan`) before its
+command. An empty one says that UAV has left the mission (it reached its target: its planner
+publishes one at its end status); the others then no longer keep separation from it, as the
+headless fleet does. Before a UAV's first plan it is where the scenario starts it.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from nav_msgs.msg import Path as PathMsg
+from std_msgs.msg import Header
+from uav_mpc_msgs.msg import FleetPlan
 
 from uav_mpc.fleet_pilot import FleetPilot
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan
@@ -29,15 +31,27 @@ from uav_mpc_ros import interfaces as ifc
 KEPT_PLANS = 4
 
 
-def neighbour_plan(uav_id: str, t: float, dt: float, points: np.ndarray, speed_max: float,
-                   accel_max: float) -> NeighbourPlan:
-    """Another UAV's plan from its published path ``points`` (N, 2) m, p_1..p_N, stamped ``t`` s.
+def fleet_plan(header: Header, pilot: FleetPilot | None) -> FleetPlan:
+    """The FleetPlan of ``pilot``'s latest plan and T* stamped ``header``; empty without a pilot
+    or with None (the UAV has left the mission)."""
+    msg = FleetPlan(header=header, remaining_m=math.nan, agreed_arrival_s=math.nan)
+    if pilot is not None:
+        latest = pilot.latest
+        msg.plan_time_s = latest.t
+        msg.path_xy = np.asarray(latest.path, float).ravel().tolist()
+        msg.remaining_m = math.nan if latest.remaining is None else float(latest.remaining)
+        msg.agreed_arrival_s = math.nan if pilot.agreed is None else float(pilot.agreed)
+    return msg
 
-    Its position at t (not on the wire) is extrapolated back one step from p_1 and p_2.
-    """
-    points = np.asarray(points, float).reshape(-1, 2)
-    start = points[:1] if len(points) < 2 else 2 * points[:1] - points[1:2]
-    return NeighbourPlan(uav_id, t, dt, np.vstack([start, points]), speed_max, accel_max)
+
+def neighbour_plan(uav_id: str, msg: FleetPlan, dt: float, speed_max: float,
+                   accel_max: float) -> NeighbourPlan:
+    """Another UAV's plan as its FleetPlan ``msg`` tells it (not empty): p_0..p_N (m) from
+    plan_time_s (s), with its remaining length L_j (m; NaN: not told)."""
+    remaining = float(msg.remaining_m)
+    return NeighbourPlan(uav_id, float(msg.plan_time_s), dt,
+                         np.asarray(msg.path_xy, float).reshape(-1, 2), speed_max, accel_max,
+                         remaining=remaining if math.isfinite(remaining) else None)
 
 
 class FleetLink:
@@ -58,30 +72,26 @@ class FleetLink:
                 continue
             self.plans[j] = {-1: NeighbourPlan(u.id, 0.0, self.dt, u.position[None].copy(),
                                                u.speed_max, u.accel_max)}
-            guard.subscribe(PathMsg, ifc.resolve(f"{u.id}/{ifc.PATH}", world), self.on_path(j),
-                            raw=True, sources=(ifc.resolve(f"{u.id}/planner", world),),
-                            contract=ifc.PATH)
+            guard.subscribe(FleetPlan, ifc.resolve(f"{u.id}/{ifc.FLEET_PLAN}", world),
+                            self.on_plan(j), sources=(ifc.resolve(f"{u.id}/planner", world),),
+                            contract=ifc.FLEET_PLAN)
 
-    def on_path(self, j: int):
-        """The callback of UAV j's planner/path (raw CDR)."""
+    def on_plan(self, j: int):
+        """The callback of UAV j's planner/fleet_plan."""
         u = self.fleet.members[j]
 
-        def on_path(data: bytes, info) -> None:
-            try:
-                stamp, points = ifc.path_positions(data)
-            except ValueError:
-                return  # from UAV j's planner, but not a readable Path
-            if not len(points):
+        def on_plan(msg: FleetPlan, info) -> None:
+            if not len(msg.path_xy):
                 self.plans.pop(j, None)  # it left the mission
                 return
             kept = self.plans.get(j)
-            if kept is None:
-                return
-            kept[stamp] = neighbour_plan(u.id, self.mission_time(stamp), self.dt, points,
-                                         u.speed_max, u.accel_max)
+            if kept is None or len(msg.path_xy) % 2:
+                return  # gone already, or from UAV j's planner but not a path of (x, y)
+            kept[ifc.stamp_ns(msg.header.stamp)] = neighbour_plan(u.id, msg, self.dt,
+                                                                  u.speed_max, u.accel_max)
             for old in sorted(kept)[:-KEPT_PLANS]:
                 del kept[old]
-        return on_path
+        return on_plan
 
     def plan(self, planner: MpcPlanner, stamp: int, x: np.ndarray,
              enemies: list[EnemyObservation], covariance: np.ndarray | None) -> Plan:

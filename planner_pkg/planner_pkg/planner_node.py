@@ -11,8 +11,10 @@ plan (its value ``no_safe_path`` turns ``true``: uav_mpc.verdict, from which the
 summary reports the mission's end reason). PlannerStatus carries the plan's
 inputs u_0..u_{N-1} (``planned_inputs``, from ``Plan.inputs``; empty for a planner
 without them), which the simulator flies during an outage. The estimate's covariance
-(Odometry pose and twist covariance, x-y blocks) goes to planners that take one
-(``plan(x, enemies, covariance=P)``, tightening by the estimation error).
+(Odometry pose and twist covariance, x-y blocks; a fleet UAV's the whole P of
+``uav/estimate_covariance``, the estimate planned once both of its stamp are in) goes to
+planners that take one (``plan(x, enemies, covariance=P)``, tightening by the estimation
+error).
 Once it hears ``/mission/status`` (a simulator is running the mission) it also waits for that
 status for t_k, and for the command applied before t_k, and plans only while the status says
 RUNNING, so the last step of a mission is never planned; without it (a replay, a real vehicle)
@@ -39,9 +41,10 @@ steps keep coming while DDS discovery completes (about a second after a start): 
 publisher is not matched by then counts as stale for those steps and is reported so.
 
 A fleet's UAV (its planner in ``/<id>``): each step it plans through uav_mpc.fleet_pilot's
-FleetPilot with the other UAVs' plans from their ``<id>/planner/path`` (planner_pkg.fleet_link);
-its path goes out before its command, and at its mission's end it publishes an empty path (it
-has left the mission).
+FleetPilot with the other UAVs' plans from their ``<id>/planner/fleet_plan``
+(planner_pkg.fleet_link); its own (uav_mpc_msgs/FleetPlan: p_0..p_N, L_i, T*) and its path go
+out before its command, and at its mission's end it publishes an empty plan and path (it has
+left the mission).
 
 Counters: ``step``, ``relaxed_steps`` and ``fallback_steps`` of PlannerStatus count what this
 process planned; the recording's summary.json counts the whole mission across restarts.
@@ -87,7 +90,14 @@ from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from threadpoolctl import threadpool_info
-from uav_mpc_msgs.msg import EnemyArray, MissionStatus, MissionTarget, PlannerStatus
+from uav_mpc_msgs.msg import (
+    EnemyArray,
+    EstimateCovariance,
+    FleetPlan,
+    MissionStatus,
+    MissionTarget,
+    PlannerStatus,
+)
 from visualization_msgs.msg import MarkerArray
 
 from uav_mpc.assumptions import MAX_HORIZON, MAX_PLATFORMS
@@ -108,7 +118,7 @@ from uav_mpc_ros.mission_scenario import ScenarioSource
 from uav_mpc_ros.spinning import run_node
 
 from . import messages
-from .fleet_link import FleetLink
+from .fleet_link import FleetLink, fleet_plan
 from .goals import GoalServer
 
 TRUNCATED = "pictures truncated"  # drop reasons of the planner's own (beyond the guard's)
@@ -195,6 +205,14 @@ class PlannerNode(Node):
         self.open_topics()
         self.fleet = (None if self.source.fleet is None else FleetLink(
             self, self.guard, self.source.fleet, self.source.index, self.inputs.mission_time))
+        if self.fleet is not None:
+            self.pub_fleet_plan = self.create_publisher(FleetPlan, ifc.FLEET_PLAN, ifc.STACK_QOS)
+            #: stamp -> a fleet UAV's estimate (state, live) and its whole covariance (6, 6),
+            #: each kept until the other of its stamp is in (:meth:`pair`)
+            self.estimates: dict[int, tuple[list[float], bool]] = {}
+            self.covariances: dict[int, np.ndarray] = {}
+            self.subs[ifc.ESTIMATE_COVARIANCE] = self.guard.subscribe(
+                EstimateCovariance, ifc.ESTIMATE_COVARIANCE, self.on_covariance)
         self.create_timer(s.planner.dt, self.check_stale,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"BLAS threads: {_blas_threads() or 'none'}")
@@ -263,9 +281,34 @@ class PlannerNode(Node):
 
     def on_estimate(self, msg: Odometry, info) -> None:
         stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
+        if self.fleet is not None:  # with its whole covariance, as the headless fleet plans
+            self.estimates[stamp] = (messages.estimate_state(msg), live)
+            self.pair(stamp)
+            return
         self.held(ifc.ESTIMATE, self.inputs.estimate(
             stamp, messages.estimate_state(msg), live, messages.covariance(msg)))
         self.step()
+
+    def on_covariance(self, msg: EstimateCovariance, info) -> None:
+        stamp = ifc.stamp_ns(msg.header.stamp)
+        self.covariances[stamp] = np.reshape(np.asarray(msg.covariance, float), (6, 6))
+        self.pair(stamp)
+
+    def pair(self, stamp: int) -> None:
+        """A fleet UAV's estimate of ``stamp`` into the scheduler once its whole covariance is
+        in too (its estimator publishes it just before; the Odometry has only the position and
+        velocity blocks). Older unpaired ones are dropped, at most max_pending kept each."""
+        if stamp in self.estimates and stamp in self.covariances:
+            (state, live), P = self.estimates.pop(stamp), self.covariances.pop(stamp)
+            for kept in (self.estimates, self.covariances):
+                for old in [t for t in kept if t < stamp]:
+                    del kept[old]
+            self.held(ifc.ESTIMATE, self.inputs.estimate(stamp, state, live, P))
+            self.step()
+            return
+        for kept in (self.estimates, self.covariances):
+            while len(kept) > self.inputs.max_pending:
+                del kept[min(kept)]
 
     def on_enemies(self, msg: EnemyArray, info) -> None:
         stamp = ifc.stamp_ns(msg.header.stamp)
@@ -295,6 +338,7 @@ class PlannerNode(Node):
         if not running:
             self.goals.end(msg.message, reached=msg.state == MissionStatus.REACHED_TARGET)
             if self.fleet is not None:  # an empty path: this UAV has left the fleet's mission
+                self.pub_fleet_plan.publish(fleet_plan(msg.header, None))
                 self.pub_path.publish(PathMsg(header=msg.header))
         self.held(ifc.MISSION, self.inputs.status(stamp, msg.step, running, self.live(info)))
         if running:
@@ -401,7 +445,9 @@ class PlannerNode(Node):
         ``stale``: the fallback for stale inputs (no problem was posed: not ``infeasible``).
         """
         h = ifc.header(stamp)
-        # the path first: a fleet's other planners take it for their next step (fleet_link)
+        if self.fleet is not None and self.fleet.pilot is not None:
+            # first: the other planners take it for their next step (fleet_link)
+            self.pub_fleet_plan.publish(fleet_plan(h, self.fleet.pilot))
         self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
         self.pub_cmd.publish(messages.command(h, plan.u))
         self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it

@@ -5,7 +5,9 @@ apart, one shared target past a static site, a pursuer; noise on) in lockstep: e
 process of its own over DDS, the planners exchanging their paths. The fleet keeps its
 separation (the same file flown headless with separation_m 1 m brings two UAVs within 22 m),
 enters no range, reaches the target within the arrival window, and the launcher writes the
-headless fleet's files; every UAV's nodes and topics are in its namespace. One UAV's planner
+headless fleet's files, flying the headless fleet's trajectories until the first arrival (the
+wire carries what headless hands the planners); every UAV's nodes and topics are in its
+namespace. One UAV's planner
 killed mid-mission is restarted, its UAV flies its safe command meanwhile, and the others keep
 their distance from it. With ``--compose`` each UAV's estimator and planner share one process
 and the fleet flies as well.
@@ -91,6 +93,26 @@ def test_every_uav_reaches_the_target_within_the_arrival_window(flown):
     assert summary["arrival_spread_s"] <= window
     arrivals = [u["time_s"] for u in summary["uavs"]]
     assert max(arrivals) - min(arrivals) == pytest.approx(summary["arrival_spread_s"])
+
+
+def test_until_the_first_arrival_the_stack_flies_the_headless_fleet_to_the_millimetre(flown):
+    """What the planners tell each other (uav_mpc_msgs/FleetPlan: p_0..p_N, L_j, T*) and the
+    whole estimate covariance (uav_mpc_msgs/EstimateCovariance) are what the headless fleet
+    hands its planners: same plans, same flight, sample for sample (trajectory.csv's 5 decimals)
+    while every UAV flies. Past the first arrival the step at which the others drop the arrived
+    UAV's plan may differ (its end status races their step: docs/fleet.md)."""
+    out, _ = flown
+    headless = simulate_fleet(load_scenario(FLEET), mode="nominal")
+    first = min(u.time_s for u in headless.uavs.values())
+    flown_tracks = tracks(out)
+    for i in IDS:
+        alone = {round(r["t"], 6): np.array([r["x"], r["y"]])
+                 for r in headless.uavs[i].trajectory if r["t"] <= first}
+        assert len(alone) > 10
+        apart = max(np.hypot(*(flown_tracks[i][t] - p)) for t, p in alone.items())
+        assert apart < 1e-3, (i, apart)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["agreed_arrival_s"] is not None and summary["agreed_arrival_s"] > 0
 
 
 def separation_kept(out) -> float:

@@ -135,7 +135,26 @@ def fleet_log(path: str | Path, scenario, end_reason: str | None = None):
         if i:
             uav.rejected_commands = {}
         log.uavs[u.id] = uav
+    if f.arrival == "together":
+        log.agreed_arrival_s = agreed_arrival(messages, [u.id for u in scenario.members])
     return log
+
+
+def agreed_arrival(messages, ids: list[str]) -> float | None:
+    """The fleet's last T* (s) in a recording: at the last step any UAV planned, that of the
+    first of them in the fleet's order (``ids``), as uav_mpc.fleet logs it; None if none told
+    one (their ``<id>/planner/fleet_plan``, uav_mpc_msgs/FleetPlan)."""
+    cls = message_class(ifc.FLEET_TOPICS[ifc.FLEET_PLAN])
+    told: dict[int, dict[int, float]] = {}  # stamp -> rank -> T*
+    for rank, uav in enumerate(ids):
+        topic = f"{uav}/{ifc.FLEET_PLAN}"
+        for msg in (deserialize_message(d, cls) for t, _, _, d in messages if t == topic):
+            if len(msg.path_xy) and math.isfinite(msg.agreed_arrival_s):
+                told.setdefault(ifc.stamp_ns(msg.header.stamp), {})[rank] = msg.agreed_arrival_s
+    if not told:
+        return None
+    last = told[max(told)]
+    return float(last[min(last)])
 
 
 def _mission(meta: dict[str, str], messages: list, seed: int, end_reason: str | None,

@@ -48,6 +48,10 @@ ENEMY_MARKERS = "enemies/markers"
 PLANNER_STATUS = "planner/status"
 PATH = "planner/path"
 PLANNER_MARKERS = "planner/markers"
+#: A fleet UAV's latest plan for the other planners (uav_mpc_msgs/FleetPlan: p_0..p_N, L_i, T*).
+FLEET_PLAN = "planner/fleet_plan"
+#: A fleet UAV's whole estimate covariance (uav_mpc_msgs/EstimateCovariance, 6x6 Kalman P).
+ESTIMATE_COVARIANCE = "uav/estimate_covariance"
 MISSION = "mission/status"
 DIAGNOSTICS = "/diagnostics"
 #: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget;
@@ -100,6 +104,8 @@ PUBLISHERS: dict[str, tuple[str, ...]] = {
     PATH: ("planner",),
     PLANNER_MARKERS: ("planner",),
     DIAGNOSTICS: ("sim", "enemy", "estimator", "planner"),
+    FLEET_PLAN: ("planner",),
+    ESTIMATE_COVARIANCE: ("estimator",),
 }
 
 #: Every stack topic but /clock: reliable, and transient-local so that a node (or the recorder)
@@ -173,6 +179,10 @@ FLEET_WORLD = (SCENARIO, ENEMIES)
 #: enemy picture, the fleet's mission/status, /diagnostics) are the world's.
 UAV_TOPICS = (ODOM, POSITION, COMMAND, APPLIED, DISTURBANCE, ESTIMATE, PLANNER_STATUS, PATH,
               PLANNER_MARKERS, MISSION)
+#: The topics a fleet's UAV has that a single UAV's stack has not (not in :data:`TOPICS`): its
+#: planner's plan for the others (planner_pkg.fleet_link) and its estimator's whole covariance.
+FLEET_TOPICS = {FLEET_PLAN: "uav_mpc_msgs/msg/FleetPlan",
+                ESTIMATE_COVARIANCE: "uav_mpc_msgs/msg/EstimateCovariance"}
 #: The nodes of each UAV of a fleet, in its namespace (the simulator and the enemy node: the
 #: world's).
 UAV_NODES = ("estimator", "planner")
@@ -181,7 +191,8 @@ UAV_NODES = ("estimator", "planner")
 def fleet_topics(ids: list[str]) -> dict[str, str]:
     """A fleet's stack topics (names relative to its namespace) -> message type."""
     world = {t: typ for t, typ in TOPICS.items() if t not in UAV_TOPICS or t == MISSION}
-    return {**world, **{f"{i}/{t}": TOPICS[t] for i in ids for t in UAV_TOPICS}}
+    own = {**{t: TOPICS[t] for t in UAV_TOPICS}, **FLEET_TOPICS}
+    return {**world, **{f"{i}/{t}": typ for i in ids for t, typ in own.items()}}
 
 
 def fleet_publishers(ids: list[str]) -> dict[str, tuple[str, ...]]:
@@ -189,7 +200,7 @@ def fleet_publishers(ids: list[str]) -> dict[str, tuple[str, ...]]:
     of = lambda i, role: role if role not in UAV_NODES else f"{i}/{role}"  # noqa: E731
     out = {t: PUBLISHERS[t] for t in fleet_topics([]) if t != DIAGNOSTICS}
     out.update({f"{i}/{t}": tuple(of(i, r) for r in PUBLISHERS[t])
-                for i in ids for t in UAV_TOPICS})
+                for i in ids for t in (*UAV_TOPICS, *FLEET_TOPICS)})
     out[DIAGNOSTICS] = ("sim", "enemy", *(f"{i}/{r}" for i in ids for r in UAV_NODES))
     return out
 
