@@ -4,22 +4,29 @@ The planner of UAV i of a fleet (its node in ``/<id>``, uav_mpc_ros.interfaces.f
 subscribes to every other UAV's ``planner/fleet_plan`` (uav_mpc_msgs/FleetPlan; guarded: only
 that UAV's planner node) and plans each step through uav_mpc.fleet_pilot.FleetPilot, the call
 the headless fleet makes, with the others' newest plans stamped before its step (the plans of
-step k - 1, as the headless planners see them: the planners plan at the same time). A
+step k - 1, as the headless planners see them: the planners plan at the same time; a step waits
+for them, at most PLANS_WAIT_S of wall time: :meth:`FleetLink.told_before`). A
 FleetPlan is what the headless fleet hands the others (FleetPilot.latest): the plan's time,
 p_0..p_N with p_0 the estimate planned from, and the remaining length L_j
 (:func:`neighbour_plan`); each planner publishes its own (:func:`fleet_plan`) before its
-command. An empty one says that UAV has left the mission (it reached its target: its planner
-publishes one at its end status); the others then no longer keep separation from it, as the
-headless fleet does. Before a UAV's first plan it is where the scenario starts it.
+command. That UAV's end status (``<id>/mission/status`` from the simulator, not RUNNING) or
+an empty plan (its planner publishes one at its end status) says it has left the mission: the
+others then no longer keep separation from it, as the headless fleet drops a UAV at the step it
+arrives. The status comes first in practice (not by a guarantee of DDS): the simulator sends
+it with the step's other statuses, and the enemy picture of that step, which every planner
+waits for, comes one hop later (the enemy node waits for every flying UAV's status of the
+step). Before a UAV's first plan it is where the scenario starts it.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from std_msgs.msg import Header
-from uav_mpc_msgs.msg import FleetPlan
+from uav_mpc_msgs.msg import FleetPlan, MissionStatus
 
 from uav_mpc.fleet_pilot import FleetPilot
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan
@@ -29,6 +36,10 @@ from uav_mpc_ros import interfaces as ifc
 
 #: Plans kept per other UAV (the newest before a step's stamp is used; later ones may come first).
 KEPT_PLANS = 4
+#: Wall seconds a step waits for the other flying UAVs' plans of the step before
+#: (:meth:`FleetLink.told_before`); then it is planned with the newest each has told (a late or
+#: restarting planner: a tube one step wider per step missed).
+PLANS_WAIT_S = 0.5
 
 
 def fleet_plan(header: Header, pilot: FleetPilot | None) -> FleetPlan:
@@ -61,8 +72,14 @@ class FleetLink:
     """
 
     def __init__(self, node, guard, fleet: Scenario, index: int, mission_time):
-        self.fleet, self.index, self.mission_time = fleet, index, mission_time
+        self.node, self.fleet, self.index, self.mission_time = node, fleet, index, mission_time
         self.dt = fleet.planner.dt
+        self.dt_ns = ifc.step_ns(1, self.dt)
+        self.waiting: tuple[int, float] | None = None  # (stamp, since: time.monotonic())
+        # a step waiting for the others' plans is tried again (node.step) when one comes, and
+        # on this wall timer past PLANS_WAIT_S
+        node.create_timer(PLANS_WAIT_S / 2, node.step,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.pilot: FleetPilot | None = None
         world = node.get_namespace().rstrip("/").rsplit("/", 1)[0] or "/"
         #: rank -> {stamp: plan} of each other UAV still flying (stamp -1: where it starts)
@@ -75,6 +92,28 @@ class FleetLink:
             guard.subscribe(FleetPlan, ifc.resolve(f"{u.id}/{ifc.FLEET_PLAN}", world),
                             self.on_plan(j), sources=(ifc.resolve(f"{u.id}/planner", world),),
                             contract=ifc.FLEET_PLAN)
+            guard.subscribe(MissionStatus, ifc.resolve(f"{u.id}/{ifc.MISSION}", world),
+                            self.on_status(j), contract=ifc.MISSION)  # from source_sim
+
+    def on_status(self, j: int):
+        """The callback of UAV j's mission/status (the simulator's): at its end it has left."""
+        def on_status(msg: MissionStatus, info) -> None:
+            if msg.state != MissionStatus.RUNNING and self.plans.pop(j, None) is not None:
+                self.node.step()  # a step may have waited for its plan
+        return on_status
+
+    def told_before(self, stamp: int) -> bool:
+        """Whether step ``stamp`` may be planned: every other UAV still flying has told its plan
+        of the step before (what the headless fleet hands every planner), or the step has
+        waited PLANS_WAIT_S of wall time for them. Step 0 has the starts."""
+        previous = stamp - self.dt_ns
+        if self.mission_time(stamp) < self.dt / 2 or all(
+                previous in kept for kept in self.plans.values()):
+            self.waiting = None
+            return True
+        if self.waiting is None or self.waiting[0] != stamp:
+            self.waiting = (stamp, time.monotonic())
+        return time.monotonic() - self.waiting[1] >= PLANS_WAIT_S
 
     def on_plan(self, j: int):
         """The callback of UAV j's planner/fleet_plan."""
@@ -83,14 +122,16 @@ class FleetLink:
         def on_plan(msg: FleetPlan, info) -> None:
             if not len(msg.path_xy):
                 self.plans.pop(j, None)  # it left the mission
-                return
-            kept = self.plans.get(j)
-            if kept is None or len(msg.path_xy) % 2:
-                return  # gone already, or from UAV j's planner but not a path of (x, y)
-            kept[ifc.stamp_ns(msg.header.stamp)] = neighbour_plan(u.id, msg, self.dt,
-                                                                  u.speed_max, u.accel_max)
-            for old in sorted(kept)[:-KEPT_PLANS]:
-                del kept[old]
+            else:
+                kept = self.plans.get(j)
+                if kept is None or len(msg.path_xy) % 2:
+                    return  # gone already, or from UAV j's planner but not a path of (x, y)
+                kept[ifc.stamp_ns(msg.header.stamp)] = neighbour_plan(u.id, msg, self.dt,
+                                                                      u.speed_max, u.accel_max)
+                for old in sorted(kept)[:-KEPT_PLANS]:
+                    del kept[old]
+            if self.waiting is not None:
+                self.node.step()  # the step waiting for it
         return on_plan
 
     def plan(self, planner: MpcPlanner, stamp: int, x: np.ndarray,

@@ -361,6 +361,8 @@ class PlannerNode(Node):
         if step is None:
             return
         stamp, x, enemies = step
+        if self.fleet is not None and not self.fleet.told_before(stamp):
+            return  # the others' plans of the step before first (planner_pkg.fleet_link)
         self.take(stamp)
         if self.stale:
             self.get_logger().info(
