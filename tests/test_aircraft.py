@@ -165,6 +165,13 @@ def test_a_start_the_aircraft_cannot_turn_away_from_moves_back_until_its_escape_
     assert np.hypot(*back) > 0 and back @ s.uav.velocity < 0  # moved back along its heading
     for d, f in zip(drawn[:5], fitted[:5]):  # a start the aircraft can leave stays put
         np.testing.assert_array_equal(f.uav.position, d.uav.position)
+
+
+@pytest.mark.slow
+def test_from_the_start_moved_back_the_aircraft_keeps_out_where_from_the_drawn_one_it_entered():
+    drawn = stress_layouts(6, 5101, "mixed")
+    s = aircraft_layouts(drawn, "J3Cub", turbulence="light", wind_max=8.0, seed=5101)[5]
+    there = dataclasses.replace(s, uav=dataclasses.replace(s.uav, position=drawn[5].uav.position))
     assert summarise(simulate(there, mode="nominal"))["violation_steps"] > 0
     summary = summarise(simulate(s, mode="nominal"))
     assert summary["violation_steps"] == 0
