@@ -5,7 +5,8 @@ subscribes to every other UAV's ``planner/fleet_plan`` (uav_mpc_msgs/FleetPlan; 
 that UAV's planner node) and plans each step through uav_mpc.fleet_pilot.FleetPilot, the call
 the headless fleet makes, with the others' newest plans stamped before its step (the plans of
 step k - 1, as the headless planners see them: the planners plan at the same time; a step waits
-for them, at most PLANS_WAIT_S of wall time: :meth:`FleetLink.told_before`). A
+for them, :func:`awaited`: in lockstep until they are in, never on a wall timer; in real time
+at most FLEET_PLAN_WAIT_PERIODS of a sample period). A
 FleetPlan is what the headless fleet hands the others (FleetPilot.latest): the plan's time,
 p_0..p_N with p_0 the estimate planned from, and the remaining length L_j
 (:func:`neighbour_plan`); each planner publishes its own (:func:`fleet_plan`) before its
@@ -28,6 +29,7 @@ from rclpy.clock import Clock, ClockType
 from std_msgs.msg import Header
 from uav_mpc_msgs.msg import FleetPlan, MissionStatus
 
+from uav_mpc.assumptions import FLEET_PLAN_WAIT_PERIODS
 from uav_mpc.fleet_pilot import FleetPilot
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan
 from uav_mpc.planners.rows.separation import NeighbourPlan
@@ -36,10 +38,6 @@ from uav_mpc_ros import interfaces as ifc
 
 #: Plans kept per other UAV (the newest before a step's stamp is used; later ones may come first).
 KEPT_PLANS = 4
-#: Wall seconds a step waits for the other flying UAVs' plans of the step before
-#: (:meth:`FleetLink.told_before`); then it is planned with the newest each has told (a late or
-#: restarting planner: a tube one step wider per step missed).
-PLANS_WAIT_S = 0.5
 
 
 def fleet_plan(header: Header, pilot: FleetPilot | None) -> FleetPlan:
@@ -65,21 +63,66 @@ def neighbour_plan(uav_id: str, msg: FleetPlan, dt: float, speed_max: float,
                          remaining=remaining if math.isfinite(remaining) else None)
 
 
+def awaited(plans: dict[int, dict[int, NeighbourPlan]], stamp: int, dt_ns: int,
+            told: int | None) -> list[int]:
+    """The other UAVs (ranks) whose plan step ``stamp`` (ns) still waits for.
+
+    A step is planned with every other flying UAV's plan of the step before, as the headless
+    fleet's planners are handed them. UAV j (``plans[j]``: its plans by stamp; gone once it has
+    left the mission) is waited for until its plan of the step before is in, or a later one:
+    then it did not plan that step (its plan of it never comes, plans of one publisher arrive
+    in order) and its newest plan before ``stamp`` is used, its tube wider by the steps it
+    missed. Nobody is waited for by a planner that did not tell its own plan of the step before
+    (``told``: the stamp of its last plan told, None before its first: the mission's first
+    step, or a restarted planner): the simulator then moved on without its command, at its
+    step_timeout, so the others may not have planned that step either, and a wait for them
+    could last for ever (lockstep has no other bound: a silent planner holds its step, the
+    simulator's watchdog ends it and the next step waits for nobody).
+
+    Parameters
+    ----------
+    plans : rank -> {stamp (ns): plan} of each other UAV still flying (stamp -1: its start).
+    stamp : the step to plan (ns).
+    dt_ns : the sample period (ns).
+    told : the stamp (ns) of this UAV's last plan told, or None.
+
+    Returns
+    -------
+    The ranks still waited for, in ``plans``' order; empty: plan the step now.
+
+    Examples
+    --------
+    >>> start = {-1: None}
+    >>> awaited({1: {**start, 100: None}, 2: start}, 200, 100, 100)
+    [2]
+    >>> awaited({1: {**start, 200: None}}, 200, 100, 100)  # it skipped step 100
+    []
+    """
+    previous = stamp - dt_ns
+    if told is None or told < previous:
+        return []
+    return [j for j, kept in plans.items() if max(kept) < previous]
+
+
 class FleetLink:
     """The other UAVs of ``fleet`` as planner ``node`` of UAV ``index`` hears them (docstring).
 
-    ``mission_time``: stamp (ns) -> mission time (s), the planner's scheduler's.
+    ``mission_time``: stamp (ns) -> mission time (s), the planner's scheduler's. A step waiting
+    for the others' plans (:func:`awaited`) is tried again (``node.step``) when a plan or an end
+    status comes; in real time (the node not on ``/clock``) also on a wall timer, and it is
+    planned with what it has FLEET_PLAN_WAIT_PERIODS of a sample period after it was ready.
     """
 
     def __init__(self, node, guard, fleet: Scenario, index: int, mission_time):
         self.node, self.fleet, self.index, self.mission_time = node, fleet, index, mission_time
         self.dt = fleet.planner.dt
         self.dt_ns = ifc.step_ns(1, self.dt)
+        self.told: int | None = None  # stamp of this UAV's last plan told (planner_node.publish)
         self.waiting: tuple[int, float] | None = None  # (stamp, since: time.monotonic())
-        # a step waiting for the others' plans is tried again (node.step) when one comes, and
-        # on this wall timer past PLANS_WAIT_S
-        node.create_timer(PLANS_WAIT_S / 2, node.step,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.wait_s = FLEET_PLAN_WAIT_PERIODS * self.dt
+        self.timer = None if node.get_parameter("use_sim_time").value else node.create_timer(
+            self.wait_s, node.step, clock=Clock(clock_type=ClockType.STEADY_TIME),
+            autostart=False)
         self.pilot: FleetPilot | None = None
         world = node.get_namespace().rstrip("/").rsplit("/", 1)[0] or "/"
         #: rank -> {stamp: plan} of each other UAV still flying (stamp -1: where it starts)
@@ -99,21 +142,28 @@ class FleetLink:
         """The callback of UAV j's mission/status (the simulator's): at its end it has left."""
         def on_status(msg: MissionStatus, info) -> None:
             if msg.state != MissionStatus.RUNNING and self.plans.pop(j, None) is not None:
-                self.node.step()  # a step may have waited for its plan
+                self.retry()
         return on_status
 
+    def retry(self) -> None:
+        """Try the step waiting for the others' plans again, if one is."""
+        if self.waiting is not None:
+            self.node.step()
+
     def told_before(self, stamp: int) -> bool:
-        """Whether step ``stamp`` may be planned: every other UAV still flying has told its plan
-        of the step before (what the headless fleet hands every planner), or the step has
-        waited PLANS_WAIT_S of wall time for them. Step 0 has the starts."""
-        previous = stamp - self.dt_ns
-        if self.mission_time(stamp) < self.dt / 2 or all(
-                previous in kept for kept in self.plans.values()):
-            self.waiting = None
-            return True
-        if self.waiting is None or self.waiting[0] != stamp:
-            self.waiting = (stamp, time.monotonic())
-        return time.monotonic() - self.waiting[1] >= PLANS_WAIT_S
+        """Whether step ``stamp`` may be planned: nobody is :func:`awaited`, or (real time) it
+        has waited FLEET_PLAN_WAIT_PERIODS of a sample period of wall time."""
+        if awaited(self.plans, stamp, self.dt_ns, self.told):
+            if self.waiting is None or self.waiting[0] != stamp:
+                self.waiting = (stamp, time.monotonic())
+                if self.timer is not None:
+                    self.timer.reset()
+            if self.timer is None or time.monotonic() - self.waiting[1] < self.wait_s:
+                return False  # lockstep: until a plan, a later plan or an end status comes
+        self.waiting = None
+        if self.timer is not None:
+            self.timer.cancel()
+        return True
 
     def on_plan(self, j: int):
         """The callback of UAV j's planner/fleet_plan."""
@@ -130,8 +180,7 @@ class FleetLink:
                                                                       u.speed_max, u.accel_max)
                 for old in sorted(kept)[:-KEPT_PLANS]:
                     del kept[old]
-            if self.waiting is not None:
-                self.node.step()  # the step waiting for it
+            self.retry()  # the step waiting for it
         return on_plan
 
     def plan(self, planner: MpcPlanner, stamp: int, x: np.ndarray,

@@ -450,6 +450,7 @@ class PlannerNode(Node):
         if self.fleet is not None and self.fleet.pilot is not None:
             # first: the other planners take it for their next step (fleet_link)
             self.pub_fleet_plan.publish(fleet_plan(h, self.fleet.pilot))
+            self.fleet.told = stamp
         self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
         self.pub_cmd.publish(messages.command(h, plan.u))
         self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it

@@ -408,3 +408,11 @@ FLEET_ESCAPE_LOOK_S = 8.0
 FLEET_ESCAPE_LOOK_DT = 0.1
 #: ...nor below this factor times the fastest active pursuer's top speed (outrunning first).
 FLEET_PACE_PURSUER_FACTOR = 1.3
+#: Real time: a fleet planner's step waits for another UAV that has told no plan of the step
+#: before (nor a later one) at most this fraction of a sample period of wall time, then plans
+#: with the newest plan each has told (its tube wider by the steps it missed), so that its own
+#: command still goes out within the period the simulator's clock gives it. In lockstep no wall
+#: time bounds the wait: the simulator moves on only once every command is in or its
+#: step_timeout passed, and a planner that did not plan the step before waits for nobody
+#: (planner_pkg.fleet_link.awaited).
+FLEET_PLAN_WAIT_PERIODS = 0.5
