@@ -16,7 +16,8 @@ others then no longer keep separation from it, as the headless fleet drops a UAV
 arrives. The status comes first in practice (not by a guarantee of DDS): the simulator sends
 it with the step's other statuses, and the enemy picture of that step, which every planner
 waits for, comes one hop later (the enemy node waits for every flying UAV's status of the
-step). Before a UAV's first plan it is where the scenario starts it.
+step). Before a UAV's first plan it is where the scenario starts it. Of the others' statuses
+only the end ones reach the planner (a content filter, :data:`ENDED`).
 """
 
 from __future__ import annotations
@@ -38,6 +39,9 @@ from uav_mpc_ros import interfaces as ifc
 
 #: Plans kept per other UAV (the newest before a step's stamp is used; later ones may come first).
 KEPT_PLANS = 4
+#: The other UAVs' statuses a planner takes: their end alone (DDS drops the RUNNING ones, one per
+#: UAV and step, before they wake the planner).
+ENDED = f"state <> {MissionStatus.RUNNING}"
 
 
 def fleet_plan(header: Header, pilot: FleetPilot | None) -> FleetPlan:
@@ -136,7 +140,8 @@ class FleetLink:
                             self.on_plan(j), sources=(ifc.resolve(f"{u.id}/planner", world),),
                             contract=ifc.FLEET_PLAN)
             guard.subscribe(MissionStatus, ifc.resolve(f"{u.id}/{ifc.MISSION}", world),
-                            self.on_status(j), contract=ifc.MISSION)  # from source_sim
+                            self.on_status(j), contract=ifc.MISSION,  # from source_sim
+                            content_filter=ENDED)
 
     def on_status(self, j: int):
         """The callback of UAV j's mission/status (the simulator's): at its end it has left."""

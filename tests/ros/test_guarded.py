@@ -11,7 +11,9 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
+from uav_mpc_msgs.msg import MissionStatus
 
+from planner_pkg.fleet_link import ENDED
 from uav_mpc.gate import FOREIGN, OVERSIZED
 from uav_mpc_ros.guarded import GuardedSubscription, Limits, destroy_guarded
 
@@ -119,3 +121,31 @@ def test_a_subscription_is_identified_once_the_graph_names_its_nodes_publisher(r
         for p in (listener, talker):
             p.close()
     assert (before, after, gone) == (False, True, False)
+
+
+def test_a_content_filter_keeps_the_samples_it_does_not_match_from_the_subscriber(ros_env):
+    # a fleet planner takes the other UAVs' end statuses alone (planner_pkg.fleet_link.ENDED)
+    domain = int(ros_env["ROS_DOMAIN_ID"])
+    listener, sim = Participant("listener", domain), Participant("sim", domain)
+    got = []
+    try:
+        sub = GuardedSubscription(listener.node, MissionStatus, "/uav2/mission/status", QOS,
+                                  lambda m, i: got.append((m.step, m.state)), sources=("sim",))
+        filtered = sub.filter(ENDED)
+        ex = SingleThreadedExecutor(context=listener.context)
+        ex.add_node(listener.node)
+        pub = sim.node.create_publisher(MissionStatus, "/uav2/mission/status", QOS)
+        spin(ex, 10, lambda: sub.publisher_count() == 1)
+        time.sleep(1.0)  # node names reach the graph after the endpoints
+        for k in range(30):
+            ended = k == 29
+            pub.publish(MissionStatus(step=k, state=MissionStatus.REACHED_TARGET if ended
+                                      else MissionStatus.RUNNING))
+            spin(ex, 0.01)
+        spin(ex, 10, lambda: got and got[-1][0] == 29)
+        spin(ex, 0.3)
+    finally:
+        listener.close()
+        sim.close()
+    assert filtered, "Fast DDS filters content"
+    assert got == [(29, MissionStatus.REACHED_TARGET)]

@@ -178,12 +178,16 @@ class Guard:
         qos=None,
         sources: tuple[str, ...] | None = None,
         contract: str | None = None,
+        content_filter: str | None = None,
     ) -> GuardedSubscription:
         """A guarded subscription to ``topic`` (the graph's name, or relative to the node).
 
         ``contract``: the stack topic it is (:data:`.interfaces.PUBLISHERS`, default ``topic``):
         whose role's ``source_<role>`` parameters are trusted and its QoS; ``sources``: trust
-        these node names instead (a fleet's per-UAV topics: the node of that UAV).
+        these node names instead (a fleet's per-UAV topics: the node of that UAV);
+        ``content_filter``: take only the samples that match it
+        (:meth:`GuardedSubscription.filter`; the callback still checks, for a middleware that
+        does not filter).
         """
         contract = contract or topic
         if sources is None:
@@ -192,8 +196,9 @@ class Guard:
         if qos is None:
             qos = copy.copy(ifc.qos_of(contract))
             qos.depth = max(qos.depth, GUARDED_DEPTH)
-        return self.report.add(
-            GuardedSubscription(
-                self.node, msg_type, topic, qos, callback, sources, self.limits, raw, rejections
-            )
+        sub = GuardedSubscription(
+            self.node, msg_type, topic, qos, callback, sources, self.limits, raw, rejections
         )
+        if content_filter:
+            sub.filter(content_filter)
+        return self.report.add(sub)

@@ -64,6 +64,7 @@ from .rcl_take import (
     SerializedMessage,
     info_dict,
     libraries,
+    set_content_filter,
 )
 
 #: Reader history of a guarded input (samples). DDS keeps the last ``depth`` samples of a topic
@@ -191,6 +192,12 @@ class GuardedSubscription(Waitable):
 
     def publisher_count(self) -> int:
         return self.handle.get_publisher_count()
+
+    def filter(self, expression: str) -> bool:
+        """Take only the samples matching ``expression`` (DDS SQL on the message's fields;
+        :func:`.rcl_take.set_content_filter`): the others never wake the node. Returns whether
+        the middleware filters; if not, every sample still comes (the callback must check)."""
+        return set_content_filter(self.handle.pointer, expression)
 
     # --- Waitable -------------------------------------------------------------------------
 

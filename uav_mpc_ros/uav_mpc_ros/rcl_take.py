@@ -18,6 +18,14 @@ The ABI assumed (ROS 2 Jazzy: rcl 9, rmw 7, rcutils 6; x86-64 and aarch64 Linux)
   ``rcutils_uint8_array_init(array *, size_t capacity, const rcutils_allocator_t *)``,
   ``rcutils_uint8_array_fini(array *)``, ``rcutils_get_default_allocator()`` by value.
 
+- ``rcl_subscription_content_filter_options_t`` = ``rmw_subscription_content_filter_options_t``:
+  char * filter_expression, rcutils_string_array_t expression_parameters (size_t size,
+  char ** data, rcutils_allocator_t allocator); ``rcl_subscription_content_filter_options_init
+  (const rcl_subscription_t *, const char * expression, size_t argc, const char * argv[],
+  options *)``, ``rcl_subscription_set_content_filter(const rcl_subscription_t *, const
+  options *)``, ``rcl_subscription_content_filter_options_fini(const rcl_subscription_t *,
+  options *)``, ``bool rcl_subscription_is_cft_enabled(const rcl_subscription_t *)``.
+
 A distribution whose layouts differ needs these structures changed with it
 (tests/ros/test_guarded.py checks the GIDs against the graph's).
 """
@@ -67,6 +75,21 @@ class SerializedMessage(ctypes.Structure):  # rcutils_uint8_array_t = rcl_serial
     ]
 
 
+class StringArray(ctypes.Structure):  # rcutils_string_array_t
+    _fields_ = [
+        ("size", ctypes.c_size_t),
+        ("data", ctypes.c_void_p),
+        ("allocator", Allocator),
+    ]
+
+
+class ContentFilterOptions(ctypes.Structure):  # rcl_subscription_content_filter_options_t
+    _fields_ = [
+        ("filter_expression", ctypes.c_char_p),
+        ("expression_parameters", StringArray),
+    ]
+
+
 _libs: tuple | None = None
 
 
@@ -88,8 +111,37 @@ def libraries():
             ctypes.POINTER(MessageInfo),
             ctypes.c_void_p,
         ]
+        options = ctypes.POINTER(ContentFilterOptions)
+        rcl.rcl_subscription_content_filter_options_init.argtypes = [
+            ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t, ctypes.c_void_p, options]
+        rcl.rcl_subscription_set_content_filter.argtypes = [ctypes.c_void_p, options]
+        rcl.rcl_subscription_content_filter_options_fini.argtypes = [ctypes.c_void_p, options]
+        rcl.rcl_subscription_is_cft_enabled.argtypes = [ctypes.c_void_p]
+        rcl.rcl_subscription_is_cft_enabled.restype = ctypes.c_bool
         _libs = rcl, rcutils
     return _libs
+
+
+def set_content_filter(subscription: int, expression: str) -> bool:
+    """Have DDS deliver to rcl subscription ``subscription`` (its address) only the samples
+    that match ``expression`` (the WHERE part of a DDS SQL query on the message's fields, e.g.
+    ``"state <> 0"``): the others never wake the process.
+
+    Returns:
+        Whether the middleware filters (content-filtered topics enabled); False: every sample
+        is still delivered, and the subscriber must check them itself.
+    """
+    rcl, rcutils = libraries()
+    options = ContentFilterOptions()
+    ok = rcl.rcl_subscription_content_filter_options_init(
+        subscription, expression.encode(), 0, None, ctypes.byref(options)) == RCL_RET_OK
+    if ok:
+        ok = rcl.rcl_subscription_set_content_filter(
+            subscription, ctypes.byref(options)) == RCL_RET_OK
+        rcl.rcl_subscription_content_filter_options_fini(subscription, ctypes.byref(options))
+    if not ok:
+        rcutils.rcutils_reset_error()  # rcl's error state, so that the next call starts clean
+    return ok and bool(rcl.rcl_subscription_is_cft_enabled(subscription))
 
 
 def info_dict(info: MessageInfo) -> dict:
