@@ -416,3 +416,29 @@ FLEET_PACE_PURSUER_FACTOR = 1.3
 #: step_timeout passed, and a planner that did not plan the step before waits for nobody
 #: (planner_pkg.fleet_link.awaited).
 FLEET_PLAN_WAIT_PERIODS = 0.5
+
+# --- an aircraft's dash onto the target (planners/stages/aircraft_dash.py) -----------------
+#: An aircraft looks for a certified banked dash onto the target within this distance of it
+#: (m): about six turning radii of a J3Cub (140 m at 33 m/s), room for a loop back onto a
+#: target its first pass missed; farther, the MPC and its route plan the approach.
+AIRCRAFT_DASH_REACH_M = 800.0
+#: ... a dash arrives when it passes this near the target's centre (m): well inside the
+#: layouts' and thesis files' 25 m target disc, so that the tracking error of the flown dash
+#: (a few m with the filter's feedback) and the sampling at dt (17 m a step at 35 m/s and
+#: dt 0.5 s, a chord of 43 m at 10 m) still put a sample inside it.
+AIRCRAFT_DASH_PASS_M = 10.0
+#: ... each dash first turns towards one of these headings (deg from the air velocity,
+#: positive to the left) for one of these times (s), then aims at the target: straight on
+#: (a teardrop back when the target lies inside the turning circle) and turned away on either
+#: side (a loop back); the pure pursuit from the start is tried too.
+AIRCRAFT_DASH_HOLDS_DEG = (0.0, 60.0, -60.0, 120.0, -120.0)
+AIRCRAFT_DASH_HOLDS_S = (3.0, 6.0, 10.0, 15.0, 20.0)
+#: ... flies at most this long (s) to arrive; each step at most this many escapes are checked
+#: (from the dashes whose states up to there keep out of every reachable disc, the quickest
+#: first; a check of the 16 escapes is about half a millisecond).
+AIRCRAFT_DASH_LONGEST_S = 60.0
+AIRCRAFT_DASH_TRIES = 6
+#: ... and is flown on straight past the target this long (s): its escape may start from its
+#: arrival or from any point of that run on (every quarter of it), the first certified is
+#: taken (past the target the pursuers round it may leave a way out straight on).
+AIRCRAFT_DASH_AFTER_S = 6.0

@@ -29,6 +29,7 @@ from .rows.ranges import RangeRows
 from .rows.separation import SeparationRows
 from .rows.static import StaticRows
 from .rows.terminal import TerminalRows
+from .stages.aircraft_dash import AircraftDash
 from .stages.dash import Dash
 from .stages.escape import Escape
 from .stages.extract import Extract
@@ -51,6 +52,7 @@ ROW_BUILDERS = (
 #: The stages of a step, in the order they run; Extract sets the plan (Dash, when it flies one).
 STAGES = (
     Dash,  # a certified dash through the target is flown: the dash itself, checked by Safety
+    AircraftDash,  # an aircraft: a certified banked dash onto the target, checked by Safety
     TerminalGoal,  # planner.terminal: the goal the terminal set's centre, once within reach
     Solve,  # the hard problem, re-linearised about its solution
     TerminalRelease,  # the terminal constraint met, or dropped for this step and solved again

@@ -94,27 +94,8 @@ def _fly(V, U, done, flown, i, prev, lead, air, u, hx, hy, dt, jerk, a_n, top, c
     shared, size = True, math.hypot(ax, ay)
     while d < steps:
         speed = size  # |(ax, ay)|
-        r = speed if speed > 1e-9 else 1e-9
-        ux, uy = ax / r, ay / r
-        s = low if speed < low else (top if speed > top else speed)
-        psi = math.atan2(ux * hy - uy * hx, ux * hx + uy * hy)
-        turn_left = abs(psi)
-        asked = jerk * (math.sqrt(0.25 * dt**2 + 2 * turn_left * s / jerk) - 0.5 * dt)
-        if turn_left * s / dt < asked:
-            asked = turn_left * s / dt
-        want = math.copysign(asked if asked < a_n else a_n, psi)
-        last = ux * cy - uy * cx  # the last command's normal part
-        a = want if want > last - j else last - j
-        a = a if a < last + j else last + j
-        a = -a_n if a < -a_n else (a_n if a > a_n else a)
-        turn = a * dt / s
-        on = abs(psi - turn) <= 1e-9
-        if on:
-            size = min(s + grow, top)
-            nx, ny = hx * size, hy * size
-        else:
-            c, n = math.cos(turn), math.sin(turn)
-            nx, ny = (c * ux - n * uy) * s, (n * ux + c * uy) * s
+        nx, ny, s, psi, turn_left, asked, want, last, a, turn, on = turn_law(
+            ax, ay, size, cx, cy, hx, hy, dt, jerk, a_n, top, low, grow)
         free = abs(nx - ax) < cap * dt and abs(ny - ay) < cap * dt  # no axis clipped
         # every heading farther round on this side asks at least as much: granted the same a,
         # and turned as much towards it (no axis clipped: the turn is a's)
@@ -155,6 +136,42 @@ def _fly(V, U, done, flown, i, prev, lead, air, u, hx, hy, dt, jerk, a_n, top, c
                 size = math.hypot(ax, ay)
     flown[i] = d
     return lead
+
+
+@njit(cache=True)
+def turn_law(ax, ay, speed, cx, cy, hx, hy, dt, jerk, a_n, top, low, grow):
+    """One step of :func:`.safety._turn_step`'s law towards the unit heading (hx, hy).
+
+    From the air velocity (ax, ay) m/s (``speed`` its norm) after the command (cx, cy) m/s^2.
+    Returns the new air velocity (nx, ny) before any axis is clipped, and the law's terms:
+    the airspeed s (in [low, top]), the turn left psi (rad, signed) and |psi|, the normal
+    command asked (unsigned) and wanted (signed, within a_n), the last command's normal part,
+    the normal command granted a (within jerk dt of it and a_n), the turn a dt / s (rad) and
+    whether it puts the velocity on the heading (then it speeds up by ``grow``, to ``top``).
+    """
+    j = jerk * dt
+    r = speed if speed > 1e-9 else 1e-9
+    ux, uy = ax / r, ay / r
+    s = low if speed < low else (top if speed > top else speed)
+    psi = math.atan2(ux * hy - uy * hx, ux * hx + uy * hy)
+    turn_left = abs(psi)
+    asked = jerk * (math.sqrt(0.25 * dt**2 + 2 * turn_left * s / jerk) - 0.5 * dt)
+    if turn_left * s / dt < asked:
+        asked = turn_left * s / dt
+    want = math.copysign(asked if asked < a_n else a_n, psi)
+    last = ux * cy - uy * cx  # the last command's normal part
+    a = want if want > last - j else last - j
+    a = a if a < last + j else last + j
+    a = -a_n if a < -a_n else (a_n if a > a_n else a)
+    turn = a * dt / s
+    on = abs(psi - turn) <= 1e-9
+    if on:
+        size = min(s + grow, top)
+        nx, ny = hx * size, hy * size
+    else:
+        c, n = math.cos(turn), math.sin(turn)
+        nx, ny = (c * ux - n * uy) * s, (n * ux + c * uy) * s
+    return nx, ny, s, psi, turn_left, asked, want, last, a, turn, on
 
 
 @njit(cache=True)

@@ -71,6 +71,24 @@ def dash_apart(states: np.ndarray, arrive: int, dt: float, rows) -> bool:
     return bool(level[0] == 2)
 
 
+def fly_dash(planner, step: StepData, states: np.ndarray, end: int, safety: Safety) -> None:
+    """End ``step`` with the dash ``states`` (M+1, 6) as its plan (status ``dash``).
+
+    The states x_0..x_end are the committed trajectory (the filter's escape starts from x_end),
+    checked by the ``safety`` stage as every plan is; the planner's next step linearises about
+    the first horizon + 1 of them.
+    """
+    p, s = planner, planner.setup
+    p._tail, p._age = states[:s.horizon + 1], 0
+    u = states[1, UPREV]
+    step.states = states[:end + 1]
+    step.plan = Plan(u=u, du=u - step.x[UPREV], path=states[1:s.horizon + 1, POS], cost=np.nan,
+                     status="dash", solve_ms=0.0, inputs=states[1:s.horizon + 1, UPREV],
+                     goal=p.x_ref[:2].copy(), route=p.steering.kind)
+    safety.run(step)
+    step.end(step.plan)
+
+
 class Dash:
     """Runs first: flies the route's certified dash (:meth:`..route.Route.dash_heading`)."""
 
@@ -90,12 +108,4 @@ class Dash:
                                      safety.filter.escapes)
         if not dash_apart(states, arrive, s.dt, p.rows.get("separation")):
             return
-        p._tail, p._age = states[:s.horizon + 1], 0
-        u = states[1, UPREV]
-        step.states = states[:arrive + 1]
-        step.plan = Plan(u=u, du=u - step.x[UPREV], path=states[1:s.horizon + 1, POS],
-                         cost=np.nan, status="dash", solve_ms=0.0,
-                         inputs=states[1:s.horizon + 1, UPREV], goal=p.x_ref[:2].copy(),
-                         route=p.steering.kind)
-        safety.run(step)
-        step.end(step.plan)
+        fly_dash(p, step, states, arrive, safety)
