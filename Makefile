@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.setup-done
 # ROS packages in dependency order: contract, nodes, bring-up (which starts the nodes).
 ROS_PKGS := uav_mpc_ros sim_pkg enemy_pkg planner_pkg uav_mpc_bringup
 
-.PHONY: setup run test test-fast lint docs bench campaign figures clean
+.PHONY: setup run test test-fast lint docs bench bench-fleet campaign figures clean
 
 setup: $(STAMP)
 
@@ -43,6 +43,11 @@ docs: setup
 
 bench: setup
 	$(VENV)/bin/uav-mpc bench --json runs/bench.json --plot runs/bench.png
+
+# Ten UAVs through the ROS 2 stack in lockstep (docs/fleet.md): the fleet's real-time factor and
+# each process's CPU per step, fleet-10 cut to 60 s of mission (a minute or two of both cores).
+bench-fleet: setup
+	$(PY) tools/fleet_cpu.py scenarios/fleet-10.yaml --max-time 60 --out runs/fleet-cpu
 
 figures: setup
 	$(VENV)/bin/uav-mpc figures --out runs/figures

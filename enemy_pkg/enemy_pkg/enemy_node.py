@@ -9,13 +9,17 @@ activation and pursuit as in uav_mpc.enemies), then publishes the platforms at t
 order of uav_mpc.simulation.simulate: the platforms seen at step k moved with the UAV positions
 of steps 0..k-1.
 
-A fleet (``uavs:``): it follows every UAV's ``<id>/uav/odom`` and ``<id>/mission/status``, and
-publishes the picture at t_k once it has both for every UAV that was flying at t_{k-1}, the
-platforms advanced with the positions at t_{k-1} of the UAVs flying then (uav_mpc.fleet's
-order: a layer activates on the first UAV inside it, each pursuer pursues the UAV nearest to
-it, DefenceSystem.step). A UAV whose status ends its mission leaves the picture's inputs from
-the next step. Only the simulator's states count (a guarded subscription, uav_mpc_ros.guarded:
-node ``source_sim``, within the guard's size and rate limits; drops reported on /diagnostics).
+A fleet (``uavs:``): it follows every UAV's ``<id>/uav/odom`` and the end of its mission on
+``<id>/mission/status`` (only the end statuses reach it: a content filter,
+``interfaces.MISSION_ENDED``), and publishes the picture at t_k once it has the position at t_k
+of every UAV that was flying at t_{k-1}, the platforms advanced with the positions at t_{k-1}
+of the UAVs flying then (uav_mpc.fleet's order: a layer activates on the first UAV inside it,
+each pursuer pursues the UAV nearest to it, DefenceSystem.step). A UAV whose status ends its
+mission at t_k leaves the picture's inputs from the next step: its position at t_k moves no
+platform, and step k + 1 waits for no position of it (so an end status that comes after the
+picture at t_k still comes in time: step k + 1 cannot complete without it). Only the
+simulator's states count (a guarded subscription, uav_mpc_ros.guarded: node ``source_sim``,
+within the guard's size and rate limits; drops reported on /diagnostics).
 """
 
 from __future__ import annotations
@@ -61,7 +65,7 @@ class EnemyNode(Node):
                 guard.subscribe(Odometry, f"{u.id}/{ifc.ODOM}", self.fleet_odom(u.id),
                                 contract=ifc.ODOM)
                 guard.subscribe(MissionStatus, f"{u.id}/{ifc.MISSION}", self.fleet_status(u.id),
-                                contract=ifc.MISSION)
+                                contract=ifc.MISSION, content_filter=ifc.MISSION_ENDED)
         else:
             guard.subscribe(Odometry, ifc.ODOM, self.on_odom)
         self.get_logger().info(
@@ -77,31 +81,40 @@ class EnemyNode(Node):
     def fleet_odom(self, uav_id: str):
         """The callback of UAV ``uav_id``'s odometry (a fleet)."""
         def on_odom(msg: Odometry, info) -> None:
-            step = self.fleet.put(ifc.stamp_ns(msg.header.stamp), uav_id,
-                                  position=messages.position(msg))
-            if step is not None:
-                self.advance(*step)
+            self.fleet_step(self.fleet.put(ifc.stamp_ns(msg.header.stamp), uav_id,
+                                           messages.position(msg)))
         return on_odom
 
     def fleet_status(self, uav_id: str):
-        """The callback of UAV ``uav_id``'s mission status (a fleet)."""
+        """The callback of UAV ``uav_id``'s mission status (a fleet): its end."""
         def on_status(msg: MissionStatus, info) -> None:
-            step = self.fleet.put(ifc.stamp_ns(msg.header.stamp), uav_id,
-                                  running=msg.state == MissionStatus.RUNNING)
-            if step is not None:
-                self.advance(*step)
+            if msg.state != MissionStatus.RUNNING:  # a middleware without the filter sends all
+                self.fleet_step(self.fleet.ended(ifc.stamp_ns(msg.header.stamp), uav_id))
         return on_status
 
-    def advance(self, stamp: int, uavs: np.ndarray) -> None:
-        """The platforms from the last state's stamp to ``stamp``, pursuing the UAV positions of
-        that state; ``uavs`` (2,) or (M, 2) m: the positions at ``stamp``, for the next step."""
+    def fleet_step(self, step: tuple[int, tuple[int, np.ndarray] | None] | None) -> None:
+        """Publish a fleet's complete step (:class:`FleetStates`): stamp, and the stamp and
+        positions (M, 2) m of the step before of the UAVs flying then (None at the first)."""
+        if step is not None:
+            stamp, before = step
+            if before is not None:
+                self.move(stamp, *before)
+            self.publish(stamp)
+
+    def advance(self, stamp: int, uav: np.ndarray) -> None:
+        """The platforms from the last state's stamp to ``stamp``, pursuing the UAV position of
+        that state; ``uav`` (2,) m: the position at ``stamp``, for the next step."""
         if self.last is not None:
-            last_stamp, last_p = self.last
-            dt = (stamp - last_stamp) * 1e-9
-            # Stamps are whole nanoseconds: a gap of one sample period is exactly dt.
-            self.defences.step(last_p, self.dt if abs(dt - self.dt) < 1e-6 else dt)
-        self.last = (stamp, uavs)
+            self.move(stamp, *self.last)
+        self.last = (stamp, uav)
         self.publish(stamp)
+
+    def move(self, stamp: int, last_stamp: int, last_p: np.ndarray) -> None:
+        """Advance the platforms from ``last_stamp`` to ``stamp`` (ns), pursuing the UAV
+        positions ``last_p`` (2,) or (M, 2) m of ``last_stamp``."""
+        dt = (stamp - last_stamp) * 1e-9
+        # Stamps are whole nanoseconds: a gap of one sample period is exactly dt.
+        self.defences.step(last_p, self.dt if abs(dt - self.dt) < 1e-6 else dt)
 
     def publish(self, stamp: int) -> None:
         """The platforms at ``stamp`` on the picture and the markers."""
@@ -112,32 +125,55 @@ class EnemyNode(Node):
 
 
 class FleetStates:
-    """A fleet's states by stamp, until a step is complete (the module docstring's rule).
+    """A fleet's positions by stamp, until a step is complete (the module docstring's rule).
 
-    :meth:`put` takes a UAV's position or mission status of a stamp; a stamp is complete when
-    every UAV flying at the previous complete step has given both. It then returns the stamp
-    and the positions (M, 2) m of the UAVs still flying at it, in the scenario's order, and
-    forgets that stamp and the older ones.
+    :meth:`put` takes a UAV's position of a stamp, :meth:`ended` that its mission ended at a
+    stamp; a stamp is complete when every UAV flying at the previous complete step has given
+    its position. Each returns, for a step that is then complete, its stamp and the step
+    before's stamp and positions (M, 2) m of the UAVs flying at it, in the scenario's order
+    (None before the first step), and forgets that stamp and the older ones.
     """
 
     def __init__(self, ids: list[str]):
         self.ids = ids
         self.expected = set(ids)  # the UAVs flying at the last complete step
         self.done = -1  # the last complete stamp
-        self.states: dict[int, dict[str, dict]] = {}
+        self.positions: dict[str, np.ndarray] = {}  # of the UAVs flying at self.done
+        self.states: dict[int, dict[str, np.ndarray]] = {}  # stamp -> id -> position
+        self.ends: dict[int, set[str]] = {}  # stamp -> the UAVs whose mission ended then
 
-    def put(self, stamp: int, uav_id: str, **state) -> tuple[int, np.ndarray] | None:
+    def put(self, stamp: int, uav_id: str, position: np.ndarray
+            ) -> tuple[int, tuple[int, np.ndarray] | None] | None:
         if stamp <= self.done:
             return None  # a repeated or out-of-order state
-        self.states.setdefault(stamp, {}).setdefault(uav_id, {}).update(state)
-        got = self.states[stamp]
-        if not all(len(got.get(i, ())) == 2 for i in self.expected):
+        self.states.setdefault(stamp, {})[uav_id] = position
+        return self.complete()
+
+    def ended(self, stamp: int, uav_id: str
+              ) -> tuple[int, tuple[int, np.ndarray] | None] | None:
+        if stamp > self.done:
+            self.ends.setdefault(stamp, set()).add(uav_id)
+            return self.complete()
+        self.expected.discard(uav_id)  # its end came after the picture of ``stamp``
+        if stamp == self.done:
+            self.positions.pop(uav_id, None)
+        return self.complete()
+
+    def complete(self) -> tuple[int, tuple[int, np.ndarray] | None] | None:
+        """The next step, if it is complete now."""
+        stamp = next((t for t in sorted(self.states)
+                      if all(i in self.states[t] for i in self.expected)), None)
+        if stamp is None:
             return None
+        before = None if self.done < 0 else (self.done, np.array(
+            [self.positions[i] for i in self.ids if i in self.positions], float).reshape(-1, 2))
+        got = self.states[stamp]
+        self.expected -= self.ends.get(stamp, set())
         self.done = stamp
+        self.positions = {i: got[i] for i in self.expected}
         self.states = {t: v for t, v in self.states.items() if t > stamp}
-        self.expected = {i for i in self.expected if got[i]["running"]}
-        flying = [got[i]["position"] for i in self.ids if i in self.expected]
-        return stamp, np.array(flying, float).reshape(-1, 2)
+        self.ends = {t: v for t, v in self.ends.items() if t > stamp}
+        return stamp, before
 
 
 def main() -> None:

@@ -17,7 +17,7 @@ arrives. The status comes first in practice (not by a guarantee of DDS): the sim
 it with the step's other statuses, and the enemy picture of that step, which every planner
 waits for, comes one hop later (the enemy node waits for every flying UAV's status of the
 step). Before a UAV's first plan it is where the scenario starts it. Of the others' statuses
-only the end ones reach the planner (a content filter, :data:`ENDED`).
+only the end ones reach the planner (a content filter, ``interfaces.MISSION_ENDED``).
 """
 
 from __future__ import annotations
@@ -39,9 +39,6 @@ from uav_mpc_ros import interfaces as ifc
 
 #: Plans kept per other UAV (the newest before a step's stamp is used; later ones may come first).
 KEPT_PLANS = 4
-#: The other UAVs' statuses a planner takes: their end alone (DDS drops the RUNNING ones, one per
-#: UAV and step, before they wake the planner).
-ENDED = f"state <> {MissionStatus.RUNNING}"
 
 
 def fleet_plan(header: Header, pilot: FleetPilot | None) -> FleetPlan:
@@ -141,7 +138,7 @@ class FleetLink:
                             contract=ifc.FLEET_PLAN)
             guard.subscribe(MissionStatus, ifc.resolve(f"{u.id}/{ifc.MISSION}", world),
                             self.on_status(j), contract=ifc.MISSION,  # from source_sim
-                            content_filter=ENDED)
+                            content_filter=ifc.MISSION_ENDED)
 
     def on_status(self, j: int):
         """The callback of UAV j's mission/status (the simulator's): at its end it has left."""

@@ -13,8 +13,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from uav_mpc_msgs.msg import MissionStatus
 
-from planner_pkg.fleet_link import ENDED
 from uav_mpc.gate import FOREIGN, OVERSIZED
+from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guarded import GuardedSubscription, Limits, destroy_guarded
 
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -124,14 +124,14 @@ def test_a_subscription_is_identified_once_the_graph_names_its_nodes_publisher(r
 
 
 def test_a_content_filter_keeps_the_samples_it_does_not_match_from_the_subscriber(ros_env):
-    # a fleet planner takes the other UAVs' end statuses alone (planner_pkg.fleet_link.ENDED)
+    # a fleet's planners and enemy node take the UAVs' end statuses alone (MISSION_ENDED)
     domain = int(ros_env["ROS_DOMAIN_ID"])
     listener, sim = Participant("listener", domain), Participant("sim", domain)
     got = []
     try:
         sub = GuardedSubscription(listener.node, MissionStatus, "/uav2/mission/status", QOS,
                                   lambda m, i: got.append((m.step, m.state)), sources=("sim",))
-        filtered = sub.filter(ENDED)
+        filtered = sub.filter(ifc.MISSION_ENDED)
         ex = SingleThreadedExecutor(context=listener.context)
         ex.add_node(listener.node)
         pub = sim.node.create_publisher(MissionStatus, "/uav2/mission/status", QOS)

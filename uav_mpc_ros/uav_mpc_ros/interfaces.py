@@ -53,6 +53,10 @@ FLEET_PLAN = "planner/fleet_plan"
 #: A fleet UAV's whole estimate covariance (uav_mpc_msgs/EstimateCovariance, 6x6 Kalman P).
 ESTIMATE_COVARIANCE = "uav/estimate_covariance"
 MISSION = "mission/status"
+#: A content filter on a UAV's mission/status for the nodes that need only its end (a fleet's
+#: planners and enemy node, of the other UAVs: DDS drops the RUNNING ones, one per UAV and
+#: step, before they wake the node; uav_mpc_ros.guard.Guard.subscribe ``content_filter``).
+MISSION_ENDED = "state <> 0"  # uav_mpc_msgs/MissionStatus.RUNNING
 DIAGNOSTICS = "/diagnostics"
 #: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget;
 #: planner_pkg.goals).
