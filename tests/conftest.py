@@ -46,6 +46,7 @@ LONG = (
     "tests/test_terminal_set.py::test_random_layouts_have_certified_sets",
     "tests/test_terminal_flight.py::test_a_planner_without_a_set_for_its_box_flies_without_the_constraint",
     "tests/test_aircraft.py::test_a_committed_turn_the_aircraft_lags_behind_is_flown_back_onto_the_states_certified",
+    "tests/test_aircraft_dash.py::test_the_j3cub_whose_first_pass_was_pushed_off_the_target_reaches_it_on_a_dash",
 )
 
 

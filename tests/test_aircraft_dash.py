@@ -1,12 +1,17 @@
 """An aircraft's dash onto the target: banked turns at the escapes' law, flown once certified."""
 
+from dataclasses import replace
+
 import numpy as np
 
 from uav_mpc.assumptions import AIRCRAFT_DASH_PASS_M
+from uav_mpc.mission import summarise
 from uav_mpc.planners import EnemyObservation, PlannerSetup, make_planner
 from uav_mpc.planners.dash_turns import fly_dashes
 from uav_mpc.planners.safety import Reach, certify
 from uav_mpc.planners.stages.aircraft_dash import AircraftDash
+from uav_mpc.simulation import simulate
+from uav_mpc.stress import aircraft_layouts, stress_layouts
 
 DT, JERK, A_N, TOP, LOW, CAP = 0.2, 2.5, 0.8 * 9.81, 46.0, 26.0, 15.0
 WIND = np.array([4.0, -3.0])
@@ -109,3 +114,18 @@ def test_an_aircraft_dashes_onto_the_target_only_when_the_filter_certifies_the_w
         assert not (verdict.accepted and verdict.steps == k)
     _, refused = planner_at(x, near)
     assert refused.status != "dash"
+
+
+def test_the_j3cub_whose_first_pass_was_pushed_off_the_target_reaches_it_on_a_dash():
+    """mixed-s7302-001 (stress --seed 7302 --plant jsbsim --wind-max 8 --turbulence light):
+    minmax's first pass went by 92 m off the target and the aircraft never got back in
+    (no_safe_path at 300 s); the certified dash takes it onto the target, entering no range."""
+    layouts = aircraft_layouts(stress_layouts(2, 7302, "mixed"), "J3Cub", turbulence="light",
+                               wind_max=8.0, seed=7302)
+    s = layouts[1]
+    s = replace(s, planner=replace(s.planner, mode="minmax", time_budget=10.0))  # no deadline
+    log = simulate(s)
+    summary = summarise(log)
+    assert summary["reached_target"] and summary["violation_steps"] == 0
+    statuses = [row["status"] for row in log.trajectory]
+    assert "dash" in statuses and statuses[-2] == "dash"  # it arrived on the dash

@@ -604,14 +604,15 @@ def mission_real_time(scenario: Scenario, aircraft: str = "J3Cub") -> dict:
     Planner and plant in one process: the mission time over the wall time and over the CPU
     time (what one core spent: on a shared machine the wall time counts the other processes'
     turns too). The envelope is measured before, outside the timing, and the compiled escape
-    turns imported (numba: an aircraft's filter imports them when it is built, where the other
-    libraries are imported with the modules that use them).
+    turns and dashes imported (numba: an aircraft's planner imports them when it is built,
+    where the other libraries are imported with the modules that use them).
     """
     from .flight_envelope import aircraft_layout, scenario_envelope
 
     s = aircraft_layout(scenario, aircraft)
     scenario_envelope(s)  # measured once, outside the timing
     importlib.import_module(".planners.turns", __package__)
+    importlib.import_module(".planners.dash_turns", __package__)
     t0, c0 = time.perf_counter(), time.process_time()
     log = simulate(s)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0

@@ -19,6 +19,8 @@ a plan enter: what the filter covers is unchanged.
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 
 from ...assumptions import (
@@ -45,6 +47,8 @@ class AircraftDash:
         self.safety: Safety | None = None
         self.escapes = None  # the filter's escapes of a rate-limited aircraft, once found
         self._found = False
+        if planner.setup.jerk_max is not None:  # an aircraft: its compiled dashes loaded now,
+            importlib.import_module("..dash_turns", __package__)  # not at a mission's step
 
     def _ready(self) -> bool:
         """Whether the planner's filter is an aircraft's (rate-limited escapes).
