@@ -85,6 +85,8 @@ GAP_TOL = 3.0e-3
 #: a thesis-7.1 flight at N = 20 the bound's largest excess over the SDP's is 1.1 % with 4 steps
 #: (0.14 % with 6, 2.3 % with 3); 4 took the layout flights' CPU p95 from 6.5 to 5.1 ms.
 MAX_NEWTON = 4
+#: Cholesky factors of S(tau) kept (the last taus asked for): the two starts and the iterate.
+CHOL_KEPT = 3
 
 
 def _finite(*arrays: np.ndarray) -> None:
@@ -137,9 +139,9 @@ class TauQp:
         self.nw = Zw.shape[1]
         self.qp = QpWorkspace(solver)
         self.qp_lb, self.H_lb = QpWorkspace(solver), 2.0 * self.ZvZv  # the lower bound's QPs
-        # the last tau of _chol (bytes) and its factor
-        self._chol_key: bytes = b""
-        self._chol_L: np.ndarray | None = None
+        # the factors of the last CHOL_KEPT taus of _chol: tau (bytes) -> [L, S^-1 or None]
+        self._factors: dict[bytes, list] = {}
+        self._eye = np.eye(self.nw)
         self.tau = self.initial()  # warm start of the next step; S > 0 always
 
     def initial(self, y: np.ndarray | None = None) -> np.ndarray:
@@ -164,16 +166,35 @@ class TauQp:
     def _chol(self, tau: np.ndarray) -> np.ndarray | None:
         """The lower Cholesky factor (nw, nw) of S = diag(tau) - Q, None unless S > 0.
 
-        The last one is kept (read only): a planning step asks up to six times for one tau's.
+        The last CHOL_KEPT are kept (read only): a planning step asks up to six times for one
+        tau's, and goes back to the warm start's after bounding the two starts.
         """
+        return self._entry(tau)[0]
+
+    def _entry(self, tau: np.ndarray) -> list:
+        """[L, S^-1 or None] of ``tau`` (:meth:`_chol`), made on first use."""
         key = tau.tobytes()
-        if key != self._chol_key:
+        entry = self._factors.get(key)
+        if entry is None:
             try:
                 L = np.linalg.cholesky(np.diag(tau) - self.Q)
             except np.linalg.LinAlgError:
                 L = None
-            self._chol_key, self._chol_L = key, L
-        return self._chol_L
+            if len(self._factors) >= CHOL_KEPT:
+                del self._factors[next(iter(self._factors))]  # the oldest
+            entry = self._factors[key] = [L, None]
+        return entry
+
+    def _inverse(self, tau: np.ndarray) -> np.ndarray:
+        """S^-1 (nw, nw) at an iterate from its factor (:meth:`_factor`), kept with it (read only).
+
+        The lower bound and the Newton step of one iteration both need it at the same tau.
+        """
+        L = self._factor(tau)
+        entry = self._entry(tau)
+        if entry[1] is None:
+            entry[1] = cho_solve((L, True), self._eye)
+        return entry[1]
 
     def _factor(self, tau: np.ndarray) -> np.ndarray:
         """The Cholesky factor of S(tau) at an iterate, which keeps S > 0 (FRACTION)."""
@@ -277,7 +298,7 @@ class TauQp:
         constant Hessian 2 Zv'Zv.
         """
         y = self.Zw.T @ (z0 + self.Zv @ G)
-        Si = cho_solve((self._factor(tau), True), np.eye(self.nw))
+        Si = self._inverse(tau)
         u = Si @ y
         X = np.outer(u, u) + mu * Si
         d = np.sqrt(np.maximum(np.diag(X), 1.0))
@@ -314,8 +335,7 @@ class TauQp:
         """Joint Newton step (dG, dtau) on F_mu under A (G + dG) <= b, its predicted decrease."""
         z = z0 + self.Zv @ G
         y = self.Zw.T @ z
-        Lc = (self._factor(tau), True)
-        Si = cho_solve(Lc, np.eye(self.nw))
+        Si = self._inverse(tau)
         u = Si @ y
         SiP = Si @ self.P  # (nw, nv)
         g_G = 2.0 * (self.Zv.T @ z + self.P.T @ u)

@@ -36,6 +36,7 @@ class RangeRows:
         T = ESCAPE_TIME_S.
     Tcov_pos : (N, 2, 6), Tcov_esc : (2, 6): the estimate carried open loop, T_k = A^k, to
         p_k and to the escape point (the same estimation tightening in every mode, Sec. 6.4).
+    Tcov_first : (1, 2, 6) the map to p_1 alone (the safety filter's margin).
     """
 
     name = "ranges"
@@ -53,6 +54,11 @@ class RangeRows:
         # the same tightening for nominal and closed_loop keeps their common minimiser (Sec. 6.4).
         free = open_loop_predictions(planner.model, N).Te
         self.Tcov_pos, self.Tcov_esc = pr.position_rows(free), coast @ free[last]
+        self.Tcov_first, self._Tcov_esc = self.Tcov_pos[:1], self.Tcov_esc[None]
+        # what _carried and estimation_bound gave for these maps at the last covariance (bytes):
+        # a step asks for them at every problem build and in the safety filter
+        self._memo_key: bytes = b""
+        self._memo: dict[tuple[str, int], np.ndarray] = {}
         # The largest disturbance tightening of any unit row on p_k (N,) and on the escape point:
         # |n' w_i| <= |w_i| column by column (the platform screening's bound).
         self._zeta_bound = planner.tightening_rows(np.linalg.norm(planner.We_pos, axis=1))
@@ -158,7 +164,7 @@ class RangeRows:
                  + reach_margins(threat, s.dt, N))
         angles = self.deflection.angles(x[POS], x[VEL], [e.id for e in enemies], positions)
         est = self.estimation_bound(covariance, self.Tcov_pos)
-        est_esc = self.estimation_bound(covariance, self.Tcov_esc[None])[0]
+        est_esc = self.estimation_bound(covariance, self._Tcov_esc)[0]
         D = reach_distances(x[VEL], s.speed_max, s.dt, N)
         need = radii + est + self._zeta_bound + D
         coast = self._coast_reach(x, D)
@@ -173,10 +179,27 @@ class RangeRows:
         """How far p_N + ESCAPE_TIME_S v_N can be from p_0 (m), D the reach D_1..D_N (N,)."""
         return float(D[-1] + ESCAPE_TIME_S * max(self.setup.speed_max, float(np.hypot(*x[VEL]))))
 
-    @staticmethod
-    def _carried(covariance: np.ndarray, T: np.ndarray) -> np.ndarray:
+    def _kept(self, what: str, covariance: np.ndarray, T: np.ndarray, compute) -> np.ndarray:
+        """``compute()``, kept (read only) per covariance for the maps T of this object.
+
+        Within a step the covariance is the same at every problem build; the result is the one
+        ``compute`` gives, bit for bit. Other maps T (not the attributes) are computed each time.
+        """
+        if not any(T is M for M in (self.Tcov_pos, self._Tcov_esc, self.Tcov_first)):
+            return compute()
+        key = covariance.tobytes()
+        if key != self._memo_key:
+            self._memo_key, self._memo = key, {}
+        out = self._memo.get((what, id(T)))
+        if out is None:
+            out = self._memo[(what, id(T))] = compute()
+            out.flags.writeable = False
+        return out
+
+    def _carried(self, covariance: np.ndarray, T: np.ndarray) -> np.ndarray:
         """Sigma_k = T_k P T_k' (K, 2, 2): the covariance P (6, 6) carried by each T (K, 2, 6)."""
-        return np.einsum("kdv,vw,kew->kde", T, covariance, T)
+        return self._kept("carried", covariance, T,
+                          lambda: np.einsum("kdv,vw,kew->kde", T, covariance, T))
 
     def estimation_bound(self, covariance: np.ndarray | None, T: np.ndarray) -> np.ndarray:
         """The largest estimation tightening kappa sqrt(a' T P T' a) of a unit row a: (K,) m.
@@ -185,11 +208,14 @@ class RangeRows:
         """
         if covariance is None or self.setup.estimation_kappa <= 0:
             return np.zeros(len(T))
-        sigma = self._carried(covariance, T)
-        a, c, off = sigma[:, 0, 0], sigma[:, 1, 1], 0.5 * (sigma[:, 0, 1] + sigma[:, 1, 0])
-        # the largest eigenvalue of the symmetric part
-        top = 0.5 * (a + c) + np.hypot(0.5 * (a - c), off)
-        return self.setup.estimation_kappa * np.sqrt(np.maximum(top, 0.0))
+
+        def bound() -> np.ndarray:
+            sigma = self._carried(covariance, T)
+            a, c, off = sigma[:, 0, 0], sigma[:, 1, 1], 0.5 * (sigma[:, 0, 1] + sigma[:, 1, 0])
+            # the largest eigenvalue of the symmetric part
+            top = 0.5 * (a + c) + np.hypot(0.5 * (a - c), off)
+            return self.setup.estimation_kappa * np.sqrt(np.maximum(top, 0.0))
+        return self._kept("bound", covariance, T, bound)
 
     def all_rows(self, x: np.ndarray, enemies: list[EnemyObservation],
                  covariance: np.ndarray | None, ref: np.ndarray | None
@@ -237,7 +263,7 @@ class RangeRows:
             b_esc = esc_b - free_esc - self.planner.tightening_rows(
                 np.einsum("jd,dw->jw", esc_n, self.We_esc))
             if covariance is not None and self.setup.estimation_kappa > 0:
-                sigma_esc = self._carried(covariance, self.Tcov_esc[None])[0]
+                sigma_esc = self._carried(covariance, self._Tcov_esc)[0]
                 spread = _dot2(esc_n, np.einsum("de,je->jd", sigma_esc, esc_n))
                 b_esc = b_esc - self.setup.estimation_kappa * np.sqrt(np.maximum(spread, 0.0))
             coast = self._coast_reach(x, D)

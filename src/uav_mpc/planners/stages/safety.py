@@ -66,7 +66,7 @@ class Safety:
                       np.array([e.radius for e in enemies], float),
                       np.array([e.threat_speed for e in enemies], float))
         ranges = self.planner.rows["ranges"]
-        est = ranges.estimation_bound(step.covariance, ranges.Tcov_pos[:1])
+        est = ranges.estimation_bound(step.covariance, ranges.Tcov_first)
         return reach, SAFETY_MARGIN_M + float(est[0])
 
     def _escape(self, step: StepData, u: np.ndarray) -> Plan:

@@ -1,0 +1,54 @@
+"""What a planning step keeps between the calls that ask for it again is what they would compute.
+
+Claims: the estimation tightening the range rows keep per covariance is the one of the
+covariance asked about, also when the caller changes its matrix in place or comes back to an
+earlier one; the Cholesky factors and inverses minmax keeps per multiplier vector tau are
+those of that tau, also after more taus than it keeps. (That plans are unchanged, to the bit,
+is tests/test_pipeline.py's claim.)
+"""
+
+import numpy as np
+
+from uav_mpc.planners import PlannerSetup, make_planner
+from uav_mpc.planners.tau_qp import CHOL_KEPT
+
+
+def spd(rng, n=6):
+    """A random symmetric positive definite (n, n) matrix."""
+    M = rng.normal(size=(n, n))
+    return M @ M.T + n * np.eye(n)
+
+
+def fresh_bound(kappa, P, T):
+    """kappa sqrt(largest eigenvalue of T_k P T_k'), per k: the tightening from scratch."""
+    return np.array([kappa * np.sqrt(np.linalg.eigvalsh(Tk @ P @ Tk.T)[-1]) for Tk in T])
+
+
+def test_the_kept_estimation_bound_is_that_of_the_covariance_asked_about(scenario):
+    planner = make_planner("nominal", PlannerSetup.from_scenario(scenario("thesis-7.1")))
+    ranges = planner.rows["ranges"]
+    kappa = planner.setup.estimation_kappa
+    assert kappa > 0
+    rng = np.random.default_rng(3)
+    P1, P2 = spd(rng), 4.0 * spd(rng)
+    for P in (P1, P2, P1):
+        for T in (ranges.Tcov_pos, ranges.Tcov_first):
+            got = ranges.estimation_bound(P, T)
+            np.testing.assert_allclose(got, fresh_bound(kappa, P, T), rtol=1e-9)
+    before = ranges.estimation_bound(P1, ranges.Tcov_pos).copy()
+    P1 *= 9.0  # the same array changed in place: its bound triples
+    np.testing.assert_allclose(ranges.estimation_bound(P1, ranges.Tcov_pos), 3.0 * before,
+                               rtol=1e-9)
+
+
+def test_minmax_keeps_the_factors_of_each_tau_it_is_asked_about(scenario):
+    planner = make_planner("minmax", PlannerSetup.from_scenario(scenario("thesis-7.1"),
+                                                                horizon=5))
+    tq = planner._tau_qp
+    rng = np.random.default_rng(4)
+    taus = [tq.initial(rng.uniform(0.0, 50.0, tq.nw)) for _ in range(CHOL_KEPT + 2)]
+    for tau in taus + taus[::-1]:  # more than are kept, then back to the evicted ones
+        S = np.diag(tau) - tq.Q
+        np.testing.assert_allclose(tq._chol(tau) @ tq._chol(tau).T, S, rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(tq._inverse(tau) @ S, np.eye(tq.nw), atol=1e-8)
+    assert tq._chol(np.diag(tq.Q) - 1.0) is None  # S not positive definite: no factor
