@@ -6,11 +6,16 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from uav_mpc.assumptions import LURE_STALL_S, ROUTE_LOOKAHEAD_S, SAFETY_MARGIN_M
+from uav_mpc.assumptions import (
+    LURE_REPLAN_S,
+    LURE_STALL_S,
+    ROUTE_LOOKAHEAD_S,
+    SAFETY_MARGIN_M,
+)
 from uav_mpc.enemies import DefenceSystem
 from uav_mpc.layouts import draw_layouts
 from uav_mpc.mission import summarise
-from uav_mpc.planners.lure import dash_certified, dash_in_certified, lure_plan
+from uav_mpc.planners.lure import LureSearch, dash_certified, dash_in_certified, lure_plan
 from uav_mpc.planners.plan import Plan
 from uav_mpc.planners.route import DASH, LURE, Discs, Route
 from uav_mpc.planners.safety import Escapes, escape_command
@@ -114,6 +119,32 @@ def test_the_route_lures_once_the_uav_makes_no_progress_then_dashes_and_it_count
     np.testing.assert_allclose(goal, [ROUTE_LOOKAHEAD_S * 60.0, 0.0])
 
 
+def parked_at(x, y, speed=15.0):
+    """One pursuer of planning radius 250 m and top speed ``speed`` m/s at (x, y), chasing."""
+    return Discs(np.array([[x, y]]), np.array([250.0]), np.array([speed]), np.array([speed]),
+                 np.array([0.1]))
+
+
+def test_the_lure_followed_is_replaced_by_the_one_searched_from_where_the_pursuers_are_now():
+    """A lure found at 0 s is kept until the next search, LURE_REPLAN_S later; the pursuer has
+    not gone where the lure predicted, and the lure then searched from the pursuer as observed
+    replaces it (its legs timed from then)."""
+    p, v = np.array([-1200.0, 0.0]), np.array([60.0, 0.0])
+    search = LureSearch(TARGET, 60.0, 20.0)
+    first = search.find(p, v, parked_at(-100.0, 0.0), 0.0)
+    assert first is not None and first.dash > LURE_REPLAN_S
+    assert search.find(p, v, parked_at(-100.0, 200.0), 0.5 * LURE_REPLAN_S) is first
+    moved = parked_at(-100.0, 200.0)
+    q = p + [120.0, 0.0]
+    now = search.find(q, v, moved, LURE_REPLAN_S)
+    again = lure_plan(q, v, TARGET, moved.centres, moved.radii, moved.speeds, moved.chasing,
+                      moved.gains, 60.0, 20.0)
+    assert now is not None and again is not None and search.found == LURE_REPLAN_S
+    assert (now.turn, now.dash) == (again.turn, again.dash) != (first.turn, first.dash)
+    np.testing.assert_array_equal(np.vstack([now.first, now.second]),
+                                  np.vstack([again.first, again.second]))
+
+
 def escapes_flown(p, v, headings, seconds=120.0, dt=0.02):
     """The unicycle's escapes towards each of ``headings`` (H, 2) from p, v (accel_max 20
     towards 60 m/s along it), integrated finely: positions (K, H, 2) every dt from dt."""
@@ -174,11 +205,11 @@ def test_a_static_range_just_past_the_target_blocks_the_dash_through_but_not_the
 
 @pytest.mark.slow
 def test_a_certified_dash_is_flown_as_the_dash_itself_and_reaches_a_ringed_target():
-    """Ringed layout 17 of seed 404: once the dash through the target is certified, the plan is
-    that dash (status ``dash``: the unicycle's turn to the target from the step's estimate, not
-    an MPC plan round it), the filter accepts it, and the UAV reaches the target outside every
-    range."""
-    scenario = draw_layouts(18, 404, "ringed")[17]
+    """Ringed layout 3 of seed 855 (lured, then a dash): once the dash through the target is
+    certified, the plan is that dash (status ``dash``: the unicycle's turn to the target from
+    the step's estimate, not an MPC plan round it), the filter accepts it, and the UAV reaches
+    the target outside every range."""
+    scenario = draw_layouts(4, 855, "ringed")[3]
     log = simulate(scenario, mode="nominal")
     dash = [row for row in log.trajectory if row["status"] == "dash"]
     summary = summarise(log)

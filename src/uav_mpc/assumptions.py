@@ -194,11 +194,13 @@ ROUTE_PREPARED_TOLERANCE_M = 30.0
 #: of the lure's two legs (every 22.5 deg), how long the first is flown (s: 0 is no first leg;
 #: up to 3.8 km at 60 m/s, more than the ring's diameter, so that pursuers chasing from every
 #: side can be drawn off a ringed target together: the lures of 4-6 pursuers found with legs
-#: of at most 32 + 24 s were at that limit), the second at most (s), and how often along it
-#: (s) the dash to the target is checked ...
+#: of at most 32 + 24 s were at that limit), the second at most (s: as long, so that a lure
+#: can lead the pursuers out and come round them; the misses of 32 s second legs on ringed
+#: layouts found their lures only late or not at all), and how often along it (s) the dash
+#: to the target is checked ...
 LURE_HEADINGS = 16
 LURE_FIRST_S = (0.0, 4.0, 8.0, 16.0, 24.0, 32.0, 48.0, 64.0)
-LURE_LOOK_S = 32.0
+LURE_LOOK_S = 64.0
 LURE_STEP_S = 2.0
 #: ... against the reachable discs with this margin (m): the safety filter's SAFETY_MARGIN_M
 #: plus its 3 sigma at 3 m GPS noise, and as much again for the pursuit law's prediction of
@@ -209,8 +211,8 @@ LURE_MARGIN_M = 20.0
 LURE_CLEARANCE_M = 20.0
 #: A lure is looked for once the UAV, pursuers chasing it, has come no nearer the target for
 #: this long (s: a quarter circle round a ringed target at 1 km, at 60 m/s; a mission that
-#: makes progress, as the thesis's do, never lures), and then again this often (s) while
-#: none is found (a search costs 5-40 ms).
+#: makes progress, as the thesis's do, never lures), and then again this often (s), also
+#: while one is followed (a search costs 10-80 ms, in the preparation).
 LURE_STALL_S = 30.0
 LURE_REPLAN_S = 2.0
 

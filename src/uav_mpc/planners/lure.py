@@ -18,9 +18,11 @@ pursuit law along each; at every LURE_STEP_S of the second leg it asks whether, 
 UAV and the pursuers would then be, the dash is certified (:func:`dash_in_certified`: the
 unicycle's turn towards the target at accel_max sampled every SAFETY_CHECK_DT, then the
 straight legs checked in closed form, :func:`segment_clear` and :func:`.safety.dash_clear`).
-It keeps the lure whose dash comes first. The pursuit law makes the lure a prediction, not a
-guarantee: the route only steers by it, and the safety filter still checks every plan against
-the reachable discs.
+It keeps the lure whose dash reaches the target first (the dash's start plus its distance at
+speed_max). The pursuit law makes the lure a prediction, not a guarantee: the route only steers
+by it, searches again every LURE_REPLAN_S while it follows one (the pursuers as observed then)
+and takes the new lure when one is found, and the safety filter still checks every plan
+against the reachable discs.
 
 Units m, s, m/s; positions (2,) ENU.
 """
@@ -47,6 +49,9 @@ from .safety import Escapes, dash_clear
 
 #: Sample time (s) of the lures' prediction.
 LURE_DT = 0.5
+#: Lures' dashes certified at once, the earliest arrivals first (a batch of
+#: :func:`dash_in_certified`).
+LURE_CHUNK = 64
 
 
 @dataclass(frozen=True)
@@ -248,8 +253,9 @@ def lure_plan(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndar
     (:func:`_fly`); every LURE_STEP_S along the second leg the dash is checked from the
     predicted state (:func:`dash_in_certified`, after the cheap :func:`_race_won`). A lure
     counts only while its flight keeps LURE_CLEARANCE_M outside every planning disc (the
-    pursuers' reach margins of :func:`.enemy_motion.reach_margins` added). The first dash
-    wins; among lures as early, the clearer flight.
+    pursuers' reach margins of :func:`.enemy_motion.reach_margins` added). The dash that
+    reaches the target first wins (its start plus its distance to the target at
+    ``speed_max``); the candidates are certified in batches of LURE_CHUNK in that order.
     """
     p, v = np.asarray(p, float), np.asarray(v, float)
     if dash_in_certified(p, v, target, centres, radii, speeds, speed_max, accel_max):
@@ -285,17 +291,20 @@ def lure_plan(p: np.ndarray, v: np.ndarray, target: np.ndarray, centres: np.ndar
     t = np.broadcast_to(t1[:, None, None] + (check + 1)[None, None] * dt, clear.shape)  # s
     ok = (clear >= LURE_CLEARANCE_M) & _race_won(at[0], target, at[2], radii, speeds,
                                                  speed_max, LURE_MARGIN_M)
-    for when in np.unique(t[ok]):  # the earliest first
-        idx = np.flatnonzero((ok & (t == when)).reshape(-1))
-        b, h, j = np.unravel_index(idx, ok.shape)
+    # the dash's arrival at the target (s from now), were it flown straight at speed_max
+    arrive = t + np.hypot(*np.moveaxis(at[0] - target, -1, 0)) / speed_max
+    idx = np.flatnonzero(ok.reshape(-1))
+    idx = idx[np.argsort(arrive.reshape(-1)[idx], kind="stable")]
+    for chunk in np.array_split(idx, np.arange(LURE_CHUNK, len(idx), LURE_CHUNK)):
+        b, h, j = np.unravel_index(chunk, ok.shape)  # the earliest arrivals first
         good = dash_in_certified(at[0][b, h, j], at[1][b, h, j], target, at[2][b, h, j],
                                  radii, speeds, speed_max, accel_max)
         if good.any():
-            best = int(np.argmax(np.where(good, clear[b, h, j], -np.inf)))
+            best = int(np.flatnonzero(good)[0])
             b0, h0 = int(b[best]), int(h[best])
             one = heads[leg1[b0]] if leg1[b0] >= 0 else heads[h0]
-            return Lure(one, float(t1[b0]), heads[h0], float(when), float(clear[b0, h0,
-                                                                                 j[best]]))
+            return Lure(one, float(t1[b0]), heads[h0], float(t[b0, h0, j[best]]),
+                        float(clear[b0, h0, j[best]]))
     return None
 
 
@@ -305,7 +314,8 @@ class LureSearch:
     def __init__(self, target: np.ndarray, speed_max: float, accel_max: float):
         self.target, self.speed_max, self.accel_max = target, speed_max, accel_max
         self.lure: Lure | None = None
-        self.found = -np.inf  # mission time (s) of the last search
+        self.found = -np.inf  # mission time (s) the lure followed was found
+        self.searched = -np.inf  # mission time (s) of the last search
         self.dash = False  # whether a certified dash through the target is being flown
         self.until = -np.inf  # mission time (s) by which that dash is through the target
         self.line = np.zeros(2)  # that dash's direction (unit) when it was taken
@@ -321,8 +331,8 @@ class LureSearch:
     def _key(self) -> tuple:
         lure = self.lure and (tuple(self.lure.first), self.lure.turn, tuple(self.lure.second),
                               self.lure.dash)
-        return (tuple(self.target), lure, self.found, self.dash, self.until, tuple(self.line),
-                self.closest, self.closer)
+        return (tuple(self.target), lure, self.found, self.searched, self.dash, self.until,
+                tuple(self.line), self.closest, self.closer)
 
     def stalled(self, p: np.ndarray, t: float) -> bool:
         """Whether the UAV at ``p`` (2,) has come no nearer the target for LURE_STALL_S, at t s."""
@@ -334,19 +344,22 @@ class LureSearch:
     def find(self, p: np.ndarray, v: np.ndarray, discs, t: float) -> Lure | None:
         """The lure to follow at mission time ``t`` s from ``p``, ``v`` (2,) (``discs``: route's).
 
-        The last one found while it lasts (until its dash, LURE_REPLAN_S at least), else a
-        new search (:func:`lure_plan`) if the last was LURE_REPLAN_S ago and searches are not
-        deferred (:attr:`defer`: a step flown from its own estimate, not its preparation),
-        else None.
+        A new search (:func:`lure_plan`) if the last was LURE_REPLAN_S ago and searches are
+        not deferred (:attr:`defer`: a step flown from its own estimate, not its
+        preparation): the lure it finds, from the pursuers as observed now, replaces the one
+        followed. Else, or when it finds none, the last one found while it lasts (until its
+        dash), else None.
         """
-        if self.lure is not None and t - self.found <= max(self.lure.dash, LURE_REPLAN_S):
-            return self.lure
-        if (t - self.found < LURE_REPLAN_S and self.lure is None) or self.defer:
-            return None
-        self.found = t
-        self.lure = lure_plan(p, v, self.target, discs.centres, discs.radii, discs.speeds,
-                              discs.chasing, discs.gains, self.speed_max, self.accel_max)
-        return self.lure
+        kept = self.lure if self.lure is not None and t - self.found <= self.lure.dash else None
+        if t - self.searched < LURE_REPLAN_S or self.defer:
+            return kept
+        self.searched = t
+        lure = lure_plan(p, v, self.target, discs.centres, discs.radii, discs.speeds,
+                         discs.chasing, discs.gains, self.speed_max, self.accel_max)
+        if lure is None:
+            return kept
+        self.lure, self.found = lure, t
+        return lure
 
     def start(self, p: np.ndarray, v: np.ndarray, discs, t: float) -> bool:
         """Whether the dash through the target is certified now: it is then flown."""

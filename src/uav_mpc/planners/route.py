@@ -27,7 +27,8 @@ of the target:
 - **Lure**: once pursuers chasing the UAV have kept it from coming nearer the target for
   LURE_STALL_S, the goal follows a lure that draws them off (:mod:`.lure`), then lies beyond
   the target on the line through it while a dash certified against every reachable disc is
-  flown (kinds ``lure`` and ``dash``).
+  flown (kinds ``lure`` and ``dash``). While one is followed, a lure is searched again every
+  LURE_REPLAN_S from the pursuers as observed, and the one found replaces it.
 
 The safety itself stays with the MPC's constraints: a goal is only a cost.
 
