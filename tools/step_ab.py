@@ -1,0 +1,150 @@
+"""Step time of this tree's planner against another revision's, on the same missions, paired.
+
+Exports ``src/uav_mpc`` of ``--base`` (a git revision, default main) into a temporary directory
+as the package ``uav_mpc_base`` (the package imports itself relatively only), and flies K
+layouts of one kind (seed S, mode, N = 20; ``--fleet N``: N UAVs abreast) with both codes in
+one process: two threads that take turns step by step, so that only one plans at a time and
+both meet the same load on a shared machine. Every planning step (``MpcPlanner.plan``) is
+timed with its thread's CPU clock. Prints median, p99 and max per code, their ratios (this
+tree over the base), the median per-step ratio (the same state planned by both), and whether
+every trajectory is identical (every column but the ``*_ms`` timings). Without a time budget
+by default (``time_budget`` 1e6 s: no step is cut at a deadline, so both plan the same steps
+whatever the load); ``--budget`` keeps the layouts' own:
+
+    .venv/bin/python tools/step_ab.py --kind ringed --layouts 8 --seed 5150 --mode minmax
+    .venv/bin/python tools/step_ab.py --kind moderate --layouts 3 --seed 6262 --mode nominal \
+        --fleet 3
+"""
+
+import argparse
+import hashlib
+import importlib
+import io
+import json
+import subprocess
+import sys
+import tarfile
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CODES = ("uav_mpc_base", "uav_mpc")
+
+
+def export_base(revision: str, into: Path) -> None:
+    """``src/uav_mpc`` of ``revision`` as the package ``into/uav_mpc_base``."""
+    tar = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "src/uav_mpc"],
+                         check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(tar)) as archive:
+        archive.extractall(into, filter="data")
+    (into / "src" / "uav_mpc").rename(into / "uav_mpc_base")
+
+
+def digest(rows: list[dict]) -> str:
+    """A digest of trajectory rows, every column but the timings (``*_ms``)."""
+    h = hashlib.sha256()
+    for r in rows:
+        h.update(json.dumps({k: v for k, v in r.items() if "ms" not in k}, sort_keys=True,
+                            default=str).encode())
+    return h.hexdigest()
+
+
+class Turns:
+    """Two threads planning in turns: thread i plans only while it is i's turn."""
+
+    def __init__(self):
+        self.cond = threading.Condition()
+        self.turn = 0
+        self.done = [False, False]
+
+    def timed(self, plan, i: int, into: list[float]):
+        """``plan`` run in thread i's turn, its CPU time (s) appended to ``into``."""
+        def call(planner, *args, **kwargs):
+            with self.cond:
+                self.cond.wait_for(lambda: self.turn == i or self.done[1 - i])
+            c0 = time.thread_time()
+            out = plan(planner, *args, **kwargs)
+            into.append(time.thread_time() - c0)
+            with self.cond:
+                self.turn = 1 - i
+                self.cond.notify_all()
+            return out
+        return call
+
+    def finish(self, i: int) -> None:
+        """Thread i has flown everything: the other no longer waits for it."""
+        with self.cond:
+            self.done[i] = True
+            self.cond.notify_all()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--base", default="main", help="git revision to compare against")
+    parser.add_argument("--kind", default="ringed")
+    parser.add_argument("--layouts", type=int, default=8)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--mode", default="minmax")
+    parser.add_argument("-N", "--horizon", type=int, default=20)
+    parser.add_argument("--fleet", type=int, default=0, help="UAVs abreast (0: one UAV)")
+    parser.add_argument("--budget", action="store_true", help="keep the layouts' time budget")
+    args = parser.parse_args()
+    overrides = {} if args.budget else {"time_budget": 1e6}
+    turns = Turns()
+    times: dict[str, list[float]] = {name: [] for name in CODES}
+    digests: dict[str, list[str]] = {name: [] for name in CODES}
+    with tempfile.TemporaryDirectory() as tmp:
+        export_base(args.base, Path(tmp))
+        sys.path.insert(0, tmp)
+        mods = {}
+        for i, name in enumerate(CODES):
+            base = importlib.import_module(f"{name}.planners.base")
+            base.MpcPlanner.plan = turns.timed(base.MpcPlanner.plan, i, times[name])
+            mods[name] = {m: importlib.import_module(f"{name}.{m}")
+                          for m in ("fleet", "layouts", "simulation")}
+
+        def fly(i: int, name: str) -> None:
+            m = mods[name]
+            try:
+                for s in m["layouts"].draw_layouts(args.layouts, args.seed, args.kind):
+                    if args.fleet:
+                        log = m["fleet"].simulate_fleet(m["layouts"].abreast(s, args.fleet),
+                                                        mode=args.mode, horizon=args.horizon,
+                                                        **overrides)
+                        digests[name].append(",".join(digest(u.trajectory)
+                                                      for u in log.uavs.values()))
+                    else:
+                        log = m["simulation"].simulate(s, mode=args.mode, horizon=args.horizon,
+                                                       **overrides)
+                        digests[name].append(digest(log.trajectory))
+            finally:
+                turns.finish(i)
+
+        threads = [threading.Thread(target=fly, args=(i, name)) for i, name in enumerate(CODES)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    ms = {name: 1e3 * np.array(times[name]) for name in CODES}
+    stats = {name: (np.median(v), np.percentile(v, 99), v.max()) for name, v in ms.items()}
+    where = (f"{args.mode} N={args.horizon}, {args.layouts} {args.kind} layouts (seed "
+             f"{args.seed})" + (f", {args.fleet} UAVs abreast" if args.fleet else ""))
+    print(where)
+    for name, label in zip(CODES, (f"base ({args.base})", "this tree")):
+        print(f"  {label:16s} {len(ms[name])} steps, step cpu ms: median {stats[name][0]:.2f}"
+              f"  p99 {stats[name][1]:.2f}  max {stats[name][2]:.2f}")
+    new, old = stats["uav_mpc"], stats["uav_mpc_base"]
+    print("  this tree / base: " + "  ".join(
+        f"{q} {a / b:.3f}" for q, a, b in zip(("median", "p99", "max"), new, old)))
+    if len(ms["uav_mpc"]) == len(ms["uav_mpc_base"]):
+        print(f"  per-step ratio, median: {np.median(ms['uav_mpc'] / ms['uav_mpc_base']):.3f}")
+    same = sum(a == b for a, b in zip(digests["uav_mpc"], digests["uav_mpc_base"]))
+    print(f"  trajectories identical: {same} of {len(digests['uav_mpc'])} missions")
+
+
+if __name__ == "__main__":
+    main()
