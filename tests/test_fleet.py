@@ -212,3 +212,21 @@ def test_stress_with_fleet_flies_every_layout_with_n_uavs_abreast(tmp_path):
     start = np.hypot(*(fleet.members[1].position - fleet.members[0].position))
     assert start == pytest.approx(150.0, abs=0.2)
     assert fleet.fleet.separation_m <= float(row["min_separation_m"]) <= start + 1e-6
+
+
+def stress_fleet(seed: int, index: int):
+    """Layout ``index`` of ``uav-mpc stress --seed SEED --kind moderate --fleet 3``."""
+    from uav_mpc.stress import stress_layouts
+
+    return stress_layouts(index + 1, seed, "moderate", fleet=3)[index]
+
+
+@pytest.mark.slow
+def test_a_uav_the_fleet_holds_back_does_not_dash_in_ahead_of_the_others():
+    """moderate-s3003-003 (nominal): the third UAV holds near the target while the first flies a
+    long way round; its certified dash, no part of the pacing rows, took it in 110 s before
+    the next arrival. Held back, it dashes with the next one, within the window."""
+    summary = summarise_fleet(simulate_fleet(stress_fleet(3003, 3), "nominal"))
+    arrivals = sorted(u["time_s"] for u in summary["uavs"] if u["reached_target"])
+    assert len(arrivals) >= 2 and arrivals[1] - arrivals[0] <= 15.0
+    assert summary["separation_violations"] == 0 and summary["violation_steps"] == 0

@@ -122,6 +122,35 @@ def test_the_safety_filter_escapes_clear_of_the_uav_ranked_before_and_that_one_k
     assert level[int(np.argmax(heads @ later))] == 2
 
 
+def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_the_uavs_ranked_before_is_left():
+    from uav_mpc.planners.apart import escape_apart
+    from uav_mpc.planners.safety import Escapes, Reach, certify
+
+    _, fp = pilot(1)
+    rows = fp.separation  # of uav2, separation_m 60
+    rows.now = 0.0
+    escapes = Escapes(60.0, 20.0)
+    far = Reach(np.array([[0.0, -5000.0]]), np.array([100.0]), np.array([0.0]))
+    dt, N = 0.5, 10
+    t = dt * np.arange(N + 1)[:, None]
+    own = np.hstack([t * [50.0, 0.0], np.tile([50.0, 0.0], (N + 1, 1)), np.zeros((N + 1, 2))])
+    # another UAV head-on along the same line: 200 m apart at the plan's end, closing at
+    # 100 m/s, too late for any escape from there to open 60 m
+    head_on = np.array([700.0, 0.0]) + np.outer(np.arange(41), [-25.0, 0.0])
+    alone = certify(own, dt, far, escapes, 10.0)
+    assert alone.accepted and alone.steps == N
+    for ahead, steps in ((True, N // 2), (False, N)):  # uav2 yields to uav1, not to uav3
+        rows.neighbours = [NeighbourPlan("uav1" if ahead else "uav3", 0.0, dt, head_on,
+                                         60.0, 20.0, ahead=ahead)]
+        verdict = certify(own, dt, far, escapes, 10.0, escape_apart(rows))
+        assert verdict.accepted and verdict.steps == steps
+        # the escape committed to from x_k keeps 60 m and the tube from the plan before it
+        pos, w, heads = escapes.at(own[steps, :2], own[steps, 2:4], own[steps, 4:6])
+        h = int(np.argmax(heads @ verdict.heading))
+        level, gap = escape_apart(rows)(pos, w, escapes.times, steps * dt)
+        assert level[h] >= 1 and (not ahead or gap[h] >= 0.0)
+
+
 def test_near_a_pursuer_only_a_uav_far_too_early_is_paced_and_it_turns_back():
     from uav_mpc.planners.observation import EnemyObservation
 

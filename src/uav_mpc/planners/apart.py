@@ -27,10 +27,11 @@ import numpy as np
 from ..assumptions import FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S
 from .rows.separation import SeparationRows
 
-#: (positions (H, K, 2) m at times (K,) s from now, dash velocities (H, 2) m/s) ->
+#: (positions (H, K, 2) m at times (K,) s from the escape's start, dash velocities (H, 2) m/s,
+#: optionally the escape's start (s from now, default 0)) ->
 #: (levels (H,) int: 2 clear of every UAV, 1 of those ranked before, 0 neither;
 #: gaps (H,) m, the least distance beyond the discs of the UAVs ranked before, or of all).
-Apart = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+Apart = Callable[..., tuple[np.ndarray, np.ndarray]]
 
 
 def escape_apart(rows: SeparationRows | None) -> Apart | None:
@@ -42,13 +43,13 @@ def escape_apart(rows: SeparationRows | None) -> Apart | None:
         return None
     now, sep = rows.now, rows.separation_m
 
-    def levels(pos: np.ndarray, w: np.ndarray, times: np.ndarray
+    def levels(pos: np.ndarray, w: np.ndarray, times: np.ndarray, start: float = 0.0
                ) -> tuple[np.ndarray, np.ndarray]:
         after = np.arange(times[-1] + FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S + 1e-9,
                           FLEET_ESCAPE_LOOK_DT)
         dash = pos[:, -1, None] + (after - times[-1])[None, :, None] * w[:, None]
         points = np.concatenate([pos, dash], axis=1)  # (H, K', 2)
-        t = now + np.concatenate([times, after])
+        t = now + start + np.concatenate([times, after])
         gaps = np.empty((len(others), len(pos)))
         for j, n in enumerate(others):
             d = np.hypot(*np.moveaxis(points - n.positions(t)[None], -1, 0))

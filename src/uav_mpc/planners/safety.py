@@ -379,24 +379,29 @@ class Verdict:
     heading: np.ndarray
 
 
-def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margin: float
-            ) -> Verdict:
+def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margin: float,
+            apart: Apart | None = None) -> Verdict:
     """The longest committed trajectory of a plan: its first k steps, then a certified escape.
 
     ``states`` (N+1, >= 4) the plan's states x_0..x_N (position, velocity first). Tries
     k = N, then fewer steps, halving, down to 1; Verdict(False, ...) when none is certified
-    (the caller then flies the escape: :func:`best_escape`).
+    (the caller then flies the escape: :func:`best_escape`). In a fleet (``apart``,
+    :func:`.apart.escape_apart`) the escape from x_k must also keep clear of the UAVs ranked
+    before this one (level >= 1) from its start k dt on: a UAV whose plan leads where its
+    only escapes would run into an earlier UAV's plan flies its escape now, while one clear
+    of it is left, instead of being pinned there later.
     """
     N = len(states) - 1
     k = min(prefix_ok(states[1:, :2], states[0, :2], dt, reach, escapes.speed_max, margin), N)
-    tried: list[int] = []
     while k >= 1:
-        tried.append(k)
         worst, heads = escape_margins(states[k, :2], states[k, 2:4], k * dt, reach, escapes,
                                       margin, states[k, 4:6])
-        best = int(np.argmax(worst))
-        if worst[best] >= margin:
-            return Verdict(True, k, heads[best])
+        ok = worst >= margin
+        if apart is not None and ok.any():
+            pos, w, _ = escapes.at(states[k, :2], states[k, 2:4], states[k, 4:6])
+            ok &= apart(pos, w, escapes.times, k * dt)[0] >= 1
+        if ok.any():
+            return Verdict(True, k, heads[int(np.argmax(np.where(ok, worst, -np.inf)))])
         k = k // 2 if k > 1 else 0
     return Verdict(False, -1, np.zeros(2))
 
@@ -413,17 +418,30 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
     In a fleet, ``apart`` (:func:`.apart.escape_apart`) ranks the certified escapes first by
     how clear they keep of the other UAVs, then by that heading.
     """
+    heading, certified, _ = ranked_escape(p, v, reach, escapes, margin, toward, u, apart)
+    return heading, certified
+
+
+def ranked_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, margin: float,
+                  toward: np.ndarray, u: np.ndarray | None = None, apart: Apart | None = None
+                  ) -> tuple[np.ndarray, bool, int]:
+    """:func:`best_escape`, and the level (:mod:`.apart`) of the escape it chose.
+
+    The level is 2 (clear of every UAV) outside a fleet, 0 when nothing is certified.
+    """
     worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin, u)
     ok = worst >= margin
     if not ok.any():
-        return heads[int(np.argmax(worst))], False
+        return heads[int(np.argmax(worst))], False, 0
     to = np.asarray(toward, float) - p
     score = heads @ (to / max(float(np.hypot(*to)), 1e-9))
+    level = np.full(len(heads), 2)
     if apart is not None:
         pos, w, _ = escapes.at(p, v, u)
         level, gap = apart(pos, w, escapes.times)
         score = score + 1e4 * level + np.where(level < 2, np.clip(gap, -1e3, 1e3), 0.0)
-    return heads[int(np.argmax(np.where(ok, score, -np.inf)))], True
+    best = int(np.argmax(np.where(ok, score, -np.inf)))
+    return heads[best], True, int(level[best])
 
 
 def escape_command(v: np.ndarray, heading: np.ndarray, dt: float, escapes: Escapes,
@@ -548,6 +566,7 @@ class SafetyFilter:
         self._age = 0  # steps since the commitment was made
         self._origin: np.ndarray | None = None  # the certified escape's start state (6,)
         self._path: EscapePath | None = None  # its path, once flown
+        self._clear = False  # in a fleet: it kept clear of the UAVs ranked before (.apart)
         self.last: Verdict | None = None  # the last step's verdict
         self.apart: Apart | None = None  # in a fleet: the other UAVs' plans (.apart)
 
@@ -561,16 +580,20 @@ class SafetyFilter:
         """
         self._age += 1
         if states is not None:
-            self.last = certify(states, self.dt, reach, self.escapes, margin)
+            self.last = certify(states, self.dt, reach, self.escapes, margin, self.apart)
             if self.last.accepted:
                 self._states, self._steps = states, self.last.steps
                 self._heading = self.last.heading
                 self._age, self._origin, self._path = 0, states[self._steps], None
+                self._clear = True  # certify keeps its escape clear of them
                 return None
-        heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal, x[4:6],
-                                         self.apart)
+        heading, certified, level = ranked_escape(x[:2], x[2:4], reach, self.escapes, margin,
+                                                  goal, x[4:6], self.apart)
+        if certified and level < 1 and self._clear:
+            certified = False  # in a fleet: the committed one kept clear of the UAVs before it
         if certified or self._heading is None:
             self._states, self._steps, self._heading, self._age = None, 0, heading, 0
+            self._clear = certified and level >= 1
             self._origin, self._path = (np.asarray(x, float) if certified else None), None
             self.last = Verdict(False, 0 if certified else -1, heading)
             return escape_command(x[2:4], heading, self.dt, self.escapes, x[4:6])

@@ -12,7 +12,9 @@ of them, its escape is flown and the dash is over. The unicycle only (the lure's
 
 In a fleet the dash is no part of the MPC's separation rows: it is flown only while it keeps
 clear of every other UAV's plan as the rows would (:func:`dash_apart`); else the MPC plans the
-step, with its rows.
+step, with its rows. Nor is it part of the pacing rows (``arrival: together``): it is flown
+only while the fleet does not pace the UAV (:attr:`..rows.pace.PaceRows.cap` None); a UAV
+told to slow down or hold for the others' arrival waits for them and dashes in its slot.
 """
 
 from __future__ import annotations
@@ -101,8 +103,10 @@ class Dash:
         route, s = p.route, p.setup
         heading = None if route is None or not step.enemies else route.dash_heading(step.x[POS])
         safety = next((stage for stage in p.stages if isinstance(stage, Safety)), None)
+        pace = p.rows.get("pace")
         if (heading is None or safety is None or safety.filter is None
-                or safety.filter.escapes.arc or not np.all(np.isfinite(step.x))):
+                or safety.filter.escapes.arc or not np.all(np.isfinite(step.x))
+                or (pace is not None and pace.cap is not None)):
             return
         states, arrive = dash_states(step.x, heading, route.target, s.dt, s.horizon,
                                      safety.filter.escapes)
