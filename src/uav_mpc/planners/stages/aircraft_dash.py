@@ -47,6 +47,8 @@ class AircraftDash:
         self.safety: Safety | None = None
         self.escapes = None  # the filter's escapes of a rate-limited aircraft, once found
         self._found = False
+        self._flying: tuple[np.ndarray, int] | None = None  # the dash flown: hold, steps left
+        self._candidates = (np.zeros((0, 2)), np.zeros(0, np.int64))  # the last step's holds
         if planner.setup.jerk_max is not None:  # an aircraft: its compiled dashes loaded now,
             importlib.import_module("..dash_turns", __package__)  # not at a mission's step
 
@@ -77,15 +79,25 @@ class AircraftDash:
         return True
 
     def _run(self, x: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The dashes (:func:`..dash_turns.fly_dashes`) from x (6,): states, arrivals, steps."""
+        """The dashes (:func:`..dash_turns.fly_dashes`) from x (6,): states, arrivals, steps.
+
+        While a dash is flown, the first is its continuation: its hold heading for the hold
+        steps it has left (then the target), so that a loop back chosen is flown round rather
+        than its hold started again each step.
+        """
         e, s = self.escapes, self.planner.setup
         air = x[2:4] - e.wind
         c, n = np.cos(self._turns), np.sin(self._turns)
         speed = float(np.hypot(*air))
         unit = air / speed if speed > 1e-9 else np.array([1.0, 0.0])
         holds = np.column_stack([c * unit[0] - n * unit[1], n * unit[0] + c * unit[1]])
+        steps = self._holds
+        if self._flying is not None:
+            holds = np.vstack([self._flying[0], holds])
+            steps = np.concatenate([[self._flying[1]], steps])
+        self._candidates = holds, steps
         return self._fly(np.asarray(x, float), np.asarray(e.wind, float),
-                         np.asarray(target, float), holds, self._holds, s.dt,
+                         np.asarray(target, float), holds, steps, s.dt,
                          float(e.jerk), float(e.a_n), float(e.speed_max), float(e.accel_max),
                          float(max(e.speed_min, 1e-3)), float(e.a_f * s.dt), self._steps,
                          s.horizon, self._after, AIRCRAFT_DASH_PASS_M)
@@ -97,13 +109,18 @@ class AircraftDash:
             return
         p, s = self.planner, self.planner.setup
         if np.hypot(*(s.target - step.x[POS])) > AIRCRAFT_DASH_REACH_M:
+            self._flying = None
             return
         X, arrive, flown = self._run(step.x, s.target)
         order = np.argsort(np.where(arrive > 0, arrive, np.iinfo(np.int64).max), kind="stable")
+        order = order[:int(np.count_nonzero(arrive > 0))]
+        if self._flying is not None:  # the dash flown first, while it still arrives
+            order = np.concatenate([[0], order[order != 0]]) if arrive[0] > 0 else order
+        self._flying = None
         reach, margin = safety._reach(step)
         envelope = p.rows.get("envelope")
         checks = 0
-        for c in order[:int(np.count_nonzero(arrive > 0))]:
+        for c in order:
             states, k = X[c, :flown[c] + 1], int(arrive[c])
             last = prefix_ok(states[1:, :2], states[0, :2], s.dt, reach, self.escapes.speed_max,
                              margin)
@@ -113,6 +130,8 @@ class AircraftDash:
                 worst, _ = escape_margins(states[end, :2], states[end, 2:4], end * s.dt, reach,
                                           self.escapes, margin, states[end, 4:6])
                 if worst.max() >= margin:
+                    holds, steps = self._candidates
+                    self._flying = holds[c], max(int(steps[c]) - 1, 0)
                     fly_dash(p, step, states, end, safety)
                     return
                 checks += 1
