@@ -67,14 +67,19 @@ def test_reference_formulations_report_an_infeasible_step(mission):
         assert step.status == "infeasible" and np.all(np.isnan(step.u))
 
 
-def test_warm_started_workspace_solves_each_step_like_a_cold_solve(mission):
+def step_problems(mission):
+    """(H, f, A, b) of the closed-loop problem at each state of ``mission`` (N = 10)."""
     s, states = mission
     p = planner(s, "closed_loop", 10)
-    ws = QpWorkspace("daqp")
     for x, enemies in states:
         A, b, _ = p.constraints(x, enemies)
-        f = 2 * p.Zv.T @ (p.Z0 @ (x - p.x_ref))
-        warm, cold = ws.solve(p.H, f, A, b), solve_qp(p.H, f, A, b)
+        yield p.H, 2 * p.Zv.T @ (p.Z0 @ (x - p.x_ref)), A, b
+
+
+def test_warm_started_workspace_solves_each_step_like_a_cold_solve(mission):
+    ws = QpWorkspace("daqp")
+    for H, f, A, b in step_problems(mission):
+        warm, cold = ws.solve(H, f, A, b), solve_qp(H, f, A, b)
         assert warm.status == cold.status == "optimal"
         assert np.max(np.abs(warm.x - cold.x)) <= 1e-8 * max(1.0, np.max(np.abs(cold.x)))
 
@@ -87,6 +92,20 @@ def test_workspace_reports_infeasible_like_a_cold_solve():
     assert ws.solve(H, f, A, np.array([1.0, -2.0])).status == "infeasible"  # x1 <= 1 and x1 >= 2
     again = ws.solve(H, f, A, np.array([1.0, 1.0]))
     assert again.status == "optimal" and np.allclose(again.x, 0.0)
+
+
+def test_a_workspace_kept_after_an_infeasible_verdict_solves_the_next_problems_like_cold(mission):
+    """After a proved infeasibility the model of that size is kept (its working set is where the
+    next solve starts): the next infeasible problem gets the same verdict, the next feasible one
+    the same optimum as a cold solve."""
+    ws = QpWorkspace("daqp")
+    for H, f, A, b in step_problems(mission):
+        for shift in (1e3, 1e3, 0.0):  # every row 1 km inside: the acceleration box is empty
+            warm, cold = ws.solve(H, f, A, b - shift), solve_qp(H, f, A, b - shift)
+            assert warm.status == cold.status
+            assert (A.shape[0], 0) in ws._models
+        assert cold.status == "optimal" and cold.x is not None and warm.x is not None
+        assert np.max(np.abs(warm.x - cold.x)) <= 1e-8 * max(1.0, np.max(np.abs(cold.x)))
 
 
 def test_a_workspace_keeps_a_bounded_number_of_solver_workspaces_and_still_solves_exactly():

@@ -7,7 +7,9 @@ one process: two threads that take turns step by step, so that only one plans at
 both meet the same load on a shared machine. Every planning step (``MpcPlanner.plan``) is
 timed with its thread's CPU clock. Prints median, p99 and max per code, their ratios (this
 tree over the base), the median per-step ratio (the same state planned by both), and whether
-every trajectory is identical (every column but the ``*_ms`` timings). Without a time budget
+every trajectory is identical (every column but the ``*_ms`` timings), and where not, the
+largest deviation of a numeric column between the two (and whether every text column, the
+statuses and route kinds, is equal: the same decisions). Without a time budget
 by default (``time_budget`` 1e6 s: no step is cut at a deadline, so both plan the same steps
 whatever the load); ``--budget`` keeps the layouts' own:
 
@@ -42,6 +44,28 @@ def export_base(revision: str, into: Path) -> None:
     with tarfile.open(fileobj=io.BytesIO(tar)) as archive:
         archive.extractall(into, filter="data")
     (into / "src" / "uav_mpc").rename(into / "uav_mpc_base")
+
+
+def deviation(a: list[dict], b: list[dict]) -> tuple[float, str, bool]:
+    """The largest |difference| of a numeric column of two trajectories, its column, and
+    whether they have the same samples and equal non-numeric columns (every ``*_ms`` ignored).
+    """
+    if len(a) != len(b):
+        return np.inf, "samples", False
+    worst, where, same = 0.0, "", True
+    for ra, rb in zip(a, b):
+        for k, va in ra.items():
+            if "ms" in k:
+                continue
+            vb = rb.get(k)
+            try:
+                d = abs(float(va) - float(vb))
+            except (TypeError, ValueError):
+                same = same and str(va) == str(vb)
+                continue
+            if d > worst or (np.isnan(d) and not (np.isnan(float(va)) and np.isnan(float(vb)))):
+                worst, where = (d if not np.isnan(d) else np.inf), k
+    return worst, where, same
 
 
 def digest(rows: list[dict]) -> str:
@@ -97,6 +121,7 @@ def main() -> None:
     turns = Turns()
     times: dict[str, list[float]] = {name: [] for name in CODES}
     digests: dict[str, list[str]] = {name: [] for name in CODES}
+    rows: dict[str, list[list[dict]]] = {name: [] for name in CODES}
     with tempfile.TemporaryDirectory() as tmp:
         export_base(args.base, Path(tmp))
         sys.path.insert(0, tmp)
@@ -117,10 +142,12 @@ def main() -> None:
                                                         **overrides)
                         digests[name].append(",".join(digest(u.trajectory)
                                                       for u in log.uavs.values()))
+                        rows[name].extend(u.trajectory for u in log.uavs.values())
                     else:
                         log = m["simulation"].simulate(s, mode=args.mode, horizon=args.horizon,
                                                        **overrides)
                         digests[name].append(digest(log.trajectory))
+                        rows[name].append(log.trajectory)
             finally:
                 turns.finish(i)
 
@@ -144,6 +171,15 @@ def main() -> None:
         print(f"  per-step ratio, median: {np.median(ms['uav_mpc'] / ms['uav_mpc_base']):.3f}")
     same = sum(a == b for a, b in zip(digests["uav_mpc"], digests["uav_mpc_base"]))
     print(f"  trajectories identical: {same} of {len(digests['uav_mpc'])} missions")
+    devs = [deviation(a, b) for a, b in zip(rows["uav_mpc"], rows["uav_mpc_base"])]
+    worst = max(devs, key=lambda d: d[0], default=(0.0, "", True))
+    moved = max((np.hypot(float(ra["x"]) - float(rb["x"]), float(ra["y"]) - float(rb["y"]))
+                 for a, b in zip(rows["uav_mpc"], rows["uav_mpc_base"]) if len(a) == len(b)
+                 for ra, rb in zip(a, b)), default=0.0)
+    print(f"  max deviation of a trajectory column: {worst[0]:.3g}"
+          + (f" ({worst[1]})" if worst[1] else "") + f", of a position: {moved:.3g} m"
+          + f"; text columns (statuses, routes) equal in {sum(d[2] for d in devs)} of "
+          f"{len(devs)} trajectories")
 
 
 if __name__ == "__main__":

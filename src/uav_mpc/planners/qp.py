@@ -132,9 +132,12 @@ class QpWorkspace:
     (its factorisation is reused) and never modify it in place. Soft rows are solved in the slack
     form of :func:`solve_qp` with the slacks first and s >= 0 as DAQP's simple bounds, warm-started
     like the hard problems. An infeasible verdict of a warm solve stands (DAQP proves it with a
-    dual ray); a warm solve that fails otherwise is repeated from scratch by :func:`solve_qp`,
-    whose verdict stands. Clarabel, an interior-point method without warm starts, always goes
-    through :func:`solve_qp`.
+    dual ray) and the model is kept: the next problem of its size (the escape stage's, or the
+    next step's) starts from the working set that proved it, not from an empty one, and reaches
+    the same verdict or the same optimum (H is positive definite: the optimum is unique). A warm
+    solve that fails otherwise is repeated from scratch by :func:`solve_qp`, whose verdict
+    stands, and its model is dropped. Clarabel, an interior-point method without warm starts,
+    always goes through :func:`solve_qp`.
     """
 
     def __init__(self, solver: str = "daqp"):
@@ -205,9 +208,11 @@ class QpWorkspace:
             x, _, flag, _ = model.solve()
             if flag in (1, 2):
                 return np.array(x), flag
+            if flag == -1:  # proved infeasible: the model and its working set stay valid
+                return None, flag
         else:
             flag = 0
-        del self._models[key]  # the next solve of this size starts afresh
+        del self._models[key]  # failed: the next solve of this size starts afresh
         return None, flag
 
 
