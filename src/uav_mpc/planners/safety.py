@@ -418,30 +418,17 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
     In a fleet, ``apart`` (:func:`.apart.escape_apart`) ranks the certified escapes first by
     how clear they keep of the other UAVs, then by that heading.
     """
-    heading, certified, _ = ranked_escape(p, v, reach, escapes, margin, toward, u, apart)
-    return heading, certified
-
-
-def ranked_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, margin: float,
-                  toward: np.ndarray, u: np.ndarray | None = None, apart: Apart | None = None
-                  ) -> tuple[np.ndarray, bool, int]:
-    """:func:`best_escape`, and the level (:mod:`.apart`) of the escape it chose.
-
-    The level is 2 (clear of every UAV) outside a fleet, 0 when nothing is certified.
-    """
     worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin, u)
     ok = worst >= margin
     if not ok.any():
-        return heads[int(np.argmax(worst))], False, 0
+        return heads[int(np.argmax(worst))], False
     to = np.asarray(toward, float) - p
     score = heads @ (to / max(float(np.hypot(*to)), 1e-9))
-    level = np.full(len(heads), 2)
     if apart is not None:
         pos, w, _ = escapes.at(p, v, u)
         level, gap = apart(pos, w, escapes.times)
         score = score + 1e4 * level + np.where(level < 2, np.clip(gap, -1e3, 1e3), 0.0)
-    best = int(np.argmax(np.where(ok, score, -np.inf)))
-    return heads[best], True, int(level[best])
+    return heads[int(np.argmax(np.where(ok, score, -np.inf)))], True
 
 
 def escape_command(v: np.ndarray, heading: np.ndarray, dt: float, escapes: Escapes,
@@ -566,7 +553,6 @@ class SafetyFilter:
         self._age = 0  # steps since the commitment was made
         self._origin: np.ndarray | None = None  # the certified escape's start state (6,)
         self._path: EscapePath | None = None  # its path, once flown
-        self._clear = False  # in a fleet: it kept clear of the UAVs ranked before (.apart)
         self.last: Verdict | None = None  # the last step's verdict
         self.apart: Apart | None = None  # in a fleet: the other UAVs' plans (.apart)
 
@@ -585,15 +571,11 @@ class SafetyFilter:
                 self._states, self._steps = states, self.last.steps
                 self._heading = self.last.heading
                 self._age, self._origin, self._path = 0, states[self._steps], None
-                self._clear = True  # certify keeps its escape clear of them
                 return None
-        heading, certified, level = ranked_escape(x[:2], x[2:4], reach, self.escapes, margin,
-                                                  goal, x[4:6], self.apart)
-        if certified and level < 1 and self._clear:
-            certified = False  # in a fleet: the committed one kept clear of the UAVs before it
+        heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal, x[4:6],
+                                         self.apart)
         if certified or self._heading is None:
             self._states, self._steps, self._heading, self._age = None, 0, heading, 0
-            self._clear = certified and level >= 1
             self._origin, self._path = (np.asarray(x, float) if certified else None), None
             self.last = Verdict(False, 0 if certified else -1, heading)
             return escape_command(x[2:4], heading, self.dt, self.escapes, x[4:6])
