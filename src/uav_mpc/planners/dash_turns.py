@@ -22,9 +22,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import float64, int64, njit
 
-from .turns import turn_law
+from .turns import _C1, _C2, _N1, turn_law
 
 
 @njit(cache=True)
@@ -124,3 +124,7 @@ def fly_dashes(x: np.ndarray, wind: np.ndarray, target: np.ndarray, holds: np.nd
                 break
         flown[c] = k
     return X, arrive, flown
+
+
+# Compiled when imported (as .turns' entry points), for the types the dash stage calls with.
+fly_dashes.compile((_C1, _C1, _C1, _C2, _N1) + (float64,) * 7 + (int64,) * 3 + (float64,))

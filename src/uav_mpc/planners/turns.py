@@ -15,9 +15,10 @@ the velocity turned by a_n dt / s a step. It stops at a done step from which eve
 is done on the heading (its command not clipped, the next last command's normal part within
 the rate's step): from there the velocity is the heading's times a speed that grows at a_f.
 
-numba compiles this module on its first import in a fresh install (a few seconds) and caches
-the machine code beside it (``__pycache__``); :class:`.safety.Escapes` imports it when it is
-made, so a mission's first step does not wait for it.
+numba compiles this module's entry points when it is first imported in a fresh install (some
+seconds; the ``compile`` calls at its end) and caches the machine code beside it
+(``__pycache__``); an aircraft's planner imports it when it is built
+(:class:`.stages.aircraft_dash.AircraftDash`), so a mission's step never waits for it.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import float64, int64, njit
 
 
 @njit(cache=True)
@@ -262,3 +263,12 @@ def least_clearance(points: np.ndarray, times: np.ndarray, centres: np.ndarray,
                 k += int(jump) if 2.0 <= jump < K else (K if jump >= K else 1)
         out[b] = np.nan if bad and n > 0 else least
     return out
+
+
+# Compiled (or loaded from numba's cache) when this module is imported, for the argument types the
+# filter calls with (contiguous float64 arrays): not inside a mission's first step, where the
+# compilation of a fresh install (seconds) would make the command late.
+_C1, _C2, _C3, _N1 = float64[::1], float64[:, ::1], float64[:, :, ::1], int64[::1]
+fly_turns.compile((_C1, _C1, _C2, _N1, _N1) + (float64,) * 7 + (int64,))
+positions.compile((_C3, _C3, _C3, _C2, _C1, int64, float64, float64, float64))
+least_clearance.compile((_C3, _C1, _C2, _C1, _C1, _C1))
