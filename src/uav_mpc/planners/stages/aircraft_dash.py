@@ -55,8 +55,8 @@ class AircraftDash:
     def _ready(self) -> bool:
         """Whether the planner's filter is an aircraft's (rate-limited escapes).
 
-        Found on the first step (the stages are all made by then); the dashes' code is
-        imported then.
+        Found on the first step (the stages are all made by then); the dashes' code was
+        imported, and so compiled, when the planner was built.
         """
         if self._found:
             return self.escapes is not None
