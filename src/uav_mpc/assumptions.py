@@ -365,6 +365,18 @@ SAFETY_ENVELOPE_DRIFT_M = 2.0
 #: the rest: at the bank limit itself the autopilot's lag and the height a turn trades for
 #: speed (a J3Cub gained 3 m/s in a 45 deg turn) widened a certified 180 deg escape by 45 m.
 ESCAPE_NORMAL_FRACTION = 0.8
+#: ... and certifies each escape also at the highest airspeed the aircraft may fly it at: the
+#: airspeed of its start (or the highest of the plan's steps before it, or speed_min plus
+#: ESCAPE_AIRSPEED_FLOOR_MPS, whichever is highest) plus ESCAPE_AIRSPEED_GAIN_MPS (m/s).
+#: Near its bank limit a J3Cub cannot brake and trades height for speed, and below
+#: speed_min + AUTOPILOT_SPEED_MARGIN its autopilot gives the height away for speed. Measured
+#: (ground velocity less the steady wind, 16 s turns at 0.8 and 1.0 of the bank limit with
+#: the tangential command 0, light turbulence, 8 seeds, wind 0 or 8 m/s): the largest gain
+#: was 3.0 m/s from 32 m/s, 2.7 from 36, 1.2 from 40, and from 26.2 (speed_min) or 29.2 the
+#: aircraft reached 33.8-34.4 m/s (speed_min + 8.2). A certified escape at the plan's
+#: airspeed (28.2 m/s) flown at 33.5-35 m/s entered a range by 13 m (docs/aircraft.md).
+ESCAPE_AIRSPEED_GAIN_MPS = 3.5
+ESCAPE_AIRSPEED_FLOOR_MPS = 5.5
 #: Most powers of Phi in the terminal polytope O (planners/rows/terminal.py) before it is given
 #: up: O is complete at the first power whose rows E_P implies (10-40 on the thesis's files).
 TERMINAL_POLYTOPE_STEPS = 200

@@ -45,6 +45,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..assumptions import (
+    ESCAPE_AIRSPEED_FLOOR_MPS,
+    ESCAPE_AIRSPEED_GAIN_MPS,
     ESCAPE_HEADINGS,
     ESCAPE_NORMAL_FRACTION,
     SAFETY_CHECK_DT,
@@ -107,6 +109,9 @@ class Escapes:
         self.wind = np.zeros(2) if wind is None else np.asarray(wind, float)
         self.jerk = jerk_max if self.arc and jerk_max is not None and dt else None
         self.dt = float(dt or 0.0)
+        # an aircraft (its roll lag known) may fly its escape faster than certified: it does
+        # not brake in a steep turn, and trades height for speed (:meth:`fastest`)
+        self.gain = ESCAPE_AIRSPEED_GAIN_MPS if self.lag > 0 and self.jerk is not None else 0.0
         ang = 2 * np.pi * np.arange(headings) / headings
         self.headings = np.column_stack([np.cos(ang), np.sin(ang)])  # (H, 2), frame of v
         if self.arc:  # the longest turn: half round at the top speed, then nothing to speed up
@@ -122,6 +127,30 @@ class Escapes:
         if self.jerk is not None:  # compiled once per install, loaded now: not at a first check
             self._ramped(np.array([speed_max, 0.0]), np.zeros(2), self.headings, self.jerk,
                          self.times[:1])
+
+    def fastest(self, v: np.ndarray, air_top: float | None = None) -> np.ndarray | None:
+        """The ground velocity (2,) m/s of the fastest escape an aircraft may fly from ``v``.
+
+        An aircraft near its bank limit cannot brake and cannot hold its height: the autopilot
+        gives the height away for speed near the least airspeed, and the height it loses in a
+        steep turn becomes speed. So the escape from a state of airspeed s may be flown at any
+        airspeed up to s_hi = min(max(s, ``air_top``, speed_min + floor) + gain, speed_max)
+        (``air_top`` m/s: the highest airspeed of the plan's steps before it, which the
+        aircraft may not have braked from; gain ESCAPE_AIRSPEED_GAIN_MPS and floor
+        ESCAPE_AIRSPEED_FLOOR_MPS, measured). Its turn's radius grows with the airspeed
+        squared: the escapes at s and at s_hi bound the family flown, and the filter certifies
+        both (:func:`escape_margins`). Returns ``v`` with its air velocity scaled to s_hi, or
+        None when no faster escape is to be certified (the unicycle; s_hi <= s).
+        """
+        if self.gain <= 0:
+            return None
+        air = np.asarray(v, float) - self.wind
+        speed = float(np.hypot(*air))
+        top = min(max(speed, air_top or 0.0, self.speed_min + ESCAPE_AIRSPEED_FLOOR_MPS)
+                  + self.gain, self.speed_max)
+        if speed <= 1e-9 or top <= speed + 1e-9:
+            return None
+        return self.wind + air * (top / speed)
 
     def at(self, p: np.ndarray, v: np.ndarray, u: np.ndarray | None = None
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -314,8 +343,8 @@ def _within_reach(p: np.ndarray, t0: float, duration: float, reach: Reach, speed
 
 
 def escape_margins(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach,
-                   escapes: Escapes, margin: float, u: np.ndarray | None = None
-                   ) -> tuple[np.ndarray, np.ndarray]:
+                   escapes: Escapes, margin: float, u: np.ndarray | None = None,
+                   air_top: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Each escape's score (H,) and heading (H, 2): its least clearance (m) if its dash is clear.
 
     The escapes (:class:`Escapes`) from ``p``, ``v`` after the command ``u`` at ``t0`` s from
@@ -324,8 +353,20 @@ def escape_margins(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach,
     between two samples; the dash must outrun every disc grown by ``margin`` m
     (:func:`dash_clear`), else the score is the clearance (at most CAUGHT) less 2 CAUGHT (an
     escape whose dash is clear ranks first). An
-    escape is certified when its score is >= ``margin``.
+    escape is certified when its score is >= ``margin``. An aircraft's escape is scored at
+    both ends of the airspeeds it may fly it at (:meth:`Escapes.fastest`, ``air_top`` m/s the
+    highest airspeed of the plan before it): the lesser score counts.
     """
+    score, heads = _scores(p, v, t0, reach, escapes, margin, u)
+    fast = escapes.fastest(v, air_top)
+    if fast is not None:
+        score = np.minimum(score, _scores(p, fast, t0, reach, escapes, margin, u)[0])
+    return score, heads
+
+
+def _scores(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach, escapes: Escapes,
+            margin: float, u: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`escape_margins` of the escapes from ``v`` alone."""
     dt = SAFETY_CHECK_DT
     pos, w, heads = escapes.at(p, v, u)
     times = t0 + escapes.times
@@ -393,9 +434,10 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
     """
     N = len(states) - 1
     k = min(prefix_ok(states[1:, :2], states[0, :2], dt, reach, escapes.speed_max, margin), N)
+    top = prefix_airspeeds(states, escapes)
     while k >= 1:
         worst, heads = escape_margins(states[k, :2], states[k, 2:4], k * dt, reach, escapes,
-                                      margin, states[k, 4:6])
+                                      margin, states[k, 4:6], float(top[k]))
         ok = worst >= margin
         if apart is not None and ok.any():
             pos, w, _ = escapes.at(states[k, :2], states[k, 2:4], states[k, 4:6])
@@ -404,6 +446,16 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
             return Verdict(True, k, heads[int(np.argmax(np.where(ok, worst, -np.inf)))])
         k = k // 2 if k > 1 else 0
     return Verdict(False, -1, np.zeros(2))
+
+
+def prefix_airspeeds(states: np.ndarray, escapes: Escapes) -> np.ndarray:
+    """The highest airspeed (N+1,) m/s of each plan state x_k and the states before it.
+
+    ``states`` (N+1, >= 4) x_0..x_N: what an aircraft that does not brake in a turn may still
+    fly at x_k (:meth:`Escapes.fastest`).
+    """
+    air = np.asarray(states, float)[:, 2:4] - escapes.wind
+    return np.maximum.accumulate(np.hypot(air[:, 0], air[:, 1]))
 
 
 def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, margin: float,

@@ -33,7 +33,7 @@ from ...assumptions import (
     AIRCRAFT_DASH_TRIES,
 )
 from ...model import POS
-from ..safety import escape_margins, prefix_ok
+from ..safety import escape_margins, prefix_airspeeds, prefix_ok
 from ..step import StepData
 from .dash import fly_dash
 from .safety import Safety
@@ -126,9 +126,11 @@ class AircraftDash:
                              margin)
             if envelope is not None:
                 last = min(last, envelope.flyable(states))
+            top = prefix_airspeeds(states, self.escapes)
             for end in range(k, last + 1, self._every):  # an escape from its arrival on
                 worst, _ = escape_margins(states[end, :2], states[end, 2:4], end * s.dt, reach,
-                                          self.escapes, margin, states[end, 4:6])
+                                          self.escapes, margin, states[end, 4:6],
+                                          float(top[end]))
                 if worst.max() >= margin:
                     holds, steps = self._candidates
                     self._flying = holds[c], max(int(steps[c]) - 1, 0)
