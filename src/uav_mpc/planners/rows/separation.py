@@ -124,6 +124,24 @@ class NeighbourPlan:
                 and (self.remaining is None or self.remaining >= 0))
 
 
+@dataclass(frozen=True)
+class _Discs:
+    """The neighbours' discs at one step's prediction steps, for nJ neighbours and N steps.
+
+    centres (nJ, N, 2) m; radii (nJ, N) m; own (nJ, N, 2) m, p_0 from each centre, and aim
+    (nJ, N, 2) its unit vector ((1, 0) where p_0 is on the centre): the normal where the
+    reference point is on the centre; reach (N,) m, D_k (:func:`..screening.reach_distances`);
+    flying (nJ, N), whether the neighbour has not yet arrived.
+    """
+
+    centres: np.ndarray
+    radii: np.ndarray
+    own: np.ndarray
+    aim: np.ndarray
+    reach: np.ndarray
+    flying: np.ndarray
+
+
 #: The part of the acceleration and speed limits a UAV inside a disc is asked to open the
 #: distance with (the rest keeps the problem feasible with the other rows).
 REACH_FRACTION = 0.8
@@ -148,6 +166,8 @@ class SeparationRows:
         self.neighbours: list[NeighbourPlan] = []
         self.now = 0.0
         self.yielding = False
+        # the discs of the last step built (:meth:`_discs`), kept for its later builds
+        self._last: tuple[StepData, _Discs] | None = None
 
     def radii(self, neighbours: list[NeighbourPlan], times: np.ndarray,
               covariance: np.ndarray | None) -> np.ndarray:
@@ -179,6 +199,30 @@ class SeparationRows:
         travelled = np.cumsum(s.dt * speed, axis=1)
         return travelled[np.arange(len(k)), k - 1] if len(k) else np.zeros(0)
 
+    def _discs(self, step: StepData) -> _Discs | None:
+        """The discs of ``step`` (None: no rows), made at its first build and kept for the others.
+
+        Nothing of them depends on the reference path, which the step's later builds (its
+        re-linearisations, the escape stage's) change: they are the same numbers for every one.
+        """
+        if self._last is not None and self._last[0] is step:
+            return self._last[1]
+        usable = [n for n in self.neighbours if n.usable and (n.ahead or not self.yielding)]
+        if self.separation_m is None or not usable:
+            return None
+        s, N, x = self.planner.setup, self.planner.setup.horizon, step.x
+        times = self.now + s.dt * np.arange(1, N + 1)
+        centres = np.array([n.positions(times) for n in usable])  # (nJ, N, 2)
+        own = x[POS][None, None] - centres  # a reference point on the centre: aim from p_0
+        own_norm = np.hypot(own[..., 0], own[..., 1])
+        aim = np.where((own_norm > 1e-6)[..., None],
+                       own / np.maximum(own_norm, 1e-12)[..., None], [1.0, 0.0])
+        discs = _Discs(centres, self.radii(usable, times, step.covariance), own, aim,
+                       reach_distances(x[VEL], s.speed_max, s.dt, N),
+                       times[None] < np.array([n.until for n in usable])[:, None])
+        self._last = (step, discs)
+        return discs
+
     def rows(self, step: StepData) -> RowBlock:
         """Rows A v <= b (m, 2N) keeping p_1..p_N out of every neighbour's disc: hard.
 
@@ -186,29 +230,21 @@ class SeparationRows:
         UAV can reach within the horizon.
         """
         p = self.planner
-        s, N = p.setup, p.setup.horizon
-        usable = [n for n in self.neighbours if n.usable and (n.ahead or not self.yielding)]
-        if self.separation_m is None or not usable:
+        N = p.setup.horizon
+        discs = self._discs(step)
+        if discs is None:
             return RowBlock(np.zeros((0, NU * N)), np.zeros(0))
-        x = step.x
+        x, centres, radii = step.x, discs.centres, discs.radii
         ref = p.reference_path(x) if step.ref is None else step.ref
-        times = self.now + s.dt * np.arange(1, N + 1)
-        centres = np.array([n.positions(times) for n in usable])  # (nJ, N, 2)
-        radii = self.radii(usable, times, step.covariance)
         away = ref[None] - centres
         norm = np.hypot(away[..., 0], away[..., 1])
-        own = x[POS][None, None] - centres  # a reference point on the centre: aim from p_0
-        own_norm = np.hypot(own[..., 0], own[..., 1])
         normal = np.where((norm > 1e-6)[..., None], away / np.maximum(norm, 1e-12)[..., None],
-                          np.where((own_norm > 1e-6)[..., None],
-                                   own / np.maximum(own_norm, 1e-12)[..., None], [1.0, 0.0]))
-        D = reach_distances(x[VEL], s.speed_max, s.dt, N)
+                          discs.aim)
         # reachable: the half-plane's edge lies within D_k of p_0; a UAV that has arrived is gone
-        gap = np.einsum("jkd,jkd->jk", normal, own) - radii
-        flying = times[None] < np.array([n.until for n in usable])[:, None]
-        keep = ((gap - D[None] < SCREEN_MARGIN_M) & flying).ravel()
+        gap = np.einsum("jkd,jkd->jk", normal, discs.own) - radii
+        keep = ((gap - discs.reach[None] < SCREEN_MARGIN_M) & discs.flying).ravel()
         n = normal.reshape(-1, 2)[keep]
-        k = np.tile(np.arange(N), len(usable))[keep]
+        k = np.tile(np.arange(N), len(centres))[keep]
         A = -np.einsum("md,mdv->mv", n, p.Se_pos[k])
         free = np.einsum("md,mdv,v->m", n, p.Te_pos[k], step.e0)
         bound = np.einsum("md,md->m", n, centres.reshape(-1, 2)[keep]) + radii.ravel()[keep]

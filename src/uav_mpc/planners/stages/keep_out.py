@@ -10,6 +10,14 @@ any range), again one slack per owner and block. Stage 2 is the mode's own probl
 soft rows moved out by the slacks s of stage 1; past the step's deadline it is skipped and the
 least-exposed plan itself is flown (as safe: stage 2 only spends the room stage 1 left). Stage
 1 always runs: it alone knows the least-exposed way out.
+
+In a fleet, stage 1 first solves the hard rows alone (the smaller problem, without the soft
+rows and their slacks). The slacks loosen only the soft rows, and without bound, so stage 1
+has a solution exactly when the hard rows have one: when they are proved infeasible (the
+separation discs with the speed and acceleration limits admit no plan, most keep-out steps of
+a fleet) that is stage 1's verdict and its slack QP is not solved; when they are not, stage 1
+solves as before. A single UAV's hard rows (its limits) almost always admit a plan: it solves
+stage 1 at once.
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ import numpy as np
 
 from ...assumptions import KEEP_OUT_RANGE_WEIGHT, KEEP_OUT_STEP_WEIGHT
 from ..qp import QpResult, QpWorkspace
+from ..rows.separation import SeparationRows
 from ..step import Problem, StepData
 
 
@@ -44,6 +53,11 @@ class KeepOut:
         """((result, cost), QPs solved) of the module docstring's two stages, e0 (6,)."""
         p = self.planner
         A, b, soft = problem.A, problem.b, problem.soft
+        separation = p.rows.get("separation")
+        if isinstance(separation, SeparationRows) and separation.separation_m is not None:
+            hard = self._qp.solve(self._H, np.zeros(p.Zv.shape[1]), A[~soft], b[~soft])
+            if hard.status == "infeasible":  # no slack on the soft rows can help
+                return (hard, np.nan), 1
         margins, steps, owners = problem.margins, problem.steps, problem.owners
         ranged = np.isfinite(margins)  # the escape rows are no range
         A2 = np.vstack([A, A[soft][ranged]])  # the same rows moved out by their margins
