@@ -3,14 +3,19 @@
 Claims: the estimation tightening the range rows keep per covariance is the one of the
 covariance asked about, also when the caller changes its matrix in place or comes back to an
 earlier one; the Cholesky factors and inverses minmax keeps per multiplier vector tau are
-those of that tau, also after more taus than it keeps. (That plans are unchanged, to the bit,
+those of that tau, also after more taus than it keeps; the work minmax skips (a certificate
+that cannot succeed, the eigenvalues of a full Newton step) would have given the answers it
+uses instead. (That plans are unchanged, to the bit,
 is tests/test_pipeline.py's claim.)
 """
 
 import numpy as np
+import pytest
 
+from uav_mpc.layouts import draw_layouts
 from uav_mpc.planners import PlannerSetup, make_planner
-from uav_mpc.planners.tau_qp import CHOL_KEPT
+from uav_mpc.planners.tau_qp import CHOL_KEPT, FRACTION, GAP_TOL, TauQp, solve_lower
+from uav_mpc.simulation import simulate
 
 
 def spd(rng, n=6):
@@ -52,3 +57,43 @@ def test_minmax_keeps_the_factors_of_each_tau_it_is_asked_about(scenario):
         np.testing.assert_allclose(tq._chol(tau) @ tq._chol(tau).T, S, rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(tq._inverse(tau) @ S, np.eye(tq.nw), atol=1e-8)
     assert tq._chol(np.diag(tq.Q) - 1.0) is None  # S not positive definite: no factor
+
+
+@pytest.mark.slow
+def test_the_work_minmax_skips_would_have_given_the_same_answers():
+    """On a ringed mission (steps near pursuers and the target, many Newton iterations): the
+    certificate decided without its QP is the one the QP gives, and the Newton step length
+    found without the eigenvalues is the one they give, to the bit; both shortcuts are taken."""
+    asked = {"certified": [], "step": []}
+    solved, spectra = [], []  # the certificates' QPs, the step lengths' eigenvalue solves
+    original_certified, original_step = TauQp.certified, TauQp._max_step
+    original_minimum, eigvalsh = TauQp._dual_minimum, np.linalg.eigvalsh
+
+    def certified(self, z0, G, tau, mu, A, b, soft, penalty, F):
+        got = original_certified(self, z0, G, tau, mu, A, b, soft, penalty, F)
+        qps = len(solved)
+        low = self.lower_bound(z0, G, tau, mu, A, b, soft, penalty)
+        asked["certified"].append((got, F + penalty(G) - low <= GAP_TOL * F))
+        del solved[qps:]  # the check's QP, not the certificate's
+        return got
+
+    def max_step(self, tau, dtau):
+        with pytest.MonkeyPatch.context() as counted:
+            counted.setattr(np.linalg, "eigvalsh", lambda M: spectra.append(1) or eigvalsh(M))
+            got = original_step(self, tau, dtau)
+        L = self._factor(tau)
+        lam = float(eigvalsh(-solve_lower(L, solve_lower(L, np.diag(dtau)).T))[-1])
+        asked["step"].append((got, 1.0 if lam <= 0 else min(1.0, FRACTION / lam)))
+        return got
+
+    s = draw_layouts(3, 104, "ringed")[2]  # lured a long time: most steps iterate
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(TauQp, "certified", certified)
+        mp.setattr(TauQp, "_max_step", max_step)
+        mp.setattr(TauQp, "_dual_minimum", lambda *a: solved.append(1) or original_minimum(*a))
+        simulate(s, mode="minmax", horizon=20, time_budget=1e6)
+    for name, pairs in asked.items():
+        assert pairs and all(got == full for got, full in pairs), name
+    # taken: certificates refused without their QP, and full steps without the eigenvalues
+    assert len(asked["certified"]) - len(solved) > 10
+    assert len(asked["step"]) - len(spectra) > 10

@@ -61,8 +61,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.linalg
-from scipy.linalg.lapack import dpotrs, dtrtrs
+from scipy.linalg.lapack import dpotrf, dpotrs, dtrtrs
 
 from ..assumptions import SLACK_PENALTY
 from .qp import SLACK_QUADRATIC, QpResult, QpWorkspace
@@ -85,6 +84,9 @@ GAP_TOL = 3.0e-3
 #: a thesis-7.1 flight at N = 20 the bound's largest excess over the SDP's is 1.1 % with 4 steps
 #: (0.14 % with 6, 2.3 % with 3); 4 took the layout flights' CPU p95 from 6.5 to 5.1 ms.
 MAX_NEWTON = 4
+#: Relative margin of :meth:`TauQp.certified`'s test without the QP over rounding (the dual
+#: function at G and F are sums of ~1e7-scale terms, each good to ~1e-16 relative).
+CERTIFY_MARGIN = 1.0e-6
 #: Cholesky factors of S(tau) kept (the last taus asked for): the two starts and the iterate.
 CHOL_KEPT = 3
 
@@ -110,6 +112,22 @@ def solve_lower(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     if info > 0:
         raise np.linalg.LinAlgError(f"singular matrix: resolution failed at diagonal {info - 1}")
     return x
+
+
+def cho_factor(S: np.ndarray) -> tuple[np.ndarray, bool] | None:
+    """The upper Cholesky factor of S (n, n) float as ``scipy.linalg.cho_factor(S)`` gives it.
+
+    Bit for bit (the same LAPACK potrf call, the other triangle left as it was), without its
+    validation (:func:`solve_lower`); None where it raises LinAlgError (S not positive
+    definite).
+    """
+    _finite(S)
+    C, info = dpotrf(S, lower=0, clean=0)
+    if info > 0:
+        return None
+    if info < 0:
+        raise ValueError(f"LAPACK potrf: illegal value in argument {-info}")
+    return C, False
 
 
 def cho_solve(factor: tuple[np.ndarray, bool], B: np.ndarray) -> np.ndarray:
@@ -254,8 +272,7 @@ class TauQp:
             # Certified: F is within GAP_TOL F of the relaxation's optimum. The barrier's dual
             # point is nw mu from F even when centred, so with nw mu > GAP_TOL F it is not tried.
             if self.nw * mu <= GAP_TOL * F and \
-                    F + penalty(G) - self.lower_bound(z0, G, tau, mu, A, b, soft, penalty) \
-                    <= GAP_TOL * F:
+                    self.certified(z0, G, tau, mu, A, b, soft, penalty, F):
                 break
             step = self._newton(z0, G, tau, mu, A, b, soft, penalty)
             if step is None:  # the QP failed: keep the last (valid) iterate
@@ -297,18 +314,48 @@ class TauQp:
         scaled by D = diag(max(1, diag X))^-1/2 into the feasible set. One QP in G with the
         constant Hessian 2 Zv'Zv.
         """
+        return self._dual_minimum(z0, self._dual_point(z0, G, tau, mu), A, b, soft, penalty)
+
+    def certified(self, z0, G, tau, mu, A, b, soft, penalty, F: float) -> bool:
+        """Whether F (the bound at G, tau) is within GAP_TOL F of the relaxation's optimum.
+
+        F + penalty(G) - :meth:`lower_bound` <= GAP_TOL F, the lower bound's QP solved only
+        when it can succeed: the dual function of the barrier's dual point at the feasible G
+        itself is at least its minimum over feasible G (the lower bound), so when even it
+        leaves a gap above GAP_TOL F (by more than rounding, CERTIFY_MARGIN), the lower bound
+        does too, and the answer (no) is the same without the QP.
+        """
+        dual = self._dual_point(z0, G, tau, mu)
+        at_G = self._dual_value(z0 + self.Zv @ G, dual) + penalty(G)
+        if F + penalty(G) - at_G > GAP_TOL * F * (1.0 + CERTIFY_MARGIN):
+            return False
+        return F + penalty(G) - self._dual_minimum(z0, dual, A, b, soft, penalty) <= GAP_TOL * F
+
+    def _dual_point(self, z0, G, tau, mu) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The barrier's dual point at (G, tau), scaled feasible (:meth:`lower_bound`).
+
+        Returns w (nw,), X (nw, nw) and Zw w (nz,).
+        """
         y = self.Zw.T @ (z0 + self.Zv @ G)
         Si = self._inverse(tau)
         u = Si @ y
         X = np.outer(u, u) + mu * Si
         d = np.sqrt(np.maximum(np.diag(X), 1.0))
         w, X = u / d, X / np.outer(d, d)
-        zw = self.Zw @ w
+        return w, X, self.Zw @ w
+
+    def _dual_value(self, z: np.ndarray, dual: tuple) -> float:
+        """The dual function |z|^2 + 2 z'Zw w + <Q, X> at cost output z (nz,), no slack cost."""
+        _, X, zw = dual
+        return float(z @ z + 2.0 * z @ zw + np.sum(self.Q * X))
+
+    def _dual_minimum(self, z0, dual: tuple, A, b, soft, penalty) -> float:
+        """The dual function plus slack cost minimised over A G <= b (one QP); -inf if none."""
+        zw = dual[2]
         res = self.qp_lb.solve(self.H_lb, 2.0 * self.Zv.T @ (z0 + zw), A, b, soft)
         if res.x is None:
             return -np.inf
-        z = z0 + self.Zv @ res.x
-        return float(z @ z + 2.0 * z @ zw + np.sum(self.Q * X) + penalty(res.x))
+        return self._dual_value(z0 + self.Zv @ res.x, dual) + penalty(res.x)
 
     def _fitted_mu(self, z: np.ndarray, tau: np.ndarray, F: float) -> float:
         """The barrier weight for which tau is most nearly centred, within [mu_end, mu_start].
@@ -343,9 +390,8 @@ class TauQp:
         H_GG = 2.0 * (self.ZvZv + self.P.T @ SiP)
         H_tG = -2.0 * u[:, None] * SiP  # (nw, nv)
         H_tt = 2.0 * np.outer(u, u) * Si + mu * Si * Si
-        try:
-            K = scipy.linalg.cho_factor(H_tt)
-        except np.linalg.LinAlgError:
+        K = cho_factor(H_tt)
+        if K is None:
             return None
         X = cho_solve(K, np.column_stack([H_tG, g_t]))
         H_red = H_GG - H_tG.T @ X[:, :-1]
@@ -360,8 +406,19 @@ class TauQp:
         return dG, dtau, decrease
 
     def _max_step(self, tau: np.ndarray, dtau: np.ndarray) -> float:
-        """min(1, FRACTION x the longest step a with diag(tau + a dtau) - Q > 0)."""
+        """min(1, FRACTION x the longest step a with diag(tau + a dtau) - Q > 0).
+
+        That is min(1, FRACTION / lam), lam the largest eigenvalue of -L^-1 diag(dtau) L^-T
+        (S = L L'), 1 when lam <= FRACTION: so where Gershgorin's discs of that matrix (its
+        lower triangle, the one the eigenvalue solver reads) lie below FRACTION by more than
+        the solver's rounding, the step is 1 without the eigenvalues.
+        """
         L = self._factor(tau)
         M = solve_lower(L, solve_lower(L, np.diag(dtau)).T)
+        off = np.abs(np.tril(M, -1))
+        radii = off.sum(axis=1) + off.sum(axis=0)  # of -M's lower triangle made symmetric
+        diag = np.diag(M)
+        if float(np.max(radii - diag)) + 1e-10 * float(np.max(radii + np.abs(diag))) <= FRACTION:
+            return 1.0
         lam = float(np.linalg.eigvalsh(-M)[-1])
         return 1.0 if lam <= 0 else min(1.0, FRACTION / lam)
