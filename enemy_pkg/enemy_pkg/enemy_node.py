@@ -5,8 +5,9 @@ The platforms react to the true UAV position.
 On each true state on ``/uav/odom`` (stamp t_k) it first advances the platforms from the
 previous state's stamp to t_k, pursuing the UAV position of that previous state (layer
 activation and pursuit as in uav_mpc.enemies), then publishes the platforms at t_k on
-``/enemies`` (uav_mpc_msgs/EnemyArray) and as range discs on ``/enemies/markers``. This is the
-order of uav_mpc.simulation.simulate: the platforms seen at step k moved with the UAV positions
+``/enemies`` (uav_mpc_msgs/EnemyArray) and as range discs on ``/enemies/markers`` (a view:
+at most about 10 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S). This is the order
+of uav_mpc.simulation.simulate: the platforms seen at step k moved with the UAV positions
 of steps 0..k-1.
 
 A fleet (``uavs:``): it follows every UAV's ``<id>/uav/odom`` and the end of its mission on
@@ -55,6 +56,7 @@ class EnemyNode(Node):
         self.last: tuple[int, np.ndarray] | None = None
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
+        self.views = ifc.ViewThrottle()
         self.picture = EnemyArray(enemies=[EnemyState() for _ in self.defences.platforms])
         self.markers = messages.markers(self.defences.platforms)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
@@ -120,8 +122,9 @@ class EnemyNode(Node):
         """The platforms at ``stamp`` on the picture and the markers."""
         platforms = self.defences.platforms
         self.pub.publish(messages.picture(self.picture, stamp, platforms))
-        self.pub_markers.publish(
-            MarkerArray(markers=messages.update(self.markers, stamp, platforms)))
+        if self.views.due():  # a view: at most about 10 Hz of wall time (ifc.VIEW_PERIOD_S)
+            self.pub_markers.publish(
+                MarkerArray(markers=messages.update(self.markers, stamp, platforms)))
 
 
 class FleetStates:

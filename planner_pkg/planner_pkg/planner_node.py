@@ -5,7 +5,8 @@ same stamp t_k, it plans from the estimate, with the previous input being the co
 simulator applied from t_{k-1} (``/uav/accel_applied``; without a simulator, its own last
 command; zero at the start), and publishes, all stamped t_k: the acceleration command on
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
-predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target), and
+predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target; a view:
+at most about 10 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S), and
 ``/diagnostics`` when the solver status or the mode changes, or at the first step without a safe
 plan (its value ``no_safe_path`` turns ``true``: uav_mpc.verdict, from which the recording's
 summary reports the mission's end reason). PlannerStatus carries the plan's
@@ -19,6 +20,11 @@ Once it hears ``/mission/status`` (a simulator is running the mission) it also w
 status for t_k, and for the command applied before t_k, and plans only while the status says
 RUNNING, so the last step of a mission is never planned; without it (a replay, a real vehicle)
 estimate and platforms suffice.
+
+In lockstep (the node on ``/clock``) a step has no wall-clock time budget
+(:func:`step_setup`): the simulator waits for its command, and the plan is the one the headless
+planner makes from the same inputs, however loaded the machine; in real time the scenario's
+budget holds (``planner.time_budget``, by default half a sample period).
 
 Which step to plan, restart gating and staleness are the core's uav_mpc.scheduler.InputScheduler
 (unit-tested without DDS); this node feeds it its messages and publishes what it plans.
@@ -78,6 +84,7 @@ step and its last message (uav_mpc.collector): a full collection takes tens of m
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import replace
 from typing import Any, Callable
@@ -141,6 +148,20 @@ def planner_setup(s: Scenario, values: dict) -> PlannerSetup:
     return PlannerSetup.from_scenario(s, horizon=values["horizon"], q=values["q"], r=values["r"],
                                       deflection_deg=values["deflection_deg"],
                                       disturbance_bound=values["disturbance_bound"])
+
+
+#: A lockstep step's time budget (s): none that binds. The simulator waits for the command (at
+#: most its ``step_timeout``), so a budget of wall time would only make the plan depend on the
+#: machine's load: a loaded machine cut re-linearisations and minmax iterations short that
+#: the headless fleet, given the same inputs, completed, and the two flights parted.
+LOCKSTEP_TIME_BUDGET_S = sys.float_info.max
+
+
+def step_setup(setup: PlannerSetup, lockstep: bool) -> PlannerSetup:
+    """``setup`` as the node plans with it: in ``lockstep`` (the node on ``/clock``) without a
+    wall-clock budget (LOCKSTEP_TIME_BUDGET_S), so that a step plans what the headless planner
+    plans from the same inputs whatever the load; in real time with the scenario's budget."""
+    return replace(setup, time_budget=LOCKSTEP_TIME_BUDGET_S) if lockstep else setup
 
 
 #: The parameters declared before the scenario is known (it may come from the simulator).
@@ -226,6 +247,7 @@ class PlannerNode(Node):
         self.path = PathMsg()  # reused from step to step (messages.path)
         self.pub_markers = pub(MarkerArray, ifc.PLANNER_MARKERS)
         self.marker_array = messages.marker_array()  # reused (messages.path_markers)
+        self.views = ifc.ViewThrottle()
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
         self.goals = GoalServer(self, self.goal_check, self.set_goal, self.scenario.target.radius)
@@ -423,7 +445,8 @@ class PlannerNode(Node):
         self.rebuild = False
         values = self.params.values()
         try:
-            setup = planner_setup(self.scenario, values)
+            setup = step_setup(planner_setup(self.scenario, values),
+                               self.get_parameter("use_sim_time").value)
             if self.goal is not None:
                 setup = replace(setup, target=self.goal)
             self.planner = make_planner(values["mode"], setup)
@@ -463,8 +486,9 @@ class PlannerNode(Node):
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
-        self.pub_markers.publish(messages.path_markers(
-            self.marker_array, stamp, plan.path, self.planner.setup.target, self.goal_radius))
+        if self.views.due():  # a view: at most about 10 Hz of wall time (ifc.VIEW_PERIOD_S)
+            self.pub_markers.publish(messages.path_markers(
+                self.marker_array, stamp, plan.path, self.planner.setup.target, self.goal_radius))
         self.unsafe = self.unsafe or unsafe_step(plan)
         if (mode, plan.status, self.unsafe) != self.reported and not stale:
             self.reported = (mode, plan.status, self.unsafe)

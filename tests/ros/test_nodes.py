@@ -107,3 +107,34 @@ def test_the_planner_reads_the_estimators_covariance_blocks_into_its_state_covar
     expected = np.zeros((6, 6))
     expected[0:2, 0:2], expected[2:4, 2:4] = P[0:2, 0:2], P[2:4, 2:4]
     assert np.array_equal(_covariance(msg), expected)
+
+
+def test_a_lockstep_planner_step_is_never_cut_by_the_wall_clock():
+    """With a time budget no step can meet (1 ns), minmax stops at its first bound (status
+    ``deadline``) in real time; the same set-up in lockstep plans what an unbudgeted step plans,
+    status and command, so a lockstep flight does not depend on the machine's load."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from planner_pkg.planner_node import step_setup
+    from uav_mpc.planners import PlannerSetup, make_planner
+    from uav_mpc.scenario import load_scenario
+    from uav_mpc.scenarios import scenario_file
+    from uav_mpc.simulation import initial_state, observed_at_start
+
+    s = load_scenario(scenario_file())  # thesis-7.1: minmax iterates from the start
+    x, enemies = initial_state(s), observed_at_start(s)
+    tight = replace(PlannerSetup.from_scenario(s), time_budget=1e-9)
+
+    def first_steps(setup):
+        planner = make_planner("minmax", setup)
+        return [planner.plan(x, enemies) for _ in range(3)]
+
+    real_time = first_steps(step_setup(tight, lockstep=False))
+    lockstep = first_steps(step_setup(tight, lockstep=True))
+    unbudgeted = first_steps(replace(tight, time_budget=10.0))
+    assert [p.status for p in real_time] == ["deadline"] * 3
+    assert [p.status for p in lockstep] == [p.status for p in unbudgeted] == ["optimal"] * 3
+    for a, b in zip(lockstep, unbudgeted):
+        assert np.array_equal(a.u, b.u) and np.array_equal(a.path, b.path)

@@ -15,6 +15,7 @@ import math
 import os
 import struct
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -58,6 +59,13 @@ MISSION = "mission/status"
 #: step, before they wake the node; uav_mpc_ros.guard.Guard.subscribe ``content_filter``).
 MISSION_ENDED = "state <> 0"  # uav_mpc_msgs/MissionStatus.RUNNING
 DIAGNOSTICS = "/diagnostics"
+#: The views (``planner/markers``, ``enemies/markers``: RViz's and Foxglove's lines and discs)
+#: go out at most about this often in wall time (s; :class:`ViewThrottle`). A lockstep fleet
+#: runs tens of steps a second, and ten UAVs' markers, built and sent every step, were an
+#: eighth of their planners' CPU; no display shows more. The data behind them (the path, the
+#: picture, the status) still goes out every step; in real time every step of the scenarios'
+#: sample periods (0.2-0.5 s) shows.
+VIEW_PERIOD_S = 0.1
 #: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget;
 #: planner_pkg.goals).
 TARGET = "planner/target"
@@ -548,3 +556,25 @@ def scenario_param(owner: bool) -> Param:
 def positive(v: float) -> str | None:
     """Parameter check: None if ``v`` is a finite number > 0, else the reason (uav_mpc.rules)."""
     return POSITIVE.reason(v)
+
+
+class ViewThrottle:
+    """Whether a view is due: at most once per ``period_s`` of wall time (10 % less, so that
+    a real-time stack of that sample period, whose steps jitter, shows every step); the first
+    call is always due.
+
+    >>> views = ViewThrottle(60.0)
+    >>> views.due(), views.due()
+    (True, False)
+    """
+
+    def __init__(self, period_s: float = VIEW_PERIOD_S):
+        self.period_ns = int(0.9 * period_s * 1e9)
+        self.last: int | None = None  # time.monotonic_ns() of the last view due
+
+    def due(self) -> bool:
+        now = time.monotonic_ns()
+        if self.last is not None and now - self.last < self.period_ns:
+            return False
+        self.last = now
+        return True
