@@ -1,11 +1,14 @@
 """Fleets flown through the ROS 2 stack, and the same missions headless: one table per mode.
 
 Draws K layouts of a kind (uav_mpc.layouts, seed S), flies each with N UAVs abreast
-(uav_mpc.layouts.abreast: 150 m apart, one target, separation_m 60, arrival together within
-15 s) through ``uav-mpc launch`` (lockstep, every node a process) and with ``uav-mpc simulate``'s
-fleet loop, in every mode, and prints per mode and way: missions, all UAVs reached, ... and
-spread within the window, missions entering a range, missions closer than the separation, the
-least separation, the largest spread, and the launches' real-time factors:
+(uav_mpc.layouts.abreast: 150 m apart, one target, separation_m 60, arrival together within 15
+s) through ``uav-mpc launch`` (lockstep, every node a process) and with ``uav-mpc simulate``'s
+fleet loop, in every mode (headless without a wall-clock budget, as a lockstep planner plans:
+planner_pkg.planner_node.step_setup; with the default budget a loaded machine cut headless
+steps short, moderate-s77-002 minmax's first step of uav3 at load 31, and the flights parted),
+and prints per mode and way: missions, all UAVs reached, ... and spread within the window,
+missions entering a range, missions closer than the separation, the least separation, the
+largest spread, and the launches' real-time factors:
 
     nice -n 10 .venv/bin/python tools/fleet_stack.py --layouts 10 --seed 77 --out out/fleet-stack
 
@@ -23,8 +26,10 @@ import math
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
+from planner_pkg.planner_node import LOCKSTEP_TIME_BUDGET_S
 from uav_mpc.fleet import simulate_fleet, summarise_fleet
 from uav_mpc.layouts import abreast, draw_layouts
 from uav_mpc.outputs import read_csv
@@ -97,7 +102,9 @@ def main() -> None:
             summary, rtf = launched(path, mode, args.out / f"{fleet.name}-{mode}")
             stack.append(summary)
             rtfs.append(rtf)
-            log = simulate_fleet(fleet, mode=mode)
+            unbudgeted = replace(fleet, planner=replace(fleet.planner,
+                                                        time_budget=LOCKSTEP_TIME_BUDGET_S))
+            log = simulate_fleet(unbudgeted, mode=mode)
             headless.append(summarise_fleet(log))
             print(f"  {fleet.name} {mode}: stack {json.dumps(_brief(summary))}, headless "
                   f"{json.dumps(_brief(headless[-1]))}, real-time factor {rtf}, apart "

@@ -1,13 +1,16 @@
 """The simulator node ``/sim``: the true UAV (uav_mpc.plant) and the noise, sample by sample.
 
 Each sample step k (mission time t_k = k dt, stamp t_k on every message of the step) it
-publishes ``/clock`` (lockstep mode), the true state on ``/uav/odom``, the noisy position fix
-on ``/uav/position`` (from k = 1: the fix taken after the step, as in uav_mpc.simulation) and
-``/mission/status`` (RUNNING, or REACHED_TARGET / TIMEOUT when the mission ends at t_k). Then it
-waits for the acceleration command stamped t_k on ``/uav/accel_cmd`` and advances:
-it publishes the applied command on ``/uav/accel_applied`` and the drawn disturbance on
-``/sim/disturbance``, flies command + disturbance for dt, draws the next fix and publishes step
-k + 1. The step rules (t_k, the end of the mission, the disturbance gate) are the core's
+publishes, in this order, ``/clock`` (lockstep mode), ``/mission/status`` (RUNNING, or
+REACHED_TARGET / TIMEOUT when the mission ends at t_k), the true state on ``/uav/odom`` and the
+noisy position fix on ``/uav/position`` (from k = 1: the fix taken after the step, as in
+uav_mpc.simulation). Then it waits for the acceleration command stamped t_k on
+``/uav/accel_cmd`` and advances: it publishes the applied command on ``/uav/accel_applied`` and
+the drawn disturbance on ``/sim/disturbance``, flies command + disturbance for dt, draws the
+next fix and publishes step k + 1. A fleet's
+statuses all go out before any UAV's state: the enemy picture of a step, which the planners
+wait for, needs every UAV's state, so a UAV's end status is with the planners before it. The
+step rules (t_k, the end of the mission, the disturbance gate) are the core's
 uav_mpc.clock.MissionClock, the same the headless uav_mpc.simulation.simulate uses.
 
 Time modes (parameter ``realtime``):
@@ -241,18 +244,21 @@ class Vehicle:
             self.report(late, u)
         self.plant.step(u + w, dt)
 
-    def publish_state(self, k: int, stamp: int, fix: bool) -> None:
-        """Its true state at step k (and the fix drawn after the step), its mission status."""
-        still_air = self.drawn and not np.any(self.wind)  # the unicycle: along its heading
-        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air, self.odom_msg))
-        if fix:
-            self.pub_fix.publish(messages.fix(
-                stamp, self.plant.position + self.noise.measurement(), self.fix_msg))
+    def publish_status(self, k: int, stamp: int) -> None:
+        """Its mission status at step k (its end, if it ends there)."""
         self.end_text = self.clock.end(k, self.plant.position) or ""
         self.pub_mission.publish(messages.mission_status(
             stamp, END_STATES[self.end_text], self.clock.time(k), k, self.end_text,
             self.mission_msg))
         self.flying = not self.end_text
+
+    def publish_state(self, stamp: int, fix: bool) -> None:
+        """Its true state at ``stamp`` and the fix drawn after the step flown to it."""
+        still_air = self.drawn and not np.any(self.wind)  # the unicycle: along its heading
+        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air, self.odom_msg))
+        if fix:
+            self.pub_fix.publish(messages.fix(
+                stamp, self.plant.position + self.noise.measurement(), self.fix_msg))
 
     def report(self, late: bool, u: np.ndarray) -> None:
         """Log and diagnose each step flown on the safe command u, and the first in time again."""
@@ -418,8 +424,10 @@ class SimNode(Node):
         if not self.realtime:
             self.pub_clock.publish(messages.clock(stamp, self.clock_msg))
         flying = self.flying()
+        for v in flying:  # first: an end is in before a picture of the step can be
+            v.publish_status(self.k, stamp)
         for v in flying:
-            v.publish_state(self.k, stamp, fix)
+            v.publish_state(stamp, fix)
         if self.pub_fleet is not None:
             self.publish_fleet_status(stamp)
         if not self.flying():
