@@ -46,9 +46,9 @@ from .planners.pacing import (
     hold_cap,
     outside_defences,
     own_remaining,
-    pace_cap as pace_no_hold,
     pace_floor,
 )
+from .planners.pacing import pace_cap as pace_no_hold
 from .planners.plan import Plan
 from .planners.rows.pace import PaceRows
 from .planners.rows.separation import NeighbourPlan, SeparationRows
