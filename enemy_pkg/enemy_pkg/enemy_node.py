@@ -6,7 +6,7 @@ On each true state on ``/uav/odom`` (stamp t_k) it first advances the platforms 
 previous state's stamp to t_k, pursuing the UAV position of that previous state (layer
 activation and pursuit as in uav_mpc.enemies), then publishes the platforms at t_k on
 ``/enemies`` (uav_mpc_msgs/EnemyArray) and as range discs on ``/enemies/markers`` (a view:
-at most about 10 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S). This is the order
+at most about 5 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S). This is the order
 of uav_mpc.simulation.simulate: the platforms seen at step k moved with the UAV positions
 of steps 0..k-1.
 
@@ -122,7 +122,7 @@ class EnemyNode(Node):
         """The platforms at ``stamp`` on the picture and the markers."""
         platforms = self.defences.platforms
         self.pub.publish(messages.picture(self.picture, stamp, platforms))
-        if self.views.due():  # a view: at most about 10 Hz of wall time (ifc.VIEW_PERIOD_S)
+        if self.views.due():  # a view: at most about 5 Hz of wall time (ifc.VIEW_PERIOD_S)
             self.pub_markers.publish(
                 MarkerArray(markers=messages.update(self.markers, stamp, platforms)))
 

@@ -6,7 +6,7 @@ simulator applied from t_{k-1} (``/uav/accel_applied``; without a simulator, its
 command; zero at the start), and publishes, all stamped t_k: the acceleration command on
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
 predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target; a view:
-at most about 10 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S), and
+at most about 5 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S), and
 ``/diagnostics`` when the solver status or the mode changes, or at the first step without a safe
 plan (its value ``no_safe_path`` turns ``true``: uav_mpc.verdict, from which the recording's
 summary reports the mission's end reason). PlannerStatus carries the plan's
@@ -486,7 +486,7 @@ class PlannerNode(Node):
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
-        if self.views.due():  # a view: at most about 10 Hz of wall time (ifc.VIEW_PERIOD_S)
+        if self.views.due():  # a view: at most about 5 Hz of wall time (ifc.VIEW_PERIOD_S)
             self.pub_markers.publish(messages.path_markers(
                 self.marker_array, stamp, plan.path, self.planner.setup.target, self.goal_radius))
         self.unsafe = self.unsafe or unsafe_step(plan)
