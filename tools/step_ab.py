@@ -11,7 +11,9 @@ every trajectory is identical (every column but the ``*_ms`` timings), and where
 largest deviation of a numeric column between the two (and whether every text column, the
 statuses and route kinds, is equal: the same decisions). Without a time budget
 by default (``time_budget`` 1e6 s: no step is cut at a deadline, so both plan the same steps
-whatever the load); ``--budget`` keeps the layouts' own:
+whatever the load); ``--budget`` keeps the layouts' own. ``--by-kind`` also prints each
+code's steps and their p99 per route kind of the step (direct, route, flee, dash, lure):
+whether a code is slower on the same kind of step, or flies more steps of a harder kind:
 
     .venv/bin/python tools/step_ab.py --kind ringed --layouts 8 --seed 5150 --mode minmax
     .venv/bin/python tools/step_ab.py --kind moderate --layouts 3 --seed 6262 --mode nominal \
@@ -85,14 +87,16 @@ class Turns:
         self.turn = 0
         self.done = [False, False]
 
-    def timed(self, plan, i: int, into: list[float]):
-        """``plan`` run in thread i's turn, its CPU time (s) appended to ``into``."""
+    def timed(self, plan, i: int, into: list[float], kinds: list[str]):
+        """``plan`` run in thread i's turn, its CPU time (s) appended to ``into``, and how the
+        step's goal was chosen (the route's kind, :mod:`uav_mpc.planners.route`) to ``kinds``."""
         def call(planner, *args, **kwargs):
             with self.cond:
                 self.cond.wait_for(lambda: self.turn == i or self.done[1 - i])
             c0 = time.thread_time()
             out = plan(planner, *args, **kwargs)
             into.append(time.thread_time() - c0)
+            kinds.append(planner.steering.kind or "-")
             with self.cond:
                 self.turn = 1 - i
                 self.cond.notify_all()
@@ -106,6 +110,17 @@ class Turns:
             self.cond.notify_all()
 
 
+def by_kind(ms: dict[str, np.ndarray], kinds: dict[str, list[str]]) -> None:
+    """Print, per route kind, each code's number of steps and their p99 step CPU time (ms)."""
+    for kind in sorted(set(kinds["uav_mpc"]) | set(kinds["uav_mpc_base"])):
+        cells = []
+        for name, label in zip(CODES, ("base", "this tree")):
+            v = ms[name][np.array(kinds[name]) == kind]
+            cells.append(f"{label} {len(v)} steps" + (f", p99 {np.percentile(v, 99):.2f}"
+                                                      if len(v) else ""))
+        print(f"    {kind:7s} " + "; ".join(cells))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--base", default="main", help="git revision to compare against")
@@ -116,10 +131,14 @@ def main() -> None:
     parser.add_argument("-N", "--horizon", type=int, default=20)
     parser.add_argument("--fleet", type=int, default=0, help="UAVs abreast (0: one UAV)")
     parser.add_argument("--budget", action="store_true", help="keep the layouts' time budget")
+    parser.add_argument("--by-kind", action="store_true",
+                        help="also per route kind of the step (direct, route, flee, dash, lure): "
+                             "the steps of each code and their p99")
     args = parser.parse_args()
     overrides = {} if args.budget else {"time_budget": 1e6}
     turns = Turns()
     times: dict[str, list[float]] = {name: [] for name in CODES}
+    kinds: dict[str, list[str]] = {name: [] for name in CODES}
     digests: dict[str, list[str]] = {name: [] for name in CODES}
     rows: dict[str, list[list[dict]]] = {name: [] for name in CODES}
     with tempfile.TemporaryDirectory() as tmp:
@@ -128,7 +147,8 @@ def main() -> None:
         mods = {}
         for i, name in enumerate(CODES):
             base = importlib.import_module(f"{name}.planners.base")
-            base.MpcPlanner.plan = turns.timed(base.MpcPlanner.plan, i, times[name])
+            base.MpcPlanner.plan = turns.timed(base.MpcPlanner.plan, i, times[name],
+                                               kinds[name])
             mods[name] = {m: importlib.import_module(f"{name}.{m}")
                           for m in ("fleet", "layouts", "simulation")}
 
@@ -167,6 +187,8 @@ def main() -> None:
     new, old = stats["uav_mpc"], stats["uav_mpc_base"]
     print("  this tree / base: " + "  ".join(
         f"{q} {a / b:.3f}" for q, a, b in zip(("median", "p99", "max"), new, old)))
+    if args.by_kind:
+        by_kind(ms, kinds)
     if len(ms["uav_mpc"]) == len(ms["uav_mpc_base"]):
         print(f"  per-step ratio, median: {np.median(ms['uav_mpc'] / ms['uav_mpc_base']):.3f}")
     same = sum(a == b for a, b in zip(digests["uav_mpc"], digests["uav_mpc_base"]))
