@@ -202,3 +202,26 @@ def test_a_dash_at_the_target_is_flown_in_a_fleet_only_while_it_keeps_clear_of_t
     gone = NeighbourPlan("uav3", 0.0, 0.5, hold, 60.0, 20.0, until=5.0)
     rows.neighbours = [gone]
     assert dash_apart(states, arrive, 0.5, rows)
+
+
+
+def test_once_a_uav_of_the_fleet_has_arrived_the_others_no_longer_hold_for_their_slots():
+    from uav_mpc.planners.observation import EnemyObservation
+
+    s = load_scenario(SCENARIOS / "fleet-3.yaml")
+    pilots = [pilot(i)[1] for i in range(3)]
+    far = NeighbourPlan("uav3", 0.0, s.planner.dt, s.members[2].position[None], 60.0, 20.0,
+                        remaining=pilots[2].latest.remaining + 6000.0)  # uav3 far behind
+    x0 = state(s, 0)  # a pursuer awake 5 km away: uav1 is out of its reach, its floor 26 m/s
+    pursuer = [EnemyObservation("p", x0[:2] - [5000.0, 0.0], 200.0, reach_speed=20.0,
+                                speed_max=20.0)]
+    never = pilots[1]  # told uav3's plan alone from the start: uav1 is not known to be gone
+    never.plan(0.0, state(s, 1), pursuer, None, [far])
+    floor = 1.3 * 20.0
+    assert not never.arrived and never.pace.cap is not None and never.pace.cap < floor  # holds
+    p = pilots[0]  # uav1, told both others' plans, then uav2's no more: uav2 has arrived
+    p.plan(0.0, x0, pursuer, None, [pilots[1].latest, far])
+    assert not p.arrived and p.pace.cap is not None and p.pace.cap < floor  # holds for uav3
+    p.plan(0.5, x0, pursuer, None, [far])
+    assert p.arrived and p.pace.cap == pytest.approx(floor)  # on at its floor, no hold
+    assert p.agreed == pytest.approx(far.remaining / 60.0 - 2 * p.slot)  # T* still agreed

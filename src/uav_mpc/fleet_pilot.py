@@ -17,7 +17,10 @@ The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call
    (:func:`.planners.pacing.outside_defences`) but not near its target, down to a hold
    (:func:`.planners.pacing.hold_cap`); within a pursuer's reach only when it would arrive
    earlier than its slot by more than FLEET_BACK_OUT_FRACTION of the window (it turns back,
-   never slower than 1.3 x every mobile platform's top speed), else not at all;
+   never slower than 1.3 x every mobile platform's top speed), else not at all; once a UAV
+   of the fleet has arrived (:attr:`FleetPilot.arrived`) it no longer holds, never slower than
+   its floor (:func:`.planners.pacing.pace_cap`): the window then runs from that arrival, and
+   turning back can only widen the spread while it stays near the pursuers;
 3. the planner plans (:meth:`.planners.base.MpcPlanner.plan`);
 4. a plan with no solution (a fallback) makes this UAV keep, next step, only the discs of the
    UAVs ranked before it (the priority rule); a fallback without a last solved plan is not
@@ -45,6 +48,7 @@ from .planners.pacing import (
     own_remaining,
     pace_floor,
 )
+from .planners.pacing import pace_cap as pace_no_hold
 from .planners.plan import Plan
 from .planners.rows.pace import PaceRows
 from .planners.rows.separation import NeighbourPlan, SeparationRows
@@ -67,6 +71,10 @@ class FleetPilot:
     latest : this UAV's latest plan as the others are to be told it (at first: where it starts,
         at t = 0), with its ``remaining`` L_i (m).
     agreed : the last T* (s) it computed (``arrival: together``), else None.
+    told : the ids of the other UAVs it has been told a plan of.
+    arrived : whether an other UAV it was told a plan of has left the mission (the headless
+        loop and a fleet's ROS planner tell the plans of the UAVs still flying only, and a UAV
+        leaves only by arriving before ``max_time``): from then on it does not hold.
     """
 
     def __init__(self, scenario: Scenario, index: int, planner: MpcPlanner):
@@ -92,6 +100,8 @@ class FleetPilot:
                                     u.accel_max, remaining=own_remaining(
                                         start, self.targets[self.id], None))
         self.agreed: float | None = None
+        self.told: set[str] = set()
+        self.arrived = False
 
     def remaining(self, plan: NeighbourPlan) -> float:
         """L_j (m) of a UAV's plan: what it told, else its path and the line to its target."""
@@ -109,8 +119,8 @@ class FleetPilot:
                    - self.ranks[p.id] * self.slot
                    for p in [self.latest, *others] if p.speed_max > 0)
 
-    def pace_cap(self, x: np.ndarray, enemies: list[EnemyObservation], slot: float
-                 ) -> float | None:
+    def pace_cap(self, x: np.ndarray, enemies: list[EnemyObservation], slot: float,
+                 hold: bool = True) -> float | None:
         """The speed cap (m/s) towards the goal that arrives at ``slot`` (s), or None.
 
         From the estimate ``x`` (6,), this UAV's latest plan and the platforms ``enemies``: out
@@ -119,6 +129,7 @@ class FleetPilot:
         1.3 x every mobile platform's top speed), else not paced. Never within its target's
         radius + 2 separation_m of the target: a UAV slowed or holding there keeps the others,
         which keep its disc, out of a shared target (two such UAVs wait for each other).
+        ``hold`` False: never below the floor (no turning back).
         """
         latest, vmax = self.latest, self.latest.speed_max
         remaining = latest.remaining or 0.0
@@ -132,7 +143,8 @@ class FleetPilot:
             speeds = [e.threat_speed for e in enemies]  # turning back: dormant ones too
         else:
             return None
-        return hold_cap(latest.t, remaining, slot, vmax, pace_floor(vmax, np.array(speeds)))
+        cap = hold_cap if hold else pace_no_hold
+        return cap(latest.t, remaining, slot, vmax, pace_floor(vmax, np.array(speeds)))
 
     def plan(self, t: float, x: np.ndarray, enemies: list[EnemyObservation],
              covariance: np.ndarray | None, others: Iterable[NeighbourPlan]) -> Plan:
@@ -143,17 +155,22 @@ class FleetPilot:
         and unusable plans are ignored; ids not in the scenario raise ValueError). Returns the
         planner's plan; :attr:`latest` is then the plan to tell the others.
         """
-        told = [p for p in others if p.id != self.id and p.usable]
+        given = [p for p in others if p.id != self.id]
+        told = [p for p in given if p.usable]
         unknown = sorted({p.id for p in told} - self.ranks.keys())
         if unknown:
             raise ValueError(f"fleet: plans of UAVs not in the scenario: {', '.join(unknown)}")
+        flying = {p.id for p in given}
+        self.arrived = self.arrived or bool(self.told - flying)
+        self.told |= flying
         sep = self.separation
         sep.now = float(t)
         sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index, until=p.arrival(
             self.targets[p.id], self.discs[p.id].radius, sep.now)) for p in told]
         if self.fleet.arrival == "together":
             self.agreed = self.arrival(told)
-            self.pace.cap = self.pace_cap(x, enemies, self.agreed + self.index * self.slot)
+            self.pace.cap = self.pace_cap(x, enemies, self.agreed + self.index * self.slot,
+                                          hold=not self.arrived)
         plan = self.planner.plan(x, enemies, covariance=covariance)
         fallback = plan.status == "fallback"
         sep.yielding = fallback
