@@ -135,3 +135,48 @@ def test_the_compiled_least_clearance_is_the_least_of_every_sample(kind):
         every = (safety._gaps(pos, times, reach) - sampling).min(axis=(1, 2), initial=np.inf)
         least = least_clearance(pos, times, reach.centres, reach.radii, reach.speeds, sampling)
         np.testing.assert_array_equal(least, every)
+
+
+@pytest.mark.parametrize("kind", AIRCRAFT)
+def test_the_compiled_scores_are_numpys_over_every_sample_and_disc(kind):
+    """An aircraft's escape scores (compiled: the discs within reach, the start, the turns'
+    least clearance, every dash against every disc) are those numpy's arrays give, to the bit,
+    with discs near and far, static and mobile, and dashes some discs catch."""
+    escapes = Escapes(**kind)
+    rng = np.random.default_rng(17)
+    dt = safety.SAFETY_CHECK_DT
+    kinds = set()
+    for x in states(escapes, rng, 60):
+        n = int(rng.integers(0, 9))
+        reach = Reach(x[:2] + rng.normal(0, 1500, (n, 2)), rng.uniform(50, 500, n),
+                      np.where(rng.random(n) < 0.4, 0.0, rng.uniform(5, 45, n)))
+        t0, margin = float(rng.uniform(0, 3)), float(rng.uniform(5, 40))
+        score, _ = safety._scores(x[:2], x[2:4], t0, reach, escapes, margin, x[4:6])
+        pos, w, _ = escapes.at(x[:2], x[2:4], x[4:6])
+        times = t0 + escapes.times
+        near = safety._within_reach(x[:2], t0, times[-1] - t0 + dt, reach, escapes.speed_max)
+        sampling = 0.5 * dt * (escapes.speed_max + near.speeds)
+        turn = (safety._gaps(pos, times, near) - sampling).min(axis=(1, 2), initial=np.inf)
+        start = (safety._gaps(x[None, None, :2], np.array([t0]), near)[0, 0]
+                 - sampling).min(initial=np.inf)
+        rho = reach.radii + reach.speeds * times[-1] + margin
+        clear = safety.dash_clear(pos[:, -1, None, :] - reach.centres, w[:, None, :], rho,
+                                  reach.speeds).all(axis=1)
+        least = np.minimum(np.minimum(turn, start), safety.CAUGHT)
+        np.testing.assert_array_equal(score, np.where(clear, least, least - 2 * safety.CAUGHT))
+        kinds |= set(clear.tolist())
+    assert kinds == {True, False}  # dashes clear and caught are among the cases
+
+
+@pytest.mark.parametrize("kind", AIRCRAFT)
+def test_the_compiled_escape_path_is_the_escape_flown_step_by_step(kind):
+    """The committed trajectory's escape (an outage's tail, some 300 steps) compiled is
+    :func:`escape_states`' law: the same states to float tolerance, from random states."""
+    escapes = Escapes(**kind)
+    rng = np.random.default_rng(7)
+    for x in states(escapes, rng, 24):
+        h = rng.normal(size=2)
+        h /= np.hypot(*h)
+        want = escape_states(x, h, escapes.dt, 300, escapes)
+        got = escapes.path(x, h, 300)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)

@@ -230,3 +230,13 @@ def test_a_uav_the_fleet_holds_back_does_not_dash_in_ahead_of_the_others():
     arrivals = sorted(u["time_s"] for u in summary["uavs"] if u["reached_target"])
     assert len(arrivals) >= 2 and arrivals[1] - arrivals[0] <= 15.0
     assert summary["separation_violations"] == 0 and summary["violation_steps"] == 0
+
+
+@pytest.mark.slow
+def test_two_uavs_at_a_shared_target_take_turns_instead_of_keeping_each_other_out():
+    """moderate-s8412-000 (nominal): the second and third UAV came within each other's disc of
+    the target, 29-69 m from it, and kept each other out of it for 10 s (spread 18.5 s). The
+    one with the longer way left waits at the target's door while the other goes in."""
+    summary = summarise_fleet(simulate_fleet(stress_fleet(8412, 0), "nominal"))
+    assert summary["all_reached"] and summary["arrival_spread_s"] <= 15.0
+    assert summary["separation_violations"] == 0 and summary["violation_steps"] == 0

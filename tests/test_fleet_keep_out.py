@@ -6,6 +6,8 @@ slack QP. The slacks loosen only the soft rows, so the two must agree; these tes
 problem both ways, the slack QP forced by hiding the fleet from the stage.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import SCENARIOS
@@ -17,6 +19,8 @@ from uav_mpc.planners.rows.separation import NeighbourPlan
 from uav_mpc.planners.stages.keep_out import KeepOut
 from uav_mpc.planners.step import StepData
 from uav_mpc.scenario import load_scenario
+
+DATA = Path(__file__).parent / "data"
 
 
 def boxed_in(mode: str, blockers: list[np.ndarray], sam: float = 150.0):
@@ -75,3 +79,32 @@ def test_inside_the_sam_and_clear_of_the_disc_both_ways_plan_the_same_least_expo
     assert res.status == res2.status
     assert np.max(np.abs(res.x - res2.x)) <= 1e-9 * max(1.0, np.max(np.abs(res2.x)))
     assert cost == pytest.approx(cost2, rel=1e-9) and res.slack == pytest.approx(res2.slack)
+
+
+def test_a_slack_qp_daqp_stalls_on_is_solved_within_the_iteration_limit_to_the_same_optimum():
+    """A keep-out slack QP of a trapped fleet step (seed 9090; its Hessian spans 1e-6 to 5e6):
+    DAQP from scratch does not reach its optimum within QP_ITER_LIMIT iterations (it took 8,551,
+    seconds of CPU, without the limit); the workspace stops there and Clarabel solves it, to
+    the optimum of DAQP's own unlimited solve."""
+    import daqp
+
+    from uav_mpc.planners.qp import DAQP_ITERATION_LIMIT, QP_ITER_LIMIT, QpWorkspace, slack_map
+
+    d = np.load(DATA / "keep-out-slack-qp-9090.npz")
+    H, f, A, b = d["H"], d["f"], d["A"], d["b"]
+    soft, penalty, groups = d["soft"], d["penalty"], d["groups"]
+    S = slack_map(len(b), soft, groups)
+    k = S.shape[1]
+    Hs = np.zeros((k + len(f), k + len(f)))
+    Hs[:k, :k], Hs[k:, k:] = np.diag(1e-2 * penalty), H
+    fs, As = np.concatenate([penalty, f]), np.hstack([S, A])
+    bu = np.concatenate([np.full(k, 1e30), b])
+    bl = np.concatenate([np.zeros(k), np.full(len(b), -1e30)])
+    assert daqp.solve(Hs, fs, As, bu, bl, iter_limit=QP_ITER_LIMIT)[2] == DAQP_ITERATION_LIMIT
+    ws = QpWorkspace()
+    res = ws.solve(H, f, A, b, soft, penalty, groups)
+    assert (len(b), k) not in ws._models  # DAQP's model stopped at the limit and was dropped
+    x, _, flag, _ = daqp.solve(Hs, fs, As, bu, bl, iter_limit=100 * QP_ITER_LIMIT)
+    assert flag == 1 and res.status == "optimal"
+    assert np.max(np.abs(res.x - x[k:])) <= 1e-5 * max(1.0, np.max(np.abs(x[k:])))
+    assert res.slack == pytest.approx(np.max(x[:k]), rel=1e-6)

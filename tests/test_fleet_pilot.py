@@ -1,6 +1,8 @@
 """The per-UAV fleet step both the headless fleet and a ROS planner call: separation from the
 others' plans, the agreed arrival time and the pace it sets, what the UAV tells the others."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from conftest import SCENARIOS
@@ -225,3 +227,79 @@ def test_once_a_uav_of_the_fleet_has_arrived_the_others_no_longer_hold_for_their
     p.plan(0.5, x0, pursuer, None, [far])
     assert p.arrived and p.pace.cap == pytest.approx(floor)  # on at its floor, no hold
     assert p.agreed == pytest.approx(far.remaining / 60.0 - 2 * p.slot)  # T* still agreed
+
+
+def test_the_scorer_of_the_uavs_ranked_before_alone_gives_the_full_scorers_level_one_verdicts():
+    """The filter's check asks only whether each escape is clear of the UAVs ranked before
+    (level >= 1): the ahead-only scorer gives exactly that, on escapes some of which run into
+    the UAV ranked before and some into the one ranked after, from now and from 2 s on."""
+    from uav_mpc.planners.apart import escape_apart
+    from uav_mpc.planners.safety import Escapes
+
+    _, fp = pilot(1)
+    rows = fp.separation
+    rows.now = 0.0
+    escapes = Escapes(60.0, 20.0)
+    p, v = np.zeros(2), np.array([50.0, 0.0])
+    line = np.outer(np.arange(21), [25.0, 0.0])
+    rows.neighbours = [NeighbourPlan("uav1", 0.0, 0.5, line + [0.0, 150.0], 60.0, 20.0,
+                                     ahead=True),
+                       NeighbourPlan("uav3", 0.0, 0.5, line - [0.0, 150.0], 60.0, 20.0)]
+    apart = escape_apart(rows)
+    pos, w, _ = escapes.at(p, v)
+    for start in (0.0, 2.0):
+        level, gap = apart(pos, w, escapes.times, start)
+        ahead, ahead_gap = apart(pos, w, escapes.times, start, ahead_only=True)
+        assert set(level) == {0, 1, 2}  # every case is met: into uav1, into uav3, clear of both
+        assert np.array_equal(ahead, (level >= 1).astype(int))
+        assert np.array_equal(ahead_gap, gap)  # the gaps of the UAVs ranked before
+        some = np.flatnonzero(level != 1)[::2]  # a subset of the escapes scores the same
+        assert np.array_equal(apart(pos[some], w[some], escapes.times, start,
+                                    ahead_only=True)[0], ahead[some])
+    rows.neighbours = [rows.neighbours[1]]  # none ranked before: every escape is level >= 1
+    ahead, _ = escape_apart(rows)(pos, w, escapes.times, ahead_only=True)
+    assert np.all(ahead == 1)
+
+
+def test_at_a_shared_target_the_uav_with_the_longer_way_left_waits_at_its_door():
+    s = load_scenario(SCENARIOS / "fleet-3.yaml")
+    pilots = [pilot(i)[1] for i in range(3)]
+    target = s.target.position
+    door = s.target.radius + 60.0 + 40.0  # radius + separation_m + FLEET_DOOR_MARGIN_M
+    # uav2 is 50 m from the target, uav3 70 m on the other side: both within the other's disc
+    # of it; uav1 far behind them
+    where = {0: [0.0, -2000.0], 1: [0.0, -50.0], 2: [0.0, 70.0]}
+    for i, p in enumerate(pilots):
+        pos = target + where[i]
+        p.latest = NeighbourPlan(p.id, 0.0, 0.5, pos[None], 60.0, 20.0,
+                                 remaining=float(np.hypot(*where[i])))
+    told = [p.latest for p in pilots]
+    x = {i: np.concatenate([target + where[i], [0.0, 0.0], np.zeros(2)]) for i in range(3)}
+    caps = {i: pilots[i].door_cap(x[i], told, []) for i in range(3)}
+    assert caps[1] is None  # the shortest way left goes first, whatever its rank
+    assert caps[2] is not None and caps[2] < 0.0  # inside the door: it backs out
+    assert caps[0] is None  # far from the door: nothing to wait for yet
+    # it stops at the door: towards it as fast as braking at half accel_max allows, not past
+    for d, cap in ((door + 45.0, 30.0), (door, 0.0), (door + 500.0, None)):
+        y = np.concatenate([target + [0.0, d], [0.0, 0.0], np.zeros(2)])
+        got = pilots[2].door_cap(y, told, [])
+        assert got == (None if cap is None else pytest.approx(cap))
+    # every two UAVs agree which goes first: a tie goes to the rank
+    pilots[2].latest = replace(pilots[2].latest, remaining=50.0)
+    told = [p.latest for p in pilots]
+    assert pilots[1].door_cap(x[1], told, []) is None
+    assert pilots[2].door_cap(x[2], told, []) is not None
+    # nor while the one going first is still outside the door
+    outside = [replace(q, path=(target + [0.0, -130.0])[None]) if q.id == "uav2" else q
+               for q in told]
+    assert pilots[2].door_cap(x[2], outside, []) is None
+    # a UAV a pursuer could reach within 5 s is never held at the door (its row is hard)
+    from uav_mpc.planners.observation import EnemyObservation
+
+    near = EnemyObservation("p", target + [240.0, 70.0], 150.0, speed_max=20.0)  # 90 m < 100 m
+    far = EnemyObservation("p", target + [400.0, 70.0], 150.0, speed_max=20.0)
+    assert pilots[2].door_cap(x[2], told, [near]) is None
+    assert pilots[2].door_cap(x[2], told, [far]) is not None
+    # the door is the fleet's cap towards the goal in the step (the dash waits for it too)
+    pilots[2].plan(0.0, x[2], [], None, told)
+    assert pilots[2].pace.cap is not None and pilots[2].pace.cap < 0.0

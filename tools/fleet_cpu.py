@@ -11,6 +11,9 @@ allow at most (the step period over the total CPU per step, times 2):
 
     nice -n 10 .venv/bin/python tools/fleet_cpu.py scenarios/fleet-10.yaml --max-time 60
     nice -n 10 .venv/bin/python tools/fleet_cpu.py scenarios/fleet-10.yaml --max-time 60 --compose
+    nice -n 10 .venv/bin/python tools/fleet_cpu.py scenarios/thesis-7.1.yaml --mode minmax \
+        --max-time 600 -- --plant jsbsim --aircraft J3Cub --fit-aircraft --wind 8,135 \
+        --turbulence light
 
 A composed UAV's process (``--compose``, planner_pkg.uav_node) counts as ``uav_node``.
 """
@@ -109,7 +112,11 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("out/fleet-cpu"))
     parser.add_argument("--compose", action="store_true",
                         help="each UAV's estimator and planner in one process (uav-mpc launch)")
-    args = parser.parse_args()
+    parser.epilog = "Arguments after -- go to uav-mpc launch (--plant jsbsim ...)."
+    argv = sys.argv[1:]
+    cut_at = argv.index("--") if "--" in argv else len(argv)
+    args = parser.parse_args(argv[:cut_at])
+    args.launch_args = argv[cut_at + 1:]
 
     args.out.mkdir(parents=True, exist_ok=True)
     data = yaml.safe_load(args.scenario.read_text())
@@ -118,7 +125,8 @@ def main() -> None:
     cut.write_text(yaml.safe_dump(data, sort_keys=False))
     launch = [str(Path(sys.executable).with_name("uav-mpc")), "launch", str(cut),
               "--mode", args.mode, "--record", str(args.out / "run"),
-              *(["--compose"] if args.compose else [])]
+              *(["--compose"] if args.compose else []),
+              *args.launch_args]
     proc = subprocess.Popen(launch, stdout=subprocess.PIPE, text=True)
     sampler = Sampler(proc.pid)
     first = last = None  # (step, wall s, cpu by pid)

@@ -9,9 +9,13 @@ predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with 
 at most about 5 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S), and
 ``/diagnostics`` when the solver status or the mode changes, or at the first step without a safe
 plan (its value ``no_safe_path`` turns ``true``: uav_mpc.verdict, from which the recording's
-summary reports the mission's end reason). PlannerStatus carries the plan's
-inputs u_0..u_{N-1} (``planned_inputs``, from ``Plan.inputs``; empty for a planner
-without them), which the simulator flies during an outage. The estimate's covariance
+summary reports the mission's end reason). PlannerStatus carries the inputs the simulator
+flies during an outage (``planned_inputs``): the plan's committed trajectory, its certified
+prefix and then its escape until the escape's turn is over (its dash: zero acceleration on),
+when the safety filter checked the step (uav_mpc MpcPlanner.committed_inputs), else the
+plan's inputs u_0..u_{N-1} (``Plan.inputs``; empty for a planner without them). So a UAV
+whose planner dies flies a trajectory certified against every platform's reachable disc.
+The estimate's covariance
 (Odometry pose and twist covariance, x-y blocks; a fleet UAV's the whole P of
 ``uav/estimate_covariance``, the estimate planned once both of its stamp are in) goes to
 planners that take one (``plan(x, enemies, covariance=P)``, tightening by the estimation
@@ -482,7 +486,8 @@ class PlannerNode(Node):
         mode = self.planner.name
         clear = self.clearance_at(stamp, position)
         counts = (self.steps, self.relaxed_steps, self.fallback_steps)
-        self.pub_status.publish(messages.status(h, mode, plan, counts, clear, stale))
+        flown = replace(plan, inputs=self.planner.committed_inputs(plan))  # the outage's tail
+        self.pub_status.publish(messages.status(h, mode, flown, counts, clear, stale))
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1

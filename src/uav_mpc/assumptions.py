@@ -422,6 +422,17 @@ FLEET_ESCAPE_LOOK_S = 8.0
 FLEET_ESCAPE_LOOK_DT = 0.1
 #: ...nor below this factor times the fastest active pursuer's top speed (outrunning first).
 FLEET_PACE_PURSUER_FACTOR = 1.3
+#: Taking turns at a shared target (planners/pacing.py door_cap): a UAV that another UAV of the
+#: fleet goes before (a shorter way left to the same target) stays out of the door, the circle
+#: of the target's radius + separation_m + this margin (m) about its centre, while that one is
+#: inside it, so that its disc leaves the target to the one going first: the tube of a fresh
+#: plan (FLEET_PLAN_TUBE_M), the own drift (at most 10 m), the estimates' error and the later
+#: UAV's yield margin (FLEET_YIELD_MARGIN_M). Two UAVs that both come within the other's disc
+#: of the target keep each other out of it (docs/fleet.md, "Taking turns at a shared target").
+FLEET_DOOR_MARGIN_M = 40.0
+#: ...braking towards the door at this fraction of accel_max (its speed towards the target at
+#: most sqrt(2 f a_max (d - door)); inside the door it backs out as fast).
+FLEET_DOOR_BRAKE_FRACTION = 0.5
 #: Real time: a fleet planner's step waits for another UAV that has told no plan of the step
 #: before (nor a later one) at most this fraction of a sample period of wall time, then plans
 #: with the newest plan each has told (its tube wider by the steps it missed), so that its own

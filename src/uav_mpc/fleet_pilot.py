@@ -21,6 +21,9 @@ The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call
    of the fleet has arrived (:attr:`FleetPilot.arrived`) it no longer holds, never slower than
    its floor (:func:`.planners.pacing.pace_cap`): the window then runs from that arrival, and
    turning back can only widen the spread while it stays near the pursuers;
+   in either arrival mode, a UAV that another goes before into a shared target (the shorter
+   way left, :meth:`FleetPilot.goes_before`) waits at the target's door
+   (:meth:`FleetPilot.door_cap`), the least of the caps binding;
 3. the planner plans (:meth:`.planners.base.MpcPlanner.plan`);
 4. a plan with no solution (a fallback) makes this UAV keep, next step, only the discs of the
    UAVs ranked before it (the priority rule); a fallback without a last solved plan is not
@@ -38,12 +41,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from .assumptions import FLEET_BACK_OUT_FRACTION
+from .assumptions import FLEET_BACK_OUT_FRACTION, FLEET_DOOR_MARGIN_M
 from .planners import MpcPlanner
 from .planners.observation import EnemyObservation
 from .planners.pacing import (
+    door_cap,
     earliest_arrival,
     hold_cap,
+    least_cap,
     outside_defences,
     own_remaining,
     pace_floor,
@@ -146,6 +151,41 @@ class FleetPilot:
         cap = hold_cap if hold else pace_no_hold
         return cap(latest.t, remaining, slot, vmax, pace_floor(vmax, np.array(speeds)))
 
+    def goes_before(self, plan: NeighbourPlan) -> bool:
+        """Whether the UAV of ``plan`` goes before this one into this UAV's target.
+
+        It shares the target and has the shorter way left to it (L_j < L_i, from the plans
+        of the same step, so that every two UAVs agree which goes first), ties to the rank.
+        """
+        mine, theirs = self.discs[self.id], self.discs[plan.id]
+        if plan.speed_max <= 0 or not (np.array_equal(mine.position, theirs.position)
+                                       and mine.radius == theirs.radius):
+            return False
+        return ((self.remaining(plan), self.ranks[plan.id])
+                < (self.latest.remaining or 0.0, self.index))
+
+    def door_cap(self, x: np.ndarray, told: list[NeighbourPlan],
+                 enemies: list[EnemyObservation]) -> float | None:
+        """The speed cap (m/s) that keeps this UAV at its target's door, or None.
+
+        While a UAV of ``told`` that goes before it (:meth:`goes_before`) is inside the door (it
+        planned from there: it is coming in, and a UAV close behind it may keep it out), this
+        one waits at the target's
+        radius + separation_m + FLEET_DOOR_MARGIN_M from the target's centre
+        (:func:`.planners.pacing.door_cap`), from its estimate ``x`` (6,), unless a pursuer
+        of ``enemies`` could reach it within FLEET_PACE_LOOK_S (the door's row is hard, the
+        ranges' rows are not: a UAV that must flee is never held): there its disc
+        leaves the whole target to the one going first, which would otherwise be kept out of
+        it by the waiting UAV's disc while the waiting one is kept out by its disc.
+        """
+        target, u = self.discs[self.id], self.latest
+        door = target.radius + self.fleet.separation_m + FLEET_DOOR_MARGIN_M
+        if not (any(self.goes_before(p) and np.hypot(*(p.path[0] - target.position)) < door
+                    for p in told) and outside_defences(x[:2], enemies, clearance=0.0)):
+            return None
+        return door_cap(float(np.hypot(*(x[:2] - target.position))), door, u.speed_max,
+                        u.accel_max)
+
     def plan(self, t: float, x: np.ndarray, enemies: list[EnemyObservation],
              covariance: np.ndarray | None, others: Iterable[NeighbourPlan]) -> Plan:
         """Plan this UAV's step at mission time ``t`` (s) against the others' plans.
@@ -167,10 +207,12 @@ class FleetPilot:
         sep.now = float(t)
         sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index, until=p.arrival(
             self.targets[p.id], self.discs[p.id].radius, sep.now)) for p in told]
+        pace = None
         if self.fleet.arrival == "together":
             self.agreed = self.arrival(told)
-            self.pace.cap = self.pace_cap(x, enemies, self.agreed + self.index * self.slot,
-                                          hold=not self.arrived)
+            pace = self.pace_cap(x, enemies, self.agreed + self.index * self.slot,
+                                 hold=not self.arrived)
+        self.pace.cap = least_cap(pace, self.door_cap(x, sep.neighbours, enemies))
         plan = self.planner.plan(x, enemies, covariance=covariance)
         fallback = plan.status == "fallback"
         sep.yielding = fallback

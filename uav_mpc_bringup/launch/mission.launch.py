@@ -45,13 +45,20 @@ from launch.actions import (
     Shutdown,
 )
 from launch.event_handlers import OnProcessExit
+from launch.logging import launch_config
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node, PushRosNamespace
 from launch_ros.substitutions import FindPackageShare
 
 from uav_mpc.scenario import load_scenario
 from uav_mpc.scenarios import scenario_file
-from uav_mpc_ros.interfaces import CLOCK_REMAP, UAV_NODES, fleet_remappings, resolve
+from uav_mpc_ros.interfaces import (
+    CLOCK_REMAP,
+    UAV_NODES,
+    fleet_remappings,
+    resolve,
+    stack_profile_env,
+)
 from uav_mpc_ros.stack import ESSENTIAL, MAX_RESTARTS, NODES, RESTART_DELAY_S
 
 STARTUP_FAILURE = 2  # uav_mpc_ros.spinning.run_node's exit status for a node that cannot start
@@ -106,6 +113,9 @@ def stack(context):
     recorded = {"autostart": False, "exit_at_end": False} if out else {}  # /recorder's call
     restart = {"respawn": True, "respawn_max_retries": MAX_RESTARTS,
                "respawn_delay": RESTART_DELAY_S}
+    # the Fast DDS profile of the time mode, a lockstep one in this launch's log directory
+    profile = stack_profile_env(Path(launch_config.log_dir),
+                                _true(context.launch_configurations["realtime"]))
     params = {
         "sim": {"scenario": scenario, "realtime": realtime, "exit_at_end": exit_at_end,
                 "plant": plant, "aircraft": aircraft, **recorded},
@@ -120,14 +130,14 @@ def stack(context):
                 package=n.package, executable=n.executable, name=n.name, namespace=uav,
                 parameters=[config, params[n.name]],
                 remappings=[CLOCK_REMAP] if uav is None else fleet_remappings(namespace),
-                **(restart if n.restartable else {}))
+                additional_env=profile, **(restart if n.restartable else {}))
     if out:
         nodes["recorder"] = Node(
             package="uav_mpc_bringup", executable="recorder_node", name="recorder",
             parameters=[{"scenario": scenario, "out": str(Path(out).resolve()), "mode": mode,
                          "realtime": realtime,
                          "plant": plant, "aircraft": aircraft}],
-            remappings=[CLOCK_REMAP], sigterm_timeout=RECORDER_STOP_S)
+            remappings=[CLOCK_REMAP], sigterm_timeout=RECORDER_STOP_S, additional_env=profile)
     return [
         GroupAction([PushRosNamespace(LaunchConfiguration("namespace")), *nodes.values()]),
         *(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit(name)))

@@ -106,9 +106,10 @@ RESTART_PROFILE = """  <transport_descriptors>
 """
 
 
-def restart_profile(participant_id: int) -> str:
-    """The Fast DDS profile of a restarted node: the stack's, on loopback UDP with its own id."""
-    stack = ifc.dds_profile().read_text()
+def restart_profile(participant_id: int, lockstep: bool = False) -> str:
+    """The Fast DDS profile of a restarted node: the stack's (a lockstep stack's: ``lockstep``,
+    uav_mpc_ros.interfaces.dds_profile_text), on loopback UDP with its own id."""
+    stack = ifc.dds_profile_text(lockstep)
     return stack[: stack.rindex("</profiles>")] + RESTART_PROFILE.format(participant_id)
 
 
@@ -155,7 +156,8 @@ class NodeProcess:
         n = self.restarts + 1
         log = self.log.with_name(f"{self.log.stem}.{n}.log")  # a fleet UAV's: <id>.<name>
         profile = log.with_suffix(".fastdds.xml")
-        profile.write_text(restart_profile(participant_id))
+        lockstep = Path(self.env.get(ifc.DDS_PROFILE_ENV, "")).name == ifc.LOCKSTEP_PROFILE
+        profile.write_text(restart_profile(participant_id, lockstep))
         env = {
             **self.env,
             ifc.DDS_PROFILE_ENV: str(profile),
@@ -330,7 +332,7 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     out = Path(out)
     log_dir = out / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    env = {**ros_environment(log_dir), **secure}
+    env = {**ros_environment(log_dir), **ifc.stack_profile_env(log_dir, realtime), **secure}
     os.environ.update(env)
     bag = out / "recording.mcap"
     print(

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import struct
 import sys
 import time
@@ -399,6 +400,49 @@ DDS_PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"
 def dds_profile() -> Path:
     """The stack's Fast DDS profile (share/uav_mpc_ros/fastdds.xml: why, in its comment)."""
     return package_share("uav_mpc_ros") / "fastdds.xml"
+
+
+#: The writers' heartbeat period (s) of a lockstep stack's profile (:func:`dds_profile_text`).
+#: A reliable writer announces what it holds every heartbeat period while a sample is not yet
+#: acknowledged, and every matched reader answers: in lockstep, where samples flow without a
+#: pause, that is two messages per writer and reader each period, each waking a process,
+#: whatever the step rate (docs/fleet.md, "Ten UAVs in lockstep"). A lockstep step waits for
+#: its inputs however long they take (below the simulator's ``step_timeout``, 1 s by default),
+#: so a sample lost under a flood costs a lockstep mission wall time only, at most this period;
+#: real time keeps the installed 50 ms, which a real-time step needs (fastdds.xml).
+LOCKSTEP_HEARTBEAT_S = 0.5
+
+
+def dds_profile_text(lockstep: bool = False) -> str:
+    """The stack's Fast DDS profile (:func:`dds_profile`), for a lockstep stack with the
+    writers' heartbeat period :data:`LOCKSTEP_HEARTBEAT_S` instead of the installed one."""
+    text = dds_profile().read_text()
+    if not lockstep:
+        return text
+    sec, nanosec = divmod(round(LOCKSTEP_HEARTBEAT_S * NS_PER_S), NS_PER_S)
+    return re.sub(r"<heartbeatPeriod>.*?</heartbeatPeriod>",
+                  f"<heartbeatPeriod><sec>{sec}</sec><nanosec>{nanosec}</nanosec></heartbeatPeriod>",
+                  text, count=1, flags=re.S)
+
+
+#: The file name of a lockstep stack's Fast DDS profile (:func:`stack_profile_env`).
+LOCKSTEP_PROFILE = "fastdds-lockstep.xml"
+
+
+def stack_profile_env(directory: Path, realtime: bool) -> dict[str, str]:
+    """The environment that gives a stack's processes the Fast DDS profile of its time mode:
+    in lockstep the profile of :func:`dds_profile_text` (``lockstep``), written into
+    ``directory`` (the mission's logs), in real time the installed one; nothing when the
+    user's environment names a profile of their own (theirs wins)."""
+    current = os.environ.get(DDS_PROFILE_ENV)
+    if current and Path(current) != dds_profile() and Path(current).name != LOCKSTEP_PROFILE:
+        return {}
+    if realtime:
+        return {DDS_PROFILE_ENV: str(dds_profile())}
+    path = Path(directory) / LOCKSTEP_PROFILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(dds_profile_text(lockstep=True))
+    return {DDS_PROFILE_ENV: str(path)}
 
 
 def use_dds_profile() -> None:

@@ -28,9 +28,12 @@ from ..assumptions import FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S
 from .rows.separation import SeparationRows
 
 #: (positions (H, K, 2) m at times (K,) s from the escape's start, dash velocities (H, 2) m/s,
-#: optionally the escape's start (s from now, default 0)) ->
+#: optionally the escape's start (s from now, default 0), ``ahead_only``) ->
 #: (levels (H,) int: 2 clear of every UAV, 1 of those ranked before, 0 neither;
 #: gaps (H,) m, the least distance beyond the discs of the UAVs ranked before, or of all).
+#: With ``ahead_only=True`` only the UAVs ranked before are scored: levels 1 (clear of them)
+#: or 0, the gaps theirs; what a check that asks for level >= 1 needs, at a fraction of the
+#: work (none for the UAV ranked first).
 Apart = Callable[..., tuple[np.ndarray, np.ndarray]]
 
 
@@ -42,19 +45,25 @@ def escape_apart(rows: SeparationRows | None) -> Apart | None:
     if not others:
         return None
     now, sep = rows.now, rows.separation_m
+    before = [n for n in others if n.ahead]
 
-    def levels(pos: np.ndarray, w: np.ndarray, times: np.ndarray, start: float = 0.0
-               ) -> tuple[np.ndarray, np.ndarray]:
-        after = np.arange(times[-1] + FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S + 1e-9,
-                          FLEET_ESCAPE_LOOK_DT)
-        dash = pos[:, -1, None] + (after - times[-1])[None, :, None] * w[:, None]
-        points = np.concatenate([pos, dash], axis=1)  # (H, K', 2)
-        t = now + start + np.concatenate([times, after])
-        gaps = np.empty((len(others), len(pos)))
-        for j, n in enumerate(others):
+    def levels(pos: np.ndarray, w: np.ndarray, times: np.ndarray, start: float = 0.0,
+               ahead_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        scored = before if ahead_only else others
+        gaps = np.empty((len(scored), len(pos)))
+        if scored:
+            after = np.arange(times[-1] + FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S + 1e-9,
+                              FLEET_ESCAPE_LOOK_DT)
+            dash = pos[:, -1, None] + (after - times[-1])[None, :, None] * w[:, None]
+            points = np.concatenate([pos, dash], axis=1)  # (H, K', 2)
+            t = now + start + np.concatenate([times, after])
+        for j, n in enumerate(scored):
             d = np.hypot(*np.moveaxis(points - n.positions(t)[None], -1, 0))
             gap = np.where(t[None] < n.until, d - sep - n.tube(t, now)[None], np.inf)
             gaps[j] = gap.min(axis=1)
+        if ahead_only:
+            clear = (gaps >= 0).all(axis=0)
+            return clear.astype(int), gaps.min(axis=0, initial=np.inf)
         ahead = np.array([n.ahead for n in others])
         clear_all = (gaps >= 0).all(axis=0)
         clear_ahead = (gaps[ahead] >= 0).all(axis=0)

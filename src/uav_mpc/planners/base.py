@@ -39,6 +39,7 @@ from .route import Route
 from .rows.envelope import EnvelopeRows
 from .rows.ranges import RangeRows
 from .setup import PlannerSetup
+from .stages.safety import Safety
 from .steering import Steering
 from .step import Problem, StepData
 
@@ -230,6 +231,18 @@ class MpcPlanner:
     def route(self) -> Route | None:
         """The route above the horizon (:attr:`steering`'s), or None."""
         return self.steering.route
+
+    def committed_inputs(self, plan: Plan) -> np.ndarray:
+        """The inputs (K, 2) m/s^2 a vehicle flies from now when no later command comes.
+
+        ``plan`` this step's plan. With the safety filter on, its committed trajectory
+        (:meth:`.stages.safety.Safety.committed_inputs`: the certified prefix and escape, the
+        escape's dash after them); else ``plan.inputs``.
+        """
+        for stage in self.stages:
+            if isinstance(stage, Safety):
+                return stage.committed_inputs(plan)
+        return plan.inputs
 
     @property
     def has_plan(self) -> bool:

@@ -19,6 +19,9 @@ than its floor holds instead, its speed towards the goal down to -floor (back al
 :func:`hold_cap`). The cap is a row per prediction step on the velocity, n . v_k <= cap_k with n
 the unit vector to the step's goal, relaxed to what braking at accel_max allows from the current
 speed (always feasible): :class:`.rows.pace.PaceRows`. Near a pursuer no UAV is paced.
+
+Taking turns at a shared target: a UAV that another one goes before waits at the target's door
+(:func:`door_cap`), so that its separation disc leaves the target to the one going first.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import math
 import numpy as np
 
 from ..assumptions import (
+    FLEET_DOOR_BRAKE_FRACTION,
     FLEET_PACE_CLEARANCE_M,
     FLEET_PACE_LOOK_S,
     FLEET_PACE_MIN_FRACTION,
@@ -106,16 +110,18 @@ def pace_cap(now: float, remaining: float, agreed: float, speed_max: float,
     return None if cap >= speed_max else max(cap, floor)
 
 
-def outside_defences(p: np.ndarray, enemies: list[EnemyObservation]) -> bool:
+def outside_defences(p: np.ndarray, enemies: list[EnemyObservation],
+                     clearance: float = FLEET_PACE_CLEARANCE_M) -> bool:
     """Whether a UAV at ``p`` (2,) m may pace itself: clear of every mobile platform's reach.
 
     Every mobile platform's planning radius, grown by its top speed (pursuing or dormant) times
-    FLEET_PACE_LOOK_S, at least FLEET_PACE_CLEARANCE_M away; a static range only outside it
-    (the range rows keep a slow UAV out as well as a fast one).
+    FLEET_PACE_LOOK_S, at least ``clearance`` (m, FLEET_PACE_CLEARANCE_M: where pacing may
+    slow it) away; a static range only outside it (the range rows keep a slow UAV out as well
+    as a fast one).
     """
     p = np.asarray(p, float)
     return all(float(np.hypot(*(p - e.position))) - e.radius - FLEET_PACE_LOOK_S * e.threat_speed
-               >= (FLEET_PACE_CLEARANCE_M if e.threat_speed > 0 else 0.0) for e in enemies)
+               >= (clearance if e.threat_speed > 0 else 0.0) for e in enemies)
 
 
 def hold_cap(now: float, remaining: float, agreed: float, speed_max: float,
@@ -134,3 +140,23 @@ def hold_cap(now: float, remaining: float, agreed: float, speed_max: float,
     if cap is None or floor <= 0.0 or remaining / left >= floor:
         return cap
     return max(2.0 * remaining / left - floor, -floor)
+
+
+def door_cap(distance: float, door: float, speed_max: float, accel_max: float) -> float | None:
+    """The speed cap (m/s) towards the target that stops a UAV at the ``door`` (m) of it.
+
+    A UAV ``distance`` m from its target's centre waits at ``door`` m while another UAV goes
+    before it: its speed towards the target at most sqrt(2 f a_max (distance - door)), f the
+    FLEET_DOOR_BRAKE_FRACTION (it stops at the door), and inside the door it backs out,
+    -sqrt(2 f a_max (door - distance)), never faster than ``speed_max``. None where the cap
+    would not bind (it is ``speed_max`` or more).
+    """
+    gap = distance - door
+    cap = math.copysign(math.sqrt(2.0 * FLEET_DOOR_BRAKE_FRACTION * accel_max * abs(gap)), gap)
+    return None if cap >= speed_max else max(cap, -speed_max)
+
+
+def least_cap(*caps: float | None) -> float | None:
+    """The least of the speed caps (m/s) that bind (None: no cap binds)."""
+    bound = [c for c in caps if c is not None]
+    return min(bound) if bound else None

@@ -29,6 +29,15 @@ SLACK_QUADRATIC = 1.0e-2  # relative to the L1 weight: spreads an unavoidable vi
 #: kilometres from the target: at 1e-10 first inputs were up to 3e-4 m/s^2 off the exact (DAQP,
 #: sparse-form cvxpy) solution on thesis-7.1 states; at 1e-14 they agree within 2e-8.
 CLARABEL_TOL = 1.0e-14
+#: DAQP's iteration limit (its default is 10,000). The planners' QPs take at most a few hundred
+#: active-set iterations (on 4 moderate layouts of seed 9090 with 3 UAVs abreast, 7,537 solves:
+#: warm p99.9 261, the largest 396), but one keep-out slack QP, its Hessian spanning 1e-6 (the
+#: plan) to 5e6 (the slacks), took 8,551 from scratch (2.4-3.8 s of CPU, DAQP's proximal outer
+#: iterations from about the 140th on). Past the limit a warm solve is repeated from scratch and a
+#: solve from scratch by Clarabel (the same optimum, to solver tolerance: H is definite).
+QP_ITER_LIMIT = 1000
+#: DAQP's exit flag for a solve stopped at its iteration limit.
+DAQP_ITERATION_LIMIT = -4
 
 
 @dataclass(frozen=True)
@@ -40,20 +49,27 @@ class QpResult:
     slack: float = 0.0
 
 
-def _solve_daqp(H, f, A, b) -> tuple[np.ndarray | None, str]:
+def _solve_daqp(H, f, A, b, clarabel_after: bool = True) -> tuple[np.ndarray | None, str]:
+    """DAQP from scratch, at most QP_ITER_LIMIT iterations; past them Clarabel's verdict.
+
+    ``clarabel_after`` False (Clarabel's own fallback): past the limit it has failed.
+    """
     if A.shape[0] == 0:
         A = np.zeros((1, H.shape[0]))
         b = np.ones(1)
     blower = np.full_like(b, -1e30)
     x, _, flag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(f),
                                np.ascontiguousarray(A), np.ascontiguousarray(b), blower,
-                               np.zeros(len(b), dtype=np.int32))
+                               np.zeros(len(b), dtype=np.int32), iter_limit=QP_ITER_LIMIT)
     if flag in (1, 2):
         return np.asarray(x), "optimal"
+    if flag == DAQP_ITERATION_LIMIT and clarabel_after:
+        return _solve_clarabel(H, f, A, b, daqp_after=False)
     return None, "infeasible" if flag == -1 else "failed"
 
 
-def _solve_clarabel(H, f, A, b) -> tuple[np.ndarray | None, str]:
+def _solve_clarabel(H, f, A, b, daqp_after: bool = True) -> tuple[np.ndarray | None, str]:
+    """Clarabel; short of its tolerance, DAQP's verdict (``daqp_after``) or failed."""
     if A.shape[0] == 0:
         A = np.zeros((1, H.shape[0]))
         b = np.ones(1)
@@ -70,7 +86,7 @@ def _solve_clarabel(H, f, A, b) -> tuple[np.ndarray | None, str]:
     if status in ("AlmostSolved", "InsufficientProgress"):
         # Short of CLARABEL_TOL (seen on thesis-7.1 states whose enemy rows are all screened out,
         # inputs ~3e-3 m/s^2 off the optimum): the exact active-set solver decides.
-        return _solve_daqp(H, f, A, b)
+        return _solve_daqp(H, f, A, b, clarabel_after=False) if daqp_after else (None, "failed")
     return None, "infeasible" if "Infeasible" in status else "failed"
 
 
@@ -135,9 +151,10 @@ class QpWorkspace:
     dual ray) and the model is kept: the next problem of its size (the escape stage's, or the
     next step's) starts from the working set that proved it, not from an empty one, and reaches
     the same verdict or the same optimum (H is positive definite: the optimum is unique). A warm
-    solve that fails otherwise is repeated from scratch by :func:`solve_qp`, whose verdict
-    stands, and its model is dropped. Clarabel, an interior-point method without warm starts,
-    always goes through :func:`solve_qp`.
+    solve that fails otherwise (or stops at QP_ITER_LIMIT iterations) is repeated from scratch
+    by :func:`solve_qp`, whose verdict stands, and its model is dropped; a new model's solve
+    (from scratch itself) that stops at the limit goes to Clarabel at once. Clarabel, an
+    interior-point method without warm starts, always goes through :func:`solve_qp`.
     """
 
     def __init__(self, solver: str = "daqp"):
@@ -158,12 +175,12 @@ class QpWorkspace:
             return solve_qp(H, f, A, b, self.solver, soft_rows, penalty, groups)
         if soft_rows is not None and np.any(soft_rows):
             return self._solve_soft(H, f, A, b, soft_rows, penalty, groups)
-        x, flag = self._warm((A.shape[0], 0), H, H, f, np.ascontiguousarray(A), b, None)
+        x, flag, fresh = self._warm((A.shape[0], 0), H, H, f, np.ascontiguousarray(A), b, None)
         if flag in (1, 2):
             return QpResult(x, "optimal")
         if flag == -1:
             return QpResult(None, "infeasible")
-        return solve_qp(H, f, A, b, self.solver)
+        return solve_qp(H, f, A, b, _after_limit(flag, fresh))
 
     def _solve_soft(self, H, f, A, b, soft_rows, penalty, groups) -> QpResult:
         """The slack form of :func:`solve_qp`: variables [s (k), v (n)], s >= 0 simple bounds."""
@@ -181,24 +198,27 @@ class QpWorkspace:
             _keep(self._soft_H, key, (H, penalty.copy(), Hs))
         As = np.hstack([S, A])
         lower = np.concatenate([np.zeros(k), np.full(m, -1e30)])
-        x, flag = self._warm(key, Hs, Hs, np.concatenate([penalty, f]), As,
-                             np.concatenate([np.full(k, 1e30), b]), lower)
+        x, flag, fresh = self._warm(key, Hs, Hs, np.concatenate([penalty, f]), As,
+                                    np.concatenate([np.full(k, 1e30), b]), lower)
         if flag in (1, 2) and x is not None:
             return QpResult(x[k:], "optimal", float(np.max(x[:k], initial=0.0)))
         if flag == -1:
             return QpResult(None, "infeasible")
-        return solve_qp(H, f, A, b, self.solver, soft_rows, penalty, groups)
+        return solve_qp(H, f, A, b, _after_limit(flag, fresh), soft_rows, penalty, groups)
 
-    def _warm(self, key, H, Hm, f, A, bupper, blower) -> tuple[np.ndarray | None, int]:
-        """Solve with the workspace ``key`` (created on first use); DAQP's exit flag.
+    def _warm(self, key, H, Hm, f, A, bupper, blower) -> tuple[np.ndarray | None, int, bool]:
+        """Solve with the workspace ``key`` (created on first use): x, DAQP's exit flag, new.
 
+        ``new``: whether the model was made for this solve (which then started from scratch).
         ``Hm`` is the model's Hessian, refactorised only when ``H`` is not the previous one.
         """
         if blower is None:
             blower = np.full(len(bupper), -1e30)
-        if key not in self._models:
+        fresh = key not in self._models
+        if fresh:
             model = daqp.Model()
             ok = model.setup(Hm, f, A, bupper, blower)[0] >= 0
+            model.settings = {"iter_limit": QP_ITER_LIMIT}
         else:
             model, H_prev = self._models[key]
             ok = model.update(H=None if H is H_prev else Hm, f=f, A=A, bupper=bupper,
@@ -207,13 +227,22 @@ class QpWorkspace:
         if ok:
             x, _, flag, _ = model.solve()
             if flag in (1, 2):
-                return np.array(x), flag
+                return np.array(x), flag, fresh
             if flag == -1:  # proved infeasible: the model and its working set stay valid
-                return None, flag
+                return None, flag, fresh
         else:
             flag = 0
         del self._models[key]  # failed: the next solve of this size starts afresh
-        return None, flag
+        return None, flag, fresh
+
+
+def _after_limit(flag: int, fresh: bool) -> str:
+    """The solver that repeats a failed workspace solve: DAQP from scratch, or Clarabel.
+
+    Clarabel when the solve that stopped at QP_ITER_LIMIT was from scratch already (DAQP would
+    only repeat it).
+    """
+    return "clarabel" if flag == DAQP_ITERATION_LIMIT and fresh else "daqp"
 
 
 def _keep(cache: OrderedDict, key, value) -> None:

@@ -127,6 +127,21 @@ class Escapes:
         if self.jerk is not None:  # compiled once per install, loaded now: not at a first check
             self._ramped(np.array([speed_max, 0.0]), np.zeros(2), self.headings, self.jerk,
                          self.times[:1])
+            self.path(np.array([0.0, 0.0, speed_max, 0.0, 0.0, 0.0]), self.headings[0], 1)
+
+    def path(self, x: np.ndarray, heading: np.ndarray, steps: int) -> np.ndarray:
+        """States (steps + 1, 6) [p, v, u] of an aircraft's escape towards ``heading`` from x.
+
+        :func:`escape_states` compiled for a rate-limited aircraft (:func:`.turns.escape_path`).
+        """
+        from .turns import escape_path  # numba: imported by an aircraft's filter only
+
+        if self.jerk is None:
+            raise ValueError("Escapes.path: only a rate-limited aircraft's escape is compiled")
+        return escape_path(np.asarray(x, float), float(heading[0]), float(heading[1]),
+                           float(self.wind[0]), float(self.wind[1]), self.dt, float(self.jerk),
+                           float(self.a_n), float(self.speed_max), float(self.accel_max),
+                           float(max(self.speed_min, 1e-3)), float(self.a_f * self.dt), steps)
 
     def fastest(self, v: np.ndarray, air_top: float | None = None) -> np.ndarray | None:
         """The ground velocity (2,) m/s of the fastest escape an aircraft may fly from ``v``.
@@ -191,7 +206,7 @@ class Escapes:
             accel = dv / np.maximum(T, 1e-12)[:, None]  # accel_max towards w
             t_a = np.minimum(times[None, :], T[:, None])[..., None]  # accelerating
             pos = air * t_a + 0.5 * accel[:, None] * t_a**2 + w[:, None] * (t - t_a)
-        pos = p + pos
+        pos += p  # in place: the same numbers as p + pos
         pos += self.wind * t
         return pos, w + self.wind, heads
 
@@ -227,7 +242,8 @@ class Escapes:
         The headings are flown by :func:`.turns.fly_turns` (compiled: each heading on its own,
         its banked arc in closed form, only until it is settled); the M steps are those of all
         the headings together, up to the first step where every one is done, a settled heading
-        speeding up along itself meanwhile as :func:`_turn_step` flies it there.
+        speeding up along itself meanwhile as :func:`_turn_step` flies it there
+        (:func:`.turns.settled`, compiled too, with the positions at ``times``).
         """
         dt, H = self.dt, len(heads)
         # left, then right, the nearest first: each shares the first steps of the one before
@@ -238,29 +254,17 @@ class Escapes:
             unit = air / max(float(np.hypot(*air)), 1e-9)
             behind = float(unit[0] * heads[H // 2, 1] - unit[1] * heads[H // 2, 0])
             (left if math.copysign(1.0, behind) > 0 else right).append(H // 2)
-        from .turns import fly_turns, positions  # numba: imported by an aircraft's filter only
+        from .turns import fly_turns, settled  # numba: imported by an aircraft's filter only
 
+        heads = np.ascontiguousarray(heads)
         Vs, Us, dones, ds = fly_turns(
-            np.asarray(air, float), np.asarray(u, float), np.ascontiguousarray(heads),
+            np.asarray(air, float), np.asarray(u, float), heads,
             np.array(left, np.int64), np.array(right, np.int64), dt, float(jerk),
             float(self.a_n), float(self.speed_max), float(self.accel_max),
             float(max(self.speed_min, 1e-3)), float(self.a_f * dt), int(self.turn_steps))
-        length = int(ds.max())
-        done = dones[:, :length] | (np.arange(length) >= ds[:, None])  # settled: done after
-        every = done.all(axis=0)
-        M = int(np.argmax(every)) + 1 if every.any() else self.turn_steps
-        ds = np.minimum(ds, M)  # (H,) steps flown of the M
-        V, U = Vs[:, :M + 1].copy(), Us[:, :M].copy()
-        # settled on its heading: speeding up at a_f to speed_max
-        s = np.clip(np.hypot(*V[np.arange(H), ds].T), max(self.speed_min, 1e-3), self.speed_max)
-        k = np.arange(1, M + 1)
-        later = k > ds[:, None]  # (H, M) the steps after
-        grow = np.minimum(s[:, None] + self.a_f * dt * (k - ds[:, None]), self.speed_max)
-        V[:, 1:] = np.where(later[..., None], grow[..., None] * heads[:, None], V[:, 1:])
-        U[:] = np.where(later[..., None], np.diff(V, axis=1) / dt, U)
-        P = np.zeros((H, M + 1, 2))
-        np.cumsum(0.5 * dt * (V[:, :-1] + V[:, 1:]), axis=1, out=P[:, 1:])
-        return positions(P, V, U, heads, times, M, dt, float(self.a_f), float(self.speed_max))
+        return settled(Vs, Us, dones, ds, heads, np.ascontiguousarray(times, float),
+                       int(self.turn_steps), dt, float(self.a_f), float(self.speed_max),
+                       float(max(self.speed_min, 1e-3)))
 
 
 def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: Escapes,
@@ -370,14 +374,16 @@ def _scores(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach, escapes: Esca
     dt = SAFETY_CHECK_DT
     pos, w, heads = escapes.at(p, v, u)
     times = t0 + escapes.times
+    if escapes.jerk is not None:  # an aircraft's long turns: compiled, the same numbers
+        from .turns import escape_scores
+
+        c = [np.ascontiguousarray(a, float) for a in (w, p, reach.centres, reach.radii,
+                                                       reach.speeds)]
+        return escape_scores(pos, c[0], times, c[1], float(t0), c[2], c[3], c[4], float(margin),
+                             float(escapes.speed_max), dt, CAUGHT), heads
     near = _within_reach(np.asarray(p, float), t0, times[-1] - t0 + dt, reach, escapes.speed_max)
     sampling = 0.5 * dt * (escapes.speed_max + near.speeds)
-    if escapes.jerk is not None:  # an aircraft's long turns: compiled, the same numbers
-        from .turns import least_clearance
-
-        turn = least_clearance(pos, times, near.centres, near.radii, near.speeds, sampling)
-    else:
-        turn = (_gaps(pos, times, near) - sampling).min(axis=(1, 2), initial=np.inf)
+    turn = (_gaps(pos, times, near) - sampling).min(axis=(1, 2), initial=np.inf)
     start = (_gaps(np.asarray(p, float)[None, None], np.array([t0]), near)[0, 0]
              - sampling).min(initial=np.inf)
     a = pos[:, -1, None, :] - reach.centres  # (H, n, 2)
@@ -439,9 +445,10 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
         worst, heads = escape_margins(states[k, :2], states[k, 2:4], k * dt, reach, escapes,
                                       margin, states[k, 4:6], float(top[k]))
         ok = worst >= margin
-        if apart is not None and ok.any():
+        if apart is not None and ok.any():  # scored only where it decides: the escapes still ok
             pos, w, _ = escapes.at(states[k, :2], states[k, 2:4], states[k, 4:6])
-            ok &= apart(pos, w, escapes.times, k * dt)[0] >= 1
+            still = np.flatnonzero(ok)
+            ok[still] = apart(pos[still], w[still], escapes.times, k * dt, ahead_only=True)[0] >= 1
         if ok.any():
             return Verdict(True, k, heads[int(np.argmax(np.where(ok, worst, -np.inf)))])
         k = k // 2 if k > 1 else 0
@@ -607,6 +614,29 @@ class SafetyFilter:
         self._path: EscapePath | None = None  # its path, once flown
         self.last: Verdict | None = None  # the last step's verdict
         self.apart: Apart | None = None  # in a fleet: the other UAVs' plans (.apart)
+
+    def committed(self, x: np.ndarray) -> np.ndarray | None:
+        """The states (K+1, 6) [p, v, u] of the committed trajectory from now, as flown.
+
+        After :meth:`check` at the estimate ``x`` (6,): the rest of the committed plan's steps
+        before its escape (the accepted plan's first k steps, or what is left of them while
+        they are flown), then the escape's law from there until its turn is over (the dash
+        at speed_max: zero acceleration on). Without a plan left, the escape from ``x``.
+        None before the filter has chosen an escape. Row j + 1 carries the input of step j.
+        """
+        if self._heading is None:
+            return None
+        if self._states is not None and self._age <= self._steps:
+            prefix = self._states[self._age:self._steps + 1]
+        else:
+            prefix = np.asarray(x, float)[None]
+        turn = int(np.ceil(float(self.escapes.times[-1]) / self.dt)) + 1
+        e = self.escapes
+        if e.jerk is None:
+            escape = escape_states(prefix[-1], self._heading, self.dt, turn, e)
+        else:  # an aircraft's: some 300 steps, compiled (the same law)
+            escape = e.path(prefix[-1], self._heading, turn)
+        return np.vstack([prefix, escape[1:]])
 
     def check(self, states: np.ndarray | None, x: np.ndarray, reach: Reach, margin: float,
               goal: np.ndarray) -> np.ndarray | None:

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import float64, int64, njit
+from numba import bool_, float64, int64, njit
 
 
 @njit(cache=True)
@@ -176,6 +176,36 @@ def turn_law(ax, ay, speed, cx, cy, hx, hy, dt, jerk, a_n, top, low, grow):
 
 
 @njit(cache=True)
+def escape_path(x: np.ndarray, hx: float, hy: float, wx: float, wy: float, dt: float,
+                jerk: float, a_n: float, top: float, cap: float, low: float, grow: float,
+                steps: int) -> np.ndarray:
+    """States x_0..x_steps (steps + 1, 6) [p, v, u] of an aircraft's escape from x (6,).
+
+    :func:`.safety.escape_states` compiled, for a rate-limited aircraft (``jerk`` m/s^3): each
+    step flies :func:`turn_law` towards the unit heading (hx, hy) from the air velocity
+    v - (wx, wy) m/s after the last command, clipped to ``cap`` (accel_max) per axis; the
+    position by the trapezoid, u_k carried on x_{k+1}. ``a_n``, ``top``, ``low``, ``grow`` as
+    for :func:`fly_turns`.
+    """
+    out = np.empty((steps + 1, 6))
+    out[0, :] = x
+    for k in range(steps):
+        vx, vy = out[k, 2], out[k, 3]
+        ax, ay = vx - wx, vy - wy
+        nx, ny, s, psi, turn_left, asked, want, last, a, turn, on = turn_law(
+            ax, ay, math.hypot(ax, ay), out[k, 4], out[k, 5], hx, hy, dt, jerk, a_n, top, low,
+            grow)
+        cx, cy = (nx - ax) / dt, (ny - ay) / dt
+        cx = -cap if cx < -cap else (cap if cx > cap else cx)
+        cy = -cap if cy < -cap else (cap if cy > cap else cy)
+        nvx, nvy = vx + dt * cx, vy + dt * cy
+        out[k + 1, 0] = out[k, 0] + 0.5 * dt * (vx + nvx)
+        out[k + 1, 1] = out[k, 1] + 0.5 * dt * (vy + nvy)
+        out[k + 1, 2], out[k + 1, 3], out[k + 1, 4], out[k + 1, 5] = nvx, nvy, cx, cy
+    return out
+
+
+@njit(cache=True)
 def arc_left(a_n: float, jerk: float, dt: float, s: float) -> float:
     """The turn left (rad) below which :func:`.safety._turn_step` asks less than a_n at speed s.
 
@@ -232,7 +262,7 @@ def least_clearance(points: np.ndarray, times: np.ndarray, centres: np.ndarray,
     skipped: from one sample to the next a clearance falls by at most the path's step
     (its longest, each path's) plus the disc's growth s_j (t_{k+1} - t_k), so from a sample
     q such steps above the least so far the next q - 1 samples are above it too (the bound is
-    taken 1 % and 1e-6 m larger against rounding).
+    taken 1 % and 1e-6 m larger against rounding; the steps compared squared).
     """
     B, K, n = points.shape[0], points.shape[1], centres.shape[0]
     out = np.full(B, np.inf)
@@ -242,10 +272,13 @@ def least_clearance(points: np.ndarray, times: np.ndarray, centres: np.ndarray,
     for b in range(B):
         step, bad = 0.0, False
         for k in range(K - 1):
-            d = math.hypot(points[b, k + 1, 0] - points[b, k, 0],
-                           points[b, k + 1, 1] - points[b, k, 1])
+            dx, dy = points[b, k + 1, 0] - points[b, k, 0], points[b, k + 1, 1] - points[b, k, 1]
+            d = dx * dx + dy * dy
+            if d != d and (math.isinf(dx) or math.isinf(dy)):
+                d = math.inf  # as hypot: infinite when either is
             step = max(step, d)
             bad = bad or not d >= 0.0  # a NaN point: its clearance is NaN, so is the least
+        step = math.sqrt(step)
         least = np.inf
         for j in range(n):
             cx, cy, r, s = centres[j, 0], centres[j, 1], radii[j], speeds[j]
@@ -265,6 +298,123 @@ def least_clearance(points: np.ndarray, times: np.ndarray, centres: np.ndarray,
     return out
 
 
+@njit(cache=True)
+def settled(Vs: np.ndarray, Us: np.ndarray, dones: np.ndarray, flown: np.ndarray,
+            heads: np.ndarray, times: np.ndarray, steps: int, dt: float, a_f: float,
+            top: float, low: float) -> np.ndarray:
+    """The turns of :func:`fly_turns` (its V, U, done, flown) at ``times`` (K,) s: (H, K, 2) m.
+
+    The M steps are those of all the headings together, up to the first step where every one
+    is done (on its heading, rolled out; a heading's steps after its ``flown`` are done), at
+    most ``steps``; a heading settled before step M speeds up along itself meanwhile, from its
+    airspeed (clipped into [``low``, ``top``]) by a_f dt a step to ``top``, its commands the
+    velocity's differences over dt. The positions between steps are the trapezoid's sums, then
+    :func:`positions`. numpy's arithmetic of :meth:`.safety.Escapes._ramped` in numpy's order,
+    per element (the code it replaces: the same numbers).
+    """
+    H = heads.shape[0]
+    length = 0
+    for i in range(H):
+        length = max(length, flown[i])
+    M = steps
+    for k in range(length):
+        every = True
+        for i in range(H):
+            if not (dones[i, k] or k >= flown[i]):
+                every = False
+                break
+        if every:
+            M = k + 1
+            break
+    V = np.empty((H, M + 1, 2))
+    U = np.empty((H, M, 2))
+    P = np.zeros((H, M + 1, 2))
+    step = a_f * dt
+    half = 0.5 * dt
+    for i in range(H):
+        d = min(flown[i], M)
+        for k in range(M + 1):
+            V[i, k, 0], V[i, k, 1] = Vs[i, k, 0], Vs[i, k, 1]
+        for k in range(M):
+            U[i, k, 0], U[i, k, 1] = Us[i, k, 0], Us[i, k, 1]
+        s = math.hypot(V[i, d, 0], V[i, d, 1])
+        s = min(max(s, low), top)
+        for k in range(d + 1, M + 1):
+            size = min(s + step * (k - d), top)
+            V[i, k, 0], V[i, k, 1] = size * heads[i, 0], size * heads[i, 1]
+        for k in range(d, M):
+            U[i, k, 0] = (V[i, k + 1, 0] - V[i, k, 0]) / dt
+            U[i, k, 1] = (V[i, k + 1, 1] - V[i, k, 1]) / dt
+        for k in range(M):
+            for e in range(2):
+                P[i, k + 1, e] = P[i, k, e] + half * (V[i, k, e] + V[i, k + 1, e])
+    return positions(P, V, U, heads, times, M, dt, a_f, top)
+
+
+@njit(cache=True)
+def _least(a: float, b: float) -> float:
+    """np.minimum of two floats: NaN when either is."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a < b else b
+
+
+@njit(cache=True)
+def escape_scores(pos: np.ndarray, w: np.ndarray, times: np.ndarray, p: np.ndarray, t0: float,
+                  centres: np.ndarray, radii: np.ndarray, speeds: np.ndarray, margin: float,
+                  speed_max: float, dt: float, caught: float) -> np.ndarray:
+    """The escapes' scores (H,) of :func:`.safety._scores` for an aircraft's turns, compiled.
+
+    ``pos`` (H, K, 2) m the escapes at ``times`` (K,) s (t0 + the escapes' times), ``w`` (H, 2)
+    m/s their dashes, from ``p`` (2,) m at ``t0`` s; the discs' centres (n, 2) m, radii (n,) m
+    and speeds (n,) m/s (:class:`.safety.Reach`), ``margin`` m, ``speed_max`` m/s, ``dt`` s the
+    sampling step (SAFETY_CHECK_DT), ``caught`` the score lost by an escape whose dash a disc
+    catches (:data:`.safety.CAUGHT`). The turns are checked against the discs within reach of
+    the flight (:func:`.safety._within_reach`) by :func:`least_clearance`, the start too, each
+    sample less the sampling allowance; every dash against every disc (:func:`.safety.dash_clear`).
+    numpy's arithmetic of :func:`.safety._scores`, in its order: the same numbers.
+    """
+    H, K, n = pos.shape[0], pos.shape[1], centres.shape[0]
+    duration = times[K - 1] - t0 + dt
+    keep = np.zeros(n, np.bool_)
+    for j in range(n):
+        d = math.hypot(centres[j, 0] - p[0], centres[j, 1] - p[1])
+        keep[j] = d - radii[j] - speeds[j] * (t0 + duration) - speed_max * duration <= 0.0
+    idx = np.flatnonzero(keep)
+    m = idx.shape[0]
+    near_c, near_r, near_s = np.empty((m, 2)), np.empty(m), np.empty(m)
+    sampling = np.empty(m)
+    start = np.inf
+    for q in range(m):
+        j = idx[q]
+        near_c[q, 0], near_c[q, 1], near_r[q], near_s[q] = (centres[j, 0], centres[j, 1],
+                                                            radii[j], speeds[j])
+        sampling[q] = 0.5 * dt * (speed_max + speeds[j])
+        dx, dy = p[0] - centres[j, 0], p[1] - centres[j, 1]
+        start = _least(start, math.sqrt(dx * dx + dy * dy) - (radii[j] + speeds[j] * t0)
+                       - sampling[q])
+    turn = least_clearance(pos, times, near_c, near_r, near_s, sampling)
+    end = times[K - 1]
+    out = np.empty(H)
+    for h in range(H):
+        clear = True
+        for j in range(n):
+            a0, a1 = pos[h, K - 1, 0] - centres[j, 0], pos[h, K - 1, 1] - centres[j, 1]
+            rho = radii[j] + speeds[j] * end + margin
+            s = speeds[j]
+            lead = w[h, 0] * w[h, 0] + w[h, 1] * w[h, 1] - s * s
+            slope = a0 * w[h, 0] + a1 * w[h, 1] - rho * s
+            const = a0 * a0 + a1 * a1 - rho * rho
+            if not (const >= 0 and lead >= 0 and (slope >= 0 or slope * slope <= lead * const)):
+                clear = False
+                break
+        least = _least(_least(turn[h], start), caught)
+        out[h] = least if clear else least - 2 * caught
+    return out
+
+
 # Compiled (or loaded from numba's cache) when this module is imported, for the argument types the
 # filter calls with (contiguous float64 arrays): not inside a mission's first step, where the
 # compilation of a fresh install (seconds) would make the command late.
@@ -272,3 +422,5 @@ _C1, _C2, _C3, _N1 = float64[::1], float64[:, ::1], float64[:, :, ::1], int64[::
 fly_turns.compile((_C1, _C1, _C2, _N1, _N1) + (float64,) * 7 + (int64,))
 positions.compile((_C3, _C3, _C3, _C2, _C1, int64, float64, float64, float64))
 least_clearance.compile((_C3, _C1, _C2, _C1, _C1, _C1))
+settled.compile((_C3, _C3, bool_[:, ::1], _N1, _C2, _C1, int64) + (float64,) * 4)
+escape_scores.compile((_C3, _C2, _C1, _C1, float64, _C2, _C1, _C1) + (float64,) * 4)

@@ -14,7 +14,14 @@ its full reach, so the margin grows with its age. The disc of radius
 is kept out by the tangent half-plane at the own reference path (the previous plan shifted):
 n_jk . p_k >= n_jk . c_jk + r_jk, n_jk the unit vector from c_jk to the reference point, a
 convex inner approximation of the outside of the disc, as the along-plan enemy rows are. The
-rows are hard: a plan that keeps them keeps separation_m at every sample. No row asks more than
+rows are hard: a plan that keeps them keeps separation_m at every sample. The plan must also
+end where it can still stop closing on each disc (**braking rows** at its last step N): with
+g_N = n . (p_N - c_N) - r_N its gap and w = n . (v_N - c'_N) its speed away from the disc
+(c'_N the disc's velocity), braking at a_b = REACH_FRACTION accel_max along n must open it
+before the gap is gone, g_N >= max(-w, 0)^2 / (2 a_b): convex in w, kept by its tangents at
+the closing speeds v* = -a_b T (BRAKE_TIMES_S), g_N >= (v* / a_b) w - v*^2 / (2 a_b), rows
+linear in the plan. Without them a plan of a short horizon ends on a disc's edge flying at it,
+and the next steps' rows ask more than the UAV can brake. No row asks more than
 the UAV can reach along its normal (REACH_FRACTION of its limits): a UAV found inside a disc (a
 conflict the plans did not foresee, a planner that restarted) opens the distance as fast as that
 allows, and the rows alone never make its problem infeasible.
@@ -36,7 +43,7 @@ from functools import cached_property
 import numpy as np
 
 from ...assumptions import FLEET_FRESH_STEPS, FLEET_PLAN_TUBE_M, FLEET_YIELD_MARGIN_M
-from ...model import NU, POS, VEL
+from ...model import NU, NX, POS, VEL
 from ..screening import SCREEN_MARGIN_M, reach_distances
 from ..step import RowBlock, StepData
 
@@ -131,7 +138,8 @@ class _Discs:
     centres (nJ, N, 2) m; radii (nJ, N) m; own (nJ, N, 2) m, p_0 from each centre, and aim
     (nJ, N, 2) its unit vector ((1, 0) where p_0 is on the centre): the normal where the
     reference point is on the centre; reach (N,) m, D_k (:func:`..screening.reach_distances`);
-    flying (nJ, N), whether the neighbour has not yet arrived.
+    flying (nJ, N), whether the neighbour has not yet arrived; drift (nJ, 2) m/s, each disc's
+    velocity at the last step (its plan's, held past its end).
     """
 
     centres: np.ndarray
@@ -140,11 +148,17 @@ class _Discs:
     aim: np.ndarray
     reach: np.ndarray
     flying: np.ndarray
+    drift: np.ndarray
 
 
 #: The part of the acceleration and speed limits a UAV inside a disc is asked to open the
 #: distance with (the rest keeps the problem feasible with the other rows).
 REACH_FRACTION = 0.8
+
+#: The closing speeds v* (m/s, as multiples of REACH_FRACTION accel_max: the seconds it takes
+#: to brake from them) at which the braking rows touch the stopping distance (convex in the
+#: closing speed, so its tangents there bound it from below within (dv)^2 / (8 a) m).
+BRAKE_TIMES_S = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0)
 
 
 class SeparationRows:
@@ -166,6 +180,10 @@ class SeparationRows:
         self.neighbours: list[NeighbourPlan] = []
         self.now = 0.0
         self.yielding = False
+        # the velocity rows of the predictions, (N, 2, .) each, as Se_pos/Te_pos/We_pos are
+        pr = planner.pred
+        self.Se_vel, self.Te_vel, self.We_vel = (M.reshape(pr.N, NX, -1)[:, VEL, :]
+                                                 for M in (pr.Se, pr.Te, pr.We))
         # the discs of the last step built (:meth:`_discs`), kept for its later builds
         self._last: tuple[StepData, _Discs] | None = None
 
@@ -199,6 +217,47 @@ class SeparationRows:
         travelled = np.cumsum(s.dt * speed, axis=1)
         return travelled[np.arange(len(k)), k - 1] if len(k) else np.zeros(0)
 
+    def _brake_rows(self, step: StepData, discs: _Discs, normal: np.ndarray, gap: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The braking rows (module docstring) of the discs at the last step: A, bound, W rows.
+
+        ``normal`` (nJ, N, 2) the rows' normals, ``gap`` (nJ, N) m how far p_0 is beyond each
+        half-plane's edge. Rows ``A v >= bound`` (as the position rows before their sign),
+        with the disturbance's rows (m, 2N) for the tightening. Only the discs the UAV can
+        reach by step N; never more than accelerating along n at REACH_FRACTION of its limits
+        gives (a UAV already too close brakes as hard as that allows: the rows stay feasible).
+        """
+        p, s = self.planner, self.planner.setup
+        N, x = s.horizon, step.x
+        a_b = REACH_FRACTION * s.accel_max
+        near = (gap[:, -1] - discs.reach[-1] - 0.5 * (2.0 * s.speed_max) ** 2 / a_b
+                < SCREEN_MARGIN_M) & discs.flying[:, -1]
+        n = normal[near, -1]  # (m, 2)
+        if not len(n):
+            z = np.zeros((0, NU * N))
+            return z, np.zeros(0), np.zeros((0, p.We_pos.shape[-1]))
+        beta = -np.asarray(BRAKE_TIMES_S)  # v* / a_b (s), one row per closing speed v*
+        nb = np.repeat(n, len(beta), axis=0)
+        bb = np.tile(beta, len(n))
+        c, r = discs.centres[near, -1], discs.radii[near, -1]
+        drift = np.einsum("md,md->m", n, discs.drift[near])
+        # g - beta w >= -a_b beta^2 / 2, in p_N and v_N: n.p_N - beta n.v_N >= bound
+        bound = (np.repeat(np.einsum("md,md->m", n, c) + r, len(beta))
+                 - bb * np.repeat(drift, len(beta)) - 0.5 * a_b * bb ** 2)
+        A = (np.einsum("md,dv->mv", nb, p.Se_pos[N - 1])
+             - bb[:, None] * np.einsum("md,dv->mv", nb, self.Se_vel[N - 1]))
+        free = (np.einsum("md,dv,v->m", nb, p.Te_pos[N - 1], step.e0)
+                - bb * np.einsum("md,dv,v->m", nb, self.Te_vel[N - 1], step.e0)
+                + nb @ p.x_ref[:2])
+        W = (np.einsum("md,dw->mw", nb, p.We_pos[N - 1])
+             - bb[:, None] * np.einsum("md,dw->mw", nb, self.We_vel[N - 1]))
+        # the cap: accelerating along n at a_b up to REACH_FRACTION speed_max for N steps
+        vn = nb @ x[VEL]
+        speed = np.minimum(vn + a_b * s.dt * N, REACH_FRACTION * s.speed_max)
+        travelled = self._reach_along(nb, x[VEL], np.full(len(nb), N))
+        bound = np.minimum(bound, nb @ x[POS] + travelled - bb * speed - 1.0)
+        return A, bound - free, W
+
     def _discs(self, step: StepData) -> _Discs | None:
         """The discs of ``step`` (None: no rows), made at its first build and kept for the others.
 
@@ -217,9 +276,11 @@ class SeparationRows:
         own_norm = np.hypot(own[..., 0], own[..., 1])
         aim = np.where((own_norm > 1e-6)[..., None],
                        own / np.maximum(own_norm, 1e-12)[..., None], [1.0, 0.0])
+        later = np.array([n.positions(times[-1:] + s.dt)[0] for n in usable])  # (nJ, 2)
         discs = _Discs(centres, self.radii(usable, times, step.covariance), own, aim,
                        reach_distances(x[VEL], s.speed_max, s.dt, N),
-                       times[None] < np.array([n.until for n in usable])[:, None])
+                       times[None] < np.array([n.until for n in usable])[:, None],
+                       (later - centres[:, -1]) / s.dt)
         self._last = (step, discs)
         return discs
 
@@ -253,6 +314,9 @@ class SeparationRows:
         # outside at once, so the rows stay feasible and separation is regained
         bound = np.minimum(bound, n @ x[POS] + self._reach_along(n, x[VEL], k + 1) - 1.0)
         b = free + n @ p.x_ref[:2] - bound
+        brake_A, brake_b, brake_W = self._brake_rows(step, discs, normal, gap)
+        A, b = np.vstack([A, -brake_A]), np.concatenate([b, -brake_b])
         if p.tightens:
-            b = b - p.tightening_rows(-np.einsum("md,mdw->mw", n, p.We_pos[k]))
+            W = np.vstack([-np.einsum("md,mdw->mw", n, p.We_pos[k]), -brake_W])
+            b = b - p.tightening_rows(W)
         return RowBlock(A, b)

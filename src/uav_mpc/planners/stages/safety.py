@@ -31,6 +31,8 @@ class Safety:
                           s.accel_forward_max, s.wind, jerk_max=s.jerk_max, dt=s.dt,
                           lag=s.roll_lag_s or 0.0)  # the aircraft's envelope, rate and lag
         self.filter = SafetyFilter(s.dt, escapes) if filtered else None
+        # (the planner's step time, the estimate) of the last step the filter checked
+        self._checked: tuple[float, np.ndarray] | None = None
 
     def run(self, step: StepData) -> None:
         """Replace ``step.plan`` by the filter's escape when no prefix of it is certified."""
@@ -42,6 +44,7 @@ class Safety:
             states = states[:envelope.flyable(states) + 1]
         self.filter.apart = escape_apart(self.planner.rows.get("separation"))
         u = self.filter.check(states, step.x, *self._reach(step), self.planner.x_ref[:2])
+        self._checked = (self.planner._time, step.x)
         if u is not None:
             step.plan = self._escape(step, u)
 
@@ -57,7 +60,29 @@ class Safety:
             return plan
         self.filter.apart = escape_apart(self.planner.rows.get("separation"))
         u = self.filter.check(None, step.x, *self._reach(step), self.planner.x_ref[:2])
+        self._checked = (self.planner._time, step.x)
         return self._escape(step, u)
+
+    def committed_inputs(self, plan: Plan) -> np.ndarray:
+        """The inputs (K, 2) m/s^2 to fly from now while no new command comes: the commitment.
+
+        When the filter checked this step (``plan`` its plan): the committed trajectory's
+        (:meth:`..safety.SafetyFilter.committed`: the certified prefix, then the escape until
+        its turn is over; zero acceleration after it is its dash), the first ``plan.u``, the
+        command sent. Else (no filter, no platforms, a step it did not check) ``plan.inputs``.
+        A UAV whose planner falls silent then flies a trajectory certified against every
+        platform's reachable disc instead of the plan's tail and a straight line.
+        """
+        if (self.filter is None or self._checked is None
+                or self._checked[0] != self.planner._time):
+            return plan.inputs
+        states = self.filter.committed(self._checked[1])
+        if states is None:
+            return plan.inputs
+        a = self.planner.setup.accel_max  # the escape's law, to the box's last bit (a gate)
+        inputs = np.clip(states[1:, UPREV], -a, a)
+        inputs[0] = plan.u
+        return inputs
 
     def _reach(self, step: StepData) -> tuple[Reach, float]:
         """The platforms' reachable discs now and the margin (m) the filter keeps from them."""
