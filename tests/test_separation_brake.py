@@ -8,7 +8,12 @@ from conftest import SCENARIOS
 
 from uav_mpc.fleet_pilot import FleetPilot
 from uav_mpc.planners import EnemyObservation, PlannerSetup, make_planner
-from uav_mpc.planners.rows.separation import BRAKE_TIMES_S, REACH_FRACTION, NeighbourPlan
+from uav_mpc.planners.rows.separation import (
+    BRAKE_TIMES_S,
+    REACH_FRACTION,
+    NeighbourPlan,
+    PlanStack,
+)
 from uav_mpc.scenario import load_scenario
 
 MODES = ("nominal", "closed_loop", "minmax")
@@ -37,7 +42,7 @@ def test_a_plan_flying_at_a_disc_ends_where_braking_still_keeps_it_out(mode):
     sep = planner.rows["separation"]
     N, dt = s.planner.horizon, s.planner.dt
     times = dt * np.arange(1, N + 1)
-    radius = sep.radii([pilot.separation.neighbours[0]], times, None)[0, -1]
+    radius = sep.radii(PlanStack.of(pilot.separation.neighbours[:1]), times, None)[0, -1]
     end = planner._tail[-1]  # the plan's state x_N
     centre = other.positions(times[-1:])[0]
     drift = (other.positions(times[-1:] + dt)[0] - centre) / dt

@@ -25,7 +25,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..assumptions import FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S
-from .rows.separation import SeparationRows
+from .rows.separation import PlanStack, SeparationRows
 
 #: (positions (H, K, 2) m at times (K,) s from the escape's start, dash velocities (H, 2) m/s,
 #: optionally the escape's start (s from now, default 0), ``ahead_only``) ->
@@ -45,26 +45,27 @@ def escape_apart(rows: SeparationRows | None) -> Apart | None:
     if not others:
         return None
     now, sep = rows.now, rows.separation_m
-    before = [n for n in others if n.ahead]
+    stacks = {False: PlanStack.of(others), True: PlanStack.of([n for n in others if n.ahead])}
 
     def levels(pos: np.ndarray, w: np.ndarray, times: np.ndarray, start: float = 0.0,
                ahead_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        scored = before if ahead_only else others
+        scored = stacks[ahead_only]
         gaps = np.empty((len(scored), len(pos)))
-        if scored:
+        if len(scored):
             after = np.arange(times[-1] + FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S + 1e-9,
                               FLEET_ESCAPE_LOOK_DT)
             dash = pos[:, -1, None] + (after - times[-1])[None, :, None] * w[:, None]
             points = np.concatenate([pos, dash], axis=1)  # (H, K', 2)
             t = now + start + np.concatenate([times, after])
-        for j, n in enumerate(scored):
-            d = np.hypot(*np.moveaxis(points - n.positions(t)[None], -1, 0))
-            gap = np.where(t[None] < n.until, d - sep - n.tube(t, now)[None], np.inf)
-            gaps[j] = gap.min(axis=1)
+            away = points[None] - scored.positions(t)[:, None]  # (nJ, H, K', 2)
+            d = np.hypot(away[..., 0], away[..., 1])
+            gap = np.where(t[None, None] < scored.until[:, None, None],
+                           d - sep - scored.tube(t, now)[:, None], np.inf)
+            gaps = gap.min(axis=2)
         if ahead_only:
             clear = (gaps >= 0).all(axis=0)
             return clear.astype(int), gaps.min(axis=0, initial=np.inf)
-        ahead = np.array([n.ahead for n in others])
+        ahead = scored.ahead
         clear_all = (gaps >= 0).all(axis=0)
         clear_ahead = (gaps[ahead] >= 0).all(axis=0)
         level = np.where(clear_all, 2, np.where(clear_ahead, 1, 0))

@@ -37,6 +37,7 @@ discs of the UAVs ranked before it: the later ones, which still keep their discs
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -80,27 +81,17 @@ class NeighbourPlan:
         """Where the plan has the UAV at ``times`` (K,) s: (K, 2) m, linear between samples.
 
         Before ``t`` the first point; past the end the last point moved on at the last
-        segment's velocity.
+        segment's velocity (:meth:`PlanStack.positions`).
         """
-        path = np.asarray(self.path, float)
-        s = (np.asarray(times, float) - self.t) / self.dt
-        if len(path) == 1:
-            return np.repeat(path, len(s), axis=0)
-        i = np.clip(np.floor(s).astype(int), 0, len(path) - 2)
-        f = np.maximum(s - i, 0.0)[:, None]  # past the end: > 1, the last segment extended
-        return path[i] + f * (path[i + 1] - path[i])
+        return PlanStack.of([self]).positions(times)[0]
 
     def tube(self, times: np.ndarray, now: float) -> np.ndarray:
         """How far (K,) m the UAV may be from :meth:`positions` at ``times`` (K,) s.
 
         Its reach since its plan's first step, capped at FLEET_PLAN_TUBE_M while the plan is
-        at most FLEET_FRESH_STEPS periods old at ``now``.
+        at most FLEET_FRESH_STEPS periods old at ``now`` (:meth:`PlanStack.tube`).
         """
-        s = np.maximum(np.asarray(times, float) - self.t - self.dt, 0.0)
-        reach = np.minimum(math.sqrt(2.0) * self.accel_max * s ** 2, 2.0 * self.speed_max * s)
-        if now - self.t <= FLEET_FRESH_STEPS * self.dt + 1e-9:
-            reach = np.minimum(reach, FLEET_PLAN_TUBE_M)
-        return reach
+        return PlanStack.of([self]).tube(times, now)[0]
 
     def arrival(self, target: np.ndarray, radius: float, now: float) -> float:
         """When (s) the plan has the UAV surely inside the disc ``target`` (2,) m, ``radius`` m.
@@ -129,6 +120,70 @@ class NeighbourPlan:
                 and all(math.isfinite(v) for v in limits)
                 and self.dt > 0 and self.speed_max >= 0 and self.accel_max >= 0
                 and (self.remaining is None or self.remaining >= 0))
+
+
+@dataclass(frozen=True)
+class PlanStack:
+    """The plans of nJ other UAVs stacked, to ask them all at once (one array operation each).
+
+    t, dt, speed_max, accel_max, until (nJ,) as in :class:`NeighbourPlan`; ahead (nJ,) bool;
+    path (nJ, M, 2) m, every plan's path padded with its last point to the longest one's M
+    (at least 2); last (nJ,) the index of each plan's last segment's start (0 for one point).
+    """
+
+    t: np.ndarray
+    dt: np.ndarray
+    path: np.ndarray
+    last: np.ndarray
+    speed_max: np.ndarray
+    accel_max: np.ndarray
+    until: np.ndarray
+    ahead: np.ndarray
+
+    @classmethod
+    def of(cls, plans: Sequence[NeighbourPlan]) -> PlanStack:
+        """The stack of ``plans`` (usable ones: :attr:`NeighbourPlan.usable`)."""
+        paths = [np.asarray(n.path, float) for n in plans]
+        M = max([len(q) for q in paths] + [2])
+        path = np.empty((len(paths), M, 2))
+        for j, q in enumerate(paths):
+            path[j, :len(q)] = q
+            path[j, len(q):] = q[-1]
+        def column(name: str) -> np.ndarray:
+            return np.array([getattr(n, name) for n in plans], float)
+
+        return cls(t=column("t"), dt=column("dt"), path=path,
+                   last=np.array([max(len(q) - 2, 0) for q in paths], int),
+                   speed_max=column("speed_max"), accel_max=column("accel_max"),
+                   until=column("until"), ahead=np.array([n.ahead for n in plans], bool))
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def positions(self, times: np.ndarray) -> np.ndarray:
+        """Where the plans have their UAVs at ``times`` (K,) s: (nJ, K, 2) m.
+
+        Linear between samples; before a plan's ``t`` its first point; past its end its last
+        point moved on at its last segment's velocity (a single point: held).
+        """
+        s = (np.asarray(times, float)[None] - self.t[:, None]) / self.dt[:, None]
+        i = np.clip(np.floor(s).astype(int), 0, self.last[:, None])
+        f = np.maximum(s - i, 0.0)[..., None]  # past the end: > 1, the last segment extended
+        rows = np.arange(len(self))[:, None]
+        a = self.path[rows, i]
+        return a + f * (self.path[rows, i + 1] - a)
+
+    def tube(self, times: np.ndarray, now: float) -> np.ndarray:
+        """How far (nJ, K) m each UAV may be from :meth:`positions` at ``times`` (K,) s.
+
+        Its reach since its plan's first step, sqrt(2) a_max s^2 capped at 2 v_max s, capped
+        at FLEET_PLAN_TUBE_M while the plan is at most FLEET_FRESH_STEPS periods old at ``now``.
+        """
+        s = np.maximum(np.asarray(times, float)[None] - self.t[:, None] - self.dt[:, None], 0.0)
+        reach = np.minimum((math.sqrt(2.0) * self.accel_max)[:, None] * s ** 2,
+                           (2.0 * self.speed_max)[:, None] * s)
+        fresh = now - self.t <= FLEET_FRESH_STEPS * self.dt + 1e-9
+        return np.where(fresh[:, None], np.minimum(reach, FLEET_PLAN_TUBE_M), reach)
 
 
 @dataclass(frozen=True)
@@ -187,7 +242,7 @@ class SeparationRows:
         # the discs of the last step built (:meth:`_discs`), kept for its later builds
         self._last: tuple[StepData, _Discs] | None = None
 
-    def radii(self, neighbours: list[NeighbourPlan], times: np.ndarray,
+    def radii(self, neighbours: PlanStack, times: np.ndarray,
               covariance: np.ndarray | None) -> np.ndarray:
         """The disc radii (nJ, N) m of ``neighbours`` at the planner's steps ``times`` (N,)."""
         assert self.separation_m is not None
@@ -201,8 +256,8 @@ class SeparationRows:
         # the yield margin grows from 0 at step 1 to its full width at the last step: a margin
         # on the next sample itself would refuse states that keep separation_m
         ramp = (np.arange(len(times)) / max(len(times) - 1, 1)) * FLEET_YIELD_MARGIN_M
-        return np.array([self.separation_m + n.tube(times, self.now) + own + est
-                         + (ramp if n.ahead else 0.0) for n in neighbours])
+        return (self.separation_m + neighbours.tube(times, self.now) + own[None] + est
+                + np.where(neighbours.ahead[:, None], ramp[None], 0.0))
 
     def _reach_along(self, n: np.ndarray, v0: np.ndarray, k: np.ndarray) -> np.ndarray:
         """How far (m,) m the UAV can move along each unit n (m, 2) by step k (m,) from v0 (2,).
@@ -271,15 +326,16 @@ class SeparationRows:
             return None
         s, N, x = self.planner.setup, self.planner.setup.horizon, step.x
         times = self.now + s.dt * np.arange(1, N + 1)
-        centres = np.array([n.positions(times) for n in usable])  # (nJ, N, 2)
+        stack = PlanStack.of(usable)
+        centres = stack.positions(times)  # (nJ, N, 2)
         own = x[POS][None, None] - centres  # a reference point on the centre: aim from p_0
         own_norm = np.hypot(own[..., 0], own[..., 1])
         aim = np.where((own_norm > 1e-6)[..., None],
                        own / np.maximum(own_norm, 1e-12)[..., None], [1.0, 0.0])
-        later = np.array([n.positions(times[-1:] + s.dt)[0] for n in usable])  # (nJ, 2)
-        discs = _Discs(centres, self.radii(usable, times, step.covariance), own, aim,
+        later = stack.positions(times[-1:] + s.dt)[:, 0]  # (nJ, 2)
+        discs = _Discs(centres, self.radii(stack, times, step.covariance), own, aim,
                        reach_distances(x[VEL], s.speed_max, s.dt, N),
-                       times[None] < np.array([n.until for n in usable])[:, None],
+                       times[None] < stack.until[:, None],
                        (later - centres[:, -1]) / s.dt)
         self._last = (step, discs)
         return discs
