@@ -279,7 +279,7 @@ def test_no_garbage_collection_starts_inside_a_planning_step(mission, mode):
 
 
 def test_what_is_alive_when_a_mission_starts_is_out_of_every_collection_during_it(mission):
-    """simulate freezes what survives a collection at its start (collector.long_lived_frozen):
+    """simulate freezes what is alive at its start (collector.long_lived_frozen):
     a full collection during the mission walks the objects made since, not the process's."""
     s, _ = mission
     long_lived = [[i] for i in range(50_000)]  # tracked objects alive before the mission

@@ -52,18 +52,17 @@ from .assumptions import (
 
 
 class AircraftState(NamedTuple):
-    """What the autopilot reads, each flight-model step (SI, ENU horizontal, angles in rad).
+    """What the autopilot's loops read, each flight-model step (SI, angles in rad).
 
     A named tuple, not a frozen dataclass: one is made every flight-model step, and a frozen
-    dataclass costs several times as much to make.
+    dataclass costs several times as much to make. The air velocity, which only a new command
+    reads (:meth:`Autopilot.command`), is not in it: no array is made per flight-model step.
 
-    air_velocity : (2,) m/s, horizontal velocity relative to the air (ground velocity - wind).
     airspeed : true airspeed (m/s).  altitude, climb_rate : m, m/s (up).
     roll, pitch : phi, theta (rad; phi > 0 right wing down).  p, q, r : body rates (rad/s).
     sideslip : beta (rad).
     """
 
-    air_velocity: np.ndarray
     airspeed: float
     altitude: float
     climb_rate: float
@@ -91,6 +90,10 @@ class Trim(NamedTuple):
     throttle: float
     elevator: float
     altitude: float
+
+
+#: The altitude integral's bound (m s): its elevator share k_he int stays within +/- 1.
+_H_INT_LIMIT = 1.0 / AUTOPILOT_ALTITUDE_GAINS[2]
 
 
 def _clip(v: float, lo: float, hi: float) -> float:
@@ -154,43 +157,61 @@ class Autopilot:
         self.speed_ref = _clip(airspeed, self.speed_min, self.speed_max)
 
     def controls(self, s: AircraftState, dt: float) -> Controls:
-        """The controls for the next flight-model step of dt seconds from the state ``s``."""
+        """The controls for the next flight-model step of dt seconds from the state ``s``.
+
+        Scalar arithmetic on locals (it runs at the flight model's rate, through Python):
+        ``_clip`` written out inline, ``min(a, b)`` as ``b if b < a else a`` (``max``
+        likewise), the same operations in the same order as the loops of the module docstring.
+        """
+        airspeed, altitude, climb_rate, roll, pitch, p, q, r, sideslip = s
+        trim, stall_speed = self.trim, self.stall_speed
         k_phi, k_p = AUTOPILOT_ROLL_GAINS
-        bank_ref, slow = self.bank_ref, self.speed_min - s.airspeed
-        if slow > 0 and self.stall_speed > 0:  # protect the speed before the turn and the height
-            n = (s.airspeed / (self.stall_speed * STALL_SPEED_MARGIN)) ** 2
+        bank_ref, slow = self.bank_ref, self.speed_min - airspeed
+        if slow > 0 and stall_speed > 0:  # protect the speed before the turn and the height
+            n = (airspeed / (stall_speed * STALL_SPEED_MARGIN)) ** 2
             cap = math.acos(min(1.0, 1.0 / n)) if n > 1.0 else 0.0
             bank_ref = _clip(bank_ref, -cap, cap)
-        aileron = k_phi * (bank_ref - s.roll) - k_p * s.p
+        aileron = k_phi * (bank_ref - roll) - k_p * p
         k_h, k_hdot, k_he = AUTOPILOT_ALTITUDE_GAINS
         # within AUTOPILOT_SPEED_MARGIN of speed_min the height gives way to the speed (a
         # downdraft the throttle cannot climb out of costs height, not airspeed): the altitude
         # held follows the aircraft down, and climbs back to the trim's once the speed is back
-        short = slow + AUTOPILOT_SPEED_MARGIN if self.stall_speed > 0 else -1.0
+        short = slow + AUTOPILOT_SPEED_MARGIN if stall_speed > 0 else -1.0
+        ref = self.altitude_ref
         if short > 0:
-            self.altitude_ref = min(self.altitude_ref, s.altitude)
+            ref = altitude if altitude < ref else ref
         else:
-            self.altitude_ref = min(self.trim.altitude,
-                                    self.altitude_ref + AUTOPILOT_CLIMB_BACK_MPS * dt)
-        err = self.altitude_ref - s.altitude
+            up = ref + AUTOPILOT_CLIMB_BACK_MPS * dt
+            ref = up if up < trim.altitude else trim.altitude
+        self.altitude_ref = ref
+        err = ref - altitude
         # the integral trims the elevator: away from the trim speed level flight needs another
         # elevator than the trim's, whatever the pitch (the pitch reference is limited)
-        self._h_int = _clip(self._h_int + err * dt, -1.0 / k_he, 1.0 / k_he)
+        h_int = self._h_int + err * dt
+        h_int = -_H_INT_LIMIT if h_int < -_H_INT_LIMIT else _H_INT_LIMIT if h_int > _H_INT_LIMIT \
+            else h_int
+        self._h_int = h_int
         # a level turn at bank phi needs 1/cos(phi) g of lift: the pitch up that gives it
-        turn = (1.0 / max(math.cos(s.roll), 0.3) - 1.0) * AUTOPILOT_TURN_PITCH_RAD
+        c = math.cos(roll)
+        turn = (1.0 / (0.3 if 0.3 > c else c) - 1.0) * AUTOPILOT_TURN_PITCH_RAD
         dive = AUTOPILOT_SPEED_PITCH * short if short > 0 else 0.0
-        theta_ref = self.trim.pitch + _clip(k_h * err - k_hdot * s.climb_rate + turn - dive,
-                                            -AUTOPILOT_PITCH_LIMIT_RAD, AUTOPILOT_PITCH_LIMIT_RAD)
+        lim = AUTOPILOT_PITCH_LIMIT_RAD
+        pitch_up = k_h * err - k_hdot * climb_rate + turn - dive
+        theta_ref = trim.pitch + (-lim if pitch_up < -lim else lim if pitch_up > lim else pitch_up)
         k_theta, k_q = AUTOPILOT_PITCH_GAINS
-        elevator = (self.trim.elevator - (k_theta * (theta_ref - s.pitch) - k_q * s.q)
-                    - k_he * self._h_int)
+        elevator = trim.elevator - (k_theta * (theta_ref - pitch) - k_q * q) - k_he * h_int
         k_beta, k_r, tau_r = AUTOPILOT_YAW_GAINS
-        self._r_lp += (s.r - self._r_lp) * min(dt / tau_r, 1.0)
-        rudder = -k_beta * s.sideslip - k_r * (s.r - self._r_lp)
-        self.speed_ref = _clip(self.speed_ref + self.accel_t * dt, self.speed_min, self.speed_max)
+        lag = dt / tau_r
+        r_lp = self._r_lp = self._r_lp + (r - self._r_lp) * (1.0 if 1.0 < lag else lag)
+        rudder = -k_beta * sideslip - k_r * (r - r_lp)
+        accel_t, lo, hi = self.accel_t, self.speed_min, self.speed_max
+        speed_ref = self.speed_ref + accel_t * dt
+        speed_ref = self.speed_ref = lo if speed_ref < lo else hi if speed_ref > hi else speed_ref
         fwd, brake = self.authority
-        ff = ((1.0 - self.trim.throttle) * self.accel_t / fwd if self.accel_t >= 0
-              else self.trim.throttle * self.accel_t / brake)
-        throttle = self.trim.throttle + ff + AUTOPILOT_SPEED_GAIN * (self.speed_ref - s.airspeed)
-        return Controls(_clip(aileron, -1.0, 1.0), _clip(elevator, -1.0, 1.0),
-                        _clip(rudder, -1.0, 1.0), _clip(throttle, 0.0, 1.0))
+        ff = ((1.0 - trim.throttle) * accel_t / fwd if accel_t >= 0
+              else trim.throttle * accel_t / brake)
+        throttle = trim.throttle + ff + AUTOPILOT_SPEED_GAIN * (speed_ref - airspeed)
+        return Controls(-1.0 if aileron < -1.0 else 1.0 if aileron > 1.0 else aileron,
+                        -1.0 if elevator < -1.0 else 1.0 if elevator > 1.0 else elevator,
+                        -1.0 if rudder < -1.0 else 1.0 if rudder > 1.0 else rudder,
+                        0.0 if throttle < 0.0 else 1.0 if throttle > 1.0 else throttle)

@@ -61,21 +61,22 @@ def paused(step: F) -> F:
 def long_lived_frozen() -> Iterator[None]:
     """Context manager: what is alive on entry is out of the collector's reach inside the block.
 
-    On entry of the outermost block, one full collection (the garbage so far), then
-    ``gc.freeze()``: the survivors (modules, the scenario, the planner) move to the permanent
-    generation, which no collection walks; a collection inside the block visits the objects
-    made since. On exit ``gc.unfreeze()``, so that a long-lived process (``stress --jobs 1``
-    flies many missions) still collects what a finished mission left in cycles; unless
-    something had frozen objects before the block (a ROS node's start-up, a user's program):
-    ``gc.unfreeze`` would release theirs too, so the block's stay frozen with them (and
-    cycles among them are never collected). Blocks in several threads count as one (a lock):
-    the first to enter freezes, the last to leave unfreezes.
+    On entry of the outermost block ``gc.freeze()``: what is tracked (modules, the scenario,
+    the planner) moves to the permanent generation, which no collection walks; a collection
+    inside the block visits the objects made since. No full collection before it: it would walk
+    every object of the process (some 165,000 with a JSBSim aircraft's planner, 0.1 s, a
+    twentieth of a 90 s mission's CPU at 50x real time) to free the garbage so far, which the
+    freeze only holds until the block ends. On exit ``gc.unfreeze()``, so that a long-lived
+    process (``stress --jobs 1`` flies many missions) still collects what a finished mission
+    left in cycles; unless something had frozen objects before the block (a ROS node's
+    start-up, a user's program): ``gc.unfreeze`` would release theirs too, so the block's stay
+    frozen with them (and cycles among them are never collected). Blocks in several threads
+    count as one (a lock): the first to enter freezes, the last to leave unfreezes.
     """
     global _frozen_depth, _unfreeze_at_exit
     with _frozen_lock:
         if _frozen_depth == 0:
             _unfreeze_at_exit = gc.get_freeze_count() == 0
-            gc.collect()
             gc.freeze()
         _frozen_depth += 1
     try:

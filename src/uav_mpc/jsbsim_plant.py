@@ -40,13 +40,14 @@ FT = 0.3048  # m per ft
 _LIBC = ctypes.CDLL(None)  # fflush: JSBSim's prints go through C's stdout buffer
 #: WGS-84 meridian and prime-vertical radii on the equator (m), the flat-earth conversion's.
 _R_NORTH, _R_EAST = 6335439.327, 6378137.0
-#: What :meth:`JsbsimPlant.state` reads, in :class:`.autopilot.AircraftState`'s order (after
-#: the ground and wind velocities east and north), and the controls the autopilot sets.
-_STATE = ("velocities/v-east-fps", "velocities/v-north-fps", "atmosphere/total-wind-east-fps",
-          "atmosphere/total-wind-north-fps", "velocities/vtrue-fps", "position/h-sl-ft",
-          "velocities/h-dot-fps", "attitude/phi-rad", "attitude/theta-rad",
-          "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
-          "aero/beta-rad")
+#: What :meth:`JsbsimPlant.state` reads, in :class:`.autopilot.AircraftState`'s order, and
+#: the ground and wind velocities east and north :meth:`JsbsimPlant.air_velocity` reads.
+_STATE = ("velocities/vtrue-fps", "position/h-sl-ft", "velocities/h-dot-fps", "attitude/phi-rad",
+          "attitude/theta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec",
+          "velocities/r-rad_sec", "aero/beta-rad")
+_AIR = ("velocities/v-east-fps", "velocities/v-north-fps", "atmosphere/total-wind-east-fps",
+        "atmosphere/total-wind-north-fps")
+#: The controls the autopilot sets.
 _CONTROLS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
              "fcs/throttle-cmd-norm")
 
@@ -170,6 +171,7 @@ class JsbsimPlant:
         # its name looks the name up each time, twenty times the cost of the node's setter
         nodes = fdm.get_property_manager()
         self._reads = tuple(nodes.get_node(name).get_double_value for name in _STATE)
+        self._air = tuple(nodes.get_node(name).get_double_value for name in _AIR)
         self._writes = tuple(nodes.get_node(name).set_double_value for name in _CONTROLS)
         lo, hi = speed_range
         self.autopilot = Autopilot(self.trim, math.radians(bank_limit_deg), lo, hi, authority,
@@ -218,18 +220,22 @@ class JsbsimPlant:
         """Altitude above sea level (m)."""
         return self.fdm["position/h-sl-ft"] * FT
 
+    def air_velocity(self) -> np.ndarray:
+        """Horizontal velocity (2,) m/s ENU relative to the air (ground velocity - wind)."""
+        ve, vn, we, wn = [get() for get in self._air]
+        return np.array([ve - we, vn - wn]) * FT
+
     def state(self) -> AircraftState:
-        """What the autopilot reads now."""
-        (ve, vn, we, wn, vt, h, hdot, phi, theta, p, q, r, beta) = [get() for get in self._reads]
-        return AircraftState(np.array([ve - we, vn - wn]) * FT, vt * FT, h * FT, hdot * FT,
-                             phi, theta, p, q, r, beta)
+        """What the autopilot's loops read now."""
+        vt, h, hdot, phi, theta, p, q, r, beta = [get() for get in self._reads]
+        return AircraftState(vt * FT, h * FT, hdot * FT, phi, theta, p, q, r, beta)
 
     def step(self, accel: np.ndarray, dt: float) -> None:
         """Hold the acceleration command (2,) m/s^2 for dt seconds through the autopilot."""
         f, ap, h = self.fdm, self.autopilot, self.h
         aileron, elevator, rudder, throttle = self._writes
         s = self.state()
-        ap.command(np.asarray(accel, float), s.air_velocity, s.airspeed)
+        ap.command(np.asarray(accel, float), self.air_velocity(), s.airspeed)
         for k in range(max(1, round(dt / h))):
             if k:
                 s = self.state()
