@@ -52,7 +52,12 @@ def test_bench_writes_the_issue_json_the_tables_and_the_plot(tmp_path, capsys):
     # the plant's cost per step beside the planner's, and a JSBSim mission's speed
     assert [p["plant"] for p in doc["plants"]] == ["unicycle", "jsbsim:J3Cub"]
     assert all(p["step_ms"] > 0 and p["real_time_factor"] > 0 for p in doc["plants"])
-    assert doc["jsbsim_mission"]["real_time_factor"] > 0
+    mission = doc["jsbsim_mission"]
+    assert mission["real_time_factor"] > 0
+    # its wall time per step split: the planner's own step and the rest (the plant, ...)
+    assert mission["planner_ms_per_step"] > 0 and mission["rest_ms_per_step"] > 0
+    assert (mission["planner_ms_per_step"] + mission["rest_ms_per_step"]) * mission["steps"] \
+        == pytest.approx(1e3 * mission["wall_s"])
     assert "plant cost per sample step" in text
 
 

@@ -42,6 +42,7 @@ from .assumptions import JSBSIM_RATE_HZ
 from .baselines import CvxpyFresh, CvxpyLoops
 from .collector import long_lived_frozen
 from .layouts import draw_layouts
+from .mission import FINAL_STATUS
 from .planners import EnemyObservation, MpcPlanner, PlannerSetup, make_planner
 from .rules import MODES as _PLANNERS
 from .scenario import Scenario
@@ -606,6 +607,11 @@ def mission_real_time(scenario: Scenario, aircraft: str = "J3Cub") -> dict:
     turns too). The envelope is measured before, outside the timing, and the compiled escape
     turns and dashes imported (numba: an aircraft's planner imports them when it is built,
     where the other libraries are imported with the modules that use them).
+
+    Of the mission's wall time per sample step, ``planner_ms_per_step`` is the planning step's
+    own (the mean of its ``solve_ms``) and ``rest_ms_per_step`` everything else: the plant
+    (JSBSim and the autopilot), the next step's route preparation, the estimator, the
+    defences and the log.
     """
     from .flight_envelope import aircraft_layout, scenario_envelope
 
@@ -616,6 +622,10 @@ def mission_real_time(scenario: Scenario, aircraft: str = "J3Cub") -> dict:
     t0, c0 = time.perf_counter(), time.process_time()
     log = simulate(s)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    planned = [r["solve_ms"] for r in log.trajectory if r["status"] != FINAL_STATUS]
+    steps = max(len(planned), 1)
     return dict(plant=f"jsbsim:{aircraft}", scenario=scenario.name, mode=log.mode,
                 mission_s=log.time_s, wall_s=wall, cpu_s=cpu, real_time_factor=log.time_s / wall,
-                cpu_real_time_factor=log.time_s / cpu)
+                cpu_real_time_factor=log.time_s / cpu, steps=len(planned),
+                planner_ms_per_step=float(np.sum(planned)) / steps,
+                rest_ms_per_step=(1e3 * wall - float(np.sum(planned))) / steps)

@@ -143,7 +143,9 @@ def run(args) -> int:
     print(f"a {mission['scenario']} mission ({mission['mode']}) on {mission['plant']}, headless: "
           f"{mission['mission_s']:g} s in {mission['wall_s']:.2f} s of wall time "
           f"({mission['real_time_factor']:.0f}x real time), {mission['cpu_s']:.2f} s of CPU "
-          f"({mission['cpu_real_time_factor']:.0f}x real time on one core)")
+          f"({mission['cpu_real_time_factor']:.0f}x real time on one core); per sample step "
+          f"{mission['planner_ms_per_step']:.2f} ms planning, {mission['rest_ms_per_step']:.2f} "
+          "ms the rest (plant, route preparation, estimator, log)")
     if args.json:
         write_json(bench, args.json, dict(
             plants=plants, jsbsim_mission=mission,
