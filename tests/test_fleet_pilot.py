@@ -9,7 +9,7 @@ from conftest import SCENARIOS
 
 from uav_mpc.fleet_pilot import FleetPilot
 from uav_mpc.planners import PlannerSetup, make_planner
-from uav_mpc.planners.rows.separation import NeighbourPlan
+from uav_mpc.planners.rows.separation import NeighbourPlan, PlanStack
 from uav_mpc.scenario import load_scenario
 
 
@@ -74,6 +74,30 @@ def test_a_disc_ends_where_the_plan_has_its_uav_surely_inside_its_target():
     assert plan.arrival(np.array([300.0, 100.0]), 25.0, 10.0) == np.inf  # passes it by
     # late by 3 s: its full reach is far larger than the target, it is nowhere surely inside
     assert plan.arrival(np.array([300.0, 0.0]), 25.0, 13.0) == np.inf
+
+
+def test_plans_of_any_lengths_stacked_answer_as_each_plan_alone():
+    # a plan of one point (where a UAV starts), a short one late by 2 s and a full one, the last
+    # ranked before; asked before, within and past each plan's end
+    rng = np.random.default_rng(3)
+    plans = [NeighbourPlan("uav1", 0.0, 0.5, np.array([[10.0, -5.0]]), 60.0, 20.0),
+             NeighbourPlan("uav2", 8.0, 0.5, rng.normal(size=(3, 2)) * 50.0, 40.0, 10.0),
+             NeighbourPlan("uav3", 9.5, 0.5, np.cumsum(np.full((11, 2), 20.0), axis=0), 60.0,
+                           20.0, ahead=True)]
+    stack = PlanStack.of(plans)
+    times = np.linspace(9.0, 20.0, 23)
+    alone = [np.array([n.positions(times) for n in plans]),
+             np.array([n.tube(times, 10.0) for n in plans])]
+    assert np.array_equal(stack.positions(times), alone[0])
+    assert np.array_equal(stack.tube(times, 10.0), alone[1])
+    assert list(stack.ahead) == [False, False, True]
+    # the one point held; the full plan past its end (1 s after p_10) on at its last velocity
+    assert np.array_equal(stack.positions(times)[0], np.tile([10.0, -5.0], (len(times), 1)))
+    assert stack.positions(np.array([15.5]))[2, 0] == pytest.approx([260.0, 260.0])
+    target = np.array([220.0, 220.0])
+    assert list(stack.arrival(np.tile(target, (3, 1)), np.full(3, 25.0), 10.0)) == [
+        n.arrival(target, 25.0, 10.0) for n in plans]
+    assert stack.arrival(np.tile(target, (3, 1)), np.full(3, 25.0), 10.0)[2] < np.inf
 
 
 def test_a_uav_paces_only_out_of_the_pursuers_reach_and_outside_the_ranges():

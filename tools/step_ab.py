@@ -4,8 +4,9 @@ Exports ``src/uav_mpc`` of ``--base`` (a git revision, default main) into a temp
 as the package ``uav_mpc_base`` (the package imports itself relatively only), and flies K
 layouts of one kind (seed S, mode, N = 20; ``--fleet N``: N UAVs abreast) with both codes in
 one process: two threads that take turns step by step, so that only one plans at a time and
-both meet the same load on a shared machine. Every planning step (``MpcPlanner.plan``) is
-timed with its thread's CPU clock. Prints median, p99 and max per code, their ratios (this
+both meet the same load on a shared machine. Every planning step (``MpcPlanner.plan``; ``--pilot``
+with ``--fleet``: the fleet's whole step, ``FleetPilot.plan``) is timed with its thread's CPU
+clock. Prints median, p99 and max per code, their ratios (this
 tree over the base), the median per-step ratio (the same state planned by both), and whether
 every trajectory is identical (every column but the ``*_ms`` timings), and where not, the
 largest deviation of a numeric column between the two (and whether every text column, the
@@ -18,6 +19,8 @@ whether a code is slower on the same kind of step, or flies more steps of a hard
     .venv/bin/python tools/step_ab.py --kind ringed --layouts 8 --seed 5150 --mode minmax
     .venv/bin/python tools/step_ab.py --kind moderate --layouts 3 --seed 6262 --mode nominal \
         --fleet 3
+    .venv/bin/python tools/step_ab.py --kind moderate --layouts 1 --seed 2777 --mode minmax \
+        -N 10 --fleet 10 --pilot
 """
 
 import argparse
@@ -96,7 +99,7 @@ class Turns:
             c0 = time.thread_time()
             out = plan(planner, *args, **kwargs)
             into.append(time.thread_time() - c0)
-            kinds.append(planner.steering.kind or "-")
+            kinds.append(getattr(planner, "planner", planner).steering.kind or "-")
             with self.cond:
                 self.turn = 1 - i
                 self.cond.notify_all()
@@ -130,11 +133,16 @@ def main() -> None:
     parser.add_argument("--mode", default="minmax")
     parser.add_argument("-N", "--horizon", type=int, default=20)
     parser.add_argument("--fleet", type=int, default=0, help="UAVs abreast (0: one UAV)")
+    parser.add_argument("--pilot", action="store_true",
+                        help="with --fleet: time the fleet's whole step (FleetPilot.plan: the "
+                             "planner's step and the fleet's part, the discs, T*, the pace)")
     parser.add_argument("--budget", action="store_true", help="keep the layouts' time budget")
     parser.add_argument("--by-kind", action="store_true",
                         help="also per route kind of the step (direct, route, flee, dash, lure): "
                              "the steps of each code and their p99")
     args = parser.parse_args()
+    if args.pilot and not args.fleet:
+        parser.error("--pilot needs --fleet N")
     overrides = {} if args.budget else {"time_budget": 1e6}
     turns = Turns()
     times: dict[str, list[float]] = {name: [] for name in CODES}
@@ -146,9 +154,9 @@ def main() -> None:
         sys.path.insert(0, tmp)
         mods = {}
         for i, name in enumerate(CODES):
-            base = importlib.import_module(f"{name}.planners.base")
-            base.MpcPlanner.plan = turns.timed(base.MpcPlanner.plan, i, times[name],
-                                               kinds[name])
+            timed = (importlib.import_module(f"{name}.fleet_pilot").FleetPilot if args.pilot
+                     else importlib.import_module(f"{name}.planners.base").MpcPlanner)
+            timed.plan = turns.timed(timed.plan, i, times[name], kinds[name])
             mods[name] = {m: importlib.import_module(f"{name}.{m}")
                           for m in ("fleet", "layouts", "simulation")}
 
@@ -182,7 +190,8 @@ def main() -> None:
              f"{args.seed})" + (f", {args.fleet} UAVs abreast" if args.fleet else ""))
     print(where)
     for name, label in zip(CODES, (f"base ({args.base})", "this tree")):
-        print(f"  {label:16s} {len(ms[name])} steps, step cpu ms: median {stats[name][0]:.2f}"
+        print(f"  {label:16s} {len(ms[name])} steps, {'fleet ' * args.pilot}step cpu ms: "
+              f"median {stats[name][0]:.2f}"
               f"  p99 {stats[name][1]:.2f}  max {stats[name][2]:.2f}")
     new, old = stats["uav_mpc"], stats["uav_mpc_base"]
     print("  this tree / base: " + "  ".join(

@@ -56,7 +56,7 @@ from .planners.pacing import (
 from .planners.pacing import pace_cap as pace_no_hold
 from .planners.plan import Plan
 from .planners.rows.pace import PaceRows
-from .planners.rows.separation import NeighbourPlan, SeparationRows
+from .planners.rows.separation import NeighbourPlan, PlanStack, SeparationRows
 from .scenario import FleetConfig, Scenario, UavConfig
 
 
@@ -205,8 +205,11 @@ class FleetPilot:
         self.told |= flying
         sep = self.separation
         sep.now = float(t)
-        sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index, until=p.arrival(
-            self.targets[p.id], self.discs[p.id].radius, sep.now)) for p in told]
+        until = PlanStack.of(told).arrival(
+            np.array([self.targets[p.id] for p in told], float).reshape(-1, 2),
+            np.array([self.discs[p.id].radius for p in told], float), sep.now)
+        sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index, until=float(u))
+                          for p, u in zip(told, until)]
         pace = None
         if self.fleet.arrival == "together":
             self.agreed = self.arrival(told)

@@ -25,7 +25,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..assumptions import FLEET_ESCAPE_LOOK_DT, FLEET_ESCAPE_LOOK_S
-from .rows.separation import PlanStack, SeparationRows
+from .rows.separation import SeparationRows
 
 #: (positions (H, K, 2) m at times (K,) s from the escape's start, dash velocities (H, 2) m/s,
 #: optionally the escape's start (s from now, default 0), ``ahead_only``) ->
@@ -41,11 +41,10 @@ def escape_apart(rows: SeparationRows | None) -> Apart | None:
     """The scorer of the module docstring for the planner of ``rows``; None outside a fleet."""
     if rows is None or rows.separation_m is None:
         return None
-    others = [n for n in rows.neighbours if n.usable]
-    if not others:
+    stacks = {ahead_only: rows.plans(ahead_only) for ahead_only in (False, True)}
+    if not len(stacks[False]):
         return None
     now, sep = rows.now, rows.separation_m
-    stacks = {False: PlanStack.of(others), True: PlanStack.of([n for n in others if n.ahead])}
 
     def levels(pos: np.ndarray, w: np.ndarray, times: np.ndarray, start: float = 0.0,
                ahead_only: bool = False) -> tuple[np.ndarray, np.ndarray]:

@@ -98,13 +98,10 @@ class NeighbourPlan:
 
         The time of the first plan sample deeper inside than its tube (:meth:`tube` at
         ``now``): a UAV there has arrived and leaves the mission whatever it does within the
-        tube. inf if no sample is.
+        tube. inf if no sample is (:meth:`PlanStack.arrival`).
         """
-        path = np.asarray(self.path, float)
-        times = self.t + self.dt * np.arange(len(path))
-        depth = radius - np.hypot(*(path - np.asarray(target, float)).T)
-        inside = np.flatnonzero(depth > self.tube(times, now))
-        return float(times[inside[0]]) if inside.size else math.inf
+        return float(PlanStack.of([self]).arrival(np.asarray(target, float)[None],
+                                                  np.array([radius], float), now)[0])
 
     @cached_property
     def usable(self) -> bool:
@@ -122,40 +119,45 @@ class NeighbourPlan:
                 and (self.remaining is None or self.remaining >= 0))
 
 
-@dataclass(frozen=True)
 class PlanStack:
     """The plans of nJ other UAVs stacked, to ask them all at once (one array operation each).
 
-    t, dt, speed_max, accel_max, until (nJ,) as in :class:`NeighbourPlan`; ahead (nJ,) bool;
-    path (nJ, M, 2) m, every plan's path padded with its last point to the longest one's M
-    (at least 2); last (nJ,) the index of each plan's last segment's start (0 for one point).
+    Attributes
+    ----------
+    t, dt, speed_max, accel_max, until : (nJ,) as in :class:`NeighbourPlan`.
+    ahead : (nJ,) bool, as in :class:`NeighbourPlan`.
+    path : (nJ, M, 2) m, every plan's path padded with its last point to the longest one's M
+        (at least 2).
+    length : (nJ,) int, each plan's own number of points.
     """
 
-    t: np.ndarray
-    dt: np.ndarray
-    path: np.ndarray
-    last: np.ndarray
-    speed_max: np.ndarray
-    accel_max: np.ndarray
-    until: np.ndarray
-    ahead: np.ndarray
+    def __init__(self, plans: Sequence[NeighbourPlan]):
+        paths = [np.asarray(n.path, float) for n in plans]
+        self.length = np.array([len(q) for q in paths], int)
+        M = max(int(self.length.max(initial=0)), 2)
+        if len(paths) and (self.length == M).all():
+            self.path = np.array(paths)
+        else:
+            self.path = np.empty((len(paths), M, 2))
+            for j, q in enumerate(paths):
+                self.path[j, :len(q)] = q
+                self.path[j, len(q):] = q[-1]
+        columns = [(n.t, n.dt, n.speed_max, n.accel_max, n.until) for n in plans]
+        (self.t, self.dt, self.speed_max, self.accel_max,
+         self.until) = np.array(columns, float).reshape(-1, 5).T
+        self.ahead = np.array([n.ahead for n in plans], bool)
+        # for positions: the points and their segments flat, each plan's first row, last segment
+        self._points = self.path.reshape(-1, 2)
+        segments = np.zeros_like(self.path)
+        np.subtract(self.path[:, 1:], self.path[:, :-1], out=segments[:, :-1])
+        self._segments = segments.reshape(-1, 2)
+        self._first = (M * np.arange(len(paths)))[:, None]
+        self._last = np.maximum(self.length - 2, 0)[:, None]
 
     @classmethod
     def of(cls, plans: Sequence[NeighbourPlan]) -> PlanStack:
         """The stack of ``plans`` (usable ones: :attr:`NeighbourPlan.usable`)."""
-        paths = [np.asarray(n.path, float) for n in plans]
-        M = max([len(q) for q in paths] + [2])
-        path = np.empty((len(paths), M, 2))
-        for j, q in enumerate(paths):
-            path[j, :len(q)] = q
-            path[j, len(q):] = q[-1]
-        def column(name: str) -> np.ndarray:
-            return np.array([getattr(n, name) for n in plans], float)
-
-        return cls(t=column("t"), dt=column("dt"), path=path,
-                   last=np.array([max(len(q) - 2, 0) for q in paths], int),
-                   speed_max=column("speed_max"), accel_max=column("accel_max"),
-                   until=column("until"), ahead=np.array([n.ahead for n in plans], bool))
+        return cls(plans)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -167,23 +169,41 @@ class PlanStack:
         point moved on at its last segment's velocity (a single point: held).
         """
         s = (np.asarray(times, float)[None] - self.t[:, None]) / self.dt[:, None]
-        i = np.clip(np.floor(s).astype(int), 0, self.last[:, None])
+        i = np.minimum(np.maximum(np.floor(s), 0.0), self._last).astype(int)
         f = np.maximum(s - i, 0.0)[..., None]  # past the end: > 1, the last segment extended
-        rows = np.arange(len(self))[:, None]
-        a = self.path[rows, i]
-        return a + f * (self.path[rows, i + 1] - a)
+        at = self._first + i
+        return self._points[at] + f * self._segments[at]
 
     def tube(self, times: np.ndarray, now: float) -> np.ndarray:
-        """How far (nJ, K) m each UAV may be from :meth:`positions` at ``times`` (K,) s.
+        """How far (nJ, K) m each UAV may be from :meth:`positions` at ``times`` s.
 
-        Its reach since its plan's first step, sqrt(2) a_max s^2 capped at 2 v_max s, capped
-        at FLEET_PLAN_TUBE_M while the plan is at most FLEET_FRESH_STEPS periods old at ``now``.
+        ``times`` (K,) the same for every plan, or (nJ, K) each plan's own. Its reach since its
+        plan's first step, sqrt(2) a_max s^2 capped at 2 v_max s, capped at FLEET_PLAN_TUBE_M
+        while the plan is at most FLEET_FRESH_STEPS periods old at ``now``.
         """
-        s = np.maximum(np.asarray(times, float)[None] - self.t[:, None] - self.dt[:, None], 0.0)
+        times = np.asarray(times, float)
+        s = np.maximum((times if times.ndim == 2 else times[None])
+                       - self.t[:, None] - self.dt[:, None], 0.0)
         reach = np.minimum((math.sqrt(2.0) * self.accel_max)[:, None] * s ** 2,
                            (2.0 * self.speed_max)[:, None] * s)
         fresh = now - self.t <= FLEET_FRESH_STEPS * self.dt + 1e-9
         return np.where(fresh[:, None], np.minimum(reach, FLEET_PLAN_TUBE_M), reach)
+
+    def arrival(self, targets: np.ndarray, radii: np.ndarray, now: float) -> np.ndarray:
+        """When (nJ,) s each plan has its UAV surely inside its target's disc.
+
+        ``targets`` (nJ, 2) m the discs' centres, ``radii`` (nJ,) m: the time of each plan's
+        first sample deeper inside than its tube (:meth:`tube` at ``now``); inf where none is.
+        """
+        off = self.path - targets[:, None]
+        depth = radii[:, None] - np.hypot(off[..., 0], off[..., 1])
+        if not (depth > 0.0).any():  # the tube is >= 0: no sample inside the disc, none deeper
+            return np.full(len(self), math.inf)
+        k = np.arange(self.path.shape[1])
+        times = self.t[:, None] + self.dt[:, None] * k[None]  # (nJ, M)
+        inside = (depth > self.tube(times, now)) & (k[None] < self.length[:, None])
+        first = inside.argmax(axis=1)
+        return np.where(inside.any(axis=1), times[np.arange(len(self)), first], math.inf)
 
 
 @dataclass(frozen=True)
@@ -232,7 +252,8 @@ class SeparationRows:
     def __init__(self, planner):
         self.planner = planner
         self.separation_m: float | None = None
-        self.neighbours: list[NeighbourPlan] = []
+        self._neighbours: list[NeighbourPlan] = []
+        self._stacks: dict[bool, PlanStack] = {}
         self.now = 0.0
         self.yielding = False
         # the velocity rows of the predictions, (N, 2, .) each, as Se_pos/Te_pos/We_pos are
@@ -241,6 +262,25 @@ class SeparationRows:
                                                  for M in (pr.Se, pr.Te, pr.We))
         # the discs of the last step built (:meth:`_discs`), kept for its later builds
         self._last: tuple[StepData, _Discs] | None = None
+
+    @property
+    def neighbours(self) -> list[NeighbourPlan]:
+        """The other UAVs' latest plans (set before each step)."""
+        return self._neighbours
+
+    @neighbours.setter
+    def neighbours(self, plans: list[NeighbourPlan]) -> None:
+        self._neighbours, self._stacks = plans, {}
+
+    def plans(self, ahead_only: bool = False) -> PlanStack:
+        """The usable plans of :attr:`neighbours` stacked (``ahead_only``: those ranked before).
+
+        Made once per set of neighbours: the step's row builds and escape checks share it.
+        """
+        if ahead_only not in self._stacks:
+            self._stacks[ahead_only] = PlanStack.of(
+                [n for n in self._neighbours if n.usable and (n.ahead or not ahead_only)])
+        return self._stacks[ahead_only]
 
     def radii(self, neighbours: PlanStack, times: np.ndarray,
               covariance: np.ndarray | None) -> np.ndarray:
@@ -321,18 +361,19 @@ class SeparationRows:
         """
         if self._last is not None and self._last[0] is step:
             return self._last[1]
-        usable = [n for n in self.neighbours if n.usable and (n.ahead or not self.yielding)]
-        if self.separation_m is None or not usable:
+        if self.separation_m is None:
+            return None
+        stack = self.plans(ahead_only=self.yielding)
+        if not len(stack):
             return None
         s, N, x = self.planner.setup, self.planner.setup.horizon, step.x
         times = self.now + s.dt * np.arange(1, N + 1)
-        stack = PlanStack.of(usable)
-        centres = stack.positions(times)  # (nJ, N, 2)
+        ahead = stack.positions(np.append(times, times[-1] + s.dt))  # (nJ, N + 1, 2)
+        centres, later = ahead[:, :N], ahead[:, N]  # at the steps, and a period after the last
         own = x[POS][None, None] - centres  # a reference point on the centre: aim from p_0
         own_norm = np.hypot(own[..., 0], own[..., 1])
         aim = np.where((own_norm > 1e-6)[..., None],
                        own / np.maximum(own_norm, 1e-12)[..., None], [1.0, 0.0])
-        later = stack.positions(times[-1:] + s.dt)[:, 0]  # (nJ, 2)
         discs = _Discs(centres, self.radii(stack, times, step.covariance), own, aim,
                        reach_distances(x[VEL], s.speed_max, s.dt, N),
                        times[None] < stack.until[:, None],
