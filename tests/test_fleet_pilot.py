@@ -98,6 +98,12 @@ def test_plans_of_any_lengths_stacked_answer_as_each_plan_alone():
     assert list(stack.arrival(np.tile(target, (3, 1)), np.full(3, 25.0), 10.0)) == [
         n.arrival(target, 25.0, 10.0) for n in plans]
     assert stack.arrival(np.tile(target, (3, 1)), np.full(3, 25.0), 10.0)[2] < np.inf
+    # ranked by a planner: the same plan, as usable as it (an unusable one stays unusable)
+    ranked = plans[1].ranked(True, 12.0)
+    assert (ranked.ahead, ranked.until, ranked.usable) == (True, 12.0, True)
+    assert replace(ranked, ahead=False, until=np.inf) == plans[1]
+    broken = NeighbourPlan("uav2", 8.0, 0.5, np.full((3, 2), np.nan), 40.0, 10.0)
+    assert not broken.usable and not broken.ranked(False, np.inf).usable
 
 
 def test_a_uav_paces_only_out_of_the_pursuers_reach_and_outside_the_ranges():

@@ -208,7 +208,7 @@ class FleetPilot:
         until = PlanStack.of(told).arrival(
             np.array([self.targets[p.id] for p in told], float).reshape(-1, 2),
             np.array([self.discs[p.id].radius for p in told], float), sep.now)
-        sep.neighbours = [replace(p, ahead=self.ranks[p.id] < self.index, until=float(u))
+        sep.neighbours = [p.ranked(self.ranks[p.id] < self.index, float(u))
                           for p, u in zip(told, until)]
         pace = None
         if self.fleet.arrival == "together":

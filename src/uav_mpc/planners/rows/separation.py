@@ -103,6 +103,17 @@ class NeighbourPlan:
         return float(PlanStack.of([self]).arrival(np.asarray(target, float)[None],
                                                   np.array([radius], float), now)[0])
 
+    def ranked(self, ahead: bool, until: float) -> NeighbourPlan:
+        """The plan with ``ahead`` and ``until`` set (as a planner of the fleet ranks it).
+
+        As usable as this one (:attr:`usable` does not depend on them: checked once per plan).
+        """
+        plan = NeighbourPlan(self.id, self.t, self.dt, self.path, self.speed_max,
+                             self.accel_max, ahead, self.remaining, until)
+        if "usable" in self.__dict__:
+            plan.__dict__["usable"] = self.__dict__["usable"]
+        return plan
+
     @cached_property
     def usable(self) -> bool:
         """Finite times, limits, remaining and a finite (M + 1, 2) path: else it is ignored.
