@@ -5,7 +5,7 @@ same stamp t_k, it plans from the estimate, with the previous input being the co
 simulator applied from t_{k-1} (``/uav/accel_applied``; without a simulator, its own last
 command; zero at the start), and publishes, all stamped t_k: the acceleration command on
 ``/uav/accel_cmd``, ``/planner/status`` (uav_mpc_msgs/PlannerStatus, with the active mode), the
-predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target; a view:
+predicted path on ``/planner/path`` and as a line on ``/planner/markers`` (with the target; views:
 at most about 5 Hz of wall time, uav_mpc_ros.interfaces.VIEW_PERIOD_S), and
 ``/diagnostics`` when the solver status or the mode changes, or at the first step without a safe
 plan (its value ``no_safe_path`` turns ``true``: uav_mpc.verdict, from which the recording's
@@ -52,9 +52,9 @@ publisher is not matched by then counts as stale for those steps and is reported
 
 A fleet's UAV (its planner in ``/<id>``): each step it plans through uav_mpc.fleet_pilot's
 FleetPilot with the other UAVs' plans from their ``<id>/planner/fleet_plan``
-(planner_pkg.fleet_link); its own (uav_mpc_msgs/FleetPlan: p_0..p_N, L_i, T*) and its path go
-out before its command, and at its mission's end it publishes an empty plan and path (it has
-left the mission).
+(planner_pkg.fleet_link); its own (uav_mpc_msgs/FleetPlan: p_0..p_N, L_i, T*) goes out before
+its command, and at its mission's end it publishes an empty plan and path (it has left the
+mission).
 
 Counters: ``step``, ``relaxed_steps`` and ``fallback_steps`` of PlannerStatus count what this
 process planned; the recording's summary.json counts the whole mission across restarts.
@@ -478,7 +478,7 @@ class PlannerNode(Node):
             # first: the other planners take it for their next step (fleet_link)
             self.pub_fleet_plan.publish(fleet_plan(h, self.fleet.pilot))
             self.fleet.told = stamp
-        self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
+        # the command before the rest: the simulator's step waits for it, not for the others
         self.pub_cmd.publish(messages.command(h, plan.u))
         self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
         self.relaxed_steps += plan.status == "relaxed"
@@ -491,7 +491,8 @@ class PlannerNode(Node):
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1
-        if self.views.due():  # a view: at most about 5 Hz of wall time (ifc.VIEW_PERIOD_S)
+        if self.views.due():  # views: at most about 5 Hz of wall time (ifc.VIEW_PERIOD_S)
+            self.pub_path.publish(messages.path(self.path, h, plan.path, self.planner.setup.dt))
             self.pub_markers.publish(messages.path_markers(
                 self.marker_array, stamp, plan.path, self.planner.setup.target, self.goal_radius))
         self.unsafe = self.unsafe or unsafe_step(plan)

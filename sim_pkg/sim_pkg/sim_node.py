@@ -5,8 +5,8 @@ publishes, in this order, ``/clock`` (lockstep mode), ``/mission/status`` (RUNNI
 REACHED_TARGET / TIMEOUT when the mission ends at t_k), the true state on ``/uav/odom`` and the
 noisy position fix on ``/uav/position`` (from k = 1: the fix taken after the step, as in
 uav_mpc.simulation). Then it waits for the acceleration command stamped t_k on
-``/uav/accel_cmd`` and advances: it publishes the applied command on ``/uav/accel_applied`` and
-the drawn disturbance on ``/sim/disturbance``, flies command + disturbance for dt, draws the
+``/uav/accel_cmd`` and advances: it flies command + disturbance for dt, publishes the applied
+command on ``/uav/accel_applied`` and the drawn disturbance on ``/sim/disturbance``, draws the
 next fix and publishes step k + 1. A fleet's
 statuses all go out before any UAV's state: the enemy picture of a step, which the planners
 wait for, needs every UAV's state, so a UAV's end status is with the planners before it. The
@@ -233,16 +233,18 @@ class Vehicle:
         return inputs[j] if 0 <= j < len(inputs) else ZERO_ACCEL
 
     def fly(self, stamp: int, dt: float) -> None:
-        """Fly this step with its command (or the safe command if none came) plus disturbance."""
+        """Fly this step with its command (or the safe command if none came) plus disturbance,
+        then publish them: with the next step's messages, in one burst that wakes each reader
+        once (the step's readers wait for its state anyway)."""
         u, self.pending = self.pending, None
         late = u is None
         u = self.safe_command() if late else u
         w = self.clock.gate(self.noise.disturbance()) if self.drawn else ZERO_ACCEL
+        self.plant.step(u + w, dt)
         self.pub_applied.publish(messages.accel(stamp, u, self.applied_msg))
         self.pub_disturbance.publish(messages.accel(stamp, w, self.disturbance_msg))
         if late or self.silent:
             self.report(late, u)
-        self.plant.step(u + w, dt)
 
     def publish_status(self, k: int, stamp: int) -> None:
         """Its mission status at step k (its end, if it ends there)."""

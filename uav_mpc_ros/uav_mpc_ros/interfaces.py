@@ -60,12 +60,14 @@ MISSION = "mission/status"
 #: step, before they wake the node; uav_mpc_ros.guard.Guard.subscribe ``content_filter``).
 MISSION_ENDED = "state <> 0"  # uav_mpc_msgs/MissionStatus.RUNNING
 DIAGNOSTICS = "/diagnostics"
-#: The views (``planner/markers``, ``enemies/markers``: RViz's and Foxglove's lines and discs)
-#: go out at most about this often in wall time (s; :class:`ViewThrottle`). A lockstep fleet
-#: runs tens of steps a second, and ten UAVs' markers, built and sent every step, were an
-#: eighth of their planners' CPU; a display needs no more than the real-time rate of the
-#: shipped 0.2 s scenarios. The data behind them (the path, the picture, the status) still goes
-#: out every step; in real time every step of the scenarios' sample periods (0.2-0.5 s) shows.
+#: The views (``planner/markers``, ``enemies/markers``: RViz's and Foxglove's lines and discs;
+#: ``planner/path``, the planned positions, which no node reads) go out at most about this often
+#: in wall time (s; :class:`ViewThrottle`). A lockstep fleet runs tens of steps a second, and
+#: ten UAVs' markers, built and sent every step, were an eighth of their planners' CPU; a
+#: display needs no more than the real-time rate of the shipped 0.2 s scenarios. The data the
+#: nodes and the outputs use (the picture, the planner's status with its planned inputs) still
+#: goes out every step; in real time every step of the scenarios' sample periods (0.2-0.5 s)
+#: shows.
 VIEW_PERIOD_S = 0.2
 #: The planner's target after a runtime goal (latched, uav_mpc_msgs/MissionTarget;
 #: planner_pkg.goals).
