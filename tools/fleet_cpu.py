@@ -2,10 +2,13 @@
 
 Flies ``uav-mpc launch SCENARIO --mode MODE --record OUT`` (a copy of the scenario cut to
 ``--max-time`` s) and reads each process's CPU time (``/proc/<pid>/stat``, user + system) while
-it flies: the launcher (its recorder) and every node it starts. Start-up (imports, discovery)
-is left out: the figures are the difference between the launcher's first progress line once
-the mission flies and the end of the mission, per step in between. Prints one line per role
-(a UAV's planner and estimator: their sum and the mean over the UAVs), the total CPU per step,
+it flies: the launcher (its recorder) and every node it starts, and how often each process
+went to sleep and was woken (its threads' voluntary context switches, ``/proc/<pid>/task/*/
+status``: a wake-up for a message costs far more CPU than the message on a shared machine).
+Start-up (imports, discovery) is left out: the figures are the difference between the
+launcher's first progress line once the mission flies and the end of the mission, per step in
+between. Prints one line per role (a UAV's planner and estimator: their sum and the mean over
+the UAVs) with its CPU and wake-ups per step, the total CPU per step,
 the wall time per step and the real-time factor over the same steps, and what 2 cores would
 allow at most (the step period over the total CPU per step, times 2):
 
@@ -15,7 +18,8 @@ allow at most (the step period over the total CPU per step, times 2):
         --max-time 600 -- --plant jsbsim --aircraft J3Cub --fit-aircraft --wind 8,135 \
         --turbulence light
 
-A composed UAV's process (``--compose``, planner_pkg.uav_node) counts as ``uav_node``.
+A composed UAV's process (``--compose``, planner_pkg.uav_node) counts as ``uav_node``, the
+world's (uav_mpc_bringup.world_node) as ``world_node``.
 """
 
 from __future__ import annotations
@@ -45,6 +49,20 @@ def cpu_s(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / TICK_S
 
 
+def wakes(pid: int) -> int | None:
+    """Voluntary context switches of process ``pid``'s threads so far (each a sleep that ended
+    in a wake-up), or None if it has gone."""
+    total = 0
+    try:
+        for task in Path(f"/proc/{pid}/task").iterdir():
+            for line in (task / "status").read_text().splitlines():
+                if line.startswith("voluntary_ctxt_switches:"):
+                    total += int(line.split()[1])
+    except OSError:
+        return None
+    return total
+
+
 def children(pid: int) -> dict[int, str]:
     """The processes whose parent is ``pid``, by pid: their role (``<ns>/<node>``)."""
     out = {}
@@ -69,12 +87,13 @@ def children(pid: int) -> dict[int, str]:
 
 
 class Sampler:
-    """CPU time of the launcher and its children, sampled every ``period`` s in a thread."""
+    """CPU time (s) and wake-ups of the launcher and its children, sampled every ``period`` s
+    in a thread."""
 
     def __init__(self, pid: int, period: float = 0.2):
         self.pid, self.period = pid, period
         self.roles: dict[int, str] = {pid: "launcher (recorder)"}
-        self.latest: dict[int, float] = {}
+        self.latest: dict[int, tuple[float, int]] = {}
         self.stop = threading.Event()
         self.lock = threading.Lock()
         self.thread = threading.Thread(target=self.run, daemon=True)
@@ -88,11 +107,11 @@ class Sampler:
         with self.lock:
             self.roles.update(children(self.pid))
             for pid in self.roles:
-                t = cpu_s(pid)
-                if t is not None:
-                    self.latest[pid] = t
+                t, w = cpu_s(pid), wakes(pid)
+                if t is not None and w is not None:
+                    self.latest[pid] = (t, w)
 
-    def snapshot(self) -> dict[int, float]:
+    def snapshot(self) -> dict[int, tuple[float, int]]:
         self.sample()
         with self.lock:
             return dict(self.latest)
@@ -145,10 +164,13 @@ def main() -> None:
         raise SystemExit("no complete mission to measure (see the launcher's output above)")
     steps = last[0] - first[0]
     groups: dict[str, list[float]] = {}
+    woken: dict[str, float] = {}
     for pid, role in sampler.roles.items():
         if pid in first[2] and pid in last[2]:
-            ms = 1e3 * (last[2][pid] - first[2][pid]) / steps
+            ms = 1e3 * (last[2][pid][0] - first[2][pid][0]) / steps
             groups.setdefault(role_group(role), []).append(ms)
+            woken[role_group(role)] = woken.get(role_group(role), 0.0) + (
+                last[2][pid][1] - first[2][pid][1]) / steps
     total = sum(sum(v) for v in groups.values())
     wall_ms = 1e3 * (last[1] - first[1]) / steps
     dt = float(data["planner"]["dt"])
@@ -156,8 +178,9 @@ def main() -> None:
           f"{os.getloadavg()[0]:.1f}):")
     for group, ms in sorted(groups.items(), key=lambda kv: -sum(kv[1])):
         each = f"{sum(ms) / len(ms):6.2f} ms each x {len(ms)}" if len(ms) > 1 else ""
-        print(f"  {group:<22} {sum(ms):7.2f} ms  {each}")
-    print(f"  {'total':<22} {total:7.2f} ms per step of {1e3 * dt:g} ms")
+        print(f"  {group:<22} {sum(ms):7.2f} ms  {woken[group]:6.1f} wake-ups  {each}")
+    print(f"  {'total':<22} {total:7.2f} ms  {sum(woken.values()):6.1f} wake-ups per step of "
+          f"{1e3 * dt:g} ms")
     print(f"wall {wall_ms:.2f} ms per step: real-time factor {1e3 * dt / wall_ms:.2f} "
           f"(2 cores at most {2e3 * dt / total:.2f})")
 

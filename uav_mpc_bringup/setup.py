@@ -24,7 +24,8 @@ setup(
         (f"share/{PKG}/launch", glob("launch/*.launch.py")),
         (f"share/{PKG}/config", glob("config/*.yaml")),
         (f"share/{PKG}/views", glob("views/*")),  # RViz2 config and Foxglove layout
-        (f"lib/{PKG}", ["scripts/recorder_node"]),  # the launch file's recorder (out:=DIR)
+        # the launch file's recorder (out:=DIR); the simulator and enemy node in one process
+        (f"lib/{PKG}", ["scripts/recorder_node", "scripts/world_node"]),
     ],
     entry_points={"uav_mpc.commands": [f"launch = {PKG}.command:register",
                                        f"replay = {PKG}.command:register_replay",

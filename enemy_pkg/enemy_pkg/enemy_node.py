@@ -45,8 +45,9 @@ PARAMETERS = (ifc.scenario_param(owner=False), *guard_params(("sim",)))
 
 
 class EnemyNode(Node):
-    def __init__(self):
-        super().__init__("enemy")
+    def __init__(self, **kwargs):
+        """``kwargs``: rclpy.node.Node's (uav_mpc_bringup.world_node: parameter overrides)."""
+        super().__init__("enemy", **kwargs)
         ifc.Parameters(self).declare(*PARAMETERS)
         self.source = ScenarioSource(self, self.get_parameter("scenario").value, whole=True)
         s, _ = self.source.scenario()

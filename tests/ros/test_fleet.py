@@ -160,13 +160,13 @@ def test_each_uav_flies_its_own_nodes_in_its_namespace_on_the_worlds_clock(flown
     assert not {ifc.ODOM, ifc.COMMAND, ifc.PATH, "uav1/clock"} & channels
 
 
-def test_a_composed_fleet_runs_each_uavs_two_nodes_in_one_process_and_flies_as_well(
+def test_a_composed_fleet_runs_the_world_and_each_uavs_nodes_in_a_process_and_flies_as_well(
         module_ros_env, tmp_path):
     out = tmp_path / "run"
     printed = launched(out, "--compose")
     started = {line.split()[0] for line in printed.splitlines()
                if line.startswith("  /") and " pid " in line}
-    assert started == {"/sim", "/enemy", *(f"/{i}/uav" for i in IDS)}
+    assert started == {"/world", *(f"/{i}/uav" for i in IDS)}
     for i in IDS:  # the recorder writes a topic's samples only from the node that owns it
         assert (out / "logs" / f"{i}.uav.log").exists()
         rows = read_csv(out / i / "trajectory.csv")

@@ -66,6 +66,20 @@ def test_summary_and_path_agree_with_uav_mpc_simulate(run, headless):
     assert summary["min_clearance_m"] == pytest.approx(float(c.min()), abs=0.5)
 
 
+def test_a_composed_stack_runs_its_four_nodes_in_two_processes_and_flies_the_same(
+        run, tmp_path):
+    out, _ = run
+    composed = tmp_path / "composed"
+    rc, output = launch(str(SCENARIO), "--mode", "nominal", "--compose", "--record", str(composed))
+    assert rc == 0, output
+    started = {line.split()[0] for line in output.splitlines()
+               if line.startswith("  /") and " pid " in line}
+    assert started == {"/world", "/uav"}
+    flown = lambda d: [(r["t"], r["x"], r["y"], r["ux"], r["uy"], r["est_x"], r["status"])  # noqa: E731
+                       for r in read_csv(d / "trajectory.csv")]
+    assert flown(composed) == flown(out)
+
+
 def test_commands_arrive_once_per_sample_period_stamped_with_no_gaps(run):
     out, _ = run
     _, messages = read(out / "recording.mcap")

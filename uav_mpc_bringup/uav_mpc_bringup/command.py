@@ -55,9 +55,11 @@ def register(sub) -> None:
                    help="lockstep: wall seconds to wait for a step's command before flying it "
                         "on the safe command (default: the simulator's, 1 s)")
     p.add_argument("--compose", action="store_true",
-                   help="a fleet: run each UAV's estimator and planner as two nodes of one "
-                        "process (planner_pkg uav_node), as a component container would; "
-                        "less CPU per lockstep step (default: a process per node)")
+                   help="run the simulator and the enemy node as two nodes of one process "
+                        "(uav_mpc_bringup world_node), and the estimator and the planner (a "
+                        "fleet: each UAV's) as two of another (planner_pkg uav_node), as "
+                        "component containers would; less CPU per lockstep step "
+                        "(default: a process per node)")
     add_plant_arguments(p)
     add_terminal_argument(p)
     p.set_defaults(func=run)

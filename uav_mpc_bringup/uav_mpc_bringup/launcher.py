@@ -64,7 +64,14 @@ from uav_mpc.scenario import Scenario
 from uav_mpc.simulation import plant_name, true_enemy_rows
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros import spinning
-from uav_mpc_ros.stack import COMPOSED, LAUNCHER_PID_ENV, MAX_RESTARTS, NODES, RESTARTABLE
+from uav_mpc_ros.stack import (
+    COMPOSED,
+    LAUNCHER_PID_ENV,
+    MAX_RESTARTS,
+    NODES,
+    RESTARTABLE,
+    WORLD,
+)
 
 from . import security, views
 
@@ -318,16 +325,21 @@ def run_mission(scenario: Scenario, mode: str, out: Path, realtime: bool = False
     Returns the exit status: 0 when the mission ran to its end (target or max_time), 1 when a
     node died or the nodes did not start, 130/143 when interrupted by SIGINT/SIGTERM.
     ``keystore``: run under SROS2 (:mod:`.security`); raises SecurityUnavailable, before anything
-    starts, where that cannot be honoured. ``compose``: a fleet UAV's estimator and planner in
-    one process (:func:`start_nodes`). ``namespace``: the stack's (module docstring);
-    raises ValueError naming the problem if it is not a valid ROS namespace, or if given with
-    ``keystore`` (the SROS2 policy grants the root namespace's names only).
+    starts, where that cannot be honoured. ``compose``: the simulator and the enemy node in
+    one process, the (each fleet UAV's) estimator and planner in one (:func:`start_nodes`).
+    ``namespace``: the stack's (module docstring); raises ValueError naming the problem if it
+    is not a valid ROS namespace, or if given with
+    ``keystore`` (the SROS2 policy grants the root namespace's names only), and ``compose``
+    with ``keystore`` (it has an enclave per node process).
     """
     namespace = ifc.namespace_of(namespace)
     if keystore and (namespace != "/" or scenario.is_fleet):
         what = f"--namespace {namespace}" if namespace != "/" else "a fleet (its UAVs' /<id>)"
         raise ValueError(f"--secure with {what}: the SROS2 policy "
                          "(docker/sros2_policy.xml) grants the root namespace's names only")
+    if keystore and compose:
+        raise ValueError("--secure with --compose: the SROS2 policy (docker/sros2_policy.xml) "
+                         "has an enclave per node process, none for two nodes in one")
     secure = security.prepare(keystore) if keystore else {}
     out = Path(out)
     log_dir = out / "logs"
@@ -494,21 +506,23 @@ def start_nodes(scenario: Scenario, params: dict[str, dict], log_dir: Path, env:
     """Start the stack's nodes (uav_mpc_ros.stack.NODES; a fleet's estimator and planner once
     per UAV) with ``params`` (:func:`stack_parameters`), printing each one's pid and log.
 
-    ``compose``: a fleet UAV's estimator and planner in one process (stack.COMPOSED, named
-    ``<id>/uav``), given both nodes' parameters (they agree on those they share)."""
+    ``compose``: the simulator and the enemy node in one process (stack.WORLD, named
+    ``world``, given the simulator's parameters), and the (each fleet UAV's) estimator and
+    planner in one (stack.COMPOSED, named ``uav``, a fleet's ``<id>/uav``, given both nodes'
+    parameters: they agree on those they share)."""
     uavs = tuple(u.id for u in scenario.members) if scenario.is_fleet else ()
-    specs = [s for s in NODES if not (compose and uavs and s.name in ifc.UAV_NODES)]
-    if compose and uavs:
-        specs.append(COMPOSED)
-        params = {**params, COMPOSED.name: {k: v for n in ifc.UAV_NODES
-                                            for k, v in params[n].items()}}
+    specs = list(NODES)
+    if compose:
+        specs = [WORLD, COMPOSED]
+        params = {**params, WORLD.name: params["sim"],
+                  COMPOSED.name: {k: v for n in ifc.UAV_NODES for k, v in params[n].items()}}
     nodes = []
     for spec in specs:
         per_uav = uavs and (spec.name in ifc.UAV_NODES or spec is COMPOSED)
         for uav in (uavs if per_uav else (None,)):
             nodes.append(start_node(spec.package, spec.executable, spec.name,
                                     params[spec.name], log_dir, env, namespace, uav,
-                                    named=spec is not COMPOSED))
+                                    named=spec not in (COMPOSED, WORLD)))
             print(f"  {ifc.resolve(nodes[-1].name, namespace):<20} "
                   f"pid {nodes[-1].popen.pid:<7} log {nodes[-1].log}", flush=True)
     return nodes

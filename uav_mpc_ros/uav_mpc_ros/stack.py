@@ -30,10 +30,13 @@ NODES = (
     StackNode("planner_pkg", "estimator_node", "estimator", restartable=True),
     StackNode("planner_pkg", "planner_node", "planner", restartable=True),
 )
-#: A fleet UAV's estimator and planner in one process (``uav-mpc launch --compose``,
+#: The (a fleet UAV's) estimator and planner in one process (``uav-mpc launch --compose``,
 #: planner_pkg.uav_node): in place of the two UAV_NODES, restarted as they are.
 COMPOSED = StackNode("planner_pkg", "uav_node", "uav", restartable=True)
 #: The names of the nodes a launcher restarts, and of those whose death ends the mission.
+#: The simulator and the enemy node in one process (``uav-mpc launch --compose``,
+#: uav_mpc_bringup.world_node): in place of the two, restarted as they are (never).
+WORLD = StackNode("uav_mpc_bringup", "world_node", "world")
 RESTARTABLE = tuple(n.name for n in (*NODES, COMPOSED) if n.restartable)
 ESSENTIAL = tuple(n.name for n in NODES if not n.restartable)
 #: How many times a launcher starts a restartable node again, and after what delay (s).
