@@ -4,8 +4,8 @@ Claims: the estimation tightening the range rows keep per covariance is the one 
 covariance asked about, also when the caller changes its matrix in place or comes back to an
 earlier one; the Cholesky factors and inverses minmax keeps per multiplier vector tau are
 those of that tau, also after more taus than it keeps; the work minmax skips (a certificate
-that cannot succeed, the eigenvalues of a full Newton step) would have given the answers it
-uses instead. (That plans are unchanged, to the bit,
+that cannot succeed, the eigenvalues of a full Newton step, the rows far from binding) would
+have given the answers it uses instead. (That plans are unchanged, to the bit,
 is tests/test_pipeline.py's claim.)
 """
 
@@ -14,6 +14,7 @@ import pytest
 
 from uav_mpc.layouts import draw_layouts
 from uav_mpc.planners import PlannerSetup, make_planner
+from uav_mpc.planners.qp import QpWorkspace, solve_qp
 from uav_mpc.planners.tau_qp import CHOL_KEPT, FRACTION, GAP_TOL, TauQp, solve_lower
 from uav_mpc.simulation import simulate
 
@@ -97,3 +98,33 @@ def test_the_work_minmax_skips_would_have_given_the_same_answers():
     # taken: certificates refused without their QP, and full steps without the eigenvalues
     assert len(asked["certified"]) - len(solved) > 10
     assert len(asked["step"]) - len(spectra) > 10
+
+
+@pytest.mark.slow
+def test_a_qp_solved_over_the_rows_nearest_to_binding_is_the_full_qps_optimum():
+    """On a ringed mission: every QP of minmax's path that is solved over the rows nearest to
+    binding has the optimum of the full QP (every row, solved from scratch) to solver
+    tolerance and keeps every row; most are settled so, and the full QP is solved where a row
+    left out would be violated."""
+    errors, settled = [], []
+    original, solve = TauQp._near_solve, QpWorkspace.solve
+
+    def near_solve(self, near, full, H, f, A, b, soft, G):
+        used = []
+        with pytest.MonkeyPatch.context() as seen:
+            seen.setattr(QpWorkspace, "solve", lambda ws, *a: used.append(ws) or solve(ws, *a))
+            got = original(self, near, full, H, f, A, b, soft, G)
+        if near in used and got.x is not None:
+            settled.append(full not in used)
+            exact = solve_qp(H, f, A, b, "daqp", soft)
+            errors.append(float(np.max(np.abs(got.x - exact.x)))
+                          / max(1.0, float(np.max(np.abs(exact.x)))))
+            assert np.all(A @ got.x <= b + 1e-6 * np.maximum(1.0, np.abs(b)))
+        return got
+
+    s = draw_layouts(3, 104, "ringed")[2]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(TauQp, "_near_solve", near_solve)
+        simulate(s, mode="minmax", horizon=20, time_budget=1e6)
+    assert len(settled) > 100 and max(errors) < 1e-6
+    assert 0.5 * len(settled) < sum(settled) < len(settled)  # mostly, not always

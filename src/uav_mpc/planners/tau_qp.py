@@ -78,23 +78,31 @@ FRACTION = 0.5
 #: tests/test_planners.py (minmax keeps further from a range than closed_loop) loses that
 #: property, at 0.3 % it keeps it.
 GAP_TOL = 3.0e-3
-#: Most Newton steps (each one or two QPs with the certificate) per planning step. Only the
-#: last ~3 s before the target (F falling by half each step, the warm start poorly centred)
-#: reach it: 6 % of the steps of random-layout flights, their slowest. On the last 40 states of
-#: a thesis-7.1 flight at N = 20 the bound's largest excess over the SDP's is 1.1 % with 4 steps
-#: (0.14 % with 6, 2.3 % with 3); 4 took the layout flights' CPU p95 from 6.5 to 5.1 ms.
-MAX_NEWTON = 4
+#: Most Newton steps (each one or two QPs with the certificate) per planning step. The steps
+#: that reach it (near the target, fleeing or luring on ringed layouts: ~18 % of their steps)
+#: are the p99's; most of them have a bound within 0.3 % of the SDP's after the first QP but a
+#: certificate that fails (tau uncentred). Every iterate is a valid bound (S > 0, G feasible,
+#: the constraints the same), so the cap trades only the bound's tightness: on 30 states of a
+#: thesis-7.1 flight its largest excess over the SDP's is 2.8 % at N = 10 and 5.4 % at N = 20
+#: with 2 steps (1.3 % and 3.5 % with 4, 3.8 % and 6.9 % with 1); the cap sets the hard
+#: steps' cost, so the p99's (docs/performance.md).
+MAX_NEWTON = 2
 #: Relative margin of :meth:`TauQp.certified`'s test without the QP over rounding (the dual
 #: function at G and F are sums of ~1e7-scale terms, each good to ~1e-16 relative).
 CERTIFY_MARGIN = 1.0e-6
 #: Cholesky factors of S(tau) kept (the last taus asked for): the two starts and the iterate.
 CHOL_KEPT = 3
+#: Rows a QP of the path is first solved over: those nearest to binding at the iterate
+#: (:meth:`TauQp._near_solve`). 9-33 of ~450 bind at a ringed step's optimum; a DAQP solve with
+#: a new Hessian costs about its row count (0.05 ms over 31 rows against 0.17 over 450).
+NEAR_ROWS = 40
 
 
 def _finite(*arrays: np.ndarray) -> None:
     """Raise ValueError on a non-finite entry, as scipy.linalg's check_finite does."""
-    if not all(np.isfinite(a).all() for a in arrays):
-        raise ValueError("array must not contain infs or NaNs")
+    for a in arrays:
+        if not np.isfinite(a).all():
+            raise ValueError("array must not contain infs or NaNs")
 
 
 def solve_lower(L: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -157,6 +165,10 @@ class TauQp:
         self.nw = Zw.shape[1]
         self.qp = QpWorkspace(solver)
         self.qp_lb, self.H_lb = QpWorkspace(solver), 2.0 * self.ZvZv  # the lower bound's QPs
+        # the same QPs over the NEAR_ROWS rows nearest to binding (:meth:`_near_solve`)
+        self.qp_near, self.qp_lb_near = QpWorkspace(solver), QpWorkspace(solver)
+        self._G: np.ndarray | None = None  # the last step's plan, where its first QP looks
+        self._rows, self._inv_norms = None, np.zeros(0)  # the last A and its rows' 1 / |a_i|
         # the factors of the last CHOL_KEPT taus of _chol: tau (bytes) -> [L, S^-1 or None]
         self._factors: dict[bytes, list] = {}
         self._eye = np.eye(self.nw)
@@ -299,7 +311,7 @@ class TauQp:
             G, tau = G + a * dG, tau + a * dtau
             F = self.bound(z0 + self.Zv @ G, tau)
             longest = max(longest, time.perf_counter() - t_start)
-        self.tau = tau
+        self.tau, self._G = tau, G
         slack = (0.0 if soft is None
                  else float(np.max(np.maximum(A[soft] @ G - b[soft], 0.0), initial=0.0)))
         return QpResult(G, status, slack), F
@@ -314,7 +326,7 @@ class TauQp:
         scaled by D = diag(max(1, diag X))^-1/2 into the feasible set. One QP in G with the
         constant Hessian 2 Zv'Zv.
         """
-        return self._dual_minimum(z0, self._dual_point(z0, G, tau, mu), A, b, soft, penalty)
+        return self._dual_minimum(z0, self._dual_point(z0, G, tau, mu), A, b, soft, penalty, G)
 
     def certified(self, z0, G, tau, mu, A, b, soft, penalty, F: float) -> bool:
         """Whether F (the bound at G, tau) is within GAP_TOL F of the relaxation's optimum.
@@ -329,7 +341,8 @@ class TauQp:
         at_G = self._dual_value(z0 + self.Zv @ G, dual) + penalty(G)
         if F + penalty(G) - at_G > GAP_TOL * F * (1.0 + CERTIFY_MARGIN):
             return False
-        return F + penalty(G) - self._dual_minimum(z0, dual, A, b, soft, penalty) <= GAP_TOL * F
+        low = self._dual_minimum(z0, dual, A, b, soft, penalty, G)
+        return F + penalty(G) - low <= GAP_TOL * F
 
     def _dual_point(self, z0, G, tau, mu) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The barrier's dual point at (G, tau), scaled feasible (:meth:`lower_bound`).
@@ -349,10 +362,14 @@ class TauQp:
         _, X, zw = dual
         return float(z @ z + 2.0 * z @ zw + np.sum(self.Q * X))
 
-    def _dual_minimum(self, z0, dual: tuple, A, b, soft, penalty) -> float:
-        """The dual function plus slack cost minimised over A G <= b (one QP); -inf if none."""
+    def _dual_minimum(self, z0, dual: tuple, A, b, soft, penalty, G) -> float:
+        """The dual function plus slack cost minimised over A G <= b (one QP); -inf if none.
+
+        G (nv,): the iterate of the dual point, where the QP looks for its binding rows.
+        """
         zw = dual[2]
-        res = self.qp_lb.solve(self.H_lb, 2.0 * self.Zv.T @ (z0 + zw), A, b, soft)
+        res = self._near_solve(self.qp_lb_near, self.qp_lb, self.H_lb,
+                               2.0 * self.Zv.T @ (z0 + zw), A, b, soft, G)
         if res.x is None:
             return -np.inf
         return self._dual_value(z0 + self.Zv @ res.x, dual) + penalty(res.x)
@@ -376,7 +393,7 @@ class TauQp:
         Cz0 = solve_lower(L, self.Zw.T @ z0)
         H = 2.0 * (self.ZvZv + CP.T @ CP)
         f = 2.0 * (self.Zv.T @ z0 + CP.T @ Cz0)
-        return self.qp.solve(H, f, A, b, soft)
+        return self._near_solve(self.qp_near, self.qp, H, f, A, b, soft, self._G)
 
     def _newton(self, z0, G, tau, mu, A, b, soft, penalty):
         """Joint Newton step (dG, dtau) on F_mu under A (G + dG) <= b, its predicted decrease."""
@@ -397,13 +414,43 @@ class TauQp:
         H_red = H_GG - H_tG.T @ X[:, :-1]
         H_red = 0.5 * (H_red + H_red.T)
         g_red = g_G - H_tG.T @ X[:, -1]
-        res = self.qp.solve(H_red, g_red - H_red @ G, A, b, soft)  # in G_new = G + dG
+        res = self._near_solve(self.qp_near, self.qp, H_red, g_red - H_red @ G, A, b, soft,
+                               G)  # in G_new = G + dG
         if res.x is None:
             return None
         dG = res.x - G
         dtau = -(X[:, -1] + X[:, :-1] @ dG)
         decrease = -float(g_G @ dG + g_t @ dtau) - (penalty(res.x) - penalty(G))
         return dG, dtau, decrease
+
+    def _near_solve(self, near: QpWorkspace, full: QpWorkspace, H, f, A, b, soft,
+                    G: np.ndarray | None) -> QpResult:
+        """``full.solve(H, f, A, b, soft)``, first tried over the rows nearest to binding at G.
+
+        The NEAR_ROWS rows of least slack b - A G (per unit row norm) are solved alone (in the
+        workspace ``near``); when their optimum satisfies every other row, it is the full QP's
+        optimum (its KKT conditions hold with the other rows' multipliers zero, and H is
+        definite: the optimum is unique), the same to solver tolerance. Otherwise, with soft
+        rows, without G (nv,) or with few rows, the full QP is solved.
+        """
+        m = A.shape[0]
+        if G is None or G.shape[0] != A.shape[1] or m <= 2 * NEAR_ROWS or \
+                (soft is not None and np.any(soft)):
+            return full.solve(H, f, A, b, soft)
+        if self._rows is not A:  # one A per planning step: its rows' inverse norms, once
+            norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+            self._rows, self._inv_norms = A, np.divide(1.0, norms, out=np.zeros(m),
+                                                       where=norms > 0)
+        slack = (b - A @ G) * self._inv_norms
+        slack[self._inv_norms == 0] = np.inf  # 0 v <= b: never binding
+        rows = np.sort(np.argpartition(slack, NEAR_ROWS)[:NEAR_ROWS])
+        res = near.solve(H, f, A[rows], b[rows])
+        if res.x is not None:
+            excess = A @ res.x - b
+            excess[rows] = 0.0  # held by the solve, to its tolerance
+            if float(excess.max()) <= 0.0:
+                return res
+        return full.solve(H, f, A, b, soft)
 
     def _max_step(self, tau: np.ndarray, dtau: np.ndarray) -> float:
         """min(1, FRACTION x the longest step a with diag(tau + a dtau) - Q > 0).
