@@ -333,3 +333,29 @@ def test_at_a_shared_target_the_uav_with_the_longer_way_left_waits_at_its_door()
     # the door is the fleet's cap towards the goal in the step (the dash waits for it too)
     pilots[2].plan(0.0, x[2], [], None, told)
     assert pilots[2].pace.cap is not None and pilots[2].pace.cap < 0.0
+
+
+def test_at_a_shared_target_a_uav_a_pursuer_can_reach_goes_before_one_that_can_wait():
+    from uav_mpc.planners.observation import EnemyObservation
+
+    s = load_scenario(SCENARIOS / "fleet-3.yaml")
+    pilots = [pilot(i)[1] for i in range(3)]
+    target = s.target.position
+    # uav2 is 50 m from the target, uav3 70 m on the other side, where a pursuer could reach
+    # it within 5 s (and not uav2): uav3 cannot be held at the door, so uav2 waits for it
+    # although its way left is the shorter; uav1 is far behind them
+    where = {0: [0.0, -2000.0], 1: [0.0, -50.0], 2: [0.0, 70.0]}
+    for i, p in enumerate(pilots):
+        pos = target + where[i]
+        p.latest = NeighbourPlan(p.id, 0.0, 0.5, pos[None], 60.0, 20.0,
+                                 remaining=float(np.hypot(*where[i])))
+    told = [p.latest for p in pilots]
+    x = {i: np.concatenate([target + where[i], [0.0, 0.0], np.zeros(2)]) for i in range(3)}
+    near = EnemyObservation("p", target + [200.0, 170.0], 150.0, speed_max=20.0)  # reach 250 m
+    assert pilots[1].goes_before(told[2], [near]) and not pilots[2].goes_before(told[1], [near])
+    assert pilots[2].door_cap(x[2], told, [near]) is None  # never held: it must be free to flee
+    cap = pilots[1].door_cap(x[1], told, [near])
+    assert cap is not None and cap < 0.0  # uav2, inside the door, backs out for it
+    # with no pursuer near either, the shorter way left goes first again
+    assert pilots[1].door_cap(x[1], told, []) is None
+    assert pilots[2].door_cap(x[2], told, []) is not None

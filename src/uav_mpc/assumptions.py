@@ -423,7 +423,8 @@ FLEET_ESCAPE_LOOK_DT = 0.1
 #: ...nor below this factor times the fastest active pursuer's top speed (outrunning first).
 FLEET_PACE_PURSUER_FACTOR = 1.3
 #: Taking turns at a shared target (planners/pacing.py door_cap): a UAV that another UAV of the
-#: fleet goes before (a shorter way left to the same target) stays out of the door, the circle
+#: fleet goes before (FleetPilot.goes_before: a UAV the door may not hold, else the shorter way
+#: left to the same target) stays out of the door, the circle
 #: of the target's radius + separation_m + this margin (m) about its centre, while that one is
 #: inside it, so that its disc leaves the target to the one going first: the tube of a fresh
 #: plan (FLEET_PLAN_TUBE_M), the own drift (at most 10 m), the estimates' error and the later

@@ -21,8 +21,9 @@ The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call
    of the fleet has arrived (:attr:`FleetPilot.arrived`) it no longer holds, never slower than
    its floor (:func:`.planners.pacing.pace_cap`): the window then runs from that arrival, and
    turning back can only widen the spread while it stays near the pursuers;
-   in either arrival mode, a UAV that another goes before into a shared target (the shorter
-   way left, :meth:`FleetPilot.goes_before`) waits at the target's door
+   in either arrival mode, a UAV that another goes before into a shared target (one a
+   pursuer could reach before one that can wait, else the shorter way left,
+   :meth:`FleetPilot.goes_before`) waits at the target's door
    (:meth:`FleetPilot.door_cap`), the least of the caps binding;
 3. the planner plans (:meth:`.planners.base.MpcPlanner.plan`);
 4. a plan with no solution (a fallback) makes this UAV keep, next step, only the discs of the
@@ -151,16 +152,24 @@ class FleetPilot:
         cap = hold_cap if hold else pace_no_hold
         return cap(latest.t, remaining, slot, vmax, pace_floor(vmax, np.array(speeds)))
 
-    def goes_before(self, plan: NeighbourPlan) -> bool:
+    def goes_before(self, plan: NeighbourPlan, enemies: list[EnemyObservation]) -> bool:
         """Whether the UAV of ``plan`` goes before this one into this UAV's target.
 
-        It shares the target and has the shorter way left to it (L_j < L_i, from the plans
-        of the same step, so that every two UAVs agree which goes first), ties to the rank.
+        It shares the target and either it cannot wait and this one can (a pursuer of
+        ``enemies`` could reach the one, :func:`.planners.pacing.outside_defences` at the
+        start of its latest plan, and not the other: the door never holds a UAV that must be
+        free to flee, so the one that may be held waits for it), or both or neither can wait
+        and it has the shorter way left to it (L_j < L_i), ties to the rank. From the plans of
+        the same step and the same picture of the platforms, so every two UAVs agree.
         """
         mine, theirs = self.discs[self.id], self.discs[plan.id]
         if plan.speed_max <= 0 or not (np.array_equal(mine.position, theirs.position)
                                        and mine.radius == theirs.radius):
             return False
+        free = [not outside_defences(q.path[0], enemies, clearance=0.0)
+                for q in (plan, self.latest)]
+        if free[0] != free[1]:
+            return free[0]
         return ((self.remaining(plan), self.ranks[plan.id])
                 < (self.latest.remaining or 0.0, self.index))
 
@@ -180,7 +189,8 @@ class FleetPilot:
         """
         target, u = self.discs[self.id], self.latest
         door = target.radius + self.fleet.separation_m + FLEET_DOOR_MARGIN_M
-        if not (any(self.goes_before(p) and np.hypot(*(p.path[0] - target.position)) < door
+        if not (any(self.goes_before(p, enemies)
+                    and np.hypot(*(p.path[0] - target.position)) < door
                     for p in told) and outside_defences(x[:2], enemies, clearance=0.0)):
             return None
         return door_cap(float(np.hypot(*(x[:2] - target.position))), door, u.speed_max,
