@@ -35,6 +35,7 @@ from uav_mpc.layouts import abreast, draw_layouts
 from uav_mpc.outputs import read_csv
 from uav_mpc.rules import MODES
 from uav_mpc.scenario import write_scenario
+from uav_mpc_ros.stack import domain_id
 
 UAV_MPC = Path(sys.prefix) / "bin" / "uav-mpc"
 
@@ -89,7 +90,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+    os.environ["ROS_DOMAIN_ID"] = domain_id()
     fleets = [abreast(s, args.fleet) for s in draw_layouts(args.layouts, args.seed, args.kind)]
     f = fleets[0].fleet
     print("| mode | missions | all UAVs reached | ... and spread <= window | entering a range "

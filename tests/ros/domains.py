@@ -30,12 +30,8 @@ from pathlib import Path
 from typing import Iterator
 
 from uav_mpc_bringup.soak import processes_with
+from uav_mpc_ros.stack import DOMAINS, domain_in_use
 
-#: Fast DDS's ports for domain d are 7400 + 250 d + offset (offset < 250, RTPS well-known ports:
-#: PB 7400, DG 250); the highest domain whose ports fit below 65536 is 232. Domain 0 is the
-#: default of every ROS process started without an id: never used.
-DOMAINS = range(1, 233)
-PORT_BASE, DOMAIN_GAIN = 7400, 250
 LOCK_DIR = Path(tempfile.gettempdir()) / "uav-mpc-ros-domains"
 LEAK_GRACE_S = 10.0
 _used: list[int] = []  # ids this process has held, oldest first
@@ -52,22 +48,9 @@ def processes_on(domain: int) -> dict[int, str]:
             if pid != os.getpid()}
 
 
-def udp_ports() -> set[int]:
-    """Local UDP ports bound on this machine (IPv4 and IPv6)."""
-    ports = set()
-    for table in ("/proc/net/udp", "/proc/net/udp6"):
-        try:
-            rows = Path(table).read_text().splitlines()[1:]
-        except OSError:
-            continue
-        ports.update(int(row.split()[1].rsplit(":", 1)[1], 16) for row in rows)
-    return ports
-
-
 def in_use(domain: int) -> bool:
     """Whether anything is on ``domain``: a process naming it, or a socket in its port range."""
-    low = PORT_BASE + DOMAIN_GAIN * domain
-    return bool(processes_on(domain)) or any(low <= p < low + DOMAIN_GAIN for p in udp_ports())
+    return bool(processes_on(domain)) or domain_in_use(domain)
 
 
 def _candidates() -> list[int]:

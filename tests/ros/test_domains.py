@@ -4,15 +4,20 @@ Real processes and real sockets: another process holding an id's lock, a process
 id in its environment, a UDP socket bound in an id's Fast DDS port range.
 """
 
+import os
 import socket
 import subprocess
 import sys
 
 import pytest
 
-from . import domains
-from .domains import DOMAIN_GAIN, PORT_BASE, LeakedProcessWarning, held_domain
+from uav_mpc_ros.stack import DOMAIN_GAIN, PORT_BASE, domain_id
 
+from . import domains
+from .domains import LeakedProcessWarning, held_domain
+
+PARTICIPANT = ("import rclpy, time; rclpy.init(); node = rclpy.create_node('other_stack'); "
+               "print('up', flush=True); time.sleep(60)")
 HOLD = ("import fcntl, sys, time; f = open(sys.argv[1], 'w'); fcntl.flock(f, fcntl.LOCK_EX); "
         "print('held', flush=True); time.sleep(60)")
 
@@ -60,3 +65,23 @@ def test_a_process_left_on_the_domain_is_killed_and_reported(monkeypatch):
                                       start_new_session=True)
             monkeypatch.setattr(domains, "LEAK_GRACE_S", 0.5)
     assert leaked.wait(timeout=5) == -9
+
+
+def test_a_launcher_picks_a_domain_no_other_stack_is_on(monkeypatch):
+    monkeypatch.delenv("ROS_DOMAIN_ID", raising=False)
+    with held_domain() as d:
+        assert domain_id(first=d) == str(d)
+        env = {**os.environ, "ROS_DOMAIN_ID": str(d), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+        other = subprocess.Popen([sys.executable, "-c", PARTICIPANT], env=env,
+                                 stdout=subprocess.PIPE, text=True)
+        try:
+            assert other.stdout.readline().strip() == "up"
+            assert domain_id(first=d) != str(d)
+        finally:
+            other.kill()
+            other.wait()
+
+
+def test_a_launcher_keeps_the_domain_its_environment_names(monkeypatch):
+    monkeypatch.setenv("ROS_DOMAIN_ID", "42")
+    assert domain_id() == "42"

@@ -71,6 +71,7 @@ from uav_mpc_ros.stack import (
     NODES,
     RESTARTABLE,
     WORLD,
+    domain_id,
 )
 
 from . import security, views
@@ -132,7 +133,7 @@ def executable(package: str, name: str) -> Path:
 def ros_environment(log_dir: Path) -> dict[str, str]:
     """The environment of this process and its nodes: loopback, one domain, logs in log_dir."""
     env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "PYTHONUNBUFFERED": "1",
-           "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
+           "ROS_DOMAIN_ID": domain_id(),
            "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(log_dir / "ros"),
            LAUNCHER_PID_ENV: str(os.getpid())}
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]

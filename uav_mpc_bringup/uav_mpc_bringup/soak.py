@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from uav_mpc.layouts import draw_layouts, write_layouts
-from uav_mpc_ros.stack import ATTACKS, LAUNCHER_PID_ENV
+from uav_mpc_ros.stack import ATTACKS, LAUNCHER_PID_ENV, domain_id
 
 from . import intruder
 
@@ -251,7 +251,7 @@ def soak(minutes: float, out: Path, seed: int = 0, mission_time: float | None = 
     rng = np.random.default_rng(seed)
     env = {
         **os.environ,
-        "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID") or str(1 + os.getpid() % 100),
+        "ROS_DOMAIN_ID": domain_id(),
         "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
         "PYTHONUNBUFFERED": "1",
         "ROS_LOG_DIR": os.environ.get("ROS_LOG_DIR") or str(out / "ros_log"),

@@ -8,7 +8,9 @@ rebuilt from the latched topics) ends the mission when it dies.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 
 @dataclass(frozen=True)
@@ -33,10 +35,10 @@ NODES = (
 #: The (a fleet UAV's) estimator and planner in one process (``uav-mpc launch --compose``,
 #: planner_pkg.uav_node): in place of the two UAV_NODES, restarted as they are.
 COMPOSED = StackNode("planner_pkg", "uav_node", "uav", restartable=True)
-#: The names of the nodes a launcher restarts, and of those whose death ends the mission.
 #: The simulator and the enemy node in one process (``uav-mpc launch --compose``,
 #: uav_mpc_bringup.world_node): in place of the two, restarted as they are (never).
 WORLD = StackNode("uav_mpc_bringup", "world_node", "world")
+#: The names of the nodes a launcher restarts, and of those whose death ends the mission.
 RESTARTABLE = tuple(n.name for n in (*NODES, COMPOSED) if n.restartable)
 ESSENTIAL = tuple(n.name for n in NODES if not n.restartable)
 #: How many times a launcher starts a restartable node again, and after what delay (s).
@@ -51,3 +53,45 @@ LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
 #: The hostile traffic uav_mpc_bringup.intruder can send into a running stack (its module
 #: docstring says what each one publishes), which the soak test cycles through.
 ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
+
+
+
+#: Fast DDS's ports for domain d are 7400 + 250 d + offset (offset < 250, RTPS well-known ports:
+#: PB 7400, DG 250); the highest domain whose ports fit below 65536 is 232. Domain 0 is the
+#: default of every ROS process started without an id: never picked.
+DOMAINS = range(1, 233)
+PORT_BASE, DOMAIN_GAIN = 7400, 250
+
+
+def udp_ports() -> set[int]:
+    """Local UDP ports bound on this machine (IPv4 and IPv6, from /proc/net/udp*)."""
+    ports = set()
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            rows = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        ports.update(int(row.split()[1].rsplit(":", 1)[1], 16) for row in rows)
+    return ports
+
+
+def domain_in_use(domain: int) -> bool:
+    """Whether a DDS participant on this host (any process's) holds a port of ``domain``."""
+    low = PORT_BASE + DOMAIN_GAIN * domain
+    return any(low <= p < low + DOMAIN_GAIN for p in udp_ports())
+
+
+def domain_id(first: int | None = None) -> str:
+    """``ROS_DOMAIN_ID`` for a new stack: the environment's, else a domain no participant uses.
+
+    The search starts at ``first`` (1 + this process's pid % 100 by default), so launchers
+    started together rarely probe the same domain first; if every domain of :data:`DOMAINS` is
+    in use, that first one. Stacks in one domain hear each other's topics: without this, two
+    missions launched at once could mix (the second stack's scenario reaching the first's
+    estimator).
+    """
+    if os.environ.get("ROS_DOMAIN_ID"):
+        return os.environ["ROS_DOMAIN_ID"]
+    first = 1 + os.getpid() % 100 if first is None else first
+    order = [*range(first, DOMAINS.stop), *range(DOMAINS.start, first)]
+    return str(next((d for d in order if not domain_in_use(d)), first))
