@@ -359,3 +359,25 @@ def test_at_a_shared_target_a_uav_a_pursuer_can_reach_goes_before_one_that_can_w
     # with no pursuer near either, the shorter way left goes first again
     assert pilots[1].door_cap(x[1], told, []) is None
     assert pilots[2].door_cap(x[2], told, []) is not None
+
+
+@pytest.mark.parametrize("mode", ["nominal", "closed_loop", "minmax"])
+def test_an_escaping_uav_tells_the_others_the_escape_it_flies_to_the_end_of_its_turn(mode):
+    from uav_mpc.planners import EnemyObservation
+
+    s, p = pilot(0, mode)
+    pursuer = EnemyObservation("middle-2", np.array([2200.0, 1700.0]), 250.0, reach_speed=20.0,
+                               speed_max=20.0)
+    ahead = np.array([0.6, 0.8])  # straight at its range at 60 m/s, 40 m from its edge
+    x = np.concatenate([pursuer.position - 290.0 * ahead, 60.0 * ahead, np.zeros(2)])
+    dt, told, flown = s.planner.dt, None, []
+    for k in range(25):  # the escape turns it round (5 s; the plan's horizon is 2 s)
+        plan = p.plan(k * dt, x, [pursuer], None, [])
+        assert plan.status == "escape"
+        told = told or p.latest
+        v = x[2:4] + dt * plan.u
+        x = np.concatenate([x[:2] + 0.5 * dt * (x[2:4] + v), v, plan.u])
+        flown.append(x[:2])
+    # the others keep their discs about the plan told within a 10 m tube: the escape, as flown
+    off = np.hypot(*(np.array(flown) - told.positions(dt * np.arange(1, 26))).T)
+    assert off.max() < 1.0

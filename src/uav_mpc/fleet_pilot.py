@@ -232,8 +232,11 @@ class FleetPilot:
         if not fallback or self.planner.has_plan:
             route = self.planner.route
             path = np.vstack([np.asarray(x, float)[:2], plan.path])
-            self.latest = replace(self.latest, t=float(t), path=path, remaining=own_remaining(
-                path, self.targets[self.id], None if route is None else route.path))
+            escape = self.planner.escape_path(plan)
+            self.latest = replace(self.latest, t=float(t),
+                                  path=path if escape is None else escape,
+                                  remaining=own_remaining(path, self.targets[self.id],
+                                                          None if route is None else route.path))
         return plan
 
 

@@ -244,6 +244,17 @@ class MpcPlanner:
                 return stage.committed_inputs(plan)
         return plan.inputs
 
+    def escape_path(self, plan: Plan) -> np.ndarray | None:
+        """The positions (K+1, 2) m of the safety filter's escape ``plan`` flies, or None.
+
+        :meth:`.stages.safety.Safety.escape_path`: to the end of the escape's turn, from the
+        estimate; None without the filter or for a plan that is not its escape.
+        """
+        for stage in self.stages:
+            if isinstance(stage, Safety):
+                return stage.escape_path(plan)
+        return None
+
     @property
     def has_plan(self) -> bool:
         """Whether a solved plan exists, whose tail a fallback flies."""

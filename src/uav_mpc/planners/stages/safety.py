@@ -84,6 +84,26 @@ class Safety:
         inputs[0] = plan.u
         return inputs
 
+    def escape_path(self, plan: Plan) -> np.ndarray | None:
+        """The positions (K+1, 2) m of the escape ``plan`` flies, to the end of its turn; or None.
+
+        When the filter flew its escape this step (status ``escape``): its committed trajectory
+        from the estimate (:meth:`..safety.SafetyFilter.committed`: what is left of a certified
+        prefix, then the escape's turn; past it the dash goes on at its velocity), p_0 the
+        estimate, at the planner's dt. The plan's own path is its first N steps only, and
+        held at their last velocity it leaves the turn halfway (N dt = 2 s of a turn of up
+        to 2 speed_max / accel_max = 6 s). None for any other plan or step.
+        """
+        if (plan.status != "escape" or self.filter is None or self._checked is None
+                or self._checked[0] != self.planner._time):
+            return None
+        states = self.filter.committed(self._checked[1])
+        if states is None:
+            return None
+        path = states[:, POS].copy()
+        path[0] = self._checked[1][POS]
+        return path
+
     def _reach(self, step: StepData) -> tuple[Reach, float]:
         """The platforms' reachable discs now and the margin (m) the filter keeps from them."""
         enemies = step.enemies
