@@ -291,13 +291,8 @@ def test_the_scorer_of_the_uavs_ranked_before_alone_gives_the_full_scorers_level
     assert np.all(ahead == 1)
 
 
-def test_at_a_shared_target_the_uav_with_the_longer_way_left_waits_at_its_door():
-    s = load_scenario(SCENARIOS / "fleet-3.yaml")
-    pilots = [pilot(i)[1] for i in range(3)]
-    target = s.target.position
-    door = s.target.radius + 60.0 + 40.0  # radius + separation_m + FLEET_DOOR_MARGIN_M
-    # uav2 is 50 m from the target, uav3 70 m on the other side: both within the other's disc
-    # of it; uav1 far behind them
+def near_the_target(pilots, target):
+    """uav2 50 m south of the target, uav3 70 m north, uav1 2 km behind: their plans and states."""
     where = {0: [0.0, -2000.0], 1: [0.0, -50.0], 2: [0.0, 70.0]}
     for i, p in enumerate(pilots):
         pos = target + where[i]
@@ -305,6 +300,17 @@ def test_at_a_shared_target_the_uav_with_the_longer_way_left_waits_at_its_door()
                                  remaining=float(np.hypot(*where[i])))
     told = [p.latest for p in pilots]
     x = {i: np.concatenate([target + where[i], [0.0, 0.0], np.zeros(2)]) for i in range(3)}
+    return told, x
+
+
+def test_at_a_shared_target_the_uav_with_the_longer_way_left_waits_at_its_door():
+    s = load_scenario(SCENARIOS / "fleet-3.yaml")
+    pilots = [pilot(i)[1] for i in range(3)]
+    target = s.target.position
+    door = s.target.radius + 60.0 + 40.0  # radius + separation_m + FLEET_DOOR_MARGIN_M
+    # uav2 is 50 m from the target, uav3 70 m on the other side: both within the other's disc
+    # of it; uav1 far behind them
+    told, x = near_the_target(pilots, target)
     caps = {i: pilots[i].door_cap(x[i], told, []) for i in range(3)}
     assert caps[1] is None  # the shortest way left goes first, whatever its rank
     assert caps[2] is not None and caps[2] < 0.0  # inside the door: it backs out
@@ -344,13 +350,7 @@ def test_at_a_shared_target_a_uav_a_pursuer_can_reach_goes_before_one_that_can_w
     # uav2 is 50 m from the target, uav3 70 m on the other side, where a pursuer could reach
     # it within 5 s (and not uav2): uav3 cannot be held at the door, so uav2 waits for it
     # although its way left is the shorter; uav1 is far behind them
-    where = {0: [0.0, -2000.0], 1: [0.0, -50.0], 2: [0.0, 70.0]}
-    for i, p in enumerate(pilots):
-        pos = target + where[i]
-        p.latest = NeighbourPlan(p.id, 0.0, 0.5, pos[None], 60.0, 20.0,
-                                 remaining=float(np.hypot(*where[i])))
-    told = [p.latest for p in pilots]
-    x = {i: np.concatenate([target + where[i], [0.0, 0.0], np.zeros(2)]) for i in range(3)}
+    told, x = near_the_target(pilots, target)
     near = EnemyObservation("p", target + [200.0, 170.0], 150.0, speed_max=20.0)  # reach 250 m
     assert pilots[1].goes_before(told[2], [near]) and not pilots[2].goes_before(told[1], [near])
     assert pilots[2].door_cap(x[2], told, [near]) is None  # never held: it must be free to flee
