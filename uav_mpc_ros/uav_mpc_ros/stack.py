@@ -32,7 +32,7 @@ NODES = (
     StackNode("planner_pkg", "estimator_node", "estimator", restartable=True),
     StackNode("planner_pkg", "planner_node", "planner", restartable=True),
 )
-#: The (a fleet UAV's) estimator and planner in one process (``uav-mpc launch --compose``,
+#: A UAV's estimator and planner in one process (``uav-mpc launch --compose``,
 #: planner_pkg.uav_node): in place of the two UAV_NODES, restarted as they are.
 COMPOSED = StackNode("planner_pkg", "uav_node", "uav", restartable=True)
 #: The simulator and the enemy node in one process (``uav-mpc launch --compose``,
@@ -54,8 +54,6 @@ LAUNCHER_PID_ENV = "UAV_MPC_LAUNCHER_PID"
 #: docstring says what each one publishes), which the soak test cycles through.
 ATTACKS = ("commands", "enemies", "status", "fixes", "junk")
 
-
-
 #: Fast DDS's ports for domain d are 7400 + 250 d + offset (offset < 250, RTPS well-known ports:
 #: PB 7400, DG 250); the highest domain whose ports fit below 65536 is 232. Domain 0 is the
 #: default of every ROS process started without an id: never picked.
@@ -75,10 +73,13 @@ def udp_ports() -> set[int]:
     return ports
 
 
-def domain_in_use(domain: int) -> bool:
-    """Whether a DDS participant on this host (any process's) holds a port of ``domain``."""
+def domain_in_use(domain: int, ports: set[int] | None = None) -> bool:
+    """Whether a DDS participant on this host holds a port of ``domain``.
+
+    ``ports``: the bound UDP ports to look in (default: :func:`udp_ports`, read now).
+    """
     low = PORT_BASE + DOMAIN_GAIN * domain
-    return any(low <= p < low + DOMAIN_GAIN for p in udp_ports())
+    return any(low <= p < low + DOMAIN_GAIN for p in (udp_ports() if ports is None else ports))
 
 
 def domain_id(first: int | None = None) -> str:
@@ -94,4 +95,5 @@ def domain_id(first: int | None = None) -> str:
         return os.environ["ROS_DOMAIN_ID"]
     first = 1 + os.getpid() % 100 if first is None else first
     order = [*range(first, DOMAINS.stop), *range(DOMAINS.start, first)]
-    return str(next((d for d in order if not domain_in_use(d)), first))
+    ports = udp_ports()
+    return str(next((d for d in order if not domain_in_use(d, ports)), first))
