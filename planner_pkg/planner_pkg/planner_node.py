@@ -69,7 +69,9 @@ simulator, and PlannerStatus.clearance is the distance from the estimate to the 
 Parameters ``mode``, ``horizon``, ``q``, ``r``, ``deflection_deg`` and ``disturbance_bound``
 can be set at any time; an invalid value is rejected with the reason. An accepted
 change takes effect at the start of the next control step, never during a solve: the planner is
-rebuilt then (its deflection sides start afresh). The numeric parameters default to the
+rebuilt then (its deflection sides start afresh). The first planner is built at start-up, before
+the node advertises its topics, so a mission started once they are heard (``uav-mpc launch``)
+does not wait at step 0 for its construction. The numeric parameters default to the
 scenario's values at start-up; ``mode`` defaults to nominal. A restarted planner starts from
 these defaults and the arguments it is started with (``uav-mpc launch`` passes --mode again).
 
@@ -217,7 +219,7 @@ class PlannerNode(Node):
         #: stamp -> platform centres (n, 2) m and true ranges (n,) m, for the clearance
         self.ranges: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.newest_platforms: list[EnemyObservation] | None = None
-        self.rebuild = True  # build the planner at the next control step
+        self.rebuild = False  # build the planner at the next control step (a change)
         # messages published before this (wall time) are the mission's past
         self.started_ns = time.time_ns()
         self.inputs = InputScheduler(s.planner.dt, self.get_parameter("max_pending").value)
@@ -227,6 +229,10 @@ class PlannerNode(Node):
         self.reported: tuple[str, str, bool] | None = None
         self.unsafe = False  # some step of this process had no safe plan (uav_mpc.verdict)
         self.stale: list[str] = []  # what was stale at the last step
+        # Built before the topics are advertised (compiled code loaded, numba's escape turns
+        # warmed: 1-2 s): a launcher starts the mission once every topic has its publisher,
+        # so step 0 waits for a plan, not for the planner's construction.
+        self.build()
         self.open_topics()
         self.fleet = (None if self.source.fleet is None else FleetLink(
             self, self.guard, self.source.fleet, self.source.index, self.inputs.mission_time))
