@@ -6,13 +6,46 @@ law v_e = sat_{speed_max}(K_e (p_uav - p_e)) (4.2) against the UAV's reference p
 with the sample time as the defences do; the law's error (the UAV will not fly the reference
 exactly, the gain is the scenario's) is covered by a reach margin that grows at the pursuer's
 speed limit for PURSUIT_MARGIN_TIME_S and is then held.
+
+The pursuit law's N steps are a sequence (each from where the last one ended), compiled
+(numba, :func:`_pursue`): the same arithmetic in the same order as the law on arrays, so the
+same numbers, without the ~6 array operations per step (a ringed minmax step asked for it
+once per problem build, in the route and in the escapes: ~0.13 ms each on arrays, 9 platforms,
+N = 20). numba compiles it when this module is first imported in a fresh install (cached
+beside it, as :mod:`.turns`), not inside a mission's step.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import float64, njit
 
 from ..assumptions import PURSUIT_MARGIN_TIME_S
+
+
+@njit(cache=True)
+def _pursue(start: np.ndarray, vmax: np.ndarray, gain: np.ndarray, path: np.ndarray, dt: float,
+            out: np.ndarray) -> None:
+    """The pursuit law (4.2) integrated along each of H paths: ``out`` (H, n, N, 2) m.
+
+    start (n, 2) m the pursuers' positions, vmax (n,) m/s their speed limits, gain (n,) 1/s,
+    path (H, N, 2) m the UAV at the start of each step. Pursuer j's velocity over step k is
+    v = gain_j (p_k - c) scaled to at most vmax_j (its speed as np.hypot gives it), and
+    c <- c + dt v.
+    """
+    for h in range(path.shape[0]):
+        for j in range(start.shape[0]):
+            cx, cy = start[j, 0], start[j, 1]
+            for k in range(path.shape[1]):
+                vx = gain[j] * (path[h, k, 0] - cx)
+                vy = gain[j] * (path[h, k, 1] - cy)
+                scale = min(vmax[j] / max(math.hypot(vx, vy), 1e-12), 1.0)
+                cx = cx + dt * vx * scale
+                cy = cy + dt * vy * scale
+                out[h, j, k, 0] = cx
+                out[h, j, k, 1] = cy
 
 
 def predict_platforms(
@@ -45,19 +78,12 @@ def predict_platforms(
     # a static or dormant one stays
     centres = np.broadcast_to(positions[:, None, :], (*batch, len(positions), N, 2)).copy()
     chasing = np.flatnonzero(vmax > 0)
-    if len(chasing):  # all pursuers (and paths) at once, the N steps in sequence, x and y stacked
-        n = len(chasing)
-        c = np.broadcast_to(positions[chasing].T, (*batch, 2, n))  # (..., 2, nC)
-        vm, gain = vmax[chasing], np.asarray(gains, float)[chasing]
-        at = np.moveaxis(path, -2, 0)[..., None]  # (N, ..., 2, 1): the UAV at the start of step k
-        out = np.empty((N, *batch, 2, n))
-        for k in range(N):
-            v = gain * (at[k] - c)
-            # v_e saturated at vm, with speed |v_e| as the defences integrate it (np.hypot)
-            scale = np.minimum(vm / np.maximum(np.hypot(v[..., 0, :], v[..., 1, :]), 1e-12), 1.0)
-            c = out[k] = c + dt * v * scale[..., None, :]
-        b = len(batch)  # out (N, ..., 2, nC) -> (..., nC, N, 2)
-        centres[..., chasing, :, :] = out.transpose(*range(1, b + 1), b + 2, 0, b + 1)
+    if len(chasing):  # every pursuer along every path (compiled)
+        paths = np.ascontiguousarray(path.reshape(-1, N, 2))
+        out = np.empty((len(paths), len(chasing), N, 2))
+        _pursue(np.ascontiguousarray(positions[chasing]), vmax[chasing],
+                np.asarray(gains, float)[chasing], paths, float(dt), out)
+        centres[..., chasing, :, :] = out.reshape(*batch, len(chasing), N, 2)
     return centres, reach_margins(threat_speeds, dt, N)
 
 
@@ -66,3 +92,9 @@ def reach_margins(threat_speeds: np.ndarray, dt: float, horizon: int) -> np.ndar
     t = dt * np.arange(1, horizon + 1)
     return (np.asarray(threat_speeds, float)[:, None]
             * np.minimum(t, PURSUIT_MARGIN_TIME_S)[None, :])
+
+
+# Compiled (or loaded from numba's cache) when this module is imported, for the contiguous
+# float64 arrays predict_platforms passes: not inside a mission's first step.
+_pursue.compile((float64[:, ::1], float64[::1], float64[::1], float64[:, :, ::1], float64,
+                 float64[:, :, :, ::1]))
