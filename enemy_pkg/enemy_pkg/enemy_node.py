@@ -33,6 +33,7 @@ from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus
 from visualization_msgs.msg import MarkerArray
 
 from uav_mpc.enemies import DefenceSystem
+from uav_mpc_ros import cdr
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
@@ -66,26 +67,28 @@ class EnemyNode(Node):
             self.fleet = FleetStates([u.id for u in s.members])
             for u in s.members:
                 guard.subscribe(Odometry, f"{u.id}/{ifc.ODOM}", self.fleet_odom(u.id),
-                                contract=ifc.ODOM)
+                                contract=ifc.ODOM, read=cdr.odometry)
                 guard.subscribe(MissionStatus, f"{u.id}/{ifc.MISSION}", self.fleet_status(u.id),
                                 contract=ifc.MISSION, content_filter=ifc.MISSION_ENDED)
         else:
-            guard.subscribe(Odometry, ifc.ODOM, self.on_odom)
+            guard.subscribe(Odometry, ifc.ODOM, self.on_odom, read=cdr.odometry)
         self.get_logger().info(
             f"scenario {s.name}: {len(s.enemies)} platforms in {len(s.defence_layers)} layers"
         )
 
-    def on_odom(self, msg: Odometry, info) -> None:
-        stamp = ifc.stamp_ns(msg.header.stamp)
+    def on_odom(self, odom: tuple[int, np.ndarray], info) -> None:
+        """A true state: its stamp and Odometry doubles (uav_mpc_ros.cdr.odometry, read from
+        its bytes: deserialising it was most of this node's work per step)."""
+        stamp, doubles = odom
         if self.last is not None and stamp <= self.last[0]:
             return  # a repeated or out-of-order state
-        self.advance(stamp, messages.position(msg))
+        self.advance(stamp, messages.position(doubles))
 
     def fleet_odom(self, uav_id: str):
         """The callback of UAV ``uav_id``'s odometry (a fleet)."""
-        def on_odom(msg: Odometry, info) -> None:
-            self.fleet_step(self.fleet.put(ifc.stamp_ns(msg.header.stamp), uav_id,
-                                           messages.position(msg)))
+        def on_odom(odom: tuple[int, np.ndarray], info) -> None:
+            stamp, doubles = odom
+            self.fleet_step(self.fleet.put(stamp, uav_id, messages.position(doubles)))
         return on_odom
 
     def fleet_status(self, uav_id: str):

@@ -9,11 +9,11 @@ building two markers per platform afresh is most of the node's work per step.
 from __future__ import annotations
 
 import numpy as np
-from nav_msgs.msg import Odometry
 from uav_mpc_msgs.msg import EnemyArray
 from visualization_msgs.msg import Marker
 
 from uav_mpc.enemies import Platform
+from uav_mpc_ros import cdr
 from uav_mpc_ros import interfaces as ifc
 
 #: Marker colours (r, g, b, a): a platform pursuing the UAV, and one not (yet) active.
@@ -21,9 +21,9 @@ ACTIVE_RGBA = (0.9, 0.1, 0.1, 0.35)
 IDLE_RGBA = (0.9, 0.6, 0.1, 0.25)
 
 
-def position(msg: Odometry) -> np.ndarray:
-    """The UAV's position (2,) m of a true state."""
-    return np.array([msg.pose.pose.position.x, msg.pose.pose.position.y])
+def position(odom: np.ndarray) -> np.ndarray:
+    """The UAV's position (2,) m of a true state's Odometry doubles (uav_mpc_ros.cdr.odometry)."""
+    return np.array(odom[cdr.POSITION][:2], float)
 
 
 def picture(msg: EnemyArray, stamp: int, platforms: list[Platform]) -> EnemyArray:

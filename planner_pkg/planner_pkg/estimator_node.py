@@ -51,6 +51,7 @@ from uav_mpc.estimator import StateEstimator, two_fix_start
 from uav_mpc.gate import bounded_put
 from uav_mpc.initial import initial_state
 from uav_mpc.model import NU
+from uav_mpc_ros import cdr
 from uav_mpc_ros import interfaces as ifc
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
@@ -85,10 +86,11 @@ class EstimatorNode(Node):
             EstimateCovariance, ifc.ESTIMATE_COVARIANCE, ifc.STACK_QOS))
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
         self.guard = Guard(self, diagnostics, "estimator")
-        self.inputs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
-            (ifc.MISSION, MissionStatus, self.on_mission),
-            (ifc.POSITION, PointStamped, self.on_fix),
-            (ifc.APPLIED, AccelStamped, self.on_applied))}
+        # the fixes and commands read from their bytes (uav_mpc_ros.cdr), not deserialised
+        self.inputs = {t: self.guard.subscribe(c, t, cb, read=read) for t, c, cb, read in (
+            (ifc.MISSION, MissionStatus, self.on_mission, None),
+            (ifc.POSITION, PointStamped, self.on_fix, cdr.point),
+            (ifc.APPLIED, AccelStamped, self.on_applied, cdr.accel))}
         for sub in self.inputs.values():
             sub.limit_texts[PENDING] = f"limit {self.guard.max_pending} waiting"
 
@@ -121,19 +123,21 @@ class EstimatorNode(Node):
         self.publish()
         self.fuse()
 
-    def on_fix(self, msg: PointStamped, info) -> None:
-        stamp = ifc.stamp_ns(msg.header.stamp)
+    def on_fix(self, fix: tuple[int, np.ndarray], info) -> None:
+        """A fix: its stamp and point (uav_mpc_ros.cdr.point)."""
+        stamp, point = fix
         if stamp in self.fixes or (self.filter is not None and stamp == self.stamp):
             self.get_logger().warning(
                 f"a second fix for t = {self.time(stamp)} s: dropped (the first one counts)"
             )
             return
-        self.hold(ifc.POSITION, self.fixes, stamp, messages.fix(msg))
+        self.hold(ifc.POSITION, self.fixes, stamp, messages.fix(point))
         self.fuse()
 
-    def on_applied(self, msg: AccelStamped, info) -> None:
-        u = np.array(messages.acceleration(msg))
-        self.hold(ifc.APPLIED, self.applied, ifc.stamp_ns(msg.header.stamp), u)
+    def on_applied(self, applied: tuple[int, np.ndarray], info) -> None:
+        """The command applied: its stamp and linear acceleration (uav_mpc_ros.cdr.accel)."""
+        stamp, linear = applied
+        self.hold(ifc.APPLIED, self.applied, stamp, np.array(messages.acceleration(linear)))
         self.fuse()
 
     def time(self, stamp: int) -> str:

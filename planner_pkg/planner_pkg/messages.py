@@ -17,12 +17,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, Point, PoseStamped
 from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
-from uav_mpc_msgs.msg import EnemyArray, MissionTarget, PlannerStatus
+from uav_mpc_msgs.msg import MissionTarget, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_mpc.model import NU
 from uav_mpc.planners import EnemyObservation, Plan
 from uav_mpc.verdict import DIAGNOSTIC_KEY
+from uav_mpc_ros import cdr
 from uav_mpc_ros import interfaces as ifc
 
 #: Diagnostics level of a plan's status (any other: ERROR).
@@ -35,27 +36,30 @@ XY_OF_6X6 = [0, 1, 6, 7]
 # --- the planner's inputs -------------------------------------------------------------------
 
 
-def estimate_state(msg: Odometry) -> list[float]:
-    """The planner's measured state [p_x, p_y, v_x, v_y] of an estimate (m, m/s)."""
-    p, v = msg.pose.pose.position, msg.twist.twist.linear
-    return [p.x, p.y, v.x, v.y]
+def estimate_state(odom: np.ndarray) -> list[float]:
+    """The planner's measured state [p_x, p_y, v_x, v_y] of an estimate (m, m/s), from its
+    Odometry's doubles (uav_mpc_ros.cdr.odometry)."""
+    p, v = odom[cdr.POSITION], odom[cdr.LINEAR]
+    return [float(p[0]), float(p[1]), float(v[0]), float(v[1])]
 
 
-def covariance(msg: Odometry) -> np.ndarray:
-    """The (6, 6) covariance of the planner's state [p, v, u_prev] from an estimate's Odometry.
+def covariance(odom: np.ndarray) -> np.ndarray:
+    """The (6, 6) covariance of the planner's state [p, v, u_prev] from an estimate's Odometry
+    doubles (uav_mpc_ros.cdr.odometry).
 
     Position and velocity blocks from the (x, y) corners of the pose and twist covariances;
     Odometry carries no position-velocity cross terms, and u_prev is known (zero blocks).
     """
     P = np.zeros((6, 6))
-    P[0:2, 0:2] = np.reshape(msg.pose.covariance, (6, 6))[:2, :2]
-    P[2:4, 2:4] = np.reshape(msg.twist.covariance, (6, 6))[:2, :2]
+    P[0:2, 0:2] = np.reshape(odom[cdr.POSE_COVARIANCE], (6, 6))[:2, :2]
+    P[2:4, 2:4] = np.reshape(odom[cdr.TWIST_COVARIANCE], (6, 6))[:2, :2]
     return P
 
 
-def observations(msg: EnemyArray, known=()) -> tuple[list[EnemyObservation], list[float]]:
-    """The platforms of an enemy picture as the planner sees them (the planning radius: range
-    plus buffer), and their true ranges (m).
+def observations(platforms: list[cdr.Platform], known=()
+                 ) -> tuple[list[EnemyObservation], list[float]]:
+    """The platforms of an enemy picture (uav_mpc_ros.cdr.enemy_array) as the planner sees them
+    (the planning radius: range plus buffer), and their true ranges (m).
 
     ``known``: the scenario's platforms (uav_mpc.scenario.EnemyConfig); one of them (by id)
     is seen with its pursuit gain and top speed, which the picture does not carry, as
@@ -66,17 +70,17 @@ def observations(msg: EnemyArray, known=()) -> tuple[list[EnemyObservation], lis
     by_id = {c.id: c for c in known}
     enemies = [
         EnemyObservation(
-            e.id, np.array([e.position.x, e.position.y]), e.range + e.buffer, e.reach_speed,
+            e.id, np.array(e.position, float), e.range + e.buffer, e.reach_speed,
             *((by_id[e.id].pursuit_gain, by_id[e.id].speed_max) if e.id in by_id else ())
         )
-        for e in msg.enemies
+        for e in platforms
     ]
-    return enemies, [e.range for e in msg.enemies]
+    return enemies, [e.range for e in platforms]
 
 
-def acceleration(msg: AccelStamped) -> list[float]:
-    """The (x, y) acceleration (m/s^2) of a command."""
-    return [msg.accel.linear.x, msg.accel.linear.y]
+def acceleration(linear: np.ndarray) -> list[float]:
+    """The (x, y) acceleration (m/s^2) of an AccelStamped's linear (uav_mpc_ros.cdr.accel)."""
+    return [float(linear[0]), float(linear[1])]
 
 
 # --- the planner's outputs ------------------------------------------------------------------
@@ -213,9 +217,9 @@ def points(points: list, path: np.ndarray) -> None:
 # --- the estimator --------------------------------------------------------------------------
 
 
-def fix(msg) -> np.ndarray:
-    """The position fix (2,) m of a geometry_msgs/PointStamped."""
-    return np.array([msg.point.x, msg.point.y])
+def fix(point: np.ndarray) -> np.ndarray:
+    """The position fix (2,) m of a PointStamped's point (uav_mpc_ros.cdr.point)."""
+    return np.array(point[:2], float)
 
 
 def set_estimate(msg: Odometry, stamp: int, x: list[float], P: np.ndarray) -> Odometry:

@@ -124,8 +124,8 @@ from uav_mpc.scheduler import InputScheduler
 from uav_mpc.simulation import observed_at_start
 from uav_mpc.threads import pin_blas
 from uav_mpc.verdict import unsafe_step
+from uav_mpc_ros import cdr, mission_scenario
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros import mission_scenario
 from uav_mpc_ros.guard import Guard, guard_params
 from uav_mpc_ros.mission_scenario import ScenarioSource
 from uav_mpc_ros.spinning import run_node
@@ -262,10 +262,12 @@ class PlannerNode(Node):
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
         self.goals = GoalServer(self, self.goal_check, self.set_goal, self.scenario.target.radius)
         self.guard = Guard(self, self.pub_diag, "planner")
-        self.subs = {t: self.guard.subscribe(c, t, cb) for t, c, cb in (
-            (ifc.ESTIMATE, Odometry, self.on_estimate), (ifc.ENEMIES, EnemyArray, self.on_enemies),
-            (ifc.MISSION, MissionStatus, self.on_mission),
-            (ifc.APPLIED, AccelStamped, self.on_applied))}
+        # the large per-step inputs read from their bytes (uav_mpc_ros.cdr), not deserialised
+        self.subs = {t: self.guard.subscribe(c, t, cb, read=read) for t, c, cb, read in (
+            (ifc.ESTIMATE, Odometry, self.on_estimate, cdr.odometry),
+            (ifc.ENEMIES, EnemyArray, self.on_enemies, cdr.enemy_array),
+            (ifc.MISSION, MissionStatus, self.on_mission, None),
+            (ifc.APPLIED, AccelStamped, self.on_applied, cdr.accel))}
         self.subs[ifc.ENEMIES].limit_texts[TRUNCATED] = (
             f"limit {self.max_platforms} platforms, the nearest kept")
         for sub in self.subs.values():
@@ -311,14 +313,15 @@ class PlannerNode(Node):
         if not kept:
             self.subs[topic].drop(PENDING)
 
-    def on_estimate(self, msg: Odometry, info) -> None:
-        stamp, live = ifc.stamp_ns(msg.header.stamp), self.live(info)
+    def on_estimate(self, estimate: tuple[int, np.ndarray], info) -> None:
+        """An estimate: its stamp and Odometry doubles (uav_mpc_ros.cdr.odometry)."""
+        (stamp, odom), live = estimate, self.live(info)
         if self.fleet is not None:  # with its whole covariance, as the headless fleet plans
-            self.estimates[stamp] = (messages.estimate_state(msg), live)
+            self.estimates[stamp] = (messages.estimate_state(odom), live)
             self.pair(stamp)
             return
         self.held(ifc.ESTIMATE, self.inputs.estimate(
-            stamp, messages.estimate_state(msg), live, messages.covariance(msg)))
+            stamp, messages.estimate_state(odom), live, messages.covariance(odom)))
         self.step()
 
     def on_covariance(self, msg: EstimateCovariance, info) -> None:
@@ -342,10 +345,11 @@ class PlannerNode(Node):
             while len(kept) > self.inputs.max_pending:
                 del kept[min(kept)]
 
-    def on_enemies(self, msg: EnemyArray, info) -> None:
-        stamp = ifc.stamp_ns(msg.header.stamp)
+    def on_enemies(self, picture: tuple[int, list[cdr.Platform]], info) -> None:
+        """A picture: its stamp and platforms (uav_mpc_ros.cdr.enemy_array)."""
+        stamp, platforms = picture
         enemies, ranges = self.truncated(
-            stamp, *messages.observations(msg, self.scenario.enemies))
+            stamp, *messages.observations(platforms, self.scenario.enemies))
         if stamp >= max(self.ranges, default=-1):
             self.newest_platforms = enemies
         self.ranges[stamp] = (
@@ -376,9 +380,10 @@ class PlannerNode(Node):
         if running:
             self.step()
 
-    def on_applied(self, msg: AccelStamped, info) -> None:
-        self.held(ifc.APPLIED, self.inputs.command_applied(ifc.stamp_ns(msg.header.stamp),
-                                                           messages.acceleration(msg)))
+    def on_applied(self, applied: tuple[int, np.ndarray], info) -> None:
+        """The command applied: its stamp and linear acceleration (uav_mpc_ros.cdr.accel)."""
+        stamp, linear = applied
+        self.held(ifc.APPLIED, self.inputs.command_applied(stamp, messages.acceleration(linear)))
         self.step()
 
     # --- the control step -----------------------------------------------------------------

@@ -41,9 +41,9 @@ def accel(stamp: int, a, msg: AccelStamped | None = None) -> AccelStamped:
     return msg
 
 
-def acceleration(msg: AccelStamped) -> np.ndarray:
-    """The (x, y) acceleration (2,) m/s^2 of a command."""
-    return np.array([msg.accel.linear.x, msg.accel.linear.y])
+def acceleration(linear: np.ndarray) -> np.ndarray:
+    """The (x, y) acceleration (2,) m/s^2 of a command's linear (uav_mpc_ros.cdr.accel)."""
+    return np.array(linear[:2], float)
 
 
 def clock(stamp: int, msg: ClockMsg | None = None) -> ClockMsg:

@@ -93,8 +93,8 @@ from uav_mpc.gate import Rejections, command_rejection
 from uav_mpc.noise import NoiseSource
 from uav_mpc.plant import mission_plant
 from uav_mpc.scenario import PLANT_MODELS, Scenario, load_scenario, with_plant
+from uav_mpc_ros import cdr, mission_scenario, spinning
 from uav_mpc_ros import interfaces as ifc
-from uav_mpc_ros import mission_scenario, spinning
 from uav_mpc_ros.guard import REPORT_PERIOD_S, Guard, guard_params
 
 from . import messages
@@ -178,7 +178,8 @@ class Vehicle:
         self.odom_msg, self.fix_msg, self.mission_msg = Odometry(), PointStamped(), MissionStatus()
         sources = None if not prefix else (prefix + "planner",)
         node.guard.subscribe(AccelStamped, prefix + ifc.COMMAND, self.on_command,
-                             rejections=node.rejected, sources=sources, contract=ifc.COMMAND)
+                             rejections=node.rejected, sources=sources, contract=ifc.COMMAND,
+                             read=cdr.accel)  # read from its bytes, not deserialised
         node.guard.subscribe(PlannerStatus, prefix + ifc.PLANNER_STATUS, self.on_plan,
                              sources=sources, contract=ifc.PLANNER_STATUS)
         node.create_subscription(MissionTarget, prefix + ifc.TARGET, self.on_target,
@@ -195,14 +196,15 @@ class Vehicle:
         self.node.get_logger().info(self.name(
             f"target moved to ({target[0]:.1f}, {target[1]:.1f}) m, radius {msg.radius:g} m"))
 
-    def on_command(self, msg: AccelStamped, info) -> None:
-        """A command of the matched planner (the guard dropped everyone else's)."""
+    def on_command(self, command: tuple[int, np.ndarray], info) -> None:
+        """A command of the matched planner (the guard dropped everyone else's): its stamp and
+        linear acceleration (uav_mpc_ros.cdr.accel)."""
         node = self.node
         if not node.started or node.ended or not self.flying:
             return  # before the start, or after the end: nothing to steer
-        u = messages.acceleration(msg)
-        reason = command_rejection(True, ifc.stamp_ns(msg.header.stamp), node.stamp(), u,
-                                   self.accel_max)
+        stamp, linear = command
+        u = messages.acceleration(linear)
+        reason = command_rejection(True, stamp, node.stamp(), u, self.accel_max)
         if reason:
             node.rejected.add(reason)
             return

@@ -179,6 +179,7 @@ class Guard:
         sources: tuple[str, ...] | None = None,
         contract: str | None = None,
         content_filter: str | None = None,
+        read: Callable[[bytes], object] | None = None,
     ) -> GuardedSubscription:
         """A guarded subscription to ``topic`` (the graph's name, or relative to the node).
 
@@ -187,7 +188,8 @@ class Guard:
         these node names instead (a fleet's per-UAV topics: the node of that UAV);
         ``content_filter``: take only the samples that match it
         (:meth:`GuardedSubscription.filter`; the callback still checks, for a middleware that
-        does not filter).
+        does not filter); ``read``: the callback is given ``read(bytes)`` instead of the
+        deserialised message (uav_mpc_ros.cdr), a ValueError of it drops the sample as malformed.
         """
         contract = contract or topic
         if sources is None:
@@ -197,7 +199,7 @@ class Guard:
             qos = copy.copy(ifc.qos_of(contract))
             qos.depth = max(qos.depth, GUARDED_DEPTH)
         sub = GuardedSubscription(
-            self.node, msg_type, topic, qos, callback, sources, self.limits, raw, rejections
+            self.node, msg_type, topic, qos, callback, sources, self.limits, raw, rejections, read
         )
         if content_filter:
             sub.filter(content_filter)

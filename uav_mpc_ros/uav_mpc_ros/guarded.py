@@ -16,9 +16,10 @@ fills the publisher GID, and decides from the bytes and the GID alone, before de
   graph to say whose it is;
 - a sample larger than ``max_bytes``, or beyond the topic's rate limit (uav_mpc.gate.RateLimit),
   is dropped unread;
-- the rest is deserialised (or passed as bytes, ``raw``) to the callback with a message info
-  dict that adds ``publisher_gid`` (bytes) to rclpy's keys; bytes that do not deserialise as
-  the topic's type (a publisher of another layout under the same type name) are dropped.
+- the rest is deserialised (or passed as bytes, ``raw``; or read by ``read``, a function of
+  the bytes such as uav_mpc_ros.cdr's readers) to the callback with a message info dict that
+  adds ``publisher_gid`` (bytes) to rclpy's keys; bytes that do not deserialise as the topic's
+  type (a publisher of another layout under the same type name) are dropped.
 
 Every drop is counted by reason in ``rejections``; :class:`.guard.DropReport` turns the counts
 of a node's guarded subscriptions into a diagnostics WARN naming the topic and the limit, at
@@ -123,6 +124,7 @@ class GuardedSubscription(Waitable):
         limits: Limits | None = None,
         raw: bool = False,
         rejections: Rejections | None = None,
+        read: Callable[[bytes], object] | None = None,
     ):
         super().__init__(node.default_callback_group)
         rcl, rcutils = libraries()
@@ -131,12 +133,13 @@ class GuardedSubscription(Waitable):
             self.handle = _rclpy.Subscription(
                 node.handle, msg_type, topic, qos.get_c_qos_profile()
             )
-        self.node, self.msg_type, self.topic, self.callback, self.raw = (
+        self.node, self.msg_type, self.topic, self.callback, self.raw, self.read = (
             node,
             msg_type,
             topic,
             callback,
             raw,
+            read,
         )
         self.topic_name = self.handle.get_topic_name()
         self.limits = limits or Limits()
@@ -333,7 +336,8 @@ class GuardedSubscription(Waitable):
             self.callback(data, info)
             return
         try:
-            msg = deserialize_message(data, self.msg_type)
+            msg = (deserialize_message(data, self.msg_type) if self.read is None
+                   else self.read(data))
         except Exception:  # noqa: BLE001 - the bytes are someone else's: whatever fails, drop
             # Mostly rclpy's RMWError (Fast CDR could not read the bytes); once in a fresh-clone
             # run, a TypeError from pybind11 converting what it read ("Unable to convert function

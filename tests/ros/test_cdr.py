@@ -1,0 +1,95 @@
+"""uav_mpc_ros.cdr reads from a message's bytes the fields rclpy deserialises, and refuses bytes
+that are not such a message."""
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import AccelStamped, PointStamped
+from nav_msgs.msg import Odometry
+from rclpy.serialization import serialize_message
+from uav_mpc_msgs.msg import EnemyArray, EnemyState
+
+from uav_mpc_ros import cdr
+from uav_mpc_ros import interfaces as ifc
+
+RNG = np.random.default_rng(22)
+#: frame ids of every length mod 8: each puts the doubles after them at another alignment
+FRAMES = ["", "m", "map", "base_link", "ab", "abcd", "abcdefg", "abcdefgh", "uav1/odom"]
+
+
+def stamped(msg, frame: str, ns: int):
+    msg.header.frame_id, msg.header.stamp = frame, ifc.to_stamp(ns)
+    return msg
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+def test_an_odometry_reads_as_rclpy_deserialises_it(frame):
+    msg = stamped(Odometry(child_frame_id=frame[::-1]), frame, 123_456_789_012)
+    pose, twist = msg.pose, msg.twist
+    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = RNG.normal(size=3)
+    o = pose.pose.orientation
+    o.x, o.y, o.z, o.w = RNG.normal(size=4)
+    pose.covariance = RNG.normal(size=36)
+    twist.twist.linear.x, twist.twist.linear.y, twist.twist.linear.z = RNG.normal(size=3)
+    twist.twist.angular.x, twist.twist.angular.y, twist.twist.angular.z = RNG.normal(size=3)
+    twist.covariance = RNG.normal(size=36)
+    stamp, d = cdr.odometry(serialize_message(msg))
+    assert stamp == 123_456_789_012
+    p, lin = pose.pose.position, twist.twist.linear
+    assert list(d[cdr.POSITION]) == [p.x, p.y, p.z]
+    assert list(d[3:7]) == [o.x, o.y, o.z, o.w]
+    assert list(d[cdr.POSE_COVARIANCE]) == list(pose.covariance)
+    assert list(d[cdr.LINEAR]) == [lin.x, lin.y, lin.z]
+    assert list(d[cdr.TWIST_COVARIANCE]) == list(twist.covariance)
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+def test_an_acceleration_and_a_point_read_as_rclpy_deserialises_them(frame):
+    a = stamped(AccelStamped(), frame, 7)
+    a.accel.linear.x, a.accel.linear.y, a.accel.linear.z = RNG.normal(size=3)
+    a.accel.angular.x = 5.0
+    stamp, v = cdr.accel(serialize_message(a))
+    assert stamp == 7 and list(v) == [a.accel.linear.x, a.accel.linear.y, a.accel.linear.z]
+    p = stamped(PointStamped(), frame, -3)
+    p.point.x, p.point.y, p.point.z = RNG.normal(size=3)
+    stamp, v = cdr.point(serialize_message(p))
+    assert stamp == -3 and list(v) == [p.point.x, p.point.y, p.point.z]
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 20])
+def test_an_enemy_picture_reads_as_rclpy_deserialises_it(n):
+    enemies = []
+    for i in range(n):
+        e = EnemyState(id="e" * (i % 9), range=float(RNG.uniform(50, 500)),
+                       buffer=float(RNG.uniform(0, 20)), layer=i % 3, active=bool(i % 2),
+                       mobile=bool(i % 3), reach_speed=float(RNG.uniform(0, 30)))
+        e.position.x, e.position.y, e.position.z = RNG.normal(size=3) * 1000
+        e.velocity.x, e.velocity.y = RNG.normal(size=2)
+        enemies.append(e)
+    msg = stamped(EnemyArray(enemies=enemies), "map", 10**9)
+    stamp, platforms = cdr.enemy_array(serialize_message(msg))
+    assert stamp == 10**9 and len(platforms) == n
+    for e, p in zip(enemies, platforms):
+        assert p.id == e.id and list(p.position) == [e.position.x, e.position.y]
+        assert (p.range, p.buffer, p.reach_speed) == (e.range, e.buffer, e.reach_speed)
+
+
+@pytest.mark.parametrize("read,msg", [
+    (cdr.odometry, Odometry()), (cdr.accel, AccelStamped()), (cdr.point, PointStamped()),
+    (cdr.enemy_array, EnemyArray(enemies=[EnemyState(id="e1")]))])
+def test_bytes_too_short_for_the_message_are_refused(read, msg):
+    data = serialize_message(msg)
+    read(data)
+    for cut in (0, 3, 11, 13, len(data) // 2, len(data) - 1):
+        with pytest.raises(ValueError):
+            read(data[:cut])
+
+
+def test_a_count_or_a_length_beyond_the_bytes_is_refused():
+    data = bytearray(serialize_message(stamped(EnemyArray(), "", 0)))
+    data[-4:] = (10**6).to_bytes(4, "little")  # the platforms' count
+    with pytest.raises(ValueError, match="elements"):
+        cdr.enemy_array(bytes(data))
+    data = bytearray(serialize_message(stamped(Odometry(), "", 0)))
+    data[12:16] = (10**6).to_bytes(4, "little")  # the frame id's length
+    with pytest.raises(ValueError, match="string"):
+        cdr.odometry(bytes(data))

@@ -1,0 +1,125 @@
+"""The fields a node needs of the stack's largest per-step messages, read from their CDR bytes.
+
+rclpy's ``deserialize_message`` builds every nested message as a Python object: an Odometry
+took 105-320 us and an EnemyArray of 7 platforms 135-380 us (quiet to loaded machine), each
+step, on the lockstep chain (the planner waits for both). Read here with ``struct`` and
+``numpy.frombuffer`` (a few us), from the same bytes a guarded subscription takes
+(uav_mpc_ros.guarded, ``read``). The layout is XCDR1, what rmw serialises ROS messages as
+(:func:`.interfaces.header_stamp_ns`): each field aligned to its size from the data's start
+(the byte after the 4-byte encapsulation), a string as a uint32 length (with its NUL) and its
+bytes, a sequence as a uint32 count and its elements. Every reader reads every field and
+raises ValueError for bytes that are not such a message (too short, a count or a length beyond
+the bytes), which the guard drops as malformed, as it does bytes rclpy cannot deserialise.
+"""
+
+from __future__ import annotations
+
+import struct
+from typing import NamedTuple
+
+import numpy as np
+
+from .interfaces import header_stamp_ns
+
+#: Doubles of an Odometry after its header and child frame: pose position (3), orientation (4),
+#: pose covariance (36, row-major 6x6), twist linear (3), angular (3), twist covariance (36).
+ODOMETRY_DOUBLES = 85
+POSITION, POSE_COVARIANCE = slice(0, 3), slice(7, 43)  # of the odometry's doubles
+LINEAR, TWIST_COVARIANCE = slice(43, 46), slice(49, 85)
+
+
+class Reader:
+    """A cursor over one message's CDR bytes, just past its header (stamp and frame_id)."""
+
+    def __init__(self, data: bytes):
+        self.stamp = header_stamp_ns(data)  # checks the encapsulation
+        self.data, self.order = data, "<" if data[1] else ">"
+        self.o = 12
+        self.string()  # the header's frame_id
+
+    def align(self, size: int) -> None:
+        self.o += -(self.o - 4) % size
+
+    def unpack(self, fmt: str, size: int) -> tuple:
+        """The next fields of ``fmt`` (aligned to ``size``, the first field's size)."""
+        return self.unpack_struct(struct.Struct(self.order + fmt), size)
+
+    def unpack_struct(self, fields: struct.Struct, size: int) -> tuple:
+        """The next ``fields`` (of this message's byte order, aligned to ``size``)."""
+        self.align(size)
+        try:
+            out = fields.unpack_from(self.data, self.o)
+        except struct.error as exc:
+            raise ValueError(f"{len(self.data)} bytes: too short ({exc})") from None
+        self.o += fields.size
+        return out
+
+    def doubles(self, n: int) -> np.ndarray:
+        """The next ``n`` float64, aligned (a read-only view of the bytes)."""
+        self.align(8)
+        if self.o + 8 * n > len(self.data):
+            raise ValueError(f"{len(self.data)} bytes: too short for {n} doubles at {self.o}")
+        out = np.frombuffer(self.data, self.order + "f8", n, self.o)
+        self.o += 8 * n
+        return out
+
+    def string(self) -> str:
+        (n,) = self.unpack("I", 4)
+        if self.o + n > len(self.data):
+            raise ValueError(f"{len(self.data)} bytes: a string of {n} bytes at {self.o}")
+        text = self.data[self.o:self.o + max(n - 1, 0)].decode()  # without its NUL
+        self.o += n
+        return text
+
+    def count(self, least_bytes: int) -> int:
+        """A sequence's length, each element at least ``least_bytes`` long."""
+        (n,) = self.unpack("I", 4)
+        if n * least_bytes > len(self.data) - self.o:
+            raise ValueError(f"{len(self.data)} bytes: too short for {n} elements")
+        return n
+
+
+def odometry(data: bytes) -> tuple[int, np.ndarray]:
+    """A nav_msgs/Odometry's stamp (ns) and its :data:`ODOMETRY_DOUBLES` doubles (in order:
+    position, orientation, pose covariance, twist linear, angular, twist covariance: the
+    slices :data:`POSITION` ...)."""
+    r = Reader(data)
+    r.string()  # child_frame_id
+    return r.stamp, r.doubles(ODOMETRY_DOUBLES)
+
+
+def accel(data: bytes) -> tuple[int, np.ndarray]:
+    """A geometry_msgs/AccelStamped's stamp (ns) and linear acceleration (3,) (the angular read
+    too: the whole message is there)."""
+    r = Reader(data)
+    return r.stamp, r.doubles(6)[:3]
+
+
+def point(data: bytes) -> tuple[int, np.ndarray]:
+    """A geometry_msgs/PointStamped's stamp (ns) and point (3,)."""
+    r = Reader(data)
+    return r.stamp, r.doubles(3)
+
+
+class Platform(NamedTuple):
+    """One uav_mpc_msgs/EnemyState: position (x, y) m, ranges m, reach speed m/s."""
+
+    id: str
+    position: tuple[float, float]  # m
+    range: float
+    buffer: float
+    reach_speed: float
+
+
+def enemy_array(data: bytes) -> tuple[int, list[Platform]]:
+    """A uav_mpc_msgs/EnemyArray's stamp (ns) and platforms."""
+    r = Reader(data)
+    # after its id: position, velocity (3 + 3), range, buffer; layer, active, mobile (uint8,
+    # bool, bool); 5 bytes to reach_speed's alignment
+    state = struct.Struct(r.order + "8d3B5xd")
+    out = []
+    for _ in range(r.count(4 + state.size)):
+        name = r.string()
+        x, y, _, _, _, _, rng, buffer, _, _, _, reach = r.unpack_struct(state, 8)
+        out.append(Platform(name, (x, y), rng, buffer, reach))
+    return r.stamp, out
