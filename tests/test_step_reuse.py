@@ -2,10 +2,12 @@
 
 Claims: the estimation tightening the range rows keep per covariance is the one of the
 covariance asked about, also when the caller changes its matrix in place or comes back to an
-earlier one; the Cholesky factors and inverses minmax keeps per multiplier vector tau are
-those of that tau, also after more taus than it keeps; the work minmax skips (a certificate
-that cannot succeed, the eigenvalues of a full Newton step, the rows far from binding) would
-have given the answers it uses instead. (That plans are unchanged, to the bit,
+earlier one; the escape scores an aircraft's filter keeps from its last question are those
+of the question asked, whatever the caller did with the last answer; the Cholesky factors
+and inverses minmax keeps per multiplier vector tau are those of that tau, also after more
+taus than it keeps; the work minmax skips (a certificate that cannot succeed, the
+eigenvalues of a full Newton step, the rows far from binding) would have given the answers
+it uses instead. (That plans are unchanged, to the bit,
 is tests/test_pipeline.py's claim.)
 """
 
@@ -15,6 +17,7 @@ import pytest
 from uav_mpc.layouts import draw_layouts
 from uav_mpc.planners import PlannerSetup, make_planner
 from uav_mpc.planners.qp import QpWorkspace, solve_qp
+from uav_mpc.planners.safety import Escapes, Reach, escape_margins
 from uav_mpc.planners.tau_qp import CHOL_KEPT, FRACTION, GAP_TOL, TauQp, solve_lower
 from uav_mpc.simulation import simulate
 
@@ -45,6 +48,36 @@ def test_the_kept_estimation_bound_is_that_of_the_covariance_asked_about(scenari
     P1 *= 9.0  # the same array changed in place: its bound triples
     np.testing.assert_allclose(ranges.estimation_bound(P1, ranges.Tcov_pos), 3.0 * before,
                                rtol=1e-9)
+
+
+def test_the_kept_escape_scores_are_those_of_the_question_asked():
+    """An aircraft's escapes (rate-limited, roll lag, wind): asked again the same question, the
+    scores and headings are the ones computed afresh, new arrays; any other question (each
+    argument changed in turn) is answered afresh."""
+    def escapes():
+        return Escapes(46.0, 20.0, 25.0, 8.0, 0.6, np.array([3.0, -4.0]), jerk_max=6.0,
+                       dt=0.2, lag=0.5)
+
+    kept = escapes()
+    p, v, u = np.array([0.0, 0.0]), np.array([30.0, 5.0]), np.array([0.5, -2.0])
+    reach = Reach(np.array([[400.0, 100.0], [-300.0, 250.0]]), np.array([150.0, 120.0]),
+                  np.array([0.0, 15.0]))
+    asked = dict(p=p, v=v, t0=1.0, reach=reach, margin=12.0, u=u, air_top=33.0)
+    first = escape_margins(escapes=kept, **asked)
+    for a in first:
+        a[:] = np.nan  # what a caller does with its answer is not kept
+    again = escape_margins(escapes=kept, **asked)
+    fresh = escape_margins(escapes=escapes(), **asked)
+    assert all(np.array_equal(a, b) for a, b in zip(again, fresh))
+    changed = dict(p=p + 1.0, v=v + 1.0, t0=2.0, margin=11.0, u=None, air_top=None,
+                   reach=Reach(reach.centres, reach.radii, np.array([0.0, 14.0])))
+    for name, value in changed.items():
+        question = {**asked, name: value}
+        got = escape_margins(escapes=kept, **question)
+        want = escape_margins(escapes=escapes(), **question)
+        assert all(np.array_equal(a, b) for a, b in zip(got, want)), name
+        if name != "margin":  # (the margin counts only where a dash meets a disc: not here)
+            assert not np.array_equal(got[0], fresh[0]), name
 
 
 def test_minmax_keeps_the_factors_of_each_tau_it_is_asked_about(scenario):

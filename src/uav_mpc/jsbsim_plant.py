@@ -47,6 +47,8 @@ _STATE = ("velocities/vtrue-fps", "position/h-sl-ft", "velocities/h-dot-fps", "a
           "velocities/r-rad_sec", "aero/beta-rad")
 _AIR = ("velocities/v-east-fps", "velocities/v-north-fps", "atmosphere/total-wind-east-fps",
         "atmosphere/total-wind-north-fps")
+#: What the plant interface's properties read (:attr:`JsbsimPlant.position` ...).
+_KINEMATICS = ("position/lat-geod-deg", "position/long-gc-deg", "attitude/psi-rad")
 #: The controls the autopilot sets.
 _CONTROLS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
              "fcs/throttle-cmd-norm")
@@ -169,9 +171,12 @@ class JsbsimPlant:
                          fdm["fcs/elevator-cmd-norm"], fdm["position/h-sl-ft"] * FT)
         # the properties read and set every flight-model step, by their nodes: setting one by
         # its name looks the name up each time, twenty times the cost of the node's setter
+        # (the plant interface's reads too: a mission reads the position thrice a step)
         nodes = fdm.get_property_manager()
-        self._reads = tuple(nodes.get_node(name).get_double_value for name in _STATE)
-        self._air = tuple(nodes.get_node(name).get_double_value for name in _AIR)
+        self._get = {name: nodes.get_node(name).get_double_value
+                     for name in _STATE + _AIR + _KINEMATICS}
+        self._reads = tuple(self._get[name] for name in _STATE)
+        self._air = tuple(self._get[name] for name in _AIR)
         self._writes = tuple(nodes.get_node(name).set_double_value for name in _CONTROLS)
         lo, hi = speed_range
         self.autopilot = Autopilot(self.trim, math.radians(bank_limit_deg), lo, hi, authority,
@@ -183,22 +188,21 @@ class JsbsimPlant:
     @property
     def position(self) -> np.ndarray:
         """Position (2,) m ENU (flat earth about the start)."""
-        f = self.fdm
         lat0, lon0 = JSBSIM_ORIGIN_DEG
-        north = math.radians(f["position/lat-geod-deg"] - lat0) * _R_NORTH
-        east = math.radians(f["position/long-gc-deg"] - lon0) * _R_EAST
+        north = math.radians(self._get["position/lat-geod-deg"]() - lat0) * _R_NORTH
+        east = math.radians(self._get["position/long-gc-deg"]() - lon0) * _R_EAST
         return self.origin + np.array([east, north])
 
     @property
     def velocity(self) -> np.ndarray:
         """Ground velocity (2,) m/s ENU."""
-        f = self.fdm
-        return np.array([f["velocities/v-east-fps"], f["velocities/v-north-fps"]]) * FT
+        get = self._get
+        return np.array([get["velocities/v-east-fps"](), get["velocities/v-north-fps"]()]) * FT
 
     @property
     def heading(self) -> float:
         """Heading (rad, ENU from +x): where the nose points."""
-        return math.pi / 2 - self.fdm["attitude/psi-rad"]
+        return math.pi / 2 - self._get["attitude/psi-rad"]()
 
     @property
     def speed(self) -> float:
@@ -208,17 +212,17 @@ class JsbsimPlant:
     @property
     def roll_deg(self) -> float:
         """Bank angle (deg, > 0 right wing down)."""
-        return math.degrees(self.fdm["attitude/phi-rad"])
+        return math.degrees(self._get["attitude/phi-rad"]())
 
     @property
     def airspeed_mps(self) -> float:
         """True airspeed (m/s)."""
-        return self.fdm["velocities/vtrue-fps"] * FT
+        return self._get["velocities/vtrue-fps"]() * FT
 
     @property
     def altitude_m(self) -> float:
         """Altitude above sea level (m)."""
-        return self.fdm["position/h-sl-ft"] * FT
+        return self._get["position/h-sl-ft"]() * FT
 
     def air_velocity(self) -> np.ndarray:
         """Horizontal velocity (2,) m/s ENU relative to the air (ground velocity - wind)."""
@@ -232,17 +236,18 @@ class JsbsimPlant:
 
     def step(self, accel: np.ndarray, dt: float) -> None:
         """Hold the acceleration command (2,) m/s^2 for dt seconds through the autopilot."""
-        f, ap, h = self.fdm, self.autopilot, self.h
+        ap, h, state = self.autopilot, self.h, self.state
         aileron, elevator, rudder, throttle = self._writes
-        s = self.state()
+        controls, run = ap.controls, self.fdm.run  # bound once: the loop runs at the model's rate
+        s = state()
         ap.command(np.asarray(accel, float), self.air_velocity(), s.airspeed)
         for k in range(max(1, round(dt / h))):
             if k:
-                s = self.state()
-            c = ap.controls(s, h)
-            aileron(c.aileron)
-            elevator(c.elevator)
-            rudder(c.rudder)
-            throttle(c.throttle)
-            if not f.run():
+                s = state()
+            a, e, r, t = controls(s, h)
+            aileron(a)
+            elevator(e)
+            rudder(r)
+            throttle(t)
+            if not run():
                 raise AircraftError(f"{self.aircraft}: JSBSim stopped")

@@ -397,7 +397,7 @@ class Route:
         before._lure = copy.copy(self._lure)  # the lure's memory too, as it was
         p, v = np.array(p, float), np.asarray(v, float)
         turn = must_turn_away(p, v, discs, self.accel_max)
-        self.goal(p, v, discs, t)
+        self.goal(p, v, discs, t, turn)
         self._prepared = _Prepared(t, p, tuple(ids), turn, before)
 
     def steer(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float,
@@ -417,16 +417,18 @@ class Route:
         in a step nothing was prepared for.
         """
         ready, self._prepared = self._prepared, None
+        turn = None  # must_turn_away at p, v, once asked
         if ready is not None:
             p, v = np.asarray(p, float), np.asarray(v, float)
             if (ready.t == t and ready.ids == tuple(ids)
-                    and np.hypot(*(p - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M
-                    and must_turn_away(p, v, discs, self.accel_max) == ready.turn):
-                return self._aim(p)
+                    and np.hypot(*(p - ready.p)) <= ROUTE_PREPARED_TOLERANCE_M):
+                turn = must_turn_away(p, v, discs, self.accel_max)
+                if turn == ready.turn:
+                    return self._aim(p)
             self._restore(ready)
         self._lure.defer = True  # a lure search waits for the next preparation
         try:
-            return self.goal(p, v, discs, t)
+            return self.goal(p, v, discs, t, turn)
         finally:
             self._lure.defer = False
 
@@ -440,8 +442,13 @@ class Route:
         self._flee_until = self._time + ROUTE_FLEE_HOLD_S
         self._lure.stop()
 
-    def goal(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float) -> np.ndarray:
-        """The point (2,) m the MPC steers to at mission time ``t`` s, from ``p``, ``v``."""
+    def goal(self, p: np.ndarray, v: np.ndarray, discs: Discs, t: float,
+             turn: bool | None = None) -> np.ndarray:
+        """The point (2,) m the MPC steers to at mission time ``t`` s, from ``p``, ``v``.
+
+        ``turn``: :func:`must_turn_away` at ``p``, ``v``, ``discs`` when the caller has asked
+        it already (None: asked here).
+        """
         self._time = t
         p = np.asarray(p, float)
         if not len(discs.radii):
@@ -451,7 +458,8 @@ class Route:
         if self._lure.dashing(t):
             return self._through(p)
         stalled = self._lure.stalled(p, t)
-        fleeing = t < self._flee_until or must_turn_away(p, v, discs, self.accel_max)
+        fleeing = t < self._flee_until or (
+            must_turn_away(p, v, discs, self.accel_max) if turn is None else turn)
         if fleeing:
             dashing = self.kind == DASH  # once on its way, a dash goes on while it keeps out
             if dash_is_safe(p, v, self.target, discs, self.speed_max, self.accel_max,

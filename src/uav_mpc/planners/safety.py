@@ -109,6 +109,8 @@ class Escapes:
         self.wind = np.zeros(2) if wind is None else np.asarray(wind, float)
         self.jerk = jerk_max if self.arc and jerk_max is not None and dt else None
         self.dt = float(dt or 0.0)
+        # the last escape_margins asked of these escapes: (its arguments, its scores, headings)
+        self.last_margins: tuple[tuple, np.ndarray, np.ndarray] | None = None
         # an aircraft (its roll lag known) may fly its escape faster than certified: it does
         # not brake in a steep turn, and trades height for speed (:meth:`fastest`)
         self.gain = ESCAPE_AIRSPEED_GAIN_MPS if self.lag > 0 and self.jerk is not None else 0.0
@@ -206,8 +208,9 @@ class Escapes:
             accel = dv / np.maximum(T, 1e-12)[:, None]  # accel_max towards w
             t_a = np.minimum(times[None, :], T[:, None])[..., None]  # accelerating
             pos = air * t_a + 0.5 * accel[:, None] * t_a**2 + w[:, None] * (t - t_a)
-        pos += p  # in place: the same numbers as p + pos
-        pos += self.wind * t
+        for d in (0, 1):  # in place, the same numbers as (pos + p) + wind t, one axis at a time:
+            pos[..., d] += p[d]  # broadcast over the last axis (2), numpy's inner loop would
+            pos[..., d] += self.wind[d] * times  # run two elements long (10x the time)
         return pos, w + self.wind, heads
 
     def _arcs(self, speed: float, times: np.ndarray) -> np.ndarray:
@@ -360,11 +363,22 @@ def escape_margins(p: np.ndarray, v: np.ndarray, t0: float, reach: Reach,
     escape is certified when its score is >= ``margin``. An aircraft's escape is scored at
     both ends of the airspeeds it may fly it at (:meth:`Escapes.fastest`, ``air_top`` m/s the
     highest airspeed of the plan before it): the lesser score counts.
+
+    The same question asked twice in a row (an aircraft's dash, certified at its arrival when
+    it is chosen, then checked by the safety stage as every plan is) is answered from the last
+    answer (``escapes.last_margins``), the same arrays copied.
     """
+    key = (*(np.asarray(a, float).tobytes() for a in (p, v, t0, margin, reach.centres,
+                                                       reach.radii, reach.speeds)),
+           None if u is None else np.asarray(u, float).tobytes(), air_top)
+    last = escapes.last_margins
+    if last is not None and last[0] == key:
+        return last[1].copy(), last[2].copy()
     score, heads = _scores(p, v, t0, reach, escapes, margin, u)
     fast = escapes.fastest(v, air_top)
     if fast is not None:
         score = np.minimum(score, _scores(p, fast, t0, reach, escapes, margin, u)[0])
+    escapes.last_margins = (key, score.copy(), heads.copy())
     return score, heads
 
 
