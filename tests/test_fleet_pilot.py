@@ -104,6 +104,18 @@ def test_plans_of_any_lengths_stacked_answer_as_each_plan_alone():
     assert replace(ranked, ahead=False, until=np.inf) == plans[1]
     broken = NeighbourPlan("uav2", 8.0, 0.5, np.full((3, 2), np.nan), 40.0, 10.0)
     assert not broken.usable and not broken.ranked(False, np.inf).usable
+    # a stack ranked, and a part of it, answer as the stack of those plans ranked
+    until = np.array([np.inf, 12.0, 14.0])
+    ranked = stack.ranked([False, True, True], until)
+    part = ranked.subset(np.array([False, True, True]))
+    alone = PlanStack.of([n.ranked(True, u) for n, u in zip(plans[1:], until[1:])])
+    for name in ("ahead", "until", "t", "length"):
+        assert np.array_equal(getattr(part, name), getattr(alone, name))
+    assert np.array_equal(part.positions(times), alone.positions(times))
+    assert np.array_equal(part.tube(times, 10.0), alone.tube(times, 10.0))
+    assert np.array_equal(part.arrival(np.tile(target, (2, 1)), np.full(2, 25.0), 10.0),
+                          alone.arrival(np.tile(target, (2, 1)), np.full(2, 25.0), 10.0))
+    assert list(stack.ahead) == [False, False, True]  # the stack itself unchanged
 
 
 def test_a_uav_paces_only_out_of_the_pursuers_reach_and_outside_the_ranges():

@@ -189,9 +189,9 @@ class FleetPilot:
         """
         target, u = self.discs[self.id], self.latest
         door = target.radius + self.fleet.separation_m + FLEET_DOOR_MARGIN_M
-        if not (any(self.goes_before(p, enemies)
-                    and np.hypot(*(p.path[0] - target.position)) < door
-                    for p in told) and outside_defences(x[:2], enemies, clearance=0.0)):
+        if not (any(np.hypot(*(p.path[0] - target.position)) < door  # cheap: asked first
+                    and self.goes_before(p, enemies) for p in told)
+                and outside_defences(x[:2], enemies, clearance=0.0)):
             return None
         return door_cap(float(np.hypot(*(x[:2] - target.position))), door, u.speed_max,
                         u.accel_max)
@@ -215,11 +215,13 @@ class FleetPilot:
         self.told |= flying
         sep = self.separation
         sep.now = float(t)
-        until = PlanStack.of(told).arrival(
+        stack = PlanStack.of(told)
+        until = stack.arrival(
             np.array([self.targets[p.id] for p in told], float).reshape(-1, 2),
             np.array([self.discs[p.id].radius for p in told], float), sep.now)
-        sep.neighbours = [p.ranked(self.ranks[p.id] < self.index, float(u))
-                          for p, u in zip(told, until)]
+        ahead = np.array([self.ranks[p.id] < self.index for p in told], bool)
+        sep.tell([p.ranked(bool(a), float(u)) for p, a, u in zip(told, ahead, until)],
+                 stack.ranked(ahead, until))
         pace = None
         if self.fleet.arrival == "together":
             self.agreed = self.arrival(told)

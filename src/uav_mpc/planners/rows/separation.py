@@ -36,6 +36,7 @@ discs of the UAVs ranked before it: the later ones, which still keep their discs
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -157,12 +158,16 @@ class PlanStack:
         (self.t, self.dt, self.speed_max, self.accel_max,
          self.until) = np.array(columns, float).reshape(-1, 5).T
         self.ahead = np.array([n.ahead for n in plans], bool)
-        # for positions: the points and their segments flat, each plan's first row, last segment
+        self._index()
+
+    def _index(self) -> None:
+        """The index arrays of :meth:`positions`: points, segments, first rows, last segments."""
+        nJ, M = self.path.shape[:2]
         self._points = self.path.reshape(-1, 2)
         segments = np.zeros_like(self.path)
         np.subtract(self.path[:, 1:], self.path[:, :-1], out=segments[:, :-1])
         self._segments = segments.reshape(-1, 2)
-        self._first = (M * np.arange(len(paths)))[:, None]
+        self._first = (M * np.arange(nJ))[:, None]
         self._last = np.maximum(self.length - 2, 0)[:, None]
 
     @classmethod
@@ -172,6 +177,26 @@ class PlanStack:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def ranked(self, ahead: np.ndarray, until: np.ndarray) -> PlanStack:
+        """The stack with ``ahead`` (nJ,) bool and ``until`` (nJ,) s set, sharing its paths.
+
+        As :meth:`NeighbourPlan.ranked` sets them plan by plan.
+        """
+        stack = copy.copy(self)
+        stack.ahead, stack.until = np.asarray(ahead, bool), np.asarray(until, float)
+        return stack
+
+    def subset(self, keep: np.ndarray) -> PlanStack:
+        """The stack of the plans ``keep`` (nJ,) bool selects, in their order.
+
+        What :meth:`of` those plans gives (padded to this stack's M: every answer the same).
+        """
+        stack = copy.copy(self)
+        for name in ("t", "dt", "speed_max", "accel_max", "until", "ahead", "length", "path"):
+            setattr(stack, name, getattr(self, name)[keep])
+        stack._index()
+        return stack
 
     def positions(self, times: np.ndarray) -> np.ndarray:
         """Where the plans have their UAVs at ``times`` (K,) s: (nJ, K, 2) m.
@@ -281,16 +306,25 @@ class SeparationRows:
 
     @neighbours.setter
     def neighbours(self, plans: list[NeighbourPlan]) -> None:
-        self._neighbours, self._stacks = plans, {}
+        self.tell(plans)
+
+    def tell(self, plans: list[NeighbourPlan], stack: PlanStack | None = None) -> None:
+        """Set :attr:`neighbours` to ``plans``, with their stack if made already.
+
+        ``stack``: :meth:`plans` of them (every one of them usable, in their order), or None.
+        """
+        self._neighbours, self._stacks = plans, {} if stack is None else {False: stack}
 
     def plans(self, ahead_only: bool = False) -> PlanStack:
         """The usable plans of :attr:`neighbours` stacked (``ahead_only``: those ranked before).
 
         Made once per set of neighbours: the step's row builds and escape checks share it.
         """
-        if ahead_only not in self._stacks:
-            self._stacks[ahead_only] = PlanStack.of(
-                [n for n in self._neighbours if n.usable and (n.ahead or not ahead_only)])
+        if False not in self._stacks:
+            self._stacks[False] = PlanStack.of([n for n in self._neighbours if n.usable])
+        if ahead_only and True not in self._stacks:
+            every = self._stacks[False]
+            self._stacks[True] = every.subset(every.ahead)
         return self._stacks[ahead_only]
 
     def radii(self, neighbours: PlanStack, times: np.ndarray,
@@ -413,7 +447,7 @@ class SeparationRows:
         gap = np.einsum("jkd,jkd->jk", normal, discs.own) - radii
         keep = ((gap - discs.reach[None] < SCREEN_MARGIN_M) & discs.flying).ravel()
         n = normal.reshape(-1, 2)[keep]
-        k = np.tile(np.arange(N), len(centres))[keep]
+        k = np.flatnonzero(keep) % N  # the step of each row kept (rows are (j, k) in order)
         A = -np.einsum("md,mdv->mv", n, p.Se_pos[k])
         free = np.einsum("md,mdv,v->m", n, p.Te_pos[k], step.e0)
         bound = np.einsum("md,md->m", n, centres.reshape(-1, 2)[keep]) + radii.ravel()[keep]
