@@ -81,6 +81,10 @@ FINAL_GRACE_S = 5.0  # after the end status: wait this long at most for the last
 STOP_GRACE_S = (5.0, 3.0)  # after SIGINT, then after SIGTERM, before the next signal
 PROGRESS_PERIOD_S = 5.0
 WATCH_PERIOD_S = 0.05
+#: Added to the recorder thread's niceness: it is on no node's path (nothing waits for it, each
+#: stack topic's history holds 10,000 samples for it), so in lockstep the nodes of a step get
+#: the CPU first and it writes while they wait for each other (tools/stack_ab.py measures it).
+RECORDER_NICE = 5
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 #: Participant id of the first restarted node, counting down: the top of the range 0-31 that
 #: rmw_fastrtps announces to on localhost, clear of the ids taken in start order from 0.
@@ -599,7 +603,7 @@ def record(node, scenario: Scenario, mode: str, realtime: bool, bag: Path,
     recorder = Recorder(node, bag, METADATA, meta, listeners, uavs=uavs)
     start = node.create_client(Trigger, ifc.START)
     spinning.without_event_handlers(node)
-    stop_spinning = spinning.spin_in_thread(node, "recorder")
+    stop_spinning = spinning.spin_in_thread(node, "recorder", nice=RECORDER_NICE)
     nodes: list[NodeProcess] = []
     try:
         nodes.extend(start_stack())

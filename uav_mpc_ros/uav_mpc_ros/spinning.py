@@ -92,9 +92,12 @@ def spin(node, *others) -> str | None:
     return next(_finished.pop(n) for n in nodes if n in _finished)
 
 
-def spin_in_thread(node, name: str) -> Callable[[], None]:
+def spin_in_thread(node, name: str, nice: int = 0) -> Callable[[], None]:
     """Run ``node``'s callbacks on an EventsExecutor in a daemon thread ``name``, while the
     calling thread goes on (the launcher's recorder).
+
+    ``nice``: added to the thread's niceness (Linux: a thread's own; elsewhere ignored), so that
+    the processes it only listens to get the CPU first.
 
     Returns:
         A function that stops the thread (after the callback running, if any) and joins it.
@@ -105,6 +108,10 @@ def spin_in_thread(node, name: str) -> Callable[[], None]:
     stop = Future()
 
     def run() -> None:
+        if nice and sys.platform.startswith("linux"):
+            tid = threading.get_native_id()
+            os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid)
+                                                     + nice))
         while not stop.done():
             executor.spin_until_future_complete(stop, timeout_sec=TURN_TIMEOUT_S)
 
