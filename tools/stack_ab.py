@@ -5,11 +5,12 @@ Exports the ROS packages (``uav_mpc_ros``, ``sim_pkg``, ``enemy_pkg``, ``planner
 ``uav_mpc_bringup``) of ``--base`` with ``git archive`` and flies ``uav-mpc launch SCENARIO
 --mode MODE --record DIR [EXTRA...]`` once with them first on ``PYTHONPATH`` (the node
 executables run ``python -m <package>.<node>``, so the launcher and every node run the base's
-code; the core ``src/`` is this tree's for both) and once with this tree's installed packages,
-the order swapped every round, so both meet the same load of a shared machine. Prints each
-run's ``real_time_factor`` (summary.json: step 0's status to the last), the same without step 0
-(which waits for the nodes' first plan), its violation steps and end, then per mode and code the
-median and the worst, and the median of the per-round ratios this tree / base:
+code; the core ``src/`` is this tree's for both) and once with this tree's installed packages
+(or ``--head``'s, exported alike), the order swapped every round, so both meet the same load of
+a shared machine. Prints each run's ``real_time_factor`` (summary.json: step 0's status to the
+last), the same without step 0 (which waits for the nodes' first plan), its violation steps and
+end, then per mode and code the median and the worst, and the median of the per-round ratios
+this tree / base:
 
     nice .venv/bin/python tools/stack_ab.py --base a5266b0 --rounds 3 -- --plant jsbsim \
         --aircraft J3Cub --fit-aircraft --wind 8,135 --turbulence light
@@ -39,6 +40,7 @@ def export(base: str, into: Path) -> str:
     """The ROS packages of revision ``base`` under ``into``; their PYTHONPATH."""
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", base, *PACKAGES],
                              check=True, capture_output=True).stdout
+    into.mkdir(parents=True)
     subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
     return os.pathsep.join(str(into / p) for p in PACKAGES)
 
@@ -68,6 +70,8 @@ def main() -> None:
             ("--modes", "minmax,nominal,closed_loop", "planner modes, comma-separated"),
             ("--out", "out/stack-ab", "each run's recording and outputs go under it")):
         parser.add_argument(flag, default=default, help=text)
+    parser.add_argument("--head", help="fly this revision's ROS packages (exported as the "
+                        "base's) instead of the installed ones")
     parser.add_argument("--rounds", type=int, default=3, help="runs of each code and mode")
     parser.add_argument("extra", nargs="*", help="more arguments of uav-mpc launch (after --)")
     args = parser.parse_args()
@@ -75,7 +79,8 @@ def main() -> None:
     modes = args.modes.split(",")
     rows: dict[tuple[str, str], list[dict]] = {(m, c): [] for m in modes for c in CODES}
     with tempfile.TemporaryDirectory() as tmp:
-        paths = {"this": None, "base": export(args.base, Path(tmp))}
+        paths = {"base": export(args.base, Path(tmp) / "base"),
+                 "this": None if args.head is None else export(args.head, Path(tmp) / "head")}
         for r in range(args.rounds):
             for mode in modes:
                 for code in (CODES if r % 2 == 0 else CODES[::-1]):

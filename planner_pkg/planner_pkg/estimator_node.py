@@ -60,6 +60,7 @@ from uav_mpc_ros.spinning import run_node
 from . import messages
 
 PENDING = "beyond the waiting limit"  # drop reason of the estimator's own
+STARTED = "step = 0"  # the content filter on /mission/status once t_0 is known (on_mission)
 #: The node's parameters (uav_mpc_ros.interfaces.Param), declared in this order.
 PARAMETERS = (ifc.scenario_param(owner=False), *guard_params(("sim",)))
 
@@ -100,7 +101,13 @@ class EstimatorNode(Node):
             self.inputs[topic].drop(PENDING)
 
     def on_mission(self, msg: MissionStatus, info) -> None:
+        """The mission's start (step 0), or the first status heard (joining): t_0. From then on
+        only a step 0 is of use (the callback still checks): DDS drops the others, one per step,
+        before they wake the node (:data:`STARTED`; a middleware without content filters still
+        sends them)."""
         stamp = ifc.stamp_ns(msg.header.stamp)
+        if self.t0 is None:
+            self.inputs[ifc.MISSION].filter(STARTED)
         if msg.step == 0 and msg.state == MissionStatus.RUNNING:
             s = self.scenario
             self.filter = StateEstimator(
