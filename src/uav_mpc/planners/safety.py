@@ -39,6 +39,7 @@ Units m, s, m/s; positions (2,) ENU.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -126,6 +127,9 @@ class Escapes:
             longest = 2 * speed_max / accel_max
         longest += self.lag
         self.times = SAFETY_CHECK_DT * np.arange(1, int(np.ceil(longest / SAFETY_CHECK_DT)) + 1)
+        # after the roll lag (:meth:`at`): the times from its end, and those before it
+        self._lagged = self.times - self.lag
+        self._held = self.times[:int(np.searchsorted(self.times, self.lag, side="right"))]
         if self.jerk is not None:  # compiled once per install, loaded now: not at a first check
             self._ramped(np.array([speed_max, 0.0]), np.zeros(2), self.headings, self.jerk,
                          self.times[:1])
@@ -181,8 +185,8 @@ class Escapes:
             last = np.zeros(2) if u is None else np.asarray(u, float)
             p, v = np.asarray(p, float), np.asarray(v, float)
             pos, w, heads = self._after(p + v * self.lag + 0.5 * last * self.lag**2,
-                                        v + last * self.lag, last, self.times - self.lag)
-            t = self.times[:int(np.searchsorted(self.times, self.lag, side="right"))]
+                                        v + last * self.lag, last, self._lagged)
+            t = self._held
             pos[:, :len(t)] = p + v * t[:, None] + 0.5 * last * t[:, None]**2  # held (K', 2)
             return pos, w, heads
         return self._after(p, v, u, self.times)
@@ -197,9 +201,14 @@ class Escapes:
         w = self.speed_max * heads
         t = times[None, :, None]
         if self.jerk is not None:
+            from .turns import drifted  # numba: imported by an aircraft's filter only
+
             last = np.zeros(2) if u is None else np.asarray(u, float)
             pos = self._ramped(air, last, heads, self.jerk, times)
-        elif self.arc:
+            drifted(pos, np.ascontiguousarray(p), np.ascontiguousarray(self.wind),
+                    np.ascontiguousarray(times, float))  # (pos + p) + wind t, compiled
+            return pos, w + self.wind, heads
+        if self.arc:
             local = self._arcs(speed, times)
             pos = np.einsum("hkd,ed->hke", local, np.array([[c, -s], [s, c]]))
         else:
@@ -210,7 +219,7 @@ class Escapes:
             pos = air * t_a + 0.5 * accel[:, None] * t_a**2 + w[:, None] * (t - t_a)
         for d in (0, 1):  # in place, the same numbers as (pos + p) + wind t, one axis at a time:
             pos[..., d] += p[d]  # broadcast over the last axis (2), numpy's inner loop would
-            pos[..., d] += self.wind[d] * times  # run two elements long (10x the time)
+            pos[..., d] += self.wind[d] * times  # run two elements long
         return pos, w + self.wind, heads
 
     def _arcs(self, speed: float, times: np.ndarray) -> np.ndarray:
@@ -249,25 +258,37 @@ class Escapes:
         (:func:`.turns.settled`, compiled too, with the positions at ``times``).
         """
         dt, H = self.dt, len(heads)
-        # left, then right, the nearest first: each shares the first steps of the one before
-        # (the one straight behind, H even, last on the side the turn starts to: where its
-        # steps are those of the others, they are the same numbers)
-        left, right = list(range(1, (H + 1) // 2)), list(range(H - 1, H // 2, -1))
+        behind_left = True  # the side the one straight behind is flown on (_sides)
         if H % 2 == 0 and H > 1:
             unit = air / max(float(np.hypot(*air)), 1e-9)
             behind = float(unit[0] * heads[H // 2, 1] - unit[1] * heads[H // 2, 0])
-            (left if math.copysign(1.0, behind) > 0 else right).append(H // 2)
+            behind_left = math.copysign(1.0, behind) > 0
+        left, right = _sides(H, behind_left)
         from .turns import fly_turns, settled  # numba: imported by an aircraft's filter only
 
         heads = np.ascontiguousarray(heads)
         Vs, Us, dones, ds = fly_turns(
-            np.asarray(air, float), np.asarray(u, float), heads,
-            np.array(left, np.int64), np.array(right, np.int64), dt, float(jerk),
+            np.asarray(air, float), np.asarray(u, float), heads, left, right, dt, float(jerk),
             float(self.a_n), float(self.speed_max), float(self.accel_max),
             float(max(self.speed_min, 1e-3)), float(self.a_f * dt), int(self.turn_steps))
         return settled(Vs, Us, dones, ds, heads, np.ascontiguousarray(times, float),
                        int(self.turn_steps), dt, float(self.a_f), float(self.speed_max),
                        float(max(self.speed_min, 1e-3)))
+
+
+@functools.lru_cache(maxsize=None)
+def _sides(H: int, behind_left: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The order :func:`.turns.fly_turns` flies H headings in: left, then right (int arrays).
+
+    Heading 0 (straight on) alone, then each side the nearest first, each sharing the first
+    steps of the one before; the one straight behind (H even) last on the side the turn starts
+    to (``behind_left``): where its steps are those of the others, they are the same numbers.
+    Kept per (H, side): not to be written to.
+    """
+    left, right = list(range(1, (H + 1) // 2)), list(range(H - 1, H // 2, -1))
+    if H % 2 == 0 and H > 1:
+        (left if behind_left else right).append(H // 2)
+    return np.array(left, np.int64), np.array(right, np.int64)
 
 
 def _turn_step(air: np.ndarray, u: np.ndarray, heads: np.ndarray, dt: float, e: Escapes,

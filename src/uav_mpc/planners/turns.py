@@ -352,6 +352,20 @@ def settled(Vs: np.ndarray, Us: np.ndarray, dones: np.ndarray, flown: np.ndarray
 
 
 @njit(cache=True)
+def drifted(pos: np.ndarray, p: np.ndarray, wind: np.ndarray, times: np.ndarray) -> None:
+    """The escapes ``pos`` (H, K, 2) m from the origin moved to start at ``p``, in place.
+
+    ``p`` (2,) m; they drift with the ``wind`` (2,) m/s at ``times`` (K,) s: (pos + p) + wind t,
+    numpy's order per element (:meth:`.safety.Escapes._after`'s in-place sums, in one pass).
+    """
+    for i in range(pos.shape[0]):
+        for k in range(pos.shape[1]):
+            t = times[k]
+            for d in range(2):
+                pos[i, k, d] = (pos[i, k, d] + p[d]) + wind[d] * t
+
+
+@njit(cache=True)
 def _least(a: float, b: float) -> float:
     """np.minimum of two floats: NaN when either is."""
     if a != a:
@@ -423,4 +437,5 @@ fly_turns.compile((_C1, _C1, _C2, _N1, _N1) + (float64,) * 7 + (int64,))
 positions.compile((_C3, _C3, _C3, _C2, _C1, int64, float64, float64, float64))
 least_clearance.compile((_C3, _C1, _C2, _C1, _C1, _C1))
 settled.compile((_C3, _C3, bool_[:, ::1], _N1, _C2, _C1, int64) + (float64,) * 4)
+drifted.compile((_C3, _C1, _C1, _C1))
 escape_scores.compile((_C3, _C2, _C1, _C1, float64, _C2, _C1, _C1) + (float64,) * 4)
