@@ -29,7 +29,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from uav_mpc_msgs.msg import EnemyArray, EnemyState, MissionStatus
+from uav_mpc_msgs.msg import EnemyArray, MissionStatus
 from visualization_msgs.msg import MarkerArray
 
 from uav_mpc.enemies import DefenceSystem
@@ -59,7 +59,6 @@ class EnemyNode(Node):
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
         self.views = ifc.ViewThrottle()
-        self.picture = EnemyArray(enemies=[EnemyState() for _ in self.defences.platforms])
         self.markers = messages.markers(self.defences.platforms)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
         guard = Guard(self, diagnostics, "enemy")
@@ -125,7 +124,7 @@ class EnemyNode(Node):
     def publish(self, stamp: int) -> None:
         """The platforms at ``stamp`` on the picture and the markers."""
         platforms = self.defences.platforms
-        self.pub.publish(messages.picture(self.picture, stamp, platforms))
+        self.pub.publish(messages.picture(stamp, platforms))
         if self.views.due():  # a view: at most about 5 Hz of wall time (ifc.VIEW_PERIOD_S)
             self.pub_markers.publish(
                 MarkerArray(markers=messages.update(self.markers, stamp, platforms)))

@@ -3,13 +3,13 @@
 Pure functions of their arguments (no node). Positions and ranges in m, velocities in m/s, in
 ``map`` (ENU); stamps in ns of ROS time. The picture and the markers are set in place on
 messages kept from step to step (the node publishes them at once, which serialises them):
-building two markers per platform afresh is most of the node's work per step.
+building two markers per platform afresh is most of the node's work per step. The picture, sent
+every step, is written as its CDR bytes (uav_mpc_ros.cdr).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from uav_mpc_msgs.msg import EnemyArray
 from visualization_msgs.msg import Marker
 
 from uav_mpc.enemies import Platform
@@ -26,19 +26,14 @@ def position(odom: np.ndarray) -> np.ndarray:
     return np.array(odom[cdr.POSITION][:2], float)
 
 
-def picture(msg: EnemyArray, stamp: int, platforms: list[Platform]) -> EnemyArray:
-    """``msg`` set to the platforms at ``stamp``, one EnemyState each, in order.
-
-    The states are reused from step to step, as the markers are (:func:`update`).
-    """
-    msg.header = ifc.header(stamp)
-    for e, p in zip(msg.enemies, platforms):
-        e.id, e.layer, e.mobile = p.id, p.config.layer, bool(p.mobile)
-        e.buffer, e.range = float(p.config.buffer), float(p.range)
-        e.position.x, e.position.y = float(p.position[0]), float(p.position[1])
-        e.velocity.x, e.velocity.y = float(p.velocity[0]), float(p.velocity[1])
-        e.active, e.reach_speed = bool(p.active), float(p.reach_speed)
-    return msg
+def picture(stamp: int, platforms: list[Platform]) -> bytes:
+    """The EnemyArray of the platforms at ``stamp``, one EnemyState each, in order, as its CDR
+    bytes (uav_mpc_ros.cdr.enemy_array_bytes: written directly, a tenth of building and
+    serialising the message each step)."""
+    return cdr.enemy_array_bytes(stamp, ifc.FRAME, [
+        (p.id, float(p.position[0]), float(p.position[1]), 0.0, float(p.velocity[0]),
+         float(p.velocity[1]), 0.0, float(p.range), float(p.config.buffer), p.config.layer,
+         bool(p.active), bool(p.mobile), float(p.reach_speed)) for p in platforms])
 
 
 def markers(platforms: list[Platform]) -> list[Marker]:

@@ -123,15 +123,14 @@ def test_reused_planner_markers_serialise_like_fresh_ones_as_the_path_and_the_go
             cdr(fresh_planner_markers(stamp, path, target, radius)))
 
 
-def test_a_reused_enemy_picture_serialises_exactly_like_a_fresh_one_along_a_flight():
+def test_the_enemy_picture_written_as_bytes_is_a_fresh_messages_serialisation_along_a_flight():
     s = load_scenario(SCENARIOS / "thesis-7.1.yaml")
     defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
-    msg = EnemyArray(enemies=[EnemyState() for _ in defences.platforms])
     uav = s.uav.position.copy()
     seen = set()
     for k in range(40):
         stamp = ifc.step_ns(k, DT)
-        assert cdr(_picture(msg, stamp, defences.platforms)) == cdr(
+        assert _picture(stamp, defences.platforms) == cdr(
             fresh_picture(stamp, defences.platforms))
         seen |= {bool(p.active) for p in defences.platforms}
         defences.step(uav, DT)

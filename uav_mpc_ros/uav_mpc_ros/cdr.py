@@ -111,15 +111,53 @@ class Platform(NamedTuple):
     reach_speed: float
 
 
+#: A uav_mpc_msgs/EnemyState after its id (aligned to 8): position, velocity (3 + 3), range,
+#: buffer; layer, active, mobile (uint8, bool, bool); 5 bytes to reach_speed's alignment.
+ENEMY_STATE = "8d3B5xd"
+
+
 def enemy_array(data: bytes) -> tuple[int, list[Platform]]:
     """A uav_mpc_msgs/EnemyArray's stamp (ns) and platforms."""
     r = Reader(data)
-    # after its id: position, velocity (3 + 3), range, buffer; layer, active, mobile (uint8,
-    # bool, bool); 5 bytes to reach_speed's alignment
-    state = struct.Struct(r.order + "8d3B5xd")
+    state = struct.Struct(r.order + ENEMY_STATE)
     out = []
     for _ in range(r.count(4 + state.size)):
         name = r.string()
         x, y, _, _, _, _, rng, buffer, _, _, _, reach = r.unpack_struct(state, 8)
         out.append(Platform(name, (x, y), rng, buffer, reach))
     return r.stamp, out
+
+
+class Writer:
+    """A message's little-endian CDR bytes, field by field, every alignment gap zero: the
+    encapsulation, then a std_msgs/Header (``stamp`` ns, ``frame_id``)."""
+
+    def __init__(self, stamp: int, frame_id: str):
+        self.data = bytearray(b"\x00\x01\x00\x00")
+        self.pack("iI", 4, *divmod(stamp, 1_000_000_000))
+        self.string(frame_id)
+
+    def align(self, size: int) -> None:
+        self.data += bytes(-(len(self.data) - 4) % size)
+
+    def pack(self, fmt: str, size: int, *values) -> None:
+        """``values`` as ``fmt``, aligned to ``size`` (the first field's size)."""
+        self.align(size)
+        self.data += struct.pack("<" + fmt, *values)
+
+    def string(self, text: str) -> None:
+        raw = text.encode()
+        self.pack("I", 4, len(raw) + 1)
+        self.data += raw + b"\x00"
+
+
+def enemy_array_bytes(stamp: int, frame_id: str, states: list[tuple]) -> bytes:
+    """A uav_mpc_msgs/EnemyArray's CDR bytes (what rmw serialises, its gaps zero): one EnemyState
+    per ``states`` row (id, position x, y, z, velocity x, y, z, range, buffer, layer, active,
+    mobile, reach_speed), for a publisher's ``publish`` (it takes bytes as they are)."""
+    w = Writer(stamp, frame_id)
+    w.pack("I", 4, len(states))
+    for name, *fields in states:
+        w.string(name)
+        w.pack(ENEMY_STATE, 8, *fields)
+    return bytes(w.data)
