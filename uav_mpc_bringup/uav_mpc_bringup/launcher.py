@@ -76,7 +76,10 @@ from uav_mpc_ros.stack import (
 
 from . import security, views
 
-STARTUP_TIMEOUT_S = 120.0  # nodes up and heard by the recorder
+#: Nodes up and heard by the recorder. A planner advertises its topics once its planner is
+#: built (planner_pkg.planner_node), which compiles the numba code when its on-disk cache is
+#: stale (the first run after an install or a change of it: 69 s at load 20, one planner).
+STARTUP_TIMEOUT_S = 600.0
 FINAL_GRACE_S = 5.0  # after the end status: wait this long at most for the last step's messages
 STOP_GRACE_S = (5.0, 3.0)  # after SIGINT, then after SIGTERM, before the next signal
 PROGRESS_PERIOD_S = 5.0
