@@ -379,9 +379,10 @@ class TauQp:
 
         At a centred tau, g_t = 1 - u*u - mu diag(S^-1) = 0; the least-squares mu of that
         equation is d'(1 - u*u) / d'd with d = diag(S^-1). A warm start close to the optimum
-        fits a small mu and needs no long path from a large one.
+        fits a small mu and needs no long path from a large one. S^-1 is the kept one of tau
+        (:meth:`_inverse`), which the first certificate and Newton step ask for again.
         """
-        Si = np.linalg.inv(np.diag(tau) - self.Q)
+        Si = self._inverse(tau)
         u, d = Si @ (self.Zw.T @ z), np.diag(Si)
         fit = float(d @ (1.0 - u * u)) / float(d @ d)
         return min(max(fit, BOUND_TOL * F / self.nw), MU_START * F / self.nw)
@@ -430,8 +431,10 @@ class TauQp:
         The NEAR_ROWS rows of least slack b - A G (per unit row norm) are solved alone (in the
         workspace ``near``); when their optimum satisfies every other row, it is the full QP's
         optimum (its KKT conditions hold with the other rows' multipliers zero, and H is
-        definite: the optimum is unique), the same to solver tolerance. Otherwise, with soft
-        rows, without G (nv,) or with few rows, the full QP is solved.
+        definite: the optimum is unique), the same to solver tolerance. When not, and there
+        are more than 4 NEAR_ROWS rows, the rows it violates join (:meth:`_grown`) and that QP
+        is tried the same way. Otherwise, with soft rows, without G (nv,) or with few rows, the
+        full QP is solved.
         """
         m = A.shape[0]
         if G is None or G.shape[0] != A.shape[1] or m <= 2 * NEAR_ROWS or \
@@ -444,13 +447,36 @@ class TauQp:
         slack = (b - A @ G) * self._inv_norms
         slack[self._inv_norms == 0] = np.inf  # 0 v <= b: never binding
         rows = np.sort(np.argpartition(slack, NEAR_ROWS)[:NEAR_ROWS])
-        res = near.solve(H, f, A[rows], b[rows])
-        if res.x is not None:
+        for tier in range(2 if m > 4 * NEAR_ROWS else 1):
+            res = near.solve(H, f, A[rows], b[rows])
+            if res.x is None:
+                break
             excess = A @ res.x - b
             excess[rows] = 0.0  # held by the solve, to its tolerance
             if float(excess.max()) <= 0.0:
                 return res
+            if tier == 0:
+                rows = self._grown(rows, excess, slack)
         return full.solve(H, f, A, b, soft)
+
+    @staticmethod
+    def _grown(rows: np.ndarray, excess: np.ndarray, slack: np.ndarray) -> np.ndarray:
+        """The rows (sorted) of a near-binding QP grown once: 2 NEAR_ROWS of them.
+
+        ``rows`` (NEAR_ROWS,), the rows their optimum violates (``excess`` (m,) > 0; the worst
+        NEAR_ROWS of them), then the nearest others by ``slack`` (m,). The first QP of a hard
+        step (its rows ranked at the last step's plan) misses a binding row in nearly every
+        hard step; so grown, about half of those misses need no full QP.
+        """
+        violated = np.flatnonzero(excess > 0.0)
+        if len(violated) > NEAR_ROWS:
+            violated = violated[np.argpartition(-excess[violated], NEAR_ROWS)[:NEAR_ROWS]]
+        chosen = np.zeros(len(slack), bool)
+        chosen[rows] = chosen[violated] = True
+        rest = np.flatnonzero(~chosen)
+        fill = 2 * NEAR_ROWS - int(chosen.sum())
+        chosen[rest[np.argpartition(slack[rest], fill)[:fill]]] = True
+        return np.flatnonzero(chosen)
 
     def _max_step(self, tau: np.ndarray, dtau: np.ndarray) -> float:
         """min(1, FRACTION x the longest step a with diag(tau + a dtau) - Q > 0).
