@@ -166,40 +166,6 @@ def test_the_safety_filter_escapes_clear_of_the_uav_ranked_before_and_that_one_k
     assert level[int(np.argmax(heads @ later))] == 2
 
 
-def test_an_escape_clear_only_of_the_uavs_ranked_before_keeps_as_far_as_it_can_from_the_later():
-    """fleet-10 (minmax) at 143 s: uav5, pinned by the platforms, escaped straight at uav10,
-    stopped ahead of it at a range's edge (40 m apart). With no escape clear of both, the
-    earlier UAV takes, among those clear of the UAV ranked before it, the one that comes least
-    close to the later one, not the one farthest from the one before."""
-    from uav_mpc.planners.apart import escape_apart
-    from uav_mpc.planners.safety import Escapes, Reach, best_escape, escape_margins
-
-    _, fp = pilot(1)
-    rows = fp.separation  # of uav2, separation_m 60
-    rows.now = 0.0
-    escapes = Escapes(60.0, 20.0)
-    p, v = np.zeros(2), np.array([50.0, 0.0])
-    # two ranges 100 m to either side: only the escapes ahead are certified
-    reach = Reach(np.array([[0.0, 400.0], [0.0, -400.0]]), np.array([300.0, 300.0]),
-                  np.zeros(2))
-    before = NeighbourPlan("uav1", 0.0, 0.5, np.array([[-300.0, 150.0]]), 60.0, 20.0,
-                           ahead=True)  # well behind, to the left
-    after = NeighbourPlan("uav3", 0.0, 0.5, np.array([[120.0, 0.0]]), 60.0, 20.0)  # stopped
-    rows.neighbours = [before, after]
-    heading, certified = best_escape(p, v, reach, escapes, 10.0, np.array([1000.0, 0.0]),
-                                     apart=escape_apart(rows))
-    pos, w, heads = escapes.at(p, v)
-    certified_ones = escape_margins(p, v, 0.0, reach, escapes, 10.0)[0] >= 10.0
-    level, _ = escape_apart(rows)(pos, w, escapes.times)
-    assert certified and np.all(level[certified_ones] == 1)  # none is clear of uav3 too
-    rows.neighbours = [after]
-    _, gap_after = escape_apart(rows)(pos, w, escapes.times)
-    chosen = int(np.argmax(heads @ heading))
-    assert certified_ones[chosen]  # the certificate is kept
-    assert gap_after[chosen] == pytest.approx(gap_after[certified_ones].max())
-    assert gap_after[chosen] > gap_after[0] + 50.0  # straight on runs within 3 m of uav3
-
-
 def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_the_uavs_ranked_before_is_left():
     from uav_mpc.planners.apart import escape_apart
     from uav_mpc.planners.safety import Escapes, Reach, certify
@@ -328,9 +294,7 @@ def test_the_scorer_of_the_uavs_ranked_before_alone_gives_the_full_scorers_level
         ahead, ahead_gap = apart(pos, w, escapes.times, start, ahead_only=True)
         assert set(level) == {0, 1, 2}  # every case is met: into uav1, into uav3, clear of both
         assert np.array_equal(ahead, (level >= 1).astype(int))
-        low = level == 0  # the full scorer's gaps: those of the UAVs ranked before there,
-        assert np.array_equal(ahead_gap[low], gap[low])  # of every UAV at levels 1 and 2
-        assert np.all(gap[~low] <= ahead_gap[~low])
+        assert np.array_equal(ahead_gap, gap)  # the gaps of the UAVs ranked before
         some = np.flatnonzero(level != 1)[::2]  # a subset of the escapes scores the same
         assert np.array_equal(apart(pos[some], w[some], escapes.times, start,
                                     ahead_only=True)[0], ahead[some])

@@ -14,11 +14,8 @@ FLEET_ESCAPE_LOOK_DT),
 Priority (the rows' rule, :mod:`.rows.separation`): the filter takes an escape clear of every
 other UAV if one is certified; else one clear of the UAVs ranked before this one (those keep
 their own choice, and the later ones, which see this UAV's escape as its plan the next step,
-give way), and among those the one that comes least close to the UAVs ranked after it (a
-preference: a later UAV pinned by the platforms may have no escape clear of this one's, and
-an earlier UAV that has one left to it does not run at it); else the one that comes least
-close to the UAVs ranked before. Two UAVs therefore never both turn into each other: of any
-two, the later one keeps clear of the earlier one's plan.
+give way); else the one that comes least close to them. Two UAVs therefore never both turn
+into each other: of any two, the later one keeps clear of the earlier one's plan.
 """
 
 from __future__ import annotations
@@ -33,9 +30,7 @@ from .rows.separation import SeparationRows
 #: (positions (H, K, 2) m at times (K,) s from the escape's start, dash velocities (H, 2) m/s,
 #: optionally the escape's start (s from now, default 0), ``ahead_only``) ->
 #: (levels (H,) int: 2 clear of every UAV, 1 of those ranked before, 0 neither;
-#: gaps (H,) m, the least distance beyond the discs: of the UAVs ranked before at level 0,
-#: of all at levels 1 and 2 (at level 1 the gap to a UAV ranked after), of all if none ranks
-#: before).
+#: gaps (H,) m, the least distance beyond the discs of the UAVs ranked before, or of all).
 #: With ``ahead_only=True`` only the UAVs ranked before are scored: levels 1 (clear of them)
 #: or 0, the gaps theirs; what a check that asks for level >= 1 needs, at a fraction of the
 #: work (none for the UAV ranked first).
@@ -73,8 +68,7 @@ def escape_apart(rows: SeparationRows | None) -> Apart | None:
         clear_all = (gaps >= 0).all(axis=0)
         clear_ahead = (gaps[ahead] >= 0).all(axis=0)
         level = np.where(clear_all, 2, np.where(clear_ahead, 1, 0))
-        least = np.where(ahead.any() & (level == 0), gaps[ahead].min(axis=0, initial=np.inf),
-                         gaps.min(axis=0))
+        least = np.where(ahead.any(), gaps[ahead].min(axis=0, initial=np.inf), gaps.min(axis=0))
         return level, least
 
     return levels
