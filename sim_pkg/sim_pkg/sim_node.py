@@ -83,7 +83,6 @@ from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 from uav_mpc_msgs.msg import MissionScenario, MissionStatus, MissionTarget, PlannerStatus
@@ -146,11 +145,6 @@ PARAMETERS = (
 )
 
 
-def stamped_bytes(data: bytes) -> tuple[int, bytes]:
-    """A message's header stamp (ns) and its bytes (ValueError: no header there)."""
-    return ifc.header_stamp_ns(data), data
-
-
 class Vehicle:
     """One UAV the simulator flies: its true aircraft, clock, noise, topics and safe command.
 
@@ -171,9 +165,7 @@ class Vehicle:
         self.end_text = ""  # why its mission ended (the core's end reason), once it has
         self.pending: np.ndarray | None = None  # the command for the current step
         self.silent = 0  # consecutive steps flown on the safe command
-        #: newest plan: stamp, and its inputs (N, 2) m/s^2 or, until a step needs them, the
-        #: PlannerStatus bytes (read at most once per plan: :meth:`safe_command`)
-        self.plan: tuple[int, np.ndarray | bytes] | None = None
+        self.plan: tuple[int, np.ndarray] | None = None  # newest plan: stamp, inputs (N, 2) m/s^2
         pub = lambda typ, topic: node.create_publisher(  # noqa: E731
             typ, prefix + topic, ifc.qos_of(topic))
         self.pub_odom = pub(Odometry, ifc.ODOM)
@@ -189,7 +181,7 @@ class Vehicle:
                              rejections=node.rejected, sources=sources, contract=ifc.COMMAND,
                              read=cdr.accel)  # read from its bytes, not deserialised
         node.guard.subscribe(PlannerStatus, prefix + ifc.PLANNER_STATUS, self.on_plan,
-                             sources=sources, contract=ifc.PLANNER_STATUS, read=stamped_bytes)
+                             sources=sources, contract=ifc.PLANNER_STATUS, read=cdr.planner_status)
         node.create_subscription(MissionTarget, prefix + ifc.TARGET, self.on_target,
                                  mission_scenario.QOS)
 
@@ -219,36 +211,27 @@ class Vehicle:
         self.pending = u
         node.commanded()
 
-    def on_plan(self, plan: tuple[int, bytes], info) -> None:
-        """Keep the newest plan (the safe command's tail, module docstring): its stamp and
-        bytes, read only when a step is flown without a command (most plans never are).
+    def on_plan(self, plan: tuple[int, np.ndarray], info) -> None:
+        """Keep the newest plan's inputs (the safe command's tail, module docstring), read from
+        its bytes (uav_mpc_ros.cdr.planner_status: bytes of another layout are dropped by the
+        guard, named in its WARN).
 
         Only the matched planner's (guarded like the commands). A newer plan without usable
-        inputs (none, an odd count, NaN/inf, outside the acceleration box, bytes that are no
-        PlannerStatus) ends the older tail: the UAV no longer flies that plan.
+        inputs (none, an odd count, NaN/inf, outside the acceleration box) ends the older tail:
+        the UAV no longer flies that plan.
         """
-        if self.plan is None or plan[0] > self.plan[0]:
-            self.plan = plan
-
-    def plan_inputs(self) -> np.ndarray:
-        """The newest plan's usable inputs (N, 2) m/s^2 (none: (0, 2)), read once from bytes."""
-        stamp, inputs = self.plan
-        if isinstance(inputs, bytes):
-            try:
-                u = np.asarray(deserialize_message(inputs, PlannerStatus).planned_inputs, float)
-            except Exception:  # noqa: BLE001 - the guard's rule for bytes that do not read
-                u = np.full(1, np.nan)
-            usable = (u.size % 2 == 0 and bool(np.all(np.isfinite(u)))
-                      and bool(np.all(np.abs(u) <= self.accel_max)))
-            inputs = u.reshape(-1, 2) if usable else np.zeros((0, 2))
-            self.plan = (stamp, inputs)
-        return inputs
+        stamp, u = plan
+        if self.plan is not None and stamp <= self.plan[0]:
+            return
+        usable = (u.size % 2 == 0 and bool(np.all(np.isfinite(u)))
+                  and bool(np.all(np.abs(u) <= self.accel_max)))
+        self.plan = (stamp, u.reshape(-1, 2) if usable else np.zeros((0, 2)))
 
     def safe_command(self) -> np.ndarray:
         """The command (2,) m/s^2 for the current step without one: the plan's tail, else zero."""
         if self.plan is None:
             return ZERO_ACCEL
-        inputs = self.plan_inputs()
+        inputs = self.plan[1]
         j = round((self.node.stamp() - self.plan[0]) / ifc.step_ns(1, self.node.dt))
         return inputs[j] if 0 <= j < len(inputs) else ZERO_ACCEL
 

@@ -6,7 +6,8 @@ import pytest
 from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
-from uav_mpc_msgs.msg import EnemyArray, EnemyState
+from std_msgs.msg import String
+from uav_mpc_msgs.msg import EnemyArray, EnemyState, PlannerStatus
 
 from uav_mpc_ros import cdr
 from uav_mpc_ros import interfaces as ifc
@@ -73,9 +74,27 @@ def test_an_enemy_picture_reads_as_rclpy_deserialises_it(n):
         assert (p.range, p.buffer, p.reach_speed) == (e.range, e.buffer, e.reach_speed)
 
 
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("n", [0, 1, 2, 40])
+def test_a_plan_reads_as_rclpy_deserialises_it(frame, n):
+    msg = stamped(PlannerStatus(mode=frame[::-1], solver_status="optimal" + frame), frame, 99)
+    msg.solve_time_ms, msg.cost, msg.relaxed, msg.step = 1.5, -2.0, True, 7
+    msg.first_input, msg.first_decision = list(RNG.normal(size=n % 3)), list(RNG.normal(size=n))
+    msg.slack, msg.clearance = 0.25, 31.0
+    msg.planned_inputs = list(RNG.normal(size=n))
+    stamp, u = cdr.planner_status(serialize_message(msg))
+    assert stamp == 99 and list(u) == list(msg.planned_inputs)
+
+
+def test_bytes_of_another_layout_under_the_plans_type_are_refused():
+    with pytest.raises(ValueError):
+        cdr.planner_status(serialize_message(String(data="not a plan")))
+
+
 @pytest.mark.parametrize("read,msg", [
     (cdr.odometry, Odometry()), (cdr.accel, AccelStamped()), (cdr.point, PointStamped()),
-    (cdr.enemy_array, EnemyArray(enemies=[EnemyState(id="e1")]))])
+    (cdr.enemy_array, EnemyArray(enemies=[EnemyState(id="e1")])),
+    (cdr.planner_status, PlannerStatus(planned_inputs=[1.0, 2.0]))])
 def test_bytes_too_short_for_the_message_are_refused(read, msg):
     data = serialize_message(msg)
     read(data)

@@ -71,6 +71,10 @@ class Reader:
         self.o += n
         return text
 
+    def sequence(self) -> np.ndarray:
+        """The next float64[] (a read-only view of the bytes)."""
+        return self.doubles(self.count(8))
+
     def count(self, least_bytes: int) -> int:
         """A sequence's length, each element at least ``least_bytes`` long."""
         (n,) = self.unpack("I", 4)
@@ -99,6 +103,21 @@ def point(data: bytes) -> tuple[int, np.ndarray]:
     """A geometry_msgs/PointStamped's stamp (ns) and point (3,)."""
     r = Reader(data)
     return r.stamp, r.doubles(3)
+
+
+def planner_status(data: bytes) -> tuple[int, np.ndarray]:
+    """A uav_mpc_msgs/PlannerStatus's stamp (ns) and planned_inputs (2N,) m/s^2 (every field
+    read: bytes of another layout raise ValueError)."""
+    r = Reader(data)
+    r.string(), r.string()  # mode, solver_status
+    r.doubles(2)  # solve_time_ms, cost
+    r.unpack("3B", 1)  # relaxed, infeasible, fallback
+    r.unpack("3I", 4)  # step, relaxed_steps, fallback_steps
+    r.sequence()  # first_input
+    r.doubles(1)  # slack
+    r.sequence()  # first_decision
+    r.doubles(1)  # clearance
+    return r.stamp, r.sequence()
 
 
 class Platform(NamedTuple):
