@@ -23,9 +23,9 @@ and runs four loops at the flight model's rate (every gain in :mod:`uav_mpc.assu
   throttle_trim + a_t / authority + K_v (v_ref - V), clipped to [0, 1], the reference held in
   [speed_min, speed_max].
 
-The autopilot is plain arithmetic on an :class:`AircraftState`: no flight model, so its step
-responses are tested alone (tests/test_autopilot.py) and it flies any aircraft that reports
-these quantities.
+The autopilot is plain arithmetic on the aircraft's state (:meth:`Autopilot.controls`): no
+flight model, so its step responses are tested alone (tests/test_autopilot.py) and it flies
+any aircraft that reports these quantities.
 """
 
 from __future__ import annotations
@@ -49,38 +49,6 @@ from .assumptions import (
     GRAVITY,
     STALL_SPEED_MARGIN,
 )
-
-
-class AircraftState(NamedTuple):
-    """What the autopilot's loops read, each flight-model step (SI, angles in rad).
-
-    A named tuple, not a frozen dataclass: one is made every flight-model step, and a frozen
-    dataclass costs several times as much to make. The air velocity, which only a new command
-    reads (:meth:`Autopilot.command`), is not in it: no array is made per flight-model step.
-
-    airspeed : true airspeed (m/s).  altitude, climb_rate : m, m/s (up).
-    roll, pitch : phi, theta (rad; phi > 0 right wing down).  p, q, r : body rates (rad/s).
-    sideslip : beta (rad).
-    """
-
-    airspeed: float
-    altitude: float
-    climb_rate: float
-    roll: float
-    pitch: float
-    p: float
-    q: float
-    r: float
-    sideslip: float
-
-
-class Controls(NamedTuple):
-    """Normalised control commands: aileron, elevator, rudder in [-1, 1], throttle in [0, 1]."""
-
-    aileron: float
-    elevator: float
-    rudder: float
-    throttle: float
 
 
 class Trim(NamedTuple):
@@ -149,30 +117,44 @@ class Autopilot:
         self.speed_ref = speed_min  # m/s, ramps from the airspeed at the command
         self._h_int = 0.0  # m s, the altitude error's integral
         self._r_lp = 0.0  # rad/s, the yaw rate's low-pass (the washout of the yaw damper)
+        self._feed_forward = 0.0  # throttle, the speed loop's share of the tangential command
+        #: what :meth:`controls` reads every flight-model step, in one tuple (one attribute)
+        self._constants = (*AUTOPILOT_ROLL_GAINS, *AUTOPILOT_ALTITUDE_GAINS,
+                           *AUTOPILOT_PITCH_GAINS, *AUTOPILOT_YAW_GAINS, speed_min, speed_max,
+                           stall_speed, trim.pitch, trim.elevator, trim.throttle, trim.altitude)
 
     def command(self, u: np.ndarray, air_velocity: np.ndarray, airspeed: float) -> None:
         """Take a new command u (2,) m/s^2 at the air velocity (2,) m/s and airspeed (m/s)."""
-        self.accel_t, a_n = split(np.asarray(u, float), np.asarray(air_velocity, float))
+        accel_t, a_n = split(np.asarray(u, float), np.asarray(air_velocity, float))
+        self.accel_t = accel_t
         self.bank_ref = bank_for(a_n, self.bank_limit)
         self.speed_ref = _clip(airspeed, self.speed_min, self.speed_max)
+        fwd, brake, throttle = *self.authority, self.trim.throttle
+        self._feed_forward = ((1.0 - throttle) * accel_t / fwd if accel_t >= 0
+                              else throttle * accel_t / brake)
 
-    def controls(self, s: AircraftState, dt: float) -> Controls:
-        """The controls for the next flight-model step of dt seconds from the state ``s``.
+    def controls(self, airspeed: float, altitude: float, climb_rate: float, roll: float,
+                 pitch: float, p: float, q: float, r: float, sideslip: float, dt: float
+                 ) -> tuple[float, float, float, float]:
+        """The controls for the next flight-model step of dt seconds from the aircraft's state.
 
-        Scalar arithmetic on locals (it runs at the flight model's rate, through Python):
-        ``_clip`` written out inline, ``min(a, b)`` as ``b if b < a else a`` (``max``
-        likewise), the same operations in the same order as the loops of the module docstring.
+        The state (SI, angles in rad): true airspeed (m/s), altitude and climb rate (m, m/s
+        up), roll phi and pitch theta (phi > 0 right wing down), body rates p, q, r (rad/s),
+        sideslip beta. Returns (aileron, elevator, rudder) in [-1, 1] and throttle in [0, 1].
+
+        Scalar arithmetic on locals and floats passed one by one (it runs at the flight
+        model's rate, through Python: no record is made per call): ``_clip`` written out
+        inline, ``min(a, b)`` as ``b if b < a else a`` (``max`` likewise), the same operations
+        in the same order as the loops of the module docstring.
         """
-        airspeed, altitude, climb_rate, roll, pitch, p, q, r, sideslip = s
-        trim, stall_speed = self.trim, self.stall_speed
-        k_phi, k_p = AUTOPILOT_ROLL_GAINS
-        bank_ref, slow = self.bank_ref, self.speed_min - airspeed
+        (k_phi, k_p, k_h, k_hdot, k_he, k_theta, k_q, k_beta, k_r, tau_r, lo, hi, stall_speed,
+         trim_pitch, trim_elevator, trim_throttle, trim_altitude) = self._constants
+        bank_ref, slow = self.bank_ref, lo - airspeed
         if slow > 0 and stall_speed > 0:  # protect the speed before the turn and the height
             n = (airspeed / (stall_speed * STALL_SPEED_MARGIN)) ** 2
             cap = math.acos(min(1.0, 1.0 / n)) if n > 1.0 else 0.0
             bank_ref = _clip(bank_ref, -cap, cap)
         aileron = k_phi * (bank_ref - roll) - k_p * p
-        k_h, k_hdot, k_he = AUTOPILOT_ALTITUDE_GAINS
         # within AUTOPILOT_SPEED_MARGIN of speed_min the height gives way to the speed (a
         # downdraft the throttle cannot climb out of costs height, not airspeed): the altitude
         # held follows the aircraft down, and climbs back to the trim's once the speed is back
@@ -182,7 +164,7 @@ class Autopilot:
             ref = altitude if altitude < ref else ref
         else:
             up = ref + AUTOPILOT_CLIMB_BACK_MPS * dt
-            ref = up if up < trim.altitude else trim.altitude
+            ref = up if up < trim_altitude else trim_altitude
         self.altitude_ref = ref
         err = ref - altitude
         # the integral trims the elevator: away from the trim speed level flight needs another
@@ -197,21 +179,16 @@ class Autopilot:
         dive = AUTOPILOT_SPEED_PITCH * short if short > 0 else 0.0
         lim = AUTOPILOT_PITCH_LIMIT_RAD
         pitch_up = k_h * err - k_hdot * climb_rate + turn - dive
-        theta_ref = trim.pitch + (-lim if pitch_up < -lim else lim if pitch_up > lim else pitch_up)
-        k_theta, k_q = AUTOPILOT_PITCH_GAINS
-        elevator = trim.elevator - (k_theta * (theta_ref - pitch) - k_q * q) - k_he * h_int
-        k_beta, k_r, tau_r = AUTOPILOT_YAW_GAINS
+        theta_ref = trim_pitch + (-lim if pitch_up < -lim else lim if pitch_up > lim else pitch_up)
+        elevator = trim_elevator - (k_theta * (theta_ref - pitch) - k_q * q) - k_he * h_int
         lag = dt / tau_r
         r_lp = self._r_lp = self._r_lp + (r - self._r_lp) * (1.0 if 1.0 < lag else lag)
         rudder = -k_beta * sideslip - k_r * (r - r_lp)
-        accel_t, lo, hi = self.accel_t, self.speed_min, self.speed_max
-        speed_ref = self.speed_ref + accel_t * dt
+        speed_ref = self.speed_ref + self.accel_t * dt
         speed_ref = self.speed_ref = lo if speed_ref < lo else hi if speed_ref > hi else speed_ref
-        fwd, brake = self.authority
-        ff = ((1.0 - trim.throttle) * accel_t / fwd if accel_t >= 0
-              else trim.throttle * accel_t / brake)
-        throttle = trim.throttle + ff + AUTOPILOT_SPEED_GAIN * (speed_ref - airspeed)
-        return Controls(-1.0 if aileron < -1.0 else 1.0 if aileron > 1.0 else aileron,
-                        -1.0 if elevator < -1.0 else 1.0 if elevator > 1.0 else elevator,
-                        -1.0 if rudder < -1.0 else 1.0 if rudder > 1.0 else rudder,
-                        0.0 if throttle < 0.0 else 1.0 if throttle > 1.0 else throttle)
+        throttle = (trim_throttle + self._feed_forward
+                    + AUTOPILOT_SPEED_GAIN * (speed_ref - airspeed))
+        return (-1.0 if aileron < -1.0 else 1.0 if aileron > 1.0 else aileron,
+                -1.0 if elevator < -1.0 else 1.0 if elevator > 1.0 else elevator,
+                -1.0 if rudder < -1.0 else 1.0 if rudder > 1.0 else rudder,
+                0.0 if throttle < 0.0 else 1.0 if throttle > 1.0 else throttle)

@@ -34,14 +34,15 @@ from .assumptions import (
     JSBSIM_RATE_HZ,
     TURBULENCE_MILSPEC,
 )
-from .autopilot import AircraftState, Autopilot, Trim
+from .autopilot import Autopilot, Trim
 
 FT = 0.3048  # m per ft
 _LIBC = ctypes.CDLL(None)  # fflush: JSBSim's prints go through C's stdout buffer
 #: WGS-84 meridian and prime-vertical radii on the equator (m), the flat-earth conversion's.
 _R_NORTH, _R_EAST = 6335439.327, 6378137.0
-#: What :meth:`JsbsimPlant.state` reads, in :class:`.autopilot.AircraftState`'s order, and
-#: the ground and wind velocities east and north :meth:`JsbsimPlant.air_velocity` reads.
+#: What the autopilot's loops read each flight-model step, in the order of
+#: :meth:`.autopilot.Autopilot.controls`'s arguments (the first three in ft, ft/s), and the
+#: ground and wind velocities east and north :meth:`JsbsimPlant.air_velocity` reads.
 _STATE = ("velocities/vtrue-fps", "position/h-sl-ft", "velocities/h-dot-fps", "attitude/phi-rad",
           "attitude/theta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec",
           "velocities/r-rad_sec", "aero/beta-rad")
@@ -229,25 +230,25 @@ class JsbsimPlant:
         ve, vn, we, wn = [get() for get in self._air]
         return np.array([ve - we, vn - wn]) * FT
 
-    def state(self) -> AircraftState:
-        """What the autopilot's loops read now."""
-        vt, h, hdot, phi, theta, p, q, r, beta = [get() for get in self._reads]
-        return AircraftState(vt * FT, h * FT, hdot * FT, phi, theta, p, q, r, beta)
-
     def step(self, accel: np.ndarray, dt: float) -> None:
-        """Hold the acceleration command (2,) m/s^2 for dt seconds through the autopilot."""
-        ap, h, state = self.autopilot, self.h, self.state
+        """Hold the acceleration command (2,) m/s^2 for dt seconds through the autopilot.
+
+        Each flight-model step reads the loops' state by its property nodes, straight into
+        :meth:`.autopilot.Autopilot.controls`'s arguments (no record made), and sets the four
+        controls: the loop runs at the model's rate, through Python, so every call it makes is
+        bound once here.
+        """
+        ap, h = self.autopilot, self.h
+        vt, alt, hdot, phi, theta, p, q, r, beta = self._reads
         aileron, elevator, rudder, throttle = self._writes
-        controls, run = ap.controls, self.fdm.run  # bound once: the loop runs at the model's rate
-        s = state()
-        ap.command(np.asarray(accel, float), self.air_velocity(), s.airspeed)
-        for k in range(max(1, round(dt / h))):
-            if k:
-                s = state()
-            a, e, r, t = controls(s, h)
+        controls, run = ap.controls, self.fdm.run
+        ap.command(np.asarray(accel, float), self.air_velocity(), vt() * FT)
+        for _ in range(max(1, round(dt / h))):
+            a, e, ru, t = controls(vt() * FT, alt() * FT, hdot() * FT, phi(), theta(), p(), q(),
+                                   r(), beta(), h)
             aileron(a)
             elevator(e)
-            rudder(r)
+            rudder(ru)
             throttle(t)
             if not run():
                 raise AircraftError(f"{self.aircraft}: JSBSim stopped")
