@@ -81,7 +81,6 @@ class EstimatorNode(Node):
         # stamp -> command (2,) m/s^2 applied from that stamp
         self.applied: dict[int, np.ndarray] = {}
         self.pub = self.create_publisher(Odometry, ifc.ESTIMATE, ifc.STACK_QOS)
-        self.msg = Odometry(child_frame_id=ifc.FRAME)  # the estimate, reused (publish)
         #: a fleet UAV's: the whole covariance, which its planner waits for (planner_node)
         self.pub_cov = (None if self.source.fleet is None else self.create_publisher(
             EstimateCovariance, ifc.ESTIMATE_COVARIANCE, ifc.STACK_QOS))
@@ -210,13 +209,12 @@ class EstimatorNode(Node):
             self.publish()
 
     def publish(self) -> None:
-        """The current estimate on /uav/estimate (the message is reused from step to step); a
-        fleet UAV's whole covariance on uav/estimate_covariance before it."""
+        """The current estimate on /uav/estimate (its CDR bytes, planner_pkg.messages.estimate);
+        a fleet UAV's whole covariance on uav/estimate_covariance before it."""
         if self.pub_cov is not None:
             self.pub_cov.publish(EstimateCovariance(
                 header=ifc.header(self.stamp), covariance=self.filter.P.ravel().tolist()))
-        self.pub.publish(messages.set_estimate(self.msg, self.stamp, self.filter.x.tolist(),
-                                               self.filter.P))
+        self.pub.publish(messages.estimate(self.stamp, self.filter.x, self.filter.P))
 
 
 def main() -> None:

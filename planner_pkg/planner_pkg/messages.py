@@ -1,10 +1,11 @@
 """Messages of the planner and the estimator: core types to ROS messages and back.
 
 Pure functions of their arguments (no node). Positions in m, velocities in m/s, accelerations
-in m/s^2, all in ``map`` (ENU); stamps in ns of ROS time. The path, the markers and the
-estimate are set in place on a message kept from step to step (the node publishes it at once,
-which serialises it): building N PoseStamped afresh each step is the largest message cost
-of the planner's step.
+in m/s^2, all in ``map`` (ENU); stamps in ns of ROS time. The path and the markers are set in
+place on a message kept from step to step (the node publishes it at once, which serialises
+it): building N PoseStamped afresh each step is the largest message cost of the planner's
+step. The command and the estimate, on the lockstep chain, are written as their CDR bytes
+(uav_mpc_ros.cdr).
 """
 
 from __future__ import annotations
@@ -14,8 +15,7 @@ import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import AccelStamped, Point, PoseStamped
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from uav_mpc_msgs.msg import MissionTarget, PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
@@ -86,11 +86,10 @@ def acceleration(linear: np.ndarray) -> list[float]:
 # --- the planner's outputs ------------------------------------------------------------------
 
 
-def command(header, u) -> AccelStamped:
-    """The acceleration command u (2,) m/s^2."""
-    msg = AccelStamped(header=header)
-    msg.accel.linear.x, msg.accel.linear.y = float(u[0]), float(u[1])
-    return msg
+def command(stamp: int, u) -> bytes:
+    """The acceleration command u (2,) m/s^2 at ``stamp``: a geometry_msgs/AccelStamped's CDR
+    bytes (uav_mpc_ros.cdr.accel_bytes: the simulator's step waits for it)."""
+    return cdr.accel_bytes(stamp, ifc.FRAME, float(u[0]), float(u[1]))
 
 
 def status(header, mode: str, plan: Plan, counts: tuple[int, int, int], clearance: float,
@@ -222,23 +221,17 @@ def fix(point: np.ndarray) -> np.ndarray:
     return np.array(point[:2], float)
 
 
-def set_estimate(msg: Odometry, stamp: int, x: list[float], P: np.ndarray) -> Odometry:
-    """``msg`` set, in place, to the estimate ``x`` = [p (2,) m, v (2,) m/s, ...] with
-    covariance ``P`` at ``stamp``: pose and twist in ``map``, the orientation the heading of
-    the estimated velocity (for display only; 0 at rest)."""
-    msg.header = ifc.header(stamp)
-    pose, twist = msg.pose, msg.twist
-    pose.pose.position.x, pose.pose.position.y = x[0], x[1]
-    yaw = math.atan2(x[3], x[2]) if math.hypot(x[2], x[3]) > 0 else 0.0
-    pose.pose.orientation = ifc.yaw_quaternion(yaw)
-    twist.twist.linear.x, twist.twist.linear.y = x[2], x[3]
-    set_covariances(msg, P)
-    return msg
-
-
-def set_covariances(msg: Odometry, P: np.ndarray) -> None:
-    """Set the (x, y) corners of ``msg``'s pose and twist covariances (row-major 6x6, in place)
-    to the position and velocity blocks of the estimate's covariance ``P`` (4, 4) or larger,
-    [p, v] first (m^2, (m/s)^2)."""
-    msg.pose.covariance[XY_OF_6X6] = P[0:2, 0:2].ravel()
-    msg.twist.covariance[XY_OF_6X6] = P[2:4, 2:4].ravel()
+def estimate(stamp: int, x: np.ndarray, P: np.ndarray) -> bytes:
+    """The estimate ``x`` = [p (2,) m, v (2,) m/s, ...] with covariance ``P`` (6, 6) at ``stamp``
+    as a nav_msgs/Odometry's CDR bytes (uav_mpc_ros.cdr.odometry_bytes): pose and twist in
+    ``map``, the orientation the heading of the estimated velocity (for display only; 0 at
+    rest), the (x, y) corners of the pose and twist covariances (row-major 6x6) the position
+    and velocity blocks of ``P`` (m^2, (m/s)^2)."""
+    px, py, vx, vy = (float(c) for c in x[:4])
+    q = ifc.yaw_quaternion(math.atan2(vy, vx) if math.hypot(vx, vy) > 0 else 0.0)
+    d = np.zeros(cdr.ODOMETRY_DOUBLES)
+    d[cdr.POSITION.start:cdr.POSE_COVARIANCE.start] = px, py, 0.0, q.x, q.y, q.z, q.w
+    d[cdr.POSE_COVARIANCE][XY_OF_6X6] = P[0:2, 0:2].ravel()
+    d[cdr.LINEAR.start:cdr.LINEAR.start + 2] = vx, vy
+    d[cdr.TWIST_COVARIANCE][XY_OF_6X6] = P[2:4, 2:4].ravel()
+    return cdr.odometry_bytes(stamp, ifc.FRAME, ifc.FRAME, d)

@@ -490,7 +490,7 @@ class PlannerNode(Node):
             self.pub_fleet_plan.publish(fleet_plan(h, self.fleet.pilot))
             self.fleet.told = stamp
         # the command before the rest: the simulator's step waits for it, not for the others
-        self.pub_cmd.publish(messages.command(h, plan.u))
+        self.pub_cmd.publish(messages.command(stamp, plan.u))
         self.inputs.command_sent(stamp, plan.u)  # the simulator's /uav/accel_applied overrides it
         self.relaxed_steps += plan.status == "relaxed"
         self.fallback_steps += plan.status == "fallback"

@@ -6,8 +6,8 @@ REACHED_TARGET / TIMEOUT when the mission ends at t_k), the true state on ``/uav
 noisy position fix on ``/uav/position`` (from k = 1: the fix taken after the step, as in
 uav_mpc.simulation). Then it waits for the acceleration command stamped t_k on
 ``/uav/accel_cmd`` and advances: it flies command + disturbance for dt, publishes the applied
-command on ``/uav/accel_applied`` and the drawn disturbance on ``/sim/disturbance``, draws the
-next fix and publishes step k + 1. A fleet's
+command on ``/uav/accel_applied``, draws the next fix and publishes step k + 1, then the drawn
+disturbance on ``/sim/disturbance`` (no node of the lockstep chain waits for it). A fleet's
 statuses all go out before any UAV's state: the enemy picture of a step, which the planners
 wait for, needs every UAV's state, so a UAV's end status is with the planners before it. The
 step rules (t_k, the end of the mission, the disturbance gate) are the core's
@@ -173,9 +173,7 @@ class Vehicle:
         self.pub_applied = pub(AccelStamped, ifc.APPLIED)
         self.pub_disturbance = pub(AccelStamped, ifc.DISTURBANCE)
         self.pub_mission = pub(MissionStatus, ifc.MISSION)
-        # the step's messages, set in place each step (sim_pkg.messages)
-        self.applied_msg, self.disturbance_msg = AccelStamped(), AccelStamped()
-        self.odom_msg, self.fix_msg, self.mission_msg = Odometry(), PointStamped(), MissionStatus()
+        self.disturbance: bytes | None = None  # the step's, published after the next step's
         sources = None if not prefix else (prefix + "planner",)
         node.guard.subscribe(AccelStamped, prefix + ifc.COMMAND, self.on_command,
                              rejections=node.rejected, sources=sources, contract=ifc.COMMAND,
@@ -237,33 +235,39 @@ class Vehicle:
 
     def fly(self, stamp: int, dt: float) -> None:
         """Fly this step with its command (or the safe command if none came) plus disturbance,
-        then publish them: with the next step's messages, in one burst that wakes each reader
-        once (the step's readers wait for its state anyway)."""
+        then publish the command applied: with the next step's messages, in one burst that wakes
+        each reader once (the step's readers wait for its state anyway). The disturbance, which
+        no node of the chain reads, goes out after them (:meth:`publish_disturbance`)."""
         u, self.pending = self.pending, None
         late = u is None
         u = self.safe_command() if late else u
         w = self.clock.gate(self.noise.disturbance()) if self.drawn else ZERO_ACCEL
         self.plant.step(u + w, dt)
-        self.pub_applied.publish(messages.accel(stamp, u, self.applied_msg))
-        self.pub_disturbance.publish(messages.accel(stamp, w, self.disturbance_msg))
+        self.pub_applied.publish(messages.accel(stamp, u))
+        self.disturbance = messages.accel(stamp, w)
         if late or self.silent:
             self.report(late, u)
+
+    def publish_disturbance(self) -> None:
+        """The disturbance drawn for the step flown last (:meth:`fly`), once."""
+        if self.disturbance is not None:
+            self.pub_disturbance.publish(self.disturbance)
+            self.disturbance = None
 
     def publish_status(self, k: int, stamp: int) -> None:
         """Its mission status at step k (its end, if it ends there)."""
         self.end_text = self.clock.end(k, self.plant.position) or ""
         self.pub_mission.publish(messages.mission_status(
-            stamp, END_STATES[self.end_text], self.clock.time(k), k, self.end_text,
-            self.mission_msg))
+            stamp, END_STATES[self.end_text], self.clock.time(k), k, self.end_text))
         self.flying = not self.end_text
 
     def publish_state(self, stamp: int, fix: bool) -> None:
         """Its true state at ``stamp`` and the fix drawn after the step flown to it."""
         still_air = self.drawn and not np.any(self.wind)  # the unicycle: along its heading
-        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air, self.odom_msg))
+        self.pub_odom.publish(messages.odometry(stamp, self.plant, still_air))
         if fix:
             self.pub_fix.publish(messages.fix(
-                stamp, self.plant.position + self.noise.measurement(), self.fix_msg))
+                stamp, self.plant.position + self.noise.measurement()))
 
     def report(self, late: bool, u: np.ndarray) -> None:
         """Log and diagnose each step flown on the safe command u, and the first in time again."""
@@ -338,7 +342,6 @@ class SimNode(Node):
         """The node's publishers (the UAVs': :class:`Vehicle`), the input guard, ~/start."""
         pub = lambda typ, topic: self.create_publisher(typ, topic, ifc.qos_of(topic))  # noqa: E731
         self.pub_clock = pub(ClockMsg, ifc.CLOCK)
-        self.clock_msg = ClockMsg()  # set in place each step
         self.pub_diag = pub(DiagnosticArray, ifc.DIAGNOSTICS)
         self.pub_fleet = None  # a fleet's own mission/status (set by open_timers for a fleet)
         self.pub_scenario = self.create_publisher(
@@ -419,15 +422,18 @@ class SimNode(Node):
         """Fly step k -> k + 1: every flying UAV its command (or its safe command) plus its
         disturbance; publish step k + 1."""
         stamp = self.stamp()
-        for v in self.flying():
+        flown = self.flying()
+        for v in flown:
             v.fly(stamp, self.dt)
         self.k += 1
         self.publish_step(fix=True)
+        for v in flown:
+            v.publish_disturbance()
 
     def publish_step(self, fix: bool) -> None:
         stamp = self.stamp()
         if not self.realtime:
-            self.pub_clock.publish(messages.clock(stamp, self.clock_msg))
+            self.pub_clock.publish(messages.clock(stamp))
         flying = self.flying()
         for v in flying:  # first: an end is in before a picture of the step can be
             v.publish_status(self.k, stamp)

@@ -112,3 +112,57 @@ def test_a_count_or_a_length_beyond_the_bytes_is_refused():
     data[12:16] = (10**6).to_bytes(4, "little")  # the frame id's length
     with pytest.raises(ValueError, match="string"):
         cdr.odometry(bytes(data))
+
+
+# --- written: the bytes rmw serialises a fresh message into ---------------------------------
+
+
+def zeroed(msg) -> bytes:
+    from .cdr import cdr
+
+    return cdr(msg)
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+def test_stamped_accelerations_points_and_odometry_are_written_as_rmw_serialises_them(frame):
+    from geometry_msgs.msg import Quaternion
+
+    ns = 123_456_789_012
+    ax, ay = RNG.normal(size=2)
+    a = stamped(AccelStamped(), frame, ns)
+    a.accel.linear.x, a.accel.linear.y = ax, ay
+    assert cdr.accel_bytes(ns, frame, ax, ay) == zeroed(a)
+    x, y, z = RNG.normal(size=3)
+    p = stamped(PointStamped(), frame, ns)
+    p.point.x, p.point.y, p.point.z = x, y, z
+    assert cdr.point_bytes(ns, frame, x, y, z) == zeroed(p)
+    d = RNG.normal(size=cdr.ODOMETRY_DOUBLES)
+    o = stamped(Odometry(child_frame_id=frame[::-1]), frame, ns)
+    pose, twist = o.pose, o.twist
+    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = d[cdr.POSITION]
+    pose.pose.orientation = Quaternion(x=d[3], y=d[4], z=d[5], w=d[6])
+    pose.covariance = d[cdr.POSE_COVARIANCE]
+    twist.twist.linear.x, twist.twist.linear.y, twist.twist.linear.z = d[cdr.LINEAR]
+    twist.twist.angular.x, twist.twist.angular.y, twist.twist.angular.z = d[46:49]
+    twist.covariance = d[cdr.TWIST_COVARIANCE]
+    assert cdr.odometry_bytes(ns, frame, frame[::-1], d) == zeroed(o)
+    with pytest.raises(ValueError, match="85 doubles"):
+        cdr.odometry_bytes(ns, frame, frame, d[:-1])
+
+
+@pytest.mark.parametrize("text", ["", "r", "reached_target", "max_time", "abcdefg"])
+@pytest.mark.parametrize("frame", FRAMES[:4])
+def test_a_mission_status_is_written_as_rmw_serialises_it(frame, text):
+    from uav_mpc_msgs.msg import MissionStatus
+
+    msg = stamped(MissionStatus(state=MissionStatus.REACHED_TARGET, time_s=91.4, step=457,
+                                message=text), frame, -1_500_000_001)
+    assert cdr.mission_status_bytes(-1_500_000_001, frame, MissionStatus.REACHED_TARGET, 91.4,
+                                    457, text) == zeroed(msg)
+
+
+@pytest.mark.parametrize("ns", [0, 1, 1_500_000_000, -2_000_000_001, (2**31 - 1) * 10**9])
+def test_the_clock_is_written_as_rmw_serialises_it(ns):
+    from rosgraph_msgs.msg import Clock
+
+    assert cdr.clock_bytes(ns) == zeroed(Clock(clock=ifc.to_stamp(ns)))

@@ -96,19 +96,15 @@ def test_the_planner_reads_the_estimators_covariance_blocks_into_its_state_covar
     """/uav/estimate's pose and twist covariance (x-y corners) are the Kalman P's position and
     velocity blocks; the planner's (6, 6) state covariance has them on its diagonal blocks."""
     import numpy as np
-    from nav_msgs.msg import Odometry
-    from rclpy.serialization import serialize_message
 
     from planner_pkg.messages import covariance as _covariance
-    from planner_pkg.messages import set_covariances as _set_covariances
+    from planner_pkg.messages import estimate as _estimate
     from uav_mpc_ros import cdr
 
     P = np.arange(36.0).reshape(6, 6)
-    msg = Odometry()
-    _set_covariances(msg, P)
     expected = np.zeros((6, 6))
     expected[0:2, 0:2], expected[2:4, 2:4] = P[0:2, 0:2], P[2:4, 2:4]
-    _, odom = cdr.odometry(serialize_message(msg))  # as the planner takes it
+    _, odom = cdr.odometry(_estimate(0, np.arange(6.0), P))  # as the planner takes it
     assert np.array_equal(_covariance(odom), expected)
 
 

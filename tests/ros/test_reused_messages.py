@@ -1,7 +1,9 @@
 """Messages the nodes reuse from step to step say what freshly built ones would (no DDS graph).
 
-The planner's path and markers, the enemy node's picture and markers are filled in place each
-step instead of being built afresh (uav_mpc_ros: the nodes' per-step message cost); nodes have
+The planner's path and markers and the enemy node's markers are filled in place each step
+instead of being built afresh; the enemy picture, the simulator's step messages, the estimate
+(and the command) are written as their CDR bytes (uav_mpc_ros: the nodes' per-step message
+cost); nodes have
 their QoS event handlers removed (uav_mpc_ros.spinning.without_event_handlers); the launcher
 reads the stamps it follows from the bytes (uav_mpc_ros.interfaces.header_stamp_ns).
 
@@ -178,6 +180,30 @@ def test_a_node_without_event_handlers_keeps_its_endpoints_and_is_destroyed_clea
         rclpy.try_shutdown()
 
 
+def fresh_estimate(stamp: int, x, P):
+    import math
+
+    from nav_msgs.msg import Odometry
+
+    msg = Odometry(header=ifc.header(stamp), child_frame_id=ifc.FRAME)
+    msg.pose.pose.position = Point(x=float(x[0]), y=float(x[1]))
+    msg.pose.pose.orientation = ifc.yaw_quaternion(
+        math.atan2(x[3], x[2]) if math.hypot(x[2], x[3]) > 0 else 0.0)
+    msg.twist.twist.linear = Vector3(x=float(x[2]), y=float(x[3]))
+    for cov, block in ((msg.pose.covariance, P[0:2, 0:2]), (msg.twist.covariance, P[2:4, 2:4])):
+        cov[0], cov[1], cov[6], cov[7] = block.ravel()
+    return msg
+
+
+def test_the_estimate_written_as_bytes_is_a_fresh_odometrys_serialisation_at_rest_and_moving():
+    from planner_pkg.messages import estimate as _estimate
+
+    rng = np.random.default_rng(4)
+    for k, x in enumerate((np.zeros(6), rng.normal(size=6) * 30, rng.normal(size=6))):
+        P = rng.normal(size=(6, 6))
+        assert _estimate(ifc.step_ns(k, DT), x, P) == cdr(fresh_estimate(ifc.step_ns(k, DT), x, P))
+
+
 def test_the_launcher_reads_a_header_stamp_from_the_bytes_as_deserialising_would():
     import struct
 
@@ -214,7 +240,7 @@ def fresh_odometry(stamp: int, plant, along_heading: bool):
     return msg
 
 
-def test_the_simulators_reused_step_messages_serialise_like_fresh_ones_along_a_flight():
+def test_the_simulators_step_messages_written_as_bytes_are_fresh_ones_serialised_in_flight():
     from geometry_msgs.msg import Accel, AccelStamped, PointStamped
     from rosgraph_msgs.msg import Clock
     from uav_mpc_msgs.msg import MissionStatus
@@ -223,7 +249,6 @@ def test_the_simulators_reused_step_messages_serialise_like_fresh_ones_along_a_f
     from uav_mpc.plant import UnicyclePlant
 
     plant = UnicyclePlant(np.array([10.0, -5.0]), np.array([11.1, 16.6]), wind=np.array([3, 1]))
-    kept: list = [None] * 5  # the simulator's own, from the first step on
     rng = np.random.default_rng(4)
     for k in range(12):
         stamp, u, p = ifc.step_ns(k, DT), rng.uniform(-20, 20, 2), rng.uniform(-900, 900, 2)
@@ -236,10 +261,8 @@ def test_the_simulators_reused_step_messages_serialise_like_fresh_ones_along_a_f
             MissionStatus(header=ifc.header(stamp), state=state, time_s=0.2 * k, step=k,
                           message=text),
             Clock(clock=ifc.to_stamp(stamp)))
-        kept = [sim.accel(stamp, u, kept[0]), sim.fix(stamp, p, kept[1]),
-                sim.odometry(stamp, plant, along, kept[2]),
-                sim.mission_status(stamp, state, 0.2 * k, k, text, kept[3]),
-                sim.clock(stamp, kept[4])]
-        for reused, built in zip(kept, fresh):
-            assert cdr(reused) == cdr(built), type(built).__name__
+        written = (sim.accel(stamp, u), sim.fix(stamp, p), sim.odometry(stamp, plant, along),
+                   sim.mission_status(stamp, state, 0.2 * k, k, text), sim.clock(stamp))
+        for data, built in zip(written, fresh):
+            assert data == cdr(built), type(built).__name__
         plant.step(u, DT)

@@ -10,6 +10,12 @@ step, on the lockstep chain (the planner waits for both). Read here with ``struc
 bytes, a sequence as a uint32 count and its elements. Every reader reads every field and
 raises ValueError for bytes that are not such a message (too short, a count or a length beyond
 the bytes), which the guard drops as malformed, as it does bytes rclpy cannot deserialise.
+
+The messages a node publishes every step on the lockstep chain are written the other way, as
+their CDR bytes (:class:`Writer`, every alignment gap zero), for a publisher's ``publish``
+(it takes bytes as they are): setting a Python message and publishing it (rclpy converts it
+to its C message, rmw serialises that) took 80-120 us for an Odometry and 25-30 us for an
+AccelStamped on a loaded machine, the bytes about 5 us.
 """
 
 from __future__ import annotations
@@ -169,6 +175,18 @@ class Writer:
         self.pack("I", 4, len(raw) + 1)
         self.data += raw + b"\x00"
 
+    def doubles(self, values) -> None:
+        """float64 values (a fixed-size array's or a struct's fields), aligned."""
+        self.align(8)
+        self.data += np.ascontiguousarray(values, "<f8").tobytes()
+
+    def sequence(self, values) -> None:
+        """A float64[]: its count, then its values (aligned only if there are any)."""
+        values = np.ascontiguousarray(values, "<f8").ravel()
+        self.pack("I", 4, values.size)
+        if values.size:
+            self.doubles(values)
+
 
 def enemy_array_bytes(stamp: int, frame_id: str, states: list[tuple]) -> bytes:
     """A uav_mpc_msgs/EnemyArray's CDR bytes (what rmw serialises, its gaps zero): one EnemyState
@@ -180,3 +198,45 @@ def enemy_array_bytes(stamp: int, frame_id: str, states: list[tuple]) -> bytes:
         w.string(name)
         w.pack(ENEMY_STATE, 8, *fields)
     return bytes(w.data)
+
+
+def accel_bytes(stamp: int, frame_id: str, ax: float, ay: float) -> bytes:
+    """A geometry_msgs/AccelStamped's CDR bytes: linear (ax, ay, 0) m/s^2, angular zero."""
+    w = Writer(stamp, frame_id)
+    w.pack("6d", 8, ax, ay, 0.0, 0.0, 0.0, 0.0)
+    return bytes(w.data)
+
+
+def point_bytes(stamp: int, frame_id: str, x: float, y: float, z: float = 0.0) -> bytes:
+    """A geometry_msgs/PointStamped's CDR bytes."""
+    w = Writer(stamp, frame_id)
+    w.pack("3d", 8, x, y, z)
+    return bytes(w.data)
+
+
+def odometry_bytes(stamp: int, frame_id: str, child_frame_id: str, doubles: np.ndarray
+                   ) -> bytes:
+    """A nav_msgs/Odometry's CDR bytes from its :data:`ODOMETRY_DOUBLES` doubles, in the order
+    :func:`odometry` reads them (the slices :data:`POSITION` ...)."""
+    if np.shape(doubles) != (ODOMETRY_DOUBLES,):
+        raise ValueError(f"an Odometry has {ODOMETRY_DOUBLES} doubles, not {np.shape(doubles)}")
+    w = Writer(stamp, frame_id)
+    w.string(child_frame_id)
+    w.doubles(doubles)
+    return bytes(w.data)
+
+
+def mission_status_bytes(stamp: int, frame_id: str, state: int, time_s: float, step: int,
+                         message: str) -> bytes:
+    """A uav_mpc_msgs/MissionStatus's CDR bytes."""
+    w = Writer(stamp, frame_id)
+    w.pack("B", 1, state)
+    w.pack("d", 8, time_s)
+    w.pack("I", 4, step)
+    w.string(message)
+    return bytes(w.data)
+
+
+def clock_bytes(stamp: int) -> bytes:
+    """A rosgraph_msgs/Clock's CDR bytes (its time ``stamp`` ns; no header)."""
+    return b"\x00\x01\x00\x00" + struct.pack("<iI", *divmod(stamp, 1_000_000_000))
