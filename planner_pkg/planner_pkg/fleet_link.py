@@ -27,7 +27,6 @@ import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from std_msgs.msg import Header
 from uav_mpc_msgs.msg import FleetPlan, MissionStatus
 
 from uav_mpc.assumptions import FLEET_PLAN_WAIT_PERIODS
@@ -35,26 +34,27 @@ from uav_mpc.fleet_pilot import FleetPilot
 from uav_mpc.planners import EnemyObservation, MpcPlanner, Plan
 from uav_mpc.planners.rows.separation import NeighbourPlan
 from uav_mpc.scenario import Scenario
+from uav_mpc_ros import cdr
 from uav_mpc_ros import interfaces as ifc
 
 #: Plans kept per other UAV (the newest before a step's stamp is used; later ones may come first).
 KEPT_PLANS = 4
 
 
-def fleet_plan(header: Header, pilot: FleetPilot | None) -> FleetPlan:
-    """The FleetPlan of ``pilot``'s latest plan and T* stamped ``header``; empty without a pilot
-    or with None (the UAV has left the mission)."""
-    msg = FleetPlan(header=header, remaining_m=math.nan, agreed_arrival_s=math.nan)
-    if pilot is not None:
-        latest = pilot.latest
-        msg.plan_time_s = latest.t
-        msg.path_xy = np.asarray(latest.path, float).ravel().tolist()
-        msg.remaining_m = math.nan if latest.remaining is None else float(latest.remaining)
-        msg.agreed_arrival_s = math.nan if pilot.agreed is None else float(pilot.agreed)
-    return msg
+def fleet_plan(stamp: int, pilot: FleetPilot | None) -> bytes:
+    """The FleetPlan bytes (uav_mpc_ros.cdr: no Python message) of ``pilot``'s latest plan and
+    T* stamped ``stamp`` (ns); empty without a pilot or with None (the UAV has left the
+    mission)."""
+    if pilot is None:
+        return cdr.fleet_plan_bytes(stamp, ifc.FRAME, 0.0, np.zeros(0), math.nan, math.nan)
+    latest = pilot.latest
+    return cdr.fleet_plan_bytes(
+        stamp, ifc.FRAME, latest.t, np.asarray(latest.path, float),
+        math.nan if latest.remaining is None else float(latest.remaining),
+        math.nan if pilot.agreed is None else float(pilot.agreed))
 
 
-def neighbour_plan(uav_id: str, msg: FleetPlan, dt: float, speed_max: float,
+def neighbour_plan(uav_id: str, msg: cdr.FleetPlanFields, dt: float, speed_max: float,
                    accel_max: float) -> NeighbourPlan:
     """Another UAV's plan as its FleetPlan ``msg`` tells it (not empty): p_0..p_N (m) from
     plan_time_s (s), with its remaining length L_j (m; NaN: not told)."""
@@ -135,7 +135,7 @@ class FleetLink:
                                                u.speed_max, u.accel_max)}
             guard.subscribe(FleetPlan, ifc.resolve(f"{u.id}/{ifc.FLEET_PLAN}", world),
                             self.on_plan(j), sources=(ifc.resolve(f"{u.id}/planner", world),),
-                            contract=ifc.FLEET_PLAN)
+                            contract=ifc.FLEET_PLAN, read=cdr.fleet_plan)
             guard.subscribe(MissionStatus, ifc.resolve(f"{u.id}/{ifc.MISSION}", world),
                             self.on_status(j), contract=ifc.MISSION,  # from source_sim
                             content_filter=ifc.MISSION_ENDED)
@@ -171,14 +171,14 @@ class FleetLink:
         """The callback of UAV j's planner/fleet_plan."""
         u = self.fleet.members[j]
 
-        def on_plan(msg: FleetPlan, info) -> None:
+        def on_plan(msg: cdr.FleetPlanFields, info) -> None:
             if not len(msg.path_xy):
                 self.plans.pop(j, None)  # it left the mission
             else:
                 kept = self.plans.get(j)
                 if kept is None or len(msg.path_xy) % 2:
                     return  # gone already, or from UAV j's planner but not a path of (x, y)
-                kept[ifc.stamp_ns(msg.header.stamp)] = neighbour_plan(u.id, msg, self.dt,
+                kept[msg.stamp] = neighbour_plan(u.id, msg, self.dt,
                                                                       u.speed_max, u.accel_max)
                 for old in sorted(kept)[:-KEPT_PLANS]:
                     del kept[old]

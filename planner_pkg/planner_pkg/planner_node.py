@@ -243,7 +243,8 @@ class PlannerNode(Node):
             self.estimates: dict[int, tuple[list[float], bool]] = {}
             self.covariances: dict[int, np.ndarray] = {}
             self.subs[ifc.ESTIMATE_COVARIANCE] = self.guard.subscribe(
-                EstimateCovariance, ifc.ESTIMATE_COVARIANCE, self.on_covariance)
+                EstimateCovariance, ifc.ESTIMATE_COVARIANCE, self.on_covariance,
+                read=cdr.estimate_covariance)
         self.create_timer(s.planner.dt, self.check_stale,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"BLAS threads: {_blas_threads() or 'none'}")
@@ -324,9 +325,10 @@ class PlannerNode(Node):
             stamp, messages.estimate_state(odom), live, messages.covariance(odom)))
         self.step()
 
-    def on_covariance(self, msg: EstimateCovariance, info) -> None:
-        stamp = ifc.stamp_ns(msg.header.stamp)
-        self.covariances[stamp] = np.reshape(np.asarray(msg.covariance, float), (6, 6))
+    def on_covariance(self, covariance: tuple[int, np.ndarray], info) -> None:
+        """A fleet UAV's whole covariance: its stamp and (6, 6) (uav_mpc_ros.cdr)."""
+        stamp, P = covariance
+        self.covariances[stamp] = P
         self.pair(stamp)
 
     def pair(self, stamp: int) -> None:
@@ -374,7 +376,7 @@ class PlannerNode(Node):
         if not running:
             self.goals.end(msg.message, reached=msg.state == MissionStatus.REACHED_TARGET)
             if self.fleet is not None:  # an empty path: this UAV has left the fleet's mission
-                self.pub_fleet_plan.publish(fleet_plan(msg.header, None))
+                self.pub_fleet_plan.publish(fleet_plan(stamp, None))
                 self.pub_path.publish(PathMsg(header=msg.header))
         self.held(ifc.MISSION, self.inputs.status(stamp, msg.step, running, self.live(info)))
         if running:
@@ -487,7 +489,7 @@ class PlannerNode(Node):
         h = ifc.header(stamp)
         if self.fleet is not None and self.fleet.pilot is not None:
             # first: the other planners take it for their next step (fleet_link)
-            self.pub_fleet_plan.publish(fleet_plan(h, self.fleet.pilot))
+            self.pub_fleet_plan.publish(fleet_plan(stamp, self.fleet.pilot))
             self.fleet.told = stamp
         # the command before the rest: the simulator's step waits for it, not for the others
         self.pub_cmd.publish(messages.command(stamp, plan.u))

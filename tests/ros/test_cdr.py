@@ -5,9 +5,15 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import AccelStamped, PointStamped
 from nav_msgs.msg import Odometry
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import String
-from uav_mpc_msgs.msg import EnemyArray, EnemyState, PlannerStatus
+from uav_mpc_msgs.msg import (
+    EnemyArray,
+    EnemyState,
+    EstimateCovariance,
+    FleetPlan,
+    PlannerStatus,
+)
 
 from uav_mpc_ros import cdr
 from uav_mpc_ros import interfaces as ifc
@@ -86,6 +92,39 @@ def test_a_plan_reads_as_rclpy_deserialises_it(frame, n):
     assert stamp == 99 and list(u) == list(msg.planned_inputs)
 
 
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("n", [0, 1, 21])
+def test_a_fleet_plan_reads_as_rclpy_deserialises_it(frame, n):
+    msg = stamped(FleetPlan(plan_time_s=12.25, path_xy=list(RNG.normal(size=2 * n) * 1e3),
+                            remaining_m=float("nan") if n == 1 else 3456.5,
+                            agreed_arrival_s=float(RNG.uniform(0, 500))), frame, 5 * 10**8)
+    plan = cdr.fleet_plan(serialize_message(msg))
+    assert plan.stamp == 5 * 10**8 and plan.plan_time_s == msg.plan_time_s
+    assert list(plan.path_xy) == list(msg.path_xy)
+    assert plan.agreed_arrival_s == msg.agreed_arrival_s
+    assert plan.remaining_m == msg.remaining_m or np.isnan(msg.remaining_m)
+    assert np.isnan(plan.remaining_m) == np.isnan(msg.remaining_m)
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("n", [0, 1, 21])
+def test_a_fleet_plan_written_as_bytes_deserialises_as_rclpy_reads_it(frame, n):
+    path = RNG.normal(size=(n, 2)) * 1e3
+    data = cdr.fleet_plan_bytes(10**9 + 1, frame, 7.5, path, 12.0, float("nan"))
+    msg = deserialize_message(data, FleetPlan)
+    assert ifc.stamp_ns(msg.header.stamp) == 10**9 + 1 and msg.header.frame_id == frame
+    assert msg.plan_time_s == 7.5 and list(msg.path_xy) == list(path.ravel())
+    assert msg.remaining_m == 12.0 and np.isnan(msg.agreed_arrival_s)
+    assert len(data) == len(serialize_message(msg))  # no byte more or less than rclpy's
+
+
+def test_a_covariance_reads_as_rclpy_deserialises_it():
+    P = RNG.normal(size=(6, 6))
+    msg = stamped(EstimateCovariance(covariance=list(P.ravel())), "map", 42)
+    stamp, read = cdr.estimate_covariance(serialize_message(msg))
+    assert stamp == 42 and read.shape == (6, 6) and (read == P).all()
+
+
 def test_bytes_of_another_layout_under_the_plans_type_are_refused():
     with pytest.raises(ValueError):
         cdr.planner_status(serialize_message(String(data="not a plan")))
@@ -94,7 +133,9 @@ def test_bytes_of_another_layout_under_the_plans_type_are_refused():
 @pytest.mark.parametrize("read,msg", [
     (cdr.odometry, Odometry()), (cdr.accel, AccelStamped()), (cdr.point, PointStamped()),
     (cdr.enemy_array, EnemyArray(enemies=[EnemyState(id="e1")])),
-    (cdr.planner_status, PlannerStatus(planned_inputs=[1.0, 2.0]))])
+    (cdr.planner_status, PlannerStatus(planned_inputs=[1.0, 2.0])),
+    (cdr.fleet_plan, FleetPlan(path_xy=[1.0, 2.0])), (cdr.estimate_covariance,
+                                                       EstimateCovariance())])
 def test_bytes_too_short_for_the_message_are_refused(read, msg):
     data = serialize_message(msg)
     read(data)

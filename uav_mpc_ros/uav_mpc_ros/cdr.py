@@ -240,3 +240,45 @@ def mission_status_bytes(stamp: int, frame_id: str, state: int, time_s: float, s
 def clock_bytes(stamp: int) -> bytes:
     """A rosgraph_msgs/Clock's CDR bytes (its time ``stamp`` ns; no header)."""
     return b"\x00\x01\x00\x00" + struct.pack("<iI", *divmod(stamp, 1_000_000_000))
+
+
+class FleetPlanFields(NamedTuple):
+    """A uav_mpc_msgs/FleetPlan's fields (its names), stamp (ns) for its header."""
+
+    stamp: int
+    plan_time_s: float  # s
+    path_xy: np.ndarray  # (2(N + 1),) m: x_0, y_0, x_1, ... (empty: the UAV has left)
+    remaining_m: float  # m (NaN: not told)
+    agreed_arrival_s: float  # s (NaN: not "together")
+
+
+def fleet_plan(data: bytes) -> FleetPlanFields:
+    """A uav_mpc_msgs/FleetPlan read from its bytes (a fleet planner hears nine a step).
+
+    The path is a writable copy, as the headless fleet's plans are: planned against read-only
+    views of the bytes, a fleet through the stack parted from the headless one by 2 mm within
+    12 s (tests/ros/test_fleet.py), the plans' arrays the same to the bit.
+    """
+    r = Reader(data)
+    (plan_time,) = r.unpack("d", 8)
+    path = r.sequence()
+    remaining, agreed = r.unpack("2d", 8)
+    return FleetPlanFields(r.stamp, plan_time, path.copy(), remaining, agreed)
+
+
+def fleet_plan_bytes(stamp: int, frame_id: str, plan_time_s: float, path_xy: np.ndarray,
+                     remaining_m: float, agreed_arrival_s: float) -> bytes:
+    """A uav_mpc_msgs/FleetPlan's CDR bytes (``path_xy`` flattened x_0, y_0, ...), for a
+    publisher's ``publish``."""
+    w = Writer(stamp, frame_id)
+    w.pack("d", 8, plan_time_s)
+    w.sequence(path_xy)
+    w.pack("2d", 8, remaining_m, agreed_arrival_s)
+    return bytes(w.data)
+
+
+def estimate_covariance(data: bytes) -> tuple[int, np.ndarray]:
+    """A uav_mpc_msgs/EstimateCovariance's stamp (ns) and covariance (6, 6) (row-major; a
+    writable copy, as :func:`fleet_plan`'s path)."""
+    r = Reader(data)
+    return r.stamp, r.doubles(36).reshape(6, 6).copy()
