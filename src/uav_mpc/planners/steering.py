@@ -34,7 +34,8 @@ class Steering:
     ----------
     route : the :class:`.route.Route`, or None (``route: none``: the goal is the target).
     seen : the platforms of the last step steered, and ``seen_from`` (2,) m, the UAV's
-        position then (the defaults of :meth:`prepare`).
+        position then (the defaults of :meth:`prepare`, which takes their discs and ids as
+        that step made them: ``seen_discs``, None while no step steered by a route).
     """
 
     def __init__(self, setup: PlannerSetup, tube: float):
@@ -44,6 +45,7 @@ class Steering:
                       else Route(setup.target, setup.speed_max, setup.accel_max))
         self.seen: list[EnemyObservation] = []
         self.seen_from = np.zeros(2)
+        self.seen_discs: tuple[Discs, tuple[str, ...]] | None = None
 
     @property
     def kind(self) -> str:
@@ -55,11 +57,11 @@ class Steering:
 
     def goal(self, x: np.ndarray, enemies: list[EnemyObservation], t: float) -> np.ndarray:
         """The goal (2,) m of the step at mission time t s from the estimate x (6,)."""
-        self.seen, self.seen_from = enemies, x[POS].copy()
+        self.seen, self.seen_from, self.seen_discs = enemies, x[POS].copy(), None
         if self.route is None or not enemies:
             return self.setup.target
-        return self.route.steer(x[POS], x[VEL], self.discs(enemies), t,
-                                tuple(e.id for e in enemies))
+        discs, ids = self.seen_discs = self.discs(enemies), tuple(e.id for e in enemies)
+        return self.route.steer(x[POS], x[VEL], discs, t, ids)
 
     def prepare(self, x_next: np.ndarray | None, enemies: list[EnemyObservation] | None,
                 t_next: float) -> None:
@@ -72,13 +74,16 @@ class Steering:
         seen = self.seen if enemies is None else enemies
         if self.route is None or not seen or x_next is None:
             return
-        discs = self.discs(seen)
+        if enemies is None and self.seen_discs is not None:
+            discs, ids = self.seen_discs
+        else:
+            discs, ids = self.discs(seen), tuple(e.id for e in seen)
         if enemies is None:  # where the pursuers will be at the next step
             centres, _ = predict_platforms(discs.centres, discs.chasing, discs.speeds, discs.gains,
                                            self.seen_from[None], self.setup.dt)
             discs = replace(discs, centres=centres[:, 0])
         x_next = np.asarray(x_next, float)
-        self.route.prepare(x_next[POS], x_next[VEL], discs, t_next, tuple(e.id for e in seen))
+        self.route.prepare(x_next[POS], x_next[VEL], discs, t_next, ids)
 
     def discs(self, enemies: list[EnemyObservation]) -> Discs:
         """The platforms as the route sees them (planning radii widened by the tube)."""
