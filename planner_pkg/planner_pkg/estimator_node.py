@@ -210,10 +210,10 @@ class EstimatorNode(Node):
 
     def publish(self) -> None:
         """The current estimate on /uav/estimate (its CDR bytes, planner_pkg.messages.estimate);
-        a fleet UAV's whole covariance on uav/estimate_covariance before it."""
+        a fleet UAV's whole covariance on uav/estimate_covariance before it (its bytes too)."""
         if self.pub_cov is not None:
-            self.pub_cov.publish(EstimateCovariance(
-                header=ifc.header(self.stamp), covariance=self.filter.P.ravel().tolist()))
+            self.pub_cov.publish(cdr.estimate_covariance_bytes(self.stamp, ifc.FRAME,
+                                                               self.filter.P))
         self.pub.publish(messages.estimate(self.stamp, self.filter.x, self.filter.P))
 
 

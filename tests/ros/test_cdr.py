@@ -125,6 +125,17 @@ def test_a_covariance_reads_as_rclpy_deserialises_it():
     assert stamp == 42 and read.shape == (6, 6) and (read == P).all()
 
 
+def test_a_covariance_written_as_bytes_deserialises_as_rclpy_reads_it():
+    P = RNG.normal(size=(6, 6))
+    data = cdr.estimate_covariance_bytes(10**9 + 7, "map", P)
+    msg = deserialize_message(data, EstimateCovariance)
+    assert ifc.stamp_ns(msg.header.stamp) == 10**9 + 7 and msg.header.frame_id == "map"
+    assert list(msg.covariance) == list(P.ravel())
+    assert len(data) == len(serialize_message(msg))
+    with pytest.raises(ValueError, match="6, 6"):
+        cdr.estimate_covariance_bytes(0, "map", P[:3])
+
+
 def test_bytes_of_another_layout_under_the_plans_type_are_refused():
     with pytest.raises(ValueError):
         cdr.planner_status(serialize_message(String(data="not a plan")))

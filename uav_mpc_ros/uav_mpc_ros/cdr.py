@@ -282,3 +282,12 @@ def estimate_covariance(data: bytes) -> tuple[int, np.ndarray]:
     writable copy, as :func:`fleet_plan`'s path)."""
     r = Reader(data)
     return r.stamp, r.doubles(36).reshape(6, 6).copy()
+
+
+def estimate_covariance_bytes(stamp: int, frame_id: str, covariance: np.ndarray) -> bytes:
+    """A uav_mpc_msgs/EstimateCovariance's CDR bytes: ``covariance`` (6, 6), row-major."""
+    if np.shape(covariance) != (6, 6):
+        raise ValueError(f"an EstimateCovariance is (6, 6), not {np.shape(covariance)}")
+    w = Writer(stamp, frame_id)
+    w.doubles(np.ravel(covariance))
+    return bytes(w.data)
