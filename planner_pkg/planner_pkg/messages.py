@@ -4,20 +4,19 @@ Pure functions of their arguments (no node). Positions in m, velocities in m/s, 
 in m/s^2, all in ``map`` (ENU); stamps in ns of ROS time. The path and the markers are set in
 place on a message kept from step to step (the node publishes it at once, which serialises
 it): building N PoseStamped afresh each step is the largest message cost of the planner's
-step. The command and the estimate, on the lockstep chain, are written as their CDR bytes
-(uav_mpc_ros.cdr).
+step. The command and the estimate, on the lockstep chain, and the status after the command
+are written as their CDR bytes (uav_mpc_ros.cdr).
 """
 
 from __future__ import annotations
 
-import array
 import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path as PathMsg
-from uav_mpc_msgs.msg import MissionTarget, PlannerStatus
+from uav_mpc_msgs.msg import MissionTarget
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_mpc.model import NU
@@ -92,39 +91,21 @@ def command(stamp: int, u) -> bytes:
     return cdr.accel_bytes(stamp, ifc.FRAME, float(u[0]), float(u[1]))
 
 
-def status(header, mode: str, plan: Plan, counts: tuple[int, int, int], clearance: float,
-           stale: bool) -> PlannerStatus:
-    """The PlannerStatus of ``plan`` (its command u (2,) m/s^2, status, cost, inputs (N, 2)).
+def status(stamp: int, mode: str, plan: Plan, counts: tuple[int, int, int], clearance: float,
+           stale: bool) -> bytes:
+    """The PlannerStatus of ``plan`` (its command u (2,) m/s^2, status, cost, inputs (N, 2)) at
+    ``stamp``, as its CDR bytes (uav_mpc_ros.cdr.planner_status_bytes).
 
     ``counts``: this process's (step, relaxed steps, fallback steps) so far; ``clearance`` m to
     the nearest true range; ``stale``: the fallback for stale inputs (no problem was posed: not
     ``infeasible``).
     """
     g = plan.v[:NU] if plan.v.size else np.zeros(NU)
-    step, relaxed_steps, fallback_steps = counts
-    return PlannerStatus(
-        header=header,
-        mode=mode,
-        solver_status=plan.status,
-        solve_time_ms=float(plan.solve_ms),
-        cost=float(plan.cost),
-        relaxed=plan.status == "relaxed",
-        infeasible=plan.status in ("relaxed", "fallback") and not stale,
-        fallback=plan.status == "fallback",
-        step=step,
-        relaxed_steps=relaxed_steps,
-        fallback_steps=fallback_steps,
-        first_input=[float(u) for u in plan.u],
-        slack=float(plan.slack),
-        first_decision=[float(v) for v in g],
-        clearance=clearance,
-        planned_inputs=doubles(plan.inputs),
-    )
-
-
-def doubles(a) -> array.array:
-    """An array of numbers as a float64[] field (rosidl keeps array.array('d') as it is)."""
-    return array.array("d", np.ascontiguousarray(a, float).tobytes())
+    flags = (plan.status == "relaxed", plan.status in ("relaxed", "fallback") and not stale,
+             plan.status == "fallback")
+    return cdr.planner_status_bytes(
+        stamp, ifc.FRAME, mode, plan.status, float(plan.solve_ms), float(plan.cost), flags,
+        counts, plan.u, float(plan.slack), g, float(clearance), plan.inputs)
 
 
 def plan_report(header, node: str, mode: str, plan: Plan, step: int,

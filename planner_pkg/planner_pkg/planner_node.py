@@ -263,11 +263,11 @@ class PlannerNode(Node):
         self.pub_target = self.create_publisher(MissionTarget, ifc.TARGET, mission_scenario.QOS)
         self.goals = GoalServer(self, self.goal_check, self.set_goal, self.scenario.target.radius)
         self.guard = Guard(self, self.pub_diag, "planner")
-        # the large per-step inputs read from their bytes (uav_mpc_ros.cdr), not deserialised
+        # the per-step inputs read from their bytes (uav_mpc_ros.cdr), not deserialised
         self.subs = {t: self.guard.subscribe(c, t, cb, read=read) for t, c, cb, read in (
             (ifc.ESTIMATE, Odometry, self.on_estimate, cdr.odometry),
             (ifc.ENEMIES, EnemyArray, self.on_enemies, cdr.enemy_array),
-            (ifc.MISSION, MissionStatus, self.on_mission, None),
+            (ifc.MISSION, MissionStatus, self.on_mission, cdr.mission_status),
             (ifc.APPLIED, AccelStamped, self.on_applied, cdr.accel))}
         self.subs[ifc.ENEMIES].limit_texts[TRUNCATED] = (
             f"limit {self.max_platforms} platforms, the nearest kept")
@@ -370,15 +370,15 @@ class PlannerNode(Node):
         self.subs[ifc.ENEMIES].drop(TRUNCATED)
         return [enemies[i] for i in keep], [ranges[i] for i in keep]
 
-    def on_mission(self, msg: MissionStatus, info) -> None:
-        running = msg.state == MissionStatus.RUNNING
-        stamp = ifc.stamp_ns(msg.header.stamp)
+    def on_mission(self, status: cdr.Status, info) -> None:
+        """A mission status (uav_mpc_ros.cdr.mission_status)."""
+        running, stamp = status.state == MissionStatus.RUNNING, status.stamp
         if not running:
-            self.goals.end(msg.message, reached=msg.state == MissionStatus.REACHED_TARGET)
+            self.goals.end(status.message, reached=status.state == MissionStatus.REACHED_TARGET)
             if self.fleet is not None:  # an empty path: this UAV has left the fleet's mission
                 self.pub_fleet_plan.publish(fleet_plan(stamp, None))
-                self.pub_path.publish(PathMsg(header=msg.header))
-        self.held(ifc.MISSION, self.inputs.status(stamp, msg.step, running, self.live(info)))
+                self.pub_path.publish(PathMsg(header=ifc.header(stamp)))
+        self.held(ifc.MISSION, self.inputs.status(stamp, status.step, running, self.live(info)))
         if running:
             self.step()
 
@@ -500,7 +500,7 @@ class PlannerNode(Node):
         clear = self.clearance_at(stamp, position)
         counts = (self.steps, self.relaxed_steps, self.fallback_steps)
         flown = replace(plan, inputs=self.planner.committed_inputs(plan))  # the outage's tail
-        self.pub_status.publish(messages.status(h, mode, flown, counts, clear, stale))
+        self.pub_status.publish(messages.status(stamp, mode, flown, counts, clear, stale))
         distance = float(np.linalg.norm(position - self.planner.setup.target))
         self.goals.feedback(distance, clear, mode, plan.status)
         self.steps += 1

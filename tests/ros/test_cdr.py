@@ -12,6 +12,7 @@ from uav_mpc_msgs.msg import (
     EnemyState,
     EstimateCovariance,
     FleetPlan,
+    MissionStatus,
     PlannerStatus,
 )
 
@@ -136,6 +137,15 @@ def test_a_covariance_written_as_bytes_deserialises_as_rclpy_reads_it():
         cdr.estimate_covariance_bytes(0, "map", P[:3])
 
 
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("text", ["", "reached_target", "abc"])
+def test_a_mission_status_reads_as_rclpy_deserialises_it(frame, text):
+    msg = stamped(MissionStatus(state=MissionStatus.TIMEOUT, time_s=12.6, step=63, message=text),
+                  frame, 12_600_000_000)
+    assert cdr.mission_status(serialize_message(msg)) == (
+        12_600_000_000, MissionStatus.TIMEOUT, 12.6, 63, text)
+
+
 def test_bytes_of_another_layout_under_the_plans_type_are_refused():
     with pytest.raises(ValueError):
         cdr.planner_status(serialize_message(String(data="not a plan")))
@@ -146,7 +156,8 @@ def test_bytes_of_another_layout_under_the_plans_type_are_refused():
     (cdr.enemy_array, EnemyArray(enemies=[EnemyState(id="e1")])),
     (cdr.planner_status, PlannerStatus(planned_inputs=[1.0, 2.0])),
     (cdr.fleet_plan, FleetPlan(path_xy=[1.0, 2.0])), (cdr.estimate_covariance,
-                                                       EstimateCovariance())])
+                                                       EstimateCovariance()),
+    (cdr.mission_status, MissionStatus(message="max_time"))])
 def test_bytes_too_short_for_the_message_are_refused(read, msg):
     data = serialize_message(msg)
     read(data)
@@ -205,8 +216,6 @@ def test_stamped_accelerations_points_and_odometry_are_written_as_rmw_serialises
 @pytest.mark.parametrize("text", ["", "r", "reached_target", "max_time", "abcdefg"])
 @pytest.mark.parametrize("frame", FRAMES[:4])
 def test_a_mission_status_is_written_as_rmw_serialises_it(frame, text):
-    from uav_mpc_msgs.msg import MissionStatus
-
     msg = stamped(MissionStatus(state=MissionStatus.REACHED_TARGET, time_s=91.4, step=457,
                                 message=text), frame, -1_500_000_001)
     assert cdr.mission_status_bytes(-1_500_000_001, frame, MissionStatus.REACHED_TARGET, 91.4,
@@ -218,3 +227,22 @@ def test_the_clock_is_written_as_rmw_serialises_it(ns):
     from rosgraph_msgs.msg import Clock
 
     assert cdr.clock_bytes(ns) == zeroed(Clock(clock=ifc.to_stamp(ns)))
+
+
+@pytest.mark.parametrize("frame", FRAMES[:4])
+@pytest.mark.parametrize("n", [0, 1, 2, 40])
+def test_a_planner_status_is_written_as_rmw_serialises_it_and_reads_back(frame, n):
+    first_input, first_decision = RNG.normal(size=2), RNG.normal(size=n % 3)
+    planned = RNG.normal(size=n)
+    msg = stamped(PlannerStatus(
+        mode=frame[::-1], solver_status="relaxed" + frame, solve_time_ms=1.5, cost=-2.0,
+        relaxed=True, infeasible=bool(n % 2), fallback=False, step=7, relaxed_steps=3,
+        fallback_steps=n, first_input=list(first_input), slack=0.25,
+        first_decision=list(first_decision), clearance=31.0, planned_inputs=list(planned)),
+        frame, 99)
+    data = cdr.planner_status_bytes(
+        99, frame, frame[::-1], "relaxed" + frame, 1.5, -2.0, (True, bool(n % 2), False),
+        (7, 3, n), first_input, 0.25, first_decision, 31.0, planned)
+    assert data == zeroed(msg)
+    assert cdr.planner_status(data)[0] == 99
+    assert list(cdr.planner_status(data)[1]) == list(planned)

@@ -126,6 +126,25 @@ def planner_status(data: bytes) -> tuple[int, np.ndarray]:
     return r.stamp, r.sequence()
 
 
+class Status(NamedTuple):
+    """A uav_mpc_msgs/MissionStatus: its stamp (ns), state, time_s (s), step and message."""
+
+    stamp: int
+    state: int
+    time_s: float
+    step: int
+    message: str
+
+
+def mission_status(data: bytes) -> Status:
+    """A uav_mpc_msgs/MissionStatus read from its bytes."""
+    r = Reader(data)
+    (state,) = r.unpack("B", 1)
+    (time_s,) = r.unpack("d", 8)
+    (step,) = r.unpack("I", 4)
+    return Status(r.stamp, state, time_s, step, r.string())
+
+
 class Platform(NamedTuple):
     """One uav_mpc_msgs/EnemyState: position (x, y) m, ranges m, reach speed m/s."""
 
@@ -181,11 +200,11 @@ class Writer:
         self.data += np.ascontiguousarray(values, "<f8").tobytes()
 
     def sequence(self, values) -> None:
-        """A float64[]: its count, then its values (aligned only if there are any)."""
+        """A float64[]: its count, then its values, aligned (as Fast CDR aligns them, also when
+        there are none)."""
         values = np.ascontiguousarray(values, "<f8").ravel()
         self.pack("I", 4, values.size)
-        if values.size:
-            self.doubles(values)
+        self.doubles(values)
 
 
 def enemy_array_bytes(stamp: int, frame_id: str, states: list[tuple]) -> bytes:
@@ -290,4 +309,25 @@ def estimate_covariance_bytes(stamp: int, frame_id: str, covariance: np.ndarray)
         raise ValueError(f"an EstimateCovariance is (6, 6), not {np.shape(covariance)}")
     w = Writer(stamp, frame_id)
     w.doubles(np.ravel(covariance))
+    return bytes(w.data)
+
+
+def planner_status_bytes(stamp: int, frame_id: str, mode: str, solver_status: str,
+                         solve_time_ms: float, cost: float, flags: tuple[bool, bool, bool],
+                         counts: tuple[int, int, int], first_input, slack: float,
+                         first_decision, clearance: float, planned_inputs) -> bytes:
+    """A uav_mpc_msgs/PlannerStatus's CDR bytes, its fields in order (what
+    :func:`planner_status` reads): ``flags`` are (relaxed, infeasible, fallback), ``counts``
+    (step, relaxed_steps, fallback_steps); the sequences are float64[]."""
+    w = Writer(stamp, frame_id)
+    w.string(mode)
+    w.string(solver_status)
+    w.pack("2d", 8, solve_time_ms, cost)
+    w.pack("3B", 1, *flags)
+    w.pack("3I", 4, *counts)
+    w.sequence(first_input)
+    w.pack("d", 8, slack)
+    w.sequence(first_decision)
+    w.pack("d", 8, clearance)
+    w.sequence(planned_inputs)
     return bytes(w.data)
