@@ -68,8 +68,7 @@ class KeepOut:
                                 np.concatenate([owners, owners[ranged]]),
                                 np.concatenate([block, block[ranged]]),
                                 np.repeat([0, 1], [len(steps), int(ranged.sum())])])
-        _, groups = np.unique(keys, axis=0, return_inverse=True)
-        groups = groups.ravel()
+        groups = key_groups(keys)
         row_weight = KEEP_OUT_STEP_WEIGHT ** (p.setup.horizon - 1 - steps)
         row_weight = np.concatenate([row_weight, KEEP_OUT_RANGE_WEIGHT * row_weight[ranged]])
         weights = np.zeros(int(groups.max(initial=-1)) + 1)
@@ -101,3 +100,21 @@ def keep_out_blocks(steps: np.ndarray) -> np.ndarray:
     doubling blocks stay within a few metres of it (``assumptions.KEEP_OUT_STEP_WEIGHT``).
     """
     return np.ceil(np.log2(np.asarray(steps, int) + 1.0)).astype(int)
+
+
+def key_groups(keys: np.ndarray) -> np.ndarray:
+    """Each row's index (m,) among the distinct rows of ``keys`` (m, c) int, sorted.
+
+    ``np.unique(keys, axis=0, return_inverse=True)[1]``, the same numbers, a twentieth of its
+    time (which sorts the rows as records: ~0.6 ms on a boxed-in step's ~440 rows, a tenth of
+    the step): each row read as one integer in the mixed radix of its columns' spans, which
+    orders the rows as their columns do. The keys here are small (families, platforms,
+    blocks): the codes stay far below 2^63.
+    """
+    keys = np.asarray(keys, np.int64)
+    low = keys.min(axis=0, initial=0)
+    span = keys.max(axis=0, initial=0) - low + 1
+    code = np.zeros(len(keys), np.int64)
+    for c in range(keys.shape[1]):
+        code = code * span[c] + (keys[:, c] - low[c])
+    return np.unique(code, return_inverse=True)[1].ravel()
