@@ -240,11 +240,12 @@ class FleetPilot:
         if not fallback or self.planner.has_plan:
             route = self.planner.route
             path = np.vstack([np.asarray(x, float)[:2], plan.path])
-            escape = self.planner.escape_path(plan)
+            committed = self.planner.committed_path()
             remaining = math.inf if plan.route == LURE else own_remaining(
                 path, self.targets[self.id], None if route is None else route.path)
             self.latest = replace(self.latest, t=float(t),
-                                  path=path if escape is None else escape, remaining=remaining)
+                                  path=path if committed is None else committed,
+                                  remaining=remaining)
         return plan
 
 
