@@ -161,3 +161,26 @@ def test_a_qp_solved_over_the_rows_nearest_to_binding_is_the_full_qps_optimum():
         simulate(s, mode="minmax", horizon=20, time_budget=1e6)
     assert len(settled) > 100 and max(errors) < 1e-6
     assert 0.5 * len(settled) < sum(settled) < len(settled)  # mostly, not always
+
+
+@pytest.mark.slow
+def test_where_the_rows_nearest_to_binding_admit_no_plan_neither_do_all_the_rows():
+    """On a ringed mission boxed in for minutes: every verdict "infeasible" that minmax's path
+    took from the rows nearest to binding alone (the full QP not solved) is the full QP's."""
+    proved = []
+    original, solve = TauQp._near_solve, QpWorkspace.solve
+
+    def near_solve(self, near, full, H, f, A, b, soft, G):
+        used = []
+        with pytest.MonkeyPatch.context() as seen:
+            seen.setattr(QpWorkspace, "solve", lambda ws, *a: used.append(ws) or solve(ws, *a))
+            got = original(self, near, full, H, f, A, b, soft, G)
+        if got.status == "infeasible" and full not in used:
+            proved.append(solve_qp(H, f, A, b, "daqp", soft).status)
+        return got
+
+    s = draw_layouts(2, 9633, "ringed")[1]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(TauQp, "_near_solve", near_solve)
+        simulate(s, mode="minmax", horizon=20, time_budget=1e6)
+    assert proved and all(status == "infeasible" for status in proved)

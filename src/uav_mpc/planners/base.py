@@ -112,9 +112,13 @@ class MpcPlanner:
         """Constraint tightening zeta = |M Omega| 1 (7.28); zero for the non-robust planners."""
         return np.zeros(MW.shape[0])
 
-    def _optimise(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None
-                  ) -> tuple[QpResult, float]:
-        """Minimise the nominal cost |Z0 e0 + Zv v|^2 subject to A v <= b: (result, cost)."""
+    def _optimise(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None,
+                  near: np.ndarray | None = None) -> tuple[QpResult, float]:
+        """Minimise the nominal cost |Z0 e0 + Zv v|^2 subject to A v <= b: (result, cost).
+
+        ``near`` (2N,): a point near the optimum, where minmax's QPs look for the rows nearest
+        to binding (:meth:`.tau_qp.TauQp.solve`); the one QP here needs none.
+        """
         z0 = self.Z0 @ e0
         res = self._qp.solve(self.H, 2 * self.Zv.T @ z0, A, b, soft)
         cost = float(np.sum((z0 + self.Zv @ res.x) ** 2)) if res.x is not None else np.nan
@@ -303,12 +307,12 @@ class MpcPlanner:
         self._time += self.setup.dt * (1 if steps is None else int(steps))
         return self._fallback(x, x - self.x_ref, time.perf_counter())
 
-    def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None
-               ) -> tuple[QpResult, float]:
+    def _solve(self, e0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None,
+               near: np.ndarray | None = None) -> tuple[QpResult, float]:
         """:meth:`_optimise`; a solver that raises or returns a non-finite point has failed."""
         start = time.perf_counter()
         try:
-            res, cost = self._optimise(e0, A, b, soft)
+            res, cost = self._optimise(e0, A, b, soft, near)
         except (KeyboardInterrupt, SystemExit):
             raise
         # Clarabel's Rust panics arrive as pyo3 PanicException(BaseException)

@@ -111,9 +111,9 @@ class MinMaxPlanner(MpcPlanner):
         """zeta_i = |omega_i' | 1, the worst case of row i over |W| <= 1 (Theorem 1, 7.28)."""
         return np.abs(MW).sum(axis=1)
 
-    def _optimise(self, e0, A, b, soft):
+    def _optimise(self, e0, A, b, soft, near=None):
         if self._tau_qp is not None:
-            return self._tau_qp.solve(self.Z0 @ e0, A, b, soft, self.deadline)
+            return self._tau_qp.solve(self.Z0 @ e0, A, b, soft, self.deadline, near)
         key = (A.shape[0], soft is not None)
         if key not in self._sdps:
             self._sdps[key] = _Sdp(self.Zv, self.Zw.shape[1], A.shape[0], soft)

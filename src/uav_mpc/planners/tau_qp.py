@@ -243,8 +243,14 @@ class TauQp:
         return float(tau.sum() + z @ z + c @ c - 2.0 * mu * np.log(np.diag(L)).sum() + penalty(G))
 
     def solve(self, z0: np.ndarray, A: np.ndarray, b: np.ndarray, soft: np.ndarray | None = None,
-              deadline: float | None = None) -> tuple[QpResult, float]:
+              deadline: float | None = None, near: np.ndarray | None = None
+              ) -> tuple[QpResult, float]:
         """Minimise the bound from z0 = Z0 e0 (nz,) subject to A G <= b (soft rows: L1 penalty).
+
+        ``near`` (nv,): where the first QP looks for the rows nearest to binding
+        (:meth:`_near_solve`), by default the last step's plan; a caller that knows a point
+        nearer this problem's optimum (the keep-out stage's least-exposed plan) passes it. The
+        optimum is the same either way (to solver tolerance); only the QPs it takes differ.
 
         Returns the result (G (nv,), status, largest slack) and the bound F; (failed, NaN) if
         even the first QP has no solution (``status`` says why).
@@ -258,7 +264,7 @@ class TauQp:
         else:
             def penalty(G):
                 return 0.0
-        first = self._g_step(z0, self.tau, A, b, soft)
+        first = self._g_step(z0, self.tau, A, b, soft, self._G if near is None else near)
         if first.x is None:
             return first, np.nan
         G = first.x
@@ -387,14 +393,17 @@ class TauQp:
         fit = float(d @ (1.0 - u * u)) / float(d @ d)
         return min(max(fit, BOUND_TOL * F / self.nw), MU_START * F / self.nw)
 
-    def _g_step(self, z0, tau, A, b, soft) -> QpResult:
-        """The QP in G for fixed tau: min |z|^2 + |C z|^2 (exact minimiser of F for this tau)."""
+    def _g_step(self, z0, tau, A, b, soft, G: np.ndarray | None) -> QpResult:
+        """The QP in G for fixed tau: min |z|^2 + |C z|^2 (exact minimiser of F for this tau).
+
+        G (nv,) or None: where its rows nearest to binding are ranked (:meth:`_near_solve`).
+        """
         L = self._factor(tau)
         CP = solve_lower(L, self.P)
         Cz0 = solve_lower(L, self.Zw.T @ z0)
         H = 2.0 * (self.ZvZv + CP.T @ CP)
         f = 2.0 * (self.Zv.T @ z0 + CP.T @ Cz0)
-        return self._near_solve(self.qp_near, self.qp, H, f, A, b, soft, self._G)
+        return self._near_solve(self.qp_near, self.qp, H, f, A, b, soft, G)
 
     def _newton(self, z0, G, tau, mu, A, b, soft, penalty):
         """Joint Newton step (dG, dtau) on F_mu under A (G + dG) <= b, its predicted decrease."""
@@ -433,8 +442,9 @@ class TauQp:
         optimum (its KKT conditions hold with the other rows' multipliers zero, and H is
         definite: the optimum is unique), the same to solver tolerance. When not, and there
         are more than 4 NEAR_ROWS rows, the rows it violates join (:meth:`_grown`) and that QP
-        is tried the same way. Otherwise, with soft rows, without G (nv,) or with few rows, the
-        full QP is solved.
+        is tried the same way. When the rows alone are infeasible (DAQP's proof, a dual ray), so
+        is the full QP, which has them all: that verdict stands without the full QP. Otherwise,
+        with soft rows, without G (nv,) or with few rows, the full QP is solved.
         """
         m = A.shape[0]
         if G is None or G.shape[0] != A.shape[1] or m <= 2 * NEAR_ROWS or \
@@ -449,6 +459,8 @@ class TauQp:
         rows = np.sort(np.argpartition(slack, NEAR_ROWS)[:NEAR_ROWS])
         for tier in range(2 if m > 4 * NEAR_ROWS else 1):
             res = near.solve(H, f, A[rows], b[rows])
+            if res.status == "infeasible":  # a subset of the rows admits no G: neither do all
+                return res
             if res.x is None:
                 break
             excess = A @ res.x - b

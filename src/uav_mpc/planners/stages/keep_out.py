@@ -83,7 +83,7 @@ class KeepOut:
             s = np.maximum(A[soft] @ exposure.x - b[soft], 0.0)
             loosened = b.copy()
             loosened[soft] += s + 1e-3
-            res, cost = p._solve(e0, A, loosened, None)
+            res, cost = p._solve(e0, A, loosened, None, exposure.x)  # its rows binding there
         if res is None or res.x is None:  # past the deadline, or stage 2 failed numerically
             with np.errstate(over="ignore", invalid="ignore"):  # the plan falls back on overflow
                 res, cost = exposure, float(np.sum((p.Z0 @ e0 + p.Zv @ exposure.x) ** 2))
