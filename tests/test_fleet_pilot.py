@@ -166,12 +166,13 @@ def test_the_safety_filter_escapes_clear_of_the_uav_ranked_before_and_that_one_k
     assert level[int(np.argmax(heads @ later))] == 2
 
 
-def test_an_escaping_uav_keeps_the_escape_it_told_unless_one_clear_of_every_uav_is_left():
+def test_an_escaping_uav_keeps_the_escape_it_told_until_only_a_clearer_one_is_left():
     from uav_mpc.planners.apart import escape_apart
     from uav_mpc.planners.safety import Escapes, Reach, SafetyFilter, escape_states
 
     _, fp = pilot(1)
     rows = fp.separation  # of uav2, separation_m 60
+    rows.now = 0.0
     dt = 0.5
     escapes = Escapes(60.0, 20.0)
     filt = SafetyFilter(dt, escapes)
@@ -180,31 +181,28 @@ def test_an_escaping_uav_keeps_the_escape_it_told_unless_one_clear_of_every_uav_
     filt.check(None, x, far, 10.0, np.array([1000.0, 800.0]))  # escapes left, to the goal
     told = filt.last.heading.copy()
     assert told[1] > 0.3
-    x = escape_states(x, told, dt, 1, escapes)[-1]  # one step on
-
-    def level(filt, x):
-        states = filt.committed(x)
-        return filt.apart(states[None, 1:, :2], states[None, -1, 2:4],
-                          dt * np.arange(1, len(states)))[0][0]
-
-    # uav3 (ranked after) hangs 40 m to its left: no escape keeps 60 m from it, and the one
-    # farthest from it turns right; the escape told is kept (uav3 planned around it and yields)
+    # one step on, the goal has moved to the right; uav3 (ranked after) far away
+    x = escape_states(x, told, dt, 1, escapes)[-1]
     rows.now = dt
-    beside = x[:2] + [0.0, 40.0]
-    rows.neighbours = [NeighbourPlan("uav3", dt, dt, beside[None], 60.0, 20.0)]
+    rows.neighbours = [NeighbourPlan("uav3", 0.0, dt, np.array([[0.0, 5000.0]]), 60.0, 20.0)]
     filt.apart = escape_apart(rows)
-    pos, w, heads = escapes.at(x[:2], x[2:4])
-    levels, gaps = filt.apart(pos, w, escapes.times)
-    assert levels.max() == 1 and heads[int(np.argmax(gaps))][1] < 0
-    filt.check(None, x, far, 10.0, np.array([1000.0, 800.0]))
+    filt.check(None, x, far, 10.0, np.array([1000.0, -800.0]))
+    # the escape told is clear of every other UAV: the others planned around it, it is kept
     assert np.allclose(filt.last.heading, told)
-    # uav1 (ranked before) flies across it: an escape clear of both replaces it
+    # uav1 (ranked before) now flies across it: the first escape clear of it replaces it
     cross = np.array([250.0, 400.0]) + np.outer(np.arange(41), [0.0, -25.0])
     rows.neighbours = [NeighbourPlan("uav1", dt, dt, cross, 60.0, 20.0, ahead=True)]
     filt.apart = escape_apart(rows)
-    assert level(filt, x) == 0
-    filt.check(None, x, far, 10.0, np.array([1000.0, 800.0]))
-    assert not np.allclose(filt.last.heading, told) and level(filt, x) == 2
+    states = filt.committed(x)
+    before = filt.apart(states[None, 1:, :2], states[None, -1, 2:4],
+                        dt * np.arange(1, len(states)))[0]
+    assert before[0] < 2
+    filt.check(None, x, far, 10.0, np.array([1000.0, -800.0]))
+    assert not np.allclose(filt.last.heading, told)
+    states = filt.committed(x)
+    after = filt.apart(states[None, 1:, :2], states[None, -1, 2:4],
+                       dt * np.arange(1, len(states)))[0]
+    assert after[0] > before[0]
 
 
 def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_every_other_uav_is_left():

@@ -14,10 +14,9 @@ FLEET_ESCAPE_LOOK_DT),
 The scores keep the fleet's commitments apart (:class:`.safety.SafetyFilter`): every UAV tells
 its commitment (its certified prefix, then its escape) as its plan; a plan is accepted only
 with an escape clear of every other UAV (level 2, :func:`.safety.certify`), and an escaping UAV
-replaces the commitment it told only by an escape clear of every other UAV or of a higher
-level (:func:`.safety.best_escape`), the clearest first: of those ranked before it, then of
-all. So two commitments clear of each other stay clear, and where they are not, the later UAV
-gives way.
+replaces the commitment it told only by an escape of a higher level (:func:`.safety.
+best_escape`), the clearest first: of those ranked before it, then of all. So two
+commitments clear of each other stay clear, and where they are not, the later UAV gives way.
 """
 
 from __future__ import annotations

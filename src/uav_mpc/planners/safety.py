@@ -512,9 +512,8 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
     the MPC steered to); if none is certified, the one of best score (:func:`escape_margins`).
     In a fleet, ``apart`` (:func:`.apart.escape_apart`) ranks the certified escapes first by
     how clear they keep of the other UAVs, then by that heading. ``standing``: the apart level
-    of the UAV's standing commitment (:meth:`SafetyFilter.check`); only an escape clear of every
-    other UAV (level 2) or of a higher level replaces it, else (False) the standing one is flown
-    on: the others planned around it.
+    of the UAV's standing commitment (:meth:`SafetyFilter.check`); only an escape of a higher
+    level replaces it, else (False) the standing one is flown on: the others planned around it.
     """
     worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin, u)
     ok = worst >= margin
@@ -526,7 +525,7 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
         pos, w, _ = escapes.at(p, v, u)
         level, gap = apart(pos, w, escapes.times)
         if standing is not None:
-            ok &= (level == 2) | (level > standing)
+            ok &= level > standing
             if not ok.any():
                 return heads[int(np.argmax(worst))], False
         score = score + 1e4 * level + np.where(level < 2, np.clip(gap, -1e3, 1e3), 0.0)
@@ -685,9 +684,8 @@ class SafetyFilter:
         """The apart level (:mod:`.apart`) of the standing commitment from the estimate ``x``.
 
         None outside a fleet or before a certified commitment (none to keep). In a fleet the
-        others plan around this UAV's commitment as told: it is replaced only by one clear of
-        all of them or clearer than it (:func:`best_escape`), so two commitments clear of each
-        other stay so.
+        others plan around this UAV's commitment as told: it is replaced only by one at least
+        as clear of them (:func:`best_escape`), so two commitments clear of each other stay so.
         """
         if self.apart is None or (self._origin is None and self._states is None):
             return None
