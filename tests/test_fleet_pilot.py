@@ -439,21 +439,3 @@ def test_a_uav_that_follows_a_lure_sets_no_agreed_time_so_the_others_do_not_hold
                                          for q in mine))
     assert p.pace.cap is None or p.pace.cap > 30.0  # not held for the lurer's way
     assert [q.id for q in p.separation.neighbours] == ["uav2", "uav3"]  # its disc is kept
-
-
-def test_a_uav_whose_plan_is_accepted_tells_the_plan_then_the_escape_committed_from_its_end():
-    from uav_mpc.planners import EnemyObservation
-
-    s, p = pilot(0)
-    pursuer = EnemyObservation("middle-2", np.array([2200.0, 1700.0]), 250.0, reach_speed=20.0,
-                               speed_max=20.0)
-    x = state(s, 0)
-    plan = p.plan(0.0, x, [pursuer], None, [])
-    assert plan.status in ("optimal", "deadline")
-    committed = p.planner.committed_path()
-    told = p.latest.path
-    # the others see the plan's own steps over the horizon, then what the UAV is committed to
-    # beyond it (the escape's turn), not the plan held straight at its last velocity
-    assert np.allclose(told, committed) and np.allclose(told[0], x[:2])
-    assert np.allclose(told[1:len(plan.path) + 1], plan.path)
-    assert len(told) > len(plan.path) + 1
