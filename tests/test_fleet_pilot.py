@@ -313,6 +313,38 @@ def test_once_a_uav_of_the_fleet_has_arrived_the_others_no_longer_hold_for_their
     assert p.agreed == pytest.approx(far.remaining / 60.0 - 2 * p.slot)  # T* still agreed
 
 
+def test_the_scorer_of_the_uavs_ranked_before_alone_gives_the_full_scorers_level_one_verdicts():
+    """The filter's check asks only whether each escape is clear of the UAVs ranked before
+    (level >= 1): the ahead-only scorer gives exactly that, on escapes some of which run into
+    the UAV ranked before and some into the one ranked after, from now and from 2 s on."""
+    from uav_mpc.planners.apart import escape_apart
+    from uav_mpc.planners.safety import Escapes
+
+    _, fp = pilot(1)
+    rows = fp.separation
+    rows.now = 0.0
+    escapes = Escapes(60.0, 20.0)
+    p, v = np.zeros(2), np.array([50.0, 0.0])
+    line = np.outer(np.arange(21), [25.0, 0.0])
+    rows.neighbours = [NeighbourPlan("uav1", 0.0, 0.5, line + [0.0, 150.0], 60.0, 20.0,
+                                     ahead=True),
+                       NeighbourPlan("uav3", 0.0, 0.5, line - [0.0, 150.0], 60.0, 20.0)]
+    apart = escape_apart(rows)
+    pos, w, _ = escapes.at(p, v)
+    for start in (0.0, 2.0):
+        level, gap = apart(pos, w, escapes.times, start)
+        ahead, ahead_gap = apart(pos, w, escapes.times, start, ahead_only=True)
+        assert set(level) == {0, 1, 2}  # every case is met: into uav1, into uav3, clear of both
+        assert np.array_equal(ahead, (level >= 1).astype(int))
+        assert np.array_equal(ahead_gap, gap)  # the gaps of the UAVs ranked before
+        some = np.flatnonzero(level != 1)[::2]  # a subset of the escapes scores the same
+        assert np.array_equal(apart(pos[some], w[some], escapes.times, start,
+                                    ahead_only=True)[0], ahead[some])
+    rows.neighbours = [rows.neighbours[1]]  # none ranked before: every escape is level >= 1
+    ahead, _ = escape_apart(rows)(pos, w, escapes.times, ahead_only=True)
+    assert np.all(ahead == 1)
+
+
 def near_the_target(pilots, target):
     """uav2 50 m south of the target, uav3 70 m north, uav1 2 km behind: their plans and states."""
     where = {0: [0.0, -2000.0], 1: [0.0, -50.0], 2: [0.0, 70.0]}

@@ -468,11 +468,10 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
     ``states`` (N+1, >= 4) the plan's states x_0..x_N (position, velocity first). Tries
     k = N, then fewer steps, halving, down to 1; Verdict(False, ...) when none is certified
     (the caller then flies the escape: :func:`best_escape`). In a fleet (``apart``,
-    :func:`.apart.escape_apart`) the escape from x_k must also keep clear of every other UAV's
-    told commitment (level 2) from its start k dt on: the committed trajectory this UAV tells
-    runs into none of the others' (which they keep unless a clearer one is left), and a UAV
-    whose plan leads where its only escapes would run into another's flies the commitment it
-    has instead of being pinned there later.
+    :func:`.apart.escape_apart`) the escape from x_k must also keep clear of the UAVs ranked
+    before this one (level >= 1) from its start k dt on: a UAV whose plan leads where its
+    only escapes would run into an earlier UAV's plan flies its escape now, while one clear
+    of it is left, instead of being pinned there later.
     """
     N = len(states) - 1
     k = min(prefix_ok(states[1:, :2], states[0, :2], dt, reach, escapes.speed_max, margin), N)
