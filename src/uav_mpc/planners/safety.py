@@ -686,11 +686,10 @@ class SafetyFilter:
         others plan around this UAV's commitment as told: it is replaced only by one at least
         as clear of them (:func:`best_escape`), so two commitments clear of each other stay so.
         """
-        if self.apart is None or (self._origin is None and self._states is None):
+        if self.apart is None or self._heading is None or (
+                self._origin is None and self._states is None):
             return None
         states = self.committed(x)
-        if states is None:
-            return None
         times = self.dt * np.arange(1, len(states))
         level, _ = self.apart(states[None, 1:, :2], states[None, -1, 2:4], times)
         return int(level[0])
