@@ -166,46 +166,7 @@ def test_the_safety_filter_escapes_clear_of_the_uav_ranked_before_and_that_one_k
     assert level[int(np.argmax(heads @ later))] == 2
 
 
-def test_an_escaping_uav_keeps_the_escape_it_told_until_only_a_clearer_one_is_left():
-    from uav_mpc.planners.apart import escape_apart
-    from uav_mpc.planners.safety import Escapes, Reach, SafetyFilter, escape_states
-
-    _, fp = pilot(1)
-    rows = fp.separation  # of uav2, separation_m 60
-    rows.now = 0.0
-    dt = 0.5
-    escapes = Escapes(60.0, 20.0)
-    filt = SafetyFilter(dt, escapes)
-    far = Reach(np.array([[0.0, -5000.0]]), np.array([100.0]), np.array([0.0]))
-    x = np.array([0.0, 0.0, 50.0, 0.0, 0.0, 0.0])
-    filt.check(None, x, far, 10.0, np.array([1000.0, 800.0]))  # escapes left, to the goal
-    told = filt.last.heading.copy()
-    assert told[1] > 0.3
-    # one step on, the goal has moved to the right; uav3 (ranked after) far away
-    x = escape_states(x, told, dt, 1, escapes)[-1]
-    rows.now = dt
-    rows.neighbours = [NeighbourPlan("uav3", 0.0, dt, np.array([[0.0, 5000.0]]), 60.0, 20.0)]
-    filt.apart = escape_apart(rows)
-    filt.check(None, x, far, 10.0, np.array([1000.0, -800.0]))
-    # the escape told is clear of every other UAV: the others planned around it, it is kept
-    assert np.allclose(filt.last.heading, told)
-    # uav1 (ranked before) now flies across it: the first escape clear of it replaces it
-    cross = np.array([250.0, 400.0]) + np.outer(np.arange(41), [0.0, -25.0])
-    rows.neighbours = [NeighbourPlan("uav1", dt, dt, cross, 60.0, 20.0, ahead=True)]
-    filt.apart = escape_apart(rows)
-    states = filt.committed(x)
-    before = filt.apart(states[None, 1:, :2], states[None, -1, 2:4],
-                        dt * np.arange(1, len(states)))[0]
-    assert before[0] < 2
-    filt.check(None, x, far, 10.0, np.array([1000.0, -800.0]))
-    assert not np.allclose(filt.last.heading, told)
-    states = filt.committed(x)
-    after = filt.apart(states[None, 1:, :2], states[None, -1, 2:4],
-                       dt * np.arange(1, len(states)))[0]
-    assert after[0] > before[0]
-
-
-def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_every_other_uav_is_left():
+def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_the_uavs_ranked_before_is_left():
     from uav_mpc.planners.apart import escape_apart
     from uav_mpc.planners.safety import Escapes, Reach, certify
 
@@ -222,19 +183,16 @@ def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_every_other_uav_i
     head_on = np.array([700.0, 0.0]) + np.outer(np.arange(41), [-25.0, 0.0])
     alone = certify(own, dt, far, escapes, 10.0)
     assert alone.accepted and alone.steps == N
-    # the commitment keeps clear of uav1 (ranked before) and of uav3 (after) alike: a later
-    # UAV's told commitment is one the earlier UAVs' new commitments must not run into
-    for ahead in (True, False):
+    for ahead, steps in ((True, N // 2), (False, N)):  # uav2 yields to uav1, not to uav3
         rows.neighbours = [NeighbourPlan("uav1" if ahead else "uav3", 0.0, dt, head_on,
                                          60.0, 20.0, ahead=ahead)]
         verdict = certify(own, dt, far, escapes, 10.0, escape_apart(rows))
-        assert verdict.accepted and verdict.steps == N // 2
-        # the escape committed to from x_k keeps 60 m and the tube from the other's plan
-        steps = verdict.steps
+        assert verdict.accepted and verdict.steps == steps
+        # the escape committed to from x_k keeps 60 m and the tube from the plan before it
         pos, w, heads = escapes.at(own[steps, :2], own[steps, 2:4], own[steps, 4:6])
         h = int(np.argmax(heads @ verdict.heading))
         level, gap = escape_apart(rows)(pos, w, escapes.times, steps * dt)
-        assert level[h] == 2 and gap[h] >= 0.0
+        assert level[h] >= 1 and (not ahead or gap[h] >= 0.0)
 
 
 def test_near_a_pursuer_only_a_uav_far_too_early_is_paced_and_it_turns_back():

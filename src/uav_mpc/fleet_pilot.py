@@ -240,12 +240,11 @@ class FleetPilot:
         if not fallback or self.planner.has_plan:
             route = self.planner.route
             path = np.vstack([np.asarray(x, float)[:2], plan.path])
-            committed = self.planner.committed_path()
+            escape = self.planner.escape_path(plan)
             remaining = math.inf if plan.route == LURE else own_remaining(
                 path, self.targets[self.id], None if route is None else route.path)
             self.latest = replace(self.latest, t=float(t),
-                                  path=path if committed is None else committed,
-                                  remaining=remaining)
+                                  path=path if escape is None else escape, remaining=remaining)
         return plan
 
 

@@ -248,15 +248,15 @@ class MpcPlanner:
                 return stage.committed_inputs(plan)
         return plan.inputs
 
-    def committed_path(self) -> np.ndarray | None:
-        """The positions (K+1, 2) m of this step's committed trajectory, or None.
+    def escape_path(self, plan: Plan) -> np.ndarray | None:
+        """The positions (K+1, 2) m of the safety filter's escape ``plan`` flies, or None.
 
-        :meth:`.stages.safety.Safety.committed_path`: the certified prefix, then its escape to
-        the end of its turn, from the estimate; None without the filter or a step it checked.
+        :meth:`.stages.safety.Safety.escape_path`: to the end of the escape's turn, from the
+        estimate; None without the filter or for a plan that is not its escape.
         """
         for stage in self.stages:
             if isinstance(stage, Safety):
-                return stage.committed_path()
+                return stage.escape_path(plan)
         return None
 
     @property

@@ -483,7 +483,7 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
         if apart is not None and ok.any():  # scored only where it decides: the escapes still ok
             pos, w, _ = escapes.at(states[k, :2], states[k, 2:4], states[k, 4:6])
             still = np.flatnonzero(ok)
-            ok[still] = apart(pos[still], w[still], escapes.times, k * dt)[0] >= 2
+            ok[still] = apart(pos[still], w[still], escapes.times, k * dt, ahead_only=True)[0] >= 1
         if ok.any():
             return Verdict(True, k, heads[int(np.argmax(np.where(ok, worst, -np.inf)))])
         k = k // 2 if k > 1 else 0
@@ -501,8 +501,8 @@ def prefix_airspeeds(states: np.ndarray, escapes: Escapes) -> np.ndarray:
 
 
 def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, margin: float,
-                toward: np.ndarray, u: np.ndarray | None = None, apart: Apart | None = None,
-                standing: int | None = None) -> tuple[np.ndarray, bool]:
+                toward: np.ndarray, u: np.ndarray | None = None, apart: Apart | None = None
+                ) -> tuple[np.ndarray, bool]:
     """The escape to fly from ``p``, ``v`` now: its heading (2,) and whether it is certified.
 
     ``u`` (2,) the last command (m/s^2; a rate-limited turn ramps from it).
@@ -510,9 +510,7 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
     Among the certified escapes, the one whose heading is nearest ``toward`` (2,) m (the goal
     the MPC steered to); if none is certified, the one of best score (:func:`escape_margins`).
     In a fleet, ``apart`` (:func:`.apart.escape_apart`) ranks the certified escapes first by
-    how clear they keep of the other UAVs, then by that heading. ``standing``: the apart level
-    of the UAV's standing commitment (:meth:`SafetyFilter.check`); only an escape of a higher
-    level replaces it, else (False) the standing one is flown on: the others planned around it.
+    how clear they keep of the other UAVs, then by that heading.
     """
     worst, heads = escape_margins(p, v, 0.0, reach, escapes, margin, u)
     ok = worst >= margin
@@ -523,10 +521,6 @@ def best_escape(p: np.ndarray, v: np.ndarray, reach: Reach, escapes: Escapes, ma
     if apart is not None:
         pos, w, _ = escapes.at(p, v, u)
         level, gap = apart(pos, w, escapes.times)
-        if standing is not None:
-            ok &= level > standing
-            if not ok.any():
-                return heads[int(np.argmax(worst))], False
         score = score + 1e4 * level + np.where(level < 2, np.clip(gap, -1e3, 1e3), 0.0)
     return heads[int(np.argmax(np.where(ok, score, -np.inf)))], True
 
@@ -679,21 +673,6 @@ class SafetyFilter:
             escape = e.path(prefix[-1], self._heading, turn)
         return np.vstack([prefix, escape[1:]])
 
-    def _standing_level(self, x: np.ndarray) -> int | None:
-        """The apart level (:mod:`.apart`) of the standing commitment from the estimate ``x``.
-
-        None outside a fleet or before a certified commitment (none to keep). In a fleet the
-        others plan around this UAV's commitment as told: it is replaced only by one at least
-        as clear of them (:func:`best_escape`), so two commitments clear of each other stay so.
-        """
-        if self.apart is None or self._heading is None or (
-                self._origin is None and self._states is None):
-            return None
-        states = self.committed(x)
-        times = self.dt * np.arange(1, len(states))
-        level, _ = self.apart(states[None, 1:, :2], states[None, -1, 2:4], times)
-        return int(level[0])
-
     def check(self, states: np.ndarray | None, x: np.ndarray, reach: Reach, margin: float,
               goal: np.ndarray) -> np.ndarray | None:
         """None if the plan of ``states`` (N+1, 6) is accepted, else the command (2,) to fly.
@@ -711,7 +690,7 @@ class SafetyFilter:
                 self._age, self._origin, self._path = 0, states[self._steps], None
                 return None
         heading, certified = best_escape(x[:2], x[2:4], reach, self.escapes, margin, goal, x[4:6],
-                                         self.apart, self._standing_level(x))
+                                         self.apart)
         if certified or self._heading is None:
             self._states, self._steps, self._heading, self._age = None, 0, heading, 0
             self._origin, self._path = (np.asarray(x, float) if certified else None), None
