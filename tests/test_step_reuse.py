@@ -133,13 +133,10 @@ def test_the_work_minmax_skips_would_have_given_the_same_answers():
     assert len(asked["step"]) - len(spectra) > 10
 
 
-@pytest.mark.slow
-def test_a_qp_solved_over_the_rows_nearest_to_binding_is_the_full_qps_optimum():
-    """On a ringed mission: every QP of minmax's path that is solved over the rows nearest to
-    binding has the optimum of the full QP (every row, solved from scratch) to solver
-    tolerance and keeps every row; most are settled so, and the full QP is solved where a row
-    left out would be violated."""
-    errors, settled = [], []
+def _fly_watching_near_solves(scenario, watch) -> None:
+    """Fly `scenario` in minmax (N = 20, no time budget), calling `watch(near, full, H, f, A, b,
+    soft, got, used)` after every `TauQp._near_solve`; `used` lists the QP workspaces it solved
+    (`near`, and `full` where it fell back to every row)."""
     original, solve = TauQp._near_solve, QpWorkspace.solve
 
     def near_solve(self, near, full, H, f, A, b, soft, G):
@@ -147,18 +144,31 @@ def test_a_qp_solved_over_the_rows_nearest_to_binding_is_the_full_qps_optimum():
         with pytest.MonkeyPatch.context() as seen:
             seen.setattr(QpWorkspace, "solve", lambda ws, *a: used.append(ws) or solve(ws, *a))
             got = original(self, near, full, H, f, A, b, soft, G)
+        watch(near, full, H, f, A, b, soft, got, used)
+        return got
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(TauQp, "_near_solve", near_solve)
+        simulate(scenario, mode="minmax", horizon=20, time_budget=1e6)
+
+
+@pytest.mark.slow
+def test_a_qp_solved_over_the_rows_nearest_to_binding_is_the_full_qps_optimum():
+    """On a ringed mission: every QP of minmax's path that is solved over the rows nearest to
+    binding has the optimum of the full QP (every row, solved from scratch) to solver
+    tolerance and keeps every row; most are settled so, and the full QP is solved where a row
+    left out would be violated."""
+    errors, settled = [], []
+
+    def watch(near, full, H, f, A, b, soft, got, used):
         if near in used and got.x is not None:
             settled.append(full not in used)
             exact = solve_qp(H, f, A, b, "daqp", soft)
             errors.append(float(np.max(np.abs(got.x - exact.x)))
                           / max(1.0, float(np.max(np.abs(exact.x)))))
             assert np.all(A @ got.x <= b + 1e-6 * np.maximum(1.0, np.abs(b)))
-        return got
 
-    s = draw_layouts(3, 104, "ringed")[2]
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(TauQp, "_near_solve", near_solve)
-        simulate(s, mode="minmax", horizon=20, time_budget=1e6)
+    _fly_watching_near_solves(draw_layouts(3, 104, "ringed")[2], watch)
     assert len(settled) > 100 and max(errors) < 1e-6
     assert 0.5 * len(settled) < sum(settled) < len(settled)  # mostly, not always
 
@@ -168,19 +178,10 @@ def test_where_the_rows_nearest_to_binding_admit_no_plan_neither_do_all_the_rows
     """On a ringed mission boxed in for minutes: every verdict "infeasible" that minmax's path
     took from the rows nearest to binding alone (the full QP not solved) is the full QP's."""
     proved = []
-    original, solve = TauQp._near_solve, QpWorkspace.solve
 
-    def near_solve(self, near, full, H, f, A, b, soft, G):
-        used = []
-        with pytest.MonkeyPatch.context() as seen:
-            seen.setattr(QpWorkspace, "solve", lambda ws, *a: used.append(ws) or solve(ws, *a))
-            got = original(self, near, full, H, f, A, b, soft, G)
+    def watch(near, full, H, f, A, b, soft, got, used):
         if got.status == "infeasible" and full not in used:
             proved.append(solve_qp(H, f, A, b, "daqp", soft).status)
-        return got
 
-    s = draw_layouts(2, 9633, "ringed")[1]
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(TauQp, "_near_solve", near_solve)
-        simulate(s, mode="minmax", horizon=20, time_budget=1e6)
+    _fly_watching_near_solves(draw_layouts(2, 9633, "ringed")[1], watch)
     assert proved and all(status == "infeasible" for status in proved)
