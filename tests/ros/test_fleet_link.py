@@ -10,10 +10,10 @@ step_timeout).
 import math
 
 import numpy as np
+from uav_mpc_msgs.msg import FleetPlan
 
 from planner_pkg.fleet_link import awaited, neighbour_plan
 from uav_mpc.planners.rows.separation import NeighbourPlan
-from uav_mpc_ros import cdr
 
 DT_NS = 200_000_000  # 0.2 s
 
@@ -54,9 +54,8 @@ def test_a_planner_that_did_not_tell_the_step_before_waits_for_nobody():
 
 def test_a_lurers_way_left_goes_over_the_wire_as_told_and_nan_as_not_told():
     def heard(remaining):
-        data = cdr.fleet_plan_bytes(DT_NS, "map", 1.0, np.array([0.0, 0.0, 1.0, 1.0]),
-                                    remaining, math.nan)
-        return neighbour_plan("uav2", cdr.fleet_plan(data), 0.2, 60.0, 20.0)
+        msg = FleetPlan(plan_time_s=1.0, path_xy=[0.0, 0.0, 1.0, 1.0], remaining_m=remaining)
+        return neighbour_plan("uav2", msg, 0.2, 60.0, 20.0)
 
     lurer = heard(math.inf)  # it follows a lure: it sets no agreed arrival time
     assert lurer.remaining == math.inf and lurer.usable

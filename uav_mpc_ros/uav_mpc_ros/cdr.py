@@ -267,7 +267,7 @@ class FleetPlanFields(NamedTuple):
     stamp: int
     plan_time_s: float  # s
     path_xy: np.ndarray  # (2(N + 1),) m: x_0, y_0, x_1, ... (empty: the UAV has left)
-    remaining_m: float  # m (NaN: not told; inf: it follows a lure)
+    remaining_m: float  # m (NaN: not told)
     agreed_arrival_s: float  # s (NaN: not "together")
 
 
