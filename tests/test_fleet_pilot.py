@@ -393,39 +393,3 @@ def test_an_escaping_uav_tells_the_others_the_escape_it_flies_to_the_end_of_its_
     # the others keep their discs about the plan told within a 10 m tube: the escape, as flown
     off = np.hypot(*(np.array(flown) - told.positions(dt * np.arange(1, 26))).T)
     assert off.max() < 1.0
-
-
-def test_a_uav_that_follows_a_lure_sets_no_agreed_time_so_the_others_do_not_hold_for_it():
-    from uav_mpc.assumptions import LURE_STALL_S
-    from uav_mpc.planners.observation import EnemyObservation
-    from uav_mpc.planners.route import LURE
-
-    s = load_scenario(SCENARIOS / "fleet-3.yaml")
-    pilots = [pilot(i)[1] for i in range(3)]
-    target = s.target.position
-    # uav2 is 4.2 km west of the target, a pursuer parked between: it has come no nearer for
-    # LURE_STALL_S, and its route leads the pursuer off (a lure, as tests/test_lure.py's)
-    x = np.concatenate([target + [-4200.0, 0.0], [0.0, 60.0], np.zeros(2)])  # across
-    pursuer = EnemyObservation("p", target + [-3100.0, 0.0], 250.0, reach_speed=15.0,
-                               pursuit_gain=0.1, speed_max=15.0)
-    lurer = pilots[1]
-    route = lurer.planner.route
-    discs = lurer.planner.steering.discs([pursuer])
-    route.goal(x[:2], x[2:4], discs, -LURE_STALL_S - 0.2)  # that long before its first step
-    dt = s.planner.dt
-    first = lurer.plan(0.0, x, [pursuer], None, [])  # the search waits for the preparation
-    lurer.planner.prepare()  # of the next step, as the fleet's loop makes it
-    x[:2] = first.path[0]  # where the plan has it then
-    plan = lurer.plan(dt, x, [pursuer], None, [])
-    assert plan.route == LURE
-    assert lurer.latest.remaining == np.inf  # it foresees no way left while it lures
-    # uav1 and uav3 near their start, out of the pursuer's reach: the lurer's way left
-    # (more than 4 km) would hold them back for it; it sets no time, and they agree on theirs
-    told = [pilots[0].latest, lurer.latest, pilots[2].latest]
-    p = pilots[0]
-    p.plan(dt, state(s, 0), [pursuer], None, told[1:])
-    mine = [q for q in told if q.id != "uav2"]
-    assert p.agreed == pytest.approx(max(q.t + q.remaining / 60.0 - p.ranks[q.id] * p.slot
-                                         for q in mine))
-    assert p.pace.cap is None or p.pace.cap > 30.0  # not held for the lurer's way
-    assert [q.id for q in p.separation.neighbours] == ["uav2", "uav3"]  # its disc is kept

@@ -57,11 +57,11 @@ def fleet_plan(stamp: int, pilot: FleetPilot | None) -> bytes:
 def neighbour_plan(uav_id: str, msg: cdr.FleetPlanFields, dt: float, speed_max: float,
                    accel_max: float) -> NeighbourPlan:
     """Another UAV's plan as its FleetPlan ``msg`` tells it (not empty): p_0..p_N (m) from
-    plan_time_s (s), with its remaining length L_j (m; NaN: not told; inf: it follows a lure)."""
+    plan_time_s (s), with its remaining length L_j (m; NaN: not told)."""
     remaining = float(msg.remaining_m)
     return NeighbourPlan(uav_id, float(msg.plan_time_s), dt,
                          np.asarray(msg.path_xy, float).reshape(-1, 2), speed_max, accel_max,
-                         remaining=None if math.isnan(remaining) else remaining)
+                         remaining=remaining if math.isfinite(remaining) else None)
 
 
 def awaited(plans: dict[int, dict[int, NeighbourPlan]], stamp: int, dt_ns: int,

@@ -56,7 +56,6 @@ from .planners.pacing import (
 )
 from .planners.pacing import pace_cap as pace_no_hold
 from .planners.plan import Plan
-from .planners.route import LURE
 from .planners.rows.pace import PaceRows
 from .planners.rows.separation import NeighbourPlan, PlanStack, SeparationRows
 from .scenario import FleetConfig, Scenario, UavConfig
@@ -116,19 +115,15 @@ class FleetPilot:
             return plan.remaining
         return own_remaining(plan.path, self.targets[plan.id], None)
 
-    def arrival(self, others: list[NeighbourPlan]) -> float | None:
+    def arrival(self, others: list[NeighbourPlan]) -> float:
         """T* (s): the fleet's arrival time, its first slot, from this UAV's plan and ``others``.
 
         max_j (T_j - rank_j slot) over the UAVs that can move: UAV j arrives in the slot
         T* + rank_j slot, and the one that needs longest for its slot flies flat out.
-        Not a UAV that follows a lure (L_j inf, :meth:`plan`): it leads the pursuers away for
-        as long as they follow, so its way left is no time the fleet can meet; None when every
-        UAV does.
         """
-        return max((earliest_arrival(p.t, self.remaining(p), p.speed_max)
-                    - self.ranks[p.id] * self.slot
-                    for p in [self.latest, *others]
-                    if p.speed_max > 0 and math.isfinite(self.remaining(p))), default=None)
+        return max(earliest_arrival(p.t, self.remaining(p), p.speed_max)
+                   - self.ranks[p.id] * self.slot
+                   for p in [self.latest, *others] if p.speed_max > 0)
 
     def pace_cap(self, x: np.ndarray, enemies: list[EnemyObservation], slot: float,
                  hold: bool = True) -> float | None:
@@ -230,9 +225,8 @@ class FleetPilot:
         pace = None
         if self.fleet.arrival == "together":
             self.agreed = self.arrival(told)
-            if self.agreed is not None:
-                pace = self.pace_cap(x, enemies, self.agreed + self.index * self.slot,
-                                     hold=not self.arrived)
+            pace = self.pace_cap(x, enemies, self.agreed + self.index * self.slot,
+                                 hold=not self.arrived)
         self.pace.cap = least_cap(pace, self.door_cap(x, sep.neighbours, enemies))
         plan = self.planner.plan(x, enemies, covariance=covariance)
         fallback = plan.status == "fallback"
@@ -241,10 +235,10 @@ class FleetPilot:
             route = self.planner.route
             path = np.vstack([np.asarray(x, float)[:2], plan.path])
             escape = self.planner.escape_path(plan)
-            remaining = math.inf if plan.route == LURE else own_remaining(
-                path, self.targets[self.id], None if route is None else route.path)
             self.latest = replace(self.latest, t=float(t),
-                                  path=path if escape is None else escape, remaining=remaining)
+                                  path=path if escape is None else escape,
+                                  remaining=own_remaining(path, self.targets[self.id],
+                                                          None if route is None else route.path))
         return plan
 
 

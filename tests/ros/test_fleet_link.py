@@ -7,12 +7,9 @@ before), its end, or this planner's own missed step (the simulator moved on at i
 step_timeout).
 """
 
-import math
-
 import numpy as np
-from uav_mpc_msgs.msg import FleetPlan
 
-from planner_pkg.fleet_link import awaited, neighbour_plan
+from planner_pkg.fleet_link import awaited
 from uav_mpc.planners.rows.separation import NeighbourPlan
 
 DT_NS = 200_000_000  # 0.2 s
@@ -50,13 +47,3 @@ def test_a_planner_that_did_not_tell_the_step_before_waits_for_nobody():
     assert awaited(plans, 3 * DT_NS, DT_NS, told=1 * DT_NS) == []
     assert awaited(plans, 3 * DT_NS, DT_NS, told=None) == []  # first step, or restarted
     assert awaited(plans, 3 * DT_NS, DT_NS, told=2 * DT_NS) == [1, 2]
-
-
-def test_a_lurers_way_left_goes_over_the_wire_as_told_and_nan_as_not_told():
-    def heard(remaining):
-        msg = FleetPlan(plan_time_s=1.0, path_xy=[0.0, 0.0, 1.0, 1.0], remaining_m=remaining)
-        return neighbour_plan("uav2", msg, 0.2, 60.0, 20.0)
-
-    lurer = heard(math.inf)  # it follows a lure: it sets no agreed arrival time
-    assert lurer.remaining == math.inf and lurer.usable
-    assert heard(math.nan).remaining is None and heard(350.0).remaining == 350.0

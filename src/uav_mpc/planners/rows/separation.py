@@ -63,8 +63,7 @@ class NeighbourPlan:
     speed_max, accel_max : its limits (m/s, m/s^2 per axis): its reach.
     ahead : whether it ranks before this UAV (its disc is widened: this UAV yields).
     remaining : L_j (m), how far it has still to fly from ``path[0]`` to its target along its
-        plan and route (:func:`..pacing.own_remaining`), if it tells it; None: not told; inf:
-        it follows a lure (no way left it can foresee: it sets no agreed arrival time).
+        plan and route (:func:`..pacing.own_remaining`), if it tells it; None: not told.
     until : mission time (s) from which it has arrived and left the mission (:meth:`arrival`):
         its disc ends there. inf: it has not.
     """
@@ -118,12 +117,13 @@ class NeighbourPlan:
 
     @cached_property
     def usable(self) -> bool:
-        """Finite times, limits and (M + 1, 2) path, remaining >= 0 (inf too): else ignored.
+        """Finite times, limits, remaining and a finite (M + 1, 2) path: else it is ignored.
 
         Checked once per plan (it is frozen): the pilot, every row build and the escapes ask.
         """
         p = np.asarray(self.path, float)
-        limits = (self.t, self.dt, self.speed_max, self.accel_max)
+        limits = (self.t, self.dt, self.speed_max, self.accel_max,
+                  0.0 if self.remaining is None else self.remaining)
         return (p.ndim == 2 and p.shape[1:] == (2,) and len(p) >= 1
                 and bool(np.all(np.isfinite(p)))
                 and all(math.isfinite(v) for v in limits)
