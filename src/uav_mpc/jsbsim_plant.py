@@ -101,10 +101,12 @@ def _open(aircraft: str, rate_hz: float):
     if aircraft not in aircraft_names() or not fdm.load_model(aircraft):
         raise AircraftError(f"plant.aircraft: expected an aircraft of the jsbsim wheel "
                             f"({', '.join(aircraft_names())}), got {aircraft!r}")
-    # some aircraft (c172x) log every step to a CSV file in the working directory: to nowhere
+    # some aircraft (c172x) log every step to a CSV file in the working directory: to nowhere,
+    # and not written at all (formatting the c172x's rows cost 40 % of its flight-model step)
     n = 0
     while fdm.set_output_filename(n, os.devnull):
         n += 1
+    fdm.disable_output()
     fdm.set_dt(1.0 / rate_hz)
     return fdm
 
