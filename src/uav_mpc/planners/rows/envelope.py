@@ -79,6 +79,13 @@ class EnvelopeRows:
                          else setup.accel_forward_max)
         self._brake = (setup.accel_max if setup.accel_brake_max is None
                        else setup.accel_brake_max)
+        # the ramps of the tracks' turn (_reachable) and of the airspeeds (rows_at), steps 1..N
+        steps = setup.dt * np.arange(1, N + 1)
+        if self.rate_rows:
+            self._heading_ramp = np.sqrt(2.0) * setup.jerk_max * setup.dt * np.arange(1, N + 1)
+            self._speed_ramp = _REACH_FRACTION * setup.jerk_max * steps
+        else:
+            self._speed_ramp = np.full(N, np.inf)
 
     @property
     def active(self) -> bool:
@@ -92,9 +99,16 @@ class EnvelopeRows:
         (2,) m where the step steers (the direction at rest).
         """
         dt = self.setup.dt
-        vel = np.vstack([x[VEL], np.diff(np.vstack([x[POS], ref]), axis=0) / dt]) - self.wind
+        vel = np.empty((len(ref) + 1, 2))  # the reference's ground velocities, then the air's
+        vel[0] = x[VEL]
+        vel[1] = ref[0] - x[POS]
+        vel[2:] = ref[1:] - ref[:-1]
+        vel[1:] /= dt
+        vel -= self.wind
         speed = np.hypot(vel[:, 0], vel[:, 1])
         ok = speed > _TRACK_SPEED_FLOOR
+        if ok.all():  # a track at every step (an aircraft in flight)
+            return self._reachable(vel / speed[:, None], x, float(speed[0]))
         d = goal - x[POS]
         rest = d / np.hypot(*d) if np.hypot(*d) > 0 else np.array([1.0, 0.0])
         unit = np.where(ok[:, None], vel / np.where(ok, speed, 1.0)[:, None], rest)
@@ -116,15 +130,23 @@ class EnvelopeRows:
         limit = s.accel_normal_max if s.accel_normal_max is not None else s.accel_max
         n0 = np.array([-t[0, 1], t[0, 0]])
         last = float(n0 @ x[UPREV])
-        ramp = np.sqrt(2.0) * s.jerk_max * s.dt * np.arange(1, len(t))
+        ramp = self._heading_ramp[:len(t) - 1]
         lo = np.maximum(-limit, last - ramp) * s.dt / airspeed  # heading change per step, rad
         hi = np.minimum(limit, last + ramp) * s.dt / airspeed
-        psi = np.unwrap(np.arctan2(t[:, 1], t[:, 0]))
-        turn = np.diff(psi)
+        psi = np.arctan2(t[:, 1], t[:, 0])
+        turn = psi[1:] - psi[:-1]
+        if (np.abs(turn) < np.pi).all():  # nothing to unwrap: np.unwrap's adds of 0.0, here
+            psi[1:] += 0.0
+            turn = psi[1:] - psi[:-1]
+        else:
+            psi = np.unwrap(psi)
+            turn = np.diff(psi)
         psi_lo, psi_hi = psi[0] + np.cumsum(lo), psi[0] + np.cumsum(hi)
-        clipped = np.clip(psi[0] + np.cumsum(turn), psi_lo, psi_hi)
-        psi = np.concatenate([psi[:1], clipped])
-        return np.column_stack([np.cos(psi), np.sin(psi)])
+        psi[1:] = np.minimum(np.maximum(psi[0] + np.cumsum(turn), psi_lo), psi_hi)
+        out = np.empty((len(t), 2))
+        np.cos(psi, out=out[:, 0])
+        np.sin(psi, out=out[:, 1])
+        return out
 
     def rows(self, step: StepData) -> RowBlock:
         """The rows at ``step`` along its reference path (default: the planner's).
@@ -145,11 +167,11 @@ class EnvelopeRows:
         """
         s, N = self.setup, self.setup.horizon
         t = self.tracks(x, ref, goal)
-        normal = np.column_stack([-t[:, 1], t[:, 0]])
+        normal = np.empty_like(t)
+        normal[:, 0], normal[:, 1] = -t[:, 1], t[:, 0]
         free = (self._Te @ e0).reshape(N, NX)
         A, b = [], []
         air0 = float(t[0] @ (x[VEL] - self.wind))
-        steps = s.dt * np.arange(1, N + 1)
 
         def along(dirs: np.ndarray, M: np.ndarray, f: np.ndarray, upper: np.ndarray) -> None:
             """Rows dirs_k . (M_k v + f_k) <= upper_k."""
@@ -162,8 +184,7 @@ class EnvelopeRows:
             # what the airspeed can reach by each step: the last command's tangential part
             # ramped at (a fraction of) jerk_max towards (a fraction of) the tangential limits
             last = float(t[0] @ x[UPREV])
-            ramp = (_REACH_FRACTION * s.jerk_max * steps if self.rate_rows
-                    else np.full(N, np.inf))
+            ramp = self._speed_ramp
             if s.speed_min > 0:
                 up = np.minimum(_REACH_FRACTION * self._forward, last + ramp)
                 floor = np.minimum(s.speed_min, air0 + s.dt * np.cumsum(up))
@@ -227,13 +248,18 @@ class EnvelopeRows:
             return N
         inf = np.inf
         air = states[:-1, VEL] - self.wind
-        speed = np.maximum(np.hypot(air[:, 0], air[:, 1]), _TRACK_SPEED_FLOOR)
-        t = air / speed[:, None]
-        n = np.column_stack([-t[:, 1], t[:, 0]])
-        u = states[1:, UPREV]
-        ut, un = np.einsum("kd,kd->k", t, u), np.einsum("kd,kd->k", n, u)
-        et = ut - np.clip(ut, -(s.accel_brake_max or inf), s.accel_forward_max or inf)
-        en = un - np.clip(un, -(s.accel_normal_max or inf), s.accel_normal_max or inf)
+        ax, ay = air[:, 0], air[:, 1]
+        speed = np.maximum(np.hypot(ax, ay), _TRACK_SPEED_FLOOR)
+        tx, ty = ax / speed, ay / speed
+        ux, uy = states[1:, UPREV.start], states[1:, UPREV.start + 1]
+        # t . u and n . u (n = (-t_y, t_x)), summed from 0.0 up as np.einsum does: the same bits
+        ut, un = 0.0 + tx * ux + ty * uy, 0.0 + -ty * ux + tx * uy
+        lo, hi = -(s.accel_brake_max or inf), s.accel_forward_max or inf
+        cap = s.accel_normal_max or inf
+        if drift >= 0 and (ut >= lo).all() and (ut <= hi).all() and (np.abs(un) <= cap).all():
+            return N  # no input outside the rows: no drift
+        et = ut - np.minimum(np.maximum(ut, lo), hi)
+        en = un - np.minimum(np.maximum(un, -cap), cap)
         excess = np.hypot(et, en)
         k = np.arange(1, N + 1)
         moved = s.dt**2 * ((k - 0.5) * np.cumsum(excess) - np.cumsum(np.arange(N) * excess))
@@ -243,6 +269,7 @@ class EnvelopeRows:
     def _outside(self, u: np.ndarray, t: np.ndarray, n: np.ndarray) -> np.ndarray:
         """How far (2,) per axis, m/s^2, the previous command u lies outside the accel rows."""
         s = self.setup
-        ut = float(np.clip(t @ u, -(s.accel_brake_max or np.inf), s.accel_forward_max or np.inf))
-        un = float(np.clip(n @ u, -(s.accel_normal_max or np.inf), s.accel_normal_max or np.inf))
+        inf = np.inf
+        ut = min(max(float(t @ u), -(s.accel_brake_max or inf)), s.accel_forward_max or inf)
+        un = min(max(float(n @ u), -(s.accel_normal_max or inf)), s.accel_normal_max or inf)
         return np.abs(u - (ut * t + un * n))
