@@ -20,7 +20,8 @@ mission at t_k leaves the picture's inputs from the next step: its position at t
 platform, and step k + 1 waits for no position of it (so an end status that comes after the
 picture at t_k still comes in time: step k + 1 cannot complete without it). Only the
 simulator's states count (a guarded subscription, uav_mpc_ros.guarded: node ``source_sim``,
-within the guard's size and rate limits; drops reported on /diagnostics).
+within the guard's size and rate limits; drops reported on /diagnostics, stamped with the newest
+picture's t_k: in lockstep the node is not on /clock, uav_mpc_ros.stack.NODES).
 """
 
 from __future__ import annotations
@@ -56,12 +57,13 @@ class EnemyNode(Node):
         self.defences = DefenceSystem(s.enemies, s.defence_layers, s.target.position)
         # stamp (ns) and UAV position (2,) of the last state
         self.last: tuple[int, np.ndarray] | None = None
+        self.stamp = 0  # of the newest picture (ns): the diagnostics' stamp
         self.pub = self.create_publisher(EnemyArray, ifc.ENEMIES, ifc.STACK_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, ifc.ENEMY_MARKERS, ifc.STACK_QOS)
         self.views = ifc.ViewThrottle()
         self.markers = messages.markers(self.defences.platforms)
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
-        guard = Guard(self, diagnostics, "enemy")
+        guard = Guard(self, diagnostics, "enemy", stamp=lambda: self.stamp)
         if s.is_fleet:
             self.fleet = FleetStates([u.id for u in s.members])
             for u in s.members:
@@ -125,6 +127,7 @@ class EnemyNode(Node):
         """The platforms at ``stamp`` on the picture and the markers."""
         platforms = self.defences.platforms
         self.pub.publish(messages.picture(stamp, platforms))
+        self.stamp = stamp
         if self.views.due():  # a view: at most about 5 Hz of wall time (ifc.VIEW_PERIOD_S)
             self.pub_markers.publish(
                 MarkerArray(markers=messages.update(self.markers, stamp, platforms)))

@@ -35,7 +35,8 @@ resume from.)
 Bounded inputs: each input is a guarded subscription (uav_mpc_ros.guarded) that takes
 only the simulator's messages (node ``source_sim``) within the guard's size and rate limits; at
 most ``max_pending`` fixes and commands wait to be fused (the one stamped farthest ahead is
-dropped). Drops are reported as a diagnostics WARN naming the topic and the limit.
+dropped). Drops are reported as a diagnostics WARN naming the topic and the limit, stamped with
+the current estimate's t_k: in lockstep the node is not on /clock (uav_mpc_ros.stack.NODES).
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ class EstimatorNode(Node):
         self.pub_cov = (None if self.source.fleet is None else self.create_publisher(
             EstimateCovariance, ifc.ESTIMATE_COVARIANCE, ifc.STACK_QOS))
         diagnostics = self.create_publisher(DiagnosticArray, ifc.DIAGNOSTICS, ifc.STACK_QOS)
-        self.guard = Guard(self, diagnostics, "estimator")
+        self.guard = Guard(self, diagnostics, "estimator", stamp=lambda: self.stamp)
         # the fixes and commands read from their bytes (uav_mpc_ros.cdr), not deserialised
         self.inputs = {t: self.guard.subscribe(c, t, cb, read=read) for t, c, cb, read in (
             (ifc.MISSION, MissionStatus, self.on_mission, None),

@@ -17,8 +17,9 @@ Time modes (parameter ``realtime``):
 - lockstep (default): the sim advances as soon as the command for the current step arrives,
   faster than real time and deterministic as long as every command comes within
   ``step_timeout`` (default 1 s of wall time, some 100 times the slowest planner step measured,
-  11 ms for minmax); the other nodes run on ``/clock`` (use_sim_time). Without a command by
-  then it flies the step on the safe command.
+  11 ms for minmax); the planner runs on ``/clock`` (use_sim_time), the enemy node and the
+  estimator on their inputs' stamps. Without a command by then it flies the step on the safe
+  command.
 - real time: it advances every dt of wall time with the command for the current step, or on the
   safe command if that command is late.
 In both modes step 0 waits for the first command, however long the nodes take to start.

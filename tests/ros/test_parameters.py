@@ -124,3 +124,17 @@ def test_invalid_values_are_rejected_with_a_reason_and_nothing_changes(stack, na
     seen = len(statuses)
     probe.spin_until(lambda: len(statuses) >= seen + 2, TIMEOUT_S, "two more statuses")
     assert statuses[-1].mode == get_parameter(probe, client, "mode")
+
+
+def test_in_lockstep_the_clock_wakes_only_the_planner_and_the_recorder(stack):
+    """The enemy node and the estimator run on their inputs' stamps (uav_mpc_ros.stack.NODES):
+    the simulator's /clock, first of every step, has no reader in their processes."""
+    run, probe, client, statuses = stack
+
+    def readers() -> set[str]:
+        return {i.node_name for i in probe.node.get_subscriptions_info_by_topic(ifc.CLOCK)}
+
+    probe.spin_until(lambda: {"planner", "recorder"} <= readers(), TIMEOUT_S,
+                     "the planner and the recorder on /clock")
+    probe.spin_for(1.0)  # every node of the stack is up (statuses flow): none joins later
+    assert readers() == {"planner", "recorder"}

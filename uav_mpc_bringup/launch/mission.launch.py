@@ -107,7 +107,9 @@ def stack(context):
     uavs = [u.id for u in s.members] if s.is_fleet else []
     lockstep = PythonExpression(["'", realtime, "'.lower() != 'true'"])
     config = PathJoinSubstitution([FindPackageShare("uav_mpc_bringup"), "config", "mission.yaml"])
-    on_clock = {"use_sim_time": lockstep}  # the scenario goes to /sim alone
+    # on /clock in lockstep: the nodes that say so (uav_mpc_ros.stack.NODES); the scenario goes
+    # to /sim alone
+    clock = {n.name: {"use_sim_time": lockstep} if n.on_clock else {} for n in NODES}
     world = {f"source_{r}": resolve(r, namespace) for r in ("sim", "enemy")} if uavs else {}
     out = context.launch_configurations["out"]
     recorded = {"autostart": False, "exit_at_end": False} if out else {}  # /recorder's call
@@ -119,9 +121,10 @@ def stack(context):
     params = {
         "sim": {"scenario": scenario, "realtime": realtime, "exit_at_end": exit_at_end,
                 "plant": plant, "aircraft": aircraft, **recorded},
-        "enemy": on_clock,
-        "estimator": {**on_clock, **{k: v for k, v in world.items() if k == "source_sim"}},
-        "planner": {**on_clock, **world, "mode": mode},
+        "enemy": clock["enemy"],
+        "estimator": {**clock["estimator"],
+                      **{k: v for k, v in world.items() if k == "source_sim"}},
+        "planner": {**clock["planner"], **world, "mode": mode},
     }
     nodes = {}
     for n in NODES:

@@ -493,14 +493,16 @@ def stack_parameters(scenario: Scenario, mode: str, realtime: bool, namespace: s
     """The parameters of each node of ``scenario``'s stack (by node name) as the launcher starts
     them: the mission waits for ``sim/start`` (the recorder's call); a fleet UAV's nodes trust
     the world's simulator and enemy node."""
-    sim_time = {"use_sim_time": not realtime}  # the scenario goes to /sim alone
+    # on /clock in lockstep: the nodes that say so (uav_mpc_ros.stack.NODES); the scenario
+    # goes to /sim alone
+    clock = {n.name: {"use_sim_time": n.on_clock and not realtime} for n in NODES}
     timeout = {} if step_timeout is None else {"step_timeout": step_timeout}
     params = {
         "sim": {"scenario": str(Path(scenario.path).resolve()), "realtime": realtime,
                 "autostart": False, **timeout},
-        "enemy": sim_time,
-        "estimator": sim_time,
-        "planner": {**sim_time, "mode": mode},
+        "enemy": clock["enemy"],
+        "estimator": clock["estimator"],
+        "planner": {**clock["planner"], "mode": mode},
     }
     if scenario.is_fleet:
         world = {f"source_{r}": ifc.resolve(r, namespace) for r in ("sim", "enemy")}

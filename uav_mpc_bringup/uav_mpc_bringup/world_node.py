@@ -6,8 +6,8 @@ planner_pkg.uav_node holds a UAV's estimator and planner: the simulator's states
 enemy node through DDS within the process (no shared-memory transport, no other process woken),
 and its picture goes out right after the simulator's step. ``uav-mpc launch SCENARIO --compose``
 starts it in place of the two. Give it the simulator's parameters (``-p scenario:=FILE`` ...);
-the enemy node takes the scenario from the simulator and runs on its clock in lockstep (real
-time with ``realtime``), whatever the arguments say. Neither restarts: the true state, the
+the enemy node takes the scenario from the simulator, whatever the arguments say (it runs on
+its inputs' stamps, not on /clock: uav_mpc_ros.stack.NODES). Neither restarts: the true state, the
 noise streams and the platforms cannot be rebuilt from the topics (uav_mpc_ros.stack).
 """
 
@@ -21,18 +21,11 @@ from uav_mpc_ros.spinning import run_node
 
 
 def main() -> None:
-    sims: list[SimNode] = []
-
-    def sim() -> SimNode:
-        sims.append(SimNode())
-        return sims[0]
-
     def enemy() -> EnemyNode:
-        return EnemyNode(parameter_overrides=[
-            Parameter("scenario", value=""),  # the simulator's (with its plant), not the file
-            Parameter("use_sim_time", value=not sims[0].realtime)])
+        # the simulator's scenario (with its plant), not the file
+        return EnemyNode(parameter_overrides=[Parameter("scenario", value="")])
 
-    raise SystemExit(run_node(sim, None, enemy))
+    raise SystemExit(run_node(SimNode, None, enemy))
 
 
 if __name__ == "__main__":

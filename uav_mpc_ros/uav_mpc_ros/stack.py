@@ -15,22 +15,27 @@ from pathlib import Path
 
 @dataclass(frozen=True)
 class StackNode:
-    """One node of the stack: its package, executable and node name, and whether it restarts."""
+    """One node of the stack: its package, executable and node name, whether it restarts, and
+    whether a lockstep launcher puts it on ``/clock`` (``use_sim_time``)."""
 
     package: str
     executable: str
     name: str
     restartable: bool = False
+    on_clock: bool = False
 
 
 #: The stack's nodes, in start order. The estimator and the planner rebuild their state from
 #: the latched topics (planner_pkg); the simulator (true state, noise streams) and the enemy
-#: node (the platforms) cannot.
+#: node (the platforms) cannot. In lockstep only the planner runs on /clock (its timers and
+#: the action's are of ROS time); the enemy node and the estimator take their time from their
+#: inputs' stamps, so the simulator's /clock, first of every step, wakes neither of them
+#: (each wake-up a few hundred us of CPU, with the step's own messages still to come).
 NODES = (
     StackNode("sim_pkg", "sim_node", "sim"),
     StackNode("enemy_pkg", "enemy_node", "enemy"),
     StackNode("planner_pkg", "estimator_node", "estimator", restartable=True),
-    StackNode("planner_pkg", "planner_node", "planner", restartable=True),
+    StackNode("planner_pkg", "planner_node", "planner", restartable=True, on_clock=True),
 )
 #: A UAV's estimator and planner in one process (``uav-mpc launch --compose``,
 #: planner_pkg.uav_node): in place of the two UAV_NODES, restarted as they are.
