@@ -268,10 +268,11 @@ def carrot(path: np.ndarray, p: np.ndarray, lookahead: float) -> np.ndarray:
 
     The foot is the point of the polyline nearest to ``p`` (2,); the end if that is nearer.
     """
-    seg = np.diff(path, axis=0)
-    lengths = np.maximum(np.hypot(*seg.T), 1e-12)
-    t = np.clip(np.einsum("kd,kd->k", p - path[:-1], seg) / lengths**2, 0.0, 1.0)
-    k0 = int(np.argmin(np.hypot(*(path[:-1] + t[:, None] * seg - p).T)))
+    seg = path[1:] - path[:-1]
+    lengths = np.maximum(np.hypot(seg[:, 0], seg[:, 1]), 1e-12)
+    t = np.minimum(np.maximum(np.einsum("kd,kd->k", p - path[:-1], seg) / lengths**2, 0.0), 1.0)
+    foot = path[:-1] + t[:, None] * seg - p  # from p to its foot on each segment
+    k0 = int(np.argmin(np.hypot(foot[:, 0], foot[:, 1])))
     ends = np.cumsum(lengths)
     along = ends[k0] - lengths[k0] * (1 - t[k0]) + lookahead
     k = int(np.searchsorted(ends, along))
