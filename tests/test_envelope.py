@@ -33,7 +33,8 @@ def along_track(u, v):
 @pytest.mark.parametrize("mode", MODES)
 def test_every_flown_command_is_within_the_envelope_on_the_current_track(scenario, mode):
     s = aircraft(scenario("thesis-7.1"))
-    planner = make_planner(mode, PlannerSetup.from_scenario(s))
+    # no wall-clock budget: a loaded machine would end a step `deadline`, which is not the claim
+    planner = make_planner(mode, PlannerSetup.from_scenario(s, time_budget=60.0))
     x = np.concatenate([s.uav.position, s.uav.velocity, np.zeros(2)])
     obs = [EnemyObservation(e.id, e.position, e.range + e.buffer) for e in s.enemies]
     banks = []
