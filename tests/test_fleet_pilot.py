@@ -166,18 +166,25 @@ def test_the_safety_filter_escapes_clear_of_the_uav_ranked_before_and_that_one_k
     assert level[int(np.argmax(heads @ later))] == 2
 
 
-def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_the_uavs_ranked_before_is_left():
-    from uav_mpc.planners.apart import escape_apart
-    from uav_mpc.planners.safety import Escapes, Reach, certify
+def straight_plan_of_uav2():
+    """uav2's separation rows (60 m), a far static platform and a plan straight on at 50 m/s."""
+    from uav_mpc.planners.safety import Escapes, Reach
 
     _, fp = pilot(1)
-    rows = fp.separation  # of uav2, separation_m 60
+    rows = fp.separation
     rows.now = 0.0
-    escapes = Escapes(60.0, 20.0)
     far = Reach(np.array([[0.0, -5000.0]]), np.array([100.0]), np.array([0.0]))
     dt, N = 0.5, 10
     t = dt * np.arange(N + 1)[:, None]
     own = np.hstack([t * [50.0, 0.0], np.tile([50.0, 0.0], (N + 1, 1)), np.zeros((N + 1, 2))])
+    return rows, Escapes(60.0, 20.0), far, dt, N, own
+
+
+def test_a_plan_is_committed_only_as_far_as_an_escape_clear_of_the_uavs_ranked_before_is_left():
+    from uav_mpc.planners.apart import escape_apart
+    from uav_mpc.planners.safety import certify
+
+    rows, escapes, far, dt, N, own = straight_plan_of_uav2()
     # another UAV head-on along the same line: 200 m apart at the plan's end, closing at
     # 100 m/s, too late for any escape from there to open 60 m
     head_on = np.array([700.0, 0.0]) + np.outer(np.arange(41), [-25.0, 0.0])
@@ -392,4 +399,54 @@ def test_an_escaping_uav_tells_the_others_the_escape_it_flies_to_the_end_of_its_
         flown.append(x[:2])
     # the others keep their discs about the plan told within a 10 m tube: the escape, as flown
     off = np.hypot(*(np.array(flown) - told.positions(dt * np.arange(1, 26))).T)
+    assert off.max() < 1.0
+
+
+def test_a_plan_across_the_disc_of_a_uav_ranked_before_is_not_committed_to_though_escapes_are():
+    from uav_mpc.planners.apart import escape_apart
+    from uav_mpc.planners.safety import certify, densified
+
+    rows, escapes, far, dt, N, own = straight_plan_of_uav2()
+    # another UAV crosses the plan's line northwards where the plan is at t = 4 s (200 m on),
+    # at 60 m/s: gone far north by the time any escape from the plan's end gets there
+    crossing = np.array([200.0, -240.0]) + np.outer(np.arange(41), [0.0, 30.0])
+    for ahead, committed in ((True, False), (False, True)):  # uav2 keeps clear of uav1 only
+        rows.neighbours = [NeighbourPlan("uav1" if ahead else "uav3", 0.0, dt, crossing,
+                                         60.0, 20.0, ahead=ahead)]
+        apart = escape_apart(rows)
+        verdict = certify(own, dt, far, escapes, 10.0, apart)
+        assert verdict.accepted and (verdict.steps == N) == committed
+        # from the plan's end every escape the platforms leave is clear of the crossing UAV
+        pos, w, _ = escapes.at(own[N, :2], own[N, 2:4], own[N, 4:6])
+        assert (apart(pos, w, escapes.times, N * dt, ahead_only=True)[0] >= 1).all()
+    # the prefix committed to keeps 60 m and the tube from the crossing UAV's plan
+    rows.neighbours = [NeighbourPlan("uav1", 0.0, dt, crossing, 60.0, 20.0, ahead=True)]
+    k = certify(own, dt, far, escapes, 10.0, escape_apart(rows)).steps
+    points, times, _ = densified(own[1:k + 1, :2], own[0, :2], dt)
+    plan = rows.neighbours[0]
+    gap = np.hypot(*(points - plan.positions(times)).T) - 60.0 - plan.tube(times, 0.0)
+    assert k < N and gap.min() >= 0.0
+
+
+@pytest.mark.parametrize("mode", ["nominal", "minmax"])
+def test_a_uav_flying_its_plan_tells_the_trajectory_it_flies_if_it_plans_nothing_more(mode):
+    from uav_mpc.planners import EnemyObservation
+
+    s, p = pilot(0, mode)
+    pursuer = EnemyObservation("middle-2", np.array([2200.0, 1700.0]), 250.0, reach_speed=20.0,
+                               speed_max=20.0)
+    ahead = np.array([0.6, 0.8])  # at its range at 60 m/s, 500 m from its edge
+    x = np.concatenate([pursuer.position - 750.0 * ahead, 60.0 * ahead, np.zeros(2)])
+    plan = p.plan(0.0, x, [pursuer], None, [])
+    assert plan.status != "escape"  # the plan is flown: an escape certified from where it leads
+    told, dt = p.latest, s.planner.dt
+    # what it flies with no new command: its commitment (the plan's prefix, then the escape)
+    inputs = p.planner.committed_inputs(plan)
+    flown, y = [], x.copy()
+    for u in inputs:
+        v = y[2:4] + dt * u
+        y = np.concatenate([y[:2] + 0.5 * dt * (y[2:4] + v), v, u])
+        flown.append(y[:2])
+    assert len(flown) > p.planner.setup.horizon  # beyond the plan: the escape's turn
+    off = np.hypot(*(np.array(flown) - told.positions(dt * np.arange(1, len(flown) + 1))).T)
     assert off.max() < 1.0

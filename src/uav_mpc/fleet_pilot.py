@@ -28,7 +28,9 @@ The headless fleet (:mod:`.fleet`) and a fleet's ROS planners make the same call
 3. the planner plans (:meth:`.planners.base.MpcPlanner.plan`);
 4. a plan with no solution (a fallback) makes this UAV keep, next step, only the discs of the
    UAVs ranked before it (the priority rule); a fallback without a last solved plan is not
-   passed on (the others keep the margin from the last one it told, and its reach).
+   passed on (the others keep the margin from the last one it told, and its reach); what
+   is told is the step's commitment (:meth:`.planners.base.MpcPlanner.committed_path`: the
+   plan's certified prefix, then its escape), with the safety filter on, else the plan.
 
 Every UAV that computes T* from the same plans agrees on it: the headless loop hands every
 planner the plans of the previous step, a ROS planner the latest it heard.
@@ -234,9 +236,9 @@ class FleetPilot:
         if not fallback or self.planner.has_plan:
             route = self.planner.route
             path = np.vstack([np.asarray(x, float)[:2], plan.path])
-            escape = self.planner.escape_path(plan)
+            committed = self.planner.committed_path(plan)
             self.latest = replace(self.latest, t=float(t),
-                                  path=path if escape is None else escape,
+                                  path=path if committed is None else committed,
                                   remaining=own_remaining(path, self.targets[self.id],
                                                           None if route is None else route.path))
         return plan

@@ -248,15 +248,15 @@ class MpcPlanner:
                 return stage.committed_inputs(plan)
         return plan.inputs
 
-    def escape_path(self, plan: Plan) -> np.ndarray | None:
-        """The positions (K+1, 2) m of the safety filter's escape ``plan`` flies, or None.
+    def committed_path(self, plan: Plan) -> np.ndarray | None:
+        """The positions (K+1, 2) m of the trajectory the step of ``plan`` commits to, or None.
 
-        :meth:`.stages.safety.Safety.escape_path`: to the end of the escape's turn, from the
-        estimate; None without the filter or for a plan that is not its escape.
+        :meth:`.stages.safety.Safety.committed_path`: its certified prefix, then its escape to
+        the end of the turn, from the estimate; None without the filter or a step it checked.
         """
         for stage in self.stages:
             if isinstance(stage, Safety):
-                return stage.escape_path(plan)
+                return stage.committed_path(plan)
         return None
 
     @property

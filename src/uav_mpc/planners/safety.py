@@ -436,15 +436,25 @@ def prefix_ok(path: np.ndarray, p0: np.ndarray, dt: float, reach: Reach, speed_m
     keep ``margin`` m plus the sampling allowance outside every reachable disc. Returns the
     number of leading steps that do.
     """
+    dense, times, sub = densified(path, p0, dt)
+    sampling = 0.5 * (dt / sub) * (speed_max + reach.speeds)
+    ok = ((_gaps(dense, times, reach) - sampling).min(axis=1, initial=np.inf) >= margin)
+    ok = ok.reshape(len(path), sub).all(axis=1)
+    return len(path) if ok.all() else int(np.argmin(ok))
+
+
+def densified(path: np.ndarray, p0: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """A plan's path (N, 2) m at dt, 2 dt, ... from ``p0`` (2,), every SAFETY_CHECK_DT at most.
+
+    Returns the points (N sub, 2) m on each segment p_{i-1} p_i, their times (N sub,) s from
+    now and ``sub``, the samples per step.
+    """
     sub = max(int(np.ceil(dt / SAFETY_CHECK_DT)), 1)
     pts = np.vstack([p0, path])
     f = np.arange(1, sub + 1) / sub
     dense = (pts[:-1, None] + f[:, None] * np.diff(pts, axis=0)[:, None]).reshape(-1, 2)
     times = dt * (np.repeat(np.arange(len(path)), sub) + np.tile(f, len(path)))
-    sampling = 0.5 * (dt / sub) * (speed_max + reach.speeds)
-    ok = ((_gaps(dense, times, reach) - sampling).min(axis=1, initial=np.inf) >= margin)
-    ok = ok.reshape(len(path), sub).all(axis=1)
-    return len(path) if ok.all() else int(np.argmin(ok))
+    return dense, times, sub
 
 
 @dataclass(frozen=True)
@@ -468,10 +478,12 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
     ``states`` (N+1, >= 4) the plan's states x_0..x_N (position, velocity first). Tries
     k = N, then fewer steps, halving, down to 1; Verdict(False, ...) when none is certified
     (the caller then flies the escape: :func:`best_escape`). In a fleet (``apart``,
-    :func:`.apart.escape_apart`) the escape from x_k must also keep clear of the UAVs ranked
-    before this one (level >= 1) from its start k dt on: a UAV whose plan leads where its
-    only escapes would run into an earlier UAV's plan flies its escape now, while one clear
-    of it is left, instead of being pinned there later.
+    :func:`.apart.escape_apart`) the whole committed trajectory, the plan's first k steps
+    (every SAFETY_CHECK_DT) and the escape from x_k, must also keep clear of the UAVs ranked
+    before this one (level >= 1): a UAV whose plan leads where its only escapes would run
+    into an earlier UAV's plan flies its escape now, while one clear of it is left, instead
+    of being pinned there later; and a plan that comes within an earlier UAV's disc (its
+    separation rows capped at what the UAV can reach) is not committed to.
     """
     N = len(states) - 1
     k = min(prefix_ok(states[1:, :2], states[0, :2], dt, reach, escapes.speed_max, margin), N)
@@ -483,7 +495,11 @@ def certify(states: np.ndarray, dt: float, reach: Reach, escapes: Escapes, margi
         if apart is not None and ok.any():  # scored only where it decides: the escapes still ok
             pos, w, _ = escapes.at(states[k, :2], states[k, 2:4], states[k, 4:6])
             still = np.flatnonzero(ok)
-            ok[still] = apart(pos[still], w[still], escapes.times, k * dt, ahead_only=True)[0] >= 1
+            prefix, before, _ = densified(states[1:k + 1, :2], states[0, :2], dt)
+            whole = np.concatenate([np.broadcast_to(prefix, (len(still), *prefix.shape)),
+                                    pos[still]], axis=1)
+            times = np.concatenate([before, k * dt + escapes.times])
+            ok[still] = apart(whole, w[still], times, ahead_only=True)[0] >= 1
         if ok.any():
             return Verdict(True, k, heads[int(np.argmax(np.where(ok, worst, -np.inf)))])
         k = k // 2 if k > 1 else 0

@@ -84,17 +84,19 @@ class Safety:
         inputs[0] = plan.u
         return inputs
 
-    def escape_path(self, plan: Plan) -> np.ndarray | None:
-        """The positions (K+1, 2) m of the escape ``plan`` flies, to the end of its turn; or None.
+    def committed_path(self, plan: Plan) -> np.ndarray | None:
+        """The positions (K+1, 2) m of the trajectory ``plan`` commits to, to its escape's end.
 
-        When the filter flew its escape this step (status ``escape``): its committed trajectory
-        from the estimate (:meth:`..safety.SafetyFilter.committed`: what is left of a certified
-        prefix, then the escape's turn; past it the dash goes on at its velocity), p_0 the
-        estimate, at the planner's dt. The plan's own path is its first N steps only, and
-        held at their last velocity it leaves the turn halfway (N dt = 2 s of a turn of up
-        to 2 speed_max / accel_max = 6 s). None for any other plan or step.
+        When the filter checked this step (``plan`` its plan, accepted or its escape): the
+        committed trajectory from the estimate (:meth:`..safety.SafetyFilter.committed`: the
+        plan's certified prefix, or what is left of it, then the escape's turn; past it the
+        dash goes on at its velocity), p_0 the estimate, at the planner's dt: what the UAV flies
+        if it plans nothing more that is certified. The plan's own path is its first N steps
+        only, and held at their last velocity it says nothing of the escape that follows (a
+        turn of up to 2 speed_max / accel_max = 6 s, N dt = 2 s). None for a step the filter
+        did not check (no filter, no platforms).
         """
-        if (plan.status != "escape" or self.filter is None or self._checked is None
+        if (self.filter is None or self._checked is None
                 or self._checked[0] != self.planner._time):
             return None
         states = self.filter.committed(self._checked[1])
