@@ -15,7 +15,6 @@ keeps the scenario's:
     taskset -c 1 .venv/bin/python tools/mission_ab.py --base 492c20f --rounds 3
 """
 
-import argparse
 import importlib
 import sys
 import tempfile
@@ -23,14 +22,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-from step_ab import CODES, digest, export_base
+from step_ab import CODES, ab_parser, digest, export_base
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--base", default="main", help="git revision to compare against")
+    parser = ab_parser(__doc__)
     parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "thesis-7.1.yaml"))
     parser.add_argument("--modes", default="minmax,nominal,closed_loop")
     parser.add_argument("--rounds", type=int, default=3)

@@ -13,7 +13,6 @@ velocity, heading, roll, airspeed, altitude) is identical to the bit after every
     taskset -c 1 .venv/bin/python tools/plant_ab.py --base 7827492 --steps 600
 """
 
-import argparse
 import importlib
 import math
 import sys
@@ -22,7 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from step_ab import CODES, export_base
+from step_ab import CODES, ab_parser, export_base
 
 
 def state(plant) -> tuple:
@@ -32,8 +31,7 @@ def state(plant) -> tuple:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--base", default="main", help="git revision to compare against")
+    parser = ab_parser(__doc__)
     parser.add_argument("--aircraft", default="J3Cub,c172x")
     parser.add_argument("--steps", type=int, default=600)
     parser.add_argument("--seed", type=int, default=7)

@@ -124,9 +124,15 @@ def by_kind(ms: dict[str, np.ndarray], kinds: dict[str, list[str]]) -> None:
         print(f"    {kind:7s} " + "; ".join(cells))
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def ab_parser(doc: str) -> argparse.ArgumentParser:
+    """The command line every A/B tool starts from: ``doc``'s first line and ``--base REV``."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--base", default="main", help="git revision to compare against")
+    return parser
+
+
+def main() -> None:
+    parser = ab_parser(__doc__)
     parser.add_argument("--kind", default="ringed")
     parser.add_argument("--layouts", type=int, default=8)
     parser.add_argument("--seed", type=int, default=7)
